@@ -1,0 +1,132 @@
+"""Loading dataclass configs from YAML with errors that name the file and field.
+
+Drake's ``yaml_load_typed`` does the actual loading. Before it runs, the raw YAML
+is walked against the schema so that an unknown field or a value of the wrong
+type is reported as ``ConfigError: FILE: field 'vehicle.mass': ...`` instead of
+Drake's messages, which name neither the file nor the nesting path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import typing
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+__all__ = ["ConfigError", "load_config", "check_positive", "check_finite"]
+
+
+class ConfigError(ValueError):
+    """A configuration value or file is invalid; the message names it."""
+
+
+def _field_types(schema) -> dict[str, object] | None:
+    """Maps field names to types for a dataclass or a pydrake config class."""
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if fields is not None:
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _check(value, schema, path: str) -> None:
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if origin is typing.Union:
+        if value is None and type(None) in args:
+            return
+        options = [a for a in args if a is not type(None)]
+        if len(options) == 1:
+            return _check(value, options[0], path)
+        return  # tagged unions are checked by yaml_load_typed itself
+    if origin in (list, typing.List):
+        if not isinstance(value, list):
+            raise ConfigError(f"field '{path}': expected a list, got {value!r}")
+        for i, item in enumerate(value):
+            _check(item, args[0] if args else typing.Any, f"{path}[{i}]")
+        return
+    if schema is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"field '{path}': expected a number, got {value!r}")
+        return
+    if schema is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"field '{path}': expected an integer, got {value!r}")
+        return
+    if schema is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"field '{path}': expected true or false, got {value!r}")
+        return
+    if schema is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"field '{path}': expected a string, got {value!r}")
+        return
+    types = _field_types(schema)
+    if types is None:
+        return
+    if not isinstance(value, dict):
+        raise ConfigError(
+            f"field '{path or '<root>'}': expected a mapping of "
+            f"{sorted(types)}, got {value!r}")
+    for key, item in value.items():
+        sub = f"{path}.{key}" if path else str(key)
+        if key not in types:
+            raise ConfigError(
+                f"unknown field '{sub}' (valid fields here: "
+                f"{', '.join(sorted(types))})")
+        _check(item, types[key], sub)
+
+
+def load_config(schema, *, filename: str | os.PathLike | None = None,
+                data: str | None = None, defaults=None):
+    """Loads ``schema`` (a dataclass) from a YAML file or string.
+
+    Missing fields keep the values of ``defaults`` (or the schema's defaults).
+    Raises ConfigError naming the file and the dotted field path for unknown
+    fields, values of the wrong type and malformed YAML; a missing file raises
+    FileNotFoundError naming it.
+    """
+    if (filename is None) == (data is None):
+        raise ValueError("give exactly one of filename= or data=")
+    where = str(filename) if filename is not None else "<yaml string>"
+    if filename is not None:
+        if not os.path.isfile(filename):
+            raise FileNotFoundError(f"config file not found: {where}")
+        with open(filename, encoding="utf-8") as f:
+            text = f.read()
+    else:
+        text = data
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{where}: malformed YAML: {e}") from None
+    if raw is None:
+        raw = {}
+    try:
+        _check(raw, schema, "")
+    except ConfigError as e:
+        raise ConfigError(f"{where}: {e}") from None
+    try:
+        return yaml_load_typed(schema=schema, data=text or "{}",
+                               defaults=defaults if defaults is not None else schema())
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise ConfigError(f"{where}: {e}") from None
+
+
+def check_finite(owner: str, name: str, value: float) -> None:
+    """Raises ConfigError unless ``value`` is a finite number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value):
+        raise ConfigError(f"{owner}.{name} = {value!r}: must be a finite number")
+
+
+def check_positive(owner: str, name: str, value: float) -> None:
+    """Raises ConfigError unless ``value`` is a finite number > 0."""
+    check_finite(owner, name, value)
+    if value <= 0:
+        raise ConfigError(f"{owner}.{name} = {value!r}: must be > 0")

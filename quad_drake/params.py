@@ -1,0 +1,138 @@
+"""Physical parameters of the quadrotor (OS4 by default)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from quad_drake.config import ConfigError, check_finite, check_positive, load_config
+
+__all__ = ["QuadrotorParams"]
+
+
+@dataclass
+class QuadrotorParams:
+    """Rigid-body and rotor parameters of a "+" quadrotor.
+
+    Defaults are the OS4 simulator set of Bouabdallah and Becker (EPFL ASL
+    2005-06) as collected in ``shared/design/equations.md`` §5.1.
+
+    Fields (SI units):
+        mass: total mass m [kg].
+        arm_length: distance l from the centre of mass to each rotor axis [m].
+        Ixx, Iyy, Izz: principal moments of inertia about the body axes [kg m^2].
+        Jr: rotor (propeller + motor, reflected) inertia about its spin axis [kg m^2].
+        Kf: thrust coefficient b, thrust = Kf * omega^2 [N s^2] (N per (rad/s)^2).
+        Km: drag-moment coefficient d, moment = Km * omega^2 [N m s^2].
+        min_rotor_speed, max_rotor_speed: rotor speed limits [rad/s].
+        gravity: gravitational acceleration g [m/s^2].
+        propeller_radius: propeller radius [m]; with arm_length it gives the
+            vehicle radius used to inflate obstacles.
+    """
+
+    mass: float = 0.53  # kg; OS4 glob.m "Total mass"
+    arm_length: float = 0.232  # m; OS4 glob.m "Arm length"
+    Ixx: float = 6.228e-3  # kg m^2; OS4 glob.m "Inertia components"
+    Iyy: float = 6.228e-3  # kg m^2; OS4 glob.m
+    Izz: float = 1.121e-2  # kg m^2; OS4 glob.m
+    Jr: float = 6.01e-5  # kg m^2; OS4 glob.m "Rotor inertia" (6e-5 prop + 4e-7/4 motor)
+    Kf: float = 3.13e-5  # N s^2; OS4 glob.m "thrust factor in hover"
+    Km: float = 7.5e-7  # N m s^2; OS4 glob.m "drag factor in hover"
+    min_rotor_speed: float = 0.0  # rad/s; assumption: rotors do not reverse, no idle published
+    max_rotor_speed: float = 260.0  # rad/s; OS4 simulator manual V1.1 (2006)
+    gravity: float = 9.806  # m/s^2; OS4 glob.m
+    # m; assumption: the OS4 simulator files publish no propeller size; 0.15 m
+    # (a 30 cm propeller) is the largest that fits the 0.232 m "+" frame
+    # without adjacent discs overlapping (rotor spacing sqrt(2)*l = 0.328 m).
+    propeller_radius: float = 0.15
+
+    # ---- derived quantities -------------------------------------------------
+    @property
+    def vehicle_radius(self) -> float:
+        """Radius of the disc that contains the frame and propellers [m]."""
+        return self.arm_length + self.propeller_radius
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Diagonal inertia matrix J [kg m^2]."""
+        return np.diag([self.Ixx, self.Iyy, self.Izz])
+
+    def hover_rotor_speed(self) -> float:
+        """Rotor speed at which the four rotors carry the weight [rad/s]."""
+        return math.sqrt(self.mass * self.gravity / (4.0 * self.Kf))
+
+    def max_thrust(self) -> float:
+        """Total thrust with all rotors at max_rotor_speed [N]."""
+        return 4.0 * self.Kf * self.max_rotor_speed ** 2
+
+    def mixing_matrix(self) -> np.ndarray:
+        """M of Eq. 10 (equations.md §1.3): [U1, U2, U3, U4] = M @ omega**2.
+
+        U1 is the total thrust [N], U2 and U3 the roll and pitch thrust
+        differences [N] (torques l*U2, l*U3), U4 the yaw torque [N m];
+        omega**2 in (rad/s)^2.
+        """
+        b, d = self.Kf, self.Km
+        return np.array([
+            [b, b, b, b],
+            [0.0, -b, 0.0, b],
+            [-b, 0.0, b, 0.0],
+            [d, -d, d, -d],
+        ])
+
+    def inverse_mixing_matrix(self) -> np.ndarray:
+        """Closed-form inverse of mixing_matrix(): omega**2 = Minv @ U."""
+        b, d = self.Kf, self.Km
+        return np.array([
+            [1 / (4 * b), 0.0, -1 / (2 * b), 1 / (4 * d)],
+            [1 / (4 * b), -1 / (2 * b), 0.0, -1 / (4 * d)],
+            [1 / (4 * b), 0.0, 1 / (2 * b), 1 / (4 * d)],
+            [1 / (4 * b), 1 / (2 * b), 0.0, -1 / (4 * d)],
+        ])
+
+    # ---- validation and loading --------------------------------------------
+    def validate(self) -> "QuadrotorParams":
+        """Raises ConfigError (a ValueError) naming the first non-physical field."""
+        name = "QuadrotorParams"
+        for f in ("mass", "arm_length", "Ixx", "Iyy", "Izz", "Kf", "Km",
+                  "max_rotor_speed", "gravity"):
+            check_positive(name, f, getattr(self, f))
+        for f in ("Jr", "min_rotor_speed", "propeller_radius"):
+            check_finite(name, f, getattr(self, f))
+            if getattr(self, f) < 0:
+                raise ConfigError(f"{name}.{f} = {getattr(self, f)!r}: must be >= 0")
+        if self.min_rotor_speed >= self.max_rotor_speed:
+            raise ConfigError(
+                f"{name}.min_rotor_speed = {self.min_rotor_speed!r} must be < "
+                f"max_rotor_speed = {self.max_rotor_speed!r}")
+        moments = {"Ixx": self.Ixx, "Iyy": self.Iyy, "Izz": self.Izz}
+        for f, value in moments.items():
+            others = sum(v for k, v in moments.items() if k != f)
+            # Principal moments of a real body obey I_a <= I_b + I_c.
+            if value > others * (1 + 1e-12):
+                raise ConfigError(
+                    f"{name}.{f} = {value!r} breaks the triangle inequality of "
+                    f"inertia: it exceeds the sum of the other two ({others!r})")
+        if self.max_thrust() <= self.mass * self.gravity:
+            raise ConfigError(
+                f"{name}.max_rotor_speed = {self.max_rotor_speed!r} rad/s cannot "
+                f"carry the weight: max thrust {self.max_thrust():.4g} N <= "
+                f"m*g = {self.mass * self.gravity:.4g} N")
+        return self
+
+    def replace(self, **changes) -> "QuadrotorParams":
+        """A validated copy with some fields changed."""
+        return dataclasses.replace(self, **changes).validate()
+
+    @classmethod
+    def from_yaml(cls, filename: str | os.PathLike) -> "QuadrotorParams":
+        """Loads and validates parameters from a YAML file (missing fields keep defaults)."""
+        params = load_config(cls, filename=filename)
+        try:
+            return params.validate()
+        except ConfigError as e:
+            raise ConfigError(f"{filename}: {e}") from None
