@@ -1,6 +1,9 @@
-"""Physical parameters of the quadrotor (OS4 by default)."""
+"""Physical parameters of the quadrotor (OS4 by default).
 
-from __future__ import annotations
+No `from __future__ import annotations` here: Drake's yaml_load_typed reads the
+dataclass field types at run time and needs real types, not strings.
+"""
+
 
 import dataclasses
 import math

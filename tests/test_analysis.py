@@ -1,0 +1,71 @@
+"""Hover linearization with Drake's Linearize against the analytic A, B and finite differences."""
+
+import numpy as np
+import pytest
+
+from quad_drake import QuadrotorParams, QuadrotorPlant
+from quad_drake.analysis import (controllability_rank, format_matrix,
+                                 linearize_plant_at_hover, thrust_torque_input_matrix)
+
+P = QuadrotorParams()
+
+
+def analytic_AB(p):
+    """equations.md §1.6 in the plant's state order."""
+    A = np.zeros((12, 12))
+    A[0:6, 6:12] = np.eye(6)
+    A[6, 4] = p.gravity    # xdd = +g pitch
+    A[7, 3] = -p.gravity   # ydd = -g roll
+    B_U = np.zeros((12, 4))
+    B_U[8, 0] = 1 / p.mass
+    B_U[9, 1] = p.arm_length / p.Ixx
+    B_U[10, 2] = p.arm_length / p.Iyy
+    B_U[11, 3] = 1 / p.Izz
+    wh = p.hover_rotor_speed()
+    B_w = B_U @ p.mixing_matrix() @ np.diag([2 * wh] * 4)
+    return A, B_U, B_w
+
+
+@pytest.mark.parametrize("model", ["newton_euler", "paper"])
+def test_linearize_matches_analytic(model):
+    lin = linearize_plant_at_hover(model=model, position=(1, 2, 3))
+    A, B_U, B_w = analytic_AB(P)
+    np.testing.assert_allclose(lin.A, A, atol=1e-12)
+    np.testing.assert_allclose(lin.B, B_w, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(thrust_torque_input_matrix(lin, P), B_U, rtol=1e-9, atol=1e-9)
+    # Spot values printed in equations.md §1.6.
+    assert lin.B[8, 0] == pytest.approx(0.02406, abs=1e-5)
+    assert lin.B[9, 3] == pytest.approx(0.47511, abs=1e-5)
+    assert lin.B[11, 0] == pytest.approx(0.02726, abs=1e-5)
+
+
+def test_linearize_matches_central_differences():
+    lin = linearize_plant_at_hover()
+    plant = QuadrotorPlant()
+    ctx = plant.CreateDefaultContext()
+
+    def f(x, u):
+        ctx.SetContinuousState(x)
+        plant.rotor_speeds_input_port.FixValue(ctx, u)
+        return plant.EvalTimeDerivatives(ctx).CopyToVector()
+
+    x0, u0 = lin.x0, lin.u0
+    A_fd = np.column_stack([(f(x0 + h, u0) - f(x0 - h, u0)) / 2e-6 for h in np.eye(12) * 1e-6])
+    B_fd = np.column_stack([(f(x0, u0 + h) - f(x0, u0 - h)) / 2e-4 for h in np.eye(4) * 1e-4])
+    np.testing.assert_allclose(lin.A, A_fd, atol=1e-6)
+    np.testing.assert_allclose(lin.B, B_fd, atol=1e-6)
+
+
+def test_controllability_and_open_loop_eigenvalues():
+    lin = linearize_plant_at_hover()
+    assert lin.controllability_rank() == 12
+    np.testing.assert_allclose(lin.eigenvalues, 0, atol=1e-9)  # 12 integrators
+    # Remove the roll torque input: roll and y can no longer be driven.
+    assert controllability_rank(lin.A, lin.B[:, [0, 2]]) < 12
+
+
+def test_report_is_labelled():
+    lin = linearize_plant_at_hover()
+    text = format_matrix(lin.B, lin.state_names, lin.input_names)
+    assert text.splitlines()[0].split() == ["omega1", "omega2", "omega3", "omega4"]
+    assert text.splitlines()[9].split()[0] == "zdot"
