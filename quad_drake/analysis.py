@@ -12,7 +12,9 @@ from quad_drake.plant import ROTOR_NAMES, STATE_NAMES, QuadrotorPlant
 
 __all__ = [
     "LinearModel", "linearize_plant_at_hover", "controllability_rank",
-    "format_matrix", "format_eigenvalues", "mode_table",
+    "format_matrix", "format_eigenvalues", "mode_table", "thrust_torque_input_matrix",
+    "build_hover_loop", "continuous_state_names", "linearize_closed_loop_at_hover",
+    "label_modes", "closed_loop_report",
 ]
 
 
@@ -134,4 +136,172 @@ def format_eigenvalues(eigenvalues: np.ndarray, labels=None) -> str:
         txt = f"{ev.real:.5g}" if ev.imag == 0 else f"{ev.real:.5g} {ev.imag:+.5g}j"
         lines.append(f"{txt:>26} {row['damping_ratio']:>8.3f} "
                      f"{row['time_constant']:>9.4g}  {row['label']}")
+    return "\n".join(lines)
+
+
+# ---- closed loop -----------------------------------------------------------
+
+#: Channels used to label closed-loop modes. At hover x couples only with
+#: pitch and y only with roll, so those pairs form one channel each.
+_CHANNEL_OF_STATE = {}
+for _channel, _states in {
+        "x-pitch": ("x", "xdot", "chi_x", "pitch", "pitchdot", "chi_pitch",
+                    "pitch_f", "pitch_f_dot"),
+        "y-roll": ("y", "ydot", "chi_y", "roll", "rolldot", "chi_roll",
+                   "roll_f", "roll_f_dot"),
+        "z": ("z", "zdot", "chi_z"),
+        "yaw": ("yaw", "yawdot", "chi_yaw")}.items():
+    _CHANNEL_OF_STATE.update(dict.fromkeys(_states, _channel))
+_STATE_NAMES_OF_SYSTEM = {
+    "plant": STATE_NAMES,
+    "position_loop": ("chi_x", "chi_y", "chi_z"),
+    "attitude_loop": ("chi_roll", "chi_pitch", "chi_yaw"),
+    "command_filter": ("roll_f", "pitch_f", "roll_f_dot", "pitch_f_dot"),
+}
+
+
+def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
+                     model: str = "newton_euler", position=(0.0, 0.0, 1.0),
+                     yaw: float = 0.0, plant_params: QuadrotorParams | None = None):
+    """Plant + IntegralBacksteppingController holding a constant reference.
+
+    Returns (diagram, plant, controller). The reference is ``position`` [m]
+    with zero velocity and acceleration, the yaw reference ``yaw`` [rad];
+    jerk and snap (flatness mode) are zero. ``plant_params`` lets the plant
+    differ from the controller's model (default: the same).
+    """
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from quad_drake.controller import IntegralBacksteppingController
+
+    params = params or QuadrotorParams()
+    b = DiagramBuilder()
+    plant = b.AddNamedSystem("plant", QuadrotorPlant(plant_params or params, model=model))
+    ctrl = b.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
+    ref = b.AddNamedSystem("reference", ConstantVectorSource(
+        np.concatenate([position, np.zeros(6)])))
+    yaw_src = b.AddNamedSystem("yaw_reference", ConstantVectorSource([yaw]))
+    b.Connect(plant.state_output_port, ctrl.state_input_port)
+    b.Connect(ref.get_output_port(), ctrl.reference_input_port)
+    b.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
+    if ctrl.needs_jerk_snap:
+        js = b.AddNamedSystem("reference_jerk_snap", ConstantVectorSource(np.zeros(6)))
+        b.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
+    b.Connect(ctrl.rotor_speeds_output_port, plant.rotor_speeds_input_port)
+    diagram = b.Build()
+    diagram.set_name("hover_loop")
+    return diagram, plant, ctrl
+
+
+def continuous_state_names(diagram) -> tuple[str, ...]:
+    """Names of a diagram's continuous states in Drake's order (leaf systems depth-first)."""
+    names = []
+
+    def visit(system):
+        children = system.GetSystems() if hasattr(system, "GetSystems") else None
+        if children:
+            for child in children:
+                visit(child)
+            return
+        n = system.num_continuous_states()
+        known = _STATE_NAMES_OF_SYSTEM.get(system.get_name())
+        if n and known and len(known) == n:
+            names.extend(known)
+        else:
+            names.extend(f"{system.get_name()}[{i}]" for i in range(n))
+
+    visit(diagram)
+    return tuple(names)
+
+
+def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=None, *,
+                                   model: str = "newton_euler",
+                                   position=(0.0, 0.0, 1.0), yaw: float = 0.0,
+                                   settle_time: float = 2.0) -> LinearModel:
+    """Linearizes plant + controller at hover with Drake's Linearize (AutoDiffXd).
+
+    The loop starts at the hover equilibrium (plant at the reference, level,
+    integrals zero), is simulated for ``settle_time`` s so that the operating
+    point is the one the loop actually settles to, and is linearized there;
+    Linearize checks that the derivatives vanish (tolerance 1e-6).
+    """
+    from pydrake.systems.analysis import Simulator
+
+    diagram, plant, _ = build_hover_loop(params, gains, model=model,
+                                         position=position, yaw=yaw)
+    context = diagram.CreateDefaultContext()
+    x_plant = np.zeros(12)
+    x_plant[0:3] = position
+    x_plant[5] = yaw
+    plant.GetMyMutableContextFromRoot(context).SetContinuousState(x_plant)
+    if settle_time > 0:
+        simulator = Simulator(diagram, context)
+        simulator.AdvanceTo(settle_time)
+        context = simulator.get_context()
+    lin = Linearize(diagram, context, equilibrium_check_tolerance=1e-6)
+    x0 = context.get_continuous_state_vector().CopyToVector()
+    return LinearModel(A=lin.A(), B=lin.B(), state_names=continuous_state_names(diagram),
+                       input_names=(), x0=x0, u0=np.zeros(0))
+
+
+def label_modes(model: LinearModel) -> tuple[np.ndarray, list[str]]:
+    """Eigenvalues of A, each labelled with the channel its mode lives in.
+
+    States are grouped into channels (x-pitch, y-roll, z, yaw: at hover x
+    couples only with pitch and y only with roll). When A has no entries
+    between channels (true at hover), each eigenvalue is computed from its
+    channel's block, so the label is exact even for the repeated eigenvalues
+    of the symmetric x and y channels. Otherwise a mode is labelled by the
+    channel holding most of its eigenvector. The state with the largest share
+    of the eigenvector follows in brackets.
+    """
+    names = model.state_names
+    channels = [_CHANNEL_OF_STATE.get(n, n) for n in names]
+    groups = {c: [i for i, ci in enumerate(channels) if ci == c] for c in dict.fromkeys(channels)}
+    A = model.A
+    scale = max(np.max(np.abs(A)), 1.0)
+    coupled = any(np.max(np.abs(A[np.ix_(rows, [j for j in range(len(names)) if j not in rows])]),
+                         initial=0.0) > 1e-9 * scale for rows in groups.values())
+    entries = []
+    if not coupled:
+        for channel, rows in groups.items():
+            ev, vecs = np.linalg.eig(A[np.ix_(rows, rows)])
+            for k in range(len(ev)):
+                dominant = names[rows[int(np.argmax(np.abs(vecs[:, k])))]]
+                entries.append((ev[k], f"{channel} ({dominant})"))
+    else:
+        ev, vecs = np.linalg.eig(A)
+        for k in range(len(ev)):
+            share = np.abs(vecs[:, k]) ** 2
+            weight = {c: share[rows].sum() for c, rows in groups.items()}
+            channel = max(weight, key=weight.get)
+            entries.append((ev[k], f"{channel} ({names[int(np.argmax(share))]})"))
+    entries.sort(key=lambda e: (e[0].real, e[0].imag))
+    return np.array([e[0] for e in entries]), [e[1] for e in entries]
+
+
+def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
+                       gains_file=None, model: str = "newton_euler") -> str:
+    """Text report of the closed-loop hover linearization (eigenvalues by mode)."""
+    from quad_drake.controller import BacksteppingGains
+
+    if gains is None:
+        gains = BacksteppingGains.from_yaml(gains_file) if gains_file else BacksteppingGains()
+    lin = linearize_closed_loop_at_hover(params, gains, model=model)
+    ev, labels = label_modes(lin)
+    n = len(lin.state_names)
+    worst = max(ev.real)
+    zeta = min(r["damping_ratio"] for r in mode_table(ev))
+    lines = [
+        f"closed loop (plant model {model!r} + integral backstepping, "
+        f"attitude derivatives {gains.effective_attitude_derivatives!r}, "
+        f"paper_faithful={gains.paper_faithful}) at hover: {n} states",
+        "states: " + ", ".join(lin.state_names),
+        "",
+        format_eigenvalues(ev, labels),
+        "",
+        f"max real part {worst:.5g} 1/s ({'stable' if worst < 0 else 'NOT stable'}), "
+        f"min damping ratio {zeta:.3f}",
+    ]
     return "\n".join(lines)

@@ -1,0 +1,175 @@
+"""Sources of the desired roll/pitch rates and accelerations (equations.md §2.4).
+
+The attitude loop's law contains roll_d', pitch_d' (in e2, e4) and roll_d'',
+pitch_d'' (in U2, U3). The paper sets them to zero. Two systems here supply
+them instead: a second-order command filter on the solver's output, and the
+differential-flatness feed-forward computed from the reference trajectory's
+acceleration, jerk and snap.
+"""
+
+import numpy as np
+from pydrake.math import cos, sin, sqrt
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.params import QuadrotorParams
+
+__all__ = ["CommandFilter", "CommandFilter_", "FlatnessFeedforward",
+           "FlatnessFeedforward_", "flatness_attitude_derivatives"]
+
+
+def _atan2_derivatives(y, dy, ddy, x, dx, ddx):
+    """First and second time derivatives of atan2(y, x)."""
+    r2 = x * x + y * y
+    d1 = (x * dy - y * dx) / r2
+    d2 = (x * ddy - y * ddx) / r2 - d1 * 2 * (x * dx + y * dy) / r2
+    return d1, d2
+
+
+def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity):
+    """Rates [rad/s] and accelerations [rad/s^2] of roll_d, pitch_d along a reference.
+
+    The desired angles of §3 (without limits) for the reference acceleration
+    a_d are roll = atan2(w, rho), pitch = atan2(u, g + a_z), with
+    u = f_x cos(yaw) + f_y sin(yaw), w = f_x sin(yaw) - f_y cos(yaw),
+    rho = sqrt(u^2 + f_z^2), f = a_d + g e_z; they are differentiated
+    analytically using the jerk and snap, for a constant yaw.
+    Returns (roll_dot, pitch_dot, roll_ddot, pitch_ddot).
+    """
+    cy, sy = cos(yaw), sin(yaw)
+    fx, fy, fz = acceleration[0], acceleration[1], acceleration[2] + gravity
+    jx, jy, jz = jerk
+    sx, s_y, sz = snap
+    u, du, ddu = fx * cy + fy * sy, jx * cy + jy * sy, sx * cy + s_y * sy
+    w, dw, ddw = fx * sy - fy * cy, jx * sy - jy * cy, sx * sy - s_y * cy
+    pitch_dot, pitch_ddot = _atan2_derivatives(u, du, ddu, fz, jz, sz)
+    rho = sqrt(u * u + fz * fz)
+    drho = (u * du + fz * jz) / rho
+    ddrho = (du * du + u * ddu + jz * jz + fz * sz - drho * drho) / rho
+    roll_dot, roll_ddot = _atan2_derivatives(w, dw, ddw, rho, drho, ddrho)
+    return roll_dot, pitch_dot, roll_ddot, pitch_ddot
+
+
+@TemplateSystem.define("FlatnessFeedforward_")
+def FlatnessFeedforward_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Desired roll/pitch rates and accelerations from the reference (§2.4 b).
+
+        .. pydrake_system::
+
+            name: FlatnessFeedforward
+            input_ports:
+            - reference
+            - reference_jerk_snap
+            - yaw_reference
+            output_ports:
+            - attitude_reference_derivatives
+
+        - reference (9): desired position [m], velocity [m/s], acceleration [m/s^2].
+        - reference_jerk_snap (6): desired jerk [m/s^3] and snap [m/s^4], e.g.
+          TrajectorySource(traj.derivative(3), output_derivative_order=1).
+        - yaw_reference (1): desired yaw [rad], taken as constant.
+        - attitude_reference_derivatives (6): roll_d', pitch_d', 0 [rad/s],
+          roll_d'', pitch_d'', 0 [rad/s^2].
+
+        No state.
+        """
+
+        def _construct(self, params: QuadrotorParams | None = None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.params = (params or QuadrotorParams()).validate()
+            self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
+            self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
+                "reference_jerk_snap", 6)
+            self.yaw_reference_input_port = self.DeclareVectorInputPort(
+                "yaw_reference", 1)
+            self.attitude_reference_derivatives_output_port = \
+                self.DeclareVectorOutputPort("attitude_reference_derivatives", 6,
+                                             self._calc)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, converter=converter)
+
+        def _calc(self, context, output):
+            ref = self.reference_input_port.Eval(context)
+            js = self.reference_jerk_snap_input_port.Eval(context)
+            yaw = self.yaw_reference_input_port.Eval(context)[0]
+            droll, dpitch, ddroll, ddpitch = flatness_attitude_derivatives(
+                ref[6:9], js[0:3], js[3:6], yaw, self.params.gravity)
+            output.SetFromVector(np.array([droll, dpitch, 0.0 * droll,
+                                           ddroll, ddpitch, 0.0 * droll]))
+
+    return Impl
+
+
+@TemplateSystem.define("CommandFilter_")
+def CommandFilter_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Second-order command filter on the desired roll and pitch.
+
+        roll_f'' = wn^2 (roll_d - roll_f) - 2 zeta wn roll_f' (same for pitch),
+        with wn = gains.filter_bandwidth [rad/s], zeta = gains.filter_damping.
+
+        .. pydrake_system::
+
+            name: CommandFilter
+            input_ports:
+            - attitude_reference
+            output_ports:
+            - attitude_reference
+            - attitude_reference_derivatives
+
+        - attitude_reference (input, 3): desired roll, pitch, yaw [rad].
+        - attitude_reference (output, 3): filtered roll, pitch [rad]; the yaw
+          passes through.
+        - attitude_reference_derivatives (6): filtered rates [rad/s] and
+          accelerations [rad/s^2] (zero for yaw).
+
+        State: [roll_f, pitch_f, roll_f', pitch_f'] (rad, rad/s), level at rest.
+        """
+
+        def _construct(self, gains: BacksteppingGains | None = None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.gains = (gains or BacksteppingGains()).validate()
+            self.attitude_reference_input_port = self.DeclareVectorInputPort(
+                "attitude_reference", 3)
+            self.DeclareContinuousState(4)
+            self.attitude_reference_output_port = self.DeclareVectorOutputPort(
+                "attitude_reference", 3, self._calc_reference)
+            self.attitude_reference_derivatives_output_port = \
+                self.DeclareVectorOutputPort("attitude_reference_derivatives", 6,
+                                             self._calc_derivatives)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.gains, converter=converter)
+
+        def _accelerations(self, context, x):
+            wn, zeta = self.gains.filter_bandwidth, self.gains.filter_damping
+            cmd = self.attitude_reference_input_port.Eval(context)
+            return [wn * wn * (cmd[i] - x[i]) - 2 * zeta * wn * x[2 + i] for i in (0, 1)]
+
+        def _calc_reference(self, context, output):
+            x = context.get_continuous_state_vector().CopyToVector()
+            yaw = self.attitude_reference_input_port.Eval(context)[2]
+            output.SetFromVector(np.array([x[0], x[1], yaw]))
+
+        def _calc_derivatives(self, context, output):
+            x = context.get_continuous_state_vector().CopyToVector()
+            acc = self._accelerations(context, x)
+            output.SetFromVector(np.array([x[2], x[3], 0.0 * x[2], acc[0], acc[1],
+                                           0.0 * x[2]]))
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            x = context.get_continuous_state_vector().CopyToVector()
+            acc = self._accelerations(context, x)
+            derivatives.get_mutable_vector().SetFromVector(
+                np.array([x[2], x[3], acc[0], acc[1]]))
+
+    return Impl
+
+
+FlatnessFeedforward = FlatnessFeedforward_[None]
+CommandFilter = CommandFilter_[None]

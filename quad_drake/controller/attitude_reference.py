@@ -1,0 +1,119 @@
+"""Under-actuation solver: thrust and desired roll/pitch from accelerations (equations.md §3)."""
+
+import math
+
+import numpy as np
+from pydrake.math import asin, atan2, cos, sin, sqrt
+from pydrake.math import max as smax
+from pydrake.math import min as smin
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.params import QuadrotorParams
+
+__all__ = ["AttitudeReferenceSolver", "AttitudeReferenceSolver_", "solve_attitude_reference"]
+
+# Squared norms below this [(m/s^2)^2] count as zero when scaling a horizontal
+# demand; it keeps the scaling free of 0/0 without changing any real command.
+_TINY = 1e-18
+
+
+def _scale_to(hx, hy, limit):
+    """(hx, hy) shrunk to norm <= limit (limit >= 0), smooth where no limit acts.
+
+    Works on squared norms so that AutoDiff sees no sqrt(0) at hover.
+    """
+    h2 = hx * hx + hy * hy
+    s2 = smin(1.0, limit * limit / smax(h2, _TINY))
+    s = sqrt(s2)
+    return hx * s, hy * s
+
+
+def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParams,
+                             gains: BacksteppingGains):
+    """Solve R(roll_d, pitch_d, yaw_d) e_z U1/m = (Ux, Uy, g + Uz) (§3).
+
+    Limits, applied in this order: g + Uz >= min_vertical_acceleration; the
+    horizontal part is scaled so the tilt stays within tilt_limit; the total
+    thrust stays within [4 Kf w_min^2, 4 Kf w_max^2] with vertical priority
+    (the horizontal part shrinks first, then the vertical part is clipped).
+    Valid at any yaw; never NaN for finite inputs.
+    Returns (U1 [N], roll_d [rad], pitch_d [rad]).
+    """
+    Ux, Uy, Uz = acceleration_command
+    m, g = params.mass, params.gravity
+    a_max = params.max_thrust() / m
+    a_min = 4.0 * params.Kf * params.min_rotor_speed ** 2 / m
+    az = smin(smax(g + Uz, gains.min_vertical_acceleration), a_max)
+    hx, hy = _scale_to(Ux, Uy, az * math.tan(gains.tilt_limit))
+    # Thrust limit: what is left of a_max after the vertical part (>= 0 by the clip).
+    hx, hy = _scale_to(hx, hy, sqrt(smax(a_max * a_max - az * az, 0.0)))
+    a_norm = sqrt(smax(hx * hx + hy * hy + az * az, a_min * a_min))
+    U1 = m * a_norm
+    cy, sy = cos(yaw_d), sin(yaw_d)
+    sin_roll = smin(smax((hx * sy - hy * cy) / a_norm, -1.0), 1.0)
+    roll_d = asin(sin_roll)
+    pitch_d = atan2(hx * cy + hy * sy, az)
+    return U1, roll_d, pitch_d
+
+
+@TemplateSystem.define("AttitudeReferenceSolver_")
+def AttitudeReferenceSolver_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Thrust and desired attitude that realise a commanded acceleration (§3).
+
+        .. pydrake_system::
+
+            name: AttitudeReferenceSolver
+            input_ports:
+            - acceleration_command
+            - yaw_reference
+            output_ports:
+            - thrust
+            - attitude_reference
+
+        - acceleration_command (3): (Ux, Uy, Uz) [m/s^2] from the position loop.
+        - yaw_reference (1): desired yaw [rad].
+        - thrust (1): total thrust U1 [N].
+        - attitude_reference (3): desired roll, pitch [rad] and the yaw
+          reference passed through [rad].
+
+        No state; both outputs depend directly on both inputs.
+        """
+
+        def _construct(self, params: QuadrotorParams | None = None,
+                       gains: BacksteppingGains | None = None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.params = (params or QuadrotorParams()).validate()
+            self.gains = (gains or BacksteppingGains()).validate()
+            self.acceleration_command_input_port = self.DeclareVectorInputPort(
+                "acceleration_command", 3)
+            self.yaw_reference_input_port = self.DeclareVectorInputPort(
+                "yaw_reference", 1)
+            self.thrust_output_port = self.DeclareVectorOutputPort(
+                "thrust", 1, self._calc_thrust)
+            self.attitude_reference_output_port = self.DeclareVectorOutputPort(
+                "attitude_reference", 3, self._calc_attitude)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, other.gains, converter=converter)
+
+        def _solve(self, context):
+            yaw = self.yaw_reference_input_port.Eval(context)[0]
+            U1, roll, pitch = solve_attitude_reference(
+                self.acceleration_command_input_port.Eval(context), yaw,
+                self.params, self.gains)
+            return U1, roll, pitch, yaw
+
+        def _calc_thrust(self, context, output):
+            output.SetFromVector([self._solve(context)[0]])
+
+        def _calc_attitude(self, context, output):
+            output.SetFromVector(np.array(self._solve(context)[1:]))
+
+    return Impl
+
+
+AttitudeReferenceSolver = AttitudeReferenceSolver_[None]

@@ -1,0 +1,118 @@
+"""Gains and switches of the integral backstepping controller.
+
+No `from __future__ import annotations`: yaml_load_typed needs real field types.
+"""
+
+import math
+import os
+from dataclasses import dataclass, fields
+
+from quad_drake.config import ConfigError, check_finite, check_positive, load_config
+
+__all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES"]
+
+#: Sources of the desired roll/pitch rates and accelerations (equations.md §2.4).
+ATTITUDE_DERIVATIVE_MODES = ("zero", "filter", "flatness")
+
+
+@dataclass
+class BacksteppingGains:
+    """Integral backstepping gains (equations.md §2) and controller switches.
+
+    Each channel y in (roll, pitch, yaw, z, x, y) has a pair (c_a, c_b) [1/s]
+    and an integral gain lambda [1/s^2]; the error dynamics have the
+    characteristic polynomial s^3 + (c_a+c_b) s^2 + (c_a c_b+1+lambda) s + lambda c_b.
+    Defaults: G_rec of equations.md §6 for the attitude and yaw loops; the
+    position loop is stiffer than G_rec (see the comment on c7..c12).
+    """
+
+    c1: float = 25.0  # roll angle error gain [1/s]
+    c2: float = 25.0  # roll rate error gain [1/s]
+    c3: float = 25.0  # pitch angle error gain [1/s]
+    c4: float = 25.0  # pitch rate error gain [1/s]
+    c5: float = 6.0  # yaw angle error gain [1/s]
+    c6: float = 6.0  # yaw rate error gain [1/s]
+    # Position gains: G_rec's c = 3 gives a 12 % overshoot on a 1 m step (the
+    # zero at -K_I/K_P of the PID-equivalent loop); c = 5, c' = 4 (K_P = 22,
+    # K_D = 9, K_I = 4) measured 5.8 % (x) / 7.8 % (z) and tracks better.
+    c7: float = 5.0  # z position error gain [1/s]
+    c8: float = 4.0  # z velocity error gain [1/s]
+    c9: float = 5.0  # x position error gain [1/s]
+    c10: float = 4.0  # x velocity error gain [1/s]
+    c11: float = 5.0  # y position error gain [1/s]
+    c12: float = 4.0  # y velocity error gain [1/s]
+    lambda1: float = 1.0  # roll integral gain [1/s^2]
+    lambda2: float = 1.0  # pitch integral gain [1/s^2]
+    lambda3: float = 1.0  # yaw integral gain [1/s^2]
+    lambda4: float = 1.0  # z integral gain [1/s^2]
+    lambda5: float = 1.0  # x integral gain [1/s^2]
+    lambda6: float = 1.0  # y integral gain [1/s^2]
+    # Drop what the paper drops (§2.4): the reference-acceleration feed-forward,
+    # the desired-angle rates/accelerations and the yaw feed-forward terms; the
+    # attitude law then uses the small-angle model of Eq. 12.
+    paper_faithful: bool = False
+    # Desired roll/pitch rates and accelerations: "zero" (the paper), "filter"
+    # (second-order command filter on the solver output) or "flatness" (from the
+    # reference jerk and snap, §2.4 b). Ignored (zero) when paper_faithful.
+    attitude_derivatives: str = "flatness"
+    filter_bandwidth: float = 40.0  # command filter natural frequency [rad/s]
+    filter_damping: float = 1.0  # command filter damping ratio [-]
+    tilt_limit_deg: float = 35.0  # max commanded tilt of the thrust vector [deg]
+    # Lower bound on g + Uz, the commanded vertical specific thrust [m/s^2]
+    # (0.2 g); keeps the desired angles defined when a fall is commanded.
+    min_vertical_acceleration: float = 1.9612
+    gyro_compensation: bool = True  # cancel the rotor gyroscopic torque (§2.2)
+    anti_windup: bool = True  # freeze the integrals while the mixer clips (§3)
+
+    def validate(self) -> "BacksteppingGains":
+        """Raises ConfigError (a ValueError) naming the first bad gain."""
+        name = "BacksteppingGains"
+        for i in range(1, 13):
+            check_positive(name, f"c{i}", getattr(self, f"c{i}"))
+        for i in range(1, 7):
+            # lambda = 0 is allowed: it switches the integral action off.
+            value = getattr(self, f"lambda{i}")
+            check_finite(name, f"lambda{i}", value)
+            if value < 0:
+                raise ConfigError(f"{name}.lambda{i} = {value!r}: must be >= 0")
+        if self.attitude_derivatives not in ATTITUDE_DERIVATIVE_MODES:
+            raise ConfigError(
+                f"{name}.attitude_derivatives = {self.attitude_derivatives!r}: "
+                f"valid values are {', '.join(ATTITUDE_DERIVATIVE_MODES)}")
+        check_positive(name, "filter_bandwidth", self.filter_bandwidth)
+        check_positive(name, "filter_damping", self.filter_damping)
+        check_positive(name, "tilt_limit_deg", self.tilt_limit_deg)
+        if self.tilt_limit_deg >= 90:
+            raise ConfigError(f"{name}.tilt_limit_deg = {self.tilt_limit_deg!r}: "
+                              "must be < 90")
+        check_positive(name, "min_vertical_acceleration", self.min_vertical_acceleration)
+        for f in fields(self):
+            if f.type is bool and not isinstance(getattr(self, f.name), bool):
+                raise ConfigError(f"{name}.{f.name} = {getattr(self, f.name)!r}: "
+                                  "must be true or false")
+        return self
+
+    @property
+    def effective_attitude_derivatives(self) -> str:
+        """The mode actually used ("zero" whenever paper_faithful)."""
+        return "zero" if self.paper_faithful else self.attitude_derivatives
+
+    @property
+    def tilt_limit(self) -> float:
+        """Tilt limit [rad]."""
+        return math.radians(self.tilt_limit_deg)
+
+    def channel(self, axis: str) -> tuple[float, float, float]:
+        """(c_a, c_b, lambda) of "roll", "pitch", "yaw", "z", "x" or "y"."""
+        index = {"roll": 1, "pitch": 2, "yaw": 3, "z": 4, "x": 5, "y": 6}[axis]
+        return (getattr(self, f"c{2 * index - 1}"), getattr(self, f"c{2 * index}"),
+                getattr(self, f"lambda{index}"))
+
+    @classmethod
+    def from_yaml(cls, filename: str | os.PathLike) -> "BacksteppingGains":
+        """Loads and validates gains from a YAML file (missing fields keep defaults)."""
+        gains = load_config(cls, filename=filename)
+        try:
+            return gains.validate()
+        except ConfigError as e:
+            raise ConfigError(f"{filename}: {e}") from None

@@ -1,0 +1,97 @@
+"""Translational integral backstepping loop (equations.md §2.3)."""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.controller.mixer import integration_enabled
+
+__all__ = ["PositionLoop", "PositionLoop_", "position_law"]
+
+
+def position_law(state, reference, chi, gains: BacksteppingGains):
+    """Commanded accelerations (Ux, Uy, Uz) [m/s^2] and the integral rates.
+
+    state: the plant's 12-state; reference: [p_d (m), v_d (m/s), a_d (m/s^2)]
+    for x, y, z; chi: integrals of the position errors [m s] in x, y, z order.
+    Uses Eq. (*) of §2.1 per axis: U = a_d + (1 - c_a^2 + lambda) e_a
+    + (c_a + c_b) e_b - c_a lambda chi, with e_b = c_a e_a + v_d + lambda chi - v.
+    The a_d feed-forward is dropped when gains.paper_faithful.
+    Returns (U (3,), chi_dot (3,)) where chi_dot is the position error e_a [m].
+    """
+    U, errors = [], []
+    for i, axis in enumerate(("x", "y", "z")):
+        c_a, c_b, lam = gains.channel(axis)
+        e_a = reference[i] - state[i]
+        e_b = c_a * e_a + reference[3 + i] + lam * chi[i] - state[6 + i]
+        feedforward = 0.0 if gains.paper_faithful else reference[6 + i]
+        U.append(feedforward + (1 - c_a * c_a + lam) * e_a + (c_a + c_b) * e_b
+                 - c_a * lam * chi[i])
+        errors.append(e_a)
+    return np.array(U), np.array(errors)
+
+
+@TemplateSystem.define("PositionLoop_")
+def PositionLoop_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Position loop of the integral backstepping controller (§2.3).
+
+        .. pydrake_system::
+
+            name: PositionLoop
+            input_ports:
+            - state
+            - reference
+            - rotor_saturation
+            output_ports:
+            - acceleration_command
+
+        - state (12): plant state (m, rad, m/s, rad/s).
+        - reference (9): desired position [m], velocity [m/s] and acceleration
+          [m/s^2], as TrajectorySource(traj, output_derivative_order=2) emits.
+        - rotor_saturation (1): the mixer's clipping amount [(rad/s)^2]; while
+          it is positive the integrals are frozen (anti-windup). Unconnected
+          means no clipping.
+        - acceleration_command (3): (Ux, Uy, Uz) [m/s^2], the acceleration the
+          thrust must add to gravity compensation.
+
+        State: chi = integrals of the x, y, z position errors [m s].
+        """
+
+        def _construct(self, gains: BacksteppingGains | None = None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.gains = (gains or BacksteppingGains()).validate()
+            self.state_input_port = self.DeclareVectorInputPort("state", 12)
+            self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
+            self.rotor_saturation_input_port = self.DeclareVectorInputPort(
+                "rotor_saturation", 1)
+            self.DeclareContinuousState(3)
+            self.acceleration_command_output_port = self.DeclareVectorOutputPort(
+                "acceleration_command", 3, self._calc_command,
+                prerequisites_of_calc={
+                    self.input_port_ticket(self.state_input_port.get_index()),
+                    self.input_port_ticket(self.reference_input_port.get_index()),
+                    self.xc_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.gains, converter=converter)
+
+        def _law(self, context):
+            chi = context.get_continuous_state_vector().CopyToVector()
+            return position_law(self.state_input_port.Eval(context),
+                                self.reference_input_port.Eval(context), chi, self.gains)
+
+        def _calc_command(self, context, output):
+            output.SetFromVector(self._law(context)[0])
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            _, errors = self._law(context)
+            enabled = integration_enabled(self, context, self.rotor_saturation_input_port)
+            derivatives.get_mutable_vector().SetFromVector(errors * enabled)
+
+    return Impl
+
+
+PositionLoop = PositionLoop_[None]

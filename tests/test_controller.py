@@ -1,0 +1,215 @@
+"""Integral backstepping controller: closed-loop physics and behaviour (issue 3)."""
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from quad_drake import ConfigError, QuadrotorParams
+from quad_drake.analysis import label_modes, linearize_closed_loop_at_hover
+from quad_drake.controller import (AttitudeLoop, AttitudeReferenceSolver, BacksteppingGains,
+                                   IntegralBacksteppingController, PositionLoop, RotorMixer)
+from quad_drake.controller.attitude_reference import solve_attitude_reference
+from quad_drake.controller.mixer import mix
+from sim_helpers import fly, quintic_move, step_reference
+
+P = QuadrotorParams()
+G = BacksteppingGains()
+WMIN, WMAX = P.min_rotor_speed, P.max_rotor_speed
+
+
+def char_poly_roots(c_a, c_b, lam):
+    """Roots of s^3 + (c+c')s^2 + (cc'+1+lambda)s + lambda c' (equations.md §2.1)."""
+    return np.sort_complex(np.roots([1, c_a + c_b, c_a * c_b + 1 + lam, lam * c_b]))
+
+
+@pytest.mark.parametrize("gains", [
+    BacksteppingGains(),
+    BacksteppingGains(c7=2.0, c8=4.5, lambda4=0.5, c5=4.0, c6=7.0, lambda3=2.0),
+    BacksteppingGains(paper_faithful=True),
+])
+def test_closed_loop_hover_eigenvalues(gains):
+    lin = linearize_closed_loop_at_hover(P, gains)
+    assert lin.A.shape == (18, 18), lin.state_names
+    ev, labels = label_modes(lin)
+    assert np.all(ev.real < 0), ev
+    for channel, axis in (("z", "z"), ("yaw", "yaw")):
+        got = np.sort_complex(np.array([e for e, l in zip(ev, labels) if l.startswith(channel + " ")]))
+        np.testing.assert_allclose(got, char_poly_roots(*gains.channel(axis)), atol=1e-8,
+                                   err_msg=f"{channel} eigenvalues vs the §2.1 polynomial")
+
+
+def test_g_rec_matches_reference_spectrum():
+    """equations.md §6: G_rec gives max Re = -0.0399 and the x-y attitude pair -35.022."""
+    g_rec = BacksteppingGains(c7=3, c8=3, c9=3, c10=3, c11=3, c12=3)
+    ev = linearize_closed_loop_at_hover(P, g_rec).eigenvalues
+    assert max(ev.real) == pytest.approx(-0.0399, abs=1e-4)
+    assert min(ev.real) == pytest.approx(-35.022, abs=1e-3)
+
+
+def test_scalar_conversion_and_feedthrough():
+    ctrl = IntegralBacksteppingController(P, G)
+    assert ctrl.num_continuous_states() == 6
+    ctrl.ToAutoDiffXd()
+    ctrl.ToSymbolic()
+    for system in (PositionLoop(G), AttitudeReferenceSolver(P, G), AttitudeLoop(P, G), RotorMixer(P)):
+        system.ToAutoDiffXd()
+        system.ToSymbolic()
+    pos = PositionLoop(G)
+    out = pos.acceleration_command_output_port.get_index()
+    assert pos.HasDirectFeedthrough(pos.state_input_port.get_index(), out)
+    # The anti-windup input feeds only the integrator: no algebraic loop with the mixer.
+    assert not pos.HasDirectFeedthrough(pos.rotor_saturation_input_port.get_index(), out)
+    att = AttitudeLoop(P, G)
+    assert not att.HasDirectFeedthrough(att.rotor_saturation_input_port.get_index(),
+                                        att.torques_output_port.get_index())
+
+
+def test_mixer_inverts_eq10_and_flags_clipping():
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        w = rng.uniform(50, 250, 4)
+        U = P.mixing_matrix() @ w ** 2
+        w_back, clip = mix(U, P)
+        np.testing.assert_allclose(w_back, w, rtol=1e-10)
+        assert clip == 0.0
+    w_back, clip = mix([20.0, 0, 0, 0], P)  # 20 N > 4 Kf w_max^2 = 8.46 N
+    np.testing.assert_allclose(w_back, WMAX)
+    assert clip == pytest.approx(4 * (20.0 / (4 * P.Kf) - WMAX ** 2))
+
+
+def test_quintic_tracking_default_and_paper_faithful():
+    traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=5.0)
+    results = {}
+    for name, gains in (("default", G), ("paper_faithful", BacksteppingGains(paper_faithful=True))):
+        r = fly(traj, gains=gains)
+        results[name] = r["position_error"].max()
+        assert WMIN <= r["rotor_speeds"].min() and r["rotor_speeds"].max() <= WMAX
+    assert results["default"] < 0.005, f"max error {results['default'] * 100:.4f} cm >= 0.5 cm"
+    assert results["paper_faithful"] < 0.05, \
+        f"paper-faithful max error {results['paper_faithful'] * 100:.3f} cm >= 5 cm"
+
+
+@pytest.mark.parametrize("axis,target", [(0, 1.0), (1, 1.0), (2, 1.0), (5, np.radians(45))])
+def test_steps_from_hover(axis, target):
+    start = np.zeros(12)
+    start[2] = 2.0
+    goal = start[:3].copy()
+    yaw = 0.0
+    if axis < 3:
+        goal[axis] += target
+    else:
+        yaw = target
+    r = fly(step_reference(goal, 20.0), x0=start, yaw=yaw)
+    signal = r["state"][axis] - start[axis]
+    final = signal[-1]
+    tol = 0.01 if axis < 3 else np.radians(1)
+    assert abs(final - target) < tol, f"axis {axis}: final {final} vs {target}"
+    overshoot = (signal.max() - target) / target
+    assert overshoot < 0.10, f"axis {axis}: overshoot {overshoot * 100:.1f} %"
+    assert WMIN <= r["rotor_speeds"].min() and r["rotor_speeds"].max() <= WMAX
+
+
+def test_integral_action_rejects_constant_force():
+    hold = step_reference([0.0, 0.0, 2.0], 30.0)
+    x0 = np.zeros(12)
+    x0[2] = 2.0
+    force = [0.3, 0.0, 0.3, 0, 0, 0]
+    with_i = fly(hold, x0=x0, disturbance=force)["position_error"][-1]
+    no_i = fly(hold, x0=x0, disturbance=force,
+               gains=BacksteppingGains(lambda4=0, lambda5=0, lambda6=0,
+                                       lambda1=0, lambda2=0, lambda3=0))["position_error"][-1]
+    assert with_i < 1e-3, f"steady-state error {with_i * 1000:.3f} mm with integral action"
+    # Without it the error settles at F/(m K_P) with K_P = 1 + c c' (§2.1, lambda = 0).
+    c, c_prime, _ = G.channel("x")
+    assert G.channel("z")[:2] == (c, c_prime)
+    expected = np.hypot(0.3, 0.3) / P.mass / (1 + c * c_prime)
+    assert no_i == pytest.approx(expected, rel=0.05)
+    assert no_i > 20 * with_i
+
+
+def test_model_mismatch():
+    plant = P.replace(mass=P.mass * 1.15, Ixx=P.Ixx * 1.3, Iyy=P.Iyy * 1.3, Izz=P.Izz * 1.3)
+    traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=10.0)
+    r = fly(traj, plant_params=plant)
+    assert r["position_error"].max() < 0.15, r["position_error"].max()
+    assert r["position_error"][-1] < 1e-3, r["position_error"][-1]
+
+
+def test_gyroscopic_compensation_with_large_rotor_inertia():
+    traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=2.0)
+
+    def attitude_error(params):
+        r = fly(traj, params=params, yaw=0.3)
+        return np.abs(r["attitude_reference"] - r["state"][3:6]).max()
+
+    nominal = attitude_error(P)
+    heavy = attitude_error(P.replace(Jr=10 * P.Jr))
+    assert heavy < 2 * nominal, (heavy, nominal)
+
+
+def rotation(roll, pitch, yaw):
+    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def test_attitude_reference_solver_random_commands():
+    rng = np.random.default_rng(42)
+    n = 4000
+    commands = np.concatenate([
+        rng.normal(scale=3.0, size=(n // 2, 3)),            # ordinary
+        rng.normal(scale=100.0, size=(n // 4, 3)),          # huge
+        np.column_stack([rng.normal(size=(n // 8, 2)), rng.uniform(-50, -9.806, n // 8)]),  # falling
+        np.tile([0.0, 0.0, -P.gravity], (n // 8, 1)),       # exactly zero thrust
+    ])
+    yaws = rng.uniform(-np.pi, np.pi, len(commands))
+    tilt = G.tilt_limit
+    a_max = P.max_thrust() / P.mass
+    exact = 0
+    for U, yaw in zip(commands, yaws):
+        U1, roll, pitch = solve_attitude_reference(U, yaw, P, G)
+        assert np.isfinite([U1, roll, pitch]).all(), (U, yaw)
+        assert np.arccos(np.cos(roll) * np.cos(pitch)) <= tilt + 1e-12, (U, yaw)
+        assert 4 * P.Kf * WMIN ** 2 <= U1 <= P.max_thrust() * (1 + 1e-12)
+        az = P.gravity + U[2]
+        if (az >= G.min_vertical_acceleration and np.hypot(U[0], U[1]) <= az * np.tan(tilt)
+                and np.linalg.norm([U[0], U[1], az]) <= a_max):
+            achieved = rotation(roll, pitch, yaw) @ [0, 0, U1 / P.mass] - [0, 0, P.gravity]
+            np.testing.assert_allclose(achieved, U, atol=1e-9)
+            exact += 1
+    assert exact > 1000, exact
+
+
+def test_solver_system_matches_function_at_nonzero_yaw():
+    solver = AttitudeReferenceSolver(P, G)
+    ctx = solver.CreateDefaultContext()
+    solver.acceleration_command_input_port.FixValue(ctx, [1.0, 0.5, 0.0])
+    solver.yaw_reference_input_port.FixValue(ctx, [0.3])
+    att = solver.attitude_reference_output_port.Eval(ctx)
+    # equations.md §0 example: theta_d = 6.42 deg for Ux=1, Uy=0.5, Uz=0, yaw=0.3.
+    assert np.degrees(att[1]) == pytest.approx(6.42, abs=0.005)
+    assert att[2] == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("field,value", [("c1", 0.0), ("c9", -2.0), ("lambda2", float("nan")),
+                                         ("lambda5", -1.0), ("tilt_limit_deg", 95.0),
+                                         ("attitude_derivatives", "magic")])
+def test_bad_gains_name_the_gain(field, value):
+    with pytest.raises(ConfigError, match=field):
+        BacksteppingGains(**{field: value}).validate()
+
+
+def test_gains_yaml(tmp_path):
+    good = tmp_path / "g.yaml"
+    good.write_text("c7: 2.0\npaper_faithful: true\n")
+    g = BacksteppingGains.from_yaml(good)
+    assert (g.c7, g.paper_faithful, g.c1) == (2.0, True, 25.0)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("c13: 1.0\n")
+    with pytest.raises(ConfigError, match="bad.yaml.*unknown field 'c13'"):
+        BacksteppingGains.from_yaml(bad)
+    bad.write_text("c3: -1.0\n")
+    with pytest.raises(ConfigError, match="c3 = -1.0"):
+        BacksteppingGains.from_yaml(bad)
