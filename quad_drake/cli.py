@@ -1,0 +1,177 @@
+"""The ``quad-drake`` command line: a thin layer over the library functions."""
+
+import argparse
+import sys
+
+import numpy as np
+
+from quad_drake.config import ConfigError
+
+__all__ = ["main"]
+
+
+def _load_params(path):
+    from quad_drake.params import QuadrotorParams
+    return QuadrotorParams.from_yaml(path) if path else QuadrotorParams()
+
+
+def _cmd_linearize(args) -> int:
+    from quad_drake import analysis
+    params = _load_params(args.params)
+    np.set_printoptions(linewidth=200)
+    if args.closed_loop:
+        from quad_drake.analysis import closed_loop_report
+        print(closed_loop_report(params=params, gains_file=args.gains, model=args.model))
+        return 0
+    lin = analysis.linearize_plant_at_hover(params, model=args.model)
+    print(f"QuadrotorPlant(model={args.model!r}) linearized at hover "
+          f"(rotor speeds {lin.u0[0]:.3f} rad/s) with Drake's Linearize (AutoDiffXd)\n")
+    print("A (xdot = A dx + B domega):")
+    print(analysis.format_matrix(lin.A, lin.state_names, lin.state_names, width=9))
+    print("\nB [per rad/s]:")
+    print(analysis.format_matrix(lin.B, lin.state_names, lin.input_names))
+    B_U = analysis.thrust_torque_input_matrix(lin, params)
+    print("\nB for inputs U1 [N], U2 [N], U3 [N], U4 [N m]:")
+    print(analysis.format_matrix(B_U, lin.state_names, ("U1", "U2", "U3", "U4")))
+    print(f"\ncontrollability rank: {lin.controllability_rank()} of {lin.A.shape[0]}")
+    print("\nopen-loop eigenvalues:")
+    print(analysis.format_eigenvalues(lin.eigenvalues))
+    return 0
+
+
+def _load_scenario(path):
+    from quad_drake.scenario import bundled_scenario_path, load_scenario
+    return load_scenario(path or bundled_scenario_path("paper_forest"))
+
+
+class _ProgressBar:
+    """A one-line progress bar over simulated time, on stderr."""
+
+    def __init__(self, width: int = 40):
+        self.width = width
+        self.interactive = sys.stderr.isatty()
+        self._last = -1
+
+    def __call__(self, t: float, duration: float) -> None:
+        frac = min(1.0, t / duration)
+        if self.interactive:
+            filled = int(round(frac * self.width))
+            sys.stderr.write(f"\r  [{'#' * filled}{'.' * (self.width - filled)}] "
+                             f"{t:6.2f} / {duration:.2f} s simulated")
+            if frac >= 1.0:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+        else:
+            tenth = int(frac * 10)
+            if tenth != self._last:
+                self._last = tenth
+                print(f"  {100 * tenth // 10:3d} % ({t:.1f} / {duration:.1f} s simulated)",
+                      file=sys.stderr, flush=True)
+
+
+def _cmd_fly(args) -> int:
+    from quad_drake import mission
+    from quad_drake.simulation import SimulationDiverged
+
+    scenario = _load_scenario(args.scenario)
+    if args.integrator:
+        scenario.simulator.integration_scheme = args.integrator
+    if args.accuracy is not None:
+        scenario.simulator.accuracy = args.accuracy
+    if args.paper_faithful:
+        scenario.controller.paper_faithful = True
+    scenario.validate()
+    meshcat = None
+    if not args.no_replay:
+        from pydrake.geometry import Meshcat
+        meshcat = Meshcat()
+    print(f"flying {args.scenario or 'the bundled paper forest'} "
+          f"({scenario.simulator.integration_scheme}, accuracy {scenario.simulator.accuracy:g})",
+          file=sys.stderr)
+    try:
+        result = mission.fly(scenario, meshcat=meshcat, progress=_ProgressBar())
+    except SimulationDiverged as e:
+        print(f"quad-drake fly: error: {e} ({len(e.logs.time)} samples were logged)",
+              file=sys.stderr)
+        return 3
+    written = mission.write_outputs(result, args.out, replay=meshcat is not None)
+    print(mission.summary_table(result.metrics))
+    print(f"outputs in {args.out}: " + ", ".join(sorted(p.name for p in written.values())))
+    return 0
+
+
+def _cmd_diagram(args) -> int:
+    from quad_drake import mission
+    from quad_drake.visualization.graph import write_diagram_graph
+
+    scenario = _load_scenario(args.scenario)
+    built = mission.build_mission_diagram(scenario)
+    written = write_diagram_graph(built.diagram, args.out, "mission_diagram", max_depth=1)
+    written |= {f"controller_{k}": v for k, v in write_diagram_graph(
+        built.loop.controller, args.out, "controller_diagram", max_depth=1).items()}
+    for path in written.values():
+        print(path)
+    return 0
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="quad-drake",
+        description="Quadrotor obstacle avoidance with integral backstepping, "
+                    "as a Drake systems diagram.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    lin = sub.add_parser("linearize", help="linearize at hover and print A, B, "
+                         "controllability and eigenvalues")
+    lin.add_argument("--params", metavar="FILE", help="vehicle parameters YAML "
+                     "(QuadrotorParams fields); default: OS4")
+    lin.add_argument("--model", choices=("newton_euler", "paper"),
+                     default="newton_euler", help="plant model (default: newton_euler)")
+    lin.add_argument("--closed-loop", action="store_true",
+                     help="linearize plant + integral backstepping controller")
+    lin.add_argument("--gains", metavar="FILE",
+                     help="controller gains YAML (BacksteppingGains fields), "
+                          "with --closed-loop")
+    lin.set_defaults(func=_cmd_linearize)
+
+    fly = sub.add_parser("fly", help="plan and fly a scenario (default: the paper forest)")
+    fly.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml",
+                     help="scenario file (default: the bundled paper_forest.yaml)")
+    fly.add_argument("--out", default="out/fly", metavar="DIR",
+                     help="output directory (default: out/fly)")
+    fly.add_argument("--no-replay", action="store_true",
+                     help="do not record the Meshcat replay.html")
+    fly.add_argument("--integrator", metavar="SCHEME",
+                     help="Drake integration scheme, e.g. runge_kutta3, runge_kutta5, "
+                          "radau3 (default: the scenario's)")
+    fly.add_argument("--accuracy", type=float, metavar="A",
+                     help="integrator accuracy (default: the scenario's)")
+    fly.add_argument("--paper-faithful", action="store_true",
+                     help="use the paper's control law (controller.paper_faithful)")
+    fly.set_defaults(func=_cmd_fly)
+
+    diagram = sub.add_parser("diagram", help="render the mission and controller diagrams")
+    diagram.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml")
+    diagram.add_argument("--out", default="diagrams", metavar="DIR",
+                         help="output directory (default: diagrams)")
+    diagram.set_defaults(func=_cmd_diagram)
+
+    from quad_drake.planning import cli as plan_cli
+    plan = sub.add_parser("plan", help="plan the path and trajectory of a scenario")
+    plan_cli.configure_parser(plan)
+    plan.set_defaults(func=plan_cli.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, ValueError, FileNotFoundError) as e:
+        print(f"quad-drake {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

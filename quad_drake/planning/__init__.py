@@ -1,0 +1,20 @@
+"""Offline path planning (plain numpy/scipy/scikit-image; no pydrake systems).
+
+Pipeline (the paper's Section "Path planning"): World (bounds, trees, boxes)
+-> occupancy grid (``grid.py``) -> Dijkstra raw path of cell centres
+(``dijkstra.py``) -> condensed straight segments (``condense.py``), all behind
+:func:`plan_path`. Lengths are in metres, times in seconds.
+"""
+
+from quad_drake.planning.condense import condense_path, path_length
+from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
+from quad_drake.planning.grid import OccupancyGrid, build_occupancy_grid
+from quad_drake.planning.planner import PlannerConfig, PlanResult, plan_path
+from quad_drake.planning.world import Bounds, Box, PathClearance, Tree, World
+
+__all__ = [
+    "World", "Tree", "Box", "Bounds", "PathClearance",
+    "PlannerConfig", "PlanResult", "plan_path", "NoPathError",
+    "OccupancyGrid", "build_occupancy_grid", "grid_dijkstra",
+    "condense_path", "path_length",
+]

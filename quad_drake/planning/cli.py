@@ -1,0 +1,157 @@
+"""``quad-drake plan``: plan a scenario's path and quintic trajectory and report it.
+
+    quad-drake plan [SCENARIO.yaml] [--resolution R] [--connectivity 6|26] [--json] [--out DIR]
+
+Without SCENARIO the bundled ``paper_forest.yaml`` is used. Prints the grid
+size, planning time, raw and condensed lengths and the reduction, the
+waypoints, each segment's duration and speeds, and the total flight time (or
+all of it as JSON with ``--json``). With ``--out DIR`` it also writes the
+paper's Fig. 3 as ``DIR/path_top.png`` and ``DIR/path_3d.png`` and the report
+as ``DIR/plan.json``.
+
+The lead's ``quad_drake/cli.py`` wires this in as the ``plan`` command; it can
+also be run as ``python -m quad_drake.planning.cli``.
+"""
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+__all__ = ["configure_parser", "run", "plan_report", "format_report", "main"]
+
+
+def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Adds the ``plan`` arguments to ``parser`` and returns it."""
+    parser.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml",
+                        help="scenario file (default: the bundled paper_forest.yaml)")
+    parser.add_argument("--resolution", type=float, metavar="R",
+                        help="grid cell size in m (default: the scenario's planner.resolution)")
+    parser.add_argument("--connectivity", type=int, choices=(6, 26),
+                        help="grid moves per cell (default: the scenario's planner.connectivity)")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    parser.add_argument("--out", metavar="DIR",
+                        help="write path_top.png, path_3d.png and plan.json into DIR")
+    return parser
+
+
+def plan_report(scenario, plan, trajectory) -> dict:
+    """The report (JSON-friendly dict) of a plan and its quintic trajectory."""
+    report = plan.to_dict()
+    report["start"] = list(map(float, scenario.start))
+    report["goal"] = list(map(float, scenario.goal))
+    report["yaw_rad"] = float(scenario.yaw)
+    report["trajectory"] = trajectory.to_dict()
+    report["total_flight_time_s"] = trajectory.total_duration
+    report["vehicle_radius_m"] = scenario.vehicle.vehicle_radius
+    return report
+
+
+def format_report(report: dict, source: str) -> str:
+    """Human-readable text of :func:`plan_report`."""
+    shape = report["grid_shape"]
+    lines = [
+        f"scenario: {source}",
+        f"grid: {shape[0]} x {shape[1]} x {shape[2]} = {report['grid_cells']} cells at "
+        f"{report['resolution_m']:g} m, {report['connectivity']}-connected; obstacles "
+        f"inflated by {report['inflation_m']:.3f} m (vehicle radius "
+        f"{report['vehicle_radius_m']:.3f} m + safety margin {report['safety_margin_m']:g} m)",
+        f"planning time: {report['planning_time_s']:.3f} s (grid {report['grid_time_s']:.3f} s, "
+        f"Dijkstra {report['search_time_s']:.3f} s, condensing {report['condense_time_s']:.3f} s)",
+        f"straight line start-goal: {report['straight_line_length_m']:.2f} m, "
+        + ("blocked" if report["straight_line_blocked"] else "free")
+        + f" (clearance {report['straight_line_clearance_m']:.3f} m)",
+        f"raw Dijkstra path: {report['raw_length_m']:.2f} m, {report['raw_points']} points",
+        f"condensed path: {report['condensed_length_m']:.2f} m, {len(report['waypoints'])} "
+        f"waypoints, {report['reduction_percent']:.1f} % shorter; min clearance "
+        f"{report['condensed_clearance_m']:.3f} m (to {report['condensed_nearest_obstacle']})",
+        "waypoints [m]:",
+    ]
+    for i, p in enumerate(report["waypoints"]):
+        lines.append(f"  {i}: ({p[0]:8.3f}, {p[1]:8.3f}, {p[2]:8.3f})")
+    lines.append("segments (quintic, rest to rest):")
+    lines.append("   #  length[m]  duration[s]  v_avg[m/s]  v_peak[m/s]  a_peak[m/s2]  reductions")
+    for i, s in enumerate(report["trajectory"]["segments"]):
+        lines.append(f"  {i:2d}  {s['length_m']:9.3f}  {s['duration_s']:11.3f}  "
+                     f"{s['average_speed_m_s']:10.3f}  {s['peak_speed_m_s']:11.3f}  "
+                     f"{s['peak_acceleration_m_s2']:12.3f}  {s['reductions']:10d}")
+    lines.append(f"total flight time: {report['total_flight_time_s']:.3f} s; "
+                 f"yaw reference {report['yaw_rad']:g} rad (constant)")
+    return "\n".join(lines)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    """Writes ``data`` as JSON atomically (temporary file, then os.replace)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".json")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def run(args) -> int:
+    """Runs ``plan`` with parsed ``args``; returns the exit code.
+
+    Bad input (ConfigError/ValueError/FileNotFoundError) prints one line to
+    stderr and returns 2.
+    """
+    from quad_drake.config import ConfigError
+    try:
+        from quad_drake.planning.planner import plan_path
+        from quad_drake.scenario import bundled_scenario_path, load_scenario
+        from quad_drake.trajectory import plan_quintic_trajectory
+
+        source = args.scenario or str(bundled_scenario_path("paper_forest"))
+        scenario = load_scenario(source)
+        changes = {k: getattr(args, k) for k in ("resolution", "connectivity")
+                   if getattr(args, k, None) is not None}
+        if changes:
+            scenario.planner = dataclasses.replace(scenario.planner, **changes)
+            try:
+                scenario.planner.validate(name="planner")
+            except ConfigError as e:
+                raise ConfigError(f"command-line override: {e}") from None
+        plan = plan_path(scenario)
+        cfg = scenario.trajectory
+        trajectory = plan_quintic_trajectory(
+            plan.waypoints, average_speed=cfg.average_speed,
+            max_acceleration=cfg.max_acceleration, speed_reduction=cfg.speed_reduction)
+        report = plan_report(scenario, plan, trajectory)
+        report["scenario"] = str(source)
+        files = {}
+        if args.out:
+            from quad_drake.visualization.path_figures import save_path_figures
+            out = Path(args.out)
+            out.mkdir(parents=True, exist_ok=True)
+            figures = save_path_figures(
+                scenario.world, out, raw_path=plan.raw_path, waypoints=plan.waypoints,
+                inflation=plan.inflation, start=scenario.start, goal=scenario.goal,
+                title=Path(source).stem)
+            files = {k: str(v) for k, v in figures.items()}
+            files["report"] = str(out / "plan.json")
+            report["files"] = files
+            _write_json(out / "plan.json", report)
+    except (ConfigError, ValueError, FileNotFoundError) as e:
+        print(f"quad-drake plan: error: {e}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_report(report, source))
+        for name, path in files.items():
+            print(f"wrote {name}: {path}")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Entry point for ``python -m quad_drake.planning.cli``."""
+    parser = configure_parser(argparse.ArgumentParser(
+        prog="quad-drake plan", description=__doc__.splitlines()[0]))
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,139 @@
+"""Occupancy grid of a World, built vectorised with numpy.
+
+Index <-> metric convention. Cell (i, j, k) is the cube of edge ``resolution``
+centred on the lattice point
+
+    p(i, j, k) = bounds.min + resolution * (i, j, k)        [m]
+
+for i = 0 .. nx-1 with nx = floor((max_x - min_x) / resolution) + 1 (likewise
+y, z), so every cell centre lies inside the closed map bounds and the first
+centre sits exactly on ``bounds.min`` (a start on the ground, z = min_z, can be
+a cell centre). ``point_to_index`` rounds to the nearest centre.
+
+Occupancy. A cell is occupied when its centre is closer than
+``threshold`` to an obstacle surface (exact signed distance, World SDF). The
+planner uses threshold = sqrt(rho^2 + (L/2)^2) with rho = vehicle radius +
+safety margin and L the longest grid move (resolution for 6-connectivity,
+sqrt(3) * resolution for 26): for any set, if both ends of a segment of length L
+are at least d0 from it, every point of the segment is at least
+sqrt(d0^2 - L^2/4) from it (Stewart's theorem applied to the nearest point), so
+every move between two free cells keeps the full clearance rho.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from quad_drake.planning.world import World, box_sdf, tree_sdf
+
+__all__ = ["OccupancyGrid", "build_occupancy_grid", "grid_shape", "move_length",
+           "free_cell_threshold"]
+
+
+def move_length(resolution: float, connectivity: int) -> float:
+    """Longest single grid move [m]: a face step (6) or a cube diagonal (26)."""
+    if connectivity == 6:
+        return resolution
+    if connectivity == 26:
+        return math.sqrt(3.0) * resolution
+    raise ValueError(f"connectivity = {connectivity!r}: must be 6 or 26")
+
+
+def free_cell_threshold(inflation: float, resolution: float, connectivity: int) -> float:
+    """Clearance [m] a cell centre needs so that every move out of it keeps ``inflation``."""
+    return math.hypot(inflation, 0.5 * move_length(resolution, connectivity))
+
+
+@dataclass(frozen=True)
+class OccupancyGrid:
+    """A boolean occupancy grid; see the module docstring for the convention."""
+
+    origin: np.ndarray  # m, (3,) centre of cell (0, 0, 0) = bounds.min
+    resolution: float  # m, cell edge length
+    occupied: np.ndarray  # bool (nx, ny, nz), True where the centre is too close to an obstacle
+    threshold: float  # m, clearance a centre needs to be free
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(nx, ny, nz) number of cells along x, y, z."""
+        return tuple(int(n) for n in self.occupied.shape)
+
+    @property
+    def free(self) -> np.ndarray:
+        """bool (nx, ny, nz), True where the cell is free."""
+        return ~self.occupied
+
+    def index_to_point(self, index) -> np.ndarray:
+        """Cell centre(s) [m] of integer index (3,) or (m, 3)."""
+        return self.origin + self.resolution * np.asarray(index, dtype=float)
+
+    def point_to_index(self, p) -> np.ndarray:
+        """Index of the nearest cell centre to the point(s) p [m] (may lie outside the grid)."""
+        return np.rint((np.asarray(p, dtype=float) - self.origin) / self.resolution).astype(int)
+
+    def contains_index(self, index) -> bool:
+        """True if the integer index lies inside the grid."""
+        index = np.asarray(index)
+        return bool(np.all(index >= 0) and np.all(index < np.asarray(self.shape)))
+
+    def is_free(self, index) -> bool:
+        """True if the index is inside the grid and the cell is free."""
+        return self.contains_index(index) and not self.occupied[tuple(int(i) for i in index)]
+
+
+def grid_shape(world: World, resolution: float) -> tuple[int, int, int]:
+    """(nx, ny, nz) for the world's bounds at the given resolution [m]."""
+    if not (isinstance(resolution, (int, float)) and math.isfinite(resolution)
+            and resolution > 0):
+        raise ValueError(f"resolution = {resolution!r}: must be a finite number > 0 (metres)")
+    span = np.asarray(world.bounds.max, float) - np.asarray(world.bounds.min, float)
+    return tuple(int(n) for n in np.floor(span / resolution + 1e-9).astype(int) + 1)
+
+
+def build_occupancy_grid(world: World, resolution: float, *, threshold: float) -> OccupancyGrid:
+    """Occupancy grid of ``world`` at ``resolution`` [m].
+
+    A cell is occupied where the signed distance of its centre to an obstacle
+    is below ``threshold`` [m]. Vectorised: each obstacle evaluates the exact
+    SDF only on the block of cells inside its bounding box grown by
+    ``threshold``.
+    """
+    shape = grid_shape(world, resolution)
+    origin = np.asarray(world.bounds.min, dtype=float)
+    axes = [origin[i] + resolution * np.arange(shape[i]) for i in range(3)]
+    occupied = np.zeros(shape, dtype=bool)
+
+    def block(lo, hi):
+        """Slices of the cells whose centres lie in [lo - threshold, hi + threshold]."""
+        first = np.ceil((np.asarray(lo) - threshold - origin) / resolution - 1e-9).astype(int)
+        last = np.floor((np.asarray(hi) + threshold - origin) / resolution + 1e-9).astype(int)
+        first = np.maximum(first, 0)
+        last = np.minimum(last, np.asarray(shape) - 1)
+        if np.any(last < first):
+            return None
+        return tuple(slice(f, l + 1) for f, l in zip(first, last))
+
+    for tree in world.trees:
+        sl = block([tree.x - tree.radius, tree.y - tree.radius, 0.0],
+                   [tree.x + tree.radius, tree.y + tree.radius, tree.height])
+        if sl is None:
+            continue
+        x = axes[0][sl[0]][:, None, None]
+        y = axes[1][sl[1]][None, :, None]
+        z = axes[2][sl[2]][None, None, :]
+        occupied[sl] |= tree_sdf(x, y, z, tree.x, tree.y, tree.radius, tree.height) < threshold
+    for box in world.boxes:
+        c = np.asarray(box.center, float)
+        h = 0.5 * np.asarray(box.size, float)
+        sl = block(c - h, c + h)
+        if sl is None:
+            continue
+        x = axes[0][sl[0]][:, None, None]
+        y = axes[1][sl[1]][None, :, None]
+        z = axes[2][sl[2]][None, None, :]
+        occupied[sl] |= box_sdf(x, y, z, *c, *h) < threshold
+    return OccupancyGrid(origin=origin, resolution=float(resolution),
+                         occupied=occupied, threshold=float(threshold))

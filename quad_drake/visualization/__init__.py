@@ -1,0 +1,1 @@
+"""Meshcat scene, replay files and headless-browser checks for quad-drake."""

@@ -1,0 +1,142 @@
+"""``quad-drake plan`` (quad_drake.planning.cli): report, JSON, figures, errors."""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from quad_drake.planning import cli
+from quad_drake.planning import plan_path
+from quad_drake.scenario import bundled_scenario_path, load_scenario
+from quad_drake.visualization.path_figures import save_figure, save_path_figures
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+SMALL = """
+world:
+  bounds: {min: [0, 0, 0], max: [10, 6, 4]}
+  trees: [{x: 5, y: 3, radius: 0.5, height: 10}]
+  boxes: [{center: [2, 5, 1], size: [1, 1, 2]}]
+start: [1, 3, 1]
+goal: [9, 3, 2]
+planner: {resolution: 0.25, connectivity: 26, safety_margin: 0.1}
+trajectory: {average_speed: 2.0, max_acceleration: 1.0}
+"""
+
+
+def parse(argv):
+    return cli.configure_parser(argparse.ArgumentParser()).parse_args(argv)
+
+
+def test_json_report_of_the_bundled_scenario(capsys):
+    assert cli.run(parse(["--json"])) == 0
+    report = json.loads(capsys.readouterr().out)
+    s = load_scenario(bundled_scenario_path())
+    plan = plan_path(s)
+    assert report["grid_shape"] == [151, 116, 61]
+    assert report["raw_length_m"] == pytest.approx(plan.raw_length)
+    assert report["condensed_length_m"] == pytest.approx(plan.condensed_length)
+    assert report["reduction_percent"] == pytest.approx(plan.reduction_percent)
+    np.testing.assert_allclose(report["waypoints"], plan.waypoints)
+    segments = report["trajectory"]["segments"]
+    assert len(segments) == len(plan.waypoints) - 1
+    assert report["total_flight_time_s"] == pytest.approx(sum(x["duration_s"] for x in segments))
+    for x in segments:
+        assert x["peak_acceleration_m_s2"] <= s.trajectory.max_acceleration
+        assert x["average_speed_m_s"] == pytest.approx(x["length_m"] / x["duration_s"])
+    assert report["straight_line_blocked"] is True
+    assert report["planning_time_s"] > 0
+
+
+def test_text_report_and_figures(tmp_path, capsys):
+    scenario = tmp_path / "small.yaml"
+    scenario.write_text(SMALL)
+    out = tmp_path / "out"
+    assert cli.run(parse([str(scenario), "--resolution", "0.5", "--connectivity", "6",
+                          "--out", str(out)])) == 0
+    text = capsys.readouterr().out
+    for needle in ("grid: 21 x 13 x 9", "0.5 m, 6-connected", "planning time:",
+                   "raw Dijkstra path:", "condensed path:", "% shorter", "waypoints [m]:",
+                   "total flight time:", "reductions"):
+        assert needle in text, f"report lacks {needle!r}:\n{text}"
+    for name in ("path_top.png", "path_3d.png"):
+        data = (out / name).read_bytes()
+        assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000, f"{name} is not a PNG"
+    report = json.loads((out / "plan.json").read_text())
+    assert report["connectivity"] == 6 and report["resolution_m"] == 0.5
+    assert not [f for f in os.listdir(out) if f.startswith(".")], "temporary files left behind"
+
+
+@pytest.mark.parametrize("argv_tail, message", [
+    (["--resolution", "-0.2"], "planner.resolution = -0.2: must be > 0"),
+    (["--resolution", "0"], "planner.resolution = 0.0: must be > 0"),
+])
+def test_bad_override_is_one_line_exit_2(tmp_path, capsys, argv_tail, message):
+    scenario = tmp_path / "small.yaml"
+    scenario.write_text(SMALL)
+    assert cli.run(parse([str(scenario)] + argv_tail)) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_bad_files_are_one_line_exit_2(tmp_path, capsys):
+    missing = tmp_path / "missing.yaml"
+    assert cli.run(parse([str(missing)])) == 2
+    assert "config file not found" in capsys.readouterr().err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(SMALL + "colour: green\n")
+    assert cli.run(parse([str(bad)])) == 2
+    assert "unknown field 'colour'" in capsys.readouterr().err
+    inside = tmp_path / "inside.yaml"
+    inside.write_text(SMALL.replace("start: [1, 3, 1]", "start: [5, 3, 1]"))
+    assert cli.run(parse([str(inside)])) == 2
+    assert "start (5, 3, 1) is inside obstacle trees[0]" in capsys.readouterr().err
+    wall = tmp_path / "wall.yaml"
+    trees = ", ".join(f"{{x: 5, y: {y:.1f}, radius: 0.3, height: 10}}"
+                      for y in np.arange(-0.2, 6.3, 0.6))
+    wall.write_text(SMALL.replace("trees: [{x: 5, y: 3, radius: 0.5, height: 10}]",
+                                  f"trees: [{trees}]"))
+    assert cli.run(parse([str(wall)])) == 2
+    assert "no collision-free path" in capsys.readouterr().err
+
+
+def test_python_dash_m_entry_point(tmp_path):
+    scenario = tmp_path / "small.yaml"
+    scenario.write_text(SMALL)
+    env = dict(os.environ, MPLBACKEND="Agg")
+    done = subprocess.run([sys.executable, "-m", "quad_drake.planning.cli", str(scenario),
+                           "--json"], capture_output=True, text=True, timeout=120, env=env)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["connectivity"] == 26
+
+
+def test_save_figure_is_atomic_and_flown_path_is_drawn(tmp_path):
+    s = load_scenario(tmp_path_yaml(tmp_path))
+    plan = plan_path(s)
+    flown = plan.waypoints + 0.05
+    files = save_path_figures(s.world, tmp_path / "figs", raw_path=plan.raw_path,
+                              waypoints=plan.waypoints, flown_path=flown,
+                              inflation=plan.inflation, prefix="fig4")
+    assert sorted(p.name for p in files.values()) == ["fig4_3d.png", "fig4_top.png"]
+    before = files["top"].read_bytes()
+    # A failing save leaves the old file intact and no temporary file.
+    from matplotlib.figure import Figure
+
+    class Boom(Figure):
+        def savefig(self, *args, **kwargs):
+            raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        save_figure(Boom(), files["top"])
+    assert files["top"].read_bytes() == before
+    assert sorted(os.listdir(tmp_path / "figs")) == ["fig4_3d.png", "fig4_top.png"]
+
+
+def tmp_path_yaml(tmp_path):
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL)
+    return path

@@ -1,0 +1,224 @@
+"""World geometry: exact signed distances of points and segments to trees and boxes.
+
+References are independent: closest-point constructions written here, closed
+forms for special cases, and a dense scan with repeated zooms for random
+segments.
+"""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from quad_drake.config import ConfigError
+from quad_drake.planning import Bounds, Box, Tree, World
+
+
+# ---- independent reference distances (closest point of the solid) ------------
+
+def ref_tree_distance(p, tree):
+    """Signed distance via the closest point of the solid cylinder."""
+    x, y, z = p
+    dx, dy = x - tree.x, y - tree.y
+    rho = math.hypot(dx, dy)
+    inside = rho <= tree.radius and 0.0 <= z <= tree.height
+    if inside:
+        return -min(tree.radius - rho, z, tree.height - z)
+    scale = min(1.0, tree.radius / rho) if rho > 0 else 0.0
+    q = (tree.x + dx * scale, tree.y + dy * scale, min(max(z, 0.0), tree.height))
+    return math.dist(p, q)
+
+
+def ref_box_distance(p, box):
+    lo = [c - s / 2 for c, s in zip(box.center, box.size)]
+    hi = [c + s / 2 for c, s in zip(box.center, box.size)]
+    if all(l <= v <= h for v, l, h in zip(p, lo, hi)):
+        return -min(min(v - l, h - v) for v, l, h in zip(p, lo, hi))
+    q = [min(max(v, l), h) for v, l, h in zip(p, lo, hi)]
+    return math.dist(p, q)
+
+
+def ref_point(world, p):
+    return min([ref_tree_distance(p, t) for t in world.trees]
+               + [ref_box_distance(p, b) for b in world.boxes])
+
+
+def ref_segment(world, a, b, samples=401, zooms=14, zoom_samples=41):
+    """Minimum of the reference SDF along a-b by a dense scan and repeated zooms.
+
+    The SDF of a convex solid is convex (unimodal) along a segment, so the
+    minimum stays within one sample spacing of the best sample; each zoom
+    resamples that bracket (20x narrower), down to ~1e-18 of the length.
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+
+    def f(t):
+        return ref_point(world, a + t * (b - a))
+
+    lo, hi, n, best = 0.0, 1.0, samples, math.inf
+    for _ in range(zooms + 1):
+        ts = np.linspace(lo, hi, n)
+        values = [f(t) for t in ts]
+        i = int(np.argmin(values))
+        best = min(best, values[i])
+        lo, hi, n = ts[max(i - 1, 0)], ts[min(i + 1, n - 1)], zoom_samples
+    return best
+
+
+def random_world(rng, n_trees=6, n_boxes=3):
+    trees = [Tree(x=float(rng.uniform(0, 10)), y=float(rng.uniform(0, 10)),
+                  radius=float(rng.uniform(0.2, 1.0)), height=float(rng.uniform(2, 8)))
+             for _ in range(n_trees)]
+    boxes = [Box(center=rng.uniform([0, 0, 0.5], [10, 10, 5]).tolist(),
+                 size=rng.uniform(0.5, 3.0, 3).tolist()) for _ in range(n_boxes)]
+    return World(bounds=Bounds([-1, -1, 0], [11, 11, 10]), trees=trees, boxes=boxes).validate()
+
+
+# ---- point distances ------------------------------------------------------------
+
+def test_tree_point_distance_closed_forms():
+    w = World(trees=[Tree(x=2.0, y=3.0, radius=0.5, height=4.0)]).validate()
+    cases = {  # point: expected signed distance [m]
+        (4.0, 3.0, 2.0): 1.5,  # beside the trunk: radial distance minus radius
+        (2.0, 3.0, 6.0): 2.0,  # straight above the top
+        (2.0 + 0.5 + 3.0, 3.0, 4.0 + 4.0): 5.0,  # off the top rim: 3-4-5 triangle
+        (2.0, 3.0, 2.0): -0.5,  # on the axis mid-height: depth = radius
+        (2.2, 3.0, 3.9): -0.1,  # just below the top face
+        (2.0, 3.5, 1.0): 0.0,  # on the side surface
+    }
+    for p, expected in cases.items():
+        assert w.point_clearance(p) == pytest.approx(expected, abs=1e-12), (
+            f"tree point {p}: expected signed distance {expected} m")
+
+
+def test_box_point_distance_closed_forms():
+    w = World(boxes=[Box(center=[0.0, 0.0, 1.0], size=[2.0, 4.0, 2.0])]).validate()
+    cases = {
+        (3.0, 0.0, 1.0): 2.0,  # face
+        (2.0, 3.0, 1.0): math.sqrt(2.0),  # edge (1 m past x and y faces)
+        (2.0, 3.0, 3.0): math.sqrt(3.0),  # corner
+        (0.0, 0.0, 1.0): -1.0,  # centre: nearest faces at x = +-1 and z = 0, 2
+        (0.5, 1.8, 1.0): -0.2,  # near the y face
+    }
+    for p, expected in cases.items():
+        assert w.point_clearance(p) == pytest.approx(expected, abs=1e-12), (
+            f"box point {p}: expected signed distance {expected} m")
+
+
+def test_point_clearance_matches_reference_on_random_points():
+    rng = np.random.default_rng(1)
+    w = random_world(rng)
+    points = rng.uniform([-1, -1, 0], [11, 11, 9], (300, 3))
+    got = w.point_clearance(points)
+    expected = np.array([ref_point(w, p) for p in points])
+    np.testing.assert_allclose(got, expected, atol=1e-12,
+                               err_msg="vectorised SDF differs from the closest-point reference")
+    assert w.point_clearance(points[0]) == pytest.approx(expected[0], abs=1e-12)
+
+
+# ---- segment distances ------------------------------------------------------------
+
+def test_segment_clearance_closed_forms():
+    w = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=5.0)],
+              boxes=[Box(center=[10.0, 0.0, 1.0], size=[2.0, 2.0, 2.0])]).validate()
+    # Horizontal segment passing the trunk at 3 m from its axis: 3 - 1 = 2 m.
+    assert w.segment_clearance([-4, 3, 2], [4, 3, 2]) == pytest.approx(2.0, abs=1e-12)
+    # Segment over the trunk top at height 7: 2 m.
+    assert w.segment_clearance([-3, 0, 7], [3, 0, 7]) == pytest.approx(2.0, abs=1e-12)
+    # Segment through the trunk axis at mid-height: penetrates by the radius.
+    assert w.segment_clearance([-3, 0, 2.5], [3, 0, 2.5]) == pytest.approx(-1.0, abs=1e-12)
+    # Segment (13-2t, 0, 2+2t) past the box's top edge (x = 11, z = 2): its
+    # distance sqrt((2-2t)^2 + (2t)^2) is smallest at t = 1/2: sqrt(2) m.
+    d = w.segment_clearance([13.0, 0.0, 2.0], [11.0, 0.0, 4.0])
+    assert d == pytest.approx(math.sqrt(2.0), abs=1e-12), (
+        "segment (13,0,2)-(11,0,4): closest to the box edge (11, 0, 2), expected sqrt(2) m")
+    # Zero-length segment = point clearance.
+    assert w.segment_clearance([0, 4, 1], [0, 4, 1]) == pytest.approx(3.0, abs=1e-12)
+
+
+def test_segment_clearance_matches_independent_minimisation():
+    rng = np.random.default_rng(7)
+    w = random_world(rng)
+    worst = 0.0
+    for _ in range(40):
+        a = rng.uniform([-1, -1, 0], [11, 11, 9])
+        b = rng.uniform([-1, -1, 0], [11, 11, 9])
+        got = w.segment_clearance(a, b)
+        expected = ref_segment(w, a, b)
+        worst = max(worst, abs(got - expected))
+        # The reference is an upper bound on the true minimum (it evaluates
+        # real points); the exact value may only be below it by rounding.
+        assert got <= expected + 1e-12, f"segment {a}->{b}: {got} above reference {expected}"
+        assert got == pytest.approx(expected, abs=1e-12), (
+            f"segment {a}->{b}: clearance {got} m, independent minimisation {expected} m")
+    assert worst < 1e-12
+
+
+def test_segments_clear_is_the_exact_threshold_test():
+    rng = np.random.default_rng(3)
+    w = random_world(rng)
+    a = rng.uniform([-1, -1, 0], [11, 11, 9], (400, 3))
+    b = a + rng.normal(0, 3, (400, 3))
+    values, _ = w.segment_clearances(a, b)
+    for threshold in (0.0, 0.3, 0.8):
+        clear = w.segments_clear(a, b, threshold)
+        np.testing.assert_array_equal(clear, values >= threshold,
+                                      err_msg=f"threshold {threshold} m decision differs")
+
+
+def test_path_clearance_finds_the_global_minimum_segment_and_obstacle():
+    rng = np.random.default_rng(5)
+    w = random_world(rng)
+    path = np.cumsum(rng.normal(0, 0.7, (60, 3)), axis=0) + [5, 5, 4]
+    got = w.path_clearance(path)
+    per_segment = [ref_segment(w, path[i], path[i + 1], samples=101)
+                   for i in range(len(path) - 1)]
+    i = int(np.argmin(per_segment))
+    assert got.clearance == pytest.approx(per_segment[i], abs=1e-12)
+    assert got.segment_index == i, f"expected the minimum on segment {i}"
+    names = w.obstacle_names
+    p_near = path[i]
+    # The named obstacle must realise the minimum clearance on that segment.
+    single = World(trees=[t for k, t in enumerate(w.trees) if names[k] == got.obstacle],
+                   boxes=[b for k, b in enumerate(w.boxes)
+                          if names[len(w.trees) + k] == got.obstacle]).validate()
+    assert single.segment_clearance(p_near, path[i + 1]) == pytest.approx(got.clearance,
+                                                                          abs=1e-12)
+    clearance, index, obstacle = got  # unpacks as a triple
+    assert (clearance, index, obstacle) == tuple(got)
+
+
+def test_path_clearance_is_fast_on_ten_thousand_segments():
+    rng = np.random.default_rng(11)
+    w = random_world(rng, n_trees=35, n_boxes=2)
+    t = np.linspace(0, 1, 10_001)[:, None]
+    path = np.array([-0.5, -0.5, 0.5]) + t * np.array([11.0, 11.0, 8.0])
+    path += 0.05 * np.sin(40 * t)
+    w.path_clearance(path[:10])  # warm the obstacle cache
+    t0 = time.perf_counter()
+    result = w.path_clearance(path)
+    elapsed = time.perf_counter() - t0
+    assert elapsed < 1.0, f"path_clearance took {elapsed:.3f} s on 10^4 segments, want < 1 s"
+    # Consistent with the per-point minimum (the path's vertices are on it).
+    assert result.clearance <= float(np.min(w.point_clearance(path))) + 1e-15
+
+
+def test_no_obstacles_gives_infinite_clearance():
+    w = World().validate()
+    assert w.point_clearance([0, 0, 0]) == math.inf
+    assert w.segment_clearance([0, 0, 0], [1, 1, 1]) == math.inf
+    assert w.path_clearance([[0, 0, 0], [1, 1, 1]]) == (math.inf, -1, None)
+
+
+@pytest.mark.parametrize("world, field", [
+    (World(trees=[Tree(radius=-0.1)]), "world.trees[0].radius"),
+    (World(trees=[Tree(), Tree(height=0.0)]), "world.trees[1].height"),
+    (World(boxes=[Box(size=[1.0, 0.0, 1.0])]), "world.boxes[0].size[1]"),
+    (World(boxes=[Box(center=[0.0, 0.0])]), "world.boxes[0].center"),
+    (World(bounds=Bounds(min=[0, 0, 5], max=[1, 1, 5])), "world.bounds"),
+    (World(trees=[Tree(x=float("nan"))]), "world.trees[0].x"),
+])
+def test_validate_names_the_bad_field(world, field):
+    with pytest.raises(ConfigError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        world.validate()

@@ -1,0 +1,90 @@
+"""Scenario dataclasses: YAML loading, defaults, validation errors that name the field."""
+
+import pytest
+
+from quad_drake.config import ConfigError
+from quad_drake.params import QuadrotorParams
+from quad_drake.planning import Tree
+from quad_drake.scenario import (
+    PlannerConfig, Scenario, TrajectoryConfig, bundled_scenario_names,
+    bundled_scenario_path, load_scenario)
+
+
+def write(tmp_path, text, name="s.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_bundled_paper_forest_loads():
+    path = bundled_scenario_path("paper_forest")
+    assert path.is_file() and path.name == "paper_forest.yaml"
+    assert "paper_forest" in bundled_scenario_names()
+    s = load_scenario(path)
+    assert s.start == [0.0, 0.0, 0.0] and s.goal == [25.0, 18.0, 10.0]
+    assert s.start[2] == s.world.bounds.min[2], "the start is on the ground"
+    assert len(s.world.trees) >= 20 and len(s.world.boxes) >= 1
+    assert all(t.height > s.world.bounds.max[2] for t in s.world.trees), (
+        "trunks must be taller than the flight space")
+    assert s.planner == PlannerConfig(resolution=0.2, connectivity=6, safety_margin=0.2)
+    assert s.trajectory.speed_reduction == 0.8
+    assert s.vehicle == QuadrotorParams()
+    assert s.vehicle.vehicle_radius == pytest.approx(0.382)
+
+
+def test_unknown_bundled_scenario():
+    with pytest.raises(FileNotFoundError, match="no bundled scenario 'nope'"):
+        bundled_scenario_path("nope")
+
+
+def test_defaults_are_valid_and_not_shared():
+    a, b = Scenario().validate(), Scenario()
+    a.world.trees.append(Tree())
+    a.start[0] = 1.0
+    a.planner.resolution = 0.5
+    assert b.world.trees == [] and b.start == [0.0, 0.0, 0.0] and b.planner.resolution == 0.2
+
+
+def test_partial_yaml_keeps_defaults(tmp_path):
+    path = write(tmp_path, """
+world:
+  trees: [{x: 5, y: 5, radius: 0.4, height: 20}]
+planner: {resolution: 0.5}
+vehicle: {mass: 0.6}
+""")
+    s = load_scenario(path)
+    assert s.world.trees[0].x == 5.0 and s.world.trees[0].radius == 0.4
+    assert s.world.bounds.max == [28.0, 21.0, 12.0]
+    assert s.planner.resolution == 0.5 and s.planner.connectivity == 6
+    assert s.vehicle.mass == 0.6 and s.vehicle.arm_length == QuadrotorParams().arm_length
+    assert s.trajectory == TrajectoryConfig()
+
+
+@pytest.mark.parametrize("text, message", [
+    ("planner: {resolutoin: 0.1}", r"s.yaml: unknown field 'planner.resolutoin'"),
+    ("world: {trees: [{x: 1, y: 2, radius: 0.3, hieght: 4}]}",
+     r"unknown field 'world.trees\[0\].hieght'"),
+    ("start_point: [0, 0, 0]", r"unknown field 'start_point'"),
+    ("planner: {resolution: fine}", r"field 'planner.resolution': expected a number"),
+    ("planner: {resolution: -0.1}", r"s.yaml: planner.resolution = -0.1: must be > 0"),
+    ("planner: {resolution: 0}", r"planner.resolution = 0.0: must be > 0"),
+    ("planner: {connectivity: 8}", r"planner.connectivity = 8: must be 6 or 26"),
+    ("trajectory: {average_speed: 0}", r"trajectory.average_speed = 0.0: must be > 0"),
+    ("world: {trees: [{x: 1, y: 2, radius: -1, height: 4}]}",
+     r"world.trees\[0\].radius = -1.0: must be > 0"),
+    ("world: {boxes: [{center: [1, 2], size: [1, 1, 1]}]}", r"world.boxes\[0\].center"),
+    ("start: [0, 0, -1]", r"start \[0.0, 0.0, -1.0\] is outside world.bounds"),
+    ("goal: [25, 18, 30]", r"goal \[25.0, 18.0, 30.0\] is outside world.bounds"),
+    ("goal: [0, 0]", r"goal = \[0.0, 0.0\]: must have 3 entries"),
+    ("vehicle: {mass: -1}", r"vehicle: QuadrotorParams.mass"),
+    ("yaw: .nan", r"yaw"),
+])
+def test_bad_yaml_names_the_file_and_field(tmp_path, text, message):
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(path)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="missing.yaml"):
+        load_scenario(tmp_path / "missing.yaml")
