@@ -12,14 +12,11 @@ import math
 import os
 import sys
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from quad_drake.simulation import constant_reference, simulate_tracking  # noqa: E402
-from quad_drake.visualization.figures import save_figure  # noqa: E402
+from quad_drake.simulation import constant_reference, simulate_tracking
+from quad_drake.visualization.figures import save_figure
 
 STEPS = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "yaw": (5, math.radians(45))}
 HOVER = np.array([0.0, 0.0, 2.0])  # m, start and reference before the step
@@ -52,7 +49,8 @@ def main(argv=None) -> int:
         unit, scale = ("deg", 180 / math.pi) if axis == "yaw" else ("m", 1.0)
         overshoot = 100 * (signal.max() - size) / size
         final = (signal[-1] - size) * scale
-        fig, ax = plt.subplots(figsize=(7, 3.5))
+        fig = Figure(figsize=(7, 3.5), layout="constrained")
+        ax = fig.subplots()
         ax.plot(logs.time, signal * scale, label=axis)
         ax.axhline(size * scale, color="k", ls="--", lw=0.8, label="target")
         ax.set_xlabel("time [s]")
@@ -64,7 +62,8 @@ def main(argv=None) -> int:
         print(f"{axis:>3} step: overshoot {overshoot:5.2f} %, final error {final:.3g} {unit}, "
               f"rotors {logs.rotor_speeds.min():.1f}-{logs.rotor_speeds.max():.1f} rad/s")
         if axis == "x":
-            fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+            fig = Figure(figsize=(7, 6), layout="constrained")
+            axes = fig.subplots(3, 1, sharex=True)
             for k, name in enumerate(("roll", "pitch", "yaw")):
                 axes[k].plot(logs.time, np.degrees(logs.state[3 + k]), label=name)
                 axes[k].plot(logs.time, np.degrees(logs.attitude_reference[k]), "--",

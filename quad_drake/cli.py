@@ -102,13 +102,8 @@ def _cmd_fly(args) -> int:
 
 def _cmd_diagram(args) -> int:
     from quad_drake import mission
-    from quad_drake.visualization.graph import write_diagram_graph
 
-    scenario = _load_scenario(args.scenario)
-    built = mission.build_mission_diagram(scenario)
-    written = write_diagram_graph(built.diagram, args.out, "mission_diagram", max_depth=1)
-    written |= {f"controller_{k}": v for k, v in write_diagram_graph(
-        built.loop.controller, args.out, "controller_diagram", max_depth=1).items()}
+    written = mission.write_mission_graphs(_load_scenario(args.scenario), args.out)
     for path in written.values():
         print(path)
     return 0

@@ -10,6 +10,12 @@ defaults below)::
     planner:    {resolution, connectivity, safety_margin}
     trajectory: {average_speed, max_acceleration, speed_reduction}
     vehicle:    {QuadrotorParams fields}
+    controller: {BacksteppingGains fields}
+    plant_model: newton_euler   # or "paper" (the small-angle model)
+    hold_time:  5.0             # s, hover at the goal after the trajectory ends
+    disturbance: {force: [Fx, Fy, Fz], torque: [tx, ty, tz]}   # N (world), N m (body)
+    simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
+    output:     {log_period, replay_period}
 
 Unknown keys and wrong types are errors that name the file and the dotted
 field path (quad_drake.config.load_config). To extend the scenario, add a
@@ -21,16 +27,66 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from quad_drake.config import ConfigError, check_finite, load_config
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
+
+from quad_drake.config import ConfigError, check_finite, check_positive, load_config
+from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
+from quad_drake.plant import PLANT_MODELS
 from quad_drake.planning.planner import PlannerConfig
 from quad_drake.planning.world import World
 from quad_drake.trajectory import TrajectoryConfig
 
-__all__ = ["Scenario", "PlannerConfig", "TrajectoryConfig", "load_scenario",
+__all__ = ["Scenario", "PlannerConfig", "TrajectoryConfig", "DisturbanceConfig",
+           "OutputConfig", "default_simulator_config", "load_scenario",
            "bundled_scenario_path", "bundled_scenario_names"]
 
 _SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+
+
+@dataclass
+class DisturbanceConfig:
+    """A constant disturbance on the vehicle for the whole flight."""
+
+    force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N, world frame
+    torque: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N m, body frame
+
+    def validate(self, *, name: str = "disturbance") -> "DisturbanceConfig":
+        for key in ("force", "torque"):
+            v = getattr(self, key)
+            if len(v) != 3:
+                raise ConfigError(f"{name}.{key} = {v!r}: must have 3 entries")
+            for i, x in enumerate(v):
+                check_finite(f"{name}.{key}", f"[{i}]", x)
+        return self
+
+    def as_vector(self) -> list[float]:
+        """The plant's 6-vector disturbance input: force [N], then torque [N m]."""
+        return [float(x) for x in (*self.force, *self.torque)]
+
+
+@dataclass
+class OutputConfig:
+    """What a run records."""
+
+    log_period: float = 0.01  # s, sampling period of every logged signal
+    replay_period: float = 1.0 / 30.0  # s, frame period of the Meshcat replay
+
+    def validate(self, *, name: str = "output") -> "OutputConfig":
+        check_positive(name, "log_period", self.log_period)
+        check_positive(name, "replay_period", self.replay_period)
+        return self
+
+
+def default_simulator_config() -> SimulatorConfig:
+    """RK3 with error control at accuracy 1e-4, max step 50 ms.
+
+    On the paper forest this gave the same metrics as accuracy 1e-6 / 10 ms
+    (to 1e-6 m) at 2.5 times the speed; the README's integrator table has
+    the measurements.
+    """
+    return SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-4,
+                           max_step_size=0.05, use_error_control=True)
 
 
 @dataclass
@@ -44,6 +100,12 @@ class Scenario:
     planner: PlannerConfig = field(default_factory=PlannerConfig)  # grid Dijkstra settings
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # quintic timing
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)  # OS4 by default
+    controller: BacksteppingGains = field(default_factory=BacksteppingGains)  # gains, switches
+    plant_model: str = "newton_euler"  # plant equations: "newton_euler" or "paper"
+    hold_time: float = 5.0  # s, hover at the goal after the trajectory ends
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)  # constant
+    simulator: SimulatorConfig = field(default_factory=default_simulator_config)  # Drake
+    output: OutputConfig = field(default_factory=OutputConfig)  # logging and replay
 
     def validate(self) -> "Scenario":
         """Raises ConfigError naming the first invalid field; returns self.
@@ -59,6 +121,24 @@ class Scenario:
             self.vehicle.validate()
         except ConfigError as e:
             raise ConfigError(f"vehicle: {e}") from None
+        try:
+            self.controller.validate()
+        except ConfigError as e:
+            raise ConfigError(f"controller: {e}") from None
+        if self.plant_model not in PLANT_MODELS:
+            raise ConfigError(f"plant_model = {self.plant_model!r}: valid models are "
+                              f"{', '.join(PLANT_MODELS)}")
+        check_finite("scenario", "hold_time", self.hold_time)
+        if self.hold_time < 0:
+            raise ConfigError(f"hold_time = {self.hold_time!r}: must be >= 0 (s)")
+        self.disturbance.validate()
+        self.output.validate()
+        sim = self.simulator
+        if sim.integration_scheme not in GetIntegrationSchemes():
+            raise ConfigError(f"simulator.integration_scheme = {sim.integration_scheme!r}: "
+                              f"valid schemes are {', '.join(GetIntegrationSchemes())}")
+        check_positive("simulator", "accuracy", sim.accuracy)
+        check_positive("simulator", "max_step_size", sim.max_step_size)
         check_finite("scenario", "yaw", self.yaw)
         for name in ("start", "goal"):
             p = getattr(self, name)

@@ -127,13 +127,16 @@ def _collect(loop: TrackingLoop, context) -> TrackingLogs:
                         **{name: log.data().copy() for name, log in data.items()})
 
 
-def _divergence_monitor(plant, max_distance: float, max_speed: float):
+def _divergence_monitor(plant, max_distance: float, max_speed: float, bounds):
     """A Simulator monitor that fails the run when the vehicle leaves the envelope."""
     def monitor(root_context):
         x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector().CopyToVector()
         reason = None
         if not np.all(np.isfinite(x)):
             reason = "the state is not finite (NaN or inf)"
+        elif bounds is not None and (np.any(x[:3] < bounds[0]) or np.any(x[:3] > bounds[1])):
+            reason = (f"the vehicle left the box {np.round(bounds[0], 3).tolist()} - "
+                      f"{np.round(bounds[1], 3).tolist()} m at {np.round(x[:3], 3).tolist()}")
         elif np.linalg.norm(x[:3]) > max_distance:
             reason = f"the vehicle is {np.linalg.norm(x[:3]):.3g} m from the origin (> {max_distance:g} m)"
         elif np.linalg.norm(x[6:9]) > max_speed:
@@ -142,14 +145,15 @@ def _divergence_monitor(plant, max_distance: float, max_speed: float):
             reason = f"the pitch reached {math.degrees(x[4]):.1f} deg (Euler singularity at 90 deg)"
         if reason is None:
             return EventStatus.Succeeded()
-        return EventStatus.Failed(plant, f"diverged at t = {root_context.get_time():.4f} s: {reason}")
+        # Failed(None, ...): passing the Python plant here crashes pydrake 1.51.1.
+        return EventStatus.Failed(None, f"diverged at t = {root_context.get_time():.4f} s: {reason}")
     return monitor
 
 
 def simulate(diagram, loop: TrackingLoop, *, duration: float,
              config: SimulatorConfig | None = None, initial_state=None,
-             progress=None, max_distance: float = 1e3, max_speed: float = 100.0
-             ) -> tuple[TrackingLogs, dict]:
+             progress=None, max_distance: float = 1e3, max_speed: float = 100.0,
+             bounds=None) -> tuple[TrackingLogs, dict]:
     """Simulates ``diagram`` (containing ``loop``) from t = 0 to ``duration`` [s].
 
     config: Drake SimulatorConfig (scheme, accuracy, max step); default RK3
@@ -160,7 +164,7 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         simulated time.
     Raises SimulationDiverged (keeping the logs so far) when the state stops
     being finite or leaves |p| <= max_distance [m], |v| <= max_speed [m/s],
-    |pitch| < 90 deg.
+    |pitch| < 90 deg, or the box ``bounds`` = (min, max) [m] when given.
     Returns (logs, stats) with stats: wall_time [s], steps, realtime_ratio.
     """
     if not (duration > 0 and math.isfinite(duration)):
@@ -177,7 +181,9 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
             loop.reference_source.GetMyContextFromRoot(context))[:3]
     loop.plant.GetMyMutableContextFromRoot(context).SetContinuousState(
         np.asarray(initial_state, float))
-    simulator.set_monitor(_divergence_monitor(loop.plant, max_distance, max_speed))
+    if bounds is not None:
+        bounds = (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
+    simulator.set_monitor(_divergence_monitor(loop.plant, max_distance, max_speed, bounds))
     simulator.Initialize()
     start = time.perf_counter()
     try:
@@ -191,8 +197,9 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     except RuntimeError as e:
         logs = _collect(loop, context)
         message = str(e)
-        if "diverged at" in message:
-            message = message[message.index("diverged at"):]
+        if "diverged at" not in message:
+            raise
+        message = message[message.index("diverged at"):].rstrip('"')
         raise SimulationDiverged(f"simulation {message}", logs) from None
     wall = time.perf_counter() - start
     stats = {"wall_time": wall, "steps": simulator.get_integrator().get_num_steps_taken(),

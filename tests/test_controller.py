@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake import ConfigError, QuadrotorParams
 from quad_drake.analysis import label_modes, linearize_closed_loop_at_hover

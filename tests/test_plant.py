@@ -95,7 +95,7 @@ def test_roll_and_pitch_tilt_thrust_the_documented_way(model):
 def test_gyroscopic_term(model):
     omega = np.array([212.0, 198.0, 209.0, 196.0])
     omega_r = omega[0] - omega[1] + omega[2] - omega[3]
-    b, d = P.Kf, P.Km
+    b = P.Kf
     U2 = b * (omega[3] ** 2 - omega[1] ** 2)
     U3 = b * (omega[2] ** 2 - omega[0] ** 2)
     q = 0.8

@@ -16,10 +16,10 @@ also be run as ``python -m quad_drake.planning.cli``.
 import argparse
 import dataclasses
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
+
+from quad_drake.atomic import write_text_atomic
 
 __all__ = ["configure_parser", "run", "plan_report", "format_report", "main"]
 
@@ -84,12 +84,8 @@ def format_report(report: dict, source: str) -> str:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    """Writes ``data`` as JSON atomically (temporary file, then os.replace)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".json")
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-        f.write("\n")
-    os.replace(tmp, path)
+    """Writes ``data`` as JSON atomically."""
+    write_text_atomic(path, json.dumps(data, indent=2) + "\n")
 
 
 def run(args) -> int:

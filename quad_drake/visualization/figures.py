@@ -1,27 +1,36 @@
-"""Time-response figures of a flight (the paper's Figs. 5 and 6, tracking error, rotors)."""
+"""Time-response figures of a flight (the paper's Figs. 5 and 6, tracking error, rotors).
 
-import matplotlib
+Figures are plain matplotlib ``Figure`` objects (no pyplot), so drawing them
+neither needs a display nor changes the caller's matplotlib backend.
+"""
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from pathlib import Path
 
-from quad_drake.atomic import atomic_path  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
+
+from quad_drake.atomic import atomic_path
 
 __all__ = ["save_figure", "plot_position_response", "plot_attitude_response",
            "plot_tracking_error", "plot_rotor_speeds"]
 
 
-def save_figure(fig, path, dpi: int = 120) -> None:
-    """Saves a matplotlib figure atomically (format from the suffix) and closes it."""
+def save_figure(fig: Figure, path, *, dpi: int = 120) -> Path:
+    """Saves a matplotlib figure atomically (format from the suffix); returns the path."""
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
+        fig.savefig(tmp, dpi=dpi)
+    return Path(path)
+
+
+def _subplots(rows: int, height: float):
+    fig = Figure(figsize=(8, height), layout="constrained")
+    axes = fig.subplots(rows, 1, sharex=True)
+    return fig, axes
 
 
 def plot_position_response(time, state, reference, path) -> None:
     """Fig. 5: x, y, z against the reference [m] over time [s]."""
-    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    fig, axes = _subplots(3, 6.5)
     for k, name in enumerate("xyz"):
         axes[k].plot(time, reference[k], "k--", lw=1.2, label=f"{name} reference")
         axes[k].plot(time, state[k], lw=1.4, label=name)
@@ -35,7 +44,7 @@ def plot_position_response(time, state, reference, path) -> None:
 
 def plot_attitude_response(time, state, attitude_reference, path) -> None:
     """Fig. 6: roll, pitch, yaw against the controller's attitude reference [deg]."""
-    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    fig, axes = _subplots(3, 6.5)
     for k, name in enumerate(("roll", "pitch", "yaw")):
         axes[k].plot(time, np.degrees(attitude_reference[k]), "k--", lw=1.2,
                      label=f"{name} reference")
@@ -51,7 +60,7 @@ def plot_attitude_response(time, state, attitude_reference, path) -> None:
 def plot_tracking_error(time, state, reference, path) -> None:
     """Per-axis and total position tracking error [cm]."""
     err = state[:3] - reference[:3]
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig, ax = _subplots(1, 3.5)
     for k, name in enumerate("xyz"):
         ax.plot(time, 100 * err[k], lw=1.0, label=f"e_{name}")
     ax.plot(time, 100 * np.linalg.norm(err, axis=0), "k", lw=1.4, label="|e|")
@@ -65,7 +74,7 @@ def plot_tracking_error(time, state, reference, path) -> None:
 
 def plot_rotor_speeds(time, rotor_speeds, limits, path) -> None:
     """Commanded rotor speeds [rad/s] with the rotor limits."""
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig, ax = _subplots(1, 3.5)
     for k in range(4):
         ax.plot(time, rotor_speeds[k], lw=1.0, label=f"rotor {k + 1}")
     for limit in limits:

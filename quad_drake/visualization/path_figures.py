@@ -16,13 +16,14 @@ Coordinates are in metres.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, FancyBboxPatch, Rectangle
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+from quad_drake.visualization.figures import save_figure
 
 __all__ = ["draw_top_view", "draw_3d_view", "path_figures", "save_figure",
            "save_path_figures"]
@@ -156,22 +157,6 @@ def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
     ax3.legend(loc="upper left", fontsize=8)
     ax3.set_title((title + ": " if title else "") + "3-D view")
     return top, fig3d
-
-
-def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: int = 120) -> Path:
-    """Saves ``fig`` atomically (temporary file in the same directory, then os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format=path.suffix.lstrip(".") or "png", dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 def save_path_figures(world, out_dir: str | os.PathLike, *, raw_path=None, waypoints=None,

@@ -1,0 +1,323 @@
+"""The mission: plan offline, build the diagram of Fig. 1, fly it, measure, write outputs.
+
+This is the only module that reads a Scenario and wires the whole diagram:
+planning -> quintic trajectory -> TrajectorySource -> integral backstepping
+controller -> plant, with loggers and, on request, SceneGraph + Meshcat.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.trajectories import PiecewisePolynomial
+
+from quad_drake.atomic import atomic_path, write_text_atomic
+from quad_drake.planning import PlanResult, plan_path
+from quad_drake.scenario import Scenario
+from quad_drake.simulation import (SimulationDiverged, TrackingLogs, TrackingLoop,
+                                   add_tracking_loop, simulate)
+from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
+
+__all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diagram",
+           "fly", "compute_metrics", "write_outputs", "write_mission_graphs", "summary_table",
+           "SimulationDiverged"]
+
+
+@dataclass
+class MissionDiagram:
+    """The built mission diagram and handles to its parts."""
+
+    diagram: object  # pydrake Diagram named "quad_drake_mission"
+    loop: TrackingLoop  # plant, controller, trajectory source, loggers
+    plan: PlanResult
+    trajectory: QuinticTrajectory
+    reference: PiecewisePolynomial  # the trajectory followed by the hover hold
+    duration: float  # s, simulated time: flight time + scenario.hold_time
+    scene_graph: object = None
+    visualizer: object = None
+    meshcat: object = None
+
+
+@dataclass
+class FlightResult:
+    """What fly() returns: the plan, the logs and the metrics of one run."""
+
+    scenario: Scenario
+    plan: PlanResult
+    trajectory: QuinticTrajectory
+    logs: TrackingLogs
+    metrics: dict
+    stats: dict = field(default_factory=dict)  # wall_time [s], steps, realtime_ratio
+    mission: MissionDiagram | None = None
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.logs.time
+
+    @property
+    def states(self) -> np.ndarray:
+        return self.logs.state
+
+    @property
+    def references(self) -> np.ndarray:
+        return self.logs.reference
+
+
+def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
+    """Offline part: the Dijkstra path, its condensed waypoints and their quintics."""
+    plan = plan_path(scenario)
+    traj = plan_quintic_trajectory(
+        plan.waypoints, average_speed=scenario.trajectory.average_speed,
+        max_acceleration=scenario.trajectory.max_acceleration,
+        speed_reduction=scenario.trajectory.speed_reduction)
+    return plan, traj
+
+
+def _with_hold(position: PiecewisePolynomial, hold_time: float) -> PiecewisePolynomial:
+    """``position`` followed by a constant segment at its end point for ``hold_time`` s.
+
+    A PiecewisePolynomial evaluated past its end keeps extrapolating its last
+    polynomial, so the hover at the goal is an explicit segment.
+    """
+    if hold_time <= 0:
+        return position
+    t_end = position.end_time()
+    goal = position.value(t_end)
+    hold = PiecewisePolynomial.ZeroOrderHold([t_end, t_end + hold_time], np.hstack([goal, goal]))
+    reference = position.Clone()
+    reference.ConcatenateInTime(hold)
+    return reference
+
+
+def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
+                          trajectory: QuinticTrajectory | None = None,
+                          meshcat=None) -> MissionDiagram:
+    """Wires the mission diagram of Fig. 1 for ``scenario``.
+
+    plan, trajectory: reuse an existing plan (default: plan_mission(scenario)).
+    meshcat: a pydrake Meshcat; when given, a SceneGraph with the forest and
+        the vehicle (primitives only) and a MeshcatVisualizer are added.
+    """
+    if plan is None or trajectory is None:
+        plan, trajectory = plan_mission(scenario)
+    reference = _with_hold(trajectory.position, scenario.hold_time)
+    disturbance = scenario.disturbance.as_vector()
+    builder = DiagramBuilder()
+    loop = add_tracking_loop(
+        builder, trajectory=reference, yaw=scenario.yaw, params=scenario.vehicle,
+        gains=scenario.controller, model=scenario.plant_model,
+        disturbance=disturbance if np.any(disturbance) else None,
+        log_period=scenario.output.log_period)
+    scene_graph = visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import SceneGraph
+
+        from quad_drake.visualization.replay import (add_forest_and_vehicle_geometry,
+                                                     add_meshcat_visualizer,
+                                                     set_camera_to_bounds)
+        scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+        add_forest_and_vehicle_geometry(builder, scene_graph, world=scenario.world,
+                                        params=scenario.vehicle,
+                                        state_port=loop.plant.state_output_port,
+                                        start=scenario.start, goal=scenario.goal)
+        visualizer = add_meshcat_visualizer(builder, scene_graph, meshcat,
+                                            publish_period=scenario.output.replay_period)
+        set_camera_to_bounds(meshcat, scenario.world)
+    diagram = builder.Build()
+    diagram.set_name("quad_drake_mission")
+    return MissionDiagram(diagram=diagram, loop=loop, plan=plan, trajectory=trajectory,
+                          reference=reference, duration=reference.end_time(),
+                          scene_graph=scene_graph, visualizer=visualizer, meshcat=meshcat)
+
+
+def _initial_state(scenario: Scenario) -> np.ndarray:
+    x0 = np.zeros(12)
+    x0[:3] = scenario.start
+    x0[5] = scenario.yaw
+    return x0
+
+
+def fly(scenario: Scenario, *, meshcat=None, progress=None) -> FlightResult:
+    """Plans, builds and simulates the mission; returns logs and metrics.
+
+    The vehicle starts at rest at scenario.start, level, with the reference
+    yaw. Simulation uses scenario.simulator (a Drake SimulatorConfig; default
+    RK3 with error control). With ``meshcat``, the flight is recorded for a
+    replay (see write_outputs). A diverging run (non-finite state, pitch at
+    the Euler singularity, or the vehicle more than 5 m outside the map)
+    raises SimulationDiverged naming the time and the reason, with the logs
+    recorded so far.
+    """
+    scenario.validate()
+    mission = build_mission_diagram(scenario, meshcat=meshcat)
+    if mission.visualizer is not None:
+        mission.visualizer.StartRecording()
+    # Leaving the map by more than this counts as divergence.
+    slack = 5.0  # m
+    bounds = (np.asarray(scenario.world.bounds.min) - slack,
+              np.asarray(scenario.world.bounds.max) + slack)
+    logs, stats = simulate(mission.diagram, mission.loop, duration=mission.duration,
+                           config=scenario.simulator, initial_state=_initial_state(scenario),
+                           progress=progress, bounds=bounds)
+    metrics = compute_metrics(scenario, mission.plan, mission.trajectory, logs, stats)
+    return FlightResult(scenario=scenario, plan=mission.plan, trajectory=mission.trajectory,
+                        logs=logs, metrics=metrics, stats=stats, mission=mission)
+
+
+def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTrajectory,
+                    logs: TrackingLogs, stats: dict | None = None) -> dict:
+    """Tracking, safety and effort figures of a flight (lengths m, angles deg, times s).
+
+    min_clearance_m is the distance from the vehicle's bounding sphere
+    (radius arm_length + propeller_radius) to the nearest obstacle along the
+    continuous flown path: the exact distance from every obstacle to the
+    polyline through the logged positions, less a bound on how far the true
+    path can leave that polyline between two samples (max |a| dt^2 / 8, with
+    |a| from the logged velocities). A collision is a negative clearance.
+    """
+    p = logs.state[:3]
+    err = logs.position_error
+    dt = np.diff(logs.time)
+    acc = np.linalg.norm(np.diff(logs.state[6:9], axis=1), axis=0) / np.where(dt > 0, dt, np.inf)
+    chord_bound = float(np.max(acc * dt ** 2) / 8.0) if len(dt) else 0.0
+    clearance = scenario.world.path_clearance(p.T)
+    vehicle_radius = scenario.vehicle.vehicle_radius
+    min_clearance = clearance.clearance - vehicle_radius - chord_bound
+    tilt = np.degrees(np.arccos(np.clip(np.cos(logs.state[3]) * np.cos(logs.state[4]), -1, 1)))
+    w = logs.rotor_speeds
+    limits = (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed)
+    at_limit = np.any((w <= limits[0] + 1e-9) | (w >= limits[1] - 1e-9), axis=0)
+    metrics = {
+        "raw_path_length_m": plan.raw_length,
+        "condensed_path_length_m": plan.condensed_length,
+        "path_reduction_percent": plan.reduction_percent,
+        "waypoints": plan.waypoints.tolist(),
+        "planning_time_s": plan.planning_time_s,
+        "flight_time_s": trajectory.total_duration,
+        "simulated_time_s": float(logs.time[-1]),
+        "max_position_error_m": float(err.max()),
+        "rms_position_error_m": float(np.sqrt(np.mean(err ** 2))),
+        "final_position_error_m": float(np.linalg.norm(p[:, -1] - np.asarray(scenario.goal))),
+        "min_clearance_m": float(min_clearance),
+        "min_clearance_obstacle": clearance.obstacle,
+        "min_clearance_time_s": float(logs.time[clearance.segment_index]),
+        "clearance_chord_bound_m": chord_bound,
+        "safety_margin_m": scenario.planner.safety_margin,
+        "vehicle_radius_m": vehicle_radius,
+        "collision": bool(min_clearance < 0),
+        "max_tilt_deg": float(tilt.max()),
+        "rotor_speed_min_rad_s": float(w.min()),
+        "rotor_speed_max_rad_s": float(w.max()),
+        "saturated_fraction": float(np.mean(at_limit)),
+        "controller": {"paper_faithful": scenario.controller.paper_faithful,
+                       "attitude_derivatives":
+                           scenario.controller.effective_attitude_derivatives},
+        "integrator": scenario.simulator.integration_scheme,
+        "accuracy": scenario.simulator.accuracy,
+    }
+    if stats:
+        metrics.update({"wall_time_s": stats["wall_time"], "integrator_steps": stats["steps"],
+                        "sim_to_wall_ratio": stats["realtime_ratio"]})
+    return metrics
+
+
+def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,
+                  diagram_graph: bool = True) -> dict[str, Path]:
+    """Writes metrics.json, flight.npz, the figures, replay.html and the diagram graph.
+
+    Every file is written atomically. replay.html needs the flight to have
+    been flown with a Meshcat (fly(..., meshcat=...)). Returns name -> path.
+    """
+    from quad_drake.visualization import figures
+    from quad_drake.visualization.graph import write_diagram_graph
+    from quad_drake.visualization.path_figures import save_path_figures
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    logs, scenario, plan = result.logs, result.scenario, result.plan
+    written: dict[str, Path] = {}
+    written["metrics"] = out / "metrics.json"
+    write_text_atomic(written["metrics"], json.dumps(result.metrics, indent=2) + "\n")
+    written["flight"] = out / "flight.npz"
+    with atomic_path(written["flight"]) as tmp:
+        np.savez_compressed(tmp, time=logs.time, state=logs.state, reference=logs.reference,
+                            rotor_speeds=logs.rotor_speeds,
+                            thrust_and_torques=logs.thrust_and_torques,
+                            attitude_reference=logs.attitude_reference,
+                            raw_path=plan.raw_path, waypoints=plan.waypoints,
+                            goal=np.asarray(scenario.goal, float),
+                            vehicle_radius=scenario.vehicle.vehicle_radius)
+    inflation = scenario.vehicle.vehicle_radius + scenario.planner.safety_margin
+    fig3 = save_path_figures(scenario.world, out, raw_path=plan.raw_path,
+                             waypoints=plan.waypoints, inflation=inflation,
+                             prefix="fig3_paths", title="Fig. 3 Dijkstra and condensed paths")
+    written["fig3_top"], written["fig3_3d"] = fig3["top"], fig3["3d"]
+    fig4 = save_path_figures(scenario.world, out, waypoints=plan.waypoints,
+                             flown_path=logs.state[:3].T, inflation=inflation,
+                             prefix="fig4_flight", title="Fig. 4 flight among the trees")
+    written["fig4_top"], written["fig4_3d"] = fig4["top"], fig4["3d"]
+    written["fig5"] = out / "fig5_position.png"
+    figures.plot_position_response(logs.time, logs.state, logs.reference, written["fig5"])
+    written["fig6"] = out / "fig6_attitude.png"
+    figures.plot_attitude_response(logs.time, logs.state, logs.attitude_reference,
+                                   written["fig6"])
+    written["tracking_error"] = out / "tracking_error.png"
+    figures.plot_tracking_error(logs.time, logs.state, logs.reference, written["tracking_error"])
+    written["rotor_speeds"] = out / "rotor_speeds.png"
+    figures.plot_rotor_speeds(logs.time, logs.rotor_speeds,
+                              (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed),
+                              written["rotor_speeds"])
+    mission = result.mission
+    if replay and mission is not None and mission.visualizer is not None:
+        from quad_drake.visualization.replay import write_replay_html
+        written["replay"] = write_replay_html(mission.meshcat, mission.visualizer,
+                                              out / "replay.html")
+    if diagram_graph and mission is not None:
+        for key, path in write_diagram_graph(mission.diagram, out, "mission_diagram").items():
+            written[f"diagram_{key}"] = path
+    return written
+
+
+def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:
+    """Renders the mission diagram and the controller subdiagram (DOT, and SVG with Graphviz).
+
+    Files: mission_diagram.{dot,svg} and controller_diagram.{dot,svg}.
+    """
+    from quad_drake.visualization.graph import write_diagram_graph
+
+    built = build_mission_diagram(scenario)
+    written = {f"mission_{k}": v for k, v in write_diagram_graph(
+        built.diagram, out_dir, "mission_diagram", max_depth=1).items()}
+    written.update({f"controller_{k}": v for k, v in write_diagram_graph(
+        built.loop.controller, out_dir, "controller_diagram", max_depth=1).items()})
+    return written
+
+
+def summary_table(metrics: dict) -> str:
+    """A plain-text table of the headline metrics."""
+    rows = [
+        ("raw Dijkstra path", f"{metrics['raw_path_length_m']:.2f} m"),
+        ("condensed path", f"{metrics['condensed_path_length_m']:.2f} m "
+                           f"({metrics['path_reduction_percent']:.1f} % shorter)"),
+        ("waypoints", str(len(metrics["waypoints"]))),
+        ("flight time", f"{metrics['flight_time_s']:.2f} s"),
+        ("max position error", f"{100 * metrics['max_position_error_m']:.3f} cm"),
+        ("RMS position error", f"{100 * metrics['rms_position_error_m']:.3f} cm"),
+        ("final position error", f"{100 * metrics['final_position_error_m']:.4f} cm"),
+        ("min clearance", f"{metrics['min_clearance_m']:.3f} m "
+                          f"(margin {metrics['safety_margin_m']:.2f} m, "
+                          f"{metrics['min_clearance_obstacle']})"),
+        ("collision", "yes" if metrics["collision"] else "no"),
+        ("max tilt", f"{metrics['max_tilt_deg']:.2f} deg"),
+        ("rotor speeds", f"{metrics['rotor_speed_min_rad_s']:.1f}-"
+                         f"{metrics['rotor_speed_max_rad_s']:.1f} rad/s "
+                         f"(saturated {100 * metrics['saturated_fraction']:.1f} % of the time)"),
+    ]
+    if "sim_to_wall_ratio" in metrics:
+        rows.append(("simulated / wall time", f"{metrics['sim_to_wall_ratio']:.2f}"))
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {name:<{width}}  {value}" for name, value in rows)

@@ -1,0 +1,67 @@
+"""Every example runs as a script, and the CLI commands work end to end."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = dict(os.environ, MPLBACKEND="Agg")
+
+
+def run(args, cwd, timeout=300):
+    proc = subprocess.run([sys.executable, *args], cwd=cwd, env=ENV, capture_output=True,
+                          text=True, timeout=timeout)
+    assert proc.returncode == 0, f"{args} failed:\n{proc.stdout}\n{proc.stderr}"
+    return proc.stdout
+
+
+@pytest.mark.parametrize("example,args,expected", [
+    ("paper_forest.py", ["--quick"], ["mission_diagram.dot", "fig5_position.png", "metrics.json"]),
+    ("hover_linearization.py", [], []),
+    ("step_responses.py", ["--quick"], ["step_x.png", "step_yaw.png", "attitude_tracking.png"]),
+    ("render_diagrams.py", [], ["mission_diagram.dot", "controller_diagram.dot"]),
+])
+def test_example_runs(tmp_path, example, args, expected):
+    out = tmp_path / "out"
+    extra = [] if example == "hover_linearization.py" else ["--out", str(out)]
+    stdout = run([str(ROOT / "examples" / example), *args, *extra], cwd=tmp_path)
+    for name in expected:
+        assert (out / name).stat().st_size > 0, name
+    if example == "hover_linearization.py":
+        assert "controllability rank 12 of 12" in stdout
+        assert "(stable)" in stdout and "NOT stable" not in stdout
+
+
+def test_cli_linearize_open_and_closed_loop(tmp_path):
+    out = run(["-m", "quad_drake.cli", "linearize"], cwd=tmp_path)
+    assert "controllability rank: 12 of 12" in out
+    out = run(["-m", "quad_drake.cli", "linearize", "--closed-loop"], cwd=tmp_path)
+    assert "18 states" in out and "(stable)" in out
+
+
+def test_cli_fly_without_replay(tmp_path):
+    scenario = tmp_path / "short.yaml"
+    src = (ROOT / "quad_drake" / "scenarios" / "paper_forest.yaml").read_text()
+    scenario.write_text(src + "hold_time: 0.5\n")
+    run(["-m", "quad_drake.cli", "fly", str(scenario), "--out", str(tmp_path / "o"),
+         "--no-replay", "--integrator", "runge_kutta5", "--accuracy", "1e-4"], cwd=tmp_path)
+    metrics = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert metrics["integrator"] == "runge_kutta5" and metrics["accuracy"] == 1e-4
+    assert not (tmp_path / "o" / "replay.html").exists()
+
+
+@pytest.mark.parametrize("args,message", [
+    (["fly", "missing.yaml"], "missing.yaml"),
+    (["fly", "--integrator", "leapfrog", "--no-replay"], "integration_scheme = 'leapfrog'"),
+    (["linearize", "--params", "bad.yaml"], "bad.yaml"),
+])
+def test_cli_bad_input_is_a_clear_error(tmp_path, args, message):
+    (tmp_path / "bad.yaml").write_text("mass: -1\n")
+    proc = subprocess.run([sys.executable, "-m", "quad_drake.cli", *args], cwd=tmp_path,
+                          env=ENV, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr

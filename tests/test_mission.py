@@ -1,0 +1,141 @@
+"""The mission end to end: the paper forest, outputs, metrics, the diagram (issue 5)."""
+
+import json
+import os
+import shutil
+
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat
+
+from quad_drake import mission
+from quad_drake.scenario import bundled_scenario_path, load_scenario
+from quad_drake.simulation import SimulationDiverged
+
+EXPECTED_FILES = ["metrics.json", "flight.npz", "fig3_paths_top.png", "fig3_paths_3d.png",
+                  "fig4_flight_top.png", "fig4_flight_3d.png", "fig5_position.png",
+                  "fig6_attitude.png", "tracking_error.png", "rotor_speeds.png",
+                  "replay.html", "mission_diagram.dot"]
+
+
+@pytest.fixture(scope="module")
+def paper_flight(tmp_path_factory):
+    """The default mission with a Meshcat replay, written to a temporary directory."""
+    out = tmp_path_factory.mktemp("paper_forest")
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    result = mission.fly(scenario, meshcat=Meshcat())
+    written = mission.write_outputs(result, out)
+    return result, out, written
+
+
+def test_paper_forest_flies_without_collision(paper_flight):
+    result, _, _ = paper_flight
+    m = result.metrics
+    assert not m["collision"]
+    assert m["min_clearance_m"] >= result.scenario.planner.safety_margin, m["min_clearance_m"]
+    # Measured 0.052 cm max and 0.0007 cm final (README); the issue's bounds are 2 cm / 1 cm.
+    assert m["max_position_error_m"] < 0.002, m["max_position_error_m"]
+    assert m["final_position_error_m"] < 1e-4, m["final_position_error_m"]
+    assert m["saturated_fraction"] == 0.0
+    assert m["simulated_time_s"] == pytest.approx(m["flight_time_s"] + result.scenario.hold_time,
+                                                  abs=0.02)
+
+
+def test_every_output_exists_and_is_not_empty(paper_flight):
+    _, out, written = paper_flight
+    names = {p.name for p in written.values()}
+    for name in EXPECTED_FILES + (["mission_diagram.svg"] if shutil.which("dot") else []):
+        assert name in names, name
+        assert (out / name).stat().st_size > 0, name
+    assert not [p for p in os.listdir(out) if p.startswith(".")], "temporary files left behind"
+
+
+def test_metrics_json_matches_flight_npz(paper_flight):
+    """Recompute the metrics from the saved logs, independently of compute_metrics."""
+    result, out, _ = paper_flight
+    metrics = json.loads((out / "metrics.json").read_text())
+    data = np.load(out / "flight.npz")
+    p, ref = data["state"][:3], data["reference"][:3]
+    err = np.sqrt(((p - ref) ** 2).sum(axis=0))
+    assert metrics["max_position_error_m"] == pytest.approx(err.max(), rel=1e-12)
+    assert metrics["rms_position_error_m"] == pytest.approx(np.sqrt((err ** 2).mean()), rel=1e-12)
+    assert metrics["final_position_error_m"] == pytest.approx(
+        np.linalg.norm(p[:, -1] - data["goal"]), rel=1e-9)
+    roll, pitch = data["state"][3], data["state"][4]
+    tilt = np.degrees(np.arccos(np.cos(roll) * np.cos(pitch)))
+    assert metrics["max_tilt_deg"] == pytest.approx(tilt.max(), rel=1e-9)
+    w = data["rotor_speeds"]
+    assert metrics["rotor_speed_max_rad_s"] == pytest.approx(w.max())
+    # Clearance at the samples, from the trunks (vertical cylinders) and boxes written out here:
+    # the continuous-path minimum can only be lower, and by little at 10 ms sampling.
+    world = result.scenario.world
+    d = []
+    for t in world.trees:
+        radial = np.hypot(p[0] - t.x, p[1] - t.y) - t.radius
+        above = p[2] - t.height
+        d.append(np.where(above > 0, np.hypot(np.maximum(radial, 0), above), radial))
+    for b in world.boxes:
+        q = np.abs(p.T - np.asarray(b.center)) - np.asarray(b.size) / 2
+        d.append(np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0))
+    sampled = np.min(d) - float(data["vehicle_radius"])
+    assert metrics["min_clearance_m"] <= sampled + 1e-12
+    assert metrics["min_clearance_m"] > sampled - 1e-3
+    assert metrics["raw_path_length_m"] == pytest.approx(
+        np.linalg.norm(np.diff(data["raw_path"], axis=0), axis=1).sum(), rel=1e-9)
+
+
+def test_paper_faithful_mission_succeeds():
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    scenario.controller.paper_faithful = True
+    m = mission.fly(scenario).metrics
+    assert not m["collision"]
+    # Measured 4.09 cm max, 0.32 cm final (README).
+    assert m["max_position_error_m"] < 0.06, m["max_position_error_m"]
+    assert m["final_position_error_m"] < 0.01, m["final_position_error_m"]
+
+
+def test_mission_diagram_has_the_blocks_and_wires_of_fig1():
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    built = mission.build_mission_diagram(scenario)
+    diagram = built.diagram
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert {"trajectory_source", "controller", "plant", "yaw_reference",
+            "jerk_snap_source"} <= names, names
+    wires = {(dst.get_name(), dst.get_input_port(i).get_name()):
+             (src.get_name(), src.get_output_port(j).get_name())
+             for (dst, i), (src, j) in
+             ((k, (v[0], v[1])) for k, v in diagram.connection_map().items())}
+    assert wires[("controller", "reference")] == ("trajectory_source", "y0")
+    assert wires[("controller", "state")] == ("plant", "state")
+    assert wires[("plant", "rotor_speeds")] == ("controller", "rotor_speeds")
+    assert wires[("controller", "yaw_reference")][0] == "yaw_reference"
+    inner = {s.get_name() for s in built.loop.controller.GetSystems()}
+    assert {"position_loop", "attitude_reference_solver", "attitude_loop",
+            "rotor_mixer"} <= inner, inner
+    dot = diagram.GetGraphvizString(max_depth=2)
+    for name in ("trajectory_source", "controller", "plant", "position_loop", "rotor_mixer"):
+        assert name in dot
+
+
+def test_diverging_run_stops_with_a_clear_error():
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    # An attitude loop 1000 times too slow cannot hold the vehicle level.
+    for k in ("c1", "c2", "c3", "c4"):
+        setattr(scenario.controller, k, 0.02)
+    with pytest.raises(SimulationDiverged, match=r"diverged at t = [0-9.]+ s: the vehicle left") as info:
+        mission.fly(scenario)
+    logs = info.value.logs
+    assert len(logs.time) > 10 and logs.time[-1] < 30
+    assert np.all(np.isfinite(logs.state))
+
+
+def test_replay_renders_in_headless_chromium(paper_flight, tmp_path):
+    """The mission's replay.html opens in Chromium and shows the forest (not a blank page)."""
+    from quad_drake.visualization.browser import image_is_rendered, screenshot_html
+
+    if os.environ.get("QUAD_DRAKE_SKIP_BROWSER") == "1":
+        pytest.skip("QUAD_DRAKE_SKIP_BROWSER=1")
+    _, out, _ = paper_flight
+    png = screenshot_html(out / "replay.html", tmp_path / "replay.png")
+    rendered, stats = image_is_rendered(png)
+    assert rendered, stats
