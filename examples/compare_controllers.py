@@ -17,7 +17,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from quad_drake import BacksteppingGains
 from quad_drake import mission
 from quad_drake.scenario import bundled_scenario_path, load_scenario
-from quad_drake.simulation import simulate_tracking
+from quad_drake.simulation import simulate_tracking, with_hold
 from quad_drake.trajectory import plan_quintic_trajectory
 
 VARIANTS = {
@@ -37,8 +37,7 @@ def main(argv=None) -> int:
     length = float(np.linalg.norm(goal))
     quintic = plan_quintic_trajectory(np.array([np.zeros(3), goal]),
                                       average_speed=length / 20.0, max_acceleration=10.0)
-    from quad_drake.mission import _with_hold
-    reference = _with_hold(quintic.position, 0.0 if args.quick else 10.0)
+    reference = with_hold(quintic.position, 0.0 if args.quick else 10.0)
     config = SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-6,
                              max_step_size=0.01)
     print(f"{'variant':<30} {'quintic max':>12} {'at 30 s':>10} {'rotors [rad/s]':>16}"

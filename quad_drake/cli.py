@@ -71,7 +71,7 @@ class _ProgressBar:
 
 def _cmd_fly(args) -> int:
     from quad_drake import mission
-    from quad_drake.simulation import SimulationDiverged
+    from quad_drake.simulation import SimulationError
 
     scenario = _load_scenario(args.scenario)
     if args.integrator:
@@ -90,7 +90,7 @@ def _cmd_fly(args) -> int:
           file=sys.stderr)
     try:
         result = mission.fly(scenario, meshcat=meshcat, progress=_ProgressBar())
-    except SimulationDiverged as e:
+    except SimulationError as e:
         print(f"quad-drake fly: error: {e} ({len(e.logs.time)} samples were logged)",
               file=sys.stderr)
         return 3

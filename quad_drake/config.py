@@ -51,9 +51,16 @@ def _check(value, schema, path: str) -> None:
             _check(item, args[0] if args else typing.Any, f"{path}[{i}]")
         return
     if schema is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"field '{path}': expected a number, got {value!r}")
-        return
+        if isinstance(value, str):
+            # PyYAML reads 1e-5 (no dot) as a string; Drake's loader converts it.
+            try:
+                float(value)
+                return
+            except ValueError:
+                pass
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            return
+        raise ConfigError(f"field '{path}': expected a number, got {value!r}")
     if schema is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"field '{path}': expected an integer, got {value!r}")

@@ -8,6 +8,7 @@ controller -> plant, with loggers and, on request, SceneGraph + Meshcat.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,15 +17,21 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.atomic import atomic_path, write_text_atomic
+from quad_drake.config import ConfigError
 from quad_drake.planning import PlanResult, plan_path
 from quad_drake.scenario import Scenario
-from quad_drake.simulation import (SimulationDiverged, TrackingLogs, TrackingLoop,
-                                   add_tracking_loop, simulate)
+from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
+                                   TrackingLoop, add_tracking_loop, simulate, with_hold)
 from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
 
 __all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diagram",
            "fly", "compute_metrics", "write_outputs", "write_mission_graphs", "summary_table",
-           "SimulationDiverged"]
+           "SimulationDiverged", "SimulationError"]
+
+
+#: Upper bound on logged samples per run (about 1 GB of logs); longer runs are
+#: almost certainly a mistake in the scenario (a tiny speed or log period).
+MAX_LOG_SAMPLES = 5e6
 
 
 @dataclass
@@ -77,22 +84,6 @@ def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
     return plan, traj
 
 
-def _with_hold(position: PiecewisePolynomial, hold_time: float) -> PiecewisePolynomial:
-    """``position`` followed by a constant segment at its end point for ``hold_time`` s.
-
-    A PiecewisePolynomial evaluated past its end keeps extrapolating its last
-    polynomial, so the hover at the goal is an explicit segment.
-    """
-    if hold_time <= 0:
-        return position
-    t_end = position.end_time()
-    goal = position.value(t_end)
-    hold = PiecewisePolynomial.ZeroOrderHold([t_end, t_end + hold_time], np.hstack([goal, goal]))
-    reference = position.Clone()
-    reference.ConcatenateInTime(hold)
-    return reference
-
-
 def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
                           trajectory: QuinticTrajectory | None = None,
                           meshcat=None) -> MissionDiagram:
@@ -104,7 +95,7 @@ def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
     """
     if plan is None or trajectory is None:
         plan, trajectory = plan_mission(scenario)
-    reference = _with_hold(trajectory.position, scenario.hold_time)
+    reference = with_hold(trajectory.position, scenario.hold_time)
     disturbance = scenario.disturbance.as_vector()
     builder = DiagramBuilder()
     loop = add_tracking_loop(
@@ -154,6 +145,13 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None) -> FlightResult:
     """
     scenario.validate()
     mission = build_mission_diagram(scenario, meshcat=meshcat)
+    samples = mission.duration / scenario.output.log_period
+    if samples > MAX_LOG_SAMPLES:
+        raise ConfigError(
+            f"the run would log {samples:.3g} samples (> {MAX_LOG_SAMPLES:.0e}): "
+            f"{mission.trajectory.total_duration:.4g} s of flight (trajectory.average_speed = "
+            f"{scenario.trajectory.average_speed!r} m/s) + hold_time = {scenario.hold_time!r} s "
+            f"at output.log_period = {scenario.output.log_period!r} s")
     if mission.visualizer is not None:
         mission.visualizer.StartRecording()
     # Leaving the map by more than this counts as divergence.
@@ -176,17 +174,24 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
     (radius arm_length + propeller_radius) to the nearest obstacle along the
     continuous flown path: the exact distance from every obstacle to the
     polyline through the logged positions, less a bound on how far the true
-    path can leave that polyline between two samples (max |a| dt^2 / 8, with
-    |a| from the logged velocities). A collision is a negative clearance.
+    path can leave that polyline between two samples, |a|_max dt^2 / 8 with
+    |a|_max = (max thrust + |disturbance force|) / m + g. A collision is a
+    negative clearance; with no obstacles the clearance is None.
     """
     p = logs.state[:3]
     err = logs.position_error
-    dt = np.diff(logs.time)
-    acc = np.linalg.norm(np.diff(logs.state[6:9], axis=1), axis=0) / np.where(dt > 0, dt, np.inf)
-    chord_bound = float(np.max(acc * dt ** 2) / 8.0) if len(dt) else 0.0
+    dt = float(np.max(np.diff(logs.time))) if len(logs.time) > 1 else 0.0
+    v = scenario.vehicle
+    # |acceleration| <= max thrust / m + g + |disturbance force| / m for any state.
+    a_bound = (v.max_thrust() + np.linalg.norm(scenario.disturbance.force)) / v.mass + v.gravity
+    chord_bound = a_bound * dt ** 2 / 8.0
     clearance = scenario.world.path_clearance(p.T)
-    vehicle_radius = scenario.vehicle.vehicle_radius
-    min_clearance = clearance.clearance - vehicle_radius - chord_bound
+    vehicle_radius = v.vehicle_radius
+    if math.isfinite(clearance.clearance):
+        min_clearance = clearance.clearance - vehicle_radius - chord_bound
+        clearance_time = float(logs.time[clearance.segment_index])
+    else:  # a world without obstacles
+        min_clearance, clearance_time = None, None
     tilt = np.degrees(np.arccos(np.clip(np.cos(logs.state[3]) * np.cos(logs.state[4]), -1, 1)))
     w = logs.rotor_speeds
     limits = (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed)
@@ -202,13 +207,13 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
         "max_position_error_m": float(err.max()),
         "rms_position_error_m": float(np.sqrt(np.mean(err ** 2))),
         "final_position_error_m": float(np.linalg.norm(p[:, -1] - np.asarray(scenario.goal))),
-        "min_clearance_m": float(min_clearance),
+        "min_clearance_m": min_clearance,
         "min_clearance_obstacle": clearance.obstacle,
-        "min_clearance_time_s": float(logs.time[clearance.segment_index]),
+        "min_clearance_time_s": clearance_time,
         "clearance_chord_bound_m": chord_bound,
         "safety_margin_m": scenario.planner.safety_margin,
         "vehicle_radius_m": vehicle_radius,
-        "collision": bool(min_clearance < 0),
+        "collision": bool(min_clearance is not None and min_clearance < 0),
         "max_tilt_deg": float(tilt.max()),
         "rotor_speed_min_rad_s": float(w.min()),
         "rotor_speed_max_rad_s": float(w.max()),
@@ -241,7 +246,8 @@ def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,
     logs, scenario, plan = result.logs, result.scenario, result.plan
     written: dict[str, Path] = {}
     written["metrics"] = out / "metrics.json"
-    write_text_atomic(written["metrics"], json.dumps(result.metrics, indent=2) + "\n")
+    write_text_atomic(written["metrics"],
+                      json.dumps(result.metrics, indent=2, allow_nan=False) + "\n")
     written["flight"] = out / "flight.npz"
     with atomic_path(written["flight"]) as tmp:
         np.savez_compressed(tmp, time=logs.time, state=logs.state, reference=logs.reference,
@@ -308,9 +314,9 @@ def summary_table(metrics: dict) -> str:
         ("max position error", f"{100 * metrics['max_position_error_m']:.3f} cm"),
         ("RMS position error", f"{100 * metrics['rms_position_error_m']:.3f} cm"),
         ("final position error", f"{100 * metrics['final_position_error_m']:.4f} cm"),
-        ("min clearance", f"{metrics['min_clearance_m']:.3f} m "
-                          f"(margin {metrics['safety_margin_m']:.2f} m, "
-                          f"{metrics['min_clearance_obstacle']})"),
+        ("min clearance", "no obstacles" if metrics["min_clearance_m"] is None else
+         f"{metrics['min_clearance_m']:.3f} m (margin {metrics['safety_margin_m']:.2f} m, "
+         f"{metrics['min_clearance_obstacle']})"),
         ("collision", "yes" if metrics["collision"] else "no"),
         ("max tilt", f"{metrics['max_tilt_deg']:.2f} deg"),
         ("rotor speeds", f"{metrics['rotor_speed_min_rad_s']:.1f}-"

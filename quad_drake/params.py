@@ -17,6 +17,11 @@ from quad_drake.config import ConfigError, check_finite, check_positive, load_co
 __all__ = ["QuadrotorParams"]
 
 
+def _matvec(M: np.ndarray, v) -> tuple:
+    return tuple(sum(M[i, j] * v[j] for j in range(M.shape[1]) if M[i, j] != 0)
+                 for i in range(M.shape[0]))
+
+
 @dataclass
 class QuadrotorParams:
     """Rigid-body and rotor parameters of a "+" quadrotor.
@@ -97,6 +102,18 @@ class QuadrotorParams:
             [1 / (4 * b), 1 / (2 * b), 0.0, -1 / (4 * d)],
         ])
 
+    def thrust_and_torques_from_squared_speeds(self, squared_speeds) -> tuple:
+        """mixing_matrix() @ omega**2 for any scalar type (float, AutoDiffXd, Expression).
+
+        Written as explicit sums that skip the zero entries: numpy's matmul on
+        arrays of symbolic Expressions warns and builds 0 * x terms.
+        """
+        return _matvec(self.mixing_matrix(), squared_speeds)
+
+    def squared_speeds_from_thrust_and_torques(self, thrust_and_torques) -> tuple:
+        """inverse_mixing_matrix() @ (U1, U2, U3, U4) for any scalar type [(rad/s)^2]."""
+        return _matvec(self.inverse_mixing_matrix(), thrust_and_torques)
+
     # ---- validation and loading --------------------------------------------
     def validate(self) -> "QuadrotorParams":
         """Raises ConfigError (a ValueError) naming the first non-physical field."""
@@ -120,6 +137,11 @@ class QuadrotorParams:
                 raise ConfigError(
                     f"{name}.{f} = {value!r} breaks the triangle inequality of "
                     f"inertia: it exceeds the sum of the other two ({others!r})")
+        if 4.0 * self.Kf * self.min_rotor_speed ** 2 >= self.mass * self.gravity:
+            raise ConfigError(
+                f"{name}.min_rotor_speed = {self.min_rotor_speed!r} rad/s cannot hover: "
+                f"at that speed the thrust already carries the weight (hover speed "
+                f"{math.sqrt(self.mass * self.gravity / (4 * self.Kf)):.4g} rad/s)")
         if self.max_thrust() <= self.mass * self.gravity:
             raise ConfigError(
                 f"{name}.max_rotor_speed = {self.max_rotor_speed!r} rad/s cannot "

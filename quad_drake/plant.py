@@ -11,7 +11,8 @@ from quad_drake.params import QuadrotorParams
 
 __all__ = [
     "QuadrotorPlant", "QuadrotorPlant_", "PLANT_MODELS", "STATE_NAMES",
-    "ROTOR_NAMES", "quadrotor_derivatives", "rotation_matrix", "thrust_and_torques",
+    "ROTOR_NAMES", "quadrotor_derivatives", "thrust_and_torques",
+    "body_rates_from_euler_rates", "euler_rate_coupling",
 ]
 
 #: The plant's state order (the same as pydrake.examples.QuadrotorPlant).
@@ -21,28 +22,31 @@ ROTOR_NAMES = ("omega1", "omega2", "omega3", "omega4")
 PLANT_MODELS = ("newton_euler", "paper")
 
 
-def rotation_matrix(roll, pitch, yaw) -> np.ndarray:
-    """R_WB = Rz(yaw) Ry(pitch) Rx(roll), body to world (Eq. 3), any scalar type."""
-    cf, sf = cos(roll), sin(roll)
-    ct, st = cos(pitch), sin(pitch)
-    cp, sp = cos(yaw), sin(yaw)
-    return np.array([
-        [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
-        [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
-        [-st, sf * ct, cf * ct],
-    ])
+def body_rates_from_euler_rates(roll, pitch, euler_rates):
+    """W(eta)^-1 applied to a 3-vector (Eq. 8 inverted): Omega = W^-1 eta_dot.
+
+    Any scalar type; used for body rates [rad/s] and, by the controller, to
+    map desired Euler accelerations into body-rate accelerations.
+    """
+    cf, sf, ct, st = cos(roll), sin(roll), cos(pitch), sin(pitch)
+    a, b, c = euler_rates
+    return (a - st * c, cf * b + sf * ct * c, -sf * b + cf * ct * c)
+
+
+def euler_rate_coupling(roll, pitch, euler_rates):
+    """d/dt(W^-1) eta_dot: the term with Omega_dot = W^-1 eta_ddot + this [rad/s^2]."""
+    cf, sf, ct, st = cos(roll), sin(roll), cos(pitch), sin(pitch)
+    dphi, dtheta, dpsi = euler_rates
+    return (-ct * dtheta * dpsi,
+            -sf * dphi * dtheta + (cf * ct * dphi - sf * st * dtheta) * dpsi,
+            -cf * dphi * dtheta - (sf * ct * dphi + cf * st * dtheta) * dpsi)
 
 
 def thrust_and_torques(rotor_speeds, params: QuadrotorParams):
     """Eq. 10 on squared speeds: (U1 [N], U2 [N], U3 [N], U4 [N m], Omega_r [rad/s])."""
-    w1, w2, w3, w4 = rotor_speeds
-    b, d = params.Kf, params.Km
-    s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
-    U1 = b * (s1 + s2 + s3 + s4)
-    U2 = b * (s4 - s2)
-    U3 = b * (s3 - s1)
-    U4 = d * (s1 - s2 + s3 - s4)
-    omega_r = w1 - w2 + w3 - w4  # Eq. 6; rotors 1 and 3 spin clockwise
+    w = rotor_speeds
+    U1, U2, U3, U4 = params.thrust_and_torques_from_squared_speeds([x * x for x in w])
+    omega_r = w[0] - w[1] + w[2] - w[3]  # Eq. 6; rotors 1 and 3 spin clockwise
     return U1, U2, U3, U4, omega_r
 
 
@@ -75,18 +79,14 @@ def quadrotor_derivatives(state, rotor_speeds, disturbance,
     az = cf * ct * U1 / m - g + Fz / m
 
     if model == "newton_euler":
-        # Body rates from Euler rates, Omega = W^-1 eta_dot (inverse of Eq. 8).
-        p = dphi - st * dpsi
-        q = cf * dtheta + sf * ct * dpsi
-        r = -sf * dtheta + cf * ct * dpsi
+        p, q, r = body_rates_from_euler_rates(phi, theta, (dphi, dtheta, dpsi))
         # J Omega_dot = tau - Omega x J Omega + Jr Omega_r (q, -p, 0)  (§1.4).
         dp = ((Iy - Iz) * q * r + Jr * omega_r * q + l * U2 + tx) / Ix
         dq = ((Iz - Ix) * p * r - Jr * omega_r * p + l * U3 + ty) / Iy
         dr = ((Ix - Iy) * p * q + U4 + tz) / Iz
         # eta_ddot = W (Omega_dot - d/dt(W^-1) eta_dot).
-        h0 = dp + ct * dtheta * dpsi
-        h1 = dq + sf * dphi * dtheta - (cf * ct * dphi - sf * st * dtheta) * dpsi
-        h2 = dr + cf * dphi * dtheta + (sf * ct * dphi + cf * st * dtheta) * dpsi
+        c0, c1, c2 = euler_rate_coupling(phi, theta, (dphi, dtheta, dpsi))
+        h0, h1, h2 = dp - c0, dq - c1, dr - c2
         tt = tan(theta)
         ddphi = h0 + sf * tt * h1 + cf * tt * h2
         ddtheta = cf * h1 - sf * h2

@@ -138,7 +138,11 @@ class Scenario:
             raise ConfigError(f"simulator.integration_scheme = {sim.integration_scheme!r}: "
                               f"valid schemes are {', '.join(GetIntegrationSchemes())}")
         check_positive("simulator", "accuracy", sim.accuracy)
+        if not 1e-12 <= sim.accuracy <= 1.0:
+            raise ConfigError(f"simulator.accuracy = {sim.accuracy!r}: must be in "
+                              "[1e-12, 1] (relative error per step)")
         check_positive("simulator", "max_step_size", sim.max_step_size)
+        self._check_reference_feasible()
         check_finite("scenario", "yaw", self.yaw)
         for name in ("start", "goal"):
             p = getattr(self, name)
@@ -154,6 +158,25 @@ class Scenario:
         if math.dist(self.start, self.goal) < 1e-9:
             raise ConfigError(f"goal {list(self.goal)} coincides with start {list(self.start)}")
         return self
+
+
+    def _check_reference_feasible(self) -> None:
+        """The quintics' peak acceleration must be flyable within the solver's limits.
+
+        A reference acceleration a with |a| <= a_max needs, in the worst
+        direction: a tilt of asin(a_max / g) (<= tilt_limit), a vertical
+        specific thrust of g - a_max (>= min_vertical_acceleration) and a
+        thrust of m (g + a_max) (<= the rotors' maximum).
+        """
+        g, v, c = self.vehicle.gravity, self.vehicle, self.controller
+        bound = min(g * math.sin(c.tilt_limit), g - c.min_vertical_acceleration,
+                    v.max_thrust() / v.mass - g)
+        if self.trajectory.max_acceleration > bound:
+            raise ConfigError(
+                f"trajectory.max_acceleration = {self.trajectory.max_acceleration!r} m/s^2 "
+                f"cannot be flown: at most {bound:.4g} m/s^2 keeps the reference within the "
+                f"tilt limit ({c.tilt_limit_deg:g} deg), the minimum vertical acceleration "
+                f"and the rotors' maximum thrust")
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:

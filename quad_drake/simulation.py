@@ -22,20 +22,25 @@ from quad_drake.controller import BacksteppingGains, IntegralBacksteppingControl
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 
-__all__ = ["TrackingLoop", "TrackingLogs", "SimulationDiverged", "add_tracking_loop",
-           "simulate", "simulate_tracking", "constant_reference"]
+__all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
+           "add_tracking_loop", "simulate", "simulate_tracking", "constant_reference",
+           "with_hold"]
 
 #: Logged signals: name -> (row names).
 LOGGED_SIGNALS = ("state", "reference", "rotor_speeds", "thrust_and_torques",
                   "attitude_reference")
 
 
-class SimulationDiverged(RuntimeError):
-    """The closed loop left the physical envelope; ``logs`` holds what was recorded."""
+class SimulationError(RuntimeError):
+    """The simulation stopped early; ``logs`` holds what was recorded until then."""
 
     def __init__(self, message: str, logs: "TrackingLogs"):
         super().__init__(message)
         self.logs = logs
+
+
+class SimulationDiverged(SimulationError):
+    """The closed loop left the physical envelope (see simulate)."""
 
 
 @dataclass
@@ -71,6 +76,35 @@ def constant_reference(position, duration: float) -> PiecewisePolynomial:
     return PiecewisePolynomial.ZeroOrderHold([0.0, float(duration)], np.hstack([p, p]))
 
 
+def with_hold(position: PiecewisePolynomial, hold_time: float) -> PiecewisePolynomial:
+    """``position`` followed by a constant segment at its end point for ``hold_time`` [s].
+
+    Drake's PiecewisePolynomial clamps time past its end: position, velocity
+    and acceleration keep their end values (zero velocity and acceleration
+    for a rest-to-rest quintic) but so do jerk and snap, which are not zero
+    at a quintic's end. The explicit hold makes every derivative zero there.
+    """
+    if hold_time <= 0:
+        return position
+    t_end = position.end_time()
+    goal = position.value(t_end)
+    hold = PiecewisePolynomial.ZeroOrderHold([t_end, t_end + hold_time], np.hstack([goal, goal]))
+    reference = position.Clone()
+    reference.ConcatenateInTime(hold)
+    return reference
+
+
+def _jerk_and_snap(trajectory: PiecewisePolynomial) -> PiecewisePolynomial:
+    """Third derivative of ``trajectory``, then zero for good (see with_hold)."""
+    jerk = trajectory.derivative(3)
+    t_end = jerk.end_time()
+    zero = np.zeros((jerk.rows(), 2))
+    # Past its end a PiecewisePolynomial holds its last value: a zero segment
+    # reaching far beyond any simulation makes the held value zero.
+    jerk.ConcatenateInTime(PiecewisePolynomial.ZeroOrderHold([t_end, t_end + 1e9], zero))
+    return jerk
+
+
 def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomial,
                       yaw: float = 0.0, params: QuadrotorParams | None = None,
                       gains: BacksteppingGains | None = None,
@@ -81,7 +115,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
 
     trajectory: position reference (3 rows) [m]; its first and second
         derivatives feed the controller (and its third and fourth the flatness
-        feed-forward when the gains use it).
+        feed-forward when the gains use it). Past its end the reference holds
+        its end values and jerk and snap are zero.
     yaw: constant yaw reference [rad].
     params: the controller's vehicle model; plant_params: the simulated
         vehicle (default: the same, i.e. no model mismatch).
@@ -99,7 +134,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:
         js = builder.AddNamedSystem("jerk_snap_source", TrajectorySource(
-            trajectory.derivative(3), output_derivative_order=1))
+            _jerk_and_snap(trajectory), output_derivative_order=1))
         builder.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
     if disturbance is not None:
         dist = builder.AddNamedSystem("disturbance", ConstantVectorSource(
@@ -162,8 +197,8 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         reference's start, level).
     progress: optional callback progress(t, duration), called every ~0.1 s of
         simulated time.
-    Raises SimulationDiverged (keeping the logs so far) when the state stops
-    being finite or leaves |p| <= max_distance [m], |v| <= max_speed [m/s],
+    Raises SimulationError when Drake stops the run, SimulationDiverged (a
+    SimulationError) when the state stops being finite or leaves |p| <= max_distance [m], |v| <= max_speed [m/s],
     |pitch| < 90 deg, or the box ``bounds`` = (min, max) [m] when given.
     Returns (logs, stats) with stats: wall_time [s], steps, realtime_ratio.
     """
@@ -197,10 +232,15 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     except RuntimeError as e:
         logs = _collect(loop, context)
         message = str(e)
-        if "diverged at" not in message:
-            raise
-        message = message[message.index("diverged at"):].rstrip('"')
-        raise SimulationDiverged(f"simulation {message}", logs) from None
+        if "diverged at" in message:
+            message = message[message.index("diverged at"):].rstrip('"')
+            raise SimulationDiverged(f"simulation {message}", logs) from None
+        # Anything else Drake stops on (e.g. error control asking for a step
+        # below the minimum) is reported with the time it happened.
+        raise SimulationError(
+            f"simulation failed at t = {simulator.get_context().get_time():.4f} s "
+            f"({config.integration_scheme}, accuracy {config.accuracy:g}): {message}",
+            logs) from None
     wall = time.perf_counter() - start
     stats = {"wall_time": wall, "steps": simulator.get_integrator().get_num_steps_taken(),
              "realtime_ratio": duration / wall if wall > 0 else float("inf")}

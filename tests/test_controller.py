@@ -135,15 +135,81 @@ def test_model_mismatch():
 
 
 def test_gyroscopic_compensation_with_large_rotor_inertia():
+    """A 10 deg yaw step during the move drives Omega_r to ~256 rad/s without clipping.
+
+    With Jr ten times larger in plant and controller the roll/pitch tracking
+    error must stay within 2x of the nominal one; without the compensation
+    term it grows clearly (measured 1.74x), which shows the term is doing work.
+    """
     traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=2.0)
 
-    def attitude_error(params):
-        r = fly(traj, params=params, yaw=0.3)
-        return np.abs(r["attitude_reference"] - r["state"][3:6]).max()
+    def roll_pitch_error(params, gains=G):
+        r = fly(traj, params=params, gains=gains, yaw=np.radians(10))
+        w = r["rotor_speeds"]
+        assert np.abs(w[0] - w[1] + w[2] - w[3]).max() > 200  # large Omega_r [rad/s]
+        assert WMIN < w.min() and w.max() < WMAX  # and no clipping
+        return np.abs(r["attitude_reference"][:2] - r["state"][3:5]).max()
 
-    nominal = attitude_error(P)
-    heavy = attitude_error(P.replace(Jr=10 * P.Jr))
-    assert heavy < 2 * nominal, (heavy, nominal)
+    heavy = P.replace(Jr=10 * P.Jr)
+    nominal = roll_pitch_error(P)
+    compensated = roll_pitch_error(heavy)
+    uncompensated = roll_pitch_error(heavy, BacksteppingGains(gyro_compensation=False))
+    assert compensated < 2 * nominal, (compensated, nominal)
+    assert uncompensated > 1.3 * compensated, (uncompensated, compensated)
+
+
+def test_flatness_feedforward_is_zero_where_the_solver_limits_act():
+    """A reference falling faster than 0.8 g: the solver clamps g + Uz, so the
+    unlimited flatness angles (and their pole at g + a_z = 0) must not be fed forward."""
+    from quad_drake.controller import FlatnessFeedforward
+    ff = FlatnessFeedforward(P, G)
+    ctx = ff.CreateDefaultContext()
+    ff.yaw_reference_input_port.FixValue(ctx, [0.4])
+    ff.reference_jerk_snap_input_port.FixValue(ctx, [0.1, 0.2, 1.0, 0.3, 0.1, 1.0])
+    for a_z in (-P.gravity, -9.0, -20.0):
+        ff.reference_input_port.FixValue(ctx, np.r_[np.zeros(6), 0.5, 0.0, a_z])
+        out = ff.attitude_reference_derivatives_output_port.Eval(ctx)
+        np.testing.assert_array_equal(out, np.zeros(6), err_msg=f"a_z = {a_z}")
+    # Within the limits the output is the derivative of the solver's angles:
+    # compare with central differences of solve_attitude_reference along the reference.
+    a, j = np.array([0.5, -0.3, 0.4]), np.array([0.1, 0.2, -0.3])
+    ff.reference_input_port.FixValue(ctx, np.r_[np.zeros(6), a])
+    ff.reference_jerk_snap_input_port.FixValue(ctx, np.r_[j, np.zeros(3)])
+    out = ff.attitude_reference_derivatives_output_port.Eval(ctx)
+    h = 1e-6
+    plus = solve_attitude_reference(a + h * j, 0.4, P, G)
+    minus = solve_attitude_reference(a - h * j, 0.4, P, G)
+    np.testing.assert_allclose(out[:2], [(plus[1] - minus[1]) / (2 * h),
+                                         (plus[2] - minus[2]) / (2 * h)], rtol=1e-6, atol=1e-9)
+
+
+def test_fast_descent_with_flatness_is_no_worse_than_without():
+    """Reference peak a_z ~ -14 m/s^2 (beyond free fall): the default law must not blow up."""
+    descent = quintic_move([0.3, 0, 10], [0, 0, 0.5], 2.0, hold=3.0)
+    errors = {}
+    for mode in ("flatness", "zero"):
+        r = fly(descent, gains=BacksteppingGains(attitude_derivatives=mode), accuracy=1e-5)
+        errors[mode] = r["position_error"].max()
+    assert errors["flatness"] <= 1.05 * errors["zero"], errors
+
+
+def test_jerk_and_snap_are_zero_after_the_trajectory_ends():
+    """Drake clamps a PiecewisePolynomial past its end; the loop must not feed the end jerk."""
+    from pydrake.systems.framework import DiagramBuilder
+    from quad_drake.simulation import add_tracking_loop
+    traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=1.0).slice(0, 1)  # no hold
+    assert np.linalg.norm(traj.derivative(3).value(25.0)) > 0.1  # what Drake would hold
+    builder = DiagramBuilder()
+    add_tracking_loop(builder, trajectory=traj)
+    diagram = builder.Build()
+    source = diagram.GetSubsystemByName("jerk_snap_source")
+    ctx = diagram.CreateDefaultContext()
+    ctx.SetTime(25.0)
+    js = source.get_output_port().Eval(source.GetMyContextFromRoot(ctx))
+    np.testing.assert_array_equal(js, np.zeros(6))
+    ctx.SetTime(10.0)
+    js = source.get_output_port().Eval(source.GetMyContextFromRoot(ctx))
+    np.testing.assert_allclose(js[:3], traj.derivative(3).value(10.0).ravel())
 
 
 def rotation(roll, pitch, yaw):

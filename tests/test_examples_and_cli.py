@@ -24,10 +24,12 @@ def run(args, cwd, timeout=300):
     ("hover_linearization.py", [], []),
     ("step_responses.py", ["--quick"], ["step_x.png", "step_yaw.png", "attitude_tracking.png"]),
     ("render_diagrams.py", [], ["mission_diagram.dot", "controller_diagram.dot"]),
+    ("compare_controllers.py", ["--quick"], []),
 ])
 def test_example_runs(tmp_path, example, args, expected):
     out = tmp_path / "out"
-    extra = [] if example == "hover_linearization.py" else ["--out", str(out)]
+    takes_out = example not in ("hover_linearization.py", "compare_controllers.py")
+    extra = ["--out", str(out)] if takes_out else []
     stdout = run([str(ROOT / "examples" / example), *args, *extra], cwd=tmp_path)
     for name in expected:
         assert (out / name).stat().st_size > 0, name
@@ -58,6 +60,9 @@ def test_cli_fly_without_replay(tmp_path):
     (["fly", "missing.yaml"], "missing.yaml"),
     (["fly", "--integrator", "leapfrog", "--no-replay"], "integration_scheme = 'leapfrog'"),
     (["linearize", "--params", "bad.yaml"], "bad.yaml"),
+    (["fly", "--accuracy", "1e-300", "--no-replay"], "simulator.accuracy = 1e-300"),
+    (["plan", "--resolution", "0.01"], "planner.resolution = 0.01 m gives a 3001 x 2301 x 1201"),
+    (["plan", "--resolution", "-1"], "resolution"),
 ])
 def test_cli_bad_input_is_a_clear_error(tmp_path, args, message):
     (tmp_path / "bad.yaml").write_text("mass: -1\n")

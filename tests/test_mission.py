@@ -139,3 +139,20 @@ def test_replay_renders_in_headless_chromium(paper_flight, tmp_path):
     png = screenshot_html(out / "replay.html", tmp_path / "replay.png")
     rendered, stats = image_is_rendered(png)
     assert rendered, stats
+
+
+def test_world_without_obstacles_gives_valid_json(tmp_path):
+    path = tmp_path / "open_field.yaml"
+    path.write_text("world: {bounds: {min: [-1, -1, 0], max: [6, 6, 4]}}\n"
+                    "start: [0, 0, 0]\ngoal: [5, 4, 2]\nhold_time: 0.5\n")
+    result = mission.fly(load_scenario(path))
+    assert result.metrics["min_clearance_m"] is None and not result.metrics["collision"]
+    mission.write_outputs(result, tmp_path / "out", replay=False)
+
+    def reject(constant):
+        raise ValueError(f"metrics.json holds {constant}, which is not JSON")
+
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text(),
+                         parse_constant=reject)
+    assert metrics["min_clearance_m"] is None
+    assert metrics["max_position_error_m"] < 0.01

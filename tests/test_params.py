@@ -39,6 +39,7 @@ def test_mixing_matrix_and_inverse():
     ("Jr", -1e-5, "Jr = -1e-05"),
     ("min_rotor_speed", 300.0, "min_rotor_speed = 300.0 must be < max_rotor_speed"),
     ("max_rotor_speed", 150.0, "cannot carry the weight"),
+    ("min_rotor_speed", 210.0, "min_rotor_speed = 210.0 rad/s cannot hover"),
     ("gravity", float("inf"), "gravity"),
 ])
 def test_validate_rejects_non_physical(field, value, match):

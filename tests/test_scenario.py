@@ -78,11 +78,36 @@ vehicle: {mass: 0.6}
     ("goal: [0, 0]", r"goal = \[0.0, 0.0\]: must have 3 entries"),
     ("vehicle: {mass: -1}", r"vehicle: QuadrotorParams.mass"),
     ("yaw: .nan", r"yaw"),
+    ("controller: {c3: 0}", r"controller: BacksteppingGains.c3 = 0.0: must be > 0"),
+    ("controller: {gain: 1}", r"unknown field 'controller.gain'"),
+    ("plant_model: rigid", r"plant_model = 'rigid': valid models are newton_euler, paper"),
+    ("hold_time: -1", r"hold_time = -1.0: must be >= 0"),
+    ("disturbance: {force: [0.3, 0]}", r"disturbance.force = \[0.3, 0.0\]: must have 3"),
+    ("simulator: {integration_scheme: rk4}", r"simulator.integration_scheme = 'rk4'"),
+    ("simulator: {accuracy: 0}", r"simulator.accuracy = 0.0: must be > 0"),
+    ("simulator: {acuracy: 1e-3}", r"unknown field 'simulator.acuracy'"),
+    ("output: {log_period: 0}", r"output.log_period = 0.0: must be > 0"),
+    ("simulator: {accuracy: 1.0e-300}", r"simulator.accuracy = 1e-300: must be in"),
+    # sin(35 deg) g = 5.62 m/s^2 is the most a reference may ask (tilt limit).
+    ("trajectory: {max_acceleration: 6.0}", r"trajectory.max_acceleration = 6.0 m/s\^2 cannot"),
 ])
 def test_bad_yaml_names_the_file_and_field(tmp_path, text, message):
     path = write(tmp_path, text)
     with pytest.raises(ConfigError, match=message):
         load_scenario(path)
+
+
+def test_run_sections_load_from_yaml(tmp_path):
+    path = write(tmp_path, "controller: {paper_faithful: true, c7: 2.0}\n"
+                           "simulator: {integration_scheme: runge_kutta5, accuracy: 1e-5}\n"
+                           "disturbance: {force: [0.3, 0, 0.3]}\nhold_time: 2.5\n"
+                           "plant_model: paper\n")
+    s = load_scenario(path)
+    assert (s.controller.paper_faithful, s.controller.c7, s.controller.c1) == (True, 2.0, 25.0)
+    assert (s.simulator.integration_scheme, s.simulator.accuracy) == ("runge_kutta5", 1e-5)
+    assert s.simulator.max_step_size == Scenario().simulator.max_step_size
+    assert s.disturbance.as_vector() == [0.3, 0.0, 0.3, 0.0, 0.0, 0.0]
+    assert (s.hold_time, s.plant_model) == (2.5, "paper")
 
 
 def test_missing_file(tmp_path):

@@ -86,7 +86,8 @@ class IntegralBacksteppingController(Diagram):
             b.Connect(filt.attitude_reference_derivatives_output_port,
                       attitude.attitude_reference_derivatives_input_port)
         elif mode == "flatness":
-            ff = b.AddNamedSystem("flatness_feedforward", FlatnessFeedforward(self.params))
+            ff = b.AddNamedSystem("flatness_feedforward",
+                                  FlatnessFeedforward(self.params, self.gains))
             b.ConnectInput("reference", ff.reference_input_port)
             b.ConnectInput("yaw_reference", ff.yaw_reference_input_port)
             b.ExportInput(ff.reference_jerk_snap_input_port, "reference_jerk_snap")

@@ -8,12 +8,15 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.controller.mixer import integration_enabled, mix
 from quad_drake.params import QuadrotorParams
+from quad_drake.plant import body_rates_from_euler_rates, euler_rate_coupling
 
 __all__ = ["AttitudeLoop", "AttitudeLoop_", "attitude_errors", "attitude_law", "wrap_angle"]
 
 # Fixed-point passes for the rotor speed sum Omega_r inside the gyroscopic
-# compensation (it depends on the torques being computed, §2.2); two passes
-# from Omega_r = 0 converge far below 1e-9 rad/s at OS4 scale.
+# compensation (it depends on the torques being computed, §2.2). From
+# Omega_r = 0, two passes leave an error of ~1e-13 rad/s near hover and up to
+# ~1e-3 rad/s at 0.6 rad / 2 rad/s states (a residual torque of order
+# Jr * 1e-3 * 2 ~ 1e-7 N m, far below anything the loop responds to).
 _GYRO_PASSES = 2
 
 
@@ -46,19 +49,13 @@ def _torques_exact(state, nu, omega_r, params: QuadrotorParams, gyro: bool):
     The exact inversion of the plant's Euler-angle dynamics (§2.2 "exact
     variant"); returns (U2 [N], U3 [N], U4 [N m]).
     """
-    phi, theta = state[3], state[4]
-    dphi, dtheta, dpsi = state[9], state[10], state[11]
-    cf, sf, ct, st = cos(phi), sin(phi), cos(theta), sin(theta)
+    phi, theta, euler_rates = state[3], state[4], state[9:12]
     Ix, Iy, Iz, Jr = params.Ixx, params.Iyy, params.Izz, params.Jr
-    p = dphi - st * dpsi
-    q = cf * dtheta + sf * ct * dpsi
-    r = -sf * dtheta + cf * ct * dpsi
+    p, q, r = body_rates_from_euler_rates(phi, theta, euler_rates)
     # Omega_dot wanted = W^-1 nu + d/dt(W^-1) eta_dot.
-    dp = nu[0] - st * nu[2] - ct * dtheta * dpsi
-    dq = cf * nu[1] + sf * ct * nu[2] - sf * dphi * dtheta \
-        + (cf * ct * dphi - sf * st * dtheta) * dpsi
-    dr = -sf * nu[1] + cf * ct * nu[2] - cf * dphi * dtheta \
-        - (sf * ct * dphi + cf * st * dtheta) * dpsi
+    w0, w1, w2 = body_rates_from_euler_rates(phi, theta, nu)
+    c0, c1, c2 = euler_rate_coupling(phi, theta, euler_rates)
+    dp, dq, dr = w0 + c0, w1 + c1, w2 + c2
     tx = Ix * dp - (Iy - Iz) * q * r
     ty = Iy * dq - (Iz - Ix) * p * r
     tz = Iz * dr - (Ix - Iy) * p * q

@@ -7,8 +7,12 @@ differential-flatness feed-forward computed from the reference trajectory's
 acceleration, jerk and snap.
 """
 
+import math
+
 import numpy as np
 from pydrake.math import cos, sin, sqrt
+from pydrake.math import max as smax
+from pydrake.math import min as smin
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -16,7 +20,7 @@ from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
 
 __all__ = ["CommandFilter", "CommandFilter_", "FlatnessFeedforward",
-           "FlatnessFeedforward_", "flatness_attitude_derivatives"]
+           "FlatnessFeedforward_", "flatness_attitude_derivatives", "reference_within_limits"]
 
 
 def _atan2_derivatives(y, dy, ddy, x, dx, ddx):
@@ -25,6 +29,28 @@ def _atan2_derivatives(y, dy, ddy, x, dx, ddx):
     d1 = (x * dy - y * dx) / r2
     d2 = (x * ddy - y * ddx) / r2 - d1 * 2 * (x * dx + y * dy) / r2
     return d1, d2
+
+
+def _gate(margin, scale: float = 1e-9):
+    """1 where margin >= scale, 0 where margin <= 0 (a steep ramp), for any scalar type."""
+    return smin(1.0, smax(0.0, margin / scale))
+
+
+def reference_within_limits(acceleration, params: QuadrotorParams, gains: BacksteppingGains):
+    """1 if the reference acceleration alone passes the solver's limits unchanged, else 0.
+
+    The limits of §3: g + a_z >= min_vertical_acceleration, tilt <= tilt_limit,
+    |a + g e_z| <= max thrust / m. Where a limit acts the solver's angles are
+    no longer the unlimited ones the flatness formulas differentiate.
+    Written with squared norms and min/max so that it holds for every scalar type.
+    """
+    fx, fy, fz = acceleration[0], acceleration[1], acceleration[2] + params.gravity
+    h2 = fx * fx + fy * fy
+    tan_tilt = math.tan(gains.tilt_limit)
+    a_max = params.max_thrust() / params.mass
+    return (_gate(fz - gains.min_vertical_acceleration)
+            * _gate(fz * fz * tan_tilt * tan_tilt - h2)
+            * _gate(a_max * a_max - h2 - fz * fz))
 
 
 def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity):
@@ -72,14 +98,18 @@ def FlatnessFeedforward_(T):
           TrajectorySource(traj.derivative(3), output_derivative_order=1).
         - yaw_reference (1): desired yaw [rad], taken as constant.
         - attitude_reference_derivatives (6): roll_d', pitch_d', 0 [rad/s],
-          roll_d'', pitch_d'', 0 [rad/s^2].
+          roll_d'', pitch_d'', 0 [rad/s^2]; all zero while the reference
+          acceleration itself would hit a limit of the attitude-reference
+          solver (the commanded angles are then not the differentiated ones).
 
         No state.
         """
 
-        def _construct(self, params: QuadrotorParams | None = None, converter=None):
+        def _construct(self, params: QuadrotorParams | None = None,
+                       gains: BacksteppingGains | None = None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
+            self.gains = (gains or BacksteppingGains()).validate()
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
                 "reference_jerk_snap", 6)
@@ -90,16 +120,22 @@ def FlatnessFeedforward_(T):
                                              self._calc)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
+            Impl._construct(self, other.params, other.gains, converter=converter)
 
         def _calc(self, context, output):
             ref = self.reference_input_port.Eval(context)
             js = self.reference_jerk_snap_input_port.Eval(context)
             yaw = self.yaw_reference_input_port.Eval(context)[0]
+            gate = reference_within_limits(ref[6:9], self.params, self.gains)
+            # Where the gate is 0 the formulas may divide by zero (g + a_z = 0):
+            # evaluate them at a safe acceleration instead of masking a NaN.
+            safe = [ref[6], ref[7], smax(ref[8], self.gains.min_vertical_acceleration
+                                         - self.params.gravity)]
             droll, dpitch, ddroll, ddpitch = flatness_attitude_derivatives(
-                ref[6:9], js[0:3], js[3:6], yaw, self.params.gravity)
-            output.SetFromVector(np.array([droll, dpitch, 0.0 * droll,
-                                           ddroll, ddpitch, 0.0 * droll]))
+                safe, js[0:3], js[3:6], yaw, self.params.gravity)
+            zero = 0.0 * gate
+            output.SetFromVector(np.array([gate * droll, gate * dpitch, zero,
+                                           gate * ddroll, gate * ddpitch, zero]))
 
     return Impl
 

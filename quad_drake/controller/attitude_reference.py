@@ -49,8 +49,10 @@ def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParam
     hx, hy = _scale_to(Ux, Uy, az * math.tan(gains.tilt_limit))
     # Thrust limit: what is left of a_max after the vertical part (>= 0 by the clip).
     hx, hy = _scale_to(hx, hy, sqrt(smax(a_max * a_max - az * az, 0.0)))
-    a_norm = sqrt(smax(hx * hx + hy * hy + az * az, a_min * a_min))
-    U1 = m * a_norm
+    # az >= min_vertical_acceleration > 0, so the direction is always defined;
+    # the minimum-thrust clamp changes only the magnitude, never the angles.
+    a_norm = sqrt(hx * hx + hy * hy + az * az)
+    U1 = m * smax(a_norm, a_min)
     cy, sy = cos(yaw_d), sin(yaw_d)
     sin_roll = smin(smax((hx * sy - hy * cy) / a_norm, -1.0), 1.0)
     roll_d = asin(sin_roll)

@@ -25,13 +25,8 @@ def mix(thrust_and_torques, params: QuadrotorParams):
     Returns (omega (4,), clipping) where clipping = sum_i |omega_i^2 requested -
     omega_i^2 delivered| [(rad/s)^2] is zero exactly when no rotor clipped.
     """
-    U1, U2, U3, U4 = thrust_and_torques
-    b, d = params.Kf, params.Km
     lo, hi = params.min_rotor_speed ** 2, params.max_rotor_speed ** 2
-    requested = (U1 / (4 * b) - U3 / (2 * b) + U4 / (4 * d),
-                 U1 / (4 * b) - U2 / (2 * b) - U4 / (4 * d),
-                 U1 / (4 * b) + U3 / (2 * b) + U4 / (4 * d),
-                 U1 / (4 * b) + U2 / (2 * b) - U4 / (4 * d))
+    requested = params.squared_speeds_from_thrust_and_torques(thrust_and_torques)
     omega, clipping = [], 0.0
     for w2 in requested:
         clipping = clipping + smax(w2 - hi, 0.0) + smax(lo - w2, 0.0)

@@ -1,4 +1,4 @@
-"""Offline path planning (plain numpy/scipy/scikit-image; no pydrake systems).
+"""Offline path planning (plain numpy/scikit-image; no pydrake systems).
 
 Pipeline (the paper's Section "Path planning"): World (bounds, trees, boxes)
 -> occupancy grid (``grid.py``) -> Dijkstra raw path of cell centres

@@ -15,10 +15,17 @@ import numpy as np
 from quad_drake.config import ConfigError, check_finite, check_positive
 from quad_drake.planning.condense import condense_path, path_length
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
-from quad_drake.planning.grid import OccupancyGrid, build_occupancy_grid, free_cell_threshold
+from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
+                                     grid_shape)
 from quad_drake.planning.world import World
 
 __all__ = ["PlannerConfig", "PlanResult", "plan_path", "NoPathError"]
+
+
+#: Largest grid plan_path builds. Planning costs about 115 bytes per cell
+#: (measured: 0.95 GB for the 8.4e6-cell 0.1 m paper forest), so this is ~3.5 GB.
+MAX_GRID_CELLS = 3e7
+_BYTES_PER_CELL = 115
 
 
 @dataclass
@@ -187,6 +194,13 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
 
     t0 = time.perf_counter()
     threshold = free_cell_threshold(inflation, config.resolution, config.connectivity)
+    shape = grid_shape(world, config.resolution)
+    cells = int(np.prod(shape))
+    if cells > MAX_GRID_CELLS:
+        raise ConfigError(
+            f"planner.resolution = {config.resolution!r} m gives a {shape[0]} x {shape[1]} x "
+            f"{shape[2]} grid ({cells:.3g} cells, about {cells * _BYTES_PER_CELL / 1e9:.0f} GB "
+            f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution")
     grid = build_occupancy_grid(world, config.resolution, threshold=threshold)
     start_cell = _attach("start", start, grid, world, inflation)
     goal_cell = _attach("goal", goal, grid, world, inflation)

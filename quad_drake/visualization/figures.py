@@ -22,6 +22,14 @@ def save_figure(fig: Figure, path, *, dpi: int = 120) -> Path:
     return Path(path)
 
 
+def _min_span(ax, span: float) -> None:
+    """Widens the y axis to at least ``span`` so that round-off noise is not magnified."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - span / 2, mid + span / 2)
+
+
 def _subplots(rows: int, height: float):
     fig = Figure(figsize=(8, height), layout="constrained")
     axes = fig.subplots(rows, 1, sharex=True)
@@ -35,6 +43,7 @@ def plot_position_response(time, state, reference, path) -> None:
         axes[k].plot(time, reference[k], "k--", lw=1.2, label=f"{name} reference")
         axes[k].plot(time, state[k], lw=1.4, label=name)
         axes[k].set_ylabel(f"{name} [m]")
+        _min_span(axes[k], 0.1)
         axes[k].grid(True, alpha=0.3)
         axes[k].legend(loc="lower right")
     axes[0].set_title("Position response (paper Fig. 5)")
@@ -50,6 +59,7 @@ def plot_attitude_response(time, state, attitude_reference, path) -> None:
                      label=f"{name} reference")
         axes[k].plot(time, np.degrees(state[3 + k]), lw=1.4, label=name)
         axes[k].set_ylabel(f"{name} [deg]")
+        _min_span(axes[k], 1.0)
         axes[k].grid(True, alpha=0.3)
         axes[k].legend(loc="lower right")
     axes[0].set_title("Attitude response (paper Fig. 6)")
