@@ -16,7 +16,7 @@ import typing
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-__all__ = ["ConfigError", "load_config", "check_positive", "check_finite"]
+__all__ = ["ConfigError", "load_config", "load_validated", "check_positive", "check_finite"]
 
 
 class ConfigError(ValueError):
@@ -123,6 +123,15 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
                                defaults=defaults if defaults is not None else schema())
     except (RuntimeError, ValueError, TypeError) as e:
         raise ConfigError(f"{where}: {e}") from None
+
+
+def load_validated(schema, filename: str | os.PathLike):
+    """load_config from a file, then ``validate()``; every error names the file."""
+    config = load_config(schema, filename=filename)
+    try:
+        return config.validate()
+    except ConfigError as e:
+        raise ConfigError(f"{filename}: {e}") from None
 
 
 def check_finite(owner: str, name: str, value: float) -> None:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quad_drake.config import ConfigError, check_finite, check_positive, load_config
+from quad_drake.config import ConfigError, check_finite, check_positive, load_validated
 
 __all__ = ["QuadrotorParams"]
 
@@ -156,8 +156,4 @@ class QuadrotorParams:
     @classmethod
     def from_yaml(cls, filename: str | os.PathLike) -> "QuadrotorParams":
         """Loads and validates parameters from a YAML file (missing fields keep defaults)."""
-        params = load_config(cls, filename=filename)
-        try:
-            return params.validate()
-        except ConfigError as e:
-            raise ConfigError(f"{filename}: {e}") from None
+        return load_validated(cls, filename)

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
-from quad_drake.config import ConfigError, check_finite, check_positive, load_config
+from quad_drake.config import ConfigError, check_finite, check_positive, load_validated
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
@@ -181,11 +181,7 @@ class Scenario:
 
 def load_scenario(path: str | os.PathLike) -> Scenario:
     """Loads and validates a scenario YAML; errors name the file and the field."""
-    scenario = load_config(Scenario, filename=path)
-    try:
-        return scenario.validate()
-    except ConfigError as e:
-        raise ConfigError(f"{path}: {e}") from None
+    return load_validated(Scenario, path)
 
 
 def bundled_scenario_names() -> list[str]:

@@ -7,7 +7,7 @@ import math
 import os
 from dataclasses import dataclass, fields
 
-from quad_drake.config import ConfigError, check_finite, check_positive, load_config
+from quad_drake.config import ConfigError, check_finite, check_positive, load_validated
 
 __all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES"]
 
@@ -111,8 +111,4 @@ class BacksteppingGains:
     @classmethod
     def from_yaml(cls, filename: str | os.PathLike) -> "BacksteppingGains":
         """Loads and validates gains from a YAML file (missing fields keep defaults)."""
-        gains = load_config(cls, filename=filename)
-        try:
-            return gains.validate()
-        except ConfigError as e:
-            raise ConfigError(f"{filename}: {e}") from None
+        return load_validated(cls, filename)

@@ -36,35 +36,32 @@ def _subplots(rows: int, height: float):
     return fig, axes
 
 
-def plot_position_response(time, state, reference, path) -> None:
-    """Fig. 5: x, y, z against the reference [m] over time [s]."""
-    fig, axes = _subplots(3, 6.5)
-    for k, name in enumerate("xyz"):
-        axes[k].plot(time, reference[k], "k--", lw=1.2, label=f"{name} reference")
-        axes[k].plot(time, state[k], lw=1.4, label=name)
-        axes[k].set_ylabel(f"{name} [m]")
-        _min_span(axes[k], 0.1)
-        axes[k].grid(True, alpha=0.3)
-        axes[k].legend(loc="lower right")
-    axes[0].set_title("Position response (paper Fig. 5)")
+def _plot_against_reference(time, signals, references, names, unit, min_span, title, path):
+    """One panel per signal, each with its reference dashed; y span >= min_span."""
+    fig, axes = _subplots(len(names), 6.5)
+    for ax, signal, reference, name in zip(axes, signals, references, names):
+        ax.plot(time, reference, "k--", lw=1.2, label=f"{name} reference")
+        ax.plot(time, signal, lw=1.4, label=name)
+        ax.set_ylabel(f"{name} [{unit}]")
+        _min_span(ax, min_span)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="lower right")
+    axes[0].set_title(title)
     axes[-1].set_xlabel("time [s]")
     save_figure(fig, path)
+
+
+def plot_position_response(time, state, reference, path) -> None:
+    """Fig. 5: x, y, z against the reference [m] over time [s]."""
+    _plot_against_reference(time, state[:3], reference[:3], ("x", "y", "z"), "m", 0.1,
+                            "Position response (paper Fig. 5)", path)
 
 
 def plot_attitude_response(time, state, attitude_reference, path) -> None:
     """Fig. 6: roll, pitch, yaw against the controller's attitude reference [deg]."""
-    fig, axes = _subplots(3, 6.5)
-    for k, name in enumerate(("roll", "pitch", "yaw")):
-        axes[k].plot(time, np.degrees(attitude_reference[k]), "k--", lw=1.2,
-                     label=f"{name} reference")
-        axes[k].plot(time, np.degrees(state[3 + k]), lw=1.4, label=name)
-        axes[k].set_ylabel(f"{name} [deg]")
-        _min_span(axes[k], 1.0)
-        axes[k].grid(True, alpha=0.3)
-        axes[k].legend(loc="lower right")
-    axes[0].set_title("Attitude response (paper Fig. 6)")
-    axes[-1].set_xlabel("time [s]")
-    save_figure(fig, path)
+    _plot_against_reference(time, np.degrees(state[3:6]), np.degrees(attitude_reference),
+                            ("roll", "pitch", "yaw"), "deg", 1.0,
+                            "Attitude response (paper Fig. 6)", path)
 
 
 def plot_tracking_error(time, state, reference, path) -> None:
