@@ -63,15 +63,23 @@ class FlightResult:
 
     @property
     def time(self) -> np.ndarray:
+        """Sample times [s], (N,)."""
         return self.logs.time
 
     @property
     def states(self) -> np.ndarray:
+        """Plant states, (12, N)."""
         return self.logs.state
 
     @property
     def references(self) -> np.ndarray:
+        """Desired position [m], velocity [m/s], acceleration [m/s^2], (9, N)."""
         return self.logs.reference
+
+    @property
+    def inputs(self) -> np.ndarray:
+        """Commanded rotor speeds [rad/s], (4, N); logs.thrust_and_torques has U1..U4."""
+        return self.logs.rotor_speeds
 
 
 def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:

@@ -156,3 +156,10 @@ def test_world_without_obstacles_gives_valid_json(tmp_path):
                          parse_constant=reject)
     assert metrics["min_clearance_m"] is None
     assert metrics["max_position_error_m"] < 0.01
+
+
+def test_a_run_too_long_to_log_is_refused_before_simulating():
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    scenario.trajectory.average_speed = 1e-4  # a 30 000 s flight at 100 samples/s
+    with pytest.raises(mission.ConfigError, match=r"trajectory.average_speed = 0.0001"):
+        mission.fly(scenario)
