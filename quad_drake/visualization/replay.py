@@ -2,8 +2,9 @@
 
 The forest (trunks, boxes, ground, start/goal markers) is anchored geometry on
 a SceneGraph; the vehicle is one SceneGraph frame drawn from primitives (no
-mesh files: ``QuadrotorGeometry`` downloads ``package://drake_models`` and fails
-offline) and moved by :class:`QuadrotorPoseSource` from the plant's 12-state.
+mesh files: Drake's own quadrotor geometry fetches its mesh from the
+drake_models package over the internet and fails offline) and moved by
+:class:`QuadrotorPoseSource` from the plant's 12-state.
 
 Recording order for a replay file (see :func:`write_replay_html`)::
 
