@@ -90,6 +90,8 @@ def _cmd_fly(args) -> int:
           file=sys.stderr)
     try:
         result = mission.fly(scenario, meshcat=meshcat, progress=_ProgressBar())
+    except ValueError as e:  # planning or run-length errors: name the file
+        raise ConfigError(f"{args.scenario or 'paper_forest.yaml'}: {e}") from None
     except SimulationError as e:
         print(f"quad-drake fly: error: {e} ({len(e.logs.time)} samples were logged)",
               file=sys.stderr)

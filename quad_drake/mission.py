@@ -29,8 +29,9 @@ __all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diag
            "SimulationDiverged", "SimulationError"]
 
 
-#: Upper bound on logged samples per run (about 1 GB of logs); longer runs are
-#: almost certainly a mistake in the scenario (a tiny speed or log period).
+#: Upper bound on logged samples per run (1-2.5 GB of logs and their copies);
+#: longer runs are almost certainly a mistake in the scenario (a tiny speed or
+#: log period).
 MAX_LOG_SAMPLES = 5e6
 
 

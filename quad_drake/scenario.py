@@ -159,7 +159,6 @@ class Scenario:
             raise ConfigError(f"goal {list(self.goal)} coincides with start {list(self.start)}")
         return self
 
-
     def _check_reference_feasible(self) -> None:
         """The quintics' peak acceleration must be flyable within the solver's limits.
 

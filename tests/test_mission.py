@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from pydrake.geometry import Meshcat
 
+from browser_helpers import requires_browser
 from quad_drake import mission
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.simulation import SimulationDiverged
@@ -129,12 +130,11 @@ def test_diverging_run_stops_with_a_clear_error():
     assert np.all(np.isfinite(logs.state))
 
 
+@requires_browser
 def test_replay_renders_in_headless_chromium(paper_flight, tmp_path):
     """The mission's replay.html opens in Chromium and shows the forest (not a blank page)."""
     from quad_drake.visualization.browser import image_is_rendered, screenshot_html
 
-    if os.environ.get("QUAD_DRAKE_SKIP_BROWSER") == "1":
-        pytest.skip("QUAD_DRAKE_SKIP_BROWSER=1")
     _, out, _ = paper_flight
     png = screenshot_html(out / "replay.html", tmp_path / "replay.png")
     rendered, stats = image_is_rendered(png)

@@ -1,12 +1,11 @@
 """3-D scene, replay HTML and headless-browser check (quad_drake.visualization).
 
-The browser tests FAIL when Chromium is missing; set QUAD_DRAKE_SKIP_BROWSER=1
-to skip them explicitly.
+The browser tests need Chromium; see tests/browser_helpers.py for when they
+are skipped and when a missing browser fails them (CI).
 """
 
 import html.parser
 import math
-import os
 import re
 import stat
 import time
@@ -18,6 +17,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from browser_helpers import requires_browser
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 from quad_drake.planning.world import Bounds, Box, Tree, World
@@ -28,8 +28,7 @@ from quad_drake.visualization.replay import (
     add_meshcat_visualizer, camera_pose_for_bounds, replay_commands,
     scene_extent, set_camera_to_bounds, write_replay_html)
 
-SKIP_BROWSER = os.environ.get("QUAD_DRAKE_SKIP_BROWSER") == "1"
-browser = pytest.mark.skipif(SKIP_BROWSER, reason="QUAD_DRAKE_SKIP_BROWSER=1")
+browser = requires_browser
 
 FLIGHT_S = 1.0
 HOVER_STATE = np.array([3.0, 3.0, 2.0, 0.0, 0.0, 0.6] + [0.0] * 6)

@@ -32,7 +32,11 @@ def _atan2_derivatives(y, dy, ddy, x, dx, ddx):
 
 
 def _gate(margin, scale: float = 1e-9):
-    """1 where margin >= scale, 0 where margin <= 0 (a steep ramp), for any scalar type."""
+    """1 where margin >= scale, 0 where margin <= 0 (a steep ramp), for any scalar type.
+
+    Inside the 1e-9-wide ramp the AutoDiff gradient is ~1e9; linearization
+    points (hover) are far from it, where the gate is a constant 1 or 0.
+    """
     return smin(1.0, smax(0.0, margin / scale))
 
 

@@ -96,9 +96,8 @@ def run(args) -> int:
     """
     from quad_drake.config import ConfigError
     try:
-        from quad_drake.planning.planner import plan_path
+        from quad_drake.mission import plan_mission
         from quad_drake.scenario import bundled_scenario_path, load_scenario
-        from quad_drake.trajectory import plan_quintic_trajectory
 
         source = args.scenario or str(bundled_scenario_path("paper_forest"))
         scenario = load_scenario(source)
@@ -110,11 +109,10 @@ def run(args) -> int:
                 scenario.planner.validate(name="planner")
             except ConfigError as e:
                 raise ConfigError(f"command-line override: {e}") from None
-        plan = plan_path(scenario)
-        cfg = scenario.trajectory
-        trajectory = plan_quintic_trajectory(
-            plan.waypoints, average_speed=cfg.average_speed,
-            max_acceleration=cfg.max_acceleration, speed_reduction=cfg.speed_reduction)
+        try:
+            plan, trajectory = plan_mission(scenario)
+        except ValueError as e:  # a start in an obstacle, no path, ...: name the file
+            raise ConfigError(f"{source}: {e}") from None
         report = plan_report(scenario, plan, trajectory)
         report["scenario"] = str(source)
         files = {}
