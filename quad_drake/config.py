@@ -16,7 +16,8 @@ import typing
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-__all__ = ["ConfigError", "load_config", "load_validated", "check_positive", "check_finite"]
+__all__ = ["ConfigError", "load_config", "load_validated", "check_positive", "check_nonnegative",
+           "check_finite"]
 
 
 class ConfigError(ValueError):
@@ -139,6 +140,13 @@ def check_finite(owner: str, name: str, value: float) -> None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) \
             or not math.isfinite(value):
         raise ConfigError(f"{owner}.{name} = {value!r}: must be a finite number")
+
+
+def check_nonnegative(owner: str, name: str, value: float) -> None:
+    """Raises ConfigError unless ``value`` is a finite number >= 0."""
+    check_finite(owner, name, value)
+    if value < 0:
+        raise ConfigError(f"{owner}.{name} = {value!r}: must be >= 0")
 
 
 def check_positive(owner: str, name: str, value: float) -> None:

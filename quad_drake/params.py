@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quad_drake.config import ConfigError, check_finite, check_positive, load_validated
+from quad_drake.config import ConfigError, check_nonnegative, check_positive, load_validated
 
 __all__ = ["QuadrotorParams"]
 
@@ -122,9 +122,7 @@ class QuadrotorParams:
                   "max_rotor_speed", "gravity"):
             check_positive(name, f, getattr(self, f))
         for f in ("Jr", "min_rotor_speed", "propeller_radius"):
-            check_finite(name, f, getattr(self, f))
-            if getattr(self, f) < 0:
-                raise ConfigError(f"{name}.{f} = {getattr(self, f)!r}: must be >= 0")
+            check_nonnegative(name, f, getattr(self, f))
         if self.min_rotor_speed >= self.max_rotor_speed:
             raise ConfigError(
                 f"{name}.min_rotor_speed = {self.min_rotor_speed!r} must be < "

@@ -29,7 +29,8 @@ from pathlib import Path
 
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
-from quad_drake.config import ConfigError, check_finite, check_positive, load_validated
+from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
+                               load_validated)
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
@@ -128,9 +129,7 @@ class Scenario:
         if self.plant_model not in PLANT_MODELS:
             raise ConfigError(f"plant_model = {self.plant_model!r}: valid models are "
                               f"{', '.join(PLANT_MODELS)}")
-        check_finite("scenario", "hold_time", self.hold_time)
-        if self.hold_time < 0:
-            raise ConfigError(f"hold_time = {self.hold_time!r}: must be >= 0 (s)")
+        check_nonnegative("scenario", "hold_time", self.hold_time)
         self.disturbance.validate()
         self.output.validate()
         sim = self.simulator

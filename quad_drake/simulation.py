@@ -26,10 +26,6 @@ __all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverge
            "add_tracking_loop", "simulate", "simulate_tracking", "constant_reference",
            "with_hold"]
 
-#: Logged signals: name -> (row names).
-LOGGED_SIGNALS = ("state", "reference", "rotor_speeds", "thrust_and_torques",
-                  "attitude_reference")
-
 
 class SimulationError(RuntimeError):
     """The simulation stopped early; ``logs`` holds what was recorded until then."""
@@ -157,7 +153,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
 
 
 def _collect(loop: TrackingLoop, context) -> TrackingLogs:
-    data = {name: loop.loggers[name].FindLog(context) for name in LOGGED_SIGNALS}
+    data = {name: logger.FindLog(context) for name, logger in loop.loggers.items()}
     return TrackingLogs(time=data["state"].sample_times().copy(),
                         **{name: log.data().copy() for name, log in data.items()})
 

@@ -7,7 +7,7 @@ import math
 import os
 from dataclasses import dataclass, fields
 
-from quad_drake.config import ConfigError, check_finite, check_positive, load_validated
+from quad_drake.config import ConfigError, check_nonnegative, check_positive, load_validated
 
 __all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES"]
 
@@ -71,10 +71,7 @@ class BacksteppingGains:
             check_positive(name, f"c{i}", getattr(self, f"c{i}"))
         for i in range(1, 7):
             # lambda = 0 is allowed: it switches the integral action off.
-            value = getattr(self, f"lambda{i}")
-            check_finite(name, f"lambda{i}", value)
-            if value < 0:
-                raise ConfigError(f"{name}.lambda{i} = {value!r}: must be >= 0")
+            check_nonnegative(name, f"lambda{i}", getattr(self, f"lambda{i}"))
         if self.attitude_derivatives not in ATTITUDE_DERIVATIVE_MODES:
             raise ConfigError(
                 f"{name}.attitude_derivatives = {self.attitude_derivatives!r}: "

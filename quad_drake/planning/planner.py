@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from quad_drake.config import ConfigError, check_finite, check_positive
+from quad_drake.config import ConfigError, check_nonnegative, check_positive
 from quad_drake.planning.condense import condense_path, path_length
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
 from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
@@ -41,9 +41,7 @@ class PlannerConfig:
         check_positive(name, "resolution", self.resolution)
         if isinstance(self.connectivity, bool) or self.connectivity not in (6, 26):
             raise ConfigError(f"{name}.connectivity = {self.connectivity!r}: must be 6 or 26")
-        check_finite(name, "safety_margin", self.safety_margin)
-        if self.safety_margin < 0:
-            raise ConfigError(f"{name}.safety_margin = {self.safety_margin!r}: must be >= 0")
+        check_nonnegative(name, "safety_margin", self.safety_margin)
         return self
 
 
