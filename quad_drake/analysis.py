@@ -14,7 +14,7 @@ __all__ = [
     "LinearModel", "linearize_plant_at_hover", "controllability_rank",
     "format_matrix", "format_eigenvalues", "mode_table", "thrust_torque_input_matrix",
     "build_hover_loop", "continuous_state_names", "linearize_closed_loop_at_hover",
-    "label_modes", "closed_loop_report",
+    "label_modes", "closed_loop_report", "NotAnEquilibrium", "ClosedLoopUnstable",
 ]
 
 
@@ -152,23 +152,38 @@ for _channel, _states in {
         "z": ("z", "zdot", "chi_z"),
         "yaw": ("yaw", "yawdot", "chi_yaw")}.items():
     _CHANNEL_OF_STATE.update(dict.fromkeys(_states, _channel))
+#: The motor lag's four states, and the rotor-speed combinations that act on
+#: one channel each at hover (rows orthonormal): the sum on z, 3 - 1 on
+#: pitch, 4 - 2 on roll, 1 - 2 + 3 - 4 on yaw (the mixing matrix's rows).
+_MOTOR_STATES = tuple(f"{n}_actual" for n in ROTOR_NAMES)
+_ROTOR_COMBINATIONS = {
+    "rotors_sum": ("z", (0.5, 0.5, 0.5, 0.5)),
+    "rotors_3-1": ("x-pitch", (-0.5 ** 0.5, 0.0, 0.5 ** 0.5, 0.0)),
+    "rotors_4-2": ("y-roll", (0.0, -0.5 ** 0.5, 0.0, 0.5 ** 0.5)),
+    "rotors_13-24": ("yaw", (0.5, -0.5, 0.5, -0.5)),
+}
+_CHANNEL_OF_STATE.update({n: c for n, (c, _) in _ROTOR_COMBINATIONS.items()})
 _STATE_NAMES_OF_SYSTEM = {
     "plant": STATE_NAMES,
     "position_loop": ("chi_x", "chi_y", "chi_z"),
     "attitude_loop": ("chi_roll", "chi_pitch", "chi_yaw"),
     "command_filter": ("roll_f", "pitch_f", "roll_f_dot", "pitch_f_dot"),
+    "motor_dynamics": _MOTOR_STATES,
 }
 
 
 def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
                      model: str = "newton_euler", position=(0.0, 0.0, 1.0),
-                     yaw: float = 0.0, plant_params: QuadrotorParams | None = None):
+                     yaw: float = 0.0, plant_params: QuadrotorParams | None = None,
+                     motor_time_constant: float = 0.0):
     """Plant + IntegralBacksteppingController holding a constant reference.
 
     Returns (diagram, plant, controller). The reference is ``position`` [m]
     with zero velocity and acceleration, the yaw reference ``yaw`` [rad];
     jerk and snap (flatness mode) are zero. ``plant_params`` lets the plant
     differ from the controller's model (default: the same).
+    ``motor_time_constant`` [s] > 0 puts a MotorDynamics lag (4 states,
+    starting at the plant's hover speed) between controller and plant.
     """
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
@@ -188,7 +203,14 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     if ctrl.needs_jerk_snap:
         js = b.AddNamedSystem("reference_jerk_snap", ConstantVectorSource(np.zeros(6)))
         b.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
-    b.Connect(ctrl.rotor_speeds_output_port, plant.rotor_speeds_input_port)
+    rotor_speeds = ctrl.rotor_speeds_output_port
+    if motor_time_constant > 0:
+        from quad_drake.disturbances import MotorDynamics
+        motor = b.AddNamedSystem("motor_dynamics", MotorDynamics(
+            motor_time_constant, plant.hover_rotor_speeds()))
+        b.Connect(rotor_speeds, motor.rotor_speed_commands_input_port)
+        rotor_speeds = motor.rotor_speeds_output_port
+    b.Connect(rotor_speeds, plant.rotor_speeds_input_port)
     diagram = b.Build()
     diagram.set_name("hover_loop")
     return diagram, plant, ctrl
@@ -215,34 +237,44 @@ def continuous_state_names(diagram) -> tuple[str, ...]:
     return tuple(names)
 
 
+class NotAnEquilibrium(ValueError):
+    """The hover operating point is not an equilibrium of the closed loop."""
+
+
 def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=None, *,
                                    model: str = "newton_euler",
                                    position=(0.0, 0.0, 1.0), yaw: float = 0.0,
-                                   settle_time: float = 2.0) -> LinearModel:
+                                   motor_time_constant: float = 0.0,
+                                   equilibrium_tolerance: float = 1e-6) -> LinearModel:
     """Linearizes plant + controller at hover with Drake's Linearize (AutoDiffXd).
 
-    The loop starts at the hover equilibrium (plant at the reference, level,
-    integrals zero), is simulated for ``settle_time`` s so that the operating
-    point is the one the loop actually settles to, and is linearized there;
-    Linearize checks that the derivatives vanish (tolerance 1e-6).
+    The operating point is the hover equilibrium: the plant at the reference,
+    level, at rest, with the integrals at zero (and the motors, with
+    ``motor_time_constant`` [s] > 0, at the hover speed: 4 more states; see
+    build_hover_loop). Nothing is simulated, so stiff gains cannot stall it.
+    Raises NotAnEquilibrium (a ValueError) naming the state whose derivative
+    is largest when some |derivative| exceeds ``equilibrium_tolerance``.
     """
-    from pydrake.systems.analysis import Simulator
-
     diagram, plant, _ = build_hover_loop(params, gains, model=model,
-                                         position=position, yaw=yaw)
+                                         position=position, yaw=yaw,
+                                         motor_time_constant=motor_time_constant)
     context = diagram.CreateDefaultContext()
     x_plant = np.zeros(12)
     x_plant[0:3] = position
     x_plant[5] = yaw
     plant.GetMyMutableContextFromRoot(context).SetContinuousState(x_plant)
-    if settle_time > 0:
-        simulator = Simulator(diagram, context)
-        simulator.AdvanceTo(settle_time)
-        context = simulator.get_context()
-    lin = Linearize(diagram, context, equilibrium_check_tolerance=1e-6)
+    names = continuous_state_names(diagram)
+    residual = diagram.EvalTimeDerivatives(context).CopyToVector()
+    worst = int(np.argmax(np.abs(residual)))
+    if not abs(residual[worst]) <= equilibrium_tolerance:
+        raise NotAnEquilibrium(
+            f"hover at {list(position)} m, yaw {yaw:g} rad is not an equilibrium of the closed "
+            f"loop: d/dt {names[worst]} = {residual[worst]:.3g} (tolerance "
+            f"{equilibrium_tolerance:g})")
+    lin = Linearize(diagram, context, equilibrium_check_tolerance=equilibrium_tolerance)
     x0 = context.get_continuous_state_vector().CopyToVector()
-    return LinearModel(A=lin.A(), B=lin.B(), state_names=continuous_state_names(diagram),
-                       input_names=(), x0=x0, u0=np.zeros(0))
+    return LinearModel(A=lin.A(), B=lin.B(), state_names=names, input_names=(), x0=x0,
+                       u0=np.zeros(0))
 
 
 def label_modes(model: LinearModel) -> tuple[np.ndarray, list[str]]:
@@ -254,12 +286,20 @@ def label_modes(model: LinearModel) -> tuple[np.ndarray, list[str]]:
     channel's block, so the label is exact even for the repeated eigenvalues
     of the symmetric x and y channels. Otherwise a mode is labelled by the
     channel holding most of its eigenvector. The state with the largest share
-    of the eigenvector follows in brackets.
+    of the eigenvector follows in brackets. With the motor lag, its states
+    are first replaced by the rotor-speed combinations of _ROTOR_COMBINATIONS
+    (an orthonormal change of coordinates), which belong to one channel each.
     """
-    names = model.state_names
+    names, A = list(model.state_names), model.A
+    if all(n in names for n in _MOTOR_STATES):
+        motor = [names.index(n) for n in _MOTOR_STATES]
+        T = np.eye(len(names))
+        T[np.ix_(motor, motor)] = [row for _, row in _ROTOR_COMBINATIONS.values()]
+        A = T @ A @ T.T
+        for i, combination in zip(motor, _ROTOR_COMBINATIONS):
+            names[i] = combination
     channels = [_CHANNEL_OF_STATE.get(n, n) for n in names]
     groups = {c: [i for i, ci in enumerate(channels) if ci == c] for c in dict.fromkeys(channels)}
-    A = model.A
     scale = max(np.max(np.abs(A)), 1.0)
     coupled = any(np.max(np.abs(A[np.ix_(rows, [j for j in range(len(names)) if j not in rows])]),
                          initial=0.0) > 1e-9 * scale for rows in groups.values())
@@ -281,14 +321,30 @@ def label_modes(model: LinearModel) -> tuple[np.ndarray, list[str]]:
     return np.array([e[0] for e in entries]), [e[1] for e in entries]
 
 
+class ClosedLoopUnstable(RuntimeError):
+    """The closed loop has an eigenvalue with Re >= 0 at hover; ``report`` holds the table."""
+
+    def __init__(self, message: str, report: str):
+        super().__init__(message)
+        self.report = report
+
+
 def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
-                       gains_file=None, model: str = "newton_euler") -> str:
-    """Text report of the closed-loop hover linearization (eigenvalues by mode)."""
+                       gains_file=None, model: str = "newton_euler",
+                       motor_time_constant: float = 0.0,
+                       raise_if_unstable: bool = False) -> str:
+    """Text report of the closed-loop hover linearization (eigenvalues by mode).
+
+    ``motor_time_constant`` [s] > 0 includes the rotors' first-order lag.
+    With ``raise_if_unstable``, an eigenvalue with Re >= 0 raises
+    ClosedLoopUnstable (its message names the mode; ``report`` is the text).
+    """
     from quad_drake.controller import BacksteppingGains
 
     if gains is None:
         gains = BacksteppingGains.from_yaml(gains_file) if gains_file else BacksteppingGains()
-    lin = linearize_closed_loop_at_hover(params, gains, model=model)
+    lin = linearize_closed_loop_at_hover(params, gains, model=model,
+                                         motor_time_constant=motor_time_constant)
     ev, labels = label_modes(lin)
     n = len(lin.state_names)
     worst = max(ev.real)
@@ -296,7 +352,9 @@ def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
     lines = [
         f"closed loop (plant model {model!r} + integral backstepping, "
         f"attitude derivatives {gains.effective_attitude_derivatives!r}, "
-        f"paper_faithful={gains.paper_faithful}) at hover: {n} states",
+        f"paper_faithful={gains.paper_faithful}"
+        + (f", motor lag {motor_time_constant:g} s" if motor_time_constant > 0 else "")
+        + f") at hover: {n} states",
         "states: " + ", ".join(lin.state_names),
         "",
         format_eigenvalues(ev, labels),
@@ -304,4 +362,10 @@ def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
         f"max real part {worst:.5g} 1/s ({'stable' if worst < 0 else 'NOT stable'}), "
         f"min damping ratio {zeta:.3f}",
     ]
-    return "\n".join(lines)
+    report = "\n".join(lines)
+    if raise_if_unstable and worst >= 0:
+        k = int(np.argmax(ev.real))
+        raise ClosedLoopUnstable(
+            f"the closed loop is unstable at hover: eigenvalue {ev[k]:.5g} 1/s in the "
+            f"{labels[k]} mode", report)
+    return report

@@ -20,8 +20,15 @@ def _cmd_linearize(args) -> int:
     params = _load_params(args.params)
     np.set_printoptions(linewidth=200)
     if args.closed_loop:
-        from quad_drake.analysis import closed_loop_report
-        print(closed_loop_report(params=params, gains_file=args.gains, model=args.model))
+        try:
+            print(analysis.closed_loop_report(params=params, gains_file=args.gains,
+                                              model=args.model,
+                                              motor_time_constant=args.motor_time_constant,
+                                              raise_if_unstable=True))
+        except analysis.ClosedLoopUnstable as e:
+            print(e.report)
+            print(f"quad-drake linearize: error: {e}", file=sys.stderr)
+            return 3
         return 0
     lin = analysis.linearize_plant_at_hover(params, model=args.model)
     print(f"QuadrotorPlant(model={args.model!r}) linearized at hover "
@@ -80,6 +87,10 @@ def _cmd_fly(args) -> int:
         scenario.simulator.accuracy = args.accuracy
     if args.paper_faithful:
         scenario.controller.paper_faithful = True
+    if args.forest:
+        scenario.forest.kind = args.forest
+    if args.seed is not None:
+        scenario.forest.seed = args.seed
     scenario.validate()
     meshcat = None
     if not args.no_replay:
@@ -129,6 +140,9 @@ def _build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--gains", metavar="FILE",
                      help="controller gains YAML (BacksteppingGains fields), "
                           "with --closed-loop")
+    lin.add_argument("--motor-time-constant", type=float, default=0.0, metavar="TAU",
+                     help="first-order rotor lag [s] between controller and plant, with "
+                          "--closed-loop (default 0: ideal rotors; OS4: 0.1196)")
     lin.set_defaults(func=_cmd_linearize)
 
     fly = sub.add_parser("fly", help="plan and fly a scenario (default: the paper forest)")
@@ -145,6 +159,11 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="integrator accuracy (default: the scenario's)")
     fly.add_argument("--paper-faithful", action="store_true",
                      help="use the paper's control law (controller.paper_faithful)")
+    fly.add_argument("--forest", choices=("scenario", "random"),
+                     help="the scenario's trees and boxes, or a seeded random forest in its "
+                          "map (forest.kind; default: the scenario's)")
+    fly.add_argument("--seed", type=int, metavar="N",
+                     help="random forest seed (forest.seed; default: the scenario's)")
     fly.set_defaults(func=_cmd_fly)
 
     diagram = sub.add_parser("diagram", help="render the mission and controller diagrams")
@@ -157,6 +176,12 @@ def _build_parser() -> argparse.ArgumentParser:
     plan = sub.add_parser("plan", help="plan the path and trajectory of a scenario")
     plan_cli.configure_parser(plan)
     plan.set_defaults(func=plan_cli.run)
+
+    from quad_drake.campaign import cli as campaign_cli
+    campaign = sub.add_parser("campaign", help="a Monte Carlo campaign of missions drawn "
+                              "from a campaign file, in parallel")
+    campaign_cli.configure_parser(campaign)
+    campaign.set_defaults(func=campaign_cli.run)
     return parser
 
 

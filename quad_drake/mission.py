@@ -18,7 +18,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.atomic import atomic_path, write_text_atomic
 from quad_drake.config import ConfigError
-from quad_drake.planning import PlanResult, plan_path
+from quad_drake.disturbances import Disturbances, wind
+from quad_drake.planning import NoPathError, PlanResult, plan_path
+from quad_drake.planning.random_forest import describe_forest, resolve_forest
 from quad_drake.scenario import Scenario
 from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
                                    TrackingLoop, add_tracking_loop, simulate, with_hold)
@@ -84,8 +86,18 @@ class FlightResult:
 
 
 def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
-    """Offline part: the Dijkstra path, its condensed waypoints and their quintics."""
-    plan = plan_path(scenario)
+    """Offline part: the Dijkstra path, its condensed waypoints and their quintics.
+
+    A random forest (scenario.forest) is generated first; when it has no path
+    the NoPathError names its seed and obstacle counts.
+    """
+    scenario = resolve_forest(scenario)
+    try:
+        plan = plan_path(scenario)
+    except NoPathError as e:
+        if scenario.forest.kind != "random":
+            raise
+        raise NoPathError(f"{describe_forest(scenario)} has no path: {e}") from None
     traj = plan_quintic_trajectory(
         plan.waypoints, average_speed=scenario.trajectory.average_speed,
         max_acceleration=scenario.trajectory.max_acceleration,
@@ -101,7 +113,9 @@ def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
     plan, trajectory: reuse an existing plan (default: plan_mission(scenario)).
     meshcat: a pydrake Meshcat; when given, a SceneGraph with the forest and
         the vehicle (primitives only) and a MeshcatVisualizer are added.
+    A random forest (scenario.forest) is generated first, as in fly().
     """
+    scenario = resolve_forest(scenario)
     if plan is None or trajectory is None:
         plan, trajectory = plan_mission(scenario)
     reference = with_hold(trajectory.position, scenario.hold_time)
@@ -110,7 +124,11 @@ def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
     loop = add_tracking_loop(
         builder, trajectory=reference, yaw=scenario.yaw, params=scenario.vehicle,
         gains=scenario.controller, model=scenario.plant_model,
+        plant_params=(scenario.model_error.apply(scenario.vehicle)
+                      if scenario.model_error.is_active else None),
         disturbance=disturbance if np.any(disturbance) else None,
+        disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
+                                  sensor_noise=scenario.sensor_noise, motor=scenario.motor),
         log_period=scenario.output.log_period)
     scene_graph = visualizer = None
     if meshcat is not None:
@@ -145,14 +163,20 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None) -> FlightResult:
     """Plans, builds and simulates the mission; returns logs and metrics.
 
     The vehicle starts at rest at scenario.start, level, with the reference
-    yaw. Simulation uses scenario.simulator (a Drake SimulatorConfig; default
-    RK3 with error control). With ``meshcat``, the flight is recorded for a
-    replay (see write_outputs). A diverging run (non-finite state, pitch at
-    the Euler singularity, or the vehicle more than 5 m outside the map)
-    raises SimulationDiverged naming the time and the reason, with the logs
-    recorded so far.
+    yaw; with scenario.motor the rotors start at the plant's hover speed (the
+    motor's default state), and with scenario.push the integrator stops at
+    the pulse's edges. Simulation uses scenario.simulator (a Drake
+    SimulatorConfig; default RK3 with error control). With ``meshcat``, the
+    flight is recorded for a replay (see write_outputs). A diverging run
+    (non-finite state, pitch at the Euler singularity, or the vehicle more
+    than 5 m outside the map) raises SimulationDiverged naming the time and
+    the reason, with the logs recorded so far. A random forest
+    (scenario.forest) is generated first: the result's scenario holds the
+    generated world, and a forest without a path raises NoPathError (a
+    ValueError) before anything is built.
     """
     scenario.validate()
+    scenario = resolve_forest(scenario)
     mission = build_mission_diagram(scenario, meshcat=meshcat)
     samples = mission.duration / scenario.output.log_period
     if samples > MAX_LOG_SAMPLES:
@@ -169,7 +193,8 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None) -> FlightResult:
               np.asarray(scenario.world.bounds.max) + slack)
     logs, stats = simulate(mission.diagram, mission.loop, duration=mission.duration,
                            config=scenario.simulator, initial_state=_initial_state(scenario),
-                           progress=progress, bounds=bounds)
+                           progress=progress, bounds=bounds,
+                           breakpoints=mission.loop.breakpoints)
     metrics = compute_metrics(scenario, mission.plan, mission.trajectory, logs, stats)
     return FlightResult(scenario=scenario, plan=mission.plan, trajectory=mission.trajectory,
                         logs=logs, metrics=metrics, stats=stats, mission=mission)
@@ -184,15 +209,27 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
     continuous flown path: the exact distance from every obstacle to the
     polyline through the logged positions, less a bound on how far the true
     path can leave that polyline between two samples, |a|_max dt^2 / 8 with
-    |a|_max = (max thrust + |disturbance force|) / m + g. A collision is a
-    negative clearance; with no obstacles the clearance is None.
+    |a|_max = (max thrust + |disturbance force| + |push force| + |drag|max) / m
+    + g for the simulated vehicle (scenario.model_error applied); |drag|max
+    is wind.drag_force_bound from the largest wind speed of the flight's gust
+    history and the logged speeds. A collision is a negative clearance; with
+    no obstacles the clearance is None.
     """
+    scenario = resolve_forest(scenario)
     p = logs.state[:3]
     err = logs.position_error
     dt = float(np.max(np.diff(logs.time))) if len(logs.time) > 1 else 0.0
     v = scenario.vehicle
-    # |acceleration| <= max thrust / m + g + |disturbance force| / m for any state.
-    a_bound = (v.max_thrust() + np.linalg.norm(scenario.disturbance.force)) / v.mass + v.gravity
+    plant = scenario.model_error.apply(v)
+    # |acceleration| <= (max thrust + every force's bound) / m + g for any state.
+    push = np.linalg.norm(scenario.push.force) if scenario.push.is_active else 0.0
+    a_bound = (plant.max_thrust() + np.linalg.norm(scenario.disturbance.force) + push
+               ) / plant.mass + plant.gravity
+    if scenario.wind.is_active:
+        drag = wind.drag_force_bound(
+            scenario.wind.drag_coefficient, wind.max_air_speed(scenario.wind, logs.time[-1]),
+            float(np.max(np.linalg.norm(logs.state[6:9], axis=0))), a_bound, plant.mass, dt)
+        a_bound += drag / plant.mass
     chord_bound = a_bound * dt ** 2 / 8.0
     clearance = scenario.world.path_clearance(p.T)
     vehicle_radius = v.vehicle_radius

@@ -4,6 +4,7 @@ A scenario YAML has these top-level keys (all optional; missing ones keep the
 defaults below)::
 
     world:      {bounds: {min, max}, trees: [{x, y, radius, height}], boxes: [{center, size}]}
+    forest:     {kind: scenario, seed, tree_count, radius, height, ...}   # or kind: random
     start:      [x, y, z]       # m
     goal:       [x, y, z]       # m
     yaw:        0.0             # rad, constant yaw reference (the paper's pilot-given yaw)
@@ -14,6 +15,11 @@ defaults below)::
     plant_model: newton_euler   # or "paper" (the small-angle model)
     hold_time:  5.0             # s, hover at the goal after the trajectory ends
     disturbance: {force: [Fx, Fy, Fz], torque: [tx, ty, tz]}   # N (world), N m (body)
+    wind:       {mean_velocity, drag_coefficient, gusts: {intensity, length_scale, ...}}
+    push:       {impulse: [Ix, Iy, Iz], time, duration}   # N s (world), s
+    sensor_noise: {seed, period, position_std, ..., rate_bias}   # on what the controller sees
+    model_error: {mass, Ixx, Iyy, Izz, Kf, Km, Jr}   # factors: plant = vehicle x factor
+    motor:      {time_constant}   # s, first-order rotor-speed lag; 0 = ideal rotors
     simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
     output:     {log_period, replay_period}
 
@@ -32,13 +38,16 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
                                load_validated)
 from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushConfig,
+                                            SensorNoiseConfig, WindConfig)
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 from quad_drake.planning.planner import PlannerConfig
+from quad_drake.planning.random_forest import ForestConfig
 from quad_drake.planning.world import World
 from quad_drake.trajectory import TrajectoryConfig
 
-__all__ = ["Scenario", "PlannerConfig", "TrajectoryConfig", "DisturbanceConfig",
+__all__ = ["Scenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig", "DisturbanceConfig",
            "OutputConfig", "default_simulator_config", "load_scenario",
            "bundled_scenario_path", "bundled_scenario_names"]
 
@@ -95,6 +104,7 @@ class Scenario:
     """A flight: the world, start/goal, reference yaw, planner, trajectory and vehicle."""
 
     world: World = field(default_factory=World)  # map bounds and obstacles [m]
+    forest: ForestConfig = field(default_factory=ForestConfig)  # world as given, or seeded random
     start: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m, start position
     goal: list[float] = field(default_factory=lambda: [25.0, 18.0, 10.0])  # m, goal position
     yaw: float = 0.0  # rad, constant yaw reference for the whole flight
@@ -107,6 +117,11 @@ class Scenario:
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)  # constant
     simulator: SimulatorConfig = field(default_factory=default_simulator_config)  # Drake
     output: OutputConfig = field(default_factory=OutputConfig)  # logging and replay
+    wind: WindConfig = field(default_factory=WindConfig)  # mean wind + Dryden gusts, drag
+    push: PushConfig = field(default_factory=PushConfig)  # a force pulse [N s]
+    sensor_noise: SensorNoiseConfig = field(default_factory=SensorNoiseConfig)  # controller input
+    model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)  # plant / model factors
+    motor: MotorConfig = field(default_factory=MotorConfig)  # rotor-speed lag [s]
 
     def validate(self) -> "Scenario":
         """Raises ConfigError naming the first invalid field; returns self.
@@ -116,6 +131,7 @@ class Scenario:
         inflated obstacles is checked by plan_path (it needs the margin).
         """
         self.world.validate(name="world")
+        self.forest.validate(name="forest")
         self.planner.validate(name="planner")
         self.trajectory.validate(name="trajectory")
         try:
@@ -131,6 +147,11 @@ class Scenario:
                               f"{', '.join(PLANT_MODELS)}")
         check_nonnegative("scenario", "hold_time", self.hold_time)
         self.disturbance.validate()
+        self.wind.validate()
+        self.push.validate()
+        self.sensor_noise.validate()
+        self.model_error.apply(self.vehicle)
+        self.motor.validate()
         self.output.validate()
         sim = self.simulator
         if sim.integration_scheme not in GetIntegrationSchemes():

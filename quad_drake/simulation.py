@@ -15,15 +15,18 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
+from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOutput,
+                                        TrajectorySource)
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
+from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, SensorNoise,
+                                     WindForce)
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 
 __all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
-           "add_tracking_loop", "simulate", "simulate_tracking", "constant_reference",
+           "SimulationStalled", "add_tracking_loop", "simulate", "simulate_tracking", "constant_reference",
            "with_hold"]
 
 
@@ -39,6 +42,10 @@ class SimulationDiverged(SimulationError):
     """The closed loop left the physical envelope (see simulate)."""
 
 
+class SimulationStalled(SimulationError):
+    """The integrator's progress collapsed: a stiff (too high gain) or diverging loop."""
+
+
 @dataclass
 class TrackingLoop:
     """The systems add_tracking_loop created (all named in the diagram)."""
@@ -47,6 +54,18 @@ class TrackingLoop:
     controller: IntegralBacksteppingController
     reference_source: TrajectorySource
     loggers: dict = field(default_factory=dict)
+    # The output port the controller's state input reads: the plant's state,
+    # or the sensor's measured_state with sensor noise.
+    controller_state_port: object = None
+    wind: WindForce | None = None  # the wind's drag, when configured
+    push: PushForce | None = None  # the force pulse, when configured
+    sensor: SensorNoise | None = None  # between plant and controller, when configured
+    motor: MotorDynamics | None = None  # between controller and plant, when configured
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Times [s] the integrator must stop at (the push's edges) for simulate()."""
+        return self.push.edges if self.push is not None else ()
 
 
 @dataclass
@@ -59,6 +78,8 @@ class TrackingLogs:
     rotor_speeds: np.ndarray  # (4, N) commanded rotor speeds [rad/s]
     thrust_and_torques: np.ndarray  # (4, N) U1 [N], U2 [N], U3 [N], U4 [N m]
     attitude_reference: np.ndarray  # (3, N) desired roll, pitch, yaw [rad]
+    actual_rotor_speeds: np.ndarray | None = None  # (4, N) with motor lag [rad/s]
+    measured_state: np.ndarray | None = None  # (12, N) with sensor noise: what the controller saw
 
     @property
     def position_error(self) -> np.ndarray:
@@ -106,6 +127,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       gains: BacksteppingGains | None = None,
                       plant_params: QuadrotorParams | None = None,
                       model: str = "newton_euler", disturbance=None,
+                      disturbances: Disturbances | None = None,
                       log_period: float = 0.01) -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
@@ -117,26 +139,65 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     params: the controller's vehicle model; plant_params: the simulated
         vehicle (default: the same, i.e. no model mismatch).
     disturbance: constant 6-vector (world force [N], body torque [N m]) or None.
+    disturbances: wind, push, sensor noise and motor lag (quad_drake.disturbances);
+        only the active ones add systems. The wind's gusts are drawn for the
+        trajectory's duration (then held); the wind and the push add to
+        ``disturbance`` (an Adder); the sensor sits between the plant's state
+        and the controller, the motor between the controller's rotor speeds
+        and the plant's, starting at the plant's hover speed. Loggers keep the
+        true state and the commanded rotor speeds; "actual_rotor_speeds" (with
+        the motor) and "measured_state" (with the sensor) are logged too.
+        simulate() must stop at ``TrackingLoop.breakpoints`` for the push to
+        be exact.
     log_period: logging period [s] of every LogVectorOutput.
     """
     params = params or QuadrotorParams()
+    disturbances = (disturbances or Disturbances()).validate()
     plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params or params, model=model))
     ctrl = builder.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
     ref = builder.AddNamedSystem("trajectory_source",
                                  TrajectorySource(trajectory, output_derivative_order=2))
     yaw_src = builder.AddNamedSystem("yaw_reference", ConstantVectorSource([float(yaw)]))
-    builder.Connect(plant.state_output_port, ctrl.state_input_port)
+    loop = TrackingLoop(plant=plant, controller=ctrl, reference_source=ref,
+                        controller_state_port=plant.state_output_port)
+    if disturbances.sensor_noise.is_active:
+        loop.sensor = builder.AddNamedSystem("sensor_noise",
+                                             SensorNoise(disturbances.sensor_noise))
+        builder.Connect(plant.state_output_port, loop.sensor.state_input_port)
+        loop.controller_state_port = loop.sensor.measured_state_output_port
+    builder.Connect(loop.controller_state_port, ctrl.state_input_port)
     builder.Connect(ref.get_output_port(), ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:
         js = builder.AddNamedSystem("jerk_snap_source", TrajectorySource(
             _jerk_and_snap(trajectory), output_derivative_order=1))
         builder.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
+    forces = []
     if disturbance is not None:
-        dist = builder.AddNamedSystem("disturbance", ConstantVectorSource(
-            np.asarray(disturbance, float)))
-        builder.Connect(dist.get_output_port(), plant.disturbance_input_port)
-    builder.Connect(ctrl.rotor_speeds_output_port, plant.rotor_speeds_input_port)
+        forces.append(builder.AddNamedSystem("disturbance", ConstantVectorSource(
+            np.asarray(disturbance, float))).get_output_port())
+    if disturbances.wind.is_active:
+        loop.wind = builder.AddNamedSystem("wind", WindForce(disturbances.wind,
+                                                             trajectory.end_time()))
+        builder.Connect(plant.state_output_port, loop.wind.state_input_port)
+        forces.append(loop.wind.disturbance_output_port)
+    if disturbances.push.is_active:
+        loop.push = builder.AddNamedSystem("push", PushForce(disturbances.push))
+        forces.append(loop.push.disturbance_output_port)
+    if len(forces) > 1:
+        total = builder.AddNamedSystem("disturbance_sum", Adder(len(forces), 6))
+        for i, port in enumerate(forces):
+            builder.Connect(port, total.get_input_port(i))
+        forces = [total.get_output_port()]
+    if forces:
+        builder.Connect(forces[0], plant.disturbance_input_port)
+    rotor_speeds = ctrl.rotor_speeds_output_port
+    if disturbances.motor.is_active:
+        loop.motor = builder.AddNamedSystem("motor_dynamics", MotorDynamics(
+            disturbances.motor.time_constant, plant.hover_rotor_speeds()))
+        builder.Connect(rotor_speeds, loop.motor.rotor_speed_commands_input_port)
+        rotor_speeds = loop.motor.rotor_speeds_output_port
+    builder.Connect(rotor_speeds, plant.rotor_speeds_input_port)
     ports = {
         "state": plant.state_output_port,
         "reference": ref.get_output_port(),
@@ -144,12 +205,15 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         "thrust_and_torques": ctrl.thrust_and_torques_output_port,
         "attitude_reference": ctrl.attitude_reference_output_port,
     }
-    loggers = {}
+    if loop.motor is not None:
+        ports["actual_rotor_speeds"] = loop.motor.rotor_speeds_output_port
+    if loop.sensor is not None:
+        ports["measured_state"] = loop.sensor.measured_state_output_port
     for name, port in ports.items():
         logger = LogVectorOutput(port, builder, publish_period=log_period)
         logger.set_name(f"{name}_logger")
-        loggers[name] = logger
-    return TrackingLoop(plant=plant, controller=ctrl, reference_source=ref, loggers=loggers)
+        loop.loggers[name] = logger
+    return loop
 
 
 def _collect(loop: TrackingLoop, context) -> TrackingLogs:
@@ -158,33 +222,99 @@ def _collect(loop: TrackingLoop, context) -> TrackingLogs:
                         **{name: log.data().copy() for name, log in data.items()})
 
 
-def _divergence_monitor(plant, max_distance: float, max_speed: float, bounds):
-    """A Simulator monitor that fails the run when the vehicle leaves the envelope."""
+#: Markers the monitor puts in front of its message, so that simulate() can
+#: tell its own failures from the ones Drake raises.
+_DIVERGED, _STALLED = "diverged at", "stalled at"
+
+
+@dataclass(frozen=True)
+class Watchdog:
+    """Limits on the integrator's progress, checked after every step.
+
+    A loop whose gains are far too high for the integrator (stiff) or that is
+    diverging makes error control shrink the step without bound; the run
+    then crawls. Once ``grace_wall_time`` [s] of wall time has passed, the
+    run is stopped when, over the last ``window_wall_time`` [s] of wall time,
+    it spent more than ``max_wall_per_sim_second`` seconds of wall time per
+    simulated second, or when ``small_steps`` steps in a row were shorter than
+    ``min_step_size`` [s] (one short step is normal before a stop time). The defaults stop a stalled run within about 5 s;
+    the paper mission needs ~0.15 s of wall time per simulated second.
+    """
+
+    max_wall_per_sim_second: float = 40.0
+    min_step_size: float = 1e-7
+    small_steps: int = 100
+    grace_wall_time: float = 2.0
+    window_wall_time: float = 2.0
+
+
+def _reason_outside_envelope(x, max_distance, max_speed, bounds):
+    if not np.all(np.isfinite(x)):
+        return "the state is not finite (NaN or inf)"
+    if bounds is not None and (np.any(x[:3] < bounds[0]) or np.any(x[:3] > bounds[1])):
+        return (f"the vehicle left the box {np.round(bounds[0], 3).tolist()} - "
+                f"{np.round(bounds[1], 3).tolist()} m at {np.round(x[:3], 3).tolist()}")
+    if np.linalg.norm(x[:3]) > max_distance:
+        return f"the vehicle is {np.linalg.norm(x[:3]):.3g} m from the origin (> {max_distance:g} m)"
+    if np.linalg.norm(x[6:9]) > max_speed:
+        return f"the speed is {np.linalg.norm(x[6:9]):.3g} m/s (> {max_speed:g} m/s)"
+    if abs(x[4]) > 0.5 * math.pi - 0.05:
+        return f"the pitch reached {math.degrees(x[4]):.1f} deg (Euler singularity at 90 deg)"
+    return None
+
+
+def _monitor(plant, max_distance: float, max_speed: float, bounds,
+             watchdog: Watchdog | None):
+    """A Simulator monitor that fails the run when the vehicle leaves the envelope
+    or the integrator stalls (see Watchdog)."""
+    clock = time.perf_counter
+    # (wall time, simulated time) at the start of the current watchdog window,
+    # and the simulated time of the previous step (the monitor runs once per step).
+    window = [clock(), None]
+    started = window[0]
+    previous, small = [None], [0]
+
     def monitor(root_context):
+        t = root_context.get_time()
         x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector().CopyToVector()
-        reason = None
-        if not np.all(np.isfinite(x)):
-            reason = "the state is not finite (NaN or inf)"
-        elif bounds is not None and (np.any(x[:3] < bounds[0]) or np.any(x[:3] > bounds[1])):
-            reason = (f"the vehicle left the box {np.round(bounds[0], 3).tolist()} - "
-                      f"{np.round(bounds[1], 3).tolist()} m at {np.round(x[:3], 3).tolist()}")
-        elif np.linalg.norm(x[:3]) > max_distance:
-            reason = f"the vehicle is {np.linalg.norm(x[:3]):.3g} m from the origin (> {max_distance:g} m)"
-        elif np.linalg.norm(x[6:9]) > max_speed:
-            reason = f"the speed is {np.linalg.norm(x[6:9]):.3g} m/s (> {max_speed:g} m/s)"
-        elif abs(x[4]) > 0.5 * math.pi - 0.05:
-            reason = f"the pitch reached {math.degrees(x[4]):.1f} deg (Euler singularity at 90 deg)"
-        if reason is None:
+        reason = _reason_outside_envelope(x, max_distance, max_speed, bounds)
+        if reason is not None:
+            # Failed(None, ...): passing the Python plant here crashes pydrake 1.51.1.
+            return EventStatus.Failed(None, f"{_DIVERGED} t = {t:.4f} s: {reason}")
+        if watchdog is None:
             return EventStatus.Succeeded()
-        # Failed(None, ...): passing the Python plant here crashes pydrake 1.51.1.
-        return EventStatus.Failed(None, f"diverged at t = {root_context.get_time():.4f} s: {reason}")
+        now = clock()
+        if window[1] is None:
+            window[1] = t
+        step = t - previous[0] if previous[0] is not None else float("inf")
+        previous[0] = t
+        small[0] = small[0] + 1 if step < watchdog.min_step_size else 0
+        if now - started < watchdog.grace_wall_time:
+            return EventStatus.Succeeded()
+        wall = now - window[0]
+        rate = wall / max(t - window[1], 1e-300)
+        stalled = None
+        if small[0] >= watchdog.small_steps:
+            stalled = (f"{small[0]} steps in a row were shorter than "
+                       f"{watchdog.min_step_size:g} s (last {step:.2g} s)")
+        elif wall >= watchdog.window_wall_time and rate > watchdog.max_wall_per_sim_second:
+            stalled = (f"{wall:.1f} s of wall time advanced the simulation by "
+                       f"{t - window[1]:.3g} s (step {step:.2g} s)")
+        if stalled is not None:
+            return EventStatus.Failed(None, (
+                f"{_STALLED} t = {t:.4f} s: {stalled}; the gains are likely too high for "
+                f"the integrator (a stiff loop), or the loop is diverging"))
+        if wall >= watchdog.window_wall_time:
+            window[0], window[1] = now, t
+        return EventStatus.Succeeded()
     return monitor
 
 
 def simulate(diagram, loop: TrackingLoop, *, duration: float,
              config: SimulatorConfig | None = None, initial_state=None,
              progress=None, max_distance: float = 1e3, max_speed: float = 100.0,
-             bounds=None) -> tuple[TrackingLogs, dict]:
+             bounds=None, breakpoints=(), watchdog: Watchdog | None = Watchdog()
+             ) -> tuple[TrackingLogs, dict]:
     """Simulates ``diagram`` (containing ``loop``) from t = 0 to ``duration`` [s].
 
     config: Drake SimulatorConfig (scheme, accuracy, max step); default RK3
@@ -193,9 +323,14 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         reference's start, level).
     progress: optional callback progress(t, duration), called every ~0.1 s of
         simulated time.
+    breakpoints: times [s] the integrator must stop at, e.g. the edges of a
+        force pulse, so that no step straddles a discontinuity of an input.
+    watchdog: limits on the integrator's progress (None: no limits).
     Raises SimulationError when Drake stops the run, SimulationDiverged (a
     SimulationError) when the state stops being finite or leaves |p| <= max_distance [m], |v| <= max_speed [m/s],
-    |pitch| < 90 deg, or the box ``bounds`` = (min, max) [m] when given.
+    |pitch| < 90 deg, or the box ``bounds`` = (min, max) [m] when given, and
+    SimulationStalled (a SimulationError) when the watchdog's limits are hit.
+    Every error carries the logs recorded until then.
     Returns (logs, stats) with stats: wall_time [s], steps, realtime_ratio.
     """
     if not (duration > 0 and math.isfinite(duration)):
@@ -214,23 +349,28 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         np.asarray(initial_state, float))
     if bounds is not None:
         bounds = (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
-    simulator.set_monitor(_divergence_monitor(loop.plant, max_distance, max_speed, bounds))
+    simulator.set_monitor(_monitor(loop.plant, max_distance,
+                                   max_speed, bounds, watchdog))
     simulator.Initialize()
+    # Stops: the progress chunks (every ~0.1 s) when reporting, and the breakpoints.
+    stops = {duration}
+    if progress is not None:
+        n = max(1, int(math.ceil(duration / 0.1)))
+        stops.update(duration * k / n for k in range(1, n + 1))
+    stops.update(float(t) for t in breakpoints if 0 < t < duration)
     start = time.perf_counter()
     try:
-        if progress is None:
-            simulator.AdvanceTo(duration)
-        else:
-            n = max(1, int(math.ceil(duration / 0.1)))
-            for k in range(1, n + 1):
-                simulator.AdvanceTo(min(duration, duration * k / n))
+        for stop in sorted(stops):
+            simulator.AdvanceTo(stop)
+            if progress is not None:
                 progress(simulator.get_context().get_time(), duration)
     except RuntimeError as e:
         logs = _collect(loop, context)
         message = str(e)
-        if "diverged at" in message:
-            message = message[message.index("diverged at"):].rstrip('"')
-            raise SimulationDiverged(f"simulation {message}", logs) from None
+        for marker, error in ((_DIVERGED, SimulationDiverged), (_STALLED, SimulationStalled)):
+            if marker in message:
+                message = message[message.index(marker):].rstrip('"')
+                raise error(f"simulation {message}", logs) from None
         # Anything else Drake stops on (e.g. error control asking for a step
         # below the minimum) is reported with the time it happened.
         raise SimulationError(
@@ -249,12 +389,14 @@ def simulate_tracking(trajectory: PiecewisePolynomial, *, duration: float | None
     """Builds the tracking loop alone (no visualization), simulates, returns its logs.
 
     loop_options go to add_tracking_loop (yaw, params, gains, plant_params,
-    model, disturbance, log_period); duration defaults to the trajectory's end.
+    model, disturbance, disturbances, log_period); duration defaults to the
+    trajectory's end. The integrator stops at the loop's breakpoints (a push's edges).
     """
     builder = DiagramBuilder()
     loop = add_tracking_loop(builder, trajectory=trajectory, **loop_options)
     diagram = builder.Build()
     diagram.set_name("tracking_loop")
     logs, _ = simulate(diagram, loop, duration=duration or trajectory.end_time(),
-                       config=config, initial_state=initial_state)
+                       config=config, initial_state=initial_state,
+                       breakpoints=loop.breakpoints)
     return logs

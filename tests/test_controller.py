@@ -1,3 +1,4 @@
+import math
 """Integral backstepping controller: closed-loop physics and behaviour (issue 3)."""
 
 import numpy as np
@@ -39,7 +40,8 @@ def test_closed_loop_hover_eigenvalues(gains):
 
 def test_g_rec_matches_reference_spectrum():
     """equations.md §6: G_rec gives max Re = -0.0399 and the x-y attitude pair -35.022."""
-    g_rec = BacksteppingGains(c7=3, c8=3, c9=3, c10=3, c11=3, c12=3)
+    g_rec = BacksteppingGains(c7=3, c8=3, c9=3, c10=3, c11=3, c12=3,
+                              lambda4=1, lambda5=1, lambda6=1)
     ev = linearize_closed_loop_at_hover(P, g_rec).eigenvalues
     assert max(ev.real) == pytest.approx(-0.0399, abs=1e-4)
     assert min(ev.real) == pytest.approx(-35.022, abs=1e-3)
@@ -252,10 +254,40 @@ def test_solver_system_matches_function_at_nonzero_yaw():
     ctx = solver.CreateDefaultContext()
     solver.acceleration_command_input_port.FixValue(ctx, [1.0, 0.5, 0.0])
     solver.yaw_reference_input_port.FixValue(ctx, [0.3])
+    state = np.zeros(12)
+    state[5] = 0.3
+    solver.state_input_port.FixValue(ctx, state)
     att = solver.attitude_reference_output_port.Eval(ctx)
     # equations.md §0 example: theta_d = 6.42 deg for Ux=1, Uy=0.5, Uz=0, yaw=0.3.
     assert np.degrees(att[1]) == pytest.approx(6.42, abs=0.005)
     assert att[2] == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("heading", ["measured", "reference"])
+def test_solver_thrust_direction_at_the_measured_heading(heading):
+    """While the vehicle still points 90 deg away from the yaw reference, the
+    thrust of R(roll_d, pitch_d, measured yaw) must point along the commanded
+    acceleration; solved at the yaw reference (the paper) it points elsewhere."""
+    gains = BacksteppingGains(heading=heading)
+    solver = AttitudeReferenceSolver(P, gains)
+    ctx = solver.CreateDefaultContext()
+    command = np.array([2.0, -1.0, 0.5])
+    solver.acceleration_command_input_port.FixValue(ctx, command)
+    solver.yaw_reference_input_port.FixValue(ctx, [0.0])
+    state = np.zeros(12)
+    state[5] = math.pi / 2
+    solver.state_input_port.FixValue(ctx, state)
+    roll, pitch, _ = solver.attitude_reference_output_port.Eval(ctx)
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(state[5]), math.sin(state[5])
+    # Third column of R_z(yaw) R_y(pitch) R_x(roll), written out independently.
+    body_z = np.array([cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp])
+    wanted = np.array([command[0], command[1], P.gravity + command[2]])
+    angle = math.degrees(math.acos(body_z @ wanted / np.linalg.norm(wanted)))
+    if heading == "measured":
+        assert angle < 1e-9, angle
+    else:
+        assert angle > 10.0, angle
 
 
 @pytest.mark.parametrize("field,value", [("c1", 0.0), ("c9", -2.0), ("lambda2", float("nan")),

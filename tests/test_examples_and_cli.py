@@ -25,10 +25,13 @@ def run(args, cwd, timeout=300):
     ("step_responses.py", ["--quick"], ["step_x.png", "step_yaw.png", "attitude_tracking.png"]),
     ("render_diagrams.py", [], ["mission_diagram.dot", "controller_diagram.dot"]),
     ("compare_controllers.py", ["--quick"], []),
+    ("flight_envelope.py", ["--quick", "--workers", "1"], []),
+    ("disturbance_cases.py", ["--quick"], []),
 ])
 def test_example_runs(tmp_path, example, args, expected):
     out = tmp_path / "out"
-    takes_out = example not in ("hover_linearization.py", "compare_controllers.py")
+    takes_out = example not in ("hover_linearization.py", "compare_controllers.py",
+                                "flight_envelope.py", "disturbance_cases.py")
     extra = ["--out", str(out)] if takes_out else []
     stdout = run([str(ROOT / "examples" / example), *args, *extra], cwd=tmp_path)
     for name in expected:

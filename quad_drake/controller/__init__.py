@@ -70,10 +70,12 @@ class IntegralBacksteppingController(Diagram):
                                   AttitudeReferenceSolver(self.params, self.gains))
         attitude = b.AddNamedSystem("attitude_loop", AttitudeLoop(self.params, self.gains))
         mux = b.AddNamedSystem("thrust_torque_mux", Multiplexer([1, 3]))
-        mixer = b.AddNamedSystem("rotor_mixer", RotorMixer(self.params))
+        mixer = b.AddNamedSystem("rotor_mixer", RotorMixer(self.params,
+                                                            mode=self.gains.effective_mixer))
 
         b.ExportInput(position.state_input_port, "state")
         b.ConnectInput("state", attitude.state_input_port)
+        b.ConnectInput("state", solver.state_input_port)
         b.ExportInput(position.reference_input_port, "reference")
         b.ExportInput(solver.yaw_reference_input_port, "yaw_reference")
         b.Connect(position.acceleration_command_output_port,
@@ -100,6 +102,9 @@ class IntegralBacksteppingController(Diagram):
         b.Connect(mux.get_output_port(), mixer.thrust_and_torques_input_port)
         b.Connect(mixer.rotor_saturation_output_port, position.rotor_saturation_input_port)
         b.Connect(mixer.rotor_saturation_output_port, attitude.rotor_saturation_input_port)
+        if not self.gains.paper_faithful:
+            b.Connect(solver.acceleration_shortfall_output_port,
+                      position.acceleration_shortfall_input_port)
         b.ExportOutput(mixer.rotor_speeds_output_port, "rotor_speeds")
         b.ExportOutput(mux.get_output_port(), "thrust_and_torques")
         b.ExportOutput(attitude_reference, "attitude_reference")

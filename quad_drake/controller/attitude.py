@@ -6,7 +6,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.controller.mixer import integration_enabled, mix
+from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, integration_enabled, mix
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import body_rates_from_euler_rates, euler_rate_coupling
 
@@ -95,7 +95,7 @@ def attitude_law(state, reference, derivatives, chi, thrust,
     omega_r = 0.0
     U = torques(state, nu, omega_r, params, gyro)
     for _ in range(_GYRO_PASSES if gyro else 0):
-        w, _ = mix((thrust, *U), params)
+        w, _ = mix((thrust, *U), params, mode=gains.effective_mixer)
         omega_r = w[0] - w[1] + w[2] - w[3]
         U = torques(state, nu, omega_r, params, gyro)
     return np.array(U), errors
@@ -176,7 +176,8 @@ def AttitudeLoop_(T):
         def DoCalcTimeDerivatives(self, context, derivatives):
             errors = attitude_errors(self.state_input_port.Eval(context),
                                      self.attitude_reference_input_port.Eval(context))
-            enabled = integration_enabled(self, context, self.rotor_saturation_input_port)
+            enabled = integration_enabled(
+                self, context, (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE))
             derivatives.get_mutable_vector().SetFromVector(errors * enabled)
 
     return Impl

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+from pydrake.math import abs as sabs
 from pydrake.math import asin, atan2, cos, sin, sqrt
 from pydrake.math import max as smax
 from pydrake.math import min as smin
@@ -12,7 +13,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["AttitudeReferenceSolver", "AttitudeReferenceSolver_", "solve_attitude_reference"]
+__all__ = ["AttitudeReferenceSolver", "AttitudeReferenceSolver_", "solve_attitude_reference",
+           "acceleration_shortfall"]
 
 # Squared norms below this [(m/s^2)^2] count as zero when scaling a horizontal
 # demand; it keeps the scaling free of 0/0 without changing any real command.
@@ -30,9 +32,25 @@ def _scale_to(hx, hy, limit):
     return hx * s, hy * s
 
 
+def _limited_specific_thrust(acceleration_command, params: QuadrotorParams,
+                             gains: BacksteppingGains):
+    """(hx, hy, az): the commanded specific thrust [m/s^2] after the limits of §3."""
+    Ux, Uy, Uz = acceleration_command
+    a_max = params.max_thrust() / params.mass
+    az = smin(smax(params.gravity + Uz, gains.min_vertical_acceleration), a_max)
+    hx, hy = _scale_to(Ux, Uy, az * math.tan(gains.tilt_limit))
+    # Thrust limit: what is left of a_max after the vertical part (>= 0 by the clip).
+    hx, hy = _scale_to(hx, hy, sqrt(smax(a_max * a_max - az * az, 0.0)))
+    return hx, hy, az
+
+
 def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParams,
                              gains: BacksteppingGains):
     """Solve R(roll_d, pitch_d, yaw_d) e_z U1/m = (Ux, Uy, g + Uz) (§3).
+
+    yaw_d is the heading at which roll_d and pitch_d realise the thrust
+    direction: the measured yaw (gains.heading = "measured") or the yaw
+    reference (the paper); the caller picks it.
 
     Limits, applied in this order: g + Uz >= min_vertical_acceleration; the
     horizontal part is scaled so the tilt stays within tilt_limit; the total
@@ -41,14 +59,9 @@ def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParam
     Valid at any yaw; never NaN for finite inputs.
     Returns (U1 [N], roll_d [rad], pitch_d [rad]).
     """
-    Ux, Uy, Uz = acceleration_command
-    m, g = params.mass, params.gravity
-    a_max = params.max_thrust() / m
+    m = params.mass
     a_min = 4.0 * params.Kf * params.min_rotor_speed ** 2 / m
-    az = smin(smax(g + Uz, gains.min_vertical_acceleration), a_max)
-    hx, hy = _scale_to(Ux, Uy, az * math.tan(gains.tilt_limit))
-    # Thrust limit: what is left of a_max after the vertical part (>= 0 by the clip).
-    hx, hy = _scale_to(hx, hy, sqrt(smax(a_max * a_max - az * az, 0.0)))
+    hx, hy, az = _limited_specific_thrust(acceleration_command, params, gains)
     # az >= min_vertical_acceleration > 0, so the direction is always defined;
     # the minimum-thrust clamp changes only the magnitude, never the angles.
     a_norm = sqrt(hx * hx + hy * hy + az * az)
@@ -58,6 +71,20 @@ def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParam
     roll_d = asin(sin_roll)
     pitch_d = atan2(hx * cy + hy * sy, az)
     return U1, roll_d, pitch_d
+
+
+def acceleration_shortfall(acceleration_command, params: QuadrotorParams,
+                           gains: BacksteppingGains):
+    """|requested - realised| specific thrust [m/s^2] (1-norm) after the limits of §3.
+
+    Zero exactly when no limit of solve_attitude_reference acts. The position
+    loop freezes its integrals while it is positive: an integral that keeps
+    growing while the tilt limit holds the vehicle back would overshoot the
+    target by what it stored.
+    """
+    Ux, Uy, Uz = acceleration_command
+    hx, hy, az = _limited_specific_thrust(acceleration_command, params, gains)
+    return sabs(Ux - hx) + sabs(Uy - hy) + sabs(params.gravity + Uz - az)
 
 
 @TemplateSystem.define("AttitudeReferenceSolver_")
@@ -72,17 +99,30 @@ def AttitudeReferenceSolver_(T):
             input_ports:
             - acceleration_command
             - yaw_reference
+            - state
             output_ports:
             - thrust
             - attitude_reference
+            - acceleration_shortfall
 
         - acceleration_command (3): (Ux, Uy, Uz) [m/s^2] from the position loop.
         - yaw_reference (1): desired yaw [rad].
+        - state (12): the plant state; its yaw is the heading at which roll
+          and pitch are solved when gains.effective_heading == "measured"
+          (unused, and may stay unconnected, with "reference").
         - thrust (1): total thrust U1 [N].
         - attitude_reference (3): desired roll, pitch [rad] and the yaw
           reference passed through [rad].
+        - acceleration_shortfall (1): how much of the commanded acceleration
+          the limits removed [m/s^2]; zero when none acts (anti-windup of
+          the position loop).
 
-        No state; both outputs depend directly on both inputs.
+        While the vehicle turns, roll and pitch solved at the yaw reference
+        tilt the thrust toward the wrong side (at a 90 deg heading error a
+        commanded +x acceleration becomes a y one); solved at the measured
+        yaw, the thrust always points where the position loop asks.
+
+        No state; both outputs depend directly on the inputs.
         """
 
         def _construct(self, params: QuadrotorParams | None = None,
@@ -94,18 +134,25 @@ def AttitudeReferenceSolver_(T):
                 "acceleration_command", 3)
             self.yaw_reference_input_port = self.DeclareVectorInputPort(
                 "yaw_reference", 1)
+            self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.thrust_output_port = self.DeclareVectorOutputPort(
                 "thrust", 1, self._calc_thrust)
             self.attitude_reference_output_port = self.DeclareVectorOutputPort(
                 "attitude_reference", 3, self._calc_attitude)
+            self.acceleration_shortfall_output_port = self.DeclareVectorOutputPort(
+                "acceleration_shortfall", 1, self._calc_shortfall,
+                prerequisites_of_calc={self.input_port_ticket(
+                    self.acceleration_command_input_port.get_index())})
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
         def _solve(self, context):
             yaw = self.yaw_reference_input_port.Eval(context)[0]
+            heading = (self.state_input_port.Eval(context)[5]
+                       if self.gains.effective_heading == "measured" else yaw)
             U1, roll, pitch = solve_attitude_reference(
-                self.acceleration_command_input_port.Eval(context), yaw,
+                self.acceleration_command_input_port.Eval(context), heading,
                 self.params, self.gains)
             return U1, roll, pitch, yaw
 
@@ -114,6 +161,10 @@ def AttitudeReferenceSolver_(T):
 
         def _calc_attitude(self, context, output):
             output.SetFromVector(np.array(self._solve(context)[1:]))
+
+        def _calc_shortfall(self, context, output):
+            output.SetFromVector([acceleration_shortfall(
+                self.acceleration_command_input_port.Eval(context), self.params, self.gains)])
 
     return Impl
 

@@ -9,10 +9,16 @@ from dataclasses import dataclass, fields
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive, load_validated
 
-__all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES"]
+__all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES", "HEADING_SOURCES"]
 
 #: Sources of the desired roll/pitch rates and accelerations (equations.md §2.4).
 ATTITUDE_DERIVATIVE_MODES = ("zero", "filter", "flatness")
+#: The yaw at which the attitude-reference solver turns the commanded
+#: acceleration into roll and pitch: the vehicle's measured heading, or the
+#: yaw reference (the paper's Eq. 17).
+HEADING_SOURCES = ("measured", "reference")
+#: Mirrors quad_drake.controller.mixer.MIXER_MODES (no import: mixer imports pydrake).
+_MIXER_MODES = ("desaturating", "clip")
 
 
 @dataclass
@@ -23,7 +29,8 @@ class BacksteppingGains:
     and an integral gain lambda [1/s^2]; the error dynamics have the
     characteristic polynomial s^3 + (c_a+c_b) s^2 + (c_a c_b+1+lambda) s + lambda c_b.
     Defaults: G_rec of equations.md §6 for the attitude and yaw loops; the
-    position loop is stiffer than G_rec (see the comment on c7..c12).
+    position loop is stiffer than G_rec (see the comments on c7..c12 and
+    lambda4..6).
     """
 
     c1: float = 25.0  # roll angle error gain [1/s]
@@ -44,9 +51,13 @@ class BacksteppingGains:
     lambda1: float = 1.0  # roll integral gain [1/s^2]
     lambda2: float = 1.0  # pitch integral gain [1/s^2]
     lambda3: float = 1.0  # yaw integral gain [1/s^2]
-    lambda4: float = 1.0  # z integral gain [1/s^2]
-    lambda5: float = 1.0  # x integral gain [1/s^2]
-    lambda6: float = 1.0  # y integral gain [1/s^2]
+    # Position integral gains: lambda = 2 (K_I = 8) rather than G_rec's 1. A
+    # constant 1 N wind on the paper mission then leaves 0.07 cm after the 5 s
+    # hold instead of 0.8-1.4 cm (the integral mode's time constant is halved),
+    # for 4.3 % (x) / 7.5 % (z) overshoot on a 1 m step instead of 3.2 / 4.5 %.
+    lambda4: float = 2.0  # z integral gain [1/s^2]
+    lambda5: float = 2.0  # x integral gain [1/s^2]
+    lambda6: float = 2.0  # y integral gain [1/s^2]
     # Drop what the paper drops (§2.4): the reference-acceleration feed-forward,
     # the desired-angle rates/accelerations and the yaw feed-forward terms; the
     # attitude law then uses the small-angle model of Eq. 12.
@@ -63,6 +74,13 @@ class BacksteppingGains:
     min_vertical_acceleration: float = 1.9612
     gyro_compensation: bool = True  # cancel the rotor gyroscopic torque (§2.2)
     anti_windup: bool = True  # freeze the integrals while the mixer clips (§3)
+    # Rotor limits: "desaturating" gives up yaw, then thrust, before roll and
+    # pitch; "clip" clips each rotor on its own (the paper). "clip" when paper_faithful.
+    mixer: str = "desaturating"
+    # Yaw used to solve for roll_d, pitch_d: "measured" (the heading the vehicle
+    # has, so the thrust points where the position loop asks even while it
+    # turns) or "reference" (Eq. 17). "reference" when paper_faithful.
+    heading: str = "measured"
 
     def validate(self) -> "BacksteppingGains":
         """Raises ConfigError (a ValueError) naming the first bad gain."""
@@ -76,6 +94,10 @@ class BacksteppingGains:
             raise ConfigError(
                 f"{name}.attitude_derivatives = {self.attitude_derivatives!r}: "
                 f"valid values are {', '.join(ATTITUDE_DERIVATIVE_MODES)}")
+        for key, valid in (("mixer", _MIXER_MODES), ("heading", HEADING_SOURCES)):
+            if getattr(self, key) not in valid:
+                raise ConfigError(f"{name}.{key} = {getattr(self, key)!r}: valid values are "
+                                  f"{', '.join(valid)}")
         check_positive(name, "filter_bandwidth", self.filter_bandwidth)
         check_positive(name, "filter_damping", self.filter_damping)
         check_positive(name, "tilt_limit_deg", self.tilt_limit_deg)
@@ -93,6 +115,16 @@ class BacksteppingGains:
     def effective_attitude_derivatives(self) -> str:
         """The mode actually used ("zero" whenever paper_faithful)."""
         return "zero" if self.paper_faithful else self.attitude_derivatives
+
+    @property
+    def effective_mixer(self) -> str:
+        """The mixer mode actually used ("clip" whenever paper_faithful)."""
+        return "clip" if self.paper_faithful else self.mixer
+
+    @property
+    def effective_heading(self) -> str:
+        """The solver's yaw source actually used ("reference" whenever paper_faithful)."""
+        return "reference" if self.paper_faithful else self.heading
 
     @property
     def tilt_limit(self) -> float:

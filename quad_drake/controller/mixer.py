@@ -1,6 +1,19 @@
-"""Rotor mixer: the inverse of Eq. 10 with rotor speed limits (equations.md §1.3)."""
+"""Rotor mixer: the inverse of Eq. 10 within the rotor speed limits (docs/equations.md §1.3, §3.1).
+
+Two ways to meet the limits:
+- "clip" (the paper): each rotor's squared speed is clipped on its own. When
+  the request is out of reach this changes every channel at once: a large yaw
+  demand, for instance, pins the rotors at (max, 0, max, 0) and leaves no
+  roll, pitch or thrust authority.
+- "desaturating" (default): the channels are given up in order of
+  importance for staying upright, the way PX4's multirotor mixer does in its
+  roll-pitch "airmode": roll and pitch first (scaled together so the torque
+  keeps its direction), then the collective thrust is moved as little as
+  possible to fit them, and yaw gets only what room is left.
+"""
 
 import numpy as np
+from pydrake.math import abs as sabs
 from pydrake.math import max as smax
 from pydrake.math import min as smin
 from pydrake.math import sqrt
@@ -9,42 +22,90 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["RotorMixer", "RotorMixer_", "mix", "integration_enabled"]
+__all__ = ["RotorMixer", "RotorMixer_", "MIXER_MODES", "mix", "integration_enabled",
+           "ROTOR_FREEZE_SCALE"]
+
+#: How the mixer meets the rotor limits (see the module docstring).
+MIXER_MODES = ("desaturating", "clip")
 
 # Clipping [(rad/s)^2] at which the integrals are fully frozen. Tiny next to
 # omega_max^2 = 67600 (rad/s)^2, so the freeze acts like an on/off switch, but
 # it is written with min() so the law stays one expression for every scalar type.
-_FREEZE_SCALE = 1.0
+ROTOR_FREEZE_SCALE = 1.0
 
 
-def mix(thrust_and_torques, params: QuadrotorParams):
+def _clamp(x, lo, hi):
+    return smin(smax(x, lo), hi)
+
+
+def _desaturated_squared_speeds(thrust_and_torques, params: QuadrotorParams, lo, hi):
+    """Squared speeds within [lo, hi]: roll/pitch first, then thrust, then yaw.
+
+    In squared speeds the request is omega^2 = c + (-P, -R, P, R) + (Y, -Y, Y, -Y)
+    with c = U1/(4 Kf), R = U2/(2 Kf), P = U3/(2 Kf), Y = U4/(4 Km) (the inverse
+    of Eq. 10). The pairs (1, 3) and (2, 4) are independent: pair (1, 3) sits
+    at a = c + Y and needs a in [lo + |P|, hi - |P|], pair (2, 4) at b = c - Y
+    in [lo + |R|, hi - |R|]. So: P and R are scaled together (the torque
+    keeps its direction) until both intervals exist; the thrust (a + b)/2 is
+    clamped to what the two intervals allow; the yaw (a - b)/2 to what is left
+    at that thrust. A request within the limits is returned unchanged, and
+    the formulas use min/max only, so they hold for every scalar type.
+    """
+    U1, U2, U3, U4 = thrust_and_torques
+    b, d = params.Kf, params.Km
+    c0, R0, P0, Y0 = U1 / (4 * b), U2 / (2 * b), U3 / (2 * b), U4 / (4 * d)
+    half_range = 0.5 * (hi - lo)
+    scale = half_range / smax(half_range, smax(sabs(P0), sabs(R0)))
+    P, R = scale * P0, scale * R0
+    aP, aR = sabs(P), sabs(R)
+    c = _clamp(c0, lo + 0.5 * (aP + aR), hi - 0.5 * (aP + aR))
+    Y = _clamp(Y0, smax(lo + aP - c, c - hi + aR), smin(hi - aP - c, c - lo - aR))
+    speeds = (c + Y - P, c - Y - R, c + Y + P, c - Y + R)
+    # Summed from the channel changes, so that it is exactly zero when no limit acts.
+    dc, dY, dP, dR = c - c0, Y - Y0, P - P0, R - R0
+    change = (sabs(dc + dY - dP) + sabs(dc - dY - dR) + sabs(dc + dY + dP)
+              + sabs(dc - dY + dR))
+    return speeds, change
+
+
+def mix(thrust_and_torques, params: QuadrotorParams, *, mode: str = "desaturating"):
     """Rotor speeds [rad/s] for U1 [N], U2 [N], U3 [N], U4 [N m], and the clipping.
 
-    Squared speeds from the closed-form inverse of Eq. 10, clipped to
-    [min_rotor_speed^2, max_rotor_speed^2], then square-rooted.
-    Returns (omega (4,), clipping) where clipping = sum_i |omega_i^2 requested -
-    omega_i^2 delivered| [(rad/s)^2] is zero exactly when no rotor clipped.
+    mode: "desaturating" or "clip" (see the module docstring). The squared
+    speeds stay within [min_rotor_speed^2, max_rotor_speed^2] and are then
+    square-rooted. Returns (omega (4,), clipping) where clipping =
+    sum_i |omega_i^2 requested - omega_i^2 delivered| [(rad/s)^2] is zero
+    exactly when the request was within the limits.
     """
     lo, hi = params.min_rotor_speed ** 2, params.max_rotor_speed ** 2
-    requested = params.squared_speeds_from_thrust_and_torques(thrust_and_torques)
+    if mode == "desaturating":
+        delivered, clipping = _desaturated_squared_speeds(thrust_and_torques, params, lo, hi)
+        # The clamp only removes rounding here.
+        return np.array([sqrt(_clamp(v2, lo, hi)) for v2 in delivered]), clipping
+    if mode != "clip":
+        raise ValueError(f"mixer mode = {mode!r}: valid modes are {', '.join(MIXER_MODES)}")
     omega, clipping = [], 0.0
-    for w2 in requested:
-        clipping = clipping + smax(w2 - hi, 0.0) + smax(lo - w2, 0.0)
-        omega.append(sqrt(smin(smax(w2, lo), hi)))
+    for w2 in params.squared_speeds_from_thrust_and_torques(thrust_and_torques):
+        v2 = _clamp(w2, lo, hi)
+        clipping = clipping + sabs(w2 - v2)
+        omega.append(sqrt(v2))
     return np.array(omega), clipping
 
 
-def integration_enabled(system, context, saturation_port):
-    """1 while the mixer does not clip, falling to 0 as soon as it does.
+def integration_enabled(system, context, *saturation_ports):
+    """1 while no limit acts, falling to 0 as soon as one does (conditional integration).
 
-    An unconnected saturation port counts as no clipping.
+    saturation_ports: (port, scale) pairs; a port carries how much a limit
+    removed (zero when none acts) and ``scale`` is the amount at which the
+    integrals are fully frozen. Unconnected ports count as no limit.
     """
-    if not saturation_port.HasValue(context):
-        return 1.0
+    enabled = 1.0
     if not system.gains.anti_windup:
-        return 1.0
-    clipping = saturation_port.Eval(context)[0]
-    return 1.0 - smin(clipping / _FREEZE_SCALE, 1.0)
+        return enabled
+    for port, scale in saturation_ports:
+        if port.HasValue(context):
+            enabled = enabled * (1.0 - smin(port.Eval(context)[0] / scale, 1.0))
+    return enabled
 
 
 @TemplateSystem.define("RotorMixer_")
@@ -63,16 +124,22 @@ def RotorMixer_(T):
             - rotor_saturation
 
         - thrust_and_torques (4): U1 [N], U2 [N], U3 [N], U4 [N m] (Eq. 10).
-        - rotor_speeds (4): omega_1..4 [rad/s], clipped to the rotor limits.
+        - rotor_speeds (4): omega_1..4 [rad/s], within the rotor limits.
         - rotor_saturation (1): sum of |omega_i^2 requested - delivered|
-          [(rad/s)^2]; zero when no rotor clipped.
+          [(rad/s)^2]; zero when the request was within the limits.
 
-        No state.
+        ``mode`` is "desaturating" (roll/pitch, then thrust, then yaw) or
+        "clip" (each rotor on its own, the paper). No state.
         """
 
-        def _construct(self, params: QuadrotorParams | None = None, converter=None):
+        def _construct(self, params: QuadrotorParams | None = None,
+                       mode: str = "desaturating", converter=None):
             LeafSystem_[T].__init__(self, converter)
+            if mode not in MIXER_MODES:
+                raise ValueError(f"RotorMixer mode = {mode!r}: valid modes are "
+                                 f"{', '.join(MIXER_MODES)}")
             self.params = (params or QuadrotorParams()).validate()
+            self.mode = mode
             self.thrust_and_torques_input_port = self.DeclareVectorInputPort(
                 "thrust_and_torques", 4)
             self.rotor_speeds_output_port = self.DeclareVectorOutputPort(
@@ -81,10 +148,11 @@ def RotorMixer_(T):
                 "rotor_saturation", 1, self._calc_saturation)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, converter=converter)
+            Impl._construct(self, other.params, other.mode, converter=converter)
 
         def _mix(self, context):
-            return mix(self.thrust_and_torques_input_port.Eval(context), self.params)
+            return mix(self.thrust_and_torques_input_port.Eval(context), self.params,
+                       mode=self.mode)
 
         def _calc_speeds(self, context, output):
             output.SetFromVector(self._mix(context)[0])

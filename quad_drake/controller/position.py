@@ -5,7 +5,11 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.controller.mixer import integration_enabled
+from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, integration_enabled
+
+# Acceleration shortfall [m/s^2] at which the integrals are fully frozen: a
+# limit that removes a millimetre per second squared already counts.
+_SHORTFALL_FREEZE_SCALE = 1e-3
 
 __all__ = ["PositionLoop", "PositionLoop_", "position_law"]
 
@@ -45,6 +49,7 @@ def PositionLoop_(T):
             - state
             - reference
             - rotor_saturation
+            - acceleration_shortfall
             output_ports:
             - acceleration_command
 
@@ -54,6 +59,9 @@ def PositionLoop_(T):
         - rotor_saturation (1): the mixer's clipping amount [(rad/s)^2]; while
           it is positive the integrals are frozen (anti-windup). Unconnected
           means no clipping.
+        - acceleration_shortfall (1): what the attitude-reference solver's
+          limits removed from the command [m/s^2]; while positive the
+          integrals are frozen too. Unconnected means no limit.
         - acceleration_command (3): (Ux, Uy, Uz) [m/s^2], the acceleration the
           thrust must add to gravity compensation.
 
@@ -67,6 +75,8 @@ def PositionLoop_(T):
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.rotor_saturation_input_port = self.DeclareVectorInputPort(
                 "rotor_saturation", 1)
+            self.acceleration_shortfall_input_port = self.DeclareVectorInputPort(
+                "acceleration_shortfall", 1)
             self.DeclareContinuousState(3)
             self.acceleration_command_output_port = self.DeclareVectorOutputPort(
                 "acceleration_command", 3, self._calc_command,
@@ -88,7 +98,9 @@ def PositionLoop_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             _, errors = self._law(context)
-            enabled = integration_enabled(self, context, self.rotor_saturation_input_port)
+            enabled = integration_enabled(
+                self, context, (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE),
+                (self.acceleration_shortfall_input_port, _SHORTFALL_FREEZE_SCALE))
             derivatives.get_mutable_vector().SetFromVector(errors * enabled)
 
     return Impl

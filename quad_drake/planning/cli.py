@@ -1,13 +1,15 @@
 """``quad-drake plan``: plan a scenario's path and quintic trajectory and report it.
 
-    quad-drake plan [SCENARIO.yaml] [--resolution R] [--connectivity 6|26] [--json] [--out DIR]
+    quad-drake plan [SCENARIO.yaml] [--resolution R] [--connectivity 6|26]
+                    [--forest scenario|random] [--seed N] [--json] [--out DIR]
 
 Without SCENARIO the bundled ``paper_forest.yaml`` is used. Prints the grid
 size, planning time, raw and condensed lengths and the reduction, the
 waypoints, each segment's duration and speeds, and the total flight time (or
 all of it as JSON with ``--json``). With ``--out DIR`` it also writes the
 paper's Fig. 3 as ``DIR/path_top.png`` and ``DIR/path_3d.png`` and the report
-as ``DIR/plan.json``.
+as ``DIR/plan.json``. A random forest (the scenario's ``forest:`` block, or
+``--forest random --seed N``) is generated first and planned through.
 
 The lead's ``quad_drake/cli.py`` wires this in as the ``plan`` command; it can
 also be run as ``python -m quad_drake.planning.cli``.
@@ -20,6 +22,7 @@ import sys
 from pathlib import Path
 
 from quad_drake.atomic import write_text_atomic
+from quad_drake.planning.random_forest import FOREST_KINDS, describe_forest, resolve_forest
 
 __all__ = ["configure_parser", "run", "plan_report", "format_report", "main"]
 
@@ -32,6 +35,11 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
                         help="grid cell size in m (default: the scenario's planner.resolution)")
     parser.add_argument("--connectivity", type=int, choices=(6, 26),
                         help="grid moves per cell (default: the scenario's planner.connectivity)")
+    parser.add_argument("--forest", choices=FOREST_KINDS,
+                        help="the scenario's trees and boxes, or a seeded random forest in its "
+                             "map (default: the scenario's forest.kind)")
+    parser.add_argument("--seed", type=int, metavar="N",
+                        help="random forest seed (default: the scenario's forest.seed)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--out", metavar="DIR",
                         help="write path_top.png, path_3d.png and plan.json into DIR")
@@ -47,6 +55,9 @@ def plan_report(scenario, plan, trajectory) -> dict:
     report["trajectory"] = trajectory.to_dict()
     report["total_flight_time_s"] = trajectory.total_duration
     report["vehicle_radius_m"] = scenario.vehicle.vehicle_radius
+    report["forest"] = {"kind": scenario.forest.kind, "seed": scenario.forest.seed,
+                        "trees": len(scenario.world.trees), "boxes": len(scenario.world.boxes),
+                        "description": describe_forest(scenario)}
     return report
 
 
@@ -54,7 +65,8 @@ def format_report(report: dict, source: str) -> str:
     """Human-readable text of :func:`plan_report`."""
     shape = report["grid_shape"]
     lines = [
-        f"scenario: {source}",
+        f"scenario: {source}" + (f", {report['forest']['description']}"
+                                 if report["forest"]["kind"] == "random" else ""),
         f"grid: {shape[0]} x {shape[1]} x {shape[2]} = {report['grid_cells']} cells at "
         f"{report['resolution_m']:g} m, {report['connectivity']}-connected; obstacles "
         f"inflated by {report['inflation_m']:.3f} m (vehicle radius "
@@ -109,7 +121,16 @@ def run(args) -> int:
                 scenario.planner.validate(name="planner")
             except ConfigError as e:
                 raise ConfigError(f"command-line override: {e}") from None
+        forest = {k: getattr(args, a, None) for k, a in (("kind", "forest"), ("seed", "seed"))
+                  if getattr(args, a, None) is not None}
+        if forest:
+            scenario.forest = dataclasses.replace(scenario.forest, **forest)
+            try:
+                scenario.forest.validate(name="forest")
+            except ConfigError as e:
+                raise ConfigError(f"command-line override: {e}") from None
         try:
+            scenario = resolve_forest(scenario)
             plan, trajectory = plan_mission(scenario)
         except ValueError as e:  # a start in an obstacle, no path, ...: name the file
             raise ConfigError(f"{source}: {e}") from None

@@ -1,0 +1,315 @@
+"""Flying a campaign: each run in a worker process (or on a Dask cluster), one CSV row each.
+
+``run_one(spec, i)`` is the whole of run i: draw its scenario, fly it
+(quad_drake.mission.fly, no Meshcat), judge it, return its row. It never
+raises for a bad run; the row's ``failure_reason`` says what happened:
+
+* ``no_path``: the forest has no collision-free path (not the controller's
+  failure: such runs are left out of the success rate);
+* ``diverged: ...``, ``stalled: ...``, ``simulation error: ...``: the
+  simulation stopped early (quad_drake.simulation);
+* ``collision``, ``clearance (...)``, ``tilt limit (...)``, ``tracking error
+  limit (...)``, ``not converged (x cm)``: the flight broke a success criterion;
+* ``invalid scenario: ...``: the drawn values do not make a valid scenario;
+* ``error: <type>: <message>``: anything else (a campaign does not stop for
+  one run).
+
+The metric columns are empty when the flight did not finish.
+
+``run_campaign`` runs every run not yet in ``DIR/runs.csv`` in K spawned
+processes (pydrake is not fork-safe) or on a Dask cluster, appends each row
+as it arrives and, at the end, rewrites the CSV in run order and writes the
+summary. An interrupted campaign keeps its finished rows; ``resume=True``
+runs the rest, and gives the same CSV as an uninterrupted campaign in every
+column but ``wall_time_s``. On a Dask cluster every worker needs quad-drake
+(the same version) installed; it receives the campaign as plain data.
+"""
+
+import contextlib
+import multiprocessing
+import signal
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from quad_drake.campaign.config import Campaign, CampaignConfig, SuccessCriteria
+from quad_drake.campaign.draw import draw_scenario, run_seed
+from quad_drake.campaign.results import (COLUMNS, CSV_NAME, MANIFEST_NAME, append_row,
+                                         format_row, parse_row, read_manifest, read_rows,
+                                         write_manifest, write_rows)
+from quad_drake.config import ConfigError
+
+__all__ = ["RunSpec", "CampaignError", "CampaignInterrupted", "CampaignResult", "run_one",
+           "judge", "run_campaign"]
+
+DASK_HINT = "pip install 'quad-drake[dask]'"
+
+
+class CampaignError(ValueError):
+    """The campaign cannot start or go on (the message says why; finished rows are kept)."""
+
+
+class CampaignInterrupted(Exception):
+    """Ctrl-C: ``finished`` of ``runs`` rows are in ``csv_path``; resume=True goes on."""
+
+    def __init__(self, finished: int, runs: int, csv_path: Path):
+        super().__init__(f"interrupted after {finished} of {runs} runs")
+        self.finished, self.runs, self.csv_path = finished, runs, csv_path
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What a worker needs for any run: plain, picklable data."""
+
+    config: CampaignConfig
+    scenario_yaml: str  # the base scenario (yaml_dump_typed)
+
+
+@dataclass
+class CampaignResult:
+    """A finished campaign: its rows in run order and the files written."""
+
+    rows: list[dict]
+    summary: dict
+    files: dict[str, Path] = field(default_factory=dict)
+
+
+def judge(metrics: dict, criteria: SuccessCriteria) -> tuple[bool, str]:
+    """(success, failure reason or "") of a finished flight's metrics."""
+    if metrics["collision"]:
+        return False, "collision"
+    clearance = metrics["min_clearance_m"]
+    if clearance is not None and clearance < criteria.min_clearance_m:
+        return False, f"clearance ({clearance:.3g} m < {criteria.min_clearance_m:g} m)"
+    tilt = metrics["max_tilt_deg"]
+    if criteria.max_tilt_deg is not None and tilt > criteria.max_tilt_deg:
+        return False, f"tilt limit ({tilt:.3g} deg > {criteria.max_tilt_deg:g} deg)"
+    error = metrics["max_position_error_m"]
+    if criteria.max_tracking_error_m is not None and error > criteria.max_tracking_error_m:
+        return False, (f"tracking error limit ({100 * error:.3g} cm > "
+                       f"{100 * criteria.max_tracking_error_m:g} cm)")
+    final = metrics["final_position_error_m"]
+    if final > criteria.max_final_error_m:
+        return False, f"not converged ({100 * final:.3g} cm)"
+    return True, ""
+
+
+def _without(message: str, prefix: str) -> str:
+    return message[len(prefix):] if message.startswith(prefix) else message
+
+
+def run_one(spec: RunSpec, run: int) -> dict:
+    """Draws, flies and judges run ``run`` (0-based); returns its row (keys: COLUMNS)."""
+    from quad_drake.config import load_config
+    from quad_drake.mission import fly
+    from quad_drake.planning import NoPathError
+    from quad_drake.scenario import Scenario
+    from quad_drake.simulation import SimulationDiverged, SimulationError, SimulationStalled
+
+    start = time.perf_counter()
+    seed = run_seed(spec.config.seed, run)
+    row = dict.fromkeys(COLUMNS)
+    row.update(run=run, seed=seed, success=False)
+    try:
+        scenario = draw_scenario(spec.config, load_config(Scenario, data=spec.scenario_yaml),
+                                 seed)
+        metrics = fly(scenario).metrics
+    except NoPathError:
+        row["failure_reason"] = "no_path"
+    except SimulationDiverged as e:
+        row["failure_reason"] = f"diverged: {_without(str(e), 'simulation diverged at ')}"
+    except SimulationStalled as e:
+        row["failure_reason"] = f"stalled: {_without(str(e), 'simulation stalled at ')}"
+    except SimulationError as e:
+        row["failure_reason"] = f"simulation error: {_without(str(e), 'simulation ')}"
+    except ConfigError as e:
+        row["failure_reason"] = f"invalid scenario: {e}"
+    except Exception as e:  # noqa: BLE001 - one bad run must not end the campaign
+        row["failure_reason"] = f"error: {type(e).__name__}: {e}"
+    else:
+        row["success"], row["failure_reason"] = judge(metrics, spec.config.success)
+        row.update(
+            collision=bool(metrics["collision"]),
+            min_clearance_m=(None if metrics["min_clearance_m"] is None
+                             else float(metrics["min_clearance_m"])),
+            max_error_m=float(metrics["max_position_error_m"]),
+            final_error_m=float(metrics["final_position_error_m"]),
+            max_tilt_deg=float(metrics["max_tilt_deg"]),
+            saturation_time_s=float(metrics["saturated_fraction"] * metrics["simulated_time_s"]))
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group; only the parent handles it.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _local_rows(spec: RunSpec, todo: list[int], workers: int):
+    """Yields rows as runs finish: in this process for one worker, else in spawned ones."""
+    if workers == 1:
+        for run in todo:
+            yield run_one(spec, run)
+        return
+    executor = ProcessPoolExecutor(max_workers=min(workers, len(todo)),
+                                   mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_ignore_sigint)
+    finished = False
+    try:
+        futures = [executor.submit(run_one, spec, run) for run in todo]
+        for future in as_completed(futures):
+            yield future.result()
+        finished = True
+    finally:
+        if finished:
+            executor.shutdown()
+        else:  # interrupted: the runs in progress would be run again anyway
+            # Python < 3.14 has no public way to stop busy workers.
+            processes = list((executor._processes or {}).values())
+            executor.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                process.terminate()
+
+
+def _dask_client(scheduler: str):
+    """A distributed.Client connected to ``scheduler``; CampaignError if it cannot be."""
+    try:
+        import distributed
+    except ImportError:
+        raise CampaignError(f"--scheduler needs dask.distributed, which is not installed: "
+                            f"{DASK_HINT}") from None
+    try:
+        return distributed.Client(scheduler, timeout="20s")
+    except (OSError, TimeoutError) as e:
+        raise CampaignError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
+
+
+def _dask_rows(spec: RunSpec, todo: list[int], client):
+    """Yields rows as runs finish on the Dask cluster of ``client``."""
+    from distributed import as_completed as dask_as_completed
+
+    spec_future = client.scatter(spec, broadcast=True)
+    futures = [client.submit(run_one, spec_future, run, pure=False) for run in todo]
+    try:
+        for future in dask_as_completed(futures):
+            yield future.result()
+    finally:
+        client.cancel(futures)
+
+
+def _rows(spec: RunSpec, todo: list[int], workers: int, client):
+    if not todo:
+        return
+    if client is not None:
+        yield from _dask_rows(spec, todo, client)
+    else:
+        yield from _local_rows(spec, todo, workers)
+
+
+def _outcome(row: dict) -> str:
+    if row["success"]:
+        return "ok"
+    return "no_path" if row["failure_reason"] == "no_path" else "failed"
+
+
+def _manifest(campaign: Campaign) -> dict:
+    return {"fingerprint": campaign.fingerprint(), "runs": campaign.config.runs,
+            "seed": campaign.config.seed,
+            "campaign_file": None if campaign.path is None else str(campaign.path),
+            "scenario_file": None if campaign.scenario_path is None
+            else str(campaign.scenario_path),
+            "columns": list(COLUMNS)}
+
+
+def _prepare(campaign: Campaign, out: Path, resume: bool) -> dict[int, str]:
+    """Checks ``out`` and returns the rows already finished there."""
+    csv_path = out / CSV_NAME
+    manifest, old = _manifest(campaign), read_manifest(out)
+    if not resume:
+        if old is not None or csv_path.exists():
+            raise CampaignError(f"{out} already holds a campaign: add --resume to finish it, "
+                                f"or choose another --out")
+        out.mkdir(parents=True, exist_ok=True)
+        write_manifest(out, manifest)
+        write_rows(csv_path, {})
+        return {}
+    if old is None:
+        raise CampaignError(f"nothing to resume: {out / MANIFEST_NAME} does not exist")
+    if old.get("fingerprint") != manifest["fingerprint"]:
+        raise CampaignError(
+            f"{out} holds another campaign ({old.get('runs')} runs, seed {old.get('seed')}, "
+            f"from {old.get('campaign_file')}) than this one ({manifest['runs']} runs, seed "
+            f"{manifest['seed']}, from {manifest['campaign_file']}): resuming needs the same "
+            f"runs, seed, campaign file content and base scenario")
+    rows = read_rows(csv_path)
+    write_rows(csv_path, rows)  # drops a partial last line before appending
+    return rows
+
+
+def run_campaign(campaign: Campaign, out_dir, *, workers: int = 1, resume: bool = False,
+                 scheduler: str | None = None, progress: bool = False) -> CampaignResult:
+    """Runs the campaign into ``out_dir``; returns its rows and summary.
+
+    workers: local processes K (1: in this process); ignored with ``scheduler``.
+    resume: go on with the runs missing from an interrupted campaign in
+        ``out_dir`` (which must be the same campaign: same file content, base
+        scenario, runs and seed); without it, ``out_dir`` must not hold one.
+    scheduler: address of a Dask scheduler (``distributed`` must be installed).
+    progress: a progress bar with ETA on stderr (tqdm).
+    Writes ``runs.csv``, ``campaign.json`` and the summary files
+    (quad_drake.campaign.summary.write_summary). Raises CampaignInterrupted on
+    Ctrl-C (every finished row is kept) and CampaignError when it cannot go on.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise CampaignError(f"workers = {workers!r}: must be an integer >= 1")
+    with contextlib.ExitStack() as stack:
+        # Connect first: a cluster that cannot be reached leaves out_dir untouched.
+        client = None if scheduler is None else stack.enter_context(_dask_client(scheduler))
+        return _run(campaign, Path(out_dir), workers=workers, resume=resume, client=client,
+                    progress=progress)
+
+
+def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
+         progress: bool) -> CampaignResult:
+    from tqdm import tqdm
+
+    from quad_drake.campaign.summary import write_summary
+
+    csv_path = out / CSV_NAME
+    rows = _prepare(campaign, out, resume)
+    runs = campaign.config.runs
+    todo = [i for i in range(runs) if i not in rows]
+    spec = RunSpec(config=campaign.config, scenario_yaml=campaign.scenario_yaml())
+    counts = dict.fromkeys(("ok", "failed", "no_path"), 0)
+    for line in rows.values():
+        counts[_outcome(parse_row(line))] += 1
+    bar = tqdm(total=runs, initial=len(rows), unit="run", desc="campaign", file=sys.stderr,
+               disable=not progress, dynamic_ncols=True, smoothing=0.1)
+    bar.set_postfix(counts, refresh=False)
+    results = _rows(spec, todo, workers, client)
+    try:
+        with contextlib.closing(results):
+            for row in results:
+                line = format_row(row)
+                append_row(csv_path, line)
+                rows[row["run"]] = line
+                counts[_outcome(row)] += 1
+                bar.set_postfix(counts, refresh=False)
+                bar.update()
+    except KeyboardInterrupt:
+        raise CampaignInterrupted(len(rows), runs, csv_path) from None
+    except Exception as e:
+        if isinstance(e, CampaignError):
+            raise
+        raise CampaignError(f"the campaign stopped after {len(rows)} of {runs} runs "
+                            f"({type(e).__name__}: {e}); the finished rows are in {csv_path}, and "
+                            f"resuming goes on from there") from e
+    finally:
+        bar.close()
+    write_rows(csv_path, rows)
+    parsed = [parse_row(rows[i]) for i in sorted(rows)]
+    summary, files = write_summary(out, parsed, campaign.config.success)
+    files["csv"], files["manifest"] = csv_path, out / MANIFEST_NAME
+    return CampaignResult(rows=parsed, summary=summary, files=files)

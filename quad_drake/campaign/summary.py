@@ -1,0 +1,163 @@
+"""A campaign's summary: success rate with its 95 % Wilson interval, percentiles, histograms.
+
+Runs whose forest has no path (``no_path``) are not flights of the
+controller: they are counted but left out of the success rate's
+denominator. Percentiles (numpy's linear interpolation) are over the runs
+whose flight finished.
+"""
+
+import json
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from quad_drake.atomic import write_text_atomic
+
+__all__ = ["Z95", "wilson_interval", "failure_category", "summarize", "format_summary",
+           "plot_histograms", "write_summary"]
+
+#: The 0.975 quantile of the standard normal distribution.
+Z95 = 1.959963984540054
+
+#: Row columns summarized, with the unit they are shown in and its scale.
+_METRICS = {"max_error_m": ("max tracking error", "cm", 100.0),
+            "final_error_m": ("final error", "cm", 100.0),
+            "min_clearance_m": ("min clearance", "m", 1.0),
+            "max_tilt_deg": ("max tilt", "deg", 1.0),
+            "saturation_time_s": ("rotor saturation time", "s", 1.0)}
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (95 % for the default z).
+
+    With p = successes / n: centre (p + z^2/2n) / (1 + z^2/n), half-width
+    z / (1 + z^2/n) * sqrt(p (1 - p) / n + z^2 / 4n^2). Unlike p +- z sqrt(p(1-p)/n)
+    it stays in [0, 1] and is not empty at p = 0 or 1.
+    """
+    if n <= 0 or not 0 <= successes <= n:
+        raise ValueError(f"wilson_interval({successes}, {n}): need 0 <= successes <= n, n > 0")
+    p = successes / n
+    denominator = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z / denominator * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def failure_category(reason: str) -> str:
+    """The kind of failure: ``"not converged (1.2 cm)"`` -> ``"not converged"``."""
+    return reason.split(": ", 1)[0].split(" (", 1)[0]
+
+
+def _percentiles(values: list[float]) -> dict | None:
+    if not values:
+        return None
+    v = np.asarray(values, float)
+    return {"n": len(v), "min": float(v.min()), "p50": float(np.percentile(v, 50)),
+            "p90": float(np.percentile(v, 90)), "p99": float(np.percentile(v, 99)),
+            "max": float(v.max())}
+
+
+def summarize(rows: list[dict]) -> dict:
+    """The summary (JSON-friendly) of a campaign's rows (dicts as in runs.csv)."""
+    flown = [r for r in rows if r["failure_reason"] != "no_path"]
+    successes = sum(1 for r in flown if r["success"])
+    failures = Counter(failure_category(r["failure_reason"]) for r in rows if not r["success"])
+    summary = {
+        "runs": len(rows),
+        "no_path": len(rows) - len(flown),
+        "flown": len(flown),
+        "successes": successes,
+        "success_rate": successes / len(flown) if flown else None,
+        "success_rate_wilson_95": list(wilson_interval(successes, len(flown))) if flown else None,
+        "collisions": sum(1 for r in rows if r["collision"]),
+        "failure_reasons": dict(failures.most_common()),
+        "metrics": {key: _percentiles([r[key] for r in rows if r[key] is not None])
+                    for key in _METRICS},
+        "wall_time_s": {"total": sum(r["wall_time_s"] for r in rows),
+                        "per_run": _percentiles([r["wall_time_s"] for r in rows])},
+    }
+    failed = [r for r in flown if not r["success"]]
+    if failed:
+        # The worst failure: an aborted flight (no final error) first, then the largest error.
+        worst = max(failed, key=lambda r: math.inf if r["final_error_m"] is None
+                    else r["final_error_m"])
+        summary["worst_failure"] = {k: worst[k] for k in ("run", "seed", "final_error_m",
+                                                           "failure_reason")}
+    return summary
+
+
+def format_summary(summary: dict) -> str:
+    """A plain-text table of the summary."""
+    width = 26
+    lines = [f"  {'runs':{width}} {summary['runs']} ({summary['no_path']} without a path, "
+             f"{summary['flown']} flown)"]
+    if summary["flown"]:
+        lo, hi = summary["success_rate_wilson_95"]
+        lines.append(f"  {'success':{width}} {summary['successes']} / {summary['flown']} = "
+                     f"{100 * summary['success_rate']:.1f} % (95 % Wilson interval "
+                     f"{100 * lo:.1f}-{100 * hi:.1f} %)")
+    lines.append(f"  {'collisions':{width}} {summary['collisions']}")
+    if summary["failure_reasons"]:
+        lines.append(f"  {'failures':{width}} " + ", ".join(
+            f"{k}: {v}" for k, v in summary["failure_reasons"].items()))
+    if "worst_failure" in summary:
+        w = summary["worst_failure"]
+        lines.append(f"  {'worst failure':{width}} run {w['run']} (seed {w['seed']}): "
+                     f"{w['failure_reason']}")
+    lines.append(f"  {'':{width}} {'p50':>10} {'p90':>10} {'p99':>10} {'max':>10}   (min)")
+    for key, (label, unit, scale) in _METRICS.items():
+        p = summary["metrics"][key]
+        if p is None:
+            continue
+        cells = " ".join(f"{scale * p[q]:10.4g}" for q in ("p50", "p90", "p99", "max"))
+        lines.append(f"  {label + ' [' + unit + ']':{width}} {cells}   ({scale * p['min']:.4g})")
+    return "\n".join(lines)
+
+
+def plot_histograms(rows: list[dict], path, criteria=None) -> Path:
+    """Histograms of max error, final error, min clearance and max tilt (one PNG, 2 x 2).
+
+    With ``criteria`` (SuccessCriteria) the final-error and clearance limits are drawn.
+    """
+    from matplotlib.figure import Figure
+
+    from quad_drake.visualization.figures import save_figure
+
+    fig = Figure(figsize=(9, 6.5), layout="constrained")
+    axes = fig.subplots(2, 2).ravel()
+    limits = {}
+    if criteria is not None:
+        limits = {"final_error_m": criteria.max_final_error_m,
+                  "min_clearance_m": criteria.min_clearance_m}
+    for ax, key in zip(axes, ("max_error_m", "final_error_m", "min_clearance_m",
+                              "max_tilt_deg")):
+        label, unit, scale = _METRICS[key]
+        values = scale * np.asarray([r[key] for r in rows if r[key] is not None], float)
+        ax.set_xlabel(f"{label} [{unit}]")
+        ax.set_ylabel("runs")
+        if values.size == 0:
+            ax.text(0.5, 0.5, "no finished flights", ha="center", va="center",
+                    transform=ax.transAxes)
+            continue
+        bins = int(np.clip(np.sqrt(values.size) * 2, 5, 40))
+        if values.min() > 0 and values.max() > 100 * values.min():
+            ax.set_xscale("log")
+            bins = np.geomspace(values.min(), values.max(), bins + 1)
+        ax.hist(values, bins=bins, color="tab:blue", alpha=0.8)
+        if key in limits:
+            ax.axvline(scale * limits[key], color="tab:red", linestyle="--", label="limit")
+            ax.legend()
+    fig.suptitle(f"{len(rows)} runs")
+    return save_figure(fig, path)
+
+
+def write_summary(out_dir, rows: list[dict], criteria=None) -> tuple[dict, dict[str, Path]]:
+    """Writes summary.json and histograms.png into ``out_dir`` (atomically)."""
+    out = Path(out_dir)
+    summary = summarize(rows)
+    files = {"summary": out / "summary.json", "histograms": out / "histograms.png"}
+    write_text_atomic(files["summary"], json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    plot_histograms(rows, files["histograms"], criteria)
+    return summary, files
