@@ -17,7 +17,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 __all__ = ["ConfigError", "load_config", "load_validated", "check_positive", "check_nonnegative",
-           "check_finite"]
+           "check_finite", "check_integer"]
 
 
 class ConfigError(ValueError):
@@ -147,6 +147,12 @@ def check_nonnegative(owner: str, name: str, value: float) -> None:
     check_finite(owner, name, value)
     if value < 0:
         raise ConfigError(f"{owner}.{name} = {value!r}: must be >= 0")
+
+
+def check_integer(owner: str, name: str, value, *, minimum: int = 0) -> None:
+    """Raises ConfigError unless ``value`` is an int (not a bool) >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"{owner}.{name} = {value!r}: must be an integer >= {minimum}")
 
 
 def check_positive(owner: str, name: str, value: float) -> None:

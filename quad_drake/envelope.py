@@ -17,23 +17,18 @@ import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 
 from quad_drake.controller import BacksteppingGains
+from quad_drake.controller.attitude import wrap_angle
 from quad_drake.params import QuadrotorParams
 from quad_drake.simulation import (SimulationError, TrackingLogs, constant_reference,
                                    simulate_tracking)
 
-__all__ = ["StepOutcome", "fly_combined_step", "envelope_rows", "tilt_deg",
-           "ENVELOPE_DIRECTIONS"]
+__all__ = ["StepOutcome", "fly_combined_step", "envelope_rows", "ENVELOPE_DIRECTIONS"]
 
 #: Unit directions the envelope sweep tries for every step size: the axes,
 #: horizontal and vertical diagonals, and the space diagonals up and down.
 ENVELOPE_DIRECTIONS = tuple(np.asarray(d, float) / np.linalg.norm(d) for d in (
     (1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 0, -1), (1, 1, 0), (-1, 1, 0),
     (1, 0, 1), (1, 1, 1), (1, -1, -1)))
-
-
-def tilt_deg(state: np.ndarray) -> np.ndarray:
-    """Angle between body z and world z [deg] per sample: acos(cos roll cos pitch)."""
-    return np.degrees(np.arccos(np.clip(np.cos(state[3]) * np.cos(state[4]), -1.0, 1.0)))
 
 
 @dataclass
@@ -82,11 +77,11 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
     except SimulationError as e:
         logs, failure = e.logs, str(e)
     final = logs.state[:, -1]
-    yaw_error = math.atan2(math.sin(final[5] - yaw_step), math.cos(final[5] - yaw_step))
+    yaw_error = wrap_angle(final[5] - yaw_step)
     return StepOutcome(
         position_step=tuple(float(v) for v in position_step),
         yaw_step_deg=math.degrees(yaw_step),
-        max_tilt_deg=float(tilt_deg(logs.state).max()),
+        max_tilt_deg=float(logs.tilt_deg.max()),
         final_position_error_m=float(np.linalg.norm(final[:3] - target)),
         final_yaw_error_deg=abs(math.degrees(yaw_error)), failure=failure, logs=logs)
 

@@ -238,7 +238,7 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
         clearance_time = float(logs.time[clearance.segment_index])
     else:  # a world without obstacles
         min_clearance, clearance_time = None, None
-    tilt = np.degrees(np.arccos(np.clip(np.cos(logs.state[3]) * np.cos(logs.state[4]), -1, 1)))
+    tilt = logs.tilt_deg
     w = logs.rotor_speeds
     limits = (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed)
     at_limit = np.any((w <= limits[0] + 1e-9) | (w >= limits[1] - 1e-9), axis=0)

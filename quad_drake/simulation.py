@@ -8,6 +8,7 @@ returns what the loggers recorded.
 
 from __future__ import annotations
 
+import collections
 import math
 import time
 from dataclasses import dataclass, field
@@ -80,6 +81,12 @@ class TrackingLogs:
     attitude_reference: np.ndarray  # (3, N) desired roll, pitch, yaw [rad]
     actual_rotor_speeds: np.ndarray | None = None  # (4, N) with motor lag [rad/s]
     measured_state: np.ndarray | None = None  # (12, N) with sensor noise: what the controller saw
+
+    @property
+    def tilt_deg(self) -> np.ndarray:
+        """Angle between body z and world z [deg] per sample: acos(cos roll cos pitch)."""
+        return np.degrees(np.arccos(np.clip(np.cos(self.state[3]) * np.cos(self.state[4]),
+                                            -1.0, 1.0)))
 
     @property
     def position_error(self) -> np.ndarray:
@@ -232,18 +239,29 @@ class Watchdog:
     """Limits on the integrator's progress, checked after every step.
 
     A loop whose gains are far too high for the integrator (stiff) or that is
-    diverging makes error control shrink the step without bound; the run
-    then crawls. Once ``grace_wall_time`` [s] of wall time has passed, the
-    run is stopped when, over the last ``window_wall_time`` [s] of wall time,
-    it spent more than ``max_wall_per_sim_second`` seconds of wall time per
-    simulated second, or when ``small_steps`` steps in a row were shorter than
-    ``min_step_size`` [s] (one short step is normal before a stop time). The defaults stop a stalled run within about 5 s;
-    the paper mission needs ~0.15 s of wall time per simulated second.
+    diverging makes error control shrink the step without bound, and the run
+    crawls. Two tests stop it:
+
+    - deterministic: the last ``step_window`` steps advanced the simulation
+      by less than step_window / ``max_steps_per_sim_second`` seconds, or
+      ``small_steps`` steps in a row were shorter than ``min_step_size`` [s]
+      (one short step is normal before a stop time). These depend only on
+      the integrator, so a campaign gives the same verdict on any machine.
+    - wall time: once ``grace_wall_time`` [s] have passed, the last
+      ``window_wall_time`` [s] of wall time spent more than
+      ``max_wall_per_sim_second`` seconds per simulated second (a loop whose
+      steps are few but each very slow).
+
+    Gains of 1e6 (steps of ~10 us) trip the first after 300 steps, well
+    within a second of wall time. The paper mission takes ~160 steps and ~0.15 s of wall time per
+    simulated second; 100 Hz sensor noise ~2000 steps per simulated second.
     """
 
-    max_wall_per_sim_second: float = 40.0
+    max_steps_per_sim_second: float = 2e4
+    step_window: int = 300
     min_step_size: float = 1e-7
     small_steps: int = 100
+    max_wall_per_sim_second: float = 40.0
     grace_wall_time: float = 2.0
     window_wall_time: float = 2.0
 
@@ -268,11 +286,18 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     """A Simulator monitor that fails the run when the vehicle leaves the envelope
     or the integrator stalls (see Watchdog)."""
     clock = time.perf_counter
-    # (wall time, simulated time) at the start of the current watchdog window,
-    # and the simulated time of the previous step (the monitor runs once per step).
-    window = [clock(), None]
-    started = window[0]
-    previous, small = [None], [0]
+    started = clock()
+    # The monitor runs once per step: the simulated times of the last
+    # step_window steps, the count of short steps in a row, and the (wall,
+    # simulated) time at the start of the current wall-time window.
+    recent = collections.deque(maxlen=watchdog.step_window + 1 if watchdog else 1)
+    small = [0]
+    window = [started, None]
+
+    def stalled(message):
+        return EventStatus.Failed(None, (
+            f"{_STALLED} t = {recent[-1]:.4f} s: {message}; the gains are likely too high "
+            f"for the integrator (a stiff loop), or the loop is diverging"))
 
     def monitor(root_context):
         t = root_context.get_time()
@@ -283,28 +308,27 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
             return EventStatus.Failed(None, f"{_DIVERGED} t = {t:.4f} s: {reason}")
         if watchdog is None:
             return EventStatus.Succeeded()
+        step = t - recent[-1] if recent else float("inf")
+        recent.append(t)
+        small[0] = small[0] + 1 if step < watchdog.min_step_size else 0
+        if small[0] >= watchdog.small_steps:
+            return stalled(f"{small[0]} steps in a row were shorter than "
+                           f"{watchdog.min_step_size:g} s (last {step:.2g} s)")
+        if len(recent) == recent.maxlen:
+            span = recent[-1] - recent[0]
+            if span * watchdog.max_steps_per_sim_second < watchdog.step_window:
+                return stalled(f"{watchdog.step_window} steps advanced the simulation by "
+                               f"{span:.3g} s (mean step {span / watchdog.step_window:.2g} s)")
         now = clock()
         if window[1] is None:
             window[1] = t
-        step = t - previous[0] if previous[0] is not None else float("inf")
-        previous[0] = t
-        small[0] = small[0] + 1 if step < watchdog.min_step_size else 0
         if now - started < watchdog.grace_wall_time:
             return EventStatus.Succeeded()
         wall = now - window[0]
-        rate = wall / max(t - window[1], 1e-300)
-        stalled = None
-        if small[0] >= watchdog.small_steps:
-            stalled = (f"{small[0]} steps in a row were shorter than "
-                       f"{watchdog.min_step_size:g} s (last {step:.2g} s)")
-        elif wall >= watchdog.window_wall_time and rate > watchdog.max_wall_per_sim_second:
-            stalled = (f"{wall:.1f} s of wall time advanced the simulation by "
-                       f"{t - window[1]:.3g} s (step {step:.2g} s)")
-        if stalled is not None:
-            return EventStatus.Failed(None, (
-                f"{_STALLED} t = {t:.4f} s: {stalled}; the gains are likely too high for "
-                f"the integrator (a stiff loop), or the loop is diverging"))
         if wall >= watchdog.window_wall_time:
+            if wall > watchdog.max_wall_per_sim_second * (t - window[1]):
+                return stalled(f"{wall:.1f} s of wall time advanced the simulation by "
+                               f"{t - window[1]:.3g} s")
             window[0], window[1] = now, t
         return EventStatus.Succeeded()
     return monitor

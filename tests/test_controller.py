@@ -1,5 +1,6 @@
-import math
 """Integral backstepping controller: closed-loop physics and behaviour (issue 3)."""
+
+import math
 
 import numpy as np
 import pytest
@@ -76,6 +77,62 @@ def test_mixer_inverts_eq10_and_flags_clipping():
     w_back, clip = mix([20.0, 0, 0, 0], P)  # 20 N > 4 Kf w_max^2 = 8.46 N
     np.testing.assert_allclose(w_back, WMAX)
     assert clip == pytest.approx(4 * (20.0 / (4 * P.Kf) - WMAX ** 2))
+
+
+def _independent_request(U):
+    """Squared rotor speeds for U1..U4, from Eq. 10 solved numerically (not the code's inverse)."""
+    return np.linalg.solve(P.mixing_matrix(), np.asarray(U, float))
+
+
+def test_desaturating_mixer_gives_up_yaw_then_thrust_never_roll_pitch_direction():
+    lo, hi = WMIN ** 2, WMAX ** 2
+    rng = np.random.default_rng(1)
+    M = P.mixing_matrix()
+    for _ in range(2000):
+        U = np.array([rng.uniform(0, 12), rng.uniform(-3, 3), rng.uniform(-3, 3),
+                      rng.uniform(-0.3, 0.3)])
+        w, clip = mix(U, P)
+        s = w ** 2
+        assert np.all(s >= lo - 1e-6) and np.all(s <= hi + 1e-6), (U, w)
+        request = _independent_request(U)
+        if np.all((request >= lo) & (request <= hi)):
+            np.testing.assert_allclose(s, request, rtol=1e-9, atol=1e-6)
+            assert clip < 1e-6
+            continue
+        got = M @ s
+        assert clip == pytest.approx(np.abs(request - s).sum(), rel=1e-9, abs=1e-6)
+        # Roll and pitch keep their direction: the delivered (U2, U3) is a
+        # non-negative multiple of the requested one.
+        cross = got[1] * U[2] - got[2] * U[1]
+        assert abs(cross) <= 1e-9 * (1 + np.hypot(*U[1:3]) ** 2), (U, got)
+        assert got[1:3] @ U[1:3] >= -1e-12
+    # At hover thrust, a yaw torque far beyond reach gives way completely to
+    # roll, pitch and thrust, which are delivered exactly.
+    hover = P.mass * P.gravity
+    U = np.array([hover, 0.2, -0.1, 5.0])
+    got = M @ mix(U, P)[0] ** 2
+    np.testing.assert_allclose(got[:3], U[:3], rtol=1e-9)
+    assert 0 < got[3] < U[3]
+    # The paper's per-rotor clipping pins the rotors at (max, min, max, min)
+    # instead and loses roll and pitch.
+    clipped = M @ mix(U, P, mode="clip")[0] ** 2
+    assert abs(clipped[1] - U[1]) > 0.1 and abs(clipped[2] - U[2]) > 0.05, clipped
+    # A thrust request beyond the rotors is lowered, with roll and pitch kept.
+    U = np.array([20.0, 0.3, 0.0, 0.0])
+    got = M @ mix(U, P)[0] ** 2
+    assert got[0] < P.max_thrust() and got[1] == pytest.approx(0.3, rel=1e-9)
+
+
+def test_acceleration_shortfall_is_zero_exactly_when_no_limit_acts():
+    from quad_drake.controller.attitude_reference import acceleration_shortfall
+    assert acceleration_shortfall([1.0, -0.5, 0.3], P, G) == 0.0
+    tan_limit = math.tan(G.tilt_limit)
+    # Horizontal demand beyond the tilt limit at g: the excess is what is removed.
+    shortfall = acceleration_shortfall([2 * P.gravity * tan_limit, 0.0, 0.0], P, G)
+    assert shortfall == pytest.approx(P.gravity * tan_limit, rel=1e-12)
+    # A fall faster than g - min_vertical_acceleration is clamped.
+    assert acceleration_shortfall([0.0, 0.0, -P.gravity], P, G) == pytest.approx(
+        G.min_vertical_acceleration)
 
 
 def test_quintic_tracking_default_and_paper_faithful():
@@ -166,7 +223,11 @@ def test_flatness_feedforward_is_zero_where_the_solver_limits_act():
     from quad_drake.controller import FlatnessFeedforward
     ff = FlatnessFeedforward(P, G)
     ctx = ff.CreateDefaultContext()
-    ff.yaw_reference_input_port.FixValue(ctx, [0.4])
+    # The angles are differentiated at the measured heading, like the solver's.
+    ff.yaw_reference_input_port.FixValue(ctx, [0.0])
+    state = np.zeros(12)
+    state[5] = 0.4
+    ff.state_input_port.FixValue(ctx, state)
     ff.reference_jerk_snap_input_port.FixValue(ctx, [0.1, 0.2, 1.0, 0.3, 0.1, 1.0])
     for a_z in (-P.gravity, -9.0, -20.0):
         ff.reference_input_port.FixValue(ctx, np.r_[np.zeros(6), 0.5, 0.0, a_z])

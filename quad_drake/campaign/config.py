@@ -42,7 +42,8 @@ import numpy as np
 
 from quad_drake.campaign.fields import resolve_field, seed_fields, set_field, value_kind
 from quad_drake.campaign.results import COLUMNS
-from quad_drake.config import ConfigError, check_finite, check_nonnegative, load_validated
+from quad_drake.config import (ConfigError, check_finite, check_integer, check_nonnegative,
+                               load_validated)
 
 __all__ = ["UniformDistribution", "NormalDistribution", "ChoiceDistribution", "Variation",
            "CopiedField", "SuccessCriteria", "CampaignConfig", "Campaign", "load_campaign"]
@@ -317,10 +318,8 @@ class CampaignConfig:
         """Checks everything that does not need the base scenario; returns self."""
         if not self.scenario:
             raise ConfigError("scenario: must name the base scenario (a file or a bundled name)")
-        if isinstance(self.runs, bool) or not isinstance(self.runs, int) or self.runs < 1:
-            raise ConfigError(f"runs = {self.runs!r}: must be an integer >= 1")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed = {self.seed!r}: must be an integer >= 0")
+        check_integer(name, "runs", self.runs, minimum=1)
+        check_integer(name, "seed", self.seed)
         for j, c in enumerate(self.copy):
             if not c.field or not c.scenario:
                 raise ConfigError(f"copy[{j}]: give the field and the scenario it comes from")

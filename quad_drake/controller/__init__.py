@@ -27,7 +27,10 @@ class IntegralBacksteppingController(Diagram):
 
     PositionLoop -> AttitudeReferenceSolver -> [CommandFilter] -> AttitudeLoop
     -> RotorMixer, with FlatnessFeedforward feeding the attitude loop when
-    gains.attitude_derivatives == "flatness".
+    gains.attitude_derivatives == "flatness". The state also feeds the solver
+    and the feed-forward (the measured heading, gains.heading); the mixer's
+    rotor_saturation feeds back to both loops and the solver's
+    acceleration_shortfall to the position loop (anti-windup).
 
     .. pydrake_system::
 
@@ -49,7 +52,7 @@ class IntegralBacksteppingController(Diagram):
       only in "flatness" mode (and not when gains.paper_faithful).
     - rotor_speeds (4): commanded rotor speeds [rad/s], within the limits.
     - thrust_and_torques (4): U1 [N], U2 [N], U3 [N], U4 [N m] as requested
-      (before the mixer clips).
+      (before the mixer meets the rotor limits).
     - attitude_reference (3): the desired roll, pitch, yaw [rad] the
       attitude loop tracks.
 
@@ -92,6 +95,7 @@ class IntegralBacksteppingController(Diagram):
                                   FlatnessFeedforward(self.params, self.gains))
             b.ConnectInput("reference", ff.reference_input_port)
             b.ConnectInput("yaw_reference", ff.yaw_reference_input_port)
+            b.ConnectInput("state", ff.state_input_port)
             b.ExportInput(ff.reference_jerk_snap_input_port, "reference_jerk_snap")
             b.Connect(ff.attitude_reference_derivatives_output_port,
                       attitude.attitude_reference_derivatives_input_port)

@@ -125,8 +125,9 @@ def AttitudeLoop_(T):
           accelerations [rad/s^2]; unconnected means zero (the paper).
         - thrust (1): U1 [N] (for the rotor speed sum Omega_r of the
           gyroscopic compensation).
-        - rotor_saturation (1): mixer clipping [(rad/s)^2]; freezes the
-          integrals while positive. Unconnected means no clipping.
+        - rotor_saturation (1): how far the mixer's output is from the
+          request [(rad/s)^2]; freezes the integrals while positive.
+          Unconnected means no saturation.
         - torques (3): U2 [N], U3 [N] (roll/pitch thrust differences; torque
           = arm_length * U) and U4 [N m].
 

@@ -94,6 +94,7 @@ def FlatnessFeedforward_(T):
             - reference
             - reference_jerk_snap
             - yaw_reference
+            - state
             output_ports:
             - attitude_reference_derivatives
 
@@ -101,6 +102,10 @@ def FlatnessFeedforward_(T):
         - reference_jerk_snap (6): desired jerk [m/s^3] and snap [m/s^4], e.g.
           TrajectorySource(traj.derivative(3), output_derivative_order=1).
         - yaw_reference (1): desired yaw [rad], taken as constant.
+        - state (12): the plant state; with gains.effective_heading ==
+          "measured" its yaw is the heading the angles are differentiated
+          at, the same as the attitude-reference solver's (unused, and may
+          stay unconnected, with "reference").
         - attitude_reference_derivatives (6): roll_d', pitch_d', 0 [rad/s],
           roll_d'', pitch_d'', 0 [rad/s^2]; all zero while the reference
           acceleration itself would hit a limit of the attitude-reference
@@ -119,6 +124,7 @@ def FlatnessFeedforward_(T):
                 "reference_jerk_snap", 6)
             self.yaw_reference_input_port = self.DeclareVectorInputPort(
                 "yaw_reference", 1)
+            self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.attitude_reference_derivatives_output_port = \
                 self.DeclareVectorOutputPort("attitude_reference_derivatives", 6,
                                              self._calc)
@@ -129,7 +135,9 @@ def FlatnessFeedforward_(T):
         def _calc(self, context, output):
             ref = self.reference_input_port.Eval(context)
             js = self.reference_jerk_snap_input_port.Eval(context)
-            yaw = self.yaw_reference_input_port.Eval(context)[0]
+            yaw = (self.state_input_port.Eval(context)[5]
+                   if self.gains.effective_heading == "measured"
+                   else self.yaw_reference_input_port.Eval(context)[0])
             gate = reference_within_limits(ref[6:9], self.params, self.gains)
             # Where the gate is 0 the formulas may divide by zero (g + a_z = 0):
             # evaluate them at a safe acceleration instead of masking a NaN.

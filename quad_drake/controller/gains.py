@@ -9,7 +9,7 @@ from dataclasses import dataclass, fields
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive, load_validated
 
-__all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES", "HEADING_SOURCES"]
+__all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES", "HEADING_SOURCES", "MIXER_MODES"]
 
 #: Sources of the desired roll/pitch rates and accelerations (equations.md §2.4).
 ATTITUDE_DERIVATIVE_MODES = ("zero", "filter", "flatness")
@@ -17,8 +17,8 @@ ATTITUDE_DERIVATIVE_MODES = ("zero", "filter", "flatness")
 #: acceleration into roll and pitch: the vehicle's measured heading, or the
 #: yaw reference (the paper's Eq. 17).
 HEADING_SOURCES = ("measured", "reference")
-#: Mirrors quad_drake.controller.mixer.MIXER_MODES (no import: mixer imports pydrake).
-_MIXER_MODES = ("desaturating", "clip")
+#: How the rotor mixer meets the rotor limits (quad_drake.controller.mixer).
+MIXER_MODES = ("desaturating", "clip")
 
 
 @dataclass
@@ -52,9 +52,10 @@ class BacksteppingGains:
     lambda2: float = 1.0  # pitch integral gain [1/s^2]
     lambda3: float = 1.0  # yaw integral gain [1/s^2]
     # Position integral gains: lambda = 2 (K_I = 8) rather than G_rec's 1. A
-    # constant 1 N wind on the paper mission then leaves 0.07 cm after the 5 s
-    # hold instead of 0.8-1.4 cm (the integral mode's time constant is halved),
-    # for 4.3 % (x) / 7.5 % (z) overshoot on a 1 m step instead of 3.2 / 4.5 %.
+    # constant 1 N wind with gusts on the paper mission then leaves 0.07-0.4 cm
+    # after the 5 s hold instead of 0.8-1.4 cm (the integral mode's time
+    # constant is halved), for 4.3 % (x) / 7.5 % (z) overshoot on a 1 m step
+    # instead of 3.2 / 4.5 %.
     lambda4: float = 2.0  # z integral gain [1/s^2]
     lambda5: float = 2.0  # x integral gain [1/s^2]
     lambda6: float = 2.0  # y integral gain [1/s^2]
@@ -94,7 +95,7 @@ class BacksteppingGains:
             raise ConfigError(
                 f"{name}.attitude_derivatives = {self.attitude_derivatives!r}: "
                 f"valid values are {', '.join(ATTITUDE_DERIVATIVE_MODES)}")
-        for key, valid in (("mixer", _MIXER_MODES), ("heading", HEADING_SOURCES)):
+        for key, valid in (("mixer", MIXER_MODES), ("heading", HEADING_SOURCES)):
             if getattr(self, key) not in valid:
                 raise ConfigError(f"{name}.{key} = {getattr(self, key)!r}: valid values are "
                                   f"{', '.join(valid)}")

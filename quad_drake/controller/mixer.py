@@ -20,13 +20,11 @@ from pydrake.math import sqrt
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from quad_drake.controller.gains import MIXER_MODES
 from quad_drake.params import QuadrotorParams
 
 __all__ = ["RotorMixer", "RotorMixer_", "MIXER_MODES", "mix", "integration_enabled",
            "ROTOR_FREEZE_SCALE"]
-
-#: How the mixer meets the rotor limits (see the module docstring).
-MIXER_MODES = ("desaturating", "clip")
 
 # Clipping [(rad/s)^2] at which the integrals are fully frozen. Tiny next to
 # omega_max^2 = 67600 (rad/s)^2, so the freeze acts like an on/off switch, but

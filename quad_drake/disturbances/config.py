@@ -12,7 +12,8 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from quad_drake.config import ConfigError, check_finite, check_nonnegative, check_positive
+from quad_drake.config import (ConfigError, check_finite, check_integer, check_nonnegative,
+                               check_positive)
 from quad_drake.params import QuadrotorParams
 
 __all__ = ["GustConfig", "WindConfig", "PushConfig", "SensorNoiseConfig", "ModelErrorConfig",
@@ -33,11 +34,6 @@ def _check_vector(owner: str, name: str, value, *, nonnegative: bool = False) ->
         raise ConfigError(f"{owner}.{name} = {value!r}: must have 3 entries")
     for i, x in enumerate(value):
         (check_nonnegative if nonnegative else check_finite)(owner, f"{name}[{i}]", x)
-
-
-def _check_seed(owner: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ConfigError(f"{owner}.seed = {value!r}: must be an integer >= 0")
 
 
 @dataclass
@@ -73,7 +69,7 @@ class GustConfig:
             check_positive(name, f"length_scale[{i}]", x)
         check_nonnegative(name, "airspeed", self.airspeed)
         check_positive(name, "sample_period", self.sample_period)
-        _check_seed(name, self.seed)
+        check_integer(name, "seed", self.seed)
         return self
 
 
@@ -175,7 +171,7 @@ class SensorNoiseConfig:
         return any(x != 0 for x in self.std + self.bias)
 
     def validate(self, *, name: str = "sensor_noise") -> "SensorNoiseConfig":
-        _check_seed(name, self.seed)
+        check_integer(name, "seed", self.seed)
         check_positive(name, "period", self.period)
         for g in self._GROUPS:
             check_nonnegative(name, f"{g}_std", getattr(self, f"{g}_std"))

@@ -31,6 +31,7 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.linalg import expm, solve_continuous_lyapunov
 
+from quad_drake.config import ConfigError
 from quad_drake.disturbances.config import WindConfig
 
 __all__ = ["WindForce", "dryden_state_space", "gust_history", "gust_frame",
@@ -87,6 +88,10 @@ def gust_frame(config: WindConfig) -> np.ndarray:
     return np.array([[ux, -uy, 0.0], [uy, ux, 0.0], [0.0, 0.0, 1.0]])
 
 
+#: Upper bound on a flight's gust samples (the history is drawn at construction).
+MAX_GUST_SAMPLES = 2_000_000
+
+
 def gust_history(config: WindConfig, duration: float) -> tuple[np.ndarray, np.ndarray]:
     """Seeded gust samples covering [0, duration]: (times (N,) [s], velocities (3, N) [m/s], world).
 
@@ -97,6 +102,10 @@ def gust_history(config: WindConfig, duration: float) -> tuple[np.ndarray, np.nd
     g = config.gusts
     h = g.sample_period
     n = int(math.ceil(duration / h)) + 1
+    if g.is_active and n > MAX_GUST_SAMPLES:
+        raise ConfigError(
+            f"wind.gusts.sample_period = {h!r} s gives {n:.3g} gust samples for {duration:.4g} s "
+            f"of flight (> {MAX_GUST_SAMPLES:.0e}): use a longer period")
     times = h * np.arange(n)
     local = np.zeros((3, n))
     if g.is_active:

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from quad_drake.config import ConfigError, check_nonnegative, check_positive
+from quad_drake.config import ConfigError, check_integer, check_nonnegative, check_positive
 from quad_drake.planning.grid import move_length
 from quad_drake.planning.world import Bounds, Box, Tree, World, box_sdf, tree_sdf
 
@@ -63,9 +63,7 @@ class ForestConfig:
             raise ConfigError(f"{name}.kind = {self.kind!r}: valid kinds are "
                               f"{', '.join(FOREST_KINDS)}")
         for key in ("seed", "tree_count", "box_count"):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ConfigError(f"{name}.{key} = {value!r}: must be an integer >= 0")
+            check_integer(name, key, getattr(self, key))
         check_nonnegative(name, "tree_density", self.tree_density)
         check_nonnegative(name, "min_spacing", self.min_spacing)
         check_nonnegative(name, "endpoint_clearance", self.endpoint_clearance)
