@@ -153,12 +153,15 @@ def test_drag_force_bound_holds_on_a_gusty_flight():
     k, dt = 0.045, 0.01
     config = WindConfig(mean_velocity=[4.0, 2.0, 0.0], drag_coefficient=k,
                         gusts=GustConfig(intensity=[1.5, 1.5, 0.8], seed=5))
+    # Logged at 1 ms; the bound sees only every 10th sample (a 10 ms log), so
+    # it must also cover the drag between the samples it was given.
     logs = simulate_tracking(constant_reference([0.0, 0.0, 1.0], 10.0),
                              initial_state=hover_state(), config=FAST,
-                             disturbances=Disturbances(wind=config))
+                             disturbances=Disturbances(wind=config), log_period=0.001)
     w_max = max_air_speed(config, 10.0)
     v = logs.state[6:9]
-    bound = drag_force_bound(k, w_max, float(np.max(np.linalg.norm(v, axis=0))), 30.0, 0.53, dt)
+    sampled = float(np.max(np.linalg.norm(v[:, ::10], axis=0)))
+    bound = drag_force_bound(k, w_max, sampled, 30.0, 0.53, dt)
     air = WindForce(config, 10.0).air_velocity
     actual = max(k * np.sum((air.value(t)[:, 0] - v[:, i]) ** 2)
                  for i, t in enumerate(logs.time))

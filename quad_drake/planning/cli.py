@@ -100,6 +100,19 @@ def _write_json(path: Path, data: dict) -> None:
     write_text_atomic(path, json.dumps(data, indent=2) + "\n")
 
 
+def _override(scenario, block: str, args, fields: dict) -> None:
+    """Sets scenario.<block>.<field> from the given command-line options, then validates it."""
+    from quad_drake.config import ConfigError
+    changes = {field: getattr(args, option) for field, option in fields.items()
+               if getattr(args, option, None) is not None}
+    if changes:
+        setattr(scenario, block, dataclasses.replace(getattr(scenario, block), **changes))
+        try:
+            getattr(scenario, block).validate(name=block)
+        except ConfigError as e:
+            raise ConfigError(f"command-line override: {e}") from None
+
+
 def run(args) -> int:
     """Runs ``plan`` with parsed ``args``; returns the exit code.
 
@@ -113,22 +126,9 @@ def run(args) -> int:
 
         source = args.scenario or str(bundled_scenario_path("paper_forest"))
         scenario = load_scenario(source)
-        changes = {k: getattr(args, k) for k in ("resolution", "connectivity")
-                   if getattr(args, k, None) is not None}
-        if changes:
-            scenario.planner = dataclasses.replace(scenario.planner, **changes)
-            try:
-                scenario.planner.validate(name="planner")
-            except ConfigError as e:
-                raise ConfigError(f"command-line override: {e}") from None
-        forest = {k: getattr(args, a, None) for k, a in (("kind", "forest"), ("seed", "seed"))
-                  if getattr(args, a, None) is not None}
-        if forest:
-            scenario.forest = dataclasses.replace(scenario.forest, **forest)
-            try:
-                scenario.forest.validate(name="forest")
-            except ConfigError as e:
-                raise ConfigError(f"command-line override: {e}") from None
+        _override(scenario, "planner", args, {"resolution": "resolution",
+                                              "connectivity": "connectivity"})
+        _override(scenario, "forest", args, {"kind": "forest", "seed": "seed"})
         try:
             scenario = resolve_forest(scenario)
             plan, trajectory = plan_mission(scenario)
