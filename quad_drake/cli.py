@@ -91,6 +91,8 @@ def _cmd_fly(args) -> int:
         scenario.forest.kind = args.forest
     if args.seed is not None:
         scenario.forest.seed = args.seed
+    if args.backend:
+        scenario.backend = args.backend
     scenario.validate()
     meshcat = None
     if not args.no_replay:
@@ -164,6 +166,9 @@ def _build_parser() -> argparse.ArgumentParser:
                           "map (forest.kind; default: the scenario's)")
     fly.add_argument("--seed", type=int, metavar="N",
                      help="random forest seed (forest.seed; default: the scenario's)")
+    fly.add_argument("--backend", choices=("modular", "fused"),
+                     help="modular systems of Fig. 1, or plant and controller fused into one "
+                          "compiled system (backend; default: the scenario's)")
     fly.set_defaults(func=_cmd_fly)
 
     diagram = sub.add_parser("diagram", help="render the mission and controller diagrams")

@@ -129,7 +129,7 @@ def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
         disturbance=disturbance if np.any(disturbance) else None,
         disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
                                   sensor_noise=scenario.sensor_noise, motor=scenario.motor),
-        log_period=scenario.output.log_period)
+        log_period=scenario.output.log_period, backend=scenario.backend)
     scene_graph = visualizer = None
     if meshcat is not None:
         from pydrake.geometry import SceneGraph

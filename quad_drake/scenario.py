@@ -20,6 +20,7 @@ defaults below)::
     sensor_noise: {seed, period, position_std, ..., rate_bias}   # on what the controller sees
     model_error: {mass, Ixx, Iyy, Izz, Kf, Km, Jr}   # factors: plant = vehicle x factor
     motor:      {time_constant}   # s, first-order rotor-speed lag; 0 = ideal rotors
+    backend:    modular         # or "fused": plant and controller in one compiled system
     simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
     output:     {log_period, replay_period}
 
@@ -52,6 +53,8 @@ __all__ = ["Scenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig", "Dis
            "bundled_scenario_path", "bundled_scenario_names"]
 
 _SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+#: Scenario.backend values: how plant and controller are built (simulation.add_tracking_loop).
+BACKENDS = ("modular", "fused")
 
 
 @dataclass
@@ -122,6 +125,9 @@ class Scenario:
     sensor_noise: SensorNoiseConfig = field(default_factory=SensorNoiseConfig)  # controller input
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)  # plant / model factors
     motor: MotorConfig = field(default_factory=MotorConfig)  # rotor-speed lag [s]
+    # "modular" (the systems of Fig. 1) or "fused" (plant and controller in one
+    # compiled LeafSystem, quad_drake.fused; same equations, no sensor noise).
+    backend: str = "modular"
 
     def validate(self) -> "Scenario":
         """Raises ConfigError naming the first invalid field; returns self.
@@ -152,6 +158,9 @@ class Scenario:
         self.sensor_noise.validate()
         self.model_error.apply(self.vehicle)
         self.motor.validate()
+        if self.backend not in BACKENDS:
+            raise ConfigError(f"backend = {self.backend!r}: valid backends are "
+                              f"{', '.join(BACKENDS)}")
         self.output.validate()
         sim = self.simulator
         if sim.integration_scheme not in GetIntegrationSchemes():

@@ -135,7 +135,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       plant_params: QuadrotorParams | None = None,
                       model: str = "newton_euler", disturbance=None,
                       disturbances: Disturbances | None = None,
-                      log_period: float = 0.01) -> TrackingLoop:
+                      log_period: float = 0.01, backend: str = "modular") -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
@@ -157,11 +157,26 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         simulate() must stop at ``TrackingLoop.breakpoints`` for the push to
         be exact.
     log_period: logging period [s] of every LogVectorOutput.
+    backend: "modular" (plant and controller as the systems of Fig. 1) or
+        "fused" (one quad_drake.fused.FusedQuadrotorLoop, which is both
+        ``loop.plant`` and ``loop.controller`` and holds the motor lag; no
+        sensor noise).
     """
     params = params or QuadrotorParams()
     disturbances = (disturbances or Disturbances()).validate()
-    plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params or params, model=model))
-    ctrl = builder.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
+    fused = backend == "fused"
+    if fused:
+        from quad_drake.fused import FusedQuadrotorLoop, check_fused_supported
+        check_fused_supported(disturbances)
+        plant = ctrl = builder.AddNamedSystem("fused_loop", FusedQuadrotorLoop(
+            params, gains, plant_params=plant_params, model=model,
+            motor_time_constant=disturbances.motor.time_constant))
+    elif backend == "modular":
+        plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params or params,
+                                                               model=model))
+        ctrl = builder.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
+    else:
+        raise ValueError(f"backend = {backend!r}: valid backends are modular, fused")
     ref = builder.AddNamedSystem("trajectory_source",
                                  TrajectorySource(trajectory, output_derivative_order=2))
     yaw_src = builder.AddNamedSystem("yaw_reference", ConstantVectorSource([float(yaw)]))
@@ -172,7 +187,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                                              SensorNoise(disturbances.sensor_noise))
         builder.Connect(plant.state_output_port, loop.sensor.state_input_port)
         loop.controller_state_port = loop.sensor.measured_state_output_port
-    builder.Connect(loop.controller_state_port, ctrl.state_input_port)
+    if not fused:
+        builder.Connect(loop.controller_state_port, ctrl.state_input_port)
     builder.Connect(ref.get_output_port(), ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:
@@ -199,12 +215,13 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     if forces:
         builder.Connect(forces[0], plant.disturbance_input_port)
     rotor_speeds = ctrl.rotor_speeds_output_port
-    if disturbances.motor.is_active:
+    if disturbances.motor.is_active and not fused:
         loop.motor = builder.AddNamedSystem("motor_dynamics", MotorDynamics(
             disturbances.motor.time_constant, plant.hover_rotor_speeds()))
         builder.Connect(rotor_speeds, loop.motor.rotor_speed_commands_input_port)
         rotor_speeds = loop.motor.rotor_speeds_output_port
-    builder.Connect(rotor_speeds, plant.rotor_speeds_input_port)
+    if not fused:
+        builder.Connect(rotor_speeds, plant.rotor_speeds_input_port)
     ports = {
         "state": plant.state_output_port,
         "reference": ref.get_output_port(),
@@ -214,6 +231,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     }
     if loop.motor is not None:
         ports["actual_rotor_speeds"] = loop.motor.rotor_speeds_output_port
+    elif fused and disturbances.motor.is_active:
+        ports["actual_rotor_speeds"] = plant.actual_rotor_speeds_output_port
     if loop.sensor is not None:
         ports["measured_state"] = loop.sensor.measured_state_output_port
     for name, port in ports.items():
@@ -369,8 +388,11 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         initial_state = np.zeros(12)
         initial_state[:3] = loop.reference_source.get_output_port().Eval(
             loop.reference_source.GetMyContextFromRoot(context))[:3]
-    loop.plant.GetMyMutableContextFromRoot(context).SetContinuousState(
-        np.asarray(initial_state, float))
+    plant_context = loop.plant.GetMyMutableContextFromRoot(context)
+    # The plant's state comes first; a fused loop's integrals follow it.
+    x0 = plant_context.get_continuous_state_vector().CopyToVector()
+    x0[:12] = np.asarray(initial_state, float)
+    plant_context.SetContinuousState(x0)
     if bounds is not None:
         bounds = (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
     simulator.set_monitor(_monitor(loop.plant, max_distance,

@@ -1,0 +1,185 @@
+"""FusedQuadrotorLoop: plant and controller in one LeafSystem with a compiled derivative."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+
+from quad_drake.config import ConfigError
+from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.fused import equations as eq
+from quad_drake.params import QuadrotorParams
+from quad_drake.plant import PLANT_MODELS
+
+__all__ = ["FusedQuadrotorLoop", "check_fused_supported"]
+
+
+def check_fused_supported(disturbances) -> None:
+    """Raises ConfigError for the disturbance blocks the fused loop cannot carry.
+
+    Sensor noise changes the state the controller sees but not the plant's,
+    and the fused loop has one state for both.
+    """
+    if disturbances.sensor_noise.is_active:
+        raise ConfigError("sensor_noise is not supported with backend = 'fused' "
+                          "(use backend: modular)")
+
+
+def _vehicle_vector(p: QuadrotorParams) -> np.ndarray:
+    v = np.empty(eq.N_VEHICLE)
+    v[eq.V_MASS], v[eq.V_GRAVITY], v[eq.V_ARM] = p.mass, p.gravity, p.arm_length
+    v[eq.V_IXX], v[eq.V_IYY], v[eq.V_IZZ], v[eq.V_JR] = p.Ixx, p.Iyy, p.Izz, p.Jr
+    v[eq.V_KF], v[eq.V_KM] = p.Kf, p.Km
+    # The same Python expressions as the modular systems, so the constants match bit for bit.
+    v[eq.V_LO], v[eq.V_HI] = p.min_rotor_speed ** 2, p.max_rotor_speed ** 2
+    v[eq.V_A_MAX] = p.max_thrust() / p.mass
+    v[eq.V_A_MIN] = 4.0 * p.Kf * p.min_rotor_speed ** 2 / p.mass
+    return v
+
+
+class FusedQuadrotorLoop(LeafSystem):
+    """Plant and integral backstepping controller as one system (the fast path).
+
+    .. pydrake_system::
+
+        name: FusedQuadrotorLoop
+        input_ports:
+        - reference
+        - yaw_reference
+        - reference_jerk_snap (flatness mode only)
+        - disturbance
+        output_ports:
+        - state
+        - rotor_speeds
+        - thrust_and_torques
+        - attitude_reference
+        - actual_rotor_speeds (with motor lag only)
+
+    The ports mean what they mean on QuadrotorPlant and
+    IntegralBacksteppingController: reference (9) [m, m/s, m/s^2],
+    yaw_reference (1) [rad], reference_jerk_snap (6) [m/s^3, m/s^4],
+    disturbance (6) world force [N] then body torque [N m] (unconnected:
+    zero); state (12) the plant state, rotor_speeds (4) the commanded speeds
+    [rad/s], thrust_and_torques (4) U1..U4 [N, N, N, N m],
+    attitude_reference (3) [rad]; actual_rotor_speeds (4) [rad/s] are the
+    motor lag's states.
+
+    Continuous state: the plant's 12 first (so whatever reads the plant's
+    state from the context reads them), then the position and attitude
+    integrals (3 + 3), the command filter's 4 in "filter" mode, and the 4
+    actual rotor speeds when motor_time_constant > 0 (default: the plant's
+    hover speed). The derivative is quad_drake.fused.equations.closed_loop,
+    a transcription of the modular systems' equations compiled with numba.
+    Float only: for linearization use the modular controller.
+    """
+
+    def __init__(self, params: QuadrotorParams | None = None,
+                 gains: BacksteppingGains | None = None, *,
+                 plant_params: QuadrotorParams | None = None, model: str = "newton_euler",
+                 motor_time_constant: float = 0.0):
+        LeafSystem.__init__(self)
+        if model not in PLANT_MODELS:
+            raise ValueError(f"FusedQuadrotorLoop model = {model!r}: valid models are "
+                             f"{', '.join(PLANT_MODELS)}")
+        if not (motor_time_constant >= 0 and math.isfinite(motor_time_constant)):
+            raise ValueError(f"FusedQuadrotorLoop motor_time_constant = "
+                             f"{motor_time_constant!r}: must be a finite number >= 0 (s)")
+        self.params = (params or QuadrotorParams()).validate()
+        self.gains = g = (gains or BacksteppingGains()).validate()
+        self.plant_params = (plant_params or self.params).validate()
+        self.model = model
+        mode = g.effective_attitude_derivatives
+        self._cv = _vehicle_vector(self.params)
+        self._minv = np.ascontiguousarray(self.params.inverse_mixing_matrix())
+        self._pv = _vehicle_vector(self.plant_params)
+        self._mmix = np.ascontiguousarray(self.plant_params.mixing_matrix())
+        gv = np.zeros(eq.N_GAINS)
+        for i, axis in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
+            gv[eq.G_CA + i], gv[eq.G_CB + i], gv[eq.G_LAM + i] = g.channel(axis)
+        gv[eq.G_WN], gv[eq.G_ZETA] = g.filter_bandwidth, g.filter_damping
+        gv[eq.G_MIN_VERTICAL] = g.min_vertical_acceleration
+        gv[eq.G_TAN_TILT] = math.tan(g.tilt_limit)
+        gv[eq.G_MOTOR_TAU] = motor_time_constant
+        self._gv = gv
+        flags = np.zeros(eq.N_FLAGS, dtype=np.int64)
+        flags[eq.F_MODEL_PAPER] = model == "paper"
+        flags[eq.F_DERIVATIVES] = {"zero": eq.DERIVATIVES_ZERO, "filter": eq.DERIVATIVES_FILTER,
+                                   "flatness": eq.DERIVATIVES_FLATNESS}[mode]
+        flags[eq.F_PAPER_FAITHFUL] = g.paper_faithful
+        flags[eq.F_HEADING_MEASURED] = g.effective_heading == "measured"
+        flags[eq.F_MIXER_CLIP] = g.effective_mixer == "clip"
+        flags[eq.F_GYRO] = g.gyro_compensation and self.params.Jr != 0
+        flags[eq.F_ANTI_WINDUP] = g.anti_windup
+        flags[eq.F_MOTOR] = motor_time_constant > 0
+        self._flags = flags
+        self.motor_time_constant = float(motor_time_constant)
+
+        self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
+        self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
+        self.reference_jerk_snap_input_port = (
+            self.DeclareVectorInputPort("reference_jerk_snap", 6) if mode == "flatness"
+            else None)
+        self.disturbance_input_port = self.DeclareVectorInputPort("disturbance", 6)
+        x0 = [np.zeros(18)]
+        if mode == "filter":
+            x0.append(np.zeros(4))
+        if self.motor_time_constant > 0:
+            x0.append(self.hover_rotor_speeds())
+        x0 = np.concatenate(x0)
+        self._n = n = x0.size
+        self.DeclareContinuousState(BasicVector(x0))
+        self._zeros6 = np.zeros(6)
+        # One evaluation per context gives the derivative and all three logged
+        # outputs: [xdot (n), rotor_speeds, thrust_and_torques, attitude_reference].
+        self._evaluation = self.DeclareCacheEntry(
+            "fused closed-loop evaluation", ValueProducer(
+                allocate=lambda: AbstractValue.Make(np.zeros(n + eq.N_OUTPUTS)),
+                calc=self._evaluate))
+        state_only = {self.xc_ticket()}
+        self.state_output_port = self.DeclareVectorOutputPort(
+            "state", 12, self._calc_state, prerequisites_of_calc=state_only)
+        for name, size, start in (("rotor_speeds", 4, n), ("thrust_and_torques", 4, n + 4),
+                                  ("attitude_reference", 3, n + 8)):
+            port = self.DeclareVectorOutputPort(
+                name, size, lambda context, output, a=start, b=start + size:
+                output.SetFromVector(self._evaluation.Eval(context)[a:b]))
+            setattr(self, f"{name}_output_port", port)
+        self.actual_rotor_speeds_output_port = None
+        if self.motor_time_constant > 0:
+            motor_at = 22 if mode == "filter" else 18
+            self.actual_rotor_speeds_output_port = self.DeclareVectorOutputPort(
+                "actual_rotor_speeds", 4, lambda context, output: output.SetFromVector(
+                    context.get_continuous_state_vector().CopyToVector()[motor_at:]),
+                prerequisites_of_calc=state_only)
+
+    @property
+    def needs_jerk_snap(self) -> bool:
+        """Whether the reference_jerk_snap input exists and must be connected."""
+        return self.reference_jerk_snap_input_port is not None
+
+    def hover_rotor_speeds(self) -> np.ndarray:
+        """The four equal rotor speeds that hold the simulated vehicle still [rad/s]."""
+        return np.full(4, self.plant_params.hover_rotor_speed())
+
+    def _evaluate(self, context, value):
+        """The cache entry's calc: xdot and the logged outputs into the value's array."""
+        result = value.get_mutable_value()
+        x = context.get_continuous_state_vector().CopyToVector()
+        js = (self.reference_jerk_snap_input_port.Eval(context) if self.needs_jerk_snap
+              else self._zeros6)
+        port = self.disturbance_input_port
+        dist = port.Eval(context) if port.HasValue(context) else self._zeros6
+        eq.closed_loop(x, self.reference_input_port.Eval(context), js,
+                       self.yaw_reference_input_port.Eval(context)[0], dist, self._cv,
+                       self._minv, self._pv, self._mmix, self._gv, self._flags,
+                       result[:self._n], result[self._n:])
+
+    def _calc_state(self, context, output):
+        output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:12])
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        derivatives.get_mutable_vector().SetFromVector(
+            self._evaluation.Eval(context)[:self._n])
