@@ -8,7 +8,6 @@ returns what the loggers recorded.
 
 from __future__ import annotations
 
-import collections
 import math
 import time
 from dataclasses import dataclass, field
@@ -305,51 +304,65 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     """A Simulator monitor that fails the run when the vehicle leaves the envelope
     or the integrator stalls (see Watchdog)."""
     clock = time.perf_counter
-    started = clock()
-    # The monitor runs once per step: the simulated times of the last
-    # step_window steps, the count of short steps in a row, and the (wall,
-    # simulated) time at the start of the current wall-time window.
-    recent = collections.deque(maxlen=watchdog.step_window + 1 if watchdog else 1)
-    small = [0]
-    window = [started, None]
+    succeeded = EventStatus.Succeeded()
+    # The envelope test on plain floats: it runs after every step, and numpy's
+    # per-call overhead on a 12-vector would cost more than the step of a fused loop.
+    lo = tuple(bounds[0]) if bounds is not None else (-math.inf,) * 3
+    hi = tuple(bounds[1]) if bounds is not None else (math.inf,) * 3
+    max_distance2, max_speed2 = max_distance ** 2, max_speed ** 2
+    max_pitch = 0.5 * math.pi - 0.05
 
-    def stalled(message):
+    def inside(x) -> bool:
+        px, py, pz, _, pitch, _, vx, vy, vz = x[:9]
+        return (math.isfinite(sum(x)) and lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1]
+                and lo[2] <= pz <= hi[2] and px * px + py * py + pz * pz <= max_distance2
+                and vx * vx + vy * vy + vz * vz <= max_speed2 and abs(pitch) <= max_pitch)
+
+    # Watchdog bookkeeping, updated once per step: the previous step's time,
+    # short steps in a row, the steps and start time of the current step
+    # window, and the (wall, simulated) time at the start of the wall window.
+    started = clock()
+    previous, small, count, window_start = None, 0, 0, None
+    wall_start, wall_sim_start = started, None
+
+    def stalled(t, message):
         return EventStatus.Failed(None, (
-            f"{_STALLED} t = {recent[-1]:.4f} s: {message}; the gains are likely too high "
+            f"{_STALLED} t = {t:.4f} s: {message}; the gains are likely too high "
             f"for the integrator (a stiff loop), or the loop is diverging"))
 
     def monitor(root_context):
+        nonlocal previous, small, count, window_start, wall_start, wall_sim_start
         t = root_context.get_time()
         x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector().CopyToVector()
-        reason = _reason_outside_envelope(x, max_distance, max_speed, bounds)
-        if reason is not None:
+        if not inside(x[:12].tolist()):
+            reason = _reason_outside_envelope(x, max_distance, max_speed, bounds)
             # Failed(None, ...): passing the Python plant here crashes pydrake 1.51.1.
             return EventStatus.Failed(None, f"{_DIVERGED} t = {t:.4f} s: {reason}")
         if watchdog is None:
-            return EventStatus.Succeeded()
-        step = t - recent[-1] if recent else float("inf")
-        recent.append(t)
-        small[0] = small[0] + 1 if step < watchdog.min_step_size else 0
-        if small[0] >= watchdog.small_steps:
-            return stalled(f"{small[0]} steps in a row were shorter than "
-                           f"{watchdog.min_step_size:g} s (last {step:.2g} s)")
-        if len(recent) == recent.maxlen:
-            span = recent[-1] - recent[0]
+            return succeeded
+        if previous is None:
+            previous = window_start = wall_sim_start = t
+            return succeeded
+        step, previous = t - previous, t
+        small = small + 1 if step < watchdog.min_step_size else 0
+        if small >= watchdog.small_steps:
+            return stalled(t, f"{small} steps in a row were shorter than "
+                              f"{watchdog.min_step_size:g} s (last {step:.2g} s)")
+        count += 1
+        if count == watchdog.step_window:
+            span, count, window_start = t - window_start, 0, t
             if span * watchdog.max_steps_per_sim_second < watchdog.step_window:
-                return stalled(f"{watchdog.step_window} steps advanced the simulation by "
-                               f"{span:.3g} s (mean step {span / watchdog.step_window:.2g} s)")
+                return stalled(t, f"{watchdog.step_window} steps advanced the simulation by "
+                                  f"{span:.3g} s (mean step {span / watchdog.step_window:.2g} s)")
         now = clock()
-        if window[1] is None:
-            window[1] = t
-        if now - started < watchdog.grace_wall_time:
-            return EventStatus.Succeeded()
-        wall = now - window[0]
-        if wall >= watchdog.window_wall_time:
-            if wall > watchdog.max_wall_per_sim_second * (t - window[1]):
-                return stalled(f"{wall:.1f} s of wall time advanced the simulation by "
-                               f"{t - window[1]:.3g} s")
-            window[0], window[1] = now, t
-        return EventStatus.Succeeded()
+        wall = now - wall_start
+        if wall < watchdog.window_wall_time or now - started < watchdog.grace_wall_time:
+            return succeeded
+        if wall > watchdog.max_wall_per_sim_second * (t - wall_sim_start):
+            return stalled(t, f"{wall:.1f} s of wall time advanced the simulation by "
+                              f"{t - wall_sim_start:.3g} s")
+        wall_start, wall_sim_start = now, t
+        return succeeded
     return monitor
 
 
