@@ -17,11 +17,6 @@ from quad_drake.config import ConfigError, check_nonnegative, check_positive, lo
 __all__ = ["QuadrotorParams"]
 
 
-def _matvec(M: np.ndarray, v) -> tuple:
-    return tuple(sum(M[i, j] * v[j] for j in range(M.shape[1]) if M[i, j] != 0)
-                 for i in range(M.shape[0]))
-
-
 @dataclass
 class QuadrotorParams:
     """Rigid-body and rotor parameters of a "+" quadrotor.
@@ -105,14 +100,22 @@ class QuadrotorParams:
     def thrust_and_torques_from_squared_speeds(self, squared_speeds) -> tuple:
         """mixing_matrix() @ omega**2 for any scalar type (float, AutoDiffXd, Expression).
 
-        Written as explicit sums that skip the zero entries: numpy's matmul on
-        arrays of symbolic Expressions warns and builds 0 * x terms.
+        Written out row by row over the non-zero entries: numpy's matmul on
+        arrays of symbolic Expressions warns and builds 0 * x terms, and on
+        floats a generic loop costs more than the products themselves.
         """
-        return _matvec(self.mixing_matrix(), squared_speeds)
+        s0, s1, s2, s3 = squared_speeds
+        b, d = self.Kf, self.Km
+        return (b * s0 + b * s1 + b * s2 + b * s3, -b * s1 + b * s3, -b * s0 + b * s2,
+                d * s0 + -d * s1 + d * s2 + -d * s3)
 
     def squared_speeds_from_thrust_and_torques(self, thrust_and_torques) -> tuple:
         """inverse_mixing_matrix() @ (U1, U2, U3, U4) for any scalar type [(rad/s)^2]."""
-        return _matvec(self.inverse_mixing_matrix(), thrust_and_torques)
+        U1, U2, U3, U4 = thrust_and_torques
+        b, d = self.Kf, self.Km
+        t, r, y = 1 / (4 * b), 1 / (2 * b), 1 / (4 * d)
+        return (t * U1 + -r * U3 + y * U4, t * U1 + -r * U2 + -y * U4,
+                t * U1 + r * U3 + y * U4, t * U1 + r * U2 + -y * U4)
 
     # ---- validation and loading --------------------------------------------
     def validate(self) -> "QuadrotorParams":

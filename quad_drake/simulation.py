@@ -436,6 +436,13 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
             f"simulation failed at t = {simulator.get_context().get_time():.4f} s "
             f"({config.integration_scheme}, accuracy {config.accuracy:g}): {message}",
             logs) from None
+    except (ValueError, ZeroDivisionError, OverflowError) as e:
+        # The laws' float path uses Python's math, which raises where pydrake.math
+        # returns NaN: a state that overflowed inside a step of a diverging loop.
+        raise SimulationDiverged(
+            f"simulation diverged at t = {simulator.get_context().get_time():.4f} s: a "
+            f"non-finite value reached the equations ({type(e).__name__}: {e})",
+            _collect(loop, context)) from None
     wall = time.perf_counter() - start
     stats = {"wall_time": wall, "steps": simulator.get_integrator().get_num_steps_taken(),
              "realtime_ratio": duration / wall if wall > 0 else float("inf")}

@@ -73,3 +73,32 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, args, message):
                           env=ENV, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_benchmark_quick(tmp_path):
+    """bench_simulation --quick: every configuration runs and the table reaches the README."""
+    readme = tmp_path / "README.md"
+    readme.write_text("hand-written\n\n<!-- bench_simulation: begin -->\nold\n"
+                      "<!-- bench_simulation: end -->\n\nafter\n")
+    stdout = run([str(ROOT / "benchmarks" / "bench_simulation.py"), "--quick",
+                  "--output-dir", str(tmp_path)], cwd=tmp_path, timeout=120)
+    text = readme.read_text()
+    assert text.startswith("hand-written\n") and text.endswith("\nafter\n")
+    assert "\nold\n" not in text
+    assert (tmp_path / "work_precision.png").stat().st_size > 0
+    errors = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        # The first table's rows (7 columns): method, tolerance, error, ...
+        if len(cells) == 7 and cells[0].startswith(("solve_ivp", "Drake modular", "Drake fused")):
+            errors[cells[0]] = float(cells[2])
+    assert len(errors) == 10, stdout
+    # The Python and compiled right-hand sides are the same equations: the same
+    # solver at the same tolerance must land on the same solution.
+    for method in ("RK23", "RK45", "DOP853", "LSODA"):
+        python = errors[f"solve_ivp {method}, Python"]
+        compiled = errors[f"solve_ivp {method}, compiled"]
+        assert python == pytest.approx(compiled, rel=1e-2, abs=1e-12), method
+    # The fused diagram is the modular one, compiled: same steps, same error.
+    assert errors["Drake fused, RK3"] == pytest.approx(errors["Drake modular, RK3"], rel=1e-2,
+                                                       abs=1e-12)

@@ -10,14 +10,12 @@ acceleration, jerk and snap.
 import math
 
 import numpy as np
-from pydrake.math import cos, sin, sqrt
-from pydrake.math import max as smax
-from pydrake.math import min as smin
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
+from quad_drake.scalar_math import DRAKE_MATH, scalar_math
 
 __all__ = ["CommandFilter", "CommandFilter_", "FlatnessFeedforward",
            "FlatnessFeedforward_", "flatness_attitude_derivatives", "reference_within_limits"]
@@ -31,50 +29,53 @@ def _atan2_derivatives(y, dy, ddy, x, dx, ddx):
     return d1, d2
 
 
-def _gate(margin, scale: float = 1e-9):
+def _gate(margin, sm, scale: float = 1e-9):
     """1 where margin >= scale, 0 where margin <= 0 (a steep ramp), for any scalar type.
 
     Inside the 1e-9-wide ramp the AutoDiff gradient is ~1e9; linearization
     points (hover) are far from it, where the gate is a constant 1 or 0.
     """
-    return smin(1.0, smax(0.0, margin / scale))
+    return sm.min(1.0, sm.max(0.0, margin / scale))
 
 
-def reference_within_limits(acceleration, params: QuadrotorParams, gains: BacksteppingGains):
+def reference_within_limits(acceleration, params: QuadrotorParams, gains: BacksteppingGains,
+                            sm=DRAKE_MATH):
     """1 if the reference acceleration alone passes the solver's limits unchanged, else 0.
 
     The limits of §3: g + a_z >= min_vertical_acceleration, tilt <= tilt_limit,
     |a + g e_z| <= max thrust / m. Where a limit acts the solver's angles are
     no longer the unlimited ones the flatness formulas differentiate.
-    Written with squared norms and min/max so that it holds for every scalar type.
+    Written with squared norms and min/max so that it holds for every scalar
+    type (sm: quad_drake.scalar_math's functions for it).
     """
     fx, fy, fz = acceleration[0], acceleration[1], acceleration[2] + params.gravity
     h2 = fx * fx + fy * fy
     tan_tilt = math.tan(gains.tilt_limit)
     a_max = params.max_thrust() / params.mass
-    return (_gate(fz - gains.min_vertical_acceleration)
-            * _gate(fz * fz * tan_tilt * tan_tilt - h2)
-            * _gate(a_max * a_max - h2 - fz * fz))
+    return (_gate(fz - gains.min_vertical_acceleration, sm)
+            * _gate(fz * fz * tan_tilt * tan_tilt - h2, sm)
+            * _gate(a_max * a_max - h2 - fz * fz, sm))
 
 
-def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity):
+def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity, sm=DRAKE_MATH):
     """Rates [rad/s] and accelerations [rad/s^2] of roll_d, pitch_d along a reference.
 
     The desired angles of §3 (without limits) for the reference acceleration
     a_d are roll = atan2(w, rho), pitch = atan2(u, g + a_z), with
     u = f_x cos(yaw) + f_y sin(yaw), w = f_x sin(yaw) - f_y cos(yaw),
     rho = sqrt(u^2 + f_z^2), f = a_d + g e_z; they are differentiated
-    analytically using the jerk and snap, for a constant yaw.
+    analytically using the jerk and snap, for a constant yaw (sm:
+    quad_drake.scalar_math's functions for the scalar type).
     Returns (roll_dot, pitch_dot, roll_ddot, pitch_ddot).
     """
-    cy, sy = cos(yaw), sin(yaw)
+    cy, sy = sm.cos(yaw), sm.sin(yaw)
     fx, fy, fz = acceleration[0], acceleration[1], acceleration[2] + gravity
     jx, jy, jz = jerk
     sx, s_y, sz = snap
     u, du, ddu = fx * cy + fy * sy, jx * cy + jy * sy, sx * cy + s_y * sy
     w, dw, ddw = fx * sy - fy * cy, jx * sy - jy * cy, sx * sy - s_y * cy
     pitch_dot, pitch_ddot = _atan2_derivatives(u, du, ddu, fz, jz, sz)
-    rho = sqrt(u * u + fz * fz)
+    rho = sm.sqrt(u * u + fz * fz)
     drho = (u * du + fz * jz) / rho
     ddrho = (du * du + u * ddu + jz * jz + fz * sz - drho * drho) / rho
     roll_dot, roll_ddot = _atan2_derivatives(w, dw, ddw, rho, drho, ddrho)
@@ -119,6 +120,8 @@ def FlatnessFeedforward_(T):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.gains = (gains or BacksteppingGains()).validate()
+            self._sm = scalar_math(T)
+            self._measured_heading = self.gains.effective_heading == "measured"
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
                 "reference_jerk_snap", 6)
@@ -133,18 +136,18 @@ def FlatnessFeedforward_(T):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
         def _calc(self, context, output):
-            ref = self.reference_input_port.Eval(context)
-            js = self.reference_jerk_snap_input_port.Eval(context)
-            yaw = (self.state_input_port.Eval(context)[5]
-                   if self.gains.effective_heading == "measured"
-                   else self.yaw_reference_input_port.Eval(context)[0])
-            gate = reference_within_limits(ref[6:9], self.params, self.gains)
+            sm = self._sm
+            ref = self.reference_input_port.Eval(context).tolist()
+            js = self.reference_jerk_snap_input_port.Eval(context).tolist()
+            yaw = (self.state_input_port.Eval(context).item(5) if self._measured_heading
+                   else self.yaw_reference_input_port.Eval(context).item())
+            gate = reference_within_limits(ref[6:9], self.params, self.gains, sm)
             # Where the gate is 0 the formulas may divide by zero (g + a_z = 0):
             # evaluate them at a safe acceleration instead of masking a NaN.
-            safe = [ref[6], ref[7], smax(ref[8], self.gains.min_vertical_acceleration
-                                         - self.params.gravity)]
+            safe = [ref[6], ref[7], sm.max(ref[8], self.gains.min_vertical_acceleration
+                                           - self.params.gravity)]
             droll, dpitch, ddroll, ddpitch = flatness_attitude_derivatives(
-                safe, js[0:3], js[3:6], yaw, self.params.gravity)
+                safe, js[0:3], js[3:6], yaw, self.params.gravity, sm)
             zero = 0.0 * gate
             output.SetFromVector(np.array([gate * droll, gate * dpitch, zero,
                                            gate * ddroll, gate * ddpitch, zero]))

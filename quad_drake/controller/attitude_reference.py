@@ -2,16 +2,13 @@
 
 import math
 
-import numpy as np
-from pydrake.math import abs as sabs
-from pydrake.math import asin, atan2, cos, sin, sqrt
-from pydrake.math import max as smax
-from pydrake.math import min as smin
-from pydrake.systems.framework import LeafSystem_
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
+from quad_drake.scalar_math import DRAKE_MATH, scalar_math
 
 __all__ = ["AttitudeReferenceSolver", "AttitudeReferenceSolver_", "solve_attitude_reference",
            "acceleration_shortfall"]
@@ -21,31 +18,54 @@ __all__ = ["AttitudeReferenceSolver", "AttitudeReferenceSolver_", "solve_attitud
 _TINY = 1e-18
 
 
-def _scale_to(hx, hy, limit):
+def _scale_to(hx, hy, limit, sm):
     """(hx, hy) shrunk to norm <= limit (limit >= 0), smooth where no limit acts.
 
     Works on squared norms so that AutoDiff sees no sqrt(0) at hover.
     """
     h2 = hx * hx + hy * hy
-    s2 = smin(1.0, limit * limit / smax(h2, _TINY))
-    s = sqrt(s2)
+    s2 = sm.min(1.0, limit * limit / sm.max(h2, _TINY))
+    s = sm.sqrt(s2)
     return hx * s, hy * s
 
 
 def _limited_specific_thrust(acceleration_command, params: QuadrotorParams,
-                             gains: BacksteppingGains):
+                             gains: BacksteppingGains, sm):
     """(hx, hy, az): the commanded specific thrust [m/s^2] after the limits of §3."""
     Ux, Uy, Uz = acceleration_command
     a_max = params.max_thrust() / params.mass
-    az = smin(smax(params.gravity + Uz, gains.min_vertical_acceleration), a_max)
-    hx, hy = _scale_to(Ux, Uy, az * math.tan(gains.tilt_limit))
+    az = sm.min(sm.max(params.gravity + Uz, gains.min_vertical_acceleration), a_max)
+    hx, hy = _scale_to(Ux, Uy, az * math.tan(gains.tilt_limit), sm)
     # Thrust limit: what is left of a_max after the vertical part (>= 0 by the clip).
-    hx, hy = _scale_to(hx, hy, sqrt(smax(a_max * a_max - az * az, 0.0)))
+    hx, hy = _scale_to(hx, hy, sm.sqrt(sm.max(a_max * a_max - az * az, 0.0)), sm)
     return hx, hy, az
 
 
+def _attitude_from_limited(limited, yaw_d, params: QuadrotorParams, sm):
+    """solve_attitude_reference from _limited_specific_thrust's (hx, hy, az)."""
+    m = params.mass
+    a_min = 4.0 * params.Kf * params.min_rotor_speed ** 2 / m
+    hx, hy, az = limited
+    # az >= min_vertical_acceleration > 0, so the direction is always defined;
+    # the minimum-thrust clamp changes only the magnitude, never the angles.
+    a_norm = sm.sqrt(hx * hx + hy * hy + az * az)
+    U1 = m * sm.max(a_norm, a_min)
+    cy, sy = sm.cos(yaw_d), sm.sin(yaw_d)
+    sin_roll = sm.min(sm.max((hx * sy - hy * cy) / a_norm, -1.0), 1.0)
+    roll_d = sm.asin(sin_roll)
+    pitch_d = sm.atan2(hx * cy + hy * sy, az)
+    return U1, roll_d, pitch_d
+
+
+def _shortfall_from_limited(acceleration_command, limited, params: QuadrotorParams, sm):
+    """acceleration_shortfall from _limited_specific_thrust's (hx, hy, az)."""
+    Ux, Uy, Uz = acceleration_command
+    hx, hy, az = limited
+    return sm.abs(Ux - hx) + sm.abs(Uy - hy) + sm.abs(params.gravity + Uz - az)
+
+
 def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParams,
-                             gains: BacksteppingGains):
+                             gains: BacksteppingGains, sm=DRAKE_MATH):
     """Solve R(roll_d, pitch_d, yaw_d) e_z U1/m = (Ux, Uy, g + Uz) (§3).
 
     yaw_d is the heading at which roll_d and pitch_d realise the thrust
@@ -56,25 +76,16 @@ def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParam
     horizontal part is scaled so the tilt stays within tilt_limit; the total
     thrust stays within [4 Kf w_min^2, 4 Kf w_max^2] with vertical priority
     (the horizontal part shrinks first, then the vertical part is clipped).
-    Valid at any yaw; never NaN for finite inputs.
+    Valid at any yaw; never NaN for finite inputs. sm: quad_drake.scalar_math's
+    functions for the scalar type.
     Returns (U1 [N], roll_d [rad], pitch_d [rad]).
     """
-    m = params.mass
-    a_min = 4.0 * params.Kf * params.min_rotor_speed ** 2 / m
-    hx, hy, az = _limited_specific_thrust(acceleration_command, params, gains)
-    # az >= min_vertical_acceleration > 0, so the direction is always defined;
-    # the minimum-thrust clamp changes only the magnitude, never the angles.
-    a_norm = sqrt(hx * hx + hy * hy + az * az)
-    U1 = m * smax(a_norm, a_min)
-    cy, sy = cos(yaw_d), sin(yaw_d)
-    sin_roll = smin(smax((hx * sy - hy * cy) / a_norm, -1.0), 1.0)
-    roll_d = asin(sin_roll)
-    pitch_d = atan2(hx * cy + hy * sy, az)
-    return U1, roll_d, pitch_d
+    return _attitude_from_limited(
+        _limited_specific_thrust(acceleration_command, params, gains, sm), yaw_d, params, sm)
 
 
 def acceleration_shortfall(acceleration_command, params: QuadrotorParams,
-                           gains: BacksteppingGains):
+                           gains: BacksteppingGains, sm=DRAKE_MATH):
     """|requested - realised| specific thrust [m/s^2] (1-norm) after the limits of §3.
 
     Zero exactly when no limit of solve_attitude_reference acts. The position
@@ -82,9 +93,9 @@ def acceleration_shortfall(acceleration_command, params: QuadrotorParams,
     growing while the tilt limit holds the vehicle back would overshoot the
     target by what it stored.
     """
-    Ux, Uy, Uz = acceleration_command
-    hx, hy, az = _limited_specific_thrust(acceleration_command, params, gains)
-    return sabs(Ux - hx) + sabs(Uy - hy) + sabs(params.gravity + Uz - az)
+    return _shortfall_from_limited(
+        acceleration_command, _limited_specific_thrust(acceleration_command, params, gains, sm),
+        params, sm)
 
 
 @TemplateSystem.define("AttitudeReferenceSolver_")
@@ -122,7 +133,7 @@ def AttitudeReferenceSolver_(T):
         commanded +x acceleration becomes a y one); solved at the measured
         yaw, the thrust always points where the position loop asks.
 
-        No state; both outputs depend directly on the inputs.
+        No state; the outputs depend directly on the inputs.
         """
 
         def _construct(self, params: QuadrotorParams | None = None,
@@ -135,36 +146,46 @@ def AttitudeReferenceSolver_(T):
             self.yaw_reference_input_port = self.DeclareVectorInputPort(
                 "yaw_reference", 1)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
+            self._sm = scalar_math(T)
+            self._measured_heading = self.gains.effective_heading == "measured"
+
+            # One solve per context serves all three outputs.
+            self._solution_cache = self.DeclareCacheEntry(
+                "solution", ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                          calc=self._calc_solution),
+                {self.input_port_ticket(p.get_index())
+                 for p in (self.acceleration_command_input_port,
+                           self.yaw_reference_input_port, self.state_input_port)})
             self.thrust_output_port = self.DeclareVectorOutputPort(
-                "thrust", 1, self._calc_thrust)
+                "thrust", 1, self._calc_thrust, {self._solution_cache.ticket()})
             self.attitude_reference_output_port = self.DeclareVectorOutputPort(
-                "attitude_reference", 3, self._calc_attitude)
+                "attitude_reference", 3, self._calc_attitude, {self._solution_cache.ticket()})
             self.acceleration_shortfall_output_port = self.DeclareVectorOutputPort(
                 "acceleration_shortfall", 1, self._calc_shortfall,
-                prerequisites_of_calc={self.input_port_ticket(
-                    self.acceleration_command_input_port.get_index())})
+                {self._solution_cache.ticket()})
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
-        def _solve(self, context):
-            yaw = self.yaw_reference_input_port.Eval(context)[0]
-            heading = (self.state_input_port.Eval(context)[5]
-                       if self.gains.effective_heading == "measured" else yaw)
-            U1, roll, pitch = solve_attitude_reference(
-                self.acceleration_command_input_port.Eval(context), heading,
-                self.params, self.gains)
-            return U1, roll, pitch, yaw
+        def _calc_solution(self, context, value):
+            sm = self._sm
+            command = self.acceleration_command_input_port.Eval(context).tolist()
+            limited = _limited_specific_thrust(command, self.params, self.gains, sm)
+            yaw = self.yaw_reference_input_port.Eval(context).item()
+            heading = (self.state_input_port.Eval(context).item(5) if self._measured_heading
+                       else yaw)
+            U1, roll, pitch = _attitude_from_limited(limited, heading, self.params, sm)
+            value.set_value((U1, [roll, pitch, yaw],
+                             _shortfall_from_limited(command, limited, self.params, sm)))
 
         def _calc_thrust(self, context, output):
-            output.SetFromVector([self._solve(context)[0]])
+            output.SetAtIndex(0, self._solution_cache.Eval(context)[0])
 
         def _calc_attitude(self, context, output):
-            output.SetFromVector(np.array(self._solve(context)[1:]))
+            output.SetFromVector(self._solution_cache.Eval(context)[1])
 
         def _calc_shortfall(self, context, output):
-            output.SetFromVector([acceleration_shortfall(
-                self.acceleration_command_input_port.Eval(context), self.params, self.gains)])
+            output.SetAtIndex(0, self._solution_cache.Eval(context)[2])
 
     return Impl
 
