@@ -78,6 +78,16 @@ def _check_integral(name: str, value: np.ndarray) -> None:
         raise ConfigError(f"{name} = {value.tolist()!r}: an integer field needs integer bounds")
 
 
+def _check_parameter_pair(name: str, first: str, a, second: str, b):
+    """Both parameters checked, as arrays, and of one length when both are vectors."""
+    a = _check_parameter(f"{name}.{first}", a)
+    b = _check_parameter(f"{name}.{second}", b)
+    if a.ndim == b.ndim == 1 and len(a) != len(b):
+        raise ConfigError(f"{name}: {first} = {a.tolist()!r} and {second} = {b.tolist()!r} "
+                          f"must have the same length")
+    return a, b
+
+
 @dataclass
 class UniformDistribution:
     """Uniform on [low, high]; on an integer field, the integers low..high (inclusive)."""
@@ -87,11 +97,7 @@ class UniformDistribution:
     high: np.ndarray = dataclasses.field(default_factory=_nan)  # upper bound, >= low
 
     def validate(self, *, name: str) -> "UniformDistribution":
-        low = _check_parameter(f"{name}.low", self.low)
-        high = _check_parameter(f"{name}.high", self.high)
-        if low.ndim == high.ndim == 1 and len(low) != len(high):
-            raise ConfigError(f"{name}: low = {low.tolist()!r} and high = {high.tolist()!r} "
-                              f"must have the same length")
+        low, high = _check_parameter_pair(name, "low", self.low, "high", self.high)
         if np.any(low > high):
             raise ConfigError(f"{name}: low = {low.tolist()!r} must be <= high = "
                               f"{high.tolist()!r}")
@@ -123,11 +129,7 @@ class NormalDistribution:
     std: np.ndarray = dataclasses.field(default_factory=_nan)  # standard deviation, >= 0
 
     def validate(self, *, name: str) -> "NormalDistribution":
-        mean = _check_parameter(f"{name}.mean", self.mean)
-        std = _check_parameter(f"{name}.std", self.std)
-        if mean.ndim == std.ndim == 1 and len(mean) != len(std):
-            raise ConfigError(f"{name}: mean = {mean.tolist()!r} and std = {std.tolist()!r} "
-                              f"must have the same length")
+        mean, std = _check_parameter_pair(name, "mean", self.mean, "std", self.std)
         if np.any(std < 0):
             raise ConfigError(f"{name}.std = {std.tolist()!r}: must be >= 0")
         return self
