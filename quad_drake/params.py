@@ -22,7 +22,7 @@ class QuadrotorParams:
     """Rigid-body and rotor parameters of a "+" quadrotor.
 
     Defaults are the OS4 simulator set of Bouabdallah and Becker (EPFL ASL
-    2005-06) as collected in ``shared/design/equations.md`` §5.1.
+    2005-06) as collected in ``docs/equations.md`` §5.1.
 
     Fields (SI units):
         mass: total mass m [kg].

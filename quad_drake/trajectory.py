@@ -1,6 +1,6 @@
 """Rest-to-rest quintic segments through the waypoints, as one Drake PiecewisePolynomial.
 
-For each straight segment r_i -> r_f (``shared/design/equations.md`` §4, the
+For each straight segment r_i -> r_f (``docs/equations.md`` §4, the
 paper's Eq 18-22 corrected), with t_f the segment duration and τ the time since
 the segment started:
 

@@ -1,7 +1,8 @@
 """Headless-Chromium screenshots of replay files and a pixel check that they rendered.
 
-The command line is the one ``shared/design/toolchain.md`` found to render a
-Meshcat ``StaticHtml()`` file with software WebGL (SwiftShader); each run gets
+The command line renders a Meshcat ``StaticHtml()`` file without a GPU:
+software WebGL through SwiftShader, and no network, sync or first-run
+activity that could stall or change the page; each run gets
 a fresh ``--user-data-dir`` and its whole process group is killed when it
 outlives ``timeout_s``. Headless Chromium with ``--virtual-time-budget``
 sometimes hangs instead of exiting (here 3 runs in 20 on a 2.3 MB replay
@@ -66,7 +67,8 @@ def find_chromium() -> str | None:
 
 def _chromium_command(chromium: str, url: str, png: Path, user_data_dir: str,
                       width: int, height: int, virtual_time_budget_ms: int):
-    # Exactly the flags of shared/design/toolchain.md.
+    # SwiftShader flags give WebGL without a GPU; the others keep Chromium off the
+    # network and out of first-run and update work, which would stall the screenshot.
     return [
         chromium, "--headless", "--no-sandbox", "--disable-gpu",
         "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
