@@ -51,11 +51,11 @@ class BacksteppingGains:
     lambda1: float = 1.0  # roll integral gain [1/s^2]
     lambda2: float = 1.0  # pitch integral gain [1/s^2]
     lambda3: float = 1.0  # yaw integral gain [1/s^2]
-    # Position integral gains: lambda = 2 (K_I = 8) rather than G_rec's 1. A
-    # constant 1 N wind with gusts on the paper mission then leaves 0.07-0.4 cm
-    # after the 5 s hold instead of 0.8-1.4 cm (the integral mode's time
-    # constant is halved), for 4.3 % (x) / 7.5 % (z) overshoot on a 1 m step
-    # instead of 3.2 / 4.5 %.
+    # Position integral gains: lambda = 2 (K_I = 8) rather than G_rec's 1. The
+    # integral mode's time constant halves (5.07 s -> 2.43 s at hover), so a
+    # constant 1 N wind on the paper mission leaves 0.07-0.4 cm after the 5 s
+    # hold instead of 0.66-1.44 cm, for 4.3 % (x) / 7.5 % (z) overshoot on a
+    # 1 m step instead of 3.2 / 4.5 %.
     lambda4: float = 2.0  # z integral gain [1/s^2]
     lambda5: float = 2.0  # x integral gain [1/s^2]
     lambda6: float = 2.0  # y integral gain [1/s^2]
