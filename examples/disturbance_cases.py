@@ -17,17 +17,14 @@ from quad_drake import mission
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 
 
-def _wind_1n(s):
-    """1 N of drag on the hovering vehicle from +x, plus light gusts."""
-    s.wind.mean_velocity = [math.sqrt(1.0 / s.wind.drag_coefficient), 0.0, 0.0]
-    s.wind.gusts.intensity = [0.3, 0.3, 0.15]
-    s.wind.gusts.seed = 1
-
-
-def _wind_1n_minus_y(s):
-    s.wind.mean_velocity = [0.0, -math.sqrt(1.0 / s.wind.drag_coefficient), 0.0]
-    s.wind.gusts.intensity = [0.3, 0.3, 0.15]
-    s.wind.gusts.seed = 1
+def _wind_1n(direction):
+    """1 N of drag on the hovering vehicle along ``direction`` (a unit vector), plus light gusts."""
+    def apply(s):
+        speed = math.sqrt(1.0 / s.wind.drag_coefficient)
+        s.wind.mean_velocity = [speed * d for d in direction]
+        s.wind.gusts.intensity = [0.3, 0.3, 0.15]
+        s.wind.gusts.seed = 1
+    return apply
 
 
 def _push(s):
@@ -48,8 +45,8 @@ def _sensor_noise(s):
 
 CASES = {
     "none": (None, lambda s: None),
-    "1 N wind from +x, gusts 0.3/0.3/0.15 m/s": (None, _wind_1n),
-    "1 N wind from -y, gusts 0.3/0.3/0.15 m/s": (None, _wind_1n_minus_y),
+    "1 N wind from +x, gusts 0.3/0.3/0.15 m/s": (None, _wind_1n((1.0, 0.0, 0.0))),
+    "1 N wind from -y, gusts 0.3/0.3/0.15 m/s": (None, _wind_1n((0.0, -1.0, 0.0))),
     "push 0.2 N s along x at 10 s": (None, _push),
     "mass x1.15, inertias x1.3, Kf x0.95, Km x1.05, Jr x1.2": (None, _model_error),
     "sensor noise 2 mm, 0.1 deg, 1 cm/s, 0.5 deg/s at 100 Hz": (None, _sensor_noise),

@@ -74,7 +74,7 @@ class BacksteppingGains:
     # (0.2 g); keeps the desired angles defined when a fall is commanded.
     min_vertical_acceleration: float = 1.9612
     gyro_compensation: bool = True  # cancel the rotor gyroscopic torque (§2.2)
-    anti_windup: bool = True  # freeze the integrals while the mixer clips (§3)
+    anti_windup: bool = True  # freeze the integrals while a limit acts (§3.2)
     # Rotor limits: "desaturating" gives up yaw, then thrust, before roll and
     # pitch; "clip" clips each rotor on its own (the paper). "clip" when paper_faithful.
     mixer: str = "desaturating"
