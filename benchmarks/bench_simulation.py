@@ -12,7 +12,7 @@ reference solution:
   quad_drake.simulation.simulate with Drake's RK3 and error control, for
   backend "modular" (the systems of Fig. 1) and "fused" (one LeafSystem
   with a numba derivative), at accuracies 1e-3 .. 1e-6 (max step 50 ms, the
-  scenario default; the 10 ms loggers stay in the diagram);
+  scenario default; recorded at the integrator's steps, sampled every 10 ms);
 - scipy.integrate.solve_ivp (RK23, RK45, DOP853, LSODA; atol = 1e-3 rtol)
   on the same closed loop, with two right-hand sides: "Python", the
   modular diagram's own EvalTimeDerivatives at (t, x) (its Python
@@ -26,6 +26,11 @@ reference solution:
   speed a compiled Drake diagram reaches (a different vehicle and task, so
   its error is not comparable and not reported).
 
+- the default mission run of the code before issue 9's speed work (git
+  revision --baseline, cae55ee: the modular diagram with 10 ms loggers),
+  extracted with git archive and run in a subprocess with this Python: the
+  "today's default" that issue 9's targets are ratios of.
+
 Reference: solve_ivp DOP853 at rtol 1e-11, atol 1e-12 on the compiled
 right-hand side (checked against the fused diagram at RK5 accuracy 1e-10).
 Error: max over the 10 ms grid of |p - p_ref| [m]. Ratios at equal error
@@ -38,11 +43,14 @@ the markers (text outside them is kept) and work_precision.png into
 
 import argparse
 import copy
+import json
 import math
 import os
 import re
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -63,6 +71,7 @@ HERE = Path(__file__).resolve().parent
 BEGIN, END = "<!-- bench_simulation: begin -->", "<!-- bench_simulation: end -->"
 GRID = 0.01  # s, the common time grid of the error metric
 ACCURACIES = (1e-3, 1e-4, 1e-5, 1e-6)
+DEFAULT_ACCURACY = 1e-4  # the scenario's simulator.accuracy
 # Ranges chosen so that every curve spans the modular diagram's errors (1e-9 .. 1e-6 m).
 RTOLS = {"RK23": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7), "RK45": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7),
          "DOP853": (1e-3, 1e-4, 1e-5, 1e-6, 1e-7), "LSODA": (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)}
@@ -216,6 +225,44 @@ def drake_cpp_lqr(duration, accuracy, repeats, slow, max_step):
     return wall, walls, steps
 
 
+BASELINE_RUN = """
+import json, sys, time
+from quad_drake.mission import _initial_state, build_mission_diagram
+from quad_drake.scenario import bundled_scenario_path, load_scenario
+from quad_drake.simulation import simulate
+scenario = load_scenario(bundled_scenario_path("paper_forest"))
+mission = build_mission_diagram(scenario)
+walls = []
+for _ in range(int(sys.argv[1])):
+    start = time.perf_counter()
+    logs, stats = simulate(mission.diagram, mission.loop, duration=mission.duration,
+                           config=scenario.simulator, initial_state=_initial_state(scenario))
+    walls.append(time.perf_counter() - start)
+print(json.dumps({"walls": walls, "steps": stats["steps"]}))
+"""
+
+
+def baseline(revision, repeats):
+    """The default mission run at git ``revision``: (median wall [s], walls, steps), or None."""
+    root = HERE.parent
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", str(root), "archive", revision, "quad_drake"],
+                                 capture_output=True)
+        if archive.returncode != 0:
+            print(f"baseline {revision}: git archive failed: "
+                  f"{archive.stderr.decode().strip()}", flush=True)
+            return None
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive.stdout, check=True)
+        env = dict(os.environ, PYTHONPATH=tmp)
+        run = subprocess.run([sys.executable, "-c", BASELINE_RUN, str(repeats)], cwd=tmp,
+                             env=env, capture_output=True, text=True)
+        if run.returncode != 0:
+            print(f"baseline {revision} failed:\n{run.stderr}", flush=True)
+            return None
+    result = json.loads(run.stdout.strip().splitlines()[-1])
+    return statistics.median(result["walls"]), result["walls"], result["steps"]
+
+
 def interpolate_wall(rows, error):
     """Wall time [s] at ``error`` on the curve through rows (log-log); None outside it."""
     points = sorted((r["error"], r["wall"]) for r in rows if r["error"] > 0)
@@ -240,7 +287,8 @@ def fmt(x, spec):
     return "—" if x is None else format(x, spec)
 
 
-def tables(rows, cpp, duration, reference_check, loads, total_wall, repeats):
+def tables(rows, cpp, duration, reference_check, loads, total_wall, repeats, old=None,
+           revision=None):
     curves = {}
     for r in rows:
         curves.setdefault(r["method"], []).append(r)
@@ -285,6 +333,15 @@ def tables(rows, cpp, duration, reference_check, loads, total_wall, repeats):
             + "; fused diagram "
             + ", ".join(f"{v:.1f} µs ({v / cpp_us:.1f}×) at {k:g}" for k, v in fus_us.items())
             + "."]
+    if old is not None:
+        default = {r["method"]: r for r in rows if r["tol"] == DEFAULT_ACCURACY}
+        modular, fused = default[base], default["Drake fused, RK3"]
+        out += ["", f"Against the default run before issue 9 (revision {revision}, the modular "
+                f"diagram with 10 ms loggers, accuracy {DEFAULT_ACCURACY:g}; {old[2]} steps, "
+                f"{old[0]:.3g} s, runs {', '.join(f'{w:.3g}' for w in old[1])}): the default "
+                f"modular diagram now {modular['wall']:.3g} s ({old[0] / modular['wall']:.2f}×, "
+                f"{modular['work']} steps), the fused one {fused['wall']:.3g} s "
+                f"({old[0] / fused['wall']:.1f}×). Issue 9's targets: 3× and 20×."]
     return "\n".join(out)
 
 
@@ -333,6 +390,9 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="runs per configuration")
     parser.add_argument("--slow", type=float, default=8.0,
                         help="a first run longer than this [s] is not repeated")
+    parser.add_argument("--baseline", default="cae55ee",
+                        help="git revision whose default run the speed-ups are ratios of "
+                             "('' to skip)")
     parser.add_argument("--output-dir", default=str(HERE),
                         help="where README.md and work_precision.png go")
     args = parser.parse_args(argv)
@@ -380,10 +440,17 @@ def main(argv=None) -> int:
         print(f"{'Drake C++ quadrotor + LQR':<28} {accuracy:>8g}  wall {wall:8.4f} s  "
               f"{steps} steps", flush=True)
 
+    old = None
+    if args.baseline and not args.quick:
+        old = baseline(args.baseline, repeats)
+        if old is not None:
+            print(f"{'baseline ' + args.baseline:<28} {DEFAULT_ACCURACY:>8g}  wall "
+                  f"{old[0]:8.3f} s (runs {', '.join(f'{w:.3f}' for w in old[1])})  "
+                  f"{old[2]} steps", flush=True)
     loads.append(os.getloadavg())
     print("load average at end: %.2f %.2f %.2f" % loads[1])
     table = tables(rows, cpp, mission.duration, reference_check, loads,
-                   time.perf_counter() - started, repeats)
+                   time.perf_counter() - started, repeats, old, args.baseline)
     print()
     print(table)
     out = Path(args.output_dir)

@@ -23,13 +23,18 @@ from quad_drake.planning import NoPathError, PlanResult, plan_path
 from quad_drake.planning.random_forest import describe_forest, resolve_forest
 from quad_drake.scenario import Scenario
 from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
-                                   TrackingLoop, add_tracking_loop, simulate, with_hold)
+                                   TrackingLoop, add_tracking_loop, sample_times, simulate,
+                                   with_hold)
 from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
 
 __all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diagram",
            "fly", "compute_metrics", "write_outputs", "write_mission_graphs", "summary_table",
            "SimulationDiverged", "SimulationError"]
 
+
+#: Period [s] of the samples the metrics are computed from, whatever the
+#: scenario's output.log_period (flights recorded at their steps; see compute_metrics).
+METRICS_PERIOD = 0.01
 
 #: Upper bound on logged samples per run (1-2.5 GB of logs and their copies);
 #: longer runs are almost certainly a mistake in the scenario (a tiny speed or
@@ -129,7 +134,8 @@ def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
         disturbance=disturbance if np.any(disturbance) else None,
         disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
                                   sensor_noise=scenario.sensor_noise, motor=scenario.motor),
-        log_period=scenario.output.log_period, backend=scenario.backend)
+        log_period=scenario.output.log_period, backend=scenario.backend,
+        recording=scenario.output.recording)
     scene_graph = visualizer = None
     if meshcat is not None:
         from pydrake.geometry import SceneGraph
@@ -214,8 +220,16 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
     is wind.drag_force_bound from the largest wind speed of the flight's gust
     history and the logged speeds. A collision is a negative clearance; with
     no obstacles the clearance is None.
+
+    The figures come from the flight sampled every METRICS_PERIOD (10 ms),
+    whatever output.log_period is: logs recorded at the integrator's steps
+    (the default) are resampled when their period differs; logs from
+    periodic loggers are used as they are.
     """
     scenario = resolve_forest(scenario)
+    if logs.sampler is not None and not np.array_equal(
+            logs.time, sample_times(float(logs.time[-1]), METRICS_PERIOD)):
+        logs = logs.resampled(METRICS_PERIOD)
     p = logs.state[:3]
     err = logs.position_error
     dt = float(np.max(np.diff(logs.time))) if len(logs.time) > 1 else 0.0

@@ -22,7 +22,7 @@ defaults below)::
     motor:      {time_constant}   # s, first-order rotor-speed lag; 0 = ideal rotors
     backend:    modular         # or "fused": plant and controller in one compiled system
     simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
-    output:     {log_period, replay_period}
+    output:     {log_period, replay_period, recording}
 
 Unknown keys and wrong types are errors that name the file and the dotted
 field path (quad_drake.config.load_config). To extend the scenario, add a
@@ -43,6 +43,7 @@ from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushC
                                             SensorNoiseConfig, WindConfig)
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
+from quad_drake.recording import RECORDINGS
 from quad_drake.planning.planner import PlannerConfig
 from quad_drake.planning.random_forest import ForestConfig
 from quad_drake.planning.world import World
@@ -84,10 +85,17 @@ class OutputConfig:
 
     log_period: float = 0.01  # s, sampling period of every logged signal
     replay_period: float = 1.0 / 30.0  # s, frame period of the Meshcat replay
+    # "steps": every integrator step is recorded and the logs sampled afterwards
+    # (nothing cuts the steps); "periodic": Drake LogVectorOutput loggers
+    # publishing every log_period, each publish ending a step.
+    recording: str = "steps"
 
     def validate(self, *, name: str = "output") -> "OutputConfig":
         check_positive(name, "log_period", self.log_period)
         check_positive(name, "replay_period", self.replay_period)
+        if self.recording not in RECORDINGS:
+            raise ConfigError(f"{name}.recording = {self.recording!r}: valid recordings are "
+                              f"{', '.join(RECORDINGS)}")
         return self
 
 

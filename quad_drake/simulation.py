@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +25,7 @@ from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, Sen
                                      WindForce)
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
+from quad_drake.recording import RECORDINGS, StepRecorder
 
 __all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
            "SimulationStalled", "add_tracking_loop", "simulate", "simulate_tracking", "constant_reference",
@@ -53,7 +55,13 @@ class TrackingLoop:
     plant: QuadrotorPlant
     controller: IntegralBacksteppingController
     reference_source: TrajectorySource
+    # name -> the output port each logged signal comes from ("state": the plant's).
+    log_ports: dict = field(default_factory=dict)
+    log_period: float = 0.01  # s, the period the logs are sampled at
+    # name -> LogVectorOutput, with recording="periodic" only (see add_tracking_loop).
     loggers: dict = field(default_factory=dict)
+    # (system, f) computing logged signals at many points at once (StepRecorder's batch).
+    batch_sampler: tuple | None = None
     # The output port the controller's state input reads: the plant's state,
     # or the sensor's measured_state with sensor noise.
     controller_state_port: object = None
@@ -80,6 +88,20 @@ class TrackingLogs:
     attitude_reference: np.ndarray  # (3, N) desired roll, pitch, yaw [rad]
     actual_rotor_speeds: np.ndarray | None = None  # (4, N) with motor lag [rad/s]
     measured_state: np.ndarray | None = None  # (12, N) with sensor noise: what the controller saw
+    # times [s] -> the same flight's TrackingLogs at those times (recording="steps").
+    sampler: Callable[[np.ndarray], "TrackingLogs"] | None = field(
+        default=None, repr=False, compare=False)
+
+    def resampled(self, period: float) -> "TrackingLogs":
+        """The same flight sampled every ``period`` [s] (see sample_times).
+
+        Only a flight recorded at its integrator's steps (add_tracking_loop's
+        recording="steps") can be resampled; its samples at any period come
+        from the same simulation.
+        """
+        if self.sampler is None:
+            raise ValueError("these logs came from periodic loggers and cannot be resampled")
+        return self.sampler(sample_times(float(self.time[-1]), period))
 
     @property
     def tilt_deg(self) -> np.ndarray:
@@ -134,7 +156,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       plant_params: QuadrotorParams | None = None,
                       model: str = "newton_euler", disturbance=None,
                       disturbances: Disturbances | None = None,
-                      log_period: float = 0.01, backend: str = "modular") -> TrackingLoop:
+                      log_period: float = 0.01, backend: str = "modular",
+                      recording: str = "steps") -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
@@ -155,7 +178,12 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         the motor) and "measured_state" (with the sensor) are logged too.
         simulate() must stop at ``TrackingLoop.breakpoints`` for the push to
         be exact.
-    log_period: logging period [s] of every LogVectorOutput.
+    log_period: period [s] the logs are sampled at.
+    recording: "steps" (default): nothing in the diagram cuts the
+        integrator's steps; simulate() records every step the integrator
+        takes and samples the logs afterwards (quad_drake.recording).
+        "periodic": a LogVectorOutput per signal, publishing every
+        log_period (each publish ends a step).
     backend: "modular" (plant and controller as the systems of Fig. 1) or
         "fused" (one quad_drake.fused.FusedQuadrotorLoop, which is both
         ``loop.plant`` and ``loop.controller`` and holds the motor lag; no
@@ -176,11 +204,15 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         ctrl = builder.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
     else:
         raise ValueError(f"backend = {backend!r}: valid backends are modular, fused")
+    if recording not in RECORDINGS:
+        raise ValueError(f"recording = {recording!r}: valid recordings are "
+                         f"{', '.join(RECORDINGS)}")
     ref = builder.AddNamedSystem("trajectory_source",
                                  TrajectorySource(trajectory, output_derivative_order=2))
     yaw_src = builder.AddNamedSystem("yaw_reference", ConstantVectorSource([float(yaw)]))
     loop = TrackingLoop(plant=plant, controller=ctrl, reference_source=ref,
-                        controller_state_port=plant.state_output_port)
+                        controller_state_port=plant.state_output_port,
+                        log_period=float(log_period))
     if disturbances.sensor_noise.is_active:
         loop.sensor = builder.AddNamedSystem("sensor_noise",
                                              SensorNoise(disturbances.sensor_noise))
@@ -190,9 +222,10 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(loop.controller_state_port, ctrl.state_input_port)
     builder.Connect(ref.get_output_port(), ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
+    jerk_snap = _jerk_and_snap(trajectory) if ctrl.needs_jerk_snap else None
     if ctrl.needs_jerk_snap:
         js = builder.AddNamedSystem("jerk_snap_source", TrajectorySource(
-            _jerk_and_snap(trajectory), output_derivative_order=1))
+            jerk_snap, output_derivative_order=1))
         builder.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
     forces = []
     if disturbance is not None:
@@ -234,17 +267,39 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         ports["actual_rotor_speeds"] = plant.actual_rotor_speeds_output_port
     if loop.sensor is not None:
         ports["measured_state"] = loop.sensor.measured_state_output_port
-    for name, port in ports.items():
-        logger = LogVectorOutput(port, builder, publish_period=log_period)
-        logger.set_name(f"{name}_logger")
-        loop.loggers[name] = logger
+    loop.log_ports = ports
+    if fused and loop.wind is None and loop.push is None:
+        # Every logged input is then a function of time: one compiled pass samples them.
+        loop.batch_sampler = (plant, plant.output_sampler(trajectory, jerk_snap, yaw,
+                                                          disturbance))
+    if recording == "periodic":
+        for name, port in ports.items():
+            logger = LogVectorOutput(port, builder, publish_period=log_period)
+            logger.set_name(f"{name}_logger")
+            loop.loggers[name] = logger
     return loop
 
 
-def _collect(loop: TrackingLoop, context) -> TrackingLogs:
-    data = {name: logger.FindLog(context) for name, logger in loop.loggers.items()}
-    return TrackingLogs(time=data["state"].sample_times().copy(),
-                        **{name: log.data().copy() for name, log in data.items()})
+def sample_times(end: float, period: float) -> np.ndarray:
+    """0, period, 2 period, ... up to ``end`` [s], and ``end`` itself."""
+    count = int(math.floor(end / period * (1 + 1e-12)))
+    times = period * np.arange(count + 1)
+    if end - times[-1] > 1e-9 * max(1.0, end):
+        times = np.append(times, end)
+    return times
+
+
+def _collect(loop: TrackingLoop, context, recorder: StepRecorder | None) -> TrackingLogs:
+    if recorder is None:
+        data = {name: logger.FindLog(context) for name, logger in loop.loggers.items()}
+        return TrackingLogs(time=data["state"].sample_times().copy(),
+                            **{name: log.data().copy() for name, log in data.items()})
+    # A context of its own: the simulator's keeps the final state for the caller.
+    snapshot = context.Clone()
+
+    def sampler(times):
+        return TrackingLogs(**recorder.sample(times, snapshot), sampler=sampler)
+    return sampler(sample_times(recorder.end_time, loop.log_period))
 
 
 #: Markers the monitor puts in front of its message, so that simulate() can
@@ -300,9 +355,9 @@ def _reason_outside_envelope(x, max_distance, max_speed, bounds):
 
 
 def _monitor(plant, max_distance: float, max_speed: float, bounds,
-             watchdog: Watchdog | None):
-    """A Simulator monitor that fails the run when the vehicle leaves the envelope
-    or the integrator stalls (see Watchdog)."""
+             watchdog: Watchdog | None, recorder: StepRecorder | None):
+    """A Simulator monitor that records the step (with a recorder) and fails the
+    run when the vehicle leaves the envelope or the integrator stalls (see Watchdog)."""
     clock = time.perf_counter
     succeeded = EventStatus.Succeeded()
     # The envelope test on plain floats: it runs after every step, and numpy's
@@ -333,11 +388,19 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     def monitor(root_context):
         nonlocal previous, small, count, window_start, wall_start, wall_sim_start
         t = root_context.get_time()
-        x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector().CopyToVector()
+        if recorder is not None:
+            root_state = root_context.get_continuous_state_vector().CopyToVector()
+            x = root_state[recorder.state_slice(root_context)]
+        else:
+            x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector(
+            ).CopyToVector()
         if not inside(x[:12].tolist()):
             reason = _reason_outside_envelope(x, max_distance, max_speed, bounds)
             # Failed(None, ...): passing the Python plant here crashes pydrake 1.51.1.
             return EventStatus.Failed(None, f"{_DIVERGED} t = {t:.4f} s: {reason}")
+        if recorder is not None:
+            # After the envelope test: the equations may raise on a state that left it.
+            recorder.record(root_context, root_state)
         if watchdog is None:
             return succeeded
         if previous is None:
@@ -388,6 +451,9 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     SimulationStalled (a SimulationError) when the watchdog's limits are hit.
     Every error carries the logs recorded until then.
     Returns (logs, stats) with stats: wall_time [s], steps, realtime_ratio.
+    Without periodic loggers in ``loop`` (add_tracking_loop's recording="steps")
+    every step is recorded and the logs are sampled every ``loop.log_period``
+    afterwards, with logs.at_steps holding the step values (quad_drake.recording).
     """
     if not (duration > 0 and math.isfinite(duration)):
         raise ValueError(f"duration = {duration!r}: must be a finite number > 0")
@@ -408,8 +474,12 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     plant_context.SetContinuousState(x0)
     if bounds is not None:
         bounds = (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
+    # Without periodic loggers every step the integrator takes is recorded.
+    recorder = None if loop.loggers else StepRecorder(
+        diagram, {name: port for name, port in loop.log_ports.items() if name != "state"},
+        state_system=loop.plant, batch=loop.batch_sampler)
     simulator.set_monitor(_monitor(loop.plant, max_distance,
-                                   max_speed, bounds, watchdog))
+                                   max_speed, bounds, watchdog, recorder))
     simulator.Initialize()
     # Stops: the progress chunks (every ~0.1 s) when reporting, and the breakpoints.
     stops = {duration}
@@ -424,7 +494,7 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
             if progress is not None:
                 progress(simulator.get_context().get_time(), duration)
     except RuntimeError as e:
-        logs = _collect(loop, context)
+        logs = _collect(loop, context, recorder)
         message = str(e)
         for marker, error in ((_DIVERGED, SimulationDiverged), (_STALLED, SimulationStalled)):
             if marker in message:
@@ -442,11 +512,11 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         raise SimulationDiverged(
             f"simulation diverged at t = {simulator.get_context().get_time():.4f} s: a "
             f"non-finite value reached the equations ({type(e).__name__}: {e})",
-            _collect(loop, context)) from None
+            _collect(loop, context, recorder)) from None
     wall = time.perf_counter() - start
     stats = {"wall_time": wall, "steps": simulator.get_integrator().get_num_steps_taken(),
              "realtime_ratio": duration / wall if wall > 0 else float("inf")}
-    return _collect(loop, context), stats
+    return _collect(loop, context, recorder), stats
 
 
 def simulate_tracking(trajectory: PiecewisePolynomial, *, duration: float | None = None,

@@ -322,3 +322,14 @@ def closed_loop(x, ref, js, yaw_ref, dist, cv, minv, pv, mmix, gains, flags, xdo
     out[0:4] = commanded
     out[4], out[5], out[6], out[7] = U1, U2, U3, U4
     out[8:11] = attitude
+
+
+@njit(cache=True)
+def closed_loop_outputs(states, refs, jss, yaw_ref, dists, cv, minv, pv, mmix, gains, flags,
+                        outputs):
+    """closed_loop's logged outputs at N points: rows of states (N, n), refs (N, 9),
+    jss (N, 6), dists (N, 6) into outputs (N, N_OUTPUTS)."""
+    xdot = np.empty(states.shape[1])
+    for j in range(states.shape[0]):
+        closed_loop(states[j], refs[j], jss[j], yaw_ref, dists[j], cv, minv, pv, mmix, gains,
+                    flags, xdot, outputs[j])

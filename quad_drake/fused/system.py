@@ -132,6 +132,10 @@ class FusedQuadrotorLoop(LeafSystem):
         self._n = n = x0.size
         self.DeclareContinuousState(BasicVector(x0))
         self._zeros6 = np.zeros(6)
+        # Compile (or load from numba's cache) now, at build time: a first
+        # compile inside a simulation would take seconds of its wall time.
+        eq.closed_loop(x0, np.zeros(9), self._zeros6, 0.0, self._zeros6, self._cv, self._minv,
+                       self._pv, self._mmix, gv, flags, np.empty(n), np.empty(eq.N_OUTPUTS))
         # One evaluation per context gives the derivative and all three logged
         # outputs: [xdot (n), rotor_speeds, thrust_and_torques, attitude_reference].
         self._evaluation = self.DeclareCacheEntry(
@@ -163,6 +167,42 @@ class FusedQuadrotorLoop(LeafSystem):
     def hover_rotor_speeds(self) -> np.ndarray:
         """The four equal rotor speeds that hold the simulated vehicle still [rad/s]."""
         return np.full(4, self.plant_params.hover_rotor_speed())
+
+    def output_sampler(self, reference, jerk_snap, yaw: float, disturbance=None):
+        """A compiled evaluation of the logged outputs at many points, for StepRecorder.
+
+        reference: the position PiecewisePolynomial of the reference source
+        (its first and second derivatives are taken as TrajectorySource does);
+        jerk_snap: the jerk and snap PiecewisePolynomial (flatness law only,
+        else None); yaw: the constant yaw reference [rad]; disturbance: the
+        constant 6-vector or None. Returns f(times (N,), states (n, N)) ->
+        {"reference", "rotor_speeds", "thrust_and_torques", "attitude_reference"}
+        and "actual_rotor_speeds" with motor lag: the values the reference
+        source's and this system's output ports give, without a port
+        evaluation per point.
+        """
+        derivatives = [reference, reference.derivative(1), reference.derivative(2)]
+        dist = np.zeros(6) if disturbance is None else np.asarray(disturbance, float)
+
+        def sample(times, states):
+            count = len(times)
+            refs = np.ascontiguousarray(np.vstack([d.vector_values(times)
+                                                   for d in derivatives]).T)
+            jss = (np.ascontiguousarray(np.vstack([jerk_snap.vector_values(times),
+                                                   jerk_snap.derivative(1).vector_values(times)]).T)
+                   if self.needs_jerk_snap else np.zeros((count, 6)))
+            outputs = np.empty((count, eq.N_OUTPUTS))
+            eq.closed_loop_outputs(np.ascontiguousarray(states.T), refs, jss, float(yaw),
+                                   np.ascontiguousarray(np.tile(dist, (count, 1))), self._cv,
+                                   self._minv, self._pv, self._mmix, self._gv, self._flags,
+                                   outputs)
+            data = {"reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
+                    "thrust_and_torques": outputs[:, 4:8].T,
+                    "attitude_reference": outputs[:, 8:11].T}
+            if self.motor_time_constant > 0:
+                data["actual_rotor_speeds"] = states[self._n - 4:]
+            return data
+        return sample
 
     def _evaluate(self, context, value):
         """The cache entry's calc: xdot and the logged outputs into the value's array."""
