@@ -1,9 +1,14 @@
 """Planner timing on the bundled paper forest.
 
-    /work/venv/bin/python benchmarks/bench_planner.py [--resolutions 0.2 0.1] [--baseline 0.5]
+    python benchmarks/bench_planner.py [--resolutions 0.2 0.1] [--baseline 0.5]
 
-Prints, for each resolution and connectivity, the grid size and the planning
-time of ``plan_path`` (grid + Dijkstra + condensing), and, as a baseline
+Prints, for each resolution, connectivity and search (planner.algorithm:
+"dijkstra", skimage's heap, and "buckets", the compiled bucket-queue
+Dijkstra), the grid size, the planning time of ``plan_path`` (grid + search +
+condensing), the raw path's cost and the peak memory; each configuration
+runs in a process of its own, so the peak is its own (the bucket search is
+called once on a tiny grid first, so that loading numba's cache is not
+counted; that load time is printed too). Then, as a baseline
 measured in the same run, a plain-Python heapq Dijkstra (the textbook loop the
 planner avoids) against the planner's compiled Dijkstra on the same coarse
 grid, with their speed ratio. Both must find the same cost.
@@ -12,8 +17,11 @@ grid, with their speed ratio. Both must find the same cost.
 import argparse
 import heapq
 import itertools
+import json
 import math
 import resource
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -57,29 +65,53 @@ def max_rss_gb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6  # kB -> GB on Linux
 
 
+def one(resolution: float, connectivity: int, algorithm: str) -> dict:
+    """One plan in this process: its figures and this process's peak memory."""
+    from quad_drake.planning.buckets import grid_dijkstra_buckets
+    t0 = time.perf_counter()
+    grid_dijkstra_buckets(np.ones((3, 3, 3), bool), (0, 0, 0), (2, 2, 2), connectivity=26)
+    load = time.perf_counter() - t0
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    config = PlannerConfig(resolution, connectivity, scenario.planner.safety_margin,
+                           algorithm=algorithm)
+    plan = plan_path(scenario, config=config)
+    return {"shape": list(plan.grid_shape), "plan": plan.planning_time_s,
+            "search": plan.search_time_s, "raw": plan.raw_length,
+            "condensed": plan.condensed_length, "reduction": plan.reduction_percent,
+            "rss_gb": max_rss_gb(), "load": load}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.2, 0.1])
     parser.add_argument("--connectivities", type=int, nargs="+", default=[6, 26])
     parser.add_argument("--baseline", type=float, default=0.5,
                         help="resolution [m] of the naive-vs-compiled baseline grid")
+    parser.add_argument("--one", nargs=3, metavar=("RESOLUTION", "CONNECTIVITY", "ALGORITHM"),
+                        help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.one:
+        print(json.dumps(one(float(args.one[0]), int(args.one[1]), args.one[2])))
+        return 0
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     margin = scenario.planner.safety_margin
     inflation = scenario.vehicle.vehicle_radius + margin
 
     print(f"paper forest: {len(scenario.world.trees)} trees, {len(scenario.world.boxes)} boxes, "
           f"inflation {inflation:.3f} m")
-    print(f"{'res [m]':>8} {'conn':>4} {'grid':>16} {'cells':>10} {'plan [s]':>9} "
-          f"{'dijkstra [s]':>12} {'raw [m]':>8} {'cond [m]':>9} {'red %':>6} {'maxrss GB':>9}")
+    print(f"{'res [m]':>8} {'conn':>4} {'search':>9} {'grid':>16} {'cells':>10} "
+          f"{'plan [s]':>9} {'search [s]':>10} {'raw [m]':>19} {'cond [m]':>9} {'red %':>6} "
+          f"{'peak GB':>8} {'numba load [s]':>14}")
     for res in args.resolutions:
         for conn in args.connectivities:
-            plan = plan_path(scenario, config=PlannerConfig(res, conn, margin))
-            shape = "x".join(map(str, plan.grid_shape))
-            print(f"{res:8.3g} {conn:4d} {shape:>16} {np.prod(plan.grid_shape):10d} "
-                  f"{plan.planning_time_s:9.3f} {plan.search_time_s:12.3f} "
-                  f"{plan.raw_length:8.2f} {plan.condensed_length:9.2f} "
-                  f"{plan.reduction_percent:6.1f} {max_rss_gb():9.2f}", flush=True)
+            for algorithm in ("dijkstra", "buckets"):
+                run = subprocess.run([sys.executable, __file__, "--one", str(res), str(conn),
+                                      algorithm], capture_output=True, text=True, check=True)
+                r = json.loads(run.stdout.strip().splitlines()[-1])
+                print(f"{res:8.3g} {conn:4d} {algorithm:>9} {'x'.join(map(str, r['shape'])):>16} "
+                      f"{np.prod(r['shape']):10d} {r['plan']:9.3f} {r['search']:10.3f} "
+                      f"{r['raw']:19.15f} {r['condensed']:9.2f} {r['reduction']:6.1f} "
+                      f"{r['rss_gb']:8.2f} {r['load']:14.2f}", flush=True)
 
     res = args.baseline
     print(f"\nbaseline on a {res:g} m grid (same occupancy, start and goal cells):")

@@ -1,11 +1,14 @@
-"""Atomic file output: an interrupted run leaves the old file or none, never half of one."""
+"""Atomic output: an interrupted run leaves the old file (or set of files) or none, never half."""
 
 import contextlib
+import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text_atomic"]
+__all__ = ["atomic_path", "write_text_atomic", "check_output_folder", "check_output_file",
+           "output_folder", "MANIFEST_NAME"]
 
 
 def _umask() -> int:
@@ -42,3 +45,83 @@ def write_text_atomic(path, text: str) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as f:
             f.write(text)
+
+
+#: The file that marks a folder as one run's output set, listing its files.
+MANIFEST_NAME = "manifest.json"
+
+
+def _nearest_existing(path: Path) -> Path:
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def check_output_folder(path, *, option: str = "--out") -> Path:
+    """Checks, before any long work, that ``path`` can receive a run's output set.
+
+    It must be absent, an empty folder, or an earlier run's folder (with a
+    manifest.json), and its nearest existing ancestor a writable folder.
+    Raises ConfigError naming the option and the path.
+    """
+    from quad_drake.config import ConfigError
+
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{option} {path}: is a file, not a folder")
+    if path.is_dir() and any(path.iterdir()) and not (path / MANIFEST_NAME).is_file():
+        raise ConfigError(f"{option} {path}: the folder holds files that are not a "
+                          f"quad-drake run's (no {MANIFEST_NAME}); choose an empty or new "
+                          f"folder")
+    parent = _nearest_existing(path.parent.absolute())
+    if not parent.is_dir():
+        raise ConfigError(f"{option} {path}: cannot create it, {parent} is a file")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option} {path}: cannot write in {parent} (permission denied)")
+    return path
+
+
+def check_output_file(path, *, option: str = "--out") -> Path:
+    """Checks that ``path`` can be written as a file (not a folder, writable place)."""
+    from quad_drake.config import ConfigError
+
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{option} {path}: is a folder, not a file")
+    parent = _nearest_existing(path.parent.absolute())
+    if not parent.is_dir():
+        raise ConfigError(f"{option} {path}: cannot create it, {parent} is a file")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option} {path}: cannot write in {parent} (permission denied)")
+    return path
+
+
+@contextlib.contextmanager
+def output_folder(path):
+    """Yields a fresh temporary folder beside ``path``; on success it becomes ``path``.
+
+    The files written into it form one set: manifest.json lists them, and the
+    folder replaces an earlier run's folder at ``path`` as a whole (no stale
+    file of an older run survives). On an exception or Ctrl-C the temporary
+    folder is removed and ``path`` is untouched. Only the two renames at the
+    very end are not one step: an interruption between them leaves the old
+    set in a hidden ``.NAME.old-*`` folder beside ``path``.
+    """
+    path = check_output_folder(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.new-", dir=path.parent))
+    os.chmod(tmp, 0o777 & ~_umask())
+    try:
+        yield tmp
+        files = sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*") if p.is_file())
+        (tmp / MANIFEST_NAME).write_text(json.dumps({"files": files}, indent=2) + "\n")
+        if path.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old-", dir=path.parent))
+            os.replace(path, old / path.name)
+            os.replace(tmp, path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

@@ -1,7 +1,10 @@
 """The ``quad-drake`` command line: a thin layer over the library functions."""
 
 import argparse
+import logging
+import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -46,9 +49,31 @@ def _cmd_linearize(args) -> int:
     return 0
 
 
-def _load_scenario(path):
-    from quad_drake.scenario import bundled_scenario_path, load_scenario
-    return load_scenario(path or bundled_scenario_path("paper_forest"))
+def _scenario_source(name):
+    """A scenario file's path: ``name`` itself, or the bundled scenario of that name."""
+    from quad_drake.scenario import bundled_scenario_names, bundled_scenario_path
+    if name is None:
+        return bundled_scenario_path("paper_forest")
+    if not os.path.exists(name) and name in bundled_scenario_names():
+        return bundled_scenario_path(name)
+    return Path(name)
+
+
+def _load_scenario(name):
+    from quad_drake.scenario import load_scenario
+    return load_scenario(_scenario_source(name))
+
+
+def _meshcat():
+    """A Meshcat server, without Drake's "listening at" line (the caller says what it is for)."""
+    from pydrake.geometry import Meshcat
+    log = logging.getLogger("drake")
+    level = log.level
+    log.setLevel(logging.WARNING)
+    try:
+        return Meshcat()
+    finally:
+        log.setLevel(level)
 
 
 class _ProgressBar:
@@ -78,8 +103,10 @@ class _ProgressBar:
 
 def _cmd_fly(args) -> int:
     from quad_drake import mission
+    from quad_drake.atomic import check_output_folder
     from quad_drake.simulation import SimulationError
 
+    check_output_folder(args.out)
     scenario = _load_scenario(args.scenario)
     if args.integrator:
         scenario.simulator.integration_scheme = args.integrator
@@ -95,9 +122,10 @@ def _cmd_fly(args) -> int:
         scenario.backend = args.backend
     scenario.validate()
     meshcat = None
-    if not args.no_replay:
-        from pydrake.geometry import Meshcat
-        meshcat = Meshcat()
+    if args.meshcat or not args.no_replay:
+        meshcat = _meshcat()
+    if args.meshcat:
+        print(f"live view: open {meshcat.web_url()} in a browser", file=sys.stderr)
     print(f"flying {args.scenario or 'the bundled paper forest'} "
           f"({scenario.simulator.integration_scheme}, accuracy {scenario.simulator.accuracy:g})",
           file=sys.stderr)
@@ -112,12 +140,21 @@ def _cmd_fly(args) -> int:
     written = mission.write_outputs(result, args.out, replay=meshcat is not None)
     print(mission.summary_table(result.metrics))
     print(f"outputs in {args.out}: " + ", ".join(sorted(p.name for p in written.values())))
+    if args.meshcat:
+        print(f"Meshcat stays up at {meshcat.web_url()} (the replay is in its animation "
+              f"controls): press Enter or Ctrl-C to exit", file=sys.stderr, flush=True)
+        try:
+            input()
+        except EOFError:
+            pass
     return 0
 
 
 def _cmd_diagram(args) -> int:
     from quad_drake import mission
+    from quad_drake.atomic import check_output_folder
 
+    check_output_folder(args.out)
     written = mission.write_mission_graphs(_load_scenario(args.scenario), args.out)
     for path in written.values():
         print(path)
@@ -129,6 +166,7 @@ def _build_parser() -> argparse.ArgumentParser:
         prog="quad-drake",
         description="Quadrotor obstacle avoidance with integral backstepping, "
                     "as a Drake systems diagram.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     lin = sub.add_parser("linearize", help="linearize at hover and print A, B, "
@@ -148,12 +186,17 @@ def _build_parser() -> argparse.ArgumentParser:
     lin.set_defaults(func=_cmd_linearize)
 
     fly = sub.add_parser("fly", help="plan and fly a scenario (default: the paper forest)")
-    fly.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml",
-                     help="scenario file (default: the bundled paper_forest.yaml)")
+    fly.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                     help="scenario file, or the name of a bundled scenario such as "
+                          "paper_forest_motor_lag (default: paper_forest)")
     fly.add_argument("--out", default="out/fly", metavar="DIR",
-                     help="output directory (default: out/fly)")
+                     help="output folder, replaced as a whole by this run's files "
+                          "(default: out/fly)")
     fly.add_argument("--no-replay", action="store_true",
                      help="do not record the Meshcat replay.html")
+    fly.add_argument("--meshcat", action="store_true",
+                     help="live view: print the Meshcat URL, and keep the server up after "
+                          "the flight until Enter or Ctrl-C")
     fly.add_argument("--integrator", metavar="SCHEME",
                      help="Drake integration scheme, e.g. runge_kutta3, runge_kutta5, "
                           "radau3 (default: the scenario's)")
@@ -172,9 +215,10 @@ def _build_parser() -> argparse.ArgumentParser:
     fly.set_defaults(func=_cmd_fly)
 
     diagram = sub.add_parser("diagram", help="render the mission and controller diagrams")
-    diagram.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml")
-    diagram.add_argument("--out", default="diagrams", metavar="DIR",
-                         help="output directory (default: diagrams)")
+    diagram.add_argument("scenario", nargs="?", metavar="SCENARIO",
+                         help="scenario file or bundled scenario name (default: paper_forest)")
+    diagram.add_argument("--out", default="out/diagrams", metavar="DIR",
+                         help="output folder (default: out/diagrams)")
     diagram.set_defaults(func=_cmd_diagram)
 
     from quad_drake.planning import cli as plan_cli
@@ -190,6 +234,14 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("quad-drake")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def main(argv=None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
@@ -198,6 +250,13 @@ def main(argv=None) -> int:
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"quad-drake {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # an output that cannot be written, found late
+        print(f"quad-drake {args.command}: error: {e.filename or ''}: {e.strerror or e}",
+              file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"quad-drake {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
-from quad_drake.atomic import atomic_path, write_text_atomic
+from quad_drake.atomic import atomic_path, output_folder, write_text_atomic
 from quad_drake.config import ConfigError
 from quad_drake.disturbances import Disturbances, wind
 from quad_drake.planning import NoPathError, PlanResult, plan_path
@@ -294,15 +294,26 @@ def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,
                   diagram_graph: bool = True) -> dict[str, Path]:
     """Writes metrics.json, flight.npz, the figures, replay.html and the diagram graph.
 
-    Every file is written atomically. replay.html needs the flight to have
-    been flown with a Meshcat (fly(..., meshcat=...)). Returns name -> path.
+    The files form one set (quad_drake.atomic.output_folder): they are written
+    into a temporary folder beside ``out_dir`` that then replaces it, with a
+    manifest.json listing them, so no file of an earlier run is left beside
+    them and an interrupted write leaves the earlier set as it was.
+    ``out_dir`` must be absent, empty or an earlier run's folder. replay.html
+    needs the flight to have been flown with a Meshcat (fly(..., meshcat=...)).
+    Returns name -> path (in ``out_dir``).
     """
+    final = Path(out_dir)
+    with output_folder(final) as tmp:
+        written = _write_outputs(result, tmp, replay=replay, diagram_graph=diagram_graph)
+    return {name: final / path.relative_to(tmp) for name, path in written.items()}
+
+
+def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
+                   diagram_graph: bool) -> dict[str, Path]:
     from quad_drake.visualization import figures
     from quad_drake.visualization.graph import write_diagram_graph
     from quad_drake.visualization.path_figures import save_path_figures
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     logs, scenario, plan = result.logs, result.scenario, result.plan
     written: dict[str, Path] = {}
     written["metrics"] = out / "metrics.json"
@@ -351,16 +362,19 @@ def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,
 def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:
     """Renders the mission diagram and the controller subdiagram (DOT, and SVG with Graphviz).
 
-    Files: mission_diagram.{dot,svg} and controller_diagram.{dot,svg}.
+    Files: mission_diagram.{dot,svg} and controller_diagram.{dot,svg}, written
+    as one set like write_outputs'.
     """
     from quad_drake.visualization.graph import write_diagram_graph
 
     built = build_mission_diagram(scenario)
-    written = {f"mission_{k}": v for k, v in write_diagram_graph(
-        built.diagram, out_dir, "mission_diagram", max_depth=1).items()}
-    written.update({f"controller_{k}": v for k, v in write_diagram_graph(
-        built.loop.controller, out_dir, "controller_diagram", max_depth=1).items()})
-    return written
+    final = Path(out_dir)
+    with output_folder(final) as tmp:
+        written = {f"mission_{k}": v for k, v in write_diagram_graph(
+            built.diagram, tmp, "mission_diagram", max_depth=1).items()}
+        written.update({f"controller_{k}": v for k, v in write_diagram_graph(
+            built.loop.controller, tmp, "controller_diagram", max_depth=1).items()})
+    return {name: final / path.relative_to(tmp) for name, path in written.items()}
 
 
 def summary_table(metrics: dict) -> str:

@@ -355,9 +355,11 @@ def _reason_outside_envelope(x, max_distance, max_speed, bounds):
 
 
 def _monitor(plant, max_distance: float, max_speed: float, bounds,
-             watchdog: Watchdog | None, recorder: StepRecorder | None):
-    """A Simulator monitor that records the step (with a recorder) and fails the
-    run when the vehicle leaves the envelope or the integrator stalls (see Watchdog)."""
+             watchdog: Watchdog | None, recorder: StepRecorder | None, progress=None,
+             duration: float = math.inf):
+    """A Simulator monitor that records the step (with a recorder), reports progress
+    every 0.1 s of simulated time, and fails the run when the vehicle leaves the
+    envelope or the integrator stalls (see Watchdog)."""
     clock = time.perf_counter
     succeeded = EventStatus.Succeeded()
     # The envelope test on plain floats: it runs after every step, and numpy's
@@ -378,6 +380,7 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     # window, and the (wall, simulated) time at the start of the wall window.
     started = clock()
     previous, small, count, window_start = None, 0, 0, None
+    next_report = min(0.1, duration) if progress is not None else math.inf
     wall_start, wall_sim_start = started, None
 
     def stalled(t, message):
@@ -386,7 +389,7 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
             f"for the integrator (a stiff loop), or the loop is diverging"))
 
     def monitor(root_context):
-        nonlocal previous, small, count, window_start, wall_start, wall_sim_start
+        nonlocal previous, small, count, window_start, wall_start, wall_sim_start, next_report
         t = root_context.get_time()
         if recorder is not None:
             root_state = root_context.get_continuous_state_vector().CopyToVector()
@@ -401,6 +404,11 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
         if recorder is not None:
             # After the envelope test: the equations may raise on a state that left it.
             recorder.record(root_context, root_state)
+        if t >= next_report:
+            progress(min(t, duration), duration)
+            # Reported from here, not by stopping the integrator at each 0.1 s.
+            next_report = (math.inf if t >= duration
+                           else min(0.1 * (math.floor(t / 0.1) + 1), duration))
         if watchdog is None:
             return succeeded
         if previous is None:
@@ -450,7 +458,8 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     |pitch| < 90 deg, or the box ``bounds`` = (min, max) [m] when given, and
     SimulationStalled (a SimulationError) when the watchdog's limits are hit.
     Every error carries the logs recorded until then.
-    Returns (logs, stats) with stats: wall_time [s], steps, realtime_ratio.
+    Returns (logs, stats) with stats: wall_time [s] (simulation and sampling),
+    steps, realtime_ratio.
     Without periodic loggers in ``loop`` (add_tracking_loop's recording="steps")
     every step is recorded and the logs are sampled every ``loop.log_period``
     afterwards, with logs.at_steps holding the step values (quad_drake.recording).
@@ -478,21 +487,15 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     recorder = None if loop.loggers else StepRecorder(
         diagram, {name: port for name, port in loop.log_ports.items() if name != "state"},
         state_system=loop.plant, batch=loop.batch_sampler)
-    simulator.set_monitor(_monitor(loop.plant, max_distance,
-                                   max_speed, bounds, watchdog, recorder))
+    simulator.set_monitor(_monitor(loop.plant, max_distance, max_speed, bounds, watchdog,
+                                   recorder, progress, duration))
     simulator.Initialize()
-    # Stops: the progress chunks (every ~0.1 s) when reporting, and the breakpoints.
-    stops = {duration}
-    if progress is not None:
-        n = max(1, int(math.ceil(duration / 0.1)))
-        stops.update(duration * k / n for k in range(1, n + 1))
-    stops.update(float(t) for t in breakpoints if 0 < t < duration)
+    # The integrator stops at the breakpoints only.
+    stops = {duration} | {float(t) for t in breakpoints if 0 < t < duration}
     start = time.perf_counter()
     try:
         for stop in sorted(stops):
             simulator.AdvanceTo(stop)
-            if progress is not None:
-                progress(simulator.get_context().get_time(), duration)
     except RuntimeError as e:
         logs = _collect(loop, context, recorder)
         message = str(e)
@@ -513,10 +516,12 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
             f"simulation diverged at t = {simulator.get_context().get_time():.4f} s: a "
             f"non-finite value reached the equations ({type(e).__name__}: {e})",
             _collect(loop, context, recorder)) from None
+    logs = _collect(loop, context, recorder)
+    # Sampling the recorded steps is part of the run's cost.
     wall = time.perf_counter() - start
     stats = {"wall_time": wall, "steps": simulator.get_integrator().get_num_steps_taken(),
              "realtime_ratio": duration / wall if wall > 0 else float("inf")}
-    return _collect(loop, context, recorder), stats
+    return logs, stats
 
 
 def simulate_tracking(trajectory: PiecewisePolynomial, *, duration: float | None = None,

@@ -21,7 +21,7 @@ import json
 import sys
 from pathlib import Path
 
-from quad_drake.atomic import write_text_atomic
+from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
 from quad_drake.planning.random_forest import FOREST_KINDS, describe_forest, resolve_forest
 
 __all__ = ["configure_parser", "run", "plan_report", "format_report", "main"]
@@ -125,6 +125,8 @@ def run(args) -> int:
         from quad_drake.scenario import bundled_scenario_path, load_scenario
 
         source = args.scenario or str(bundled_scenario_path("paper_forest"))
+        if args.out:
+            check_output_folder(args.out)
         scenario = load_scenario(source)
         _override(scenario, "planner", args, {"resolution": "resolution",
                                               "connectivity": "connectivity"})
@@ -140,15 +142,15 @@ def run(args) -> int:
         if args.out:
             from quad_drake.visualization.path_figures import save_path_figures
             out = Path(args.out)
-            out.mkdir(parents=True, exist_ok=True)
-            figures = save_path_figures(
-                scenario.world, out, raw_path=plan.raw_path, waypoints=plan.waypoints,
-                inflation=plan.inflation, start=scenario.start, goal=scenario.goal,
-                title=Path(source).stem)
-            files = {k: str(v) for k, v in figures.items()}
-            files["report"] = str(out / "plan.json")
-            report["files"] = files
-            _write_json(out / "plan.json", report)
+            with output_folder(out) as tmp:
+                figures = save_path_figures(
+                    scenario.world, tmp, raw_path=plan.raw_path, waypoints=plan.waypoints,
+                    inflation=plan.inflation, start=scenario.start, goal=scenario.goal,
+                    title=Path(source).stem)
+                files = {k: str(out / Path(v).name) for k, v in figures.items()}
+                files["report"] = str(out / "plan.json")
+                report["files"] = files
+                _write_json(tmp / "plan.json", report)
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"quad-drake plan: error: {e}", file=sys.stderr)
         return 2

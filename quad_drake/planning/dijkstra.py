@@ -20,11 +20,28 @@ from __future__ import annotations
 import numpy as np
 from skimage.graph import MCP_Geometric
 
-__all__ = ["NoPathError", "grid_dijkstra"]
+__all__ = ["NoPathError", "grid_dijkstra", "check_search_input"]
 
 
 class NoPathError(ValueError):
     """The goal cell cannot be reached from the start cell."""
+
+
+def check_search_input(free: np.ndarray, start, goal, connectivity: int):
+    """(start, goal) as int tuples; ValueError naming a bad connectivity or cell."""
+    ndim = free.ndim
+    if connectivity not in (2 * ndim, 3 ** ndim - 1):
+        raise ValueError(f"connectivity = {connectivity!r}: must be {2 * ndim} or "
+                         f"{3 ** ndim - 1} for a {ndim}-D grid")
+    cells = []
+    for name, index in (("start", start), ("goal", goal)):
+        index = tuple(int(i) for i in index)
+        if len(index) != ndim or any(not 0 <= i < n for i, n in zip(index, free.shape)):
+            raise ValueError(f"{name} cell {index} is outside the grid of shape {free.shape}")
+        if not free[index]:
+            raise ValueError(f"{name} cell {index} is occupied")
+        cells.append(index)
+    return tuple(cells)
 
 
 def grid_dijkstra(free: np.ndarray, start, goal, *, connectivity: int,
@@ -48,21 +65,8 @@ def grid_dijkstra(free: np.ndarray, start, goal, *, connectivity: int,
     """
     free = np.asarray(free, dtype=bool)
     ndim = free.ndim
-    if connectivity == 2 * ndim:
-        fully_connected = False
-    elif connectivity == 3 ** ndim - 1:
-        fully_connected = True
-    else:
-        raise ValueError(f"connectivity = {connectivity!r}: must be {2 * ndim} or "
-                         f"{3 ** ndim - 1} for a {ndim}-D grid")
-    cells = {}
-    for name, index in (("start", start), ("goal", goal)):
-        index = tuple(int(i) for i in index)
-        if len(index) != ndim or any(not 0 <= i < n for i, n in zip(index, free.shape)):
-            raise ValueError(f"{name} cell {index} is outside the grid of shape {free.shape}")
-        if not free[index]:
-            raise ValueError(f"{name} cell {index} is occupied")
-        cells[name] = index
+    cells = dict(zip(("start", "goal"), check_search_input(free, start, goal, connectivity)))
+    fully_connected = connectivity == 3 ** ndim - 1
     costs = np.where(free, 1.0, np.inf)
     mcp = MCP_Geometric(costs, fully_connected=fully_connected,
                         sampling=(float(resolution),) * ndim)

@@ -14,6 +14,7 @@ import numpy as np
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
 from quad_drake.planning.condense import condense_path, path_length
+from quad_drake.planning.buckets import grid_dijkstra_buckets
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
 from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
                                      grid_shape)
@@ -25,6 +26,8 @@ __all__ = ["PlannerConfig", "PlanResult", "plan_path", "NoPathError"]
 #: Largest grid plan_path builds. Planning costs about 115 bytes per cell
 #: (measured: 0.95 GB for the 8.4e6-cell 0.1 m paper forest), so this is ~3.5 GB.
 MAX_GRID_CELLS = 3e7
+#: PlannerConfig.algorithm -> the grid search it runs.
+SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets}
 _BYTES_PER_CELL = 115
 
 
@@ -35,6 +38,10 @@ class PlannerConfig:
     resolution: float = 0.2  # m, grid cell edge length
     connectivity: int = 6  # moves per cell: 6 (faces only) or 26 (faces, edges, corners)
     safety_margin: float = 0.2  # m, clearance kept beyond the vehicle radius from every obstacle
+    # "dijkstra" (skimage's heap; the default) or "buckets" (the same algorithm
+    # with a bucket queue, compiled: the same optimal cost, faster and leaner on
+    # fine grids; among equally short paths the two may pick different ones).
+    algorithm: str = "dijkstra"
 
     def validate(self, *, name: str = "planner") -> "PlannerConfig":
         """Raises ConfigError naming the first invalid field; returns self."""
@@ -42,6 +49,9 @@ class PlannerConfig:
         if isinstance(self.connectivity, bool) or self.connectivity not in (6, 26):
             raise ConfigError(f"{name}.connectivity = {self.connectivity!r}: must be 6 or 26")
         check_nonnegative(name, "safety_margin", self.safety_margin)
+        if self.algorithm not in SEARCHES:
+            raise ConfigError(f"{name}.algorithm = {self.algorithm!r}: valid algorithms are "
+                              f"{', '.join(SEARCHES)}")
         return self
 
 
@@ -204,9 +214,9 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
     goal_cell = _attach("goal", goal, grid, world, inflation)
     t1 = time.perf_counter()
     try:
-        cost, cells = grid_dijkstra(grid.free, start_cell, goal_cell,
-                                    connectivity=config.connectivity,
-                                    resolution=config.resolution)
+        cost, cells = SEARCHES[config.algorithm](grid.free, start_cell, goal_cell,
+                                                 connectivity=config.connectivity,
+                                                 resolution=config.resolution)
     except NoPathError:
         raise NoPathError(
             f"no collision-free path from start {_fmt(start)} to goal {_fmt(goal)} "
