@@ -91,10 +91,11 @@ def _check(value, schema, path: str) -> None:
 
 
 def load_config(schema, *, filename: str | os.PathLike | None = None,
-                data: str | None = None, defaults=None):
+                data: str | None = None, defaults=None, required: tuple = ()):
     """Loads ``schema`` (a dataclass) from a YAML file or string.
 
-    Missing fields keep the values of ``defaults`` (or the schema's defaults).
+    Missing fields keep the values of ``defaults`` (or the schema's defaults),
+    except the top-level fields named in ``required``, which must be given.
     Raises ConfigError naming the file and the dotted field path for unknown
     fields, values of the wrong type and malformed YAML; a missing file raises
     FileNotFoundError naming it.
@@ -115,6 +116,11 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
         raise ConfigError(f"{where}: malformed YAML: {e}") from None
     if raw is None:
         raw = {}
+    missing = [name for name in required if not isinstance(raw, dict) or name not in raw]
+    if missing:
+        empty = "is empty" if not raw else f"has no {', '.join(missing)}"
+        raise ConfigError(f"{where}: {empty}: a {schema.__name__} file must give "
+                          f"{', '.join(required)} (the other fields have defaults)")
     try:
         _check(raw, schema, "")
     except ConfigError as e:
@@ -126,9 +132,9 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
         raise ConfigError(f"{where}: {e}") from None
 
 
-def load_validated(schema, filename: str | os.PathLike):
+def load_validated(schema, filename: str | os.PathLike, *, required: tuple = ()):
     """load_config from a file, then ``validate()``; every error names the file."""
-    config = load_config(schema, filename=filename)
+    config = load_config(schema, filename=filename, required=required)
     try:
         return config.validate()
     except ConfigError as e:

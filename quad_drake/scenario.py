@@ -216,8 +216,12 @@ class Scenario:
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:
-    """Loads and validates a scenario YAML; errors name the file and the field."""
-    return load_validated(Scenario, path)
+    """Loads and validates a scenario YAML; errors name the file and the field.
+
+    The file must give ``world`` (an empty or world-less file is an error,
+    not an empty map); every other field has a default.
+    """
+    return load_validated(Scenario, path, required=("world",))
 
 
 def bundled_scenario_names() -> list[str]:

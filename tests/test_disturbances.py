@@ -411,6 +411,6 @@ def test_default_scenario_adds_no_disturbance_system():
 ])
 def test_bad_disturbance_blocks_name_the_field(tmp_path, text, message):
     path = tmp_path / "bad.yaml"
-    path.write_text(text + "\n")
+    path.write_text("world: {}\n" + text + "\n")
     with pytest.raises(ConfigError, match=message):
         load_scenario(path)

@@ -216,6 +216,6 @@ def test_backend_is_validated_and_sensor_noise_is_refused_with_fused():
 
 def test_backend_loads_from_yaml(tmp_path):
     path = tmp_path / "s.yaml"
-    path.write_text("backend: fused\n")
+    path.write_text("world: {}\nbackend: fused\n")
     assert load_scenario(path).backend == "fused"
     assert load_scenario(bundled_scenario_path("paper_forest")).backend == "modular"

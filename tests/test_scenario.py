@@ -11,9 +11,22 @@ from quad_drake.scenario import (
 
 
 def write(tmp_path, text, name="s.yaml"):
+    """A scenario file; an explicit empty world is added when ``text`` has none."""
     path = tmp_path / name
-    path.write_text(text)
+    path.write_text(text if "world" in text else "world: {}\n" + text)
     return path
+
+
+@pytest.mark.parametrize("text,message", [
+    ("", "s.yaml: is empty: a Scenario file must give world"),
+    ("# only a comment\n", "s.yaml: is empty"),
+    ("start: [1, 1, 1]\n", "s.yaml: has no world: a Scenario file must give world"),
+])
+def test_empty_or_world_less_file_is_an_error_not_an_empty_map(tmp_path, text, message):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(path)
 
 
 def test_bundled_paper_forest_loads():

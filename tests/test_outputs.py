@@ -1,0 +1,184 @@
+"""Output folders a user can trust: checked before the long work, written as one set.
+
+Each bad --out is refused with one line and exit 2 before anything is
+computed; a run replaces an earlier run's folder as a whole; Ctrl-C during
+the flight or while the outputs are written ends with one line and exit 130
+and leaves the earlier set byte for byte.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from quad_drake.atomic import MANIFEST_NAME, output_folder
+from quad_drake.cli import _scenario_source
+from quad_drake.scenario import bundled_scenario_path
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = dict(os.environ, MPLBACKEND="Agg")
+
+
+def _cli(args, cwd, timeout=300, **kw):
+    return subprocess.run([sys.executable, "-m", "quad_drake.cli", *args], cwd=cwd, env=ENV,
+                          capture_output=True, text=True, timeout=timeout, **kw)
+
+
+def _short_scenario(tmp_path) -> Path:
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(bundled_scenario_path("paper_forest").read_text() + "hold_time: 0.5\n")
+    return scenario
+
+
+def _snapshot(folder: Path) -> dict:
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file()}
+
+
+@pytest.fixture
+def places(tmp_path):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("keep me\n")
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine\n")
+    return {"file": a_file, "foreign": foreign}
+
+
+@pytest.mark.parametrize("command", ["fly", "plan", "diagram"])
+@pytest.mark.parametrize("where,message", [
+    ("file", "is a file, not a folder"),
+    ("under_file", "cannot create it"),
+    ("foreign", "not a quad-drake run's"),
+])
+def test_bad_out_is_refused_before_the_work(tmp_path, places, command, where, message):
+    target = {"file": places["file"], "under_file": places["file"] / "x",
+              "foreign": places["foreign"]}[where]
+    before = {p: p.read_bytes() for p in (places["file"], places["foreign"] / "notes.txt")}
+    started = time.perf_counter()
+    proc = _cli([command, "--out", str(target)], cwd=tmp_path)
+    elapsed = time.perf_counter() - started
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and str(target) in lines[0], proc.stderr
+    assert elapsed < 5.0, f"refused after {elapsed:.1f} s: not before the long work"
+    assert {p: p.read_bytes() for p in before} == before
+    assert sorted(os.listdir(places["foreign"])) == ["notes.txt"]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
+def test_unwritable_out_is_refused(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        proc = _cli(["fly", "--out", str(locked / "run")], cwd=tmp_path)
+    finally:
+        locked.chmod(0o700)
+    assert proc.returncode == 2 and "permission denied" in proc.stderr, proc.stderr
+
+
+def test_output_folder_is_one_set(tmp_path):
+    out = tmp_path / "run"
+    with output_folder(out) as tmp:
+        (tmp / "a.txt").write_text("1")
+        (tmp / "old_only.txt").write_text("2")
+    with output_folder(out) as tmp:
+        (tmp / "a.txt").write_text("3")
+    assert sorted(os.listdir(out)) == ["a.txt", MANIFEST_NAME]
+    assert json.loads((out / MANIFEST_NAME).read_text()) == {"files": ["a.txt"]}
+    # A failure while writing leaves the earlier set and no temporary folder.
+    with pytest.raises(RuntimeError):
+        with output_folder(out) as tmp:
+            (tmp / "a.txt").write_text("4")
+            raise RuntimeError("stop")
+    assert (out / "a.txt").read_text() == "3"
+    assert sorted(os.listdir(tmp_path)) == ["run"]
+
+
+def test_fly_replaces_an_earlier_run_and_prints_no_meshcat_url(tmp_path):
+    scenario = _short_scenario(tmp_path)
+    out = tmp_path / "o"
+    first = _cli(["fly", str(scenario), "--out", str(out)], cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert (out / "replay.html").is_file()
+    second = _cli(["fly", str(scenario), "--out", str(out), "--no-replay"], cwd=tmp_path)
+    assert second.returncode == 0, second.stderr
+    assert not (out / "replay.html").exists(), "a stale replay.html of the earlier run"
+    listed = json.loads((out / MANIFEST_NAME).read_text())["files"]
+    assert sorted(listed + [MANIFEST_NAME]) == sorted(os.listdir(out))
+    for proc in (first, second):
+        assert "Meshcat" not in proc.stderr and "localhost" not in proc.stderr, proc.stderr
+
+
+def _interrupt(args, cwd, ready, timeout=120):
+    """Runs the CLI, sends SIGINT once ready() is true; returns (returncode, stderr)."""
+    proc = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", *args], cwd=cwd, env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + timeout
+    while not ready() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    return proc.returncode, stderr
+
+
+def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path):
+    scenario = _short_scenario(tmp_path)
+    out = tmp_path / "o"
+    assert _cli(["fly", str(scenario), "--out", str(out), "--no-replay"],
+                cwd=tmp_path).returncode == 0
+    earlier = _snapshot(out)
+
+    def writing():
+        return any(p.name.startswith(".o.new-") for p in tmp_path.iterdir())
+    code, stderr = _interrupt(["fly", str(scenario), "--out", str(out), "--no-replay"],
+                              tmp_path, writing)
+    assert code == 130, stderr
+    assert stderr.strip().splitlines()[-1] == "quad-drake fly: interrupted"
+    assert "Traceback" not in stderr
+    assert _snapshot(out) == earlier
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o", "short.yaml"]
+
+
+def test_ctrl_c_during_the_flight_is_one_line(tmp_path):
+    scenario = _short_scenario(tmp_path)
+    started = time.monotonic()
+    code, stderr = _interrupt(["fly", str(scenario), "--out", str(tmp_path / "o"),
+                               "--no-replay"], tmp_path,
+                              lambda: time.monotonic() - started > 4.0)
+    assert code == 130 and "Traceback" not in stderr, stderr
+    assert stderr.strip().splitlines()[-1] == "quad-drake fly: interrupted"
+    assert not (tmp_path / "o").exists()
+
+
+def test_version_and_bundled_scenario_names(tmp_path):
+    proc = _cli(["--version"], cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout.strip().startswith("quad-drake "), proc
+    assert _scenario_source("paper_forest_motor_lag") == bundled_scenario_path(
+        "paper_forest_motor_lag")
+    local = tmp_path / "paper_forest"
+    local.write_text("x")
+    os.chdir(tmp_path)
+    assert _scenario_source("paper_forest") == Path("paper_forest"), "a file wins over a name"
+    proc = _cli(["diagram", "random_forest", "--out", str(tmp_path / "d")], cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_diagram_output_is_deterministic(tmp_path):
+    """Two processes, and the committed copies, give the same bytes."""
+    outputs = []
+    for name in ("d1", "d2"):
+        proc = _cli(["diagram", "--out", str(tmp_path / name)], cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        outputs.append(_snapshot(tmp_path / name))
+    assert outputs[0] == outputs[1]
+    committed = _snapshot(ROOT / "diagrams")
+    for name in ("mission_diagram.dot", "controller_diagram.dot"):
+        assert outputs[0][Path(name)] == committed[Path(name)], name
