@@ -40,12 +40,13 @@ def main(argv=None) -> int:
     reference = with_hold(quintic.position, 0.0 if args.quick else 10.0)
     config = SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-6,
                              max_step_size=0.01)
-    print(f"{'variant':<30} {'quintic max':>12} {'at 30 s':>10} {'rotors [rad/s]':>16}"
+    duration = 2.0 if args.quick else reference.end_time()
+    end_label = f"at {duration:g} s"
+    print(f"{'variant':<30} {'quintic max':>12} {end_label:>10} {'rotors [rad/s]':>16}"
           f"{'' if args.quick else '   forest max   final':>22}")
     for name, switches in VARIANTS.items():
         gains = BacksteppingGains(**switches)
-        logs = simulate_tracking(reference, duration=2.0 if args.quick else None,
-                                 config=config, gains=gains)
+        logs = simulate_tracking(reference, duration=duration, config=config, gains=gains)
         err = logs.position_error
         line = (f"{name:<30} {100 * err.max():>9.4f} cm {100 * err[-1]:>7.4f} cm "
                 f"{logs.rotor_speeds.min():>7.1f}-{logs.rotor_speeds.max():.1f}")

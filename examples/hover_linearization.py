@@ -12,7 +12,7 @@ import sys
 import numpy as np
 
 from quad_drake import BacksteppingGains, QuadrotorParams
-from quad_drake.analysis import (closed_loop_report, format_eigenvalues, format_matrix,
+from quad_drake.analysis import (closed_loop_report, format_matrix, format_open_loop_spectrum,
                                  linearize_plant_at_hover)
 
 
@@ -26,7 +26,7 @@ def main(argv=None) -> int:
     print(f"open loop at hover, rotor speeds {lin.u0[0]:.3f} rad/s")
     print(format_matrix(lin.B, lin.state_names, lin.input_names))
     print(f"controllability rank {lin.controllability_rank()} of {lin.A.shape[0]}")
-    print(format_eigenvalues(lin.eigenvalues))
+    print(format_open_loop_spectrum(lin))
     # The nonzero couplings of A: gravity tilts the thrust (xdd = +g pitch, ydd = -g roll).
     rows, cols = np.nonzero(lin.A[6:8, 3:5])
     for r, c in zip(rows, cols):

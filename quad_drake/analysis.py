@@ -12,7 +12,8 @@ from quad_drake.plant import ROTOR_NAMES, STATE_NAMES, QuadrotorPlant
 
 __all__ = [
     "LinearModel", "linearize_plant_at_hover", "controllability_rank",
-    "format_matrix", "format_eigenvalues", "mode_table", "thrust_torque_input_matrix",
+    "format_matrix", "format_eigenvalues", "format_open_loop_spectrum", "jordan_blocks_at_zero",
+    "integrator_chains", "closed_loop_data", "mode_table", "thrust_torque_input_matrix",
     "build_hover_loop", "continuous_state_names", "linearize_closed_loop_at_hover",
     "label_modes", "closed_loop_report", "NotAnEquilibrium", "ClosedLoopUnstable",
 ]
@@ -98,17 +99,86 @@ def thrust_torque_input_matrix(model: LinearModel, params: QuadrotorParams) -> n
     return model.B @ domega_dU
 
 
-def format_matrix(M: np.ndarray, row_names, col_names, *, width: int = 10,
-                  precision: int = 4) -> str:
-    """A table with labelled rows and columns; exact zeros print as '0'."""
-    name_w = max(len(n) for n in row_names) + 1
-    head = " " * name_w + "".join(f"{c:>{width}}" for c in col_names)
-    lines = [head]
-    for name, row in zip(row_names, M):
-        cells = []
-        for v in row:
-            cells.append(f"{'0':>{width}}" if v == 0 else f"{v:>{width}.{precision}g}")
-        lines.append(f"{name:<{name_w}}" + "".join(cells))
+def format_matrix(M: np.ndarray, row_names, col_names, *, width: int = 0,
+                  precision: int = 4, zero_tolerance: float = 1e-12) -> str:
+    """A table with labelled rows and aligned columns, two spaces apart at least.
+
+    Entries within zero_tolerance * max|M| of zero (the round-off of an
+    AutoDiff linearization, e.g. 2e-17 next to 37.25) print as 0. width: the
+    least column width (default: what the widest entry or name needs).
+    """
+    M = np.asarray(M, float)
+    scale = float(np.max(np.abs(M))) if M.size else 0.0
+    cells = [["0" if abs(v) <= zero_tolerance * scale else f"{v:.{precision}g}" for v in row]
+             for row in M]
+    width = max([width, *(len(c) for c in col_names), *(len(c) for row in cells for c in row)])
+    name_w = max(len(n) for n in row_names)
+    lines = [" " * name_w + "".join(f"  {c:>{width}}" for c in col_names)]
+    for name, row in zip(row_names, cells):
+        lines.append(f"{name:<{name_w}}" + "".join(f"  {c:>{width}}" for c in row))
+    return "\n".join(lines)
+
+
+def jordan_blocks_at_zero(A: np.ndarray, tolerance: float = 1e-9) -> list[int]:
+    """Sizes of the Jordan blocks of A at eigenvalue 0, largest first.
+
+    From the ranks of the powers of A: the number of blocks of size >= k is
+    rank(A^(k-1)) - rank(A^k). Ranks use ``tolerance`` relative to max|A|.
+    """
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    scale = max(float(np.max(np.abs(A))), 1.0)
+    ranks, power = [n], np.eye(n)
+    for _ in range(n):
+        power = power @ A
+        ranks.append(int(np.linalg.matrix_rank(power, tol=tolerance * scale ** (len(ranks)))))
+        if ranks[-1] == ranks[-2]:
+            break
+    at_least = [ranks[k - 1] - ranks[k] for k in range(1, len(ranks))]
+    sizes = []
+    for k, count in enumerate(at_least, start=1):
+        exactly = count - (at_least[k] if k < len(at_least) else 0)
+        sizes += [k] * exactly
+    return sorted(sizes, reverse=True)
+
+
+def integrator_chains(A: np.ndarray, state_names) -> list[list[str]] | None:
+    """The integrator chains of a nilpotent A whose states each drive at most one other.
+
+    A chain starts at a state no other state drives (an input-driven rate)
+    and follows A[i, j] != 0 (state j drives state i). None when A is not
+    made of such chains.
+    """
+    A = np.asarray(A, float)
+    drives = A != 0
+    if np.any(drives.sum(axis=0) > 1) or np.any(drives.sum(axis=1) > 1):
+        return None
+    chains = []
+    for top in np.flatnonzero(~drives.any(axis=1)):
+        chain, j = [state_names[top]], top
+        while drives[:, j].any():
+            j = int(np.flatnonzero(drives[:, j])[0])
+            chain.append(state_names[j])
+        chains.append(chain)
+    if sum(len(c) for c in chains) != A.shape[0]:
+        return None
+    return sorted(chains, key=len, reverse=True)
+
+
+def format_open_loop_spectrum(lin) -> str:
+    """The open-loop eigenvalues; a nilpotent A as its Jordan structure and chains."""
+    A = np.asarray(lin.A, float)
+    if np.max(np.abs(lin.eigenvalues)) > 1e-9 * max(float(np.max(np.abs(A))), 1.0):
+        return format_eigenvalues(lin.eigenvalues)
+    blocks = jordan_blocks_at_zero(A)
+    lines = [f"all {A.shape[0]} eigenvalues are 0: A is nilpotent (A^{blocks[0]} = 0), with "
+             f"Jordan blocks of sizes {', '.join(map(str, blocks))} at 0:"]
+    chains = integrator_chains(A, lin.state_names)
+    if chains is None:
+        return "\n".join(lines)
+    lines[0] = lines[0][:-1] + ", integrator chains driven by the rotors:"
+    for chain in chains:
+        lines.append(f"  {' -> '.join(chain)}  ({len(chain)} integrators)")
     return "\n".join(lines)
 
 
@@ -130,12 +200,14 @@ def mode_table(eigenvalues: np.ndarray, labels=None) -> list[dict]:
 
 
 def format_eigenvalues(eigenvalues: np.ndarray, labels=None) -> str:
+    """Eigenvalue, damping ratio, time constant and mode per row ("—" where undefined)."""
     lines = [f"{'eigenvalue [1/s]':>26} {'damping':>8} {'tau [s]':>9}  mode"]
     for row in mode_table(eigenvalues, labels):
         ev = row["eigenvalue"]
         txt = f"{ev.real:.5g}" if ev.imag == 0 else f"{ev.real:.5g} {ev.imag:+.5g}j"
-        lines.append(f"{txt:>26} {row['damping_ratio']:>8.3f} "
-                     f"{row['time_constant']:>9.4g}  {row['label']}")
+        zeta = "—" if not np.isfinite(row["damping_ratio"]) else f"{row['damping_ratio']:.3f}"
+        tau = "—" if not np.isfinite(row["time_constant"]) else f"{row['time_constant']:.4g}"
+        lines.append(f"{txt:>26} {zeta:>8} {tau:>9}  {row['label']}".rstrip())
     return "\n".join(lines)
 
 
@@ -329,15 +401,12 @@ class ClosedLoopUnstable(RuntimeError):
         self.report = report
 
 
-def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
-                       gains_file=None, model: str = "newton_euler",
-                       motor_time_constant: float = 0.0,
-                       raise_if_unstable: bool = False) -> str:
-    """Text report of the closed-loop hover linearization (eigenvalues by mode).
+def closed_loop_data(*, params: QuadrotorParams | None = None, gains=None, gains_file=None,
+                     model: str = "newton_euler", motor_time_constant: float = 0.0) -> dict:
+    """The closed-loop hover linearization and its labelled modes (see closed_loop_report).
 
-    ``motor_time_constant`` [s] > 0 includes the rotors' first-order lag.
-    With ``raise_if_unstable``, an eigenvalue with Re >= 0 raises
-    ClosedLoopUnstable (its message names the mode; ``report`` is the text).
+    Keys: gains, linear_model, eigenvalues, labels, max_real_part [1/s],
+    min_damping_ratio, and "json": the same as plain JSON-ready values.
     """
     from quad_drake.controller import BacksteppingGains
 
@@ -346,15 +415,45 @@ def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
     lin = linearize_closed_loop_at_hover(params, gains, model=model,
                                          motor_time_constant=motor_time_constant)
     ev, labels = label_modes(lin)
-    n = len(lin.state_names)
-    worst = max(ev.real)
-    zeta = min(r["damping_ratio"] for r in mode_table(ev))
+    table = mode_table(ev, labels)
+    worst = float(max(ev.real))
+    zeta = float(min(r["damping_ratio"] for r in table))
+    modes = [{"real": r["eigenvalue"].real, "imag": r["eigenvalue"].imag,
+              "damping_ratio": r["damping_ratio"], "time_constant_s": r["time_constant"],
+              "mode": r["label"]} for r in table]
+    return {"gains": gains, "linear_model": lin, "eigenvalues": ev, "labels": labels,
+            "max_real_part": worst, "min_damping_ratio": zeta,
+            "json": {"loop": "closed", "model": model,
+                     "motor_time_constant_s": motor_time_constant,
+                     "states": list(lin.state_names), "modes": modes,
+                     "max_real_part": worst, "min_damping_ratio": zeta,
+                     "stable": worst < 0}}
+
+
+def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
+                       gains_file=None, model: str = "newton_euler",
+                       motor_time_constant: float = 0.0,
+                       raise_if_unstable: bool = False, data: dict | None = None) -> str:
+    """Text report of the closed-loop hover linearization (eigenvalues by mode).
+
+    ``motor_time_constant`` [s] > 0 includes the rotors' first-order lag.
+    data: a closed_loop_data result to report (then the other arguments are
+    not used). With ``raise_if_unstable``, an eigenvalue with Re >= 0 raises
+    ClosedLoopUnstable (its message names the mode; ``report`` is the text).
+    """
+    if data is None:
+        data = closed_loop_data(params=params, gains=gains, gains_file=gains_file, model=model,
+                                motor_time_constant=motor_time_constant)
+    gains, lin, facts = data["gains"], data["linear_model"], data["json"]
+    ev, labels = data["eigenvalues"], data["labels"]
+    worst, zeta, tau = data["max_real_part"], data["min_damping_ratio"], \
+        facts["motor_time_constant_s"]
     lines = [
-        f"closed loop (plant model {model!r} + integral backstepping, "
+        f"closed loop (plant model {facts['model']!r} + integral backstepping, "
         f"attitude derivatives {gains.effective_attitude_derivatives!r}, "
         f"paper_faithful={gains.paper_faithful}"
-        + (f", motor lag {motor_time_constant:g} s" if motor_time_constant > 0 else "")
-        + f") at hover: {n} states",
+        + (f", motor lag {tau:g} s" if tau > 0 else "")
+        + f") at hover: {len(lin.state_names)} states",
         "states: " + ", ".join(lin.state_names),
         "",
         format_eigenvalues(ev, labels),
@@ -364,8 +463,13 @@ def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
     ]
     report = "\n".join(lines)
     if raise_if_unstable and worst >= 0:
-        k = int(np.argmax(ev.real))
-        raise ClosedLoopUnstable(
-            f"the closed loop is unstable at hover: eigenvalue {ev[k]:.5g} 1/s in the "
-            f"{labels[k]} mode", report)
+        raise ClosedLoopUnstable(unstable_message(data), report)
     return report
+
+
+def unstable_message(data: dict) -> str:
+    """The mode with the largest real part, in words (for an unstable closed loop)."""
+    ev, labels = data["eigenvalues"], data["labels"]
+    k = int(np.argmax(ev.real))
+    return (f"the closed loop is unstable at hover: eigenvalue {ev[k]:.5g} 1/s in the "
+            f"{labels[k]} mode")

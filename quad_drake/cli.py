@@ -19,33 +19,45 @@ def _load_params(path):
 
 
 def _cmd_linearize(args) -> int:
+    import json
+
     from quad_drake import analysis
     params = _load_params(args.params)
-    np.set_printoptions(linewidth=200)
     if args.closed_loop:
-        try:
-            print(analysis.closed_loop_report(params=params, gains_file=args.gains,
-                                              model=args.model,
-                                              motor_time_constant=args.motor_time_constant,
-                                              raise_if_unstable=True))
-        except analysis.ClosedLoopUnstable as e:
-            print(e.report)
-            print(f"quad-drake linearize: error: {e}", file=sys.stderr)
+        data = analysis.closed_loop_data(params=params, gains_file=args.gains,
+                                         model=args.model,
+                                         motor_time_constant=args.motor_time_constant)
+        print(json.dumps(data["json"], indent=2) if args.json
+              else analysis.closed_loop_report(data=data))
+        if not data["json"]["stable"]:
+            print(f"quad-drake linearize: error: {analysis.unstable_message(data)}",
+                  file=sys.stderr)
             return 3
         return 0
     lin = analysis.linearize_plant_at_hover(params, model=args.model)
+    B_U = analysis.thrust_torque_input_matrix(lin, params)
+    if args.json:
+        print(json.dumps({
+            "loop": "open", "model": args.model, "hover_rotor_speed_rad_s": float(lin.u0[0]),
+            "states": list(lin.state_names), "inputs": list(lin.input_names),
+            "A": lin.A.tolist(), "B": lin.B.tolist(), "B_thrust_torques": B_U.tolist(),
+            "controllability_rank": int(lin.controllability_rank()),
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in lin.eigenvalues],
+            "jordan_blocks_at_zero": analysis.jordan_blocks_at_zero(lin.A),
+            "integrator_chains": analysis.integrator_chains(lin.A, lin.state_names)},
+            indent=2))
+        return 0
     print(f"QuadrotorPlant(model={args.model!r}) linearized at hover "
           f"(rotor speeds {lin.u0[0]:.3f} rad/s) with Drake's Linearize (AutoDiffXd)\n")
     print("A (xdot = A dx + B domega):")
-    print(analysis.format_matrix(lin.A, lin.state_names, lin.state_names, width=9))
+    print(analysis.format_matrix(lin.A, lin.state_names, lin.state_names))
     print("\nB [per rad/s]:")
     print(analysis.format_matrix(lin.B, lin.state_names, lin.input_names))
-    B_U = analysis.thrust_torque_input_matrix(lin, params)
     print("\nB for inputs U1 [N], U2 [N], U3 [N], U4 [N m]:")
     print(analysis.format_matrix(B_U, lin.state_names, ("U1", "U2", "U3", "U4")))
     print(f"\ncontrollability rank: {lin.controllability_rank()} of {lin.A.shape[0]}")
     print("\nopen-loop eigenvalues:")
-    print(analysis.format_eigenvalues(lin.eigenvalues))
+    print(analysis.format_open_loop_spectrum(lin))
     return 0
 
 
@@ -180,6 +192,8 @@ def _build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--gains", metavar="FILE",
                      help="controller gains YAML (BacksteppingGains fields), "
                           "with --closed-loop")
+    lin.add_argument("--json", action="store_true",
+                     help="print the matrices and the spectrum as JSON")
     lin.add_argument("--motor-time-constant", type=float, default=0.0, metavar="TAU",
                      help="first-order rotor lag [s] between controller and plant, with "
                           "--closed-loop (default 0: ideal rotors; OS4: 0.1196)")

@@ -5,7 +5,9 @@ import pytest
 
 from quad_drake import QuadrotorParams, QuadrotorPlant
 from quad_drake.analysis import (controllability_rank, format_matrix,
-                                 linearize_plant_at_hover, thrust_torque_input_matrix)
+                                 format_open_loop_spectrum, integrator_chains,
+                                 jordan_blocks_at_zero, linearize_plant_at_hover,
+                                 thrust_torque_input_matrix)
 
 P = QuadrotorParams()
 
@@ -69,3 +71,53 @@ def test_report_is_labelled():
     text = format_matrix(lin.B, lin.state_names, lin.input_names)
     assert text.splitlines()[0].split() == ["omega1", "omega2", "omega3", "omega4"]
     assert text.splitlines()[9].split()[0] == "zdot"
+
+
+def test_format_matrix_aligns_columns_and_prints_round_off_as_zero():
+    M = np.array([[1.887, -2.453e-17, 5e-16], [-2.1e-16, 37.25, -1.968e-14]])
+    lines = format_matrix(M, ["zdot", "rolldot"], ["U1", "U2", "U3"]).splitlines()
+    assert len({len(line) for line in lines}) == 1, "columns are not aligned"
+    cells = [line.split() for line in lines[1:]]
+    assert cells == [["zdot", "1.887", "0", "0"], ["rolldot", "0", "37.25", "0"]]
+    # Two spaces at least between columns, even for the widest entry.
+    assert "  -1.5e+05" in format_matrix(np.array([[-1.5e5, 2.0]]), ["r"], ["a", "b"])
+
+
+def test_jordan_blocks_of_a_disguised_nilpotent_matrix():
+    J = np.zeros((6, 6))
+    for i, j in ((0, 1), (1, 2), (3, 4)):  # blocks of sizes 3, 2 and 1
+        J[i, j] = 1.0
+    T = np.random.default_rng(5).normal(size=(6, 6))
+    A = T @ J @ np.linalg.inv(T)
+    assert jordan_blocks_at_zero(A) == [3, 2, 1]
+    assert jordan_blocks_at_zero(np.zeros((4, 4))) == [1, 1, 1, 1]
+
+
+def test_open_loop_spectrum_is_the_hover_integrator_chains():
+    lin = linearize_plant_at_hover(QuadrotorParams())
+    # At hover x is reached from pitch rate through pitch and x velocity (g), y from roll rate.
+    assert integrator_chains(lin.A, lin.state_names) == [
+        ["rolldot", "roll", "ydot", "y"], ["pitchdot", "pitch", "xdot", "x"],
+        ["zdot", "z"], ["yawdot", "yaw"]]
+    text = format_open_loop_spectrum(lin)
+    assert "all 12 eigenvalues are 0" in text and "4, 4, 2, 2" in text
+    assert "nan" not in text and "inf" not in text
+
+
+def test_cli_linearize_json(tmp_path):
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "quad_drake.cli", "linearize", "--json"],
+                         capture_output=True, text=True, check=True, cwd=tmp_path).stdout
+    data = json.loads(out)
+    assert data["jordan_blocks_at_zero"] == [4, 4, 2, 2] and data["controllability_rank"] == 12
+    A = np.array(data["A"])
+    g = QuadrotorParams().gravity
+    assert A[data["states"].index("xdot"), data["states"].index("pitch")] == pytest.approx(g)
+    out = subprocess.run([sys.executable, "-m", "quad_drake.cli", "linearize", "--closed-loop",
+                          "--json"], capture_output=True, text=True, check=True,
+                         cwd=tmp_path).stdout
+    closed = json.loads(out)
+    assert closed["stable"] and len(closed["modes"]) == len(closed["states"]) == 18
+    assert all(m["real"] < 0 for m in closed["modes"])
