@@ -371,3 +371,35 @@ def test_gains_yaml(tmp_path):
     bad.write_text("c3: -1.0\n")
     with pytest.raises(ConfigError, match="c3 = -1.0"):
         BacksteppingGains.from_yaml(bad)
+
+
+def test_yaw_step_across_pi_turns_the_short_way():
+    """From -3 rad to +3 rad the short way is 0.28 rad through +-pi, not 6 rad through 0."""
+    x0 = np.zeros(12)
+    x0[2], x0[5] = 1.0, -3.0
+    run = fly(step_reference([0.0, 0.0, 1.0], 6.0), x0=x0, yaw=3.0)
+    yaw = np.angle(np.exp(1j * run["state"][5]))  # wrapped to (-pi, pi]
+    assert np.min(np.abs(yaw)) > 2.9, "the yaw passed near 0: it turned the long way"
+    assert abs(np.angle(np.exp(1j * (run["state"][5, -1] - 3.0)))) < math.radians(0.5)
+    # A short turn barely disturbs the position (the long one left 4.5 m of error).
+    assert np.max(run["position_error"]) < 0.01
+
+
+@pytest.mark.parametrize("axis,channel,other", [
+    ("x", "x-pitch", "y-roll"), ("y", "y-roll", "x-pitch"),
+    ("pitch", "x-pitch", "y-roll"), ("roll", "y-roll", "x-pitch")])
+def test_each_gain_moves_only_its_own_channel(axis, channel, other):
+    """Hover modes: changing the gains of one axis moves that channel's eigenvalues only
+    (a law that used the x gains for y, or pitch's for roll, would move the other)."""
+    index = {"roll": 1, "pitch": 2, "x": 5, "y": 6}[axis]
+    changed = BacksteppingGains(**{f"c{2 * index - 1}": 1.7 * G.channel(axis)[0],
+                                   f"lambda{index}": 0.6 * G.channel(axis)[2]})
+
+    def spectrum(gains, name):
+        ev, labels = label_modes(linearize_closed_loop_at_hover(P, gains))
+        return np.sort_complex(np.array([e for e, l in zip(ev, labels)
+                                         if l.startswith(name + " ")]))
+    assert np.max(np.abs(spectrum(changed, channel) - spectrum(G, channel))) > 0.05
+    np.testing.assert_allclose(spectrum(changed, other), spectrum(G, other), atol=1e-9)
+    # Roll and pitch (and x and y) are symmetric for the OS4 (Ixx = Iyy).
+    np.testing.assert_allclose(spectrum(G, "x-pitch"), spectrum(G, "y-roll"), atol=1e-9)

@@ -353,7 +353,8 @@ def test_hanging_chromium_is_killed_and_reported(tmp_path):
     fake.write_text(f"#!/bin/sh\nsleep 60 &\necho $! > {pid_file}\nwait\n")
     fake.chmod(0o755)
     start = time.monotonic()
-    with pytest.raises(ChromiumError, match="timed out after 0.5 s"):
+    # The retry after a timeout gets twice the time (a loaded machine), then it gives up.
+    with pytest.raises(ChromiumError, match=r"(?s)timed out after 0.5 s.*timed out after 1 s"):
         screenshot_html(page, tmp_path / "page.png", timeout_s=0.5, retries=1,
                         chromium=str(fake))
     assert time.monotonic() - start < 10

@@ -158,7 +158,9 @@ def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *
         html_path: the page (e.g. a replay.html); opened as a file:// URL.
         png_path: where the screenshot goes (overwritten).
         width, height: window size [px].
-        timeout_s: wall-clock limit of one Chromium run [s].
+        timeout_s: wall-clock limit of the first Chromium run [s]; each retry
+            after a timeout gets twice the previous limit, so that a machine
+            under load gets the time it needs (what is checked is unchanged).
         virtual_time_budget_ms: page time Chromium lets pass before the
             screenshot [ms] (scripts and the replay animation run meanwhile).
         retries: further attempts after a run that timed out or wrote no file.
@@ -181,6 +183,7 @@ def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *
             f"{', '.join(CHROMIUM_NAMES)} and ${CHROMIUM_ENV}); "
             "install it with `apt-get install -y chromium`")
     failures = []
+    limit = timeout_s
     for attempt in range(1 + max(0, retries)):
         if png.exists():
             png.unlink()
@@ -189,12 +192,13 @@ def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *
             command = _chromium_command(chromium, html.as_uri(), png, profile,
                                         width, height, virtual_time_budget_ms)
             start = time.monotonic()
-            status, output = _run_once(command, png, timeout_s)
+            status, output = _run_once(command, png, limit)
             elapsed = time.monotonic() - start
         if status == "ok" and _png_complete(png):
             return png
         if status == "timeout":
-            failures.append(f"attempt {attempt + 1}: timed out after {timeout_s:g} s")
+            failures.append(f"attempt {attempt + 1}: timed out after {limit:g} s")
+            limit *= 2
         else:
             failures.append(f"attempt {attempt + 1}: {status} after {elapsed:.1f} s, "
                             f"complete screenshot written: {_png_complete(png)}")
