@@ -163,3 +163,45 @@ def test_a_run_too_long_to_log_is_refused_before_simulating():
     scenario.trajectory.average_speed = 1e-4  # a 30 000 s flight at 100 samples/s
     with pytest.raises(mission.ConfigError, match=r"trajectory.average_speed = 0.0001"):
         mission.fly(scenario)
+
+
+def test_metrics_from_hand_made_logs():
+    """compute_metrics on logs whose answers are known: a straight line through a trunk,
+    rotors at their limit for a fifth of the samples, one tilted sample."""
+    from quad_drake.planning import Bounds, Tree, World
+    from quad_drake.scenario import Scenario
+    from quad_drake.simulation import TrackingLogs
+
+    scenario = Scenario(world=World(bounds=Bounds([0, 0, 0], [10, 6, 4]),
+                                    trees=[Tree(x=5.0, y=3.0, radius=0.5, height=10.0)]),
+                        start=[1.0, 1.0, 1.0], goal=[9.0, 5.0, 1.0]).validate()
+    plan, trajectory = mission.plan_mission(scenario)
+    n = 101
+    time = np.linspace(0.0, 10.0, n)
+    state = np.zeros((12, n))
+    state[:3] = np.linspace(scenario.start, scenario.goal, n).T  # through the trunk's axis
+    state[3, 40] = 0.1  # one sample rolled by 0.1 rad
+    reference = np.zeros((9, n))
+    reference[:3] = state[:3]
+    reference[0, 70] += 0.03  # 3 cm of tracking error at one sample
+    hover = scenario.vehicle.hover_rotor_speed()
+    rotors = np.full((4, n), hover)
+    rotors[2, :20] = scenario.vehicle.max_rotor_speed
+    logs = TrackingLogs(time=time, state=state, reference=reference, rotor_speeds=rotors,
+                        thrust_and_torques=np.zeros((4, n)),
+                        attitude_reference=np.zeros((3, n)))
+    m = mission.compute_metrics(scenario, plan, trajectory, logs)
+    assert m["saturated_fraction"] == pytest.approx(20 / n)
+    assert m["collision"] is True
+    # Through the axis: 0.5 m deep, less the vehicle radius and the chord bound.
+    assert m["min_clearance_m"] == pytest.approx(
+        -0.5 - scenario.vehicle.vehicle_radius - m["clearance_chord_bound_m"], abs=1e-9)
+    assert m["max_tilt_deg"] == pytest.approx(np.degrees(0.1))
+    assert m["max_position_error_m"] == pytest.approx(0.03)
+    assert m["final_position_error_m"] == pytest.approx(0.0, abs=1e-12)
+    assert m["rotor_speed_max_rad_s"] == scenario.vehicle.max_rotor_speed
+    # Away from the trunk, the same logs are no collision.
+    state[1] -= 2.5
+    reference[1] -= 2.5
+    far = mission.compute_metrics(scenario, plan, trajectory, logs)
+    assert far["collision"] is False and far["min_clearance_m"] > 0

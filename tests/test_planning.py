@@ -311,3 +311,32 @@ def test_start_too_close_for_the_grid_is_explained():
     with pytest.raises(ConfigError, match=r"start \(1, 1, 1\): no free grid cell"):
         plan_small(world=world, start=[1.0, 1.0, 1.0],
                    config=PlannerConfig(resolution=2.0, connectivity=6, safety_margin=0.1))
+
+
+@pytest.mark.parametrize("connectivity", [6, 26])
+@pytest.mark.parametrize("seed", range(5))
+def test_raw_path_keeps_the_inflation_on_random_worlds_with_detours(connectivity, seed):
+    """A wall of trunks with one gap forces a detour; every raw-path move, checked with
+    exact segment distances (not only the cell centres), keeps the inflation."""
+    rng = np.random.default_rng(200 + seed)
+    gap = float(rng.uniform(1.5, 8.5))
+    wall = [Tree(x=6.0, y=float(y), radius=0.45, height=10.0)
+            for y in np.arange(0.3, 10.0, 0.8) if abs(y - gap) > 1.2]
+    # Scattered trunks on both sides, clear of the wall and of the start and goal columns.
+    scattered = [Tree(x=float(rng.choice([rng.uniform(2.5, 4.8), rng.uniform(7.2, 9.5)])),
+                      y=float(rng.uniform(0.5, 9.5)), radius=float(rng.uniform(0.2, 0.5)),
+                      height=10.0) for _ in range(6)]
+    world = World(bounds=Bounds([0, 0, 0], [12, 10, 4]), trees=wall + scattered).validate()
+    # Start and goal level with each other, 4 m from the gap: the straight line hits the wall.
+    side = gap + 4.0 if gap < 5.0 else gap - 4.0
+    start, goal = [1.0, side, 1.0], [11.0, side, 3.0]
+    try:
+        p = plan_path(world=world, start=start, goal=goal, vehicle_radius=0.3,
+                      config=PlannerConfig(resolution=0.25, connectivity=connectivity,
+                                           safety_margin=0.1))
+    except (NoPathError, ConfigError):
+        pytest.skip("this draw put a trunk on the start, the goal or the gap")
+    assert p.straight_line_blocked, "the wall must force a detour"
+    clearances, _ = world.segment_clearances(p.raw_path[:-1], p.raw_path[1:])
+    assert np.min(clearances) >= p.inflation - 1e-9, (
+        f"a raw-path move cuts {p.inflation - np.min(clearances):.2e} m into the inflation")
