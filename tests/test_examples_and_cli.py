@@ -102,16 +102,3 @@ def test_benchmark_quick(tmp_path):
     # The fused diagram is the modular one, compiled: same steps, same error.
     assert errors["Drake fused, RK3"] == pytest.approx(errors["Drake modular, RK3"], rel=1e-2,
                                                        abs=1e-12)
-
-
-def test_cli_fly_that_cannot_finish_exits_3(tmp_path):
-    """Gains far too high for the integrator: the watchdog stops the run, exit code 3."""
-    scenario = tmp_path / "stiff.yaml"
-    src = (ROOT / "quad_drake" / "scenarios" / "paper_forest.yaml").read_text()
-    scenario.write_text(src + "controller: {c1: 1.0e6, c2: 1.0e6, c3: 1.0e6, c4: 1.0e6}\n")
-    proc = subprocess.run([sys.executable, "-m", "quad_drake.cli", "fly", str(scenario),
-                           "--out", str(tmp_path / "o"), "--no-replay"], cwd=tmp_path,
-                          env=ENV, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 3, proc.stderr
-    assert "stalled" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
-    assert not (tmp_path / "o").exists()

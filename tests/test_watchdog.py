@@ -46,7 +46,8 @@ def test_the_watchdog_leaves_a_normal_run_alone():
 
 def test_cli_fly_with_gains_of_1e6_ends_in_one_line_within_15_s(tmp_path):
     scenario = tmp_path / "stiff.yaml"
-    scenario.write_text("controller: {" + ", ".join(f"{k}: 1.0e6" for k in STIFF) + "}\n")
+    scenario.write_text("world: {}\ncontroller: {"
+                        + ", ".join(f"{k}: 1.0e6" for k in STIFF) + "}\n")
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "quad_drake.cli", "fly", str(scenario),
                            "--no-replay", "--out", str(tmp_path / "out")], cwd=tmp_path,
