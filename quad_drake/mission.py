@@ -337,17 +337,20 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
                              flown_path=logs.state[:3].T, inflation=inflation,
                              prefix="fig4_flight", title="Fig. 4 flight among the trees")
     written["fig4_top"], written["fig4_3d"] = fig4["top"], fig4["3d"]
+    waypoint_times = result.trajectory.breaks[1:-1]  # the quintic segments' boundaries
     written["fig5"] = out / "fig5_position.png"
-    figures.plot_position_response(logs.time, logs.state, logs.reference, written["fig5"])
+    figures.plot_position_response(logs.time, logs.state, logs.reference, written["fig5"],
+                                   waypoint_times)
     written["fig6"] = out / "fig6_attitude.png"
     figures.plot_attitude_response(logs.time, logs.state, logs.attitude_reference,
-                                   written["fig6"])
+                                   written["fig6"], waypoint_times)
     written["tracking_error"] = out / "tracking_error.png"
-    figures.plot_tracking_error(logs.time, logs.state, logs.reference, written["tracking_error"])
+    figures.plot_tracking_error(logs.time, logs.state, logs.reference, written["tracking_error"],
+                                waypoint_times)
     written["rotor_speeds"] = out / "rotor_speeds.png"
     figures.plot_rotor_speeds(logs.time, logs.rotor_speeds,
                               (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed),
-                              written["rotor_speeds"])
+                              written["rotor_speeds"], waypoint_times)
     mission = result.mission
     if replay and mission is not None and mission.visualizer is not None:
         from quad_drake.visualization.replay import write_replay_html

@@ -140,3 +140,45 @@ def tmp_path_yaml(tmp_path):
     path = tmp_path / "small.yaml"
     path.write_text(SMALL)
     return path
+
+
+def test_figures_explain_themselves():
+    """Every drawn kind of element has a legend entry; the top view states the altitudes."""
+    from matplotlib.figure import Figure
+
+    from quad_drake.planning import Bounds, Box, Tree, World
+    from quad_drake.visualization import figures
+    from quad_drake.visualization.path_figures import path_figures
+
+    world = World(bounds=Bounds([0, 0, 0], [10, 6, 4]),
+                  trees=[Tree(x=5.0, y=3.0, radius=0.5, height=10.0)],
+                  boxes=[Box([2.0, 4.5, 1.0], [1.0, 1.0, 2.0])])
+    waypoints = np.array([[0.5, 0.5, 1.0], [5.0, 5.2, 2.5], [9.5, 5.5, 3.0]])
+    top, fig3d = path_figures(world, raw_path=waypoints, waypoints=waypoints,
+                              flown_path=waypoints, inflation=0.4)
+    labels = [t.get_text() for t in top.legends[0].get_texts()]
+    for expected in ("tree trunks", "boxes", "inflated by 0.4 m", "raw path", "condensed path",
+                     "flown path", "waypoints", "map bounds"):
+        assert any(expected in label for label in labels), (expected, labels)
+    notes = [t.get_text() for t in top.axes[0].texts]
+    assert {"1 m", "2.5 m", "3 m"} <= set(notes) and "top 2 m" in notes, notes
+    labels3d = [t.get_text() for t in fig3d.axes[0].get_legend().get_texts()]
+    assert "tree trunks" in labels3d and "boxes" in labels3d, labels3d
+
+    # Time plots: the reference is drawn above the flown signal, waypoints are marked.
+    captured = {}
+    original = figures.save_figure
+    figures.save_figure = lambda fig, path, **kw: captured.setdefault("fig", fig)
+    try:
+        t = np.linspace(0, 4, 50)
+        state = np.zeros((12, 50))
+        figures.plot_position_response(t, state, np.zeros((9, 50)), "unused.png",
+                                       waypoint_times=[1.5, 3.0])
+    finally:
+        figures.save_figure = original
+    ax = captured["fig"].axes[0]
+    flown, reference = (line for line in ax.get_lines() if "x " in (line.get_label() or ""))
+    assert reference.get_zorder() > flown.get_zorder() and reference.get_linestyle() == "--"
+    marks = [line for line in ax.get_lines() if line.get_xdata()[0] in (1.5, 3.0)]
+    assert len(marks) == 2
+    assert isinstance(captured["fig"], Figure)

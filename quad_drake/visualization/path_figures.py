@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, FancyBboxPatch, Rectangle
+from matplotlib.patches import Circle, FancyBboxPatch, Patch, Rectangle
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from quad_drake.visualization.figures import save_figure
@@ -45,27 +45,42 @@ def draw_top_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
                   inflation: float | None = None, start=None, goal=None) -> None:
     """Draws the x-y view on a 2-D Axes; paths are (N, 3) arrays [m]."""
     lo, hi = np.asarray(world.bounds.min, float), np.asarray(world.bounds.max, float)
-    ax.add_patch(Rectangle(lo[:2], *(hi - lo)[:2], fill=False, ec="k", lw=1.0))
-    for tree in world.trees:
-        ax.add_patch(Circle((tree.x, tree.y), tree.radius, color=TREE_COLOR, zorder=2))
+    ax.add_patch(Rectangle(lo[:2], *(hi - lo)[:2], fill=False, ec="k", lw=1.0,
+                           label="map bounds"))
+    inflated_label = (f"obstacles inflated by {inflation:.3g} m (vehicle radius + margin)"
+                      if inflation else None)
+    for k, tree in enumerate(world.trees):
+        ax.add_patch(Circle((tree.x, tree.y), tree.radius, color=TREE_COLOR, zorder=2,
+                            label="tree trunks" if k == 0 else None))
         if inflation:
             ax.add_patch(Circle((tree.x, tree.y), tree.radius + inflation, fill=False,
-                                ec=TREE_COLOR, ls="--", lw=0.6, zorder=2))
-    for box in world.boxes:
+                                ec=TREE_COLOR, ls="--", lw=0.6, zorder=2,
+                                label=inflated_label if k == 0 else None))
+    for k, box in enumerate(world.boxes):
         c, s = np.asarray(box.center, float), np.asarray(box.size, float)
-        ax.add_patch(Rectangle(c[:2] - s[:2] / 2, s[0], s[1], color=BOX_COLOR, zorder=2))
+        top = c[2] + s[2] / 2
+        ax.add_patch(Rectangle(c[:2] - s[:2] / 2, s[0], s[1], color=BOX_COLOR, zorder=2,
+                               label="boxes (label: top height)" if k == 0 else None))
+        ax.annotate(f"top {top:.3g} m", c[:2], ha="center", va="center", fontsize=7,
+                    color="w", zorder=3)
         if inflation:
             # The inflated box seen from above: the rectangle grown by a disc
             # (rounded corners of radius ``inflation``).
             ax.add_patch(FancyBboxPatch(c[:2] - s[:2] / 2, s[0], s[1],
                                         boxstyle=f"round,pad={inflation}", fill=False,
-                                        ec=BOX_COLOR, ls="--", lw=0.6, zorder=2))
+                                        ec=BOX_COLOR, ls="--", lw=0.6, zorder=2,
+                                        label=(inflated_label if not world.trees and k == 0
+                                               else None)))
     raw, wp, flown = _points(raw_path), _points(waypoints), _points(flown_path)
     if raw is not None:
         ax.plot(raw[:, 0], raw[:, 1], **RAW_STYLE)
     if wp is not None:
         ax.plot(wp[:, 0], wp[:, 1], **CONDENSED_STYLE)
-        ax.scatter(wp[:, 0], wp[:, 1], **STAR_STYLE)
+        ax.scatter(wp[:, 0], wp[:, 1], **{**STAR_STYLE, "label": "waypoints (label: altitude)"})
+        # The top view hides the altitude: each waypoint says its z.
+        for x, y, z in wp:
+            ax.annotate(f"{z:.3g} m", (x, y), textcoords="offset points", xytext=(6, 5),
+                        fontsize=7, color="navy", zorder=6)
     if flown is not None:
         ax.plot(flown[:, 0], flown[:, 1], **FLOWN_STYLE)
     for label, p, marker in (("start", start, "o"), ("goal", goal, "s")):
@@ -122,6 +137,12 @@ def draw_3d_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
     for p in (start, goal):
         if p is not None:
             ax.scatter([p[0]], [p[1]], [p[2]], color="k", s=30, zorder=14)
+    # Surfaces make no legend entries: proxies name the obstacles.
+    proxies = [Patch(color=TREE_COLOR, alpha=0.45, label="tree trunks")] if world.trees else []
+    if world.boxes:
+        proxies.append(Patch(color=BOX_COLOR, alpha=0.45, label="boxes"))
+    ax.legend(handles=[*ax.get_legend_handles_labels()[0], *proxies], loc="upper left",
+              fontsize=8)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
@@ -144,17 +165,17 @@ def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
     if ref is not None:
         start = ref[0] if start is None else start
         goal = ref[-1] if goal is None else goal
-    top = Figure(figsize=(8.0, 6.6), layout="constrained")
+    top = Figure(figsize=(8.0, 7.4), layout="constrained")
     ax = top.add_subplot()
     draw_top_view(ax, world, raw_path=raw_path, waypoints=waypoints, flown_path=flown_path,
                   inflation=inflation, start=start, goal=goal)
-    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    # Below the map, where it hides no obstacle.
+    top.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8)
     ax.set_title((title + ": " if title else "") + "top view")
     fig3d = Figure(figsize=(9.0, 7.0), layout="constrained")
     ax3 = fig3d.add_subplot(projection="3d")
     draw_3d_view(ax3, world, raw_path=raw_path, waypoints=waypoints, flown_path=flown_path,
                  start=start, goal=goal)
-    ax3.legend(loc="upper left", fontsize=8)
     ax3.set_title((title + ": " if title else "") + "3-D view")
     return top, fig3d
 
