@@ -7,8 +7,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text_atomic", "check_output_folder", "check_output_file",
-           "output_folder", "MANIFEST_NAME"]
+__all__ = ["atomic_path", "write_text_atomic", "check_output_folder", "output_folder",
+           "MANIFEST_NAME"]
 
 
 def _umask() -> int:
@@ -73,21 +73,6 @@ def check_output_folder(path, *, option: str = "--out") -> Path:
         raise ConfigError(f"{option} {path}: the folder holds files that are not a "
                           f"quad-drake run's (no {MANIFEST_NAME}); choose an empty or new "
                           f"folder")
-    parent = _nearest_existing(path.parent.absolute())
-    if not parent.is_dir():
-        raise ConfigError(f"{option} {path}: cannot create it, {parent} is a file")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ConfigError(f"{option} {path}: cannot write in {parent} (permission denied)")
-    return path
-
-
-def check_output_file(path, *, option: str = "--out") -> Path:
-    """Checks that ``path`` can be written as a file (not a folder, writable place)."""
-    from quad_drake.config import ConfigError
-
-    path = Path(path)
-    if path.is_dir():
-        raise ConfigError(f"{option} {path}: is a folder, not a file")
     parent = _nearest_existing(path.parent.absolute())
     if not parent.is_dir():
         raise ConfigError(f"{option} {path}: cannot create it, {parent} is a file")

@@ -28,8 +28,8 @@ from quad_drake.plant import QuadrotorPlant
 from quad_drake.recording import RECORDINGS, StepRecorder
 
 __all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
-           "SimulationStalled", "add_tracking_loop", "simulate", "simulate_tracking", "constant_reference",
-           "with_hold"]
+           "SimulationStalled", "add_tracking_loop", "simulate", "simulate_tracking",
+           "constant_reference", "with_hold", "sample_times"]
 
 
 class SimulationError(RuntimeError):
@@ -462,7 +462,8 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     steps, realtime_ratio.
     Without periodic loggers in ``loop`` (add_tracking_loop's recording="steps")
     every step is recorded and the logs are sampled every ``loop.log_period``
-    afterwards, with logs.at_steps holding the step values (quad_drake.recording).
+    afterwards (quad_drake.recording); logs.resampled(period) samples the same
+    flight at another period.
     """
     if not (duration > 0 and math.isfinite(duration)):
         raise ValueError(f"duration = {duration!r}: must be a finite number > 0")

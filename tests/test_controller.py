@@ -79,22 +79,47 @@ def test_mixer_inverts_eq10_and_flags_clipping():
     assert clip == pytest.approx(4 * (20.0 / (4 * P.Kf) - WMAX ** 2))
 
 
-def _independent_request(U):
+def _independent_request(U, vehicle=P):
     """Squared rotor speeds for U1..U4, from Eq. 10 solved numerically (not the code's inverse)."""
-    return np.linalg.solve(P.mixing_matrix(), np.asarray(U, float))
+    return np.linalg.solve(vehicle.mixing_matrix(), np.asarray(U, float))
 
 
-def test_desaturating_mixer_gives_up_yaw_then_thrust_never_roll_pitch_direction():
+def test_clip_mixer_clips_each_rotor_and_sums_the_clipping():
     lo, hi = WMIN ** 2, WMAX ** 2
+    rng = np.random.default_rng(7)
+    clipped_cases = 0
+    for _ in range(500):
+        U = np.array([rng.uniform(0, 12), rng.uniform(-3, 3), rng.uniform(-3, 3),
+                      rng.uniform(-0.3, 0.3)])
+        request = _independent_request(U)
+        w, clip = mix(U, P, mode="clip")
+        np.testing.assert_allclose(w ** 2, np.clip(request, lo, hi), rtol=1e-9, atol=1e-6)
+        assert clip == pytest.approx(np.abs(request - np.clip(request, lo, hi)).sum(),
+                                     rel=1e-9, abs=1e-6)
+        clipped_cases += clip > 0
+    assert 0 < clipped_cases < 500, clipped_cases  # both cases occur
+    with pytest.raises(ValueError,
+                       match="mixer mode = 'bogus': valid modes are desaturating, clip$"):
+        mix([1.0, 0, 0, 0], P, mode="bogus")
+
+
+# A vehicle whose rotors cannot stop: the lower limit is not zero, so terms in
+# lo can no longer vanish from the formulas.
+P_IDLE = QuadrotorParams(min_rotor_speed=60.0).validate()
+
+
+@pytest.mark.parametrize("vehicle", [P, P_IDLE], ids=["os4", "idle_60"])
+def test_desaturating_mixer_gives_up_yaw_then_thrust_never_roll_pitch_direction(vehicle):
+    lo, hi = vehicle.min_rotor_speed ** 2, vehicle.max_rotor_speed ** 2
     rng = np.random.default_rng(1)
-    M = P.mixing_matrix()
+    M = vehicle.mixing_matrix()
     for _ in range(2000):
         U = np.array([rng.uniform(0, 12), rng.uniform(-3, 3), rng.uniform(-3, 3),
                       rng.uniform(-0.3, 0.3)])
-        w, clip = mix(U, P)
+        w, clip = mix(U, vehicle)
         s = w ** 2
         assert np.all(s >= lo - 1e-6) and np.all(s <= hi + 1e-6), (U, w)
-        request = _independent_request(U)
+        request = _independent_request(U, vehicle)
         if np.all((request >= lo) & (request <= hi)):
             np.testing.assert_allclose(s, request, rtol=1e-9, atol=1e-6)
             assert clip < 1e-6
@@ -108,19 +133,19 @@ def test_desaturating_mixer_gives_up_yaw_then_thrust_never_roll_pitch_direction(
         assert got[1:3] @ U[1:3] >= -1e-12
     # At hover thrust, a yaw torque far beyond reach gives way completely to
     # roll, pitch and thrust, which are delivered exactly.
-    hover = P.mass * P.gravity
+    hover = vehicle.mass * vehicle.gravity
     U = np.array([hover, 0.2, -0.1, 5.0])
-    got = M @ mix(U, P)[0] ** 2
+    got = M @ mix(U, vehicle)[0] ** 2
     np.testing.assert_allclose(got[:3], U[:3], rtol=1e-9)
     assert 0 < got[3] < U[3]
     # The paper's per-rotor clipping pins the rotors at (max, min, max, min)
     # instead and loses roll and pitch.
-    clipped = M @ mix(U, P, mode="clip")[0] ** 2
+    clipped = M @ mix(U, vehicle, mode="clip")[0] ** 2
     assert abs(clipped[1] - U[1]) > 0.1 and abs(clipped[2] - U[2]) > 0.05, clipped
     # A thrust request beyond the rotors is lowered, with roll and pitch kept.
     U = np.array([20.0, 0.3, 0.0, 0.0])
-    got = M @ mix(U, P)[0] ** 2
-    assert got[0] < P.max_thrust() and got[1] == pytest.approx(0.3, rel=1e-9)
+    got = M @ mix(U, vehicle)[0] ** 2
+    assert got[0] < vehicle.max_thrust() and got[1] == pytest.approx(0.3, rel=1e-9)
 
 
 def test_acceleration_shortfall_is_zero_exactly_when_no_limit_acts():

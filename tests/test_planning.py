@@ -138,6 +138,64 @@ def test_occupancy_grid_matches_pointwise_clearance():
     assert np.all(grid.point_to_index(centres) == index)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_occupancy_grid_on_offset_bounds_with_thin_and_outside_obstacles(seed):
+    """Different origins per axis, obstacles outside the map listed first, boxes thinner
+    than a cell: the grid is still exactly 'centre clearance < threshold'."""
+    rng = np.random.default_rng(40 + seed)
+    lo, hi = np.array([-1.3, 0.7, 0.2]), np.array([5.1, 6.2, 3.9])
+    trees = [Tree(x=-5.0, y=3.0, radius=0.3, height=3.0)]  # outside the map, first
+    trees += [Tree(x=float(rng.uniform(lo[0], hi[0])), y=float(rng.uniform(lo[1], hi[1])),
+                   radius=float(rng.uniform(0.1, 0.5)), height=float(rng.uniform(1, 5)))
+              for _ in range(4)]
+    boxes = [Box([20.0, 3.0, 1.0], [1.0, 1.0, 1.0])]  # outside, first
+    boxes += [Box([float(rng.uniform(lo[0] + 1, hi[0] - 1)), float(rng.uniform(lo[1] + 1, hi[1] - 1)),
+                   float(rng.uniform(0.5, 3.0))], [0.05, float(rng.uniform(0.5, 2.0)), 0.08])
+              for _ in range(2)]
+    world = World(bounds=Bounds(lo.tolist(), hi.tolist()), trees=trees, boxes=boxes).validate()
+    threshold = 0.05  # thin enough that a thin box occupies blocks of one cell
+    grid = build_occupancy_grid(world, 0.25, threshold=threshold)
+    assert grid.threshold == threshold
+    index = np.stack(np.meshgrid(*[np.arange(n) for n in grid.shape], indexing="ij"),
+                     axis=-1).reshape(-1, 3)
+    expected = world.point_clearance(grid.index_to_point(index)) < threshold
+    assert expected.sum() > 0
+    np.testing.assert_array_equal(grid.occupied.reshape(-1), expected)
+
+
+def test_grid_helpers_from_first_principles():
+    from quad_drake.planning.grid import (OccupancyGrid, free_cell_threshold, grid_shape,
+                                          move_length)
+    assert move_length(0.2, 6) == 0.2 and move_length(0.2, 26) == pytest.approx(0.2 * 3 ** 0.5)
+    # A move of length L from a centre at clearance d stays >= sqrt(d^2 - (L/2)^2) from a
+    # convex obstacle: the threshold is the d at which that equals the inflation.
+    for connectivity in (6, 26):
+        d = free_cell_threshold(0.5, 0.2, connectivity)
+        assert d ** 2 - (move_length(0.2, connectivity) / 2) ** 2 == pytest.approx(0.25)
+    world = World(bounds=Bounds([0, 0, 0], [1.0, 0.5, 0.25]))
+    assert grid_shape(world, 0.25) == (5, 3, 2)
+    for bad in (0.0, -0.1, float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="must be a finite number > 0"):
+            grid_shape(world, bad)
+    occupied = np.zeros((3, 2, 2), dtype=bool)
+    occupied[1, 0, 0] = True
+    grid = OccupancyGrid(origin=np.zeros(3), resolution=1.0, occupied=occupied, threshold=0.1)
+    assert grid.contains_index([2, 1, 1]) and not grid.contains_index([3, 1, 1])
+    assert not grid.contains_index([0, -1, 0]) and not grid.contains_index([0, 0, 2])
+    assert grid.contains_index([0, 0, 0])
+    assert grid.is_free([0, 0, 0]) and not grid.is_free([1, 0, 0])
+    assert not grid.is_free([5, 0, 0]), "outside the grid is not free"
+
+
+def test_condensing_a_single_point_and_the_search_messages():
+    assert condense_path(np.array([[1.0, 2.0, 3.0]]), World(), min_clearance=0.1).tolist() == [0]
+    free = np.ones((3, 3, 3), dtype=bool)
+    with pytest.raises(ValueError, match=r"connectivity = 8: must be 6 or 26 for a 3-D grid"):
+        grid_dijkstra(free, (0, 0, 0), (2, 2, 2), connectivity=8)
+    # Default resolution 1: the cost counts unit moves.
+    assert grid_dijkstra(free, (0, 0, 0), (2, 2, 0), connectivity=6)[0] == pytest.approx(4.0)
+
+
 # ---- condensing -----------------------------------------------------------------
 
 def test_condense_takes_the_farthest_visible_point():
