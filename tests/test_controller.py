@@ -428,3 +428,42 @@ def test_each_gain_moves_only_its_own_channel(axis, channel, other):
     np.testing.assert_allclose(spectrum(changed, other), spectrum(G, other), atol=1e-9)
     # Roll and pitch (and x and y) are symmetric for the OS4 (Ixx = Iyy).
     np.testing.assert_allclose(spectrum(G, "x-pitch"), spectrum(G, "y-roll"), atol=1e-9)
+
+
+@pytest.mark.parametrize("wn,zeta", [(40.0, 1.0), (25.0, 0.5)])
+def test_command_filter_step_is_the_second_order_response(wn, zeta):
+    """A roll/pitch step through the command filter against the analytic second-order
+    step response with natural frequency wn and damping ratio zeta."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+    from quad_drake.controller.attitude_derivatives import CommandFilter
+
+    builder = DiagramBuilder()
+    step = np.array([0.2, -0.1, 0.7])
+    source = builder.AddSystem(ConstantVectorSource(step))
+    filt = builder.AddSystem(CommandFilter(BacksteppingGains(filter_bandwidth=wn,
+                                                             filter_damping=zeta)))
+    builder.Connect(source.get_output_port(), filt.attitude_reference_input_port)
+    angles = LogVectorOutput(filt.attitude_reference_output_port, builder, 1e-3)
+    rates = LogVectorOutput(filt.attitude_reference_derivatives_output_port, builder, 1e-3)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.get_mutable_integrator().set_target_accuracy(1e-9)
+    simulator.AdvanceTo(0.5)
+    context = simulator.get_context()
+    t = angles.FindLog(context).sample_times()
+    if zeta < 1:
+        wd = wn * math.sqrt(1 - zeta ** 2)
+        unit = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t)
+                                             + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
+        unit_rate = wn / math.sqrt(1 - zeta ** 2) * np.exp(-zeta * wn * t) * np.sin(wd * t)
+    else:  # critical damping
+        unit = 1 - np.exp(-wn * t) * (1 + wn * t)
+        unit_rate = wn ** 2 * t * np.exp(-wn * t)
+    got, got_rates = angles.FindLog(context).data(), rates.FindLog(context).data()
+    for k in (0, 1):
+        np.testing.assert_allclose(got[k], step[k] * unit, atol=1e-6)
+        np.testing.assert_allclose(got_rates[k], step[k] * unit_rate, atol=1e-4)
+    np.testing.assert_allclose(got[2], step[2])  # yaw passes through
