@@ -271,13 +271,30 @@ def test_flatness_feedforward_is_zero_where_the_solver_limits_act():
                                          (plus[2] - minus[2]) / (2 * h)], rtol=1e-6, atol=1e-9)
 
 
-def test_fast_descent_with_flatness_is_no_worse_than_without():
-    """Reference peak a_z ~ -14 m/s^2 (beyond free fall): the default law must not blow up."""
+def test_descent_within_the_envelope_is_tracked_and_flatness_helps():
+    """10 m -> 0.5 m in 3 s: peak a_z = -6.1 m/s^2, within what the solver allows
+    (g - min_vertical_acceleration). Both laws track it without dipping below the
+    final altitude; the flatness feed-forward cuts the error (measured 0.1 vs 1.7 mm)."""
+    descent = quintic_move([0.3, 0, 10], [0, 0, 0.5], 3.0, hold=3.0)
+    errors = {}
+    for mode in ("flatness", "zero"):
+        r = fly(descent, gains=BacksteppingGains(attitude_derivatives=mode), accuracy=1e-5)
+        errors[mode] = r["position_error"].max()
+        assert r["state"][2].min() > 0.49, (mode, r["state"][2].min())
+    assert errors["zero"] < 5e-3 and errors["flatness"] < 0.2 * errors["zero"], errors
+
+
+def test_descent_beyond_free_fall_recovers():
+    """Reference peak a_z ~ -14 m/s^2 (beyond free fall, out of reach): the solver's limits
+    act, the vehicle trails the reference by metres (the map has no ground), and both laws
+    recover to the goal during the hold; the feed-forward must not make it worse."""
     descent = quintic_move([0.3, 0, 10], [0, 0, 0.5], 2.0, hold=3.0)
     errors = {}
     for mode in ("flatness", "zero"):
         r = fly(descent, gains=BacksteppingGains(attitude_derivatives=mode), accuracy=1e-5)
         errors[mode] = r["position_error"].max()
+        assert r["position_error"][-1] < 0.01, (mode, r["position_error"][-1])
+        assert np.degrees(np.abs(r["state"][3:5])).max() < G.tilt_limit_deg + 3.0
     assert errors["flatness"] <= 1.05 * errors["zero"], errors
 
 
