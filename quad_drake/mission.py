@@ -36,6 +36,9 @@ __all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diag
 #: scenario's output.log_period (flights recorded at their steps; see compute_metrics).
 METRICS_PERIOD = 0.01
 
+#: How much larger than true size the replay draws the vehicle (illustration only).
+REPLAY_VEHICLE_SCALE = 3.0
+
 #: Upper bound on logged samples per run (1-2.5 GB of logs and their copies);
 #: longer runs are almost certainly a mistake in the scenario (a tiny speed or
 #: log period).
@@ -144,10 +147,12 @@ def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
                                                      add_meshcat_visualizer,
                                                      set_camera_to_bounds)
         scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+        # Drawn 3x true size: at 1x the vehicle is ~15 px in a whole-forest view.
         add_forest_and_vehicle_geometry(builder, scene_graph, world=scenario.world,
                                         params=scenario.vehicle,
                                         state_port=loop.plant.state_output_port,
-                                        start=scenario.start, goal=scenario.goal)
+                                        start=scenario.start, goal=scenario.goal,
+                                        vehicle_scale=REPLAY_VEHICLE_SCALE)
         visualizer = add_meshcat_visualizer(builder, scene_graph, meshcat,
                                             publish_period=scenario.output.replay_period)
         set_camera_to_bounds(meshcat, scenario.world)
@@ -355,7 +360,7 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
     if replay and mission is not None and mission.visualizer is not None:
         from quad_drake.visualization.replay import write_replay_html
         written["replay"] = write_replay_html(mission.meshcat, mission.visualizer,
-                                              out / "replay.html")
+                                              out / "replay.html", trail=logs.state[:3])
     if diagram_graph and mission is not None:
         for key, path in write_diagram_graph(mission.diagram, out, "mission_diagram").items():
             written[f"diagram_{key}"] = path

@@ -139,6 +139,25 @@ def test_replay_renders_in_headless_chromium(paper_flight, tmp_path):
     png = screenshot_html(out / "replay.html", tmp_path / "replay.png")
     rendered, stats = image_is_rendered(png)
     assert rendered, stats
+    # The flown-path trail (magenta, a colour nothing else in the scene has) is drawn.
+    import matplotlib.image
+    rgb = matplotlib.image.imread(png)[..., :3]
+    magenta = (rgb[..., 0] > 0.6) & (rgb[..., 1] < 0.3) & (rgb[..., 2] > 0.4)
+    assert magenta.sum() > 200, f"{magenta.sum()} trail pixels"
+
+
+def test_replay_has_the_trail_and_a_visible_vehicle(paper_flight):
+    """The replay holds the whole flown path as a line and draws the vehicle 3x true size."""
+    result, out, _ = paper_flight
+    from quad_drake.visualization.replay import replay_commands
+    commands = replay_commands((out / "replay.html").read_text())
+    assert any(b"flown_path" in command for command in commands)
+    scene_graph = result.mission.scene_graph
+    inspector = scene_graph.model_inspector()
+    arms = [g for g in inspector.GetAllGeometryIds() if inspector.GetName(g) == "arm_1"]
+    assert len(arms) == 1
+    length = inspector.GetShape(arms[0]).width()
+    assert length == pytest.approx(mission.REPLAY_VEHICLE_SCALE * result.scenario.vehicle.arm_length)
 
 
 def test_world_without_obstacles_gives_valid_json(tmp_path):

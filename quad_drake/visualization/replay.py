@@ -393,9 +393,13 @@ def _has_recorded_animation(html: str) -> bool:
                for c in replay_commands(html))
 
 
+#: Colour of the flown-path trail in the replay (magenta: unlike anything in the forest).
+TRAIL_RGBA = (0.85, 0.10, 0.65, 1.0)
+
+
 def write_replay_html(meshcat: Meshcat, visualizer: MeshcatVisualizer,
                       path: str | os.PathLike, *,
-                      require_animation: bool = True) -> Path:
+                      require_animation: bool = True, trail=None) -> Path:
     """Stops and publishes ``visualizer``'s recording, then saves a replay file.
 
     Order: ``visualizer.StartRecording()`` before ``simulator.AdvanceTo(...)``
@@ -411,11 +415,17 @@ def write_replay_html(meshcat: Meshcat, visualizer: MeshcatVisualizer,
     The file is written atomically: a temporary file in the same directory,
     then ``os.replace``; mode 0644.
 
+    trail: optional (3, N) positions [m] drawn as a line at "/flown_path"
+    (TRAIL_RGBA): the whole flown path stays visible while the vehicle moves.
+
     Raises RuntimeError (and writes nothing) when ``require_animation`` and
     the page holds no recorded frames, i.e. StartRecording() was not called.
     Returns the path written.
     """
     path = Path(path)
+    if trail is not None:
+        meshcat.SetLine("/flown_path", np.asfortranarray(np.asarray(trail, float)), 3.0,
+                        Rgba(*TRAIL_RGBA))
     visualizer.StopRecording()
     visualizer.PublishRecording()
     html = meshcat.StaticHtml()
