@@ -7,8 +7,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text_atomic", "check_output_folder", "output_folder",
-           "MANIFEST_NAME"]
+__all__ = ["atomic_path", "write_text_atomic", "check_writable_folder", "check_output_folder",
+           "output_folder", "MANIFEST_NAME"]
 
 
 def _umask() -> int:
@@ -57,27 +57,40 @@ def _nearest_existing(path: Path) -> Path:
     return path
 
 
-def check_output_folder(path, *, option: str = "--out") -> Path:
-    """Checks, before any long work, that ``path`` can receive a run's output set.
+def check_writable_folder(path, *, option: str = "--out") -> Path:
+    """Checks that ``path`` is, or can be created as, a folder this process can write.
 
-    It must be absent, an empty folder, or an earlier run's folder (with a
-    manifest.json), and its nearest existing ancestor a writable folder.
-    Raises ConfigError naming the option and the path.
+    Raises ConfigError naming the option and the path: a file, a path under a
+    file, or a place without write permission.
     """
     from quad_drake.config import ConfigError
 
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ConfigError(f"{option} {path}: is a file, not a folder")
-    if path.is_dir() and any(path.iterdir()) and not (path / MANIFEST_NAME).is_file():
-        raise ConfigError(f"{option} {path}: the folder holds files that are not a "
-                          f"quad-drake run's (no {MANIFEST_NAME}); choose an empty or new "
-                          f"folder")
-    parent = _nearest_existing(path.parent.absolute())
+    parent = _nearest_existing(path.absolute() if path.exists() else path.parent.absolute())
     if not parent.is_dir():
         raise ConfigError(f"{option} {path}: cannot create it, {parent} is a file")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(f"{option} {path}: cannot write in {parent} (permission denied)")
+    return path
+
+
+def check_output_folder(path, *, option: str = "--out") -> Path:
+    """Checks, before any long work, that ``path`` can receive a run's output set.
+
+    As check_writable_folder, and an existing folder must be empty or an
+    earlier run's (with a manifest.json); its parent must be writable too
+    (the set replaces the folder).
+    """
+    from quad_drake.config import ConfigError
+
+    path = check_writable_folder(path, option=option)
+    if path.is_dir() and any(path.iterdir()) and not (path / MANIFEST_NAME).is_file():
+        raise ConfigError(f"{option} {path}: the folder holds files that are not a "
+                          f"quad-drake run's (no {MANIFEST_NAME}); choose an empty or new "
+                          f"folder")
+    check_writable_folder(path.absolute().parent, option=option)
     return path
 
 

@@ -71,6 +71,16 @@ def test_bad_out_is_refused_before_the_work(tmp_path, places, command, where, me
     assert sorted(os.listdir(places["foreign"])) == ["notes.txt"]
 
 
+@pytest.mark.parametrize("where,message", [("file", "is a file, not a folder"),
+                                           ("under_file", "cannot create it")])
+def test_campaign_out_is_checked_first(tmp_path, places, where, message):
+    target = places["file"] if where == "file" else places["file"] / "x"
+    started = time.perf_counter()
+    proc = _cli(["campaign", "--runs", "2", "--out", str(target)], cwd=tmp_path)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr and time.perf_counter() - started < 5.0
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_unwritable_out_is_refused(tmp_path):
     locked = tmp_path / "locked"

@@ -96,8 +96,11 @@ def run(args) -> int:
     from quad_drake.campaign.summary import format_summary
     from quad_drake.config import ConfigError
 
+    from quad_drake.atomic import check_writable_folder
+
     campaign = None
     try:
+        check_writable_folder(args.out)
         campaign = load_campaign(campaign_file(args.campaign)).with_overrides(
             runs=args.runs, seed=args.seed)
         if args.write_scenario is not None:
