@@ -170,6 +170,9 @@ def test_quintic_tracking_default_and_paper_faithful():
     assert results["default"] < 0.005, f"max error {results['default'] * 100:.4f} cm >= 0.5 cm"
     assert results["paper_faithful"] < 0.05, \
         f"paper-faithful max error {results['paper_faithful'] * 100:.3f} cm >= 5 cm"
+    # The paper's position law has no acceleration feed-forward (docs/equations.md, Eq 14), so
+    # it trails the quintic by about a centimetre (measured 1.28 cm; 0.06 cm with one).
+    assert results["paper_faithful"] > 0.005, results
 
 
 @pytest.mark.parametrize("axis,target", [(0, 1.0), (1, 1.0), (2, 1.0), (5, np.radians(45))])
@@ -484,3 +487,17 @@ def test_command_filter_step_is_the_second_order_response(wn, zeta):
         np.testing.assert_allclose(got[k], step[k] * unit, atol=1e-6)
         np.testing.assert_allclose(got_rates[k], step[k] * unit_rate, atol=1e-4)
     np.testing.assert_allclose(got[2], step[2])  # yaw passes through
+
+
+def test_solver_thrust_never_below_what_idling_rotors_give():
+    """Rotors that cannot go below 120 rad/s give at least 4 Kf w_min^2 of thrust: a command
+    for less (a fast descent) gets exactly that floor, level."""
+    vehicle = QuadrotorParams(min_rotor_speed=120.0).validate()
+    floor = 4 * vehicle.Kf * vehicle.min_rotor_speed ** 2
+    assert floor / vehicle.mass > G.min_vertical_acceleration  # the floor is what binds
+    U1, roll, pitch = solve_attitude_reference([0.0, 0.0, -vehicle.gravity + 0.5], 0.0,
+                                               vehicle, G)[:3]
+    assert U1 == pytest.approx(floor, rel=1e-12) and roll == 0.0 and pitch == 0.0
+    # Above the floor the thrust is the commanded one: m |(Ux, Uy, g + Uz)|.
+    U1, _, _ = solve_attitude_reference([1.0, -0.5, 0.3], 0.0, vehicle, G)[:3]
+    assert U1 == pytest.approx(vehicle.mass * np.linalg.norm([1.0, -0.5, vehicle.gravity + 0.3]))
