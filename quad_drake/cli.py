@@ -149,12 +149,13 @@ def _cmd_fly(args) -> int:
         print(f"quad-drake fly: error: {e} ({len(e.logs.time)} samples were logged)",
               file=sys.stderr)
         return 3
-    written = mission.write_outputs(result, args.out, replay=meshcat is not None)
+    written = mission.write_outputs(result, args.out,
+                                    replay=meshcat is not None and not args.no_replay)
     print(mission.summary_table(result.metrics))
     print(f"outputs in {args.out}: " + ", ".join(sorted(p.name for p in written.values())))
     if args.meshcat:
-        print(f"Meshcat stays up at {meshcat.web_url()} (the replay is in its animation "
-              f"controls): press Enter or Ctrl-C to exit", file=sys.stderr, flush=True)
+        print(f"Meshcat stays up at {meshcat.web_url()}: press Enter or Ctrl-C to exit",
+              file=sys.stderr, flush=True)
         try:
             input()
         except EOFError:
