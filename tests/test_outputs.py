@@ -192,3 +192,12 @@ def test_diagram_output_is_deterministic(tmp_path):
     committed = _snapshot(ROOT / "diagrams")
     for name in ("mission_diagram.dot", "controller_diagram.dot"):
         assert outputs[0][Path(name)] == committed[Path(name)], name
+
+
+def test_fly_meshcat_is_a_live_view_that_says_so(tmp_path):
+    scenario = _short_scenario(tmp_path)
+    proc = _cli(["fly", str(scenario), "--out", str(tmp_path / "o"), "--meshcat",
+                 "--no-replay"], cwd=tmp_path, stdin=subprocess.DEVNULL)  # Enter = end of input
+    assert proc.returncode == 0, proc.stderr
+    assert "live view: open http://" in proc.stderr and "Meshcat stays up at" in proc.stderr
+    assert not (tmp_path / "o" / "replay.html").exists()
