@@ -1,5 +1,6 @@
 """Integral backstepping controller: closed-loop physics and behaviour (issue 3)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ from quad_drake.controller import (AttitudeLoop, AttitudeReferenceSolver, Backst
                                    IntegralBacksteppingController, PositionLoop, RotorMixer)
 from quad_drake.controller.attitude_reference import solve_attitude_reference
 from quad_drake.controller.mixer import mix
+from quad_drake.scalar_math import DRAKE_MATH
 from sim_helpers import fly, quintic_move, step_reference
 
 P = QuadrotorParams()
@@ -501,3 +503,124 @@ def test_solver_thrust_never_below_what_idling_rotors_give():
     # Above the floor the thrust is the commanded one: m |(Ux, Uy, g + Uz)|.
     U1, _, _ = solve_attitude_reference([1.0, -0.5, 0.3], 0.0, vehicle, G)[:3]
     assert U1 == pytest.approx(vehicle.mass * np.linalg.norm([1.0, -0.5, vehicle.gravity + 0.3]))
+
+
+@pytest.mark.parametrize("gyro", [True, False])
+@pytest.mark.parametrize("law", ["exact", "small_angle"])
+def test_attitude_law_inverts_the_plants_rotational_dynamics(law, gyro):
+    """The torques the law gives for desired Euler accelerations nu, flown by the plant
+    (quad_drake.plant, an independent module) with the rotor speeds they mix to, produce
+    those accelerations: exactly for the exact law at any attitude, and up to the
+    small-angle model's error near level for the paper's law. Rates of about 1 rad/s and
+    a rotor inertia 20 times OS4's make the Coriolis and gyroscopic terms matter."""
+    from quad_drake.controller.attitude import _torques_exact, _torques_small_angle
+    from quad_drake.plant import quadrotor_derivatives
+
+    # Ixx != Iyy, so that the yaw coupling (Ix - Iy) p q does not vanish either.
+    os4 = QuadrotorParams()
+    vehicle = QuadrotorParams(Jr=(20 * os4.Jr if gyro else 0.0), Ixx=0.8 * os4.Ixx).validate()
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(50):
+        state = np.zeros(12)
+        angle = 0.5 if law == "exact" else 1e-4
+        state[3:6] = rng.uniform(-angle, angle, 3)
+        state[9:12] = rng.uniform(-1.2, 1.2, 3)
+        nu = rng.uniform(-2.0, 2.0, 3)
+        torques = (_torques_exact if law == "exact" else _torques_small_angle)(
+            state.tolist(), nu.tolist(), vehicle, gyro, DRAKE_MATH)
+        U1 = vehicle.mass * vehicle.gravity
+        omega_r = 0.0
+        for _ in range(30):  # the gyroscopic fixed point, to convergence
+            w, clip = mix([U1, *torques(omega_r)], vehicle)
+            omega_r = w[0] - w[1] + w[2] - w[3]
+        assert clip == 0.0, "the test must stay within the rotor limits"
+        model = "newton_euler" if law == "exact" else "paper"
+        accelerations = quadrotor_derivatives(state.tolist(), w.tolist(), [0.0] * 6,
+                                              vehicle, model, DRAKE_MATH)[9:12]
+        worst = max(worst, float(np.max(np.abs(np.array(accelerations) - nu))))
+    assert worst < 1e-6, worst
+
+
+@pytest.mark.parametrize("paper_faithful", [False, True])
+def test_attitude_law_on_the_reference_flies_the_reference_accelerations(paper_faithful):
+    """On the reference (angles and rates equal to it, no integral), attitude_law's torques,
+    mixed and flown by the plant, give exactly the reference's angular accelerations: the
+    law feeds them forward and cancels the couplings and the rotors' gyroscopic torque. Its
+    two fixed-point passes on the rotor speed sum leave about 6e-8 rad/s^2 with the OS4's
+    rotor inertia (with 20 times that inertia two passes are not enough: 4e-2)."""
+    from quad_drake.controller.attitude import attitude_law
+    from quad_drake.plant import quadrotor_derivatives
+
+    os4 = QuadrotorParams()
+    vehicle = QuadrotorParams(Ixx=0.8 * os4.Ixx).validate()  # Ixx != Iyy: the yaw coupling
+    gains = BacksteppingGains(paper_faithful=paper_faithful)
+    rng = np.random.default_rng(12)
+    worst = 0.0
+    for _ in range(30):
+        reference = rng.uniform(-1e-4, 1e-4, 3) if paper_faithful else rng.uniform(-0.5, 0.5, 3)
+        rates, accelerations = rng.uniform(-1.2, 1.2, 3), rng.uniform(-2.0, 2.0, 3)
+        state = np.zeros(12)
+        state[3:6], state[9:12] = reference, rates
+        thrust = vehicle.mass * vehicle.gravity
+        U = attitude_law(state.tolist(), reference.tolist(), [*rates, *accelerations],
+                         [0.0, 0.0, 0.0], thrust, vehicle, gains)
+        w, clip = mix([thrust, *U], vehicle)
+        assert clip == 0.0
+        model = "paper" if paper_faithful else "newton_euler"
+        flown = quadrotor_derivatives(state.tolist(), w.tolist(), [0.0] * 6, vehicle, model)
+        worst = max(worst, float(np.max(np.abs(np.array(flown[9:12]) - accelerations))))
+        # Without the compensation the law ignores the rotors' inertia: it then flies the
+        # reference exactly on a plant without one, and not on the real plant.
+        U = attitude_law(state.tolist(), reference.tolist(), [*rates, *accelerations],
+                         [0.0, 0.0, 0.0], thrust, vehicle,
+                         BacksteppingGains(paper_faithful=paper_faithful,
+                                           gyro_compensation=False))
+        w, _ = mix([thrust, *U], vehicle)
+        inertia_free = dataclasses.replace(vehicle, Jr=0.0)
+        flown = quadrotor_derivatives(state.tolist(), w.tolist(), [0.0] * 6, inertia_free,
+                                      model)
+        np.testing.assert_allclose(flown[9:12], accelerations, atol=1e-9)
+    assert worst < 1e-6, worst
+
+
+def test_flatness_derivatives_are_the_time_derivatives_of_the_solvers_angles():
+    """Along a smooth reference acceleration a(t) with known jerk and snap, the flatness
+    formulas give the central differences of the solver's roll_d(t) and pitch_d(t)."""
+    from quad_drake.controller.attitude_derivatives import flatness_attitude_derivatives
+
+    rng = np.random.default_rng(13)
+    for _ in range(20):
+        c = rng.uniform(-1.0, 1.0, (3, 4))  # a_i(t) = c0 + c1 t + c2 t^2 + c3 t^3
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        t = float(rng.uniform(0.0, 1.0))
+
+        def acceleration(s, k=0):
+            powers = [[1, s, s * s, s ** 3], [0, 1, 2 * s, 3 * s * s], [0, 0, 2, 6 * s]][k]
+            return c @ np.array(powers, float)
+
+        def angles(s):
+            _, roll, pitch = solve_attitude_reference(acceleration(s).tolist(), yaw, P, G)[:3]
+            return np.array([roll, pitch])
+
+        rates_and_accelerations = flatness_attitude_derivatives(
+            acceleration(t), acceleration(t, 1), acceleration(t, 2), yaw, P.gravity)
+        h = 1e-4
+        first = (angles(t + h) - angles(t - h)) / (2 * h)
+        second = (angles(t + h) - 2 * angles(t) + angles(t - h)) / h ** 2
+        np.testing.assert_allclose(rates_and_accelerations[:2], first, atol=1e-7)
+        np.testing.assert_allclose(rates_and_accelerations[2:], second, atol=1e-5)
+
+
+def test_reference_within_limits_is_one_exactly_where_the_solver_changes_nothing():
+    from quad_drake.controller.attitude_derivatives import reference_within_limits
+    from quad_drake.controller.attitude_reference import acceleration_shortfall
+
+    rng = np.random.default_rng(14)
+    inside = 0
+    for _ in range(2000):
+        a = rng.uniform(-9.0, 9.0, 3)
+        untouched = acceleration_shortfall(a.tolist(), P, G) == 0.0
+        assert reference_within_limits(a.tolist(), P, G) == (1.0 if untouched else 0.0), a
+        inside += untouched
+    assert 100 < inside < 1900, inside  # both sides sampled

@@ -100,7 +100,7 @@ def _torques_small_angle(state, nu, params: QuadrotorParams, gyro: bool, sm):
 def attitude_law(state, reference, derivatives, chi, thrust,
                  params: QuadrotorParams, gains: BacksteppingGains, sm=DRAKE_MATH,
                  coefficients=None):
-    """Torques (U2 [N], U3 [N], U4 [N m]) and the integral rates of the attitude loop.
+    """Torques (U2 [N], U3 [N], U4 [N m]) of the attitude loop, as a (3,) array.
 
     state: plant 12-state; reference: desired (roll, pitch, yaw) [rad];
     derivatives: their rates [rad/s] then accelerations [rad/s^2] (6);
@@ -109,7 +109,6 @@ def attitude_law(state, reference, derivatives, chi, thrust,
     sm: quad_drake.scalar_math's functions for the scalar type;
     coefficients: channel_coefficients(gains, ("roll", "pitch", "yaw")) when
     the caller keeps them (computed here otherwise).
-    Returns (U2..U4 as a (3,) array, chi_dot (3,) = the angle errors [rad]).
     """
     if coefficients is None:
         coefficients = channel_coefficients(gains, _AXES)
@@ -124,7 +123,7 @@ def attitude_law(state, reference, derivatives, chi, thrust,
         w = mixed_rotor_speeds((thrust, *U), params, mode=gains.effective_mixer, sm=sm)
         omega_r = w[0] - w[1] + w[2] - w[3]
         U = torques(omega_r)
-    return np.array(U), np.array(errors)
+    return np.array(U)
 
 
 @TemplateSystem.define("AttitudeLoop_")
@@ -199,7 +198,7 @@ def AttitudeLoop_(T):
                 self.state_input_port.Eval(context).tolist(),
                 self.attitude_reference_input_port.Eval(context).tolist(),
                 derivatives, chi, self.thrust_input_port.Eval(context).item(),
-                self.params, self.gains, self._sm, self._coefficients)[0])
+                self.params, self.gains, self._sm, self._coefficients))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             errors = _errors(self.state_input_port.Eval(context).tolist(),
