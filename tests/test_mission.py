@@ -209,7 +209,28 @@ def test_metrics_from_hand_made_logs():
     logs = TrackingLogs(time=time, state=state, reference=reference, rotor_speeds=rotors,
                         thrust_and_torques=np.zeros((4, n)),
                         attitude_reference=np.zeros((3, n)))
-    m = mission.compute_metrics(scenario, plan, trajectory, logs)
+    from quad_drake.disturbances import PushConfig
+    scenario.push = PushConfig(impulse=[0.6, 0.0, 0.8], time=1.0, duration=0.5)  # 2 N pulse
+    scenario.disturbance.force = [0.3, 0.0, -0.4]  # 0.5 N
+    m = mission.compute_metrics(scenario, plan, trajectory, logs,
+                                {"wall_time": 2.0, "steps": 77, "realtime_ratio": 5.0})
+    assert set(m) == {
+        "raw_path_length_m", "condensed_path_length_m", "path_reduction_percent", "waypoints",
+        "planning_time_s", "flight_time_s", "simulated_time_s", "max_position_error_m",
+        "rms_position_error_m", "final_position_error_m", "min_clearance_m",
+        "min_clearance_obstacle", "min_clearance_time_s", "clearance_chord_bound_m",
+        "safety_margin_m", "vehicle_radius_m", "collision", "max_tilt_deg",
+        "rotor_speed_min_rad_s", "rotor_speed_max_rad_s", "saturated_fraction", "controller",
+        "integrator", "accuracy", "wall_time_s", "integrator_steps", "sim_to_wall_ratio"}
+    assert (m["wall_time_s"], m["integrator_steps"], m["sim_to_wall_ratio"]) == (2.0, 77, 5.0)
+    assert m["controller"] == {"paper_faithful": False, "attitude_derivatives": "flatness"}
+    assert m["simulated_time_s"] == 10.0 and m["min_clearance_obstacle"] == "trees[0]"
+    assert m["rms_position_error_m"] == pytest.approx(0.03 / np.sqrt(n))
+    # Between samples 0.1 s apart the path leaves the polyline by at most a dt^2 / 8, with
+    # a the largest acceleration any state allows: (max thrust + forces) / m + g.
+    v = scenario.vehicle
+    a_max = (v.max_thrust() + 0.5 + 2.0) / v.mass + v.gravity
+    assert m["clearance_chord_bound_m"] == pytest.approx(a_max * 0.1 ** 2 / 8)
     assert m["saturated_fraction"] == pytest.approx(20 / n)
     assert m["collision"] is True
     # Through the axis: 0.5 m deep, less the vehicle radius and the chord bound.
@@ -219,8 +240,11 @@ def test_metrics_from_hand_made_logs():
     assert m["max_position_error_m"] == pytest.approx(0.03)
     assert m["final_position_error_m"] == pytest.approx(0.0, abs=1e-12)
     assert m["rotor_speed_max_rad_s"] == scenario.vehicle.max_rotor_speed
-    # Away from the trunk, the same logs are no collision.
-    state[1] -= 2.5
-    reference[1] -= 2.5
-    far = mission.compute_metrics(scenario, plan, trajectory, logs)
-    assert far["collision"] is False and far["min_clearance_m"] > 0
+    # 0.3 m beside the vehicle's reach of the trunk: a clearance of 0.3 m, no collision.
+    state[:3] = np.linspace(scenario.start, scenario.goal, n).T
+    offset = 0.5 + v.vehicle_radius + m["clearance_chord_bound_m"] + 0.3
+    direction = np.array([-4.0, 8.0, 0.0]) / np.hypot(4.0, 8.0)  # normal to the line in x-y
+    state[:3] += offset * direction[:, None]
+    near = mission.compute_metrics(scenario, plan, trajectory, logs)
+    assert near["collision"] is False
+    assert near["min_clearance_m"] == pytest.approx(0.3, abs=1e-9)
