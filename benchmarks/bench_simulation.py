@@ -64,6 +64,7 @@ from scipy.integrate import solve_ivp
 from quad_drake.atomic import atomic_path, write_text_atomic
 from quad_drake.fused import equations as eq
 from quad_drake.mission import build_mission_diagram, plan_mission
+from quad_drake.recording import state_indices
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.simulation import _jerk_and_snap, simulate
 
@@ -130,13 +131,8 @@ class Mission:
         mission = self.build("modular")
         diagram, plant = mission.diagram, mission.loop.plant
         context = diagram.CreateDefaultContext()
-        plant_context = plant.GetMyMutableContextFromRoot(context)
-        # Mark the plant's states to find them in the diagram's state vector.
-        n_plant = plant_context.get_continuous_state_vector().size()
-        plant_context.SetContinuousState(np.arange(1.0, n_plant + 1.0))
-        marked = context.get_continuous_state_vector().CopyToVector()
-        at = int(np.flatnonzero(marked == 1.0)[0])
-        x0 = np.zeros(marked.size)
+        at = state_indices(diagram, plant, 12).start
+        x0 = np.zeros(context.num_continuous_states())
         x0[at:at + 12] = self.x0_plant
 
         def f(t, x):

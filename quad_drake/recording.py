@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["RECORDINGS", "StepRecorder", "piecewise_cubic"]
+__all__ = ["RECORDINGS", "StepRecorder", "piecewise_cubic", "state_indices"]
 
 #: How a flight can be recorded (simulation.add_tracking_loop's ``recording``):
 #: at the integrator's steps, sampled afterwards, or by periodic LogVectorOutputs.
@@ -71,13 +71,27 @@ def piecewise_cubic(times: np.ndarray, values: np.ndarray, at: np.ndarray,
     return out
 
 
+def state_indices(diagram, system, size: int | None = None) -> slice:
+    """Where ``system``'s continuous state (its first ``size`` entries) sits in ``diagram``'s
+    continuous state vector; RuntimeError when those entries are not contiguous."""
+    probe = diagram.CreateDefaultContext()
+    probe.SetContinuousState(np.arange(probe.num_continuous_states(), dtype=float))
+    index = system.GetMyContextFromRoot(probe).get_continuous_state_vector().CopyToVector()
+    index = index[:size] if size is not None else index
+    first = int(index[0])
+    if not np.array_equal(index, np.arange(first, first + len(index))):
+        raise RuntimeError(f"the state of {system.get_name()} is not contiguous in the "
+                           f"diagram's state vector")
+    return slice(first, first + len(index))
+
+
 class StepRecorder:
     """Records a diagram after every integrator step; samples the record afterwards.
 
     diagram: the simulated Diagram; ports: name -> OutputPort (of any
     subsystem) to log; state_system: the system whose first ``state_size``
     continuous states are logged as "state" (the plant's), read from the
-    diagram's state vector directly. Call ``record(root_context)`` from the
+    diagram's state vector directly. Call ``record(root_context, x)`` from the
     simulator's monitor (Drake also calls it after Initialize: t = 0).
     """
 
@@ -94,38 +108,26 @@ class StepRecorder:
         self._states: list[np.ndarray] = []
         self._discrete: list[list[np.ndarray]] = []
         self._state_slice = None
+        self._batch_slice = None
         self._num_groups = 0
-
-    def _indices(self, system, size=None) -> slice:
-        """Where ``system``'s continuous state sits in the diagram's state vector."""
-        probe = self.diagram.CreateDefaultContext()
-        probe.SetContinuousState(np.arange(probe.num_continuous_states(), dtype=float))
-        index = system.GetMyContextFromRoot(probe).get_continuous_state_vector().CopyToVector()
-        index = index[:size] if size is not None else index
-        first = int(index[0])
-        if not np.array_equal(index, np.arange(first, first + len(index))):
-            raise RuntimeError(f"StepRecorder: the state of {system.get_name()} is not "
-                               f"contiguous in the diagram's state vector")
-        return slice(first, first + len(index))
 
     def state_slice(self, root_context) -> slice:
         """The state system's indices in the diagram's continuous state vector."""
         if self._state_slice is None:
             if root_context.num_abstract_states():
                 raise NotImplementedError("StepRecorder: abstract state is not recorded")
-            self._state_slice = self._indices(self._state_system, self._state_size)
+            self._state_slice = state_indices(self.diagram, self._state_system,
+                                              self._state_size)
+            if self._batch is not None:
+                self._batch_slice = state_indices(self.diagram, self._batch[0])
             self._num_groups = root_context.num_discrete_state_groups()
         return self._state_slice
 
-    def record(self, root_context, x: np.ndarray | None = None) -> None:
-        """Keeps ``root_context``'s time, continuous and discrete state.
-
-        x: the context's continuous state vector, when the caller already copied it.
-        """
+    def record(self, root_context, x: np.ndarray) -> None:
+        """Keeps ``root_context``'s time, its continuous state ``x`` (the caller's copy of
+        the context's vector) and its discrete state."""
         self.state_slice(root_context)
         t = root_context.get_time()
-        if x is None:
-            x = root_context.get_continuous_state_vector().CopyToVector()
         discrete = [root_context.get_discrete_state(i).CopyToVector()
                     for i in range(self._num_groups)]
         if self._times and t == self._times[-1]:
@@ -164,8 +166,7 @@ class StepRecorder:
                             self._update_starts())
         data, ports = {}, self._ports
         if self._batch is not None:
-            system, evaluate = self._batch
-            data = evaluate(times, x[self._indices(system)])
+            data = self._batch[1](times, x[self._batch_slice])
             ports = [entry for entry in ports if entry[0] not in data]
         if ports:
             data.update(self._evaluate_ports(ports, times, x, record_times, context_from))

@@ -182,6 +182,7 @@ class FusedQuadrotorLoop(LeafSystem):
         evaluation per point.
         """
         derivatives = [reference, reference.derivative(1), reference.derivative(2)]
+        snap = jerk_snap.derivative(1) if self.needs_jerk_snap else None
         dist = np.zeros(6) if disturbance is None else np.asarray(disturbance, float)
 
         def sample(times, states):
@@ -189,7 +190,7 @@ class FusedQuadrotorLoop(LeafSystem):
             refs = np.ascontiguousarray(np.vstack([d.vector_values(times)
                                                    for d in derivatives]).T)
             jss = (np.ascontiguousarray(np.vstack([jerk_snap.vector_values(times),
-                                                   jerk_snap.derivative(1).vector_values(times)]).T)
+                                                   snap.vector_values(times)]).T)
                    if self.needs_jerk_snap else np.zeros((count, 6)))
             outputs = np.empty((count, eq.N_OUTPUTS))
             eq.closed_loop_outputs(np.ascontiguousarray(states.T), refs, jss, float(yaw),
