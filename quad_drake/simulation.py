@@ -157,7 +157,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       model: str = "newton_euler", disturbance=None,
                       disturbances: Disturbances | None = None,
                       log_period: float = 0.01, backend: str = "modular",
-                      recording: str = "steps") -> TrackingLoop:
+                      recording: str = "steps", controller=None) -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
@@ -188,10 +188,20 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         "fused" (one quad_drake.fused.FusedQuadrotorLoop, which is both
         ``loop.plant`` and ``loop.controller`` and holds the motor lag; no
         sensor noise).
+    controller: a controller system to use instead of the integral
+        backstepping one built from ``params`` and ``gains`` (modular backend
+        only). It must have the ports IntegralBacksteppingController has, as
+        attributes: state_input_port, reference_input_port,
+        yaw_reference_input_port, reference_jerk_snap_input_port (or None),
+        rotor_speeds_output_port, thrust_and_torques_output_port,
+        attitude_reference_output_port, and a ``needs_jerk_snap`` property.
     """
     params = params or QuadrotorParams()
     disturbances = (disturbances or Disturbances()).validate()
     fused = backend == "fused"
+    if fused and controller is not None:
+        raise ValueError("backend = 'fused' flies the integral backstepping controller only; "
+                         "a peer controller needs backend = 'modular'")
     if fused:
         from quad_drake.fused import FusedQuadrotorLoop, check_fused_supported
         check_fused_supported(disturbances)
@@ -201,7 +211,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     elif backend == "modular":
         plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params or params,
                                                                model=model))
-        ctrl = builder.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
+        ctrl = builder.AddNamedSystem("controller", controller if controller is not None
+                                      else IntegralBacksteppingController(params, gains))
     else:
         raise ValueError(f"backend = {backend!r}: valid backends are modular, fused")
     if recording not in RECORDINGS:
