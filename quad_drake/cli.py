@@ -132,6 +132,19 @@ def _cmd_fly(args) -> int:
         scenario.forest.seed = args.seed
     if args.backend:
         scenario.backend = args.backend
+    if args.planner:
+        scenario.planner.kind = args.planner
+    if args.trajectory:
+        scenario.trajectory.kind = args.trajectory
+    if args.controller:
+        scenario.controller_kind = args.controller
+    if args.gains:
+        from quad_drake.controller.gains import (BacksteppingGains, bundled_gains_names,
+                                                 bundled_gains_path)
+        gains = args.gains
+        if not os.path.exists(gains) and gains in bundled_gains_names():
+            gains = bundled_gains_path(gains)
+        scenario.controller = BacksteppingGains.from_yaml(gains)
     scenario.validate()
     meshcat = None
     if args.meshcat or not args.no_replay:
@@ -175,6 +188,10 @@ def _cmd_diagram(args) -> int:
 
 
 def _build_parser() -> argparse.ArgumentParser:
+    from quad_drake.controller.select import CONTROLLER_KINDS
+    from quad_drake.planning.planner import PLANNER_KINDS
+    from quad_drake.trajectory import TRAJECTORY_KINDS
+
     parser = argparse.ArgumentParser(
         prog="quad-drake",
         description="Quadrotor obstacle avoidance with integral backstepping, "
@@ -227,6 +244,19 @@ def _build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--backend", choices=("modular", "fused"),
                      help="modular systems of Fig. 1, or plant and controller fused into one "
                           "compiled system (backend; default: the scenario's)")
+    fly.add_argument("--planner", choices=PLANNER_KINDS,
+                     help="grid Dijkstra with condensing, or Drake's graph of convex sets "
+                          "(planner.kind; default: the scenario's)")
+    fly.add_argument("--trajectory", choices=TRAJECTORY_KINDS,
+                     help="rest-to-rest quintics, or minimum snap through the waypoints "
+                          "(trajectory.kind, grid planner; default: the scenario's)")
+    fly.add_argument("--controller", choices=CONTROLLER_KINDS,
+                     help="integral backstepping, or a peer: LQR about hover, geometric "
+                          "on SO(3) (controller_kind; default: the scenario's)")
+    fly.add_argument("--gains", metavar="FILE",
+                     help="backstepping gains YAML (BacksteppingGains fields) replacing the "
+                          "scenario's controller block, or the name of a bundled set: "
+                          "tuned (the automatically tuned gains)")
     fly.set_defaults(func=_cmd_fly)
 
     diagram = sub.add_parser("diagram", help="render the mission and controller diagrams")

@@ -18,6 +18,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from quad_drake.controller import BacksteppingGains
 from quad_drake.controller.attitude import wrap_angle
+from quad_drake.controller.select import ControllerChoice
 from quad_drake.params import QuadrotorParams
 from quad_drake.simulation import (SimulationError, TrackingLogs, constant_reference,
                                    simulate_tracking)
@@ -55,9 +56,13 @@ class StepOutcome:
 def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams | None = None,
                       gains: BacksteppingGains | None = None, duration: float = 20.0,
                       hover=(0.0, 0.0, 5.0), config: SimulatorConfig | None = None,
-                      log_period: float = 0.01) -> StepOutcome:
+                      log_period: float = 0.01,
+                      controller: ControllerChoice | None = None) -> StepOutcome:
     """From hover at ``hover`` [m], yaw 0, step the reference by ``position_step``
     [m] and ``yaw_step`` [rad]; fly ``duration`` [s] (RK3, accuracy 1e-4 by default).
+
+    controller: a peer controller to fly instead of the integral backstepping
+    one with ``gains`` (quad_drake.controller.select).
 
     The final errors are those of the last logged sample. A run the
     simulation stops (divergence, stall) has ``failure`` set and the errors
@@ -70,10 +75,12 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
     config = config or SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-4,
                                        max_step_size=0.05)
     failure = None
+    peer = (controller.build(params or QuadrotorParams())
+            if controller is not None and not controller.is_backstepping else None)
     try:
         logs = simulate_tracking(constant_reference(target, duration), duration=duration,
                                  yaw=yaw_step, params=params, gains=gains, initial_state=x0,
-                                 config=config, log_period=log_period)
+                                 config=config, log_period=log_period, controller=peer)
     except SimulationError as e:
         logs, failure = e.logs, str(e)
     final = logs.state[:, -1]
@@ -87,23 +94,27 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
 
 
 def _cell(args):
-    size, yaw_deg, direction, gains, duration = args
+    size, yaw_deg, direction, gains, duration, controller = args
     out = fly_combined_step(size * direction, math.radians(yaw_deg), gains=gains,
-                            duration=duration)
+                            duration=duration, controller=controller)
     out.logs = None  # the sweep keeps only the figures (and pickles small)
     return out
 
 
 def envelope_rows(gains: BacksteppingGains, *, sizes, yaw_steps_deg, directions=ENVELOPE_DIRECTIONS,
-                  duration: float = 20.0, workers: int = 1) -> list[dict]:
+                  duration: float = 20.0, workers: int = 1,
+                  controller: ControllerChoice | None = None) -> list[dict]:
     """The worst case over ``directions`` for every (step size [m], yaw step [deg]).
+
+    controller: a peer controller flown instead of the backstepping one with
+    ``gains`` (the tilt is still judged against ``gains.tilt_limit_deg``).
 
     Each row: size_m, yaw_deg, holds (every direction held, see
     StepOutcome.holds with the gains' tilt limit), max_tilt_deg,
     max_final_position_error_m, max_final_yaw_error_deg, failures (count).
     ``workers`` > 1 flies the cells in that many processes.
     """
-    jobs = [(s, y, d, gains, duration) for s in sizes for y in yaw_steps_deg for d in directions]
+    jobs = [(s, y, d, gains, duration, controller) for s in sizes for y in yaw_steps_deg for d in directions]
     if workers > 1:
         import multiprocessing
         with multiprocessing.get_context("spawn").Pool(workers) as pool:

@@ -28,7 +28,7 @@ from quad_drake.simulation import (SimulationDiverged, SimulationError, Tracking
 from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
 
 __all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diagram",
-           "fly", "compute_metrics", "write_outputs", "write_mission_graphs", "summary_table",
+           "fly", "compute_metrics", "reference_length", "write_outputs", "write_mission_graphs", "summary_table",
            "SimulationDiverged", "SimulationError"]
 
 
@@ -106,10 +106,17 @@ def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
         if scenario.forest.kind != "random":
             raise
         raise NoPathError(f"{describe_forest(scenario)} has no path: {e}") from None
-    traj = plan_quintic_trajectory(
-        plan.waypoints, average_speed=scenario.trajectory.average_speed,
-        max_acceleration=scenario.trajectory.max_acceleration,
-        speed_reduction=scenario.trajectory.speed_reduction)
+    settings = scenario.trajectory
+    if settings.kind == "min_snap":
+        from quad_drake.trajectory.min_snap import plan_min_snap_trajectory
+        traj = plan_min_snap_trajectory(plan, scenario.world,
+                                        average_speed=settings.average_speed,
+                                        max_acceleration=settings.max_acceleration)
+    else:
+        traj = plan_quintic_trajectory(
+            plan.waypoints, average_speed=settings.average_speed,
+            max_acceleration=settings.max_acceleration,
+            speed_reduction=settings.speed_reduction)
     return plan, traj
 
 
@@ -138,7 +145,9 @@ def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
         disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
                                   sensor_noise=scenario.sensor_noise, motor=scenario.motor),
         log_period=scenario.output.log_period, backend=scenario.backend,
-        recording=scenario.output.recording)
+        recording=scenario.output.recording,
+        controller=(None if scenario.controller_choice.is_backstepping
+                    else scenario.controller_choice.build(scenario.vehicle)))
     scene_graph = visualizer = None
     if meshcat is not None:
         from pydrake.geometry import SceneGraph
@@ -268,6 +277,7 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
         "waypoints": plan.waypoints.tolist(),
         "planning_time_s": plan.planning_time_s,
         "flight_time_s": trajectory.total_duration,
+        "reference_length_m": reference_length(trajectory.position),
         "simulated_time_s": float(logs.time[-1]),
         "max_position_error_m": float(err.max()),
         "rms_position_error_m": float(np.sqrt(np.mean(err ** 2))),
@@ -283,9 +293,16 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
         "rotor_speed_min_rad_s": float(w.min()),
         "rotor_speed_max_rad_s": float(w.max()),
         "saturated_fraction": float(np.mean(at_limit)),
-        "controller": {"paper_faithful": scenario.controller.paper_faithful,
-                       "attitude_derivatives":
-                           scenario.controller.effective_attitude_derivatives},
+        # Control effort: RMS over samples and rotors of the commanded speed's
+        # departure from the controller model's hover speed.
+        "rms_rotor_speed_deviation_rad_s": float(np.sqrt(np.mean(
+            (w - scenario.vehicle.hover_rotor_speed()) ** 2))),
+        "controller": ({"kind": "backstepping",
+                        "paper_faithful": scenario.controller.paper_faithful,
+                        "attitude_derivatives":
+                            scenario.controller.effective_attitude_derivatives}
+                       if scenario.controller_choice.is_backstepping
+                       else {"kind": scenario.controller_kind}),
         "integrator": scenario.simulator.integration_scheme,
         "accuracy": scenario.simulator.accuracy,
     }
@@ -293,6 +310,27 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
         metrics.update({"wall_time_s": stats["wall_time"], "integrator_steps": stats["steps"],
                         "sim_to_wall_ratio": stats["realtime_ratio"]})
     return metrics
+
+
+def reference_length(position: PiecewisePolynomial, *, step: float = 1e-3) -> float:
+    """Arc length [m] of a position trajectory, from its velocity every ``step`` [s].
+
+    Simpson's rule on |v| per segment (the speed is smooth inside a segment),
+    with at least 8 intervals per segment.
+    """
+    velocity = position.derivative(1)
+    total = 0.0
+    breaks = position.get_segment_times()
+    for t0, t1 in zip(breaks[:-1], breaks[1:]):
+        n = max(8, 2 * math.ceil((t1 - t0) / (2 * step)))
+        t = np.linspace(t0, t1, n + 1)
+        # Evaluate inside the segment: at a break, value() takes the next one.
+        t[-1] = np.nextafter(t1, t0)
+        speed = np.linalg.norm(np.hstack([velocity.value(ti) for ti in t]), axis=0)
+        weights = np.ones(n + 1)
+        weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
+        total += (t1 - t0) / (3 * n) * float(weights @ speed)
+    return total
 
 
 def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,

@@ -8,10 +8,11 @@ defaults below)::
     start:      [x, y, z]       # m
     goal:       [x, y, z]       # m
     yaw:        0.0             # rad, constant yaw reference (the paper's pilot-given yaw)
-    planner:    {resolution, connectivity, safety_margin}
-    trajectory: {average_speed, max_acceleration, speed_reduction}
+    planner:    {kind, resolution, connectivity, safety_margin, algorithm}   # kind: grid or gcs
+    trajectory: {kind, average_speed, max_acceleration, speed_reduction}   # kind: quintic or min_snap
     vehicle:    {QuadrotorParams fields}
     controller: {BacksteppingGains fields}
+    controller_kind: backstepping   # or "lqr" / "geometric" (quad_drake.controller.select)
     plant_model: newton_euler   # or "paper" (the small-angle model)
     hold_time:  5.0             # s, hover at the goal after the trajectory ends
     disturbance: {force: [Fx, Fy, Fz], torque: [tx, ty, tz]}   # N (world), N m (body)
@@ -39,6 +40,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
                                load_validated)
 from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.controller.select import ControllerChoice
 from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushConfig,
                                             SensorNoiseConfig, WindConfig)
 from quad_drake.params import QuadrotorParams
@@ -123,6 +125,9 @@ class Scenario:
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # quintic timing
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)  # OS4 by default
     controller: BacksteppingGains = field(default_factory=BacksteppingGains)  # gains, switches
+    # Which controller flies: "backstepping" (the paper's, with ``controller``'s
+    # gains), "lqr" or "geometric" (peers with the same ports; modular backend).
+    controller_kind: str = "backstepping"
     plant_model: str = "newton_euler"  # plant equations: "newton_euler" or "paper"
     hold_time: float = 5.0  # s, hover at the goal after the trajectory ends
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)  # constant
@@ -169,6 +174,10 @@ class Scenario:
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend = {self.backend!r}: valid backends are "
                               f"{', '.join(BACKENDS)}")
+        self.controller_choice.validate()
+        if self.backend == "fused" and self.controller_kind != "backstepping":
+            raise ConfigError(f"controller_kind = {self.controller_kind!r} needs backend = "
+                              f"modular (the fused backend compiles the backstepping controller)")
         self.output.validate()
         sim = self.simulator
         if sim.integration_scheme not in GetIntegrationSchemes():
@@ -195,6 +204,11 @@ class Scenario:
         if math.dist(self.start, self.goal) < 1e-9:
             raise ConfigError(f"goal {list(self.goal)} coincides with start {list(self.start)}")
         return self
+
+    @property
+    def controller_choice(self) -> ControllerChoice:
+        """The controller that flies (kind and its settings)."""
+        return ControllerChoice(kind=self.controller_kind, gains=self.controller)
 
     def _check_reference_feasible(self) -> None:
         """The quintics' peak acceleration must be flyable within the solver's limits.

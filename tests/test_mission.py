@@ -221,9 +221,11 @@ def test_metrics_from_hand_made_logs():
         "min_clearance_obstacle", "min_clearance_time_s", "clearance_chord_bound_m",
         "safety_margin_m", "vehicle_radius_m", "collision", "max_tilt_deg",
         "rotor_speed_min_rad_s", "rotor_speed_max_rad_s", "saturated_fraction", "controller",
-        "integrator", "accuracy", "wall_time_s", "integrator_steps", "sim_to_wall_ratio"}
+        "integrator", "accuracy", "wall_time_s", "integrator_steps", "sim_to_wall_ratio",
+        "reference_length_m", "rms_rotor_speed_deviation_rad_s"}
     assert (m["wall_time_s"], m["integrator_steps"], m["sim_to_wall_ratio"]) == (2.0, 77, 5.0)
-    assert m["controller"] == {"paper_faithful": False, "attitude_derivatives": "flatness"}
+    assert m["controller"] == {"kind": "backstepping", "paper_faithful": False,
+                               "attitude_derivatives": "flatness"}
     assert m["simulated_time_s"] == 10.0 and m["min_clearance_obstacle"] == "trees[0]"
     assert m["rms_position_error_m"] == pytest.approx(0.03 / np.sqrt(n))
     # Between samples 0.1 s apart the path leaves the polyline by at most a dt^2 / 8, with
@@ -232,6 +234,12 @@ def test_metrics_from_hand_made_logs():
     a_max = (v.max_thrust() + 0.5 + 2.0) / v.mass + v.gravity
     assert m["clearance_chord_bound_m"] == pytest.approx(a_max * 0.1 ** 2 / 8)
     assert m["saturated_fraction"] == pytest.approx(20 / n)
+    # One rotor of four at its limit for 20 of n samples, the rest at hover.
+    assert m["rms_rotor_speed_deviation_rad_s"] == pytest.approx(
+        (v.max_rotor_speed - hover) * np.sqrt(20 / (4 * n)))
+    # The quintics run along the straight segments: the reference's arc length is the
+    # condensed path's.
+    assert m["reference_length_m"] == pytest.approx(plan.condensed_length, rel=1e-9)
     assert m["collision"] is True
     # Through the axis: 0.5 m deep, less the vehicle radius and the chord bound.
     assert m["min_clearance_m"] == pytest.approx(

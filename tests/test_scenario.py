@@ -103,6 +103,12 @@ vehicle: {mass: 0.6}
     ("simulator: {accuracy: 1.0e-300}", r"simulator.accuracy = 1e-300: must be in"),
     # sin(35 deg) g = 5.62 m/s^2 is the most a reference may ask (tilt limit).
     ("trajectory: {max_acceleration: 6.0}", r"trajectory.max_acceleration = 6.0 m/s\^2 cannot"),
+    ("trajectory: {kind: minsnap}", r"trajectory.kind = 'minsnap': valid kinds are quintic, "
+                                    r"min_snap"),
+    ("planner: {kind: rrt}", r"planner.kind = 'rrt': valid planners are grid, gcs"),
+    ("controller_kind: pid", r"controller_kind = 'pid': valid controllers are backstepping, "
+                             r"lqr, geometric"),
+    ("controller_kind: lqr\nbackend: fused", r"controller_kind = 'lqr' needs backend = modular"),
 ])
 def test_bad_yaml_names_the_file_and_field(tmp_path, text, message):
     path = write(tmp_path, text)

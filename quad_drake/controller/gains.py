@@ -6,10 +6,11 @@ No `from __future__ import annotations`: yaml_load_typed needs real field types.
 import math
 import os
 from dataclasses import dataclass, fields
+from pathlib import Path
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive, load_validated
 
-__all__ = ["BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES", "HEADING_SOURCES", "MIXER_MODES"]
+__all__ = ["BacksteppingGains", "bundled_gains_path", "bundled_gains_names", "ATTITUDE_DERIVATIVE_MODES", "HEADING_SOURCES", "MIXER_MODES"]
 
 #: Sources of the desired roll/pitch rates and accelerations (equations.md §2.4).
 ATTITUDE_DERIVATIVE_MODES = ("zero", "filter", "flatness")
@@ -142,3 +143,20 @@ class BacksteppingGains:
     def from_yaml(cls, filename: str | os.PathLike) -> "BacksteppingGains":
         """Loads and validates gains from a YAML file (missing fields keep defaults)."""
         return load_validated(cls, filename)
+
+
+_GAINS_DIR = Path(__file__).resolve().parent.parent / "gains"
+
+
+def bundled_gains_names() -> list[str]:
+    """Names of the gain sets shipped in quad_drake/gains (without .yaml)."""
+    return sorted(p.stem for p in _GAINS_DIR.glob("*.yaml"))
+
+
+def bundled_gains_path(name: str) -> Path:
+    """Path of a shipped gain set, e.g. ``bundled_gains_path("tuned")``."""
+    path = _GAINS_DIR / f"{name}.yaml"
+    if not path.is_file():
+        raise FileNotFoundError(f"no bundled gains {name!r} (have: "
+                                f"{', '.join(bundled_gains_names()) or 'none'})")
+    return path

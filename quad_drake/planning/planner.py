@@ -28,13 +28,21 @@ __all__ = ["PlannerConfig", "PlanResult", "plan_path", "NoPathError"]
 MAX_GRID_CELLS = 3e7
 #: PlannerConfig.algorithm -> the grid search it runs.
 SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets}
+#: PlannerConfig.kind values: the paper's grid Dijkstra with condensing, or
+#: Drake's graph of convex sets over convex free regions (quad_drake.planning.gcs).
+PLANNER_KINDS = ("grid", "gcs")
 _BYTES_PER_CELL = 115
 
 
 @dataclass
 class PlannerConfig:
-    """Grid planner settings (YAML: the scenario's ``planner:`` block)."""
+    """Planner settings (YAML: the scenario's ``planner:`` block).
 
+    ``kind: gcs`` plans with the scenario's ``gcs:`` settings and the same
+    bounds and inflation (safety_margin); the grid fields are then unused.
+    """
+
+    kind: str = "grid"  # "grid" (Dijkstra + condensing) or "gcs" (convex regions + GCS)
     resolution: float = 0.2  # m, grid cell edge length
     connectivity: int = 6  # moves per cell: 6 (faces only) or 26 (faces, edges, corners)
     safety_margin: float = 0.2  # m, clearance kept beyond the vehicle radius from every obstacle
@@ -45,6 +53,9 @@ class PlannerConfig:
 
     def validate(self, *, name: str = "planner") -> "PlannerConfig":
         """Raises ConfigError naming the first invalid field; returns self."""
+        if self.kind not in PLANNER_KINDS:
+            raise ConfigError(f"{name}.kind = {self.kind!r}: valid planners are "
+                              f"{', '.join(PLANNER_KINDS)}")
         check_positive(name, "resolution", self.resolution)
         if isinstance(self.connectivity, bool) or self.connectivity not in (6, 26):
             raise ConfigError(f"{name}.connectivity = {self.connectivity!r}: must be 6 or 26")

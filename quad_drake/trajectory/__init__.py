@@ -4,11 +4,12 @@
 """
 
 from quad_drake.trajectory.quintic import (PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR,
-                                           QuinticTrajectory, SegmentTiming, TrajectoryConfig,
-                                           plan_quintic_trajectory, quintic_segment_timing)
+                                           TRAJECTORY_KINDS, QuinticTrajectory, SegmentTiming,
+                                           TrajectoryConfig, plan_quintic_trajectory,
+                                           quintic_segment_timing)
 
 __all__ = [
-    "TrajectoryConfig", "SegmentTiming", "QuinticTrajectory",
+    "TRAJECTORY_KINDS", "TrajectoryConfig", "SegmentTiming", "QuinticTrajectory",
     "quintic_segment_timing", "plan_quintic_trajectory",
     "PEAK_ACCELERATION_FACTOR", "PEAK_SPEED_FACTOR",
 ]

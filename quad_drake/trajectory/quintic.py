@@ -31,7 +31,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from quad_drake.config import ConfigError, check_positive
 
 __all__ = [
-    "TrajectoryConfig", "SegmentTiming", "QuinticTrajectory",
+    "TRAJECTORY_KINDS", "TrajectoryConfig", "SegmentTiming", "QuinticTrajectory",
     "quintic_segment_timing", "plan_quintic_trajectory",
     "PEAK_ACCELERATION_FACTOR", "PEAK_SPEED_FACTOR",
 ]
@@ -41,16 +41,25 @@ PEAK_SPEED_FACTOR = 15.0 / 8.0  # v_pk = this * L / t_f (at s = 1/2)
 _MAX_REDUCTIONS = 10_000  # the loop always ends (a_pk ∝ V²); this only guards against misuse
 
 
+#: TrajectoryConfig.kind values: the paper's rest-to-rest quintics, or minimum
+#: snap polynomials passing through the waypoints (quad_drake.trajectory.min_snap).
+TRAJECTORY_KINDS = ("quintic", "min_snap")
+
+
 @dataclass
 class TrajectoryConfig:
-    """Quintic timing settings (YAML: the scenario's ``trajectory:`` block)."""
+    """Trajectory settings (YAML: the scenario's ``trajectory:`` block)."""
 
+    kind: str = "quintic"  # "quintic" (rest at every waypoint) or "min_snap" (passes through)
     average_speed: float = 3.0  # m/s, first-guess average speed V_avg of every segment
     max_acceleration: float = 1.0  # m/s², a_max, bound on each segment's peak |acceleration|
     speed_reduction: float = 0.8  # factor (0, 1) applied to V_avg while a_pk > a_max (paper: 80 %)
 
     def validate(self, *, name: str = "trajectory") -> "TrajectoryConfig":
         """Raises ConfigError naming the first invalid field; returns self."""
+        if self.kind not in TRAJECTORY_KINDS:
+            raise ConfigError(f"{name}.kind = {self.kind!r}: valid kinds are "
+                              f"{', '.join(TRAJECTORY_KINDS)}")
         check_positive(name, "average_speed", self.average_speed)
         check_positive(name, "max_acceleration", self.max_acceleration)
         check_positive(name, "speed_reduction", self.speed_reduction)
@@ -80,8 +89,8 @@ def quintic_segment_timing(length: float, *, average_speed: float, max_accelerat
     exceeds ``max_acceleration`` [m/s²], multiplies the speed by
     ``speed_reduction``.
     """
-    TrajectoryConfig(average_speed, max_acceleration, speed_reduction).validate(
-        name="quintic_segment_timing")
+    TrajectoryConfig(average_speed=average_speed, max_acceleration=max_acceleration,
+                     speed_reduction=speed_reduction).validate(name="quintic_segment_timing")
     if not (math.isfinite(length) and length > 0):
         raise ValueError(f"segment length = {length!r}: must be a finite number > 0 (m)")
     speed = float(average_speed)
@@ -165,8 +174,8 @@ def plan_quintic_trajectory(waypoints, *, average_speed: float, max_acceleration
         non-positive speed or acceleration, a reduction factor outside (0, 1),
         fewer than two waypoints, non-finite values, repeated waypoints.
     """
-    TrajectoryConfig(average_speed, max_acceleration, speed_reduction).validate(
-        name="plan_quintic_trajectory")
+    TrajectoryConfig(average_speed=average_speed, max_acceleration=max_acceleration,
+                     speed_reduction=speed_reduction).validate(name="plan_quintic_trajectory")
     p = np.asarray(waypoints, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2:
         raise ValueError(f"waypoints: expected a (K, 3) array with K >= 2, got shape {p.shape}")

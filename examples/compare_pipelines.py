@@ -1,0 +1,172 @@
+"""Compare the paper's pipeline with its successors on the paper forest: the README's table.
+
+Every row flies the bundled paper_forest.yaml mission with one part swapped
+(the same start, goal, bounds, inflation, vehicle and simulator):
+
+- planner: grid Dijkstra + condensing (the paper) or GCS over convex regions;
+- trajectory: rest-to-rest quintics (the paper) or minimum snap through the waypoints;
+- controller: integral backstepping with the default or the tuned gains, LQR
+  about hover, or the geometric controller on SO(3).
+
+Columns: planning time, reference arc length, flight time (trajectory only),
+min clearance of the flown path, max and RMS tracking error, control effort
+(RMS rotor-speed departure from hover), and the wall time of the simulation.
+The full run adds, per row, the same mission under the disturbance cases of
+quad_drake.disturbances.cases (1 N wind with gusts, model error, sensor
+noise: max error, and whether it collided), and per controller the largest
+combined step (with a 30 deg yaw step, nine directions) that holds.
+
+    python examples/compare_pipelines.py [--quick] [--out DIR] [--workers K]
+
+--quick flies the nominal missions only (CI's smoke test).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+from quad_drake import mission
+from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
+from quad_drake.controller.gains import BacksteppingGains, bundled_gains_path
+from quad_drake.disturbances.cases import model_error, sensor_noise, wind_1n
+from quad_drake.envelope import ENVELOPE_DIRECTIONS, envelope_rows
+from quad_drake.scenario import bundled_scenario_path, load_scenario
+
+
+def _tuned(s):
+    s.controller = BacksteppingGains.from_yaml(bundled_gains_path("tuned"))
+
+
+#: row name -> how it changes the paper mission (the first row is the paper's pipeline).
+ROWS = {
+    "grid + quintic + backstepping (paper)": lambda s: None,
+    "grid + min-snap + backstepping": lambda s: setattr(s.trajectory, "kind", "min_snap"),
+    "GCS + backstepping": lambda s: setattr(s.planner, "kind", "gcs"),
+    "grid + quintic + backstepping, tuned gains": _tuned,
+    "grid + quintic + LQR": lambda s: setattr(s, "controller_kind", "lqr"),
+    "grid + quintic + geometric": lambda s: setattr(s, "controller_kind", "geometric"),
+}
+
+#: column -> disturbance case flown in the full comparison.
+ROBUSTNESS = {
+    "1 N wind +x": wind_1n((1.0, 0.0, 0.0)),
+    "model error": model_error,
+    "sensor noise": sensor_noise,
+}
+
+#: Combined step sizes [m] the envelope column tries (with a 30 deg yaw step).
+ENVELOPE_SIZES = (1.0, 2.0, 4.0)
+ENVELOPE_YAW_DEG = 30.0
+
+
+def _scenario(change):
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    change(scenario)
+    return scenario.validate()
+
+
+def _flight(scenario) -> dict:
+    m = mission.fly(scenario).metrics
+    return {key: m[key] for key in (
+        "planning_time_s", "reference_length_m", "flight_time_s", "min_clearance_m",
+        "collision", "max_position_error_m", "rms_position_error_m", "final_position_error_m",
+        "max_tilt_deg", "rms_rotor_speed_deviation_rad_s", "saturated_fraction",
+        "wall_time_s")}
+
+
+def _largest_step_held(scenario, workers: int) -> float | None:
+    """The largest ENVELOPE_SIZES step that holds in every direction (None: not even the first)."""
+    rows = envelope_rows(scenario.controller, sizes=ENVELOPE_SIZES,
+                         yaw_steps_deg=(ENVELOPE_YAW_DEG,), directions=ENVELOPE_DIRECTIONS,
+                         workers=workers, controller=scenario.controller_choice)
+    held = None
+    for row in sorted(rows, key=lambda r: r["size_m"]):
+        if not row["holds"]:
+            break
+        held = row["size_m"]
+    return held
+
+
+def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
+    """One dict per row of ROWS: the nominal flight, and (full) robustness and envelope."""
+    results = []
+    envelopes: dict[tuple, float | None] = {}
+    for name, change in ROWS.items():
+        scenario = _scenario(change)
+        row = {"pipeline": name, "nominal": _flight(scenario)}
+        progress(f"{name}: nominal flown", file=sys.stderr, flush=True)
+        if not quick:
+            row["robustness"] = {}
+            for case, apply in ROBUSTNESS.items():
+                disturbed = _scenario(change)
+                apply(disturbed)
+                row["robustness"][case] = _flight(disturbed.validate())
+            # Planner and trajectory rows share their controller's envelope.
+            key = (scenario.controller_kind, repr(scenario.controller))
+            if key not in envelopes:
+                envelopes[key] = _largest_step_held(scenario, workers)
+            row["largest_step_held_m"] = envelopes[key]
+            progress(f"{name}: robustness and envelope flown", file=sys.stderr, flush=True)
+        results.append(row)
+    return results
+
+
+def markdown_table(results: list[dict]) -> str:
+    """The README's comparison table."""
+    full = "robustness" in results[0]
+    head = ["pipeline", "planning", "reference length", "flight time", "min clearance",
+            "max error", "RMS error", "effort (RMS rotor dev.)", "sim wall time"]
+    if full:
+        head += [f"max error, {case}" for case in ROBUSTNESS]
+        head += [f"largest step held ({ENVELOPE_YAW_DEG:g} deg yaw)"]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for row in results:
+        n = row["nominal"]
+        cells = [row["pipeline"], f"{n['planning_time_s']:.2f} s",
+                 f"{n['reference_length_m']:.2f} m", f"{n['flight_time_s']:.2f} s",
+                 f"{n['min_clearance_m']:.3f} m", f"{100 * n['max_position_error_m']:.2f} cm",
+                 f"{100 * n['rms_position_error_m']:.3f} cm",
+                 f"{n['rms_rotor_speed_deviation_rad_s']:.2f} rad/s",
+                 f"{n['wall_time_s']:.2f} s"]
+        if full:
+            for case in ROBUSTNESS:
+                r = row["robustness"][case]
+                cells.append(f"{100 * r['max_position_error_m']:.2f} cm"
+                             + (" **collision**" if r["collision"] else ""))
+            held = row["largest_step_held_m"]
+            cells.append("none" if held is None else f"{held:g} m")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="the nominal missions only (a smoke test)")
+    parser.add_argument("--out", metavar="DIR",
+                        help="also write comparison.json and comparison.md into DIR")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="processes for the envelope flights (default: one per core)")
+    args = parser.parse_args(argv)
+    if args.out:
+        check_output_folder(args.out)
+    start = time.perf_counter()
+    results = compare(quick=args.quick, workers=args.workers)
+    table = markdown_table(results)
+    print(table)
+    print(f"\n{len(results)} pipelines compared in {time.perf_counter() - start:.0f} s",
+          file=sys.stderr)
+    if args.out:
+        with output_folder(args.out) as tmp:
+            write_text_atomic(tmp / "comparison.json",
+                              json.dumps(results, indent=2, allow_nan=False) + "\n")
+            write_text_atomic(tmp / "comparison.md", table + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""Which controller flies the vehicle: the integral backstepping one or a peer.
+
+Every controller here has the ports of IntegralBacksteppingController (state,
+reference, yaw_reference, optional reference_jerk_snap -> rotor_speeds,
+thrust_and_torques, attitude_reference), so simulation.add_tracking_loop
+wires any of them the same way.
+
+- "backstepping": the paper's two-loop integral backstepping (BacksteppingGains).
+- "lqr": an LQR about hover on the plant's own linearization (controller.lqr).
+- "geometric": Lee, Leok and McClamroch's tracking controller on SO(3)
+  (controller.geometric).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from quad_drake.config import ConfigError
+from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.params import QuadrotorParams
+
+__all__ = ["CONTROLLER_KINDS", "ControllerChoice"]
+
+#: Scenario.controller_kind values.
+CONTROLLER_KINDS = ("backstepping", "lqr", "geometric")
+
+
+@dataclass
+class ControllerChoice:
+    """A controller kind and its settings (picklable: campaign and envelope workers build it)."""
+
+    kind: str = "backstepping"
+    gains: BacksteppingGains = field(default_factory=BacksteppingGains)
+    lqr: object = None  # controller.lqr.LqrConfig (None: its defaults)
+    geometric: object = None  # controller.geometric.GeometricConfig (None: its defaults)
+
+    def validate(self, *, name: str = "controller_kind") -> "ControllerChoice":
+        """Raises ConfigError naming the bad kind or the chosen controller's bad field."""
+        if self.kind not in CONTROLLER_KINDS:
+            raise ConfigError(f"{name} = {self.kind!r}: valid controllers are "
+                              f"{', '.join(CONTROLLER_KINDS)}")
+        if self.kind == "lqr" and self.lqr is not None:
+            self.lqr.validate(name="lqr")
+        elif self.kind == "geometric" and self.geometric is not None:
+            self.geometric.validate(name="geometric")
+        return self
+
+    @property
+    def is_backstepping(self) -> bool:
+        return self.kind == "backstepping"
+
+    def build(self, params: QuadrotorParams):
+        """A new controller system for the vehicle model ``params``."""
+        if self.kind == "lqr":
+            from quad_drake.controller.lqr import LqrController
+            return LqrController(params, self.lqr)  # None: LqrConfig()
+        if self.kind == "geometric":
+            from quad_drake.controller.geometric import GeometricController
+            return GeometricController(params, self.geometric)  # None: GeometricConfig()
+        from quad_drake.controller import IntegralBacksteppingController
+        return IntegralBacksteppingController(params, self.gains)
+
+    @property
+    def tilt_limit_deg(self) -> float:
+        """The tilt the envelope judges against: the backstepping gains' limit for every kind."""
+        return self.gains.tilt_limit_deg
