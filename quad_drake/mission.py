@@ -100,6 +100,10 @@ def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
     the NoPathError names its seed and obstacle counts.
     """
     scenario = resolve_forest(scenario)
+    if scenario.planner.kind == "gcs":
+        from quad_drake.planning.gcs import plan_gcs
+        plan = plan_gcs(scenario)
+        return plan, plan
     try:
         plan = plan_path(scenario)
     except NoPathError as e:
