@@ -9,6 +9,7 @@ optimum's derivatives 5 and 6 are continuous although only 1..4 are imposed.
 
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from pydrake.systems.framework import DiagramBuilder
 from quad_drake.config import ConfigError
 from quad_drake.mission import compute_metrics, plan_mission
 from quad_drake.planning import plan_path
+from quad_drake.planning.world import Bounds, World
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.simulation import add_tracking_loop, simulate, with_hold
 from quad_drake.trajectory import (MinSnapClearanceError, MinSnapConfig,
@@ -64,7 +66,6 @@ def test_single_rest_to_rest_segment_is_the_closed_form_degree_7_polynomial():
 def _independent_kkt(waypoints, durations, degree=7):
     """Min-snap through waypoints in local time τ (monomials τ^k), by numpy KKT."""
     m, nc = len(durations), degree + 1
-    k = np.arange(nc)
 
     def deriv_row(n, tau):
         row = np.zeros(nc)
@@ -77,7 +78,8 @@ def _independent_kkt(waypoints, durations, degree=7):
     for i, tf in enumerate(durations):
         tau = 0.5 * tf * (nodes + 1.0)
         rows = np.array([deriv_row(4, t) for t in tau])  # (8, nc)
-        q[i * nc:(i + 1) * nc, i * nc:(i + 1) * nc] = rows.T @ (rows * (0.5 * tf * weights)[:, None])
+        block = rows.T @ (rows * (0.5 * tf * weights)[:, None])
+        q[i * nc:(i + 1) * nc, i * nc:(i + 1) * nc] = block
     solutions = []
     for axis in range(3):
         a, b = [], []
@@ -101,7 +103,7 @@ def _independent_kkt(waypoints, durations, degree=7):
         kkt = np.block([[2 * q, a.T], [a, np.zeros((len(a), len(a)))]])
         x = np.linalg.solve(kkt, np.concatenate([np.zeros(m * nc), b]))[:m * nc]
         solutions.append(x.reshape(m, nc))
-    return np.stack(solutions, axis=1), k  # (m, 3, nc) local-time coefficients
+    return np.stack(solutions, axis=1)  # (m, 3, nc) local-time coefficients
 
 
 def test_multi_segment_optimum_matches_an_independent_kkt_solve_and_is_c6():
@@ -109,7 +111,7 @@ def test_multi_segment_optimum_matches_an_independent_kkt_solve_and_is_c6():
     waypoints = np.cumsum(rng.uniform(-2.0, 2.0, size=(5, 3)), axis=0)
     durations = rng.uniform(0.8, 2.5, size=4)
     sol = solve_min_snap(waypoints, durations)
-    ref, _ = _independent_kkt(waypoints, durations)
+    ref = _independent_kkt(waypoints, durations)
     starts = np.concatenate([[0.0], np.cumsum(durations)])
     for i, tf in enumerate(durations):
         tau = np.linspace(0.0, tf, 50)
@@ -206,7 +208,8 @@ def test_faster_than_the_quintics_and_summary_is_json(forest):
         f"{quintic.total_duration:.2f} s")
     summary = json.loads(json.dumps(traj.to_dict()))
     assert summary["total_duration_s"] == pytest.approx(traj.total_duration)
-    assert summary["solver"] == "Clarabel" and summary["inserted_waypoints"] == traj.inserted_waypoints
+    assert summary["solver"] == "Clarabel"
+    assert summary["inserted_waypoints"] == traj.inserted_waypoints
     assert summary["clearance_m"] >= summary["inflation_m"]
 
 
@@ -231,7 +234,8 @@ def test_flight_on_the_paper_forest_has_no_collision(forest):
     assert not metrics["collision"] and metrics["min_clearance_m"] > 0, metrics["min_clearance_m"]
     centre = scenario.world.path_clearance(logs.state[:3].T).clearance
     print(f"\nmin snap {traj.total_duration:.3f} s, flown centre clearance {centre:.4f} m "
-          f"(inflation {plan.inflation:.3f} m), vehicle clearance {metrics['min_clearance_m']:.4f} m, "
+          f"(inflation {plan.inflation:.3f} m), "
+          f"vehicle clearance {metrics['min_clearance_m']:.4f} m, "
           f"max error {metrics['max_position_error_m']:.3e} m, "
           f"rms {metrics['rms_position_error_m']:.3e} m, "
           f"final {metrics['final_position_error_m']:.3e} m, steps {stats['steps']}")
@@ -260,6 +264,32 @@ def test_corner_cutting_adds_chord_midpoints_or_fails_loudly(forest):
         assert d < 1e-9
     with pytest.raises(MinSnapClearanceError, match="inflation"):
         plan_min_snap_trajectory(plan, scenario.world, average_speed=3.0, max_acceleration=1.0,
+                                 time_allocation="proportional", max_inserted_waypoints=0)
+    # The cut is real: uniform time scaling keeps the geometric path, so the
+    # unscaled QP through the planner's waypoints shows it on a dense sampling.
+    lengths = np.linalg.norm(np.diff(plan.waypoints, axis=0), axis=1)
+    _, p = _dense(solve_min_snap(plan.waypoints, lengths / 3.0).position)
+    assert np.min(scenario.world.point_clearance(p.T)) < plan.inflation
+
+
+def test_a_trajectory_leaving_the_map_box_is_split_until_inside():
+    # A U-turn in an empty world: min snap overshoots the corners, and the map
+    # box is 1 m beyond them in x and y.
+    waypoints = np.array([[0.0, 0.0, 1.0], [5.0, 0.0, 1.0], [5.0, 5.0, 1.0], [0.0, 5.0, 1.0]])
+    world = World(bounds=Bounds(min=[-1.0, -1.0, 0.0], max=[6.0, 6.0, 3.0]))
+    plan = SimpleNamespace(waypoints=waypoints, inflation=0.5)
+    lengths = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    _, p = _dense(solve_min_snap(waypoints, lengths).position)
+    lo, hi = np.array(world.bounds.min), np.array(world.bounds.max)
+    assert np.any(p.T < lo) or np.any(p.T > hi), "the test needs a first solve that leaves"
+    traj = plan_min_snap_trajectory(plan, world, average_speed=2.0, max_acceleration=1.0,
+                                    time_allocation="proportional")
+    assert traj.inserted_waypoints > 0 and traj.bounds_excess <= 1e-9
+    _, p = _dense(traj.position)
+    assert np.all(p.T >= lo - 1e-9) and np.all(p.T <= hi + 1e-9)
+    assert math.isinf(traj.clearance)
+    with pytest.raises(MinSnapClearanceError, match="leaves the map bounds"):
+        plan_min_snap_trajectory(plan, world, average_speed=2.0, max_acceleration=1.0,
                                  time_allocation="proportional", max_inserted_waypoints=0)
 
 

@@ -55,6 +55,10 @@ lower bound on the trajectory's clearance. Where it is below the inflation the
 segment cut a corner: the midpoint of that segment's straight chord is added
 as a waypoint (it lies on a condensed segment, whose clearance the planner
 checked to be >= the inflation) and everything is solved again. A trajectory
+The centre must also stay in the map box ``world.bounds`` (as the planner's
+path does; the ground is its z = 0 face): each axis' exact extrema per
+segment are checked, and a segment that leaves the box is split the same way
+(its chord lies in the convex box). A trajectory
 that still fails after ``max_inserted_waypoints`` insertions raises
 MinSnapClearanceError; no unchecked trajectory is returned.
 """
@@ -75,7 +79,7 @@ from quad_drake.config import ConfigError, check_integer, check_positive
 from quad_drake.trajectory.quintic import PEAK_SPEED_FACTOR
 
 __all__ = ["MinSnapConfig", "MinSnapSolution", "MinSnapTrajectory", "MinSnapClearanceError",
-           "solve_min_snap", "polynomial_peaks", "trajectory_clearance",
+           "solve_min_snap", "polynomial_peaks", "trajectory_clearance", "bounds_excess",
            "plan_min_snap_trajectory", "TIME_ALLOCATIONS", "SOLVERS"]
 
 #: MinSnapConfig.time_allocation values (see the module docstring).
@@ -86,6 +90,7 @@ _SNAP_ORDER = 4  # minimise the 4th derivative
 _REST_ORDER = 3  # v, a, jerk zero at both ends
 _CLARABEL_TOLERANCE = 1e-12  # tol_feas, tol_gap_abs, tol_gap_rel
 _SCALE_SLACK = 1.0 + 1e-9  # the scaled peaks land just inside the limits despite rounding
+_BOUNDS_TOLERANCE = 1e-9  # m, rounding allowed outside the map box (the start may lie on it)
 
 
 class MinSnapClearanceError(RuntimeError):
@@ -350,6 +355,27 @@ def trajectory_clearance(coefficients: np.ndarray, durations: np.ndarray, world,
     return out, nearest
 
 
+def bounds_excess(coefficients: np.ndarray, bounds) -> np.ndarray:
+    """How far [m] each segment leaves the box ``bounds`` (min, max), exactly; (M,).
+
+    Each axis' extrema on a segment are at its ends or at real roots of its
+    velocity polynomial (every root's clipped real part is a candidate, as in
+    the peak computation). Zero for a segment inside the box.
+    """
+    lo, hi = np.asarray(bounds.min, dtype=float), np.asarray(bounds.max, dtype=float)
+    out = np.zeros(len(coefficients))
+    for i, c in enumerate(coefficients):
+        for axis in range(3):
+            d = _poly_derivative(c[axis], 1)
+            nz = np.nonzero(np.abs(d) > 0)[0]
+            s = [0.0, 1.0]
+            if len(nz) and nz[-1] > 0:
+                s.extend(np.clip(np.roots(d[:nz[-1] + 1][::-1]).real, 0.0, 1.0).tolist())
+            x = np.polynomial.polynomial.polyval(np.array(s), c[axis])
+            out[i] = max(out[i], lo[axis] - x.min(), x.max() - hi[axis])
+    return out
+
+
 # ---- time allocation and the planner ----------------------------------------------
 
 def _softmax_durations(z: np.ndarray, total: float) -> np.ndarray:
@@ -407,6 +433,7 @@ class MinSnapTrajectory:
     speed_limit: float  # m/s
     max_acceleration: float  # m/s²
     max_equality_residual: float  # of the last QP's normalised equality rows
+    bounds_excess: float  # m, how far the trajectory leaves the map box (0 inside)
     config: MinSnapConfig = field(default_factory=MinSnapConfig)
 
     @property
@@ -441,6 +468,7 @@ class MinSnapTrajectory:
             "degree": self.config.degree,
             "time_allocation": self.config.time_allocation,
             "clearance_period_s": self.config.clearance_period,
+            "bounds_excess_m": self.bounds_excess,
         }
 
 
@@ -454,8 +482,9 @@ def plan_min_snap_trajectory(plan, world, *, average_speed: float, max_accelerat
     plan: a quad_drake.planning.PlanResult (waypoints, inflation); world: the
     World it was planned in. The settings are MinSnapConfig's fields. Rounds:
     allocate durations (starting from T_i ∝ length, or from the previous round),
-    scale them to the limits, solve the QP, check the clearance; where a
-    segment's bound is below the inflation, add its chord midpoint and repeat.
+    scale them to the limits, solve the QP, check the clearance and the map
+    bounds; where a segment's clearance bound is below the inflation or it
+    leaves the map, add its chord midpoint and repeat.
 
     Raises:
         ConfigError for invalid settings; ValueError for repeated waypoints;
@@ -496,16 +525,20 @@ def plan_min_snap_trajectory(plan, world, *, average_speed: float, max_accelerat
         clear, nearest = trajectory_clearance(sol.coefficients, durations, world,
                                               period=cfg.clearance_period,
                                               peak_accelerations=a)
-        bad = np.nonzero(clear < inflation)[0]
+        outside = bounds_excess(sol.coefficients, world.bounds)
+        bad = np.nonzero((clear < inflation) | (outside > _BOUNDS_TOLERANCE))[0]
         if not len(bad):
             break
         if inserted + len(bad) > cfg.max_inserted_waypoints:
-            i = int(bad[np.argmin(clear[bad])])
+            i = int(bad[np.argmin(clear[bad] - outside[bad])])
             raise MinSnapClearanceError(
-                f"min-snap segment {i} ({wps[i].tolist()} -> {wps[i + 1].tolist()}) keeps "
-                f"only {clear[i]:.4g} m from {nearest[i]} (< inflation {inflation:g} m) and "
-                f"{len(bad)} segment(s) still cut corners after {inserted} inserted "
-                f"waypoints (max_inserted_waypoints = {cfg.max_inserted_waypoints})")
+                f"min-snap segment {i} ({wps[i].tolist()} -> {wps[i + 1].tolist()}) "
+                + (f"keeps only {clear[i]:.4g} m from {nearest[i]} (< inflation "
+                   f"{inflation:g} m)" if clear[i] < inflation else
+                   f"leaves the map bounds by {outside[i]:.3g} m")
+                + f"; {len(bad)} segment(s) still cut corners or leave the map after "
+                f"{inserted} inserted waypoints (max_inserted_waypoints = "
+                f"{cfg.max_inserted_waypoints})")
         new_wps, new_durations = [wps[0]], []
         for i in range(len(durations)):
             if i in bad:
@@ -525,4 +558,5 @@ def plan_min_snap_trajectory(plan, world, *, average_speed: float, max_accelerat
         solve_time_s=time.perf_counter() - t0, solver=sol.solver, qp_solves=counter[0],
         snap_cost=sol.cost, peak_speed=float(v.max()), peak_acceleration=float(a.max()),
         speed_limit=cfg.speed_limit, max_acceleration=cfg.max_acceleration,
-        max_equality_residual=sol.max_equality_residual, config=cfg)
+        max_equality_residual=sol.max_equality_residual,
+        bounds_excess=float(outside.max()), config=cfg)
