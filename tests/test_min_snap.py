@@ -287,7 +287,8 @@ def test_a_trajectory_leaving_the_map_box_is_split_until_inside():
     assert traj.inserted_waypoints > 0 and traj.bounds_excess <= 1e-9
     _, p = _dense(traj.position)
     assert np.all(p.T >= lo - 1e-9) and np.all(p.T <= hi + 1e-9)
-    assert math.isinf(traj.clearance)
+    assert math.isinf(traj.clearance) and json.loads(
+        json.dumps(traj.to_dict(), allow_nan=False))["clearance_m"] is None
     with pytest.raises(MinSnapClearanceError, match="leaves the map bounds"):
         plan_min_snap_trajectory(plan, world, average_speed=2.0, max_acceleration=1.0,
                                  time_allocation="proportional", max_inserted_waypoints=0)

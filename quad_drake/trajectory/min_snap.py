@@ -447,13 +447,13 @@ class MinSnapTrajectory:
         return np.diff(self.breaks)
 
     def to_dict(self) -> dict:
-        """JSON-friendly summary."""
+        """JSON-friendly summary (clearance None in a world without obstacles)."""
         return {
             "total_duration_s": self.total_duration,
             "waypoints": self.waypoints.tolist(),
             "breaks_s": self.breaks.tolist(),
             "segment_durations_s": self.segment_durations.tolist(),
-            "clearance_m": self.clearance,
+            "clearance_m": self.clearance if math.isfinite(self.clearance) else None,
             "nearest_obstacle": self.nearest_obstacle,
             "inflation_m": self.inflation,
             "inserted_waypoints": self.inserted_waypoints,
