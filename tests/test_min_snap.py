@@ -18,11 +18,12 @@ from pydrake.systems.framework import DiagramBuilder
 from quad_drake.config import ConfigError
 from quad_drake.mission import compute_metrics, plan_mission
 from quad_drake.planning import plan_path
-from quad_drake.planning.world import Bounds, World
+from quad_drake.planning.world import Bounds, Tree, World
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.simulation import add_tracking_loop, simulate, with_hold
 from quad_drake.trajectory import (MinSnapClearanceError, MinSnapConfig,
                                    plan_min_snap_trajectory, solve_min_snap)
+from quad_drake.trajectory.min_snap import trajectory_clearance
 
 DT_DENSE = 1e-3  # s, the tests' own sampling of the trajectories
 
@@ -301,3 +302,26 @@ def test_a_trajectory_leaving_the_map_box_is_split_until_inside():
 def test_config_errors_name_the_field(field, value):
     with pytest.raises(ConfigError, match=f"min_snap.{field} = "):
         MinSnapConfig(**{field: value}).validate()
+
+
+def test_clearance_bound_is_below_the_true_clearance_even_at_coarse_sampling():
+    # An arch (0,0) -> (2,2) -> (4,0): its first segment bulges 0.39 m to the
+    # upper left of its chord at t = 1.47 s, near (0.92, 1.47). A trunk 0.5 m
+    # beyond the bulge is nearer the curve than any chord between coarse
+    # samples, so only the a_pk dt^2 / 8 allowance keeps the bound below the truth.
+    waypoints = np.array([[0.0, 0.0, 1.0], [2.0, 2.0, 1.0], [4.0, 0.0, 1.0]])
+    sol = solve_min_snap(waypoints, [2.0, 2.0])
+    bulge = sol.position.value(1.468).ravel()
+    centre = bulge[:2] + 0.8 * np.array([-1.0, 1.0]) / math.sqrt(2.0)
+    world = World(bounds=Bounds(min=[-1.0, -1.0, 0.0], max=[5.0, 5.0, 3.0]),
+                  trees=[Tree(x=float(centre[0]), y=float(centre[1]), radius=0.3, height=5.0)])
+    _, p = _dense(sol.position, dt=1e-4)
+    truth = float(np.min(world.point_clearance(p.T)))
+    _, v = _dense(sol.position, 1, dt=1e-4)
+    v_max = np.max(np.linalg.norm(v, axis=0))
+    for period in (0.01, 0.3, 1.0, 2.0):
+        bound, nearest = trajectory_clearance(sol.coefficients, sol.durations, world,
+                                              period=period)
+        assert np.min(bound) <= truth + 1e-9, f"period {period}: bound above the truth"
+        assert np.min(bound) >= truth - v_max * period / 2, f"period {period}: bound too loose"
+        assert nearest == ["trees[0]", "trees[0]"]
