@@ -39,8 +39,9 @@ v·a and a·j on every segment). Before scaling, the relative durations are
 chosen by ``time_allocation``:
 
 * ``"proportional"``: T_i ∝ segment length;
-* ``"snap"``: Mellinger-Kumar: minimise the snap cost over the durations with
-  their sum fixed (Nelder-Mead on log-durations through a softmax; the cost
+* ``"snap"``: Mellinger-Kumar's objective: minimise the snap cost over the
+  durations with their sum fixed (they descend its gradient; here Nelder-Mead,
+  derivative-free, on log-durations through a softmax; the cost
   scales as (total time)^-7, so the relative durations do not depend on the
   total);
 * ``"time"``: minimise the scaled total time itself over the relative
@@ -54,13 +55,13 @@ world's exact segment clearance of every chord less that bound is a rigorous
 lower bound on the trajectory's clearance. Where it is below the inflation the
 segment cut a corner: the midpoint of that segment's straight chord is added
 as a waypoint (it lies on a condensed segment, whose clearance the planner
-checked to be >= the inflation) and everything is solved again. A trajectory
-The centre must also stay in the map box ``world.bounds`` (as the planner's
-path does; the ground is its z = 0 face): each axis' exact extrema per
-segment are checked, and a segment that leaves the box is split the same way
-(its chord lies in the convex box). A trajectory
-that still fails after ``max_inserted_waypoints`` insertions raises
-MinSnapClearanceError; no unchecked trajectory is returned.
+checked to be >= the inflation) and everything (allocation, scaling, QP,
+check) is done again. The centre must also stay in the map box
+``world.bounds`` (as the planner's path does; the ground is its z = 0 face):
+each axis' exact extrema per segment are checked, and a segment that leaves
+the box is split the same way (its chord lies in the convex box). A
+trajectory that still fails after ``max_inserted_waypoints`` insertions
+raises MinSnapClearanceError; no unchecked trajectory is returned.
 """
 
 from __future__ import annotations
