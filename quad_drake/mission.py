@@ -427,6 +427,13 @@ def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:
     return {name: final / path.relative_to(tmp) for name, path in written.items()}
 
 
+def _error_length(meters: float, decimals: int = 3) -> str:
+    """An error in cm; below 0.01 cm in µm with 3 significant digits, so it never reads 0.000."""
+    if meters < 1e-4 and meters != 0:
+        return f"{1e6 * meters:.3g} µm"
+    return f"{100 * meters:.{decimals}f} cm"
+
+
 def summary_table(metrics: dict) -> str:
     """A plain-text table of the headline metrics."""
     rows = [
@@ -435,9 +442,9 @@ def summary_table(metrics: dict) -> str:
                            f"({metrics['path_reduction_percent']:.1f} % shorter)"),
         ("waypoints", str(len(metrics["waypoints"]))),
         ("flight time", f"{metrics['flight_time_s']:.2f} s"),
-        ("max position error", f"{100 * metrics['max_position_error_m']:.3f} cm"),
-        ("RMS position error", f"{100 * metrics['rms_position_error_m']:.3f} cm"),
-        ("final position error", f"{100 * metrics['final_position_error_m']:.4f} cm"),
+        ("max position error", _error_length(metrics['max_position_error_m'])),
+        ("RMS position error", _error_length(metrics['rms_position_error_m'])),
+        ("final position error", _error_length(metrics['final_position_error_m'], 4)),
         ("min clearance", "no obstacles" if metrics["min_clearance_m"] is None else
          f"{metrics['min_clearance_m']:.3f} m (margin {metrics['safety_margin_m']:.2f} m, "
          f"{metrics['min_clearance_obstacle']})"),
