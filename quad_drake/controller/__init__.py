@@ -130,3 +130,11 @@ class IntegralBacksteppingController(Diagram):
     def needs_jerk_snap(self) -> bool:
         """Whether the reference_jerk_snap input exists and must be connected."""
         return self.reference_jerk_snap_input_port is not None
+
+# Peer controllers with the same ports (quad_drake.simulation.add_tracking_loop's controller=).
+from quad_drake.controller.geometric import (GeometricConfig, GeometricController,  # noqa: E402
+                                             GeometricController_)
+from quad_drake.controller.lqr import LqrConfig, LqrController, LqrController_  # noqa: E402
+
+__all__ += ["LqrConfig", "LqrController", "LqrController_", "GeometricConfig",
+            "GeometricController", "GeometricController_"]

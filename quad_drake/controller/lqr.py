@@ -1,0 +1,354 @@
+"""LQR peer controller: a gain designed on the plant's own hover linearization.
+
+Design (``design_lqr``): Drake's ``Linearize`` of ``QuadrotorPlant(params)`` at
+hover (position 0, level, yaw 0, every rotor at the hover speed, the
+disturbance input fixed to zero) gives x_dot = A dx + B dw with the 12-state
+of quad_drake.plant and the rotor speeds w [rad/s] as input. Three integral
+states xi (xi_dot = p - p_ref [m]) are appended (LQI): the augmented model is
+
+    z = [dx; xi],   A_aug = [[A, 0], [C, 0]],   B_aug = [B; 0],   C = [I3 0 0 0],
+
+and ``LinearQuadraticRegulator(A_aug, B_aug, Q, R)`` gives K (4 x 15). With
+``integral_weight = 0`` the integral columns are dropped and K (4 x 12) is
+the plain LQR of (A, B); the integral then removes no constant disturbance.
+
+Law (``lqr_law``), for any scalar type:
+
+    w = w_ff - K [dx; xi],    dx = x - x_ref
+
+- x_ref = [p_ref, phi_ref, theta_ref, psi_ref, v_ref, phi_ref', theta_ref', 0]:
+  the attitude that produces the reference acceleration (the exact solution
+  of docs/equations.md §3 with no limits, at the yaw reference) and, in
+  "flatness" mode, its rate from the reference jerk; the yaw rate reference
+  is zero (the yaw reference is a constant input).
+- w_ff: the rotor speeds for the thrust U1 = m |a_ref + g e_z| [N] (and, in
+  "flatness" mode, the small-angle roll and pitch torque feed-forwards
+  l U2 = Ixx phi_ref'', l U3 = Iyy theta_ref'' from the reference snap).
+- The linearization is at yaw 0. At any yaw psi the hover dynamics are the
+  same in the frame turned by psi about z, so position, velocity and
+  integral errors are rotated by R_z(-psi) (psi measured) before K applies;
+  this changes nothing at yaw 0 and keeps the gain valid at any heading.
+- The requested speeds go through Eq. 10 (thrust and torques, squares taken
+  with their sign) and the project's desaturating mixer (docs/equations.md
+  §3.1), exactly as the backstepping controller meets the rotor limits;
+  within the limits the mixer returns the requested speeds unchanged.
+- Anti-windup: the integrals stop while the mixer clips (conditional
+  integration, as in docs/equations.md §3.2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.controllers import LinearQuadraticRegulator
+from pydrake.systems.framework import LeafSystem_, ValueProducer
+from pydrake.systems.primitives import Linearize
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from quad_drake.config import ConfigError, check_nonnegative, check_positive
+from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, mix
+from quad_drake.params import QuadrotorParams
+from quad_drake.plant import QuadrotorPlant
+from quad_drake.scalar_math import DRAKE_MATH, scalar_math
+
+__all__ = ["LqrConfig", "LqrDesign", "LqrController", "LqrController_", "design_lqr",
+           "linearize_plant_for_lqr", "reference_attitude", "lqr_law", "LQR_FEEDFORWARDS"]
+
+#: Reference feed-forwards: "acceleration" (attitude and thrust for a_ref),
+#: "flatness" (that, plus attitude rates from jerk and torques from snap).
+LQR_FEEDFORWARDS = ("acceleration", "flatness")
+
+
+@dataclass
+class LqrConfig:
+    """Weights of the LQR cost integral of (z^T Q z + dw^T R dw) dt, and the feed-forward.
+
+    Q is diagonal: each weight is 1 / (acceptable deviation)^2 in the unit
+    named. The defaults were chosen on the closed-loop hover linearization
+    to give position poles near those of the backstepping position loop
+    (slowest about -0.9 1/s, attitude poles near -8 to -10 1/s) with rotor
+    deviations of a few rad/s on the paper mission (see /docs and the
+    tests for the measured numbers).
+    """
+
+    position_weight: float = 100.0  # 1/m^2 on x, y, z errors (10 cm)
+    roll_pitch_weight: float = 10.0  # 1/rad^2 on roll and pitch errors
+    yaw_weight: float = 100.0  # 1/rad^2 on the yaw error (0.1 rad)
+    velocity_weight: float = 10.0  # 1/(m/s)^2 on velocity errors
+    euler_rate_weight: float = 1.0  # 1/(rad/s)^2 on Euler-rate errors
+    integral_weight: float = 100.0  # 1/(m s)^2 on the position-error integrals; 0: no LQI
+    rotor_speed_weight: float = 1e-2  # 1/(rad/s)^2 on each rotor's deviation from hover
+    feedforward: str = "flatness"  # one of LQR_FEEDFORWARDS
+
+    def validate(self, name: str = "lqr") -> "LqrConfig":
+        """Raises ConfigError (a ValueError) naming the first bad field and value."""
+        for field_name in ("position_weight", "roll_pitch_weight", "yaw_weight",
+                           "velocity_weight", "euler_rate_weight", "rotor_speed_weight"):
+            check_positive(name, field_name, getattr(self, field_name))
+        check_nonnegative(name, "integral_weight", self.integral_weight)
+        if self.feedforward not in LQR_FEEDFORWARDS:
+            raise ConfigError(f"{name}.feedforward = {self.feedforward!r}: valid values are "
+                              f"{', '.join(LQR_FEEDFORWARDS)}")
+        return self
+
+    @property
+    def integral(self) -> bool:
+        """Whether the design has the three position-error integrals (LQI)."""
+        return self.integral_weight > 0
+
+    def state_weights(self) -> np.ndarray:
+        """The diagonal of Q: 12 plant-state weights, then 3 integral weights (LQI only)."""
+        q = ([self.position_weight] * 3 + [self.roll_pitch_weight] * 2 + [self.yaw_weight]
+             + [self.velocity_weight] * 3 + [self.euler_rate_weight] * 3)
+        if self.integral:
+            q += [self.integral_weight] * 3
+        return np.array(q, float)
+
+
+@dataclass
+class LqrDesign:
+    """What the gain was computed from: x_dot = A dx + B dw at hover, and K, S."""
+
+    A: np.ndarray  # (12, 12) the plant's hover linearization
+    B: np.ndarray  # (12, 4) per rotor speed [rad/s]
+    A_aug: np.ndarray  # (n, n): A, with the integrals appended when LQI
+    B_aug: np.ndarray  # (n, 4)
+    Q: np.ndarray  # (n, n)
+    R: np.ndarray  # (4, 4)
+    K: np.ndarray  # (4, n) rad/s per unit of state
+    S: np.ndarray  # (n, n) the Riccati solution
+    hover_rotor_speeds: np.ndarray  # (4,) rad/s
+
+
+def linearize_plant_for_lqr(params: QuadrotorParams) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of QuadrotorPlant(params) at hover (Drake's Linearize, AutoDiffXd).
+
+    Position 0, level, yaw 0, at rest; rotor speeds at the hover speed are
+    the input; the disturbance input is fixed to zero.
+    """
+    plant = QuadrotorPlant(params)
+    context = plant.CreateDefaultContext()
+    context.SetContinuousState(np.zeros(12))
+    plant.rotor_speeds_input_port.FixValue(context, plant.hover_rotor_speeds())
+    plant.disturbance_input_port.FixValue(context, np.zeros(6))
+    lin = Linearize(plant, context,
+                    input_port_index=plant.rotor_speeds_input_port.get_index(),
+                    output_port_index=plant.state_output_port.get_index(),
+                    equilibrium_check_tolerance=1e-9)
+    return lin.A(), lin.B()
+
+
+def design_lqr(params: QuadrotorParams, config: LqrConfig) -> LqrDesign:
+    """The LQR (or LQI) gain of the module docstring for ``params`` and ``config``."""
+    A, B = linearize_plant_for_lqr(params)
+    if config.integral:
+        C = np.zeros((3, 12))
+        C[:, :3] = np.eye(3)
+        A_aug = np.block([[A, np.zeros((12, 3))], [C, np.zeros((3, 3))]])
+        B_aug = np.vstack([B, np.zeros((3, 4))])
+    else:
+        A_aug, B_aug = A, B
+    Q = np.diag(config.state_weights())
+    R = config.rotor_speed_weight * np.eye(4)
+    K, S = LinearQuadraticRegulator(A_aug, B_aug, Q, R)
+    return LqrDesign(A=A, B=B, A_aug=A_aug, B_aug=B_aug, Q=Q, R=R, K=np.asarray(K),
+                     S=np.asarray(S),
+                     hover_rotor_speeds=np.full(4, params.hover_rotor_speed()))
+
+
+def reference_attitude(reference, yaw_ref, jerk_snap, params: QuadrotorParams,
+                       sm=DRAKE_MATH):
+    """Attitude, rates and thrust for the reference acceleration (no limits).
+
+    reference: [p (m), v (m/s), a (m/s^2)]; yaw_ref [rad]; jerk_snap: [j
+    (m/s^3), s (m/s^4)] or None. Returns (phi, theta, phi_dot, theta_dot,
+    phi_ddot, theta_ddot, U1): the roll and pitch [rad] for which the thrust
+    U1 = m |a + g e_z| [N] along body z gives a at yaw yaw_ref (equations.md
+    §3 without its limits), their exact first derivatives from the jerk
+    [rad/s], and small-angle second derivatives from the snap [rad/s^2]
+    (rates and accelerations zero without jerk_snap).
+    """
+    ax, ay, az = reference[6], reference[7], reference[8]
+    c, s = sm.cos(yaw_ref), sm.sin(yaw_ref)
+    fz = params.gravity + az
+    n2 = ax * ax + ay * ay + fz * fz
+    n = sm.sqrt(n2)
+    h = ax * s - ay * c  # n sin(phi)
+    k = ax * c + ay * s  # n cos(phi) sin(theta)
+    u = sm.min(sm.max(h / n, -1.0), 1.0)
+    phi = sm.asin(u)
+    theta = sm.atan2(k, fz)
+    U1 = params.mass * n
+    if jerk_snap is None:
+        return phi, theta, 0.0, 0.0, 0.0, 0.0, U1
+    jx, jy, jz, sx, sy, _ = jerk_snap
+    n_dot = (ax * jx + ay * jy + fz * jz) / n
+    u_dot = ((jx * s - jy * c) * n - h * n_dot) / n2
+    phi_dot = u_dot / sm.sqrt(sm.max(1.0 - u * u, 1e-12))
+    k_dot = jx * c + jy * s
+    theta_dot = (k_dot * fz - k * jz) / (k * k + fz * fz)
+    g = params.gravity
+    return (phi, theta, phi_dot, theta_dot, (sx * s - sy * c) / g, (sx * c + sy * s) / g, U1)
+
+
+def lqr_law(state, reference, yaw_ref, jerk_snap, xi, K, params: QuadrotorParams,
+            sm=DRAKE_MATH):
+    """Requested rotor speeds [rad/s] and the attitude aimed at (module docstring).
+
+    state: the plant's 12-state; reference (9); yaw_ref [rad]; jerk_snap (6)
+    or None; xi: the position-error integrals [m s] (empty without LQI);
+    K: the (4, 12 + len(xi)) gain as nested lists of floats.
+    Returns (w_request (4,), (phi_ref, theta_ref, yaw_ref)).
+    """
+    phi_r, theta_r, dphi_r, dtheta_r, ddphi_r, ddtheta_r, U1 = reference_attitude(
+        reference, yaw_ref, jerk_snap, params, sm)
+    psi = state[5]
+    c, s = sm.cos(psi), sm.sin(psi)
+
+    def heading_frame(wx, wy, wz):
+        # R_z(-psi) applied to a world vector.
+        return (c * wx + s * wy, -s * wx + c * wy, wz)
+
+    dp = heading_frame(*(state[i] - reference[i] for i in range(3)))
+    dv = heading_frame(*(state[6 + i] - reference[3 + i] for i in range(3)))
+    dyaw = sm.atan2(sm.sin(psi - yaw_ref), sm.cos(psi - yaw_ref))
+    dz = [*dp, state[3] - phi_r, state[4] - theta_r, dyaw, *dv,
+          state[9] - dphi_r, state[10] - dtheta_r, state[11]]
+    if len(xi):
+        dz += list(heading_frame(*xi))
+    l = params.arm_length
+    squares = params.squared_speeds_from_thrust_and_torques(
+        (U1, params.Ixx * ddphi_r / l, params.Iyy * ddtheta_r / l, 0.0))
+    w = []
+    for i in range(4):
+        feedback = 0.0
+        for k_ij, z_j in zip(K[i], dz):
+            feedback = feedback + k_ij * z_j
+        w.append(sm.sqrt(sm.max(squares[i], 0.0)) - feedback)
+    return w, (phi_r, theta_r, yaw_ref)
+
+
+@TemplateSystem.define("LqrController_")
+def LqrController_(T):
+
+    class Impl(LeafSystem_[T]):
+        """LQR (LQI) tracking controller on the hover linearization (module docstring).
+
+        .. pydrake_system::
+
+            name: LqrController
+            input_ports:
+            - state
+            - reference
+            - yaw_reference
+            - reference_jerk_snap ("flatness" feed-forward only)
+            output_ports:
+            - rotor_speeds
+            - thrust_and_torques
+            - attitude_reference
+
+        - state (12): the plant's state (m, rad, m/s, rad/s).
+        - reference (9): desired position [m], velocity [m/s], acceleration [m/s^2].
+        - yaw_reference (1): desired yaw [rad].
+        - reference_jerk_snap (6): desired jerk [m/s^3] and snap [m/s^4].
+        - rotor_speeds (4): omega_1..4 [rad/s] from the desaturating mixer,
+          within the params' rotor limits.
+        - thrust_and_torques (4): U1 [N], U2 [N], U3 [N], U4 [N m] (Eq. 10)
+          of the requested rotor speeds, before the mixer meets the limits.
+        - attitude_reference (3): roll, pitch, yaw [rad] of the reference
+          state x_ref (the attitude that produces the reference acceleration).
+
+        State: the three position-error integrals xi [m s] (world frame),
+        none when config.integral_weight = 0.
+        Attributes: ``design`` (an LqrDesign: A, B, Q, R, K), ``K``, ``config``.
+        """
+
+        def _construct(self, params: QuadrotorParams | None = None,
+                       config: LqrConfig | None = None, *, design: LqrDesign | None = None,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.params = (params or QuadrotorParams()).validate()
+            self.config = (config or LqrConfig()).validate()
+            # A converted copy reuses the float design: Riccati runs once.
+            self.design = design if design is not None else design_lqr(self.params,
+                                                                        self.config)
+            self.K = self.design.K
+            self._K = self.K.tolist()
+            self._sm = scalar_math(T)
+            self.state_input_port = self.DeclareVectorInputPort("state", 12)
+            self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
+            self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
+            inputs = [self.state_input_port, self.reference_input_port,
+                      self.yaw_reference_input_port]
+            self.reference_jerk_snap_input_port = None
+            if self.config.feedforward == "flatness":
+                self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
+                    "reference_jerk_snap", 6)
+                inputs.append(self.reference_jerk_snap_input_port)
+            n_xi = 3 if self.config.integral else 0
+            if n_xi:
+                self.DeclareContinuousState(n_xi)
+            tickets = {self.input_port_ticket(p.get_index()) for p in inputs}
+            tickets.add(self.xc_ticket())
+            self._law_cache = self.DeclareCacheEntry(
+                "law", ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                     calc=self._calc_law), tickets)
+            deps = {self._law_cache.ticket()}
+            self.rotor_speeds_output_port = self.DeclareVectorOutputPort(
+                "rotor_speeds", 4, self._calc_rotor_speeds, deps)
+            self.thrust_and_torques_output_port = self.DeclareVectorOutputPort(
+                "thrust_and_torques", 4, self._calc_thrust_and_torques, deps)
+            self.attitude_reference_output_port = self.DeclareVectorOutputPort(
+                "attitude_reference", 3, self._calc_attitude_reference, deps)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, other.config, design=other.design,
+                            converter=converter)
+
+        @property
+        def needs_jerk_snap(self) -> bool:
+            """Whether the reference_jerk_snap input exists and must be connected."""
+            return self.reference_jerk_snap_input_port is not None
+
+        def _calc_law(self, context, value):
+            sm = self._sm
+            js = (self.reference_jerk_snap_input_port.Eval(context).tolist()
+                  if self.needs_jerk_snap else None)
+            xi = (context.get_continuous_state_vector().CopyToVector().tolist()
+                  if self.config.integral else [])
+            w, attitude = lqr_law(self.state_input_port.Eval(context).tolist(),
+                                  self.reference_input_port.Eval(context).tolist(),
+                                  self.yaw_reference_input_port.Eval(context)[0], js, xi,
+                                  self._K, self.params, sm)
+            # Squares with their sign, so that a (never seen) negative request
+            # stays a request for less thrust rather than more.
+            request = self.params.thrust_and_torques_from_squared_speeds(
+                [wi * sm.abs(wi) for wi in w])
+            omega, clipping = mix(request, self.params, mode="desaturating", sm=sm)
+            value.set_value((omega, np.array(request), np.array(attitude), clipping))
+
+        def _calc_rotor_speeds(self, context, output):
+            output.SetFromVector(self._law_cache.Eval(context)[0])
+
+        def _calc_thrust_and_torques(self, context, output):
+            output.SetFromVector(self._law_cache.Eval(context)[1])
+
+        def _calc_attitude_reference(self, context, output):
+            output.SetFromVector(self._law_cache.Eval(context)[2])
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            if not self.config.integral:
+                return
+            state = self.state_input_port.Eval(context)
+            reference = self.reference_input_port.Eval(context)
+            clipping = self._law_cache.Eval(context)[3]
+            enabled = 1.0 - self._sm.min(clipping / ROTOR_FREEZE_SCALE, 1.0)
+            derivatives.get_mutable_vector().SetFromVector(
+                np.array([(state[i] - reference[i]) * enabled for i in range(3)]))
+
+    return Impl
+
+
+LqrController = LqrController_[None]
