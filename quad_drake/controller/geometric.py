@@ -19,16 +19,29 @@ frozen while the mixer clips). R is built from the plant's ZYX Euler angles
 (docs/equations.md §1.2) and Omega = W(eta)^-1 eta_dot (§1.4), the
 conversions of quad_drake.plant.
 
-Omega_d and Omega_d_dot ("flatness" mode, needs_jerk_snap = True) come from
-differentiating R_d twice, as Lee's appendix does: F_d_dot and F_d_ddot use
-the reference jerk and snap and the model's acceleration a = f R e3/m - g e3
-(the disturbance is unknown, so it is left out) and its derivative through
-f_dot and R_dot = R hat(Omega), with e_i_dot = e_x and e_i_ddot = e_v. The yaw
-reference is a constant input, so psi_d_dot = psi_d_ddot = 0. In "zero" mode
-Omega_d = Omega_d_dot = 0 and there is no jerk/snap input.
+Omega_d and Omega_d_dot come from differentiating R_d twice (the yaw
+reference is a constant input, so psi_d_dot = psi_d_ddot = 0), with F_d_dot
+and F_d_ddot from one of (``attitude_derivatives``):
+
+- "flatness" (default, needs_jerk_snap = True): F_d_dot = m j_d - kx e_v -
+  ki e_x and F_d_ddot = m s_d - ki e_v, the terms known from the reference
+  jerk j_d and snap s_d and the measured state. The terms with the
+  acceleration error (kv e_v_dot, kx e_v_dot, kv e_v_ddot) are left out, so
+  an unmodelled force biases nothing: with ki = 0 and a constant force F_w
+  the vehicle settles at e_x = F_w/kx exactly.
+- "model" (needs_jerk_snap = True): Lee's appendix, all terms, the
+  acceleration being the model's a = f R e3/m - g e3 and its derivative
+  through f_dot and R_dot = R hat(Omega). Without disturbance the hover loop
+  then splits exactly into Lee's error systems (the closed-loop eigenvalues
+  are the roots of m s^3 + kv s^2 + kx s + ki and J s^2 + kOmega s + kR),
+  but an unmodelled force makes the model's acceleration wrong and leaves a
+  steady attitude offset (and, with ki = 0, a position offset other than
+  F_w/kx: 0.212 m instead of 0.118 m for 1 N).
+- "zero": Omega_d = Omega_d_dot = 0, no jerk/snap input.
 
 The rotors' gyroscopic torque (docs/equations.md §1.4, Jr Omega_r) is not
-compensated: Omega_r is near zero in flight (|Jr Omega_r Omega| < 1e-4 N m).
+compensated: Jr = 6e-5 kg m^2 and Omega_r = w1 - w2 + w3 - w4 stays near
+zero while the yaw torque is small, so it is a small unmodelled torque.
 f and M become rotor speeds through the project's desaturating mixer
 (docs/equations.md §3.1), with U1 = f, U2 = M_x/l, U3 = M_y/l, U4 = M_z.
 """
@@ -52,9 +65,10 @@ __all__ = ["GeometricConfig", "GeometricController", "GeometricController_",
            "GEOMETRIC_ATTITUDE_DERIVATIVES", "rotation_from_euler", "body_rates",
            "euler_from_rotation", "geometric_law"]
 
-#: Sources of Omega_d, Omega_d_dot: "flatness" (differentiate R_d with the
-#: reference jerk and snap) or "zero".
-GEOMETRIC_ATTITUDE_DERIVATIVES = ("flatness", "zero")
+#: Sources of Omega_d, Omega_d_dot (module docstring): "flatness" (the
+#: reference jerk and snap and the measured velocity error), "model" (Lee's
+#: appendix, with the model's acceleration) or "zero".
+GEOMETRIC_ATTITUDE_DERIVATIVES = ("flatness", "model", "zero")
 
 
 @dataclass
@@ -66,8 +80,10 @@ class GeometricConfig:
     (kx/m = 16 1/s^2, kv/m = 8 1/s, ki/m = 6 1/s^3) and roll/pitch error
     dynamics Ixx s^2 + kOmega s + kR with a double pole at -20 1/s:
     critically damped at 20 rad/s, near the backstepping attitude loop
-    (c = 25); yaw (Izz) then has poles -11.1 +- 9.9j 1/s. In "flatness"
-    mode these are exactly the closed-loop hover eigenvalues (a test checks it).
+    (c = 25); yaw (Izz) then has poles -11.1 +- 9.9j 1/s. In "model" mode
+    these are exactly the closed-loop hover eigenvalues (a test checks it);
+    "flatness" couples tilt and horizontal motion (hover eigenvalues with
+    the defaults: slowest -0.486 1/s, least damped -3.56 +- 9.48j 1/s).
     """
 
     kx: float = 8.48  # N/m, position error gain (16 m)
@@ -173,9 +189,9 @@ def geometric_law(state, reference, yaw_ref, jerk_snap, e_i, params: QuadrotorPa
     if jerk_snap is None:
         zero = [0.0, 0.0, 0.0]
         F_dot = F_ddot = zero
-    else:
+    elif config.attitude_derivatives == "model":
         j_d, s_d = jerk_snap[0:3], jerk_snap[3:6]
-        # Model acceleration and its derivative (R_dot e3 = R (Omega x e3)).
+        # The model's acceleration and its derivative (R_dot e3 = R (Omega x e3)).
         b3_dot = _lin((W[1], R[0]), (-W[0], R[1]))
         ev_dot = [f * b3[i] / m - a_d[i] for i in range(3)]
         ev_dot[2] = ev_dot[2] - g
@@ -184,6 +200,10 @@ def geometric_law(state, reference, yaw_ref, jerk_snap, e_i, params: QuadrotorPa
         ev_ddot = [(f_dot * b3[i] + f * b3_dot[i]) / m - j_d[i] for i in range(3)]
         F_ddot = [-kx * ev_dot[i] - kv * ev_ddot[i] - ki * e_v[i] + m * s_d[i]
                   for i in range(3)]
+    else:  # "flatness": only the terms known without the acceleration
+        j_d, s_d = jerk_snap[0:3], jerk_snap[3:6]
+        F_dot = [-kx * e_v[i] - ki * e_x[i] + m * j_d[i] for i in range(3)]
+        F_ddot = [-ki * e_v[i] + m * s_d[i] for i in range(3)]
     b3d, b3d_dot, b3d_ddot = _normalized(F, F_dot, F_ddot, sm)
     # b1c is constant (constant yaw reference).
     b2d, b2d_dot, b2d_ddot = _normalized(_cross(b3d, b1c), _cross(b3d_dot, b1c),
@@ -226,7 +246,7 @@ def GeometricController_(T):
             - state
             - reference
             - yaw_reference
-            - reference_jerk_snap ("flatness" attitude derivatives only)
+            - reference_jerk_snap ("flatness" and "model" attitude derivatives)
             output_ports:
             - rotor_speeds
             - thrust_and_torques
@@ -243,7 +263,7 @@ def GeometricController_(T):
         - attitude_reference (3): roll, pitch, yaw [rad] (ZYX) of R_d.
 
         State: the position-error integral e_i [m s] (3), frozen while the
-        mixer clips; kept (and zero-rate) even when ki = 0.
+        mixer clips; none when ki = 0 (Lee's law).
         """
 
         def _construct(self, params: QuadrotorParams | None = None,
@@ -258,11 +278,12 @@ def GeometricController_(T):
             inputs = [self.state_input_port, self.reference_input_port,
                       self.yaw_reference_input_port]
             self.reference_jerk_snap_input_port = None
-            if self.config.attitude_derivatives == "flatness":
+            if self.config.attitude_derivatives != "zero":
                 self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
                     "reference_jerk_snap", 6)
                 inputs.append(self.reference_jerk_snap_input_port)
-            self.DeclareContinuousState(3)
+            if self.config.ki > 0:
+                self.DeclareContinuousState(3)
             tickets = {self.input_port_ticket(p.get_index()) for p in inputs}
             tickets.add(self.xc_ticket())
             self._law_cache = self.DeclareCacheEntry(
@@ -288,7 +309,8 @@ def GeometricController_(T):
             sm = self._sm
             js = (self.reference_jerk_snap_input_port.Eval(context).tolist()
                   if self.needs_jerk_snap else None)
-            e_i = context.get_continuous_state_vector().CopyToVector().tolist()
+            e_i = (context.get_continuous_state_vector().CopyToVector().tolist()
+                   if self.config.ki > 0 else (0.0, 0.0, 0.0))
             f, M, Rd = geometric_law(self.state_input_port.Eval(context).tolist(),
                                      self.reference_input_port.Eval(context).tolist(),
                                      self.yaw_reference_input_port.Eval(context)[0], js, e_i,
@@ -309,6 +331,8 @@ def GeometricController_(T):
             output.SetFromVector(self._law_cache.Eval(context)[2])
 
         def DoCalcTimeDerivatives(self, context, derivatives):
+            if not self.config.ki > 0:
+                return
             state = self.state_input_port.Eval(context)
             reference = self.reference_input_port.Eval(context)
             clipping = self._law_cache.Eval(context)[3]

@@ -66,20 +66,23 @@ class LqrConfig:
     """Weights of the LQR cost integral of (z^T Q z + dw^T R dw) dt, and the feed-forward.
 
     Q is diagonal: each weight is 1 / (acceptable deviation)^2 in the unit
-    named. The defaults were chosen on the closed-loop hover linearization
-    to give position poles near those of the backstepping position loop
-    (slowest about -0.9 1/s, attitude poles near -8 to -10 1/s) with rotor
-    deviations of a few rad/s on the paper mission (see /docs and the
-    tests for the measured numbers).
+    named, and R = rotor_speed_weight I. The defaults were picked on the
+    linear closed loop (A_aug - B_aug K) from a small grid: a 1 m step in x
+    overshoots by about 10 % and peaks at 44 rad/s of rotor deviation (no
+    rotor limit reached from hover, 203.7 + 44 < 260 rad/s), the slowest
+    closed-loop pole is -0.18 1/s (the integral mode) and the least damped
+    has damping 0.49. Heavier integral weights settle faster but overshoot
+    more (integral_weight 100 with rotor_speed_weight 0.01: 29 % and a
+    rotor at its limit in the 1 m step).
     """
 
-    position_weight: float = 100.0  # 1/m^2 on x, y, z errors (10 cm)
+    position_weight: float = 300.0  # 1/m^2 on x, y, z errors
     roll_pitch_weight: float = 10.0  # 1/rad^2 on roll and pitch errors
-    yaw_weight: float = 100.0  # 1/rad^2 on the yaw error (0.1 rad)
-    velocity_weight: float = 10.0  # 1/(m/s)^2 on velocity errors
+    yaw_weight: float = 100.0  # 1/rad^2 on the yaw error
+    velocity_weight: float = 30.0  # 1/(m/s)^2 on velocity errors
     euler_rate_weight: float = 1.0  # 1/(rad/s)^2 on Euler-rate errors
-    integral_weight: float = 100.0  # 1/(m s)^2 on the position-error integrals; 0: no LQI
-    rotor_speed_weight: float = 1e-2  # 1/(rad/s)^2 on each rotor's deviation from hover
+    integral_weight: float = 10.0  # 1/(m s)^2 on the position-error integrals; 0: no LQI
+    rotor_speed_weight: float = 0.1  # 1/(rad/s)^2 on each rotor's deviation from hover
     feedforward: str = "flatness"  # one of LQR_FEEDFORWARDS
 
     def validate(self, name: str = "lqr") -> "LqrConfig":
