@@ -99,6 +99,10 @@ def test_ports_match_the_backstepping_interface(name):
              "attitude_reference_output_port": 3}
     for attr, size in sizes.items():
         assert getattr(ctrl, attr).size() == size, attr
+    # Like the backstepping controller, the rotor speeds feed through from
+    # the state (the plant's output has no feedthrough, so the loop closes).
+    assert ctrl.HasDirectFeedthrough(ctrl.state_input_port.get_index(),
+                                     ctrl.rotor_speeds_output_port.get_index())
     js = ctrl.reference_jerk_snap_input_port
     assert ctrl.needs_jerk_snap == (js is not None)
     if js is not None:

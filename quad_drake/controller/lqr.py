@@ -72,8 +72,12 @@ class LqrConfig:
     rotor limit reached from hover, 203.7 + 44 < 260 rad/s), the slowest
     closed-loop pole is -0.18 1/s (the integral mode) and the least damped
     has damping 0.49. Heavier integral weights settle faster but overshoot
-    more (integral_weight 100 with rotor_speed_weight 0.01: 29 % and a
-    rotor at its limit in the 1 m step).
+    more (position 100, velocity 10, integral 100, rotor 0.01: 29 % and the
+    rotors at their limits in the 1 m step). Stiffer weights (position 3000,
+    velocity 100, integral 100, rotor 0.01) track the paper mission to
+    0.19 cm instead of 1.05 cm and hold a 1 N force to 11.9 cm instead of
+    35.2 cm, but tilt the vehicle to 68 deg in the 1 m step, since nothing
+    in the law limits the tilt (the backstepping solver stops at 35 deg).
     """
 
     position_weight: float = 300.0  # 1/m^2 on x, y, z errors
