@@ -297,6 +297,20 @@ def test_geometric_attitude_error_decays_as_its_gains_predict():
     assert np.abs(e_R[:, t >= 0.5]).max() < 2e-3
 
 
+@pytest.mark.parametrize("make", [lambda: LqrController(P), lambda: GeometricController(P)],
+                         ids=["lqr", "geometric"])
+def test_yaw_step_turns_in_place(make):
+    """A 1 rad yaw reference at hover: the heading converges, the position stays."""
+    b = DiagramBuilder()
+    loop = add_tracking_loop(b, trajectory=constant_reference([0.0, 0.0, 1.0], 8.0), yaw=1.0,
+                             params=P, controller=make())
+    logs, _ = simulate(b.Build(), loop, duration=8.0,
+                       initial_state=np.r_[0.0, 0, 1, np.zeros(9)])
+    assert logs.state[5, -1] == pytest.approx(1.0, abs=2e-3)
+    assert np.abs(logs.state[:3] - [[0.0], [0.0], [1.0]]).max() < 0.01
+    assert np.all(logs.rotor_speeds <= P.max_rotor_speed)
+
+
 # ---- constant disturbance ------------------------------------------------------------
 def test_geometric_without_integral_settles_where_the_force_balances():
     """Lee's law (ki = 0) with 1 N along x: -kx e_x = -1 N, so e_x = 1/kx."""
