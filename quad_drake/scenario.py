@@ -13,6 +13,8 @@ defaults below)::
     vehicle:    {QuadrotorParams fields}
     controller: {BacksteppingGains fields}
     controller_kind: backstepping   # or "lqr" / "geometric" (quad_drake.controller.select)
+    lqr:        {LqrConfig fields}         # weights and feed-forward of controller_kind: lqr
+    geometric:  {GeometricConfig fields}   # gains of controller_kind: geometric
     plant_model: newton_euler   # or "paper" (the small-angle model)
     hold_time:  5.0             # s, hover at the goal after the trajectory ends
     disturbance: {force: [Fx, Fy, Fz], torque: [tx, ty, tz]}   # N (world), N m (body)
@@ -40,6 +42,8 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
                                load_validated)
 from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.controller.geometric import GeometricConfig
+from quad_drake.controller.lqr import LqrConfig
 from quad_drake.controller.select import ControllerChoice
 from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushConfig,
                                             SensorNoiseConfig, WindConfig)
@@ -128,6 +132,8 @@ class Scenario:
     # Which controller flies: "backstepping" (the paper's, with ``controller``'s
     # gains), "lqr" or "geometric" (peers with the same ports; modular backend).
     controller_kind: str = "backstepping"
+    lqr: LqrConfig = field(default_factory=LqrConfig)  # LQR weights (controller_kind: lqr)
+    geometric: GeometricConfig = field(default_factory=GeometricConfig)  # SO(3) gains
     plant_model: str = "newton_euler"  # plant equations: "newton_euler" or "paper"
     hold_time: float = 5.0  # s, hover at the goal after the trajectory ends
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)  # constant
@@ -174,6 +180,8 @@ class Scenario:
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend = {self.backend!r}: valid backends are "
                               f"{', '.join(BACKENDS)}")
+        self.lqr.validate(name="lqr")
+        self.geometric.validate(name="geometric")
         self.controller_choice.validate()
         if self.backend == "fused" and self.controller_kind != "backstepping":
             raise ConfigError(f"controller_kind = {self.controller_kind!r} needs backend = "
@@ -208,7 +216,8 @@ class Scenario:
     @property
     def controller_choice(self) -> ControllerChoice:
         """The controller that flies (kind and its settings)."""
-        return ControllerChoice(kind=self.controller_kind, gains=self.controller)
+        return ControllerChoice(kind=self.controller_kind, gains=self.controller, lqr=self.lqr,
+                                geometric=self.geometric)
 
     def _check_reference_feasible(self) -> None:
         """The quintics' peak acceleration must be flyable within the solver's limits.

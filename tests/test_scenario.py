@@ -109,11 +109,30 @@ vehicle: {mass: 0.6}
     ("controller_kind: pid", r"controller_kind = 'pid': valid controllers are backstepping, "
                              r"lqr, geometric"),
     ("controller_kind: lqr\nbackend: fused", r"controller_kind = 'lqr' needs backend = modular"),
+    ("lqr: {position_weight: -1}", r"s.yaml: lqr.position_weight = -1.0: must be > 0"),
+    ("lqr: {feedforward: full}", r"lqr.feedforward = 'full': valid values are acceleration, "
+                                 r"flatness"),
+    ("geometric: {kx: 0}", r"geometric.kx = 0.0: must be > 0"),
+    ("geometric: {k_x: 1}", r"unknown field 'geometric.k_x'"),
 ])
 def test_bad_yaml_names_the_file_and_field(tmp_path, text, message):
     path = write(tmp_path, text)
     with pytest.raises(ConfigError, match=message):
         load_scenario(path)
+
+
+def test_peer_controller_sections_load_from_yaml(tmp_path):
+    path = write(tmp_path, "controller_kind: geometric\n"
+                           "lqr: {position_weight: 100, feedforward: acceleration}\n"
+                           "geometric: {kx: 5, ki: 0}\n"
+                           "planner: {kind: gcs}\ntrajectory: {kind: min_snap}\n")
+    s = load_scenario(path)
+    assert (s.lqr.position_weight, s.lqr.feedforward, s.lqr.velocity_weight) == (
+        100.0, "acceleration", 30.0)
+    assert (s.geometric.kx, s.geometric.ki) == (5.0, 0.0)
+    choice = s.controller_choice
+    assert (choice.kind, choice.geometric, choice.lqr) == ("geometric", s.geometric, s.lqr)
+    assert (s.planner.kind, s.trajectory.kind) == ("gcs", "min_snap")
 
 
 def test_run_sections_load_from_yaml(tmp_path):

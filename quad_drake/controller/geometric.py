@@ -46,7 +46,6 @@ f and M become rotor speeds through the project's desaturating mixer
 (docs/equations.md §3.1), with U1 = f, U2 = M_x/l, U3 = M_y/l, U4 = M_z.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass
 

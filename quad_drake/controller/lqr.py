@@ -36,7 +36,6 @@ Law (``lqr_law``), for any scalar type:
   integration, as in docs/equations.md §3.2).
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass
 
