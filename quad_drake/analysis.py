@@ -241,14 +241,21 @@ _STATE_NAMES_OF_SYSTEM = {
     "attitude_loop": ("chi_roll", "chi_pitch", "chi_yaw"),
     "command_filter": ("roll_f", "pitch_f", "roll_f_dot", "pitch_f_dot"),
     "motor_dynamics": _MOTOR_STATES,
+    # The peers' position-error integrals (in the measured heading's frame: at yaw 0, x y z).
+    "lqr_controller": ("chi_x", "chi_y", "chi_z"),
+    "geometric_controller": ("chi_x", "chi_y", "chi_z"),
 }
 
 
 def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
                      model: str = "newton_euler", position=(0.0, 0.0, 1.0),
                      yaw: float = 0.0, plant_params: QuadrotorParams | None = None,
-                     motor_time_constant: float = 0.0):
+                     motor_time_constant: float = 0.0, controller=None):
     """Plant + IntegralBacksteppingController holding a constant reference.
+
+    controller: a quad_drake.controller.select.ControllerChoice to close the
+    loop with a peer controller instead (named "lqr_controller" or
+    "geometric_controller"; ``gains`` is then unused).
 
     Returns (diagram, plant, controller). The reference is ``position`` [m]
     with zero velocity and acceleration, the yaw reference ``yaw`` [rad];
@@ -265,7 +272,10 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     params = params or QuadrotorParams()
     b = DiagramBuilder()
     plant = b.AddNamedSystem("plant", QuadrotorPlant(plant_params or params, model=model))
-    ctrl = b.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
+    if controller is not None and not controller.is_backstepping:
+        ctrl = b.AddNamedSystem(f"{controller.kind}_controller", controller.build(params))
+    else:
+        ctrl = b.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
     ref = b.AddNamedSystem("reference", ConstantVectorSource(
         np.concatenate([position, np.zeros(6)])))
     yaw_src = b.AddNamedSystem("yaw_reference", ConstantVectorSource([yaw]))
@@ -317,19 +327,22 @@ def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=
                                    model: str = "newton_euler",
                                    position=(0.0, 0.0, 1.0), yaw: float = 0.0,
                                    motor_time_constant: float = 0.0,
-                                   equilibrium_tolerance: float = 1e-6) -> LinearModel:
+                                   equilibrium_tolerance: float = 1e-6,
+                                   controller=None) -> LinearModel:
     """Linearizes plant + controller at hover with Drake's Linearize (AutoDiffXd).
 
     The operating point is the hover equilibrium: the plant at the reference,
     level, at rest, with the integrals at zero (and the motors, with
     ``motor_time_constant`` [s] > 0, at the hover speed: 4 more states; see
     build_hover_loop). Nothing is simulated, so stiff gains cannot stall it.
+    controller: a ControllerChoice for a peer controller (see build_hover_loop).
     Raises NotAnEquilibrium (a ValueError) naming the state whose derivative
     is largest when some |derivative| exceeds ``equilibrium_tolerance``.
     """
     diagram, plant, _ = build_hover_loop(params, gains, model=model,
                                          position=position, yaw=yaw,
-                                         motor_time_constant=motor_time_constant)
+                                         motor_time_constant=motor_time_constant,
+                                         controller=controller)
     context = diagram.CreateDefaultContext()
     x_plant = np.zeros(12)
     x_plant[0:3] = position
@@ -402,8 +415,12 @@ class ClosedLoopUnstable(RuntimeError):
 
 
 def closed_loop_data(*, params: QuadrotorParams | None = None, gains=None, gains_file=None,
-                     model: str = "newton_euler", motor_time_constant: float = 0.0) -> dict:
+                     model: str = "newton_euler", motor_time_constant: float = 0.0,
+                     controller=None) -> dict:
     """The closed-loop hover linearization and its labelled modes (see closed_loop_report).
+
+    controller: a quad_drake.controller.select.ControllerChoice for a peer
+    controller (default: integral backstepping with ``gains``).
 
     Keys: gains, linear_model, eigenvalues, labels, max_real_part [1/s],
     min_damping_ratio, and "json": the same as plain JSON-ready values.
@@ -413,7 +430,8 @@ def closed_loop_data(*, params: QuadrotorParams | None = None, gains=None, gains
     if gains is None:
         gains = BacksteppingGains.from_yaml(gains_file) if gains_file else BacksteppingGains()
     lin = linearize_closed_loop_at_hover(params, gains, model=model,
-                                         motor_time_constant=motor_time_constant)
+                                         motor_time_constant=motor_time_constant,
+                                         controller=controller)
     ev, labels = label_modes(lin)
     table = mode_table(ev, labels)
     worst = float(max(ev.real))
@@ -421,9 +439,10 @@ def closed_loop_data(*, params: QuadrotorParams | None = None, gains=None, gains
     modes = [{"real": r["eigenvalue"].real, "imag": r["eigenvalue"].imag,
               "damping_ratio": r["damping_ratio"], "time_constant_s": r["time_constant"],
               "mode": r["label"]} for r in table]
-    return {"gains": gains, "linear_model": lin, "eigenvalues": ev, "labels": labels,
-            "max_real_part": worst, "min_damping_ratio": zeta,
-            "json": {"loop": "closed", "model": model,
+    kind = "backstepping" if controller is None else controller.kind
+    return {"gains": gains, "controller": kind, "linear_model": lin, "eigenvalues": ev,
+            "labels": labels, "max_real_part": worst, "min_damping_ratio": zeta,
+            "json": {"loop": "closed", "model": model, "controller": kind,
                      "motor_time_constant_s": motor_time_constant,
                      "states": list(lin.state_names), "modes": modes,
                      "max_real_part": worst, "min_damping_ratio": zeta,
@@ -448,10 +467,12 @@ def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
     ev, labels = data["eigenvalues"], data["labels"]
     worst, zeta, tau = data["max_real_part"], data["min_damping_ratio"], \
         facts["motor_time_constant_s"]
+    law = (f"integral backstepping, attitude derivatives "
+           f"{gains.effective_attitude_derivatives!r}, paper_faithful={gains.paper_faithful}"
+           if data.get("controller", "backstepping") == "backstepping"
+           else {"lqr": "LQR about hover", "geometric": "geometric on SO(3)"}[data["controller"]])
     lines = [
-        f"closed loop (plant model {facts['model']!r} + integral backstepping, "
-        f"attitude derivatives {gains.effective_attitude_derivatives!r}, "
-        f"paper_faithful={gains.paper_faithful}"
+        f"closed loop (plant model {facts['model']!r} + {law}"
         + (f", motor lag {tau:g} s" if tau > 0 else "")
         + f") at hover: {len(lin.state_names)} states",
         "states: " + ", ".join(lin.state_names),

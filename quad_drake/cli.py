@@ -24,9 +24,11 @@ def _cmd_linearize(args) -> int:
     from quad_drake import analysis
     params = _load_params(args.params)
     if args.closed_loop:
+        from quad_drake.controller.select import ControllerChoice
         data = analysis.closed_loop_data(params=params, gains_file=args.gains,
                                          model=args.model,
-                                         motor_time_constant=args.motor_time_constant)
+                                         motor_time_constant=args.motor_time_constant,
+                                         controller=ControllerChoice(kind=args.controller))
         print(json.dumps(data["json"], indent=2) if args.json
               else analysis.closed_loop_report(data=data))
         if not data["json"]["stable"]:
@@ -210,6 +212,9 @@ def _build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--gains", metavar="FILE",
                      help="controller gains YAML (BacksteppingGains fields), "
                           "with --closed-loop")
+    lin.add_argument("--controller", choices=CONTROLLER_KINDS, default="backstepping",
+                     help="the controller closing the loop, with --closed-loop (default: "
+                          "backstepping; lqr and geometric use their default settings)")
     lin.add_argument("--json", action="store_true",
                      help="print the matrices and the spectrum as JSON")
     lin.add_argument("--motor-time-constant", type=float, default=0.0, metavar="TAU",

@@ -121,3 +121,23 @@ def test_cli_linearize_json(tmp_path):
     closed = json.loads(out)
     assert closed["stable"] and len(closed["modes"]) == len(closed["states"]) == 18
     assert all(m["real"] < 0 for m in closed["modes"])
+
+
+def test_peer_closed_loop_spectrum_is_the_lqr_design():
+    """linearize --closed-loop --controller lqr: the diagram's hover modes are eig(A - B K)
+    of the LQR's own design (the augmented plant linearization and Drake's gain)."""
+    import json
+    import subprocess
+    import sys
+
+    from quad_drake.controller.lqr import LqrConfig, design_lqr
+    out = subprocess.run([sys.executable, "-m", "quad_drake.cli", "linearize", "--closed-loop",
+                          "--controller", "lqr", "--json"], capture_output=True, text=True,
+                         check=True).stdout
+    data = json.loads(out)
+    assert data["controller"] == "lqr" and data["stable"]
+    assert data["states"][12:] == ["chi_x", "chi_y", "chi_z"]
+    design = design_lqr(QuadrotorParams(), LqrConfig())
+    expected = np.sort_complex(np.linalg.eigvals(design.A_aug - design.B_aug @ design.K))
+    got = np.sort_complex(np.array([m["real"] + 1j * m["imag"] for m in data["modes"]]))
+    np.testing.assert_allclose(got, expected, atol=1e-7)
