@@ -4,10 +4,14 @@ Pipeline (the paper's Section "Path planning"): World (bounds, trees, boxes)
 -> occupancy grid (``grid.py``) -> Dijkstra raw path of cell centres
 (``dijkstra.py``) -> condensed straight segments (``condense.py``), all behind
 :func:`plan_path`. Lengths are in metres, times in seconds.
+
+Its peer, :func:`plan_gcs` (``gcs.py``, pydrake): convex free regions (Iris)
+-> a smooth rest-to-rest trajectory by Graphs of Convex Sets.
 """
 
 from quad_drake.planning.condense import condense_path, path_length
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
+from quad_drake.planning.gcs import GcsConfig, GcsPlan, plan_gcs
 from quad_drake.planning.grid import OccupancyGrid, build_occupancy_grid
 from quad_drake.planning.planner import PlannerConfig, PlanResult, plan_path
 from quad_drake.planning.world import Bounds, Box, PathClearance, Tree, World
@@ -17,4 +21,5 @@ __all__ = [
     "PlannerConfig", "PlanResult", "plan_path", "NoPathError",
     "OccupancyGrid", "build_occupancy_grid", "grid_dijkstra",
     "condense_path", "path_length",
+    "GcsConfig", "GcsPlan", "plan_gcs",
 ]

@@ -107,6 +107,7 @@ class GcsConfig:
     region_margin: float = 1e-3  # m, extra growth of the obstacle polytopes for Iris
     seed_offset: float = 0.05  # m, seeds on the map boundary are moved this far inside
     max_regions: int = 100  # give up (NoPathError) after this many regions
+    prune_regions: bool = True  # drop regions the coverage and connection do not need
     iris_iteration_limit: int = 100  # Iris alternations per region
     iris_termination_threshold: float = 2e-2  # m^3, Iris stops when the ellipsoid grows less
     max_rounded_paths: int = 5  # paths GCS rounds from the relaxation
@@ -287,7 +288,10 @@ def _grow_regions(world, start, goal, raw_path, inflation, config):
     while True:
         held = [holders(p) for p in points]
         uncovered = [i for i, h in enumerate(held) if not h and i not in failed]
-        if not uncovered and _connected(regions, holders(start), holders(goal)):
+        if not uncovered and _connected(_adjacency(regions), holders(start), holders(goal)):
+            if config.prune_regions:
+                keep = _prune(regions, held, holders(start), holders(goal))
+                regions, seeds = [regions[k] for k in keep], [seeds[k] for k in keep]
             return regions, np.array(seeds)
         if len(regions) >= config.max_regions:
             raise NoPathError(
@@ -308,18 +312,50 @@ def _grow_regions(world, start, goal, raw_path, inflation, config):
         grow(0.5 * (points[i] + points[i + 1]))
 
 
-def _connected(regions, sources: set[int], targets: set[int]) -> bool:
-    """True if the regions' intersection graph joins a source region to a target one."""
-    seen, stack = set(sources), list(sources)
+def _adjacency(regions) -> np.ndarray:
+    """(R, R) bool, True where two regions intersect (an LP each)."""
+    n = len(regions)
+    adj = np.zeros((n, n), dtype=bool)
+    for i in range(n):
+        for j in range(i + 1, n):
+            adj[i, j] = adj[j, i] = regions[i].IntersectsWith(regions[j])
+    return adj
+
+
+def _connected(adj: np.ndarray, sources: set[int], targets: set[int],
+               alive: set[int] | None = None) -> bool:
+    """True if the intersection graph (restricted to ``alive``) joins sources to targets."""
+    alive = set(range(len(adj))) if alive is None else alive
+    seen = {i for i in sources if i in alive}
+    stack = list(seen)
     while stack:
         i = stack.pop()
         if i in targets:
             return True
-        for j in range(len(regions)):
-            if j not in seen and regions[i].IntersectsWith(regions[j]):
-                seen.add(j)
-                stack.append(j)
+        for j in np.flatnonzero(adj[i]):
+            if j in alive and j not in seen:
+                seen.add(int(j))
+                stack.append(int(j))
     return False
+
+
+def _prune(regions, held: list[set[int]], sources: set[int], targets: set[int]) -> list[int]:
+    """Indices of the regions to keep: dropping the others leaves every covered raw
+    point covered and the start still joined to the goal.
+
+    The GCS solve time grows quickly with the number of overlapping regions
+    (edges), and the covering loop adds many small regions along obstacles.
+    Greedy: the regions holding the fewest raw points are tried first; the
+    first two (grown at the start and the goal) are always kept.
+    """
+    adj = _adjacency(regions)
+    alive = set(range(len(regions)))
+    count = [sum(k in h for h in held) for k in range(len(regions))]
+    for k in sorted(range(2, len(regions)), key=lambda k: count[k]):
+        trial = alive - {k}
+        if all(not h or h & trial for h in held) and _connected(adj, sources, targets, trial):
+            alive = trial
+    return sorted(alive)
 
 
 # ---- Bezier algebra --------------------------------------------------------------
