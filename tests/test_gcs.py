@@ -219,8 +219,8 @@ def test_speed_and_acceleration_limits(plan, small, which):
     assert a.max() <= p.max_acceleration * (1 + 1e-9), f"peak |a| {a.max()} > {p.max_acceleration}"
     assert v.max() == pytest.approx(p.peak_speed, rel=1e-3)
     assert a.max() == pytest.approx(p.peak_acceleration, rel=1e-3)
-    if p.time_scale > 1.0:  # the scaling is tight: a limit is reached
-        assert max(v.max() / p.max_speed, a.max() / p.max_acceleration) > 0.999
+    # The uniform scaling is the tightest one: a limit is reached.
+    assert max(v.max() / p.max_speed, a.max() / p.max_acceleration) > 0.999
 
 
 def test_clearance_and_length(plan, scenario):
@@ -247,7 +247,8 @@ def test_clearance_and_length(plan, scenario):
     ("max_speed", -1.0), ("max_acceleration", 0.0), ("time_weight", -1.0),
     ("min_segment_duration", 0.0), ("max_segment_duration", 1e-4), ("polygon_sides", 2),
     ("region_margin", 0.0), ("seed_offset", float("nan")), ("max_regions", 1),
-    ("max_rounded_paths", 0), ("solver", "cplex"),
+    ("max_rounded_paths", 0), ("acceleration_iterations", -1), ("prune_regions", 1),
+    ("solver", "cplex"),
 ])
 def test_config_validation_names_the_field(field, value):
     config = GcsConfig(**{field: value})
@@ -293,3 +294,14 @@ def test_flight_through_the_paper_forest(plan, scenario):
     assert centre > radius, (f"the vehicle sphere touches an obstacle: centre clearance "
                              f"{centre:.4f} m <= vehicle radius {radius} m")
     assert np.linalg.norm(flown[-1] - scenario.goal) < 0.01
+
+
+def test_acceleration_bound_iterations_shorten_the_flight(small):
+    """The linear acceleration bound only ever keeps a shorter scaled flight."""
+    kwargs, plan = small
+    plain = plan_gcs(**kwargs, config=GcsConfig(acceleration_iterations=0))
+    assert plan.total_duration <= plain.total_duration + 1e-9
+    t = np.linspace(0.0, plain.total_duration, 5001)
+    a = max(np.linalg.norm(plain.position.EvalDerivative(ti, 2)) for ti in t)
+    assert a <= plain.max_acceleration * (1 + 1e-9)
+    print(f"small world flight {plain.total_duration:.3f} s -> {plan.total_duration:.3f} s")

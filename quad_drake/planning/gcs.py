@@ -52,11 +52,18 @@ nonlinear; measured on the paper forest it needed SNOPT and 47 s). Solved with
 the convex relaxation and rounding (``GraphOfConvexSetsOptions``).
 
 Acceleration. GCS bounds velocity, not acceleration. The solution is then
-time-scaled uniformly, t -> alpha t with alpha >= 1, so that its peak
-|acceleration| <= max_acceleration and its peak |velocity| <= max_speed (the
-Euclidean norm; the GCS bound was per axis): velocity scales by 1/alpha,
-acceleration by 1/alpha^2, the path (and so every control point, and the
-region containment) is unchanged, and the rest conditions at both ends stay.
+time-scaled uniformly, t -> alpha t, with the smallest alpha that brings its
+peak |acceleration| within max_acceleration and its peak |velocity| within
+max_speed (Euclidean norms; the GCS velocity bound is per axis): velocity
+scales by 1/alpha, acceleration by 1/alpha^2, while the path (every control
+point, so the region containment) and the rest conditions at both ends are
+unchanged. Since all segments share one duration h, a linear (so convex)
+sufficient acceleration bound exists: q'' = r''(s) / h^2 and h^2 >= 2 h_ref h -
+h_ref^2 for every h, so bounding each control point of r'' (per axis) by
+max_acceleration (2 h_ref h - h_ref^2) bounds |q''_i| <= max_acceleration.
+With ``acceleration_iterations`` > 0, GCS is solved again with this bound at
+h_ref = the last scaled duration, and the shortest scaled flight is kept
+(paper forest: 26.7 s of flight without, 22.0 s with).
 
 Output. The Bezier segments are converted exactly to power-basis polynomials
 (see :func:`bezier_to_power`) in a 3-row PiecewisePolynomial, which the
@@ -111,6 +118,9 @@ class GcsConfig:
     iris_iteration_limit: int = 100  # Iris alternations per region
     iris_termination_threshold: float = 2e-2  # m^3, Iris stops when the ellipsoid grows less
     max_rounded_paths: int = 5  # paths GCS rounds from the relaxation
+    # GCS re-solves with a linear acceleration bound (tangent of h^2 at the last
+    # scaled duration); the shortest scaled flight is kept. 0: velocity bound only.
+    acceleration_iterations: int = 3
     rounding_seed: int = 0  # seed of the randomised rounding
     solver: str = "clarabel"  # convex solver: clarabel, scs, mosek, gurobi or auto
 
@@ -138,9 +148,12 @@ class GcsConfig:
         check_positive(name, "region_margin", self.region_margin)
         check_positive(name, "seed_offset", self.seed_offset)
         check_integer(name, "max_regions", self.max_regions, minimum=2)
+        if not isinstance(self.prune_regions, bool):
+            raise ConfigError(f"{name}.prune_regions = {self.prune_regions!r}: must be true or false")
         check_integer(name, "iris_iteration_limit", self.iris_iteration_limit, minimum=1)
         check_positive(name, "iris_termination_threshold", self.iris_termination_threshold)
         check_integer(name, "max_rounded_paths", self.max_rounded_paths, minimum=1)
+        check_integer(name, "acceleration_iterations", self.acceleration_iterations)
         check_integer(name, "rounding_seed", self.rounding_seed)
         if self.solver not in SOLVERS:
             raise ConfigError(f"{name}.solver = {self.solver!r}: valid solvers are "
@@ -161,7 +174,7 @@ class GcsPlan:
     region_margin: float  # m, extra growth of the obstacle polytopes
     max_speed: float  # m/s, bound on |v| the trajectory keeps
     max_acceleration: float  # m/s^2, bound on |a| the trajectory keeps
-    time_scale: float  # alpha >= 1 applied to the GCS solution's time
+    time_scale: float  # alpha applied to the GCS solution's time (> 1: slowed down)
     unscaled_duration: float  # s, the GCS solution's duration before scaling
     peak_speed: float  # m/s, max |v| of the final trajectory
     peak_acceleration: float  # m/s^2, max |a| of the final trajectory
@@ -461,7 +474,8 @@ def _make_solver(name: str):
 
 # ---- the planner -----------------------------------------------------------------
 
-def _solve_gcs(regions, start, goal, max_speed, config):
+def _solve_gcs(regions, start, goal, max_speed, config, acceleration=None, h_ref=None):
+    """One GCS solve; with ``acceleration`` [m/s^2], the tangent bound at ``h_ref`` [s]."""
     gcs = GcsTrajectoryOptimization(3)
     main = gcs.AddRegions(regions, order=config.order, h_min=config.min_segment_duration,
                           h_max=config.max_segment_duration, name="free")
@@ -480,6 +494,18 @@ def _solve_gcs(regions, start, goal, max_speed, config):
     # One duration for all segments: path continuity is then time continuity.
     h_u, h_v = main.edge_constituent_vertex_durations()
     main.AddEdgeConstraint(h_u == h_v)
+    if acceleration is not None:
+        # q'' = r''(s) / h^2 and h^2 >= 2 h_ref h - h_ref^2 (the tangent at h_ref):
+        # bounding each control point of r'' by acceleration * (2 h_ref h - h_ref^2),
+        # linear in (control points, h), bounds |q''_i| <= acceleration exactly.
+        x, h = main.vertex_control_points(), main.vertex_duration()
+        n = config.order
+        bound = acceleration * (2.0 * h_ref * h - h_ref ** 2)
+        for i in range(n - 1):
+            for j in range(3):  # scalar symbolic arithmetic (numpy object ops warn)
+                second = n * (n - 1) * (x[j, i + 2] - 2.0 * x[j, i + 1] + x[j, i])
+                main.AddVertexConstraint(second <= bound)
+                main.AddVertexConstraint(-second <= bound)
     options = GraphOfConvexSetsOptions()
     options.convex_relaxation = True
     options.preprocessing = True
@@ -494,6 +520,22 @@ def _solve_gcs(regions, start, goal, max_speed, config):
         raise NoPathError(f"GCS found no trajectory from {_fmt(start)} to {_fmt(goal)} "
                           f"through {len(regions)} regions ({result.get_solution_result()})")
     return trajectory, result.get_solver_id().name()
+
+
+def _bezier_pieces(composite) -> list[tuple[np.ndarray, float]]:
+    """(control points, duration [s]) of each segment; the order-0 start and goal
+    points (they take ~h_min and hold still) are dropped."""
+    pieces = [composite.segment(i) for i in range(composite.get_number_of_segments())]
+    return [(b.control_points(), b.end_time() - b.start_time()) for b in pieces if b.order() > 0]
+
+
+def _time_scale(pieces, speed: float, accel: float) -> float:
+    """The uniform time scale alpha that brings peak |v| and |a| within the bounds,
+    one of them reached: |v| scales by 1/alpha, |a| by 1/alpha^2."""
+    coeffs = [(bezier_to_power(p, h), h) for p, h in pieces]
+    v_peak = max(peak_norm(_derivative_coeffs(c, 1), h) for c, h in coeffs)
+    a_peak = max(peak_norm(_derivative_coeffs(c, 2), h) for c, h in coeffs)
+    return max(v_peak / speed, math.sqrt(a_peak / accel))
 
 
 def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None,
@@ -559,17 +601,21 @@ def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None
     regions, seeds = _grow_regions(world, start, goal, grid_plan.raw_path, inflation, config)
     t2 = time.perf_counter()
     composite, solver = _solve_gcs(regions, start, goal, speed, config)
+    raw = _bezier_pieces(composite)
+    alpha = _time_scale(raw, speed, accel)
+    for _ in range(config.acceleration_iterations):
+        try:
+            composite, name = _solve_gcs(regions, start, goal, speed, config,
+                                         acceleration=accel, h_ref=alpha * raw[0][1])
+        except NoPathError:
+            break
+        candidate = _bezier_pieces(composite)
+        scale = _time_scale(candidate, speed, accel)
+        if scale * sum(h for _, h in candidate) >= alpha * sum(h for _, h in raw) - 1e-9:
+            break
+        raw, alpha, solver = candidate, scale, name
     t3 = time.perf_counter()
 
-    # The order-0 start and goal points take ~h_min and hold still: dropped.
-    beziers = [composite.segment(i) for i in range(composite.get_number_of_segments())]
-    beziers = [b for b in beziers if b.order() > 0]
-    t_first = beziers[0].start_time()
-    raw = [(b.control_points(), b.end_time() - b.start_time()) for b in beziers]
-    coeffs = [bezier_to_power(p, h) for p, h in raw]
-    v_peak = max(peak_norm(_derivative_coeffs(c, 1), h) for c, (_, h) in zip(coeffs, raw))
-    a_peak = max(peak_norm(_derivative_coeffs(c, 2), h) for c, (_, h) in zip(coeffs, raw))
-    alpha = max(1.0, v_peak / speed, math.sqrt(a_peak / accel))
     segments, matrices, breaks = [], [], [0.0]
     for p, h in raw:
         h_scaled = alpha * h
@@ -592,7 +638,7 @@ def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None
         position=position, segments=segments, segment_regions=segment_regions,
         regions=regions, seeds=seeds, inflation=inflation, region_margin=config.region_margin,
         max_speed=float(speed), max_acceleration=float(accel), time_scale=float(alpha),
-        unscaled_duration=float(beziers[-1].end_time() - t_first), peak_speed=peak_v,
+        unscaled_duration=float(sum(h for _, h in raw)), peak_speed=peak_v,
         peak_acceleration=peak_a, path_length=_arc_length(position), clearance=clearance,
         clearance_obstacle=nearest, solver=solver, seed_path_time_s=t1 - t0,
         region_time_s=t2 - t1, solve_time_s=t3 - t2, planning_time_s=t4 - t0)
