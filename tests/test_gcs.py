@@ -139,7 +139,8 @@ def test_trajectory_stays_in_its_regions(plan, small, which):
         assert j >= 0, f"segment {k} has no region holding all its control points"
         A, b = p.regions[j].A(), p.regions[j].b()
         cp = seg.control_points()
-        assert np.max(A @ cp - b[:, None]) <= 1e-6, f"segment {k}: a control point leaves region {j}"
+        assert np.max(A @ cp - b[:, None]) <= 1e-6, (
+            f"segment {k}: a control point leaves region {j}")
         t = np.linspace(seg.start_time(), seg.end_time(), 200)
         x = np.hstack([p.position.value(ti) for ti in t])
         assert np.max(A @ x - b[:, None]) <= 1e-6, f"segment {k}: a sample leaves region {j}"

@@ -75,7 +75,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry.optimization import (GraphOfConvexSetsOptions, HPolyhedron, Iris,
@@ -149,7 +149,8 @@ class GcsConfig:
         check_positive(name, "seed_offset", self.seed_offset)
         check_integer(name, "max_regions", self.max_regions, minimum=2)
         if not isinstance(self.prune_regions, bool):
-            raise ConfigError(f"{name}.prune_regions = {self.prune_regions!r}: must be true or false")
+            raise ConfigError(f"{name}.prune_regions = {self.prune_regions!r}: "
+                              f"must be true or false")
         check_integer(name, "iris_iteration_limit", self.iris_iteration_limit, minimum=1)
         check_positive(name, "iris_termination_threshold", self.iris_termination_threshold)
         check_integer(name, "max_rounded_paths", self.max_rounded_paths, minimum=1)
