@@ -33,7 +33,10 @@ is covered and the regions' intersection graph connects a region holding the
 start with a region holding the goal; if all points are covered but the graph
 is still cut, the midpoint of the first consecutive raw pair that shares no
 region is seeded. Raw points whose region failed (the seed was not kept, or
-the certificate failed) are skipped.
+the certificate failed) are skipped. Finally the regions that neither the
+coverage nor the connection needs are dropped (``prune_regions``): the GCS
+solve time grows fast with overlapping regions (paper forest: 16 -> 10
+regions, solve 6 s -> 0.4 s).
 
 Trajectory. One Bezier curve of ``order`` per visited region, with all of its
 control points in the region (so by the convex hull property the whole curve
