@@ -275,11 +275,7 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
     limits = (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed)
     at_limit = np.any((w <= limits[0] + 1e-9) | (w >= limits[1] - 1e-9), axis=0)
     metrics = {
-        "raw_path_length_m": plan.raw_length,
-        "condensed_path_length_m": plan.condensed_length,
-        "path_reduction_percent": plan.reduction_percent,
-        "waypoints": plan.waypoints.tolist(),
-        "planning_time_s": plan.planning_time_s,
+        **_plan_metrics(scenario, plan, trajectory),
         "flight_time_s": trajectory.total_duration,
         "reference_length_m": reference_length(trajectory.position),
         "simulated_time_s": float(logs.time[-1]),
@@ -314,6 +310,29 @@ def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTra
         metrics.update({"wall_time_s": stats["wall_time"], "integrator_steps": stats["steps"],
                         "sim_to_wall_ratio": stats["realtime_ratio"]})
     return metrics
+
+
+def _plan_metrics(scenario: Scenario, plan, trajectory) -> dict:
+    """The path's figures: the grid's raw and condensed paths, or the GCS plan's.
+
+    planning_time_s is the path's; trajectory_time_s what the trajectory
+    added (min-snap QPs; 0 for the closed-form quintics and for GCS, whose
+    trajectory is its plan). trajectory_clearance_m is the checked bound of
+    a min-snap or GCS trajectory (the quintics run on the checked segments).
+    """
+    checked = getattr(trajectory, "clearance", None)
+    common = {"planner": scenario.planner.kind,
+              "trajectory": "gcs" if scenario.planner.kind == "gcs" else scenario.trajectory.kind,
+              "waypoints": plan.waypoints.tolist(), "planning_time_s": plan.planning_time_s,
+              "trajectory_time_s": float(getattr(trajectory, "solve_time_s", 0.0)),
+              "trajectory_clearance_m": (float(checked) if checked is not None
+                                         and math.isfinite(checked) else None)}
+    if scenario.planner.kind == "gcs":
+        return {**common, "path_length_m": plan.path_length, "gcs_regions": len(plan.regions)}
+    return {**common, "path_length_m": plan.condensed_length,
+            "raw_path_length_m": plan.raw_length,
+            "condensed_path_length_m": plan.condensed_length,
+            "path_reduction_percent": plan.reduction_percent}
 
 
 def reference_length(position: PiecewisePolynomial, *, step: float = 1e-3) -> float:
@@ -362,6 +381,9 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
     from quad_drake.visualization.path_figures import save_path_figures
 
     logs, scenario, plan = result.logs, result.scenario, result.plan
+    # A GCS plan has no grid path: its trajectory, sampled every 50 ms, stands for it.
+    gcs = (None if scenario.planner.kind != "gcs" else np.hstack(
+        [plan.position.value(t) for t in sample_times(plan.position.end_time(), 0.05)]).T)
     written: dict[str, Path] = {}
     written["metrics"] = out / "metrics.json"
     write_text_atomic(written["metrics"],
@@ -372,19 +394,28 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
                             rotor_speeds=logs.rotor_speeds,
                             thrust_and_torques=logs.thrust_and_torques,
                             attitude_reference=logs.attitude_reference,
-                            raw_path=plan.raw_path, waypoints=plan.waypoints,
-                            goal=np.asarray(scenario.goal, float),
-                            vehicle_radius=scenario.vehicle.vehicle_radius)
+                            waypoints=plan.waypoints, goal=np.asarray(scenario.goal, float),
+                            vehicle_radius=scenario.vehicle.vehicle_radius,
+                            **({"raw_path": plan.raw_path} if gcs is None else
+                               {"gcs_path": gcs}))
     inflation = scenario.vehicle.vehicle_radius + scenario.planner.safety_margin
-    fig3 = save_path_figures(scenario.world, out, raw_path=plan.raw_path,
-                             waypoints=plan.waypoints, inflation=inflation,
-                             prefix="fig3_paths", title="Fig. 3 Dijkstra and condensed paths")
+    if gcs is None:
+        fig3 = save_path_figures(scenario.world, out, raw_path=plan.raw_path,
+                                 waypoints=plan.waypoints, inflation=inflation,
+                                 prefix="fig3_paths",
+                                 title="Fig. 3 Dijkstra and condensed paths")
+    else:
+        fig3 = save_path_figures(scenario.world, out, raw_path=gcs, raw_label="GCS trajectory",
+                                 inflation=inflation, start=scenario.start, goal=scenario.goal,
+                                 prefix="fig3_paths", title="Fig. 3 GCS trajectory")
     written["fig3_top"], written["fig3_3d"] = fig3["top"], fig3["3d"]
-    fig4 = save_path_figures(scenario.world, out, waypoints=plan.waypoints,
+    fig4 = save_path_figures(scenario.world, out,
+                             waypoints=plan.waypoints if gcs is None else None,
                              flown_path=logs.state[:3].T, inflation=inflation,
+                             start=scenario.start, goal=scenario.goal,
                              prefix="fig4_flight", title="Fig. 4 flight among the trees")
     written["fig4_top"], written["fig4_3d"] = fig4["top"], fig4["3d"]
-    waypoint_times = result.trajectory.breaks[1:-1]  # the quintic segments' boundaries
+    waypoint_times = result.trajectory.breaks[1:-1]  # the segments' boundaries
     written["fig5"] = out / "fig5_position.png"
     figures.plot_position_response(logs.time, logs.state, logs.reference, written["fig5"],
                                    waypoint_times)
@@ -437,11 +468,14 @@ def _error_length(meters: float, decimals: int = 3) -> str:
 def summary_table(metrics: dict) -> str:
     """A plain-text table of the headline metrics."""
     rows = [
-        ("raw Dijkstra path", f"{metrics['raw_path_length_m']:.2f} m"),
-        ("condensed path", f"{metrics['condensed_path_length_m']:.2f} m "
-                           f"({metrics['path_reduction_percent']:.1f} % shorter)"),
-        ("waypoints", str(len(metrics["waypoints"]))),
-        ("flight time", f"{metrics['flight_time_s']:.2f} s"),
+        *([("GCS path", f"{metrics['path_length_m']:.2f} m ({metrics['gcs_regions']} "
+                        f"convex regions, {len(metrics['waypoints']) - 1} segments)")]
+          if metrics.get("planner") == "gcs" else [
+            ("raw Dijkstra path", f"{metrics['raw_path_length_m']:.2f} m"),
+            ("condensed path", f"{metrics['condensed_path_length_m']:.2f} m "
+                               f"({metrics['path_reduction_percent']:.1f} % shorter)"),
+            ("waypoints", str(len(metrics["waypoints"])))]),
+        ("flight time", f"{metrics['flight_time_s']:.2f} s ({metrics['trajectory']})"),
         ("max position error", _error_length(metrics['max_position_error_m'])),
         ("RMS position error", _error_length(metrics['rms_position_error_m'])),
         ("final position error", _error_length(metrics['final_position_error_m'], 4)),

@@ -222,7 +222,10 @@ def test_metrics_from_hand_made_logs():
         "safety_margin_m", "vehicle_radius_m", "collision", "max_tilt_deg",
         "rotor_speed_min_rad_s", "rotor_speed_max_rad_s", "saturated_fraction", "controller",
         "integrator", "accuracy", "wall_time_s", "integrator_steps", "sim_to_wall_ratio",
-        "reference_length_m", "rms_rotor_speed_deviation_rad_s"}
+        "reference_length_m", "rms_rotor_speed_deviation_rad_s", "planner", "trajectory",
+        "path_length_m", "trajectory_time_s", "trajectory_clearance_m"}
+    assert (m["planner"], m["trajectory"], m["trajectory_time_s"]) == ("grid", "quintic", 0.0)
+    assert m["path_length_m"] == plan.condensed_length and m["trajectory_clearance_m"] is None
     assert (m["wall_time_s"], m["integrator_steps"], m["sim_to_wall_ratio"]) == (2.0, 77, 5.0)
     assert m["controller"] == {"kind": "backstepping", "paper_faithful": False,
                                "attitude_derivatives": "flatness"}

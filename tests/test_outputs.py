@@ -201,3 +201,18 @@ def test_fly_meshcat_is_a_live_view_that_says_so(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "live view: open http://" in proc.stderr and "Meshcat stays up at" in proc.stderr
     assert not (tmp_path / "o" / "replay.html").exists()
+
+
+def test_canonical_dot_does_not_depend_on_systems_built_before():
+    """Drake numbers systems process-wide: the same diagram built after other systems has
+    other ids in its nodes and in its input/output clusters (clustersNin); the canonical text
+    must not change."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from quad_drake.controller import IntegralBacksteppingController
+    from quad_drake.visualization.graph import canonical_dot
+
+    first = canonical_dot(IntegralBacksteppingController().GetGraphvizString(max_depth=2))
+    _ = [ConstantVectorSource([0.0]) for _ in range(7)]  # advance the id counter
+    second = canonical_dot(IntegralBacksteppingController().GetGraphvizString(max_depth=2))
+    assert "clusters" in first and first == second

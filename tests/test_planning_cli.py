@@ -182,3 +182,29 @@ def test_figures_explain_themselves():
     marks = [line for line in ax.get_lines() if line.get_xdata()[0] in (1.5, 3.0)]
     assert len(marks) == 2
     assert isinstance(captured["fig"], Figure)
+
+
+@pytest.mark.parametrize("option", ["--planner=gcs", "--trajectory=min_snap"])
+def test_peer_plans_report_what_they_planned(tmp_path, capsys, option):
+    """plan --planner gcs / --trajectory min_snap on a small world: the report is the peer's,
+    its figures are written, and the text names the checked clearance."""
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL)
+    out = tmp_path / "out"
+    assert cli.run(parse([str(path), option, "--out", str(out)])) == 0
+    text = capsys.readouterr().out
+    assert "checked clearance" in text and "-0.000" not in text
+    report = json.loads((out / "plan.json").read_text())
+    inflation = load_scenario(path).vehicle.vehicle_radius + 0.1
+    if option == "--planner=gcs":
+        assert report["planner"] == "gcs" and report["trajectory"] == {"kind": "gcs"}
+        assert report["clearance_m"] >= inflation - 1e-9
+        assert "GCS:" in text
+        duration = report["total_duration_s"]
+    else:
+        assert report["trajectory"]["inserted_waypoints"] >= 0
+        assert report["trajectory"]["clearance_m"] >= inflation - 1e-9
+        assert "minimum snap" in text
+        duration = report["trajectory"]["total_duration_s"]
+    assert report["total_flight_time_s"] == pytest.approx(duration)
+    assert (out / "path_top.png").read_bytes().startswith(PNG_SIGNATURE)

@@ -1,6 +1,7 @@
-"""``quad-drake plan``: plan a scenario's path and quintic trajectory and report it.
+"""``quad-drake plan``: plan a scenario's path and trajectory and report it.
 
     quad-drake plan [SCENARIO.yaml] [--resolution R] [--connectivity 6|26]
+                    [--planner grid|gcs] [--trajectory quintic|min_snap]
                     [--forest scenario|random] [--seed N] [--json] [--out DIR]
 
 Without SCENARIO the bundled ``paper_forest.yaml`` is used. Prints the grid
@@ -21,6 +22,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
 from quad_drake.planning.random_forest import FOREST_KINDS, describe_forest, resolve_forest
 
@@ -40,6 +43,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
                              "map (default: the scenario's forest.kind)")
     parser.add_argument("--seed", type=int, metavar="N",
                         help="random forest seed (default: the scenario's forest.seed)")
+    parser.add_argument("--planner", choices=("grid", "gcs"),
+                        help="grid Dijkstra with condensing, or GCS over convex free regions "
+                             "(default: the scenario's planner.kind)")
+    parser.add_argument("--trajectory", choices=("quintic", "min_snap"),
+                        help="rest-to-rest quintics or minimum snap (grid planner; default: "
+                             "the scenario's trajectory.kind)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--out", metavar="DIR",
                         help="write path_top.png, path_3d.png and plan.json into DIR")
@@ -52,7 +61,7 @@ def plan_report(scenario, plan, trajectory) -> dict:
     report["start"] = list(map(float, scenario.start))
     report["goal"] = list(map(float, scenario.goal))
     report["yaw_rad"] = float(scenario.yaw)
-    report["trajectory"] = trajectory.to_dict()
+    report["trajectory"] = {"kind": "gcs"} if trajectory is plan else trajectory.to_dict()
     report["total_flight_time_s"] = trajectory.total_duration
     report["vehicle_radius_m"] = scenario.vehicle.vehicle_radius
     report["forest"] = {"kind": scenario.forest.kind, "seed": scenario.forest.seed,
@@ -61,12 +70,26 @@ def plan_report(scenario, plan, trajectory) -> dict:
     return report
 
 
-def format_report(report: dict, source: str) -> str:
-    """Human-readable text of :func:`plan_report`."""
+def _gcs_lines(report: dict) -> list[str]:
+    return [
+        f"GCS: {report['num_regions']} convex free regions, {report['num_segments']} Bezier "
+        f"segments of order {report['order']} ({report['solver']}); obstacles inflated by "
+        f"{report['inflation_m']:.3f} m (vehicle radius {report['vehicle_radius_m']:.3f} m + "
+        f"safety margin)",
+        f"planning time: {report['planning_time_s']:.3f} s (grid path for the seeds "
+        f"{report['seed_path_time_s']:.3f} s, regions {report['region_time_s']:.3f} s, GCS "
+        f"{report['solve_time_s']:.3f} s)",
+        f"path: {report['path_length_m']:.2f} m; checked clearance "
+        f"{report['clearance_m']:.3f} m (to {report['clearance_obstacle']}); peaks "
+        f"{report['peak_speed_m_s']:.3f} m/s, {report['peak_acceleration_m_s2']:.3f} m/s2 "
+        f"(time scale {report['time_scale']:.3f})",
+        "segment joints [m]:",
+    ]
+
+
+def _grid_lines(report: dict) -> list[str]:
     shape = report["grid_shape"]
-    lines = [
-        f"scenario: {source}" + (f", {report['forest']['description']}"
-                                 if report["forest"]["kind"] == "random" else ""),
+    return [
         f"grid: {shape[0]} x {shape[1]} x {shape[2]} = {report['grid_cells']} cells at "
         f"{report['resolution_m']:g} m, {report['connectivity']}-connected; obstacles "
         f"inflated by {report['inflation_m']:.3f} m (vehicle radius "
@@ -82,14 +105,37 @@ def format_report(report: dict, source: str) -> str:
         f"{report['condensed_clearance_m']:.3f} m (to {report['condensed_nearest_obstacle']})",
         "waypoints [m]:",
     ]
+
+
+def format_report(report: dict, source: str) -> str:
+    """Human-readable text of :func:`plan_report`."""
+    lines = [f"scenario: {source}" + (f", {report['forest']['description']}"
+                                      if report["forest"]["kind"] == "random" else "")]
+    gcs = report.get("planner") == "gcs"
+    lines += _gcs_lines(report) if gcs else _grid_lines(report)
     for i, p in enumerate(report["waypoints"]):
-        lines.append(f"  {i}: ({p[0]:8.3f}, {p[1]:8.3f}, {p[2]:8.3f})")
-    lines.append("segments (quintic, rest to rest):")
-    lines.append("   #  length[m]  duration[s]  v_avg[m/s]  v_peak[m/s]  a_peak[m/s2]  reductions")
-    for i, s in enumerate(report["trajectory"]["segments"]):
-        lines.append(f"  {i:2d}  {s['length_m']:9.3f}  {s['duration_s']:11.3f}  "
-                     f"{s['average_speed_m_s']:10.3f}  {s['peak_speed_m_s']:11.3f}  "
-                     f"{s['peak_acceleration_m_s2']:12.3f}  {s['reductions']:10d}")
+        x, y, z = (round(v, 3) + 0.0 for v in p)  # + 0.0: no "-0.000"
+        lines.append(f"  {i}: ({x:8.3f}, {y:8.3f}, {z:8.3f})")
+    trajectory = report["trajectory"]
+    if "segments" in trajectory:
+        lines.append("segments (quintic, rest to rest):")
+        lines.append("   #  length[m]  duration[s]  v_avg[m/s]  v_peak[m/s]  a_peak[m/s2]  "
+                     "reductions")
+        for i, s in enumerate(trajectory["segments"]):
+            lines.append(f"  {i:2d}  {s['length_m']:9.3f}  {s['duration_s']:11.3f}  "
+                         f"{s['average_speed_m_s']:10.3f}  {s['peak_speed_m_s']:11.3f}  "
+                         f"{s['peak_acceleration_m_s2']:12.3f}  {s['reductions']:10d}")
+    elif not gcs:
+        lines.append(
+            f"minimum snap through {len(trajectory['waypoints'])} waypoints "
+            f"({trajectory['inserted_waypoints']} inserted), degree {trajectory['degree']}, "
+            f"{trajectory['time_allocation']} time allocation, {trajectory['qp_solves']} QPs "
+            f"({trajectory['solver']}) in {trajectory['solve_time_s']:.3f} s; checked clearance "
+            f"{trajectory['clearance_m']:.3f} m (to {trajectory['nearest_obstacle']}); peaks "
+            f"{trajectory['peak_speed_m_s']:.3f} m/s, "
+            f"{trajectory['peak_acceleration_m_s2']:.3f} m/s2")
+        lines.append("segment durations [s]: " + ", ".join(
+            f"{d:.3f}" for d in trajectory["segment_durations_s"]))
     lines.append(f"total flight time: {report['total_flight_time_s']:.3f} s; "
                  f"yaw reference {report['yaw_rad']:g} rad (constant)")
     return "\n".join(lines)
@@ -128,8 +174,9 @@ def run(args) -> int:
         if args.out:
             check_output_folder(args.out)
         scenario = load_scenario(source)
-        _override(scenario, "planner", args, {"resolution": "resolution",
+        _override(scenario, "planner", args, {"kind": "planner", "resolution": "resolution",
                                               "connectivity": "connectivity"})
+        _override(scenario, "trajectory", args, {"kind": "trajectory"})
         _override(scenario, "forest", args, {"kind": "forest", "seed": "seed"})
         try:
             scenario = resolve_forest(scenario)
@@ -142,11 +189,15 @@ def run(args) -> int:
         if args.out:
             from quad_drake.visualization.path_figures import save_path_figures
             out = Path(args.out)
+            if trajectory is plan:  # GCS: its trajectory stands for the path
+                paths = dict(raw_path=np.hstack([plan.position.value(t) for t in np.linspace(
+                    0.0, plan.total_duration, 500)]).T, raw_label="GCS trajectory")
+            else:
+                paths = dict(raw_path=plan.raw_path, waypoints=plan.waypoints)
             with output_folder(out) as tmp:
                 figures = save_path_figures(
-                    scenario.world, tmp, raw_path=plan.raw_path, waypoints=plan.waypoints,
-                    inflation=plan.inflation, start=scenario.start, goal=scenario.goal,
-                    title=Path(source).stem)
+                    scenario.world, tmp, inflation=plan.inflation, start=scenario.start,
+                    goal=scenario.goal, title=Path(source).stem, **paths)
                 files = {k: str(out / Path(v).name) for k, v in figures.items()}
                 files["report"] = str(out / "plan.json")
                 report["files"] = files

@@ -28,7 +28,7 @@ def canonical_dot(text: str) -> str:
 
     def renumber(match):
         return match.group(1) + ids.setdefault(match.group(2), str(len(ids)))
-    lines = re.sub(r"(?<![A-Za-z0-9_])(s|_|cluster)(\d+)", renumber, text).split("\n")
+    lines = re.sub(r"(?<![A-Za-z0-9_])(s|_|clusters|cluster)(\d+)", renumber, text).split("\n")
     out, edges = [], []
     for line in lines + [None]:
         if line is not None and " -> " in line:

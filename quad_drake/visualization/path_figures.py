@@ -37,13 +37,21 @@ TREE_COLOR = "#6b4f2a"
 BOX_COLOR = "#8c8c8c"
 
 
+def _raw_style(label: str | None) -> dict:
+    return RAW_STYLE if label is None else dict(RAW_STYLE, label=label)
+
+
 def _points(p):
     return None if p is None else np.asarray(p, dtype=float).reshape(-1, 3)
 
 
 def draw_top_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
-                  inflation: float | None = None, start=None, goal=None) -> None:
-    """Draws the x-y view on a 2-D Axes; paths are (N, 3) arrays [m]."""
+                  inflation: float | None = None, start=None, goal=None,
+                  raw_label: str | None = None) -> None:
+    """Draws the x-y view on a 2-D Axes; paths are (N, 3) arrays [m].
+
+    raw_label: the legend entry of ``raw_path`` (default: the Dijkstra raw path).
+    """
     lo, hi = np.asarray(world.bounds.min, float), np.asarray(world.bounds.max, float)
     ax.add_patch(Rectangle(lo[:2], *(hi - lo)[:2], fill=False, ec="k", lw=1.0,
                            label="map bounds"))
@@ -73,7 +81,7 @@ def draw_top_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
                                                else None)))
     raw, wp, flown = _points(raw_path), _points(waypoints), _points(flown_path)
     if raw is not None:
-        ax.plot(raw[:, 0], raw[:, 1], **RAW_STYLE)
+        ax.plot(raw[:, 0], raw[:, 1], **_raw_style(raw_label))
     if wp is not None:
         ax.plot(wp[:, 0], wp[:, 1], **CONDENSED_STYLE)
         ax.scatter(wp[:, 0], wp[:, 1], **{**STAR_STYLE, "label": "waypoints (label: altitude)"})
@@ -113,7 +121,7 @@ def _cuboid(ax, center, size):
 
 
 def draw_3d_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
-                 start=None, goal=None) -> None:
+                 start=None, goal=None, raw_label: str | None = None) -> None:
     """Draws the 3-D view on an Axes3D; trunks are clipped at the map top.
 
     Paths are drawn above the obstacles (fixed z-order instead of matplotlib's
@@ -127,7 +135,7 @@ def draw_3d_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
         _cuboid(ax, box.center, box.size)
     raw, wp, flown = _points(raw_path), _points(waypoints), _points(flown_path)
     if raw is not None:
-        ax.plot(raw[:, 0], raw[:, 1], raw[:, 2], zorder=10, **RAW_STYLE)
+        ax.plot(raw[:, 0], raw[:, 1], raw[:, 2], zorder=10, **_raw_style(raw_label))
     if wp is not None:
         ax.plot(wp[:, 0], wp[:, 1], wp[:, 2], zorder=11, **CONDENSED_STYLE)
         ax.scatter(wp[:, 0], wp[:, 1], wp[:, 2], depthshade=False,
@@ -155,7 +163,8 @@ def draw_3d_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
 
 def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
                  inflation: float | None = None, start=None, goal=None,
-                 title: str | None = None) -> tuple[Figure, Figure]:
+                 title: str | None = None, raw_label: str | None = None
+                 ) -> tuple[Figure, Figure]:
     """(top-view figure, 3-D figure) of the world and the given paths [m].
 
     ``start``/``goal`` default to the first/last point of the condensed (or
@@ -168,14 +177,14 @@ def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
     top = Figure(figsize=(8.0, 7.4), layout="constrained")
     ax = top.add_subplot()
     draw_top_view(ax, world, raw_path=raw_path, waypoints=waypoints, flown_path=flown_path,
-                  inflation=inflation, start=start, goal=goal)
+                  inflation=inflation, start=start, goal=goal, raw_label=raw_label)
     # Below the map, where it hides no obstacle.
     top.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8)
     ax.set_title((title + ": " if title else "") + "top view")
     fig3d = Figure(figsize=(9.0, 7.0), layout="constrained")
     ax3 = fig3d.add_subplot(projection="3d")
     draw_3d_view(ax3, world, raw_path=raw_path, waypoints=waypoints, flown_path=flown_path,
-                 start=start, goal=goal)
+                 start=start, goal=goal, raw_label=raw_label)
     ax3.set_title((title + ": " if title else "") + "3-D view")
     return top, fig3d
 
@@ -183,14 +192,14 @@ def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
 def save_path_figures(world, out_dir: str | os.PathLike, *, raw_path=None, waypoints=None,
                       flown_path=None, inflation: float | None = None, start=None, goal=None,
                       prefix: str = "path", title: str | None = None,
-                      dpi: int = 120) -> dict[str, Path]:
+                      dpi: int = 120, raw_label: str | None = None) -> dict[str, Path]:
     """Writes ``{prefix}_top.png`` and ``{prefix}_3d.png`` into ``out_dir``.
 
     Returns {"top": path, "3d": path}.
     """
     top, fig3d = path_figures(world, raw_path=raw_path, waypoints=waypoints,
                               flown_path=flown_path, inflation=inflation, start=start,
-                              goal=goal, title=title)
+                              goal=goal, title=title, raw_label=raw_label)
     out = Path(out_dir)
     return {"top": save_figure(top, out / f"{prefix}_top.png", dpi=dpi),
             "3d": save_figure(fig3d, out / f"{prefix}_3d.png", dpi=dpi)}
