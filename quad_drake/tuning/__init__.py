@@ -1,0 +1,98 @@
+"""Automatic tuning of the integral backstepping gains (BacksteppingGains).
+
+The paper tuned its gains with Simulink Response Optimization and did not
+publish them. Here a derivative-free search (scipy.optimize.minimize,
+adaptive Nelder-Mead by default, or Powell) minimizes the cost below over
+the log of the tuned gains, within bounds::
+
+    from quad_drake.tuning import TuningConfig, tune_gains
+    result = tune_gains(TuningConfig(seed=0))   # result.gains, .cost, .breakdown, .history
+
+    python -m quad_drake.tuning [--seed N] [--out FILE] [--quick]
+
+The shipped gains, quad_drake/gains/tuned.yaml (load_tuned_gains()), are the
+output of TuningConfig() (seed 0, 150 evaluations); the file's comments give
+the cost, its terms, the settings and the date.
+
+Tuned parameters (TuningConfig.tuned, names from PARAMETERS; "=" ties gains)
+-------------------------------------------------------------------------
+c7, c8, lambda4 (z); c9=c11, c10=c12, lambda5=lambda6 (x = y); c1=c3, c2=c4
+(roll = pitch); c5, c6 (yaw). The attitude and yaw integral gains keep
+their start values (no flight below has a torque disturbance for them to
+act on); every gain not tuned, and every switch, is TuningConfig.start's.
+
+Flights
+-------
+All with the fused backend, the paper scenario's vehicle, plant model and
+simulator settings (RK3, error control at accuracy 1e-4, max step 50 ms),
+figures from the 10 ms samples:
+
+1. ``mission``: the bundled paper_forest mission (planned once per tuning,
+   then flown as quad_drake.mission.fly flies it: from rest on the ground,
+   quintic reference, 5 s hold at the goal; 37.5 s).
+2. ``x_step``, ``z_step``: from rest and level at hover, (0, 0, 2) m, the
+   reference jumps to +1 m in x (z) and stays there for 10 s. No y step:
+   x = y are tied and OS4 is symmetric (Ixx = Iyy).
+3. ``yaw_step``: the same hover, yaw reference 45 deg for 10 s (flown only
+   when a yaw gain is tuned).
+
+Cost (dimensionless; weights TuningConfig.weights, all 1 for the performance terms)
+-----------------------------------------------------------------------------------
+Performance terms, each a figure divided by a fixed scale:
+
+- ``mission_rms``: RMS of |p - p_d| on the mission / 0.1 mm;
+- ``mission_max``: max of |p - p_d| on the mission / 1 mm;
+- ``<step>_iae``: integral of the absolute error over the step flight,
+  divided by the step size, / 1 s: the error is |p - p_d| [m] (3-D, so
+  the cross-axis errors count) for the x and z steps and |yaw - yaw_d|
+  [rad] for the yaw step; trapezoidal rule. (A first-order lag of time
+  constant tau scores tau.)
+
+Constraints, each a penalty that is zero exactly when it holds and grows
+linearly with the excess (TuningConfig.constraints, weights 10):
+
+- overshoot: the stepped coordinate's peak beyond the step, / step size,
+  must be <= 10 % on every step flight; 10 per percentage point above;
+- tilt: acos(cos roll cos pitch) must stay <= the gains' tilt_limit_deg
+  (35 deg) on every flight; 10 per degree above;
+- rotor saturation: the fraction of samples with a commanded rotor speed at
+  its lower or upper limit (compute_metrics' saturated_fraction) must be
+  <= 5 % on each step flight and 0 on the mission; 10 per percentage point
+  above;
+- collision: the mission's min clearance (compute_metrics: vehicle sphere
+  to obstacles along the flown path) must be >= 0; 10 per cm below;
+- failure: a flight that diverges (leaves the envelope, or its reference
+  box by more than 5 m) or stalls (the watchdog's deterministic step
+  limits; its wall-time test is off so that load on the machine cannot
+  change a verdict) scores 1e5 x (2 - t_stop / duration) and nothing else:
+  large, finite, and smaller the longer it flew.
+
+The cost is the sum of the terms (Evaluation.breakdown names each). The
+default gains score 3.003 (mission 0.588 + 0.521, steps 0.672 + 0.685 +
+0.539, no penalty).
+
+Search
+------
+The variable is log(gain) for each tuned parameter, clipped to its bounds
+(DEFAULT_BOUNDS) and each gain rounded to 6 significant digits before it is
+flown (so a written file holds exactly the scored gains). The start gains
+are evaluated first; the seed draws the initial simplex's orientation (a
+random orthonormal basis, steps of initial_step = 0.5 in log-gain) or
+Powell's initial directions; the search stops after max_evaluations flown
+gain sets and returns the cheapest one evaluated (never worse than the
+start). Simulations are deterministic, so a config reproduces its result.
+"""
+
+from quad_drake.tuning.config import (DEFAULT_BOUNDS, DEFAULT_TUNED, METHODS, PARAMETERS,
+                                      Constraints, CostWeights, TuningConfig)
+from quad_drake.tuning.cost import Evaluation, cost_breakdown, evaluate_gains, make_flights
+from quad_drake.tuning.flights import FlightFigures, TuningFlights
+from quad_drake.tuning.optimize import TuningResult, gains_at, parameters_of, tune_gains
+from quad_drake.tuning.output import (SHIPPED_GAINS_PATH, gains_yaml, load_tuned_gains,
+                                      write_gains)
+
+__all__ = ["TuningConfig", "CostWeights", "Constraints", "PARAMETERS", "DEFAULT_TUNED",
+           "DEFAULT_BOUNDS", "METHODS", "tune_gains", "TuningResult", "evaluate_gains",
+           "Evaluation", "cost_breakdown", "make_flights", "TuningFlights", "FlightFigures",
+           "gains_at", "parameters_of", "SHIPPED_GAINS_PATH", "load_tuned_gains",
+           "gains_yaml", "write_gains"]

@@ -1,0 +1,72 @@
+"""python -m quad_drake.tuning [--seed N] [--out FILE] [--quick] [--max-evaluations N]
+
+Tunes the backstepping gains with TuningConfig() (the shipped configuration)
+and writes them as a BacksteppingGains YAML file; prints the start and tuned
+cost with their terms. The shipped file is the default run's output:
+
+    python -m quad_drake.tuning --out quad_drake/gains/tuned.yaml
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from quad_drake.config import ConfigError
+
+#: Evaluations of a --quick run (a smoke test of the whole chain, not a tuning).
+QUICK_EVALUATIONS = 6
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m quad_drake.tuning",
+                                     description="Tune the integral backstepping gains "
+                                                 "(cost: see quad_drake.tuning).")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="seed of the initial search directions (default: TuningConfig's, 0)")
+    parser.add_argument("--out", default="tuned_gains.yaml",
+                        help="the gains YAML file to write (default: %(default)s)")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"a {QUICK_EVALUATIONS}-evaluation search (smoke test)")
+    parser.add_argument("--max-evaluations", type=int, default=None,
+                        help="cost evaluations (default: TuningConfig's)")
+    args = parser.parse_args(argv)
+
+    from quad_drake.tuning.config import TuningConfig
+    from quad_drake.tuning.optimize import tune_gains
+    from quad_drake.tuning.output import figures_summary, write_gains
+
+    config = TuningConfig()
+    if args.seed is not None:
+        config.seed = args.seed
+    if args.quick:
+        config.max_evaluations = QUICK_EVALUATIONS
+    if args.max_evaluations is not None:
+        config.max_evaluations = args.max_evaluations
+    try:
+        config.validate()
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+    def progress(count, cost, best):
+        if count == 1 or count % 10 == 0 or count == config.max_evaluations:
+            print(f"  evaluation {count:4d}/{config.max_evaluations}: cost {cost:10.4f}, "
+                  f"best {best:.4f}", flush=True)
+
+    print(f"tuning {', '.join(config.tuned)} ({config.method}, seed {config.seed}, "
+          f"{config.max_evaluations} evaluations)", flush=True)
+    result = tune_gains(config, progress=progress)
+    path = write_gains(args.out, result)
+    print(f"{result.evaluations} evaluations in {result.wall_time:.1f} s ({result.message})")
+    for label, evaluation in (("start", result.start), ("tuned", result.best)):
+        terms = ", ".join(f"{k} {v:.4f}" for k, v in evaluation.breakdown.items() if v)
+        print(f"{label} cost {evaluation.cost:.4f}: {terms or 'all terms zero'}")
+        print(f"  {figures_summary(evaluation)}")
+    print("tuned: " + ", ".join(f"{k} = {v:g}" for k, v in result.parameters.items()))
+    print(f"gains written to {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
