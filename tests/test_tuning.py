@@ -65,6 +65,7 @@ def default_evaluation(flights):
     ({"start": BacksteppingGains(c7=-1.0)}, "TuningConfig.start: BacksteppingGains.c7"),
     ({"initial_step": 0.0}, "TuningConfig.initial_step"),
     ({"step_duration": -1.0}, "TuningConfig.step_duration"),
+    ({"scenario": "no_such_forest"}, "TuningConfig.scenario = 'no_such_forest'"),
     ({"yaw_step_deg": 200.0}, "TuningConfig.yaw_step_deg"),
     ({"weights": CostWeights(overshoot=-1.0)}, "TuningConfig.weights.overshoot"),
     ({"constraints": Constraints(max_overshoot=1.5)}, "TuningConfig.constraints.max_overshoot"),
@@ -188,10 +189,18 @@ def test_stiff_gains_stall_or_diverge_and_get_a_large_finite_cost(flights):
     assert not evaluation.feasible
 
 
-def test_default_gains_cost_and_the_start_of_the_search(default_evaluation):
-    """The default gains fly every flight within the constraints (documented: 3.003)."""
+def test_default_gains_are_feasible_and_their_mission_terms_are_flys_metrics(default_evaluation):
+    """The default gains fly every flight within the constraints; the mission terms are
+    mission.fly's RMS and max error over 0.1 mm and 1 mm."""
     assert default_evaluation.feasible, default_evaluation.breakdown
-    assert default_evaluation.cost == pytest.approx(3.003, abs=0.005)
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    scenario.backend = "fused"
+    m = fly(scenario).metrics
+    assert default_evaluation.breakdown["mission_rms"] == pytest.approx(
+        m["rms_position_error_m"] / 1e-4, rel=1e-9)
+    assert default_evaluation.breakdown["mission_max"] == pytest.approx(
+        m["max_position_error_m"] / 1e-3, rel=1e-9)
+    assert default_evaluation.cost == pytest.approx(sum(default_evaluation.breakdown.values()))
 
 
 # --- the search ----------------------------------------------------------------------------

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, fields
 from quad_drake.config import (ConfigError, check_finite, check_integer, check_nonnegative,
                                check_positive)
 from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.scenario import bundled_scenario_names
 
 __all__ = ["PARAMETERS", "DEFAULT_TUNED", "DEFAULT_BOUNDS", "METHODS", "CostWeights",
            "Constraints", "TuningConfig"]
@@ -162,6 +163,9 @@ class TuningConfig:
             if not low <= value <= high:
                 raise ConfigError(f"{name}.start.{PARAMETERS[key][0]} = {value!r}: outside "
                                   f"the bounds of {key!r} ({low:g}, {high:g})")
+        if self.scenario not in bundled_scenario_names():
+            raise ConfigError(f"{name}.scenario = {self.scenario!r}: not a bundled scenario "
+                              f"(have: {', '.join(bundled_scenario_names())})")
         check_positive(name, "step_duration", self.step_duration)
         check_positive(name, "position_step", self.position_step)
         check_positive(name, "yaw_step_deg", self.yaw_step_deg)
