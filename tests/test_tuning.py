@@ -231,6 +231,16 @@ def test_same_seed_same_gains_and_cost_other_seed_other_search(small_result, def
     assert moved <= {"c5", "c6"}
 
 
+def test_powell_search_stays_within_its_budget_and_bounds():
+    config = TuningConfig(method="powell", max_evaluations=3, tuned=["c5"],
+                          bounds={"c5": (5.0, 7.0)})
+    result = tune_gains(config)
+    assert result.evaluations == 3 == len(result.history)
+    assert all(5.0 <= h["parameters"]["c5"] <= 7.0 for h in result.history), result.history
+    assert len({h["parameters"]["c5"] for h in result.history}) == 3  # no point flown twice
+    assert result.cost == min(h["cost"] for h in result.history)
+
+
 def test_written_gains_load_back_exactly(small_result, tmp_path):
     path = write_gains(tmp_path / "gains.yaml", small_result)
     assert load_validated(BacksteppingGains, path) == small_result.gains
