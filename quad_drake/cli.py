@@ -276,6 +276,12 @@ def _build_parser() -> argparse.ArgumentParser:
     plan_cli.configure_parser(plan)
     plan.set_defaults(func=plan_cli.run)
 
+    from quad_drake.tuning import __main__ as tune_cli
+    tune = sub.add_parser("tune", help="tune the backstepping gains automatically "
+                          "(cost and search: quad_drake.tuning)")
+    tune_cli.configure_parser(tune)
+    tune.set_defaults(func=tune_cli.run)
+
     from quad_drake.campaign import cli as campaign_cli
     campaign = sub.add_parser("campaign", help="a Monte Carlo campaign of missions drawn "
                               "from a campaign file, in parallel")

@@ -18,10 +18,8 @@ from quad_drake.config import ConfigError
 QUICK_EVALUATIONS = 6
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m quad_drake.tuning",
-                                     description="Tune the integral backstepping gains "
-                                                 "(cost: see quad_drake.tuning).")
+def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Adds the tuning options to ``parser`` (``quad-drake tune`` and ``python -m``)."""
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the initial search directions (default: TuningConfig's, 0)")
     parser.add_argument("--out", default="tuned_gains.yaml",
@@ -30,8 +28,29 @@ def main(argv=None) -> int:
                         help=f"a {QUICK_EVALUATIONS}-evaluation search (smoke test)")
     parser.add_argument("--max-evaluations", type=int, default=None,
                         help="cost evaluations (default: TuningConfig's)")
-    args = parser.parse_args(argv)
+    return parser
 
+
+def _check_out_file(path) -> None:
+    """--out must be a file this process can create or replace: checked before tuning."""
+    from pathlib import Path
+
+    from quad_drake.atomic import check_writable_folder
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"--out {path}: is a folder, not a file")
+    check_writable_folder(path.absolute().parent, option=f"--out {path}:")
+
+
+def main(argv=None) -> int:
+    parser = configure_parser(argparse.ArgumentParser(
+        prog="python -m quad_drake.tuning",
+        description="Tune the integral backstepping gains (cost: see quad_drake.tuning)."))
+    return run(parser.parse_args(argv))
+
+
+def run(args) -> int:
+    """Tunes with the parsed ``args``; bad input is one line on stderr and exit 2."""
     from quad_drake.tuning.config import TuningConfig
     from quad_drake.tuning.optimize import tune_gains
     from quad_drake.tuning.output import figures_summary, write_gains
@@ -45,8 +64,9 @@ def main(argv=None) -> int:
         config.max_evaluations = args.max_evaluations
     try:
         config.validate()
+        _check_out_file(args.out)
     except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"quad-drake tune: error: {e}", file=sys.stderr)
         return 2
 
     def progress(count, cost, best):
