@@ -8,7 +8,7 @@ Every row flies the bundled paper_forest.yaml mission with one part swapped
 - controller: integral backstepping with the default or the tuned gains, LQR
   about hover, or the geometric controller on SO(3).
 
-Columns: planning time, reference arc length, flight time (trajectory only),
+Columns: planning time (path, plus the min-snap QPs), reference arc length, flight time (trajectory only),
 min clearance of the flown path, max and RMS tracking error, control effort
 (RMS rotor-speed departure from hover), and the wall time of the simulation.
 The full run adds, per row, the same mission under the disturbance cases of
@@ -72,7 +72,7 @@ def _scenario(change):
 def _flight(scenario) -> dict:
     m = mission.fly(scenario).metrics
     return {key: m[key] for key in (
-        "planning_time_s", "reference_length_m", "flight_time_s", "min_clearance_m",
+        "planning_time_s", "trajectory_time_s", "reference_length_m", "flight_time_s", "min_clearance_m",
         "collision", "max_position_error_m", "rms_position_error_m", "final_position_error_m",
         "max_tilt_deg", "rms_rotor_speed_deviation_rad_s", "saturated_fraction",
         "wall_time_s")}
@@ -118,7 +118,8 @@ def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
 def markdown_table(results: list[dict]) -> str:
     """The README's comparison table."""
     full = "robustness" in results[0]
-    head = ["pipeline", "planning", "reference length", "flight time", "min clearance",
+    error = mission.format_error_length
+    head = ["pipeline", "planning + trajectory", "reference length", "flight time", "min clearance",
             "max error", "RMS error", "effort (RMS rotor dev.)", "sim wall time"]
     if full:
         head += [f"max error, {case}" for case in ROBUSTNESS]
@@ -126,16 +127,16 @@ def markdown_table(results: list[dict]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for row in results:
         n = row["nominal"]
-        cells = [row["pipeline"], f"{n['planning_time_s']:.2f} s",
+        cells = [row["pipeline"], f"{n['planning_time_s'] + n['trajectory_time_s']:.2f} s",
                  f"{n['reference_length_m']:.2f} m", f"{n['flight_time_s']:.2f} s",
-                 f"{n['min_clearance_m']:.3f} m", f"{100 * n['max_position_error_m']:.2f} cm",
-                 f"{100 * n['rms_position_error_m']:.3f} cm",
+                 f"{n['min_clearance_m']:.3f} m", error(n["max_position_error_m"]),
+                 error(n["rms_position_error_m"]),
                  f"{n['rms_rotor_speed_deviation_rad_s']:.2f} rad/s",
                  f"{n['wall_time_s']:.2f} s"]
         if full:
             for case in ROBUSTNESS:
                 r = row["robustness"][case]
-                cells.append(f"{100 * r['max_position_error_m']:.2f} cm"
+                cells.append(error(r["max_position_error_m"])
                              + (" **collision**" if r["collision"] else ""))
             held = row["largest_step_held_m"]
             cells.append("none" if held is None else f"{held:g} m")

@@ -28,7 +28,7 @@ from quad_drake.simulation import (SimulationDiverged, SimulationError, Tracking
 from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
 
 __all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diagram",
-           "fly", "compute_metrics", "reference_length", "write_outputs", "write_mission_graphs", "summary_table",
+           "fly", "compute_metrics", "reference_length", "format_error_length", "write_outputs", "write_mission_graphs", "summary_table",
            "SimulationDiverged", "SimulationError"]
 
 
@@ -102,7 +102,7 @@ def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
     scenario = resolve_forest(scenario)
     if scenario.planner.kind == "gcs":
         from quad_drake.planning.gcs import plan_gcs
-        plan = plan_gcs(scenario)
+        plan = plan_gcs(scenario, config=scenario.gcs)
         return plan, plan
     try:
         plan = plan_path(scenario)
@@ -458,7 +458,7 @@ def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:
     return {name: final / path.relative_to(tmp) for name, path in written.items()}
 
 
-def _error_length(meters: float, decimals: int = 3) -> str:
+def format_error_length(meters: float, decimals: int = 3) -> str:
     """An error in cm; below 0.01 cm in µm with 3 significant digits, so it never reads 0.000."""
     if meters < 1e-4 and meters != 0:
         return f"{1e6 * meters:.3g} µm"
@@ -476,9 +476,9 @@ def summary_table(metrics: dict) -> str:
                                f"({metrics['path_reduction_percent']:.1f} % shorter)"),
             ("waypoints", str(len(metrics["waypoints"])))]),
         ("flight time", f"{metrics['flight_time_s']:.2f} s ({metrics['trajectory']})"),
-        ("max position error", _error_length(metrics['max_position_error_m'])),
-        ("RMS position error", _error_length(metrics['rms_position_error_m'])),
-        ("final position error", _error_length(metrics['final_position_error_m'], 4)),
+        ("max position error", format_error_length(metrics['max_position_error_m'])),
+        ("RMS position error", format_error_length(metrics['rms_position_error_m'])),
+        ("final position error", format_error_length(metrics['final_position_error_m'], 4)),
         ("min clearance", "no obstacles" if metrics["min_clearance_m"] is None else
          f"{metrics['min_clearance_m']:.3f} m (margin {metrics['safety_margin_m']:.2f} m, "
          f"{metrics['min_clearance_obstacle']})"),

@@ -9,6 +9,7 @@ defaults below)::
     goal:       [x, y, z]       # m
     yaw:        0.0             # rad, constant yaw reference (the paper's pilot-given yaw)
     planner:    {kind, resolution, connectivity, safety_margin, algorithm}   # kind: grid or gcs
+    gcs:        {GcsConfig fields}   # regions and GCS settings of planner.kind: gcs
     trajectory: {kind, average_speed, max_acceleration, speed_reduction}   # kind: quintic or min_snap
     vehicle:    {QuadrotorParams fields}
     controller: {BacksteppingGains fields}
@@ -50,6 +51,7 @@ from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushC
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 from quad_drake.recording import RECORDINGS
+from quad_drake.planning.gcs import GcsConfig
 from quad_drake.planning.planner import PlannerConfig
 from quad_drake.planning.random_forest import ForestConfig
 from quad_drake.planning.world import World
@@ -126,6 +128,7 @@ class Scenario:
     goal: list[float] = field(default_factory=lambda: [25.0, 18.0, 10.0])  # m, goal position
     yaw: float = 0.0  # rad, constant yaw reference for the whole flight
     planner: PlannerConfig = field(default_factory=PlannerConfig)  # grid Dijkstra settings
+    gcs: GcsConfig = field(default_factory=GcsConfig)  # planner.kind: gcs settings
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # quintic timing
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)  # OS4 by default
     controller: BacksteppingGains = field(default_factory=BacksteppingGains)  # gains, switches
@@ -158,6 +161,7 @@ class Scenario:
         self.world.validate(name="world")
         self.forest.validate(name="forest")
         self.planner.validate(name="planner")
+        self.gcs.validate(name="gcs")
         self.trajectory.validate(name="trajectory")
         try:
             self.vehicle.validate()

@@ -41,6 +41,28 @@ def test_example_runs(tmp_path, example, args, expected):
         assert "(stable)" in stdout and "NOT stable" not in stdout
 
 
+def test_compare_pipelines_quick(tmp_path):
+    """compare_pipelines --quick: every pipeline flies the paper forest mission (planned
+    by its own planner and trajectory, flown by its own controller) without collision; the
+    pass-through trajectories are faster than the rest-to-rest quintics; the tuned gains
+    track at least as well as the default ones; the table and the JSON agree."""
+    out = tmp_path / "cmp"
+    stdout = run([str(ROOT / "examples" / "compare_pipelines.py"), "--quick", "--out", str(out)],
+                 cwd=tmp_path, timeout=600)
+    rows = {r["pipeline"]: r["nominal"] for r in json.loads((out / "comparison.json").read_text())}
+    table = [line for line in stdout.splitlines() if line.startswith("| ")]
+    assert len(rows) == 6 and len(table) == 7  # the header and six rows
+    for name, m in rows.items():
+        assert not m["collision"] and m["min_clearance_m"] > 0, name
+        assert m["final_position_error_m"] < 0.01, name
+    paper = rows["grid + quintic + backstepping (paper)"]
+    for name in ("grid + min-snap + backstepping", "GCS + backstepping"):
+        assert rows[name]["flight_time_s"] < paper["flight_time_s"], name
+    tuned = rows["grid + quintic + backstepping, tuned gains"]
+    assert tuned["max_position_error_m"] <= paper["max_position_error_m"]
+    assert (out / "comparison.md").read_text().strip() in stdout
+
+
 def test_cli_linearize_open_and_closed_loop(tmp_path):
     out = run(["-m", "quad_drake.cli", "linearize"], cwd=tmp_path)
     assert "controllability rank: 12 of 12" in out

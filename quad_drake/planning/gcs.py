@@ -74,11 +74,11 @@ mission's TrajectorySource and ``quad_drake.simulation.with_hold`` use like
 the quintic trajectory. Lengths in m, times in s.
 """
 
-from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from pydrake.geometry.optimization import (GraphOfConvexSetsOptions, HPolyhedron, Iris,
@@ -107,8 +107,8 @@ class GcsConfig:
 
     order: int = 5  # Bezier order of each segment (control points: order + 1)
     continuity_order: int = 2  # C^k in time across segments (velocity, acceleration for 2)
-    max_speed: float | None = None  # m/s, |v| bound; None: the scenario's trajectory.average_speed
-    max_acceleration: float | None = None  # m/s^2; None: the scenario's trajectory.max_acceleration
+    max_speed: Optional[float] = None  # m/s, |v| bound; None: the scenario's trajectory.average_speed
+    max_acceleration: Optional[float] = None  # m/s^2; None: the scenario's trajectory.max_acceleration
     time_weight: float = 1.0  # weight of the total duration in the GCS cost [1/s]
     path_length_weight: float = 1.0  # weight of the path-length bound in the GCS cost [1/m]
     min_segment_duration: float = 1e-3  # s, h_min of every region's segment
