@@ -75,6 +75,8 @@ the quintic trajectory. Lengths in m, times in s.
 """
 
 
+import contextlib
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -478,6 +480,18 @@ def _make_solver(name: str):
 
 # ---- the planner -----------------------------------------------------------------
 
+@contextlib.contextmanager
+def _quiet_drake():
+    """Drake's GCS logs each rounding step at INFO; a planner reports its own summary."""
+    log = logging.getLogger("drake")
+    level = log.level
+    log.setLevel(max(level, logging.WARNING))
+    try:
+        yield
+    finally:
+        log.setLevel(level)
+
+
 def _solve_gcs(regions, start, goal, max_speed, config, acceleration=None, h_ref=None):
     """One GCS solve; with ``acceleration`` [m/s^2], the tangent bound at ``h_ref`` [s]."""
     gcs = GcsTrajectoryOptimization(3)
@@ -519,7 +533,8 @@ def _solve_gcs(regions, start, goal, max_speed, config, acceleration=None, h_ref
     if solver is not None:
         options.solver = solver
         options.restriction_solver = solver
-    trajectory, result = gcs.SolvePath(source, target, options)
+    with _quiet_drake():
+        trajectory, result = gcs.SolvePath(source, target, options)
     if not result.is_success():
         raise NoPathError(f"GCS found no trajectory from {_fmt(start)} to {_fmt(goal)} "
                           f"through {len(regions)} regions ({result.get_solution_result()})")
