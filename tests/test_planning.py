@@ -1,8 +1,10 @@
 """Grid, Dijkstra, condensing and plan_path, on random grids and the paper forest."""
 
+import dataclasses
 import heapq
 import itertools
 import math
+import types
 
 import numpy as np
 import pytest
@@ -13,6 +15,7 @@ from quad_drake.planning import (
     condense_path, grid_dijkstra, path_length, plan_path)
 from quad_drake.planning.buckets import grid_dijkstra_buckets
 from quad_drake.planning.grid import free_cell_threshold
+from quad_drake.planning.planner import _check_endpoint
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 
 
@@ -398,3 +401,203 @@ def test_raw_path_keeps_the_inflation_on_random_worlds_with_detours(connectivity
     clearances, _ = world.segment_clearances(p.raw_path[:-1], p.raw_path[1:])
     assert np.min(clearances) >= p.inflation - 1e-9, (
         f"a raw-path move cuts {p.inflation - np.min(clearances):.2e} m into the inflation")
+
+
+# ---- plan_path result fields on a world small enough to work out by hand --------------
+
+def hand_world():
+    """Bounds 4 x 4 x 2 m; a slab whose underside is 1.5 m above the ground over the
+    start-goal line, and a short trunk far from it (listed first, so the slab is boxes[0]
+    while trees[0] is the first obstacle)."""
+    return World(bounds=Bounds([0, 0, 0], [4, 4, 2]),
+                 trees=[Tree(x=0.5, y=3.5, radius=0.25, height=1.0)],
+                 boxes=[Box(center=[2.0, 0.5, 1.75], size=[4.0, 1.0, 0.5])]).validate()
+
+
+HAND_CONFIG = dict(resolution=0.5, connectivity=6, safety_margin=0.1)
+
+
+def test_plan_fields_from_first_principles():
+    """Start (0.1, 0.1, 0) beside cell (0, 0, 0); goal on the centre of cell (8, 2, 0).
+
+    Every shortest 6-connected cell path makes 8 + 2 moves of 0.5 m (cost 5 m) through
+    11 cells at z = 0; the goal's centre coincides with the goal and is dropped, the
+    start's is not. Nothing blocks the straight segment, which runs 1.5 m under the slab."""
+    start, goal = [0.1, 0.1, 0.0], [4.0, 1.0, 0.0]
+    p = plan_path(world=hand_world(), start=start, goal=goal,
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+    assert p.grid_shape == (9, 9, 5)  # 4 / 0.5 + 1, 4 / 0.5 + 1, 2 / 0.5 + 1
+    assert (p.resolution, p.connectivity) == (0.5, 6)
+    assert p.inflation == pytest.approx(0.4, abs=1e-15)
+    assert p.safety_margin == 0.1
+    assert p.free_cell_threshold == pytest.approx(math.hypot(0.4, 0.25), abs=1e-15)
+    assert p.dijkstra_cost == pytest.approx(5.0, abs=1e-12)
+    assert p.raw_cells.shape == (11, 3)
+    np.testing.assert_array_equal(p.raw_cells[0], [0, 0, 0])
+    np.testing.assert_array_equal(p.raw_cells[-1], [8, 2, 0])
+    assert len(p.raw_path) == 12, "start + 11 centres + goal - the goal's own centre"
+    np.testing.assert_array_equal(p.raw_path[0], start)
+    np.testing.assert_array_equal(p.raw_path[1], [0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(p.raw_path[-1], goal)
+    steps = np.linalg.norm(np.diff(p.raw_path, axis=0), axis=1)
+    assert steps.min() > 0.1, "a zero-length step: a duplicated centre was kept"
+    raw = math.hypot(0.1, 0.1) + 5.0
+    straight = math.hypot(3.9, 0.9)
+    assert p.raw_length == pytest.approx(raw, abs=1e-12)
+    np.testing.assert_array_equal(p.waypoints, [start, goal])
+    np.testing.assert_array_equal(p.waypoint_indices, [0, 11])
+    assert p.condensed_length == pytest.approx(straight, abs=1e-12)
+    assert p.straight_line_length == pytest.approx(straight, abs=1e-12)
+    assert p.reduction_percent == pytest.approx(100.0 * (raw - straight) / raw, abs=1e-10)
+    assert p.straight_line_clearance == pytest.approx(1.5, abs=1e-12)
+    assert p.condensed_clearance == pytest.approx(1.5, abs=1e-12)
+    assert p.condensed_nearest_obstacle == "boxes[0]"
+    assert not p.straight_line_blocked
+    assert p.planning_time_s == pytest.approx(p.grid_time_s + p.search_time_s
+                                              + p.condense_time_s, abs=1e-9)
+    assert min(p.grid_time_s, p.search_time_s, p.condense_time_s) > 0.0
+
+    d = p.to_dict()
+    expected = {
+        "grid_shape": [9, 9, 5], "grid_cells": 405, "resolution_m": 0.5, "connectivity": 6,
+        "inflation_m": p.inflation, "safety_margin_m": 0.1,
+        "free_cell_threshold_m": p.free_cell_threshold,
+        "planning_time_s": p.planning_time_s, "grid_time_s": p.grid_time_s,
+        "search_time_s": p.search_time_s, "condense_time_s": p.condense_time_s,
+        "raw_points": 12, "raw_length_m": p.raw_length, "dijkstra_cost_m": p.dijkstra_cost,
+        "condensed_length_m": p.condensed_length, "reduction_percent": p.reduction_percent,
+        "straight_line_length_m": p.straight_line_length,
+        "straight_line_clearance_m": p.straight_line_clearance,
+        "straight_line_blocked": False, "condensed_clearance_m": p.condensed_clearance,
+        "condensed_nearest_obstacle": "boxes[0]", "waypoints": [start, goal],
+    }
+    assert d == expected
+    assert type(d["grid_cells"]) is int and type(d["raw_points"]) is int
+
+
+def test_plan_from_a_cell_centre_start_drops_the_duplicate_centre():
+    """Start on the centre of cell (0, 0, 0), goal beside cell (8, 2, 0): now the start's
+    centre is dropped and the goal's kept."""
+    start, goal = [0.0, 0.0, 0.0], [3.9, 0.9, 0.0]
+    p = plan_path(world=hand_world(), start=start, goal=goal,
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+    assert len(p.raw_path) == 12
+    np.testing.assert_array_equal(p.raw_path[1], [0.5, 0.0, 0.0] if p.raw_cells[1][0] == 1
+                                  else [0.0, 0.5, 0.0])
+    np.testing.assert_array_equal(p.raw_path[-2], [4.0, 1.0, 0.0])
+    np.testing.assert_array_equal(p.raw_path[-1], goal)
+    assert p.raw_length == pytest.approx(5.0 + math.hypot(0.1, 0.1), abs=1e-12)
+
+
+def test_straight_line_blocked_is_a_strict_comparison_with_the_inflation():
+    p = plan_path(world=hand_world(), start=[0.1, 0.1, 0.0], goal=[4.0, 1.0, 0.0],
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+    assert not dataclasses.replace(p, straight_line_clearance=p.inflation).straight_line_blocked
+    assert dataclasses.replace(p, straight_line_clearance=np.nextafter(p.inflation, 0.0)
+                               ).straight_line_blocked
+
+
+def test_endpoint_on_the_bounds_is_accepted_and_clipped():
+    # Bounds are a closed box with 1e-9 m slack; a point in the slack is moved onto it.
+    world = hand_world()
+    p = plan_path(world=world, start=[0.0, 0.0, 0.0], goal=[4.0 + 5e-10, 1.0, -5e-10],
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+    np.testing.assert_array_equal(p.raw_path[-1], [4.0, 1.0, 0.0])
+    with pytest.raises(ConfigError, match=r"^goal \(4, 1, -2e-09\) is outside the map bounds "
+                                          r"min \(0, 0, 0\) \.\. max \(4, 4, 2\)$"):
+        plan_path(world=world, start=[0.0, 0.0, 0.0], goal=[4.0, 1.0, -2e-9],
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+
+
+def test_endpoint_clearance_boundaries():
+    """Exactly the inflation from the trunk is allowed; on the surface is 'too close to',
+    not 'inside' (binary-exact numbers: trunk radius 0.5 at x = 5, inflation 0.5)."""
+    world = small_world()
+    np.testing.assert_array_equal(_check_endpoint("start", [6.0, 3.0, 1.0], world, 0.5),
+                                  [6.0, 3.0, 1.0])
+    with pytest.raises(ConfigError) as info:
+        _check_endpoint("start", [6.0 - 2**-20, 3.0, 1.0], world, 0.5)
+    assert str(info.value) == (
+        f"start ({6.0 - 2**-20:g}, 3, 1) is too close to obstacle trees[0] inflated by 0.5 m "
+        f"(vehicle radius + safety margin): its distance to the surface is "
+        f"{0.5 - 2**-20:.4g} m < 0.5 m")
+    with pytest.raises(ConfigError, match=r"^goal \(5.5, 3, 1\) is too close to obstacle "
+                                          r"trees\[0\] .* is 0 m < 0.5 m$"):
+        _check_endpoint("goal", [5.5, 3.0, 1.0], world, 0.5)
+    with pytest.raises(ConfigError, match=r"^goal \(5.25, 3, 1\) is inside obstacle "
+                                          r"trees\[0\] .* is -0.25 m < 0.5 m$"):
+        _check_endpoint("goal", [5.25, 3.0, 1.0], world, 0.5)
+    for bad in (None, [1.0, 2.0, math.nan], [[1.0, 2.0, 3.0]]):
+        with pytest.raises(ConfigError, match=r"^start = .*: must be 3 finite coordinates "
+                                              r"\(x, y, z\) in m$"):
+            _check_endpoint("start", bad, world, 0.5)
+
+
+def test_planner_config_and_vehicle_radius_messages():
+    for config, message in [
+        (PlannerConfig(connectivity=True), "planner.connectivity = True: must be 6 or 26"),
+        (PlannerConfig(connectivity=26.5), "planner.connectivity = 26.5: must be 6 or 26"),
+        (PlannerConfig(safety_margin=-0.5), "planner.safety_margin = -0.5: must be >= 0"),
+        (PlannerConfig(algorithm="astar"),
+         "planner.algorithm = 'astar': valid algorithms are dijkstra, buckets"),
+    ]:
+        with pytest.raises(ConfigError) as info:
+            plan_small(config=config)
+        assert str(info.value) == message
+    assert PlannerConfig(safety_margin=0.0, connectivity=26).validate().safety_margin == 0.0
+    assert PlannerConfig(algorithm="buckets").validate().algorithm == "buckets"
+    with pytest.raises(ConfigError, match=r"^mine.resolution = 0: must be > 0$"):
+        PlannerConfig(resolution=0).validate(name="mine")
+    for radius in (-0.1, math.nan, math.inf):
+        with pytest.raises(ConfigError, match=r"^vehicle_radius = .*: must be >= 0 \(m\)$"):
+            plan_small(vehicle_radius=radius)
+    with pytest.raises(ValueError, match="^plan_path needs a world"):
+        plan_path(start=[0.5, 0.5, 1.0], goal=[9.5, 5.5, 3.0])
+    with pytest.raises(ConfigError, match=r"^world.trees\[0\].radius = 0.0: must be > 0$"):
+        plan_small(world=World(trees=[Tree(radius=0.0)]))
+
+
+def test_grid_size_limit_message():
+    # 10 m / 0.03 m = 333.3: 334 cells per axis, 334^3 = 3.73e7 > 3e7 cells.
+    world = World(bounds=Bounds([0, 0, 0], [10, 10, 10])).validate()
+    cells = 334 ** 3
+    with pytest.raises(ConfigError) as info:
+        plan_path(world=world, start=[1, 1, 1], goal=[2, 2, 2],
+                  config=PlannerConfig(resolution=0.03))
+    assert str(info.value) == (
+        f"planner.resolution = 0.03 m gives a 334 x 334 x 334 grid ({cells:.3g} cells, about "
+        f"{cells * 115 / 1e9:.0f} GB to plan); the limit is 3e+07 cells: use a coarser "
+        f"resolution")
+
+
+def test_no_path_message_names_the_settings():
+    wall = [Tree(x=5.0, y=float(y), radius=0.3, height=10.0) for y in np.arange(-0.2, 6.3, 0.8)]
+    world = World(bounds=Bounds([0, 0, 0], [10, 6, 4]), trees=wall).validate()
+    with pytest.raises(NoPathError) as info:
+        plan_small(world=world)
+    assert str(info.value) == (
+        "no collision-free path from start (0.5, 0.5, 1) to goal (9.5, 5.5, 3) at resolution "
+        "0.25 m, 26-connected, with obstacles inflated by 0.4 m: the goal is cut off from "
+        "the start (e.g. by a wall of trees or boxes)")
+    assert info.value.__cause__ is None and info.value.__suppress_context__
+
+
+def test_scenario_values_and_keyword_overrides():
+    scenario = types.SimpleNamespace(
+        world=hand_world(), start=[0.1, 0.1, 0.0], goal=[4.0, 1.0, 0.0],
+        planner=PlannerConfig(**HAND_CONFIG), vehicle=types.SimpleNamespace(vehicle_radius=0.3))
+    p = plan_path(scenario)
+    assert p.inflation == pytest.approx(0.4, abs=1e-15)
+    np.testing.assert_array_equal(p.waypoints, [scenario.start, scenario.goal])
+    # Keywords win over the scenario's values.
+    q = plan_path(scenario, start=[0.0, 0.0, 0.0], goal=[3.5, 0.5, 0.0], vehicle_radius=0.2,
+                  config=PlannerConfig(resolution=0.5, connectivity=26, safety_margin=0.05))
+    assert q.inflation == pytest.approx(0.25, abs=1e-15) and q.connectivity == 26
+    np.testing.assert_array_equal(q.waypoints, [[0, 0, 0], [3.5, 0.5, 0]])
+    other = World(bounds=Bounds([0, 0, 0], [4, 4, 2])).validate()
+    r = plan_path(scenario, world=other)
+    assert r.condensed_clearance == math.inf and r.condensed_nearest_obstacle is None
+    # Without a scenario or a radius the vehicle is a point.
+    s = plan_path(world=hand_world(), start=[0.1, 0.1, 0.0], goal=[4.0, 1.0, 0.0],
+                  config=PlannerConfig(**HAND_CONFIG))
+    assert s.inflation == 0.1
