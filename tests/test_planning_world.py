@@ -222,3 +222,96 @@ def test_no_obstacles_gives_infinite_clearance():
 def test_validate_names_the_bad_field(world, field):
     with pytest.raises(ConfigError, match=field.replace("[", r"\[").replace("]", r"\]")):
         world.validate()
+
+
+# ---- bounds, input checks, query shapes -------------------------------------------
+
+def test_bounds_contain_their_faces_and_corners_within_the_slack():
+    b = Bounds(min=[-2.0, -1.0, 0.0], max=[3.0, 4.0, 5.0])
+    for p in ([-2, -1, 0], [3, 4, 5], [3, -1, 2.5], [0.5, 4, 0], [-2 - 5e-10, 4 + 5e-10, 5]):
+        assert b.contains(p), f"{p} is on the closed box (or within its 1e-9 m slack)"
+    for axis in range(3):
+        for side, sign in ((b.min, -1.0), (b.max, 1.0)):
+            p = [0.5, 1.5, 2.5]
+            p[axis] = side[axis] + sign * 2e-9
+            assert not b.contains(p), f"{p}: 2e-9 m beyond axis {axis}"
+            assert b.contains(p, tol=3e-9)
+    assert b.contains([3, 4, 5], tol=0.0) and not b.contains([3 + 1e-12, 4, 5], tol=0.0)
+    assert type(b.contains([0, 0, 0])) is bool
+
+
+def test_bad_points_are_named_in_the_error():
+    w = World(trees=[Tree()]).validate()
+    cases = [
+        (lambda: w.point_clearance([1.0, 2.0]), "p: expected 3 coordinates per point, got shape (2,)"),
+        (lambda: w.point_clearances([[1.0, 2.0, math.inf]]),
+         "points: coordinates must be finite, got [[1.0, 2.0, inf]]"),
+        (lambda: w.nearest_obstacle([0.0, 0.0, 0.0, 0.0]),
+         "p: expected 3 coordinates per point, got shape (4,)"),
+        (lambda: w.segment_clearance([0, 0, 0], [0, 0]), "p1: expected 3 coordinates per point, got shape (2,)"),
+        (lambda: w.segment_clearance([0, 0, math.nan], [0, 0, 0]),
+         "p0: coordinates must be finite, got [0.0, 0.0, nan]"),
+        (lambda: w.segment_clearances([[0, 0]], [[0, 0, 0]]),
+         "p0: expected 3 coordinates per point, got shape (1, 2)"),
+        (lambda: w.segment_clearances([[0, 0, 0]], [[0, 0]]),
+         "p1: expected 3 coordinates per point, got shape (1, 2)"),
+        (lambda: w.segment_clearances([[0, 0, 0]], [[0, 0, 0], [1, 1, 1]]),
+         "p0 and p1 must have the same shape, got (1, 3) and (2, 3)"),
+        (lambda: w.segments_clear([[0, 0]], [[0, 0, 0]], 0.1),
+         "p0: expected 3 coordinates per point, got shape (1, 2)"),
+        (lambda: w.segments_clear([[0, 0, 0]], [[0, math.inf, 0]], 0.1),
+         "p1: coordinates must be finite, got [[0.0, inf, 0.0]]"),
+        (lambda: w.segments_clear([[0, 0, 0]] * 3, [[0, 0, 0]], 0.1),
+         "p0 and p1 must have the same shape, got (3, 3) and (1, 3)"),
+        (lambda: w.path_clearance([[0, 0, 0, 0], [1, 1, 1, 1]]),
+         "points: expected 3 coordinates per point, got shape (2, 4)"),
+        (lambda: w.path_clearance(np.zeros((0, 3))), "points: the path has no points"),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError) as info:
+            call()
+        assert str(info.value) == message
+
+
+def test_query_shapes_and_names():
+    w = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=2.0)],
+              boxes=[Box(center=[5.0, 0.0, 1.0], size=[2.0, 2.0, 2.0])]).validate()
+    assert w.obstacle_names == ["trees[0]", "boxes[0]"]
+    one = w.point_clearance([2.0, 0.0, 1.0])
+    assert type(one) is float and one == 1.0
+    many = w.point_clearance([[2.0, 0.0, 1.0], [7.0, 0.0, 1.0], [0.0, 0.0, 5.0]])
+    assert many.shape == (3,)
+    np.testing.assert_allclose(many, [1.0, 1.0, 3.0], atol=1e-15)
+    table = w.point_clearances([[2.0, 0.0, 1.0], [3.0, 0.0, 1.0]])
+    np.testing.assert_allclose(table, [[1.0, 2.0], [2.0, 1.0]], atol=1e-15)
+    assert w.point_clearances([3.0, 0.0, 4.0]).shape == (1, 2)
+    assert w.nearest_obstacle([2.5, 0.0, 1.0]) == ("trees[0]", 1.5)
+    assert w.nearest_obstacle([3.5, 0.0, 1.0]) == ("boxes[0]", 0.5)
+    values, names = w.segment_clearances([[2.0, 0.0, 1.0], [3.0, 3.0, 1.0]],
+                                         [[2.0, 0.0, 4.0], [7.0, 3.0, 1.0]])
+    np.testing.assert_allclose(values, [1.0, 2.0], atol=1e-12)
+    assert names == ["trees[0]", "boxes[0]"]
+    # One point: its point clearance, on segment 0.
+    assert w.path_clearance([[3.5, 0.0, 1.0]]) == (0.5, 0, "boxes[0]")
+    empty = World().validate()
+    assert empty.nearest_obstacle([0, 0, 0]) == (None, math.inf)
+    assert empty.obstacle_names == []
+    np.testing.assert_array_equal(empty.point_clearance([[0, 0, 0], [1, 1, 1]]),
+                                  [math.inf, math.inf])
+    values, names = empty.segment_clearances([[0, 0, 0]], [[1, 1, 1]])
+    assert values.tolist() == [math.inf] and names == [None]
+    assert empty.segments_clear([[0, 0, 0], [1, 0, 0]], [[1, 1, 1], [2, 0, 0]], 5.0).tolist() \
+        == [True, True]
+
+
+def test_obstacle_arrays_follow_edits_to_the_lists():
+    w = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=2.0)]).validate()
+    assert w.point_clearance([3.0, 0.0, 1.0]) == 2.0
+    w.trees[0].x = 1.0
+    assert w.point_clearance([3.0, 0.0, 1.0]) == 1.0
+    w.trees.append(Tree(x=3.0, y=1.5, radius=0.5, height=2.0))
+    assert w.point_clearance([3.0, 0.0, 1.0]) == 1.0 and w.obstacle_names[-1] == "trees[1]"
+    w.boxes.append(Box(center=[3.0, -1.0, 1.0], size=[1.0, 1.0, 1.0]))
+    assert w.point_clearance([3.0, 0.0, 1.0]) == 0.5
+    w.boxes[0].size[1] = 1.4
+    assert w.point_clearance([3.0, 0.0, 1.0]) == pytest.approx(0.3, abs=1e-15)
