@@ -15,7 +15,8 @@ from quad_drake.planning import (
     condense_path, grid_dijkstra, path_length, plan_path)
 from quad_drake.planning.buckets import grid_dijkstra_buckets
 from quad_drake.planning.grid import free_cell_threshold
-from quad_drake.planning.planner import _check_endpoint
+from quad_drake.planning.grid import OccupancyGrid
+from quad_drake.planning.planner import _attach, _check_endpoint
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 
 
@@ -558,16 +559,82 @@ def test_planner_config_and_vehicle_radius_messages():
 
 
 def test_grid_size_limit_message():
-    # 10 m / 0.03 m = 333.3: 334 cells per axis, 334^3 = 3.73e7 > 3e7 cells.
-    world = World(bounds=Bounds([0, 0, 0], [10, 10, 10])).validate()
-    cells = 334 ** 3
+    # 10, 12, 14 m / 0.03 m = 333.3, 400, 466.7: 334 x 401 x 467 = 6.25e7 > 3e7 cells.
+    world = World(bounds=Bounds([0, 0, 0], [10, 12, 14])).validate()
+    cells = 334 * 401 * 467
     with pytest.raises(ConfigError) as info:
         plan_path(world=world, start=[1, 1, 1], goal=[2, 2, 2],
                   config=PlannerConfig(resolution=0.03))
     assert str(info.value) == (
-        f"planner.resolution = 0.03 m gives a 334 x 334 x 334 grid ({cells:.3g} cells, about "
+        f"planner.resolution = 0.03 m gives a 334 x 401 x 467 grid ({cells:.3g} cells, about "
         f"{cells * 115 / 1e9:.0f} GB to plan); the limit is 3e+07 cells: use a coarser "
         f"resolution")
+    assert f"{cells * 115 / 1e9:.0f}" == "7"
+
+
+def test_grid_size_limit_is_inclusive(monkeypatch):
+    """Exactly 3e7 cells (300 x 250 x 400 at 1 m) passes the check; one more plane fails.
+    The grid is not built: a stand-in for build_occupancy_grid stops the plan there."""
+    import quad_drake.planning.planner as planner
+
+    class Built(Exception):
+        pass
+
+    def stop(*args, **kwargs):
+        raise Built
+
+    monkeypatch.setattr(planner, "build_occupancy_grid", stop)
+    world = World(bounds=Bounds([0, 0, 0], [299, 249, 399])).validate()
+    with pytest.raises(Built):
+        plan_path(world=world, start=[1, 1, 1], goal=[2, 2, 2],
+                  config=PlannerConfig(resolution=1.0))
+    world = World(bounds=Bounds([0, 0, 0], [299, 249, 400])).validate()
+    with pytest.raises(ConfigError, match=r"300 x 250 x 401 grid"):
+        plan_path(world=world, start=[1, 1, 1], goal=[2, 2, 2],
+                  config=PlannerConfig(resolution=1.0))
+
+
+def test_attach_takes_the_nearest_free_corner_of_the_enclosing_cell():
+    """p sits at (1.3, 1.2, 1.1) cells inside the cube of cells (1..2)^3 of a grid with an
+    offset origin and 0.5 m cells. Its distances [cells] to the 8 corners, from the
+    offsets (dx, dy, dz) in {0.3, 0.7} x {0.2, 0.8} x {0.1, 0.9}, order them as below;
+    occupying them one by one must move the attachment down this list."""
+    origin, res = np.array([-1.0, 2.0, 0.5]), 0.5
+    p = origin + res * np.array([1.3, 1.2, 1.1])
+    order = [(1, 1, 1), (2, 1, 1), (1, 2, 1), (1, 1, 2), (2, 2, 1), (2, 1, 2), (1, 2, 2),
+             (2, 2, 2)]
+    dist = [math.dist((1.3, 1.2, 1.1), c) for c in order]
+    assert dist == sorted(dist)
+    world = World(bounds=Bounds(origin.tolist(), (origin + 3 * res).tolist())).validate()
+    occupied = np.zeros((4, 4, 4), dtype=bool)
+    for c in order:
+        grid = OccupancyGrid(origin=origin, resolution=res, occupied=occupied.copy(),
+                             threshold=0.0)
+        got = _attach("start", p, grid, world, 0.1)
+        assert tuple(got) == c, f"with {occupied.sum()} corners occupied: got {tuple(got)}"
+        assert got.dtype.kind == "i"
+        occupied[c] = True
+    grid = OccupancyGrid(origin=origin, resolution=res, occupied=occupied, threshold=0.0)
+    with pytest.raises(ConfigError, match=r"^start \(-0.35, 2.6, 1.05\): no free grid cell "
+                                          r"next to it .* at resolution 0.5 m"):
+        _attach("start", p, grid, world, 0.1)
+
+
+def test_goal_too_close_for_the_grid_is_explained():
+    trees = [Tree(x=float(x), y=float(y), radius=1.0, height=10.0)
+             for x in (8, 10) for y in (4, 6)]
+    world = World(bounds=Bounds([0, 0, 0], [10, 6, 4]), trees=trees).validate()
+    with pytest.raises(ConfigError, match=r"^goal \(9, 5, 1\): no free grid cell"):
+        plan_small(world=world, start=[1.0, 1.0, 1.0], goal=[9.0, 5.0, 1.0],
+                   config=PlannerConfig(resolution=2.0, connectivity=6, safety_margin=0.1))
+
+
+def test_a_one_cell_plan():
+    # Start and goal on neighbouring cell centres, 0.5 m apart: both centres are dropped.
+    p = plan_path(world=hand_world(), start=[0.0, 0.0, 0.0], goal=[0.5, 0.0, 0.0],
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+    np.testing.assert_array_equal(p.raw_path, [[0, 0, 0], [0.5, 0, 0]])
+    assert p.raw_length == 0.5 and p.reduction_percent == 0.0
 
 
 def test_no_path_message_names_the_settings():
