@@ -635,6 +635,14 @@ def test_a_one_cell_plan():
                   config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
     np.testing.assert_array_equal(p.raw_path, [[0, 0, 0], [0.5, 0, 0]])
     assert p.raw_length == 0.5 and p.reduction_percent == 0.0
+    # From (0.1, 0.1, 0): start, centre (0, 0, 0), goal; under 1 m of raw path, and the
+    # straight segment saves 100 (r - c) / r percent of it.
+    p = plan_path(world=hand_world(), start=[0.1, 0.1, 0.0], goal=[0.5, 0.0, 0.0],
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+    raw, straight = math.hypot(0.1, 0.1) + 0.5, math.hypot(0.4, 0.1)
+    np.testing.assert_array_equal(p.raw_path, [[0.1, 0.1, 0], [0, 0, 0], [0.5, 0, 0]])
+    assert p.raw_length == pytest.approx(raw, abs=1e-15)
+    assert p.reduction_percent == pytest.approx(100 * (raw - straight) / raw, abs=1e-12)
 
 
 def test_no_path_message_names_the_settings():
