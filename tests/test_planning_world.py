@@ -7,6 +7,7 @@ segments.
 
 import math
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -315,3 +316,53 @@ def test_obstacle_arrays_follow_edits_to_the_lists():
     assert w.point_clearance([3.0, 0.0, 1.0]) == 0.5
     w.boxes[0].size[1] = 1.4
     assert w.point_clearance([3.0, 0.0, 1.0]) == pytest.approx(0.3, abs=1e-15)
+
+
+# ---- segments the pruning bounds must not skip -------------------------------------
+
+def test_deepest_point_inside_a_segment_is_found():
+    """Segments whose ends are shallower than their interior (every case is a pair that
+    a too-large lower bound would skip, returning an end value instead)."""
+    tall = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=10.0)]).validate()
+    # Outside (0.5 m) to inside (0.5 m deep) across the axis: 1 m deep at the axis.
+    assert tall.segment_clearance([-1.5, 0, 5], [0.5, 0, 5]) == pytest.approx(-1.0, abs=1e-12)
+    # Vertical, from 2 m above the top to 2 m below the ground, down the axis: the
+    # horizontal part of the segment has zero length.
+    assert tall.segment_clearance([0, 0, 12], [0, 0, -2]) == pytest.approx(-1.0, abs=1e-12)
+    assert tall.segment_clearance([0.5, 0, 12], [0.5, 0, -2]) == pytest.approx(-0.5, abs=1e-12)
+    # A stump wider than it is tall (radius 2 m, height 0.5 m), crossed at mid-height
+    # 0.6 m from its axis, between two points sqrt(2^2 + 0.6^2) - 2 = 0.088 m outside it:
+    # the deepest point is 0.25 m under the top and bottom faces.
+    stump = World(trees=[Tree(x=0.0, y=0.0, radius=2.0, height=0.5)]).validate()
+    a, b = [-2.0, 0.6, 0.25], [2.0, 0.6, 0.25]
+    assert stump.point_clearance(a) == pytest.approx(math.hypot(2.0, 0.6) - 2.0, abs=1e-15)
+    assert stump.segment_clearance(a, b) == pytest.approx(-0.25, abs=1e-12)
+    values, _ = stump.segment_clearances([a], [b])
+    assert values[0] == pytest.approx(-0.25, abs=1e-12)
+    assert stump.segments_clear([a], [b], 0.0).tolist() == [False]
+
+
+def test_vertical_and_zero_length_segments_raise_no_warnings():
+    w = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=10.0)]).validate()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert w.segment_clearance([3, 0, 1], [3, 0, 4]) == pytest.approx(2.0, abs=1e-12)
+        assert w.segment_clearance([3, 0, 1], [3, 0, 1]) == pytest.approx(2.0, abs=1e-12)
+        assert w.segments_clear([[3, 0, 1]], [[3, 0, 4]], 2.0).tolist() == [True]
+
+
+def test_segments_clear_on_more_segments_than_one_batch():
+    """5000 segments (more than one 4096-segment batch): the same decisions as the
+    clearances, and the batches keep their order."""
+    rng = np.random.default_rng(13)
+    w = random_world(rng)
+    a = rng.uniform([-1, -1, 0], [11, 11, 9], (5000, 3))
+    b = a + rng.normal(0, 1.0, (5000, 3))
+    values, names = w.segment_clearances(a, b)
+    assert len(values) == len(names) == 5000
+    np.testing.assert_allclose(values[4090:4100], [w.segment_clearance(p, q) for p, q in
+                                                   zip(a[4090:4100], b[4090:4100])], atol=1e-12)
+    for threshold in (0.0, 0.5):
+        clear = w.segments_clear(a, b, threshold)
+        assert clear.dtype == bool and clear.shape == (5000,)
+        np.testing.assert_array_equal(clear, values >= threshold)
