@@ -366,3 +366,48 @@ def test_segments_clear_on_more_segments_than_one_batch():
         clear = w.segments_clear(a, b, threshold)
         assert clear.dtype == bool and clear.shape == (5000,)
         np.testing.assert_array_equal(clear, values >= threshold)
+
+
+@pytest.mark.parametrize("world, message", [
+    (World(bounds=Bounds(min=[0, 0], max=[1, 1, 1])),
+     "world.bounds.min = [0, 0]: must have 3 entries (x, y, z)"),
+    (World(bounds=Bounds(min=[0, 0, 0], max=[1, 1, 1, 1])),
+     "world.bounds.max = [1, 1, 1, 1]: must have 3 entries (x, y, z)"),
+    (World(bounds=Bounds(min=[0, math.nan, 0], max=[1, 1, 1])),
+     "world.bounds.min[1] = nan: must be a finite number"),
+    (World(bounds=Bounds(min=[0, 0, 0], max=[1, 1, math.inf])),
+     "world.bounds.max[2] = inf: must be a finite number"),
+    (World(bounds=Bounds(min=[0, 0, 0], max=[0, 1, 1])),
+     "world.bounds: min[0] = 0 must be < max[0] = 0"),
+    (World(bounds=Bounds(min=[0, 0, 2.5], max=[1, 1, 2.0])),
+     "world.bounds: min[2] = 2.5 must be < max[2] = 2.0"),
+    (World(trees=[Tree(x=math.inf)]), "world.trees[0].x = inf: must be a finite number"),
+    (World(trees=[Tree(), Tree(y=math.nan)]), "world.trees[1].y = nan: must be a finite number"),
+    (World(trees=[Tree(radius=0.0)]), "world.trees[0].radius = 0.0: must be > 0"),
+    (World(trees=[Tree(height=-1.0)]), "world.trees[0].height = -1.0: must be > 0"),
+    (World(boxes=[Box(center=[0, 0, 0], size=[1, 1, 1, 1])]),
+     "world.boxes[0].size = [1, 1, 1, 1]: must have 3 entries (x, y, z)"),
+    (World(boxes=[Box(), Box(center=[math.nan, 0, 0])]),
+     "world.boxes[1].center[0] = nan: must be a finite number"),
+    (World(boxes=[Box(center=[0, 0, math.inf])]),
+     "world.boxes[0].center[2] = inf: must be a finite number"),
+    (World(boxes=[Box(size=[0.0, 1.0, 1.0])]), "world.boxes[0].size[0] = 0.0: must be > 0"),
+    (World(boxes=[Box(size=[1.0, 1.0, -2.0])]), "world.boxes[0].size[2] = -2.0: must be > 0"),
+])
+def test_validate_messages_in_full(world, message):
+    with pytest.raises(ConfigError) as info:
+        world.validate()
+    assert str(info.value) == message
+
+
+def test_validate_accepts_the_limits_and_uses_the_given_name():
+    w = World(bounds=Bounds(min=[0, 0, 0], max=[1e-9, 1, 1]),
+              trees=[Tree(radius=1e-6, height=1e-6)],
+              boxes=[Box(size=[1e-6, 1e-6, 1e-6])])
+    assert w.validate() is w
+    with pytest.raises(ConfigError) as info:
+        World(trees=[Tree(radius=-1.0)]).validate(name="scenario.world")
+    assert str(info.value) == "scenario.world.trees[0].radius = -1.0: must be > 0"
+    with pytest.raises(ConfigError) as info:
+        World(bounds=Bounds(min=[2, 0, 0], max=[1, 1, 1])).validate(name="w")
+    assert str(info.value) == "w.bounds: min[0] = 2 must be < max[0] = 1"
