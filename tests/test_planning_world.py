@@ -301,8 +301,8 @@ def test_query_shapes_and_names():
                                   [math.inf, math.inf])
     values, names = empty.segment_clearances([[0, 0, 0]], [[1, 1, 1]])
     assert values.tolist() == [math.inf] and names == [None]
-    assert empty.segments_clear([[0, 0, 0], [1, 0, 0]], [[1, 1, 1], [2, 0, 0]], 5.0).tolist() \
-        == [True, True]
+    clear = empty.segments_clear([[0, 0, 0], [1, 0, 0]], [[1, 1, 1], [2, 0, 0]], 5.0)
+    assert clear.dtype == bool and clear.tolist() == [True, True]
 
 
 def test_obstacle_arrays_follow_edits_to_the_lists():
@@ -411,3 +411,13 @@ def test_validate_accepts_the_limits_and_uses_the_given_name():
     with pytest.raises(ConfigError) as info:
         World(bounds=Bounds(min=[2, 0, 0], max=[1, 1, 1])).validate(name="w")
     assert str(info.value) == "w.bounds: min[0] = 2 must be < max[0] = 1"
+
+
+def test_segments_clear_with_ends_exactly_at_the_threshold():
+    """Ends exactly 1 m from the trunk (binary-exact), threshold 1 m: the ends alone do
+    not decide; the interior decides."""
+    w = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=10.0)]).validate()
+    a = [[2.0, 0.0, 1.0], [2.0, 0.0, 1.0]]
+    b = [[0.0, 2.0, 1.0], [4.0, 0.0, 1.0]]  # past the trunk at sqrt(2) - 1; straight away
+    assert w.segments_clear(a, b, 1.0).tolist() == [False, True]
+    assert w.segments_clear(a, b, math.sqrt(2.0) - 1.0 - 1e-12).tolist() == [True, True]
