@@ -488,6 +488,20 @@ def test_plan_from_a_cell_centre_start_drops_the_duplicate_centre():
     np.testing.assert_array_equal(p.raw_path[-2], [4.0, 1.0, 0.0])
     np.testing.assert_array_equal(p.raw_path[-1], goal)
     assert p.raw_length == pytest.approx(5.0 + math.hypot(0.1, 0.1), abs=1e-12)
+    # The same away from the origin: start on the centre of cell (1, 1, 0).
+    p = plan_path(world=hand_world(), start=[0.5, 0.5, 0.0], goal=[3.9, 0.9, 0.0],
+                  config=PlannerConfig(**HAND_CONFIG), vehicle_radius=0.3)
+    assert len(p.raw_path) == 10  # start, 9 centres after cell (1, 1, 0)... (8, 2, 0), goal
+    assert np.linalg.norm(p.raw_path[1] - p.raw_path[0]) == pytest.approx(0.5, abs=1e-15)
+    assert p.raw_length == pytest.approx(4.0 + math.hypot(0.1, 0.1), abs=1e-12)
+
+
+def test_plan_with_the_default_config():
+    # PlannerConfig(): 0.2 m cells, 6-connected, 0.2 m margin; no radius: a point vehicle.
+    p = plan_path(world=hand_world(), start=[0.0, 0.0, 0.0], goal=[4.0, 1.0, 0.0])
+    assert p.grid_shape == (21, 21, 11)  # 4 / 0.2 + 1, 4 / 0.2 + 1, 2 / 0.2 + 1
+    assert (p.resolution, p.connectivity, p.safety_margin, p.inflation) == (0.2, 6, 0.2, 0.2)
+    assert p.dijkstra_cost == pytest.approx(5.0, abs=1e-9)  # 20 + 5 moves of 0.2 m
 
 
 def test_straight_line_blocked_is_a_strict_comparison_with_the_inflation():

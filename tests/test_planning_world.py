@@ -238,6 +238,7 @@ def test_bounds_contain_their_faces_and_corners_within_the_slack():
             assert not b.contains(p), f"{p}: 2e-9 m beyond axis {axis}"
             assert b.contains(p, tol=3e-9)
     assert b.contains([3, 4, 5], tol=0.0) and not b.contains([3 + 1e-12, 4, 5], tol=0.0)
+    assert b.contains([-2, -1, 0], tol=0.0) and not b.contains([-2, -1, -1e-12], tol=0.0)
     assert type(b.contains([0, 0, 0])) is bool
 
 
