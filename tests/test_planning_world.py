@@ -422,3 +422,17 @@ def test_segments_clear_with_ends_exactly_at_the_threshold():
     b = [[0.0, 2.0, 1.0], [4.0, 0.0, 1.0]]  # past the trunk at sqrt(2) - 1; straight away
     assert w.segments_clear(a, b, 1.0).tolist() == [False, True]
     assert w.segments_clear(a, b, math.sqrt(2.0) - 1.0 - 1e-12).tolist() == [True, True]
+
+
+def test_wide_stump_is_found_from_every_side():
+    """A stump wider than it is tall (radius 2 m, height 0.5 m) crossed at mid-height by
+    four segments 1.5 m from its axis, one on each side, each from a point
+    hypot(1.5, 2) - 2 = 0.5 m outside it to another: 0.25 m deep in the middle. A bounding
+    box of the stump that used its height for its radius (or lost its centre) would lie
+    farther than 0.5 m from some of these segments and skip them."""
+    stump = World(trees=[Tree(x=0.0, y=0.0, radius=2.0, height=0.5)]).validate()
+    for a, b in [([-1.5, -2, 0.25], [-1.5, 2, 0.25]), ([1.5, -2, 0.25], [1.5, 2, 0.25]),
+                 ([-2, -1.5, 0.25], [2, -1.5, 0.25]), ([-2, 1.5, 0.25], [2, 1.5, 0.25])]:
+        assert stump.point_clearance(a) == 0.5 and stump.point_clearance(b) == 0.5
+        assert stump.segment_clearance(a, b) == pytest.approx(-0.25, abs=1e-12), f"{a} -> {b}"
+        assert stump.segments_clear([a], [b], 0.0).tolist() == [False], f"{a} -> {b}"
