@@ -344,6 +344,7 @@ def test_small_world_plan_goes_round_the_trunk():
     (dict(goal=[9.5, 5.5, 4.5]), r"goal .* outside the map bounds"),
     (dict(goal=[0.5, 0.5, 1.0]), r"goal .* coincides with start"),
     (dict(goal=[1.0, 2.0]), r"goal = \[1.0, 2.0\]: must be 3 finite coordinates"),
+    (dict(start=["a", 0.5, 1.0]), r"start = \['a', 0.5, 1.0\]: must be 3 finite coordinates"),
     (dict(config=PlannerConfig(resolution=0.0)), r"planner.resolution = 0.0: must be > 0"),
     (dict(config=PlannerConfig(resolution=-0.2)), r"planner.resolution = -0.2: must be > 0"),
     (dict(config=PlannerConfig(connectivity=8)), r"planner.connectivity = 8: must be 6 or 26"),

@@ -131,7 +131,10 @@ def _fmt(p) -> str:
 
 
 def _check_endpoint(name: str, p, world: World, inflation: float) -> np.ndarray:
-    arr = np.asarray(p, dtype=float) if p is not None else None
+    try:
+        arr = np.asarray(p, dtype=float) if p is not None else None
+    except (TypeError, ValueError):  # e.g. ["a", 0, 0]: not numbers at all
+        arr = None
     if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ConfigError(f"{name} = {p!r}: must be 3 finite coordinates (x, y, z) in m")
     if not world.bounds.contains(arr):
