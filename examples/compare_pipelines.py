@@ -14,7 +14,8 @@ min clearance of the flown path, max and RMS tracking error, control effort
 The full run adds, per row, the same mission under the disturbance cases of
 quad_drake.disturbances.cases (1 N wind with gusts, model error, sensor
 noise: max error, and whether it collided), and per controller the largest
-combined step (with a 30 deg yaw step, nine directions) that holds.
+combined step (with a 30 deg yaw step, nine directions) that holds (converged,
+tilt within the limit + 3 deg) and that converges whatever the tilt.
 
     python examples/compare_pipelines.py [--quick] [--out DIR] [--workers K]
 
@@ -78,23 +79,33 @@ def _flight(scenario) -> dict:
         "wall_time_s")}
 
 
-def _largest_step_held(scenario, workers: int) -> float | None:
-    """The largest ENVELOPE_SIZES step that holds in every direction (None: not even the first)."""
+def _envelope(scenario, workers: int) -> dict:
+    """The largest ENVELOPE_SIZES steps, with a 30 deg yaw step, in all nine directions:
+
+    held_m: converged (< 1 cm, < 1 deg at 20 s) with the tilt within the tilt limit + 3 deg
+    (StepOutcome.holds); converged_m: converged whatever the tilt, and the largest tilt
+    of those flights (the peers have no tilt limit of their own). None: not even the first.
+    """
     rows = envelope_rows(scenario.controller, sizes=ENVELOPE_SIZES,
                          yaw_steps_deg=(ENVELOPE_YAW_DEG,), directions=ENVELOPE_DIRECTIONS,
                          workers=workers, controller=scenario.controller_choice)
-    held = None
+    held = converged = tilt = None
+    holding = True  # every smaller size held too
     for row in sorted(rows, key=lambda r: r["size_m"]):
-        if not row["holds"]:
+        if row["failures"] or row["max_final_position_error_m"] >= 0.01 or (
+                row["max_final_yaw_error_deg"] >= 1.0):
             break
-        held = row["size_m"]
-    return held
+        converged, tilt = row["size_m"], row["max_tilt_deg"]
+        holding = holding and row["holds"]
+        if holding:
+            held = row["size_m"]
+    return {"held_m": held, "converged_m": converged, "max_tilt_deg": tilt}
 
 
 def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
     """One dict per row of ROWS: the nominal flight, and (full) robustness and envelope."""
     results = []
-    envelopes: dict[tuple, float | None] = {}
+    envelopes: dict[tuple, dict] = {}
     for name, change in ROWS.items():
         scenario = _scenario(change)
         row = {"pipeline": name, "nominal": _flight(scenario)}
@@ -108,8 +119,8 @@ def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
             # Planner and trajectory rows share their controller's envelope.
             key = (scenario.controller_kind, repr(scenario.controller))
             if key not in envelopes:
-                envelopes[key] = _largest_step_held(scenario, workers)
-            row["largest_step_held_m"] = envelopes[key]
+                envelopes[key] = _envelope(scenario, workers)
+            row["envelope"] = envelopes[key]
             progress(f"{name}: robustness and envelope flown", file=sys.stderr, flush=True)
         results.append(row)
     return results
@@ -123,7 +134,7 @@ def markdown_table(results: list[dict]) -> str:
             "max error", "RMS error", "effort (RMS rotor dev.)", "sim wall time"]
     if full:
         head += [f"max error, {case}" for case in ROBUSTNESS]
-        head += [f"largest step held ({ENVELOPE_YAW_DEG:g} deg yaw)"]
+        head += [f"step + {ENVELOPE_YAW_DEG:g} deg yaw: held / converged (max tilt)"]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for row in results:
         n = row["nominal"]
@@ -138,8 +149,11 @@ def markdown_table(results: list[dict]) -> str:
                 r = row["robustness"][case]
                 cells.append(error(r["max_position_error_m"])
                              + (" **collision**" if r["collision"] else ""))
-            held = row["largest_step_held_m"]
-            cells.append("none" if held is None else f"{held:g} m")
+            env = row["envelope"]
+            size = lambda v: "none" if v is None else f"{v:g} m"  # noqa: E731
+            cells.append(f"{size(env['held_m'])} / {size(env['converged_m'])}"
+                         + ("" if env["max_tilt_deg"] is None
+                            else f" ({env['max_tilt_deg']:.0f} deg)"))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
