@@ -50,12 +50,12 @@ f and M become rotor speeds through the project's desaturating mixer
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem_, ValueProducer
+from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
-from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, mix
+from quad_drake.controller.mixer import mix
+from quad_drake.controller.peer_ports import PeerControllerPorts
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import inverse_euler_rate_map
 from quad_drake.scalar_math import DRAKE_MATH, scalar_math
@@ -235,7 +235,7 @@ def geometric_law(state, reference, yaw_ref, jerk_snap, e_i, params: QuadrotorPa
 @TemplateSystem.define("GeometricController_")
 def GeometricController_(T):
 
-    class Impl(LeafSystem_[T]):
+    class Impl(PeerControllerPorts, LeafSystem_[T]):
         """Lee's geometric SE(3) tracking controller (module docstring).
 
         .. pydrake_system::
@@ -271,45 +271,16 @@ def GeometricController_(T):
             self.params = (params or QuadrotorParams()).validate()
             self.config = (config or GeometricConfig()).validate()
             self._sm = scalar_math(T)
-            self.state_input_port = self.DeclareVectorInputPort("state", 12)
-            self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
-            self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
-            inputs = [self.state_input_port, self.reference_input_port,
-                      self.yaw_reference_input_port]
-            self.reference_jerk_snap_input_port = None
-            if self.config.attitude_derivatives != "zero":
-                self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
-                    "reference_jerk_snap", 6)
-                inputs.append(self.reference_jerk_snap_input_port)
-            if self.config.ki > 0:
-                self.DeclareContinuousState(3)
-            tickets = {self.input_port_ticket(p.get_index()) for p in inputs}
-            tickets.add(self.xc_ticket())
-            self._law_cache = self.DeclareCacheEntry(
-                "law", ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                     calc=self._calc_law), tickets)
-            deps = {self._law_cache.ticket()}
-            self.rotor_speeds_output_port = self.DeclareVectorOutputPort(
-                "rotor_speeds", 4, self._calc_rotor_speeds, deps)
-            self.thrust_and_torques_output_port = self.DeclareVectorOutputPort(
-                "thrust_and_torques", 4, self._calc_thrust_and_torques, deps)
-            self.attitude_reference_output_port = self.DeclareVectorOutputPort(
-                "attitude_reference", 3, self._calc_attitude_reference, deps)
+            self._declare_peer_ports(jerk_snap=self.config.attitude_derivatives != "zero",
+                                     integral=self.config.ki > 0)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.config, converter=converter)
 
-        @property
-        def needs_jerk_snap(self) -> bool:
-            """Whether the reference_jerk_snap input exists and must be connected."""
-            return self.reference_jerk_snap_input_port is not None
-
         def _calc_law(self, context, value):
             sm = self._sm
-            js = (self.reference_jerk_snap_input_port.Eval(context).tolist()
-                  if self.needs_jerk_snap else None)
-            e_i = (context.get_continuous_state_vector().CopyToVector().tolist()
-                   if self.config.ki > 0 else (0.0, 0.0, 0.0))
+            js = self._jerk_snap(context)
+            e_i = self._integrals(context) or (0.0, 0.0, 0.0)
             f, M, Rd = geometric_law(self.state_input_port.Eval(context).tolist(),
                                      self.reference_input_port.Eval(context).tolist(),
                                      self.yaw_reference_input_port.Eval(context)[0], js, e_i,
@@ -319,25 +290,6 @@ def GeometricController_(T):
             omega, clipping = mix(request, self.params, mode="desaturating", sm=sm)
             value.set_value((omega, np.array(request), np.array(euler_from_rotation(Rd, sm)),
                              clipping))
-
-        def _calc_rotor_speeds(self, context, output):
-            output.SetFromVector(self._law_cache.Eval(context)[0])
-
-        def _calc_thrust_and_torques(self, context, output):
-            output.SetFromVector(self._law_cache.Eval(context)[1])
-
-        def _calc_attitude_reference(self, context, output):
-            output.SetFromVector(self._law_cache.Eval(context)[2])
-
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            if not self.config.ki > 0:
-                return
-            state = self.state_input_port.Eval(context)
-            reference = self.reference_input_port.Eval(context)
-            clipping = self._law_cache.Eval(context)[3]
-            enabled = 1.0 - self._sm.min(clipping / ROTOR_FREEZE_SCALE, 1.0)
-            derivatives.get_mutable_vector().SetFromVector(
-                np.array([(state[i] - reference[i]) * enabled for i in range(3)]))
 
     return Impl
 

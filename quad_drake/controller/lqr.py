@@ -40,14 +40,14 @@ Law (``lqr_law``), for any scalar type:
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.systems.controllers import LinearQuadraticRegulator
-from pydrake.systems.framework import LeafSystem_, ValueProducer
+from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.primitives import Linearize
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
-from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, mix
+from quad_drake.controller.mixer import mix
+from quad_drake.controller.peer_ports import PeerControllerPorts
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 from quad_drake.scalar_math import DRAKE_MATH, scalar_math
@@ -239,7 +239,7 @@ def lqr_law(state, reference, yaw_ref, jerk_snap, xi, K, params: QuadrotorParams
 @TemplateSystem.define("LqrController_")
 def LqrController_(T):
 
-    class Impl(LeafSystem_[T]):
+    class Impl(PeerControllerPorts, LeafSystem_[T]):
         """LQR (LQI) tracking controller on the hover linearization (module docstring).
 
         .. pydrake_system::
@@ -283,47 +283,17 @@ def LqrController_(T):
             self.K = self.design.K
             self._K = self.K.tolist()
             self._sm = scalar_math(T)
-            self.state_input_port = self.DeclareVectorInputPort("state", 12)
-            self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
-            self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
-            inputs = [self.state_input_port, self.reference_input_port,
-                      self.yaw_reference_input_port]
-            self.reference_jerk_snap_input_port = None
-            if self.config.feedforward == "flatness":
-                self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
-                    "reference_jerk_snap", 6)
-                inputs.append(self.reference_jerk_snap_input_port)
-            n_xi = 3 if self.config.integral else 0
-            if n_xi:
-                self.DeclareContinuousState(n_xi)
-            tickets = {self.input_port_ticket(p.get_index()) for p in inputs}
-            tickets.add(self.xc_ticket())
-            self._law_cache = self.DeclareCacheEntry(
-                "law", ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                     calc=self._calc_law), tickets)
-            deps = {self._law_cache.ticket()}
-            self.rotor_speeds_output_port = self.DeclareVectorOutputPort(
-                "rotor_speeds", 4, self._calc_rotor_speeds, deps)
-            self.thrust_and_torques_output_port = self.DeclareVectorOutputPort(
-                "thrust_and_torques", 4, self._calc_thrust_and_torques, deps)
-            self.attitude_reference_output_port = self.DeclareVectorOutputPort(
-                "attitude_reference", 3, self._calc_attitude_reference, deps)
+            self._declare_peer_ports(jerk_snap=self.config.feedforward == "flatness",
+                                     integral=self.config.integral)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.config, design=other.design,
                             converter=converter)
 
-        @property
-        def needs_jerk_snap(self) -> bool:
-            """Whether the reference_jerk_snap input exists and must be connected."""
-            return self.reference_jerk_snap_input_port is not None
-
         def _calc_law(self, context, value):
             sm = self._sm
-            js = (self.reference_jerk_snap_input_port.Eval(context).tolist()
-                  if self.needs_jerk_snap else None)
-            xi = (context.get_continuous_state_vector().CopyToVector().tolist()
-                  if self.config.integral else [])
+            js = self._jerk_snap(context)
+            xi = self._integrals(context)
             w, attitude = lqr_law(self.state_input_port.Eval(context).tolist(),
                                   self.reference_input_port.Eval(context).tolist(),
                                   self.yaw_reference_input_port.Eval(context)[0], js, xi,
@@ -334,25 +304,6 @@ def LqrController_(T):
                 [wi * sm.abs(wi) for wi in w])
             omega, clipping = mix(request, self.params, mode="desaturating", sm=sm)
             value.set_value((omega, np.array(request), np.array(attitude), clipping))
-
-        def _calc_rotor_speeds(self, context, output):
-            output.SetFromVector(self._law_cache.Eval(context)[0])
-
-        def _calc_thrust_and_torques(self, context, output):
-            output.SetFromVector(self._law_cache.Eval(context)[1])
-
-        def _calc_attitude_reference(self, context, output):
-            output.SetFromVector(self._law_cache.Eval(context)[2])
-
-        def DoCalcTimeDerivatives(self, context, derivatives):
-            if not self.config.integral:
-                return
-            state = self.state_input_port.Eval(context)
-            reference = self.reference_input_port.Eval(context)
-            clipping = self._law_cache.Eval(context)[3]
-            enabled = 1.0 - self._sm.min(clipping / ROTOR_FREEZE_SCALE, 1.0)
-            derivatives.get_mutable_vector().SetFromVector(
-                np.array([(state[i] - reference[i]) * enabled for i in range(3)]))
 
     return Impl
 
