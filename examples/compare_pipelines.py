@@ -12,8 +12,8 @@ Columns: planning time (path, plus the min-snap QPs), reference arc length, flig
 min clearance of the flown path, max and RMS tracking error, control effort
 (RMS rotor-speed departure from hover), and the wall time of the simulation.
 The full run adds, per row, the same mission under the disturbance cases of
-quad_drake.disturbances.cases (1 N wind with gusts, model error, sensor
-noise: max error, and whether it collided), and per controller the largest
+quad_drake.disturbances.cases (1 N wind with gusts, a 0.2 N s push, model
+error, sensor noise: max error, and whether it collided), and per controller the largest
 combined step (with a 30 deg yaw step, nine directions) that holds (converged,
 tilt within the limit + 3 deg) and that converges whatever the tilt.
 
@@ -33,7 +33,7 @@ import time
 from quad_drake import mission
 from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
 from quad_drake.controller.gains import BacksteppingGains, bundled_gains_path
-from quad_drake.disturbances.cases import model_error, sensor_noise, wind_1n
+from quad_drake.disturbances.cases import model_error, push, sensor_noise, wind_1n
 from quad_drake.envelope import ENVELOPE_DIRECTIONS, envelope_rows
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 
@@ -55,6 +55,7 @@ ROWS = {
 #: column -> disturbance case flown in the full comparison.
 ROBUSTNESS = {
     "1 N wind +x": wind_1n((1.0, 0.0, 0.0)),
+    "push 0.2 N s": push,
     "model error": model_error,
     "sensor noise": sensor_noise,
 }
