@@ -162,6 +162,9 @@ class Scenario:
         self.forest.validate(name="forest")
         self.planner.validate(name="planner")
         self.gcs.validate(name="gcs")
+        if self.planner.kind == "gcs" and self.trajectory.kind != "quintic":
+            raise ConfigError(f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
+                              f"with planner.kind = 'gcs': GCS plans the trajectory itself")
         self.trajectory.validate(name="trajectory")
         try:
             self.vehicle.validate()

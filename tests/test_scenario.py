@@ -115,6 +115,8 @@ vehicle: {mass: 0.6}
     ("geometric: {kx: 0}", r"geometric.kx = 0.0: must be > 0"),
     ("geometric: {k_x: 1}", r"unknown field 'geometric.k_x'"),
     ("gcs: {order: 2}", r"s.yaml: gcs.order = 2"),
+    ("planner: {kind: gcs}\ntrajectory: {kind: min_snap}",
+     r"trajectory.kind = 'min_snap' cannot be combined with planner.kind = 'gcs'"),
     ("gcs: {max_speed: -1}", r"gcs.max_speed = -1.0: must be > 0"),
 ])
 def test_bad_yaml_names_the_file_and_field(tmp_path, text, message):
@@ -127,15 +129,14 @@ def test_peer_controller_sections_load_from_yaml(tmp_path):
     path = write(tmp_path, "controller_kind: geometric\n"
                            "lqr: {position_weight: 100, feedforward: acceleration}\n"
                            "geometric: {kx: 5, ki: 0}\n"
-                           "planner: {kind: gcs}\ntrajectory: {kind: min_snap}\n"
-                           "gcs: {order: 4, max_speed: 2.5}\n")
+                           "planner: {kind: gcs}\ngcs: {order: 4, max_speed: 2.5}\n")
     s = load_scenario(path)
     assert (s.lqr.position_weight, s.lqr.feedforward, s.lqr.velocity_weight) == (
         100.0, "acceleration", 30.0)
     assert (s.geometric.kx, s.geometric.ki) == (5.0, 0.0)
     choice = s.controller_choice
     assert (choice.kind, choice.geometric, choice.lqr) == ("geometric", s.geometric, s.lqr)
-    assert (s.planner.kind, s.trajectory.kind) == ("gcs", "min_snap")
+    assert (s.planner.kind, s.trajectory.kind) == ("gcs", "quintic")
     assert (s.gcs.order, s.gcs.max_speed, s.gcs.max_acceleration) == (4, 2.5, None)
 
 
