@@ -96,7 +96,7 @@ def _envelope(scenario, workers: int) -> dict:
         if row["failures"] or row["max_final_position_error_m"] >= 0.01 or (
                 row["max_final_yaw_error_deg"] >= 1.0):
             break
-        converged, tilt = row["size_m"], row["max_tilt_deg"]
+        converged, tilt = row["size_m"], max(row["max_tilt_deg"], tilt or 0.0)
         holding = holding and row["holds"]
         if holding:
             held = row["size_m"]

@@ -241,7 +241,7 @@ _STATE_NAMES_OF_SYSTEM = {
     "attitude_loop": ("chi_roll", "chi_pitch", "chi_yaw"),
     "command_filter": ("roll_f", "pitch_f", "roll_f_dot", "pitch_f_dot"),
     "motor_dynamics": _MOTOR_STATES,
-    # The peers' position-error integrals (in the measured heading's frame: at yaw 0, x y z).
+    # The peers' position-error integrals (world frame: x, y, z).
     "lqr_controller": ("chi_x", "chi_y", "chi_z"),
     "geometric_controller": ("chi_x", "chi_y", "chi_z"),
 }

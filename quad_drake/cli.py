@@ -24,6 +24,9 @@ def _cmd_linearize(args) -> int:
     params = _load_params(args.params)
     if args.closed_loop:
         from quad_drake.controller.select import ControllerChoice
+        if args.gains and args.controller != "backstepping":
+            raise ConfigError(f"--gains sets the backstepping controller, but --controller "
+                              f"{args.controller} closes the loop")
         data = analysis.closed_loop_data(params=params, gains_file=args.gains,
                                          model=args.model,
                                          motor_time_constant=args.motor_time_constant,
@@ -125,8 +128,6 @@ def _cmd_fly(args) -> int:
         scenario.simulator.integration_scheme = args.integrator
     if args.accuracy is not None:
         scenario.simulator.accuracy = args.accuracy
-    if args.paper_faithful:
-        scenario.controller.paper_faithful = True
     if args.forest:
         scenario.forest.kind = args.forest
     if args.seed is not None:
@@ -139,6 +140,10 @@ def _cmd_fly(args) -> int:
         scenario.trajectory.kind = args.trajectory
     if args.controller:
         scenario.controller_kind = args.controller
+    if (args.gains or args.paper_faithful) and scenario.controller_kind != "backstepping":
+        option = "--gains" if args.gains else "--paper-faithful"
+        raise ConfigError(f"{option} sets the backstepping controller, but controller_kind = "
+                          f"{scenario.controller_kind!r} flies")
     if args.gains:
         from quad_drake.controller.gains import (BacksteppingGains, bundled_gains_names,
                                                  bundled_gains_path)
@@ -146,6 +151,8 @@ def _cmd_fly(args) -> int:
         if not os.path.exists(gains) and gains in bundled_gains_names():
             gains = bundled_gains_path(gains)
         scenario.controller = BacksteppingGains.from_yaml(gains)
+    if args.paper_faithful:  # after --gains, which replaces the whole block
+        scenario.controller.paper_faithful = True
     scenario.validate()
     meshcat = None
     if args.meshcat or not args.no_replay:

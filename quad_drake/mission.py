@@ -1,8 +1,9 @@
 """The mission: plan offline, build the diagram of Fig. 1, fly it, measure, write outputs.
 
 This is the only module that reads a Scenario and wires the whole diagram:
-planning -> quintic trajectory -> TrajectorySource -> integral backstepping
-controller -> plant, with loggers and, on request, SceneGraph + Meshcat.
+planning (grid or GCS) -> trajectory (quintic, min-snap or GCS's own) ->
+TrajectorySource -> controller (integral backstepping or a peer) -> plant,
+with loggers and, on request, SceneGraph + Meshcat.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
@@ -26,6 +28,15 @@ from quad_drake.simulation import (SimulationDiverged, SimulationError, Tracking
                                    TrackingLoop, add_tracking_loop, sample_times, simulate,
                                    with_hold)
 from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
+
+if TYPE_CHECKING:
+    from quad_drake.planning.gcs import GcsPlan
+    from quad_drake.trajectory.min_snap import MinSnapTrajectory
+
+    # What plan_mission returns: a GcsPlan is its own trajectory. Every
+    # trajectory has position, breaks, waypoints, total_duration and to_dict().
+    Plan = PlanResult | GcsPlan
+    Trajectory = QuinticTrajectory | MinSnapTrajectory | GcsPlan
 
 __all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diagram",
            "fly", "compute_metrics", "reference_length", "format_error_length", "write_outputs", "write_mission_graphs", "summary_table",
@@ -51,8 +62,8 @@ class MissionDiagram:
 
     diagram: object  # pydrake Diagram named "quad_drake_mission"
     loop: TrackingLoop  # plant, controller, trajectory source, loggers
-    plan: PlanResult
-    trajectory: QuinticTrajectory
+    plan: Plan
+    trajectory: Trajectory
     reference: PiecewisePolynomial  # the trajectory followed by the hover hold
     duration: float  # s, simulated time: flight time + scenario.hold_time
     scene_graph: object = None
@@ -65,8 +76,8 @@ class FlightResult:
     """What fly() returns: the plan, the logs and the metrics of one run."""
 
     scenario: Scenario
-    plan: PlanResult
-    trajectory: QuinticTrajectory
+    plan: Plan
+    trajectory: Trajectory
     logs: TrackingLogs
     metrics: dict
     stats: dict = field(default_factory=dict)  # wall_time [s], steps, realtime_ratio
@@ -93,8 +104,13 @@ class FlightResult:
         return self.logs.rotor_speeds
 
 
-def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
-    """Offline part: the Dijkstra path, its condensed waypoints and their quintics.
+def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
+    """Offline part: the path and the trajectory the trajectory source plays.
+
+    planner.kind grid: the Dijkstra path and its condensed waypoints
+    (PlanResult), then trajectory.kind's quintics (QuinticTrajectory) or
+    minimum snap (MinSnapTrajectory). planner.kind gcs: the GcsPlan, which is
+    its own trajectory (returned twice).
 
     A random forest (scenario.forest) is generated first; when it has no path
     the NoPathError names its seed and obstacle counts.
@@ -115,7 +131,8 @@ def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
         from quad_drake.trajectory.min_snap import plan_min_snap_trajectory
         traj = plan_min_snap_trajectory(plan, scenario.world,
                                         average_speed=settings.average_speed,
-                                        max_acceleration=settings.max_acceleration)
+                                        max_acceleration=settings.max_acceleration,
+                                        **vars(scenario.min_snap))
     else:
         traj = plan_quintic_trajectory(
             plan.waypoints, average_speed=settings.average_speed,
@@ -124,8 +141,8 @@ def plan_mission(scenario: Scenario) -> tuple[PlanResult, QuinticTrajectory]:
     return plan, traj
 
 
-def build_mission_diagram(scenario: Scenario, *, plan: PlanResult | None = None,
-                          trajectory: QuinticTrajectory | None = None,
+def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
+                          trajectory: Trajectory | None = None,
                           meshcat=None) -> MissionDiagram:
     """Wires the mission diagram of Fig. 1 for ``scenario``.
 
@@ -224,7 +241,7 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None) -> FlightResult:
                         logs=logs, metrics=metrics, stats=stats, mission=mission)
 
 
-def compute_metrics(scenario: Scenario, plan: PlanResult, trajectory: QuinticTrajectory,
+def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
                     logs: TrackingLogs, stats: dict | None = None) -> dict:
     """Tracking, safety and effort figures of a flight (lengths m, angles deg, times s).
 
@@ -324,7 +341,9 @@ def _plan_metrics(scenario: Scenario, plan, trajectory) -> dict:
     common = {"planner": scenario.planner.kind,
               "trajectory": "gcs" if scenario.planner.kind == "gcs" else scenario.trajectory.kind,
               "waypoints": plan.waypoints.tolist(), "planning_time_s": plan.planning_time_s,
-              "trajectory_time_s": float(getattr(trajectory, "solve_time_s", 0.0)),
+              # GCS's solve is part of its planning time already.
+              "trajectory_time_s": (0.0 if trajectory is plan
+                                    else float(getattr(trajectory, "solve_time_s", 0.0))),
               "trajectory_clearance_m": (float(checked) if checked is not None
                                          and math.isfinite(checked) else None)}
     if scenario.planner.kind == "gcs":

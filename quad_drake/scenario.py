@@ -11,6 +11,7 @@ defaults below)::
     planner:    {kind, resolution, connectivity, safety_margin, algorithm}   # kind: grid or gcs
     gcs:        {GcsConfig fields}   # regions and GCS settings of planner.kind: gcs
     trajectory: {kind, average_speed, max_acceleration, speed_reduction}   # kind: quintic or min_snap
+    min_snap:   {degree, solver, time_allocation, ...}   # MinSnapSettings of trajectory.kind: min_snap
     vehicle:    {QuadrotorParams fields}
     controller: {BacksteppingGains fields}
     controller_kind: backstepping   # or "lqr" / "geometric" (quad_drake.controller.select)
@@ -56,6 +57,7 @@ from quad_drake.planning.planner import PlannerConfig
 from quad_drake.planning.random_forest import ForestConfig
 from quad_drake.planning.world import World
 from quad_drake.trajectory import TrajectoryConfig
+from quad_drake.trajectory.min_snap import MinSnapSettings
 
 __all__ = ["Scenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig", "DisturbanceConfig",
            "OutputConfig", "default_simulator_config", "load_scenario",
@@ -129,7 +131,8 @@ class Scenario:
     yaw: float = 0.0  # rad, constant yaw reference for the whole flight
     planner: PlannerConfig = field(default_factory=PlannerConfig)  # grid Dijkstra settings
     gcs: GcsConfig = field(default_factory=GcsConfig)  # planner.kind: gcs settings
-    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # quintic timing
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # kind and limits
+    min_snap: MinSnapSettings = field(default_factory=MinSnapSettings)  # trajectory.kind: min_snap
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)  # OS4 by default
     controller: BacksteppingGains = field(default_factory=BacksteppingGains)  # gains, switches
     # Which controller flies: "backstepping" (the paper's, with ``controller``'s
@@ -162,10 +165,11 @@ class Scenario:
         self.forest.validate(name="forest")
         self.planner.validate(name="planner")
         self.gcs.validate(name="gcs")
+        self.trajectory.validate(name="trajectory")
+        self.min_snap.validate(name="min_snap")
         if self.planner.kind == "gcs" and self.trajectory.kind != "quintic":
             raise ConfigError(f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
                               f"with planner.kind = 'gcs': GCS plans the trajectory itself")
-        self.trajectory.validate(name="trajectory")
         try:
             self.vehicle.validate()
         except ConfigError as e:
@@ -227,7 +231,10 @@ class Scenario:
                                 geometric=self.geometric)
 
     def _check_reference_feasible(self) -> None:
-        """The quintics' peak acceleration must be flyable within the solver's limits.
+        """The reference's peak acceleration limit must be flyable within the solver's limits.
+
+        The limit is trajectory.max_acceleration (quintics, min-snap and, by
+        default, GCS) or gcs.max_acceleration when GCS plans with its own.
 
         A reference acceleration a with |a| <= a_max needs, in the worst
         direction: a tilt of asin(a_max / g) (<= tilt_limit), a vertical
@@ -237,9 +244,13 @@ class Scenario:
         g, v, c = self.vehicle.gravity, self.vehicle, self.controller
         bound = min(g * math.sin(c.tilt_limit), g - c.min_vertical_acceleration,
                     v.max_thrust() / v.mass - g)
-        if self.trajectory.max_acceleration > bound:
+        # GCS plans with its own limit when it has one.
+        name, limit = ("gcs.max_acceleration", self.gcs.max_acceleration) if (
+            self.planner.kind == "gcs" and self.gcs.max_acceleration is not None) else (
+            "trajectory.max_acceleration", self.trajectory.max_acceleration)
+        if limit > bound:
             raise ConfigError(
-                f"trajectory.max_acceleration = {self.trajectory.max_acceleration!r} m/s^2 "
+                f"{name} = {limit!r} m/s^2 "
                 f"cannot be flown: at most {bound:.4g} m/s^2 keeps the reference within the "
                 f"tilt limit ({c.tilt_limit_deg:g} deg), the minimum vertical acceleration "
                 f"and the rotors' maximum thrust")

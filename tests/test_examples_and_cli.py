@@ -58,6 +58,10 @@ def test_compare_pipelines_quick(tmp_path):
     paper = rows["grid + quintic + backstepping (paper)"]
     for name in ("grid + min-snap + backstepping", "GCS + backstepping"):
         assert rows[name]["flight_time_s"] < paper["flight_time_s"], name
+    # GCS's solve is inside its planning time; min-snap's QPs come after the grid's.
+    assert rows["GCS + backstepping"]["trajectory_time_s"] == 0.0
+    assert rows["grid + min-snap + backstepping"]["trajectory_time_s"] > 0.0
+    assert paper["trajectory_time_s"] == 0.0
     tuned = rows["grid + quintic + backstepping, tuned gains"]
     assert tuned["max_position_error_m"] <= paper["max_position_error_m"]
     assert (out / "comparison.md").read_text().strip() in stdout
@@ -75,9 +79,12 @@ def test_cli_fly_without_replay(tmp_path):
     src = (ROOT / "quad_drake" / "scenarios" / "paper_forest.yaml").read_text()
     scenario.write_text(src + "hold_time: 0.5\n")
     run(["-m", "quad_drake.cli", "fly", str(scenario), "--out", str(tmp_path / "o"),
-         "--no-replay", "--integrator", "runge_kutta5", "--accuracy", "1e-4"], cwd=tmp_path)
+         "--no-replay", "--integrator", "runge_kutta5", "--accuracy", "1e-4",
+         "--paper-faithful", "--gains", "tuned"], cwd=tmp_path)
     metrics = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert metrics["integrator"] == "runge_kutta5" and metrics["accuracy"] == 1e-4
+    # --gains replaces the controller block; --paper-faithful still applies to it.
+    assert metrics["controller"]["paper_faithful"] is True
     assert not (tmp_path / "o" / "replay.html").exists()
 
 
@@ -88,6 +95,11 @@ def test_cli_fly_without_replay(tmp_path):
     (["fly", "--accuracy", "1e-300", "--no-replay"], "simulator.accuracy = 1e-300"),
     (["plan", "--resolution", "0.01"], "planner.resolution = 0.01 m gives a 3001 x 2301 x 1201"),
     (["plan", "--resolution", "-1"], "resolution"),
+    (["plan", "--planner", "gcs", "--trajectory", "min_snap"],
+     "trajectory.kind = 'min_snap' cannot be combined with planner.kind = 'gcs'"),
+    (["fly", "--controller", "lqr", "--gains", "tuned", "--no-replay"],
+     "--gains sets the backstepping controller, but controller_kind = 'lqr' flies"),
+    (["fly", "--gains", "nonexistent.yaml", "--no-replay"], "nonexistent.yaml"),
 ])
 def test_cli_bad_input_is_a_clear_error(tmp_path, args, message):
     (tmp_path / "bad.yaml").write_text("mass: -1\n")

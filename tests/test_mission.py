@@ -259,3 +259,21 @@ def test_metrics_from_hand_made_logs():
     near = mission.compute_metrics(scenario, plan, trajectory, logs)
     assert near["collision"] is False
     assert near["min_clearance_m"] == pytest.approx(0.3, abs=1e-9)
+
+
+def test_plan_mission_passes_the_min_snap_block():
+    """trajectory.kind min_snap with a min_snap: block: the planned trajectory has the
+    block's degree, and its checked clearance is the inflation or more."""
+    from quad_drake.planning import Bounds, Tree, World
+    from quad_drake.scenario import Scenario
+    from quad_drake.trajectory.min_snap import MinSnapTrajectory
+
+    scenario = Scenario(world=World(bounds=Bounds([0, 0, 0], [10, 6, 4]),
+                                    trees=[Tree(x=5.0, y=3.0, radius=0.5, height=10.0)]),
+                        start=[1.0, 1.0, 1.0], goal=[9.0, 5.0, 1.0])
+    scenario.trajectory.kind = "min_snap"
+    scenario.min_snap.degree = 9
+    plan, trajectory = mission.plan_mission(scenario.validate())
+    assert isinstance(trajectory, MinSnapTrajectory) and trajectory.config.degree == 9
+    assert trajectory.position.getPolynomial(0, 0, 0).GetDegree() == 9
+    assert trajectory.clearance >= plan.inflation

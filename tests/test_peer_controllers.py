@@ -361,8 +361,11 @@ def test_scalar_conversion_gives_the_same_outputs(name):
     for e, a, s in zip(expected, ad, sym):
         np.testing.assert_allclose([v.value() for v in a], e, rtol=1e-12)
         np.testing.assert_allclose([v.Evaluate(env) for v in s], e, rtol=1e-10)
-    # Some rotors are at a limit at this state, so the mixer's min/max ran too.
-    assert np.all((expected[0] >= P.min_rotor_speed) & (expected[0] <= P.max_rotor_speed))
+    if name == "geometric":
+        # Some rotors are at a limit at this state, so the mixer's min/max branches ran
+        # in every scalar type too.
+        w = expected[0]
+        assert np.any(np.isclose(w, P.min_rotor_speed) | np.isclose(w, P.max_rotor_speed)), w
 
 
 def test_rotor_speeds_stay_within_the_limits_far_from_hover():

@@ -115,6 +115,11 @@ vehicle: {mass: 0.6}
     ("geometric: {kx: 0}", r"geometric.kx = 0.0: must be > 0"),
     ("geometric: {k_x: 1}", r"unknown field 'geometric.k_x'"),
     ("gcs: {order: 2}", r"s.yaml: gcs.order = 2"),
+    ("min_snap: {degree: 5}", r"s.yaml: min_snap.degree = 5: must be an integer >= 7"),
+    ("min_snap: {time_allocation: fast}", r"min_snap.time_allocation = 'fast'"),
+    ("planner: {kind: gcs}\ngcs: {max_acceleration: 50}",
+     r"gcs.max_acceleration = 50.0 m/s\^2 cannot be flown"),
+    ("planner: {kind: gcs}\ntrajectory: {kind: minsnap}", r"trajectory.kind = 'minsnap': valid"),
     ("planner: {kind: gcs}\ntrajectory: {kind: min_snap}",
      r"trajectory.kind = 'min_snap' cannot be combined with planner.kind = 'gcs'"),
     ("gcs: {max_speed: -1}", r"gcs.max_speed = -1.0: must be > 0"),
@@ -129,7 +134,8 @@ def test_peer_controller_sections_load_from_yaml(tmp_path):
     path = write(tmp_path, "controller_kind: geometric\n"
                            "lqr: {position_weight: 100, feedforward: acceleration}\n"
                            "geometric: {kx: 5, ki: 0}\n"
-                           "planner: {kind: gcs}\ngcs: {order: 4, max_speed: 2.5}\n")
+                           "planner: {kind: gcs}\ngcs: {order: 4, max_speed: 2.5}\n"
+                           "min_snap: {degree: 9, time_allocation: time}\n")
     s = load_scenario(path)
     assert (s.lqr.position_weight, s.lqr.feedforward, s.lqr.velocity_weight) == (
         100.0, "acceleration", 30.0)
@@ -138,6 +144,8 @@ def test_peer_controller_sections_load_from_yaml(tmp_path):
     assert (choice.kind, choice.geometric, choice.lqr) == ("geometric", s.geometric, s.lqr)
     assert (s.planner.kind, s.trajectory.kind) == ("gcs", "quintic")
     assert (s.gcs.order, s.gcs.max_speed, s.gcs.max_acceleration) == (4, 2.5, None)
+    assert (s.min_snap.degree, s.min_snap.time_allocation, s.min_snap.solver) == (
+        9, "time", "clarabel")
 
 
 def test_run_sections_load_from_yaml(tmp_path):

@@ -59,8 +59,3 @@ class ControllerChoice:
             return GeometricController(params, self.geometric)  # None: GeometricConfig()
         from quad_drake.controller import IntegralBacksteppingController
         return IntegralBacksteppingController(params, self.gains)
-
-    @property
-    def tilt_limit_deg(self) -> float:
-        """The tilt the envelope judges against: the backstepping gains' limit for every kind."""
-        return self.gains.tilt_limit_deg

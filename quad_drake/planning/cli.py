@@ -19,13 +19,16 @@ also be run as ``python -m quad_drake.planning.cli``.
 import argparse
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
+from quad_drake.planning.planner import PLANNER_KINDS
 from quad_drake.planning.random_forest import FOREST_KINDS, describe_forest, resolve_forest
+from quad_drake.trajectory import TRAJECTORY_KINDS
 
 __all__ = ["configure_parser", "run", "plan_report", "format_report", "main"]
 
@@ -43,10 +46,10 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
                              "map (default: the scenario's forest.kind)")
     parser.add_argument("--seed", type=int, metavar="N",
                         help="random forest seed (default: the scenario's forest.seed)")
-    parser.add_argument("--planner", choices=("grid", "gcs"),
+    parser.add_argument("--planner", choices=PLANNER_KINDS,
                         help="grid Dijkstra with condensing, or GCS over convex free regions "
                              "(default: the scenario's planner.kind)")
-    parser.add_argument("--trajectory", choices=("quintic", "min_snap"),
+    parser.add_argument("--trajectory", choices=TRAJECTORY_KINDS,
                         help="rest-to-rest quintics or minimum snap (grid planner; default: "
                              "the scenario's trajectory.kind)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -56,7 +59,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
 
 
 def plan_report(scenario, plan, trajectory) -> dict:
-    """The report (JSON-friendly dict) of a plan and its quintic trajectory."""
+    """The report (JSON-friendly dict) of a plan and its trajectory (quintic, min-snap or GCS)."""
     report = plan.to_dict()
     report["start"] = list(map(float, scenario.start))
     report["goal"] = list(map(float, scenario.goal))
@@ -64,10 +67,21 @@ def plan_report(scenario, plan, trajectory) -> dict:
     report["trajectory"] = {"kind": "gcs"} if trajectory is plan else trajectory.to_dict()
     report["total_flight_time_s"] = trajectory.total_duration
     report["vehicle_radius_m"] = scenario.vehicle.vehicle_radius
+    # A world without obstacles has infinite clearances: null in JSON, which has no Infinity.
+    for key in ("straight_line_clearance_m", "condensed_clearance_m", "clearance_m"):
+        if isinstance(report.get(key), float) and not math.isfinite(report[key]):
+            report[key] = None
     report["forest"] = {"kind": scenario.forest.kind, "seed": scenario.forest.seed,
                         "trees": len(scenario.world.trees), "boxes": len(scenario.world.boxes),
                         "description": describe_forest(scenario)}
     return report
+
+
+def _clearance(meters, obstacle) -> str:
+    """A checked clearance [m] and its obstacle; None: a world without obstacles."""
+    if meters is None:
+        return "unbounded (no obstacles)"
+    return f"{meters:.3f} m" + (f" (to {obstacle})" if obstacle is not None else "")
 
 
 def _gcs_lines(report: dict) -> list[str]:
@@ -80,7 +94,7 @@ def _gcs_lines(report: dict) -> list[str]:
         f"{report['seed_path_time_s']:.3f} s, regions {report['region_time_s']:.3f} s, GCS "
         f"{report['solve_time_s']:.3f} s)",
         f"path: {report['path_length_m']:.2f} m; checked clearance "
-        f"{report['clearance_m']:.3f} m (to {report['clearance_obstacle']}); peaks "
+        f"{_clearance(report['clearance_m'], report['clearance_obstacle'])}; peaks "
         f"{report['peak_speed_m_s']:.3f} m/s, {report['peak_acceleration_m_s2']:.3f} m/s2 "
         f"(time scale {report['time_scale']:.3f})",
         "segment joints [m]:",
@@ -98,11 +112,12 @@ def _grid_lines(report: dict) -> list[str]:
         f"Dijkstra {report['search_time_s']:.3f} s, condensing {report['condense_time_s']:.3f} s)",
         f"straight line start-goal: {report['straight_line_length_m']:.2f} m, "
         + ("blocked" if report["straight_line_blocked"] else "free")
-        + f" (clearance {report['straight_line_clearance_m']:.3f} m)",
+        + (" (no obstacles)" if report["straight_line_clearance_m"] is None
+           else f" (clearance {report['straight_line_clearance_m']:.3f} m)"),
         f"raw Dijkstra path: {report['raw_length_m']:.2f} m, {report['raw_points']} points",
         f"condensed path: {report['condensed_length_m']:.2f} m, {len(report['waypoints'])} "
         f"waypoints, {report['reduction_percent']:.1f} % shorter; min clearance "
-        f"{report['condensed_clearance_m']:.3f} m (to {report['condensed_nearest_obstacle']})",
+        f"{_clearance(report['condensed_clearance_m'], report['condensed_nearest_obstacle'])}",
         "waypoints [m]:",
     ]
 
@@ -131,7 +146,7 @@ def format_report(report: dict, source: str) -> str:
             f"({trajectory['inserted_waypoints']} inserted), degree {trajectory['degree']}, "
             f"{trajectory['time_allocation']} time allocation, {trajectory['qp_solves']} QPs "
             f"({trajectory['solver']}) in {trajectory['solve_time_s']:.3f} s; checked clearance "
-            f"{trajectory['clearance_m']:.3f} m (to {trajectory['nearest_obstacle']}); peaks "
+            f"{_clearance(trajectory['clearance_m'], trajectory['nearest_obstacle'])}; peaks "
             f"{trajectory['peak_speed_m_s']:.3f} m/s, "
             f"{trajectory['peak_acceleration_m_s2']:.3f} m/s2")
         lines.append("segment durations [s]: " + ", ".join(
@@ -143,7 +158,7 @@ def format_report(report: dict, source: str) -> str:
 
 def _write_json(path: Path, data: dict) -> None:
     """Writes ``data`` as JSON atomically."""
-    write_text_atomic(path, json.dumps(data, indent=2) + "\n")
+    write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def _override(scenario, block: str, args, fields: dict) -> None:
@@ -177,6 +192,10 @@ def run(args) -> int:
         _override(scenario, "planner", args, {"kind": "planner", "resolution": "resolution",
                                               "connectivity": "connectivity"})
         _override(scenario, "trajectory", args, {"kind": "trajectory"})
+        try:
+            scenario.validate()  # the overrides together (e.g. min-snap with GCS)
+        except ConfigError as e:
+            raise ConfigError(f"{source}: {e}") from None
         _override(scenario, "forest", args, {"kind": "forest", "seed": "seed"})
         try:
             scenario = resolve_forest(scenario)

@@ -226,7 +226,7 @@ class GcsPlan:
             "peak_speed_m_s": self.peak_speed,
             "peak_acceleration_m_s2": self.peak_acceleration,
             "path_length_m": self.path_length,
-            "clearance_m": self.clearance,
+            "clearance_m": self.clearance if math.isfinite(self.clearance) else None,
             "clearance_obstacle": self.clearance_obstacle,
             "solver": self.solver,
             "seed_path_time_s": self.seed_path_time_s,

@@ -39,7 +39,8 @@ class PlannerConfig:
     """Planner settings (YAML: the scenario's ``planner:`` block).
 
     ``kind: gcs`` plans with the scenario's ``gcs:`` settings and the same
-    bounds and inflation (safety_margin); the grid fields are then unused.
+    bounds and inflation (safety_margin); the grid fields then only shape
+    the grid path whose points seed GCS's regions.
     """
 
     kind: str = "grid"  # "grid" (Dijkstra + condensing) or "gcs" (convex regions + GCS)

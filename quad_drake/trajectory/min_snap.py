@@ -64,8 +64,6 @@ trajectory that still fails after ``max_inserted_waypoints`` insertions
 raises MinSnapClearanceError; no unchecked trajectory is returned.
 """
 
-from __future__ import annotations
-
 import math
 import time
 from dataclasses import dataclass, field
@@ -79,7 +77,7 @@ from scipy.optimize import minimize
 from quad_drake.config import ConfigError, check_integer, check_positive
 from quad_drake.trajectory.quintic import PEAK_SPEED_FACTOR
 
-__all__ = ["MinSnapConfig", "MinSnapSolution", "MinSnapTrajectory", "MinSnapClearanceError",
+__all__ = ["MinSnapSettings", "MinSnapConfig", "MinSnapSolution", "MinSnapTrajectory", "MinSnapClearanceError",
            "solve_min_snap", "polynomial_peaks", "trajectory_clearance", "bounds_excess",
            "plan_min_snap_trajectory", "TIME_ALLOCATIONS", "SOLVERS"]
 
@@ -94,8 +92,29 @@ _SCALE_SLACK = 1.0 + 1e-9  # the scaled peaks land just inside the limits despit
 _BOUNDS_TOLERANCE = 1e-9  # m, rounding allowed outside the map box (the start may lie on it)
 
 
-class MinSnapClearanceError(RuntimeError):
+class MinSnapClearanceError(ValueError):
     """No checked collision-free min-snap trajectory was found within the insertion budget."""
+
+
+@dataclass
+class MinSnapSettings:
+    """The scenario's ``min_snap:`` block: what trajectory.kind = min_snap adds to the limits.
+
+    The speed and acceleration limits come from the ``trajectory:`` block
+    (average_speed, max_acceleration); see MinSnapConfig for the meaning of each field.
+    """
+
+    degree: int = 7  # polynomial degree per segment and axis (>= 7)
+    solver: str = "clarabel"  # "clarabel" or "osqp"
+    time_allocation: str = "snap"  # "proportional", "snap" (Mellinger-Kumar) or "time"
+    allocation_evaluations: int = 400  # max QP solves of the duration search per round
+    clearance_period: float = 0.01  # s, longest time between two clearance samples
+    max_inserted_waypoints: int = 40  # chord midpoints added before giving up
+
+    def validate(self, *, name: str = "min_snap") -> "MinSnapSettings":
+        """Raises ConfigError naming the first invalid field; returns self."""
+        MinSnapConfig(**vars(self)).validate(name=name)
+        return self
 
 
 @dataclass

@@ -37,7 +37,7 @@ def _subplots(rows: int, height: float):
 
 
 def _mark_waypoints(axes, waypoint_times) -> None:
-    """Dotted vertical lines at the waypoint times (the quintic segments' boundaries)."""
+    """Dotted vertical lines at the waypoint times (the trajectory segments' boundaries)."""
     for i, ax in enumerate(np.atleast_1d(axes)):
         for k, t in enumerate(waypoint_times if waypoint_times is not None else ()):
             ax.axvline(t, color="0.55", ls=":", lw=0.9, zorder=0,
