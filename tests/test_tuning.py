@@ -1,8 +1,8 @@
 """Automatic gain tuning (quad_drake.tuning): the cost from first principles, the search's
 reproducibility, and the shipped gains (issue 11, item 4).
 
-The slowest test re-runs the shipped tuning (TuningConfig(), 150 evaluations: about a
-minute on an idle 2-core machine) and checks that it reproduces the shipped gains' cost.
+The slowest test re-runs the shipped tuning (TuningConfig(), 120 evaluations: about 65 s
+on a shared 2-core machine) and checks that it reproduces the shipped gains' cost.
 """
 
 import dataclasses
@@ -19,6 +19,7 @@ from scipy import signal
 
 from quad_drake import BacksteppingGains, ConfigError, QuadrotorParams
 from quad_drake.config import load_validated
+from quad_drake.envelope import fly_combined_step
 from quad_drake.mission import fly
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.tuning import (SHIPPED_GAINS_PATH, Constraints, CostWeights, FlightFigures,
@@ -26,9 +27,19 @@ from quad_drake.tuning import (SHIPPED_GAINS_PATH, Constraints, CostWeights, Fli
                                load_tuned_gains, make_flights, tune_gains, write_gains)
 from quad_drake.tuning.cost import (CLEARANCE_SCALE, OVERSHOOT_SCALE, SATURATION_SCALE,
                                     TILT_SCALE)
+from quad_drake.tuning.flights import HOVER
 
 ROOT = Path(__file__).resolve().parents[1]
 TILT_LIMIT = BacksteppingGains().tilt_limit_deg
+#: deg, the combined steps' tilt slack (Constraints.combined_tilt_slack_deg).
+COMBINED_SLACK = 1.0
+#: The gains shipped before the cost had its combined steps (seed 0, 150 evaluations, cost
+#: 1.951 then): their stiff attitude loop overshoots the commanded 35 deg tilt to 43.9 deg
+#: on a 2 m x step with a 30 deg yaw step.
+ENVELOPE_SHRINKING_GAINS = BacksteppingGains(
+    c1=56.4449, c2=28.9617, c3=56.4449, c4=28.9617, c5=8.28229, c6=10.8802, c7=13.5209,
+    c8=4.57305, c9=4.63517, c10=3.79191, c11=4.63517, c12=3.79191, lambda4=2.20037,
+    lambda5=4.14607, lambda6=4.14607)
 
 
 @pytest.fixture(scope="module")
@@ -68,6 +79,13 @@ def default_evaluation(flights):
     ({"step_duration": -1.0}, "TuningConfig.step_duration"),
     ({"scenario": "no_such_forest"}, "TuningConfig.scenario = 'no_such_forest'"),
     ({"yaw_step_deg": 200.0}, "TuningConfig.yaw_step_deg"),
+    ({"combined_steps": [((0.0, 0.0, 0.0), 2.0)]}, "TuningConfig.combined_steps[0]"),
+    ({"combined_steps": [((1.0, 0.0), 2.0)]}, "TuningConfig.combined_steps[0]"),
+    ({"combined_steps": [((1.0, 0.0, 0.0), -2.0)]}, "TuningConfig.combined_steps[0].size"),
+    ({"combined_steps": [2.0]}, "TuningConfig.combined_steps[0] = 2.0"),
+    ({"combined_yaw_step_deg": 180.0}, "TuningConfig.combined_yaw_step_deg"),
+    ({"constraints": Constraints(combined_tilt_slack_deg=-1.0)},
+     "TuningConfig.constraints.combined_tilt_slack_deg"),
     ({"weights": CostWeights(overshoot=-1.0)}, "TuningConfig.weights.overshoot"),
     ({"constraints": Constraints(max_overshoot=1.5)}, "TuningConfig.constraints.max_overshoot"),
     ({"constraints": Constraints(max_step_saturated_fraction=-0.1)},
@@ -82,6 +100,17 @@ def test_bad_config_names_the_field(changes, named):
 def test_default_config_is_valid_and_flies_the_yaw_step_only_for_yaw_gains():
     assert TuningConfig().validate().flies_yaw_step
     assert not TuningConfig(tuned=["c7", "c8"]).validate().flies_yaw_step
+
+
+def test_combined_flights_are_the_configured_steps_with_unit_directions(flights):
+    assert flights.names == ("mission", "x_step", "z_step", "yaw_step", "combined1",
+                             "combined2")
+    step1, yaw1 = flights.combined["combined1"]
+    step2, yaw2 = flights.combined["combined2"]
+    np.testing.assert_allclose(step1, [2.0, 0.0, 0.0])
+    np.testing.assert_allclose(step2, 4.0 / math.sqrt(3.0) * np.array([1.0, -1.0, -1.0]))
+    assert yaw1 == yaw2 == pytest.approx(math.radians(30.0))
+    assert Constraints().combined_tilt_slack_deg == COMBINED_SLACK
 
 
 # --- the cost from first principles --------------------------------------------------------
@@ -133,6 +162,12 @@ def _step(**changes):
     return FlightFigures(**{**base, **changes})
 
 
+def _combined(**changes):
+    base = dict(name="combined1", duration=10.0, max_tilt_deg=TILT_LIMIT + COMBINED_SLACK,
+                saturated_fraction=0.6, final_position_error_m=0.5, final_yaw_error_deg=5.0)
+    return FlightFigures(**{**base, **changes})
+
+
 def _mission(**changes):
     base = dict(name="mission", duration=37.5, max_tilt_deg=TILT_LIMIT, saturated_fraction=0.0,
                 max_error_m=2e-3, rms_error_m=3e-4, min_clearance_m=0.0)
@@ -155,12 +190,15 @@ def test_performance_terms_are_the_figures_over_their_scales():
     ("mission", "saturated_fraction", 0.0, 0.001, "mission_saturation", SATURATION_SCALE),
     ("mission", "max_tilt_deg", TILT_LIMIT, TILT_LIMIT + 0.5, "mission_tilt", TILT_SCALE),
     ("mission", "min_clearance_m", 0.0, -0.002, "mission_collision", CLEARANCE_SCALE),
+    # Combined steps: the tilt limit has the slack; saturation and settling are not scored.
+    ("combined1", "max_tilt_deg", TILT_LIMIT + COMBINED_SLACK, TILT_LIMIT + COMBINED_SLACK + 0.02,
+     "combined1_tilt", TILT_SCALE),
 ])
 def test_each_penalty_activates_exactly_when_its_constraint_is_violated(
         flight, field, limit, outside, term, scale):
     """At the limit every penalty is zero; just beyond it only that penalty is non-zero and
     equals weight x excess / scale (weight 10)."""
-    make = _mission if flight == "mission" else _step
+    make = {"mission": _mission, "combined1": _combined}.get(flight, _step)
     at_limit = cost_breakdown({flight: make(**{field: limit})}, tilt_limit_deg=TILT_LIMIT)
     beyond = cost_breakdown({flight: make(**{field: outside})}, tilt_limit_deg=TILT_LIMIT)
     penalties = [k for k in at_limit if k.endswith(("overshoot", "tilt", "saturation",
@@ -171,6 +209,38 @@ def test_each_penalty_activates_exactly_when_its_constraint_is_violated(
     inside = cost_breakdown({flight: make(**{field: limit - math.copysign(1e-3, outside - limit)})},
                             tilt_limit_deg=TILT_LIMIT)
     assert inside[term] == 0.0
+
+
+def test_combined_step_scores_only_tilt_and_failure():
+    terms = cost_breakdown({"combined2": _combined(name="combined2", saturated_fraction=1.0,
+                                                   final_position_error_m=3.0)},
+                           tilt_limit_deg=TILT_LIMIT)
+    assert terms == {"combined2_tilt": 0.0, "combined2_failure": 0.0}
+    failed = FlightFigures(name="combined2", duration=10.0, failed=True, stop_time=5.0)
+    terms = cost_breakdown({"combined2": failed}, tilt_limit_deg=TILT_LIMIT)
+    assert terms == {"combined2_tilt": 0.0, "combined2_failure": pytest.approx(1.5e5)}
+
+
+@pytest.mark.parametrize("gains,violates", [(BacksteppingGains(), False),
+                                            (ENVELOPE_SHRINKING_GAINS, True)])
+def test_combined_step_tilt_penalty_is_the_flown_tilt_beyond_limit_plus_slack(
+        flights, gains, violates):
+    """The 2 m x + 30 deg yaw flight (fused) flies the tilt the modular diagram flies
+    (quad_drake.envelope, an independent build of the loop); the penalty is 10 per degree
+    beyond 35 + 1 deg exactly when that tilt crosses it: the default gains stay at the
+    commanded 35 deg, the old stiff gains overshoot to ~44 deg."""
+    figures = flights.fly_combined("combined1", gains)
+    modular = fly_combined_step((2.0, 0.0, 0.0), math.radians(30.0), gains=gains,
+                                duration=10.0, hover=HOVER)
+    assert not figures.failed and modular.failure is None
+    assert figures.max_tilt_deg == pytest.approx(modular.max_tilt_deg, abs=0.05)
+    assert (modular.max_tilt_deg > TILT_LIMIT + COMBINED_SLACK) == violates, modular.max_tilt_deg
+    terms = cost_breakdown({"combined1": figures}, tilt_limit_deg=TILT_LIMIT)
+    expected = 10.0 * max(0.0, modular.max_tilt_deg - TILT_LIMIT - COMBINED_SLACK)
+    assert terms["combined1_tilt"] == pytest.approx(expected, abs=0.5)
+    assert (terms["combined1_tilt"] > 0) == violates
+    if violates:
+        assert terms["combined1_tilt"] > 50.0  # ~79: far above any performance term
 
 
 def test_a_failed_flight_scores_only_its_finite_failure_penalty():
@@ -285,13 +355,31 @@ def test_tuned_gains_fly_the_paper_mission_within_the_constraints(shipped):
         f = evaluation.figures[name]
         assert f.overshoot <= 0.10 and f.max_tilt_deg <= gains.tilt_limit_deg
         assert f.saturated_fraction <= 0.05
+    for name in ("combined1", "combined2"):
+        assert evaluation.figures[name].max_tilt_deg <= gains.tilt_limit_deg + COMBINED_SLACK
+
+
+@pytest.mark.parametrize("direction,size", [((1.0, 0.0, 0.0), 2.0), ((1.0, -1.0, -1.0), 4.0)])
+def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, direction, size):
+    """quad_drake.envelope's verdict (modular backend, its default simulator, 20 s from hover
+    at (0, 0, 5) m) on the worst cells of the sweep with a 30 deg yaw step: x at 2 m (where
+    the gains tuned without combined steps tilted to 43.9 deg) and (1, -1, -1) at 4 m (51.0
+    deg). Converged to < 1 cm and < 1 deg, tilt within 35 + 3 deg."""
+    gains, _ = shipped
+    step = size * np.asarray(direction) / np.linalg.norm(direction)
+    outcome = fly_combined_step(step, math.radians(30.0), gains=gains)
+    assert outcome.holds(tilt_limit_deg=gains.tilt_limit_deg), (
+        outcome.failure, outcome.max_tilt_deg, outcome.final_position_error_m,
+        outcome.final_yaw_error_deg)
+    old = fly_combined_step(step, math.radians(30.0), gains=ENVELOPE_SHRINKING_GAINS)
+    assert not old.holds(tilt_limit_deg=gains.tilt_limit_deg)  # the check can fail
 
 
 def test_tuning_from_the_fixed_seed_reproduces_the_shipped_gains_cost(shipped):
-    """The whole shipped tuning (TuningConfig(), seed 0, 150 evaluations) again."""
+    """The whole shipped tuning (TuningConfig(), seed 0, 120 evaluations) again."""
     gains, evaluation = shipped
     result = tune_gains(TuningConfig())
-    assert result.evaluations == 150
+    assert result.evaluations == 120
     assert result.cost == pytest.approx(evaluation.cost, rel=0.01), (
         f"tuned {result.cost} ({result.parameters}) vs shipped {evaluation.cost}")
 

@@ -11,8 +11,9 @@ the log of the tuned gains, within bounds::
     python -m quad_drake.tuning [--seed N] [--out FILE] [--quick]
 
 The shipped gains, quad_drake/gains/tuned.yaml (load_tuned_gains()), are the
-output of TuningConfig() (seed 0, 150 evaluations); the file's comments give
-the cost, its terms, the settings and the date.
+output of TuningConfig() (seed 0, 120 evaluations, about 65 s on a shared
+2-core machine); the file's comments give the cost, its terms, the settings
+and the date.
 
 Tuned parameters (TuningConfig.tuned, names from PARAMETERS; "=" ties gains)
 -------------------------------------------------------------------------
@@ -35,6 +36,17 @@ figures from the 10 ms samples:
    x = y are tied and OS4 is symmetric (Ixx = Iyy).
 3. ``yaw_step``: the same hover, yaw reference 45 deg for 10 s (flown only
    when a yaw gain is tuned).
+4. ``combined1``, ``combined2`` (TuningConfig.combined_steps): the same
+   hover, the position reference jumps by 2 m along x (combined1) and by
+   4 m along (1, -1, -1)/sqrt(3) (combined2) and the yaw reference to
+   30 deg (combined_yaw_step_deg), 10 s each. They guard the flight
+   envelope (quad_drake.envelope, nine directions, 30 deg yaw step): a
+   large step saturates the commanded tilt at the solver's 35 deg, and a
+   stiff attitude loop then overshoots it. The gains tuned without them
+   (c1=c3 = 56, c2=c4 = 29) flew 34.97 deg on the 1 m x step but 43.9 deg
+   on combined1 and 51.0 deg on combined2, the worst cells of the sweep at
+   2 m and 4 m, and held only the 1 m steps; the default gains fly 35.0
+   deg on both and hold to 4 m.
 
 Cost (dimensionless; weights TuningConfig.weights, all 1 for the performance terms)
 -----------------------------------------------------------------------------------
@@ -54,11 +66,16 @@ linearly with the excess (TuningConfig.constraints, weights 10):
 - overshoot: the stepped coordinate's peak beyond the step, / step size,
   must be <= 10 % on every step flight; 10 per percentage point above;
 - tilt: acos(cos roll cos pitch) must stay <= the gains' tilt_limit_deg
-  (35 deg) on every flight; 10 per degree above;
+  (35 deg) on every flight; 10 per degree above. On the combined steps
+  the limit is tilt_limit_deg + Constraints.combined_tilt_slack_deg
+  (1 deg: 36 deg, tighter than the envelope's 3 deg slack, a margin for
+  the directions not flown); 10 per degree above. The combined steps
+  score nothing else (no IAE, overshoot or saturation: a 4 m step
+  saturates the rotors by design), except a failure;
 - rotor saturation: the fraction of samples with a commanded rotor speed at
   its lower or upper limit (compute_metrics' saturated_fraction) must be
-  <= 5 % on each step flight and 0 on the mission; 10 per percentage point
-  above;
+  <= 5 % on each x, z, yaw step flight and 0 on the mission; 10 per
+  percentage point above;
 - collision: the mission's min clearance (compute_metrics: vehicle sphere
   to obstacles along the flown path) must be >= 0; 10 per cm below;
 - failure: a flight that diverges (leaves the envelope, or its reference
@@ -69,7 +86,9 @@ linearly with the excess (TuningConfig.constraints, weights 10):
 
 The cost is the sum of the terms (Evaluation.breakdown names each). The
 default gains score 3.003 (mission 0.588 + 0.521, steps 0.672 + 0.685 +
-0.539, no penalty).
+0.539, no penalty; combined steps 35.00 and 34.98 deg); the shipped gains
+2.411 (mission 0.373 + 0.335, steps 0.638 + 0.613 + 0.453, no penalty;
+combined steps 35.58 and 34.97 deg).
 
 Search
 ------

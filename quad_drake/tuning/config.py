@@ -7,6 +7,7 @@ in quad_drake.tuning.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 
 from quad_drake.config import (ConfigError, check_finite, check_integer, check_nonnegative,
@@ -86,7 +87,10 @@ class Constraints:
     max_step_saturated_fraction: float = 0.05
     max_mission_saturated_fraction: float = 0.0
     # Tilt: every flight's max tilt must stay within the tuned gains'
-    # tilt_limit_deg (the attitude-reference solver's limit on the command).
+    # tilt_limit_deg (the attitude-reference solver's limit on the command);
+    # on the combined-step flights within tilt_limit_deg + this slack [deg]
+    # (the flight envelope allows 3 deg: quad_drake.envelope.StepOutcome.holds).
+    combined_tilt_slack_deg: float = 1.0
 
     def validate(self, *, name: str = "constraints") -> "Constraints":
         for key in ("max_overshoot", "max_step_saturated_fraction",
@@ -95,6 +99,7 @@ class Constraints:
             check_nonnegative(name, key, value)
             if value > 1:
                 raise ConfigError(f"{name}.{key} = {value!r}: must be a fraction in [0, 1]")
+        check_nonnegative(name, "combined_tilt_slack_deg", self.combined_tilt_slack_deg)
         return self
 
 
@@ -111,7 +116,7 @@ class TuningConfig:
     """
 
     seed: int = 0  # numpy Generator seed of the initial search directions
-    max_evaluations: int = 150  # cost evaluations (flight sets), the start included
+    max_evaluations: int = 120  # cost evaluations (flight sets), the start included
     method: str = "nelder-mead"  # one of METHODS
     tuned: list[str] = field(default_factory=lambda: list(DEFAULT_TUNED))  # PARAMETERS keys
     # (low, high) per tuned parameter; parameters missing here use DEFAULT_BOUNDS.
@@ -122,6 +127,15 @@ class TuningConfig:
     step_duration: float = 10.0  # s, each step flight
     position_step: float = 1.0  # m, the x and z steps from hover at (0, 0, 2) m
     yaw_step_deg: float = 45.0  # deg, the yaw step (flown when a yaw gain is tuned)
+    # Combined steps from the same hover, step_duration each: (direction, size [m]);
+    # the position reference jumps by size x direction / |direction| and the yaw
+    # reference to combined_yaw_step_deg. They guard the flight envelope
+    # (quad_drake.envelope): only their tilt (and failure) is scored. The two
+    # defaults are where the gains tuned without them tilted most (43.9 deg at
+    # 2 m along x, 51.0 deg at 4 m along (1, -1, -1), 30 deg yaw step).
+    combined_steps: list[tuple[tuple[float, float, float], float]] = field(
+        default_factory=lambda: [((1.0, 0.0, 0.0), 2.0), ((1.0, -1.0, -1.0), 4.0)])
+    combined_yaw_step_deg: float = 30.0
     weights: CostWeights = field(default_factory=CostWeights)
     constraints: Constraints = field(default_factory=Constraints)
 
@@ -171,6 +185,22 @@ class TuningConfig:
         check_positive(name, "yaw_step_deg", self.yaw_step_deg)
         if self.yaw_step_deg >= 180:
             raise ConfigError(f"{name}.yaw_step_deg = {self.yaw_step_deg!r}: must be < 180")
+        for k, step in enumerate(self.combined_steps):
+            label = f"{name}.combined_steps[{k}]"
+            try:
+                direction, size = step
+                direction = [float(v) for v in direction]
+            except (TypeError, ValueError):
+                raise ConfigError(f"{label} = {step!r}: must be ((dx, dy, dz), size_m)") from None
+            if len(direction) != 3 or not all(math.isfinite(v) for v in direction) \
+                    or not any(direction):
+                raise ConfigError(f"{label} = {step!r}: the direction must be 3 finite "
+                                  "numbers, not all zero")
+            check_positive(label, "size", size)
+        check_finite(name, "combined_yaw_step_deg", self.combined_yaw_step_deg)
+        if abs(self.combined_yaw_step_deg) >= 180:
+            raise ConfigError(f"{name}.combined_yaw_step_deg = "
+                              f"{self.combined_yaw_step_deg!r}: must be within (-180, 180)")
         self.weights.validate(name=f"{name}.weights")
         self.constraints.validate(name=f"{name}.constraints")
         return self

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.tuning.config import CostWeights, Constraints, TuningConfig
-from quad_drake.tuning.flights import FlightFigures, TuningFlights
+from quad_drake.tuning.flights import COMBINED_PREFIX, FlightFigures, TuningFlights
 
 __all__ = ["RMS_SCALE", "MAX_SCALE", "IAE_SCALE", "OVERSHOOT_SCALE", "TILT_SCALE",
            "SATURATION_SCALE", "CLEARANCE_SCALE", "Evaluation", "cost_breakdown",
@@ -43,7 +43,9 @@ def cost_breakdown(figures: dict[str, FlightFigures], *, tilt_limit_deg: float,
     Keys are "<flight>_<term>": mission_rms, mission_max, <step>_iae for the
     performance terms, and <flight>_overshoot, _tilt, _saturation,
     mission_collision and <flight>_failure for the penalties, each zero
-    exactly when its constraint holds. A failed flight contributes its
+    exactly when its constraint holds. A combined-step flight ("combined<k>")
+    has only its _tilt (limit tilt_limit_deg + constraints.combined_tilt_slack_deg)
+    and _failure terms. A failed flight contributes its
     failure term only: weights.failure x (2 - stop_time / duration), finite
     and larger the earlier it stopped.
     """
@@ -52,12 +54,20 @@ def cost_breakdown(figures: dict[str, FlightFigures], *, tilt_limit_deg: float,
     terms: dict[str, float] = {}
     for name, f in figures.items():
         mission = name == "mission"
-        keys = ((["rms", "max"] if mission else ["iae", "overshoot"])
-                + ["tilt", "saturation"] + (["collision"] if mission else []) + ["failure"])
+        combined = name.startswith(COMBINED_PREFIX)
+        if combined:
+            keys = ["tilt", "failure"]
+        else:
+            keys = ((["rms", "max"] if mission else ["iae", "overshoot"])
+                    + ["tilt", "saturation"] + (["collision"] if mission else []) + ["failure"])
         for key in keys:
             terms[f"{name}_{key}"] = 0.0
         if f.failed:
             terms[f"{name}_failure"] = w.failure * (2.0 - min(1.0, f.stop_time / f.duration))
+            continue
+        if combined:
+            terms[f"{name}_tilt"] = (w.tilt * _hinge(f.max_tilt_deg, tilt_limit_deg
+                                                     + c.combined_tilt_slack_deg) / TILT_SCALE)
             continue
         if mission:
             terms["mission_rms"] = w.mission_rms * f.rms_error_m / RMS_SCALE
@@ -103,7 +113,9 @@ def make_flights(config: TuningConfig) -> TuningFlights:
     return TuningFlights(scenario=config.scenario, step_duration=config.step_duration,
                          position_step=config.position_step,
                          yaw_step=math.radians(config.yaw_step_deg),
-                         yaw_step_flown=config.flies_yaw_step)
+                         yaw_step_flown=config.flies_yaw_step,
+                         combined_steps=config.combined_steps,
+                         combined_yaw_step=math.radians(config.combined_yaw_step_deg))
 
 
 def evaluate_gains(gains: BacksteppingGains, config: TuningConfig | None = None, *,

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
+from quad_drake.controller.attitude import wrap_angle
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.mission import build_mission_diagram, compute_metrics, plan_mission
 from quad_drake.params import QuadrotorParams
@@ -22,13 +23,15 @@ from quad_drake.scenario import Scenario, bundled_scenario_path, load_scenario
 from quad_drake.simulation import (SimulationError, Watchdog, add_tracking_loop,
                                    constant_reference, simulate)
 
-__all__ = ["HOVER", "STEP_AXES", "FlightFigures", "TuningFlights", "saturated_fraction",
-           "step_figures"]
+__all__ = ["HOVER", "STEP_AXES", "COMBINED_PREFIX", "FlightFigures", "TuningFlights",
+           "saturated_fraction", "step_figures"]
 
 #: m, where every step flight starts, at rest and level, and its reference before the step.
 HOVER = (0.0, 0.0, 2.0)
 #: Step flights: name -> index of the stepped state (x, z position; yaw).
 STEP_AXES = {"x_step": 0, "z_step": 2, "yaw_step": 5}
+#: Names of the combined-step flights: "combined1", "combined2", ... (TuningConfig.combined_steps order).
+COMBINED_PREFIX = "combined"
 #: m: a flight leaving the box of its reference +- this counts as diverged
 #: (the slack fly() gives the mission beyond its map).
 SLACK = 5.0
@@ -40,7 +43,7 @@ DETERMINISTIC_WATCHDOG = Watchdog(max_wall_per_sim_second=math.inf)
 class FlightFigures:
     """What the cost reads from one flight (None where a figure does not apply)."""
 
-    name: str  # "mission", "x_step", "z_step" or "yaw_step"
+    name: str  # "mission", "x_step", "z_step", "yaw_step" or "combined<k>"
     duration: float  # s, simulated time asked for
     failed: bool = False  # diverged or stalled (SimulationError)
     stop_time: float | None = None  # s, when a failed flight stopped
@@ -55,6 +58,10 @@ class FlightFigures:
     max_error_m: float | None = None
     rms_error_m: float | None = None
     min_clearance_m: float | None = None
+    # Combined steps: the final sample's |p - p_d| [m] and |yaw - yaw_d| [deg]
+    # (reported, not scored).
+    final_position_error_m: float | None = None
+    final_yaw_error_deg: float | None = None
 
 
 def saturated_fraction(rotor_speeds: np.ndarray, params: QuadrotorParams) -> float:
@@ -91,7 +98,8 @@ class TuningFlights:
 
     def __init__(self, *, scenario: str = "paper_forest", step_duration: float = 10.0,
                  position_step: float = 1.0, yaw_step: float = math.radians(45.0),
-                 yaw_step_flown: bool = True):
+                 yaw_step_flown: bool = True, combined_steps=(),
+                 combined_yaw_step: float = math.radians(30.0)):
         base = load_scenario(bundled_scenario_path(scenario))
         base.backend = "fused"
         self.scenario: Scenario = base
@@ -100,11 +108,17 @@ class TuningFlights:
         self.steps = {"x_step": position_step, "z_step": position_step}
         if yaw_step_flown:
             self.steps["yaw_step"] = yaw_step
+        # name -> (position step [m] as a 3-vector, yaw step [rad])
+        self.combined: dict[str, tuple[np.ndarray, float]] = {}
+        for k, (direction, size) in enumerate(combined_steps):
+            direction = np.asarray(direction, float)
+            self.combined[f"{COMBINED_PREFIX}{k + 1}"] = (
+                float(size) * direction / np.linalg.norm(direction), float(combined_yaw_step))
 
     @property
     def names(self) -> tuple[str, ...]:
         """The flights, in the order fly_all flies them."""
-        return ("mission", *self.steps)
+        return ("mission", *self.steps, *self.combined)
 
     def fly_all(self, gains: BacksteppingGains) -> dict[str, FlightFigures]:
         """Every flight's figures for ``gains`` (validated)."""
@@ -112,6 +126,8 @@ class TuningFlights:
         figures = {"mission": self.fly_mission(gains)}
         for name in self.steps:
             figures[name] = self.fly_step(name, gains)
+        for name in self.combined:
+            figures[name] = self.fly_combined(name, gains)
         return figures
 
     def fly_mission(self, gains: BacksteppingGains) -> FlightFigures:
@@ -152,18 +168,9 @@ class TuningFlights:
             goal[index] += size
         else:
             yaw = size
-        builder = DiagramBuilder()
-        loop = add_tracking_loop(builder, trajectory=constant_reference(goal, self.step_duration),
-                                 yaw=yaw, params=self.scenario.vehicle, gains=gains,
-                                 model=self.scenario.plant_model, backend="fused")
-        diagram = builder.Build()
         figures = FlightFigures(name=name, duration=self.step_duration)
         try:
-            logs, _ = simulate(diagram, loop, duration=self.step_duration,
-                               config=self.scenario.simulator, initial_state=start,
-                               bounds=(np.minimum(start[:3], goal) - SLACK,
-                                       np.maximum(start[:3], goal) + SLACK),
-                               watchdog=DETERMINISTIC_WATCHDOG)
+            logs = self._fly_from_hover(goal, yaw, gains)
         except SimulationError as e:
             return _failed(figures, e)
         figures.max_tilt_deg = float(logs.tilt_deg.max())
@@ -171,6 +178,40 @@ class TuningFlights:
         step = step_figures(name, logs.time, logs.state, logs.reference, yaw, size)
         figures.overshoot, figures.iae = step["overshoot"], step["iae"]
         return figures
+
+    def fly_combined(self, name: str, gains: BacksteppingGains) -> FlightFigures:
+        """A combined step from rest at HOVER: the position reference jumps by
+        self.combined[name][0] [m] and the yaw reference to self.combined[name][1] [rad]."""
+        step, yaw = self.combined[name]
+        goal = np.asarray(HOVER, float) + step
+        figures = FlightFigures(name=name, duration=self.step_duration)
+        try:
+            logs = self._fly_from_hover(goal, yaw, gains)
+        except SimulationError as e:
+            return _failed(figures, e)
+        figures.max_tilt_deg = float(logs.tilt_deg.max())
+        figures.saturated_fraction = saturated_fraction(logs.rotor_speeds, self.scenario.vehicle)
+        final = logs.state[:, -1]
+        figures.final_position_error_m = float(np.linalg.norm(final[:3] - goal))
+        figures.final_yaw_error_deg = abs(math.degrees(wrap_angle(final[5] - yaw)))
+        return figures
+
+    def _fly_from_hover(self, goal: np.ndarray, yaw: float, gains: BacksteppingGains):
+        """Logs of step_duration s from rest, level, yaw 0 at HOVER towards the constant
+        reference (goal [m], yaw [rad]); raises SimulationError if it diverges or stalls."""
+        start = np.zeros(12)
+        start[:3] = HOVER
+        builder = DiagramBuilder()
+        loop = add_tracking_loop(builder, trajectory=constant_reference(goal, self.step_duration),
+                                 yaw=yaw, params=self.scenario.vehicle, gains=gains,
+                                 model=self.scenario.plant_model, backend="fused")
+        diagram = builder.Build()
+        logs, _ = simulate(diagram, loop, duration=self.step_duration,
+                           config=self.scenario.simulator, initial_state=start,
+                           bounds=(np.minimum(start[:3], goal) - SLACK,
+                                   np.maximum(start[:3], goal) + SLACK),
+                           watchdog=DETERMINISTIC_WATCHDOG)
+        return logs
 
 
 def _failed(figures: FlightFigures, error: SimulationError) -> FlightFigures:

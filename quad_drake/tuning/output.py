@@ -44,6 +44,10 @@ def figures_summary(evaluation: Evaluation) -> str:
         label = name.replace("_", " ")
         if flight.failed:
             parts.append(f"{label} FAILED")
+        elif flight.iae is None:  # a combined step: tilt and how far it settled
+            parts.append(f"{label} tilt {flight.max_tilt_deg:.2f} deg, final error "
+                         f"{100 * flight.final_position_error_m:.2f} cm, "
+                         f"{flight.final_yaw_error_deg:.2f} deg")
         else:
             parts.append(f"{label} overshoot {100 * flight.overshoot:.2f} %, "
                          f"IAE {flight.iae:.3f} s, tilt {flight.max_tilt_deg:.2f} deg, "
@@ -89,7 +93,10 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None) -> st
         f"# bounds: {', '.join(f'{k} {config.bounds_of(k)}' for k in config.tuned)}",
         f"# flights: bundled scenario {config.scenario} (backend fused); from hover at "
         f"(0, 0, 2) m, {config.step_duration:g} s: x and z steps of {config.position_step:g} m"
-        + (f", a yaw step of {config.yaw_step_deg:g} deg" if config.flies_yaw_step else ""),
+        + (f", a yaw step of {config.yaw_step_deg:g} deg" if config.flies_yaw_step else "")
+        + "".join(f"; combined{k + 1}: {size:g} m along {tuple(float(v) for v in direction)} "
+                  f"with a {config.combined_yaw_step_deg:g} deg yaw step"
+                  for k, (direction, size) in enumerate(config.combined_steps)),
         f"# weights: {dataclasses.asdict(config.weights)}",
         f"# constraints: {dataclasses.asdict(config.constraints)}, max tilt "
         f"{result.gains.tilt_limit_deg:g} deg (tilt_limit_deg)",
