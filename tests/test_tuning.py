@@ -79,11 +79,13 @@ def default_evaluation(flights):
     ({"step_duration": -1.0}, "TuningConfig.step_duration"),
     ({"scenario": "no_such_forest"}, "TuningConfig.scenario = 'no_such_forest'"),
     ({"yaw_step_deg": 200.0}, "TuningConfig.yaw_step_deg"),
-    ({"combined_steps": [((0.0, 0.0, 0.0), 2.0)]}, "TuningConfig.combined_steps[0]"),
-    ({"combined_steps": [((1.0, 0.0), 2.0)]}, "TuningConfig.combined_steps[0]"),
-    ({"combined_steps": [((1.0, 0.0, 0.0), -2.0)]}, "TuningConfig.combined_steps[0].size"),
+    ({"combined_steps": [((0.0, 0.0, 0.0), 2.0, 30.0)]}, "TuningConfig.combined_steps[0]"),
+    ({"combined_steps": [((1.0, 0.0), 2.0, 30.0)]}, "TuningConfig.combined_steps[0]"),
+    ({"combined_steps": [((1.0, 0.0, 0.0), -2.0, 30.0)]}, "TuningConfig.combined_steps[0].size"),
+    ({"combined_steps": [((1.0, 0.0, 0.0), 2.0)]}, "TuningConfig.combined_steps[0] = "),
     ({"combined_steps": [2.0]}, "TuningConfig.combined_steps[0] = 2.0"),
-    ({"combined_yaw_step_deg": 180.0}, "TuningConfig.combined_yaw_step_deg"),
+    ({"combined_steps": [((1.0, 0.0, 0.0), 2.0, 180.0)]},
+     "TuningConfig.combined_steps[0].yaw_step_deg"),
     ({"constraints": Constraints(combined_tilt_slack_deg=-1.0)},
      "TuningConfig.constraints.combined_tilt_slack_deg"),
     ({"weights": CostWeights(overshoot=-1.0)}, "TuningConfig.weights.overshoot"),
@@ -104,12 +106,15 @@ def test_default_config_is_valid_and_flies_the_yaw_step_only_for_yaw_gains():
 
 def test_combined_flights_are_the_configured_steps_with_unit_directions(flights):
     assert flights.names == ("mission", "x_step", "z_step", "yaw_step", "combined1",
-                             "combined2")
+                             "combined2", "combined3")
     step1, yaw1 = flights.combined["combined1"]
     step2, yaw2 = flights.combined["combined2"]
+    step3, yaw3 = flights.combined["combined3"]
     np.testing.assert_allclose(step1, [2.0, 0.0, 0.0])
     np.testing.assert_allclose(step2, 4.0 / math.sqrt(3.0) * np.array([1.0, -1.0, -1.0]))
+    np.testing.assert_allclose(step3, [4.0, 0.0, 0.0])
     assert yaw1 == yaw2 == pytest.approx(math.radians(30.0))
+    assert yaw3 == pytest.approx(math.radians(90.0))
     assert Constraints().combined_tilt_slack_deg == COMBINED_SLACK
 
 
@@ -355,23 +360,27 @@ def test_tuned_gains_fly_the_paper_mission_within_the_constraints(shipped):
         f = evaluation.figures[name]
         assert f.overshoot <= 0.10 and f.max_tilt_deg <= gains.tilt_limit_deg
         assert f.saturated_fraction <= 0.05
-    for name in ("combined1", "combined2"):
+    for name in ("combined1", "combined2", "combined3"):
         assert evaluation.figures[name].max_tilt_deg <= gains.tilt_limit_deg + COMBINED_SLACK
 
 
-@pytest.mark.parametrize("direction,size", [((1.0, 0.0, 0.0), 2.0), ((1.0, -1.0, -1.0), 4.0)])
-def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, direction, size):
+@pytest.mark.parametrize("direction,size,yaw_deg", [((1.0, 0.0, 0.0), 2.0, 30.0),
+                                                    ((1.0, -1.0, -1.0), 4.0, 30.0),
+                                                    ((1.0, 0.0, 0.0), 4.0, 90.0)])
+def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, direction, size,
+                                                               yaw_deg):
     """quad_drake.envelope's verdict (modular backend, its default simulator, 20 s from hover
-    at (0, 0, 5) m) on the worst cells of the sweep with a 30 deg yaw step: x at 2 m (where
+    at (0, 0, 5) m) on the worst cells of the sweep: with a 30 deg yaw step x at 2 m (where
     the gains tuned without combined steps tilted to 43.9 deg) and (1, -1, -1) at 4 m (51.0
-    deg). Converged to < 1 cm and < 1 deg, tilt within 35 + 3 deg."""
+    deg); with a 90 deg yaw step x at 4 m (those gains: 45.3 deg). Converged to < 1 cm and
+    < 1 deg, tilt within 35 + 3 deg."""
     gains, _ = shipped
     step = size * np.asarray(direction) / np.linalg.norm(direction)
-    outcome = fly_combined_step(step, math.radians(30.0), gains=gains)
+    outcome = fly_combined_step(step, math.radians(yaw_deg), gains=gains)
     assert outcome.holds(tilt_limit_deg=gains.tilt_limit_deg), (
         outcome.failure, outcome.max_tilt_deg, outcome.final_position_error_m,
         outcome.final_yaw_error_deg)
-    old = fly_combined_step(step, math.radians(30.0), gains=ENVELOPE_SHRINKING_GAINS)
+    old = fly_combined_step(step, math.radians(yaw_deg), gains=ENVELOPE_SHRINKING_GAINS)
     assert not old.holds(tilt_limit_deg=gains.tilt_limit_deg)  # the check can fail
 
 

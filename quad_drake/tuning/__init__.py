@@ -36,17 +36,19 @@ figures from the 10 ms samples:
    x = y are tied and OS4 is symmetric (Ixx = Iyy).
 3. ``yaw_step``: the same hover, yaw reference 45 deg for 10 s (flown only
    when a yaw gain is tuned).
-4. ``combined1``, ``combined2`` (TuningConfig.combined_steps): the same
-   hover, the position reference jumps by 2 m along x (combined1) and by
-   4 m along (1, -1, -1)/sqrt(3) (combined2) and the yaw reference to
-   30 deg (combined_yaw_step_deg), 10 s each. They guard the flight
-   envelope (quad_drake.envelope, nine directions, 30 deg yaw step): a
-   large step saturates the commanded tilt at the solver's 35 deg, and a
-   stiff attitude loop then overshoots it. The gains tuned without them
-   (c1=c3 = 56, c2=c4 = 29) flew 34.97 deg on the 1 m x step but 43.9 deg
-   on combined1 and 51.0 deg on combined2, the worst cells of the sweep at
-   2 m and 4 m, and held only the 1 m steps; the default gains fly 35.0
-   deg on both and hold to 4 m.
+4. ``combined1``, ``combined2``, ``combined3`` (TuningConfig.combined_steps):
+   the same hover, 10 s each, the position reference jumps by 2 m along x
+   with the yaw reference at 30 deg (combined1), by 4 m along
+   (1, -1, -1)/sqrt(3) with 30 deg (combined2), and by 4 m along x with
+   90 deg (combined3). They guard the flight envelope (quad_drake.envelope,
+   nine directions): a large step saturates the commanded tilt at the
+   solver's 35 deg, and a stiff attitude loop then overshoots it. The
+   gains tuned without them (c1=c3 = 56, c2=c4 = 29) flew 34.97 deg on the
+   1 m x step but 43.9 deg on combined1 and 51.0 deg on combined2, the
+   worst cells of the 30 deg sweep at 2 m and 4 m, and held only its 1 m
+   steps; tuned with those two alone (c1=c3 = 35) they held the 30 deg
+   sweep to 4 m but flew 38.9 deg on combined3, the worst cell with a
+   90 deg yaw step. The default gains fly 35.00, 34.98 and 35.04 deg.
 
 Cost (dimensionless; weights TuningConfig.weights, all 1 for the performance terms)
 -----------------------------------------------------------------------------------
@@ -86,9 +88,9 @@ linearly with the excess (TuningConfig.constraints, weights 10):
 
 The cost is the sum of the terms (Evaluation.breakdown names each). The
 default gains score 3.003 (mission 0.588 + 0.521, steps 0.672 + 0.685 +
-0.539, no penalty; combined steps 35.00 and 34.98 deg); the shipped gains
-2.411 (mission 0.373 + 0.335, steps 0.638 + 0.613 + 0.453, no penalty;
-combined steps 35.58 and 34.97 deg).
+0.539, no penalty); the shipped gains 2.314 (mission 0.356 + 0.359, steps
+0.516 + 0.613 + 0.471, no penalty; combined steps 35.00, 34.94 and 35.06
+deg).
 
 Search
 ------

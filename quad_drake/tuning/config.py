@@ -127,15 +127,17 @@ class TuningConfig:
     step_duration: float = 10.0  # s, each step flight
     position_step: float = 1.0  # m, the x and z steps from hover at (0, 0, 2) m
     yaw_step_deg: float = 45.0  # deg, the yaw step (flown when a yaw gain is tuned)
-    # Combined steps from the same hover, step_duration each: (direction, size [m]);
-    # the position reference jumps by size x direction / |direction| and the yaw
-    # reference to combined_yaw_step_deg. They guard the flight envelope
-    # (quad_drake.envelope): only their tilt (and failure) is scored. The two
-    # defaults are where the gains tuned without them tilted most (43.9 deg at
-    # 2 m along x, 51.0 deg at 4 m along (1, -1, -1), 30 deg yaw step).
-    combined_steps: list[tuple[tuple[float, float, float], float]] = field(
-        default_factory=lambda: [((1.0, 0.0, 0.0), 2.0), ((1.0, -1.0, -1.0), 4.0)])
-    combined_yaw_step_deg: float = 30.0
+    # Combined steps from the same hover, step_duration each: (direction, size [m],
+    # yaw step [deg]); the position reference jumps by size x direction / |direction|
+    # and the yaw reference to the yaw step. They guard the flight envelope
+    # (quad_drake.envelope): only their tilt (and failure) is scored. The first two
+    # are where the gains tuned without them tilted most with a 30 deg yaw step
+    # (43.9 deg at 2 m along x, 51.0 deg at 4 m along (1, -1, -1)); the third is
+    # where the gains tuned with those two alone tilted most with a 90 deg yaw step
+    # (38.9 deg at 4 m along x).
+    combined_steps: list[tuple[tuple[float, float, float], float, float]] = field(
+        default_factory=lambda: [((1.0, 0.0, 0.0), 2.0, 30.0), ((1.0, -1.0, -1.0), 4.0, 30.0),
+                                 ((1.0, 0.0, 0.0), 4.0, 90.0)])
     weights: CostWeights = field(default_factory=CostWeights)
     constraints: Constraints = field(default_factory=Constraints)
 
@@ -188,19 +190,20 @@ class TuningConfig:
         for k, step in enumerate(self.combined_steps):
             label = f"{name}.combined_steps[{k}]"
             try:
-                direction, size = step
+                direction, size, yaw_deg = step
                 direction = [float(v) for v in direction]
             except (TypeError, ValueError):
-                raise ConfigError(f"{label} = {step!r}: must be ((dx, dy, dz), size_m)") from None
+                raise ConfigError(f"{label} = {step!r}: must be ((dx, dy, dz), size_m, "
+                                  "yaw_step_deg)") from None
             if len(direction) != 3 or not all(math.isfinite(v) for v in direction) \
                     or not any(direction):
                 raise ConfigError(f"{label} = {step!r}: the direction must be 3 finite "
                                   "numbers, not all zero")
             check_positive(label, "size", size)
-        check_finite(name, "combined_yaw_step_deg", self.combined_yaw_step_deg)
-        if abs(self.combined_yaw_step_deg) >= 180:
-            raise ConfigError(f"{name}.combined_yaw_step_deg = "
-                              f"{self.combined_yaw_step_deg!r}: must be within (-180, 180)")
+            check_finite(label, "yaw_step_deg", yaw_deg)
+            if abs(yaw_deg) >= 180:
+                raise ConfigError(f"{label}.yaw_step_deg = {yaw_deg!r}: must be within "
+                                  "(-180, 180)")
         self.weights.validate(name=f"{name}.weights")
         self.constraints.validate(name=f"{name}.constraints")
         return self

@@ -114,8 +114,7 @@ def make_flights(config: TuningConfig) -> TuningFlights:
                          position_step=config.position_step,
                          yaw_step=math.radians(config.yaw_step_deg),
                          yaw_step_flown=config.flies_yaw_step,
-                         combined_steps=config.combined_steps,
-                         combined_yaw_step=math.radians(config.combined_yaw_step_deg))
+                         combined_steps=config.combined_steps)
 
 
 def evaluate_gains(gains: BacksteppingGains, config: TuningConfig | None = None, *,

@@ -30,7 +30,8 @@ __all__ = ["HOVER", "STEP_AXES", "COMBINED_PREFIX", "FlightFigures", "TuningFlig
 HOVER = (0.0, 0.0, 2.0)
 #: Step flights: name -> index of the stepped state (x, z position; yaw).
 STEP_AXES = {"x_step": 0, "z_step": 2, "yaw_step": 5}
-#: Names of the combined-step flights: "combined1", "combined2", ... (TuningConfig.combined_steps order).
+#: Names of the combined-step flights: "combined1", "combined2", ... (TuningConfig.combined_steps
+#: order).
 COMBINED_PREFIX = "combined"
 #: m: a flight leaving the box of its reference +- this counts as diverged
 #: (the slack fly() gives the mission beyond its map).
@@ -98,8 +99,7 @@ class TuningFlights:
 
     def __init__(self, *, scenario: str = "paper_forest", step_duration: float = 10.0,
                  position_step: float = 1.0, yaw_step: float = math.radians(45.0),
-                 yaw_step_flown: bool = True, combined_steps=(),
-                 combined_yaw_step: float = math.radians(30.0)):
+                 yaw_step_flown: bool = True, combined_steps=()):
         base = load_scenario(bundled_scenario_path(scenario))
         base.backend = "fused"
         self.scenario: Scenario = base
@@ -108,12 +108,13 @@ class TuningFlights:
         self.steps = {"x_step": position_step, "z_step": position_step}
         if yaw_step_flown:
             self.steps["yaw_step"] = yaw_step
-        # name -> (position step [m] as a 3-vector, yaw step [rad])
+        # combined_steps: ((dx, dy, dz), size [m], yaw step [deg]) each;
+        # self.combined: name -> (position step [m] as a 3-vector, yaw step [rad])
         self.combined: dict[str, tuple[np.ndarray, float]] = {}
-        for k, (direction, size) in enumerate(combined_steps):
+        for k, (direction, size, yaw_deg) in enumerate(combined_steps):
             direction = np.asarray(direction, float)
             self.combined[f"{COMBINED_PREFIX}{k + 1}"] = (
-                float(size) * direction / np.linalg.norm(direction), float(combined_yaw_step))
+                float(size) * direction / np.linalg.norm(direction), math.radians(yaw_deg))
 
     @property
     def names(self) -> tuple[str, ...]:

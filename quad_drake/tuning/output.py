@@ -95,8 +95,8 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None) -> st
         f"(0, 0, 2) m, {config.step_duration:g} s: x and z steps of {config.position_step:g} m"
         + (f", a yaw step of {config.yaw_step_deg:g} deg" if config.flies_yaw_step else "")
         + "".join(f"; combined{k + 1}: {size:g} m along {tuple(float(v) for v in direction)} "
-                  f"with a {config.combined_yaw_step_deg:g} deg yaw step"
-                  for k, (direction, size) in enumerate(config.combined_steps)),
+                  f"with a {yaw:g} deg yaw step"
+                  for k, (direction, size, yaw) in enumerate(config.combined_steps)),
         f"# weights: {dataclasses.asdict(config.weights)}",
         f"# constraints: {dataclasses.asdict(config.constraints)}, max tilt "
         f"{result.gains.tilt_limit_deg:g} deg (tilt_limit_deg)",
