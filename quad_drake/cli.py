@@ -197,8 +197,6 @@ def _cmd_diagram(args) -> int:
 
 def _build_parser() -> argparse.ArgumentParser:
     from quad_drake.controller.select import CONTROLLER_KINDS
-    from quad_drake.planning.planner import PLANNER_KINDS
-    from quad_drake.trajectory import TRAJECTORY_KINDS
 
     parser = argparse.ArgumentParser(
         prog="quad-drake",
@@ -255,12 +253,8 @@ def _build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--backend", choices=("modular", "fused"),
                      help="modular systems of Fig. 1, or plant and controller fused into one "
                           "compiled system (backend; default: the scenario's)")
-    fly.add_argument("--planner", choices=PLANNER_KINDS,
-                     help="grid Dijkstra with condensing, or Drake's graph of convex sets "
-                          "(planner.kind; default: the scenario's)")
-    fly.add_argument("--trajectory", choices=TRAJECTORY_KINDS,
-                     help="rest-to-rest quintics, or minimum snap through the waypoints "
-                          "(trajectory.kind, grid planner; default: the scenario's)")
+    from quad_drake.planning.cli import add_planner_arguments
+    add_planner_arguments(fly)
     fly.add_argument("--controller", choices=CONTROLLER_KINDS,
                      help="integral backstepping, or a peer: LQR about hover, geometric "
                           "on SO(3) (controller_kind; default: the scenario's)")

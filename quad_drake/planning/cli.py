@@ -30,7 +30,17 @@ from quad_drake.planning.planner import PLANNER_KINDS
 from quad_drake.planning.random_forest import FOREST_KINDS, describe_forest, resolve_forest
 from quad_drake.trajectory import TRAJECTORY_KINDS
 
-__all__ = ["configure_parser", "run", "plan_report", "format_report", "main"]
+__all__ = ["configure_parser", "add_planner_arguments", "run", "plan_report", "format_report", "main"]
+
+
+def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
+    """--planner and --trajectory (``plan`` and ``fly``)."""
+    parser.add_argument("--planner", choices=PLANNER_KINDS,
+                        help="grid Dijkstra with condensing, or Drake's graph of convex sets "
+                             "over convex free regions (planner.kind; default: the scenario's)")
+    parser.add_argument("--trajectory", choices=TRAJECTORY_KINDS,
+                        help="rest-to-rest quintics, or minimum snap through the waypoints "
+                             "(trajectory.kind, grid planner; default: the scenario's)")
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -46,12 +56,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
                              "map (default: the scenario's forest.kind)")
     parser.add_argument("--seed", type=int, metavar="N",
                         help="random forest seed (default: the scenario's forest.seed)")
-    parser.add_argument("--planner", choices=PLANNER_KINDS,
-                        help="grid Dijkstra with condensing, or GCS over convex free regions "
-                             "(default: the scenario's planner.kind)")
-    parser.add_argument("--trajectory", choices=TRAJECTORY_KINDS,
-                        help="rest-to-rest quintics or minimum snap (grid planner; default: "
-                             "the scenario's trajectory.kind)")
+    add_planner_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("--out", metavar="DIR",
                         help="write path_top.png, path_3d.png and plan.json into DIR")
