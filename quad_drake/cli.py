@@ -306,6 +306,10 @@ def main(argv=None) -> int:
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"quad-drake {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `quad-drake plan --json | head`: the reader has gone
+        # Python would report the failed flush of stdout at exit: point it at /dev/null.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except OSError as e:  # an output that cannot be written, found late
         print(f"quad-drake {args.command}: error: {e.filename or ''}: {e.strerror or e}",
               file=sys.stderr)

@@ -428,8 +428,8 @@ def _allocate(waypoints: np.ndarray, durations: np.ndarray, cfg: MinSnapConfig,
     z0 = np.log(durations[1:] / durations[0])
     res = minimize(objective, z0, method="Nelder-Mead",
                    options={"maxfev": cfg.allocation_evaluations, "xatol": 1e-3, "fatol": 1e-6})
-    best = res.x if res.fun <= objective(z0) else z0
-    return _softmax_durations(best, total)
+    # Nelder-Mead's first simplex holds z0, so res.x is never worse than the start.
+    return _softmax_durations(res.x, total)
 
 
 @dataclass
