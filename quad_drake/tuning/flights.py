@@ -161,23 +161,16 @@ class TuningFlights:
         """A step from rest at HOVER: +size along x or z [m], or the yaw reference to size [rad]."""
         size = self.steps[name]
         index = STEP_AXES[name]
-        start = np.zeros(12)
-        start[:3] = HOVER
-        goal = start[:3].copy()
+        goal = np.array(HOVER, float)
         yaw = 0.0
         if index < 3:
             goal[index] += size
         else:
             yaw = size
-        figures = FlightFigures(name=name, duration=self.step_duration)
-        try:
-            logs = self._fly_from_hover(goal, yaw, gains)
-        except SimulationError as e:
-            return _failed(figures, e)
-        figures.max_tilt_deg = float(logs.tilt_deg.max())
-        figures.saturated_fraction = saturated_fraction(logs.rotor_speeds, self.scenario.vehicle)
-        step = step_figures(name, logs.time, logs.state, logs.reference, yaw, size)
-        figures.overshoot, figures.iae = step["overshoot"], step["iae"]
+        figures, logs = self._fly_step_figures(name, goal, yaw, gains)
+        if logs is not None:
+            step = step_figures(name, logs.time, logs.state, logs.reference, yaw, size)
+            figures.overshoot, figures.iae = step["overshoot"], step["iae"]
         return figures
 
     def fly_combined(self, name: str, gains: BacksteppingGains) -> FlightFigures:
@@ -185,17 +178,25 @@ class TuningFlights:
         self.combined[name][0] [m] and the yaw reference to self.combined[name][1] [rad]."""
         step, yaw = self.combined[name]
         goal = np.asarray(HOVER, float) + step
+        figures, logs = self._fly_step_figures(name, goal, yaw, gains)
+        if logs is not None:
+            final = logs.state[:, -1]
+            figures.final_position_error_m = float(np.linalg.norm(final[:3] - goal))
+            figures.final_yaw_error_deg = abs(math.degrees(wrap_angle(final[5] - yaw)))
+        return figures
+
+    def _fly_step_figures(self, name: str, goal: np.ndarray, yaw: float,
+                          gains: BacksteppingGains):
+        """(figures, logs) of a flight from HOVER to (goal, yaw) with its tilt and saturation
+        filled in; logs is None when the flight failed (figures then say so)."""
         figures = FlightFigures(name=name, duration=self.step_duration)
         try:
             logs = self._fly_from_hover(goal, yaw, gains)
         except SimulationError as e:
-            return _failed(figures, e)
+            return _failed(figures, e), None
         figures.max_tilt_deg = float(logs.tilt_deg.max())
         figures.saturated_fraction = saturated_fraction(logs.rotor_speeds, self.scenario.vehicle)
-        final = logs.state[:, -1]
-        figures.final_position_error_m = float(np.linalg.norm(final[:3] - goal))
-        figures.final_yaw_error_deg = abs(math.degrees(wrap_angle(final[5] - yaw)))
-        return figures
+        return figures, logs
 
     def _fly_from_hover(self, goal: np.ndarray, yaw: float, gains: BacksteppingGains):
         """Logs of step_duration s from rest, level, yaw 0 at HOVER towards the constant
