@@ -71,13 +71,15 @@ def _scenario(change):
     return scenario.validate()
 
 
-def _flight(scenario) -> dict:
-    m = mission.fly(scenario).metrics
+def _flight(scenario, planned=None) -> dict:
+    """The figures of one flight of ``scenario``; planned: a (plan, trajectory) to fly."""
+    plan, trajectory = planned or (None, None)
+    m = mission.fly(scenario, plan=plan, trajectory=trajectory).metrics
     return {key: m[key] for key in (
-        "planning_time_s", "trajectory_time_s", "reference_length_m", "flight_time_s", "min_clearance_m",
-        "collision", "max_position_error_m", "rms_position_error_m", "final_position_error_m",
-        "max_tilt_deg", "rms_rotor_speed_deviation_rad_s", "saturated_fraction",
-        "wall_time_s")}
+        "planning_time_s", "trajectory_time_s", "reference_length_m", "flight_time_s",
+        "min_clearance_m", "collision", "max_position_error_m", "rms_position_error_m",
+        "final_position_error_m", "max_tilt_deg", "rms_rotor_speed_deviation_rad_s",
+        "saturated_fraction", "wall_time_s")}
 
 
 def _envelope(scenario, workers: int) -> dict:
@@ -109,14 +111,16 @@ def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
     envelopes: dict[tuple, dict] = {}
     for name, change in ROWS.items():
         scenario = _scenario(change)
-        row = {"pipeline": name, "nominal": _flight(scenario)}
+        planned = mission.plan_mission(scenario)
+        row = {"pipeline": name, "nominal": _flight(scenario, planned)}
         progress(f"{name}: nominal flown", file=sys.stderr, flush=True)
         if not quick:
             row["robustness"] = {}
             for case, apply in ROBUSTNESS.items():
                 disturbed = _scenario(change)
                 apply(disturbed)
-                row["robustness"][case] = _flight(disturbed.validate())
+                # The disturbances change nothing the planner sees: fly the same plan.
+                row["robustness"][case] = _flight(disturbed.validate(), planned)
             # Planner and trajectory rows share their controller's envelope.
             key = (scenario.controller_kind, repr(scenario.controller))
             if key not in envelopes:

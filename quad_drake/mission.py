@@ -200,8 +200,12 @@ def _initial_state(scenario: Scenario) -> np.ndarray:
     return x0
 
 
-def fly(scenario: Scenario, *, meshcat=None, progress=None) -> FlightResult:
+def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = None,
+        trajectory: Trajectory | None = None) -> FlightResult:
     """Plans, builds and simulates the mission; returns logs and metrics.
+
+    plan, trajectory: an earlier plan_mission(scenario) result to fly again
+    (e.g. under another disturbance: none of them changes the plan).
 
     The vehicle starts at rest at scenario.start, level, with the reference
     yaw; with scenario.motor the rotors start at the plant's hover speed (the
@@ -218,7 +222,7 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None) -> FlightResult:
     """
     scenario.validate()
     scenario = resolve_forest(scenario)
-    mission = build_mission_diagram(scenario, meshcat=meshcat)
+    mission = build_mission_diagram(scenario, meshcat=meshcat, plan=plan, trajectory=trajectory)
     samples = mission.duration / scenario.output.log_period
     if samples > MAX_LOG_SAMPLES:
         raise ConfigError(
@@ -368,7 +372,7 @@ def reference_length(position: PiecewisePolynomial, *, step: float = 1e-3) -> fl
         t = np.linspace(t0, t1, n + 1)
         # Evaluate inside the segment: at a break, value() takes the next one.
         t[-1] = np.nextafter(t1, t0)
-        speed = np.linalg.norm(np.hstack([velocity.value(ti) for ti in t]), axis=0)
+        speed = np.linalg.norm(velocity.vector_values(t), axis=0)
         weights = np.ones(n + 1)
         weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
         total += (t1 - t0) / (3 * n) * float(weights @ speed)
@@ -400,9 +404,8 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
     from quad_drake.visualization.path_figures import save_path_figures
 
     logs, scenario, plan = result.logs, result.scenario, result.plan
-    # A GCS plan has no grid path: its trajectory, sampled every 50 ms, stands for it.
-    gcs = (None if scenario.planner.kind != "gcs" else np.hstack(
-        [plan.position.value(t) for t in sample_times(plan.position.end_time(), 0.05)]).T)
+    # A GCS plan has no grid path: its sampled trajectory stands for it.
+    gcs = plan.sampled_path() if scenario.planner.kind == "gcs" else None
     written: dict[str, Path] = {}
     written["metrics"] = out / "metrics.json"
     write_text_atomic(written["metrics"],

@@ -23,7 +23,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
 from quad_drake.planning.planner import PLANNER_KINDS
@@ -214,8 +213,7 @@ def run(args) -> int:
             from quad_drake.visualization.path_figures import save_path_figures
             out = Path(args.out)
             if trajectory is plan:  # GCS: its trajectory stands for the path
-                paths = dict(raw_path=np.hstack([plan.position.value(t) for t in np.linspace(
-                    0.0, plan.total_duration, 500)]).T, raw_label="GCS trajectory")
+                paths = dict(raw_path=plan.sampled_path(), raw_label="GCS trajectory")
             else:
                 paths = dict(raw_path=plan.raw_path, waypoints=plan.waypoints)
             with output_folder(out) as tmp:

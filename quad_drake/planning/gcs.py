@@ -209,6 +209,12 @@ class GcsPlan:
         """Flight time [s] from start to goal."""
         return float(self.position.end_time() - self.position.start_time())
 
+    def sampled_path(self, period: float = 0.05) -> np.ndarray:
+        """(N, 3) m, the trajectory's positions every ``period`` [s] and at its end
+        (what figures draw where a grid plan has its raw path)."""
+        times = np.append(np.arange(0.0, self.total_duration, period), self.total_duration)
+        return self.position.vector_values(self.position.start_time() + times).T
+
     def to_dict(self) -> dict:
         """A JSON-friendly summary (lists and floats; regions as counts)."""
         return {
