@@ -269,6 +269,10 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
 
     from quad_drake.controller import IntegralBacksteppingController
 
+    from quad_drake.disturbances import MotorConfig
+
+    # A negative or NaN lag is an error, not "no lag" (the test below would skip it).
+    MotorConfig(time_constant=motor_time_constant).validate(name="motor")
     params = params or QuadrotorParams()
     b = DiagramBuilder()
     plant = b.AddNamedSystem("plant", QuadrotorPlant(plant_params or params, model=model))

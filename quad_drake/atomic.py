@@ -1,6 +1,8 @@
 """Atomic output: an interrupted run leaves the old file (or set of files) or none, never half."""
 
 import contextlib
+import errno
+import fcntl
 import json
 import os
 import shutil
@@ -8,7 +10,7 @@ import tempfile
 from pathlib import Path
 
 __all__ = ["atomic_path", "write_text_atomic", "check_writable_folder", "check_output_folder",
-           "output_folder", "MANIFEST_NAME"]
+           "output_folder", "output_lock", "MANIFEST_NAME"]
 
 
 def _umask() -> int:
@@ -73,6 +75,13 @@ def check_writable_folder(path, *, option: str = "--out") -> Path:
         raise ConfigError(f"{option} {path}: cannot create it, {parent} is a file")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(f"{option} {path}: cannot write in {parent} (permission denied)")
+    # Permission bits do not tell everything (root, read-only mounts, /proc and /sys):
+    # create and remove a probe folder where the output will go.
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".quad-drake-probe-", dir=parent))
+    except OSError as e:
+        raise ConfigError(f"{option} {path}: cannot write in {parent} "
+                          f"({e.strerror or e})") from None
     return path
 
 
@@ -95,7 +104,7 @@ def check_output_folder(path, *, option: str = "--out") -> Path:
 
 
 @contextlib.contextmanager
-def output_folder(path):
+def output_folder(path, *, option: str = "--out"):
     """Yields a fresh temporary folder beside ``path``; on success it becomes ``path``.
 
     The files written into it form one set: manifest.json lists them, and the
@@ -105,12 +114,16 @@ def output_folder(path):
     very end are not one step: an interruption between them leaves the old
     set in a hidden ``.NAME.old-*`` folder beside ``path``.
     """
-    path = check_output_folder(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.new-", dir=path.parent))
-    os.chmod(tmp, 0o777 & ~_umask())
+    path = check_output_folder(path, option=option)
+    tmp = None
     try:
-        yield tmp
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.new-", dir=path.parent))
+        os.chmod(tmp, 0o777 & ~_umask())
+        try:
+            yield tmp
+        except OSError as e:  # name the file where the user will look for it, not tmp
+            raise _output_error(e, path, tmp, option) from None
         files = sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*") if p.is_file())
         (tmp / MANIFEST_NAME).write_text(json.dumps({"files": files}, indent=2) + "\n")
         if path.exists():
@@ -120,6 +133,68 @@ def output_folder(path):
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, path)
+    except OSError as e:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise _output_error(e, path, tmp, option) from None
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def _output_error(error: OSError, path: Path, tmp: Path | None, option: str):
+    """ConfigError naming ``option`` and the output path the user gave (never ``tmp``)."""
+    from quad_drake.config import ConfigError
+
+    name = error.filename
+    if name is not None and tmp is not None:
+        with contextlib.suppress(ValueError):
+            name = path / Path(name).relative_to(tmp)
+    where = f" ({name})" if name is not None and Path(name) != path else ""
+    return ConfigError(f"{option} {path}: cannot write the outputs{where}: "
+                       f"{error.strerror or error}")
+
+
+@contextlib.contextmanager
+def output_lock(path, *, option: str = "--out"):
+    """Holds ``path`` for this run: a second run writing the same path is refused.
+
+    The lock is an flock on a hidden ``.NAME.lock`` file beside ``path``; the
+    operating system releases it when the process ends, however it ends, so
+    a killed run never blocks the next one. Raises ConfigError naming
+    ``option``, the path and the holder's process id.
+    """
+    from quad_drake.config import ConfigError
+
+    path = Path(path)
+    lock = path.absolute().parent / f".{path.name}.lock"
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        while True:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as e:
+                holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+                os.close(fd)
+                if e.errno not in (errno.EAGAIN, errno.EACCES):
+                    raise
+                raise ConfigError(f"{option} {path}: another run (process {holder}) is "
+                                  f"writing it; wait for it to end or choose another "
+                                  f"{option}") from None
+            # A holder that just finished may have removed the file we opened: retry.
+            with contextlib.suppress(FileNotFoundError):
+                if os.stat(lock).st_ino == os.fstat(fd).st_ino:
+                    break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+    except OSError as e:
+        raise ConfigError(f"{option} {path}: cannot lock it ({e.strerror or e})") from None
+    try:
+        yield path
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(lock)
+        os.close(fd)

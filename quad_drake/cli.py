@@ -1,7 +1,9 @@
 """The ``quad-drake`` command line: a thin layer over the library functions."""
 
 import argparse
+import contextlib
 import logging
+import math
 import os
 import sys
 from pathlib import Path
@@ -24,13 +26,16 @@ def _cmd_linearize(args) -> int:
     params = _load_params(args.params)
     if args.closed_loop:
         from quad_drake.controller.select import ControllerChoice
-        if args.gains and args.controller != "backstepping":
+        if args.gains and args.controller not in (None, "backstepping"):
             raise ConfigError(f"--gains sets the backstepping controller, but --controller "
                               f"{args.controller} closes the loop")
+        tau = args.motor_time_constant if args.motor_time_constant is not None else 0.0
+        if not (math.isfinite(tau) and tau >= 0):
+            raise ConfigError(f"--motor-time-constant {tau!r}: must be a finite lag >= 0 s")
         data = analysis.closed_loop_data(params=params, gains_file=args.gains,
-                                         model=args.model,
-                                         motor_time_constant=args.motor_time_constant,
-                                         controller=ControllerChoice(kind=args.controller))
+                                         model=args.model, motor_time_constant=tau,
+                                         controller=ControllerChoice(
+                                             kind=args.controller or "backstepping"))
         print(json.dumps(data["json"], indent=2) if args.json
               else analysis.closed_loop_report(data=data))
         if not data["json"]["stable"]:
@@ -153,7 +158,17 @@ def _cmd_fly(args) -> int:
         scenario.controller = BacksteppingGains.from_yaml(gains)
     if args.paper_faithful:  # after --gains, which replaces the whole block
         scenario.controller.paper_faithful = True
-    scenario.validate()
+    from quad_drake.planning.cli import check_seed_applies
+    check_seed_applies(args, scenario, args.scenario or "paper_forest")
+    if args.accuracy is not None and not scenario.error_controlled:
+        raise ConfigError(f"--accuracy {args.accuracy:g} applies only to an error-controlled "
+                          f"integration, but {scenario.simulator.integration_scheme} "
+                          f"{'is fixed-step' if scenario.simulator.use_error_control else 'runs with simulator.use_error_control: false'}")
+    try:
+        scenario.validate()
+    except ConfigError as e:  # the file was valid when loaded: the options made it invalid
+        raise ConfigError(f"{args.scenario or 'paper_forest'} with the options given: "
+                          f"{e}") from None
     meshcat = None
     if args.meshcat or not args.no_replay:
         meshcat = _meshcat()
@@ -196,9 +211,9 @@ def _cmd_diagram(args) -> int:
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    from quad_drake.controller.select import CONTROLLER_KINDS
+    from quad_drake.kinds import BACKENDS, CONTROLLER_KINDS, FOREST_KINDS, PLANT_MODELS
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="quad-drake",
         description="Quadrotor obstacle avoidance with integral backstepping, "
                     "as a Drake systems diagram.")
@@ -216,12 +231,12 @@ def _build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--gains", metavar="FILE",
                      help="controller gains YAML (BacksteppingGains fields), "
                           "with --closed-loop")
-    lin.add_argument("--controller", choices=CONTROLLER_KINDS, default="backstepping",
+    lin.add_argument("--controller", choices=CONTROLLER_KINDS,
                      help="the controller closing the loop, with --closed-loop (default: "
                           "backstepping; lqr and geometric use their default settings)")
     lin.add_argument("--json", action="store_true",
                      help="print the matrices and the spectrum as JSON")
-    lin.add_argument("--motor-time-constant", type=float, default=0.0, metavar="TAU",
+    lin.add_argument("--motor-time-constant", type=float, metavar="TAU",
                      help="first-order rotor lag [s] between controller and plant, with "
                           "--closed-loop (default 0: ideal rotors; OS4: 0.1196)")
     lin.set_defaults(func=_cmd_linearize)
@@ -298,25 +313,102 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+#: Options that only apply together with another: (command, option's dest, option,
+#: does it apply to these args?, what it needs). Given where it does not apply, an
+#: option is refused, never ignored (_check_option_dependencies).
+_APPLIES_ONLY = (
+    ("linearize", "gains", "--gains", lambda a: a.closed_loop, "--closed-loop"),
+    ("linearize", "controller", "--controller", lambda a: a.closed_loop, "--closed-loop"),
+    ("linearize", "motor_time_constant", "--motor-time-constant", lambda a: a.closed_loop,
+     "--closed-loop"),
+    ("campaign", "workers", "--workers", lambda a: a.scheduler is None,
+     "local workers: the Dask scheduler of --scheduler has its own"),
+    ("tune", "max_evaluations", "--max-evaluations", lambda a: not a.quick,
+     "a full search: --quick flies its own fixed smoke test"),
+) + tuple(("campaign", dest, option, lambda a: a.write_scenario is None,
+           "a campaign run: --write-scenario only writes one run's scenario")
+          for dest, option in (("resume", "--resume"), ("workers", "--workers"),
+                               ("scheduler", "--scheduler"), ("no_progress", "--no-progress")))
+
+
+@contextlib.contextmanager
+def _out_held(args):
+    """Checks --out and holds it for the whole command (a second run into it is refused)."""
+    out = getattr(args, "out", None)
+    if out is None:
+        yield
+        return
+    from quad_drake.atomic import check_writable_folder, output_lock
+    # tune writes one file; the others a folder
+    check_writable_folder(Path(out).absolute().parent if args.command == "tune" else out)
+    with output_lock(out):
+        yield
+
+
+def _given(value) -> bool:
+    return value is not None and value is not False
+
+
+def _check_option_dependencies(args) -> None:
+    """Refuses an option given where it does not apply (ConfigError naming both)."""
+    for command, dest, option, applies, needs in _APPLIES_ONLY:
+        if args.command == command and _given(getattr(args, dest, None)) and not applies(args):
+            value = getattr(args, dest)
+            shown = option if value is True else f"{option} {value}"
+            raise ConfigError(f"{shown} applies only with {needs}")
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line naming the command (exit 2)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def main(argv=None) -> int:
-    parser = _build_parser()
-    args = parser.parse_args(argv)
+    """Runs the command line; returns the exit code.
+
+    0: done; 2: bad input (one line naming the file or option, the field and
+    the value); 3: the flight or the closed loop failed (diverged, stalled,
+    unstable); 70: an internal error (one line; QUAD_DRAKE_TRACEBACK=1 shows
+    the traceback); 130 / 143: stopped by Ctrl-C / SIGTERM.
+    """
+    from quad_drake import signals
+    signals.install()
+    command = "quad-drake"
     try:
-        return args.func(args)
+        parser = _build_parser()
+        args = parser.parse_args(argv)
+        command = f"quad-drake {args.command}"
+        _check_option_dependencies(args)
+        with _out_held(args):
+            return args.func(args)
+    except KeyboardInterrupt as e:
+        print(f"{command}: {signals.describe(e)}", file=sys.stderr)
+        return signals.exit_code(e)
     except (ConfigError, ValueError, FileNotFoundError) as e:
-        print(f"quad-drake {args.command}: error: {e}", file=sys.stderr)
+        print(f"{command}: error: {_one_line(e)}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `quad-drake plan --json | head`: the reader has gone
         # Python would report the failed flush of stdout at exit: point it at /dev/null.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
     except OSError as e:  # an output that cannot be written, found late
-        print(f"quad-drake {args.command}: error: {e.filename or ''}: {e.strerror or e}",
-              file=sys.stderr)
+        print(f"{command}: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"quad-drake {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except SystemExit:
+        raise
+    except Exception as e:  # a bug: one line, never a traceback (unless asked for)
+        if os.environ.get("QUAD_DRAKE_TRACEBACK"):
+            raise
+        print(f"{command}: internal error: {type(e).__name__}: {_one_line(e)} (a bug: "
+              f"QUAD_DRAKE_TRACEBACK=1 shows where)", file=sys.stderr)
+        return 70
+
+
+def _one_line(error: BaseException) -> str:
+    """``error``'s message on one line (Drake's and NumPy's messages may span several)."""
+    return " ".join(str(error).split()) or type(error).__name__
 
 
 if __name__ == "__main__":

@@ -4,6 +4,11 @@ Drake's ``yaml_load_typed`` does the actual loading. Before it runs, the raw YAM
 is walked against the schema so that an unknown field or a value of the wrong
 type is reported as ``ConfigError: FILE: field 'vehicle.mass': ...`` instead of
 Drake's messages, which name neither the file nor the nesting path.
+
+Files are read strictly (``read_yaml_file``, ``parse_yaml``): a regular UTF-8
+file of at most 16 MiB; a key given twice, an anchor or alias, a tag, or a
+plain value that YAML 1.1 and 1.2 read differently (``yes``, ``on``, ``0755``,
+``1:30``, ``1_000``, dates) is an error naming the line, never a guess.
 """
 
 from __future__ import annotations
@@ -11,17 +16,161 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
+import stat
 import typing
 
 import yaml
-from pydrake.common.yaml import yaml_load_typed
 
-__all__ = ["ConfigError", "load_config", "load_validated", "check_positive", "check_nonnegative",
+__all__ = ["ConfigError", "load_config", "load_validated", "read_yaml_file", "parse_yaml", "check_positive", "check_nonnegative",
            "check_finite", "check_integer"]
 
 
 class ConfigError(ValueError):
     """A configuration value or file is invalid; the message names it."""
+
+
+#: The largest config file read [bytes]: a scenario with 200 000 trees is about 10 MB.
+MAX_CONFIG_BYTES = 16 * 2**20
+
+
+def read_yaml_file(filename: str | os.PathLike, where: str | None = None) -> str:
+    """The text of a config file; ConfigError (or FileNotFoundError) naming it otherwise.
+
+    Only a regular file is opened (a FIFO would block, a device never end), of
+    at most MAX_CONFIG_BYTES, and it must be UTF-8.
+    """
+    where = where or str(filename)
+    try:
+        info = os.stat(filename)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"config file not found: {where}") from None
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"{where}: cannot read it ({getattr(e, 'strerror', None) or e})") \
+            from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ConfigError(f"{where}: is a folder, not a YAML file")
+    if not stat.S_ISREG(info.st_mode):
+        raise ConfigError(f"{where}: is not a regular file (a device, pipe or socket); "
+                          f"give a YAML file")
+    too_big = ConfigError(f"{where}: is larger than {MAX_CONFIG_BYTES // 2**20} MiB, too "
+                          f"large for a config file")
+    if info.st_size > MAX_CONFIG_BYTES:
+        raise too_big
+    try:
+        with open(filename, "rb") as f:
+            data = f.read(MAX_CONFIG_BYTES + 1)
+    except OSError as e:
+        raise ConfigError(f"{where}: cannot read it ({e.strerror or e})") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise too_big
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{where}: is not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
+                          f"{e.start}); a config file is YAML text") from None
+
+
+# Plain scalars as YAML 1.2's core schema reads them (as Drake's loader does) ...
+_NULL = re.compile(r"(?:null|Null|NULL|~)?\Z")
+_BOOL = {"true": True, "True": True, "TRUE": True, "false": False, "False": False,
+         "FALSE": False}
+_INT = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\Z")
+_FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?\Z")
+_SPECIAL = {".inf": math.inf, ".Inf": math.inf, ".INF": math.inf, "+.inf": math.inf,
+            "+.Inf": math.inf, "+.INF": math.inf, "-.inf": -math.inf, "-.Inf": -math.inf,
+            "-.INF": -math.inf, ".nan": math.nan, ".NaN": math.nan, ".NAN": math.nan}
+# ... and those that YAML 1.1 (PyYAML, many other tools) reads as something else.
+_AMBIGUOUS = re.compile(
+    r"(?:y|Y|yes|Yes|YES|n|N|no|No|NO|on|On|ON|off|Off|OFF"  # 1.1 booleans
+    r"|[-+]?0[0-9]+|[-+]?0[oxb][0-9a-fA-F_]+"  # leading zero: 1.1 octal; 0o, 0x, 0b
+    r"|[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?"  # 1.1 base 60 (1:30)
+    r"|[-+]?(?:[0-9][0-9_]*)?\.?[0-9_]*_[0-9_]*(?:[eE][-+]?[0-9]+)?"  # 1.1 digit groups (1_000)
+    r"|[0-9]{4}-[0-9]{1,2}-[0-9]{1,2}(?:[Tt ].*)?"  # 1.1 timestamps
+    r"|=|<<)\Z")
+
+
+def _plain_scalar(text: str, line: int, path: str):
+    if _NULL.match(text):
+        return None
+    if text in _BOOL:
+        return _BOOL[text]
+    if _INT.match(text):
+        return int(text)
+    if _FLOAT.match(text):
+        return float(text)
+    if text in _SPECIAL:
+        return _SPECIAL[text]
+    if _AMBIGUOUS.match(text):
+        raise ConfigError(f"line {line}: field '{path or '<root>'}': the plain value {text} "
+                          f"reads differently in YAML 1.1 and 1.2; quote it ('{text}') for "
+                          f"a string, or write true/false or a plain decimal number")
+    return text
+
+
+def _node_value(node, path: str, seen: set):
+    line = node.start_mark.line + 1
+    if id(node) in seen:
+        raise ConfigError(f"line {line}: field '{path or '<root>'}': anchors and aliases "
+                          f"(& and *) are not supported; write the value out")
+    seen.add(id(node))
+    kind = {yaml.ScalarNode: yaml.ScalarNode, yaml.SequenceNode: yaml.SequenceNode}.get(
+        type(node), yaml.MappingNode)
+    implicit = yaml.SafeLoader.resolve(yaml.SafeLoader, kind, getattr(node, "value", None)
+                                       if kind is yaml.ScalarNode else None, (True, False))
+    quoted = isinstance(node, yaml.ScalarNode) and node.style is not None
+    if not quoted and node.tag != implicit:
+        raise ConfigError(f"line {line}: field '{path or '<root>'}': the tag {node.tag} is "
+                          f"not supported; write the value without it")
+    if isinstance(node, yaml.ScalarNode):
+        if quoted:
+            return node.value  # a quoted or block scalar is a string
+        return _plain_scalar(node.value, line, path)
+    if isinstance(node, yaml.SequenceNode):
+        return [_node_value(item, f"{path}[{i}]", seen) for i, item in enumerate(node.value)]
+    result = {}
+    for key_node, value_node in node.value:
+        if not isinstance(key_node, yaml.ScalarNode):
+            raise ConfigError(f"line {key_node.start_mark.line + 1}: field "
+                              f"'{path or '<root>'}': a key must be a plain name")
+        key = key_node.value
+        sub = f"{path}.{key}" if path else key
+        if key in result:
+            raise ConfigError(f"line {key_node.start_mark.line + 1}: field '{sub}' is given "
+                              f"twice")
+        result[key] = _node_value(value_node, sub, seen)
+    return result
+
+
+def _kind_of(value) -> str:
+    return {list: "a list", str: "a string", bool: "a boolean", int: "a number",
+            float: "a number"}.get(type(value), type(value).__name__)
+
+
+def parse_yaml(text: str):
+    """The data of a YAML document, read strictly (see the module docstring).
+
+    Raises ConfigError (without the file's name: the caller adds it) for
+    malformed YAML, several documents, keys given twice, anchors, aliases,
+    tags and ambiguous plain values.
+    """
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        what = ", ".join(p for p in (e.context, e.problem) if p)
+        raise ConfigError(f"malformed YAML{where}: {what}") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"malformed YAML: {' '.join(str(e).split())}") from None
+    except RecursionError:
+        raise ConfigError("malformed YAML: nested too deeply") from None
+    if node is None:
+        return None
+    try:
+        return _node_value(node, "", set())
+    except RecursionError:
+        raise ConfigError("malformed YAML: nested too deeply") from None
 
 
 def _field_types(schema) -> dict[str, object] | None:
@@ -52,14 +201,7 @@ def _check(value, schema, path: str) -> None:
             _check(item, args[0] if args else typing.Any, f"{path}[{i}]")
         return
     if schema is float:
-        if isinstance(value, str):
-            # PyYAML reads 1e-5 (no dot) as a string; Drake's loader converts it.
-            try:
-                float(value)
-                return
-            except ValueError:
-                pass
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
             return
         raise ConfigError(f"field '{path}': expected a number, got {value!r}")
     if schema is int:
@@ -103,19 +245,16 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
     if (filename is None) == (data is None):
         raise ValueError("give exactly one of filename= or data=")
     where = str(filename) if filename is not None else "<yaml string>"
-    if filename is not None:
-        if not os.path.isfile(filename):
-            raise FileNotFoundError(f"config file not found: {where}")
-        with open(filename, encoding="utf-8") as f:
-            text = f.read()
-    else:
-        text = data
+    text = read_yaml_file(filename, where) if filename is not None else data
     try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{where}: malformed YAML: {e}") from None
+        raw = parse_yaml(text)
+    except ConfigError as e:
+        raise ConfigError(f"{where}: {e}") from None
     if raw is None:
         raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{where}: holds {_kind_of(raw)}, not a mapping of "
+                          f"{schema.__name__} fields")
     missing = [name for name in required if not isinstance(raw, dict) or name not in raw]
     if missing:
         empty = "is empty" if not raw else f"has no {', '.join(missing)}"
@@ -125,6 +264,7 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
         _check(raw, schema, "")
     except ConfigError as e:
         raise ConfigError(f"{where}: {e}") from None
+    from pydrake.common.yaml import yaml_load_typed  # here: the CLI's --help needs no Drake
     try:
         return yaml_load_typed(schema=schema, data=text or "{}",
                                defaults=defaults if defaults is not None else schema())

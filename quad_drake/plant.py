@@ -8,6 +8,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.params import QuadrotorParams
 from quad_drake.scalar_math import DRAKE_MATH, scalar_math
+from quad_drake.kinds import PLANT_MODELS
 
 __all__ = [
     "QuadrotorPlant", "QuadrotorPlant_", "PLANT_MODELS", "STATE_NAMES",
@@ -20,7 +21,6 @@ __all__ = [
 STATE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw",
                "xdot", "ydot", "zdot", "rolldot", "pitchdot", "yawdot")
 ROTOR_NAMES = ("omega1", "omega2", "omega3", "omega4")
-PLANT_MODELS = ("newton_euler", "paper")
 _NO_DISTURBANCE = (0.0,) * 6
 
 

@@ -28,12 +28,10 @@ per step, a third more on RK3.
 from __future__ import annotations
 
 import numpy as np
+from quad_drake.kinds import RECORDINGS
 
 __all__ = ["RECORDINGS", "StepRecorder", "piecewise_cubic", "state_indices"]
 
-#: How a flight can be recorded (simulation.add_tracking_loop's ``recording``):
-#: at the integrator's steps, sampled afterwards, or by periodic LogVectorOutputs.
-RECORDINGS = ("steps", "periodic")
 
 
 def piecewise_cubic(times: np.ndarray, values: np.ndarray, at: np.ndarray,

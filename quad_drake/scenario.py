@@ -58,14 +58,13 @@ from quad_drake.planning.random_forest import ForestConfig
 from quad_drake.planning.world import World
 from quad_drake.trajectory import TrajectoryConfig
 from quad_drake.trajectory.min_snap import MinSnapSettings
+from quad_drake.kinds import BACKENDS
 
 __all__ = ["Scenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig", "DisturbanceConfig",
            "OutputConfig", "default_simulator_config", "load_scenario",
            "bundled_scenario_path", "bundled_scenario_names"]
 
 _SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
-#: Scenario.backend values: how plant and controller are built (simulation.add_tracking_loop).
-BACKENDS = ("modular", "fused")
 
 
 @dataclass
@@ -107,6 +106,17 @@ class OutputConfig:
             raise ConfigError(f"{name}.recording = {self.recording!r}: valid recordings are "
                               f"{', '.join(RECORDINGS)}")
         return self
+
+
+#: Drake's schemes without an error estimate: they take fixed max_step_size steps.
+FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
+#: Drake's schemes that need a MultibodyPlant named "plant" (this diagram has none).
+_MULTIBODY_SCHEMES = ("cenic",)
+
+
+def integration_schemes() -> list[str]:
+    """Drake's integration schemes that can fly this diagram."""
+    return [s for s in GetIntegrationSchemes() if s not in _MULTIBODY_SCHEMES]
 
 
 def default_simulator_config() -> SimulatorConfig:
@@ -199,9 +209,9 @@ class Scenario:
                               f"modular (the fused backend compiles the backstepping controller)")
         self.output.validate()
         sim = self.simulator
-        if sim.integration_scheme not in GetIntegrationSchemes():
+        if sim.integration_scheme not in integration_schemes():
             raise ConfigError(f"simulator.integration_scheme = {sim.integration_scheme!r}: "
-                              f"valid schemes are {', '.join(GetIntegrationSchemes())}")
+                              f"valid schemes are {', '.join(integration_schemes())}")
         check_positive("simulator", "accuracy", sim.accuracy)
         if not 1e-12 <= sim.accuracy <= 1.0:
             raise ConfigError(f"simulator.accuracy = {sim.accuracy!r}: must be in "
@@ -223,6 +233,12 @@ class Scenario:
         if math.dist(self.start, self.goal) < 1e-9:
             raise ConfigError(f"goal {list(self.goal)} coincides with start {list(self.start)}")
         return self
+
+    @property
+    def error_controlled(self) -> bool:
+        """Whether the integrator adapts its steps to simulator.accuracy (else: fixed steps)."""
+        return (self.simulator.use_error_control
+                and self.simulator.integration_scheme not in FIXED_STEP_SCHEMES)
 
     @property
     def controller_choice(self) -> ControllerChoice:

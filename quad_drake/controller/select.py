@@ -18,11 +18,10 @@ from dataclasses import dataclass, field
 from quad_drake.config import ConfigError
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.params import QuadrotorParams
+from quad_drake.kinds import CONTROLLER_KINDS
 
 __all__ = ["CONTROLLER_KINDS", "ControllerChoice"]
 
-#: Scenario.controller_kind values.
-CONTROLLER_KINDS = ("backstepping", "lqr", "geometric")
 
 
 @dataclass

@@ -6,15 +6,12 @@ Pipeline (the paper's Section "Path planning"): World (bounds, trees, boxes)
 :func:`plan_path`. Lengths are in metres, times in seconds.
 
 Its peer, :func:`plan_gcs` (``gcs.py``, pydrake): convex free regions (Iris)
--> a smooth rest-to-rest trajectory by Graphs of Convex Sets; imported on
-first use, so that the grid planner stays free of pydrake.
+-> a smooth rest-to-rest trajectory by Graphs of Convex Sets. Every name here
+is imported on first use (quad_drake.lazy), so that the grid planner stays
+free of pydrake.
 """
 
-from quad_drake.planning.condense import condense_path, path_length
-from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
-from quad_drake.planning.grid import OccupancyGrid, build_occupancy_grid
-from quad_drake.planning.planner import PlannerConfig, PlanResult, plan_path
-from quad_drake.planning.world import Bounds, Box, PathClearance, Tree, World
+from quad_drake.lazy import lazy_exports
 
 __all__ = [
     "World", "Tree", "Box", "Bounds", "PathClearance",
@@ -24,15 +21,11 @@ __all__ = [
     "GcsConfig", "GcsPlan", "plan_gcs",
 ]
 
-
-_LAZY = {"GcsConfig", "GcsPlan", "plan_gcs"}
-
-
-def __getattr__(name):
-    # The GCS planner needs pydrake; importing it only when asked keeps
-    # ``import quad_drake.planning`` light for the grid planner.
-    if name in _LAZY:
-        from quad_drake.planning import gcs
-
-        return getattr(gcs, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(__name__, {
+    'condense': ('condense_path', 'path_length'),
+    'dijkstra': ('NoPathError', 'grid_dijkstra'),
+    'grid': ('OccupancyGrid', 'build_occupancy_grid'),
+    'planner': ('PlannerConfig', 'PlanResult', 'plan_path'),
+    'world': ('Bounds', 'Box', 'PathClearance', 'Tree', 'World'),
+    'gcs': ('GcsConfig', 'GcsPlan', 'plan_gcs'),
+})

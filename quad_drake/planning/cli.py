@@ -24,12 +24,9 @@ import sys
 from pathlib import Path
 
 
-from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
-from quad_drake.planning.planner import PLANNER_KINDS
-from quad_drake.planning.random_forest import FOREST_KINDS, describe_forest, resolve_forest
-from quad_drake.trajectory import TRAJECTORY_KINDS
+from quad_drake.kinds import FOREST_KINDS, PLANNER_KINDS, TRAJECTORY_KINDS
 
-__all__ = ["configure_parser", "add_planner_arguments", "run", "plan_report", "format_report", "main"]
+__all__ = ["configure_parser", "add_planner_arguments", "check_seed_applies", "run", "plan_report", "format_report", "main"]
 
 
 def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +37,15 @@ def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trajectory", choices=TRAJECTORY_KINDS,
                         help="rest-to-rest quintics, or minimum snap through the waypoints "
                              "(trajectory.kind, grid planner; default: the scenario's)")
+
+
+def check_seed_applies(args, scenario, source) -> None:
+    """``--seed`` seeds a random forest: refused (ConfigError) when the scenario flies its own."""
+    from quad_drake.config import ConfigError
+    if args.seed is not None and scenario.forest.kind != "random":
+        raise ConfigError(f"--seed {args.seed} seeds a random forest, but {source} flies its "
+                          f"own trees (forest.kind {scenario.forest.kind!r}): add --forest "
+                          f"random")
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -64,6 +70,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
 
 def plan_report(scenario, plan, trajectory) -> dict:
     """The report (JSON-friendly dict) of a plan and its trajectory (quintic, min-snap or GCS)."""
+    from quad_drake.planning.random_forest import describe_forest
     report = plan.to_dict()
     report["start"] = list(map(float, scenario.start))
     report["goal"] = list(map(float, scenario.goal))
@@ -162,6 +169,7 @@ def format_report(report: dict, source: str) -> str:
 
 def _write_json(path: Path, data: dict) -> None:
     """Writes ``data`` as JSON atomically."""
+    from quad_drake.atomic import write_text_atomic
     write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
@@ -186,7 +194,9 @@ def run(args) -> int:
     """
     from quad_drake.config import ConfigError
     try:
+        from quad_drake.atomic import check_output_folder, output_folder
         from quad_drake.mission import plan_mission
+        from quad_drake.planning.random_forest import resolve_forest
         from quad_drake.scenario import bundled_scenario_path, load_scenario
 
         source = args.scenario or str(bundled_scenario_path("paper_forest"))
@@ -201,6 +211,7 @@ def run(args) -> int:
         except ConfigError as e:
             raise ConfigError(f"{source}: {e}") from None
         _override(scenario, "forest", args, {"kind": "forest", "seed": "seed"})
+        check_seed_applies(args, scenario, source)
         try:
             scenario = resolve_forest(scenario)
             plan, trajectory = plan_mission(scenario)

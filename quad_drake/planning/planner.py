@@ -19,6 +19,7 @@ from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
 from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
                                      grid_shape)
 from quad_drake.planning.world import World
+from quad_drake.kinds import PLANNER_KINDS
 
 __all__ = ["PlannerConfig", "PlanResult", "plan_path", "NoPathError"]
 
@@ -28,9 +29,6 @@ __all__ = ["PlannerConfig", "PlanResult", "plan_path", "NoPathError"]
 MAX_GRID_CELLS = 3e7
 #: PlannerConfig.algorithm -> the grid search it runs.
 SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets}
-#: PlannerConfig.kind values: the paper's grid Dijkstra with condensing, or
-#: Drake's graph of convex sets over convex free regions (quad_drake.planning.gcs).
-PLANNER_KINDS = ("grid", "gcs")
 _BYTES_PER_CELL = 115
 
 

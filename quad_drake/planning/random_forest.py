@@ -28,11 +28,11 @@ import numpy as np
 from quad_drake.config import ConfigError, check_integer, check_nonnegative, check_positive
 from quad_drake.planning.grid import move_length
 from quad_drake.planning.world import Bounds, Box, Tree, World, box_sdf, tree_sdf
+from quad_drake.kinds import FOREST_KINDS
 
 __all__ = ["ForestConfig", "FOREST_KINDS", "generate_forest", "resolve_forest",
            "describe_forest"]
 
-FOREST_KINDS = ("scenario", "random")
 
 #: Rejection sampling gives up after this many failed draws in a row for one
 #: obstacle: the map is then (nearly) full at the requested spacing.

@@ -29,6 +29,7 @@ from pydrake.polynomial import Polynomial
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.config import ConfigError, check_positive
+from quad_drake.kinds import TRAJECTORY_KINDS
 
 __all__ = [
     "TRAJECTORY_KINDS", "TrajectoryConfig", "SegmentTiming", "QuinticTrajectory",
@@ -41,9 +42,6 @@ PEAK_SPEED_FACTOR = 15.0 / 8.0  # v_pk = this * L / t_f (at s = 1/2)
 _MAX_REDUCTIONS = 10_000  # the loop always ends (a_pk ∝ V²); this only guards against misuse
 
 
-#: TrajectoryConfig.kind values: the paper's rest-to-rest quintics, or minimum
-#: snap polynomials passing through the waypoints (quad_drake.trajectory.min_snap).
-TRAJECTORY_KINDS = ("quintic", "min_snap")
 
 
 @dataclass

@@ -104,16 +104,18 @@ gain sets and returns the cheapest one evaluated (never worse than the
 start). Simulations are deterministic, so a config reproduces its result.
 """
 
-from quad_drake.tuning.config import (DEFAULT_BOUNDS, DEFAULT_TUNED, METHODS, PARAMETERS,
-                                      Constraints, CostWeights, TuningConfig)
-from quad_drake.tuning.cost import Evaluation, cost_breakdown, evaluate_gains, make_flights
-from quad_drake.tuning.flights import FlightFigures, TuningFlights
-from quad_drake.tuning.optimize import TuningResult, gains_at, parameters_of, tune_gains
-from quad_drake.tuning.output import (SHIPPED_GAINS_PATH, gains_yaml, load_tuned_gains,
-                                      write_gains)
+from quad_drake.lazy import lazy_exports
 
 __all__ = ["TuningConfig", "CostWeights", "Constraints", "PARAMETERS", "DEFAULT_TUNED",
            "DEFAULT_BOUNDS", "METHODS", "tune_gains", "TuningResult", "evaluate_gains",
            "Evaluation", "cost_breakdown", "make_flights", "TuningFlights", "FlightFigures",
            "gains_at", "parameters_of", "SHIPPED_GAINS_PATH", "load_tuned_gains",
            "gains_yaml", "write_gains"]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    'config': ('DEFAULT_BOUNDS', 'DEFAULT_TUNED', 'METHODS', 'PARAMETERS', 'Constraints', 'CostWeights', 'TuningConfig'),
+    'cost': ('Evaluation', 'cost_breakdown', 'evaluate_gains', 'make_flights'),
+    'flights': ('FlightFigures', 'TuningFlights'),
+    'optimize': ('TuningResult', 'gains_at', 'parameters_of', 'tune_gains'),
+    'output': ('SHIPPED_GAINS_PATH', 'gains_yaml', 'load_tuned_gains', 'write_gains'),
+})

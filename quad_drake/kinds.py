@@ -1,0 +1,20 @@
+"""The names each selectable block accepts: one definition for the scenario and the CLI.
+
+Pure constants with no imports, so that building the command line (``--help``,
+``--version``) does not load Drake or NumPy.
+"""
+
+#: Scenario.planner.kind: grid Dijkstra with condensing, or Drake's graph of convex sets.
+PLANNER_KINDS = ("grid", "gcs")
+#: Scenario.trajectory.kind: rest-to-rest quintics, or minimum snap through the waypoints.
+TRAJECTORY_KINDS = ("quintic", "min_snap")
+#: Scenario.forest.kind: the scenario's own obstacles, or a seeded random forest in its map.
+FOREST_KINDS = ("scenario", "random")
+#: Scenario.controller_kind: the paper's integral backstepping, or a peer.
+CONTROLLER_KINDS = ("backstepping", "lqr", "geometric")
+#: Scenario.plant_model: full Newton-Euler equations, or the paper's small-angle model.
+PLANT_MODELS = ("newton_euler", "paper")
+#: Scenario.backend: the modular systems of Fig. 1, or plant and controller fused.
+BACKENDS = ("modular", "fused")
+#: Scenario.output.recording: every integrator step, or Drake's periodic loggers.
+RECORDINGS = ("steps", "periodic")

@@ -1,0 +1,47 @@
+"""Ctrl-C and SIGTERM for the command line: one line, exit 130 or 143, outputs cleaned up.
+
+``install()`` replaces Python's default handlers (SIGINT raises
+KeyboardInterrupt, SIGTERM kills without cleanup) by one that raises
+:class:`Interrupted`, a KeyboardInterrupt that remembers its signal. The
+first signal also ignores every later one, so that a second Ctrl-C cannot
+interrupt the cleanup of the first (removing a half-written output folder)
+and end in a traceback.
+"""
+
+import signal
+
+__all__ = ["Interrupted", "install", "exit_code", "describe"]
+
+_HANDLED = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by ``signum`` (SIGINT: Ctrl-C, or SIGTERM)."""
+
+    def __init__(self, signum: int = signal.SIGINT):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+
+def _handler(signum, frame):
+    for s in _HANDLED:
+        signal.signal(s, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+def install() -> None:
+    """Makes SIGINT and SIGTERM raise Interrupted in this process (the CLI's first step)."""
+    for s in _HANDLED:
+        signal.signal(s, _handler)
+
+
+def exit_code(error: BaseException) -> int:
+    """The shell's code for a run ended by ``error``'s signal: 128 + signum (130 for Ctrl-C)."""
+    return 128 + getattr(error, "signum", signal.SIGINT)
+
+
+def describe(error: BaseException) -> str:
+    """'interrupted' (Ctrl-C) or 'terminated (SIGTERM)'."""
+    signum = getattr(error, "signum", signal.SIGINT)
+    return "interrupted" if signum == signal.SIGINT else \
+        f"terminated ({signal.Signals(signum).name})"
