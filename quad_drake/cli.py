@@ -16,7 +16,8 @@ __all__ = ["main"]
 
 def _load_params(path):
     from quad_drake.params import QuadrotorParams
-    return QuadrotorParams.from_yaml(path) if path else QuadrotorParams()
+    return _option_file("--params", QuadrotorParams.from_yaml, path) if path \
+        else QuadrotorParams()
 
 
 def _cmd_linearize(args) -> int:
@@ -32,7 +33,10 @@ def _cmd_linearize(args) -> int:
         tau = args.motor_time_constant if args.motor_time_constant is not None else 0.0
         if not (math.isfinite(tau) and tau >= 0):
             raise ConfigError(f"--motor-time-constant {tau!r}: must be a finite lag >= 0 s")
-        data = analysis.closed_loop_data(params=params, gains_file=args.gains,
+        from quad_drake.controller.gains import BacksteppingGains
+        gains = _option_file("--gains", BacksteppingGains.from_yaml, args.gains) \
+            if args.gains else None
+        data = analysis.closed_loop_data(params=params, gains=gains,
                                          model=args.model, motor_time_constant=tau,
                                          controller=ControllerChoice(
                                              kind=args.controller or "backstepping"))
@@ -122,53 +126,53 @@ class _ProgressBar:
                       file=sys.stderr, flush=True)
 
 
+#: fly's options and the scenario fields they set (quad_drake.options.apply_options).
+_FLY_OPTIONS = {"integrator": "simulator.integration_scheme", "accuracy": "simulator.accuracy",
+                "forest": "forest.kind", "seed": "forest.seed", "backend": "backend",
+                "planner": "planner.kind", "trajectory": "trajectory.kind",
+                "controller": "controller_kind", "paper_faithful": "controller.paper_faithful"}
+
+
+def _option_file(option: str, load, path):
+    """``load(path)`` for a file named by ``option``; errors name the option too."""
+    try:
+        return load(path)
+    except FileNotFoundError as e:
+        raise ConfigError(f"{option} {path}: {e}") from None
+    except ConfigError as e:
+        raise ConfigError(f"{option} {e}") from None
+
+
 def _cmd_fly(args) -> int:
     from quad_drake import mission
     from quad_drake.atomic import check_output_folder
     from quad_drake.simulation import SimulationError
 
     check_output_folder(args.out)
+    source = args.scenario or "paper_forest"
     scenario = _load_scenario(args.scenario)
-    if args.integrator:
-        scenario.simulator.integration_scheme = args.integrator
-    if args.accuracy is not None:
-        scenario.simulator.accuracy = args.accuracy
-    if args.forest:
-        scenario.forest.kind = args.forest
-    if args.seed is not None:
-        scenario.forest.seed = args.seed
-    if args.backend:
-        scenario.backend = args.backend
-    if args.planner:
-        scenario.planner.kind = args.planner
-    if args.trajectory:
-        scenario.trajectory.kind = args.trajectory
-    if args.controller:
-        scenario.controller_kind = args.controller
-    if (args.gains or args.paper_faithful) and scenario.controller_kind != "backstepping":
+    if (args.gains or args.paper_faithful) and (args.controller or scenario.controller_kind) \
+            != "backstepping":
         option = "--gains" if args.gains else "--paper-faithful"
         raise ConfigError(f"{option} sets the backstepping controller, but controller_kind = "
-                          f"{scenario.controller_kind!r} flies")
+                          f"{args.controller or scenario.controller_kind!r} flies")
     if args.gains:
         from quad_drake.controller.gains import (BacksteppingGains, bundled_gains_names,
                                                  bundled_gains_path)
         gains = args.gains
         if not os.path.exists(gains) and gains in bundled_gains_names():
             gains = bundled_gains_path(gains)
-        scenario.controller = BacksteppingGains.from_yaml(gains)
-    if args.paper_faithful:  # after --gains, which replaces the whole block
-        scenario.controller.paper_faithful = True
+        scenario.controller = _option_file("--gains", BacksteppingGains.from_yaml, gains)
+    from quad_drake.options import apply_options
     from quad_drake.planning.cli import check_seed_applies
-    check_seed_applies(args, scenario, args.scenario or "paper_forest")
+    # --paper-faithful after --gains, which replaces the whole controller block
+    apply_options(scenario, args, _FLY_OPTIONS, source=source)
+    check_seed_applies(args, scenario, source)
     if args.accuracy is not None and not scenario.error_controlled:
+        why = ("is fixed-step" if scenario.simulator.use_error_control
+               else "runs with simulator.use_error_control: false")
         raise ConfigError(f"--accuracy {args.accuracy:g} applies only to an error-controlled "
-                          f"integration, but {scenario.simulator.integration_scheme} "
-                          f"{'is fixed-step' if scenario.simulator.use_error_control else 'runs with simulator.use_error_control: false'}")
-    try:
-        scenario.validate()
-    except ConfigError as e:  # the file was valid when loaded: the options made it invalid
-        raise ConfigError(f"{args.scenario or 'paper_forest'} with the options given: "
-                          f"{e}") from None
+                          f"integration, but {scenario.simulator.integration_scheme} {why}")
     meshcat = None
     if args.meshcat or not args.no_replay:
         meshcat = _meshcat()

@@ -95,16 +95,16 @@ def _plain_scalar(text: str, line: int, path: str):
         return None
     if text in _BOOL:
         return _BOOL[text]
+    if _AMBIGUOUS.match(text):
+        raise ConfigError(f"line {line}: field '{path or '<root>'}': the plain value {text} "
+                          f"reads differently in YAML 1.1 and 1.2; quote it ('{text}') for "
+                          f"a string, or write true/false or a plain decimal number")
     if _INT.match(text):
         return int(text)
     if _FLOAT.match(text):
         return float(text)
     if text in _SPECIAL:
         return _SPECIAL[text]
-    if _AMBIGUOUS.match(text):
-        raise ConfigError(f"line {line}: field '{path or '<root>'}': the plain value {text} "
-                          f"reads differently in YAML 1.1 and 1.2; quote it ('{text}') for "
-                          f"a string, or write true/false or a plain decimal number")
     return text
 
 
@@ -200,6 +200,12 @@ def _check(value, schema, path: str) -> None:
         for i, item in enumerate(value):
             _check(item, args[0] if args else typing.Any, f"{path}[{i}]")
         return
+    if getattr(schema, "__module__", None) == "numpy" and schema.__name__ == "ndarray":
+        items = value if isinstance(value, list) else [value]
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+            return
+        raise ConfigError(f"field '{path}': expected a number or a list of numbers, "
+                          f"got {value!r}")
     if schema is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return
@@ -250,6 +256,10 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
         raw = parse_yaml(text)
     except ConfigError as e:
         raise ConfigError(f"{where}: {e}") from None
+    if raw is None and filename is not None:
+        # An empty file is a mistake more often than a wish for every default.
+        raise ConfigError(f"{where}: is empty: a {schema.__name__} file gives at least one "
+                          f"field" + (f" ({', '.join(required)})" if required else ""))
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):

@@ -147,7 +147,8 @@ class QuadrotorParams:
             raise ConfigError(
                 f"{name}.max_rotor_speed = {self.max_rotor_speed!r} rad/s cannot "
                 f"carry the weight: max thrust {self.max_thrust():.4g} N <= "
-                f"m*g = {self.mass * self.gravity:.4g} N")
+                f"m*g = {self.mass * self.gravity:.4g} N (mass {self.mass:g} kg, gravity "
+                f"{self.gravity:g} m/s^2)")
         return self
 
     def replace(self, **changes) -> "QuadrotorParams":

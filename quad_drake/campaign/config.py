@@ -379,8 +379,9 @@ class Campaign:
         config = dataclasses.replace(self.config, **changes)
         try:
             config.validate()
-        except ConfigError as e:
-            raise ConfigError(f"command-line override: {e}") from None
+        except ConfigError as e:  # name the options as typed
+            typed = " ".join(f"--{k} {v}" for k, v in changes.items())
+            raise ConfigError(f"{typed}: {e}") from None
         return dataclasses.replace(self, config=config)
 
     def fingerprint(self) -> str:

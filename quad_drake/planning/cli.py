@@ -173,17 +173,10 @@ def _write_json(path: Path, data: dict) -> None:
     write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
-def _override(scenario, block: str, args, fields: dict) -> None:
-    """Sets scenario.<block>.<field> from the given command-line options, then validates it."""
-    from quad_drake.config import ConfigError
-    changes = {field: getattr(args, option) for field, option in fields.items()
-               if getattr(args, option, None) is not None}
-    if changes:
-        setattr(scenario, block, dataclasses.replace(getattr(scenario, block), **changes))
-        try:
-            getattr(scenario, block).validate(name=block)
-        except ConfigError as e:
-            raise ConfigError(f"command-line override: {e}") from None
+#: plan's options and the scenario fields they set (quad_drake.options.apply_options).
+_PLAN_OPTIONS = {"planner": "planner.kind", "resolution": "planner.resolution",
+                 "connectivity": "planner.connectivity", "trajectory": "trajectory.kind",
+                 "forest": "forest.kind", "seed": "forest.seed"}
 
 
 def run(args) -> int:
@@ -196,6 +189,7 @@ def run(args) -> int:
     try:
         from quad_drake.atomic import check_output_folder, output_folder
         from quad_drake.mission import plan_mission
+        from quad_drake.options import apply_options
         from quad_drake.planning.random_forest import resolve_forest
         from quad_drake.scenario import bundled_scenario_path, load_scenario
 
@@ -203,14 +197,7 @@ def run(args) -> int:
         if args.out:
             check_output_folder(args.out)
         scenario = load_scenario(source)
-        _override(scenario, "planner", args, {"kind": "planner", "resolution": "resolution",
-                                              "connectivity": "connectivity"})
-        _override(scenario, "trajectory", args, {"kind": "trajectory"})
-        try:
-            scenario.validate()  # the overrides together (e.g. min-snap with GCS)
-        except ConfigError as e:
-            raise ConfigError(f"{source}: {e}") from None
-        _override(scenario, "forest", args, {"kind": "forest", "seed": "seed"})
+        apply_options(scenario, args, _PLAN_OPTIONS, source=source)
         check_seed_applies(args, scenario, source)
         try:
             scenario = resolve_forest(scenario)

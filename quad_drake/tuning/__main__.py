@@ -55,15 +55,14 @@ def run(args) -> int:
     from quad_drake.tuning.optimize import tune_gains
     from quad_drake.tuning.output import figures_summary, write_gains
 
+    from quad_drake.options import apply_options
+
     config = TuningConfig()
-    if args.seed is not None:
-        config.seed = args.seed
     if args.quick:
         config.max_evaluations = QUICK_EVALUATIONS
-    if args.max_evaluations is not None:
-        config.max_evaluations = args.max_evaluations
     try:
-        config.validate()
+        apply_options(config, args, {"seed": "seed", "max_evaluations": "max_evaluations"},
+                      source="quad-drake tune")
         _check_out_file(args.out)
     except ConfigError as e:
         print(f"quad-drake tune: error: {e}", file=sys.stderr)
