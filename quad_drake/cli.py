@@ -379,7 +379,9 @@ def main(argv=None) -> int:
     """
     from quad_drake import signals
     signals.install()
-    command = "quad-drake"
+    words = sys.argv[1:] if argv is None else list(argv)
+    # Named before parsing: a signal can arrive while the parser is being built.
+    command = " ".join(["quad-drake", *[w for w in words if not w.startswith("-")][:1]])
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)

@@ -29,6 +29,7 @@ import contextlib
 import multiprocessing
 import signal
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -173,6 +174,10 @@ def _local_rows(spec: RunSpec, todo: list[int], workers: int):
                 process.terminate()
 
 
+#: How long a Dask scheduler has to answer [s] (a busy cluster answers in well under one).
+SCHEDULER_TIMEOUT_S = 10.0
+
+
 def _dask_client(scheduler: str):
     """A distributed.Client connected to ``scheduler``; CampaignError if it cannot be."""
     try:
@@ -180,10 +185,25 @@ def _dask_client(scheduler: str):
     except ImportError:
         raise CampaignError(f"--scheduler needs dask.distributed, which is not installed: "
                             f"{DASK_HINT}") from None
-    try:
-        return distributed.Client(scheduler, timeout="20s")
-    except (OSError, TimeoutError) as e:
-        raise CampaignError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
+    # distributed's own timeout covers the TCP connect, not a peer that accepts the
+    # connection and never answers the handshake (an HTTP server, say): the client is
+    # made in a daemon thread, and a scheduler that has not answered in time is none.
+    made: dict = {}
+
+    def connect():
+        try:
+            made["client"] = distributed.Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
+        except Exception as e:  # any failure to connect means: no scheduler there
+            made["error"] = e
+
+    thread = threading.Thread(target=connect, name="dask-connect", daemon=True)
+    thread.start()
+    thread.join(SCHEDULER_TIMEOUT_S + 5.0)
+    if "client" in made:
+        return made["client"]
+    why = made.get("error") or f"no answer in {SCHEDULER_TIMEOUT_S + 5:g} s"
+    raise CampaignError(f"--scheduler {scheduler}: no Dask scheduler answers there "
+                        f"({' '.join(str(why).split()) or type(why).__name__})") from None
 
 
 def _dask_rows(spec: RunSpec, todo: list[int], client):
