@@ -1,0 +1,67 @@
+"""Resuming a campaign flies exactly the runs missing from runs.csv, wherever they are.
+
+Parallel workers finish runs out of order, so an interrupted campaign's CSV
+can hold runs 0, 2 and 5 of 6. The base scenario here is a wall across the
+map: the planner proves there is no path, so every run is a quick "no_path"
+row from the real run_one, and no flight is needed.
+"""
+
+import pytest
+
+from quad_drake.campaign import load_campaign, run_campaign, run_seed, runner, summary
+from quad_drake.campaign.results import COLUMNS, read_rows
+from quad_drake.campaign.runner import CampaignInterrupted
+
+WALL = """
+world:
+  bounds: {min: [0, 0, 0], max: [6, 4, 3]}
+  boxes: [{center: [3, 2, 1.5], size: [0.4, 4, 3]}]
+start: [1, 2, 1]
+goal: [5, 2, 1]
+planner: {resolution: 0.5}
+"""
+
+#: Rows of runs 0, 2 and 5 as a campaign interrupted out of order left them;
+#: their made-up values (a success on a wall) show they are kept, not flown again.
+FINISHED = {
+    0: "0,11,true,false,0.5,0.01,0.002,4.0,0.0,1.5,\n",
+    2: "2,22,true,false,0.25,0.02,0.003,5.0,0.0,2.5,\n",
+    5: "5,55,false,true,0.0,0.03,0.004,6.0,0.1,3.5,collision\n",
+}
+
+
+def test_resume_flies_exactly_the_missing_runs(tmp_path, monkeypatch):
+    (tmp_path / "wall.yaml").write_text(WALL)
+    (tmp_path / "c.yaml").write_text("scenario: wall.yaml\nruns: 6\nseed: 3\n")
+    campaign = load_campaign(tmp_path / "c.yaml")
+    out = tmp_path / "out"
+    # The histograms are not what is checked here, and they cost more than the runs.
+    monkeypatch.setattr(summary, "plot_histograms", lambda rows, path, criteria=None: path)
+    real_run_one, flown = runner.run_one, []
+
+    def interrupt(spec, run):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(runner, "run_one", interrupt)
+    with pytest.raises(CampaignInterrupted):  # leaves the manifest that resuming checks
+        run_campaign(campaign, out)
+    # What the workers had finished: runs 0, 2, 5 in completion order (5 first).
+    (out / "runs.csv").write_text(",".join(COLUMNS) + "\n" + FINISHED[5] + FINISHED[0]
+                                  + FINISHED[2])
+
+    def spy(spec, run):
+        flown.append(run)
+        return real_run_one(spec, run)
+    monkeypatch.setattr(runner, "run_one", spy)
+    result = run_campaign(campaign, out, resume=True)
+    assert sorted(flown) == [1, 3, 4]
+    rows = read_rows(out / "runs.csv")
+    assert sorted(rows) == list(range(6))
+    for run, line in FINISHED.items():
+        assert rows[run] == line
+    for run in (1, 3, 4):
+        row = next(r for r in result.rows if r["run"] == run)
+        assert (row["seed"], row["failure_reason"]) == (run_seed(3, run), "no_path")
+    assert [r["run"] for r in result.rows] == list(range(6))
+    assert (out / "runs.csv").read_text().splitlines()[1:] == [
+        rows[i].rstrip("\n") for i in range(6)]  # rewritten in run order
+    assert (result.summary["runs"], result.summary["no_path"]) == (6, 3)
