@@ -393,12 +393,10 @@ def test_raw_path_keeps_the_inflation_on_random_worlds_with_detours(connectivity
     # Start and goal level with each other, 4 m from the gap: the straight line hits the wall.
     side = gap + 4.0 if gap < 5.0 else gap - 4.0
     start, goal = [1.0, side, 1.0], [11.0, side, 3.0]
-    try:
-        p = plan_path(world=world, start=start, goal=goal, vehicle_radius=0.3,
-                      config=PlannerConfig(resolution=0.25, connectivity=connectivity,
-                                           safety_margin=0.1))
-    except (NoPathError, ConfigError):
-        pytest.skip("this draw put a trunk on the start, the goal or the gap")
+    # These five draws leave the start, the goal and the gap free: a path must be found.
+    p = plan_path(world=world, start=start, goal=goal, vehicle_radius=0.3,
+                  config=PlannerConfig(resolution=0.25, connectivity=connectivity,
+                                       safety_margin=0.1))
     assert p.straight_line_blocked, "the wall must force a detour"
     clearances, _ = world.segment_clearances(p.raw_path[:-1], p.raw_path[1:])
     assert np.min(clearances) >= p.inflation - 1e-9, (
