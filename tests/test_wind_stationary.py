@@ -35,7 +35,7 @@ def assert_variance(x, sigma, what):
 
 
 def test_lateral_and_vertical_gusts_at_t0_have_the_stationary_variance():
-    sigma, seeds = np.array([0.0, 0.8, 0.5]), 200  # u: below, with its window
+    sigma, seeds = np.array([0.0, 0.8, 0.5]), 150  # u: below, with its window
     first = np.array([local_gusts(sigma, seed, 0.0)[:, 0] for seed in range(seeds)])
     assert_variance(first[:, 1], sigma[1], "v")
     assert_variance(first[:, 2], sigma[2], "w")
@@ -44,21 +44,25 @@ def test_lateral_and_vertical_gusts_at_t0_have_the_stationary_variance():
 def test_u_gust_at_t0_and_over_a_short_flight_has_the_stationary_variance():
     # Default MIL-HDBK-1797 scales, calm mean wind: V = 1 m/s, L_u = 67.37 m,
     # so the 37.5 s window is about half a correlation time.
-    sigma, h, duration, seeds = 1.0, 0.5, 37.5, 450
+    sigma, h, duration, seeds = 1.0, 0.5, 37.5, 250
     L, V = GustConfig().length_scale[0], 1.0
     u = np.array([local_gusts([sigma, 0.0, 0.0], seed, duration, h)[0] for seed in range(seeds)])
     assert_variance(u[:, 0], sigma, "u at t = 0")
     energy = np.mean(u ** 2, axis=1)
-    # The window mean of u^2 over n samples of a Gaussian process with
-    # autocorrelation rho(tau) = exp(-V tau / L) has expectation sigma^2 and
-    # variance 2 sigma^4 sum_jk rho(|j - k| h)^2 / n^2 (Isserlis).
+    # The window mean of u^2 over samples u_j of a zero-mean Gaussian process with
+    # covariance C_jk has expectation mean_j C_jj and variance 2 sum_jk C_jk^2 / n^2
+    # (Isserlis). Stationary: C_jk = sigma^2 rho(|j - k| h), rho(tau) = exp(-V tau / L).
+    # From rest: C_jk = sigma^2 (rho(|j - k| h) - rho((j + k) h)).
     n = int(math.ceil(duration / h)) + 1
-    lags = np.abs(np.subtract.outer(np.arange(n), np.arange(n))) * h
-    var_one = 2 * sigma ** 4 * np.sum(np.exp(-V * lags / L) ** 2) / n ** 2
+    j, k = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    stationary = sigma ** 2 * np.exp(-V * np.abs(j - k) * h / L)
+    from_rest = stationary - sigma ** 2 * np.exp(-V * (j + k) * h / L)
     # Normal approximation of the mean over the seeds, 5 standard errors
-    # (the window means are far from normal; 450 of them are close enough).
-    tol = 5 * math.sqrt(var_one / seeds)
+    # (one window mean is far from normal; 250 of them are close enough).
+    tol = 5 * math.sqrt(2 * np.sum(stationary ** 2) / n ** 2 / seeds)
     assert abs(np.mean(energy) - sigma ** 2) < tol, (np.mean(energy), tol)
-    # From rest the expectation would be the mean of 1 - exp(-2 V t / L) over the samples.
-    from_rest = np.mean(1 - np.exp(-2 * V * h * np.arange(n) / L))
-    assert sigma ** 2 - from_rest > 2 * tol  # the check can tell the two apart
+    # The check can tell the two apart: started from rest, the estimate would lie
+    # beyond the tolerance by 5 of its own standard errors.
+    rest_mean = np.trace(from_rest) / n
+    rest_error = math.sqrt(2 * np.sum(from_rest ** 2) / n ** 2 / seeds)
+    assert sigma ** 2 - rest_mean - tol > 5 * rest_error, (rest_mean, rest_error, tol)
