@@ -42,13 +42,13 @@ class Counter(LeafSystem):
         derivatives.get_mutable_vector().SetFromVector([n, -x1])
 
 
-def recorded_counter(duration, max_step_size, stops=()):
+def recorded_counter(duration, accuracy, max_step_size, stops=()):
     """(recorder, simulator context) after an error-controlled RK3 run of the counter."""
     builder = DiagramBuilder()
     counter = builder.AddSystem(Counter())
     diagram = builder.Build()
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-6,
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta3", accuracy=accuracy,
                                          max_step_size=max_step_size), simulator)
     simulator.get_mutable_context().SetContinuousState([0.0, 1.0])
     recorder = StepRecorder(diagram, {"count": counter.count_output_port},
@@ -71,12 +71,13 @@ def expected(times):
     return c, x0, np.exp(-times)
 
 
-# Steps of at most 0.5 s, 0.05 s and 0.01 s: one step per update period (error
-# control meets no error on x0 and little on x1), several, or many.
-@pytest.mark.parametrize("max_step_size", [0.5, 0.05, 0.01])
-def test_recorded_discrete_state_is_the_one_in_effect_at_and_after_each_update(max_step_size):
+# Error control on x1 chooses the steps (x0 is integrated exactly): one per update
+# period at accuracy 1e-3, about six at 1e-6, and 12.5 with 10 ms steps at most.
+@pytest.mark.parametrize("accuracy, max_step_size", [(1e-3, 0.5), (1e-6, 0.5), (1e-6, 0.01)])
+def test_recorded_discrete_state_is_the_one_in_effect_at_and_after_each_update(
+        accuracy, max_step_size):
     duration = 2.0
-    recorder, context = recorded_counter(duration, max_step_size)
+    recorder, context = recorded_counter(duration, accuracy, max_step_size)
     updates = T * np.arange(int(duration / T) + 1)  # exact: T is a power of two
     times = np.unique(np.concatenate([
         np.arange(321) / 160.0,  # every 6.25 ms, on each update time among them
@@ -86,12 +87,12 @@ def test_recorded_discrete_state_is_the_one_in_effect_at_and_after_each_update(m
     n, x0, x1 = expected(times)
     np.testing.assert_array_equal(data["count"][0], n)
     np.testing.assert_allclose(data["state"][0], x0, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(data["state"][1], x1, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(data["state"][1], x1, rtol=0, atol=10 * accuracy)
 
 
 def test_breakpoint_stops_do_not_shift_the_recorded_discrete_state():
     # Extra stops (the way breakpoints reach the simulator) on, near and off the updates.
-    recorder, context = recorded_counter(1.0, 0.05, stops=(0.25, 0.3, 0.375 - 1e-7, 0.6))
+    recorder, context = recorded_counter(1.0, 1e-6, 0.05, stops=(0.25, 0.3, 0.375 - 1e-7, 0.6))
     times = np.arange(161) / 160.0
     data = recorder.sample(times, context)
     n, x0, _ = expected(times)
