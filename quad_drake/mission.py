@@ -23,6 +23,7 @@ from quad_drake.config import ConfigError
 from quad_drake.disturbances import Disturbances, wind
 from quad_drake.planning import NoPathError, PlanResult, plan_path
 from quad_drake.planning.random_forest import describe_forest, resolve_forest
+from quad_drake.planning.world import CLEARANCE_DEFINITION, clearance_beyond_radius
 from quad_drake.scenario import Scenario
 from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
                                    TrackingLoop, add_tracking_loop, sample_times, simulate,
@@ -249,15 +250,17 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
                     logs: TrackingLogs, stats: dict | None = None) -> dict:
     """Tracking, safety and effort figures of a flight (lengths m, angles deg, times s).
 
-    min_clearance_m is the distance from the vehicle's bounding sphere
-    (radius arm_length + propeller_radius) to the nearest obstacle along the
-    continuous flown path: the exact distance from every obstacle to the
-    polyline through the logged positions, less a bound on how far the true
-    path can leave that polyline between two samples, |a|_max dt^2 / 8 with
-    |a|_max = (max thrust + |disturbance force| + |push force| + |drag|max) / m
-    + g for the simulated vehicle (scenario.model_error applied); |drag|max
-    is wind.drag_force_bound from the largest wind speed of the flight's gust
-    history and the logged speeds. A collision is a negative clearance; with
+    min_clearance_m is the clearance beyond the vehicle radius, as plan's
+    (quad_drake.planning.world.CLEARANCE_DEFINITION): the distance from the
+    vehicle's bounding sphere (radius arm_length + propeller_radius) to the
+    nearest obstacle along the continuous flown path: the exact distance
+    from every obstacle to the polyline through the logged positions, less a
+    bound on how far the true path can leave that polyline between two
+    samples, |a|_max dt^2 / 8 with |a|_max = (max thrust + |disturbance
+    force| + |push force| + |drag|max) / m + g for the simulated vehicle
+    (scenario.model_error applied); |drag|max is wind.drag_force_bound from
+    the largest wind speed of the flight's gust history and the logged
+    speeds. A collision is a negative clearance; with
     no obstacles the clearance is None.
 
     The figures come from the flight sampled every METRICS_PERIOD (10 ms),
@@ -286,11 +289,12 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
     chord_bound = a_bound * dt ** 2 / 8.0
     clearance = scenario.world.path_clearance(p.T)
     vehicle_radius = v.vehicle_radius
-    if math.isfinite(clearance.clearance):
-        min_clearance = clearance.clearance - vehicle_radius - chord_bound
+    min_clearance = clearance_beyond_radius(clearance.clearance, vehicle_radius)
+    if min_clearance is not None:
+        min_clearance -= chord_bound
         clearance_time = float(logs.time[clearance.segment_index])
     else:  # a world without obstacles
-        min_clearance, clearance_time = None, None
+        clearance_time = None
     tilt = logs.tilt_deg
     w = logs.rotor_speeds
     limits = (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed)
@@ -304,6 +308,7 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
         "rms_position_error_m": float(np.sqrt(np.mean(err ** 2))),
         "final_position_error_m": float(np.linalg.norm(p[:, -1] - np.asarray(scenario.goal))),
         "min_clearance_m": min_clearance,
+        "clearance_definition": CLEARANCE_DEFINITION,
         "min_clearance_obstacle": clearance.obstacle,
         "min_clearance_time_s": clearance_time,
         "clearance_chord_bound_m": chord_bound,
@@ -339,7 +344,8 @@ def _plan_metrics(scenario: Scenario, plan, trajectory) -> dict:
     planning_time_s is the path's; trajectory_time_s what the trajectory
     added (min-snap QPs; 0 for the closed-form quintics and for GCS, whose
     trajectory is its plan). trajectory_clearance_m is the checked bound of
-    a min-snap or GCS trajectory (the quintics run on the checked segments).
+    a min-snap or GCS trajectory's clearance beyond the vehicle radius (the
+    quintics run on the checked segments; None for them).
     """
     checked = getattr(trajectory, "clearance", None)
     common = {"planner": scenario.planner.kind,
@@ -348,8 +354,8 @@ def _plan_metrics(scenario: Scenario, plan, trajectory) -> dict:
               # GCS's solve is part of its planning time already.
               "trajectory_time_s": (0.0 if trajectory is plan
                                     else float(getattr(trajectory, "solve_time_s", 0.0))),
-              "trajectory_clearance_m": (float(checked) if checked is not None
-                                         and math.isfinite(checked) else None)}
+              "trajectory_clearance_m": (None if checked is None else clearance_beyond_radius(
+                  checked, scenario.vehicle.vehicle_radius))}
     if scenario.planner.kind == "gcs":
         return {**common, "path_length_m": plan.path_length, "gcs_regions": len(plan.regions)}
     return {**common, "path_length_m": plan.condensed_length,
@@ -502,8 +508,8 @@ def summary_table(metrics: dict) -> str:
         ("RMS position error", format_error_length(metrics['rms_position_error_m'])),
         ("final position error", format_error_length(metrics['final_position_error_m'], 4)),
         ("min clearance", "no obstacles" if metrics["min_clearance_m"] is None else
-         f"{metrics['min_clearance_m']:.3f} m (margin {metrics['safety_margin_m']:.2f} m, "
-         f"{metrics['min_clearance_obstacle']})"),
+         f"{metrics['min_clearance_m']:.3f} m beyond the vehicle radius (planned margin "
+         f"{metrics['safety_margin_m']:.2f} m, {metrics['min_clearance_obstacle']})"),
         ("collision", "yes" if metrics["collision"] else "no"),
         ("max tilt", f"{metrics['max_tilt_deg']:.2f} deg"),
         ("rotor speeds", f"{metrics['rotor_speed_min_rad_s']:.1f}-"

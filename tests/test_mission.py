@@ -219,6 +219,7 @@ def test_metrics_from_hand_made_logs():
         "planning_time_s", "flight_time_s", "simulated_time_s", "max_position_error_m",
         "rms_position_error_m", "final_position_error_m", "min_clearance_m",
         "min_clearance_obstacle", "min_clearance_time_s", "clearance_chord_bound_m",
+        "clearance_definition",
         "safety_margin_m", "vehicle_radius_m", "collision", "max_tilt_deg",
         "rotor_speed_min_rad_s", "rotor_speed_max_rad_s", "saturated_fraction", "controller",
         "integrator", "accuracy", "wall_time_s", "integrator_steps", "sim_to_wall_ratio",

@@ -195,15 +195,15 @@ def test_peer_plans_report_what_they_planned(tmp_path, capsys, option):
     text = capsys.readouterr().out
     assert "checked clearance" in text and "-0.000" not in text
     report = json.loads((out / "plan.json").read_text())
-    inflation = load_scenario(path).vehicle.vehicle_radius + 0.1
+    margin = 0.1  # SMALL's planner.safety_margin: the clearances reported are beyond the radius
     if option == "--planner=gcs":
         assert report["planner"] == "gcs" and report["trajectory"] == {"kind": "gcs"}
-        assert report["clearance_m"] >= inflation - 1e-9
+        assert report["clearance_m"] >= margin - 1e-9
         assert "GCS:" in text
         duration = report["total_duration_s"]
     else:
         assert report["trajectory"]["inserted_waypoints"] >= 0
-        assert report["trajectory"]["clearance_m"] >= inflation - 1e-9
+        assert report["trajectory"]["clearance_m"] >= margin - 1e-9
         assert "minimum snap" in text
         duration = report["trajectory"]["total_duration_s"]
     assert report["total_flight_time_s"] == pytest.approx(duration)

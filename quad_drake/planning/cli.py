@@ -19,7 +19,6 @@ also be run as ``python -m quad_drake.planning.cli``.
 import argparse
 import dataclasses
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from pathlib import Path
 from quad_drake.atomic import check_output_folder, output_folder, write_text_atomic
 from quad_drake.planning.planner import PLANNER_KINDS
 from quad_drake.planning.random_forest import FOREST_KINDS, describe_forest, resolve_forest
+from quad_drake.planning.world import CLEARANCE_DEFINITION, clearance_beyond_radius
 from quad_drake.trajectory import TRAJECTORY_KINDS
 
 __all__ = ["configure_parser", "add_planner_arguments", "run", "plan_report", "format_report", "main"]
@@ -63,18 +63,24 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
 
 
 def plan_report(scenario, plan, trajectory) -> dict:
-    """The report (JSON-friendly dict) of a plan and its trajectory (quintic, min-snap or GCS)."""
+    """The report (JSON-friendly dict) of a plan and its trajectory (quintic, min-snap or GCS).
+
+    Its clearances (straight_line_clearance_m, condensed_clearance_m, clearance_m
+    and the trajectory's clearance_m) are beyond the vehicle radius, as fly's
+    (``clearance_definition``); null in a world without obstacles.
+    """
     report = plan.to_dict()
     report["start"] = list(map(float, scenario.start))
     report["goal"] = list(map(float, scenario.goal))
     report["yaw_rad"] = float(scenario.yaw)
     report["trajectory"] = {"kind": "gcs"} if trajectory is plan else trajectory.to_dict()
     report["total_flight_time_s"] = trajectory.total_duration
-    report["vehicle_radius_m"] = scenario.vehicle.vehicle_radius
-    # A world without obstacles has infinite clearances: null in JSON, which has no Infinity.
-    for key in ("straight_line_clearance_m", "condensed_clearance_m", "clearance_m"):
-        if isinstance(report.get(key), float) and not math.isfinite(report[key]):
-            report[key] = None
+    radius = report["vehicle_radius_m"] = scenario.vehicle.vehicle_radius
+    report["clearance_definition"] = CLEARANCE_DEFINITION
+    for part, key in ((report, "straight_line_clearance_m"), (report, "condensed_clearance_m"),
+                      (report, "clearance_m"), (report["trajectory"], "clearance_m")):
+        if part.get(key) is not None:  # to_dict's are the centre line's (None: infinite)
+            part[key] = clearance_beyond_radius(part[key], radius)
     report["forest"] = {"kind": scenario.forest.kind, "seed": scenario.forest.seed,
                         "trees": len(scenario.world.trees), "boxes": len(scenario.world.boxes),
                         "description": describe_forest(scenario)}
@@ -82,10 +88,11 @@ def plan_report(scenario, plan, trajectory) -> dict:
 
 
 def _clearance(meters, obstacle) -> str:
-    """A checked clearance [m] and its obstacle; None: a world without obstacles."""
+    """A clearance beyond the vehicle radius [m] and its obstacle; None: no obstacles."""
     if meters is None:
         return "unbounded (no obstacles)"
-    return f"{meters:.3f} m" + (f" (to {obstacle})" if obstacle is not None else "")
+    return (f"{meters:.3f} m beyond the vehicle radius"
+            + (f" (to {obstacle})" if obstacle is not None else ""))
 
 
 def _gcs_lines(report: dict) -> list[str]:
@@ -117,7 +124,7 @@ def _grid_lines(report: dict) -> list[str]:
         f"straight line start-goal: {report['straight_line_length_m']:.2f} m, "
         + ("blocked" if report["straight_line_blocked"] else "free")
         + (" (no obstacles)" if report["straight_line_clearance_m"] is None
-           else f" (clearance {report['straight_line_clearance_m']:.3f} m)"),
+           else f" (clearance {_clearance(report['straight_line_clearance_m'], None)})"),
         f"raw Dijkstra path: {report['raw_length_m']:.2f} m, {report['raw_points']} points",
         f"condensed path: {report['condensed_length_m']:.2f} m, {len(report['waypoints'])} "
         f"waypoints, {report['reduction_percent']:.1f} % shorter; min clearance "

@@ -17,6 +17,11 @@ The obstacles are the real (NOT inflated) solids. Planning inflates them by
 ``vehicle_radius + safety_margin`` simply by requiring a clearance of at least
 that value.
 
+What quad-drake reports (``plan``, ``fly``, campaign rows) is instead the
+clearance beyond the vehicle radius, ``clearance_beyond_radius``: the gap
+between the vehicle's bounding sphere and the obstacles (CLEARANCE_DEFINITION),
+which the planner keeps at least ``safety_margin``.
+
 Exactness. The SDF of a convex solid is a convex function of position, so along
 a segment it is a convex function of the segment parameter. The minimum is found
 by a vectorised golden-section search over all (segment, obstacle) pairs at once,
@@ -36,7 +41,13 @@ import numpy as np
 
 from quad_drake.config import ConfigError, check_finite, check_positive
 
-__all__ = ["Tree", "Box", "Bounds", "World", "PathClearance"]
+__all__ = ["Tree", "Box", "Bounds", "World", "PathClearance", "CLEARANCE_DEFINITION",
+           "clearance_beyond_radius"]
+
+#: What every reported clearance is (the JSON reports carry it as "clearance_definition").
+CLEARANCE_DEFINITION = ("beyond the vehicle radius: the distance [m] from the vehicle's "
+                        "bounding sphere (radius arm_length + propeller_radius, centred on the "
+                        "path) to the nearest obstacle surface; negative: contact")
 
 _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0  # 0.618..., golden-section ratio
 # Golden-section iterations: 0.618**72 = 8.6e-16 of the segment length.
@@ -74,6 +85,14 @@ class Bounds:
         p = np.asarray(p, dtype=float)
         return bool(np.all(p >= np.asarray(self.min) - tol)
                     and np.all(p <= np.asarray(self.max) + tol))
+
+
+def clearance_beyond_radius(centre_clearance: float, vehicle_radius: float) -> float | None:
+    """The reported clearance [m] (CLEARANCE_DEFINITION) of a path whose centre line keeps
+    ``centre_clearance`` [m] from the obstacle surfaces; None without obstacles (infinite)."""
+    if not math.isfinite(centre_clearance):
+        return None
+    return float(centre_clearance) - float(vehicle_radius)
 
 
 class PathClearance(NamedTuple):
