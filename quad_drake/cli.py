@@ -144,12 +144,13 @@ def _cmd_fly(args) -> int:
         option = "--gains" if args.gains else "--paper-faithful"
         raise ConfigError(f"{option} sets the backstepping controller, but controller_kind = "
                           f"{scenario.controller_kind!r} flies")
+    gains_source = None
     if args.gains:
         from quad_drake.controller.gains import (BacksteppingGains, bundled_gains_names,
                                                  bundled_gains_path)
-        gains = args.gains
+        gains, gains_source = args.gains, f"file {args.gains}"
         if not os.path.exists(gains) and gains in bundled_gains_names():
-            gains = bundled_gains_path(gains)
+            gains, gains_source = bundled_gains_path(gains), f"bundled {args.gains}"
         scenario.controller = BacksteppingGains.from_yaml(gains)
     if args.paper_faithful:  # after --gains, which replaces the whole block
         scenario.controller.paper_faithful = True
@@ -162,8 +163,11 @@ def _cmd_fly(args) -> int:
     print(f"flying {args.scenario or 'the bundled paper forest'} "
           f"({scenario.simulator.integration_scheme}, accuracy {scenario.simulator.accuracy:g})",
           file=sys.stderr)
+    from quad_drake.provenance import Sources
+    sources = Sources(scenario=args.scenario or "paper_forest",
+                      scenario_file=str(_scenario_source(args.scenario)), gains=gains_source)
     try:
-        result = mission.fly(scenario, meshcat=meshcat, progress=_ProgressBar())
+        result = mission.fly(scenario, meshcat=meshcat, progress=_ProgressBar(), sources=sources)
     except ValueError as e:  # planning or run-length errors: name the file
         raise ConfigError(f"{args.scenario or 'paper_forest.yaml'}: {e}") from None
     except SimulationError as e:

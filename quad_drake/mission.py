@@ -18,6 +18,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
+from quad_drake import provenance
 from quad_drake.atomic import atomic_path, output_folder, write_text_atomic
 from quad_drake.config import ConfigError
 from quad_drake.disturbances import Disturbances, wind
@@ -202,11 +203,14 @@ def _initial_state(scenario: Scenario) -> np.ndarray:
 
 
 def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = None,
-        trajectory: Trajectory | None = None) -> FlightResult:
+        trajectory: Trajectory | None = None,
+        sources: provenance.Sources | None = None) -> FlightResult:
     """Plans, builds and simulates the mission; returns logs and metrics.
 
     plan, trajectory: an earlier plan_mission(scenario) result to fly again
     (e.g. under another disturbance: none of them changes the plan).
+    sources: where the scenario and the gains came from, for the metrics'
+    ``provenance`` (quad_drake.provenance.flight_provenance).
 
     The vehicle starts at rest at scenario.start, level, with the reference
     yaw; with scenario.motor the rotors start at the plant's hover speed (the
@@ -242,6 +246,7 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = 
                            progress=progress, bounds=bounds,
                            breakpoints=mission.loop.breakpoints)
     metrics = compute_metrics(scenario, mission.plan, mission.trajectory, logs, stats)
+    metrics["provenance"] = provenance.flight_provenance(scenario, sources)
     return FlightResult(scenario=scenario, plan=mission.plan, trajectory=mission.trajectory,
                         logs=logs, metrics=metrics, stats=stats, mission=mission)
 
@@ -494,8 +499,10 @@ def format_error_length(meters: float, decimals: int = 3) -> str:
 
 
 def summary_table(metrics: dict) -> str:
-    """A plain-text table of the headline metrics."""
+    """A plain-text table of what flew (metrics' provenance, when given) and the headline
+    metrics."""
     rows = [
+        *(provenance.provenance_rows(metrics["provenance"]) if "provenance" in metrics else []),
         *([("GCS path", f"{metrics['path_length_m']:.2f} m ({metrics['gcs_regions']} "
                         f"convex regions, {len(metrics['waypoints']) - 1} segments)")]
           if metrics.get("planner") == "gcs" else [

@@ -1,0 +1,193 @@
+"""Provenance: fly's metrics.json and printed summary say what flew.
+
+The git revision is checked against the repository's own files (.git/HEAD and
+the branch ref), not against git's answer.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+from importlib.metadata import version
+from pathlib import Path
+
+import pytest
+
+from quad_drake import mission, provenance
+from quad_drake.cli import main
+from quad_drake.scenario import Scenario, bundled_scenario_path
+
+needs_git = pytest.mark.skipif(shutil.which("git") is None, reason="git is not installed")
+
+
+# ---- the git revision ----------------------------------------------------------------------
+
+def _git(repo, *args):
+    subprocess.run(["git", "-C", str(repo), "-c", "user.name=t", "-c", "user.email=t@t",
+                    "-c", "commit.gpgsign=false", *args], check=True, capture_output=True,
+                   timeout=60)
+
+
+def _head_from_files(repo: Path) -> str:
+    """The commit HEAD names, read from .git without git."""
+    ref = (repo / ".git" / "HEAD").read_text().strip()
+    assert ref.startswith("ref: ")
+    return (repo / ".git" / ref[len("ref: "):]).read_text().strip()
+
+
+@needs_git
+def test_git_revision_of_a_checkout_and_its_dirty_flag(tmp_path):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    _git(repo, "init", "-q")
+    (repo / "a.txt").write_text("one\n")
+    _git(repo, "add", "a.txt")
+    _git(repo, "commit", "-q", "-m", "first")
+    assert provenance.git_revision(repo) == {"revision": _head_from_files(repo), "dirty": False}
+    (repo / "untracked.txt").write_text("x\n")  # outputs lying around do not count
+    assert provenance.git_revision(repo)["dirty"] is False
+    (repo / "a.txt").write_text("two\n")
+    assert provenance.git_revision(repo) == {"revision": _head_from_files(repo), "dirty": True}
+
+
+@needs_git
+def test_no_revision_outside_a_checkout_even_inside_an_enclosing_one(tmp_path):
+    repo = tmp_path / "repo"
+    (repo / "site-packages").mkdir(parents=True)
+    _git(repo, "init", "-q")
+    # An installed package in a folder of some other repository is not a checkout of it.
+    assert provenance.git_revision(repo / "site-packages") is None
+    # A repository without a commit has no revision.
+    assert provenance.git_revision(repo) is None
+
+
+def test_no_revision_without_git(tmp_path, monkeypatch):
+    (tmp_path / ".git").mkdir()
+    empty = tmp_path / "bin"
+    empty.mkdir()
+    monkeypatch.setenv("PATH", str(empty))
+    assert provenance.git_revision(tmp_path) is None
+
+
+def test_a_git_that_does_not_answer_is_given_up(tmp_path, monkeypatch):
+    """A git that would answer only after 5 s (a network file system, a hung hook): the
+    answer never arrives, since the wait is GIT_TIMEOUT_S."""
+    (tmp_path / ".git").mkdir()
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake = bin_dir / "git"
+    fake.write_text("#!/bin/sh\nsleep 5\necho 0123456789abcdef0123456789abcdef01234567\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bin_dir}{os.pathsep}{os.environ['PATH']}")
+    monkeypatch.setattr(provenance, "GIT_TIMEOUT_S", 0.2)
+    assert provenance.git_revision(tmp_path) is None
+
+
+# ---- disturbances and gains ----------------------------------------------------------------
+
+@pytest.mark.parametrize("change, name", [
+    (lambda s: setattr(s.wind, "mean_velocity", [1.0, 0.0, 0.0]), "wind"),
+    (lambda s: setattr(s.wind.gusts, "intensity", [0.5, 0.0, 0.0]), "gusts"),
+    (lambda s: setattr(s.push, "impulse", [0.0, 0.2, 0.0]), "push"),
+    (lambda s: setattr(s.disturbance, "torque", [0.0, 0.0, 0.01]), "constant_disturbance"),
+    (lambda s: setattr(s.sensor_noise, "rate_bias", [0.0, 0.01, 0.0]), "sensor_noise"),
+    (lambda s: setattr(s.model_error, "Kf", 0.9), "model_error"),
+    (lambda s: setattr(s.motor, "time_constant", 0.1196), "motor_lag"),
+])
+def test_each_disturbance_is_named_when_on(change, name):
+    scenario = Scenario()
+    assert provenance.disturbances_on(scenario) == []
+    change(scenario)
+    assert provenance.disturbances_on(scenario) == [name]
+
+
+def test_wind_without_drag_is_no_disturbance():
+    scenario = Scenario()
+    scenario.wind.mean_velocity = [3.0, 0.0, 0.0]
+    scenario.wind.gusts.intensity = [1.0, 1.0, 0.5]
+    scenario.wind.drag_coefficient = 0.0
+    assert provenance.disturbances_on(scenario) == []
+
+
+def test_gains_source_names_the_block_of_the_controller_that_flies():
+    scenario = Scenario()
+    assert provenance.gains_source(scenario) == "defaults"
+    scenario.controller.paper_faithful = True  # the law, reported apart, not the gains
+    assert provenance.gains_source(scenario) == "defaults"
+    scenario.controller.c7 = 3.0
+    assert provenance.gains_source(scenario) == "scenario controller block"
+    scenario.controller_kind = "lqr"  # the backstepping block no longer flies
+    assert provenance.gains_source(scenario) == "defaults"
+    scenario.lqr.position_weight = 3000.0
+    assert provenance.gains_source(scenario) == "scenario lqr block"
+    scenario.controller_kind = "geometric"
+    assert provenance.gains_source(scenario) == "defaults"
+    assert provenance.gains_source(scenario, "file g.yaml") == "file g.yaml"
+
+
+# ---- fly -------------------------------------------------------------------------------------
+
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize("argv, scenario, gains", [
+    ([], "paper_forest", None),
+    (["paper_forest_motor_lag", "--gains", "tuned"], "paper_forest_motor_lag", "bundled tuned"),
+    (["--gains", "{gains_file}"], "paper_forest", "file {gains_file}"),
+])
+def test_fly_passes_the_sources_as_the_user_named_them(tmp_path, monkeypatch, argv, scenario,
+                                                       gains):
+    """What the command line hands mission.fly, without flying."""
+    gains_file = tmp_path / "g.yaml"
+    gains_file.write_text("c7: 3.0\n")
+    seen = {}
+
+    def fly(scenario, **kwargs):
+        seen.update(vars(kwargs["sources"]))
+        raise _Stop
+
+    monkeypatch.setattr(mission, "fly", fly)
+    with pytest.raises(_Stop):
+        main(["fly", *(a.format(gains_file=gains_file) for a in argv), "--no-replay",
+              "--out", str(tmp_path / "out")])
+    assert seen == {"scenario": scenario, "scenario_file": str(bundled_scenario_path(scenario)),
+                    "gains": None if gains is None else gains.format(gains_file=gains_file)}
+
+
+@needs_git
+def test_metrics_json_and_the_summary_say_what_flew(tmp_path, monkeypatch, capsys):
+    """A short flight with model error and motor lag, the bundled tuned gains and the fused
+    backend, its scenario given by a relative path."""
+    monkeypatch.chdir(tmp_path)
+    Path("tiny.yaml").write_text("""
+world:
+  bounds: {min: [0, 0, 0], max: [6, 4, 3]}
+  trees: [{x: 3, y: 1, radius: 0.3, height: 3}]
+start: [1, 2, 1]
+goal: [5, 2, 1]
+hold_time: 1.0
+backend: fused
+plant_model: paper
+model_error: {mass: 1.02}
+motor: {time_constant: 0.02}
+""")
+    assert main(["fly", "tiny.yaml", "--gains", "tuned", "--no-replay", "--out", "out"]) == 0
+    printed = capsys.readouterr().out
+    p = json.loads(Path("out/metrics.json").read_text())["provenance"]
+    root = Path(provenance.__file__).resolve().parent.parent
+    git = None
+    if (root / ".git").exists():
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], text=True,
+                              capture_output=True, check=True, timeout=60).stdout.strip()
+        git = {"revision": head, "dirty": p["git"]["dirty"]}
+        assert isinstance(p["git"]["dirty"], bool)
+    assert p == {"scenario": "tiny.yaml", "scenario_file": "tiny.yaml", "controller":
+                 "backstepping", "gains": "bundled tuned", "backend": "fused",
+                 "plant_model": "paper", "disturbances": ["model_error", "motor_lag"],
+                 "package_version": version("quad-drake"), "git": git}
+    assert "  scenario " in printed and " tiny.yaml\n" in printed
+    assert ("controller backstepping (gains: bundled tuned), backend fused, plant model paper"
+            in printed)
+    assert "model error, motor lag" in printed
+    assert f"quad-drake {version('quad-drake')}" in printed
