@@ -204,9 +204,9 @@ def test_drawn_values_follow_their_distributions(tmp_path):
 # ---- rows ---------------------------------------------------------------------------------------
 
 def test_rows_round_trip_exactly_and_a_partial_last_line_is_dropped(tmp_path):
-    row = dict(run=3, seed=2 ** 64 - 1, success=False, collision=None, min_clearance_m=0.1 + 0.2,
-               max_error_m=np.float64(1e-300), final_error_m=1 / 3, max_tilt_deg=5.0,
-               saturation_time_s=0.0, wall_time_s=2.5,
+    row = dict(run=3, seed=2 ** 64 - 1, outcome="failed", success=False, collision=None,
+               min_clearance_m=0.1 + 0.2, max_error_m=np.float64(1e-300), final_error_m=1 / 3,
+               max_tilt_deg=5.0, saturation_time_s=0.0, wall_time_s=2.5,
                failure_reason='error: ValueError: "a, b"\nline two')
     line = format_row(row)
     assert line.count("\n") == 1
@@ -288,7 +288,9 @@ planner: {resolution: 0.25}
 
 def test_summary_counts_and_excludes_forests_without_a_path():
     def row(run, success, reason, final=0.001):
-        return dict(run=run, seed=run, success=success, collision=None if reason == "no_path"
+        outcome = "ok" if success else "no_path" if reason == "no_path" else "failed"
+        return dict(run=run, seed=run, outcome=outcome, success=success,
+                    collision=None if reason == "no_path"
                     else reason == "collision", min_clearance_m=None if reason == "no_path"
                     else 0.2, max_error_m=0.01, final_error_m=None if reason == "no_path"
                     else final, max_tilt_deg=5.0, saturation_time_s=0.0, wall_time_s=1.0,
@@ -420,7 +422,7 @@ def test_resume_refuses_another_campaign_and_a_rerun_refuses_to_overwrite(
         local_campaign, capsys):
     _, _, out = local_campaign
     assert main(["campaign", str(CAMPAIGN), "--runs", "21", "--out", str(out), "--resume"]) == 2
-    assert "holds another campaign (20 runs, seed 0" in capsys.readouterr().err
+    assert "holds another campaign (runs 20 there, 21 here)" in capsys.readouterr().err
     assert main(["campaign", str(CAMPAIGN), "--runs", "20", "--out", str(out)]) == 2
     assert "already holds a campaign: add --resume" in capsys.readouterr().err
     # Resuming a finished campaign runs nothing and leaves its rows as they are.

@@ -1,7 +1,8 @@
-"""Provenance: fly's metrics.json and printed summary say what flew.
+"""Provenance: fly's metrics.json, a campaign's campaign.json and summary.json say what flew.
 
 The git revision is checked against the repository's own files (.git/HEAD and
-the branch ref), not against git's answer.
+the branch ref), not against git's answer; --resume's refusals against
+campaign folders made by other code or another configuration.
 """
 
 import json
@@ -14,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from quad_drake import mission, provenance
+from quad_drake.campaign import load_campaign
 from quad_drake.cli import main
 from quad_drake.scenario import Scenario, bundled_scenario_path
 
@@ -191,3 +193,123 @@ motor: {time_constant: 0.02}
             in printed)
     assert "model error, motor lag" in printed
     assert f"quad-drake {version('quad-drake')}" in printed
+
+
+# ---- campaigns -------------------------------------------------------------------------------
+
+def test_the_bundled_campaign_provenance_follows_its_file():
+    """campaign_random_forests.yaml: random_forest.yaml, controller and motor copied from
+    paper_forest_motor_lag, gusts, a mass error and sensor noise drawn or set per run."""
+    campaign = load_campaign(bundled_scenario_path("campaign_random_forests"))
+    p = provenance.campaign_provenance(campaign)
+    assert p["campaign_file"] == str(bundled_scenario_path("campaign_random_forests"))
+    assert (p["scenario"], p["scenario_file"]) == (
+        "random_forest", str(bundled_scenario_path("random_forest")))
+    assert p["gains"] == "copied from paper_forest_motor_lag"
+    assert (p["controller"], p["backend"], p["plant_model"]) == (
+        "backstepping", "modular", "newton_euler")
+    assert p["disturbances"] == ["gusts", "sensor_noise", "model_error", "motor_lag"]
+    assert p["varied"] == ["forest.tree_count", "wind.gusts.intensity", "model_error.mass"]
+    assert p["package_version"] == version("quad-drake")
+
+
+def test_a_drawn_controller_backend_or_model_is_reported_as_varied(tmp_path):
+    (tmp_path / "c.yaml").write_text("""
+scenario: paper_forest
+variations:
+  - {field: plant_model, choice: {values: [newton_euler, paper]}}
+  - {field: backend, value: fused}
+  - {field: controller.c7, value: 3.0}
+  - {field: push.impulse, value: [0.0, 0.0, 0.0]}
+""")
+    p = provenance.campaign_provenance(load_campaign(tmp_path / "c.yaml"))
+    assert (p["plant_model"], p["backend"], p["controller"]) == ("varied", "fused",
+                                                                 "backstepping")
+    assert p["gains"] == "scenario controller block; set by the campaign: controller.c7"
+    assert p["disturbances"] == []  # a push of 0 set in every run is off
+    assert p["varied"] == ["plant_model"]
+
+
+#: A campaign whose one run is refused before any planning: instant.
+INSTANT = "scenario: paper_forest\nruns: 1\nvariations: [{field: vehicle.mass, value: -1.0}]\n"
+
+
+def _campaign(path, *options):
+    return main(["campaign", str(path), "--workers", "1", "--no-progress", *options])
+
+
+def test_campaign_files_carry_the_provenance(tmp_path, capsys):
+    path = tmp_path / "c.yaml"
+    path.write_text(INSTANT)
+    assert _campaign(path, "--out", str(tmp_path / "out")) == 0
+    printed = capsys.readouterr().out
+    expected = provenance.campaign_provenance(load_campaign(path))
+    assert json.loads((tmp_path / "out" / "campaign.json").read_text())["provenance"] == expected
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["provenance"] == expected
+    assert f"campaign                   {path}" in printed
+    assert f"quad-drake {version('quad-drake')}" in printed
+
+
+@pytest.mark.parametrize("made_by, message", [
+    (("0.0.1", None), "holds a campaign made by quad-drake 0.0.1 (this is {now})"),
+    ((None, None), "holds a campaign made by quad-drake unknown (this is {now})"),
+])
+def test_resume_refuses_a_folder_made_by_another_version(tmp_path, monkeypatch, capsys,
+                                                         made_by, message):
+    path, out = tmp_path / "c.yaml", tmp_path / "out"
+    path.write_text(INSTANT)
+    with monkeypatch.context() as m:
+        m.setattr(provenance, "code_version", lambda: made_by)
+        assert _campaign(path, "--out", str(out)) == 0
+    capsys.readouterr()
+    assert _campaign(path, "--out", str(out), "--resume") == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    # One line after the campaign's "campaign c.yaml: 1 runs, ..." banner.
+    assert err.splitlines()[-1].startswith(
+        f"quad-drake campaign: error: --out {out} {message.format(now=version('quad-drake'))}")
+    assert len(err.splitlines()) == 2
+
+
+def test_resume_refuses_a_folder_made_at_another_git_revision(tmp_path, monkeypatch, capsys):
+    path, out = tmp_path / "c.yaml", tmp_path / "out"
+    path.write_text(INSTANT)
+    now = version("quad-drake")
+    monkeypatch.setattr(provenance, "code_version",
+                        lambda: (now, {"revision": "a" * 40, "dirty": False}))
+    assert _campaign(path, "--out", str(out)) == 0
+    # Another dirty state of the same commit is the same revision.
+    monkeypatch.setattr(provenance, "code_version",
+                        lambda: (now, {"revision": "a" * 40, "dirty": True}))
+    assert _campaign(path, "--out", str(out), "--resume") == 0
+    monkeypatch.setattr(provenance, "code_version",
+                        lambda: (now, {"revision": "b" * 40, "dirty": False}))
+    capsys.readouterr()
+    assert _campaign(path, "--out", str(out), "--resume") == 2
+    assert (f"--out {out} holds a campaign made at git revision {'a' * 12} (this is "
+            f"{'b' * 12})") in capsys.readouterr().err
+
+
+def test_resume_names_what_differs_in_the_configuration(tmp_path, capsys):
+    path, out = tmp_path / "c.yaml", tmp_path / "out"
+    base = tmp_path / "base.yaml"
+    base.write_text(bundled_scenario_path("paper_forest").read_text())
+    path.write_text(INSTANT.replace("paper_forest", "base.yaml"))
+    assert _campaign(path, "--out", str(out)) == 0
+    capsys.readouterr()
+    for options, what in ((["--runs", "2"], "another campaign (runs 1 there, 2 here)"),
+                          (["--seed", "4"], "another campaign (seed 0 there, 4 here)")):
+        assert _campaign(path, "--out", str(out), "--resume", *options) == 2
+        assert f"--out {out} holds {what}" in capsys.readouterr().err
+    path.write_text(INSTANT.replace("paper_forest", "base.yaml") + "success: {max_tilt_deg: 30}\n")
+    assert _campaign(path, "--out", str(out), "--resume") == 2
+    assert "another campaign (another campaign file content)" in capsys.readouterr().err
+    path.write_text(INSTANT.replace("paper_forest", "base.yaml"))
+    base.write_text(base.read_text() + "hold_time: 4.0\n")
+    assert _campaign(path, "--out", str(out), "--resume") == 2
+    assert "another campaign (another base scenario)" in capsys.readouterr().err
+    old = json.loads((out / "campaign.json").read_text())
+    del old["provenance"]  # a folder of a quad-drake that recorded no provenance
+    (out / "campaign.json").write_text(json.dumps(old))
+    assert _campaign(path, "--out", str(out), "--resume") == 2
+    assert "made by a quad-drake that records no version" in capsys.readouterr().err

@@ -385,9 +385,21 @@ class Campaign:
 
     def fingerprint(self) -> str:
         """SHA-256 of the configuration and the base scenario: equal means same runs."""
-        data = {"config": self.config.to_json(), "scenario": self.scenario_yaml(),
-                "columns": list(COLUMNS)}
-        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+        return _sha256({"config": self.config.to_json(), "scenario": self.scenario_yaml(),
+                        "columns": list(COLUMNS)})
+
+    def fingerprint_parts(self) -> dict:
+        """SHA-256 of the fingerprint's parts apart from runs and seed, to tell which differs:
+        ``campaign_sha256`` (the configuration without runs and seed) and
+        ``scenario_sha256`` (the base scenario)."""
+        config = {k: v for k, v in self.config.to_json().items() if k not in ("runs", "seed")}
+        return {"campaign_sha256": _sha256(config),
+                "scenario_sha256": _sha256(self.scenario_yaml())}
+
+
+def _sha256(data) -> str:
+    """SHA-256 (hex) of JSON data, keys sorted."""
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
 def _scenario_path(name: str, campaign_file: Path, key: str) -> Path:

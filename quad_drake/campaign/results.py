@@ -1,7 +1,9 @@
 """The campaign's files: ``runs.csv``, one row per finished run, and ``campaign.json``.
 
 Columns: ``run`` (0-based index), ``seed`` (the run seed, see
-quad_drake.campaign.draw), ``success``, ``collision``, ``min_clearance_m``
+quad_drake.campaign.draw), ``outcome`` (one of OUTCOMES: ``ok``, ``failed``,
+``no_path``, the forest has no path, or ``invalid_config``, the drawn values
+do not make a valid scenario), ``success``, ``collision``, ``min_clearance_m``
 (beyond the vehicle radius, along the flown path), ``max_error_m`` and
 ``final_error_m`` (|p - p_d| at its largest, |p - goal| at the end),
 ``max_tilt_deg``, ``saturation_time_s`` (time with a rotor at a speed limit:
@@ -18,8 +20,9 @@ booleans as ``true``/``false``, missing values empty. Two campaigns with the
 same fingerprint therefore write the same bytes, except ``wall_time_s``.
 
 ``campaign.json`` holds the campaign's fingerprint (configuration and base
-scenario), seed and number of runs; ``--resume`` refuses a directory whose
-fingerprint differs.
+scenario), seed and number of runs, and its provenance (what flies, the
+quad-drake version and git revision; quad_drake.provenance); ``--resume``
+refuses a directory made by another version or whose fingerprint differs.
 """
 
 import csv
@@ -31,16 +34,19 @@ from pathlib import Path
 from quad_drake.atomic import write_text_atomic
 from quad_drake.config import ConfigError
 
-__all__ = ["COLUMNS", "CSV_NAME", "MANIFEST_NAME", "format_row", "parse_row", "read_rows",
-           "append_row", "write_rows", "read_manifest", "write_manifest"]
+__all__ = ["COLUMNS", "OUTCOMES", "CSV_NAME", "MANIFEST_NAME", "format_row", "parse_row",
+           "read_rows", "append_row", "write_rows", "read_manifest", "write_manifest"]
 
 #: The CSV columns, in order (lengths m, angles deg, times s).
-COLUMNS = ("run", "seed", "success", "collision", "min_clearance_m", "max_error_m",
+COLUMNS = ("run", "seed", "outcome", "success", "collision", "min_clearance_m", "max_error_m",
            "final_error_m", "max_tilt_deg", "saturation_time_s", "wall_time_s",
            "failure_reason")
+#: A run's outcomes: flown and a success, flown and a failure, not flown for want of a
+#: path, not flown because its drawn scenario is invalid.
+OUTCOMES = ("ok", "failed", "no_path", "invalid_config")
 _INT = ("run", "seed")
 _BOOL = ("success", "collision")
-_TEXT = ("failure_reason",)
+_TEXT = ("outcome", "failure_reason")
 CSV_NAME = "runs.csv"
 MANIFEST_NAME = "campaign.json"
 
@@ -75,6 +81,8 @@ def parse_row(line: str) -> dict:
         raise ValueError(f"expected {len(COLUMNS)} values, got {len(values)}")
     row = {}
     for key, text in zip(COLUMNS, values):
+        if key == "outcome" and text not in OUTCOMES:
+            raise ValueError(f"outcome = {text!r}: expected one of {', '.join(OUTCOMES)}")
         if key in _TEXT:
             row[key] = text
         elif text == "":

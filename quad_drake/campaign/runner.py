@@ -2,15 +2,21 @@
 
 ``run_one(spec, i)`` is the whole of run i: draw its scenario, fly it
 (quad_drake.mission.fly, no Meshcat), judge it, return its row. It never
-raises for a bad run; the row's ``failure_reason`` says what happened:
+raises for a bad run; the row's ``outcome`` (quad_drake.campaign.results.OUTCOMES)
+and ``failure_reason`` say what happened:
 
-* ``no_path``: the forest has no collision-free path (not the controller's
-  failure: such runs are left out of the success rate);
+* ``no_path`` (outcome and reason): the forest has no collision-free path;
+* ``invalid scenario: ...`` (outcome ``invalid_config``): the drawn values
+  do not make a valid scenario, or planning refuses them (a start or goal
+  inside an obstacle, ...): any ConfigError.
+
+Neither is a flight of the controller: both are left out of the success
+rate. The other reasons (outcome ``failed``):
+
 * ``diverged: ...``, ``stalled: ...``, ``simulation error: ...``: the
   simulation stopped early (quad_drake.simulation);
 * ``collision``, ``clearance (...)``, ``tilt limit (...)``, ``tracking error
   limit (...)``, ``not converged (x cm)``: the flight broke a success criterion;
-* ``invalid scenario: ...``: the drawn values do not make a valid scenario;
 * ``error: <type>: <message>``: anything else (a campaign does not stop for
   one run).
 
@@ -21,8 +27,10 @@ processes (pydrake is not fork-safe) or on a Dask cluster, appends each row
 as it arrives and, at the end, rewrites the CSV in run order and writes the
 summary. An interrupted campaign keeps its finished rows; ``resume=True``
 runs the rest, and gives the same CSV as an uninterrupted campaign in every
-column but ``wall_time_s``. On a Dask cluster every worker needs quad-drake
-(the same version) installed; it receives the campaign as plain data.
+column but ``wall_time_s``; it refuses a folder made by another quad-drake
+version (or git revision) or another configuration. On a Dask cluster every
+worker needs quad-drake (the same version) installed; it receives the
+campaign as plain data.
 """
 
 import contextlib
@@ -36,9 +44,9 @@ from pathlib import Path
 
 from quad_drake.campaign.config import Campaign, CampaignConfig, SuccessCriteria
 from quad_drake.campaign.draw import draw_scenario, run_seed
-from quad_drake.campaign.results import (COLUMNS, CSV_NAME, MANIFEST_NAME, append_row,
-                                         format_row, parse_row, read_manifest, read_rows,
-                                         write_manifest, write_rows)
+from quad_drake.campaign.results import (COLUMNS, CSV_NAME, MANIFEST_NAME, OUTCOMES,
+                                         append_row, format_row, parse_row, read_manifest,
+                                         read_rows, write_manifest, write_rows)
 from quad_drake.config import ConfigError
 
 __all__ = ["RunSpec", "CampaignError", "CampaignInterrupted", "CampaignResult", "run_one",
@@ -111,13 +119,13 @@ def run_one(spec: RunSpec, run: int) -> dict:
     start = time.perf_counter()
     seed = run_seed(spec.config.seed, run)
     row = dict.fromkeys(COLUMNS)
-    row.update(run=run, seed=seed, success=False)
+    row.update(run=run, seed=seed, outcome="failed", success=False)
     try:
         scenario = draw_scenario(spec.config, load_config(Scenario, data=spec.scenario_yaml),
                                  seed)
         metrics = fly(scenario).metrics
     except NoPathError:
-        row["failure_reason"] = "no_path"
+        row["outcome"] = row["failure_reason"] = "no_path"
     except SimulationDiverged as e:
         row["failure_reason"] = f"diverged: {_without(str(e), 'simulation diverged at ')}"
     except SimulationStalled as e:
@@ -125,12 +133,13 @@ def run_one(spec: RunSpec, run: int) -> dict:
     except SimulationError as e:
         row["failure_reason"] = f"simulation error: {_without(str(e), 'simulation ')}"
     except ConfigError as e:
-        row["failure_reason"] = f"invalid scenario: {e}"
+        row["outcome"], row["failure_reason"] = "invalid_config", f"invalid scenario: {e}"
     except Exception as e:  # noqa: BLE001 - one bad run must not end the campaign
         row["failure_reason"] = f"error: {type(e).__name__}: {e}"
     else:
         row["success"], row["failure_reason"] = judge(metrics, spec.config.success)
         row.update(
+            outcome="ok" if row["success"] else "failed",
             collision=bool(metrics["collision"]),
             min_clearance_m=(None if metrics["min_clearance_m"] is None
                              else float(metrics["min_clearance_m"])),
@@ -208,25 +217,49 @@ def _rows(spec: RunSpec, todo: list[int], workers: int, client):
         yield from _local_rows(spec, todo, workers)
 
 
-def _outcome(row: dict) -> str:
-    if row["success"]:
-        return "ok"
-    return "no_path" if row["failure_reason"] == "no_path" else "failed"
-
-
 def _manifest(campaign: Campaign) -> dict:
+    from quad_drake.provenance import campaign_provenance
     return {"fingerprint": campaign.fingerprint(), "runs": campaign.config.runs,
-            "seed": campaign.config.seed,
+            "seed": campaign.config.seed, **campaign.fingerprint_parts(),
             "campaign_file": None if campaign.path is None else str(campaign.path),
             "scenario_file": None if campaign.scenario_path is None
             else str(campaign.scenario_path),
-            "columns": list(COLUMNS)}
+            "columns": list(COLUMNS), "provenance": campaign_provenance(campaign)}
 
 
-def _prepare(campaign: Campaign, out: Path, resume: bool) -> dict[int, str]:
-    """Checks ``out`` and returns the rows already finished there."""
+def _version_mismatch(old: dict, new: dict) -> str | None:
+    """The campaign of a campaign.json (``old``) if other code than this made it, or None."""
+    if not isinstance(old.get("provenance"), dict):
+        return "a campaign made by a quad-drake that records no version"
+    (was, git_was), (now, git_now) = (
+        (p.get("package_version"), p.get("git")) for p in (old["provenance"], new["provenance"]))
+    if was != now:
+        return f"a campaign made by quad-drake {was or 'unknown'} (this is {now or 'unknown'})"
+    if isinstance(git_was, dict) and git_now is not None \
+            and git_was.get("revision") != git_now["revision"]:
+        return (f"a campaign made at git revision {str(git_was.get('revision'))[:12]} (this is "
+                f"{git_now['revision'][:12]})")
+    return None
+
+
+def _configuration_mismatch(old: dict, new: dict) -> str | None:
+    """The campaign of a campaign.json (``old``) and what differs, if not this one, or None."""
+    if old.get("fingerprint") == new["fingerprint"]:
+        return None
+    differ = [f"{key} {old.get(key)} there, {new[key]} here" for key in ("runs", "seed")
+              if old.get(key) != new[key]]
+    differ += [label for key, label in (("campaign_sha256", "another campaign file content"),
+                                        ("scenario_sha256", "another base scenario"),
+                                        ("columns", "other CSV columns"))
+               if old.get(key) != new[key]]
+    return "another campaign (" + ", ".join(differ or ["another fingerprint"]) + ")"
+
+
+def _prepare(manifest: dict, out: Path, resume: bool) -> dict[int, str]:
+    """Checks ``out`` against this campaign's ``manifest`` and returns the rows already
+    finished there."""
     csv_path = out / CSV_NAME
-    manifest, old = _manifest(campaign), read_manifest(out)
+    old = read_manifest(out)
     if not resume:
         if old is not None or csv_path.exists():
             raise CampaignError(f"{out} already holds a campaign: add --resume to finish it, "
@@ -237,12 +270,11 @@ def _prepare(campaign: Campaign, out: Path, resume: bool) -> dict[int, str]:
         return {}
     if old is None:
         raise CampaignError(f"nothing to resume: {out / MANIFEST_NAME} does not exist")
-    if old.get("fingerprint") != manifest["fingerprint"]:
-        raise CampaignError(
-            f"{out} holds another campaign ({old.get('runs')} runs, seed {old.get('seed')}, "
-            f"from {old.get('campaign_file')}) than this one ({manifest['runs']} runs, seed "
-            f"{manifest['seed']}, from {manifest['campaign_file']}): resuming needs the same "
-            f"runs, seed, campaign file content and base scenario")
+    differs = _version_mismatch(old, manifest) or _configuration_mismatch(old, manifest)
+    if differs:
+        raise ConfigError(f"--out {out} holds {differs}: resuming needs the same quad-drake "
+                          f"version, runs, seed, campaign file content and base scenario; "
+                          f"choose another --out")
     rows = read_rows(csv_path)
     write_rows(csv_path, rows)  # drops a partial last line before appending
     return rows
@@ -255,7 +287,8 @@ def run_campaign(campaign: Campaign, out_dir, *, workers: int = 1, resume: bool 
     workers: local processes K (1: in this process); ignored with ``scheduler``.
     resume: go on with the runs missing from an interrupted campaign in
         ``out_dir`` (which must be the same campaign: same file content, base
-        scenario, runs and seed); without it, ``out_dir`` must not hold one.
+        scenario, runs and seed, made by the same quad-drake version and git
+        revision); without it, ``out_dir`` must not hold one.
     scheduler: address of a Dask scheduler (``distributed`` must be installed).
     progress: a progress bar with ETA on stderr (tqdm).
     Writes ``runs.csv``, ``campaign.json`` and the summary files
@@ -278,13 +311,14 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
     from quad_drake.campaign.summary import write_summary
 
     csv_path = out / CSV_NAME
-    rows = _prepare(campaign, out, resume)
+    manifest = _manifest(campaign)
+    rows = _prepare(manifest, out, resume)
     runs = campaign.config.runs
     todo = [i for i in range(runs) if i not in rows]
     spec = RunSpec(config=campaign.config, scenario_yaml=campaign.scenario_yaml())
-    counts = dict.fromkeys(("ok", "failed", "no_path"), 0)
+    counts = dict.fromkeys(OUTCOMES, 0)
     for line in rows.values():
-        counts[_outcome(parse_row(line))] += 1
+        counts[parse_row(line)["outcome"]] += 1
     bar = tqdm(total=runs, initial=len(rows), unit="run", desc="campaign", file=sys.stderr,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
     bar.set_postfix(counts, refresh=False)
@@ -295,7 +329,7 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
                 line = format_row(row)
                 append_row(csv_path, line)
                 rows[row["run"]] = line
-                counts[_outcome(row)] += 1
+                counts[row["outcome"]] += 1
                 bar.set_postfix(counts, refresh=False)
                 bar.update()
     except KeyboardInterrupt:
@@ -310,6 +344,7 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
         bar.close()
     write_rows(csv_path, rows)
     parsed = [parse_row(rows[i]) for i in sorted(rows)]
-    summary, files = write_summary(out, parsed, campaign.config.success)
+    summary, files = write_summary(out, parsed, campaign.config.success,
+                                   provenance=manifest["provenance"])
     files["csv"], files["manifest"] = csv_path, out / MANIFEST_NAME
     return CampaignResult(rows=parsed, summary=summary, files=files)

@@ -1,9 +1,10 @@
 """A campaign's summary: success rate with its 95 % Wilson interval, percentiles, histograms.
 
-Runs whose forest has no path (``no_path``) are not flights of the
-controller: they are counted but left out of the success rate's
-denominator. Percentiles (numpy's linear interpolation) are over the runs
-whose flight finished.
+Runs whose forest has no path (outcome ``no_path``) and runs whose drawn
+scenario is invalid (``invalid_config``) are not flights of the controller:
+they are counted apart and left out of the success rate, which is
+successes / flown runs (SUCCESS_RATE_DEFINITION). Percentiles (numpy's
+linear interpolation) are over the runs whose flight finished.
 """
 
 import json
@@ -15,11 +16,16 @@ import numpy as np
 
 from quad_drake.atomic import write_text_atomic
 
-__all__ = ["Z95", "wilson_interval", "failure_category", "summarize", "format_summary",
-           "plot_histograms", "write_summary"]
+__all__ = ["Z95", "SUCCESS_RATE_DEFINITION", "wilson_interval", "failure_category",
+           "summarize", "format_summary", "plot_histograms", "write_summary"]
 
 #: The 0.975 quantile of the standard normal distribution.
 Z95 = 1.959963984540054
+
+#: What success_rate is, as summary.json states it.
+SUCCESS_RATE_DEFINITION = ("successes / flown runs; flown = runs - no_path - invalid_config "
+                           "(runs without a path, or whose drawn scenario is invalid, are not "
+                           "flights of the controller)")
 
 #: Row columns summarized, with the unit they are shown in and its scale.
 _METRICS = {"max_error_m": ("max tracking error", "cm", 100.0),
@@ -61,15 +67,19 @@ def _percentiles(values: list[float]) -> dict | None:
 
 def summarize(rows: list[dict]) -> dict:
     """The summary (JSON-friendly) of a campaign's rows (dicts as in runs.csv)."""
-    flown = [r for r in rows if r["failure_reason"] != "no_path"]
+    flown = [r for r in rows if r["outcome"] in ("ok", "failed")]
+    invalid = [r for r in rows if r["outcome"] == "invalid_config"]
     successes = sum(1 for r in flown if r["success"])
-    failures = Counter(failure_category(r["failure_reason"]) for r in rows if not r["success"])
+    failures = Counter(failure_category(r["failure_reason"]) for r in rows
+                       if r["outcome"] in ("failed", "no_path"))
     summary = {
         "runs": len(rows),
-        "no_path": len(rows) - len(flown),
+        "no_path": sum(1 for r in rows if r["outcome"] == "no_path"),
+        "invalid_config": len(invalid),
         "flown": len(flown),
         "successes": successes,
         "success_rate": successes / len(flown) if flown else None,
+        "success_rate_definition": SUCCESS_RATE_DEFINITION,
         "success_rate_wilson_95": list(wilson_interval(successes, len(flown))) if flown else None,
         "collisions": sum(1 for r in rows if r["collision"]),
         "failure_reasons": dict(failures.most_common()),
@@ -78,6 +88,9 @@ def summarize(rows: list[dict]) -> dict:
         "wall_time_s": {"total": sum(r["wall_time_s"] for r in rows),
                         "per_run": _percentiles([r["wall_time_s"] for r in rows])},
     }
+    if invalid:
+        summary["first_invalid_config"] = {k: invalid[0][k] for k in ("run", "seed",
+                                                                     "failure_reason")}
     failed = [r for r in flown if not r["success"]]
     if failed:
         # The worst failure: an aborted flight (no final error) first, then the largest error.
@@ -89,15 +102,24 @@ def summarize(rows: list[dict]) -> dict:
 
 
 def format_summary(summary: dict) -> str:
-    """A plain-text table of the summary."""
+    """A plain-text table of the summary (with what flew, when it has a provenance)."""
+    from quad_drake.provenance import provenance_rows
+
     width = 26
-    lines = [f"  {'runs':{width}} {summary['runs']} ({summary['no_path']} without a path, "
-             f"{summary['flown']} flown)"]
+    lines = [f"  {label:{width}} {text}" for label, text in (
+        provenance_rows(summary["provenance"]) if "provenance" in summary else [])]
+    lines.append(f"  {'runs':{width}} {summary['runs']} ({summary['no_path']} without a path, "
+                 f"{summary['invalid_config']} with an invalid drawn scenario, "
+                 f"{summary['flown']} flown)")
     if summary["flown"]:
         lo, hi = summary["success_rate_wilson_95"]
-        lines.append(f"  {'success':{width}} {summary['successes']} / {summary['flown']} = "
+        lines.append(f"  {'success':{width}} {summary['successes']} / {summary['flown']} flown = "
                      f"{100 * summary['success_rate']:.1f} % (95 % Wilson interval "
-                     f"{100 * lo:.1f}-{100 * hi:.1f} %)")
+                     f"{100 * lo:.1f}-{100 * hi:.1f} %; runs not flown are left out)")
+    if "first_invalid_config" in summary:
+        w = summary["first_invalid_config"]
+        lines.append(f"  {'first invalid scenario':{width}} run {w['run']} (seed {w['seed']}): "
+                     f"{w['failure_reason']}")
     lines.append(f"  {'collisions':{width}} {summary['collisions']}")
     if summary["failure_reasons"]:
         lines.append(f"  {'failures':{width}} " + ", ".join(
@@ -153,10 +175,14 @@ def plot_histograms(rows: list[dict], path, criteria=None) -> Path:
     return save_figure(fig, path)
 
 
-def write_summary(out_dir, rows: list[dict], criteria=None) -> tuple[dict, dict[str, Path]]:
-    """Writes summary.json and histograms.png into ``out_dir`` (atomically)."""
+def write_summary(out_dir, rows: list[dict], criteria=None, *,
+                  provenance: dict | None = None) -> tuple[dict, dict[str, Path]]:
+    """Writes summary.json (with ``provenance``, quad_drake.provenance.campaign_provenance,
+    when given) and histograms.png into ``out_dir`` (atomically)."""
     out = Path(out_dir)
     summary = summarize(rows)
+    if provenance is not None:
+        summary["provenance"] = provenance
     files = {"summary": out / "summary.json", "histograms": out / "histograms.png"}
     write_text_atomic(files["summary"], json.dumps(summary, indent=2, allow_nan=False) + "\n")
     plot_histograms(rows, files["histograms"], criteria)
