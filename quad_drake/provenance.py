@@ -17,6 +17,7 @@ and summary.json; ``provenance_rows`` prints either. Both hold:
 No Drake import here: ``--version`` and the campaign's resume checks use it.
 """
 
+import contextlib
 import dataclasses
 import functools
 import os
@@ -75,7 +76,8 @@ def _git(root: Path, *args: str) -> str | None:
         out, _ = process.communicate(timeout=GIT_TIMEOUT_S)
     except subprocess.TimeoutExpired:
         # The whole session: a child of git (a hook, a wrapper) would keep the pipe open.
-        os.killpg(process.pid, signal.SIGKILL)
+        with contextlib.suppress(ProcessLookupError):  # it may have ended meanwhile
+            os.killpg(process.pid, signal.SIGKILL)
         process.communicate()
         return None
     return out if process.returncode == 0 else None
