@@ -14,7 +14,7 @@ and summary.json; ``provenance_rows`` prints either. Both hold:
   ``git``: {``revision``, ``dirty``} of the checkout the code was imported
   from, None when it is not a git checkout or git cannot tell.
 
-No Drake import here: ``--version`` and the campaign's resume checks use it.
+Standard library only (no Drake import), so that any command can afford it.
 """
 
 import contextlib
