@@ -24,8 +24,9 @@ def apply_options(config, args, table: dict[str, str], *, source: str) -> list[s
     from quad_drake.campaign.fields import set_field
     from quad_drake.config import ConfigError
 
+    # "is not": 0 and 0.0 equal False, and --resolution 0 must not count as not given
     given = {dest: getattr(args, dest) for dest in table
-             if getattr(args, dest, None) not in (None, False)}
+             if getattr(args, dest, None) is not None and getattr(args, dest) is not False}
     typed = {dest: _typed(dest, value) for dest, value in given.items()}
     for dest, value in given.items():
         set_field(config, table[dest], value)

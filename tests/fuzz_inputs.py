@@ -649,9 +649,35 @@ def _fingerprint(gate: _Gate, stderr: str) -> str:
                                 if not line.startswith("  ")]}, sort_keys=True, default=repr)
 
 
+def _option_tables() -> dict:
+    """The options each command maps onto scenario fields (quad_drake.options)."""
+    from quad_drake import cli
+    from quad_drake.planning import cli as plan_cli
+    return {"fly": cli._FLY_OPTIONS, "plan": plan_cli._PLAN_OPTIONS}
+
+
+def _check_option_reflected(case: Case, argv, gate: _Gate) -> Result | None:
+    """An option that sets a scenario field: the run got the value as parsed."""
+    table = _option_tables().get(case.argv[0], {})
+    action = _action(case.argv[0], case.option)
+    if action.dest not in table or "scenario" not in gate.payload:
+        return None
+    i = len(argv) - 1 - argv[::-1].index(case.option)
+    value = True if action.nargs == 0 else (action.type or str)(argv[i + 1])
+    actual = get_path(gate.payload["scenario"], table[action.dest])
+    if not _same(value, actual):
+        return Result("ignored", f"{' '.join(argv)}: {case.option} {value!r} gave "
+                                 f"{table[action.dest]} = {actual!r}", 0)
+    return None
+
+
 def _check_not_ignored(case: Case, places: dict, gate: _Gate, stderr: str) -> Result:
     """A valid option must change what the gate gets (or the option is ignored)."""
     command = case.argv[0]
+    if gate is not None:
+        wrong = _check_option_reflected(case, _fill(case.argv, places, None), gate)
+        if wrong is not None:
+            return wrong
     if (command, case.option) in AFTER_THE_GATE:
         return Result("valid", " ".join(case.argv), 0)
     if gate is None:  # it ran to its end without long work (e.g. --write-scenario)

@@ -129,7 +129,7 @@ def test_gains_source_names_the_block_of_the_controller_that_flies():
 
 # ---- fly -------------------------------------------------------------------------------------
 
-class _Stop(Exception):
+class _Stop(BaseException):  # passes main's net for internal errors
     pass
 
 
