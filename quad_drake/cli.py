@@ -164,6 +164,10 @@ def _cmd_fly(args) -> int:
         if not os.path.exists(gains) and gains in bundled_gains_names():
             gains, gains_source = bundled_gains_path(gains), f"bundled {args.gains}"
         scenario.controller = _option_file("--gains", BacksteppingGains.from_yaml, gains)
+        try:  # the gains with the scenario's vehicle and trajectory
+            scenario.validate()
+        except ConfigError as e:
+            raise ConfigError(f"--gains {args.gains} (with {source}): {e}") from None
     from quad_drake.options import apply_options
     from quad_drake.planning.cli import check_seed_applies
     # --paper-faithful after --gains, which replaces the whole controller block
@@ -358,7 +362,17 @@ def _given(value) -> bool:
 
 
 def _check_option_dependencies(args) -> None:
-    """Refuses an option given where it does not apply (ConfigError naming both)."""
+    """Refuses an option given where it does not apply (ConfigError naming both).
+
+    An empty value (``--gains ''``) is refused too: read as "not given", it would
+    quietly fall back to the default.
+    """
+    for dest, value in vars(args).items():
+        if value == "" and isinstance(value, str):
+            name = dest.upper() if dest == "scenario" or dest == "campaign" else \
+                "--" + dest.replace("_", "-")
+            raise ConfigError(f"{name} '': an empty value (leave the option out for the "
+                              f"default)")
     for command, dest, option, applies, needs in _APPLIES_ONLY:
         if args.command == command and _given(getattr(args, dest, None)) and not applies(args):
             value = getattr(args, dest)

@@ -184,6 +184,17 @@ def _field_types(schema) -> dict[str, object] | None:
     return None
 
 
+#: The largest magnitude a real-valued field may have. No quantity here comes near it,
+#: and the squares and products the checks compute (thrust ~ Kf w^2) stay finite.
+MAX_MAGNITUDE = 1e12
+
+
+def _check_magnitude(value, path: str) -> None:
+    if math.isfinite(value) and abs(value) > MAX_MAGNITUDE:
+        raise ConfigError(f"field '{path}': {value!r} is out of range (a value here has "
+                          f"magnitude <= {MAX_MAGNITUDE:g})")
+
+
 def _check(value, schema, path: str) -> None:
     origin = typing.get_origin(schema)
     args = typing.get_args(schema)
@@ -193,7 +204,13 @@ def _check(value, schema, path: str) -> None:
         options = [a for a in args if a is not type(None)]
         if len(options) == 1:
             return _check(value, options[0], path)
-        return  # tagged unions are checked by yaml_load_typed itself
+        for option in options:  # a plain union (no YAML tags): any one of its types
+            try:
+                return _check(value, option, path)
+            except ConfigError:
+                pass
+        names = " or ".join(getattr(o, "__name__", None) or str(o) for o in options)
+        raise ConfigError(f"field '{path}': expected {names}, got {value!r}")
     if origin in (list, typing.List):
         if not isinstance(value, list):
             raise ConfigError(f"field '{path}': expected a list, got {value!r}")
@@ -203,11 +220,14 @@ def _check(value, schema, path: str) -> None:
     if getattr(schema, "__module__", None) == "numpy" and schema.__name__ == "ndarray":
         items = value if isinstance(value, list) else [value]
         if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+            for i, v in enumerate(items):
+                _check_magnitude(v, f"{path}[{i}]" if isinstance(value, list) else path)
             return
         raise ConfigError(f"field '{path}': expected a number or a list of numbers, "
                           f"got {value!r}")
     if schema is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
+            _check_magnitude(value, path)
             return
         raise ConfigError(f"field '{path}': expected a number, got {value!r}")
     if schema is int:
@@ -258,8 +278,8 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
         raise ConfigError(f"{where}: {e}") from None
     if raw is None and filename is not None:
         # An empty file is a mistake more often than a wish for every default.
-        raise ConfigError(f"{where}: is empty: a {schema.__name__} file gives at least one "
-                          f"field" + (f" ({', '.join(required)})" if required else ""))
+        raise ConfigError(f"{where}: is empty: a {schema.__name__} file must give " + (
+            ", ".join(required) if required else "at least one field"))
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):

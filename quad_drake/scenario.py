@@ -267,9 +267,11 @@ class Scenario:
         if limit > bound:
             raise ConfigError(
                 f"{name} = {limit!r} m/s^2 "
-                f"cannot be flown: at most {bound:.4g} m/s^2 keeps the reference within the "
-                f"tilt limit ({c.tilt_limit_deg:g} deg), the minimum vertical acceleration "
-                f"and the rotors' maximum thrust")
+                f"cannot be flown: at most {bound:.4g} m/s^2 keeps the reference within "
+                f"controller.tilt_limit_deg ({c.tilt_limit_deg:g} deg), "
+                f"controller.min_vertical_acceleration ({c.min_vertical_acceleration:g} "
+                f"m/s^2, of vehicle.gravity {g:g}) and the rotors' maximum thrust "
+                f"(vehicle.max_rotor_speed {v.max_rotor_speed:g} rad/s)")
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:

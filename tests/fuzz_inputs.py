@@ -59,7 +59,7 @@ HANG_GUARD_S = 120.0
 #: Replacement values for a field, by what they probe.
 VALUE_MUTATIONS = {
     "nan": math.nan, "inf": math.inf, "-inf": -math.inf, "negative": -1.0, "zero": 0,
-    "huge": 1e300, "-huge": -1e300, "string": "abc", "true": True, "null": None,
+    "huge": 1e300, "-huge": -1e300, "large": 1e9, "string": "abc", "true": True, "null": None,
     "empty_list": [], "empty_map": {}, "empty_string": "", "list": [1.0, 2.0],
     "map": {"a": 1}, "big_int": 10**12, "negative_int": -3,
 }
@@ -76,7 +76,8 @@ FILE_MUTATIONS = ("binary", "not_yaml", "list", "scalar", "empty", "folder", "fi
 #: Options whose effect comes after the long work (output format or outputs only):
 #: the gate cannot see them, so "changed nothing before the gate" is not "ignored".
 AFTER_THE_GATE = {("linearize", "--json"), ("plan", "--json"), ("campaign", "--no-progress"),
-                  ("fly", "--meshcat"), ("plan", "--out"), ("fly", "--out"), ("tune", "--out")}
+                  ("fly", "--meshcat"), ("plan", "--out"), ("fly", "--out"), ("tune", "--out"),
+                  ("fly", "--no-replay")}
 
 
 class _Gate(BaseException):
