@@ -185,3 +185,22 @@ def test_a_scheduler_that_is_not_dask_is_one_line(tmp_path):
     assert proc.stderr.strip().splitlines()[-1].startswith(
         f"quad-drake campaign: error: --scheduler {address}: no Dask scheduler answers"), \
         proc.stderr
+
+
+def test_a_billion_run_campaign_shows_progress_at_once_and_stops_cleanly(tmp_path):
+    """Nothing proportional to --runs is done before the first run (no list of a billion)."""
+    proc = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", "campaign", "--runs",
+                             "1000000000", "--workers", "1", "--out", str(tmp_path / "c")],
+                            cwd=tmp_path, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    seen = ""
+    while "0/1000000000" not in seen:  # tqdm's first bar, before any run finished
+        chunk = proc.stderr.read(1)
+        assert chunk, f"ended without progress: {seen}"
+        seen += chunk
+    os.killpg(proc.pid, signal.SIGTERM)
+    _, rest = proc.communicate(timeout=GUARD_S)
+    assert proc.returncode == 143 and "Traceback" not in rest, rest
+    last = rest.replace("\r", "\n").strip().splitlines()[-1]
+    assert last.startswith("quad-drake campaign: terminated (SIGTERM): "), last
+    assert "--resume" in last

@@ -94,9 +94,9 @@ def run(args) -> int:
     from quad_drake.campaign.config import load_campaign
     from quad_drake.campaign.runner import CampaignInterrupted, run_campaign
     from quad_drake.campaign.summary import format_summary
-    from quad_drake.config import ConfigError
-
+    from quad_drake import signals
     from quad_drake.atomic import check_writable_folder
+    from quad_drake.config import ConfigError
 
     campaign = None
     try:
@@ -113,13 +113,14 @@ def run(args) -> int:
               file=sys.stderr)
         result = run_campaign(campaign, args.out, workers=workers, resume=args.resume,
                               scheduler=args.scheduler, progress=not args.no_progress)
-    except CampaignInterrupted as e:
-        print(f"quad-drake campaign: interrupted: {e.finished} of {e.runs} runs are in "
-              f"{e.csv_path}; finish with: {_resume_command(args, campaign)}", file=sys.stderr)
-        return 130
-    except KeyboardInterrupt:
-        print("quad-drake campaign: interrupted", file=sys.stderr)
-        return 130
+    except CampaignInterrupted as e:  # its __context__: the KeyboardInterrupt (signal)
+        print(f"quad-drake campaign: {signals.describe(e.__context__)}: {e.finished} of "
+              f"{e.runs} runs are in {e.csv_path}; finish with: "
+              f"{_resume_command(args, campaign)}", file=sys.stderr)
+        return signals.exit_code(e.__context__)
+    except KeyboardInterrupt as e:
+        print(f"quad-drake campaign: {signals.describe(e)}", file=sys.stderr)
+        return signals.exit_code(e)
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"quad-drake campaign: error: {e}", file=sys.stderr)
         return 2

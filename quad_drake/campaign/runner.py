@@ -34,12 +34,13 @@ campaign as plain data.
 """
 
 import contextlib
+import itertools
 import multiprocessing
 import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -157,20 +158,46 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _local_rows(spec: RunSpec, todo: list[int], workers: int):
+#: Runs in flight per worker: enough to keep each busy, few enough that a campaign of
+#: a billion runs starts at once (the runs to do are never all submitted, or listed).
+RUNS_IN_FLIGHT_PER_WORKER = 4
+
+
+def _windowed(submit, wait_any, todo, window: int):
+    """Yields the results of ``submit(run)`` for each run of ``todo``, as they finish.
+
+    At most ``window`` runs are submitted and unfinished at a time;
+    ``wait_any(pending)`` returns (finished, still pending).
+    """
+    todo = iter(todo)
+    pending = {submit(run) for run in itertools.islice(todo, window)}
+    while pending:
+        finished, pending = wait_any(pending)
+        for future in finished:
+            yield future.result()
+            for run in itertools.islice(todo, 1):
+                pending.add(submit(run))
+
+
+def _local_rows(spec: RunSpec, todo, remaining: int, workers: int):
     """Yields rows as runs finish: in this process for one worker, else in spawned ones."""
     if workers == 1:
         for run in todo:
             yield run_one(spec, run)
         return
-    executor = ProcessPoolExecutor(max_workers=min(workers, len(todo)),
+    workers = min(workers, remaining)
+    executor = ProcessPoolExecutor(max_workers=workers,
                                    mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_ignore_sigint)
+
+    def wait_any(pending):
+        done, rest = wait(pending, return_when=FIRST_COMPLETED)
+        return done, set(rest)
+
     finished = False
     try:
-        futures = [executor.submit(run_one, spec, run) for run in todo]
-        for future in as_completed(futures):
-            yield future.result()
+        yield from _windowed(lambda run: executor.submit(run_one, spec, run), wait_any, todo,
+                             RUNS_IN_FLIGHT_PER_WORKER * workers)
         finished = True
     finally:
         if finished:
@@ -215,26 +242,37 @@ def _dask_client(scheduler: str):
                         f"({' '.join(str(why).split()) or type(why).__name__})") from None
 
 
-def _dask_rows(spec: RunSpec, todo: list[int], client):
+def _dask_rows(spec: RunSpec, todo, client):
     """Yields rows as runs finish on the Dask cluster of ``client``."""
-    from distributed import as_completed as dask_as_completed
+    from distributed import wait as dask_wait
 
     spec_future = client.scatter(spec, broadcast=True)
-    futures = [client.submit(run_one, spec_future, run, pure=False) for run in todo]
+    submitted = []
+
+    def submit(run):
+        future = client.submit(run_one, spec_future, run, pure=False)
+        submitted.append(future)
+        return future
+
+    def wait_any(pending):
+        done, rest = dask_wait(list(pending), return_when="FIRST_COMPLETED")
+        return done, set(rest)
+
+    window = RUNS_IN_FLIGHT_PER_WORKER * max(1, sum(
+        w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values()))
     try:
-        for future in dask_as_completed(futures):
-            yield future.result()
+        yield from _windowed(submit, wait_any, todo, window)
     finally:
-        client.cancel(futures)
+        client.cancel([f for f in submitted if not f.done()])
 
 
-def _rows(spec: RunSpec, todo: list[int], workers: int, client):
-    if not todo:
+def _rows(spec: RunSpec, todo, remaining: int, workers: int, client):
+    if remaining == 0:
         return
     if client is not None:
         yield from _dask_rows(spec, todo, client)
     else:
-        yield from _local_rows(spec, todo, workers)
+        yield from _local_rows(spec, todo, remaining, workers)
 
 
 def _manifest(campaign: Campaign) -> dict:
@@ -334,7 +372,8 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
     manifest = _manifest(campaign)
     rows = _prepare(manifest, out, resume)
     runs = campaign.config.runs
-    todo = [i for i in range(runs) if i not in rows]
+    todo = (i for i in range(runs) if i not in rows)  # lazy: runs may be a billion
+    remaining = runs - sum(1 for i in rows if 0 <= i < runs)
     spec = RunSpec(config=campaign.config, scenario_yaml=campaign.scenario_yaml())
     counts = dict.fromkeys(OUTCOMES, 0)
     for line in rows.values():
@@ -342,7 +381,7 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
     bar = tqdm(total=runs, initial=len(rows), unit="run", desc="campaign", file=sys.stderr,
                disable=not progress, dynamic_ncols=True, smoothing=0.1)
     bar.set_postfix(counts, refresh=False)
-    results = _rows(spec, todo, workers, client)
+    results = _rows(spec, todo, remaining, workers, client)
     try:
         with contextlib.closing(results):
             for row in results:
