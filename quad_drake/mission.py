@@ -178,11 +178,13 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
                                                      set_camera_to_bounds)
         scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
         # Drawn 3x true size: at 1x the vehicle is ~15 px in a whole-forest view.
-        add_forest_and_vehicle_geometry(builder, scene_graph, world=scenario.world,
-                                        params=scenario.vehicle,
-                                        state_port=loop.plant.state_output_port,
-                                        start=scenario.start, goal=scenario.goal,
-                                        vehicle_scale=REPLAY_VEHICLE_SCALE)
+        # The start and goal spheres are as large as the drawn vehicle, which
+        # hovers inside the (translucent) goal sphere at the end.
+        add_forest_and_vehicle_geometry(
+            builder, scene_graph, world=scenario.world, params=scenario.vehicle,
+            state_port=loop.plant.state_output_port, start=scenario.start,
+            goal=scenario.goal, vehicle_scale=REPLAY_VEHICLE_SCALE,
+            marker_radius=REPLAY_VEHICLE_SCALE * scenario.vehicle.vehicle_radius)
         visualizer = add_meshcat_visualizer(builder, scene_graph, meshcat,
                                             publish_period=scenario.output.replay_period)
         set_camera_to_bounds(meshcat, scenario.world)
@@ -399,13 +401,12 @@ def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,
 
 def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
                    diagram_graph: bool) -> dict[str, Path]:
-    from quad_drake.visualization import figures
+    from quad_drake.visualization.figures import save_figure
+    from quad_drake.visualization.flight_figures import FILES, flight_figures
     from quad_drake.visualization.graph import write_diagram_graph
-    from quad_drake.visualization.path_figures import save_path_figures
 
     logs, scenario, plan = result.logs, result.scenario, result.plan
-    # A GCS plan has no grid path: its sampled trajectory stands for it.
-    gcs = plan.sampled_path() if scenario.planner.kind == "gcs" else None
+    gcs = scenario.planner.kind == "gcs"  # no grid path: the sampled trajectory stands for it
     written: dict[str, Path] = {}
     written["metrics"] = out / "metrics.json"
     write_text_atomic(written["metrics"],
@@ -418,39 +419,10 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
                             attitude_reference=logs.attitude_reference,
                             waypoints=plan.waypoints, goal=np.asarray(scenario.goal, float),
                             vehicle_radius=scenario.vehicle.vehicle_radius,
-                            **({"raw_path": plan.raw_path} if gcs is None else
-                               {"gcs_path": gcs}))
-    inflation = scenario.vehicle.vehicle_radius + scenario.planner.safety_margin
-    if gcs is None:
-        fig3 = save_path_figures(scenario.world, out, raw_path=plan.raw_path,
-                                 waypoints=plan.waypoints, inflation=inflation,
-                                 prefix="fig3_paths",
-                                 title="Fig. 3 Dijkstra and condensed paths")
-    else:
-        fig3 = save_path_figures(scenario.world, out, raw_path=gcs, raw_label="GCS trajectory",
-                                 inflation=inflation, start=scenario.start, goal=scenario.goal,
-                                 prefix="fig3_paths", title="Fig. 3 GCS trajectory")
-    written["fig3_top"], written["fig3_3d"] = fig3["top"], fig3["3d"]
-    fig4 = save_path_figures(scenario.world, out,
-                             waypoints=plan.waypoints if gcs is None else None,
-                             flown_path=logs.state[:3].T, inflation=inflation,
-                             start=scenario.start, goal=scenario.goal,
-                             prefix="fig4_flight", title="Fig. 4 flight among the trees")
-    written["fig4_top"], written["fig4_3d"] = fig4["top"], fig4["3d"]
-    waypoint_times = result.trajectory.breaks[1:-1]  # the segments' boundaries
-    written["fig5"] = out / "fig5_position.png"
-    figures.plot_position_response(logs.time, logs.state, logs.reference, written["fig5"],
-                                   waypoint_times)
-    written["fig6"] = out / "fig6_attitude.png"
-    figures.plot_attitude_response(logs.time, logs.state, logs.attitude_reference,
-                                   written["fig6"], waypoint_times)
-    written["tracking_error"] = out / "tracking_error.png"
-    figures.plot_tracking_error(logs.time, logs.state, logs.reference, written["tracking_error"],
-                                waypoint_times)
-    written["rotor_speeds"] = out / "rotor_speeds.png"
-    figures.plot_rotor_speeds(logs.time, logs.rotor_speeds,
-                              (scenario.vehicle.min_rotor_speed, scenario.vehicle.max_rotor_speed),
-                              written["rotor_speeds"], waypoint_times)
+                            **({"gcs_path": plan.sampled_path()} if gcs else
+                               {"raw_path": plan.raw_path}))
+    for name, fig in flight_figures(result).items():
+        written[name] = save_figure(fig, out / FILES[name])
     mission = result.mission
     if replay and mission is not None and mission.visualizer is not None:
         from quad_drake.visualization.replay import write_replay_html

@@ -160,6 +160,22 @@ def test_replay_has_the_trail_and_a_visible_vehicle(paper_flight):
     assert length == pytest.approx(mission.REPLAY_VEHICLE_SCALE * result.scenario.vehicle.arm_length)
 
 
+def test_replay_marks_the_goal(paper_flight):
+    """The replay's goal sphere sits at the scenario's goal, as large as the drawn vehicle."""
+    result, out, _ = paper_flight
+    inspector = result.mission.scene_graph.model_inspector()
+    goal = next(g for g in inspector.GetAllGeometryIds() if inspector.GetName(g) == "goal")
+    np.testing.assert_allclose(inspector.GetPoseInFrame(goal).translation(),
+                               [25.0, 18.0, 10.0])  # paper_forest.yaml's goal
+    drawn_vehicle_radius = mission.REPLAY_VEHICLE_SCALE * (
+        result.scenario.vehicle.arm_length + result.scenario.vehicle.propeller_radius)
+    assert inspector.GetShape(goal).radius() == pytest.approx(drawn_vehicle_radius)
+    assert result.mission.meshcat.HasPath("/drake/visualizer/goal")
+    from quad_drake.visualization.replay import replay_commands
+    commands = replay_commands((out / "replay.html").read_text())
+    assert any(b"set_object" in c and b"/drake/visualizer/goal\xa6" in c for c in commands)
+
+
 def test_world_without_obstacles_gives_valid_json(tmp_path):
     path = tmp_path / "open_field.yaml"
     path.write_text("world: {bounds: {min: [-1, -1, 0], max: [6, 6, 4]}}\n"

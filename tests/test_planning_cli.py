@@ -166,22 +166,16 @@ def test_figures_explain_themselves():
     assert "tree trunks" in labels3d and "boxes" in labels3d, labels3d
 
     # Time plots: the reference is drawn above the flown signal, waypoints are marked.
-    captured = {}
-    original = figures.save_figure
-    figures.save_figure = lambda fig, path, **kw: captured.setdefault("fig", fig)
-    try:
-        t = np.linspace(0, 4, 50)
-        state = np.zeros((12, 50))
-        figures.plot_position_response(t, state, np.zeros((9, 50)), "unused.png",
-                                       waypoint_times=[1.5, 3.0])
-    finally:
-        figures.save_figure = original
-    ax = captured["fig"].axes[0]
-    flown, reference = (line for line in ax.get_lines() if "x " in (line.get_label() or ""))
+    t = np.linspace(0, 4, 50)
+    fig = figures.position_figure(t, np.zeros((12, 50)), np.zeros((9, 50)),
+                                  figures.Phases(waypoint_times=(1.5, 3.0)))
+    assert isinstance(fig, Figure)
+    ax = fig.axes[0]
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    flown, reference = lines["flown"], lines["reference"]
     assert reference.get_zorder() > flown.get_zorder() and reference.get_linestyle() == "--"
     marks = [line for line in ax.get_lines() if line.get_xdata()[0] in (1.5, 3.0)]
     assert len(marks) == 2
-    assert isinstance(captured["fig"], Figure)
 
 
 @pytest.mark.parametrize("option", ["--planner=gcs", "--trajectory=min_snap"])
@@ -208,3 +202,25 @@ def test_peer_plans_report_what_they_planned(tmp_path, capsys, option):
         duration = report["trajectory"]["total_duration_s"]
     assert report["total_flight_time_s"] == pytest.approx(duration)
     assert (out / "path_top.png").read_bytes().startswith(PNG_SIGNATURE)
+
+
+def test_gcs_plan_top_view_draws_its_regions(tmp_path, monkeypatch):
+    """plan --planner gcs --out: the top view holds one polygon per region of the plan."""
+    from matplotlib.patches import Polygon
+
+    from quad_drake.visualization import path_figures as module
+
+    saved, save = {}, module.save_figure
+
+    def keep(fig, path, **kw):
+        saved[os.path.basename(path)] = fig
+        return save(fig, path, **kw)
+
+    monkeypatch.setattr(module, "save_figure", keep)
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL)
+    out = tmp_path / "out"
+    assert cli.run(parse([str(path), "--planner=gcs", "--out", str(out)])) == 0
+    regions = json.loads((out / "plan.json").read_text())["num_regions"]
+    polygons = [p for p in saved["path_top.png"].axes[0].patches if isinstance(p, Polygon)]
+    assert len(polygons) == regions >= 2

@@ -157,8 +157,8 @@ def test_replay_html_holds_scene_and_animation(flight):
     commands = replay_commands(flight["path"].read_text(encoding="utf-8"))
     kinds = [re.search(rb"type.(\w+)", c).group(1).decode() for c in commands]
     world = flight["world"]
-    # ground + trees + boxes + start + goal, and 9 vehicle parts.
-    n_geometry = 1 + len(world.trees) + len(world.boxes) + 2 + 9
+    # ground + trees + boxes + start + goal (a sphere and two pole pieces), 9 vehicle parts.
+    n_geometry = 1 + len(world.trees) + len(world.boxes) + 1 + 3 + 9
     objects = [c for c, k in zip(commands, kinds) if k == "set_object"]
     assert sum(b"/drake/visualizer/" in c for c in objects) == n_geometry, kinds
     assert any(b"/Cameras/default" in c for c in objects), "set_camera_to_bounds camera"
@@ -218,7 +218,8 @@ def test_registered_geometry(flight):
                 inspector.GetGeometries(inspector.world_frame_id(), Role.kIllustration)}
     world = flight["world"]
     assert sorted(anchored) == sorted(
-        ["ground", "start", "goal"] + [f"tree_{i}" for i in range(len(world.trees))]
+        ["ground", "start", "goal", "goal_pole_below", "goal_pole_above"]
+        + [f"tree_{i}" for i in range(len(world.trees))]
         + [f"box_{i}" for i in range(len(world.boxes))])
     for i, tree in enumerate(world.trees):
         g = anchored[f"tree_{i}"]
@@ -229,6 +230,44 @@ def test_registered_geometry(flight):
         assert diffuse(g) == pytest.approx(COLORS["trunk"])
     ground = inspector.GetShape(anchored["ground"])
     assert (ground.width(), ground.depth()) == (10.0, 8.0), "ground covers the bounds"
+
+
+def recorded_translation(html: str, path: str) -> np.ndarray:
+    """The translation [m] of the set_transform command for ``path`` in a replay page.
+
+    The command's msgpack holds "matrix" as an array16 (0xdc) of 16 float64
+    (0xcb, big-endian), the column-major 4x4 pose: the translation is 12..14.
+    """
+    import struct
+    command = next(c for c in replay_commands(html)
+                   if b"set_transform" in c and path.encode() + b"\xa6matrix" in c)
+    data = command.split(b"matrix\xdc\x00\x10", 1)[1]
+    values = [struct.unpack(">d", data[9 * k + 1: 9 * k + 9])[0] for k in range(16)]
+    assert all(data[9 * k] == 0xCB for k in range(16))
+    return np.array(values[12:15])
+
+
+def test_goal_marker_stands_at_the_goal_above_the_trees(flight):
+    """A red sphere at the goal and a pole through it from the ground to the tallest trunk."""
+    goal, radius = np.array([8.0, 6.0, 4.0]), 0.25  # the fixture's goal, the default radius
+    top = 6.5  # the tallest of small_world's trunks (the map top is 5 m)
+    inspector = flight["scene_graph"].model_inspector()
+    anchored = {inspector.GetName(g): g for g in
+                inspector.GetGeometries(inspector.world_frame_id(), Role.kIllustration)}
+    sphere = anchored["goal"]
+    assert inspector.GetShape(sphere).radius() == radius
+    np.testing.assert_allclose(inspector.GetPoseInFrame(sphere).translation(), goal)
+    for name, (z0, z1) in {"goal_pole_below": (0.0, goal[2] - radius),
+                           "goal_pole_above": (goal[2] + radius, top)}.items():
+        g = anchored[name]
+        shape, p = inspector.GetShape(g), inspector.GetPoseInFrame(g).translation()
+        np.testing.assert_allclose(p, [goal[0], goal[1], 0.5 * (z0 + z1)], err_msg=name)
+        assert shape.length() == pytest.approx(z1 - z0) and 0 < shape.radius() < radius
+    assert flight["meshcat"].HasPath("/drake/visualizer/goal")
+    html = flight["path"].read_text(encoding="utf-8")
+    np.testing.assert_allclose(recorded_translation(html, "/drake/visualizer/goal"), goal)
+    np.testing.assert_allclose(recorded_translation(html, "/drake/visualizer/goal_pole_above"),
+                               [goal[0], goal[1], 0.5 * (goal[2] + radius + top)])
 
 
 def test_pose_source_matches_rz_ry_rx(flight):

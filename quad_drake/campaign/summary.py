@@ -16,7 +16,7 @@ import numpy as np
 from quad_drake.atomic import write_text_atomic
 
 __all__ = ["Z95", "wilson_interval", "failure_category", "summarize", "format_summary",
-           "plot_histograms", "write_summary"]
+           "histogram_figure", "plot_histograms", "write_summary"]
 
 #: The 0.975 quantile of the standard normal distribution.
 Z95 = 1.959963984540054
@@ -116,16 +116,23 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def plot_histograms(rows: list[dict], path, criteria=None) -> Path:
-    """Histograms of max error, final error, min clearance and max tilt (one PNG, 2 x 2).
+#: Bar colours of the histograms by outcome.
+OUTCOME_COLORS = {"success": "tab:green", "failure": "tab:red"}
 
-    With ``criteria`` (SuccessCriteria) the final-error and clearance limits are drawn.
+
+def histogram_figure(rows: list[dict], criteria=None):
+    """Histograms of max error, final error, min clearance and max tilt (a 2 x 2 Figure).
+
+    Each panel stacks the successful runs' counts (green) under the failed
+    ones' (red); the counts axis has integer ticks. With ``criteria``
+    (SuccessCriteria) the final-error and clearance limits are drawn.
     """
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import MaxNLocator
 
-    from quad_drake.visualization.figures import save_figure
-
-    fig = Figure(figsize=(9, 6.5), layout="constrained")
+    fig = Figure(figsize=(9, 7), layout="constrained")
     axes = fig.subplots(2, 2).ravel()
     limits = {}
     if criteria is not None:
@@ -134,9 +141,13 @@ def plot_histograms(rows: list[dict], path, criteria=None) -> Path:
     for ax, key in zip(axes, ("max_error_m", "final_error_m", "min_clearance_m",
                               "max_tilt_deg")):
         label, unit, scale = _METRICS[key]
-        values = scale * np.asarray([r[key] for r in rows if r[key] is not None], float)
         ax.set_xlabel(f"{label} [{unit}]")
         ax.set_ylabel("runs")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        by_outcome = [scale * np.asarray([r[key] for r in rows if r[key] is not None
+                                          and bool(r["success"]) == success], float)
+                      for success in (True, False)]
+        values = np.concatenate(by_outcome)
         if values.size == 0:
             ax.text(0.5, 0.5, "no finished flights", ha="center", va="center",
                     transform=ax.transAxes)
@@ -145,12 +156,27 @@ def plot_histograms(rows: list[dict], path, criteria=None) -> Path:
         if values.min() > 0 and values.max() > 100 * values.min():
             ax.set_xscale("log")
             bins = np.geomspace(values.min(), values.max(), bins + 1)
-        ax.hist(values, bins=bins, color="tab:blue", alpha=0.8)
+        ax.hist(by_outcome, bins=bins, stacked=True, alpha=0.85,
+                color=[OUTCOME_COLORS["success"], OUTCOME_COLORS["failure"]],
+                label=["success", "failure"])
         if key in limits:
-            ax.axvline(scale * limits[key], color="tab:red", linestyle="--", label="limit")
-            ax.legend()
-    fig.suptitle(f"{len(rows)} runs")
-    return save_figure(fig, path)
+            ax.axvline(scale * limits[key], color="k", linestyle="--")
+    handles = [Patch(color=OUTCOME_COLORS["success"], alpha=0.85, label="successful runs"),
+               Patch(color=OUTCOME_COLORS["failure"], alpha=0.85, label="failed runs")]
+    if limits:
+        handles.append(Line2D([], [], color="k", linestyle="--", label="success limit"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=9)
+    summary = summarize(rows)
+    fig.suptitle(f"{summary['runs']} runs: {summary['successes']} of {summary['flown']} "
+                 "flown succeeded")
+    return fig
+
+
+def plot_histograms(rows: list[dict], path, criteria=None) -> Path:
+    """Saves :func:`histogram_figure` as a PNG at ``path``; returns the path."""
+    from quad_drake.visualization.figures import save_figure
+
+    return save_figure(histogram_figure(rows, criteria), path)
 
 
 def write_summary(out_dir, rows: list[dict], criteria=None) -> tuple[dict, dict[str, Path]]:

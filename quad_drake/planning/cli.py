@@ -213,7 +213,8 @@ def run(args) -> int:
             from quad_drake.visualization.path_figures import save_path_figures
             out = Path(args.out)
             if trajectory is plan:  # GCS: its trajectory stands for the path
-                paths = dict(raw_path=plan.sampled_path(), raw_label="GCS trajectory")
+                paths = dict(raw_path=plan.sampled_path(), raw_label="GCS trajectory",
+                             regions=plan.regions)
             else:
                 paths = dict(raw_path=plan.raw_path, waypoints=plan.waypoints)
             with output_folder(out) as tmp:

@@ -4,8 +4,9 @@ Two views, drawn with matplotlib's object API on ``matplotlib.figure.Figure``
 (rendered by Agg; pyplot and its global backend are not touched):
 
 * top view (x-y): trunks as filled circles and boxes as rectangles, each with
-  its inflated outline dashed (when ``inflation`` is given), map bounds, raw path (thin), condensed path (thick)
-  with the waypoints as stars, optional flown path;
+  its inflated outline dashed (when ``inflation`` is given), map bounds, raw path (thin),
+  condensed path (thick) with the waypoints as stars, optional flown path, and
+  optional convex regions (a GCS plan's, as their x-y projections);
 * 3-D view: trunks as cylinders, boxes as cuboids, the same paths.
 
 Files are written atomically: to a temporary file in the target directory,
@@ -20,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, FancyBboxPatch, Patch, Rectangle
+from matplotlib.patches import Circle, FancyBboxPatch, Patch, Polygon, Rectangle
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from quad_drake.visualization.figures import save_figure
 
 __all__ = ["draw_top_view", "draw_3d_view", "path_figures", "save_figure",
-           "save_path_figures"]
+           "save_path_figures", "convex_hull_2d", "region_outline"]
 
 RAW_STYLE = dict(color="0.45", lw=0.9, label="Dijkstra raw path")
 CONDENSED_STYLE = dict(color="tab:blue", lw=2.2, label="condensed path")
@@ -35,6 +36,8 @@ STAR_STYLE = dict(marker="*", s=170, color="tab:blue", edgecolor="navy", zorder=
                   label="waypoints")
 TREE_COLOR = "#6b4f2a"
 BOX_COLOR = "#8c8c8c"
+# Translucent fill, opaque outline: overlapping regions stay apart.
+REGION_STYLE = dict(facecolor=(0.09, 0.75, 0.81, 0.10), edgecolor="teal", lw=0.9, zorder=1)
 
 
 def _raw_style(label: str | None) -> dict:
@@ -45,14 +48,48 @@ def _points(p):
     return None if p is None else np.asarray(p, dtype=float).reshape(-1, 3)
 
 
+def convex_hull_2d(points) -> np.ndarray:
+    """(M, 2) vertices of the convex hull of (N, 2) points, counter-clockwise
+    (Andrew's monotone chain; collinear points dropped)."""
+    pts = sorted(set(map(tuple, np.asarray(points, float).reshape(-1, 2))))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def half(seq):
+        chain = []
+        for p in seq:
+            while len(chain) >= 2 and ((chain[-1][0] - chain[-2][0]) * (p[1] - chain[-2][1])
+                                       - (chain[-1][1] - chain[-2][1]) * (p[0] - chain[-2][0])
+                                       ) <= 0:
+                chain.pop()
+            chain.append(p)
+        return chain[:-1]
+
+    return np.array(half(pts) + half(reversed(pts)))
+
+
+def region_outline(region) -> np.ndarray:
+    """(M, 2) x-y outline [m] of a bounded 3-D convex region (an HPolyhedron): the
+    convex hull of its vertices projected on the x-y plane, i.e. its top view."""
+    from pydrake.geometry.optimization import VPolytope
+
+    return convex_hull_2d(VPolytope(region).vertices()[:2].T)
+
+
 def draw_top_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
                   inflation: float | None = None, start=None, goal=None,
-                  raw_label: str | None = None) -> None:
+                  raw_label: str | None = None, regions=()) -> None:
     """Draws the x-y view on a 2-D Axes; paths are (N, 3) arrays [m].
 
     raw_label: the legend entry of ``raw_path`` (default: the Dijkstra raw path).
+    regions: bounded 3-D convex regions (HPolyhedron), each drawn as the
+    translucent polygon of its x-y projection, under the obstacles.
     """
     lo, hi = np.asarray(world.bounds.min, float), np.asarray(world.bounds.max, float)
+    for k, region in enumerate(regions):
+        ax.add_patch(Polygon(region_outline(region), closed=True, **REGION_STYLE,
+                             label=(f"{len(regions)} convex free regions (x-y projection)"
+                                    if k == 0 else None)))
     ax.add_patch(Rectangle(lo[:2], *(hi - lo)[:2], fill=False, ec="k", lw=1.0,
                            label="map bounds"))
     inflated_label = (f"obstacles inflated by {inflation:.3g} m (vehicle radius + margin)"
@@ -163,12 +200,12 @@ def draw_3d_view(ax, world, *, raw_path=None, waypoints=None, flown_path=None,
 
 def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
                  inflation: float | None = None, start=None, goal=None,
-                 title: str | None = None, raw_label: str | None = None
+                 title: str | None = None, raw_label: str | None = None, regions=()
                  ) -> tuple[Figure, Figure]:
     """(top-view figure, 3-D figure) of the world and the given paths [m].
 
     ``start``/``goal`` default to the first/last point of the condensed (or
-    raw) path.
+    raw) path; ``regions`` (convex HPolyhedra) are drawn in the top view only.
     """
     ref = _points(waypoints) if waypoints is not None else _points(raw_path)
     if ref is not None:
@@ -177,7 +214,8 @@ def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
     top = Figure(figsize=(8.0, 7.4), layout="constrained")
     ax = top.add_subplot()
     draw_top_view(ax, world, raw_path=raw_path, waypoints=waypoints, flown_path=flown_path,
-                  inflation=inflation, start=start, goal=goal, raw_label=raw_label)
+                  inflation=inflation, start=start, goal=goal, raw_label=raw_label,
+                  regions=regions)
     # Below the map, where it hides no obstacle.
     top.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8)
     ax.set_title((title + ": " if title else "") + "top view")
@@ -192,14 +230,15 @@ def path_figures(world, *, raw_path=None, waypoints=None, flown_path=None,
 def save_path_figures(world, out_dir: str | os.PathLike, *, raw_path=None, waypoints=None,
                       flown_path=None, inflation: float | None = None, start=None, goal=None,
                       prefix: str = "path", title: str | None = None,
-                      dpi: int = 120, raw_label: str | None = None) -> dict[str, Path]:
+                      dpi: int = 120, raw_label: str | None = None,
+                      regions=()) -> dict[str, Path]:
     """Writes ``{prefix}_top.png`` and ``{prefix}_3d.png`` into ``out_dir``.
 
     Returns {"top": path, "3d": path}.
     """
     top, fig3d = path_figures(world, raw_path=raw_path, waypoints=waypoints,
                               flown_path=flown_path, inflation=inflation, start=start,
-                              goal=goal, title=title, raw_label=raw_label)
+                              goal=goal, title=title, raw_label=raw_label, regions=regions)
     out = Path(out_dir)
     return {"top": save_figure(top, out / f"{prefix}_top.png", dpi=dpi),
             "3d": save_figure(fig3d, out / f"{prefix}_3d.png", dpi=dpi)}

@@ -1,6 +1,6 @@
 """3-D scene of the forest and the quadrotor for Meshcat, and its HTML replay.
 
-The forest (trunks, boxes, ground, start/goal markers) is anchored geometry on
+The forest (trunks, boxes, ground, start and goal markers) is anchored geometry on
 a SceneGraph; the vehicle is one SceneGraph frame drawn from primitives (no
 mesh files: Drake's own quadrotor geometry fetches its mesh from the
 drake_models package over the internet and fails offline) and moved by
@@ -59,7 +59,7 @@ from quad_drake.params import QuadrotorParams
 __all__ = [
     "QuadrotorPoseSource", "vehicle_pose", "add_forest_and_vehicle_geometry",
     "add_meshcat_visualizer", "scene_extent", "camera_pose_for_bounds",
-    "set_camera_to_bounds",
+    "set_camera_to_bounds", "goal_marker",
     "write_replay_html", "replay_commands", "COLORS", "DEFAULT_PUBLISH_PERIOD",
 ]
 
@@ -73,7 +73,8 @@ COLORS = {
     "box": (0.55, 0.55, 0.58, 1.0),  # grey
     "ground": (0.45, 0.55, 0.38, 1.0),  # green-grey
     "start": (0.10, 0.75, 0.20, 1.0),  # green
-    "goal": (0.85, 0.12, 0.10, 1.0),  # red
+    "goal": (0.85, 0.12, 0.10, 0.55),  # red, translucent: the vehicle hovers inside it
+    "goal_pole": (0.85, 0.12, 0.10, 1.0),  # red
     "body": (0.15, 0.35, 0.80, 1.0),  # blue
     "arm": (0.20, 0.20, 0.22, 1.0),  # dark grey
     "rotor_front": (1.00, 0.45, 0.00, 0.9),  # orange: rotor 1, +x_B
@@ -192,9 +193,29 @@ def _register_forest(scene_graph: SceneGraph, source_id, world, *, start, goal,
     for i, box in enumerate(world.boxes):
         add(f"box_{i}", Box(*(float(s) for s in box.size)),
             [float(c) for c in box.center], COLORS["box"])
-    for name, point in (("start", start), ("goal", goal)):
-        if point is not None:
-            add(name, Sphere(marker_radius), [float(c) for c in point], COLORS[name])
+    if start is not None:
+        add("start", Sphere(marker_radius), [float(c) for c in start], COLORS["start"])
+    if goal is not None:
+        for name, shape, p_WG, color in goal_marker(goal, marker_radius,
+                                                    float(scene_extent(world)[1][2])):
+            add(name, shape, p_WG, color)
+
+
+def goal_marker(goal, radius: float, top: float) -> list[tuple]:
+    """The goal's marker: a sphere of ``radius`` [m] at ``goal`` and a thin pole through
+    it, from the ground (z = 0) to ``top`` [m] (the tallest trunk or the map top), so
+    that the goal's place shows above the trunks in front of it. The pole stops at the
+    sphere, which the vehicle hovers in. Returns (name, shape, position, colour) each.
+    """
+    g = np.asarray(goal, dtype=float)
+    pole = 0.15 * radius
+    parts = [("goal", Sphere(radius), g.tolist(), COLORS["goal"])]
+    for name, z0, z1 in (("goal_pole_below", 0.0, g[2] - radius),
+                         ("goal_pole_above", g[2] + radius, max(top, g[2] + 4 * radius))):
+        if z1 > z0:
+            parts.append((name, Cylinder(pole, z1 - z0), [g[0], g[1], 0.5 * (z0 + z1)],
+                          COLORS["goal_pole"]))
+    return parts
 
 
 def add_forest_and_vehicle_geometry(
@@ -219,8 +240,9 @@ def add_forest_and_vehicle_geometry(
         params: vehicle dimensions [m].
         state_port: an output port carrying the 12-state (e.g.
             ``plant.state_output_port``).
-        start, goal: optional 3-D points [m] drawn as green / red spheres.
-        marker_radius: radius of the start/goal spheres [m].
+        start, goal: optional 3-D points [m]: a green sphere at the start,
+            the goal's marker (:func:`goal_marker`, red) at the goal.
+        marker_radius: radius of the start and goal spheres [m].
         vehicle_scale: draws the vehicle this many times larger than
             ``params`` (illustration only; 1 is true size, about 0.76 m
             across, which is ~15 px in a whole-forest view of 1024 px).
