@@ -232,4 +232,4 @@ def test_histograms_count_runs_in_integers_coloured_by_outcome():
             assert above.get_y() == pytest.approx(below.get_height())
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "successful runs" in labels and "failed runs" in labels, labels
-    assert "3 of 5 flown succeeded" in fig._suptitle.get_text()
+    assert "3 of 5 flown succeeded" in fig.get_suptitle()
