@@ -199,7 +199,8 @@ def test_gcs_top_view_holds_every_region_around_its_seed(tiny_gcs_flight):
 
 def campaign_row(run, success, max_error, final, reason=""):
     no_path = reason == "no_path"
-    return dict(run=run, seed=run, success=success, collision=None if no_path else False,
+    outcome = "ok" if success else ("no_path" if no_path else "failed")
+    return dict(run=run, seed=run, outcome=outcome, success=success, collision=None if no_path else False,
                 max_error_m=None if no_path else max_error, final_error_m=final,
                 min_clearance_m=None if no_path else 0.2 + 0.01 * run,
                 max_tilt_deg=None if no_path else 5.0 + run, saturation_time_s=0.0,
