@@ -8,6 +8,7 @@ from pathlib import Path
 
 
 from quad_drake.config import ConfigError
+from quad_drake.progress import enable_cli_progress
 
 __all__ = ["main"]
 
@@ -299,6 +300,7 @@ def _version() -> str:
 
 
 def main(argv=None) -> int:
+    enable_cli_progress()
     parser = _build_parser()
     args = parser.parse_args(argv)
     try:

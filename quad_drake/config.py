@@ -16,7 +16,14 @@ import typing
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-__all__ = ["ConfigError", "load_config", "load_validated", "check_positive", "check_nonnegative",
+from quad_drake.progress import Step
+
+#: Bytes of the largest config file read: 50 times the largest bundled scenario and
+#: room for the 1000 obstacles of quad_drake.limits.MAX_OBSTACLES (~60 bytes a tree);
+#: parsing one takes seconds (PyYAML, then Drake's loader: both pure Python).
+MAX_CONFIG_BYTES = 256 * 1024
+
+__all__ = ["MAX_CONFIG_BYTES", "ConfigError", "load_config", "load_validated", "check_positive", "check_nonnegative",
            "check_finite", "check_integer"]
 
 
@@ -106,10 +113,20 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
     if filename is not None:
         if not os.path.isfile(filename):
             raise FileNotFoundError(f"config file not found: {where}")
+        size = os.path.getsize(filename)
+        if size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{where}: {size / 1024:.0f} KiB: config files are limited to "
+                              f"{MAX_CONFIG_BYTES // 1024} KiB")
         with open(filename, encoding="utf-8") as f:
             text = f.read()
     else:
         text = data
+    with Step(f"reading {where} ({len(text) / 1024:.0f} KiB of YAML)"):
+        return _load_text(schema, text, where, defaults, required)
+
+
+def _load_text(schema, text: str, where: str, defaults, required: tuple):
+    """load_config's parsing and checks of the YAML ``text`` read from ``where``."""
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:

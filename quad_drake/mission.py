@@ -21,8 +21,10 @@ from pydrake.trajectories import PiecewisePolynomial
 from quad_drake.atomic import atomic_path, output_folder, write_text_atomic
 from quad_drake.config import ConfigError
 from quad_drake.disturbances import Disturbances, wind
+from quad_drake.limits import MAX_LOG_SAMPLES
 from quad_drake.planning import NoPathError, PlanResult, plan_path
 from quad_drake.planning.random_forest import describe_forest, resolve_forest
+from quad_drake.progress import Step
 from quad_drake.scenario import Scenario
 from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
                                    TrackingLoop, add_tracking_loop, sample_times, simulate,
@@ -50,10 +52,6 @@ METRICS_PERIOD = 0.01
 #: How much larger than true size the replay draws the vehicle (illustration only).
 REPLAY_VEHICLE_SCALE = 3.0
 
-#: Upper bound on logged samples per run (1-2.5 GB of logs and their copies);
-#: longer runs are almost certainly a mistake in the scenario (a tiny speed or
-#: log period).
-MAX_LOG_SAMPLES = 5e6
 
 
 @dataclass
@@ -284,7 +282,9 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
             float(np.max(np.linalg.norm(logs.state[6:9], axis=0))), a_bound, plant.mass, dt)
         a_bound += drag / plant.mass
     chord_bound = a_bound * dt ** 2 / 8.0
-    clearance = scenario.world.path_clearance(p.T)
+    with Step(f"flight clearance check ({p.shape[1]} samples, "
+              f"{len(scenario.world.obstacle_names)} obstacles)"):
+        clearance = scenario.world.path_clearance(p.T)
     vehicle_radius = v.vehicle_radius
     if math.isfinite(clearance.clearance):
         min_clearance = clearance.clearance - vehicle_radius - chord_bound

@@ -49,14 +49,16 @@ from quad_drake.controller.lqr import LqrConfig
 from quad_drake.controller.select import ControllerChoice
 from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushConfig,
                                             SensorNoiseConfig, WindConfig)
+from quad_drake.limits import (MAX_FLIGHT_DURATION_S, MAX_LOG_SAMPLES, check_clearance_samples,
+                               check_reference_duration, min_reference_duration)
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 from quad_drake.recording import RECORDINGS
 from quad_drake.planning.gcs import GcsConfig
-from quad_drake.planning.planner import PlannerConfig
+from quad_drake.planning.planner import PlannerConfig, check_grid_size
 from quad_drake.planning.random_forest import ForestConfig
 from quad_drake.planning.world import World
-from quad_drake.trajectory import TrajectoryConfig
+from quad_drake.trajectory import PEAK_SPEED_FACTOR, TrajectoryConfig
 from quad_drake.trajectory.min_snap import MinSnapSettings
 
 __all__ = ["Scenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig", "DisturbanceConfig",
@@ -222,6 +224,7 @@ class Scenario:
                     f"(min {list(self.world.bounds.min)}, max {list(self.world.bounds.max)})")
         if math.dist(self.start, self.goal) < 1e-9:
             raise ConfigError(f"goal {list(self.goal)} coincides with start {list(self.start)}")
+        self._check_bounded_work()
         return self
 
     @property
@@ -254,6 +257,48 @@ class Scenario:
                 f"cannot be flown: at most {bound:.4g} m/s^2 keeps the reference within the "
                 f"tilt limit ({c.tilt_limit_deg:g} deg), the minimum vertical acceleration "
                 f"and the rotors' maximum thrust")
+
+
+    def _check_bounded_work(self) -> None:
+        """The run's unavoidable work must stay within quad_drake.limits (before any of it).
+
+        Checks the grid's cell count (the grid planner, and GCS's seed path),
+        the random forest's obstacle count (a listed world's is checked by
+        World.validate), and lower bounds of the flight's duration (the
+        fastest rest-to-rest reference from start to goal within the speed and
+        acceleration limits, plus hold_time), of a min-snap clearance check's
+        samples and of the logged samples.
+        """
+        check_grid_size(self.world, self.planner.resolution)
+        if self.forest.kind == "random":
+            self.forest.check_obstacle_count(self.world.bounds)
+        traj, gcs = self.trajectory, self.planner.kind == "gcs"
+        accel = ("gcs.max_acceleration", self.gcs.max_acceleration, "m/s^2") if (
+            gcs and self.gcs.max_acceleration is not None) else (
+            "trajectory.max_acceleration", traj.max_acceleration, "m/s^2")
+        speed = ("gcs.max_speed", self.gcs.max_speed, "m/s") if (
+            gcs and self.gcs.max_speed is not None) else (
+            "trajectory.average_speed", traj.average_speed, "m/s")
+        # Quintics average at most average_speed; min-snap peaks at 15/8 of it.
+        peak = speed[1] * (PEAK_SPEED_FACTOR if traj.kind == "min_snap" and not gcs else 1.0)
+        distance = math.dist(self.start, self.goal)
+        shortest = min_reference_duration(distance, peak, accel[1])
+        blamed = accel if shortest > distance / peak else speed
+        if self.hold_time > MAX_FLIGHT_DURATION_S:
+            blamed = ("hold_time", self.hold_time, "s")
+        check_reference_duration(
+            shortest + self.hold_time, cause=f"{blamed[0]} = {blamed[1]!r} {blamed[2]}",
+            what=(f"the fastest rest-to-rest reference over the {distance:.4g} m from start "
+                  f"to goal, with hold_time = {self.hold_time!r} s,"))
+        if traj.kind == "min_snap" and not gcs:
+            check_clearance_samples(shortest / self.min_snap.clearance_period,
+                                    period=self.min_snap.clearance_period, duration=shortest)
+        samples = (shortest + self.hold_time) / self.output.log_period
+        if samples > MAX_LOG_SAMPLES:
+            raise ConfigError(
+                f"output.log_period = {self.output.log_period!r} s: the run would log at least "
+                f"{samples:.3g} samples ({shortest:.4g} s of flight + hold_time = "
+                f"{self.hold_time!r} s), above the limit of {MAX_LOG_SAMPLES:.0e}")
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:

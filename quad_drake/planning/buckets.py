@@ -32,7 +32,7 @@ from quad_drake.planning.dijkstra import NoPathError, check_search_input
 __all__ = ["grid_dijkstra_buckets"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _append(bucket, size, value):
     if size == bucket.shape[0]:
         grown = np.empty(2 * bucket.shape[0], np.int64)
@@ -42,7 +42,7 @@ def _append(bucket, size, value):
     return bucket, size + 1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # nogil: a progress thread can report a long search
 def _search(flat, start, target, steps, lengths, cell):
     """(cost, move index per cell: -1 unreached, else the move that reached it).
 

@@ -23,7 +23,7 @@ def path_length(points) -> float:
     return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
 
 
-def condense_path(points, world: World, *, min_clearance: float) -> np.ndarray:
+def condense_path(points, world: World, *, min_clearance: float, progress=None) -> np.ndarray:
     """Indices into ``points`` of the condensed path (first and last included).
 
     Args:
@@ -32,6 +32,7 @@ def condense_path(points, world: World, *, min_clearance: float) -> np.ndarray:
         world: the obstacles.
         min_clearance: clearance [m] every segment must keep from every
             obstacle surface (vehicle radius + safety margin).
+        progress: called as progress(i, N) with the index reached after each jump.
 
     Raises:
         ValueError if some step points[i] -> points[i+1] of the input is
@@ -52,4 +53,6 @@ def condense_path(points, world: World, *, min_clearance: float) -> np.ndarray:
                 f"less than {min_clearance} m from the obstacles; cannot condense")
         i = int(later[np.nonzero(clear)[0][-1]])
         indices.append(i)
+        if progress is not None:
+            progress(i, len(p) - 1)
     return np.asarray(indices, dtype=int)

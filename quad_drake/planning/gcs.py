@@ -93,6 +93,7 @@ from quad_drake.config import ConfigError, check_integer, check_nonnegative, che
 from quad_drake.planning.dijkstra import NoPathError
 from quad_drake.planning.planner import PlannerConfig, _check_endpoint, _fmt, plan_path
 from quad_drake.planning.world import World
+from quad_drake.progress import Step
 
 __all__ = ["GcsConfig", "GcsPlan", "plan_gcs", "obstacle_polytopes", "bezier_to_power",
            "peak_norm", "SOLVERS"]
@@ -276,8 +277,10 @@ def _interior_seed(p: np.ndarray, lo: np.ndarray, hi: np.ndarray, offset: float)
     return np.clip(p, lo + margin, hi - margin)
 
 
-def _grow_regions(world, start, goal, raw_path, inflation, config):
-    """Iris regions around start, goal and raw path points; see the module docstring."""
+def _grow_regions(world, start, goal, raw_path, inflation, config, progress):
+    """Iris regions around start, goal and raw path points; see the module docstring.
+
+    ``progress(done, total, detail)`` is called after each Iris call."""
     lo = np.asarray(world.bounds.min, float)
     hi = np.asarray(world.bounds.max, float)
     domain = HPolyhedron.MakeBox(lo, hi)
@@ -294,13 +297,14 @@ def _grow_regions(world, start, goal, raw_path, inflation, config):
     def grow(point) -> bool:
         seed = _interior_seed(np.asarray(point, float), lo, hi, config.seed_offset)
         region = Iris(iris_obstacles, seed, domain, options)
-        if not region.PointInSet(seed, _CONTAIN_TOL):
-            return False
-        if any(region.IntersectsWith(o) for o in certify_obstacles):
-            return False
-        regions.append(region)
-        seeds.append(seed)
-        return True
+        kept = region.PointInSet(seed, _CONTAIN_TOL) and not any(
+            region.IntersectsWith(o) for o in certify_obstacles)
+        if kept:
+            regions.append(region)
+            seeds.append(seed)
+        progress(len(regions), config.max_regions,
+                 f"regions (gcs.max_regions), seed {_fmt(seed)} {'kept' if kept else 'failed'}")
+        return kept
 
     def holders(p) -> set[int]:
         return {i for i, r in enumerate(regions) if r.PointInSet(p, _CONTAIN_TOL)}
@@ -623,22 +627,27 @@ def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None
     grid_plan = plan_path(world=world, start=start, goal=goal, config=planner,
                           vehicle_radius=vehicle_radius)
     t1 = time.perf_counter()
-    regions, seeds = _grow_regions(world, start, goal, grid_plan.raw_path, inflation, config)
+    with Step(f"GCS regions (Iris) around the {len(grid_plan.raw_path)}-point grid path") as step:
+        regions, seeds = _grow_regions(world, start, goal, grid_plan.raw_path, inflation, config,
+                                       step.advance)
     t2 = time.perf_counter()
-    composite, solver = _solve_gcs(regions, start, goal, speed, config)
-    raw = _bezier_pieces(composite)
-    alpha = _time_scale(raw, speed, accel)
-    for _ in range(config.acceleration_iterations):
-        try:
-            composite, name = _solve_gcs(regions, start, goal, speed, config,
-                                         acceleration=accel, h_ref=alpha * raw[0][1])
-        except NoPathError:
-            break
-        candidate = _bezier_pieces(composite)
-        scale = _time_scale(candidate, speed, accel)
-        if scale * sum(h for _, h in candidate) >= alpha * sum(h for _, h in raw) - 1e-9:
-            break
-        raw, alpha, solver = candidate, scale, name
+    with Step(f"GCS solve over {len(regions)} regions (relaxation and rounding)") as step:
+        composite, solver = _solve_gcs(regions, start, goal, speed, config)
+        raw = _bezier_pieces(composite)
+        alpha = _time_scale(raw, speed, accel)
+        for k in range(config.acceleration_iterations):
+            step.advance(k + 1, config.acceleration_iterations,
+                         "re-solves with the acceleration bound (gcs.acceleration_iterations)")
+            try:
+                composite, name = _solve_gcs(regions, start, goal, speed, config,
+                                             acceleration=accel, h_ref=alpha * raw[0][1])
+            except NoPathError:
+                break
+            candidate = _bezier_pieces(composite)
+            scale = _time_scale(candidate, speed, accel)
+            if scale * sum(h for _, h in candidate) >= alpha * sum(h for _, h in raw) - 1e-9:
+                break
+            raw, alpha, solver = candidate, scale, name
     t3 = time.perf_counter()
 
     segments, matrices, breaks = [], [], [0.0]

@@ -93,13 +93,15 @@ def grid_shape(world: World, resolution: float) -> tuple[int, int, int]:
     return tuple(int(n) for n in np.floor(span / resolution + 1e-9).astype(int) + 1)
 
 
-def build_occupancy_grid(world: World, resolution: float, *, threshold: float) -> OccupancyGrid:
+def build_occupancy_grid(world: World, resolution: float, *, threshold: float,
+                         progress=None) -> OccupancyGrid:
     """Occupancy grid of ``world`` at ``resolution`` [m].
 
     A cell is occupied where the signed distance of its centre to an obstacle
     is below ``threshold`` [m]. Vectorised: each obstacle evaluates the exact
     SDF only on the block of cells inside its bounding box grown by
-    ``threshold``.
+    ``threshold``. ``progress(done, total)``, when given, is called after
+    each obstacle.
     """
     shape = grid_shape(world, resolution)
     origin = np.asarray(world.bounds.min, dtype=float)
@@ -116,7 +118,10 @@ def build_occupancy_grid(world: World, resolution: float, *, threshold: float) -
             return None
         return tuple(slice(f, l + 1) for f, l in zip(first, last))
 
-    for tree in world.trees:
+    total = len(world.trees) + len(world.boxes)
+    report = progress if progress is not None else (lambda done, total: None)
+    for done, tree in enumerate(world.trees, 1):
+        report(done, total)
         sl = block([tree.x - tree.radius, tree.y - tree.radius, 0.0],
                    [tree.x + tree.radius, tree.y + tree.radius, tree.height])
         if sl is None:
@@ -125,7 +130,8 @@ def build_occupancy_grid(world: World, resolution: float, *, threshold: float) -
         y = axes[1][sl[1]][None, :, None]
         z = axes[2][sl[2]][None, None, :]
         occupied[sl] |= tree_sdf(x, y, z, tree.x, tree.y, tree.radius, tree.height) < threshold
-    for box in world.boxes:
+    for done, box in enumerate(world.boxes, len(world.trees) + 1):
+        report(done, total)
         c = np.asarray(box.center, float)
         h = 0.5 * np.asarray(box.size, float)
         sl = block(c - h, c + h)

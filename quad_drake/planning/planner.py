@@ -19,8 +19,9 @@ from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
 from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
                                      grid_shape)
 from quad_drake.planning.world import World
+from quad_drake.progress import Step
 
-__all__ = ["PlannerConfig", "PlanResult", "plan_path", "NoPathError"]
+__all__ = ["PlannerConfig", "PlanResult", "plan_path", "check_grid_size", "NoPathError"]
 
 
 #: Largest grid plan_path builds. Planning costs about 115 bytes per cell
@@ -32,6 +33,10 @@ SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets}
 #: Drake's graph of convex sets over convex free regions (quad_drake.planning.gcs).
 PLANNER_KINDS = ("grid", "gcs")
 _BYTES_PER_CELL = 115
+#: Grid searches over at least this many cells announce themselves when they
+#: start: they take seconds (~1-3 us a cell) in compiled code that holds the
+#: GIL, where a delayed progress report could not run.
+LARGE_SEARCH_CELLS = 2e6
 
 
 @dataclass
@@ -127,6 +132,18 @@ class PlanResult:
         }
 
 
+def check_grid_size(world: World, resolution: float) -> tuple[int, int, int]:
+    """The grid shape of ``world`` at ``resolution`` [m]; ConfigError beyond MAX_GRID_CELLS."""
+    shape = grid_shape(world, resolution)
+    cells = int(np.prod(shape))
+    if cells > MAX_GRID_CELLS:
+        raise ConfigError(
+            f"planner.resolution = {resolution!r} m gives a {shape[0]} x {shape[1]} x "
+            f"{shape[2]} grid ({cells:.3g} cells, about {cells * _BYTES_PER_CELL / 1e9:.0f} GB "
+            f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution")
+    return shape
+
+
 def _fmt(p) -> str:
     return "(" + ", ".join(f"{v:g}" for v in p) + ")"
 
@@ -217,21 +234,20 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
 
     t0 = time.perf_counter()
     threshold = free_cell_threshold(inflation, config.resolution, config.connectivity)
-    shape = grid_shape(world, config.resolution)
-    cells = int(np.prod(shape))
-    if cells > MAX_GRID_CELLS:
-        raise ConfigError(
-            f"planner.resolution = {config.resolution!r} m gives a {shape[0]} x {shape[1]} x "
-            f"{shape[2]} grid ({cells:.3g} cells, about {cells * _BYTES_PER_CELL / 1e9:.0f} GB "
-            f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution")
-    grid = build_occupancy_grid(world, config.resolution, threshold=threshold)
+    shape = check_grid_size(world, config.resolution)
+    size = f"{shape[0]} x {shape[1]} x {shape[2]} = {int(np.prod(shape)):.3g} cells"
+    with Step(f"occupancy grid ({size})") as step:
+        grid = build_occupancy_grid(world, config.resolution, threshold=threshold,
+                                    progress=lambda k, n: step.advance(k, n, "obstacles"))
     start_cell = _attach("start", start, grid, world, inflation)
     goal_cell = _attach("goal", goal, grid, world, inflation)
     t1 = time.perf_counter()
     try:
-        cost, cells = SEARCHES[config.algorithm](grid.free, start_cell, goal_cell,
-                                                 connectivity=config.connectivity,
-                                                 resolution=config.resolution)
+        with Step(f"grid search ({config.algorithm}, {config.connectivity}-connected, {size})",
+                  announce=bool(np.prod(shape) >= LARGE_SEARCH_CELLS)):
+            cost, cells = SEARCHES[config.algorithm](grid.free, start_cell, goal_cell,
+                                                     connectivity=config.connectivity,
+                                                     resolution=config.resolution)
     except NoPathError:
         raise NoPathError(
             f"no collision-free path from start {_fmt(start)} to goal {_fmt(goal)} "
@@ -250,7 +266,9 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
     if np.linalg.norm(centres[-1] - goal) <= tol:
         keep[-2] = False
     raw_path = raw_path[keep]
-    idx = condense_path(raw_path, world, min_clearance=inflation)
+    with Step(f"condensing the {len(raw_path)}-point raw path") as step:
+        idx = condense_path(raw_path, world, min_clearance=inflation,
+                            progress=lambda k, n: step.advance(k, n, "points"))
     t3 = time.perf_counter()
 
     waypoints = raw_path[idx]

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from quad_drake.config import ConfigError, check_integer, check_nonnegative, check_positive
+from quad_drake.limits import check_obstacle_count
 from quad_drake.planning.grid import move_length
 from quad_drake.planning.world import Bounds, Box, Tree, World, box_sdf, tree_sdf
 
@@ -91,6 +92,14 @@ class ForestConfig:
             return int(round(self.tree_density * area))
         return self.tree_count
 
+    def check_obstacle_count(self, bounds: Bounds, *, name: str = "forest") -> None:
+        """ConfigError when the forest in ``bounds`` would exceed the obstacle limit
+        (quad_drake.limits.MAX_OBSTACLES)."""
+        n = self.tree_number(bounds)
+        source = (f"{name}.tree_density = {self.tree_density!r} per m^2 ({n} trees)"
+                  if self.tree_density > 0 else f"{name}.tree_count = {self.tree_count!r}")
+        check_obstacle_count(n, self.box_count, name=source)
+
 
 def _rect_sdf(px, py, cx, cy, hx, hy):
     """2-D signed distance [m] from points to axis-aligned rectangles (half sizes hx, hy)."""
@@ -152,6 +161,7 @@ def generate_forest(config: ForestConfig, *, bounds: Bounds, start, goal,
              f"{config.min_spacing:g} m, {keep_out:g} m kept free round start and goal, "
              f"seed {config.seed}")
 
+    config.check_obstacle_count(bounds)
     n_trees = config.tree_number(bounds)
     if n_trees and 2 * config.radius[1] > span.min():
         raise ConfigError(f"forest.radius = {config.radius!r}: trunks up to "

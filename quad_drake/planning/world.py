@@ -35,6 +35,7 @@ from typing import NamedTuple
 import numpy as np
 
 from quad_drake.config import ConfigError, check_finite, check_positive
+from quad_drake.limits import check_obstacle_count
 
 __all__ = ["Tree", "Box", "Bounds", "World", "PathClearance"]
 
@@ -250,6 +251,7 @@ class World:
             if not lo < hi:
                 raise ConfigError(
                     f"{name}.bounds: min[{i}] = {lo!r} must be < max[{i}] = {hi!r}")
+        check_obstacle_count(len(self.trees), len(self.boxes), name=name)
         for i, tree in enumerate(self.trees):
             owner = f"{name}.trees[{i}]"
             check_finite(owner, "x", tree.x)

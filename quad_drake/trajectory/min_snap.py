@@ -75,6 +75,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from scipy.optimize import minimize
 
 from quad_drake.config import ConfigError, check_integer, check_positive
+from quad_drake.limits import check_clearance_samples, check_reference_duration
+from quad_drake.progress import Step
 from quad_drake.trajectory.quintic import PEAK_SPEED_FACTOR
 
 __all__ = ["MinSnapSettings", "MinSnapConfig", "MinSnapSolution", "MinSnapTrajectory", "MinSnapClearanceError",
@@ -350,11 +352,12 @@ def trajectory_clearance(coefficients: np.ndarray, durations: np.ndarray, world,
     clearance of the curve between them. Returns the bounds and the nearest
     obstacle per segment.
     """
+    counts = [max(1, math.ceil(tf / period)) for tf in durations]
+    check_clearance_samples(sum(counts), period=period, duration=float(np.sum(durations)))
     if peak_accelerations is None:
         peak_accelerations = polynomial_peaks(coefficients, durations)[1]
     p0, p1, owner, slack = [], [], [], []
-    for i, (c, tf) in enumerate(zip(coefficients, durations)):
-        n = max(1, math.ceil(tf / period))
+    for i, (c, tf, n) in enumerate(zip(coefficients, durations, counts)):
         s = np.linspace(0.0, 1.0, n + 1)
         pts = np.stack([np.polynomial.polynomial.polyval(s, c[axis]) for axis in range(3)], 1)
         p0.append(pts[:-1])
@@ -410,8 +413,9 @@ def _scale_factor(sol: MinSnapSolution, cfg: MinSnapConfig) -> float:
 
 
 def _allocate(waypoints: np.ndarray, durations: np.ndarray, cfg: MinSnapConfig,
-              counter: list) -> np.ndarray:
-    """Relative durations by cfg.time_allocation, starting from ``durations``."""
+              counter: list, step) -> np.ndarray:
+    """Relative durations by cfg.time_allocation, starting from ``durations``;
+    each QP is counted in ``counter[0]`` and reported to the progress ``step``."""
     m = len(durations)
     if cfg.time_allocation == "proportional" or m < 2 or cfg.allocation_evaluations == 0:
         return durations
@@ -419,6 +423,8 @@ def _allocate(waypoints: np.ndarray, durations: np.ndarray, cfg: MinSnapConfig,
 
     def objective(z):
         counter[0] += 1
+        step.advance(counter[0], None, f"QPs solved ({cfg.time_allocation} time allocation, "
+                                       f"{len(waypoints)} waypoints)")
         sol = solve_min_snap(waypoints, _softmax_durations(z, total), degree=cfg.degree,
                              solver=cfg.solver)
         if cfg.time_allocation == "snap":
@@ -528,16 +534,25 @@ def plan_min_snap_trajectory(plan, world, *, average_speed: float, max_accelerat
         if length <= 1e-9:
             raise ValueError(f"plan.waypoints[{k}] and [{k + 1}] coincide ({wps[k].tolist()}): "
                              f"remove repeated waypoints")
-    inflation = float(plan.inflation)
+    with Step(f"min-snap trajectory through {len(wps)} waypoints") as step:
+        return _plan_rounds(wps, lengths, world, float(plan.inflation), cfg, start_time, step)
+
+
+def _plan_rounds(wps, lengths, world, inflation, cfg, start_time, step) -> MinSnapTrajectory:
+    """plan_min_snap_trajectory's rounds: allocate, scale, solve, check, insert."""
     t0 = time.perf_counter()
     counter = [0]
     durations = lengths / cfg.average_speed
     inserted = 0
     while True:
-        durations = _allocate(wps, durations, cfg, counter)
+        durations = _allocate(wps, durations, cfg, counter, step)
         sol = solve_min_snap(wps, durations, degree=cfg.degree, solver=cfg.solver)
         counter[0] += 1
         durations = durations * _scale_factor(sol, cfg) * _SCALE_SLACK
+        check_reference_duration(
+            float(durations.sum()), what=f"the min-snap reference through {len(wps)} waypoints",
+            cause=(f"trajectory.average_speed = {cfg.average_speed!r} m/s and max_acceleration "
+                   f"= {cfg.max_acceleration!r} m/s^2 over {lengths.sum():.4g} m of path"))
         sol = solve_min_snap(wps, durations, degree=cfg.degree, solver=cfg.solver,
                              start_time=start_time)
         counter[0] += 1

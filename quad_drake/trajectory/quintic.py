@@ -29,6 +29,7 @@ from pydrake.polynomial import Polynomial
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.config import ConfigError, check_positive
+from quad_drake.limits import check_reference_duration
 
 __all__ = [
     "TRAJECTORY_KINDS", "TrajectoryConfig", "SegmentTiming", "QuinticTrajectory",
@@ -38,7 +39,7 @@ __all__ = [
 
 PEAK_ACCELERATION_FACTOR = 10.0 / math.sqrt(3.0)  # a_pk = this * L / t_f² (at s = 1/2 ∓ √3/6)
 PEAK_SPEED_FACTOR = 15.0 / 8.0  # v_pk = this * L / t_f (at s = 1/2)
-_MAX_REDUCTIONS = 10_000  # the loop always ends (a_pk ∝ V²); this only guards against misuse
+_MAX_REDUCTIONS = 10_000  # the loop always ends (a_pk ∝ V²), but slowly for a factor near 1
 
 
 #: TrajectoryConfig.kind values: the paper's rest-to-rest quintics, or minimum
@@ -100,8 +101,12 @@ def quintic_segment_timing(length: float, *, average_speed: float, max_accelerat
         peak = PEAK_ACCELERATION_FACTOR * length / duration ** 2
         if peak <= max_acceleration:
             break
-        if reductions >= _MAX_REDUCTIONS:  # pragma: no cover - unreachable for valid input
-            raise RuntimeError("speed-reduction loop did not converge")
+        if reductions >= _MAX_REDUCTIONS:  # e.g. speed_reduction = 0.9999999
+            raise ConfigError(
+                f"trajectory.speed_reduction = {speed_reduction!r}: {_MAX_REDUCTIONS} reductions "
+                f"of average_speed = {average_speed!r} m/s still leave a {length:.4g} m "
+                f"segment's peak acceleration above max_acceleration = {max_acceleration!r} "
+                f"m/s^2: use a smaller factor")
         speed *= speed_reduction
         reductions += 1
     return SegmentTiming(length=float(length), duration=duration, average_speed=speed,
@@ -193,6 +198,10 @@ def plan_quintic_trajectory(waypoints, *, average_speed: float, max_acceleration
                                        speed_reduction=speed_reduction)
                 for length in lengths]
     breaks = start_time + np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
+    check_reference_duration(
+        breaks[-1] - start_time, what=f"the quintic reference through {len(p)} waypoints",
+        cause=(f"trajectory.average_speed = {average_speed!r} m/s and max_acceleration = "
+               f"{max_acceleration!r} m/s^2 over {lengths.sum():.4g} m of path"))
     matrices = []
     for k, seg in enumerate(segments):
         dr = p[k + 1] - p[k]
