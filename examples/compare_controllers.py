@@ -41,9 +41,12 @@ def main(argv=None) -> int:
     config = SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-6,
                              max_step_size=0.01)
     duration = 2.0 if args.quick else reference.end_time()
-    end_label = f"at {duration:g} s"
-    print(f"{'variant':<30} {'quintic max':>12} {end_label:>10} {'rotors [rad/s]':>16}"
-          f"{'' if args.quick else '   forest max   final':>22}")
+    if args.quick:
+        print(f"quick smoke test: the first {duration:g} s of the 20 s quintic, no hover, no "
+              f"forest mission; not the README's table")
+    max_label = f"max, 0-{duration:g} s" if args.quick else "quintic max"
+    print(f"{'variant':<30} {max_label:>12} {f'at {duration:g} s':>10} {'rotors [rad/s]':>16}"
+          + ("" if args.quick else f"{'   forest max   final':>22}"))
     for name, switches in VARIANTS.items():
         gains = BacksteppingGains(**switches)
         logs = simulate_tracking(reference, duration=duration, config=config, gains=gains)

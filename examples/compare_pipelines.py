@@ -131,6 +131,11 @@ def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
     return results
 
 
+#: The line above a --quick run's table: its columns are the full run's first ones.
+QUICK_NOTE = ("quick smoke test: the nominal missions only; the disturbance and envelope "
+              "columns of the README's table need the full run")
+
+
 def markdown_table(results: list[dict]) -> str:
     """The README's comparison table."""
     full = "robustness" in results[0]
@@ -176,7 +181,7 @@ def main(argv=None) -> int:
         check_output_folder(args.out)
     start = time.perf_counter()
     results = compare(quick=args.quick, workers=args.workers)
-    table = markdown_table(results)
+    table = (QUICK_NOTE + "\n\n" if args.quick else "") + markdown_table(results)
     print(table)
     print(f"\n{len(results)} pipelines compared in {time.perf_counter() - start:.0f} s",
           file=sys.stderr)

@@ -22,9 +22,12 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="two cases on the small random_forest.yaml mission (a smoke test)")
     args = parser.parse_args(argv)
+    cases = list(CASES.items())[:2] if args.quick else CASES.items()
+    if args.quick:
+        print(f"quick smoke test: {len(cases)} of the {len(CASES)} cases on random_forest.yaml, "
+              f"not the paper mission; not the README's table")
     print("| case | max error | final error | min clearance | max tilt | rotors [rad/s] |")
     print("|---|---|---|---|---|---|")
-    cases = list(CASES.items())[:2] if args.quick else CASES.items()
     for name, (scenario_name, apply) in cases:
         if args.quick:
             scenario_name = "random_forest"

@@ -26,6 +26,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.quick:
         sizes, yaws, directions, duration = (1.0,), (0.0, 90.0), ENVELOPE_DIRECTIONS[:2], 5.0
+        print(f"quick smoke test: {len(sizes)} step size, {len(yaws)} yaw steps, "
+              f"{len(directions)} of the {len(ENVELOPE_DIRECTIONS)} directions, {duration:g} s "
+              f"flights (holds: converged by {duration:g} s); not the README's envelope")
     else:
         sizes, yaws = (0.5, 1.0, 2.0), (0.0, 30.0, 90.0, 180.0)
         directions, duration = ENVELOPE_DIRECTIONS, 20.0

@@ -11,6 +11,8 @@ import sys
 from quad_drake import mission
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 
+QUICK_HOLD_S = 0.5  # s, hover at the goal of a --quick run
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -24,7 +26,9 @@ def main(argv=None) -> int:
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     scenario.controller.paper_faithful = args.paper_faithful
     if args.quick:
-        scenario.hold_time = 0.5
+        print(f"quick smoke test: {QUICK_HOLD_S:g} s of hover at the goal (the scenario's: "
+              f"{scenario.hold_time:g} s) and no replay; the final error is not the README's")
+        scenario.hold_time = QUICK_HOLD_S
     meshcat = None
     if not (args.no_replay or args.quick):
         from pydrake.geometry import Meshcat

@@ -43,6 +43,11 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="2 s runs (for the tests)")
     args = parser.parse_args(argv)
     duration = 2.0 if args.quick else args.duration
+    # A quick run has not settled: its last error is no final error.
+    end = f"error at {duration:g} s" if args.quick else "final error"
+    if args.quick:
+        print(f"quick smoke test: {duration:g} s runs instead of {args.duration:g} s; the "
+              f"responses have not settled")
     os.makedirs(args.out, exist_ok=True)
     for axis in STEPS:
         logs, signal, size = step_response(axis, duration)
@@ -55,11 +60,11 @@ def main(argv=None) -> int:
         ax.axhline(size * scale, color="k", ls="--", lw=0.8, label="target")
         ax.set_xlabel("time [s]")
         ax.set_ylabel(f"{axis} step [{unit}]")
-        ax.set_title(f"{axis} step: overshoot {overshoot:.1f} %, final error {final:.2g} {unit}")
+        ax.set_title(f"{axis} step: overshoot {overshoot:.1f} %, {end} {final:.2g} {unit}")
         ax.grid(True, alpha=0.3)
         ax.legend()
         save_figure(fig, os.path.join(args.out, f"step_{axis}.png"))
-        print(f"{axis:>3} step: overshoot {overshoot:5.2f} %, final error {final:.3g} {unit}, "
+        print(f"{axis:>3} step: overshoot {overshoot:5.2f} %, {end} {final:.3g} {unit}, "
               f"rotors {logs.rotor_speeds.min():.1f}-{logs.rotor_speeds.max():.1f} rad/s")
         if axis == "x":
             fig = Figure(figsize=(7, 6), layout="constrained")

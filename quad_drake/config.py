@@ -23,8 +23,8 @@ from quad_drake.progress import Step
 #: parsing one takes seconds (PyYAML, then Drake's loader: both pure Python).
 MAX_CONFIG_BYTES = 256 * 1024
 
-__all__ = ["MAX_CONFIG_BYTES", "ConfigError", "load_config", "load_validated", "check_positive", "check_nonnegative",
-           "check_finite", "check_integer"]
+__all__ = ["MAX_CONFIG_BYTES", "ConfigError", "load_config", "load_validated", "check_positive",
+           "check_nonnegative", "check_finite", "check_integer"]
 
 
 class ConfigError(ValueError):

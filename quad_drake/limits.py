@@ -7,8 +7,8 @@ actual values before the work that grows with them.
 
 * MAX_OBSTACLES: every exact clearance query compares each point with each
   obstacle (quad_drake.planning.world), and a flight's clearance check covers
-  every logged sample: at 1000 obstacles that is ~5e6 point-obstacle pairs
-  for a 50 s flight, a few seconds.
+  sample every 10 ms: at 1000 obstacles a 50 s flight is 5e6 point-obstacle
+  pairs (measured: 1e7 pairs in 18 s on a loaded 2-core machine).
 * MAX_FLIGHT_DURATION_S: reference plus hold. Any rest-to-rest reference
   over a distance D with |acceleration| <= a and |velocity| <= v lasts at
   least max(D / v, 2 sqrt(D / a)) (:func:`min_reference_duration`).

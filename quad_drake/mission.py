@@ -53,7 +53,6 @@ METRICS_PERIOD = 0.01
 REPLAY_VEHICLE_SCALE = 3.0
 
 
-
 @dataclass
 class MissionDiagram:
     """The built mission diagram and handles to its parts."""

@@ -160,8 +160,9 @@ class Scenario:
         """Raises ConfigError naming the first invalid field; returns self.
 
         Checks every sub-config, that start and goal are 3 finite coordinates
-        inside world.bounds and that they differ. Whether they are clear of the
-        inflated obstacles is checked by plan_path (it needs the margin).
+        inside world.bounds and that they differ, and that the run's work stays
+        within quad_drake.limits (_check_bounded_work). Whether they are clear of
+        the inflated obstacles is checked by plan_path (it needs the margin).
         """
         self.world.validate(name="world")
         self.forest.validate(name="forest")

@@ -399,7 +399,7 @@ def test_entry_point_quick_run_writes_loadable_gains(tmp_path):
                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 0, run.stderr
-    assert "start cost" in run.stdout and "tuned cost" in run.stdout, run.stdout
+    assert "start cost" in run.stdout and "smoke-test best cost" in run.stdout, run.stdout
     gains = load_validated(BacksteppingGains, out)
     assert "seed 2" in out.read_text()
     assert gains.c1 == gains.c3 and gains.c9 == gains.c11 and gains.c10 == gains.c12

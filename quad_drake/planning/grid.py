@@ -100,8 +100,8 @@ def build_occupancy_grid(world: World, resolution: float, *, threshold: float,
     A cell is occupied where the signed distance of its centre to an obstacle
     is below ``threshold`` [m]. Vectorised: each obstacle evaluates the exact
     SDF only on the block of cells inside its bounding box grown by
-    ``threshold``. ``progress(done, total)``, when given, is called after
-    each obstacle.
+    ``threshold``. ``progress(k, total)``, when given, is called as obstacle
+    k of total is added.
     """
     shape = grid_shape(world, resolution)
     origin = np.asarray(world.bounds.min, dtype=float)

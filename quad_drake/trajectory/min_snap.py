@@ -350,7 +350,8 @@ def trajectory_clearance(coefficients: np.ndarray, durations: np.ndarray, world,
     exact clearance of every chord between two samples (World.segment_clearances)
     less a_pk dt² / 8 (how far the curve can leave its chord) bounds the
     clearance of the curve between them. Returns the bounds and the nearest
-    obstacle per segment.
+    obstacle per segment; ConfigError, before sampling, when that takes more
+    than quad_drake.limits.MAX_CLEARANCE_SAMPLES chords.
     """
     counts = [max(1, math.ceil(tf / period)) for tf in durations]
     check_clearance_samples(sum(counts), period=period, duration=float(np.sum(durations)))
@@ -513,7 +514,8 @@ def plan_min_snap_trajectory(plan, world, *, average_speed: float, max_accelerat
     leaves the map, add its chord midpoint and repeat.
 
     Raises:
-        ConfigError for invalid settings; ValueError for repeated waypoints;
+        ConfigError for invalid settings or a reference longer than
+        quad_drake.limits.MAX_FLIGHT_DURATION_S; ValueError for repeated waypoints;
         MinSnapClearanceError when more than max_inserted_waypoints would be
         needed (the message names the segment, obstacle and clearance).
     """

@@ -177,7 +177,8 @@ def plan_quintic_trajectory(waypoints, *, average_speed: float, max_acceleration
     Raises:
         ValueError (ConfigError for the settings) naming the bad argument:
         non-positive speed or acceleration, a reduction factor outside (0, 1),
-        fewer than two waypoints, non-finite values, repeated waypoints.
+        fewer than two waypoints, non-finite values, repeated waypoints, a
+        reference longer than quad_drake.limits.MAX_FLIGHT_DURATION_S.
     """
     TrajectoryConfig(average_speed=average_speed, max_acceleration=max_acceleration,
                      speed_reduction=speed_reduction).validate(name="plan_quintic_trajectory")

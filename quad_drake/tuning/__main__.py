@@ -16,6 +16,8 @@ from quad_drake.config import ConfigError
 
 #: Evaluations of a --quick run (a smoke test of the whole chain, not a tuning).
 QUICK_EVALUATIONS = 6
+#: What a --quick run's output says of its gains.
+SMOKE_TEST = "a smoke test of the tuning chain; these gains are not a tuning result"
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -63,6 +65,9 @@ def run(args) -> int:
     if args.max_evaluations is not None:
         config.max_evaluations = args.max_evaluations
     try:
+        if args.quick and args.max_evaluations is not None:
+            raise ConfigError(f"--quick runs a {QUICK_EVALUATIONS}-evaluation smoke test: give "
+                              f"--max-evaluations {args.max_evaluations} without it")
         config.validate()
         _check_out_file(args.out)
     except ConfigError as e:
@@ -74,17 +79,19 @@ def run(args) -> int:
             print(f"  evaluation {count:4d}/{config.max_evaluations}: cost {cost:10.4f}, "
                   f"best {best:.4f}", flush=True)
 
+    smoke = SMOKE_TEST if args.quick else ""
     print(f"tuning {', '.join(config.tuned)} ({config.method}, seed {config.seed}, "
-          f"{config.max_evaluations} evaluations)", flush=True)
+          f"{config.max_evaluations} evaluations){': ' + smoke if smoke else ''}", flush=True)
     result = tune_gains(config, progress=progress)
-    path = write_gains(args.out, result)
+    path = write_gains(args.out, result, smoke_test=args.quick)
     print(f"{result.evaluations} evaluations in {result.wall_time:.1f} s ({result.message})")
-    for label, evaluation in (("start", result.start), ("tuned", result.best)):
+    best = "smoke-test best" if smoke else "tuned"
+    for label, evaluation in (("start", result.start), (best, result.best)):
         terms = ", ".join(f"{k} {v:.4f}" for k, v in evaluation.breakdown.items() if v)
         print(f"{label} cost {evaluation.cost:.4f}: {terms or 'all terms zero'}")
         print(f"  {figures_summary(evaluation)}")
-    print("tuned: " + ", ".join(f"{k} = {v:g}" for k, v in result.parameters.items()))
-    print(f"gains written to {path}")
+    print(f"{best}: " + ", ".join(f"{k} = {v:g}" for k, v in result.parameters.items()))
+    print(f"gains written to {path}" + (f" ({smoke})" if smoke else ""))
     return 0
 
 

@@ -68,16 +68,26 @@ def _value(value) -> str:
     return str(value)
 
 
-def gains_yaml(result: TuningResult, *, date: datetime.date | None = None) -> str:
-    """The YAML text of result.gains: every BacksteppingGains field, comments first."""
+def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
+               smoke_test: bool = False) -> str:
+    """The YAML text of result.gains: every BacksteppingGains field, comments first.
+
+    smoke_test: the run was ``--quick`` (a few evaluations); the header says
+    that the gains are not a tuning result.
+    """
     config = result.config
     date = date or datetime.datetime.now(datetime.timezone.utc).date()
     tied = {name: key for key in config.tuned for name in PARAMETERS[key]}
     defaults = BacksteppingGains()
     lines = [
-        "# Integral backstepping gains tuned by quad_drake.tuning (the cost is documented there).",
+        *([f"# SMOKE TEST ({config.max_evaluations} evaluations, --quick): these gains are "
+           f"NOT a tuning result; do not fly them as tuned gains."] if smoke_test else []),
+        "# Integral backstepping gains "
+        + ("from a smoke test of" if smoke_test else "tuned by")
+        + " quad_drake.tuning (the cost is documented there).",
         "# Load with quad_drake.config.load_validated(BacksteppingGains, path).",
-        f"# Regenerate: python -m quad_drake.tuning --seed {config.seed} --out <this file>",
+        f"# Regenerate: python -m quad_drake.tuning {'--quick ' if smoke_test else ''}"
+        f"--seed {config.seed} --out <this file>",
         f"# date: {date.isoformat()} (UTC)",
         f"# cost: {result.cost:.6g} (start gains: {result.start.cost:.6g}, "
         f"{100 * (1 - result.cost / result.start.cost):.1f} % lower)",
@@ -114,8 +124,9 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None) -> st
     return "\n".join(lines) + "\n"
 
 
-def write_gains(path, result: TuningResult, *, date: datetime.date | None = None) -> Path:
+def write_gains(path, result: TuningResult, *, date: datetime.date | None = None,
+                smoke_test: bool = False) -> Path:
     """Writes gains_yaml(result) to ``path`` atomically; returns the path."""
     path = Path(path)
-    write_text_atomic(path, gains_yaml(result, date=date))
+    write_text_atomic(path, gains_yaml(result, date=date, smoke_test=smoke_test))
     return path
