@@ -258,3 +258,22 @@ def test_a_tiny_resolution_is_refused_by_validation(tmp_path, capsys, no_plannin
     # A command-line resolution is checked the same way.
     assert cli.main(["plan", str(bundled_scenario_path()), "--resolution", "0.01"]) == 2
     assert "3001 x 2301 x 1201 grid" in capsys.readouterr().err
+
+
+# ---- settings whose work grows without bound ---------------------------------------------
+
+def test_a_huge_polygon_or_degree_is_refused_by_validation(tmp_path):
+    """20 000-sided trunk prisms made one Iris call of the paper forest run > 90 s; a
+    degree-13 min-snap QP fails in Clarabel (numerical error)."""
+    from quad_drake.planning.gcs import MAX_POLYGON_SIDES
+    from quad_drake.trajectory.min_snap import MAX_DEGREE
+    ok = _paper(planner={"kind": "gcs"}, gcs={"polygon_sides": MAX_POLYGON_SIDES})
+    assert load_scenario(_write(tmp_path, ok)).gcs.polygon_sides == MAX_POLYGON_SIDES
+    with pytest.raises(ConfigError, match=rf"gcs.polygon_sides = 20000: at most "
+                                          rf"{MAX_POLYGON_SIDES}"):
+        load_scenario(_write(tmp_path, _paper(planner={"kind": "gcs"},
+                                              gcs={"polygon_sides": 20000})))
+    ok = _paper(trajectory={"kind": "min_snap"}, min_snap={"degree": MAX_DEGREE})
+    assert load_scenario(_write(tmp_path, ok)).min_snap.degree == MAX_DEGREE
+    with pytest.raises(ConfigError, match=rf"min_snap.degree = 13: at most {MAX_DEGREE}"):
+        load_scenario(_write(tmp_path, _paper(min_snap={"degree": 13})))

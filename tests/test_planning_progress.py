@@ -169,6 +169,33 @@ def test_a_large_grid_search_is_announced_before_it_starts(monkeypatch, large):
     assert handler.lines == seen_at_search  # an interrupted step does not say "done"
 
 
+def test_gcs_steps_are_announced_before_iris_runs(monkeypatch):
+    """Iris holds the GIL, so the region step says what it does before the first call
+    (delays as in use: nothing else could speak)."""
+    logger = logging.getLogger(progress.LOGGER_NAME)
+    handler, level = _Lines(), logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def iris(*args, **kwargs):
+        seen.extend(handler.lines)
+        raise Stop
+    monkeypatch.setattr(gcs_module, "Iris", iris)
+    monkeypatch.setattr(progress, "DELAY_S", 1e9)
+    try:
+        with pytest.raises(Stop):
+            plan_gcs(world=_small_world(), planner=PlannerConfig(resolution=0.25), **SMALL)
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+    assert len(seen) == 1 and seen[0].startswith("GCS regions (Iris) around the ")
+    assert seen[0].endswith("-point grid path ...")
+
+
 def test_throttle_and_delay(monkeypatch):
     """advance() reports only after DELAY_S and then at most every INTERVAL_S (clock
     stand-in; no watcher thread)."""

@@ -102,6 +102,9 @@ __all__ = ["GcsConfig", "GcsPlan", "plan_gcs", "obstacle_polytopes", "bezier_to_
 SOLVERS = {"clarabel": "ClarabelSolver", "scs": "ScsSolver", "mosek": "MosekSolver",
            "gurobi": "GurobiSolver", "auto": None}
 _CONTAIN_TOL = 1e-6  # m, slack when asking which region holds a point or control point
+#: Most GcsConfig.polygon_sides: a 360-gon overshoots its circle by 0.004 %, and
+#: Iris's time grows with the faces (20 000 sides: one paper-forest region > 90 s).
+MAX_POLYGON_SIDES = 360
 
 
 @dataclass
@@ -151,6 +154,10 @@ class GcsConfig:
             raise ConfigError(f"{name}.max_segment_duration = {self.max_segment_duration!r}: "
                               f"must be > min_segment_duration = {self.min_segment_duration!r}")
         check_integer(name, "polygon_sides", self.polygon_sides, minimum=3)
+        if self.polygon_sides > MAX_POLYGON_SIDES:
+            raise ConfigError(f"{name}.polygon_sides = {self.polygon_sides!r}: at most "
+                              f"{MAX_POLYGON_SIDES} (every Iris call grows with the faces of "
+                              f"every obstacle; 32 sides overshoot the grown trunk by 0.5 %)")
         check_positive(name, "region_margin", self.region_margin)
         check_positive(name, "seed_offset", self.seed_offset)
         check_integer(name, "max_regions", self.max_regions, minimum=2)
@@ -627,11 +634,14 @@ def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None
     grid_plan = plan_path(world=world, start=start, goal=goal, config=planner,
                           vehicle_radius=vehicle_radius)
     t1 = time.perf_counter()
-    with Step(f"GCS regions (Iris) around the {len(grid_plan.raw_path)}-point grid path") as step:
+    # Announced at once: GCS takes seconds, and Iris holds the GIL (no delayed report).
+    with Step(f"GCS regions (Iris) around the {len(grid_plan.raw_path)}-point grid path",
+              announce=True) as step:
         regions, seeds = _grow_regions(world, start, goal, grid_plan.raw_path, inflation, config,
                                        step.advance)
     t2 = time.perf_counter()
-    with Step(f"GCS solve over {len(regions)} regions (relaxation and rounding)") as step:
+    with Step(f"GCS solve over {len(regions)} regions (relaxation and rounding)",
+              announce=True) as step:
         composite, solver = _solve_gcs(regions, start, goal, speed, config)
         raw = _bezier_pieces(composite)
         alpha = _time_scale(raw, speed, accel)

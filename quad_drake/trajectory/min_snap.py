@@ -92,6 +92,9 @@ _REST_ORDER = 3  # v, a, jerk zero at both ends
 _CLARABEL_TOLERANCE = 1e-12  # tol_feas, tol_gap_abs, tol_gap_rel
 _SCALE_SLACK = 1.0 + 1e-9  # the scaled peaks land just inside the limits despite rounding
 _BOUNDS_TOLERANCE = 1e-9  # m, rounding allowed outside the map box (the start may lie on it)
+#: Highest MinSnapConfig.degree: Clarabel solved the paper forest's QPs up to 11 and
+#: failed from 13 on (numerical error).
+MAX_DEGREE = 11
 
 
 class MinSnapClearanceError(ValueError):
@@ -137,6 +140,10 @@ class MinSnapConfig:
         check_positive(name, "average_speed", self.average_speed)
         check_positive(name, "max_acceleration", self.max_acceleration)
         check_integer(name, "degree", self.degree, minimum=7)
+        if self.degree > MAX_DEGREE:
+            raise ConfigError(f"{name}.degree = {self.degree!r}: at most {MAX_DEGREE} (the QP in "
+                              f"monomials of normalised time is too ill-conditioned beyond; the "
+                              f"optimum is a degree-7 spline anyway)")
         if self.solver not in SOLVERS:
             raise ConfigError(f"{name}.solver = {self.solver!r}: valid solvers are "
                               f"{', '.join(SOLVERS)}")
