@@ -103,23 +103,24 @@ class Step:
     def _watch(self) -> None:
         """Watcher thread: the first line after DELAY_S, then "still running" lines."""
         wait = DELAY_S if not self._spoke else REPEAT_S
-        due = time.monotonic() + wait
-        while not self._stop.wait(wait):
+        while True:
+            due = time.monotonic() + wait
+            if self._stop.wait(wait):
+                return
             with self._lock:
                 now = time.monotonic()
                 if self._stop.is_set():
                     return
                 if now - due > _LATE_S:
-                    # Woken late: a call holding the GIL has just returned, and the
-                    # step is likely ending; a line now would come after the wait.
+                    # Woken late: a call holding the GIL has just returned and the step
+                    # may be about to end; look again shortly rather than speak late.
                     wait = _LATE_S
-                elif not self._spoke:
+                    continue
+                if not self._spoke:
                     self._say(f"{self.what} ...")
                 elif now - self._last >= REPEAT_S:
                     self._say(f"{self.what}: still running ({now - self._start:.0f} s)")
-                if self._spoke:
-                    wait = max(0.05, self._last + REPEAT_S - now)
-                due = now + wait
+                wait = max(0.05, self._last + REPEAT_S - now)
 
     def __enter__(self) -> "Step":
         self._start = self._last = time.monotonic()
