@@ -10,6 +10,7 @@ from pathlib import Path
 
 
 from quad_drake.config import ConfigError
+from quad_drake.progress import enable_cli_progress
 
 __all__ = ["main"]
 
@@ -335,8 +336,6 @@ _APPLIES_ONLY = (
      "--closed-loop"),
     ("campaign", "workers", "--workers", lambda a: a.scheduler is None,
      "local workers: the Dask scheduler of --scheduler has its own"),
-    ("tune", "max_evaluations", "--max-evaluations", lambda a: not a.quick,
-     "a full search: --quick flies its own fixed smoke test"),
 ) + tuple(("campaign", dest, option, lambda a: a.write_scenario is None,
            "a campaign run: --write-scenario only writes one run's scenario")
           for dest, option in (("resume", "--resume"), ("workers", "--workers"),
@@ -400,6 +399,7 @@ def main(argv=None) -> int:
     words = sys.argv[1:] if argv is None else list(argv)
     # Named before parsing: a signal can arrive while the parser is being built.
     command = " ".join(["quad-drake", *[w for w in words if not w.startswith("-")][:1]])
+    enable_cli_progress()
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)

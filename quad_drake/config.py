@@ -6,7 +6,7 @@ type is reported as ``ConfigError: FILE: field 'vehicle.mass': ...`` instead of
 Drake's messages, which name neither the file nor the nesting path.
 
 Files are read strictly (``read_yaml_file``, ``parse_yaml``): a regular UTF-8
-file of at most 16 MiB; a key given twice, an anchor or alias, a tag, or a
+file of at most 256 KiB; a key given twice, an anchor or alias, a tag, or a
 plain value that YAML 1.1 and 1.2 read differently (``yes``, ``on``, ``0755``,
 ``1:30``, ``1_000``, dates) is an error naming the line, never a guess.
 """
@@ -22,16 +22,20 @@ import typing
 
 import yaml
 
-__all__ = ["ConfigError", "load_config", "load_validated", "read_yaml_file", "parse_yaml", "check_positive", "check_nonnegative",
-           "check_finite", "check_integer"]
+from quad_drake.progress import Step
+
+#: Bytes of the largest config file read: 50 times the largest bundled scenario and
+#: room for the 1000 obstacles of quad_drake.limits.MAX_OBSTACLES (~60 bytes a tree);
+#: parsing one takes seconds (PyYAML, then Drake's loader: both pure Python).
+MAX_CONFIG_BYTES = 256 * 1024
+
+__all__ = ["MAX_CONFIG_BYTES", "ConfigError", "load_config", "load_validated", "read_yaml_file",
+           "parse_yaml", "check_positive", "check_nonnegative", "check_finite",
+           "check_integer"]
 
 
 class ConfigError(ValueError):
     """A configuration value or file is invalid; the message names it."""
-
-
-#: The largest config file read [bytes]: a scenario with 200 000 trees is about 10 MB.
-MAX_CONFIG_BYTES = 16 * 2**20
 
 
 def read_yaml_file(filename: str | os.PathLike, where: str | None = None) -> str:
@@ -53,8 +57,8 @@ def read_yaml_file(filename: str | os.PathLike, where: str | None = None) -> str
     if not stat.S_ISREG(info.st_mode):
         raise ConfigError(f"{where}: is not a regular file (a device, pipe or socket); "
                           f"give a YAML file")
-    too_big = ConfigError(f"{where}: is larger than {MAX_CONFIG_BYTES // 2**20} MiB, too "
-                          f"large for a config file")
+    too_big = ConfigError(f"{where}: {info.st_size / 1024:.0f} KiB: config files are limited "
+                          f"to {MAX_CONFIG_BYTES // 1024} KiB")
     if info.st_size > MAX_CONFIG_BYTES:
         raise too_big
     try:
@@ -272,11 +276,18 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
         raise ValueError("give exactly one of filename= or data=")
     where = str(filename) if filename is not None else "<yaml string>"
     text = read_yaml_file(filename, where) if filename is not None else data
+    with Step(f"reading {where} ({len(text) / 1024:.0f} KiB of YAML)"):
+        return _load_text(schema, text, where, defaults, required,
+                          from_file=filename is not None)
+
+
+def _load_text(schema, text: str, where: str, defaults, required: tuple, *, from_file: bool):
+    """load_config's parsing and checks of the YAML ``text`` read from ``where``."""
     try:
         raw = parse_yaml(text)
     except ConfigError as e:
         raise ConfigError(f"{where}: {e}") from None
-    if raw is None and filename is not None:
+    if raw is None and from_file:
         # An empty file is a mistake more often than a wish for every default.
         raise ConfigError(f"{where}: is empty: a {schema.__name__} file must give " + (
             ", ".join(required) if required else "at least one field"))

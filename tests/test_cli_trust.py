@@ -146,7 +146,7 @@ def test_the_lock_of_a_killed_run_does_not_block_the_next(tmp_path):
     (["campaign", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
      "--workers 2 applies only with local workers"),
     (["campaign", "--write-scenario", "1", "--resume"], "--resume applies only with"),
-    (["tune", "--quick", "--max-evaluations", "50"], "--max-evaluations 50 applies only with"),
+    (["tune", "--quick", "--max-evaluations", "50"], "give --max-evaluations 50 without it"),
     (["fly", "--integrator", "runge_kutta2", "--accuracy", "1e-3"],
      "--accuracy 0.001 applies only to an error-controlled integration"),
     (["fly", "--accuracy", "inf"], "--accuracy inf: simulator.accuracy = inf"),

@@ -16,6 +16,8 @@ from quad_drake.config import ConfigError
 
 #: Evaluations of a --quick run (a smoke test of the whole chain, not a tuning).
 QUICK_EVALUATIONS = 6
+#: What a --quick run's output says of its gains.
+SMOKE_TEST = "a smoke test of the tuning chain; these gains are not a tuning result"
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -51,16 +53,18 @@ def main(argv=None) -> int:
 
 def run(args) -> int:
     """Tunes with the parsed ``args``; bad input is one line on stderr and exit 2."""
+    from quad_drake.options import apply_options
     from quad_drake.tuning.config import TuningConfig
     from quad_drake.tuning.optimize import tune_gains
     from quad_drake.tuning.output import figures_summary, write_gains
-
-    from quad_drake.options import apply_options
 
     config = TuningConfig()
     if args.quick:
         config.max_evaluations = QUICK_EVALUATIONS
     try:
+        if args.quick and args.max_evaluations is not None:
+            raise ConfigError(f"--quick runs a {QUICK_EVALUATIONS}-evaluation smoke test: give "
+                              f"--max-evaluations {args.max_evaluations} without it")
         apply_options(config, args, {"seed": "seed", "max_evaluations": "max_evaluations"},
                       source="quad-drake tune")
         _check_out_file(args.out)
@@ -73,17 +77,19 @@ def run(args) -> int:
             print(f"  evaluation {count:4d}/{config.max_evaluations}: cost {cost:10.4f}, "
                   f"best {best:.4f}", flush=True)
 
+    smoke = SMOKE_TEST if args.quick else ""
     print(f"tuning {', '.join(config.tuned)} ({config.method}, seed {config.seed}, "
-          f"{config.max_evaluations} evaluations)", flush=True)
+          f"{config.max_evaluations} evaluations){': ' + smoke if smoke else ''}", flush=True)
     result = tune_gains(config, progress=progress)
-    path = write_gains(args.out, result)
+    path = write_gains(args.out, result, smoke_test=args.quick)
     print(f"{result.evaluations} evaluations in {result.wall_time:.1f} s ({result.message})")
-    for label, evaluation in (("start", result.start), ("tuned", result.best)):
+    best = "smoke-test best" if smoke else "tuned"
+    for label, evaluation in (("start", result.start), (best, result.best)):
         terms = ", ".join(f"{k} {v:.4f}" for k, v in evaluation.breakdown.items() if v)
         print(f"{label} cost {evaluation.cost:.4f}: {terms or 'all terms zero'}")
         print(f"  {figures_summary(evaluation)}")
-    print("tuned: " + ", ".join(f"{k} = {v:g}" for k, v in result.parameters.items()))
-    print(f"gains written to {path}")
+    print(f"{best}: " + ", ".join(f"{k} = {v:g}" for k, v in result.parameters.items()))
+    print(f"gains written to {path}" + (f" ({smoke})" if smoke else ""))
     return 0
 
 
