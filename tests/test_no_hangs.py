@@ -80,8 +80,8 @@ def test_a_200000_tree_file_is_refused_before_it_is_parsed(tmp_path, monkeypatch
 
     def parsed(*args, **kwargs):
         raise AssertionError("the file was parsed")
-    monkeypatch.setattr(config_module.yaml, "safe_load", parsed)
-    monkeypatch.setattr(config_module, "yaml_load_typed", parsed)
+    monkeypatch.setattr(config_module.yaml, "compose", parsed)
+    monkeypatch.setattr(config_module, "parse_yaml", parsed)
     for command in (["plan", str(path)], ["fly", str(path), "--out", str(tmp_path / "o")]):
         assert cli.main(command) == 2
         line = _one_line_error(capsys, path)
