@@ -791,6 +791,7 @@ def main(argv=None) -> int:
                 slowest = (result.seconds, case.label)
             if result.outcome in FINDINGS:
                 findings.append(f"[{result.outcome}] {case.label}: {result.detail}")
+                print(findings[-1], file=sys.stderr, flush=True)
             if (i + 1) % 500 == 0:
                 print(f"{i + 1} cases, {dict(counts)}", file=sys.stderr, flush=True)
     wall = time.perf_counter() - start
