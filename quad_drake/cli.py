@@ -395,7 +395,14 @@ def main(argv=None) -> int:
     the traceback); 130 / 143: stopped by Ctrl-C / SIGTERM.
     """
     from quad_drake import signals
-    signals.install()
+    previous_handlers = signals.install()
+    try:
+        return _main(argv, signals)
+    finally:
+        signals.restore(previous_handlers)
+
+
+def _main(argv, signals) -> int:
     words = sys.argv[1:] if argv is None else list(argv)
     # Named before parsing: a signal can arrive while the parser is being built.
     command = " ".join(["quad-drake", *[w for w in words if not w.startswith("-")][:1]])
@@ -405,6 +412,8 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
         command = f"quad-drake {args.command}"
         _check_option_dependencies(args)
+        with signals.deferred():  # every command needs Drake; its import is not interruptible
+            import pydrake.all  # noqa: F401
         with _out_held(args):
             return args.func(args)
     except KeyboardInterrupt as e:

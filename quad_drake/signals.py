@@ -8,9 +8,10 @@ interrupt the cleanup of the first (removing a half-written output folder)
 and end in a traceback.
 """
 
+import contextlib
 import signal
 
-__all__ = ["Interrupted", "install", "exit_code", "describe"]
+__all__ = ["Interrupted", "install", "restore", "deferred", "exit_code", "describe"]
 
 _HANDLED = (signal.SIGINT, signal.SIGTERM)
 
@@ -29,10 +30,47 @@ def _handler(signum, frame):
     raise Interrupted(signum)
 
 
-def install() -> None:
-    """Makes SIGINT and SIGTERM raise Interrupted in this process (the CLI's first step)."""
+def install() -> dict:
+    """Makes SIGINT and SIGTERM raise Interrupted in this process (the CLI's first step).
+
+    Returns the handlers it replaced, for :func:`restore`.
+    """
+    previous = {s: signal.getsignal(s) for s in _HANDLED}
     for s in _HANDLED:
         signal.signal(s, _handler)
+    return previous
+
+
+def restore(previous: dict) -> None:
+    """Puts back the handlers :func:`install` replaced (main() called from a program)."""
+    for s, handler in previous.items():
+        signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+
+
+@contextlib.contextmanager
+def deferred():
+    """A signal arriving inside is raised as Interrupted when the block ends.
+
+    For code that must not be interrupted halfway: pydrake's C++ module
+    initialisation, interrupted, logs a CRITICAL message with a stack.
+    """
+    pending = []
+
+    def hold(signum, frame):
+        for s in _HANDLED:
+            signal.signal(s, signal.SIG_IGN)
+        pending.append(signum)
+
+    previous = {s: signal.getsignal(s) for s in _HANDLED}
+    for s in _HANDLED:
+        signal.signal(s, hold)
+    try:
+        yield
+    finally:
+        if not pending:
+            restore(previous)
+    if pending:
+        raise Interrupted(pending[0])
 
 
 def exit_code(error: BaseException) -> int:

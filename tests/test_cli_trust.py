@@ -44,8 +44,9 @@ def _handlers_installed(pid: int) -> bool:
 
 
 @pytest.mark.parametrize("signum,delay", [
-    (signal.SIGINT, 0.0), (signal.SIGTERM, 0.0), (signal.SIGINT, 0.4),
-    (signal.SIGTERM, 1.5), (signal.SIGINT, "flying"), (signal.SIGTERM, "flying")])
+    (signal.SIGINT, 0.0), (signal.SIGTERM, 0.0), (signal.SIGINT, 0.15), (signal.SIGINT, 0.4),
+    (signal.SIGTERM, 0.8), (signal.SIGTERM, 1.5), (signal.SIGINT, 3.0),
+    (signal.SIGINT, "flying"), (signal.SIGTERM, "flying")])
 def test_a_signal_at_any_moment_is_one_line_and_leaves_no_hidden_folder(tmp_path, signum,
                                                                         delay):
     scenario = _short_scenario(tmp_path)
