@@ -158,8 +158,10 @@ def generate_forest(config: ForestConfig, *, bounds: Bounds, start, goal,
     placed = _Footprints()
     span = hi[:2] - lo[:2]
     where = (f"map x-y {span[0]:g} x {span[1]:g} m, forest.min_spacing "
-             f"{config.min_spacing:g} m, {keep_out:g} m kept free round start and goal, "
-             f"seed {config.seed}")
+             f"{config.min_spacing:g} m, {keep_out:g} m kept free round start and goal "
+             f"(the inflation {inflation:g} m: vehicle radius from vehicle.arm_length and "
+             f"vehicle.propeller_radius, plus planner.safety_margin; and "
+             f"forest.endpoint_clearance {config.endpoint_clearance:g} m), seed {config.seed}")
 
     config.check_obstacle_count(bounds)
     n_trees = config.tree_number(bounds)
