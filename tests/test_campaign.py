@@ -9,16 +9,19 @@ import io
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
 import time
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_dump_typed
 
+from cli_helpers import default_sigint
 from quad_drake.campaign import load_campaign, run_campaign, run_seed
 from quad_drake.campaign.draw import derived_seed, draw_scenario
 from quad_drake.campaign.results import COLUMNS, format_row, parse_row, read_rows
@@ -318,10 +321,7 @@ def local_campaign(tmp_path_factory):
     """The bundled campaign's first 20 runs (seed 0) in 2 spawned worker processes."""
     out = tmp_path_factory.mktemp("local")
     campaign = load_campaign(CAMPAIGN).with_overrides(runs=RUNS)
-    start = time.perf_counter()
-    result = run_campaign(campaign, out, workers=2)
-    print(f"\n{RUNS} runs on 2 workers: {time.perf_counter() - start:.1f} s")
-    return campaign, result, out
+    return campaign, run_campaign(campaign, out, workers=2), out
 
 
 def test_random_forest_campaign_succeeds_without_collisions(local_campaign):
@@ -377,9 +377,81 @@ def test_the_same_seeds_give_the_same_csv_through_dask(local_campaign, tmp_path)
         (out / "summary.json").read_text())["success_rate"]
 
 
+def _start_campaign(args):
+    """The CLI in a session of its own, so that SIGINT can go to its whole process group
+    (as a terminal sends Ctrl-C)."""
+    return subprocess.Popen([sys.executable, "-m", "quad_drake.cli", *args],
+                            start_new_session=True, preexec_fn=default_sigint,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_until(process, condition, hang_guard_s=600):
+    """Polls condition() while the campaign runs (no clock in the condition itself)."""
+    deadline = time.monotonic() + hang_guard_s
+    while not condition():
+        assert process.poll() is None, "the campaign ended before it could be interrupted"
+        assert time.monotonic() < deadline, f"no progress in {hang_guard_s} s: a hang"
+        time.sleep(0.005)
+
+
+def _proc(pid, name):
+    try:
+        return Path(f"/proc/{pid}/{name}").read_bytes().decode("utf-8", "replace")
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+
+
+def _workers(pid) -> list[int]:
+    """The campaign's worker processes: children of pid spawned by multiprocessing (not
+    its resource tracker)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            stat, cmdline = _proc(entry.name, "stat"), _proc(entry.name, "cmdline")
+            if (stat and cmdline and int(stat.rsplit(")", 1)[1].split()[1]) == pid
+                    and "--multiprocessing-fork" in cmdline):
+                found.append(int(entry.name))
+    return found
+
+
+def _status_mask(pid, field) -> int:
+    status = _proc(pid, "status") or ""
+    match = re.search(rf"^{field}:\s*([0-9a-f]+)$", status, re.MULTILINE)
+    return int(match[1], 16) if match else 0
+
+
+def _bit(signum) -> int:
+    return 1 << (signum - 1)
+
+
+def _gone_or_dying(pid) -> bool:
+    """Exited, or a fatal signal is on its way (Linux: a process sent SIGTERM has SIGKILL
+    pending on its threads until it exits, then is flagged exiting, then a zombie)."""
+    stat = _proc(pid, "stat")
+    if stat is None:
+        return True
+    fields = stat.rsplit(")", 1)[1].split()
+    exiting = int(fields[6]) & 0x4  # PF_EXITING
+    pending = _status_mask(pid, "SigPnd") | _status_mask(pid, "ShdPnd")
+    return (fields[0] in ("Z", "X") or bool(exiting)
+            or bool(pending & (_bit(signal.SIGKILL) | _bit(signal.SIGTERM))))
+
+
+def _interrupt_lines(process):
+    """SIGINT to the campaign's process group; returns its stderr lines after the header
+    (the one it prints on start)."""
+    os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=600)  # a hang guard only
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr, stderr
+    lines = stderr.strip().splitlines()
+    assert lines[0].startswith("campaign "), stderr
+    return lines[1:]
+
+
 def test_interrupt_and_resume_give_the_same_csv_as_one_run(local_campaign, tmp_path, capsys):
-    """Ctrl-C (SIGINT to the process group, as a terminal sends it) after the first row,
-    then --resume, against one uninterrupted run of the same command line."""
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) once the first row is
+    in runs.csv, then --resume, against one uninterrupted run of the same command line."""
     _, _, fixture_out = local_campaign
     args = ["campaign", str(CAMPAIGN), "--runs", "4", "--workers", "2", "--no-progress"]
     one = tmp_path / "one"
@@ -390,30 +462,53 @@ def test_interrupt_and_resume_give_the_same_csv_as_one_run(local_campaign, tmp_p
         assert (one / name).stat().st_size > 0
 
     cut = tmp_path / "cut"
-    process = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", *args, "--out", str(cut)],
-                               start_new_session=True, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not ((cut / "runs.csv").exists() and (cut / "runs.csv").read_text().count("\n") >= 2):
-        assert process.poll() is None and time.monotonic() < deadline
-        time.sleep(0.05)
-    os.killpg(process.pid, signal.SIGINT)
-    _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130, stderr
+    process = _start_campaign(args + ["--out", str(cut)])
+    _wait_until(process, lambda: len(read_rows(cut / "runs.csv")) >= 1)
+    workers = _workers(process.pid)
+    assert len(workers) == 2
+    lines = _interrupt_lines(process)
+    # The busy workers were stopped with the campaign, not left to finish their flights.
+    assert all(_gone_or_dying(pid) for pid in workers)
     finished = len(read_rows(cut / "runs.csv"))
-    assert 1 <= finished < 4
-    assert f"interrupted: {finished} of 4 runs are in" in stderr and "--resume" in stderr
-    assert "Traceback" not in stderr
-    deadline = time.monotonic() + 10
-    with pytest.raises(ProcessLookupError):  # the busy workers were stopped too
-        while time.monotonic() < deadline:
-            os.killpg(process.pid, 0)
-            time.sleep(0.05)
+    assert len(lines) == 1, lines
+    if finished < 4:  # the signal landed while runs were in progress: the count is the file's
+        assert lines[0].startswith(f"quad-drake campaign: interrupted: {finished} of 4 runs "
+                                   f"are in {cut / 'runs.csv'}; finish with: "), lines
+        assert lines[0].endswith("--resume --workers 2"), lines
+    else:  # after the last row, while the summary was written
+        assert lines[0].startswith("quad-drake campaign: interrupted"), lines
 
     assert main(args + ["--out", str(cut), "--resume"]) == 0
     assert comparable(cut / "runs.csv") == comparable(one / "runs.csv")
     # A row depends only on (file, seed, run): these are the 20-run campaign's first 4.
     assert comparable(one / "runs.csv") == comparable(fixture_out / "runs.csv")[:5]
+
+
+def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path):
+    """SIGINT to the process group as soon as both workers' Python is up (it has set what
+    SIGINT does) and the parent handles SIGINT again: the workers are still importing, and
+    only the parent reports."""
+    out = tmp_path / "cut"
+    process = _start_campaign(["campaign", str(CAMPAIGN), "--runs", "4", "--workers", "2",
+                               "--no-progress", "--out", str(out)])
+
+    def sigint_set(pid):  # caught (a KeyboardInterrupt handler) or ignored
+        return (_status_mask(pid, "SigCgt") | _status_mask(pid, "SigIgn")) & _bit(signal.SIGINT)
+
+    def started():
+        workers = _workers(process.pid)
+        return (len(workers) == 2 and all(sigint_set(pid) for pid in workers)
+                and not _status_mask(process.pid, "SigIgn") & _bit(signal.SIGINT))
+    _wait_until(process, started)
+    workers = _workers(process.pid)
+    for pid in workers:  # born ignoring it: never a KeyboardInterrupt while they import
+        assert not _status_mask(pid, "SigCgt") & _bit(signal.SIGINT), pid
+    lines = _interrupt_lines(process)
+    assert lines == [f"quad-drake campaign: interrupted: 0 of 4 runs are in {out / 'runs.csv'}; "
+                     f"finish with: quad-drake campaign {CAMPAIGN} --runs 4 --seed 0 --out {out} "
+                     f"--resume --workers 2"], lines
+    assert all(_gone_or_dying(pid) for pid in workers)
+    assert read_rows(out / "runs.csv") == {}
 
 
 def test_resume_refuses_another_campaign_and_a_rerun_refuses_to_overwrite(

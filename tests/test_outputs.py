@@ -11,13 +11,15 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import pytest
 
+from cli_helpers import forbid_long_work
 from quad_drake.atomic import MANIFEST_NAME, output_folder
-from quad_drake.cli import _scenario_source
+from quad_drake.cli import _scenario_source, main
 from quad_drake.scenario import bundled_scenario_path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,29 +58,27 @@ def places(tmp_path):
     ("under_file", "cannot create it"),
     ("foreign", "not a quad-drake run's"),
 ])
-def test_bad_out_is_refused_before_the_work(tmp_path, places, command, where, message):
+def test_bad_out_is_refused_before_the_work(tmp_path, places, monkeypatch, capsys, command,
+                                            where, message):
     target = {"file": places["file"], "under_file": places["file"] / "x",
               "foreign": places["foreign"]}[where]
     before = {p: p.read_bytes() for p in (places["file"], places["foreign"] / "notes.txt")}
-    started = time.perf_counter()
-    proc = _cli([command, "--out", str(target)], cwd=tmp_path)
-    elapsed = time.perf_counter() - started
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0] and str(target) in lines[0], proc.stderr
-    assert elapsed < 5.0, f"refused after {elapsed:.1f} s: not before the long work"
+    forbid_long_work(monkeypatch)  # planning, flying or rendering would fail the test
+    assert main([command, "--out", str(target)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and str(target) in lines[0], lines
     assert {p: p.read_bytes() for p in before} == before
     assert sorted(os.listdir(places["foreign"])) == ["notes.txt"]
 
 
 @pytest.mark.parametrize("where,message", [("file", "is a file, not a folder"),
                                            ("under_file", "cannot create it")])
-def test_campaign_out_is_checked_first(tmp_path, places, where, message):
+def test_campaign_out_is_checked_first(tmp_path, places, monkeypatch, capsys, where, message):
     target = places["file"] if where == "file" else places["file"] / "x"
-    started = time.perf_counter()
-    proc = _cli(["campaign", "--runs", "2", "--out", str(target)], cwd=tmp_path)
-    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
-    assert "Traceback" not in proc.stderr and time.perf_counter() - started < 5.0
+    forbid_long_work(monkeypatch)
+    assert main(["campaign", "--runs", "2", "--out", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
@@ -126,17 +126,26 @@ def test_fly_replaces_an_earlier_run_and_prints_no_meshcat_url(tmp_path):
         assert "Meshcat" not in proc.stderr and "localhost" not in proc.stderr, proc.stderr
 
 
-def _interrupt(args, cwd, ready, timeout=120):
-    """Runs the CLI, sends SIGINT once ready() is true; returns (returncode, stderr)."""
+def _interrupt(args, cwd, ready, timeout=600):
+    """Runs the CLI, sends SIGINT once ready(stderr lines so far) is true; returns
+    (returncode, stderr). ``timeout`` [s] only guards against a hang."""
     proc = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", *args], cwd=cwd, env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines = []
+
+    def read():
+        for line in proc.stderr:
+            lines.append(line)
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
     deadline = time.monotonic() + timeout
-    while not ready() and proc.poll() is None and time.monotonic() < deadline:
+    while not ready(list(lines)) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.005)
     assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=60)
-    return proc.returncode, stderr
+    proc.wait(timeout=timeout)
+    reader.join(timeout=timeout)
+    return proc.returncode, "".join(lines)
 
 
 def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path):
@@ -146,7 +155,7 @@ def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path):
                 cwd=tmp_path).returncode == 0
     earlier = _snapshot(out)
 
-    def writing():
+    def writing(_):
         return any(p.name.startswith(".o.new-") for p in tmp_path.iterdir())
     code, stderr = _interrupt(["fly", str(scenario), "--out", str(out), "--no-replay"],
                               tmp_path, writing)
@@ -159,10 +168,12 @@ def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path):
 
 def test_ctrl_c_during_the_flight_is_one_line(tmp_path):
     scenario = _short_scenario(tmp_path)
-    started = time.monotonic()
+
+    def flying(lines):  # a progress line past 0 %: the simulation runs
+        return any(line.endswith("s simulated)\n") and not line.lstrip().startswith("0 %")
+                   for line in lines)
     code, stderr = _interrupt(["fly", str(scenario), "--out", str(tmp_path / "o"),
-                               "--no-replay"], tmp_path,
-                              lambda: time.monotonic() - started > 4.0)
+                               "--no-replay"], tmp_path, flying)
     assert code == 130 and "Traceback" not in stderr, stderr
     assert stderr.strip().splitlines()[-1] == "quad-drake fly: interrupted"
     assert not (tmp_path / "o").exists()

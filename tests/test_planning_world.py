@@ -6,7 +6,6 @@ segments.
 """
 
 import math
-import time
 import warnings
 
 import numpy as np
@@ -190,19 +189,20 @@ def test_path_clearance_finds_the_global_minimum_segment_and_obstacle():
     assert (clearance, index, obstacle) == tuple(got)
 
 
-def test_path_clearance_is_fast_on_ten_thousand_segments():
+def test_path_clearance_on_ten_thousand_segments_is_within_the_lipschitz_bounds():
+    """On 10^4 short segments (the obstacle pruning's case; its timing: benchmarks/
+    bench_clearance.py) the clearance lies between the vertices' minimum and that minimum
+    less half the longest segment: the signed distance is 1-Lipschitz, and every point of a
+    segment is within half its length of a vertex."""
     rng = np.random.default_rng(11)
     w = random_world(rng, n_trees=35, n_boxes=2)
     t = np.linspace(0, 1, 10_001)[:, None]
     path = np.array([-0.5, -0.5, 0.5]) + t * np.array([11.0, 11.0, 8.0])
     path += 0.05 * np.sin(40 * t)
-    w.path_clearance(path[:10])  # warm the obstacle cache
-    t0 = time.perf_counter()
     result = w.path_clearance(path)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 1.0, f"path_clearance took {elapsed:.3f} s on 10^4 segments, want < 1 s"
-    # Consistent with the per-point minimum (the path's vertices are on it).
-    assert result.clearance <= float(np.min(w.point_clearance(path))) + 1e-15
+    vertices = float(np.min(w.point_clearance(path)))
+    half_segment = 0.5 * float(np.max(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    assert vertices - half_segment <= result.clearance <= vertices + 1e-15
 
 
 def test_no_obstacles_gives_infinite_clearance():

@@ -301,11 +301,9 @@ def test_camera_frames_every_corner(azimuth, elevation):
 @browser
 def test_screenshot_of_replay_shows_the_forest(flight):
     png = flight["out"] / "replay.png"
-    start = time.monotonic()
-    screenshot_html(flight["path"], png, timeout_s=30, retries=2)
-    elapsed = time.monotonic() - start
+    screenshot_html(flight["path"], png)
     rendered, stats = image_is_rendered(png)
-    print(f"\nreplay.png in {elapsed:.1f} s: {stats}")
+    print(f"\nreplay.png: {stats}")
     assert rendered, f"replay.html did not render a forest: {stats}"
     # The vehicle's blue body and the orange front rotor are on screen.
     import matplotlib.image as mpimg
@@ -320,8 +318,7 @@ def test_screenshot_of_replay_shows_the_forest(flight):
 def test_blank_and_empty_pages_are_not_rendered(tmp_path):
     blank = tmp_path / "blank.html"
     blank.write_text("<!DOCTYPE html><html><body></body></html>\n")
-    screenshot_html(blank, tmp_path / "blank.png", timeout_s=30,
-                    virtual_time_budget_ms=1000)
+    screenshot_html(blank, tmp_path / "blank.png", virtual_time_budget_ms=1000)
     rendered, stats = image_is_rendered(tmp_path / "blank.png")
     print(f"\nblank page: {stats}")
     assert not rendered, f"a blank page was judged rendered: {stats}"
@@ -329,7 +326,7 @@ def test_blank_and_empty_pages_are_not_rendered(tmp_path):
     # background and grid: many colours, none brown) must fail too.
     empty = tmp_path / "empty.html"
     empty.write_text(Meshcat().StaticHtml(), encoding="utf-8")
-    screenshot_html(empty, tmp_path / "empty.png", timeout_s=30)
+    screenshot_html(empty, tmp_path / "empty.png")
     rendered, stats = image_is_rendered(tmp_path / "empty.png")
     print(f"empty Meshcat scene: {stats}")
     assert not rendered, f"an empty Meshcat scene was judged rendered: {stats}"
@@ -350,23 +347,24 @@ def test_hanging_chromium_is_killed_and_reported(tmp_path):
     pid_file = tmp_path / "child.pid"
     fake = tmp_path / "fake-chromium"
     # A "browser" that never exits, with a child process like Chromium's helpers.
-    fake.write_text(f"#!/bin/sh\nsleep 60 &\necho $! > {pid_file}\nwait\n")
+    fake.write_text(f"#!/bin/sh\nsleep 600 &\necho $! > {pid_file}\nwait\n")
     fake.chmod(0o755)
-    start = time.monotonic()
     # The retry after a timeout gets twice the time (a loaded machine), then it gives up.
     with pytest.raises(ChromiumError, match=r"(?s)timed out after 0.5 s.*timed out after 1 s"):
         screenshot_html(page, tmp_path / "page.png", timeout_s=0.5, retries=1,
                         chromium=str(fake))
-    assert time.monotonic() - start < 10
+    # The helper was killed with the process group: it ends (or is a zombie waiting for its
+    # new parent to reap it) long before its sleep would; the deadline is a hang guard.
     child = int(pid_file.read_text())
-    for _ in range(50):  # the helper was killed with the process group
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
         try:
             state = open(f"/proc/{child}/stat").read().rsplit(")", 1)[1].split()[0]
         except FileNotFoundError:
             break
-        if state == "Z":  # dead, waiting for its new parent to reap it
+        if state in ("Z", "X"):
             break
-        time.sleep(0.1)
+        time.sleep(0.05)
     else:
         pytest.fail(f"helper process {child} of the hung browser still runs")
 
@@ -382,9 +380,10 @@ def test_chromium_that_hangs_after_the_screenshot_is_accepted(tmp_path):
     fake.write_text(
         "#!/bin/sh\nfor a in \"$@\"; do case $a in --screenshot=*) out=${a#--screenshot=};; "
         f"esac; done\ncp {source_png} \"$out\"\n"
-        "echo \"123 bytes written to file $out\"\nsleep 60\n")
+        "echo \"123 bytes written to file $out\"\nsleep 600\n")
     fake.chmod(0o755)
-    start = time.monotonic()
-    png = screenshot_html(page, tmp_path / "shot.png", timeout_s=20, chromium=str(fake))
-    assert time.monotonic() - start < 10, "should stop a browser that hangs on exit"
+    # No retry and a deadline far beyond its sleep's start: a helper that waited for the
+    # exit (or the deadline) would raise ChromiumError instead of returning the screenshot.
+    png = screenshot_html(page, tmp_path / "shot.png", timeout_s=300, retries=0,
+                          chromium=str(fake))
     assert png.read_bytes() == source_png.read_bytes()

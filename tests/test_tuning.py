@@ -10,14 +10,15 @@ import math
 import re
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import signal
 
+from cli_helpers import forbid_long_work
 from quad_drake import BacksteppingGains, ConfigError, QuadrotorParams
+from quad_drake.cli import main as cli_main
 from quad_drake.config import load_validated
 from quad_drake.envelope import fly_combined_step
 from quad_drake.mission import fly
@@ -414,17 +415,16 @@ def test_entry_point_rejects_a_bad_seed(tmp_path):
 
 
 @pytest.mark.parametrize("where", ["folder", "under_a_file"])
-def test_tune_command_checks_out_before_tuning(tmp_path, where):
-    """quad-drake tune --out: a folder, or a path under a file, is one line and exit 2 within
-    seconds (before any flight), and nothing is written."""
+def test_tune_command_checks_out_before_tuning(tmp_path, monkeypatch, capsys, where):
+    """quad-drake tune --out: a folder, or a path under a file, is one line and exit 2 before
+    any flight (tune_gains is never called), and nothing is written."""
     (tmp_path / "plain").write_text("keep\n")
     out = tmp_path if where == "folder" else tmp_path / "plain" / "g.yaml"
-    start = time.perf_counter()
-    run = subprocess.run([sys.executable, "-m", "quad_drake.cli", "tune", "--out", str(out)],
-                         cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert time.perf_counter() - start < 5.0
-    assert run.returncode == 2, run.stderr
-    lines = run.stderr.strip().splitlines()
+    forbid_long_work(monkeypatch)
+    assert cli_main(["tune", "--out", str(out)]) == 2
+    printed = capsys.readouterr()
+    assert printed.out == "", "the tuning header: the search had started"
+    lines = printed.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("quad-drake tune: error: --out "), lines
     assert ("is a folder" if where == "folder" else "is a file") in lines[0]
     assert (tmp_path / "plain").read_text() == "keep\n"

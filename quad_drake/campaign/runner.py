@@ -29,6 +29,7 @@ import contextlib
 import multiprocessing
 import signal
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -143,8 +144,26 @@ def run_one(spec: RunSpec, run: int) -> dict:
 
 
 def _ignore_sigint() -> None:
-    # Ctrl-C reaches the whole process group; only the parent handles it.
+    # Ctrl-C reaches the whole process group; only the parent handles it. Workers spawned
+    # from the main thread already start so (_sigint_ignored_while_spawning); this covers a
+    # campaign run from another thread.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _sigint_ignored_while_spawning():
+    """SIGINT ignored in this process while it spawns workers, so that each worker's
+    Python starts with it ignored: a Ctrl-C while a worker is still importing (before any
+    initializer runs) would print its KeyboardInterrupt traceback. A Ctrl-C in these few
+    milliseconds of spawning is lost; one outside them ends the campaign."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread may set handlers, and only it gets KeyboardInterrupt
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _local_rows(spec: RunSpec, todo: list[int], workers: int):
@@ -158,7 +177,8 @@ def _local_rows(spec: RunSpec, todo: list[int], workers: int):
                                    initializer=_ignore_sigint)
     finished = False
     try:
-        futures = [executor.submit(run_one, spec, run) for run in todo]
+        with _sigint_ignored_while_spawning():  # submit() spawns the workers (spawn context)
+            futures = [executor.submit(run_one, spec, run) for run in todo]
         for future in as_completed(futures):
             yield future.result()
         finished = True
@@ -299,7 +319,8 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
                 bar.set_postfix(counts, refresh=False)
                 bar.update()
     except KeyboardInterrupt:
-        raise CampaignInterrupted(len(rows), runs, csv_path) from None
+        # Counted on disk: Ctrl-C may land after a row's write and before ``rows`` has it.
+        raise CampaignInterrupted(len(read_rows(csv_path)), runs, csv_path) from None
     except Exception as e:
         if isinstance(e, CampaignError):
             raise

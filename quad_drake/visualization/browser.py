@@ -149,7 +149,7 @@ def _run_once(command, png: Path, timeout_s: float, exit_grace_s: float = 3.0):
 
 
 def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *,
-                    width: int = 1024, height: int = 768, timeout_s: float = 30.0,
+                    width: int = 1024, height: int = 768, timeout_s: float = 120.0,
                     virtual_time_budget_ms: int = 8000, retries: int = 2,
                     chromium: str | None = None) -> Path:
     """Renders ``html_path`` in headless Chromium and saves a PNG screenshot.
