@@ -104,6 +104,7 @@ def test_open_loop_spectrum_is_the_hover_integrator_chains():
     assert "nan" not in text and "inf" not in text
 
 
+@pytest.mark.slow
 def test_cli_linearize_json(tmp_path):
     import json
     import subprocess
@@ -123,6 +124,7 @@ def test_cli_linearize_json(tmp_path):
     assert all(m["real"] < 0 for m in closed["modes"])
 
 
+@pytest.mark.slow
 def test_peer_closed_loop_spectrum_is_the_lqr_design():
     """linearize --closed-loop --controller lqr: the diagram's hover modes are eig(A - B K)
     of the LQR's own design (the augmented plant linearization and Drake's gain)."""

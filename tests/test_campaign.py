@@ -183,6 +183,7 @@ def test_drawing_is_a_pure_function_of_the_run_seed(tmp_path):
         a.model_error.mass, a.wind.gusts.intensity, a.forest.tree_count)
 
 
+@pytest.mark.slow
 def test_drawn_values_follow_their_distributions(tmp_path):
     campaign = load_campaign(write_campaign(tmp_path, DRAW))
     draws = [draw_scenario(campaign.config, campaign.scenario, run_seed(7, i))
@@ -324,6 +325,7 @@ def local_campaign(tmp_path_factory):
     return campaign, run_campaign(campaign, out, workers=2), out
 
 
+@pytest.mark.slow
 def test_random_forest_campaign_succeeds_without_collisions(local_campaign):
     campaign, result, out = local_campaign
     rows = result.rows
@@ -352,6 +354,7 @@ def test_random_forest_campaign_succeeds_without_collisions(local_campaign):
         assert s.motor.time_constant == 0.1196 and s.controller == lag.controller
 
 
+@pytest.mark.slow
 def test_a_row_is_reproduced_by_flying_its_seed_in_this_process(local_campaign):
     from quad_drake.mission import fly
 
@@ -365,6 +368,7 @@ def test_a_row_is_reproduced_by_flying_its_seed_in_this_process(local_campaign):
     assert worst["max_tilt_deg"] == metrics["max_tilt_deg"]
 
 
+@pytest.mark.slow
 def test_the_same_seeds_give_the_same_csv_through_dask(local_campaign, tmp_path):
     import distributed  # the dev extra installs it: CI tests this path
 
@@ -449,6 +453,7 @@ def _interrupt_lines(process):
     return lines[1:]
 
 
+@pytest.mark.slow
 def test_interrupt_and_resume_give_the_same_csv_as_one_run(local_campaign, tmp_path, capsys):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) once the first row is
     in runs.csv, then --resume, against one uninterrupted run of the same command line."""
@@ -484,6 +489,7 @@ def test_interrupt_and_resume_give_the_same_csv_as_one_run(local_campaign, tmp_p
     assert comparable(one / "runs.csv") == comparable(fixture_out / "runs.csv")[:5]
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path):
     """SIGINT to the process group as soon as both workers' Python is up (it has set what
     SIGINT does) and the parent handles SIGINT again: the workers are still importing, and
@@ -511,6 +517,7 @@ def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path):
     assert read_rows(out / "runs.csv") == {}
 
 
+@pytest.mark.slow
 def test_resume_refuses_another_campaign_and_a_rerun_refuses_to_overwrite(
         local_campaign, capsys):
     _, _, out = local_campaign

@@ -162,6 +162,7 @@ def test_acceleration_shortfall_is_zero_exactly_when_no_limit_acts():
         G.min_vertical_acceleration)
 
 
+@pytest.mark.slow
 def test_quintic_tracking_default_and_paper_faithful():
     traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=5.0)
     results = {}
@@ -177,6 +178,7 @@ def test_quintic_tracking_default_and_paper_faithful():
     assert results["paper_faithful"] > 0.005, results
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis,target", [(0, 1.0), (1, 1.0), (2, 1.0), (5, np.radians(45))])
 def test_steps_from_hover(axis, target):
     start = np.zeros(12)
@@ -197,6 +199,7 @@ def test_steps_from_hover(axis, target):
     assert WMIN <= r["rotor_speeds"].min() and r["rotor_speeds"].max() <= WMAX
 
 
+@pytest.mark.slow
 def test_integral_action_rejects_constant_force():
     hold = step_reference([0.0, 0.0, 2.0], 30.0)
     x0 = np.zeros(12)
@@ -215,6 +218,7 @@ def test_integral_action_rejects_constant_force():
     assert no_i > 20 * with_i
 
 
+@pytest.mark.slow
 def test_model_mismatch():
     plant = P.replace(mass=P.mass * 1.15, Ixx=P.Ixx * 1.3, Iyy=P.Iyy * 1.3, Izz=P.Izz * 1.3)
     traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=10.0)
@@ -223,6 +227,7 @@ def test_model_mismatch():
     assert r["position_error"][-1] < 1e-3, r["position_error"][-1]
 
 
+@pytest.mark.slow
 def test_gyroscopic_compensation_with_large_rotor_inertia():
     """A 10 deg yaw step during the move drives Omega_r to ~256 rad/s without clipping.
 
@@ -276,6 +281,7 @@ def test_flatness_feedforward_is_zero_where_the_solver_limits_act():
                                          (plus[2] - minus[2]) / (2 * h)], rtol=1e-6, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_descent_within_the_envelope_is_tracked_and_flatness_helps():
     """10 m -> 0.5 m in 3 s: peak a_z = -6.1 m/s^2, within what the solver allows
     (g - min_vertical_acceleration). Both laws track it without dipping below the
@@ -289,6 +295,7 @@ def test_descent_within_the_envelope_is_tracked_and_flatness_helps():
     assert errors["zero"] < 5e-3 and errors["flatness"] < 0.2 * errors["zero"], errors
 
 
+@pytest.mark.slow
 def test_descent_beyond_free_fall_recovers():
     """Reference peak a_z ~ -14 m/s^2 (beyond free fall, out of reach): the solver's limits
     act, the vehicle trails the reference by metres (the map has no ground), and both laws

@@ -134,6 +134,7 @@ def test_wind_force_is_the_drag_of_the_relative_wind():
                                    [*expected, 0.0, 0.0, 0.0], rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_hovering_vehicle_in_1_N_of_wind_tilts_to_balance_it():
     params = QuadrotorParams()
     k = 0.045
@@ -149,6 +150,7 @@ def test_hovering_vehicle_in_1_N_of_wind_tilts_to_balance_it():
     assert logs.position_error[-1] < 1e-3
 
 
+@pytest.mark.slow
 def test_drag_force_bound_holds_on_a_gusty_flight():
     k, dt = 0.045, 0.01
     config = WindConfig(mean_velocity=[4.0, 2.0, 0.0], drag_coefficient=k,
@@ -220,6 +222,7 @@ SENSOR = SensorNoiseConfig(seed=7, period=0.005, position_std=0.01, attitude_std
                            rate_bias=[0.001, 0.0, 0.0])
 
 
+@pytest.mark.slow
 def test_controller_sees_state_plus_bias_plus_held_noise_and_logs_keep_the_truth():
     def run():
         return simulate_tracking(constant_reference([0.0, 0.0, 1.0], 2.0),
@@ -366,6 +369,7 @@ def test_motor_lag_scenario_is_the_paper_forest():
     assert lag.motor.time_constant == OS4_MOTOR_TAU
 
 
+@pytest.mark.slow
 def test_paper_mission_with_motor_lag_and_its_gains():
     m = mission.fly(load_scenario(bundled_scenario_path("paper_forest_motor_lag"))).metrics
     assert m["min_clearance_m"] > 0 and not m["collision"]
@@ -375,6 +379,7 @@ def test_paper_mission_with_motor_lag_and_its_gains():
 
 # ---- the mission in wind ---------------------------------------------------
 
+@pytest.mark.slow
 def test_paper_mission_in_1_N_of_wind_with_gusts():
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     k = scenario.wind.drag_coefficient
@@ -390,6 +395,7 @@ def test_paper_mission_in_1_N_of_wind_with_gusts():
 
 # ---- scenario blocks ---------------------------------------------------------
 
+@pytest.mark.slow
 def test_default_scenario_adds_no_disturbance_system():
     assert not Disturbances().is_active and not ModelErrorConfig().is_active
     names = {s.get_name() for s in mission.build_mission_diagram(

@@ -50,6 +50,7 @@ def combined_steps(draw):
     return step, yaw
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(combined_steps())
@@ -62,6 +63,7 @@ def test_combined_steps_converge_and_respect_the_tilt_limit(case):
     _check(fly_combined_step(step, yaw, gains=GAINS), step, yaw)
 
 
+@pytest.mark.slow
 def test_paper_faithful_law_breaks_where_documented():
     """The README's envelope note: the paper's law (per-rotor clipping, roll and
     pitch solved at the yaw reference) leaves the Euler envelope on a 2 m

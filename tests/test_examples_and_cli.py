@@ -12,13 +12,14 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, MPLBACKEND="Agg")
 
 
-def run(args, cwd, timeout=300):
+def run(args, cwd, timeout=900):
     proc = subprocess.run([sys.executable, *args], cwd=cwd, env=ENV, capture_output=True,
                           text=True, timeout=timeout)
     assert proc.returncode == 0, f"{args} failed:\n{proc.stdout}\n{proc.stderr}"
     return proc.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("example,args,expected", [
     ("paper_forest.py", ["--quick"], ["mission_diagram.dot", "fig5_position.png", "metrics.json"]),
     ("hover_linearization.py", [], []),
@@ -41,6 +42,7 @@ def test_example_runs(tmp_path, example, args, expected):
         assert "(stable)" in stdout and "NOT stable" not in stdout
 
 
+@pytest.mark.slow
 def test_compare_pipelines_quick(tmp_path):
     """compare_pipelines --quick: every pipeline flies the paper forest mission (planned
     by its own planner and trajectory, flown by its own controller) without collision; the
@@ -48,7 +50,7 @@ def test_compare_pipelines_quick(tmp_path):
     track at least as well as the default ones; the table and the JSON agree."""
     out = tmp_path / "cmp"
     stdout = run([str(ROOT / "examples" / "compare_pipelines.py"), "--quick", "--out", str(out)],
-                 cwd=tmp_path, timeout=600)
+                 cwd=tmp_path, timeout=1800)
     rows = {r["pipeline"]: r["nominal"] for r in json.loads((out / "comparison.json").read_text())}
     table = [line for line in stdout.splitlines() if line.startswith("| ")]
     assert len(rows) == 6 and len(table) == 7  # the header and six rows
@@ -67,6 +69,7 @@ def test_compare_pipelines_quick(tmp_path):
     assert (out / "comparison.md").read_text().strip() in stdout
 
 
+@pytest.mark.slow
 def test_cli_linearize_open_and_closed_loop(tmp_path):
     out = run(["-m", "quad_drake.cli", "linearize"], cwd=tmp_path)
     assert "controllability rank: 12 of 12" in out
@@ -74,6 +77,7 @@ def test_cli_linearize_open_and_closed_loop(tmp_path):
     assert "18 states" in out and "(stable)" in out
 
 
+@pytest.mark.slow
 def test_cli_fly_without_replay(tmp_path):
     scenario = tmp_path / "short.yaml"
     src = (ROOT / "quad_drake" / "scenarios" / "paper_forest.yaml").read_text()
@@ -88,6 +92,7 @@ def test_cli_fly_without_replay(tmp_path):
     assert not (tmp_path / "o" / "replay.html").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args,message", [
     (["fly", "missing.yaml"], "missing.yaml"),
     (["fly", "--integrator", "leapfrog", "--no-replay"], "integration_scheme = 'leapfrog'"),
@@ -104,18 +109,19 @@ def test_cli_fly_without_replay(tmp_path):
 def test_cli_bad_input_is_a_clear_error(tmp_path, args, message):
     (tmp_path / "bad.yaml").write_text("mass: -1\n")
     proc = subprocess.run([sys.executable, "-m", "quad_drake.cli", *args], cwd=tmp_path,
-                          env=ENV, capture_output=True, text=True, timeout=120)
+                          env=ENV, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
 
 
+@pytest.mark.slow
 def test_benchmark_quick(tmp_path):
     """bench_simulation --quick: every configuration runs and the table reaches the README."""
     readme = tmp_path / "README.md"
     readme.write_text("hand-written\n\n<!-- bench_simulation: begin -->\nold\n"
                       "<!-- bench_simulation: end -->\n\nafter\n")
     stdout = run([str(ROOT / "benchmarks" / "bench_simulation.py"), "--quick",
-                  "--output-dir", str(tmp_path)], cwd=tmp_path, timeout=120)
+                  "--output-dir", str(tmp_path)], cwd=tmp_path, timeout=600)
     text = readme.read_text()
     assert text.startswith("hand-written\n") and text.endswith("\nafter\n")
     assert "\nold\n" not in text

@@ -169,6 +169,7 @@ TRAJECTORY_CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(TRAJECTORY_CASES))
 def test_fused_and_modular_trajectories_agree_at_a_fixed_step(paper, case):
     duration, changes = TRAJECTORY_CASES[case]
@@ -185,6 +186,7 @@ def test_fused_and_modular_trajectories_agree_at_a_fixed_step(paper, case):
     assert np.ptp(modular.state[2]) > 1.0
 
 
+@pytest.mark.slow
 def test_fly_gives_the_same_metrics_with_the_fused_backend(paper):
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     modular = mission.fly(scenario)

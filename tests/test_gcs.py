@@ -101,6 +101,7 @@ def test_obstacle_polytopes_contain_the_inflated_obstacles():
     assert all(box_poly.PointInSet(p) for p in box_pts[near])
 
 
+@pytest.mark.slow
 def test_paper_forest_regions_are_collision_free(plan, scenario):
     """Vertices, facets, edges and interior of every region keep the inflation."""
     rng = np.random.default_rng(7)
@@ -130,6 +131,7 @@ def test_small_world_regions_are_collision_free(small):
 
 # ---- trajectory ------------------------------------------------------------------
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper", "small"])
 def test_trajectory_stays_in_its_regions(plan, small, which):
     """All control points of each segment in its region (convex hull), plus dense samples."""
@@ -146,6 +148,7 @@ def test_trajectory_stays_in_its_regions(plan, small, which):
         assert np.max(A @ x - b[:, None]) <= 1e-6, f"segment {k}: a sample leaves region {j}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper", "small"])
 def test_start_goal_rest_and_continuity(plan, small, scenario, which):
     p = plan if which == "paper" else small[1]
@@ -173,6 +176,7 @@ def test_start_goal_rest_and_continuity(plan, small, scenario, which):
     np.testing.assert_allclose(p.waypoints[-1], goal, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_power_basis_is_the_bezier_curve(plan):
     """The PiecewisePolynomial equals de Casteljau's evaluation of each segment to 1e-9 m."""
     worst = 0.0
@@ -209,6 +213,7 @@ def test_peak_norm_matches_dense_sampling():
         assert peak_norm(c, 2.0) == pytest.approx(dense, rel=1e-8)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper", "small"])
 def test_speed_and_acceleration_limits(plan, small, which):
     """Dense sampling: |v| <= max_speed and |a| <= max_acceleration; one of them is reached."""
@@ -224,6 +229,7 @@ def test_speed_and_acceleration_limits(plan, small, which):
     assert max(v.max() / p.max_speed, a.max() / p.max_acceleration) > 0.999
 
 
+@pytest.mark.slow
 def test_clearance_and_length(plan, scenario):
     world = scenario.world
     t = np.linspace(0.0, plan.total_duration, 20001)
@@ -276,6 +282,7 @@ def test_bad_endpoints_and_no_path(small):
 
 # ---- flight ----------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_flight_through_the_paper_forest(plan, scenario):
     """The fused loop flies the GCS trajectory without touching a tree."""
     builder = DiagramBuilder()

@@ -228,6 +228,7 @@ def _fly(scenario, position):
                     config=scenario.simulator)
 
 
+@pytest.mark.slow
 def test_flight_on_the_paper_forest_has_no_collision(forest):
     scenario, plan, traj = forest
     logs, stats = _fly(scenario, traj.position)

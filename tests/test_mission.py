@@ -29,6 +29,7 @@ def paper_flight(tmp_path_factory):
     return result, out, written
 
 
+@pytest.mark.slow
 def test_paper_forest_flies_without_collision(paper_flight):
     result, _, _ = paper_flight
     m = result.metrics
@@ -42,6 +43,7 @@ def test_paper_forest_flies_without_collision(paper_flight):
                                                   abs=0.02)
 
 
+@pytest.mark.slow
 def test_every_output_exists_and_is_not_empty(paper_flight):
     _, out, written = paper_flight
     names = {p.name for p in written.values()}
@@ -51,6 +53,7 @@ def test_every_output_exists_and_is_not_empty(paper_flight):
     assert not [p for p in os.listdir(out) if p.startswith(".")], "temporary files left behind"
 
 
+@pytest.mark.slow
 def test_metrics_json_matches_flight_npz(paper_flight):
     """Recompute the metrics from the saved logs, independently of compute_metrics."""
     result, out, _ = paper_flight
@@ -85,6 +88,7 @@ def test_metrics_json_matches_flight_npz(paper_flight):
         np.linalg.norm(np.diff(data["raw_path"], axis=0), axis=1).sum(), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_paper_faithful_mission_succeeds():
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     scenario.controller.paper_faithful = True
@@ -130,6 +134,7 @@ def test_diverging_run_stops_with_a_clear_error():
     assert np.all(np.isfinite(logs.state))
 
 
+@pytest.mark.slow
 @requires_browser
 def test_replay_renders_in_headless_chromium(paper_flight, tmp_path):
     """The mission's replay.html opens in Chromium and shows the forest (not a blank page)."""
@@ -146,6 +151,7 @@ def test_replay_renders_in_headless_chromium(paper_flight, tmp_path):
     assert magenta.sum() > 200, f"{magenta.sum()} trail pixels"
 
 
+@pytest.mark.slow
 def test_replay_has_the_trail_and_a_visible_vehicle(paper_flight):
     """The replay holds the whole flown path as a line and draws the vehicle 3x true size."""
     result, out, _ = paper_flight
@@ -160,6 +166,7 @@ def test_replay_has_the_trail_and_a_visible_vehicle(paper_flight):
     assert length == pytest.approx(mission.REPLAY_VEHICLE_SCALE * result.scenario.vehicle.arm_length)
 
 
+@pytest.mark.slow
 def test_world_without_obstacles_gives_valid_json(tmp_path):
     path = tmp_path / "open_field.yaml"
     path.write_text("world: {bounds: {min: [-1, -1, 0], max: [6, 6, 4]}}\n"

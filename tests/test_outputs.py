@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from cli_helpers import forbid_long_work
+from cli_helpers import default_sigint, forbid_long_work
 from quad_drake.atomic import MANIFEST_NAME, output_folder
 from quad_drake.cli import _scenario_source, main
 from quad_drake.scenario import bundled_scenario_path
@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, MPLBACKEND="Agg")
 
 
-def _cli(args, cwd, timeout=300, **kw):
+def _cli(args, cwd, timeout=900, **kw):
     return subprocess.run([sys.executable, "-m", "quad_drake.cli", *args], cwd=cwd, env=ENV,
                           capture_output=True, text=True, timeout=timeout, **kw)
 
@@ -111,6 +111,7 @@ def test_output_folder_is_one_set(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["run"]
 
 
+@pytest.mark.slow
 def test_fly_replaces_an_earlier_run_and_prints_no_meshcat_url(tmp_path):
     scenario = _short_scenario(tmp_path)
     out = tmp_path / "o"
@@ -130,7 +131,8 @@ def _interrupt(args, cwd, ready, timeout=600):
     """Runs the CLI, sends SIGINT once ready(stderr lines so far) is true; returns
     (returncode, stderr). ``timeout`` [s] only guards against a hang."""
     proc = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", *args], cwd=cwd, env=ENV,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            preexec_fn=default_sigint, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
     lines = []
 
     def read():
@@ -148,6 +150,7 @@ def _interrupt(args, cwd, ready, timeout=600):
     return proc.returncode, "".join(lines)
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path):
     scenario = _short_scenario(tmp_path)
     out = tmp_path / "o"
@@ -166,6 +169,7 @@ def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o", "short.yaml"]
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_the_flight_is_one_line(tmp_path):
     scenario = _short_scenario(tmp_path)
 
@@ -179,6 +183,7 @@ def test_ctrl_c_during_the_flight_is_one_line(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_version_and_bundled_scenario_names(tmp_path):
     proc = _cli(["--version"], cwd=tmp_path)
     assert proc.returncode == 0 and proc.stdout.strip().startswith("quad-drake "), proc
@@ -192,6 +197,7 @@ def test_version_and_bundled_scenario_names(tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
+@pytest.mark.slow
 def test_diagram_output_is_deterministic(tmp_path):
     """Two processes, and the committed copies, give the same bytes."""
     outputs = []
@@ -205,6 +211,7 @@ def test_diagram_output_is_deterministic(tmp_path):
         assert outputs[0][Path(name)] == committed[Path(name)], name
 
 
+@pytest.mark.slow
 def test_fly_meshcat_is_a_live_view_that_says_so(tmp_path):
     scenario = _short_scenario(tmp_path)
     proc = _cli(["fly", str(scenario), "--out", str(tmp_path / "o"), "--meshcat",

@@ -394,6 +394,7 @@ def paper_mission():
     return scenario, trajectory
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make", [lambda p: LqrController(p), lambda p: GeometricController(p)],
                          ids=["lqr", "geometric"])
 def test_peer_controller_flies_the_paper_mission_without_collision(paper_mission, make):

@@ -304,6 +304,7 @@ def test_paper_forest_26_connected_is_also_consistent(forest):
     assert p.raw_length < 53.0
 
 
+@pytest.mark.slow
 def test_paper_forest_plans_at_a_tenth_of_a_metre(forest):
     p = plan_path(forest, config=PlannerConfig(resolution=0.1, connectivity=6,
                                                safety_margin=0.2, algorithm="buckets"))

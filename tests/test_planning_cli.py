@@ -104,12 +104,13 @@ def test_bad_files_are_one_line_exit_2(tmp_path, capsys):
     assert "no collision-free path" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_python_dash_m_entry_point(tmp_path):
     scenario = tmp_path / "small.yaml"
     scenario.write_text(SMALL)
     env = dict(os.environ, MPLBACKEND="Agg")
     done = subprocess.run([sys.executable, "-m", "quad_drake.planning.cli", str(scenario),
-                           "--json"], capture_output=True, text=True, timeout=120, env=env)
+                           "--json"], capture_output=True, text=True, timeout=600, env=env)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["connectivity"] == 26
 

@@ -70,6 +70,7 @@ def _both(trajectory, config, **options):
     return steps, periodic
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["modular", "fused"])
 def test_same_steps_give_the_loggers_values(short_flight, backend):
     """Fixed 2 ms steps and 10 ms logging: the loggers end no step, so both see the same steps."""
@@ -89,6 +90,7 @@ def _assert_same_samples(steps, periodic, names):
                            rtol=0, atol=1e-9), name
 
 
+@pytest.mark.slow
 def test_sensor_noise_and_push_sample_the_discrete_state_like_the_loggers(short_flight):
     """Discrete state (sensor samples, the push's on/off) is taken as the loggers see it."""
     config = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False,
@@ -101,6 +103,7 @@ def test_sensor_noise_and_push_sample_the_discrete_state_like_the_loggers(short_
     _assert_same_samples(steps, periodic, SIGNALS + ("measured_state",))
 
 
+@pytest.mark.slow
 def test_error_controlled_samples_are_as_accurate_as_the_loggers(short_flight):
     """With error control (steps up to 50 ms) the samples between steps are as
     close to a 0.5 ms fixed-step solution as the loggers' samples, whose steps
@@ -124,6 +127,7 @@ def test_error_controlled_samples_are_as_accurate_as_the_loggers(short_flight):
         assert recorded <= 1.5 * logged
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("attitude_derivatives", ["flatness", "filter"])
 def test_fused_batch_sampling_equals_the_ports(short_flight, attitude_derivatives):
     """The fused loop's compiled sampler gives what its output ports give, point by point."""
@@ -150,6 +154,7 @@ def paper():
     return load_scenario(bundled_scenario_path("paper_forest"))
 
 
+@pytest.mark.slow
 def test_metrics_and_steps_do_not_depend_on_log_period(paper):
     results = {}
     for period in (0.01, 1.0):
@@ -167,6 +172,7 @@ def test_metrics_and_steps_do_not_depend_on_log_period(paper):
     assert np.allclose(coarse.logs.state[:, :-1], fine.logs.state[:, ::100], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_periodic_loggers_cut_the_steps(paper):
     """What recording at the steps saves on the paper mission."""
     counts = {}

@@ -298,6 +298,7 @@ def test_camera_frames_every_corner(azimuth, elevation):
 
 
 # ---- browser ------------------------------------------------------------------
+@pytest.mark.slow
 @browser
 def test_screenshot_of_replay_shows_the_forest(flight):
     png = flight["out"] / "replay.png"
@@ -314,6 +315,7 @@ def test_screenshot_of_replay_shows_the_forest(flight):
     assert blue >= 20, f"only {blue} vehicle-blue pixels in {png}"
 
 
+@pytest.mark.slow
 @browser
 def test_blank_and_empty_pages_are_not_rendered(tmp_path):
     blank = tmp_path / "blank.html"

@@ -266,6 +266,7 @@ def test_stiff_gains_stall_or_diverge_and_get_a_large_finite_cost(flights):
     assert not evaluation.feasible
 
 
+@pytest.mark.slow
 def test_default_gains_are_feasible_and_their_mission_terms_are_flys_metrics(default_evaluation):
     """The default gains fly every flight within the constraints; the mission terms are
     mission.fly's RMS and max error over 0.1 mm and 1 mm."""
@@ -290,6 +291,7 @@ def small_result():
     return tune_gains(TuningConfig(seed=3, **SMALL))
 
 
+@pytest.mark.slow
 def test_same_seed_same_gains_and_cost_other_seed_other_search(small_result, default_evaluation):
     again = tune_gains(TuningConfig(seed=3, **SMALL))
     assert again.gains == small_result.gains and again.cost == small_result.cost
@@ -308,6 +310,7 @@ def test_same_seed_same_gains_and_cost_other_seed_other_search(small_result, def
     assert moved <= {"c5", "c6"}
 
 
+@pytest.mark.slow
 def test_powell_search_stays_within_its_budget_and_bounds():
     config = TuningConfig(method="powell", max_evaluations=3, tuned=["c5"],
                           bounds={"c5": (5.0, 7.0)})
@@ -318,6 +321,7 @@ def test_powell_search_stays_within_its_budget_and_bounds():
     assert result.cost == min(h["cost"] for h in result.history)
 
 
+@pytest.mark.slow
 def test_written_gains_load_back_exactly(small_result, tmp_path):
     path = write_gains(tmp_path / "gains.yaml", small_result)
     assert load_validated(BacksteppingGains, path) == small_result.gains
@@ -327,6 +331,7 @@ def test_written_gains_load_back_exactly(small_result, tmp_path):
 
 # --- the shipped gains ---------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_shipped_file_is_a_gains_file_with_its_cost_seed_and_date(shipped):
     gains, evaluation = shipped
     assert SHIPPED_GAINS_PATH == ROOT / "quad_drake" / "gains" / "tuned.yaml"
@@ -338,12 +343,14 @@ def test_shipped_file_is_a_gains_file_with_its_cost_seed_and_date(shipped):
     assert re.search(r"seed 0\b", text)
 
 
+@pytest.mark.slow
 def test_tuned_gains_cost_less_than_the_default_gains(shipped, default_evaluation):
     _, evaluation = shipped
     assert evaluation.cost <= default_evaluation.cost, (evaluation.cost, default_evaluation.cost)
     assert evaluation.feasible, evaluation.breakdown
 
 
+@pytest.mark.slow
 def test_tuned_gains_fly_the_paper_mission_within_the_constraints(shipped):
     """mission.fly (independent of the tuner's flights) with the shipped gains, fused backend."""
     gains, evaluation = shipped
@@ -365,6 +372,7 @@ def test_tuned_gains_fly_the_paper_mission_within_the_constraints(shipped):
         assert evaluation.figures[name].max_tilt_deg <= gains.tilt_limit_deg + COMBINED_SLACK
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("direction,size,yaw_deg", [((1.0, 0.0, 0.0), 2.0, 30.0),
                                                     ((1.0, -1.0, -1.0), 4.0, 30.0),
                                                     ((1.0, 0.0, 0.0), 4.0, 90.0)])
@@ -385,6 +393,7 @@ def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, directio
     assert not old.holds(tilt_limit_deg=gains.tilt_limit_deg)  # the check can fail
 
 
+@pytest.mark.slow
 def test_tuning_from_the_fixed_seed_reproduces_the_shipped_gains_cost(shipped):
     """The whole shipped tuning (TuningConfig(), seed 0, 120 evaluations) again."""
     gains, evaluation = shipped
@@ -394,11 +403,12 @@ def test_tuning_from_the_fixed_seed_reproduces_the_shipped_gains_cost(shipped):
         f"tuned {result.cost} ({result.parameters}) vs shipped {evaluation.cost}")
 
 
+@pytest.mark.slow
 def test_entry_point_quick_run_writes_loadable_gains(tmp_path):
     out = tmp_path / "gains.yaml"
     run = subprocess.run([sys.executable, "-m", "quad_drake.tuning", "--quick", "--seed", "2",
                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
-                         timeout=300)
+                         timeout=600)
     assert run.returncode == 0, run.stderr
     assert "start cost" in run.stdout and "tuned cost" in run.stdout, run.stdout
     gains = load_validated(BacksteppingGains, out)
@@ -406,10 +416,11 @@ def test_entry_point_quick_run_writes_loadable_gains(tmp_path):
     assert gains.c1 == gains.c3 and gains.c9 == gains.c11 and gains.c10 == gains.c12
 
 
+@pytest.mark.slow
 def test_entry_point_rejects_a_bad_seed(tmp_path):
     run = subprocess.run([sys.executable, "-m", "quad_drake.tuning", "--seed", "-3",
                           "--out", str(tmp_path / "g.yaml")], cwd=ROOT, capture_output=True,
-                         text=True, timeout=120)
+                         text=True, timeout=600)
     assert run.returncode == 2 and "TuningConfig.seed" in run.stderr, run.stderr
     assert not (tmp_path / "g.yaml").exists()
 

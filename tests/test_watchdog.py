@@ -51,6 +51,7 @@ def test_the_watchdog_leaves_a_normal_run_alone():
     assert logs.time[-1] == pytest.approx(3.0)
 
 
+@pytest.mark.slow
 def test_cli_fly_with_gains_of_1e6_ends_in_one_line_early_in_the_flight(tmp_path):
     """The default watchdog stops the stiff loop within one window of integrator steps of
     the start (whichever of its tests trips first), with one error line."""
@@ -69,6 +70,7 @@ def test_cli_fly_with_gains_of_1e6_ends_in_one_line_early_in_the_flight(tmp_path
     assert stopped < Watchdog.step_window / Watchdog.max_steps_per_sim_second, errors[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gains_yaml,message", [
     # A position loop faster than the attitude loop: the cascade is unstable.
     ("c7: 100\nc8: 100\nc9: 100\nc10: 100\nc11: 100\nc12: 100\n",

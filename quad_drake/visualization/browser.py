@@ -149,7 +149,7 @@ def _run_once(command, png: Path, timeout_s: float, exit_grace_s: float = 3.0):
 
 
 def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *,
-                    width: int = 1024, height: int = 768, timeout_s: float = 120.0,
+                    width: int = 1024, height: int = 768, timeout_s: float = 300.0,
                     virtual_time_budget_ms: int = 8000, retries: int = 2,
                     chromium: str | None = None) -> Path:
     """Renders ``html_path`` in headless Chromium and saves a PNG screenshot.
@@ -161,6 +161,8 @@ def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *
         timeout_s: wall-clock limit of the first Chromium run [s]; each retry
             after a timeout gets twice the previous limit, so that a machine
             under load gets the time it needs (what is checked is unchanged).
+            The default allows for a loaded machine: a replay page took 36-71 s
+            with 2.5 runnable processes per core.
         virtual_time_budget_ms: page time Chromium lets pass before the
             screenshot [ms] (scripts and the replay animation run meanwhile).
         retries: further attempts after a run that timed out or wrote no file.
