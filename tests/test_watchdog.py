@@ -1,6 +1,5 @@
 """Stiff or diverging loops end early with a clear error."""
 
-import math
 import os
 import re
 import subprocess
@@ -20,9 +19,9 @@ STIFF = {f"c{i}": 1e6 for i in range(1, 13)}
 
 
 def test_stiff_gains_stop_the_simulation_with_the_logs_kept():
-    """Gains of 1e6 trip the step-count test within one window of steps (the wall-time test
-    is switched off: the verdict is the same on any machine)."""
-    watchdog = Watchdog(grace_wall_time=math.inf)
+    """Gains of 1e6 trip the step-count test within one window of steps, a verdict that is
+    the same on any machine (the wall-time test, 5 min late, only guards against a hang)."""
+    watchdog = Watchdog(grace_wall_time=300.0)
     b = DiagramBuilder()
     loop = add_tracking_loop(b, trajectory=constant_reference([0.5, 0.0, 1.0], 10.0),
                              gains=BacksteppingGains(**STIFF))
