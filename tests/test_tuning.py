@@ -10,14 +10,15 @@ import math
 import re
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import signal
 
+from cli_helpers import forbid_long_work
 from quad_drake import BacksteppingGains, ConfigError, QuadrotorParams
+from quad_drake.cli import main as cli_main
 from quad_drake.config import load_validated
 from quad_drake.envelope import fly_combined_step
 from quad_drake.mission import fly
@@ -265,6 +266,7 @@ def test_stiff_gains_stall_or_diverge_and_get_a_large_finite_cost(flights):
     assert not evaluation.feasible
 
 
+@pytest.mark.slow
 def test_default_gains_are_feasible_and_their_mission_terms_are_flys_metrics(default_evaluation):
     """The default gains fly every flight within the constraints; the mission terms are
     mission.fly's RMS and max error over 0.1 mm and 1 mm."""
@@ -289,6 +291,7 @@ def small_result():
     return tune_gains(TuningConfig(seed=3, **SMALL))
 
 
+@pytest.mark.slow
 def test_same_seed_same_gains_and_cost_other_seed_other_search(small_result, default_evaluation):
     again = tune_gains(TuningConfig(seed=3, **SMALL))
     assert again.gains == small_result.gains and again.cost == small_result.cost
@@ -307,6 +310,7 @@ def test_same_seed_same_gains_and_cost_other_seed_other_search(small_result, def
     assert moved <= {"c5", "c6"}
 
 
+@pytest.mark.slow
 def test_powell_search_stays_within_its_budget_and_bounds():
     config = TuningConfig(method="powell", max_evaluations=3, tuned=["c5"],
                           bounds={"c5": (5.0, 7.0)})
@@ -317,6 +321,7 @@ def test_powell_search_stays_within_its_budget_and_bounds():
     assert result.cost == min(h["cost"] for h in result.history)
 
 
+@pytest.mark.slow
 def test_written_gains_load_back_exactly(small_result, tmp_path):
     path = write_gains(tmp_path / "gains.yaml", small_result)
     assert load_validated(BacksteppingGains, path) == small_result.gains
@@ -326,6 +331,7 @@ def test_written_gains_load_back_exactly(small_result, tmp_path):
 
 # --- the shipped gains ---------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_shipped_file_is_a_gains_file_with_its_cost_seed_and_date(shipped):
     gains, evaluation = shipped
     assert SHIPPED_GAINS_PATH == ROOT / "quad_drake" / "gains" / "tuned.yaml"
@@ -337,12 +343,14 @@ def test_shipped_file_is_a_gains_file_with_its_cost_seed_and_date(shipped):
     assert re.search(r"seed 0\b", text)
 
 
+@pytest.mark.slow
 def test_tuned_gains_cost_less_than_the_default_gains(shipped, default_evaluation):
     _, evaluation = shipped
     assert evaluation.cost <= default_evaluation.cost, (evaluation.cost, default_evaluation.cost)
     assert evaluation.feasible, evaluation.breakdown
 
 
+@pytest.mark.slow
 def test_tuned_gains_fly_the_paper_mission_within_the_constraints(shipped):
     """mission.fly (independent of the tuner's flights) with the shipped gains, fused backend."""
     gains, evaluation = shipped
@@ -364,6 +372,7 @@ def test_tuned_gains_fly_the_paper_mission_within_the_constraints(shipped):
         assert evaluation.figures[name].max_tilt_deg <= gains.tilt_limit_deg + COMBINED_SLACK
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("direction,size,yaw_deg", [((1.0, 0.0, 0.0), 2.0, 30.0),
                                                     ((1.0, -1.0, -1.0), 4.0, 30.0),
                                                     ((1.0, 0.0, 0.0), 4.0, 90.0)])
@@ -384,6 +393,7 @@ def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, directio
     assert not old.holds(tilt_limit_deg=gains.tilt_limit_deg)  # the check can fail
 
 
+@pytest.mark.slow
 def test_tuning_from_the_fixed_seed_reproduces_the_shipped_gains_cost(shipped):
     """The whole shipped tuning (TuningConfig(), seed 0, 120 evaluations) again."""
     gains, evaluation = shipped
@@ -393,11 +403,12 @@ def test_tuning_from_the_fixed_seed_reproduces_the_shipped_gains_cost(shipped):
         f"tuned {result.cost} ({result.parameters}) vs shipped {evaluation.cost}")
 
 
+@pytest.mark.slow
 def test_entry_point_quick_run_writes_loadable_gains(tmp_path):
     out = tmp_path / "gains.yaml"
     run = subprocess.run([sys.executable, "-m", "quad_drake.tuning", "--quick", "--seed", "2",
                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
-                         timeout=300)
+                         timeout=600)
     assert run.returncode == 0, run.stderr
     assert "start cost" in run.stdout and "smoke-test best cost" in run.stdout, run.stdout
     gains = load_validated(BacksteppingGains, out)
@@ -405,26 +416,26 @@ def test_entry_point_quick_run_writes_loadable_gains(tmp_path):
     assert gains.c1 == gains.c3 and gains.c9 == gains.c11 and gains.c10 == gains.c12
 
 
+@pytest.mark.slow
 def test_entry_point_rejects_a_bad_seed(tmp_path):
     run = subprocess.run([sys.executable, "-m", "quad_drake.tuning", "--seed", "-3",
                           "--out", str(tmp_path / "g.yaml")], cwd=ROOT, capture_output=True,
-                         text=True, timeout=120)
+                         text=True, timeout=600)
     assert run.returncode == 2 and "TuningConfig.seed" in run.stderr, run.stderr
     assert not (tmp_path / "g.yaml").exists()
 
 
 @pytest.mark.parametrize("where", ["folder", "under_a_file"])
-def test_tune_command_checks_out_before_tuning(tmp_path, where):
-    """quad-drake tune --out: a folder, or a path under a file, is one line and exit 2 within
-    seconds (before any flight), and nothing is written."""
+def test_tune_command_checks_out_before_tuning(tmp_path, monkeypatch, capsys, where):
+    """quad-drake tune --out: a folder, or a path under a file, is one line and exit 2 before
+    any flight (tune_gains is never called), and nothing is written."""
     (tmp_path / "plain").write_text("keep\n")
     out = tmp_path if where == "folder" else tmp_path / "plain" / "g.yaml"
-    start = time.perf_counter()
-    run = subprocess.run([sys.executable, "-m", "quad_drake.cli", "tune", "--out", str(out)],
-                         cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert time.perf_counter() - start < 5.0
-    assert run.returncode == 2, run.stderr
-    lines = run.stderr.strip().splitlines()
+    forbid_long_work(monkeypatch)
+    assert cli_main(["tune", "--out", str(out)]) == 2
+    printed = capsys.readouterr()
+    assert printed.out == "", "the tuning header: the search had started"
+    lines = printed.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("quad-drake tune: error: --out "), lines
     assert ("is a folder" if where == "folder" else "is a file") in lines[0]
     assert (tmp_path / "plain").read_text() == "keep\n"

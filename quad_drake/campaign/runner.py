@@ -154,8 +154,26 @@ def run_one(spec: RunSpec, run: int) -> dict:
 
 
 def _ignore_sigint() -> None:
-    # Ctrl-C reaches the whole process group; only the parent handles it.
+    # Ctrl-C reaches the whole process group; only the parent handles it. Workers spawned
+    # from the main thread already start so (_sigint_ignored_while_spawning); this covers a
+    # campaign run from another thread.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _sigint_ignored_while_spawning():
+    """SIGINT ignored in this process while it spawns workers, so that each worker's
+    Python starts with it ignored: a Ctrl-C while a worker is still importing (before any
+    initializer runs) would print its KeyboardInterrupt traceback. A Ctrl-C in these few
+    milliseconds of spawning is lost; one outside them ends the campaign."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread may set handlers, and only it gets KeyboardInterrupt
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 #: Runs in flight per worker: enough to keep each busy, few enough that a campaign of
@@ -196,8 +214,13 @@ def _local_rows(spec: RunSpec, todo, remaining: int, workers: int):
 
     finished = False
     try:
-        yield from _windowed(lambda run: executor.submit(run_one, spec, run), wait_any, todo,
-                             RUNS_IN_FLIGHT_PER_WORKER * workers)
+        def submit(run):
+            if len(executor._processes or {}) < workers:  # this submit may spawn a worker
+                with _sigint_ignored_while_spawning():
+                    return executor.submit(run_one, spec, run)
+            return executor.submit(run_one, spec, run)
+
+        yield from _windowed(submit, wait_any, todo, RUNS_IN_FLIGHT_PER_WORKER * workers)
         finished = True
     finally:
         if finished:
@@ -392,7 +415,8 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
                 bar.set_postfix(counts, refresh=False)
                 bar.update()
     except KeyboardInterrupt:
-        raise CampaignInterrupted(len(rows), runs, csv_path) from None
+        # Counted on disk: Ctrl-C may land after a row's write and before ``rows`` has it.
+        raise CampaignInterrupted(len(read_rows(csv_path)), runs, csv_path) from None
     except Exception as e:
         if isinstance(e, CampaignError):
             raise
