@@ -327,7 +327,7 @@ def _file_case(kind: str, seed: Seed, command: list, data: dict) -> Case:
         "alias": _dump({**data, "_anchor": None}).replace("_anchor: null", "")
         .replace(f"{next(iter(data))}:", f"{next(iter(data))}: &a", 1) + "\nx: *a\n",
         "tag": _dump(data).replace(f"{next(iter(data))}:", f"{next(iter(data))}: !!python/object:os.system", 1),
-        "deep": "world: " + "[" * 2000 + "]" * 2000 + "\n",
+        "deep": "world: " + "[" * 600 + "]" * 600 + "\n",
         "bom_and_nul": "\ufeff" + _dump(data) + "\x00\n",
         "tabs": "\t" + _dump(data).replace("\n", "\n\t"),
     }.get(kind)

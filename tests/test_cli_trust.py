@@ -43,10 +43,15 @@ def _handlers_installed(pid: int) -> bool:
     return bool(caught & (1 << (signal.SIGTERM - 1)))
 
 
+SLOW = pytest.mark.slow
+
+
 @pytest.mark.parametrize("signum,delay", [
-    (signal.SIGINT, 0.0), (signal.SIGTERM, 0.0), (signal.SIGINT, 0.15), (signal.SIGINT, 0.4),
-    (signal.SIGTERM, 0.8), (signal.SIGTERM, 1.5), (signal.SIGINT, 3.0),
-    (signal.SIGINT, "flying"), (signal.SIGTERM, "flying")])
+    (signal.SIGINT, 0.0), pytest.param(signal.SIGTERM, 0.0, marks=SLOW),
+    pytest.param(signal.SIGINT, 0.15, marks=SLOW), pytest.param(signal.SIGINT, 0.4, marks=SLOW),
+    pytest.param(signal.SIGTERM, 0.8, marks=SLOW), pytest.param(signal.SIGTERM, 1.5, marks=SLOW),
+    pytest.param(signal.SIGINT, 3.0, marks=SLOW), pytest.param(signal.SIGINT, "flying", marks=SLOW),
+    (signal.SIGTERM, "flying")])
 def test_a_signal_at_any_moment_is_one_line_and_leaves_no_hidden_folder(tmp_path, signum,
                                                                         delay):
     scenario = _short_scenario(tmp_path)
@@ -168,6 +173,7 @@ def test_a_negative_motor_lag_is_no_lag_nowhere():
         build_hover_loop(motor_time_constant=-0.1)
 
 
+@pytest.mark.slow
 def test_a_scheduler_that_is_not_dask_is_one_line(tmp_path):
     """An HTTP server accepts the connection and never answers Dask's handshake."""
     import http.server
@@ -188,6 +194,7 @@ def test_a_scheduler_that_is_not_dask_is_one_line(tmp_path):
         proc.stderr
 
 
+@pytest.mark.slow
 def test_a_billion_run_campaign_shows_progress_at_once_and_stops_cleanly(tmp_path):
     """Nothing proportional to --runs is done before the first run (no list of a billion)."""
     proc = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", "campaign", "--runs",

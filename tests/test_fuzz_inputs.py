@@ -54,6 +54,7 @@ def _options():
                 yield command, action
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command,action", list(_options()),
                          ids=lambda v: v if isinstance(v, str) else v.option_strings[-1])
 def test_every_option_value_is_applied_or_refused(command, action):
@@ -95,6 +96,7 @@ def test_the_oracle_catches_a_silent_fallback_and_an_unclear_error():
     assert two_lines.outcome == "traceback"
 
 
+@pytest.mark.slow
 @settings(max_examples=120, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(st.data())

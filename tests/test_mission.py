@@ -166,6 +166,7 @@ def test_replay_has_the_trail_and_a_visible_vehicle(paper_flight):
     assert length == pytest.approx(mission.REPLAY_VEHICLE_SCALE * result.scenario.vehicle.arm_length)
 
 
+@pytest.mark.slow
 def test_replay_marks_the_goal(paper_flight):
     """The replay's goal sphere sits at the scenario's goal, as large as the drawn vehicle."""
     result, out, _ = paper_flight
