@@ -658,7 +658,10 @@ def _option_tables() -> dict:
 
 
 def _check_option_reflected(case: Case, argv, gate: _Gate) -> Result | None:
-    """An option that sets a scenario field: the run got the value as parsed."""
+    """An option that sets a scenario field: the run got the value as parsed.
+
+    None for an option that sets no field of the table (judged by its effect).
+    """
     table = _option_tables().get(case.argv[0], {})
     action = _action(case.argv[0], case.option)
     if action.dest not in table or "scenario" not in gate.payload:
@@ -669,16 +672,16 @@ def _check_option_reflected(case: Case, argv, gate: _Gate) -> Result | None:
     if not _same(value, actual):
         return Result("ignored", f"{' '.join(argv)}: {case.option} {value!r} gave "
                                  f"{table[action.dest]} = {actual!r}", 0)
-    return None
+    return Result("valid", " ".join(argv), 0)
 
 
 def _check_not_ignored(case: Case, places: dict, gate: _Gate, stderr: str) -> Result:
     """A valid option must change what the gate gets (or the option is ignored)."""
     command = case.argv[0]
     if gate is not None:
-        wrong = _check_option_reflected(case, _fill(case.argv, places, None), gate)
-        if wrong is not None:
-            return wrong
+        applied = _check_option_reflected(case, _fill(case.argv, places, None), gate)
+        if applied is not None:  # a field's option: its value is in the field, or not
+            return applied
     if (command, case.option) in AFTER_THE_GATE:
         return Result("valid", " ".join(case.argv), 0)
     if gate is None:  # it ran to its end without long work (e.g. --write-scenario)

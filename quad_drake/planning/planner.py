@@ -138,7 +138,9 @@ def check_grid_size(world: World, resolution: float) -> tuple[int, int, int]:
         raise ConfigError(
             f"planner.resolution = {resolution!r} m gives a {shape[0]} x {shape[1]} x "
             f"{shape[2]} grid ({cells:.3g} cells, about {cells * _BYTES_PER_CELL / 1e9:.0f} GB "
-            f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution")
+            f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution or "
+            f"smaller world.bounds (min {_fmt(world.bounds.min)}, max "
+            f"{_fmt(world.bounds.max)})")
     return shape
 
 

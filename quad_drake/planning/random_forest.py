@@ -157,7 +157,7 @@ def generate_forest(config: ForestConfig, *, bounds: Bounds, start, goal,
     rng = np.random.default_rng(config.seed)
     placed = _Footprints()
     span = hi[:2] - lo[:2]
-    where = (f"map x-y {span[0]:g} x {span[1]:g} m, forest.min_spacing "
+    where = (f"map x-y {span[0]:g} x {span[1]:g} m (world.bounds), forest.min_spacing "
              f"{config.min_spacing:g} m, {keep_out:g} m kept free round start and goal "
              f"(the inflation {inflation:g} m: vehicle radius from vehicle.arm_length and "
              f"vehicle.propeller_radius, plus planner.safety_margin; and "
