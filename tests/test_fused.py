@@ -194,7 +194,11 @@ def test_fly_gives_the_same_metrics_with_the_fused_backend(paper):
     fused = mission.fly(scenario)
     assert fused.mission.loop.plant is fused.mission.loop.controller
     assert isinstance(fused.mission.loop.plant, FusedQuadrotorLoop)
-    skip = {"wall_time_s", "sim_to_wall_ratio", "planning_time_s"}
+    skip = {"wall_time_s", "sim_to_wall_ratio", "planning_time_s", "provenance"}
+    assert {k: v for k, v in fused.metrics["provenance"].items() if k != "backend"} == \
+        {k: v for k, v in modular.metrics["provenance"].items() if k != "backend"}
+    assert (fused.metrics["provenance"]["backend"],
+            modular.metrics["provenance"]["backend"]) == ("fused", "modular")
     for key, value in modular.metrics.items():
         if key in skip:
             continue

@@ -90,7 +90,8 @@ def grid_shape(world: World, resolution: float) -> tuple[int, int, int]:
             and resolution > 0):
         raise ValueError(f"resolution = {resolution!r}: must be a finite number > 0 (metres)")
     span = np.asarray(world.bounds.max, float) - np.asarray(world.bounds.min, float)
-    return tuple(int(n) for n in np.floor(span / resolution + 1e-9).astype(int) + 1)
+    # Python ints: a tiny resolution gives counts beyond int64, which the size check refuses
+    return tuple(int(math.floor(float(s) / resolution + 1e-9)) + 1 for s in span)
 
 
 def build_occupancy_grid(world: World, resolution: float, *, threshold: float,

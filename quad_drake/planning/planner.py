@@ -8,6 +8,7 @@ obstacle surface is at least ``inflation`` (the vehicle is a sphere of radius
 
 import math
 import time
+from decimal import Decimal
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -133,15 +134,24 @@ class PlanResult:
 def check_grid_size(world: World, resolution: float) -> tuple[int, int, int]:
     """The grid shape of ``world`` at ``resolution`` [m]; ConfigError beyond MAX_GRID_CELLS."""
     shape = grid_shape(world, resolution)
-    cells = int(np.prod(shape))
+    cells = math.prod(shape)
     if cells > MAX_GRID_CELLS:
+        gigabytes = cells * _BYTES_PER_CELL // 10**9
+        nx, ny, nz = (_count(n, "d") for n in shape)
         raise ConfigError(
-            f"planner.resolution = {resolution!r} m gives a {shape[0]} x {shape[1]} x "
-            f"{shape[2]} grid ({cells:.3g} cells, about {cells * _BYTES_PER_CELL / 1e9:.0f} GB "
+            f"planner.resolution = {resolution!r} m gives a {nx} x {ny} x {nz} grid "
+            f"({_count(cells, '.3g')} cells, about {_count(gigabytes, '.0f')} GB "
             f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution or "
             f"smaller world.bounds (min {_fmt(world.bounds.min)}, max "
             f"{_fmt(world.bounds.max)})")
     return shape
+
+
+def _count(n: int, spec: str) -> str:
+    """``n`` formatted by ``spec``; beyond a float's range (a tiny resolution) as 1.23e+456."""
+    if n < 1e15:
+        return format(n if spec == "d" else float(n), spec)
+    return f"{Decimal(n):.3g}"
 
 
 def _fmt(p) -> str:
