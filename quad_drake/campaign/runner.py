@@ -401,11 +401,12 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
     counts = dict.fromkeys(OUTCOMES, 0)
     for line in rows.values():
         counts[parse_row(line)["outcome"]] += 1
-    bar = tqdm(total=runs, initial=len(rows), unit="run", desc="campaign", file=sys.stderr,
-               disable=not progress, dynamic_ncols=True, smoothing=0.1)
-    bar.set_postfix(counts, refresh=False)
+    bar = None
     results = _rows(spec, todo, remaining, workers, client)
-    try:
+    try:  # from the first bar on: a signal once the bar shows is a resumable interruption
+        bar = tqdm(total=runs, initial=len(rows), unit="run", desc="campaign",
+                   file=sys.stderr, disable=not progress, dynamic_ncols=True, smoothing=0.1)
+        bar.set_postfix(counts, refresh=False)
         with contextlib.closing(results):
             for row in results:
                 line = format_row(row)
@@ -424,7 +425,8 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
                             f"({type(e).__name__}: {e}); the finished rows are in {csv_path}, and "
                             f"resuming goes on from there") from e
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
     write_rows(csv_path, rows)
     parsed = [parse_row(rows[i]) for i in sorted(rows)]
     summary, files = write_summary(out, parsed, campaign.config.success,
