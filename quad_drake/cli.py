@@ -188,8 +188,8 @@ def _cmd_fly(args) -> int:
           f"({scenario.simulator.integration_scheme}, accuracy {scenario.simulator.accuracy:g})",
           file=sys.stderr)
     from quad_drake.provenance import Sources
-    sources = Sources(scenario=args.scenario or "paper_forest",
-                      scenario_file=str(_scenario_source(args.scenario)), gains=gains_source)
+    sources = Sources(scenario=source, scenario_file=str(_scenario_source(args.scenario)),
+                      gains=gains_source)
     try:
         result = mission.fly(scenario, meshcat=meshcat, progress=_ProgressBar(), sources=sources)
     except ValueError as e:  # planning or run-length errors: name the file
@@ -326,20 +326,16 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
-#: Options that only apply together with another: (command, option's dest, option,
-#: does it apply to these args?, what it needs). Given where it does not apply, an
-#: option is refused, never ignored (_check_option_dependencies).
-_APPLIES_ONLY = (
-    ("linearize", "gains", "--gains", lambda a: a.closed_loop, "--closed-loop"),
-    ("linearize", "controller", "--controller", lambda a: a.closed_loop, "--closed-loop"),
-    ("linearize", "motor_time_constant", "--motor-time-constant", lambda a: a.closed_loop,
-     "--closed-loop"),
-    ("campaign", "workers", "--workers", lambda a: a.scheduler is None,
+#: Options that only apply together with another: (command, option's dest, does it
+#: apply to these args?, what it needs). Given where it does not apply, an option is
+#: refused, never ignored (_check_option_dependencies).
+_APPLIES_ONLY = tuple(("linearize", dest, lambda a: a.closed_loop, "--closed-loop")
+                      for dest in ("gains", "controller", "motor_time_constant")) + (
+    ("campaign", "workers", lambda a: a.scheduler is None,
      "local workers: the Dask scheduler of --scheduler has its own"),
-) + tuple(("campaign", dest, option, lambda a: a.write_scenario is None,
+) + tuple(("campaign", dest, lambda a: a.write_scenario is None,
            "a campaign run: --write-scenario only writes one run's scenario")
-          for dest, option in (("resume", "--resume"), ("workers", "--workers"),
-                               ("scheduler", "--scheduler"), ("no_progress", "--no-progress")))
+          for dest in ("resume", "workers", "scheduler", "no_progress"))
 
 
 @contextlib.contextmanager
@@ -356,27 +352,22 @@ def _out_held(args):
         yield
 
 
-def _given(value) -> bool:
-    return value is not None and value is not False
-
-
 def _check_option_dependencies(args) -> None:
     """Refuses an option given where it does not apply (ConfigError naming both).
 
     An empty value (``--gains ''``) is refused too: read as "not given", it would
     quietly fall back to the default.
     """
+    from quad_drake.options import as_typed, is_given
     for dest, value in vars(args).items():
         if value == "" and isinstance(value, str):
-            name = dest.upper() if dest == "scenario" or dest == "campaign" else \
-                "--" + dest.replace("_", "-")
+            name = dest.upper() if dest in ("scenario", "campaign") else as_typed(dest, True)
             raise ConfigError(f"{name} '': an empty value (leave the option out for the "
                               f"default)")
-    for command, dest, option, applies, needs in _APPLIES_ONLY:
-        if args.command == command and _given(getattr(args, dest, None)) and not applies(args):
-            value = getattr(args, dest)
-            shown = option if value is True else f"{option} {value}"
-            raise ConfigError(f"{shown} applies only with {needs}")
+    for command, dest, applies, needs in _APPLIES_ONLY:
+        value = getattr(args, dest, None)
+        if args.command == command and is_given(value) and not applies(args):
+            raise ConfigError(f"{as_typed(dest, value)} applies only with {needs}")
 
 
 class _Parser(argparse.ArgumentParser):

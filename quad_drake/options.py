@@ -9,7 +9,7 @@ must be a finite number``), not only the field, which the user never wrote.
 
 from __future__ import annotations
 
-__all__ = ["apply_options"]
+__all__ = ["apply_options", "is_given", "as_typed"]
 
 
 def apply_options(config, args, table: dict[str, str], *, source: str) -> list[str]:
@@ -24,10 +24,8 @@ def apply_options(config, args, table: dict[str, str], *, source: str) -> list[s
     from quad_drake.campaign.fields import set_field
     from quad_drake.config import ConfigError
 
-    # "is not": 0 and 0.0 equal False, and --resolution 0 must not count as not given
-    given = {dest: getattr(args, dest) for dest in table
-             if getattr(args, dest, None) is not None and getattr(args, dest) is not False}
-    typed = {dest: _typed(dest, value) for dest, value in given.items()}
+    given = {dest: getattr(args, dest) for dest in table if is_given(getattr(args, dest, None))}
+    typed = {dest: as_typed(dest, value) for dest, value in given.items()}
     for dest, value in given.items():
         set_field(config, table[dest], value)
     try:
@@ -42,7 +40,14 @@ def apply_options(config, args, table: dict[str, str], *, source: str) -> list[s
     return list(typed.values())
 
 
-def _typed(dest: str, value) -> str:
+def is_given(value) -> bool:
+    """Whether an option's parsed value was given (argparse's defaults: None, False)."""
+    # "is not": 0 and 0.0 equal False, and --resolution 0 must not count as not given
+    return value is not None and value is not False
+
+
+def as_typed(dest: str, value) -> str:
+    """The option of argparse dest ``dest`` as typed: ``--motor-time-constant 0.1``."""
     option = "--" + dest.replace("_", "-")
     return option if value is True else f"{option} {value}"
 
