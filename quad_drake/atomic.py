@@ -120,10 +120,7 @@ def output_folder(path, *, option: str = "--out"):
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.new-", dir=path.parent))
         os.chmod(tmp, 0o777 & ~_umask())
-        try:
-            yield tmp
-        except OSError as e:  # name the file where the user will look for it, not tmp
-            raise _output_error(e, path, tmp, option) from None
+        yield tmp
         files = sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*") if p.is_file())
         (tmp / MANIFEST_NAME).write_text(json.dumps({"files": files}, indent=2) + "\n")
         if path.exists():
@@ -133,7 +130,7 @@ def output_folder(path, *, option: str = "--out"):
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, path)
-    except OSError as e:
+    except OSError as e:  # name the file where the user will look for it, not tmp
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
         raise _output_error(e, path, tmp, option) from None
