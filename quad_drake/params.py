@@ -79,43 +79,26 @@ class QuadrotorParams:
         differences [N] (torques l*U2, l*U3), U4 the yaw torque [N m];
         omega**2 in (rad/s)^2.
         """
-        b, d = self.Kf, self.Km
-        return np.array([
-            [b, b, b, b],
-            [0.0, -b, 0.0, b],
-            [-b, 0.0, b, 0.0],
-            [d, -d, d, -d],
-        ])
+        # Columns: Eq. 10 (quad_drake.laws.rigid_body) on unit squared speeds.
+        return np.array([self.thrust_and_torques_from_squared_speeds(e)
+                         for e in np.eye(4).tolist()]).T
 
     def inverse_mixing_matrix(self) -> np.ndarray:
-        """Closed-form inverse of mixing_matrix(): omega**2 = Minv @ U."""
-        b, d = self.Kf, self.Km
-        return np.array([
-            [1 / (4 * b), 0.0, -1 / (2 * b), 1 / (4 * d)],
-            [1 / (4 * b), -1 / (2 * b), 0.0, -1 / (4 * d)],
-            [1 / (4 * b), 0.0, 1 / (2 * b), 1 / (4 * d)],
-            [1 / (4 * b), 1 / (2 * b), 0.0, -1 / (4 * d)],
-        ])
+        """The inverse of mixing_matrix(): omega**2 = Minv @ U (quad_drake.laws.mixer)."""
+        return np.array([self.squared_speeds_from_thrust_and_torques(e)
+                         for e in np.eye(4).tolist()]).T
 
     def thrust_and_torques_from_squared_speeds(self, squared_speeds) -> tuple:
-        """mixing_matrix() @ omega**2 for any scalar type (float, AutoDiffXd, Expression).
-
-        Written out row by row over the non-zero entries: numpy's matmul on
-        arrays of symbolic Expressions warns and builds 0 * x terms, and on
-        floats a generic loop costs more than the products themselves.
-        """
-        s0, s1, s2, s3 = squared_speeds
-        b, d = self.Kf, self.Km
-        return (b * s0 + b * s1 + b * s2 + b * s3, -b * s1 + b * s3, -b * s0 + b * s2,
-                d * s0 + -d * s1 + d * s2 + -d * s3)
+        """mixing_matrix() @ omega**2 for any scalar type (quad_drake.laws.rigid_body)."""
+        from quad_drake.laws.layout import vehicle_vector
+        from quad_drake.laws.rigid_body import thrust_and_torques
+        return thrust_and_torques(*squared_speeds, vehicle_vector(self))
 
     def squared_speeds_from_thrust_and_torques(self, thrust_and_torques) -> tuple:
         """inverse_mixing_matrix() @ (U1, U2, U3, U4) for any scalar type [(rad/s)^2]."""
-        U1, U2, U3, U4 = thrust_and_torques
-        b, d = self.Kf, self.Km
-        t, r, y = 1 / (4 * b), 1 / (2 * b), 1 / (4 * d)
-        return (t * U1 + -r * U3 + y * U4, t * U1 + -r * U2 + -y * U4,
-                t * U1 + r * U3 + y * U4, t * U1 + r * U2 + -y * U4)
+        from quad_drake.laws.layout import vehicle_vector
+        from quad_drake.laws.mixer import squared_speeds
+        return squared_speeds(*thrust_and_torques, vehicle_vector(self))
 
     # ---- validation and loading --------------------------------------------
     def validate(self) -> "QuadrotorParams":

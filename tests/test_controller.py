@@ -12,7 +12,6 @@ from quad_drake.controller import (AttitudeLoop, AttitudeReferenceSolver, Backst
                                    IntegralBacksteppingController, PositionLoop, RotorMixer)
 from quad_drake.controller.attitude_reference import solve_attitude_reference
 from quad_drake.controller.mixer import mix
-from quad_drake.scalar_math import DRAKE_MATH
 from sim_helpers import fly, quintic_move, step_reference
 
 P = QuadrotorParams()
@@ -520,7 +519,8 @@ def test_attitude_law_inverts_the_plants_rotational_dynamics(law, gyro):
     those accelerations: exactly for the exact law at any attitude, and up to the
     small-angle model's error near level for the paper's law. Rates of about 1 rad/s and
     a rotor inertia 20 times OS4's make the Coriolis and gyroscopic terms matter."""
-    from quad_drake.controller.attitude import _torques_exact, _torques_small_angle
+    from quad_drake.laws.attitude import _exact_base, _exact_torques, _small_angle_torques
+    from quad_drake.laws.layout import vehicle_vector
     from quad_drake.plant import quadrotor_derivatives
 
     # Ixx != Iyy, so that the yaw coupling (Ix - Iy) p q does not vanish either.
@@ -534,8 +534,15 @@ def test_attitude_law_inverts_the_plants_rotational_dynamics(law, gyro):
         state[3:6] = rng.uniform(-angle, angle, 3)
         state[9:12] = rng.uniform(-1.2, 1.2, 3)
         nu = rng.uniform(-2.0, 2.0, 3)
-        torques = (_torques_exact if law == "exact" else _torques_small_angle)(
-            state.tolist(), nu.tolist(), vehicle, gyro, DRAKE_MATH)
+        v = vehicle_vector(vehicle)
+        if law == "exact":
+            base = _exact_base(state.tolist(), *nu, v)
+
+            def torques(omega_r):
+                return _exact_torques(base, omega_r, v, gyro)
+        else:
+            def torques(omega_r):
+                return _small_angle_torques(state.tolist(), *nu, omega_r, v, gyro)
         U1 = vehicle.mass * vehicle.gravity
         omega_r = 0.0
         for _ in range(30):  # the gyroscopic fixed point, to convergence
@@ -544,7 +551,7 @@ def test_attitude_law_inverts_the_plants_rotational_dynamics(law, gyro):
         assert clip == 0.0, "the test must stay within the rotor limits"
         model = "newton_euler" if law == "exact" else "paper"
         accelerations = quadrotor_derivatives(state.tolist(), w.tolist(), [0.0] * 6,
-                                              vehicle, model, DRAKE_MATH)[9:12]
+                                              vehicle, model)[9:12]
         worst = max(worst, float(np.max(np.abs(np.array(accelerations) - nu))))
     assert worst < 1e-6, worst
 

@@ -5,125 +5,37 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.controller.mixer import (ROTOR_FREEZE_SCALE, integration_enabled,
-                                         mixed_rotor_speeds)
-from quad_drake.controller.position import channel_coefficients
+from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, integration_enabled
+from quad_drake.laws import attitude, bind, mixer, target_for
+from quad_drake.laws.attitude import wrap_angle
+from quad_drake.laws.layout import (S_GYRO, S_MIXER_CLIP, S_PAPER_FAITHFUL, backstepping_switches,
+                                    gain_vector, vehicle_vector)
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import euler_rate_coupling_from, inverse_euler_rate_map
-from quad_drake.scalar_math import DRAKE_MATH, scalar_math
 
 __all__ = ["AttitudeLoop", "AttitudeLoop_", "attitude_errors", "attitude_law", "wrap_angle"]
 
-# Fixed-point passes for the rotor speed sum Omega_r inside the gyroscopic
-# compensation (it depends on the torques being computed, §2.2). From
-# Omega_r = 0, two passes leave an error of ~1e-13 rad/s near hover and up to
-# ~1e-3 rad/s at 0.6 rad / 2 rad/s states (a residual torque of order
-# Jr * 1e-3 * 2 ~ 1e-7 N m, far below anything the loop responds to).
-_GYRO_PASSES = 2
-_AXES = ("roll", "pitch", "yaw")
-_NO_DERIVATIVES = (0.0,) * 6
+_NO_DERIVATIVES = np.zeros(6)
 
 
-def wrap_angle(angle, sm=DRAKE_MATH):
-    """angle wrapped to (-pi, pi] [rad], for any scalar type (sm: quad_drake.scalar_math)."""
-    return sm.atan2(sm.sin(angle), sm.cos(angle))
-
-
-def attitude_errors(state, reference, sm=DRAKE_MATH) -> np.ndarray:
-    """(e1, e3, e5): desired minus measured roll, pitch, wrapped yaw [rad]."""
-    return np.array(_errors(state, reference, sm))
-
-
-def _errors(state, reference, sm) -> list:
-    return [reference[0] - state[3], reference[1] - state[4],
-            wrap_angle(reference[2] - state[5], sm)]
-
-
-def _desired_euler_accelerations(state, errors, derivatives, chi, coefficients):
-    """nu = desired (roll, pitch, yaw) accelerations [rad/s^2], §2.1 (*) per axis.
-
-    coefficients: channel_coefficients(gains, ("roll", "pitch", "yaw")).
-    """
-    nu = []
-    for i, (c_a, lam, k_a, k_b, k_chi) in enumerate(coefficients):
-        e_a = errors[i]
-        e_b = c_a * e_a + derivatives[i] + lam * chi[i] - state[9 + i]
-        nu.append(derivatives[3 + i] + k_a * e_a + k_b * e_b - k_chi * chi[i])
-    return nu
-
-
-def _torques_exact(state, nu, params: QuadrotorParams, gyro: bool, sm):
-    """tau = J (W^-1 nu + d/dt(W^-1) eta_dot) + Omega x J Omega - Jr Omega_r (q, -p, 0).
-
-    The exact inversion of the plant's Euler-angle dynamics (§2.2 "exact
-    variant"); returns omega_r -> (U2 [N], U3 [N], U4 [N m]), so that the
-    gyroscopic passes redo only the Omega_r terms.
-    """
-    phi, theta, euler_rates = state[3], state[4], state[9:12]
-    cf, sf, ct, st = sm.cos(phi), sm.sin(phi), sm.cos(theta), sm.sin(theta)
-    Ix, Iy, Iz, Jr, l = params.Ixx, params.Iyy, params.Izz, params.Jr, params.arm_length
-    p, q, r = inverse_euler_rate_map(cf, sf, ct, st, euler_rates)
-    # Omega_dot wanted = W^-1 nu + d/dt(W^-1) eta_dot.
-    w0, w1, w2 = inverse_euler_rate_map(cf, sf, ct, st, nu)
-    c0, c1, c2 = euler_rate_coupling_from(cf, sf, ct, st, euler_rates)
-    dp, dq, dr = w0 + c0, w1 + c1, w2 + c2
-    tx = Ix * dp - (Iy - Iz) * q * r
-    ty = Iy * dq - (Iz - Ix) * p * r
-    tz = Iz * dr - (Ix - Iy) * p * q
-
-    def torques(omega_r):
-        if gyro:
-            return (tx - Jr * omega_r * q) / l, (ty + Jr * omega_r * p) / l, tz
-        return tx / l, ty / l, tz
-    return torques
-
-
-def _torques_small_angle(state, nu, params: QuadrotorParams, gyro: bool, sm):
-    """Eq. 12 (corrected): cancels the small-angle model of §1.5 with Omega ~ eta_dot.
-
-    Returns omega_r -> (U2 [N], U3 [N], U4 [N m]), as _torques_exact.
-    """
-    dphi, dtheta, dpsi = state[9], state[10], state[11]
-    Ix, Iy, Iz, Jr, l = params.Ixx, params.Iyy, params.Izz, params.Jr, params.arm_length
-    a1, a3, a5 = (Iy - Iz) / Ix, (Iz - Ix) / Iy, (Ix - Iy) / Iz
-    vx = nu[0] - a1 * dtheta * dpsi
-    vy = nu[1] - a3 * dphi * dpsi
-    U4 = Iz * (nu[2] - a5 * dphi * dtheta)
-
-    def torques(omega_r):
-        gx = Jr / Ix * dtheta * omega_r if gyro else 0.0
-        gy = -Jr / Iy * dphi * omega_r if gyro else 0.0
-        return Ix / l * (vx - gx), Iy / l * (vy - gy), U4
-    return torques
+def attitude_errors(state, reference) -> np.ndarray:
+    """(e1, e3, e5): desired minus measured roll, pitch, wrapped yaw [rad], any scalar."""
+    return np.array(attitude.attitude_errors(state, reference))
 
 
 def attitude_law(state, reference, derivatives, chi, thrust,
-                 params: QuadrotorParams, gains: BacksteppingGains, sm=DRAKE_MATH,
-                 coefficients=None):
-    """Torques (U2 [N], U3 [N], U4 [N m]) of the attitude loop, as a (3,) array.
+                 params: QuadrotorParams, gains: BacksteppingGains):
+    """Torques (U2 [N], U3 [N], U4 [N m]) of the attitude loop, as a (3,) array, any scalar.
 
     state: plant 12-state; reference: desired (roll, pitch, yaw) [rad];
     derivatives: their rates [rad/s] then accelerations [rad/s^2] (6);
     chi: integrals of the (roll, pitch, wrapped yaw) errors [rad s];
     thrust: U1 [N], needed for Omega_r in the gyroscopic compensation.
-    sm: quad_drake.scalar_math's functions for the scalar type;
-    coefficients: channel_coefficients(gains, ("roll", "pitch", "yaw")) when
-    the caller keeps them (computed here otherwise).
+    The law: quad_drake.laws.attitude.attitude_torques.
     """
-    if coefficients is None:
-        coefficients = channel_coefficients(gains, _AXES)
-    errors = _errors(state, reference, sm)
-    nu = _desired_euler_accelerations(state, errors, derivatives, chi, coefficients)
-    law = _torques_small_angle if gains.paper_faithful else _torques_exact
-    gyro = gains.gyro_compensation and params.Jr != 0
-    torques = law(state, nu, params, gyro, sm)
-    omega_r = 0.0
-    U = torques(omega_r)
-    for _ in range(_GYRO_PASSES if gyro else 0):
-        w = mixed_rotor_speeds((thrust, *U), params, mode=gains.effective_mixer, sm=sm)
-        omega_r = w[0] - w[1] + w[2] - w[3]
-        U = torques(omega_r)
-    return np.array(U)
+    s = backstepping_switches(gains, params)
+    return np.array(attitude.attitude_torques(
+        state, reference, derivatives, chi, thrust, vehicle_vector(params), gain_vector(gains),
+        s[S_PAPER_FAITHFUL] != 0, s[S_GYRO] != 0, s[S_MIXER_CLIP] != 0)[:3])
 
 
 @TemplateSystem.define("AttitudeLoop_")
@@ -167,8 +79,16 @@ def AttitudeLoop_(T):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.gains = (gains or BacksteppingGains()).validate()
-            self._sm = scalar_math(T)
-            self._coefficients = channel_coefficients(self.gains, _AXES)
+            target = target_for(T)
+            self._law = bind(attitude.attitude_torques, target)
+            self._freeze = bind(mixer.freeze, target)
+            self._errors = bind(attitude.attitude_errors, target)
+            self._vehicle = np.array(vehicle_vector(self.params))
+            self._gains = np.array(gain_vector(self.gains))
+            switches = backstepping_switches(self.gains, self.params)
+            self._small_angle = switches[S_PAPER_FAITHFUL] != 0
+            self._gyro = switches[S_GYRO] != 0
+            self._clip = switches[S_MIXER_CLIP] != 0
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.attitude_reference_input_port = self.DeclareVectorInputPort(
                 "attitude_reference", 3)
@@ -189,24 +109,25 @@ def AttitudeLoop_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
-        def _calc_torques(self, context, output):
+        def _torques_and_errors(self, context):
             port = self.attitude_reference_derivatives_input_port
-            derivatives = (port.Eval(context).tolist() if port.HasValue(context)
-                           else _NO_DERIVATIVES)
-            chi = context.get_continuous_state_vector().CopyToVector().tolist()
-            output.SetFromVector(attitude_law(
-                self.state_input_port.Eval(context).tolist(),
-                self.attitude_reference_input_port.Eval(context).tolist(),
-                derivatives, chi, self.thrust_input_port.Eval(context).item(),
-                self.params, self.gains, self._sm, self._coefficients))
+            derivatives = port.Eval(context) if port.HasValue(context) else _NO_DERIVATIVES
+            return self._law(
+                self.state_input_port.Eval(context),
+                self.attitude_reference_input_port.Eval(context), derivatives,
+                context.get_continuous_state_vector().CopyToVector(),
+                self.thrust_input_port.Eval(context)[0], self._vehicle, self._gains,
+                self._small_angle, self._gyro, self._clip)
+
+        def _calc_torques(self, context, output):
+            output.SetFromVector(np.array(self._torques_and_errors(context)[:3]))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
-            errors = _errors(self.state_input_port.Eval(context).tolist(),
-                             self.attitude_reference_input_port.Eval(context).tolist(),
-                             self._sm)
             enabled = integration_enabled(
-                self, context, (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE),
-                sm=self._sm)
+                self, context, self._freeze,
+                (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE))
+            errors = self._errors(self.state_input_port.Eval(context),
+                                  self.attitude_reference_input_port.Eval(context))
             derivatives.get_mutable_vector().SetFromVector(
                 np.array([e * enabled for e in errors]))
 

@@ -7,79 +7,32 @@ differential-flatness feed-forward computed from the reference trajectory's
 acceleration, jerk and snap.
 """
 
-import math
-
 import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.laws import attitude_derivatives as laws, bind, target_for
+from quad_drake.laws.layout import gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
-from quad_drake.scalar_math import DRAKE_MATH, scalar_math
 
 __all__ = ["CommandFilter", "CommandFilter_", "FlatnessFeedforward",
            "FlatnessFeedforward_", "flatness_attitude_derivatives", "reference_within_limits"]
 
 
-def _atan2_derivatives(y, dy, ddy, x, dx, ddx):
-    """First and second time derivatives of atan2(y, x)."""
-    r2 = x * x + y * y
-    d1 = (x * dy - y * dx) / r2
-    d2 = (x * ddy - y * ddx) / r2 - d1 * 2 * (x * dx + y * dy) / r2
-    return d1, d2
-
-
-def _gate(margin, sm, scale: float = 1e-9):
-    """1 where margin >= scale, 0 where margin <= 0 (a steep ramp), for any scalar type.
-
-    Inside the 1e-9-wide ramp the AutoDiff gradient is ~1e9; linearization
-    points (hover) are far from it, where the gate is a constant 1 or 0.
-    """
-    return sm.min(1.0, sm.max(0.0, margin / scale))
-
-
-def reference_within_limits(acceleration, params: QuadrotorParams, gains: BacksteppingGains,
-                            sm=DRAKE_MATH):
+def reference_within_limits(acceleration, params: QuadrotorParams, gains: BacksteppingGains):
     """1 if the reference acceleration alone passes the solver's limits unchanged, else 0.
 
-    The limits of §3: g + a_z >= min_vertical_acceleration, tilt <= tilt_limit,
-    |a + g e_z| <= max thrust / m. Where a limit acts the solver's angles are
-    no longer the unlimited ones the flatness formulas differentiate.
-    Written with squared norms and min/max so that it holds for every scalar
-    type (sm: quad_drake.scalar_math's functions for it).
+    Any scalar type; the law: quad_drake.laws.attitude_derivatives.
     """
-    fx, fy, fz = acceleration[0], acceleration[1], acceleration[2] + params.gravity
-    h2 = fx * fx + fy * fy
-    tan_tilt = math.tan(gains.tilt_limit)
-    a_max = params.max_thrust() / params.mass
-    return (_gate(fz - gains.min_vertical_acceleration, sm)
-            * _gate(fz * fz * tan_tilt * tan_tilt - h2, sm)
-            * _gate(a_max * a_max - h2 - fz * fz, sm))
+    return laws.reference_within_limits(*acceleration, vehicle_vector(params),
+                                        gain_vector(gains))
 
 
-def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity, sm=DRAKE_MATH):
-    """Rates [rad/s] and accelerations [rad/s^2] of roll_d, pitch_d along a reference.
-
-    The desired angles of §3 (without limits) for the reference acceleration
-    a_d are roll = atan2(w, rho), pitch = atan2(u, g + a_z), with
-    u = f_x cos(yaw) + f_y sin(yaw), w = f_x sin(yaw) - f_y cos(yaw),
-    rho = sqrt(u^2 + f_z^2), f = a_d + g e_z; they are differentiated
-    analytically using the jerk and snap, for a constant yaw (sm:
-    quad_drake.scalar_math's functions for the scalar type).
-    Returns (roll_dot, pitch_dot, roll_ddot, pitch_ddot).
-    """
-    cy, sy = sm.cos(yaw), sm.sin(yaw)
-    fx, fy, fz = acceleration[0], acceleration[1], acceleration[2] + gravity
-    jx, jy, jz = jerk
-    sx, s_y, sz = snap
-    u, du, ddu = fx * cy + fy * sy, jx * cy + jy * sy, sx * cy + s_y * sy
-    w, dw, ddw = fx * sy - fy * cy, jx * sy - jy * cy, sx * sy - s_y * cy
-    pitch_dot, pitch_ddot = _atan2_derivatives(u, du, ddu, fz, jz, sz)
-    rho = sm.sqrt(u * u + fz * fz)
-    drho = (u * du + fz * jz) / rho
-    ddrho = (du * du + u * ddu + jz * jz + fz * sz - drho * drho) / rho
-    roll_dot, roll_ddot = _atan2_derivatives(w, dw, ddw, rho, drho, ddrho)
-    return roll_dot, pitch_dot, roll_ddot, pitch_ddot
+def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity):
+    """(roll_dot, pitch_dot, roll_ddot, pitch_ddot) [rad/s, rad/s^2] of §3's angles along a
+    reference with acceleration [m/s^2], jerk [m/s^3] and snap [m/s^4], at constant yaw [rad]."""
+    return laws.flatness_attitude_derivatives(*acceleration, (*jerk, *snap), yaw, gravity)
 
 
 @TemplateSystem.define("FlatnessFeedforward_")
@@ -120,7 +73,9 @@ def FlatnessFeedforward_(T):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.gains = (gains or BacksteppingGains()).validate()
-            self._sm = scalar_math(T)
+            self._law = bind(laws.flatness_feedforward, target_for(T))
+            self._vehicle = np.array(vehicle_vector(self.params))
+            self._gains = np.array(gain_vector(self.gains))
             self._measured_heading = self.gains.effective_heading == "measured"
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
@@ -136,21 +91,12 @@ def FlatnessFeedforward_(T):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
         def _calc(self, context, output):
-            sm = self._sm
-            ref = self.reference_input_port.Eval(context).tolist()
-            js = self.reference_jerk_snap_input_port.Eval(context).tolist()
-            yaw = (self.state_input_port.Eval(context).item(5) if self._measured_heading
-                   else self.yaw_reference_input_port.Eval(context).item())
-            gate = reference_within_limits(ref[6:9], self.params, self.gains, sm)
-            # Where the gate is 0 the formulas may divide by zero (g + a_z = 0):
-            # evaluate them at a safe acceleration instead of masking a NaN.
-            safe = [ref[6], ref[7], sm.max(ref[8], self.gains.min_vertical_acceleration
-                                           - self.params.gravity)]
-            droll, dpitch, ddroll, ddpitch = flatness_attitude_derivatives(
-                safe, js[0:3], js[3:6], yaw, self.params.gravity, sm)
-            zero = 0.0 * gate
-            output.SetFromVector(np.array([gate * droll, gate * dpitch, zero,
-                                           gate * ddroll, gate * ddpitch, zero]))
+            yaw = (self.state_input_port.Eval(context)[5] if self._measured_heading
+                   else self.yaw_reference_input_port.Eval(context)[0])
+            output.SetFromVector(np.array(self._law(
+                self.reference_input_port.Eval(context),
+                self.reference_jerk_snap_input_port.Eval(context), yaw, self._vehicle,
+                self._gains)))
 
     return Impl
 
@@ -185,6 +131,8 @@ def CommandFilter_(T):
         def _construct(self, gains: BacksteppingGains | None = None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.gains = (gains or BacksteppingGains()).validate()
+            self._law = bind(laws.filter_accelerations, target_for(T))
+            self._gains = np.array(gain_vector(self.gains))
             self.attitude_reference_input_port = self.DeclareVectorInputPort(
                 "attitude_reference", 3)
             self.DeclareContinuousState(4)
@@ -198,9 +146,8 @@ def CommandFilter_(T):
             Impl._construct(self, other.gains, converter=converter)
 
         def _accelerations(self, context, x):
-            wn, zeta = self.gains.filter_bandwidth, self.gains.filter_damping
             cmd = self.attitude_reference_input_port.Eval(context)
-            return [wn * wn * (cmd[i] - x[i]) - 2 * zeta * wn * x[2 + i] for i in (0, 1)]
+            return self._law(cmd[0], cmd[1], x, self._gains)
 
         def _calc_reference(self, context, output):
             x = context.get_continuous_state_vector().CopyToVector()

@@ -1,72 +1,22 @@
 """Under-actuation solver: thrust and desired roll/pitch from accelerations (equations.md §3)."""
 
-import math
-
+import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.laws import attitude_reference as solver, bind, target_for
+from quad_drake.laws.layout import gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
-from quad_drake.scalar_math import DRAKE_MATH, scalar_math
 
 __all__ = ["AttitudeReferenceSolver", "AttitudeReferenceSolver_", "solve_attitude_reference",
            "acceleration_shortfall"]
 
-# Squared norms below this [(m/s^2)^2] count as zero when scaling a horizontal
-# demand; it keeps the scaling free of 0/0 without changing any real command.
-_TINY = 1e-18
-
-
-def _scale_to(hx, hy, limit, sm):
-    """(hx, hy) shrunk to norm <= limit (limit >= 0), smooth where no limit acts.
-
-    Works on squared norms so that AutoDiff sees no sqrt(0) at hover.
-    """
-    h2 = hx * hx + hy * hy
-    s2 = sm.min(1.0, limit * limit / sm.max(h2, _TINY))
-    s = sm.sqrt(s2)
-    return hx * s, hy * s
-
-
-def _limited_specific_thrust(acceleration_command, params: QuadrotorParams,
-                             gains: BacksteppingGains, sm):
-    """(hx, hy, az): the commanded specific thrust [m/s^2] after the limits of §3."""
-    Ux, Uy, Uz = acceleration_command
-    a_max = params.max_thrust() / params.mass
-    az = sm.min(sm.max(params.gravity + Uz, gains.min_vertical_acceleration), a_max)
-    hx, hy = _scale_to(Ux, Uy, az * math.tan(gains.tilt_limit), sm)
-    # Thrust limit: what is left of a_max after the vertical part (>= 0 by the clip).
-    hx, hy = _scale_to(hx, hy, sm.sqrt(sm.max(a_max * a_max - az * az, 0.0)), sm)
-    return hx, hy, az
-
-
-def _attitude_from_limited(limited, yaw_d, params: QuadrotorParams, sm):
-    """solve_attitude_reference from _limited_specific_thrust's (hx, hy, az)."""
-    m = params.mass
-    a_min = 4.0 * params.Kf * params.min_rotor_speed ** 2 / m
-    hx, hy, az = limited
-    # az >= min_vertical_acceleration > 0, so the direction is always defined;
-    # the minimum-thrust clamp changes only the magnitude, never the angles.
-    a_norm = sm.sqrt(hx * hx + hy * hy + az * az)
-    U1 = m * sm.max(a_norm, a_min)
-    cy, sy = sm.cos(yaw_d), sm.sin(yaw_d)
-    sin_roll = sm.min(sm.max((hx * sy - hy * cy) / a_norm, -1.0), 1.0)
-    roll_d = sm.asin(sin_roll)
-    pitch_d = sm.atan2(hx * cy + hy * sy, az)
-    return U1, roll_d, pitch_d
-
-
-def _shortfall_from_limited(acceleration_command, limited, params: QuadrotorParams, sm):
-    """acceleration_shortfall from _limited_specific_thrust's (hx, hy, az)."""
-    Ux, Uy, Uz = acceleration_command
-    hx, hy, az = limited
-    return sm.abs(Ux - hx) + sm.abs(Uy - hy) + sm.abs(params.gravity + Uz - az)
-
 
 def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParams,
-                             gains: BacksteppingGains, sm=DRAKE_MATH):
-    """Solve R(roll_d, pitch_d, yaw_d) e_z U1/m = (Ux, Uy, g + Uz) (§3).
+                             gains: BacksteppingGains):
+    """Solve R(roll_d, pitch_d, yaw_d) e_z U1/m = (Ux, Uy, g + Uz) (§3), any scalar type.
 
     yaw_d is the heading at which roll_d and pitch_d realise the thrust
     direction: the measured yaw (gains.heading = "measured") or the yaw
@@ -76,16 +26,16 @@ def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParam
     horizontal part is scaled so the tilt stays within tilt_limit; the total
     thrust stays within [4 Kf w_min^2, 4 Kf w_max^2] with vertical priority
     (the horizontal part shrinks first, then the vertical part is clipped).
-    Valid at any yaw; never NaN for finite inputs. sm: quad_drake.scalar_math's
-    functions for the scalar type.
+    Valid at any yaw; never NaN for finite inputs (quad_drake.laws.attitude_reference).
     Returns (U1 [N], roll_d [rad], pitch_d [rad]).
     """
-    return _attitude_from_limited(
-        _limited_specific_thrust(acceleration_command, params, gains, sm), yaw_d, params, sm)
+    v = vehicle_vector(params)
+    limited = solver.limited_specific_thrust(*acceleration_command, v, gain_vector(gains))
+    return solver.attitude_from_limited(*limited, yaw_d, v)
 
 
 def acceleration_shortfall(acceleration_command, params: QuadrotorParams,
-                           gains: BacksteppingGains, sm=DRAKE_MATH):
+                           gains: BacksteppingGains):
     """|requested - realised| specific thrust [m/s^2] (1-norm) after the limits of §3.
 
     Zero exactly when no limit of solve_attitude_reference acts. The position
@@ -93,9 +43,9 @@ def acceleration_shortfall(acceleration_command, params: QuadrotorParams,
     growing while the tilt limit holds the vehicle back would overshoot the
     target by what it stored.
     """
-    return _shortfall_from_limited(
-        acceleration_command, _limited_specific_thrust(acceleration_command, params, gains, sm),
-        params, sm)
+    v = vehicle_vector(params)
+    limited = solver.limited_specific_thrust(*acceleration_command, v, gain_vector(gains))
+    return solver.acceleration_shortfall(*acceleration_command, *limited, v)
 
 
 @TemplateSystem.define("AttitudeReferenceSolver_")
@@ -146,7 +96,9 @@ def AttitudeReferenceSolver_(T):
             self.yaw_reference_input_port = self.DeclareVectorInputPort(
                 "yaw_reference", 1)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
-            self._sm = scalar_math(T)
+            self._solution = bind(solver.solve, target_for(T))
+            self._vehicle = np.array(vehicle_vector(self.params))
+            self._gains = np.array(gain_vector(self.gains))
             self._measured_heading = self.gains.effective_heading == "measured"
 
             # One solve per context serves all three outputs.
@@ -168,15 +120,12 @@ def AttitudeReferenceSolver_(T):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
         def _calc_solution(self, context, value):
-            sm = self._sm
-            command = self.acceleration_command_input_port.Eval(context).tolist()
-            limited = _limited_specific_thrust(command, self.params, self.gains, sm)
-            yaw = self.yaw_reference_input_port.Eval(context).item()
-            heading = (self.state_input_port.Eval(context).item(5) if self._measured_heading
-                       else yaw)
-            U1, roll, pitch = _attitude_from_limited(limited, heading, self.params, sm)
-            value.set_value((U1, [roll, pitch, yaw],
-                             _shortfall_from_limited(command, limited, self.params, sm)))
+            command = self.acceleration_command_input_port.Eval(context)
+            yaw = self.yaw_reference_input_port.Eval(context)[0]
+            heading = self.state_input_port.Eval(context)[5] if self._measured_heading else yaw
+            U1, roll, pitch, shortfall = self._solution(command, heading, self._vehicle,
+                                                        self._gains)
+            value.set_value((U1, [roll, pitch, yaw], shortfall))
 
         def _calc_thrust(self, context, output):
             output.SetAtIndex(0, self._solution_cache.Eval(context)[0])

@@ -153,7 +153,7 @@ def body_rates(state, sm=DRAKE_MATH):
     """Omega = (p, q, r) [rad/s] from the 12-state: W(eta)^-1 eta_dot (docs/equations.md §1.4)."""
     phi, theta = state[3], state[4]
     return list(inverse_euler_rate_map(sm.cos(phi), sm.sin(phi), sm.cos(theta), sm.sin(theta),
-                                       state[9:12]))
+                                       *state[9:12]))
 
 
 def euler_from_rotation(R_cols, sm=DRAKE_MATH):
@@ -287,7 +287,7 @@ def GeometricController_(T):
                                      self.params, self.config, sm)
             l = self.params.arm_length
             request = (f, M[0] / l, M[1] / l, M[2])
-            omega, clipping = mix(request, self.params, mode="desaturating", sm=sm)
+            omega, clipping = mix(request, self.params, mode="desaturating")
             value.set_value((omega, np.array(request), np.array(euler_from_rotation(Rd, sm)),
                              clipping))
 

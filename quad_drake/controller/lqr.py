@@ -302,7 +302,7 @@ def LqrController_(T):
             # stays a request for less thrust rather than more.
             request = self.params.thrust_and_torques_from_squared_speeds(
                 [wi * sm.abs(wi) for wi in w])
-            omega, clipping = mix(request, self.params, mode="desaturating", sm=sm)
+            omega, clipping = mix(request, self.params, mode="desaturating")
             value.set_value((omega, np.array(request), np.array(attitude), clipping))
 
     return Impl

@@ -6,61 +6,25 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, integration_enabled
-from quad_drake.scalar_math import scalar_math
+from quad_drake.laws import bind, mixer, position, target_for
+from quad_drake.laws.attitude_reference import SHORTFALL_FREEZE_SCALE
+from quad_drake.laws.layout import gain_vector
 
-# Acceleration shortfall [m/s^2] at which the integrals are fully frozen: a
-# limit that removes a millimetre per second squared already counts.
-_SHORTFALL_FREEZE_SCALE = 1e-3
-
-__all__ = ["PositionLoop", "PositionLoop_", "position_law", "channel_coefficients",
-           "position_coefficients",
-           "position_command", "position_errors"]
+__all__ = ["PositionLoop", "PositionLoop_", "position_law"]
 
 
 def position_law(state, reference, chi, gains: BacksteppingGains):
-    """Commanded accelerations (Ux, Uy, Uz) [m/s^2] and the integral rates.
+    """Commanded accelerations (Ux, Uy, Uz) [m/s^2] and the integral rates, any scalar.
 
     state: the plant's 12-state; reference: [p_d (m), v_d (m/s), a_d (m/s^2)]
     for x, y, z; chi: integrals of the position errors [m s] in x, y, z order.
-    Uses Eq. (*) of §2.1 per axis: U = a_d + (1 - c_a^2 + lambda) e_a
-    + (c_a + c_b) e_b - c_a lambda chi, with e_b = c_a e_a + v_d + lambda chi - v.
-    The a_d feed-forward is dropped when gains.paper_faithful.
-    Returns (U (3,), chi_dot (3,)) where chi_dot is the position error e_a [m].
+    Eq. (*) of §2.1 per axis (quad_drake.laws.position); the a_d feed-forward
+    is dropped when gains.paper_faithful. Returns (U (3,), chi_dot (3,))
+    where chi_dot is the position error e_a [m].
     """
-    return (np.array(position_command(state, reference, chi, position_coefficients(gains))),
-            np.array(position_errors(state, reference)))
-
-
-def channel_coefficients(gains: BacksteppingGains, axes) -> tuple:
-    """Per axis: (c_a, lambda, 1 - c_a^2 + lambda, c_a + c_b, c_a lambda), the
-    gain products of §2.1 (*), computed once per system rather than per step."""
-    rows = []
-    for axis in axes:
-        c_a, c_b, lam = gains.channel(axis)
-        rows.append((c_a, lam, 1 - c_a * c_a + lam, c_a + c_b, c_a * lam))
-    return tuple(rows)
-
-
-def position_coefficients(gains: BacksteppingGains) -> tuple:
-    """channel_coefficients for x, y, z, and whether the a_d feed-forward is used."""
-    return channel_coefficients(gains, ("x", "y", "z")), not gains.paper_faithful
-
-
-def position_command(state, reference, chi, coefficients) -> list:
-    """position_law's (Ux, Uy, Uz) [m/s^2] with position_coefficients(gains)."""
-    rows, feedforward = coefficients
-    U = []
-    for i, (c_a, lam, k_a, k_b, k_chi) in enumerate(rows):
-        e_a = reference[i] - state[i]
-        e_b = c_a * e_a + reference[3 + i] + lam * chi[i] - state[6 + i]
-        U.append((reference[6 + i] if feedforward else 0.0) + k_a * e_a + k_b * e_b
-                 - k_chi * chi[i])
-    return U
-
-
-def position_errors(state, reference) -> list:
-    """e_a = p_d - p for x, y, z [m] (position_law's integral rates)."""
-    return [reference[0] - state[0], reference[1] - state[1], reference[2] - state[2]]
+    out = position.position_command(state, reference, chi, gain_vector(gains),
+                                    not gains.paper_faithful)
+    return np.array(out[:3]), np.array(out[3:])
 
 
 @TemplateSystem.define("PositionLoop_")
@@ -98,8 +62,11 @@ def PositionLoop_(T):
         def _construct(self, gains: BacksteppingGains | None = None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.gains = (gains or BacksteppingGains()).validate()
-            self._coefficients = position_coefficients(self.gains)
-            self._sm = scalar_math(T)
+            target = target_for(T)
+            self._law = bind(position.position_command, target)
+            self._freeze = bind(mixer.freeze, target)
+            self._gains = np.array(gain_vector(self.gains))
+            self._feedforward = not self.gains.paper_faithful
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.rotor_saturation_input_port = self.DeclareVectorInputPort(
@@ -117,19 +84,21 @@ def PositionLoop_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.gains, converter=converter)
 
+        def _command(self, context):
+            chi = context.get_continuous_state_vector().CopyToVector()
+            return self._law(self.state_input_port.Eval(context),
+                             self.reference_input_port.Eval(context), chi, self._gains,
+                             self._feedforward)
+
         def _calc_command(self, context, output):
-            chi = context.get_continuous_state_vector().CopyToVector().tolist()
-            output.SetFromVector(np.array(position_command(
-                self.state_input_port.Eval(context).tolist(),
-                self.reference_input_port.Eval(context).tolist(), chi, self._coefficients)))
+            output.SetFromVector(np.array(self._command(context)[:3]))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
-            errors = position_errors(self.state_input_port.Eval(context).tolist(),
-                                     self.reference_input_port.Eval(context).tolist())
             enabled = integration_enabled(
-                self, context, (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE),
-                (self.acceleration_shortfall_input_port, _SHORTFALL_FREEZE_SCALE),
-                sm=self._sm)
+                self, context, self._freeze,
+                (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE),
+                (self.acceleration_shortfall_input_port, SHORTFALL_FREEZE_SCALE))
+            errors = self._command(context)[3:]
             derivatives.get_mutable_vector().SetFromVector(
                 np.array([e * enabled for e in errors]))
 

@@ -6,6 +6,9 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from quad_drake.laws import bind, target_for
+from quad_drake.laws.motor import motor_lag
+
 __all__ = ["MotorDynamics", "MotorDynamics_"]
 
 
@@ -13,7 +16,7 @@ __all__ = ["MotorDynamics", "MotorDynamics_"]
 def MotorDynamics_(T):
 
     class Impl(LeafSystem_[T]):
-        """omega_dot = (omega_cmd - omega) / time_constant for each of the four rotors.
+        """omega_dot = (omega_cmd - omega) / time_constant for each rotor (quad_drake.laws.motor).
 
         .. pydrake_system::
 
@@ -39,6 +42,7 @@ def MotorDynamics_(T):
                 raise ValueError(f"MotorDynamics time_constant = {time_constant!r}: "
                                  "must be a finite number > 0 (s)")
             self.time_constant = float(time_constant)
+            self._law = bind(motor_lag, target_for(T))
             self.initial_speeds = np.asarray(initial_speeds, float).reshape(4)
             self.rotor_speed_commands_input_port = self.DeclareVectorInputPort(
                 "rotor_speed_commands", 4)
@@ -52,7 +56,8 @@ def MotorDynamics_(T):
         def DoCalcTimeDerivatives(self, context, derivatives):
             w = context.get_continuous_state_vector().CopyToVector()
             w_cmd = self.rotor_speed_commands_input_port.Eval(context)
-            derivatives.get_mutable_vector().SetFromVector((w_cmd - w) / self.time_constant)
+            derivatives.get_mutable_vector().SetFromVector(
+                self._law(w_cmd, w, self.time_constant))
 
     return Impl
 

@@ -1,7 +1,7 @@
 """The fused fast path: plant and controller in one LeafSystem (scenario backend: fused).
 
-- equations.py: the closed loop's time derivative as one numba-compiled
-  function, transcribed from the modular systems (which stay the source of truth).
+- the derivative is quad_drake.laws.closed_loop, the composition of the
+  laws the modular systems evaluate, compiled with numba;
 - system.py: FusedQuadrotorLoop, the LeafSystem around it, with the ports
   and logged outputs of QuadrotorPlant and IntegralBacksteppingController.
 """

@@ -10,7 +10,9 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from quad_drake.config import ConfigError
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.fused import equations as eq
+from quad_drake.laws import bind, closed_loop
+from quad_drake.laws.closed_loop import FILTER_AT, N_OUTPUTS
+from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 
@@ -26,18 +28,6 @@ def check_fused_supported(disturbances) -> None:
     if disturbances.sensor_noise.is_active:
         raise ConfigError("sensor_noise is not supported with backend = 'fused' "
                           "(use backend: modular)")
-
-
-def _vehicle_vector(p: QuadrotorParams) -> np.ndarray:
-    v = np.empty(eq.N_VEHICLE)
-    v[eq.V_MASS], v[eq.V_GRAVITY], v[eq.V_ARM] = p.mass, p.gravity, p.arm_length
-    v[eq.V_IXX], v[eq.V_IYY], v[eq.V_IZZ], v[eq.V_JR] = p.Ixx, p.Iyy, p.Izz, p.Jr
-    v[eq.V_KF], v[eq.V_KM] = p.Kf, p.Km
-    # The same Python expressions as the modular systems, so the constants match bit for bit.
-    v[eq.V_LO], v[eq.V_HI] = p.min_rotor_speed ** 2, p.max_rotor_speed ** 2
-    v[eq.V_A_MAX] = p.max_thrust() / p.mass
-    v[eq.V_A_MIN] = 4.0 * p.Kf * p.min_rotor_speed ** 2 / p.mass
-    return v
 
 
 class FusedQuadrotorLoop(LeafSystem):
@@ -71,8 +61,8 @@ class FusedQuadrotorLoop(LeafSystem):
     state from the context reads them), then the position and attitude
     integrals (3 + 3), the command filter's 4 in "filter" mode, and the 4
     actual rotor speeds when motor_time_constant > 0 (default: the plant's
-    hover speed). The derivative is quad_drake.fused.equations.closed_loop,
-    a transcription of the modular systems' equations compiled with numba.
+    hover speed). The derivative is quad_drake.laws.closed_loop.closed_loop,
+    the composition of the laws the modular systems evaluate, compiled with numba.
     Float only: for linearization use the modular controller.
     """
 
@@ -92,29 +82,13 @@ class FusedQuadrotorLoop(LeafSystem):
         self.plant_params = (plant_params or self.params).validate()
         self.model = model
         mode = g.effective_attitude_derivatives
-        self._cv = _vehicle_vector(self.params)
-        self._minv = np.ascontiguousarray(self.params.inverse_mixing_matrix())
-        self._pv = _vehicle_vector(self.plant_params)
-        self._mmix = np.ascontiguousarray(self.plant_params.mixing_matrix())
-        gv = np.zeros(eq.N_GAINS)
-        for i, axis in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
-            gv[eq.G_CA + i], gv[eq.G_CB + i], gv[eq.G_LAM + i] = g.channel(axis)
-        gv[eq.G_WN], gv[eq.G_ZETA] = g.filter_bandwidth, g.filter_damping
-        gv[eq.G_MIN_VERTICAL] = g.min_vertical_acceleration
-        gv[eq.G_TAN_TILT] = math.tan(g.tilt_limit)
-        gv[eq.G_MOTOR_TAU] = motor_time_constant
-        self._gv = gv
-        flags = np.zeros(eq.N_FLAGS, dtype=np.int64)
-        flags[eq.F_MODEL_PAPER] = model == "paper"
-        flags[eq.F_DERIVATIVES] = {"zero": eq.DERIVATIVES_ZERO, "filter": eq.DERIVATIVES_FILTER,
-                                   "flatness": eq.DERIVATIVES_FLATNESS}[mode]
-        flags[eq.F_PAPER_FAITHFUL] = g.paper_faithful
-        flags[eq.F_HEADING_MEASURED] = g.effective_heading == "measured"
-        flags[eq.F_MIXER_CLIP] = g.effective_mixer == "clip"
-        flags[eq.F_GYRO] = g.gyro_compensation and self.params.Jr != 0
-        flags[eq.F_ANTI_WINDUP] = g.anti_windup
-        flags[eq.F_MOTOR] = motor_time_constant > 0
-        self._flags = flags
+        self._cv = np.array(vehicle_vector(self.params))
+        self._pv = np.array(vehicle_vector(self.plant_params))
+        self._gv = np.array(gain_vector(g))
+        self._switches = np.array(backstepping_switches(g, self.params), dtype=np.int64)
+        self._paper_plant = model == "paper"
+        self._law = bind(closed_loop.closed_loop, "numba")
+        self._outputs_law = bind(closed_loop.closed_loop_outputs, "numba")
         self.motor_time_constant = float(motor_time_constant)
 
         self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
@@ -134,13 +108,13 @@ class FusedQuadrotorLoop(LeafSystem):
         self._zeros6 = np.zeros(6)
         # Compile (or load from numba's cache) now, at build time: a first
         # compile inside a simulation would take seconds of its wall time.
-        eq.closed_loop(x0, np.zeros(9), self._zeros6, 0.0, self._zeros6, self._cv, self._minv,
-                       self._pv, self._mmix, gv, flags, np.empty(n), np.empty(eq.N_OUTPUTS))
+        self._call(x0, np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
+                   np.empty(N_OUTPUTS))
         # One evaluation per context gives the derivative and all three logged
         # outputs: [xdot (n), rotor_speeds, thrust_and_torques, attitude_reference].
         self._evaluation = self.DeclareCacheEntry(
             "fused closed-loop evaluation", ValueProducer(
-                allocate=lambda: AbstractValue.Make(np.zeros(n + eq.N_OUTPUTS)),
+                allocate=lambda: AbstractValue.Make(np.zeros(n + N_OUTPUTS)),
                 calc=self._evaluate))
         state_only = {self.xc_ticket()}
         self.state_output_port = self.DeclareVectorOutputPort(
@@ -153,7 +127,7 @@ class FusedQuadrotorLoop(LeafSystem):
             setattr(self, f"{name}_output_port", port)
         self.actual_rotor_speeds_output_port = None
         if self.motor_time_constant > 0:
-            motor_at = 22 if mode == "filter" else 18
+            motor_at = FILTER_AT + (4 if mode == "filter" else 0)
             self.actual_rotor_speeds_output_port = self.DeclareVectorOutputPort(
                 "actual_rotor_speeds", 4, lambda context, output: output.SetFromVector(
                     context.get_continuous_state_vector().CopyToVector()[motor_at:]),
@@ -192,11 +166,11 @@ class FusedQuadrotorLoop(LeafSystem):
             jss = (np.ascontiguousarray(np.vstack([jerk_snap.vector_values(times),
                                                    snap.vector_values(times)]).T)
                    if self.needs_jerk_snap else np.zeros((count, 6)))
-            outputs = np.empty((count, eq.N_OUTPUTS))
-            eq.closed_loop_outputs(np.ascontiguousarray(states.T), refs, jss, float(yaw),
-                                   np.ascontiguousarray(np.tile(dist, (count, 1))), self._cv,
-                                   self._minv, self._pv, self._mmix, self._gv, self._flags,
-                                   outputs)
+            outputs = np.empty((count, N_OUTPUTS))
+            self._outputs_law(np.ascontiguousarray(states.T), refs, jss, float(yaw),
+                              np.ascontiguousarray(np.tile(dist, (count, 1))), self._cv,
+                              self._gv, self._switches, self._pv, self._paper_plant,
+                              self.motor_time_constant, np.empty(self._n), outputs)
             data = {"reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
                     "thrust_and_torques": outputs[:, 4:8].T,
                     "attitude_reference": outputs[:, 8:11].T}
@@ -213,10 +187,13 @@ class FusedQuadrotorLoop(LeafSystem):
               else self._zeros6)
         port = self.disturbance_input_port
         dist = port.Eval(context) if port.HasValue(context) else self._zeros6
-        eq.closed_loop(x, self.reference_input_port.Eval(context), js,
-                       self.yaw_reference_input_port.Eval(context)[0], dist, self._cv,
-                       self._minv, self._pv, self._mmix, self._gv, self._flags,
-                       result[:self._n], result[self._n:])
+        self._call(x, self.reference_input_port.Eval(context), js,
+                   self.yaw_reference_input_port.Eval(context)[0], dist, result[:self._n],
+                   result[self._n:])
+
+    def _call(self, x, reference, jerk_snap, yaw, disturbance, xdot, outputs):
+        self._law(x, reference, jerk_snap, yaw, disturbance, self._cv, self._gv, self._switches,
+                  self._pv, self._paper_plant, self.motor_time_constant, xdot, outputs)
 
     def _calc_state(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:12])

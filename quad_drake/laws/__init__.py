@@ -1,0 +1,18 @@
+"""The equations of the closed loop, each written once (docs/equations.md says which is where).
+
+- rigid_body: the plant (Eq. 10 mixing, Eq. 8 rate maps, §1.4 and §1.5);
+- mixer: the inverse mixing within the rotor limits, and the integral freeze;
+- position: the translational backstepping law (§2.1, §2.3);
+- attitude_reference: the under-actuation solver (§3);
+- attitude_derivatives: flatness feed-forward and command filter (§2.4);
+- attitude: the rotational backstepping law (§2.2);
+- motor: the first-order motor lag;
+- closed_loop: their composition, the fused system's derivative.
+
+binding.bind runs any of them on pydrake.math (AutoDiffXd, Expression),
+on Python floats, or compiled with numba.
+"""
+
+from quad_drake.laws.binding import TARGETS, bind, law, target_for
+
+__all__ = ["TARGETS", "bind", "law", "target_for"]

@@ -1,0 +1,92 @@
+"""Plant and integral backstepping controller as one derivative: the composition of the laws.
+
+The modular diagram wires the same laws through ports; here they are called
+in the diagram's order on one state vector, which is what the fused and
+batched systems integrate.
+"""
+
+from quad_drake.laws.attitude import attitude_torques
+from quad_drake.laws.attitude_derivatives import filter_accelerations, flatness_feedforward
+from quad_drake.laws.attitude_reference import SHORTFALL_FREEZE_SCALE, solve
+from quad_drake.laws.binding import law
+from quad_drake.laws.layout import (DERIVATIVES_FILTER, DERIVATIVES_FLATNESS, S_ANTI_WINDUP,
+                                    S_DERIVATIVES, S_GYRO, S_HEADING_MEASURED, S_MIXER_CLIP,
+                                    S_PAPER_FAITHFUL)
+from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE, freeze, mix
+from quad_drake.laws.motor import motor_lag
+from quad_drake.laws.position import position_command
+from quad_drake.laws.rigid_body import rigid_body_derivatives
+from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
+
+__all__ = ["closed_loop", "FILTER_AT", "N_OUTPUTS"]
+
+FILTER_AT = 18  # the command filter's 4 states follow the plant's 12 and the 6 integrals
+N_OUTPUTS = 11  # rotor_speeds (4), thrust_and_torques (4), attitude_reference (3)
+
+
+@law
+def closed_loop(x, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau, xdot, out):
+    """Time derivative of the closed loop into xdot, its logged outputs into out.
+
+    x: plant state (12), position integrals (3), attitude integrals (3), the
+    command filter's [roll_f, pitch_f, roll_f', pitch_f'] in filter mode,
+    then the 4 actual rotor speeds [rad/s] when motor_tau > 0 [s]. ref (9),
+    js (6) [m/s^3, m/s^4], yaw_ref [rad], dist (6) [N, N m]: the modular
+    systems' inputs. cv, g, s: the controller's vehicle, gain and switch
+    vectors; pv: the simulated vehicle; paper_plant: the §1.5 plant model.
+    out: commanded rotor speeds (4), U1..U4 (4), attitude reference (3).
+    """
+    small_angle = s[S_PAPER_FAITHFUL] != 0
+    mode = s[S_DERIVATIVES]
+    Ux, Uy, Uz, ex, ey, ez = position_command(x, ref, x[12:15], g, not small_angle)
+    heading = x[5] if s[S_HEADING_MEASURED] != 0 else yaw_ref
+    U1, roll_d, pitch_d, shortfall = solve((Ux, Uy, Uz), heading, cv, g)
+    d0, d1, d2, d3, d4, d5 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    motor_at = FILTER_AT
+    if mode == DERIVATIVES_FILTER:
+        f = x[FILTER_AT:FILTER_AT + 4]
+        acc0, acc1 = filter_accelerations(roll_d, pitch_d, f, g)
+        xdot[FILTER_AT], xdot[FILTER_AT + 1] = f[2], f[3]
+        xdot[FILTER_AT + 2], xdot[FILTER_AT + 3] = acc0, acc1
+        roll_d, pitch_d = f[0], f[1]
+        d0, d1, d3, d4 = f[2], f[3], acc0, acc1
+        motor_at = FILTER_AT + 4
+    elif mode == DERIVATIVES_FLATNESS:
+        d0, d1, d2, d3, d4, d5 = flatness_feedforward(ref, js, heading, cv, g)
+    clip = s[S_MIXER_CLIP] != 0
+    U2, U3, U4, e0, e1, e2 = attitude_torques(
+        x, (roll_d, pitch_d, yaw_ref), (d0, d1, d2, d3, d4, d5), x[15:18], U1, cv, g,
+        small_angle, s[S_GYRO] != 0, clip)
+    w0, w1, w2, w3, clipping = mix(U1, U2, U3, U4, cv, clip)
+    enabled_attitude, enabled_position = 1.0, 1.0
+    if s[S_ANTI_WINDUP] != 0:
+        enabled_attitude = freeze(clipping, ROTOR_FREEZE_SCALE)
+        enabled_position = enabled_attitude
+        if not small_angle:
+            enabled_position = enabled_position * freeze(shortfall, SHORTFALL_FREEZE_SCALE)
+    xdot[12], xdot[13], xdot[14] = ex * enabled_position, ey * enabled_position, \
+        ez * enabled_position
+    xdot[15], xdot[16], xdot[17] = e0 * enabled_attitude, e1 * enabled_attitude, \
+        e2 * enabled_attitude
+    a0, a1, a2, a3 = w0, w1, w2, w3
+    if motor_tau > 0:
+        a0, a1, a2, a3 = x[motor_at], x[motor_at + 1], x[motor_at + 2], x[motor_at + 3]
+        xdot[motor_at] = motor_lag(w0, a0, motor_tau)
+        xdot[motor_at + 1] = motor_lag(w1, a1, motor_tau)
+        xdot[motor_at + 2] = motor_lag(w2, a2, motor_tau)
+        xdot[motor_at + 3] = motor_lag(w3, a3, motor_tau)
+    plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, pv, paper_plant)
+    for i in range(12):
+        xdot[i] = plant[i]
+    out[0], out[1], out[2], out[3] = w0, w1, w2, w3
+    out[4], out[5], out[6], out[7] = U1, U2, U3, U4
+    out[8], out[9], out[10] = roll_d, pitch_d, yaw_ref
+
+
+@law
+def closed_loop_outputs(states, refs, jss, yaw_ref, dists, cv, g, s, pv, paper_plant, motor_tau,
+                        xdot, outputs):
+    """closed_loop's logged outputs at N points: rows of states, refs, jss, dists into outputs."""
+    for j in range(states.shape[0]):
+        closed_loop(states[j], refs[j], jss[j], yaw_ref, dists[j], cv, g, s, pv, paper_plant,
+                    motor_tau, xdot, outputs[j])

@@ -1,0 +1,71 @@
+"""The parameter vectors the laws read: the vehicle's and the backstepping gains'.
+
+Laws take parameters as flat sequences of floats (and switches as ints) so
+that the same source runs on Python scalars and compiled with numba; this
+module names the indices and builds the vectors from the dataclasses.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["vehicle_vector", "gain_vector", "backstepping_switches"]
+
+# Vehicle: physical constants, the rotor-speed limits, derived accelerations.
+V_MASS, V_GRAVITY, V_ARM, V_IXX, V_IYY, V_IZZ, V_JR, V_KF, V_KM = range(9)
+V_LO, V_HI = 9, 10  # min_rotor_speed^2, max_rotor_speed^2 [(rad/s)^2]
+V_A_MAX, V_A_MIN = 11, 12  # max and min thrust / mass [m/s^2]
+N_VEHICLE = 13
+
+# Backstepping gains: per channel (x, y, z, roll, pitch, yaw) the products of
+# equations.md §2.1 (*): c_a, lambda, 1 - c_a^2 + lambda, c_a + c_b, c_a lambda.
+G_CHANNELS = 0
+G_PER_CHANNEL = 5
+G_WN, G_ZETA, G_MIN_VERTICAL, G_TAN_TILT = 30, 31, 32, 33
+N_GAINS = 34
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+# Backstepping switches (ints).
+S_PAPER_FAITHFUL, S_DERIVATIVES, S_HEADING_MEASURED, S_MIXER_CLIP = 0, 1, 2, 3
+S_GYRO, S_ANTI_WINDUP = 4, 5
+N_SWITCHES = 6
+DERIVATIVES_ZERO, DERIVATIVES_FILTER, DERIVATIVES_FLATNESS = 0, 1, 2
+DERIVATIVE_MODES = {"zero": DERIVATIVES_ZERO, "filter": DERIVATIVES_FILTER,
+                    "flatness": DERIVATIVES_FLATNESS}
+
+
+def vehicle_vector(p) -> tuple:
+    """The vehicle vector of QuadrotorParams ``p`` (a tuple of N_VEHICLE floats)."""
+    v = [0.0] * N_VEHICLE
+    v[V_MASS], v[V_GRAVITY], v[V_ARM] = p.mass, p.gravity, p.arm_length
+    v[V_IXX], v[V_IYY], v[V_IZZ], v[V_JR] = p.Ixx, p.Iyy, p.Izz, p.Jr
+    v[V_KF], v[V_KM] = p.Kf, p.Km
+    v[V_LO], v[V_HI] = p.min_rotor_speed ** 2, p.max_rotor_speed ** 2
+    v[V_A_MAX] = p.max_thrust() / p.mass
+    v[V_A_MIN] = 4.0 * p.Kf * p.min_rotor_speed ** 2 / p.mass
+    return tuple(float(x) for x in v)
+
+
+def gain_vector(g) -> tuple:
+    """The gain vector of BacksteppingGains ``g`` (a tuple of N_GAINS floats)."""
+    v = [0.0] * N_GAINS
+    for i, axis in enumerate(AXES):
+        c_a, c_b, lam = g.channel(axis)
+        v[G_CHANNELS + G_PER_CHANNEL * i:G_CHANNELS + G_PER_CHANNEL * (i + 1)] = (
+            c_a, lam, 1 - c_a * c_a + lam, c_a + c_b, c_a * lam)
+    v[G_WN], v[G_ZETA] = g.filter_bandwidth, g.filter_damping
+    v[G_MIN_VERTICAL] = g.min_vertical_acceleration
+    v[G_TAN_TILT] = math.tan(g.tilt_limit)
+    return tuple(float(x) for x in v)
+
+
+def backstepping_switches(g, params) -> tuple:
+    """The switches of BacksteppingGains ``g`` for the controller's vehicle ``params``."""
+    s = [0] * N_SWITCHES
+    s[S_PAPER_FAITHFUL] = int(g.paper_faithful)
+    s[S_DERIVATIVES] = DERIVATIVE_MODES[g.effective_attitude_derivatives]
+    s[S_HEADING_MEASURED] = int(g.effective_heading == "measured")
+    s[S_MIXER_CLIP] = int(g.effective_mixer == "clip")
+    s[S_GYRO] = int(g.gyro_compensation and params.Jr != 0)
+    s[S_ANTI_WINDUP] = int(g.anti_windup)
+    return tuple(s)

@@ -1,0 +1,74 @@
+"""The quadrotor rigid body (docs/equations.md §1): Eq. 10 mixing, Eq. 8 rate maps, §1.4/§1.5."""
+
+from quad_drake.laws.binding import law
+from quad_drake.laws.layout import V_ARM, V_GRAVITY, V_IXX, V_IYY, V_IZZ, V_JR, V_KF, V_KM, V_MASS
+from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
+
+__all__ = ["inverse_euler_rate_map", "euler_rate_coupling", "thrust_and_torques",
+           "rigid_body_derivatives"]
+
+
+@law
+def inverse_euler_rate_map(cf, sf, ct, st, a, b, c):
+    """W(eta)^-1 (a, b, c) from cos/sin of roll (cf, sf) and pitch (ct, st) (Eq. 8 inverted)."""
+    return (a - st * c, cf * b + sf * ct * c, -sf * b + cf * ct * c)
+
+
+@law
+def euler_rate_coupling(cf, sf, ct, st, dphi, dtheta, dpsi):
+    """d/dt(W^-1) eta_dot [rad/s^2]: Omega_dot = W^-1 eta_ddot + this."""
+    return (-ct * dtheta * dpsi,
+            -sf * dphi * dtheta + (cf * ct * dphi - sf * st * dtheta) * dpsi,
+            -cf * dphi * dtheta - (sf * ct * dphi + cf * st * dtheta) * dpsi)
+
+
+@law
+def thrust_and_torques(s0, s1, s2, s3, v):
+    """Eq. 10 on squared rotor speeds [(rad/s)^2]: U1 [N], U2 [N], U3 [N], U4 [N m]."""
+    b, d = v[V_KF], v[V_KM]
+    return (b * s0 + b * s1 + b * s2 + b * s3, -b * s1 + b * s3, -b * s0 + b * s2,
+            d * s0 + -d * s1 + d * s2 + -d * s3)
+
+
+@law
+def rigid_body_derivatives(x, w0, w1, w2, w3, dist, v, paper):
+    """Time derivative of the 12-state (§1.4; §1.5 when ``paper``), as a 12-tuple.
+
+    x: [x, y, z, roll, pitch, yaw, xdot, ydot, zdot, rolldot, pitchdot, yawdot]
+    (m, rad, m/s, rad/s; ZYX Euler angles, z up); w0..w3: rotor speeds
+    [rad/s]; dist: world force [N] then body torque [N m]; v: the vehicle
+    vector (quad_drake.laws.layout).
+    """
+    U1, U2, U3, U4 = thrust_and_torques(w0 * w0, w1 * w1, w2 * w2, w3 * w3, v)
+    omega_r = w0 - w1 + w2 - w3  # Eq. 6; rotors 1 and 3 spin clockwise
+    phi, theta, psi = x[3], x[4], x[5]
+    dphi, dtheta, dpsi = x[9], x[10], x[11]
+    m, g, l = v[V_MASS], v[V_GRAVITY], v[V_ARM]
+    Ix, Iy, Iz, Jr = v[V_IXX], v[V_IYY], v[V_IZZ], v[V_JR]
+    cf, sf = sm.cos(phi), sm.sin(phi)
+    ct, st = sm.cos(theta), sm.sin(theta)
+    cp, sp = sm.cos(psi), sm.sin(psi)
+    # Eq. 4: the thrust acts along the body z axis, R e_z.
+    ax = (cf * st * cp + sf * sp) * U1 / m + dist[0] / m
+    ay = (cf * st * sp - sf * cp) * U1 / m + dist[1] / m
+    az = cf * ct * U1 / m - g + dist[2] / m
+    if paper:
+        ddphi = (Iy - Iz) / Ix * dtheta * dpsi + Jr / Ix * dtheta * omega_r \
+            + (l * U2 + dist[3]) / Ix
+        ddtheta = (Iz - Ix) / Iy * dphi * dpsi - Jr / Iy * dphi * omega_r \
+            + (l * U3 + dist[4]) / Iy
+        ddpsi = (Ix - Iy) / Iz * dphi * dtheta + (U4 + dist[5]) / Iz
+    else:
+        p, q, r = inverse_euler_rate_map(cf, sf, ct, st, dphi, dtheta, dpsi)
+        # J Omega_dot = tau - Omega x J Omega + Jr Omega_r (q, -p, 0).
+        dp = ((Iy - Iz) * q * r + Jr * omega_r * q + l * U2 + dist[3]) / Ix
+        dq = ((Iz - Ix) * p * r - Jr * omega_r * p + l * U3 + dist[4]) / Iy
+        dr = ((Ix - Iy) * p * q + U4 + dist[5]) / Iz
+        # eta_ddot = W (Omega_dot - d/dt(W^-1) eta_dot).
+        c0, c1, c2 = euler_rate_coupling(cf, sf, ct, st, dphi, dtheta, dpsi)
+        h0, h1, h2 = dp - c0, dq - c1, dr - c2
+        tt = sm.tan(theta)
+        ddphi = h0 + sf * tt * h1 + cf * tt * h2
+        ddtheta = cf * h1 - sf * h2
+        ddpsi = (sf * h1 + cf * h2) / ct
+    return (x[6], x[7], x[8], dphi, dtheta, dpsi, ax, ay, az, ddphi, ddtheta, ddpsi)
