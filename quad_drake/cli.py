@@ -191,8 +191,9 @@ def _cmd_fly(args) -> int:
     sources = Sources(scenario=source, scenario_file=str(_scenario_source(args.scenario)),
                       gains=gains_source)
     try:
-        result = mission.fly(scenario, meshcat=meshcat, progress=_ProgressBar(), sources=sources)
-    except ValueError as e:  # planning or run-length errors: name the file
+        result = mission.fly(scenario.resolved(), meshcat=meshcat, progress=_ProgressBar(),
+                             sources=sources)
+    except ValueError as e:  # forest, planning or run-length errors: name the file
         raise ConfigError(f"{args.scenario or 'paper_forest.yaml'}: {e}") from None
     except SimulationError as e:
         print(f"quad-drake fly: error: {e} ({len(e.logs.time)} samples were logged)",

@@ -24,10 +24,10 @@ from quad_drake.config import ConfigError
 from quad_drake.disturbances import Disturbances, wind
 from quad_drake.limits import MAX_LOG_SAMPLES
 from quad_drake.planning import NoPathError, PlanResult, plan_path
-from quad_drake.planning.random_forest import describe_forest, resolve_forest
+from quad_drake.planning.random_forest import describe_forest
 from quad_drake.planning.world import CLEARANCE_DEFINITION, clearance_beyond_radius
 from quad_drake.progress import Step
-from quad_drake.scenario import Scenario
+from quad_drake.scenario import ResolvedScenario, Scenario
 from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
                                    TrackingLoop, add_tracking_loop, sample_times, simulate,
                                    with_hold)
@@ -74,7 +74,7 @@ class MissionDiagram:
 class FlightResult:
     """What fly() returns: the plan, the logs and the metrics of one run."""
 
-    scenario: Scenario
+    scenario: ResolvedScenario  # what flew: its world holds the generated forest
     plan: Plan
     trajectory: Trajectory
     logs: TrackingLogs
@@ -111,10 +111,11 @@ def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
     minimum snap (MinSnapTrajectory). planner.kind gcs: the GcsPlan, which is
     its own trajectory (returned twice).
 
-    A random forest (scenario.forest) is generated first; when it has no path
-    the NoPathError names its seed and obstacle counts.
+    A Scenario is resolved first (Scenario.resolved(): validated, a random
+    forest generated); a ResolvedScenario is planned as it is. When a random
+    forest has no path the NoPathError names its seed and obstacle counts.
     """
-    scenario = resolve_forest(scenario)
+    scenario = scenario.resolved()
     if scenario.planner.kind == "gcs":
         from quad_drake.planning.gcs import plan_gcs
         plan = plan_gcs(scenario, config=scenario.gcs)
@@ -148,9 +149,9 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
     plan, trajectory: reuse an existing plan (default: plan_mission(scenario)).
     meshcat: a pydrake Meshcat; when given, a SceneGraph with the forest and
         the vehicle (primitives only) and a MeshcatVisualizer are added.
-    A random forest (scenario.forest) is generated first, as in fly().
+    A Scenario is resolved first, as in fly().
     """
-    scenario = resolve_forest(scenario)
+    scenario = scenario.resolved()
     if plan is None or trajectory is None:
         plan, trajectory = plan_mission(scenario)
     reference = with_hold(trajectory.position, scenario.hold_time)
@@ -219,13 +220,13 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = 
     flight is recorded for a replay (see write_outputs). A diverging run
     (non-finite state, pitch at the Euler singularity, or the vehicle more
     than 5 m outside the map) raises SimulationDiverged naming the time and
-    the reason, with the logs recorded so far. A random forest
-    (scenario.forest) is generated first: the result's scenario holds the
-    generated world, and a forest without a path raises NoPathError (a
-    ValueError) before anything is built.
+    the reason, with the logs recorded so far. A Scenario is resolved first
+    (Scenario.resolved(): validated, a random forest generated) and every
+    step reads that ResolvedScenario, which the result keeps; pass one to
+    fly its world again without generating it. A forest without a path
+    raises NoPathError (a ValueError) before anything is built.
     """
-    scenario.validate()
-    scenario = resolve_forest(scenario)
+    scenario = scenario.resolved()
     mission = build_mission_diagram(scenario, meshcat=meshcat, plan=plan, trajectory=trajectory)
     samples = mission.duration / scenario.output.log_period
     if samples > MAX_LOG_SAMPLES:
@@ -270,9 +271,10 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
     The figures come from the flight sampled every METRICS_PERIOD (10 ms),
     whatever output.log_period is: logs recorded at the integrator's steps
     (the default) are resampled when their period differs; logs from
-    periodic loggers are used as they are.
+    periodic loggers are used as they are. ``scenario`` is the one that
+    flew (FlightResult.scenario); a Scenario is resolved first, as in fly().
     """
-    scenario = resolve_forest(scenario)
+    scenario = scenario.resolved()
     if logs.sampler is not None and not np.array_equal(
             logs.time, sample_times(float(logs.time[-1]), METRICS_PERIOD)):
         logs = logs.resampled(METRICS_PERIOD)

@@ -30,10 +30,14 @@ defaults below)::
     output:     {log_period, replay_period, recording}
 
 Unknown keys and wrong types are errors that name the file and the dotted
-field path (quad_drake.config.load_config). To extend the scenario, add a
-field with a ``default_factory`` and check it in ``Scenario.validate``.
+field path (quad_drake.config.load_config). ``Scenario.resolved()`` makes
+the concrete ResolvedScenario every later step reads (planning, the diagram,
+the metrics): validated, with its random forest generated. To extend the
+scenario, add a field with a ``default_factory`` and check it in
+``Scenario.validate``.
 """
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -56,14 +60,14 @@ from quad_drake.plant import PLANT_MODELS
 from quad_drake.recording import RECORDINGS
 from quad_drake.planning.gcs import GcsConfig
 from quad_drake.planning.planner import PlannerConfig, check_grid_size
-from quad_drake.planning.random_forest import ForestConfig
+from quad_drake.planning.random_forest import ForestConfig, scenario_forest
 from quad_drake.planning.world import World
 from quad_drake.trajectory import PEAK_SPEED_FACTOR, TrajectoryConfig
 from quad_drake.trajectory.min_snap import MinSnapSettings
 from quad_drake.kinds import BACKENDS
 
-__all__ = ["Scenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig", "DisturbanceConfig",
-           "OutputConfig", "default_simulator_config", "load_scenario",
+__all__ = ["Scenario", "ResolvedScenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig",
+           "DisturbanceConfig", "OutputConfig", "default_simulator_config", "load_scenario",
            "bundled_scenario_path", "bundled_scenario_names"]
 
 _SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -238,6 +242,22 @@ class Scenario:
         self._check_bounded_work()
         return self
 
+    def resolved(self) -> "ResolvedScenario":
+        """The concrete scenario that flies: validated, with ``forest`` applied to ``world``.
+
+        With ``forest.kind == "random"`` the world is generated
+        (quad_drake.planning.random_forest.scenario_forest: ``world.bounds``
+        kept, trees and boxes drawn from ``forest.seed``); otherwise it is
+        ``world`` as given. The other blocks are shared with this scenario,
+        which is not changed. Raises ConfigError naming the first invalid
+        field, or saying how much of the forest fits.
+        """
+        self.validate()
+        blocks = {f.name: getattr(self, f.name) for f in dataclasses.fields(Scenario)}
+        if self.forest.kind == "random":
+            blocks["world"] = scenario_forest(self)
+        return ResolvedScenario(**blocks)
+
     @property
     def error_controlled(self) -> bool:
         """Whether the integrator adapts its steps to simulator.accuracy (else: fixed steps)."""
@@ -318,6 +338,22 @@ class Scenario:
                 f"output.log_period = {self.output.log_period!r} s: the run would log at least "
                 f"{samples:.3g} samples ({shortest:.4g} s of flight + hold_time = "
                 f"{self.hold_time!r} s), above the limit of {MAX_LOG_SAMPLES:.0e}")
+
+
+class ResolvedScenario(Scenario):
+    """A Scenario made concrete by Scenario.resolved(): valid, its world the one that flies.
+
+    Planning, the mission diagram and the metrics read it as it is, and its
+    resolved() is itself: the forest is generated once, whatever reads it
+    after. Its YAML (yaml_dump_typed) is the scenario's with the world's
+    trees and boxes listed; loaded again it is a Scenario that resolves to
+    the same world. A field changed after resolving is not checked again,
+    and the forest is not drawn again: change the Scenario and resolve that.
+    """
+
+    def resolved(self) -> "ResolvedScenario":
+        """This scenario: it is resolved already."""
+        return self
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:

@@ -6,12 +6,15 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.common.yaml import yaml_dump_typed
 
 from quad_drake import cli, mission
 from quad_drake.config import ConfigError, load_config
 from quad_drake.planning import Bounds, NoPathError, plan_path
-from quad_drake.planning.random_forest import (ForestConfig, generate_forest, resolve_forest)
-from quad_drake.scenario import Scenario, bundled_scenario_path, load_scenario
+from quad_drake.planning import random_forest
+from quad_drake.planning.random_forest import ForestConfig, generate_forest
+from quad_drake.scenario import (ResolvedScenario, Scenario, bundled_scenario_path,
+                                 load_scenario)
 from quad_drake.simulation import SimulationError
 
 BOUNDS = Bounds(min=[0.0, 0.0, 0.0], max=[12.0, 10.0, 4.0])
@@ -134,7 +137,7 @@ def test_start_and_goal_are_free_for_many_seeds():
 
 
 def test_every_seed_plans_or_has_no_path_never_a_bad_endpoint():
-    """resolve_forest keeps enough room to join start and goal to a coarse grid."""
+    """A resolved random forest keeps enough room to join start and goal to a coarse grid."""
     base = small()
     base.forest = ForestConfig(kind="random", tree_count=25, min_spacing=0.1,
                                endpoint_clearance=0.0)
@@ -143,7 +146,7 @@ def test_every_seed_plans_or_has_no_path_never_a_bad_endpoint():
     outcomes = []
     for seed in range(50):
         base.forest.seed = seed
-        s = resolve_forest(base)
+        s = base.resolved()
         d = min(point_to_tree(p, t) for p in (s.start, s.goal) for t in s.world.trees)
         assert d >= inflation + attach - 1e-9
         try:
@@ -201,16 +204,59 @@ def test_yaml_errors_name_the_forest_field():
 
 def test_scenario_forest_is_left_alone_and_resolving_is_idempotent():
     paper = load_scenario(bundled_scenario_path("paper_forest"))
-    assert paper.forest == ForestConfig() and resolve_forest(paper) is paper
+    resolved_paper = paper.resolved()
+    assert paper.forest == ForestConfig() and resolved_paper.world is paper.world
+    assert type(paper) is Scenario and isinstance(resolved_paper, ResolvedScenario)
     s = small()
     assert s.world.trees == []
-    r = resolve_forest(s)
+    r = s.resolved()
     assert r is not s and len(r.world.trees) == 12 and s.world.trees == []
     assert r.world.bounds == s.world.bounds
-    assert resolve_forest(r) is r, "a resolved scenario is not generated again"
-    again = copy.deepcopy(r)
-    again.forest.seed = 1
-    assert resolve_forest(again).world.trees != r.world.trees
+    assert r.resolved() is r, "a resolved scenario is not generated again"
+    s.forest.seed = 1  # another forest: resolve the changed scenario
+    assert s.resolved().world.trees != r.world.trees
+
+
+def _count_generations(monkeypatch) -> list:
+    calls = []
+    generate = random_forest.generate_forest
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs)
+        return generate(*args, **kwargs)
+
+    monkeypatch.setattr(random_forest, "generate_forest", counted)
+    return calls
+
+
+def test_a_scenario_is_resolved_once_per_fly(monkeypatch):
+    """fly generates the forest once, and every step reads that one world."""
+    calls = _count_generations(monkeypatch)
+    s = small(text=SMALL.replace("goal: [11, 9, 2]", "goal: [4, 3, 1.5]")
+              .replace("tree_count: 12", "tree_count: 4"))
+    result = mission.fly(s)
+    assert len(calls) == 1
+    flown = result.scenario
+    assert isinstance(flown, ResolvedScenario) and len(flown.world.trees) == 4
+    again = mission.fly(flown)
+    plan, trajectory = mission.plan_mission(flown)
+    mission.build_mission_diagram(flown, plan=plan, trajectory=trajectory)
+    metrics = mission.compute_metrics(flown, again.plan, again.trajectory, again.logs)
+    assert len(calls) == 1, "a resolved scenario is never generated again"
+    assert again.scenario is flown and np.array_equal(plan.waypoints, result.plan.waypoints)
+    assert metrics["min_clearance_m"] == result.metrics["min_clearance_m"]
+
+
+def test_resolved_scenario_round_trips_through_yaml():
+    """Its YAML lists the generated world, and reads back to a scenario resolving to it."""
+    r = small().resolved()
+    text = yaml_dump_typed(r)
+    loaded = load_config(Scenario, data=text)
+    assert type(loaded) is Scenario and loaded.forest == r.forest
+    assert loaded.world == r.world and len(loaded.world.trees) == 12
+    again = loaded.resolved()
+    assert again.world == r.world
+    assert yaml_dump_typed(again) == text
 
 
 def test_no_path_is_a_no_path_error_naming_the_forest():
@@ -228,7 +274,7 @@ def test_fly_uses_the_generated_world():
     s = small(text=SMALL.replace("goal: [11, 9, 2]", "goal: [4, 3, 1.5]")
               .replace("tree_count: 12", "tree_count: 4"))
     result = mission.fly(s)
-    generated = resolve_forest(s).world
+    generated = s.resolved().world
     assert s.world.trees == [] and result.scenario.world.trees == generated.trees
     clearance = generated.path_clearance(result.states[:3].T).clearance
     assert result.metrics["min_clearance_m"] == pytest.approx(
@@ -239,11 +285,11 @@ def test_fly_uses_the_generated_world():
 def test_bundled_random_forest_plans_short_flights():
     s = load_scenario(bundled_scenario_path("random_forest"))
     assert s.forest.kind == "random" and s.hold_time == 2.0
-    assert all(t.height > s.world.bounds.max[2] for t in resolve_forest(s).world.trees)
+    assert all(t.height > s.world.bounds.max[2] for t in s.resolved().world.trees)
     durations = []
     for seed in range(8):
         s.forest.seed = seed
-        resolved = resolve_forest(s)
+        resolved = s.resolved()
         assert len(resolved.world.trees) == 15
         plan, trajectory = mission.plan_mission(resolved)
         assert plan.condensed_clearance >= plan.inflation - 1e-9
@@ -261,7 +307,7 @@ def test_plan_cli_random_forest(capsys):
     assert report["forest"]["trees"] == 30
     s = load_scenario(bundled_scenario_path("paper_forest"))
     s.forest.kind, s.forest.seed, s.planner.resolution = "random", 3, 0.5
-    world = resolve_forest(s).world
+    world = s.resolved().world
     assert world.path_clearance(report["waypoints"]).clearance >= report["inflation_m"] - 1e-9
     assert cli.main(argv[:-1]) == 0
     assert "random forest (seed 3: 30 trees, 0 boxes)" in capsys.readouterr().out

@@ -41,7 +41,7 @@ def derived_seed(seed: int, path: str) -> int:
 def draw_scenario(config, base, seed: int):
     """The scenario of the run with seed ``seed``: ``base`` with every variation drawn and
     every seed field (except config.keep_seeds) derived from ``seed``. ``base`` is not changed;
-    the result is not validated (mission.fly does that)."""
+    the result is not validated (Scenario.resolved does that)."""
     scenario = copy.deepcopy(base)
     for v in config.variations:
         kind, size = v.target(scenario)

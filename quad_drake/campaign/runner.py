@@ -1,6 +1,7 @@
 """Flying a campaign: each run in a worker process (or on a Dask cluster), one CSV row each.
 
-``run_one(spec, i)`` is the whole of run i: draw its scenario, fly it
+``run_one(spec, i)`` is the whole of run i: draw its scenario, resolve it
+(Scenario.resolved: validated, its forest generated), fly it
 (quad_drake.mission.fly, no Meshcat), judge it, return its row. It never
 raises for a bad run; the row's ``outcome`` (quad_drake.campaign.results.OUTCOMES)
 and ``failure_reason`` say what happened:
@@ -124,7 +125,7 @@ def run_one(spec: RunSpec, run: int) -> dict:
     row.update(run=run, seed=seed, outcome="failed", success=False)
     try:
         scenario = draw_scenario(spec.config, load_config(Scenario, data=spec.scenario_yaml),
-                                 seed)
+                                 seed).resolved()
         metrics = fly(scenario).metrics
     except NoPathError:
         row["outcome"] = row["failure_reason"] = "no_path"

@@ -197,7 +197,6 @@ def run(args) -> int:
         from quad_drake.atomic import check_output_folder, output_folder
         from quad_drake.mission import plan_mission
         from quad_drake.options import apply_options
-        from quad_drake.planning.random_forest import resolve_forest
         from quad_drake.scenario import bundled_scenario_path, load_scenario
 
         source = args.scenario or str(bundled_scenario_path("paper_forest"))
@@ -207,7 +206,7 @@ def run(args) -> int:
         apply_options(scenario, args, _PLAN_OPTIONS, source=source)
         check_seed_applies(args, scenario, source)
         try:
-            scenario = resolve_forest(scenario)
+            scenario = scenario.resolved()
             plan, trajectory = plan_mission(scenario)
         except ValueError as e:  # a start in an obstacle, no path, ...: name the file
             raise ConfigError(f"{source}: {e}") from None

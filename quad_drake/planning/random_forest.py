@@ -15,8 +15,9 @@ Whether a path exists through the forest is not decided here: plan_path
 raises NoPathError when it does not (quad_drake.mission.plan_mission names the
 forest in the message).
 
-``resolve_forest(scenario)`` applies a scenario's ``forest:`` block to its
-world. Units: metres; trunks stand on z = 0, like every World obstacle.
+``scenario_forest(scenario)`` is the world of a scenario's ``forest:`` block
+(quad_drake.scenario.Scenario.resolved applies it). Units: metres; trunks
+stand on z = 0, like every World obstacle.
 """
 
 import dataclasses
@@ -31,7 +32,7 @@ from quad_drake.planning.grid import move_length
 from quad_drake.planning.world import Bounds, Box, Tree, World, box_sdf, tree_sdf
 from quad_drake.kinds import FOREST_KINDS
 
-__all__ = ["ForestConfig", "FOREST_KINDS", "generate_forest", "resolve_forest",
+__all__ = ["ForestConfig", "FOREST_KINDS", "generate_forest", "scenario_forest",
            "describe_forest"]
 
 
@@ -54,7 +55,7 @@ class ForestConfig:
     box_count: int = 0  # number of boxes (rocks, huts) resting on the ground
     box_size_min: list[float] = field(default_factory=lambda: [0.5, 0.5, 0.5])  # m, x, y, z
     box_size_max: list[float] = field(default_factory=lambda: [2.0, 2.0, 2.0])  # m, x, y, z
-    # m, free radius around start and goal beyond the planner inflation; resolve_forest
+    # m, free radius around start and goal beyond the planner inflation; scenario_forest
     # raises it to what the grid needs to attach the endpoints (sqrt(3) cells + half a move).
     endpoint_clearance: float = 0.5
 
@@ -212,43 +213,25 @@ def generate_forest(config: ForestConfig, *, bounds: Bounds, start, goal,
                  trees=trees, boxes=boxes).validate()
 
 
-def _frozen(value):
-    return tuple(_frozen(v) for v in value) if isinstance(value, (list, tuple)) else value
-
-
-def resolve_forest(scenario):
-    """The scenario with its forest applied: a copy with a generated world, or itself.
+def scenario_forest(scenario) -> World:
+    """The world a ``forest.kind: random`` scenario flies: its generated trees and boxes.
 
     ``scenario`` is a quad_drake.scenario.Scenario (anything with ``forest``,
-    ``world``, ``start``, ``goal``, ``planner`` and ``vehicle``). With
-    ``forest.kind == "scenario"`` it is returned unchanged. With ``"random"``
-    the copy's world keeps ``world.bounds`` and gets the trees and boxes of
-    generate_forest, with the planner's inflation (vehicle radius + safety
-    margin) and an endpoint clearance of at least sqrt(3) resolution + half
-    the longest grid move, so that plan_path can always join the start and
-    the goal to a free grid cell. Resolving a resolved scenario returns it
-    as is (the world remembers what it was generated from).
+    ``world``, ``start``, ``goal``, ``planner`` and ``vehicle``). The world
+    keeps ``world.bounds`` and gets the trees and boxes of generate_forest,
+    with the planner's inflation (vehicle radius + safety margin) and an
+    endpoint clearance of at least sqrt(3) resolution + half the longest grid
+    move, so that plan_path can always join the start and the goal to a free
+    grid cell. Scenario.resolved() calls it, once per scenario.
     """
-    forest = scenario.forest
-    if forest.kind != "random":
-        return scenario
-    planner = scenario.planner
+    forest, planner = scenario.forest, scenario.planner
     attach = (math.sqrt(3.0) * planner.resolution
               + 0.5 * move_length(planner.resolution, planner.connectivity))
     config = dataclasses.replace(forest, endpoint_clearance=max(forest.endpoint_clearance,
                                                                 attach))
-    inflation = scenario.vehicle.vehicle_radius + planner.safety_margin
-    bounds = scenario.world.bounds
-    key = (tuple((f.name, _frozen(getattr(config, f.name)))
-                 for f in dataclasses.fields(config)),
-           _frozen(bounds.min), _frozen(bounds.max), _frozen(scenario.start),
-           _frozen(scenario.goal), inflation)
-    if getattr(scenario.world, "_forest_key", None) == key:
-        return scenario
-    world = generate_forest(config, bounds=bounds, start=scenario.start, goal=scenario.goal,
-                            inflation=inflation)
-    world._forest_key = key
-    return dataclasses.replace(scenario, world=world)
+    return generate_forest(config, bounds=scenario.world.bounds, start=scenario.start,
+                           goal=scenario.goal,
+                           inflation=scenario.vehicle.vehicle_radius + planner.safety_margin)
 
 
 def describe_forest(scenario) -> str:

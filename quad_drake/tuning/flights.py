@@ -19,7 +19,7 @@ from quad_drake.controller.attitude import wrap_angle
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.mission import build_mission_diagram, compute_metrics, plan_mission
 from quad_drake.params import QuadrotorParams
-from quad_drake.scenario import Scenario, bundled_scenario_path, load_scenario
+from quad_drake.scenario import ResolvedScenario, bundled_scenario_path, load_scenario
 from quad_drake.simulation import (SimulationError, Watchdog, add_tracking_loop,
                                    constant_reference, simulate)
 
@@ -102,8 +102,8 @@ class TuningFlights:
                  yaw_step_flown: bool = True, combined_steps=()):
         base = load_scenario(bundled_scenario_path(scenario))
         base.backend = "fused"
-        self.scenario: Scenario = base
-        self.plan, self.trajectory = plan_mission(base)
+        self.scenario: ResolvedScenario = base.resolved()
+        self.plan, self.trajectory = plan_mission(self.scenario)
         self.step_duration = float(step_duration)
         self.steps = {"x_step": position_step, "z_step": position_step}
         if yaw_step_flown:
