@@ -7,7 +7,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.kinds import PLANT_MODELS
-from quad_drake.laws import bind, rigid_body, target_for
+from quad_drake.laws import bind, rigid_body, target_for, warm_up
 from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.rigid_body import euler_rate_coupling, inverse_euler_rate_map
 from quad_drake.params import QuadrotorParams
@@ -90,6 +90,8 @@ def QuadrotorPlant_(T):
             self._law = bind(rigid_body.rigid_body_derivatives, target_for(T))
             self._vehicle = np.array(vehicle_vector(self.params))
             self._paper = model == "paper"
+            warm_up(self._law, np.zeros(12), 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, self._vehicle,
+                    self._paper)
             self.rotor_speeds_input_port = self.DeclareVectorInputPort(
                 "rotor_speeds", 4)
             self.disturbance_input_port = self.DeclareVectorInputPort(

@@ -167,7 +167,7 @@ class Scenario:
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)  # plant / model factors
     motor: MotorConfig = field(default_factory=MotorConfig)  # rotor-speed lag [s]
     # "modular" (the systems of Fig. 1) or "fused" (plant and controller in one
-    # compiled LeafSystem, quad_drake.fused; same equations, no sensor noise).
+    # compiled LeafSystem, quad_drake.fused; the same laws, quad_drake.laws).
     backend: str = "modular"
 
     def validate(self) -> "Scenario":

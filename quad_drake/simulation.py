@@ -203,8 +203,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         raise ValueError("backend = 'fused' flies the integral backstepping controller only; "
                          "a peer controller needs backend = 'modular'")
     if fused:
-        from quad_drake.fused import FusedQuadrotorLoop, check_fused_supported
-        check_fused_supported(disturbances)
+        from quad_drake.fused import FusedQuadrotorLoop
         plant = ctrl = builder.AddNamedSystem("fused_loop", FusedQuadrotorLoop(
             params, gains, plant_params=plant_params, model=model,
             motor_time_constant=disturbances.motor.time_constant))
@@ -231,6 +230,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         loop.controller_state_port = loop.sensor.measured_state_output_port
     if not fused:
         builder.Connect(loop.controller_state_port, ctrl.state_input_port)
+    elif loop.sensor is not None:
+        builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
     builder.Connect(ref.get_output_port(), ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     jerk_snap = _jerk_and_snap(trajectory) if ctrl.needs_jerk_snap else None
@@ -279,7 +280,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     if loop.sensor is not None:
         ports["measured_state"] = loop.sensor.measured_state_output_port
     loop.log_ports = ports
-    if fused and loop.wind is None and loop.push is None:
+    if fused and loop.wind is None and loop.push is None and loop.sensor is None:
         # Every logged input is then a function of time: one compiled pass samples them.
         loop.batch_sampler = (plant, plant.output_sampler(trajectory, jerk_snap, yaw,
                                                           disturbance))

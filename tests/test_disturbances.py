@@ -164,9 +164,9 @@ def test_drag_force_bound_holds_on_a_gusty_flight():
     v = logs.state[6:9]
     sampled = float(np.max(np.linalg.norm(v[:, ::10], axis=0)))
     bound = drag_force_bound(k, w_max, sampled, 30.0, 0.53, dt)
-    air = WindForce(config, 10.0).air_velocity
-    actual = max(k * np.sum((air.value(t)[:, 0] - v[:, i]) ** 2)
-                 for i, t in enumerate(logs.time))
+    times, gusts = gust_history(config, 10.0)
+    air = np.array(config.mean_velocity)[:, None] + [np.interp(logs.time, times, g) for g in gusts]
+    actual = float(np.max(k * np.sum((air - v) ** 2, axis=0)))
     assert actual <= bound <= k * (w_max + np.max(np.linalg.norm(v, axis=0)) + 1.0) ** 2
     assert drag_force_bound(k, 3.0, 2.0, 30.0, 0.53, 0.0) == pytest.approx(k * 25.0)
 

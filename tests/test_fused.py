@@ -19,12 +19,12 @@ from pydrake.systems.framework import DiagramBuilder
 from quad_drake import mission
 from quad_drake.config import ConfigError
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
-from quad_drake.disturbances import Disturbances, MotorDynamics, SensorNoiseConfig
+from quad_drake.disturbances import MotorDynamics
 from quad_drake.fused import FusedQuadrotorLoop
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 from quad_drake.scenario import bundled_scenario_path, load_scenario
-from quad_drake.simulation import add_tracking_loop, constant_reference, simulate
+from quad_drake.simulation import simulate
 
 FIXED_STEP = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False,
                              max_step_size=0.01)
@@ -166,6 +166,8 @@ TRAJECTORY_CASES = {
                                  intensity=[0.5, 0.5, 0.2])}),
     "push": (8.0, {"push__impulse": [1.0, 0.5, -0.3], "push__time": 2.0}),
     "motor_lag": (8.0, {"motor__time_constant": 0.1196}),
+    "sensor_noise": (8.0, {"sensor_noise__position_std": 0.002, "sensor_noise__rate_std": 0.01,
+                           "sensor_noise__period": 0.01}),
 }
 
 
@@ -178,7 +180,7 @@ def test_fused_and_modular_trajectories_agree_at_a_fixed_step(paper, case):
     assert modular.state.shape == fused.state.shape and modular.state.shape[1] > 700
     np.testing.assert_allclose(fused.state, modular.state, rtol=0, atol=1e-9)
     for name in ("rotor_speeds", "thrust_and_torques", "attitude_reference",
-                 "actual_rotor_speeds"):
+                 "actual_rotor_speeds", "measured_state"):
         if getattr(modular, name) is not None:
             np.testing.assert_allclose(getattr(fused, name), getattr(modular, name),
                                        rtol=1e-9, atol=1e-9, err_msg=name)
@@ -209,15 +211,11 @@ def test_fly_gives_the_same_metrics_with_the_fused_backend(paper):
     assert modular.metrics["max_position_error_m"] > 0
 
 
-def test_backend_is_validated_and_sensor_noise_is_refused_with_fused():
+def test_backend_is_validated():
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     scenario.backend = "compiled"
     with pytest.raises(ConfigError, match="backend = 'compiled'"):
         scenario.validate()
-    noise = Disturbances(sensor_noise=SensorNoiseConfig(position_std=0.01))
-    with pytest.raises(ConfigError, match="sensor_noise"):
-        add_tracking_loop(DiagramBuilder(), trajectory=constant_reference([0, 0, 1], 1.0),
-                          disturbances=noise, backend="fused")
 
 
 def test_backend_loads_from_yaml(tmp_path):

@@ -6,7 +6,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, integration_enabled
-from quad_drake.laws import attitude, bind, mixer, target_for
+from quad_drake.laws import attitude, bind, mixer, target_for, warm_up
 from quad_drake.laws.attitude import wrap_angle
 from quad_drake.laws.layout import (S_GYRO, S_MIXER_CLIP, S_PAPER_FAITHFUL, backstepping_switches,
                                     gain_vector, vehicle_vector)
@@ -89,6 +89,10 @@ def AttitudeLoop_(T):
             self._small_angle = switches[S_PAPER_FAITHFUL] != 0
             self._gyro = switches[S_GYRO] != 0
             self._clip = switches[S_MIXER_CLIP] != 0
+            warm_up(self._law, np.zeros(12), np.zeros(3), _NO_DERIVATIVES, np.zeros(3), 1.0,
+                    self._vehicle, self._gains, self._small_angle, self._gyro, self._clip)
+            warm_up(self._errors, np.zeros(12), np.zeros(3))
+            warm_up(self._freeze, 0.0, 1.0)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.attitude_reference_input_port = self.DeclareVectorInputPort(
                 "attitude_reference", 3)

@@ -12,7 +12,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.laws import attitude_derivatives as laws, bind, target_for
+from quad_drake.laws import attitude_derivatives as laws, bind, target_for, warm_up
 from quad_drake.laws.layout import gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
 
@@ -77,6 +77,7 @@ def FlatnessFeedforward_(T):
             self._vehicle = np.array(vehicle_vector(self.params))
             self._gains = np.array(gain_vector(self.gains))
             self._measured_heading = self.gains.effective_heading == "measured"
+            warm_up(self._law, np.zeros(9), np.zeros(6), 0.0, self._vehicle, self._gains)
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
                 "reference_jerk_snap", 6)
@@ -133,6 +134,7 @@ def CommandFilter_(T):
             self.gains = (gains or BacksteppingGains()).validate()
             self._law = bind(laws.filter_accelerations, target_for(T))
             self._gains = np.array(gain_vector(self.gains))
+            warm_up(self._law, 0.0, 0.0, np.zeros(4), self._gains)
             self.attitude_reference_input_port = self.DeclareVectorInputPort(
                 "attitude_reference", 3)
             self.DeclareContinuousState(4)

@@ -6,7 +6,7 @@ from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.laws import attitude_reference as solver, bind, target_for
+from quad_drake.laws import attitude_reference as solver, bind, target_for, warm_up
 from quad_drake.laws.layout import gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
 
@@ -99,6 +99,7 @@ def AttitudeReferenceSolver_(T):
             self._solution = bind(solver.solve, target_for(T))
             self._vehicle = np.array(vehicle_vector(self.params))
             self._gains = np.array(gain_vector(self.gains))
+            warm_up(self._solution, np.zeros(3), 0.0, self._vehicle, self._gains)
             self._measured_heading = self.gains.effective_heading == "measured"
 
             # One solve per context serves all three outputs.

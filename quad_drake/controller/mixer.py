@@ -18,7 +18,7 @@ from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import MIXER_MODES
-from quad_drake.laws import bind, mixer, target_for
+from quad_drake.laws import bind, mixer, target_for, warm_up
 from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE
 from quad_drake.params import QuadrotorParams
@@ -98,6 +98,7 @@ def RotorMixer_(T):
             self._mix = bind(mixer.mix, target_for(T))
             self._vehicle = np.array(vehicle_vector(self.params))
             self._clip = mode == "clip"
+            warm_up(self._mix, 0.0, 0.0, 0.0, 0.0, self._vehicle, self._clip)
             self.thrust_and_torques_input_port = self.DeclareVectorInputPort(
                 "thrust_and_torques", 4)
             # Both outputs read one mix per context.

@@ -6,7 +6,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, integration_enabled
-from quad_drake.laws import bind, mixer, position, target_for
+from quad_drake.laws import bind, mixer, position, target_for, warm_up
 from quad_drake.laws.attitude_reference import SHORTFALL_FREEZE_SCALE
 from quad_drake.laws.layout import gain_vector
 
@@ -67,6 +67,9 @@ def PositionLoop_(T):
             self._freeze = bind(mixer.freeze, target)
             self._gains = np.array(gain_vector(self.gains))
             self._feedforward = not self.gains.paper_faithful
+            warm_up(self._law, np.zeros(12), np.zeros(9), np.zeros(3), self._gains,
+                    self._feedforward)
+            warm_up(self._freeze, 0.0, 1.0)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.rotor_saturation_input_port = self.DeclareVectorInputPort(

@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from quad_drake.laws import bind, target_for
+from quad_drake.laws import bind, target_for, warm_up
 from quad_drake.laws.motor import motor_lag
 
 __all__ = ["MotorDynamics", "MotorDynamics_"]
@@ -43,6 +43,7 @@ def MotorDynamics_(T):
                                  "must be a finite number > 0 (s)")
             self.time_constant = float(time_constant)
             self._law = bind(motor_lag, target_for(T))
+            warm_up(self._law, np.zeros(4), np.zeros(4), self.time_constant)
             self.initial_speeds = np.asarray(initial_speeds, float).reshape(4)
             self.rotor_speed_commands_input_port = self.DeclareVectorInputPort(
                 "rotor_speed_commands", 4)

@@ -17,7 +17,7 @@ for the flight is drawn by the exact discretisation of each filter at
 matrix and the covariance of the integrated noise, so the samples have
 exactly the continuous filter's statistics at any period), starting from the
 stationary distribution. WindForce plays the samples back by linear
-interpolation: a continuous input with no discrete events to cut the
+interpolation (quad_drake.laws.wind): a continuous input with no discrete events to cut the
 integrator's steps. Past the end of the history the gust holds its last
 value.
 """
@@ -28,14 +28,16 @@ import math
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
-from pydrake.trajectories import PiecewisePolynomial
 from scipy.linalg import expm, solve_continuous_lyapunov
 
 from quad_drake.config import ConfigError
 from quad_drake.disturbances.config import WindConfig
+from quad_drake.laws import bind, warm_up
+from quad_drake.laws import wind as wind_laws
 
 __all__ = ["WindForce", "dryden_state_space", "gust_history", "gust_frame",
-           "air_velocity_trajectory", "max_air_speed", "drag_force", "drag_force_bound"]
+           "air_velocity_samples", "max_air_speed", "drag_force",
+           "drag_force_bound"]
 
 
 def dryden_state_space(component: str, sigma: float, length_scale: float, airspeed: float):
@@ -128,13 +130,6 @@ def gust_history(config: WindConfig, duration: float) -> tuple[np.ndarray, np.nd
     return times, gust_frame(config) @ local
 
 
-def air_velocity_trajectory(config: WindConfig, duration: float) -> PiecewisePolynomial:
-    """Mean wind plus gusts [m/s], world frame, linear between the gust samples."""
-    times, gusts = gust_history(config, duration)
-    mean = np.asarray(config.mean_velocity, float).reshape(3, 1)
-    return PiecewisePolynomial.FirstOrderHold(times, gusts + mean)
-
-
 def max_air_speed(config: WindConfig, duration: float) -> float:
     """max |v_air(t)| over [0, duration] [m/s] (exact: interpolation cannot exceed the samples)."""
     times, gusts = gust_history(config, duration)
@@ -143,9 +138,14 @@ def max_air_speed(config: WindConfig, duration: float) -> float:
 
 
 def drag_force(k: float, air_velocity, velocity) -> np.ndarray:
-    """F = k |v_air - v| (v_air - v) [N]: quadratic drag of the relative wind."""
-    rel = np.asarray(air_velocity, float) - np.asarray(velocity, float)
-    return k * np.linalg.norm(rel) * rel
+    """F = k |v_air - v| (v_air - v) [N]: quadratic drag of the relative wind (quad_drake.laws.wind)."""
+    return np.array(wind_laws.drag_force(k, *air_velocity, *velocity))
+
+
+def air_velocity_samples(config: WindConfig, duration: float) -> tuple[float, np.ndarray]:
+    """(sample period [s], mean wind plus gusts (3, N) [m/s]) from t = 0 over [0, duration]."""
+    _, gusts = gust_history(config, duration)
+    return config.gusts.sample_period, gusts + np.asarray(config.mean_velocity, float).reshape(3, 1)
 
 
 class WindForce(LeafSystem):
@@ -168,16 +168,21 @@ class WindForce(LeafSystem):
     def __init__(self, config: WindConfig, duration: float):
         LeafSystem.__init__(self)
         self.config = config.validate()
-        self.air_velocity = air_velocity_trajectory(self.config, duration)
+        self._period, self._air = air_velocity_samples(self.config, duration)
+        self._drag = bind(wind_laws.drag_force, "numba")
+        self._sampled = bind(wind_laws.sampled_value, "numba")
+        warm_up(self._drag, *(0.0,) * 7)
+        warm_up(self._sampled, self._air, 0, self._period, self._air.shape[1], 0.0)
         self.state_input_port = self.DeclareVectorInputPort("state", 12)
         self.disturbance_output_port = self.DeclareVectorOutputPort(
             "disturbance", 6, self._calc_disturbance)
 
     def _calc_disturbance(self, context, output):
-        v = self.state_input_port.Eval(context)[6:9]
-        v_air = self.air_velocity.value(context.get_time())[:, 0]
-        force = drag_force(self.config.drag_coefficient, v_air, v)
-        output.SetFromVector(np.concatenate([force, np.zeros(3)]))
+        v = self.state_input_port.Eval(context)
+        t, count = context.get_time(), self._air.shape[1]
+        air = [self._sampled(self._air, row, self._period, count, t) for row in range(3)]
+        force = self._drag(self.config.drag_coefficient, *air, v[6], v[7], v[8])
+        output.SetFromVector(np.array([*force, 0.0, 0.0, 0.0]))
 
 
 def drag_force_bound(k: float, air_speed: float, sampled_speed: float,

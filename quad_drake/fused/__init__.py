@@ -6,6 +6,6 @@
   and logged outputs of QuadrotorPlant and IntegralBacksteppingController.
 """
 
-from quad_drake.fused.system import FusedQuadrotorLoop, check_fused_supported
+from quad_drake.fused.system import FusedQuadrotorLoop
 
-__all__ = ["FusedQuadrotorLoop", "check_fused_supported"]
+__all__ = ["FusedQuadrotorLoop"]

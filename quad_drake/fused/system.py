@@ -16,18 +16,7 @@ from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_v
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 
-__all__ = ["FusedQuadrotorLoop", "check_fused_supported"]
-
-
-def check_fused_supported(disturbances) -> None:
-    """Raises ConfigError for the disturbance blocks the fused loop cannot carry.
-
-    Sensor noise changes the state the controller sees but not the plant's,
-    and the fused loop has one state for both.
-    """
-    if disturbances.sensor_noise.is_active:
-        raise ConfigError("sensor_noise is not supported with backend = 'fused' "
-                          "(use backend: modular)")
+__all__ = ["FusedQuadrotorLoop"]
 
 
 class FusedQuadrotorLoop(LeafSystem):
@@ -41,6 +30,7 @@ class FusedQuadrotorLoop(LeafSystem):
         - yaw_reference
         - reference_jerk_snap (flatness mode only)
         - disturbance
+        - measured_state
         output_ports:
         - state
         - rotor_speeds
@@ -52,7 +42,8 @@ class FusedQuadrotorLoop(LeafSystem):
     IntegralBacksteppingController: reference (9) [m, m/s, m/s^2],
     yaw_reference (1) [rad], reference_jerk_snap (6) [m/s^3, m/s^4],
     disturbance (6) world force [N] then body torque [N m] (unconnected:
-    zero); state (12) the plant state, rotor_speeds (4) the commanded speeds
+    zero), measured_state (12) the plant state as the controller sees it (a
+    sensor's output; unconnected: the true state); state (12) the plant state, rotor_speeds (4) the commanded speeds
     [rad/s], thrust_and_torques (4) U1..U4 [N, N, N, N m],
     attitude_reference (3) [rad]; actual_rotor_speeds (4) [rad/s] are the
     motor lag's states.
@@ -97,6 +88,7 @@ class FusedQuadrotorLoop(LeafSystem):
             self.DeclareVectorInputPort("reference_jerk_snap", 6) if mode == "flatness"
             else None)
         self.disturbance_input_port = self.DeclareVectorInputPort("disturbance", 6)
+        self.measured_state_input_port = self.DeclareVectorInputPort("measured_state", 12)
         x0 = [np.zeros(18)]
         if mode == "filter":
             x0.append(np.zeros(4))
@@ -108,7 +100,7 @@ class FusedQuadrotorLoop(LeafSystem):
         self._zeros6 = np.zeros(6)
         # Compile (or load from numba's cache) now, at build time: a first
         # compile inside a simulation would take seconds of its wall time.
-        self._call(x0, np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
+        self._call(x0, x0[:12], np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
                    np.empty(N_OUTPUTS))
         # One evaluation per context gives the derivative and all three logged
         # outputs: [xdot (n), rotor_speeds, thrust_and_torques, attitude_reference].
@@ -153,7 +145,7 @@ class FusedQuadrotorLoop(LeafSystem):
         {"reference", "rotor_speeds", "thrust_and_torques", "attitude_reference"}
         and "actual_rotor_speeds" with motor lag: the values the reference
         source's and this system's output ports give, without a port
-        evaluation per point.
+        evaluation per point (measured_state unconnected).
         """
         derivatives = [reference, reference.derivative(1), reference.derivative(2)]
         snap = jerk_snap.derivative(1) if self.needs_jerk_snap else None
@@ -167,7 +159,8 @@ class FusedQuadrotorLoop(LeafSystem):
                                                    snap.vector_values(times)]).T)
                    if self.needs_jerk_snap else np.zeros((count, 6)))
             outputs = np.empty((count, N_OUTPUTS))
-            self._outputs_law(np.ascontiguousarray(states.T), refs, jss, float(yaw),
+            rows = np.ascontiguousarray(states.T)
+            self._outputs_law(rows, np.ascontiguousarray(rows[:, :12]), refs, jss, float(yaw),
                               np.ascontiguousarray(np.tile(dist, (count, 1))), self._cv,
                               self._gv, self._switches, self._pv, self._paper_plant,
                               self.motor_time_constant, np.empty(self._n), outputs)
@@ -187,12 +180,14 @@ class FusedQuadrotorLoop(LeafSystem):
               else self._zeros6)
         port = self.disturbance_input_port
         dist = port.Eval(context) if port.HasValue(context) else self._zeros6
-        self._call(x, self.reference_input_port.Eval(context), js,
+        port = self.measured_state_input_port
+        xm = port.Eval(context) if port.HasValue(context) else x[:12]
+        self._call(x, xm, self.reference_input_port.Eval(context), js,
                    self.yaw_reference_input_port.Eval(context)[0], dist, result[:self._n],
                    result[self._n:])
 
-    def _call(self, x, reference, jerk_snap, yaw, disturbance, xdot, outputs):
-        self._law(x, reference, jerk_snap, yaw, disturbance, self._cv, self._gv, self._switches,
+    def _call(self, x, xm, reference, jerk_snap, yaw, disturbance, xdot, outputs):
+        self._law(x, xm, reference, jerk_snap, yaw, disturbance, self._cv, self._gv, self._switches,
                   self._pv, self._paper_plant, self.motor_time_constant, xdot, outputs)
 
     def _calc_state(self, context, output):

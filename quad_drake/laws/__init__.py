@@ -13,6 +13,6 @@ binding.bind runs any of them on pydrake.math (AutoDiffXd, Expression),
 on Python floats, or compiled with numba.
 """
 
-from quad_drake.laws.binding import TARGETS, bind, law, target_for
+from quad_drake.laws.binding import TARGETS, bind, law, target_for, warm_up
 
-__all__ = ["TARGETS", "bind", "law", "target_for"]
+__all__ = ["TARGETS", "bind", "law", "target_for", "warm_up"]

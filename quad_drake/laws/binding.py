@@ -23,7 +23,7 @@ import os
 import types
 from pathlib import Path
 
-__all__ = ["law", "bind", "target_for", "TARGETS", "numba_cache_dir"]
+__all__ = ["law", "bind", "target_for", "warm_up", "TARGETS", "numba_cache_dir"]
 
 TARGETS = ("drake", "float", "numba")
 _LAWS: dict[str, types.FunctionType] = {}
@@ -102,3 +102,14 @@ def bind(function, target: str):
         bound = _compile(bound)
     _BOUND[key] = bound
     return bound
+
+
+def warm_up(bound, *example_arguments) -> None:
+    """Compiles (or loads from the cache) a numba-bound law for these argument types now.
+
+    Called by a system at construction: a first compile inside a simulation
+    would spend seconds of its wall time (and trip the stall watchdog).
+    Nothing to do for the other targets.
+    """
+    if hasattr(bound, "py_func"):
+        bound(*example_arguments)

@@ -25,12 +25,13 @@ N_OUTPUTS = 11  # rotor_speeds (4), thrust_and_torques (4), attitude_reference (
 
 
 @law
-def closed_loop(x, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau, xdot, out):
+def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau, xdot, out):
     """Time derivative of the closed loop into xdot, its logged outputs into out.
 
     x: plant state (12), position integrals (3), attitude integrals (3), the
     command filter's [roll_f, pitch_f, roll_f', pitch_f'] in filter mode,
-    then the 4 actual rotor speeds [rad/s] when motor_tau > 0 [s]. ref (9),
+    then the 4 actual rotor speeds [rad/s] when motor_tau > 0 [s]; xm: the
+    plant state the controller sees (x[:12], or a sensor's measurement). ref (9),
     js (6) [m/s^3, m/s^4], yaw_ref [rad], dist (6) [N, N m]: the modular
     systems' inputs. cv, g, s: the controller's vehicle, gain and switch
     vectors; pv: the simulated vehicle; paper_plant: the §1.5 plant model.
@@ -38,8 +39,8 @@ def closed_loop(x, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau,
     """
     small_angle = s[S_PAPER_FAITHFUL] != 0
     mode = s[S_DERIVATIVES]
-    Ux, Uy, Uz, ex, ey, ez = position_command(x, ref, x[12:15], g, not small_angle)
-    heading = x[5] if s[S_HEADING_MEASURED] != 0 else yaw_ref
+    Ux, Uy, Uz, ex, ey, ez = position_command(xm, ref, x[12:15], g, not small_angle)
+    heading = xm[5] if s[S_HEADING_MEASURED] != 0 else yaw_ref
     U1, roll_d, pitch_d, shortfall = solve((Ux, Uy, Uz), heading, cv, g)
     d0, d1, d2, d3, d4, d5 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     motor_at = FILTER_AT
@@ -55,7 +56,7 @@ def closed_loop(x, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau,
         d0, d1, d2, d3, d4, d5 = flatness_feedforward(ref, js, heading, cv, g)
     clip = s[S_MIXER_CLIP] != 0
     U2, U3, U4, e0, e1, e2 = attitude_torques(
-        x, (roll_d, pitch_d, yaw_ref), (d0, d1, d2, d3, d4, d5), x[15:18], U1, cv, g,
+        xm, (roll_d, pitch_d, yaw_ref), (d0, d1, d2, d3, d4, d5), x[15:18], U1, cv, g,
         small_angle, s[S_GYRO] != 0, clip)
     w0, w1, w2, w3, clipping = mix(U1, U2, U3, U4, cv, clip)
     enabled_attitude, enabled_position = 1.0, 1.0
@@ -84,9 +85,10 @@ def closed_loop(x, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau,
 
 
 @law
-def closed_loop_outputs(states, refs, jss, yaw_ref, dists, cv, g, s, pv, paper_plant, motor_tau,
-                        xdot, outputs):
-    """closed_loop's logged outputs at N points: rows of states, refs, jss, dists into outputs."""
+def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, cv, g, s, pv, paper_plant,
+                        motor_tau, xdot, outputs):
+    """closed_loop's logged outputs at N points: rows of states, measured (the controller's
+    view of the plant states), refs, jss, dists into outputs."""
     for j in range(states.shape[0]):
-        closed_loop(states[j], refs[j], jss[j], yaw_ref, dists[j], cv, g, s, pv, paper_plant,
-                    motor_tau, xdot, outputs[j])
+        closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], cv, g, s, pv,
+                    paper_plant, motor_tau, xdot, outputs[j])
