@@ -28,6 +28,7 @@ from quad_drake.plant import QuadrotorPlant
 from quad_drake.recording import RECORDINGS, StepRecorder
 
 __all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
+           "MAX_DISTANCE", "MAX_SPEED", "MAX_PITCH", "reason_outside_envelope",
            "SimulationStalled", "add_tracking_loop", "simulate", "simulate_tracking",
            "constant_reference", "with_hold", "sample_times"]
 
@@ -351,7 +352,13 @@ class Watchdog:
     window_wall_time: float = 2.0
 
 
-def _reason_outside_envelope(x, max_distance, max_speed, bounds):
+#: The physical envelope a flight must stay in (simulate's defaults): |p| [m], |v| [m/s],
+#: |pitch| [rad] (the Euler angles' singularity is at 90 deg).
+MAX_DISTANCE, MAX_SPEED, MAX_PITCH = 1e3, 100.0, 0.5 * math.pi - 0.05
+
+
+def reason_outside_envelope(x, max_distance, max_speed, bounds):
+    """Why the 12-state x is outside the envelope (None inside it): one sentence."""
     if not np.all(np.isfinite(x)):
         return "the state is not finite (NaN or inf)"
     if bounds is not None and (np.any(x[:3] < bounds[0]) or np.any(x[:3] > bounds[1])):
@@ -361,7 +368,7 @@ def _reason_outside_envelope(x, max_distance, max_speed, bounds):
         return f"the vehicle is {np.linalg.norm(x[:3]):.3g} m from the origin (> {max_distance:g} m)"
     if np.linalg.norm(x[6:9]) > max_speed:
         return f"the speed is {np.linalg.norm(x[6:9]):.3g} m/s (> {max_speed:g} m/s)"
-    if abs(x[4]) > 0.5 * math.pi - 0.05:
+    if abs(x[4]) > MAX_PITCH:
         return f"the pitch reached {math.degrees(x[4]):.1f} deg (Euler singularity at 90 deg)"
     return None
 
@@ -379,7 +386,7 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     lo = tuple(bounds[0]) if bounds is not None else (-math.inf,) * 3
     hi = tuple(bounds[1]) if bounds is not None else (math.inf,) * 3
     max_distance2, max_speed2 = max_distance ** 2, max_speed ** 2
-    max_pitch = 0.5 * math.pi - 0.05
+    max_pitch = MAX_PITCH
 
     def inside(x) -> bool:
         px, py, pz, _, pitch, _, vx, vy, vz = x[:9]
@@ -410,7 +417,7 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
             x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector(
             ).CopyToVector()
         if not inside(x[:12].tolist()):
-            reason = _reason_outside_envelope(x, max_distance, max_speed, bounds)
+            reason = reason_outside_envelope(x, max_distance, max_speed, bounds)
             # Failed(None, ...): passing the Python plant here crashes pydrake 1.51.1.
             return EventStatus.Failed(None, f"{_DIVERGED} t = {t:.4f} s: {reason}")
         if recorder is not None:
@@ -451,7 +458,7 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
 
 def simulate(diagram, loop: TrackingLoop, *, duration: float,
              config: SimulatorConfig | None = None, initial_state=None,
-             progress=None, max_distance: float = 1e3, max_speed: float = 100.0,
+             progress=None, max_distance: float = MAX_DISTANCE, max_speed: float = MAX_SPEED,
              bounds=None, breakpoints=(), watchdog: Watchdog | None = Watchdog()
              ) -> tuple[TrackingLogs, dict]:
     """Simulates ``diagram`` (containing ``loop``) from t = 0 to ``duration`` [s].

@@ -1,0 +1,246 @@
+"""Flying many missions as one batch: plan each, integrate them together, judge each alone."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+
+from quad_drake.batched.system import BatchedQuadrotorLoops, MissionArrays
+from quad_drake.config import ConfigError
+from quad_drake.disturbances.sensor import noise_samples
+from quad_drake.disturbances.wind import air_velocity_samples
+from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
+from quad_drake.limits import MAX_LOG_SAMPLES
+from quad_drake.recording import piecewise_cubic
+from quad_drake.simulation import (MAX_DISTANCE, MAX_PITCH, MAX_SPEED, SimulationDiverged,
+                                   TrackingLogs, reason_outside_envelope,
+                                   sample_times, with_hold)
+
+__all__ = ["BatchOutcome", "fly_batch", "batchable", "DIVERGENCE_SLACK"]
+
+#: Leaving the map by more than this [m] counts as divergence (as in mission.fly).
+DIVERGENCE_SLACK = 5.0
+
+
+@dataclass
+class BatchOutcome:
+    """One mission of a batch: its FlightResult, or the error that stopped it."""
+
+    result: object = None  # quad_drake.mission.FlightResult (no diagram)
+    error: Exception | None = None
+
+
+def batchable(scenario) -> str | None:
+    """Why ``scenario`` cannot fly in a batch (None when it can)."""
+    if not scenario.controller_choice.is_backstepping:
+        return f"controller {scenario.controller_kind!r} (the batch flies backstepping only)"
+    return None
+
+
+def _coefficients(reference) -> tuple[np.ndarray, np.ndarray]:
+    segments = reference.get_number_of_segments()
+    degree = max(reference.getSegmentPolynomialDegree(k) for k in range(segments))
+    c = np.zeros((segments, 3, degree + 1))
+    for k in range(segments):
+        for row in range(3):
+            values = reference.getPolynomial(k, row, 0).GetCoefficients()
+            c[k, row, :len(values)] = values
+    return np.asarray(reference.get_segment_times(), float), c
+
+
+def _mission(scenario, reference) -> MissionArrays:
+    duration = reference.end_time()
+    vehicle, gains = scenario.vehicle, scenario.controller
+    plant = scenario.model_error.apply(vehicle) if scenario.model_error.is_active else vehicle
+    mode = gains.effective_attitude_derivatives
+    tau = scenario.motor.time_constant if scenario.motor.is_active else 0.0
+    x0 = np.zeros(18 + (4 if mode == "filter" else 0) + (4 if tau > 0 else 0))
+    x0[:3], x0[5] = scenario.start, scenario.yaw
+    if tau > 0:
+        x0[-4:] = plant.hover_rotor_speed()
+    breaks, coefficients = _coefficients(reference)
+    air_period, air = 1.0, np.zeros((3, 0))
+    if scenario.wind.is_active:
+        air_period, air = air_velocity_samples(scenario.wind, duration)
+    push = scenario.push
+    start, end = push.edges if push.is_active else (0.0, 0.0)
+    sensor = scenario.sensor_noise
+    noise = np.zeros((0, 12))
+    if sensor.is_active:
+        noise = noise_samples(sensor, int(math.floor(duration / sensor.period)) + 2)
+    return MissionArrays(
+        x0=x0, end_time=duration, breaks=breaks, coefficients=coefficients,
+        yaw=float(scenario.yaw), cv=np.array(vehicle_vector(vehicle)),
+        gv=np.array(gain_vector(gains)), sw=np.array(backstepping_switches(gains, vehicle)),
+        pv=np.array(vehicle_vector(plant)), paper_plant=scenario.plant_model == "paper",
+        motor_tau=float(tau), constant=np.asarray(scenario.disturbance.as_vector(), float),
+        wind_k=float(scenario.wind.drag_coefficient) if scenario.wind.is_active else 0.0,
+        air=air, air_period=float(air_period),
+        push_force=np.asarray(push.force, float) if push.is_active else np.zeros(3),
+        push_start=float(start), push_end=float(end),
+        bias=np.asarray(sensor.bias, float) if sensor.is_active else np.zeros(12),
+        noise=noise, noise_period=float(sensor.period) if sensor.is_active else 1.0)
+
+
+class _Record:
+    """The batch after every integrator step: time, state and discrete state."""
+
+    def __init__(self):
+        self.times, self.states, self.push, self.noise = [], [], [], []
+
+    def add(self, t, x, push, noise):
+        if self.times and t == self.times[-1]:
+            # The same instant again (a stop time): keep the latest reading.
+            self.times.pop(), self.states.pop(), self.push.pop(), self.noise.pop()
+        self.times.append(t)
+        self.states.append(x)
+        self.push.append(push)
+        self.noise.append(noise)
+
+
+def _simulate(system: BatchedQuadrotorLoops, config, bounds):
+    """Integrates the batch; returns (record, {mission: (time, reason)} for failed ones, steps)."""
+    builder = DiagramBuilder()
+    builder.AddSystem(system)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(config, simulator)
+    context = simulator.get_mutable_context()
+    sub = system.GetMyMutableContextFromRoot(context)
+    record, failed = _Record(), {}
+    n, ends = system.n, np.array([m.end_time for m in system.missions])
+    lo, hi = bounds
+
+    def monitor(root_context):
+        t = root_context.get_time()
+        c = system.GetMyContextFromRoot(root_context)
+        x = c.get_continuous_state_vector().CopyToVector()
+        record.add(t, x, c.get_discrete_state(system.push_group).CopyToVector(),
+                   c.get_discrete_state(system.noise_group).CopyToVector())
+        plant = x.reshape(system.count, n)[:, :12]
+        position, velocity = plant[:, :3], plant[:, 6:9]
+        ok = (np.all(np.isfinite(plant), axis=1) & np.all(position >= lo, axis=1)
+              & np.all(position <= hi, axis=1)
+              & (np.einsum("ij,ij->i", position, position) <= MAX_DISTANCE ** 2)
+              & (np.einsum("ij,ij->i", velocity, velocity) <= MAX_SPEED ** 2)
+              & (np.abs(plant[:, 4]) <= MAX_PITCH))
+        for i in np.nonzero(~ok & (system.active == 1))[0]:
+            system.active[i] = 0
+            failed[int(i)] = (t, reason_outside_envelope(plant[i], MAX_DISTANCE, MAX_SPEED,
+                                                          (lo[i], hi[i])))
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    stops = sorted({float(e) for e in ends} | {
+        float(t) for m in system.missions for t in (m.push_start, m.push_end)
+        if m.push_end > m.push_start and 0 < t < m.end_time})
+    for stop in stops:
+        if not np.any(system.active):
+            break
+        simulator.AdvanceTo(stop)
+        finished = (ends <= stop) & (system.active == 1)
+        if np.any(finished):
+            system.active[finished] = 0
+            # The derivative cached for this state still moves the finished missions.
+            sub.SetContinuousState(sub.get_continuous_state_vector().CopyToVector())
+    return record, failed, simulator.get_num_steps_taken()
+
+
+def _logs(system, i, record, end, log_period) -> TrackingLogs:
+    times = np.array(record.times)
+    keep = times <= end + 1e-12
+    times = times[keep]
+    n = system.n
+    states = np.array(record.states)[keep][:, i * n:(i + 1) * n].T
+    push = np.array(record.push)[keep][:, i]
+    noise = np.array(record.noise)[keep][:, i]
+    changes = np.nonzero((push[1:] != push[:-1]) | (noise[1:] != noise[:-1]))[0]
+
+    def sampler(at):
+        x = piecewise_cubic(times, states, at, changes)
+        step_end = np.searchsorted(times, at, side="left")
+        return TrackingLogs(**system.mission_signals(i, at, x, push[step_end],
+                                                     noise[step_end]), sampler=sampler)
+    return sampler(sample_times(float(times[-1]), log_period))
+
+
+def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
+    """Flies ``scenarios`` (resolved or not) together; one BatchOutcome per scenario, in order.
+
+    Each mission is planned (mission.plan_mission) and flown with its own
+    forest, trajectory, vehicle, gains, disturbances and end time, as
+    mission.fly would fly it with backend fused, but integrated in one
+    BatchedQuadrotorLoops with the first scenario's simulator settings
+    (every scenario of a batch must share them, and the state layout:
+    derivative mode and motor lag). A mission that leaves the envelope
+    (mission.fly's: non-finite, 5 m outside the map, pitch at the Euler
+    singularity) stops there with a SimulationDiverged; the others go on.
+    plans: (plan, trajectory) per scenario, when already planned.
+    """
+    from quad_drake.mission import (_initial_state, compute_metrics, plan_mission,
+                                    FlightResult)
+    start = time.perf_counter()
+    outcomes = [BatchOutcome() for _ in scenarios]
+    flying = []
+    for k, scenario in enumerate(scenarios):
+        try:
+            scenario = scenario.resolved()
+            reason = batchable(scenario)
+            if reason is not None:
+                raise ConfigError(f"backend = 'batched' cannot fly {reason}")
+            plan, trajectory = plan_mission(scenario) if plans is None else plans[k]
+            reference = with_hold(trajectory.position, scenario.hold_time)
+            samples = reference.end_time() / scenario.output.log_period
+            if samples > MAX_LOG_SAMPLES:
+                raise ConfigError(f"the run would log {samples:.3g} samples (> "
+                                  f"{MAX_LOG_SAMPLES:.0e}) at output.log_period = "
+                                  f"{scenario.output.log_period!r} s")
+            mission = _mission(scenario, reference)
+            mission.x0[:12] = _initial_state(scenario)
+            flying.append((k, scenario, plan, trajectory, mission))
+        except Exception as e:  # noqa: BLE001 - one mission's error is its outcome
+            outcomes[k].error = e
+    groups: dict[tuple, list] = {}
+    for entry in flying:
+        scenario, mission = entry[1], entry[4]
+        config = scenario.simulator
+        key = (mission.x0.size, config.integration_scheme, config.accuracy,
+               config.max_step_size, config.use_error_control)
+        groups.setdefault(key, []).append(entry)
+    for entries in groups.values():
+        _fly_group(entries, outcomes, compute_metrics, FlightResult)
+    wall = time.perf_counter() - start
+    for outcome in outcomes:
+        if outcome.result is not None:
+            outcome.result.stats["batch_wall_time"] = wall
+    return outcomes
+
+
+def _fly_group(entries, outcomes, compute_metrics, FlightResult):
+    start = time.perf_counter()
+    system = BatchedQuadrotorLoops([entry[4] for entry in entries])
+    lo = np.array([np.asarray(e[1].world.bounds.min) - DIVERGENCE_SLACK for e in entries])
+    hi = np.array([np.asarray(e[1].world.bounds.max) + DIVERGENCE_SLACK for e in entries])
+    record, failed, steps = _simulate(system, entries[0][1].simulator, (lo, hi))
+    wall = time.perf_counter() - start
+    for i, (k, scenario, plan, trajectory, mission) in enumerate(entries):
+        try:
+            end = failed[i][0] if i in failed else mission.end_time
+            logs = _logs(system, i, record, end, scenario.output.log_period)
+            if i in failed:
+                raise SimulationDiverged(
+                    f"simulation diverged at t = {failed[i][0]:.4f} s: {failed[i][1]}", logs)
+            stats = {"wall_time": wall / len(entries), "steps": steps,
+                     "realtime_ratio": mission.end_time * len(entries) / wall}
+            metrics = compute_metrics(scenario, plan, trajectory, logs, stats)
+            outcomes[k].result = FlightResult(scenario=scenario, plan=plan,
+                                              trajectory=trajectory, logs=logs,
+                                              metrics=metrics, stats=stats)
+        except Exception as e:  # noqa: BLE001 - one mission's error is its outcome
+            outcomes[k].error = e
