@@ -363,11 +363,9 @@ def cpp_reference(duration: float, accuracy: float, max_step: float, repeats: in
 
 # --- the report ---
 
-#: What ``--part NAME PATH`` runs (and writes to PATH as JSON).
-PARTS = {"quad-drake": measure_quad_drake,
-         "Crazyflow": lambda args: measure_crazyflow(args.flights, args.seconds),
-         "RotorPy": lambda args: measure_rotorpy(args.flights, args.seconds,
-                                                 args.rotorpy_budget)}
+def throughput(entry: dict) -> float:
+    """Vehicle-seconds per wall second of a measured campaign or peer."""
+    return entry["vehicle_seconds"] / entry["wall"]
 
 
 def fmt(x, spec=".3g") -> str:
@@ -391,25 +389,19 @@ def campaign_table(current: list[dict], old, revision: str) -> list[str]:
                 rows.append(f"| {code} | {e['backend']} | — | — | — | — | — | — | cannot fly it: "
                             f"{e['skipped']} |")
                 continue
-            rate = e["vehicle_seconds"] / e["wall"]
+            rate = throughput(e)
             ref = reference.get(e["workers"])
-            ratio = rate / (ref["vehicle_seconds"] / ref["wall"]) if ref else None
+            ratio = rate / throughput(ref) if ref else None
             rows.append(f"| {code} | {e['backend']} | {e['workers']} | {e['missions']} "
                         f"({e['flown']}) | {e['wall']:.1f} | {60 * e['missions'] / e['wall']:.1f} "
                         f"| {e['vehicle_seconds']:.0f} | {rate:.1f} | {fmt(ratio, '.2f')} |")
     return rows
 
 
-def best_rate(entries: list[dict], backend: str | None = None):
-    """The highest vehicle-seconds per wall second among ``entries`` (of ``backend``)."""
-    rates = [(e["vehicle_seconds"] / e["wall"], e) for e in entries
-             if "skipped" not in e and backend in (None, e["backend"])]
-    return max(rates, key=lambda r: r[0], default=(None, None))
-
-
 def peer_table(peers: list, current: list[dict]) -> list[str]:
     """Markdown rows: each peer's throughput against this revision's best campaign."""
-    rate, best = best_rate(current)
+    best = max((e for e in current if "skipped" not in e), key=throughput, default=None)
+    rate = throughput(best) if best else None
     label = f"{best['backend']}, {best['workers']} worker(s)" if best else "none"
     rows = [f"| peer | what | vehicle-s | wall [s] | vehicle-s / wall s | final error [m] "
             f"| quad-drake's best ({label}) ÷ peer |", "|---|---|---|---|---|---|---|"]
@@ -417,7 +409,7 @@ def peer_table(peers: list, current: list[dict]) -> list[str]:
         if isinstance(peer, str):
             rows.append(f"| {name} | {peer} | — | — | — | — | — |")
             continue
-        peer_rate = peer["vehicle_seconds"] / peer["wall"]
+        peer_rate = throughput(peer)
         rows.append(f"| {peer['name']} | {peer['detail']} | {peer['vehicle_seconds']:.0f} "
                     f"| {peer['wall']:.2f} | {peer_rate:.1f} | {peer['final_error_m']:.2g} "
                     f"| {fmt(rate / peer_rate if rate else None, '.3g')} |")
@@ -441,6 +433,7 @@ def paper_table(current: dict, old, revision: str, cpp: dict) -> list[str]:
 
 
 def report(args, current, old, peers, cpp, loads, total) -> str:
+    """The three tables and the machine they were measured on, as Markdown."""
     out = [f"Machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}; load "
            f"(1, 5, 15 min) {', '.join(f'{x:.2f}' for x in loads[0])} at start, "
            f"{', '.join(f'{x:.2f}' for x in loads[1])} at end; whole run {total:.0f} s.", ""]
@@ -460,6 +453,13 @@ def report(args, current, old, peers, cpp, loads, total) -> str:
                 f"median of {args.repeats}):", ""]
     out += paper_table(paper, old, args.baseline, cpp)
     return "\n".join(out)
+
+
+#: What ``--part NAME PATH`` runs (and writes to PATH as JSON).
+PARTS = {"quad-drake": measure_quad_drake,
+         "Crazyflow": lambda args: measure_crazyflow(args.flights, args.seconds),
+         "RotorPy": lambda args: measure_rotorpy(args.flights, args.seconds,
+                                                 args.rotorpy_budget)}
 
 
 def parse_args(argv):
