@@ -7,7 +7,7 @@ all cells of the lowest non-empty bucket are final together, in any order.
 A move adds less than 2 r, so only three buckets are ever in use (a ring).
 That makes the search linear in the cells it reaches instead of n log n,
 and the result is Dijkstra's: the optimal cost (among several optimal
-paths it may return another one than skimage's heap).
+paths it may return another one than the heap search of dijkstra.py).
 
 A* was tried first: on the paper forest the optimal path is 1.7 times the
 straight distance (it goes round a tree line), so with the exact empty-grid
@@ -16,18 +16,16 @@ and took 4.2 s (6-connected) and 9.8 s (26-connected).
 
 Compiled with numba (``cache=True``). Memory per cell: distance (8 bytes),
 the move that reached it (1), settled (1) and the padded grid (1), plus the
-buckets: about 0.1 GB at 8.4 million cells, against about 0.9 GB for
-skimage's Dijkstra.
+buckets: about 0.1 GB at 8.4 million cells, against about 0.2 GB for
+the heap search of dijkstra.py.
 """
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from numba import njit
 
-from quad_drake.planning.dijkstra import NoPathError, check_search_input
+from quad_drake.planning.dijkstra import NoPathError, PaddedGrid, check_search_input, grid_moves
 
 __all__ = ["grid_dijkstra_buckets"]
 
@@ -98,23 +96,11 @@ def grid_dijkstra_buckets(free: np.ndarray, start, goal, *, connectivity: int,
     if free.ndim != 3:
         raise ValueError(f"grid_dijkstra_buckets needs a 3-D grid, not shape {free.shape}")
     start, goal = check_search_input(free, start, goal, connectivity)
-    moves = np.array([d for d in itertools.product((-1, 0, 1), repeat=3)
-                      if any(d) and (connectivity == 26 or sum(map(abs, d)) == 1)], np.int64)
+    moves = grid_moves(3, connectivity)
     resolution = float(resolution)
     lengths = resolution * np.sqrt(np.sum(moves ** 2, axis=1).astype(float))
-    padded = np.zeros(tuple(n + 2 for n in free.shape), dtype=bool)
-    padded[1:-1, 1:-1, 1:-1] = free
-    _, ny, nz = padded.shape
-    steps = (moves[:, 0] * ny + moves[:, 1]) * nz + moves[:, 2]
-    first, last = (int(np.ravel_multi_index(tuple(np.array(c) + 1), padded.shape))
-                   for c in (start, goal))
-    cost, came_by = _search(padded.ravel(), first, last, steps, lengths, resolution)
+    grid = PaddedGrid(free, start, goal, moves)
+    cost, came_by = _search(grid.flat, grid.first, grid.last, grid.steps, lengths, resolution)
     if not np.isfinite(cost):
-        raise NoPathError(f"no path from cell {start} to cell {goal}: "
-                          f"the goal is not connected to the start through free cells")
-    path, index = [last], last
-    while index != first:
-        index -= steps[came_by[index]]
-        path.append(index)
-    cells = np.column_stack(np.unravel_index(np.array(path[::-1]), padded.shape)) - 1
-    return float(cost), cells.astype(int)
+        raise NoPathError.between(start, goal)
+    return float(cost), grid.path(came_by)

@@ -51,9 +51,10 @@ class PlannerConfig:
     resolution: float = 0.2  # m, grid cell edge length
     connectivity: int = 6  # moves per cell: 6 (faces only) or 26 (faces, edges, corners)
     safety_margin: float = 0.2  # m, clearance kept beyond the vehicle radius from every obstacle
-    # "dijkstra" (skimage's heap; the default) or "buckets" (the same algorithm
-    # with a bucket queue, compiled: the same optimal cost, faster and leaner on
-    # fine grids; among equally short paths the two may pick different ones).
+    # "dijkstra" (a compiled heap; the default, whose paths are skimage's
+    # MCP_Geometric's) or "buckets" (the same algorithm with a bucket queue:
+    # the same optimal cost, faster and leaner on fine grids; among equally
+    # short paths the two may pick different ones).
     algorithm: str = "dijkstra"
 
     def validate(self, *, name: str = "planner") -> "PlannerConfig":
