@@ -285,7 +285,10 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
     waypoints = raw_path[idx]
     raw_length = path_length(raw_path)
     condensed_length = path_length(waypoints)
-    clearance = world.path_clearance(waypoints)
+    # The condensed segments and the straight line in one exact clearance query.
+    values, names = world.segment_clearances(np.vstack([waypoints[:-1], start]),
+                                             np.vstack([waypoints[1:], goal]))
+    nearest = int(np.argmin(values[:-1]))
     return PlanResult(
         grid_shape=grid.shape, resolution=float(config.resolution),
         connectivity=int(config.connectivity), inflation=inflation,
@@ -297,7 +300,7 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
         reduction_percent=(100.0 * (raw_length - condensed_length) / raw_length
                            if raw_length > 0 else 0.0),
         straight_line_length=float(np.linalg.norm(goal - start)),
-        straight_line_clearance=world.segment_clearance(start, goal),
-        condensed_clearance=clearance.clearance,
-        condensed_nearest_obstacle=clearance.obstacle,
+        straight_line_clearance=float(values[-1]),
+        condensed_clearance=float(values[nearest]),
+        condensed_nearest_obstacle=names[nearest],  # None without obstacles
         free_cell_threshold=threshold)
