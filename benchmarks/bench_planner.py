@@ -1,34 +1,57 @@
-"""Planner timing on the bundled paper forest.
+"""Planner timing: the campaign's missions against a baseline revision, and the paper forest.
 
-    python benchmarks/bench_planner.py [--resolutions 0.2 0.1] [--baseline 0.5]
+    python benchmarks/bench_planner.py [--missions 50] [--baseline-rev 35a4497]
+        [--rounds 2] [--resolutions 0.2 0.1] [--baseline 0.5] [--sections ...]
 
-Prints, for each resolution, connectivity and search (planner.algorithm:
-"dijkstra", skimage's heap, and "buckets", the compiled bucket-queue
+``campaign``: the planning time per mission (``plan_mission``: grid, search,
+condensing and trajectory; the random forest is generated beforehand) of the
+first ``--missions`` runs drawn from the bundled ``campaign_random_forests``
+campaign, with this tree's code and with ``--baseline-rev`` (exported by
+``git archive`` to a temporary folder and imported from there), each in a
+process of its own, the two alternating ``--rounds`` times; a mission's time
+is its fastest round. Prints median, p90 and max [ms] of both, their ratio,
+and how many missions have the same plan in both (cost, cell path,
+waypoints, clearances and trajectory, compared exactly); then the same for
+the paper mission.
+
+``grids``: for each resolution, connectivity and search (planner.algorithm:
+"dijkstra", the compiled heap, and "buckets", the compiled bucket-queue
 Dijkstra), the grid size, the planning time of ``plan_path`` (grid + search +
 condensing), the raw path's cost and the peak memory; each configuration
-runs in a process of its own, so the peak is its own (the bucket search is
-called once on a tiny grid first, so that loading numba's cache is not
-counted; that load time is printed too). Then, as a baseline
-measured in the same run, a plain-Python heapq Dijkstra (the textbook loop the
-planner avoids) against the planner's compiled Dijkstra on the same coarse
-grid, with their speed ratio. Both must find the same cost.
+runs in a process of its own, so the peak is its own (each search is called
+once on a tiny grid first, so that loading numba's cache is not counted;
+that load time is printed too).
+
+``naive``: as a baseline measured in the same run, a plain-Python heapq
+Dijkstra (the textbook loop the planner avoids) against the planner's
+compiled Dijkstra on the same coarse grid, with their speed ratio. Both must
+find the same cost.
 """
 
 import argparse
+import hashlib
 import heapq
+import io
 import itertools
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
+import tarfile
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from quad_drake.planning import PlannerConfig, build_occupancy_grid, grid_dijkstra, plan_path
 from quad_drake.planning.grid import free_cell_threshold
 from quad_drake.scenario import bundled_scenario_path, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+CAMPAIGN = "campaign_random_forests"
 
 
 def naive_dijkstra(free, start, goal, connectivity, resolution):
@@ -67,9 +90,9 @@ def max_rss_gb() -> float:
 
 def one(resolution: float, connectivity: int, algorithm: str) -> dict:
     """One plan in this process: its figures and this process's peak memory."""
-    from quad_drake.planning.buckets import grid_dijkstra_buckets
+    from quad_drake.planning.planner import SEARCHES
     t0 = time.perf_counter()
-    grid_dijkstra_buckets(np.ones((3, 3, 3), bool), (0, 0, 0), (2, 2, 2), connectivity=26)
+    SEARCHES[algorithm](np.ones((3, 3, 3), bool), (0, 0, 0), (2, 2, 2), connectivity=26)
     load = time.perf_counter() - t0
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     config = PlannerConfig(resolution, connectivity, scenario.planner.safety_margin,
@@ -81,29 +104,117 @@ def one(resolution: float, connectivity: int, algorithm: str) -> dict:
             "rss_gb": max_rss_gb(), "load": load}
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--resolutions", type=float, nargs="+", default=[0.2, 0.1])
-    parser.add_argument("--connectivities", type=int, nargs="+", default=[6, 26])
-    parser.add_argument("--baseline", type=float, default=0.5,
-                        help="resolution [m] of the naive-vs-compiled baseline grid")
-    parser.add_argument("--one", nargs=3, metavar=("RESOLUTION", "CONNECTIVITY", "ALGORITHM"),
-                        help=argparse.SUPPRESS)
-    args = parser.parse_args(argv)
-    if args.one:
-        print(json.dumps(one(float(args.one[0]), int(args.one[1]), args.one[2])))
-        return 0
-    scenario = load_scenario(bundled_scenario_path("paper_forest"))
-    margin = scenario.planner.safety_margin
-    inflation = scenario.vehicle.vehicle_radius + margin
+# ---- campaign missions: this tree against a baseline revision ------------------------
+# The functions below run under either revision: they use only the API both have.
 
+def mission_scenarios(count: int) -> list:
+    """The first ``count`` runs of the bundled campaign (forests generated), then the paper
+    mission."""
+    from quad_drake.campaign.config import load_campaign
+    from quad_drake.campaign.draw import draw_scenario, run_seed
+    from quad_drake.planning.random_forest import resolve_forest
+    campaign = load_campaign(bundled_scenario_path(CAMPAIGN))
+    drawn = [resolve_forest(draw_scenario(campaign.config, campaign.scenario,
+                                          run_seed(campaign.config.seed, run)))
+             for run in range(count)]
+    return drawn + [load_scenario(bundled_scenario_path("paper_forest"))]
+
+
+def plan_digest(plan, trajectory) -> str:
+    """SHA-256 of everything a plan decides, exact to the bit: cost, cell path, waypoints,
+    clearances and the trajectory's breaks."""
+    digest = hashlib.sha256()
+    for part in (plan.dijkstra_cost, plan.straight_line_clearance, plan.condensed_clearance):
+        digest.update(float(part).hex().encode())
+    digest.update(str(plan.condensed_nearest_obstacle).encode())
+    for array in (plan.raw_cells, plan.waypoints, trajectory.breaks):
+        array = np.ascontiguousarray(array)
+        digest.update(str(array.dtype).encode() + array.tobytes())
+    return digest.hexdigest()
+
+
+def time_missions(count: int) -> dict:
+    """In this process: each mission's plan_mission wall time [s] and its plan_digest."""
+    from quad_drake.mission import plan_mission
+    from quad_drake.planning import NoPathError
+    scenarios = mission_scenarios(count)
+    seconds, digests = [], []
+    for k, scenario in enumerate([scenarios[0]] + scenarios):  # the first again: warm-up
+        t0 = time.perf_counter()
+        try:
+            plan, trajectory = plan_mission(scenario)
+        except NoPathError:
+            plan = None
+        elapsed = time.perf_counter() - t0
+        if k:
+            seconds.append(elapsed)
+            digests.append("no path" if plan is None else plan_digest(plan, trajectory))
+    return {"seconds": seconds, "digests": digests}
+
+
+def export_revision(rev: str, folder: str) -> None:
+    """The tree of git revision ``rev`` of this repository, written into ``folder``."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], capture_output=True,
+                             check=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(folder, filter="data")
+
+
+def missions_in(source: str, count: int) -> dict:
+    """time_missions(count) in a new process importing quad_drake from ``source``."""
+    env = dict(os.environ, PYTHONPATH=source)
+    run = subprocess.run([sys.executable, __file__, "--time-missions", str(count)],
+                         capture_output=True, text=True, check=True, env=env, cwd=source)
+    return json.loads(run.stdout.strip().splitlines()[-1])
+
+
+def campaign_section(count: int, rev: str, rounds: int) -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        try:
+            export_revision(rev, folder)
+        except (OSError, subprocess.CalledProcessError) as e:
+            print(f"(no baseline: cannot export revision {rev!r}: {e})")
+            sources = {"this tree": str(ROOT)}
+        else:
+            sources = {rev: folder, "this tree": str(ROOT)}
+        runs = {label: [] for label in sources}
+        for _ in range(rounds):  # alternating, so that a change of load hits both
+            for label, source in sources.items():
+                runs[label].append(missions_in(source, count))
+    seconds = {label: np.min([r["seconds"] for r in rs], axis=0) for label, rs in runs.items()}
+    digests = {label: rs[0]["digests"] for label, rs in runs.items()}
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"{CAMPAIGN}: planning per mission (plan_mission: grid, search, condensing, "
+          f"trajectory; forests generated beforehand), first {count} runs, fastest of "
+          f"{rounds} rounds; load now {load}")
+    print(f"{'':>12} {'median [ms]':>12} {'p90 [ms]':>9} {'max [ms]':>9} "
+          f"{'paper mission [s]':>18}")
+    for label, t in seconds.items():
+        ms = 1e3 * t[:-1]
+        print(f"{label:>12} {np.median(ms):12.1f} {np.percentile(ms, 90):9.1f} "
+              f"{ms.max():9.1f} {t[-1]:18.3f}")
+    if len(sources) == 2:
+        (old, t_old), (_, t_new) = seconds.items()
+        same = [a == b for a, b in zip(*digests.values())]
+        print(f"{'ratio':>12} {np.median(t_old[:-1]) / np.median(t_new[:-1]):11.1f}x "
+              f"{np.percentile(t_old[:-1], 90) / np.percentile(t_new[:-1], 90):8.1f}x "
+              f"{t_old[:-1].max() / t_new[:-1].max():8.1f}x {t_old[-1] / t_new[-1]:17.1f}x")
+        print(f"same plan as {old}: {sum(same[:-1])} of {count} missions, paper mission "
+              f"{'yes' if same[-1] else 'NO'}")
+
+
+# ---- the paper forest's grids, and the naive baseline ---------------------------------
+
+def grids_section(resolutions, connectivities) -> None:
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    inflation = scenario.vehicle.vehicle_radius + scenario.planner.safety_margin
     print(f"paper forest: {len(scenario.world.trees)} trees, {len(scenario.world.boxes)} boxes, "
           f"inflation {inflation:.3f} m")
     print(f"{'res [m]':>8} {'conn':>4} {'search':>9} {'grid':>16} {'cells':>10} "
           f"{'plan [s]':>9} {'search [s]':>10} {'raw [m]':>19} {'cond [m]':>9} {'red %':>6} "
           f"{'peak GB':>8} {'numba load [s]':>14}")
-    for res in args.resolutions:
-        for conn in args.connectivities:
+    for res in resolutions:
+        for conn in connectivities:
             for algorithm in ("dijkstra", "buckets"):
                 run = subprocess.run([sys.executable, __file__, "--one", str(res), str(conn),
                                       algorithm], capture_output=True, text=True, check=True)
@@ -113,13 +224,17 @@ def main(argv=None) -> int:
                       f"{r['raw']:19.15f} {r['condensed']:9.2f} {r['reduction']:6.1f} "
                       f"{r['rss_gb']:8.2f} {r['load']:14.2f}", flush=True)
 
-    res = args.baseline
-    print(f"\nbaseline on a {res:g} m grid (same occupancy, start and goal cells):")
-    for conn in args.connectivities:
+
+def naive_section(res: float, connectivities) -> None:
+    scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    inflation = scenario.vehicle.vehicle_radius + scenario.planner.safety_margin
+    print(f"baseline on a {res:g} m grid (same occupancy, start and goal cells):")
+    for conn in connectivities:
         threshold = free_cell_threshold(inflation, res, conn)
         grid = build_occupancy_grid(scenario.world, res, threshold=threshold)
         start = tuple(int(i) for i in grid.point_to_index(scenario.start))
         goal = tuple(int(i) for i in grid.point_to_index(scenario.goal))
+        grid_dijkstra(grid.free, start, goal, connectivity=conn, resolution=res)  # numba load
         t0 = time.perf_counter()
         cost, _ = grid_dijkstra(grid.free, start, goal, connectivity=conn, resolution=res)
         t_fast = time.perf_counter() - t0
@@ -130,6 +245,40 @@ def main(argv=None) -> int:
         print(f"  {conn:2d}-connected, {np.prod(grid.shape)} cells: compiled {t_fast:.3f} s, "
               f"pure-Python heapq {t_naive:.3f} s, ratio {t_naive / t_fast:.1f}x, "
               f"cost {cost:.3f} m (equal)")
+
+
+SECTIONS = ("campaign", "grids", "naive")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS))
+    parser.add_argument("--missions", type=int, default=50,
+                        help="campaign runs to plan (default 50)")
+    parser.add_argument("--baseline-rev", default="35a4497",
+                        help="git revision the campaign missions are also planned with")
+    parser.add_argument("--rounds", type=int, default=2,
+                        help="alternating rounds of the campaign timing (default 2)")
+    parser.add_argument("--resolutions", type=float, nargs="+", default=[0.2, 0.1])
+    parser.add_argument("--connectivities", type=int, nargs="+", default=[6, 26])
+    parser.add_argument("--baseline", type=float, default=0.5,
+                        help="resolution [m] of the naive-vs-compiled baseline grid")
+    parser.add_argument("--one", nargs=3, metavar=("RESOLUTION", "CONNECTIVITY", "ALGORITHM"),
+                        help=argparse.SUPPRESS)
+    parser.add_argument("--time-missions", type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.one:
+        print(json.dumps(one(float(args.one[0]), int(args.one[1]), args.one[2])))
+        return 0
+    if args.time_missions is not None:
+        print(json.dumps(time_missions(args.time_missions)))
+        return 0
+    if "campaign" in args.sections:
+        campaign_section(args.missions, args.baseline_rev, args.rounds)
+    if "grids" in args.sections:
+        grids_section(args.resolutions, args.connectivities)
+    if "naive" in args.sections:
+        naive_section(args.baseline, args.connectivities)
     return 0
 
 
