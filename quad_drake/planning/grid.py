@@ -108,39 +108,33 @@ def build_occupancy_grid(world: World, resolution: float, *, threshold: float,
     origin = np.asarray(world.bounds.min, dtype=float)
     axes = [origin[i] + resolution * np.arange(shape[i]) for i in range(3)]
     occupied = np.zeros(shape, dtype=bool)
-
-    def block(lo, hi):
-        """Slices of the cells whose centres lie in [lo - threshold, hi + threshold]."""
-        first = np.ceil((np.asarray(lo) - threshold - origin) / resolution - 1e-9).astype(int)
-        last = np.floor((np.asarray(hi) + threshold - origin) / resolution + 1e-9).astype(int)
-        first = np.maximum(first, 0)
-        last = np.minimum(last, np.asarray(shape) - 1)
-        if np.any(last < first):
-            return None
-        return tuple(slice(f, l + 1) for f, l in zip(first, last))
-
-    total = len(world.trees) + len(world.boxes)
+    trees = np.array([[t.x, t.y, t.radius, t.height] for t in world.trees],
+                     dtype=float).reshape(-1, 4)
+    boxes = np.array([list(b.center) + [0.5 * float(v) for v in b.size] for b in world.boxes],
+                     dtype=float).reshape(-1, 6)
+    # Bounding boxes [m] of every obstacle, trees first; then, per obstacle, the
+    # first and last cell whose centre lies in the box grown by threshold.
+    lo = np.vstack([np.c_[trees[:, 0] - trees[:, 2], trees[:, 1] - trees[:, 2],
+                          np.zeros(len(trees))], boxes[:, :3] - boxes[:, 3:]])
+    hi = np.vstack([np.c_[trees[:, 0] + trees[:, 2], trees[:, 1] + trees[:, 2], trees[:, 3]],
+                    boxes[:, :3] + boxes[:, 3:]])
+    first = np.maximum(np.ceil((lo - threshold - origin) / resolution - 1e-9).astype(int), 0)
+    last = np.minimum(np.floor((hi + threshold - origin) / resolution + 1e-9).astype(int),
+                      np.asarray(shape) - 1)
+    total = len(trees) + len(boxes)
     report = progress if progress is not None else (lambda done, total: None)
-    for done, tree in enumerate(world.trees, 1):
-        report(done, total)
-        sl = block([tree.x - tree.radius, tree.y - tree.radius, 0.0],
-                   [tree.x + tree.radius, tree.y + tree.radius, tree.height])
-        if sl is None:
+    for k, (f, l) in enumerate(zip(first.tolist(), last.tolist())):
+        report(k + 1, total)
+        if any(b < a for a, b in zip(f, l)):
             continue
+        sl = tuple(slice(a, b + 1) for a, b in zip(f, l))
         x = axes[0][sl[0]][:, None, None]
         y = axes[1][sl[1]][None, :, None]
         z = axes[2][sl[2]][None, None, :]
-        occupied[sl] |= tree_sdf(x, y, z, tree.x, tree.y, tree.radius, tree.height) < threshold
-    for done, box in enumerate(world.boxes, len(world.trees) + 1):
-        report(done, total)
-        c = np.asarray(box.center, float)
-        h = 0.5 * np.asarray(box.size, float)
-        sl = block(c - h, c + h)
-        if sl is None:
-            continue
-        x = axes[0][sl[0]][:, None, None]
-        y = axes[1][sl[1]][None, :, None]
-        z = axes[2][sl[2]][None, None, :]
-        occupied[sl] |= box_sdf(x, y, z, *c, *h) < threshold
+        if k < len(trees):
+            sdf = tree_sdf(x, y, z, *trees[k])
+        else:
+            sdf = box_sdf(x, y, z, *boxes[k - len(trees)])
+        occupied[sl] |= sdf < threshold
     return OccupancyGrid(origin=origin, resolution=float(resolution),
                          occupied=occupied, threshold=float(threshold))
