@@ -624,14 +624,14 @@ def test_attach_takes_the_nearest_free_corner_of_the_enclosing_cell():
     for c in order:
         grid = OccupancyGrid(origin=origin, resolution=res, occupied=occupied.copy(),
                              threshold=0.0)
-        got = _attach("start", p, grid, world, 0.1)
+        got, = _attach({"start": p}, grid, world, 0.1)
         assert tuple(got) == c, f"with {occupied.sum()} corners occupied: got {tuple(got)}"
         assert got.dtype.kind == "i"
         occupied[c] = True
     grid = OccupancyGrid(origin=origin, resolution=res, occupied=occupied, threshold=0.0)
     with pytest.raises(ConfigError, match=r"^start \(-0.35, 2.6, 1.05\): no free grid cell "
                                           r"next to it .* at resolution 0.5 m"):
-        _attach("start", p, grid, world, 0.1)
+        _attach({"start": p}, grid, world, 0.1)
 
 
 def test_goal_too_close_for_the_grid_is_explained():

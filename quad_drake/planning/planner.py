@@ -179,25 +179,36 @@ def _check_endpoint(name: str, p, world: World, inflation: float) -> np.ndarray:
     return np.clip(arr, world.bounds.min, world.bounds.max)
 
 
-def _attach(name: str, p: np.ndarray, grid: OccupancyGrid, world: World,
-            inflation: float) -> np.ndarray:
-    """Free grid cell next to the exact point p, joined to it by a clear segment."""
-    base = np.floor((p - grid.origin) / grid.resolution + 1e-9).astype(int)
-    corners = base + np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-    nearest = grid.point_to_index(p)
-    candidates = np.unique(np.vstack([nearest[None], corners]), axis=0)
-    candidates = [c for c in candidates if grid.is_free(c)]
-    candidates.sort(key=lambda c: float(np.linalg.norm(grid.index_to_point(c) - p)))
-    if candidates:
-        centres = grid.index_to_point(np.array(candidates))
-        ok = world.segments_clear(np.broadcast_to(p, centres.shape), centres, inflation)
-        for c, good in zip(candidates, ok):
-            if good:
-                return np.asarray(c, dtype=int)
-    raise ConfigError(
-        f"{name} {_fmt(p)}: no free grid cell next to it is reachable by a "
-        f"collision-free straight segment at resolution {grid.resolution:g} m; it is "
-        f"too close to an obstacle for this grid: move it or use a finer resolution")
+def _attach(points: dict[str, np.ndarray], grid: OccupancyGrid, world: World,
+            inflation: float) -> list[np.ndarray]:
+    """For each named exact point p: the free grid cell next to it, joined to it by a
+    clear segment (the nearest such corner of its cell, or its nearest cell centre).
+
+    One exact clearance query for all the points; ConfigError for the first point
+    that has no such cell.
+    """
+    candidates = []
+    for p in points.values():
+        base = np.floor((p - grid.origin) / grid.resolution + 1e-9).astype(int)
+        corners = base + np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+        cells = np.unique(np.vstack([grid.point_to_index(p)[None], corners]), axis=0)
+        cells = [c for c in cells if grid.is_free(c)]
+        cells.sort(key=lambda c: float(np.linalg.norm(grid.index_to_point(c) - p)))
+        candidates.append(np.array(cells, dtype=int).reshape(-1, 3))
+    ends = grid.index_to_point(np.vstack(candidates))
+    starts = np.repeat(np.array(list(points.values()), dtype=float),
+                       [len(c) for c in candidates], axis=0)
+    clear = np.split(world.segments_clear(starts, ends, inflation),
+                     np.cumsum([len(c) for c in candidates])[:-1])
+    attached = []
+    for (name, p), cells, ok in zip(points.items(), candidates, clear):
+        if not np.any(ok):
+            raise ConfigError(
+                f"{name} {_fmt(p)}: no free grid cell next to it is reachable by a "
+                f"collision-free straight segment at resolution {grid.resolution:g} m; it is "
+                f"too close to an obstacle for this grid: move it or use a finer resolution")
+        attached.append(cells[int(np.argmax(ok))])
+    return attached
 
 
 def plan_path(scenario=None, *, world: World | None = None, start=None, goal=None,
@@ -250,8 +261,7 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
     with Step(f"occupancy grid ({size})") as step:
         grid = build_occupancy_grid(world, config.resolution, threshold=threshold,
                                     progress=lambda k, n: step.advance(k, n, "obstacles"))
-    start_cell = _attach("start", start, grid, world, inflation)
-    goal_cell = _attach("goal", goal, grid, world, inflation)
+    start_cell, goal_cell = _attach({"start": start, "goal": goal}, grid, world, inflation)
     t1 = time.perf_counter()
     try:
         with Step(f"grid search ({config.algorithm}, {config.connectivity}-connected, {size})",
