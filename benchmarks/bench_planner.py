@@ -1,26 +1,27 @@
 """Planner timing: the campaign's missions against a baseline revision, and the paper forest.
 
     python benchmarks/bench_planner.py [--missions 50] [--baseline-rev 35a4497]
-        [--rounds 2] [--resolutions 0.2 0.1] [--baseline 0.5] [--sections ...]
+        [--rounds 2] [--algorithms astar] [--resolutions 0.2 0.1] [--baseline 0.5]
+        [--sections campaign grids naive]
 
 ``campaign``: the planning time per mission (``plan_mission``: grid, search,
 condensing and trajectory; the random forest is generated beforehand) of the
 first ``--missions`` runs drawn from the bundled ``campaign_random_forests``
-campaign, with this tree's code and with ``--baseline-rev`` (exported by
-``git archive`` to a temporary folder and imported from there), each in a
-process of its own, the two alternating ``--rounds`` times; a mission's time
-is its fastest round. Prints median, p90 and max [ms] of both, their ratio,
-and how many missions have the same plan in both (cost, cell path,
-waypoints, clearances and trajectory, compared exactly); then the same for
-the paper mission.
+campaign and of the paper mission, with ``--baseline-rev`` (exported by
+``git archive`` to a temporary folder and imported from there), with this
+tree, and with this tree and each planner.algorithm of ``--algorithms``;
+each in a process of its own, all alternating ``--rounds`` times; a
+mission's time is its fastest round. Prints median, p90 and max [ms], and
+how many missions have the baseline's raw path cost and the baseline's
+whole plan (cost, cell path, waypoints, clearances and trajectory breaks,
+bit for bit).
 
 ``grids``: for each resolution, connectivity and search (planner.algorithm:
-"dijkstra", the compiled heap, and "buckets", the compiled bucket-queue
-Dijkstra), the grid size, the planning time of ``plan_path`` (grid + search +
-condensing), the raw path's cost and the peak memory; each configuration
-runs in a process of its own, so the peak is its own (each search is called
-once on a tiny grid first, so that loading numba's cache is not counted;
-that load time is printed too).
+"dijkstra", "buckets", "astar") on the paper forest, the grid size, the
+planning time of ``plan_path`` (grid + search + condensing), the raw path's
+cost and the peak memory; each configuration runs in a process of its own,
+so the peak is its own (each search is called once on a tiny grid first, so
+that loading numba's cache is not counted; that load time is printed too).
 
 ``naive``: as a baseline measured in the same run, a plain-Python heapq
 Dijkstra (the textbook loop the planner avoids) against the planner's
@@ -133,12 +134,16 @@ def plan_digest(plan, trajectory) -> str:
     return digest.hexdigest()
 
 
-def time_missions(count: int) -> dict:
-    """In this process: each mission's plan_mission wall time [s] and its plan_digest."""
+def time_missions(count: int, algorithm: str | None = None) -> dict:
+    """In this process: each mission's plan_mission wall time [s], raw path cost [m] and
+    plan_digest; with ``algorithm``, every mission's planner.algorithm set to it."""
     from quad_drake.mission import plan_mission
     from quad_drake.planning import NoPathError
     scenarios = mission_scenarios(count)
-    seconds, digests = [], []
+    if algorithm is not None:
+        for scenario in scenarios:
+            scenario.planner.algorithm = algorithm
+    seconds, costs, digests = [], [], []
     for k, scenario in enumerate([scenarios[0]] + scenarios):  # the first again: warm-up
         t0 = time.perf_counter()
         try:
@@ -148,8 +153,9 @@ def time_missions(count: int) -> dict:
         elapsed = time.perf_counter() - t0
         if k:
             seconds.append(elapsed)
+            costs.append(math.inf if plan is None else plan.dijkstra_cost)
             digests.append("no path" if plan is None else plan_digest(plan, trajectory))
-    return {"seconds": seconds, "digests": digests}
+    return {"seconds": seconds, "costs": costs, "digests": digests}
 
 
 def export_revision(rev: str, folder: str) -> None:
@@ -160,47 +166,55 @@ def export_revision(rev: str, folder: str) -> None:
         tar.extractall(folder, filter="data")
 
 
-def missions_in(source: str, count: int) -> dict:
-    """time_missions(count) in a new process importing quad_drake from ``source``."""
+def missions_in(source: str, count: int, algorithm: str | None = None) -> dict:
+    """time_missions(count, algorithm) in a new process importing quad_drake from ``source``."""
     env = dict(os.environ, PYTHONPATH=source)
-    run = subprocess.run([sys.executable, __file__, "--time-missions", str(count)],
+    command = [sys.executable, __file__, "--time-missions", str(count)]
+    run = subprocess.run(command + (["--algorithm", algorithm] if algorithm else []),
                          capture_output=True, text=True, check=True, env=env, cwd=source)
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
-def campaign_section(count: int, rev: str, rounds: int) -> None:
+def campaign_section(count: int, rev: str, rounds: int, algorithms) -> None:
+    """Prints the campaign table: the baseline revision, then this tree with the scenarios'
+    own planner.algorithm and with each of ``algorithms``."""
     with tempfile.TemporaryDirectory() as folder:
+        runs = {}
         try:
             export_revision(rev, folder)
         except (OSError, subprocess.CalledProcessError) as e:
             print(f"(no baseline: cannot export revision {rev!r}: {e})")
-            sources = {"this tree": str(ROOT)}
         else:
-            sources = {rev: folder, "this tree": str(ROOT)}
-        runs = {label: [] for label in sources}
-        for _ in range(rounds):  # alternating, so that a change of load hits both
-            for label, source in sources.items():
-                runs[label].append(missions_in(source, count))
-    seconds = {label: np.min([r["seconds"] for r in rs], axis=0) for label, rs in runs.items()}
-    digests = {label: rs[0]["digests"] for label, rs in runs.items()}
+            runs[rev] = (folder, None)
+        runs["this tree"] = (str(ROOT), None)
+        for algorithm in algorithms:
+            runs[f"{algorithm}"] = (str(ROOT), algorithm)
+        results = {label: [] for label in runs}
+        for _ in range(rounds):  # alternating, so that a change of load hits every row
+            for label, (source, algorithm) in runs.items():
+                results[label].append(missions_in(source, count, algorithm))
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"{CAMPAIGN}: planning per mission (plan_mission: grid, search, condensing, "
           f"trajectory; forests generated beforehand), first {count} runs, fastest of "
           f"{rounds} rounds; load now {load}")
     print(f"{'':>12} {'median [ms]':>12} {'p90 [ms]':>9} {'max [ms]':>9} "
-          f"{'paper mission [s]':>18}")
-    for label, t in seconds.items():
+          f"{'paper mission [s]':>18} {'same cost':>10} {'same plan':>10}")
+    reference = results[rev][0] if rev in results else None
+    for label, rs in results.items():
+        t = np.min([r["seconds"] for r in rs], axis=0)
         ms = 1e3 * t[:-1]
+        same = ""
+        if reference is not None:
+            cost = [math.isclose(a, b, rel_tol=1e-12)
+                    for a, b in zip(rs[0]["costs"], reference["costs"])]
+            plan = [a == b for a, b in zip(rs[0]["digests"], reference["digests"])]
+            same = "".join(f"{f'{sum(x[:-1])}/{count}' + ('+P' if x[-1] else ''):>11}"
+                           for x in (cost, plan))
         print(f"{label:>12} {np.median(ms):12.1f} {np.percentile(ms, 90):9.1f} "
-              f"{ms.max():9.1f} {t[-1]:18.3f}")
-    if len(sources) == 2:
-        (old, t_old), (_, t_new) = seconds.items()
-        same = [a == b for a, b in zip(*digests.values())]
-        print(f"{'ratio':>12} {np.median(t_old[:-1]) / np.median(t_new[:-1]):11.1f}x "
-              f"{np.percentile(t_old[:-1], 90) / np.percentile(t_new[:-1], 90):8.1f}x "
-              f"{t_old[:-1].max() / t_new[:-1].max():8.1f}x {t_old[-1] / t_new[-1]:17.1f}x")
-        print(f"same plan as {old}: {sum(same[:-1])} of {count} missions, paper mission "
-              f"{'yes' if same[-1] else 'NO'}")
+              f"{ms.max():9.1f} {t[-1]:18.3f}{same}")
+    if reference is not None:
+        print(f"same cost, same plan: missions whose raw path cost (to 1e-12) and whose whole "
+              f"plan (bit for bit) equal {rev}'s; +P: the paper mission too")
 
 
 # ---- the paper forest's grids, and the naive baseline ---------------------------------
@@ -215,7 +229,7 @@ def grids_section(resolutions, connectivities) -> None:
           f"{'peak GB':>8} {'numba load [s]':>14}")
     for res in resolutions:
         for conn in connectivities:
-            for algorithm in ("dijkstra", "buckets"):
+            for algorithm in ("dijkstra", "buckets", "astar"):
                 run = subprocess.run([sys.executable, __file__, "--one", str(res), str(conn),
                                       algorithm], capture_output=True, text=True, check=True)
                 r = json.loads(run.stdout.strip().splitlines()[-1])
@@ -259,6 +273,8 @@ def main(argv=None) -> int:
                         help="git revision the campaign missions are also planned with")
     parser.add_argument("--rounds", type=int, default=2,
                         help="alternating rounds of the campaign timing (default 2)")
+    parser.add_argument("--algorithms", nargs="*", default=["astar"],
+                        help="planner.algorithm values this tree is also timed with")
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.2, 0.1])
     parser.add_argument("--connectivities", type=int, nargs="+", default=[6, 26])
     parser.add_argument("--baseline", type=float, default=0.5,
@@ -266,15 +282,16 @@ def main(argv=None) -> int:
     parser.add_argument("--one", nargs=3, metavar=("RESOLUTION", "CONNECTIVITY", "ALGORITHM"),
                         help=argparse.SUPPRESS)
     parser.add_argument("--time-missions", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--algorithm", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
         print(json.dumps(one(float(args.one[0]), int(args.one[1]), args.one[2])))
         return 0
     if args.time_missions is not None:
-        print(json.dumps(time_missions(args.time_missions)))
+        print(json.dumps(time_missions(args.time_missions, args.algorithm)))
         return 0
     if "campaign" in args.sections:
-        campaign_section(args.missions, args.baseline_rev, args.rounds)
+        campaign_section(args.missions, args.baseline_rev, args.rounds, args.algorithms)
     if "grids" in args.sections:
         grids_section(args.resolutions, args.connectivities)
     if "naive" in args.sections:

@@ -13,6 +13,7 @@ from quad_drake.config import ConfigError
 from quad_drake.planning import (
     Bounds, Box, NoPathError, PlannerConfig, Tree, World, build_occupancy_grid,
     condense_path, grid_dijkstra, path_length, plan_path)
+from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.buckets import grid_dijkstra_buckets
 from quad_drake.planning.grid import free_cell_threshold
 from quad_drake.planning.grid import OccupancyGrid
@@ -49,7 +50,7 @@ def textbook_dijkstra(free, start, goal, connectivity, resolution):
     return math.inf
 
 
-SEARCHES = {"heap": grid_dijkstra, "buckets": grid_dijkstra_buckets}
+SEARCHES = {"heap": grid_dijkstra, "buckets": grid_dijkstra_buckets, "astar": grid_astar}
 
 
 @pytest.mark.parametrize("search", SEARCHES)
@@ -553,8 +554,8 @@ def test_planner_config_and_vehicle_radius_messages():
         (PlannerConfig(connectivity=True), "planner.connectivity = True: must be 6 or 26"),
         (PlannerConfig(connectivity=26.5), "planner.connectivity = 26.5: must be 6 or 26"),
         (PlannerConfig(safety_margin=-0.5), "planner.safety_margin = -0.5: must be >= 0"),
-        (PlannerConfig(algorithm="astar"),
-         "planner.algorithm = 'astar': valid algorithms are dijkstra, buckets"),
+        (PlannerConfig(algorithm="bfs"),
+         "planner.algorithm = 'bfs': valid algorithms are dijkstra, buckets, astar"),
     ]:
         with pytest.raises(ConfigError) as info:
             plan_small(config=config)

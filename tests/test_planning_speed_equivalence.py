@@ -1,15 +1,27 @@
-"""The compiled planner against independent implementations: same costs, same paths.
+"""The compiled grid searches against independent implementations.
 
-grid_dijkstra against skimage.graph.MCP_Geometric (the planner's search until
-it was compiled here): equal cost and the identical cell path, tie-breaks
-included, on random grids.
+grid_dijkstra against skimage.graph.MCP_Geometric: equal cost and the
+identical cell path, tie-breaks included, on random grids. grid_astar
+against scipy's Dijkstra on the explicit graph: equal cost, and a valid path
+of that length; and through plan_path on the campaign's forests.
 """
+
+import dataclasses
+import itertools
+import math
 
 import numpy as np
 import pytest
+import scipy.sparse
+from scipy.sparse.csgraph import dijkstra
 from skimage.graph import MCP_Geometric
 
-from quad_drake.planning import NoPathError, grid_dijkstra
+from quad_drake.campaign.config import load_campaign
+from quad_drake.campaign.draw import draw_scenario, run_seed
+from quad_drake.planning import NoPathError, build_occupancy_grid, grid_dijkstra, plan_path
+from quad_drake.planning.astar import grid_astar
+from quad_drake.planning.random_forest import resolve_forest
+from quad_drake.scenario import bundled_scenario_path
 
 
 def skimage_path(free, start, goal, connectivity, resolution):
@@ -60,3 +72,73 @@ def test_grid_dijkstra_ties_on_an_open_grid_as_skimage(connectivity):
     expected_cost, expected_path = skimage_path(free, start, goal, connectivity, 0.2)
     assert cost == expected_cost
     np.testing.assert_array_equal(path, expected_path)
+
+
+# ---- A* against scipy's Dijkstra on the explicit graph -----------------------------
+
+def scipy_cost(free, start, goal, connectivity, resolution):
+    """Shortest distance by scipy.sparse.csgraph.dijkstra over the explicit edge list."""
+    moves = [m for m in itertools.product((-1, 0, 1), repeat=3)
+             if any(m) and (connectivity == 26 or sum(map(abs, m)) == 1)]
+    index = np.arange(free.size).reshape(free.shape)
+    rows, cols, weights = [], [], []
+    for m in moves:
+        src = tuple(slice(max(0, -d), n - max(0, d)) for d, n in zip(m, free.shape))
+        dst = tuple(slice(max(0, d), n - max(0, -d)) for d, n in zip(m, free.shape))
+        both = free[src] & free[dst]
+        rows.append(index[src][both])
+        cols.append(index[dst][both])
+        weights.append(np.full(both.sum(), resolution * math.sqrt(sum(c * c for c in m))))
+    graph = scipy.sparse.csr_matrix((np.concatenate(weights),
+                                     (np.concatenate(rows), np.concatenate(cols))),
+                                    shape=(free.size, free.size))
+    return float(dijkstra(graph, indices=index[start])[index[goal]])
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_grid_astar_finds_scipys_cost_on_random_grids(seed):
+    rng = np.random.default_rng(1000 + seed)
+    shape = tuple(int(n) for n in rng.integers(2, 24, 3))
+    free = rng.random(shape) > rng.uniform(0.0, 0.5)
+    start, goal = (tuple(int(rng.integers(0, n)) for n in shape) for _ in range(2))
+    free[start] = free[goal] = True
+    connectivity = (6, 26)[seed % 2]
+    resolution = float(rng.choice([1.0, 0.1, 0.25, 0.7]))
+    expected = scipy_cost(free, start, goal, connectivity, resolution)
+    if not math.isfinite(expected):
+        with pytest.raises(NoPathError):
+            grid_astar(free, start, goal, connectivity=connectivity, resolution=resolution)
+        return
+    cost, path = grid_astar(free, start, goal, connectivity=connectivity,
+                            resolution=resolution)
+    assert cost == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert tuple(path[0]) == start and tuple(path[-1]) == goal
+    steps = np.diff(path, axis=0)
+    assert np.all(np.abs(steps).max(axis=1, initial=1) == 1), "a step is not one move"
+    if connectivity == 6:
+        assert np.all(np.abs(steps).sum(axis=1) == 1), "a 6-connected path moved diagonally"
+    assert np.all(free[tuple(path.T)]), "the path enters an occupied cell"
+    length = resolution * np.linalg.norm(steps, axis=1).sum()
+    assert length == pytest.approx(cost, rel=1e-12, abs=1e-12)
+
+
+# ---- plan_path on the campaign's forests --------------------------------------------
+
+def campaign_scenarios(count):
+    campaign = load_campaign(bundled_scenario_path("campaign_random_forests"))
+    return [resolve_forest(draw_scenario(campaign.config, campaign.scenario,
+                                         run_seed(campaign.config.seed, run)))
+            for run in range(count)]
+
+
+def test_astar_plans_the_optimal_cost_on_the_campaigns_forests():
+    """On the first campaign runs, A* through plan_path finds the cost skimage's
+    Dijkstra finds on the same grid."""
+    for scenario in campaign_scenarios(8):
+        plan = plan_path(scenario, config=dataclasses.replace(scenario.planner,
+                                                              algorithm="astar"))
+        grid = build_occupancy_grid(scenario.world, plan.resolution,
+                                    threshold=plan.free_cell_threshold)
+        start, goal = (tuple(int(i) for i in plan.raw_cells[k]) for k in (0, -1))
+        expected, _ = skimage_path(grid.free, start, goal, plan.connectivity, plan.resolution)
+        assert plan.dijkstra_cost == pytest.approx(expected, rel=1e-12)

@@ -27,7 +27,8 @@ import itertools
 import numpy as np
 from numba import njit
 
-__all__ = ["NoPathError", "grid_dijkstra", "check_search_input", "grid_moves", "PaddedGrid"]
+__all__ = ["NoPathError", "grid_dijkstra", "check_search_input", "grid_moves", "move_lengths",
+           "PaddedGrid"]
 
 
 class NoPathError(ValueError):
@@ -65,6 +66,11 @@ def grid_moves(ndim: int, connectivity: int) -> np.ndarray:
     return np.array([d for d in itertools.product((-1, 0, 1), repeat=ndim)
                      if any(d) and (connectivity != 2 * ndim or sum(map(abs, d)) == 1)],
                     np.int64).reshape(-1, ndim)
+
+
+def move_lengths(moves: np.ndarray, resolution: float) -> np.ndarray:
+    """(m,) length [m] of each move, |resolution * offset|, rounded as skimage rounds it."""
+    return np.sqrt(np.sum((np.full(moves.shape[1], float(resolution)) * moves) ** 2, axis=1))
 
 
 class PaddedGrid:
@@ -230,10 +236,9 @@ def grid_dijkstra(free: np.ndarray, start, goal, *, connectivity: int,
     free = np.asarray(free, dtype=bool)
     start, goal = check_search_input(free, start, goal, connectivity)
     moves = grid_moves(free.ndim, connectivity)
-    # skimage's move length, |sampling * offset|, rounded as it rounds it.
-    lengths = np.sqrt(np.sum((np.full(free.ndim, float(resolution)) * moves) ** 2, axis=1))
     grid = PaddedGrid(free, start, goal, moves)
-    cost, came_by = _search(grid.flat, grid.first, grid.last, grid.steps, lengths)
+    cost, came_by = _search(grid.flat, grid.first, grid.last, grid.steps,
+                            move_lengths(moves, resolution))
     if not np.isfinite(cost):
         raise NoPathError.between(start, goal)
     return float(cost), grid.path(came_by)

@@ -15,6 +15,7 @@ import numpy as np
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
 from quad_drake.planning.condense import condense_path, path_length
+from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.buckets import grid_dijkstra_buckets
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
 from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
@@ -30,7 +31,8 @@ __all__ = ["PlannerConfig", "PlanResult", "plan_path", "check_grid_size", "NoPat
 #: (measured: 0.95 GB for the 8.4e6-cell 0.1 m paper forest), so this is ~3.5 GB.
 MAX_GRID_CELLS = 3e7
 #: PlannerConfig.algorithm -> the grid search it runs.
-SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets}
+SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets,
+            "astar": grid_astar}
 _BYTES_PER_CELL = 115
 #: Grid searches over at least this many cells announce themselves when they
 #: start: they take seconds (~1-3 us a cell) in compiled code that holds the
@@ -52,9 +54,10 @@ class PlannerConfig:
     connectivity: int = 6  # moves per cell: 6 (faces only) or 26 (faces, edges, corners)
     safety_margin: float = 0.2  # m, clearance kept beyond the vehicle radius from every obstacle
     # "dijkstra" (a compiled heap; the default, whose paths are skimage's
-    # MCP_Geometric's) or "buckets" (the same algorithm with a bucket queue:
-    # the same optimal cost, faster and leaner on fine grids; among equally
-    # short paths the two may pick different ones).
+    # MCP_Geometric's), "buckets" (the same algorithm with a bucket queue:
+    # faster and leaner on fine grids) or "astar" (A*: far fewer cells where
+    # the path is nearly straight). All three find the optimal cost; among
+    # equally short paths they may pick different ones.
     algorithm: str = "dijkstra"
 
     def validate(self, *, name: str = "planner") -> "PlannerConfig":
