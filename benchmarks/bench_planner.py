@@ -96,8 +96,8 @@ def one(resolution: float, connectivity: int, algorithm: str) -> dict:
     SEARCHES[algorithm](np.ones((3, 3, 3), bool), (0, 0, 0), (2, 2, 2), connectivity=26)
     load = time.perf_counter() - t0
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
-    config = PlannerConfig(resolution, connectivity, scenario.planner.safety_margin,
-                           algorithm=algorithm)
+    config = PlannerConfig(resolution=resolution, connectivity=connectivity,
+                           safety_margin=scenario.planner.safety_margin, algorithm=algorithm)
     plan = plan_path(scenario, config=config)
     return {"shape": list(plan.grid_shape), "plan": plan.planning_time_s,
             "search": plan.search_time_s, "raw": plan.raw_length,

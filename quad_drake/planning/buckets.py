@@ -9,15 +9,14 @@ That makes the search linear in the cells it reaches instead of n log n,
 and the result is Dijkstra's: the optimal cost (among several optimal
 paths it may return another one than the heap search of dijkstra.py).
 
-A* was tried first: on the paper forest the optimal path is 1.7 times the
-straight distance (it goes round a tree line), so with the exact empty-grid
-bound as heuristic it still reached 5 of the 7.3 million free cells at 0.1 m
-and took 4.2 s (6-connected) and 9.8 s (26-connected).
+A* (astar.py) does not help there: on the paper forest the optimal path is
+1.7 times the straight distance (it goes round a tree line), so with the
+exact empty-grid bound as heuristic it still reaches most of the free cells.
 
 Compiled with numba (``cache=True``). Memory per cell: distance (8 bytes),
 the move that reached it (1), settled (1) and the padded grid (1), plus the
-buckets: about 0.1 GB at 8.4 million cells, against about 0.2 GB for
-the heap search of dijkstra.py.
+buckets: about 0.1 GB at 8.4 million cells, about half the heap search's
+of dijkstra.py.
 """
 
 from __future__ import annotations

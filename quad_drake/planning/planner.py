@@ -27,16 +27,16 @@ from quad_drake.progress import Step
 __all__ = ["PlannerConfig", "PlanResult", "plan_path", "check_grid_size", "NoPathError"]
 
 
-#: Largest grid plan_path builds. Planning costs about 115 bytes per cell
-#: (measured: 0.95 GB for the 8.4e6-cell 0.1 m paper forest), so this is ~3.5 GB.
+#: Largest grid plan_path builds. Planning costs about 52 bytes per cell
+#: (measured: a peak of 0.44 GB for the 8.4e6-cell 0.1 m paper forest, Python
+#: included, benchmarks/bench_planner.py), so this is ~1.6 GB.
 MAX_GRID_CELLS = 3e7
 #: PlannerConfig.algorithm -> the grid search it runs.
 SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets,
             "astar": grid_astar}
-_BYTES_PER_CELL = 115
+_BYTES_PER_CELL = 52
 #: Grid searches over at least this many cells announce themselves when they
-#: start: they take seconds (~1-3 us a cell) in compiled code that holds the
-#: GIL, where a delayed progress report could not run.
+#: start: they take seconds (~0.1-1 us a cell) in one compiled call.
 LARGE_SEARCH_CELLS = 2e6
 
 
