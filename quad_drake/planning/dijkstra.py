@@ -15,9 +15,10 @@ one), and it takes the first of equal minima in that list. This is the
 queue, move order and move lengths of ``skimage.graph.MCP_Geometric`` (unit
 cost in free cells): among equally short paths the search returns the one
 skimage's does, bit for bit (tests/test_planning_speed_equivalence.py).
-It stops as soon as the goal is settled. Memory per cell: distance (8
-bytes), the queue's cross reference (8), the move that reached it (2) and the
-padded grid (1), plus the queue itself (at most 24 bytes per queued cell).
+It stops as soon as the goal is settled. Memory per cell: the queue's cross
+reference (8 bytes), the move that reached it (2), the padded grid and its
+cells still open (1 each), plus the queue itself (at most 24 bytes per queued
+cell).
 """
 
 from __future__ import annotations
@@ -156,7 +157,7 @@ def _search(flat, start, target, steps, lengths):
     ``slot[cell]`` its entry (-1 when not queued).
     """
     n = flat.size
-    distance = np.full(n, np.inf)  # settled distance; inf until the cell is taken
+    open_ = flat.copy()  # free and not yet taken
     came_by = np.full(n, -1, np.int16)
     slot = np.full(n, -1, np.int64)
     levels = 7
@@ -188,12 +189,12 @@ def _search(flat, start, target, steps, lengths):
         count -= 1
         _sift_up(tree, i, levels)
         _sift_up(tree, last, levels)
-        distance[index] = d
+        open_[index] = False
         if index == target:
             return d, came_by
         for m in range(steps.shape[0]):
             neighbour = index + steps[m]
-            if distance[neighbour] != np.inf or not flat[neighbour]:
+            if not open_[neighbour]:
                 continue
             candidate = d + lengths[m]
             k = slot[neighbour]
