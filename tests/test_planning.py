@@ -582,9 +582,9 @@ def test_grid_size_limit_message():
                   config=PlannerConfig(resolution=0.03))
     assert str(info.value) == (
         f"planner.resolution = 0.03 m gives a 334 x 401 x 467 grid ({cells:.3g} cells, about "
-        f"{cells * 52 / 1e9:.0f} GB to plan); the limit is 3e+07 cells: use a coarser "
+        f"{cells * 50 / 1e9:.0f} GB to plan); the limit is 3e+07 cells: use a coarser "
         f"resolution or smaller world.bounds (min (0, 0, 0), max (10, 12, 14))")
-    assert f"{cells * 52 / 1e9:.0f}" == "3"
+    assert f"{cells * 50 / 1e9:.0f}" == "3"
 
 
 def test_grid_size_limit_is_inclusive(monkeypatch):

@@ -27,14 +27,14 @@ from quad_drake.progress import Step
 __all__ = ["PlannerConfig", "PlanResult", "plan_path", "check_grid_size", "NoPathError"]
 
 
-#: Largest grid plan_path builds. Planning costs about 52 bytes per cell
-#: (measured: a peak of 0.44 GB for the 8.4e6-cell 0.1 m paper forest, Python
-#: included, benchmarks/bench_planner.py), so this is ~1.6 GB.
+#: Largest grid plan_path builds. Planning costs about 50 bytes per cell
+#: (measured: a peak of 0.38 GB for the 8.4e6-cell 0.1 m paper forest, Python
+#: included, benchmarks/bench_planner.py), so this is ~1.5 GB.
 MAX_GRID_CELLS = 3e7
 #: PlannerConfig.algorithm -> the grid search it runs.
 SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets,
             "astar": grid_astar}
-_BYTES_PER_CELL = 52
+_BYTES_PER_CELL = 50
 #: Grid searches over at least this many cells announce themselves when they
 #: start: they take seconds (~0.1-1 us a cell) in one compiled call.
 LARGE_SEARCH_CELLS = 2e6
