@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
-from quad_drake.planning.condense import condense_path, path_length
 from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.buckets import grid_dijkstra_buckets
+from quad_drake.planning.condense import condense_path, path_length
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
 from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
                                      grid_shape)
