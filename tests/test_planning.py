@@ -13,6 +13,7 @@ from quad_drake.config import ConfigError
 from quad_drake.planning import (
     Bounds, Box, NoPathError, PlannerConfig, Tree, World, build_occupancy_grid,
     condense_path, grid_dijkstra, path_length, plan_path)
+from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.buckets import grid_dijkstra_buckets
 from quad_drake.planning.grid import free_cell_threshold
 from quad_drake.planning.grid import OccupancyGrid
@@ -49,7 +50,7 @@ def textbook_dijkstra(free, start, goal, connectivity, resolution):
     return math.inf
 
 
-SEARCHES = {"heap": grid_dijkstra, "buckets": grid_dijkstra_buckets}
+SEARCHES = {"heap": grid_dijkstra, "buckets": grid_dijkstra_buckets, "astar": grid_astar}
 
 
 @pytest.mark.parametrize("search", SEARCHES)
@@ -553,8 +554,8 @@ def test_planner_config_and_vehicle_radius_messages():
         (PlannerConfig(connectivity=True), "planner.connectivity = True: must be 6 or 26"),
         (PlannerConfig(connectivity=26.5), "planner.connectivity = 26.5: must be 6 or 26"),
         (PlannerConfig(safety_margin=-0.5), "planner.safety_margin = -0.5: must be >= 0"),
-        (PlannerConfig(algorithm="astar"),
-         "planner.algorithm = 'astar': valid algorithms are dijkstra, buckets"),
+        (PlannerConfig(algorithm="bfs"),
+         "planner.algorithm = 'bfs': valid algorithms are dijkstra, buckets, astar"),
     ]:
         with pytest.raises(ConfigError) as info:
             plan_small(config=config)
@@ -581,9 +582,9 @@ def test_grid_size_limit_message():
                   config=PlannerConfig(resolution=0.03))
     assert str(info.value) == (
         f"planner.resolution = 0.03 m gives a 334 x 401 x 467 grid ({cells:.3g} cells, about "
-        f"{cells * 115 / 1e9:.0f} GB to plan); the limit is 3e+07 cells: use a coarser "
+        f"{cells * 50 / 1e9:.0f} GB to plan); the limit is 3e+07 cells: use a coarser "
         f"resolution or smaller world.bounds (min (0, 0, 0), max (10, 12, 14))")
-    assert f"{cells * 115 / 1e9:.0f}" == "7"
+    assert f"{cells * 50 / 1e9:.0f}" == "3"
 
 
 def test_grid_size_limit_is_inclusive(monkeypatch):
@@ -624,14 +625,14 @@ def test_attach_takes_the_nearest_free_corner_of_the_enclosing_cell():
     for c in order:
         grid = OccupancyGrid(origin=origin, resolution=res, occupied=occupied.copy(),
                              threshold=0.0)
-        got = _attach("start", p, grid, world, 0.1)
+        got, = _attach({"start": p}, grid, world, 0.1)
         assert tuple(got) == c, f"with {occupied.sum()} corners occupied: got {tuple(got)}"
         assert got.dtype.kind == "i"
         occupied[c] = True
     grid = OccupancyGrid(origin=origin, resolution=res, occupied=occupied, threshold=0.0)
     with pytest.raises(ConfigError, match=r"^start \(-0.35, 2.6, 1.05\): no free grid cell "
                                           r"next to it .* at resolution 0.5 m"):
-        _attach("start", p, grid, world, 0.1)
+        _attach({"start": p}, grid, world, 0.1)
 
 
 def test_goal_too_close_for_the_grid_is_explained():

@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
-from quad_drake.planning.condense import condense_path, path_length
+from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.buckets import grid_dijkstra_buckets
+from quad_drake.planning.condense import condense_path, path_length
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
 from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
                                      grid_shape)
@@ -26,15 +27,16 @@ from quad_drake.progress import Step
 __all__ = ["PlannerConfig", "PlanResult", "plan_path", "check_grid_size", "NoPathError"]
 
 
-#: Largest grid plan_path builds. Planning costs about 115 bytes per cell
-#: (measured: 0.95 GB for the 8.4e6-cell 0.1 m paper forest), so this is ~3.5 GB.
+#: Largest grid plan_path builds. Planning costs about 50 bytes per cell
+#: (measured: a peak of 0.38 GB for the 8.4e6-cell 0.1 m paper forest, Python
+#: included, benchmarks/bench_planner.py), so this is ~1.5 GB.
 MAX_GRID_CELLS = 3e7
 #: PlannerConfig.algorithm -> the grid search it runs.
-SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets}
-_BYTES_PER_CELL = 115
+SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets,
+            "astar": grid_astar}
+_BYTES_PER_CELL = 50
 #: Grid searches over at least this many cells announce themselves when they
-#: start: they take seconds (~1-3 us a cell) in compiled code that holds the
-#: GIL, where a delayed progress report could not run.
+#: start: they take seconds (~0.1-1 us a cell) in one compiled call.
 LARGE_SEARCH_CELLS = 2e6
 
 
@@ -51,9 +53,11 @@ class PlannerConfig:
     resolution: float = 0.2  # m, grid cell edge length
     connectivity: int = 6  # moves per cell: 6 (faces only) or 26 (faces, edges, corners)
     safety_margin: float = 0.2  # m, clearance kept beyond the vehicle radius from every obstacle
-    # "dijkstra" (skimage's heap; the default) or "buckets" (the same algorithm
-    # with a bucket queue, compiled: the same optimal cost, faster and leaner on
-    # fine grids; among equally short paths the two may pick different ones).
+    # "dijkstra" (a compiled heap; the default, whose paths are skimage's
+    # MCP_Geometric's), "buckets" (the same algorithm with a bucket queue:
+    # faster and leaner on fine grids) or "astar" (A*: far fewer cells where
+    # the path is nearly straight). All three find the optimal cost; among
+    # equally short paths they may pick different ones.
     algorithm: str = "dijkstra"
 
     def validate(self, *, name: str = "planner") -> "PlannerConfig":
@@ -178,25 +182,36 @@ def _check_endpoint(name: str, p, world: World, inflation: float) -> np.ndarray:
     return np.clip(arr, world.bounds.min, world.bounds.max)
 
 
-def _attach(name: str, p: np.ndarray, grid: OccupancyGrid, world: World,
-            inflation: float) -> np.ndarray:
-    """Free grid cell next to the exact point p, joined to it by a clear segment."""
-    base = np.floor((p - grid.origin) / grid.resolution + 1e-9).astype(int)
-    corners = base + np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-    nearest = grid.point_to_index(p)
-    candidates = np.unique(np.vstack([nearest[None], corners]), axis=0)
-    candidates = [c for c in candidates if grid.is_free(c)]
-    candidates.sort(key=lambda c: float(np.linalg.norm(grid.index_to_point(c) - p)))
-    if candidates:
-        centres = grid.index_to_point(np.array(candidates))
-        ok = world.segments_clear(np.broadcast_to(p, centres.shape), centres, inflation)
-        for c, good in zip(candidates, ok):
-            if good:
-                return np.asarray(c, dtype=int)
-    raise ConfigError(
-        f"{name} {_fmt(p)}: no free grid cell next to it is reachable by a "
-        f"collision-free straight segment at resolution {grid.resolution:g} m; it is "
-        f"too close to an obstacle for this grid: move it or use a finer resolution")
+def _attach(points: dict[str, np.ndarray], grid: OccupancyGrid, world: World,
+            inflation: float) -> list[np.ndarray]:
+    """For each named exact point p: the free grid cell next to it, joined to it by a
+    clear segment (the nearest such corner of its cell, or its nearest cell centre).
+
+    One exact clearance query for all the points; ConfigError for the first point
+    that has no such cell.
+    """
+    candidates = []
+    for p in points.values():
+        base = np.floor((p - grid.origin) / grid.resolution + 1e-9).astype(int)
+        corners = base + np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+        cells = np.unique(np.vstack([grid.point_to_index(p)[None], corners]), axis=0)
+        cells = [c for c in cells if grid.is_free(c)]
+        cells.sort(key=lambda c: float(np.linalg.norm(grid.index_to_point(c) - p)))
+        candidates.append(np.array(cells, dtype=int).reshape(-1, 3))
+    ends = grid.index_to_point(np.vstack(candidates))
+    starts = np.repeat(np.array(list(points.values()), dtype=float),
+                       [len(c) for c in candidates], axis=0)
+    clear = np.split(world.segments_clear(starts, ends, inflation),
+                     np.cumsum([len(c) for c in candidates])[:-1])
+    attached = []
+    for (name, p), cells, ok in zip(points.items(), candidates, clear):
+        if not np.any(ok):
+            raise ConfigError(
+                f"{name} {_fmt(p)}: no free grid cell next to it is reachable by a "
+                f"collision-free straight segment at resolution {grid.resolution:g} m; it is "
+                f"too close to an obstacle for this grid: move it or use a finer resolution")
+        attached.append(cells[int(np.argmax(ok))])
+    return attached
 
 
 def plan_path(scenario=None, *, world: World | None = None, start=None, goal=None,
@@ -249,8 +264,7 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
     with Step(f"occupancy grid ({size})") as step:
         grid = build_occupancy_grid(world, config.resolution, threshold=threshold,
                                     progress=lambda k, n: step.advance(k, n, "obstacles"))
-    start_cell = _attach("start", start, grid, world, inflation)
-    goal_cell = _attach("goal", goal, grid, world, inflation)
+    start_cell, goal_cell = _attach({"start": start, "goal": goal}, grid, world, inflation)
     t1 = time.perf_counter()
     try:
         with Step(f"grid search ({config.algorithm}, {config.connectivity}-connected, {size})",
@@ -284,7 +298,10 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
     waypoints = raw_path[idx]
     raw_length = path_length(raw_path)
     condensed_length = path_length(waypoints)
-    clearance = world.path_clearance(waypoints)
+    # The condensed segments and the straight line in one exact clearance query.
+    values, names = world.segment_clearances(np.vstack([waypoints[:-1], start]),
+                                             np.vstack([waypoints[1:], goal]))
+    nearest = int(np.argmin(values[:-1]))
     return PlanResult(
         grid_shape=grid.shape, resolution=float(config.resolution),
         connectivity=int(config.connectivity), inflation=inflation,
@@ -296,7 +313,7 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
         reduction_percent=(100.0 * (raw_length - condensed_length) / raw_length
                            if raw_length > 0 else 0.0),
         straight_line_length=float(np.linalg.norm(goal - start)),
-        straight_line_clearance=world.segment_clearance(start, goal),
-        condensed_clearance=clearance.clearance,
-        condensed_nearest_obstacle=clearance.obstacle,
+        straight_line_clearance=float(values[-1]),
+        condensed_clearance=float(values[nearest]),
+        condensed_nearest_obstacle=names[nearest],  # None without obstacles
         free_cell_threshold=threshold)
