@@ -14,7 +14,9 @@ FOREST_KINDS = ("scenario", "random")
 CONTROLLER_KINDS = ("backstepping", "lqr", "geometric")
 #: Scenario.plant_model: full Newton-Euler equations, or the paper's small-angle model.
 PLANT_MODELS = ("newton_euler", "paper")
-#: Scenario.backend: the modular systems of Fig. 1, or plant and controller fused.
-BACKENDS = ("modular", "fused")
+#: Scenario.backend: the modular systems of Fig. 1, plant and controller fused in one
+#: compiled system, or batched (many missions integrated together; one mission alone
+#: flies the fused system).
+BACKENDS = ("modular", "fused", "batched")
 #: Scenario.output.recording: every integrator step, or Drake's periodic loggers.
 RECORDINGS = ("steps", "periodic")

@@ -211,9 +211,10 @@ class Scenario:
         self.lqr.validate(name="lqr")
         self.geometric.validate(name="geometric")
         self.controller_choice.validate()
-        if self.backend == "fused" and self.controller_kind != "backstepping":
+        if self.backend != "modular" and self.controller_kind != "backstepping":
             raise ConfigError(f"controller_kind = {self.controller_kind!r} needs backend = "
-                              f"modular (the fused backend compiles the backstepping controller)")
+                              f"modular (the {self.backend} backend compiles the backstepping "
+                              f"controller)")
         self.output.validate()
         sim = self.simulator
         if sim.integration_scheme not in integration_schemes():

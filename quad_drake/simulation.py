@@ -23,6 +23,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
 from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, SensorNoise,
                                      WindForce)
+from quad_drake.kinds import BACKENDS
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 from quad_drake.recording import RECORDINGS, StepRecorder
@@ -199,10 +200,10 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     """
     params = params or QuadrotorParams()
     disturbances = (disturbances or Disturbances()).validate()
-    fused = backend == "fused"
+    fused = backend in ("fused", "batched")  # one mission of a batch is the fused loop
     if fused and controller is not None:
-        raise ValueError("backend = 'fused' flies the integral backstepping controller only; "
-                         "a peer controller needs backend = 'modular'")
+        raise ValueError(f"backend = {backend!r} flies the integral backstepping controller "
+                         f"only; a peer controller needs backend = 'modular'")
     if fused:
         from quad_drake.fused import FusedQuadrotorLoop
         plant = ctrl = builder.AddNamedSystem("fused_loop", FusedQuadrotorLoop(
@@ -214,7 +215,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         ctrl = builder.AddNamedSystem("controller", controller if controller is not None
                                       else IntegralBacksteppingController(params, gains))
     else:
-        raise ValueError(f"backend = {backend!r}: valid backends are modular, fused")
+        raise ValueError(f"backend = {backend!r}: valid backends are {', '.join(BACKENDS)}")
     if recording not in RECORDINGS:
         raise ValueError(f"recording = {recording!r}: valid recordings are "
                          f"{', '.join(RECORDINGS)}")

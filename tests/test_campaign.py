@@ -25,7 +25,7 @@ from cli_helpers import default_sigint
 from quad_drake.campaign import load_campaign, run_campaign, run_seed
 from quad_drake.campaign.draw import derived_seed, draw_scenario
 from quad_drake.campaign.results import COLUMNS, format_row, parse_row, read_rows
-from quad_drake.campaign.runner import CampaignError, RunSpec, judge, run_one
+from quad_drake.campaign.runner import CampaignError, RunSpec, judge, run_batch, run_one
 from quad_drake.campaign.summary import failure_category, summarize, wilson_interval
 from quad_drake.cli import main
 from quad_drake.config import ConfigError
@@ -319,11 +319,15 @@ CAMPAIGN = bundled_scenario_path("campaign_random_forests")
 RUNS = 20
 
 
+BATCH = 8  # runs per batch in the tests' campaigns: three batches of 8, 8 and 4
+
+
 @pytest.fixture(scope="module")
 def local_campaign(tmp_path_factory):
     """The bundled campaign's first 20 runs (seed 0) in 2 spawned worker processes."""
     out = tmp_path_factory.mktemp("local")
     campaign = load_campaign(CAMPAIGN).with_overrides(runs=RUNS)
+    campaign.config.batch_size = BATCH
     return campaign, run_campaign(campaign, out, workers=2), out
 
 
@@ -357,17 +361,25 @@ def test_random_forest_campaign_succeeds_without_collisions(local_campaign):
 
 
 @pytest.mark.slow
-def test_a_row_is_reproduced_by_flying_its_seed_in_this_process(local_campaign):
+def test_a_row_is_reproduced_by_its_batch_and_by_flying_its_seed_alone(local_campaign):
+    """Flying a row's batch again gives the row exactly; flying its seed alone
+    (mission.fly) gives it within the integration tolerance (accuracy 1e-4: the batch's
+    steps are the union of its missions', so its integration is at least as fine)."""
     from quad_drake.mission import fly
 
     campaign, result, _ = local_campaign
     worst = max((r for r in result.rows if r["final_error_m"] is not None),
                 key=lambda r: r["final_error_m"])
-    metrics = fly(draw_scenario(campaign.config, campaign.scenario, worst["seed"])).metrics
-    assert worst["max_error_m"] == metrics["max_position_error_m"]
-    assert worst["final_error_m"] == metrics["final_position_error_m"]
-    assert worst["min_clearance_m"] == metrics["min_clearance_m"]
-    assert worst["max_tilt_deg"] == metrics["max_tilt_deg"]
+    first = worst["run"] - worst["run"] % BATCH
+    spec = RunSpec(config=campaign.config, scenario_yaml=campaign.scenario_yaml())
+    again = {r["run"]: r for r in run_batch(spec, list(range(first, min(first + BATCH, RUNS))))}
+    for key in ("max_error_m", "final_error_m", "min_clearance_m", "max_tilt_deg", "outcome"):
+        assert again[worst["run"]][key] == worst[key], key
+    alone = fly(draw_scenario(campaign.config, campaign.scenario, worst["seed"])).metrics
+    assert worst["max_error_m"] == pytest.approx(alone["max_position_error_m"], abs=1e-5)
+    assert worst["final_error_m"] == pytest.approx(alone["final_position_error_m"], abs=1e-5)
+    assert worst["min_clearance_m"] == pytest.approx(alone["min_clearance_m"], abs=1e-5)
+    assert worst["max_tilt_deg"] == pytest.approx(alone["max_tilt_deg"], abs=1e-3)
 
 
 @pytest.mark.slow
@@ -456,11 +468,11 @@ def _interrupt_lines(process):
 
 
 @pytest.mark.slow
-def test_interrupt_and_resume_give_the_same_csv_as_one_run(local_campaign, tmp_path, capsys):
+def test_interrupt_and_resume_give_the_same_csv_as_one_run(tmp_path, capsys):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) once the first row is
     in runs.csv, then --resume, against one uninterrupted run of the same command line."""
-    _, _, fixture_out = local_campaign
-    args = ["campaign", str(CAMPAIGN), "--runs", "4", "--workers", "2", "--no-progress"]
+    args = ["campaign", str(CAMPAIGN), "--runs", "4", "--batch-size", "2", "--workers", "2",
+            "--no-progress"]
     one = tmp_path / "one"
     assert main(args + ["--out", str(one)]) == 0
     printed = capsys.readouterr().out
@@ -481,14 +493,12 @@ def test_interrupt_and_resume_give_the_same_csv_as_one_run(local_campaign, tmp_p
     if finished < 4:  # the signal landed while runs were in progress: the count is the file's
         assert lines[0].startswith(f"quad-drake campaign: interrupted: {finished} of 4 runs "
                                    f"are in {cut / 'runs.csv'}; finish with: "), lines
-        assert lines[0].endswith("--resume --workers 2"), lines
+        assert lines[0].endswith("--resume --batch-size 2 --workers 2"), lines
     else:  # after the last row, while the summary was written
         assert lines[0].startswith("quad-drake campaign: interrupted"), lines
 
     assert main(args + ["--out", str(cut), "--resume"]) == 0
     assert comparable(cut / "runs.csv") == comparable(one / "runs.csv")
-    # A row depends only on (file, seed, run): these are the 20-run campaign's first 4.
-    assert comparable(one / "runs.csv") == comparable(fixture_out / "runs.csv")[:5]
 
 
 @pytest.mark.slow
@@ -497,8 +507,8 @@ def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path):
     SIGINT does) and the parent handles SIGINT again: the workers are still importing, and
     only the parent reports."""
     out = tmp_path / "cut"
-    process = _start_campaign(["campaign", str(CAMPAIGN), "--runs", "4", "--workers", "2",
-                               "--no-progress", "--out", str(out)])
+    process = _start_campaign(["campaign", str(CAMPAIGN), "--runs", "4", "--batch-size", "2",
+                               "--workers", "2", "--no-progress", "--out", str(out)])
 
     def sigint_set(pid):  # caught (a KeyboardInterrupt handler) or ignored
         return (_status_mask(pid, "SigCgt") | _status_mask(pid, "SigIgn")) & _bit(signal.SIGINT)
@@ -514,7 +524,7 @@ def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path):
     lines = _interrupt_lines(process)
     assert lines == [f"quad-drake campaign: interrupted: 0 of 4 runs are in {out / 'runs.csv'}; "
                      f"finish with: quad-drake campaign {CAMPAIGN} --runs 4 --seed 0 --out {out} "
-                     f"--resume --workers 2"], lines
+                     f"--resume --batch-size 2 --workers 2"], lines
     assert all(_gone_or_dying(pid) for pid in workers)
     assert read_rows(out / "runs.csv") == {}
 
@@ -523,14 +533,18 @@ def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path):
 def test_resume_refuses_another_campaign_and_a_rerun_refuses_to_overwrite(
         local_campaign, capsys):
     _, _, out = local_campaign
-    assert main(["campaign", str(CAMPAIGN), "--runs", "21", "--out", str(out), "--resume"]) == 2
+    batch = ["--batch-size", str(BATCH)]
+    assert main(["campaign", str(CAMPAIGN), "--runs", "21", *batch, "--out", str(out),
+                 "--resume"]) == 2
     assert "holds another campaign (runs 20 there, 21 here)" in capsys.readouterr().err
-    assert main(["campaign", str(CAMPAIGN), "--runs", "20", "--out", str(out)]) == 2
+    assert main(["campaign", str(CAMPAIGN), "--runs", "20", "--out", str(out), "--resume"]) == 2
+    assert "holds another campaign (batch_size 8 there, 32 here)" in capsys.readouterr().err
+    assert main(["campaign", str(CAMPAIGN), "--runs", "20", *batch, "--out", str(out)]) == 2
     assert "already holds a campaign: add --resume" in capsys.readouterr().err
     # Resuming a finished campaign runs nothing and leaves its rows as they are.
     before = (out / "runs.csv").read_bytes()
-    assert main(["campaign", str(CAMPAIGN), "--runs", "20", "--out", str(out), "--resume",
-                 "--no-progress"]) == 0
+    assert main(["campaign", str(CAMPAIGN), "--runs", "20", *batch, "--out", str(out),
+                 "--resume", "--no-progress"]) == 0
     assert (out / "runs.csv").read_bytes() == before
 
 

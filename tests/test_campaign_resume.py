@@ -1,9 +1,10 @@
-"""Resuming a campaign flies exactly the runs missing from runs.csv, wherever they are.
+"""Resuming a campaign flies the batches of the runs missing from runs.csv, wherever
+they are, and writes exactly the missing rows.
 
 Parallel workers finish runs out of order, so an interrupted campaign's CSV
 can hold runs 0, 2 and 5 of 6. The base scenario here is a wall across the
 map: the planner proves there is no path, so every run is a quick "no_path"
-row from the real run_one, and no flight is needed.
+row from the real run_batch, and no flight is needed.
 """
 
 import pytest
@@ -30,30 +31,36 @@ FINISHED = {
 }
 
 
-def test_resume_flies_exactly_the_missing_runs(tmp_path, monkeypatch):
+@pytest.mark.parametrize("batch_size, batches", [
+    (1, [[1], [3], [4]]),  # one run a batch: exactly the missing runs fly
+    (4, [[0, 1, 2, 3], [4, 5]]),  # whole batches fly again, their finished rows are kept
+])
+def test_resume_flies_the_batches_of_the_missing_runs(tmp_path, monkeypatch, batch_size,
+                                                      batches):
     (tmp_path / "wall.yaml").write_text(WALL)
-    (tmp_path / "c.yaml").write_text("scenario: wall.yaml\nruns: 6\nseed: 3\n")
+    (tmp_path / "c.yaml").write_text(f"scenario: wall.yaml\nruns: 6\nseed: 3\n"
+                                     f"batch_size: {batch_size}\n")
     campaign = load_campaign(tmp_path / "c.yaml")
     out = tmp_path / "out"
     # The histograms are not what is checked here, and they cost more than the runs.
     monkeypatch.setattr(summary, "plot_histograms", lambda rows, path, criteria=None: path)
-    real_run_one, flown = runner.run_one, []
+    real_run_batch, flown = runner.run_batch, []
 
-    def interrupt(spec, run):
+    def interrupt(spec, runs):
         raise KeyboardInterrupt
-    monkeypatch.setattr(runner, "run_one", interrupt)
+    monkeypatch.setattr(runner, "run_batch", interrupt)
     with pytest.raises(CampaignInterrupted):  # leaves the manifest that resuming checks
         run_campaign(campaign, out)
     # What the workers had finished: runs 0, 2, 5 in completion order (5 first).
     (out / "runs.csv").write_text(",".join(COLUMNS) + "\n" + FINISHED[5] + FINISHED[0]
                                   + FINISHED[2])
 
-    def spy(spec, run):
-        flown.append(run)
-        return real_run_one(spec, run)
-    monkeypatch.setattr(runner, "run_one", spy)
+    def spy(spec, runs):
+        flown.append(runs)
+        return real_run_batch(spec, runs)
+    monkeypatch.setattr(runner, "run_batch", spy)
     result = run_campaign(campaign, out, resume=True)
-    assert sorted(flown) == [1, 3, 4]
+    assert flown == batches
     rows = read_rows(out / "runs.csv")
     assert sorted(rows) == list(range(6))
     for run, line in FINISHED.items():

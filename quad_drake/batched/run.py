@@ -7,6 +7,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 
@@ -91,16 +92,41 @@ class _Record:
     """The batch after every integrator step: time, state and discrete state."""
 
     def __init__(self):
-        self.times, self.states, self.push, self.noise = [], [], [], []
+        self.times, self.states, self.held = [], [], []
 
-    def add(self, t, x, push, noise):
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """(times (S,), states (S, N n), discrete states (S, 2 N))."""
+        return np.array(self.times), np.array(self.states), np.array(self.held)
+
+    def add(self, t, x, held):
         if self.times and t == self.times[-1]:
             # The same instant again (a stop time): keep the latest reading.
-            self.times.pop(), self.states.pop(), self.push.pop(), self.noise.pop()
+            self.times.pop(), self.states.pop(), self.held.pop()
         self.times.append(t)
         self.states.append(x)
-        self.push.append(push)
-        self.noise.append(noise)
+        self.held.append(held)
+
+
+@njit(cache=True)
+def _first_outside(x, n, active, lo, hi):
+    """The first active mission whose plant state left the envelope (simulation.
+    reason_outside_envelope's tests, on the batch's state x), or -1."""
+    for i in range(active.shape[0]):
+        if active[i] == 0:
+            continue
+        b = i * n
+        d2, v2 = 0.0, 0.0
+        for j in range(12):
+            if not math.isfinite(x[b + j]):
+                return i
+        for j in range(3):
+            if x[b + j] < lo[i, j] or x[b + j] > hi[i, j]:
+                return i
+            d2 += x[b + j] * x[b + j]
+            v2 += x[b + 6 + j] * x[b + 6 + j]
+        if d2 > MAX_DISTANCE ** 2 or v2 > MAX_SPEED ** 2 or abs(x[b + 4]) > MAX_PITCH:
+            return i
+    return -1
 
 
 def _simulate(system: BatchedQuadrotorLoops, config, bounds):
@@ -120,19 +146,15 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
         t = root_context.get_time()
         c = system.GetMyContextFromRoot(root_context)
         x = c.get_continuous_state_vector().CopyToVector()
-        record.add(t, x, c.get_discrete_state(system.push_group).CopyToVector(),
-                   c.get_discrete_state(system.noise_group).CopyToVector())
-        plant = x.reshape(system.count, n)[:, :12]
-        position, velocity = plant[:, :3], plant[:, 6:9]
-        ok = (np.all(np.isfinite(plant), axis=1) & np.all(position >= lo, axis=1)
-              & np.all(position <= hi, axis=1)
-              & (np.einsum("ij,ij->i", position, position) <= MAX_DISTANCE ** 2)
-              & (np.einsum("ij,ij->i", velocity, velocity) <= MAX_SPEED ** 2)
-              & (np.abs(plant[:, 4]) <= MAX_PITCH))
-        for i in np.nonzero(~ok & (system.active == 1))[0]:
-            system.active[i] = 0
-            failed[int(i)] = (t, reason_outside_envelope(plant[i], MAX_DISTANCE, MAX_SPEED,
-                                                          (lo[i], hi[i])))
+        record.add(t, x, c.get_discrete_state(system.held_group).CopyToVector())
+        if _first_outside(x, n, system.active, lo, hi) >= 0:
+            plant = x.reshape(system.count, n)[:, :12]
+            for i in range(system.count):
+                reason = reason_outside_envelope(plant[i], MAX_DISTANCE, MAX_SPEED,
+                                                 (lo[i], hi[i]))
+                if system.active[i] and reason is not None:
+                    system.active[i] = 0
+                    failed[i] = (t, reason)
         return EventStatus.Succeeded()
 
     simulator.set_monitor(monitor)
@@ -152,21 +174,21 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
     return record, failed, simulator.get_num_steps_taken()
 
 
-def _logs(system, i, record, end, log_period) -> TrackingLogs:
-    times = np.array(record.times)
-    keep = times <= end + 1e-12
-    times = times[keep]
+def _logs(system, i, recorded, end, log_period) -> TrackingLogs:
+    all_times, all_states, all_held = recorded
+    keep = all_times <= end + 1e-12
+    times = all_times[keep]
     n = system.n
-    states = np.array(record.states)[keep][:, i * n:(i + 1) * n].T
-    push = np.array(record.push)[keep][:, i]
-    noise = np.array(record.noise)[keep][:, i]
-    changes = np.nonzero((push[1:] != push[:-1]) | (noise[1:] != noise[:-1]))[0]
+    states = all_states[keep, i * n:(i + 1) * n].T
+    held = all_held[keep][:, [i, system.count + i]].T
+    changes = np.nonzero(np.any(held[:, 1:] != held[:, :-1], axis=0))[0]
 
     def sampler(at):
         x = piecewise_cubic(times, states, at, changes)
+        # The discrete state recorded at the end of the step that reaches a time.
         step_end = np.searchsorted(times, at, side="left")
-        return TrackingLogs(**system.mission_signals(i, at, x, push[step_end],
-                                                     noise[step_end]), sampler=sampler)
+        return TrackingLogs(**system.mission_signals(i, at, x, held[0, step_end],
+                                                     held[1, step_end]), sampler=sampler)
     return sampler(sample_times(float(times[-1]), log_period))
 
 
@@ -229,10 +251,11 @@ def _fly_group(entries, outcomes, compute_metrics, FlightResult):
     hi = np.array([np.asarray(e[1].world.bounds.max) + DIVERGENCE_SLACK for e in entries])
     record, failed, steps = _simulate(system, entries[0][1].simulator, (lo, hi))
     wall = time.perf_counter() - start
+    recorded = record.arrays()
     for i, (k, scenario, plan, trajectory, mission) in enumerate(entries):
         try:
             end = failed[i][0] if i in failed else mission.end_time
-            logs = _logs(system, i, record, end, scenario.output.log_period)
+            logs = _logs(system, i, recorded, end, scenario.output.log_period)
             if i in failed:
                 raise SimulationDiverged(
                     f"simulation diverged at t = {failed[i][0]:.4f} s: {failed[i][1]}", logs)

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from quad_drake.laws import batch, bind
-from quad_drake.laws.batch import mission_outputs
+from quad_drake.laws import batch as lb
+from quad_drake.laws import bind, warm_up
 from quad_drake.laws.closed_loop import N_OUTPUTS
 
 __all__ = ["MissionArrays", "BatchedQuadrotorLoops", "pack_missions"]
@@ -52,46 +52,40 @@ class MissionArrays:
     noise_period: float
 
 
-def _stack(rows, dtype=float):
-    return np.ascontiguousarray(np.array(rows, dtype=dtype))
-
-
-def pack_missions(missions: list[MissionArrays], orders: int) -> dict:
-    """The kernel's arrays (quad_drake.laws.batch) for ``missions``, reference to ``orders``."""
+def pack_missions(missions: list[MissionArrays]) -> dict:
+    """The kernel's arrays (quad_drake.laws.batch) for ``missions``."""
+    count = len(missions)
     degree = max(m.coefficients.shape[2] for m in missions)
-    segments, breaks, coefficients, start = [], [], [], 0
-    for m in missions:
-        count = m.coefficients.shape[0]
-        # Each mission's breaks follow the previous one's; its first segment index is start.
-        segments.append((start + len(segments), start + len(segments) + count))
-        padded = np.zeros((count, 3, degree))
-        padded[:, :, :m.coefficients.shape[2]] = m.coefficients
-        breaks.append(m.breaks)
-        coefficients.append(np.concatenate([padded, np.zeros((1, 3, degree))]))
-        start += count
-    air_counts = [m.air.shape[1] for m in missions]
-    air_first = np.cumsum([0] + air_counts[:-1])
-    noise_count = max(1, max(len(m.noise) for m in missions))
-    noise = np.zeros((len(missions), noise_count, 12))
+    floats, ints = np.zeros((count, lb.N_FLOATS)), np.zeros((count, lb.N_INTS), dtype=np.int64)
+    breaks, coefficients, first, air_first = [], [], 0, 0
+    noise = np.zeros((count, max(1, max(len(m.noise) for m in missions)), 12))
     for i, m in enumerate(missions):
+        segments = m.coefficients.shape[0]
+        padded = np.zeros((segments + 1, 3, degree))  # + 1: a mission's last break has no segment
+        padded[:segments, :, :m.coefficients.shape[2]] = m.coefficients
+        breaks.append(m.breaks)
+        coefficients.append(padded)
+        ints[i, lb.I_SEGMENTS:lb.I_SEGMENTS + 2] = first, first + segments
+        first += segments + 1
+        ints[i, lb.I_SWITCHES:lb.I_SWITCHES + len(m.sw)] = m.sw
+        ints[i, lb.I_PAPER] = m.paper_plant
+        ints[i, lb.I_AIR_FIRST], ints[i, lb.I_AIR_COUNT] = air_first, m.air.shape[1]
+        air_first += m.air.shape[1]
+        floats[i, lb.F_YAW] = m.yaw
+        floats[i, lb.F_CV:lb.F_CV + len(m.cv)] = m.cv
+        floats[i, lb.F_GV:lb.F_GV + len(m.gv)] = m.gv
+        floats[i, lb.F_PV:lb.F_PV + len(m.pv)] = m.pv
+        floats[i, lb.F_TAU] = m.motor_tau
+        floats[i, lb.F_CONSTANT:lb.F_CONSTANT + 6] = m.constant
+        floats[i, lb.F_WIND_K], floats[i, lb.F_AIR_PERIOD] = m.wind_k, m.air_period
+        floats[i, lb.F_PUSH:lb.F_PUSH + 3] = m.push_force
+        floats[i, lb.F_BIAS:lb.F_BIAS + 12] = m.bias
         noise[i, :len(m.noise)] = m.noise
-    return dict(
-        breaks=np.ascontiguousarray(np.concatenate(breaks)),
-        coefficients=np.ascontiguousarray(np.concatenate(coefficients)),
-        segments=_stack(segments, np.int64), orders=int(orders),
-        yaw=_stack([m.yaw for m in missions]), cv=_stack([m.cv for m in missions]),
-        gv=_stack([m.gv for m in missions]), sw=_stack([m.sw for m in missions], np.int64),
-        pv=_stack([m.pv for m in missions]),
-        paper_plant=_stack([m.paper_plant for m in missions], np.int64),
-        motor_tau=_stack([m.motor_tau for m in missions]),
-        constant=_stack([m.constant for m in missions]),
-        wind_k=_stack([m.wind_k for m in missions]),
-        air=np.ascontiguousarray(np.concatenate([m.air for m in missions], axis=1)
-                                 if sum(air_counts) else np.zeros((3, 1))),
-        air_first=_stack(air_first, np.int64), air_count=_stack(air_counts, np.int64),
-        air_period=_stack([m.air_period for m in missions]),
-        push_force=_stack([m.push_force for m in missions]),
-        bias=_stack([m.bias for m in missions]), noise=noise)
+    air = [m.air for m in missions if m.air.shape[1]]
+    return dict(floats=floats, ints=ints, breaks=np.ascontiguousarray(np.concatenate(breaks)),
+                coefficients=np.ascontiguousarray(np.concatenate(coefficients)),
+                air=np.ascontiguousarray(np.concatenate(air, axis=1) if air else np.zeros((3, 1))),
+                noise=noise)
 
 
 class BatchedQuadrotorLoops(LeafSystem):
@@ -113,9 +107,10 @@ class BatchedQuadrotorLoops(LeafSystem):
     stop of the integrator) or when the mission fails, and its state then
     stays where it was.
 
-    Discrete state: the push flags (N; switched at the start of every step,
-    as PushForce does) and the held noise sample indices (N; refreshed
-    every noise period from t = 0, as SensorNoise does; -1 without a sensor).
+    Discrete state (one group): the push flags (N; switched at the start of
+    every step, as PushForce does), then the held noise sample indices (N;
+    refreshed every noise period from t = 0, as SensorNoise does; -1
+    without a sensor).
     state (output): the whole continuous state (N n).
     """
 
@@ -129,19 +124,21 @@ class BatchedQuadrotorLoops(LeafSystem):
                              f"({sorted(sizes)}); batch missions of one layout together")
         self.missions = missions
         self.count, self.n = len(missions), sizes.pop()
-        flatness = any(m.sw[1] == 2 for m in missions)
-        self.arrays = pack_missions(missions, 5 if flatness else 3)
+        self.orders = 5 if any(m.sw[1] == 2 for m in missions) else 3
+        self.arrays = pack_missions(missions)
         self.active = np.ones(self.count, dtype=np.int64)
-        self._kernel = bind(batch.batch_derivatives, "numba")
-        self._outputs = bind(mission_outputs, "numba")
+        self._kernel = bind(lb.batch_derivatives, "numba")
+        self._outputs = bind(lb.mission_outputs, "numba")
         x0 = np.concatenate([m.x0 for m in missions])
         self.DeclareContinuousState(BasicVector(x0))
         self._push = np.array([(m.push_start, m.push_end) for m in missions])
-        self.push_group = self.DeclareDiscreteState(BasicVector(np.zeros(self.count)))
+        self._noise_period = np.array([m.noise_period for m in missions])
+        self._noise_last = np.array([len(m.noise) - 1 for m in missions], dtype=float)
+        held = np.concatenate([np.zeros(self.count),
+                               np.where(self._noise_last >= 0, 0.0, -1.0)])
+        self.held_group = self.DeclareDiscreteState(BasicVector(held))
         if np.any(self._push[:, 1] > self._push[:, 0]):
             self.DeclarePerStepDiscreteUpdateEvent(self._switch_pushes)
-        noise_index = np.array([0.0 if len(m.noise) else -1.0 for m in missions])
-        self.noise_group = self.DeclareDiscreteState(BasicVector(noise_index))
         for period in sorted({m.noise_period for m in missions if len(m.noise)}):
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period, 0.0, lambda context, state, p=period: self._refresh(context, state, p))
@@ -149,56 +146,54 @@ class BatchedQuadrotorLoops(LeafSystem):
             "state", self.count * self.n, self._calc_state,
             prerequisites_of_calc={self.xc_ticket()})
         # Compile (or load from the cache) now rather than inside the first step.
-        self._derivatives(0.0, x0, np.zeros(self.count), noise_index.astype(np.int64))
+        self._derivatives(0.0, x0, held)
+        a = self.arrays
+        warm_up(self._outputs, np.zeros(1), x0[None, :self.n].copy(), a["floats"][0],
+                a["ints"][0], self.orders, np.zeros(1, dtype=np.int64),
+                np.zeros(1, dtype=np.int64), a["breaks"], a["coefficients"], a["air"],
+                a["noise"][0], np.empty((1, 9)), np.empty((1, 12)), np.empty((1, N_OUTPUTS)))
 
     def _switch_pushes(self, context, discrete_state):
         t = context.get_time()
-        on = ((self._push[:, 0] <= t) & (t < self._push[:, 1])).astype(float)
-        discrete_state.get_mutable_vector(self.push_group).SetFromVector(on)
+        held = context.get_discrete_state(self.held_group).CopyToVector()
+        held[:self.count] = (self._push[:, 0] <= t) & (t < self._push[:, 1])
+        discrete_state.get_mutable_vector(self.held_group).SetFromVector(held)
 
     def _refresh(self, context, discrete_state, period):
         t = context.get_time()
-        index = context.get_discrete_state(self.noise_group).CopyToVector()
-        for i, m in enumerate(self.missions):
-            if len(m.noise) and m.noise_period == period:
-                index[i] = min(round(t / period), len(m.noise) - 1)
-        discrete_state.get_mutable_vector(self.noise_group).SetFromVector(index)
+        held = context.get_discrete_state(self.held_group).CopyToVector()
+        mine = (self._noise_period == period) & (self._noise_last >= 0)
+        index = held[self.count:]
+        index[mine] = np.minimum(round(t / period), self._noise_last[mine])
+        discrete_state.get_mutable_vector(self.held_group).SetFromVector(held)
 
-    def _derivatives(self, t, x, push_on, noise_index):
+    def _derivatives(self, t, x, held):
         a = self.arrays
         xdot = np.empty_like(x)
-        self._kernel(t, x, xdot, self.n, self.active, a["breaks"], a["coefficients"],
-                     a["segments"], a["orders"], a["yaw"], a["cv"], a["gv"], a["sw"], a["pv"],
-                     a["paper_plant"], a["motor_tau"], a["constant"], a["wind_k"], a["air"],
-                     a["air_first"], a["air_count"], a["air_period"], a["push_force"],
-                     push_on.astype(np.int64), a["bias"], a["noise"], noise_index)
+        self._kernel(t, x, xdot, self.n, self.orders, self.active, held, a["floats"],
+                     a["ints"], a["breaks"], a["coefficients"], a["air"], a["noise"])
         return xdot
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        x = context.get_continuous_state_vector().CopyToVector()
-        push_on = context.get_discrete_state(self.push_group).CopyToVector()
-        noise_index = context.get_discrete_state(self.noise_group).CopyToVector()
         derivatives.get_mutable_vector().SetFromVector(self._derivatives(
-            context.get_time(), x, push_on, noise_index.astype(np.int64)))
+            context.get_time(), context.get_continuous_state_vector().CopyToVector(),
+            context.get_discrete_state(self.held_group).CopyToVector()))
 
     def _calc_state(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
 
     def mission_signals(self, i: int, times, states, push_on, noise_index) -> dict:
-        """Mission i's logged signals at ``times`` (N,) from its states (n, N) and the push
-        flags and noise indices in effect there (N,): TrackingLogs' fields."""
+        """Mission i's logged signals at ``times`` (N,) from its states (n, N) and the
+        push flags and noise indices in effect there (N,): TrackingLogs' fields."""
         a = self.arrays
         count = len(times)
-        rows = np.ascontiguousarray(states.T)
         refs, measured = np.empty((count, 9)), np.empty((count, 12))
         outputs = np.empty((count, N_OUTPUTS))
-        self._outputs(i, np.ascontiguousarray(times, dtype=float), rows, a["breaks"],
-                      a["coefficients"], a["segments"], a["orders"], a["yaw"], a["cv"], a["gv"],
-                      a["sw"], a["pv"], a["paper_plant"], a["motor_tau"], a["constant"],
-                      a["wind_k"], a["air"], a["air_first"], a["air_count"], a["air_period"],
-                      a["push_force"], np.ascontiguousarray(push_on, dtype=np.int64), a["bias"],
-                      a["noise"], np.ascontiguousarray(noise_index, dtype=np.int64), refs,
-                      measured, outputs)
+        self._outputs(np.ascontiguousarray(times, dtype=float), np.ascontiguousarray(states.T),
+                      a["floats"][i], a["ints"][i], self.orders,
+                      np.ascontiguousarray(push_on, dtype=np.int64),
+                      np.ascontiguousarray(noise_index, dtype=np.int64), a["breaks"],
+                      a["coefficients"], a["air"], a["noise"][i], refs, measured, outputs)
         m = self.missions[i]
         data = {"time": np.asarray(times, float), "state": states[:12],
                 "reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,

@@ -1,6 +1,7 @@
 """``quad-drake campaign``: a Monte Carlo campaign of missions drawn from a campaign file.
 
-    quad-drake campaign [CAMPAIGN.yaml] [--runs N] [--seed S] [--workers K] [--out DIR]
+    quad-drake campaign [CAMPAIGN.yaml] [--runs N] [--seed S] [--batch-size B] [--workers K]
+                        [--out DIR]
                         [--resume] [--scheduler ADDRESS] [--no-progress]
                         [--write-scenario RUN]
 
@@ -33,6 +34,9 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
                         "(default: the file's runs)")
     parser.add_argument("--seed", type=int, metavar="S", help="campaign seed; it fixes "
                         "every run (default: the file's seed)")
+    parser.add_argument("--batch-size", type=int, metavar="B",
+                        help="runs flown together in one batched simulation (default: the "
+                             "file's batch_size, 32; 1 flies each run alone)")
     parser.add_argument("--workers", type=int, metavar="K",
                         help="local worker processes (default: the number of CPUs; 1 runs "
                              "in this process; ignored with --scheduler)")
@@ -65,6 +69,8 @@ def campaign_file(name: str) -> Path:
 def _resume_command(args, campaign) -> str:
     words = ["quad-drake", "campaign", str(campaign.path), "--runs", str(campaign.config.runs),
              "--seed", str(campaign.config.seed), "--out", str(args.out), "--resume"]
+    if args.batch_size is not None:
+        words += ["--batch-size", str(args.batch_size)]
     if args.scheduler:
         words += ["--scheduler", args.scheduler]
     elif args.workers:
@@ -102,7 +108,7 @@ def run(args) -> int:
     try:
         check_writable_folder(args.out)
         campaign = load_campaign(campaign_file(args.campaign)).with_overrides(
-            runs=args.runs, seed=args.seed)
+            runs=args.runs, seed=args.seed, batch_size=args.batch_size)
         if args.write_scenario is not None:
             print(_write_scenario(campaign, args.write_scenario, args.out))
             return 0

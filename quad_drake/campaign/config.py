@@ -315,6 +315,15 @@ class CampaignConfig:
     variations: list[Variation] = dataclasses.field(default_factory=list)  # drawn per run
     keep_seeds: list[str] = dataclasses.field(default_factory=list)  # seed paths not reseeded
     success: SuccessCriteria = dataclasses.field(default_factory=SuccessCriteria)
+    # "batched" (runs integrated together, quad_drake.batched; a run it cannot fly, a
+    # peer controller's, flies alone with its scenario's backend), or "fused" / "modular"
+    # for every run (overriding the scenario's backend).
+    backend: str = "batched"
+    # Runs per batch ("batched"): runs [k n, (k + 1) n) fly together. Each step of a batch
+    # is as short as its hardest mission needs, so larger batches take more steps per
+    # mission; 32 measured fastest. A run's metrics depend on its batch within the
+    # integration tolerance; batch_size 1 flies each run as mission.fly does.
+    batch_size: int = 32
 
     def validate(self, *, name: str = "campaign") -> "CampaignConfig":
         """Checks everything that does not need the base scenario; returns self."""
@@ -322,6 +331,11 @@ class CampaignConfig:
             raise ConfigError("scenario: must name the base scenario (a file or a bundled name)")
         check_integer(name, "runs", self.runs, minimum=1)
         check_integer(name, "seed", self.seed)
+        check_integer(name, "batch_size", self.batch_size, minimum=1)
+        from quad_drake.kinds import BACKENDS
+        if self.backend not in BACKENDS:
+            raise ConfigError(f"backend = {self.backend!r}: valid backends are "
+                              f"{', '.join(BACKENDS)}")
         for j, c in enumerate(self.copy):
             if not c.field or not c.scenario:
                 raise ConfigError(f"copy[{j}]: give the field and the scenario it comes from")
@@ -373,14 +387,16 @@ class Campaign:
         from pydrake.common.yaml import yaml_dump_typed
         return yaml_dump_typed(self.scenario)
 
-    def with_overrides(self, *, runs: int | None = None, seed: int | None = None) -> "Campaign":
-        """A copy with another number of runs and/or seed (command-line overrides)."""
-        changes = {k: v for k, v in (("runs", runs), ("seed", seed)) if v is not None}
+    def with_overrides(self, *, runs: int | None = None, seed: int | None = None,
+                       batch_size: int | None = None) -> "Campaign":
+        """A copy with another number of runs, seed and/or batch size (command-line overrides)."""
+        changes = {k: v for k, v in (("runs", runs), ("seed", seed), ("batch_size", batch_size))
+                   if v is not None}
         config = dataclasses.replace(self.config, **changes)
         try:
             config.validate()
         except ConfigError as e:  # name the options as typed
-            typed = " ".join(f"--{k} {v}" for k, v in changes.items())
+            typed = " ".join(f"--{k.replace('_', '-')} {v}" for k, v in changes.items())
             raise ConfigError(f"{typed}: {e}") from None
         return dataclasses.replace(self, config=config)
 
@@ -390,10 +406,11 @@ class Campaign:
                         "columns": list(COLUMNS)})
 
     def fingerprint_parts(self) -> dict:
-        """SHA-256 of the fingerprint's parts apart from runs and seed, to tell which differs:
-        ``campaign_sha256`` (the configuration without runs and seed) and
+        """SHA-256 of the fingerprint's parts apart from runs, seed and batch_size, to tell
+        which differs: ``campaign_sha256`` (the configuration without those) and
         ``scenario_sha256`` (the base scenario)."""
-        config = {k: v for k, v in self.config.to_json().items() if k not in ("runs", "seed")}
+        config = {k: v for k, v in self.config.to_json().items()
+                  if k not in ("runs", "seed", "batch_size")}
         return {"campaign_sha256": _sha256(config),
                 "scenario_sha256": _sha256(self.scenario_yaml())}
 

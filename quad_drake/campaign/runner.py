@@ -53,7 +53,7 @@ from quad_drake.campaign.results import (COLUMNS, CSV_NAME, MANIFEST_NAME, OUTCO
 from quad_drake.config import ConfigError
 
 __all__ = ["RunSpec", "CampaignError", "CampaignInterrupted", "CampaignResult", "run_one",
-           "judge", "run_campaign"]
+           "run_batch", "batches", "judge", "run_campaign"]
 
 DASK_HINT = "pip install 'quad-drake[dask]'"
 
@@ -111,34 +111,41 @@ def _without(message: str, prefix: str) -> str:
     return message[len(prefix):] if message.startswith(prefix) else message
 
 
-def run_one(spec: RunSpec, run: int) -> dict:
-    """Draws, flies and judges run ``run`` (0-based); returns its row (keys: COLUMNS)."""
+def _new_row(spec: RunSpec, run: int) -> dict:
+    row = dict.fromkeys(COLUMNS)
+    row.update(run=run, seed=run_seed(spec.config.seed, run), outcome="failed", success=False)
+    return row
+
+
+def _draw(spec: RunSpec, row: dict):
+    """Run ``row``'s resolved scenario, flown with the campaign's backend where it can be."""
     from quad_drake.config import load_config
-    from quad_drake.mission import fly
-    from quad_drake.planning import NoPathError
     from quad_drake.scenario import Scenario
+    scenario = draw_scenario(spec.config, load_config(Scenario, data=spec.scenario_yaml),
+                             row["seed"])
+    if spec.config.backend != "batched":
+        scenario.backend = spec.config.backend
+    return scenario.resolved()
+
+
+def _fill(row: dict, spec: RunSpec, *, metrics: dict | None = None,
+          error: Exception | None = None) -> dict:
+    """Completes ``row`` from a flight's metrics or the error that stopped it."""
+    from quad_drake.planning import NoPathError
     from quad_drake.simulation import SimulationDiverged, SimulationError, SimulationStalled
 
-    start = time.perf_counter()
-    seed = run_seed(spec.config.seed, run)
-    row = dict.fromkeys(COLUMNS)
-    row.update(run=run, seed=seed, outcome="failed", success=False)
-    try:
-        scenario = draw_scenario(spec.config, load_config(Scenario, data=spec.scenario_yaml),
-                                 seed).resolved()
-        metrics = fly(scenario).metrics
-    except NoPathError:
+    if isinstance(error, NoPathError):
         row["outcome"] = row["failure_reason"] = "no_path"
-    except SimulationDiverged as e:
-        row["failure_reason"] = f"diverged: {_without(str(e), 'simulation diverged at ')}"
-    except SimulationStalled as e:
-        row["failure_reason"] = f"stalled: {_without(str(e), 'simulation stalled at ')}"
-    except SimulationError as e:
-        row["failure_reason"] = f"simulation error: {_without(str(e), 'simulation ')}"
-    except ConfigError as e:
-        row["outcome"], row["failure_reason"] = "invalid_config", f"invalid scenario: {e}"
-    except Exception as e:  # noqa: BLE001 - one bad run must not end the campaign
-        row["failure_reason"] = f"error: {type(e).__name__}: {e}"
+    elif isinstance(error, SimulationDiverged):
+        row["failure_reason"] = f"diverged: {_without(str(error), 'simulation diverged at ')}"
+    elif isinstance(error, SimulationStalled):
+        row["failure_reason"] = f"stalled: {_without(str(error), 'simulation stalled at ')}"
+    elif isinstance(error, SimulationError):
+        row["failure_reason"] = f"simulation error: {_without(str(error), 'simulation ')}"
+    elif isinstance(error, ConfigError):
+        row["outcome"], row["failure_reason"] = "invalid_config", f"invalid scenario: {error}"
+    elif error is not None:
+        row["failure_reason"] = f"error: {type(error).__name__}: {error}"
     else:
         row["success"], row["failure_reason"] = judge(metrics, spec.config.success)
         row.update(
@@ -150,8 +157,54 @@ def run_one(spec: RunSpec, run: int) -> dict:
             final_error_m=float(metrics["final_position_error_m"]),
             max_tilt_deg=float(metrics["max_tilt_deg"]),
             saturation_time_s=float(metrics["saturated_fraction"] * metrics["simulated_time_s"]))
+    return row
+
+
+def run_one(spec: RunSpec, run: int) -> dict:
+    """Draws, flies and judges run ``run`` (0-based) alone; returns its row (keys: COLUMNS)."""
+    from quad_drake.mission import fly
+
+    start = time.perf_counter()
+    row = _new_row(spec, run)
+    try:
+        _fill(row, spec, metrics=fly(_draw(spec, row)).metrics)
+    except Exception as e:  # noqa: BLE001 - one bad run must not end the campaign
+        _fill(row, spec, error=e)
     row["wall_time_s"] = time.perf_counter() - start
     return row
+
+
+def run_batch(spec: RunSpec, runs: list[int]) -> list[dict]:
+    """Draws, flies and judges ``runs`` (quad_drake.batched.fly_batch for those it can fly,
+    alone with the scenario's backend for the others); returns their rows in that order.
+
+    A run's wall_time_s is its share of the batch's wall time.
+    """
+    from quad_drake.batched import fly_batch
+    from quad_drake.batched.run import batchable
+    from quad_drake.mission import fly
+
+    start = time.perf_counter()
+    rows = [_new_row(spec, run) for run in runs]
+    together = []
+    for row in rows:
+        try:
+            scenario = _draw(spec, row)
+            if spec.config.backend == "batched" and batchable(scenario) is None:
+                together.append((row, scenario))
+            else:
+                _fill(row, spec, metrics=fly(scenario).metrics)
+        except Exception as e:  # noqa: BLE001 - one bad run must not end the campaign
+            _fill(row, spec, error=e)
+    for (row, _), outcome in zip(together, fly_batch([s for _, s in together])):
+        if outcome.error is not None:
+            _fill(row, spec, error=outcome.error)
+        else:
+            _fill(row, spec, metrics=outcome.result.metrics)
+    share = (time.perf_counter() - start) / len(rows)
+    for row in rows:
+        row["wall_time_s"] = share
+    return rows
 
 
 def _ignore_sigint() -> None:
@@ -177,9 +230,9 @@ def _sigint_ignored_while_spawning():
         signal.signal(signal.SIGINT, previous)
 
 
-#: Runs in flight per worker: enough to keep each busy, few enough that a campaign of
-#: a billion runs starts at once (the runs to do are never all submitted, or listed).
-RUNS_IN_FLIGHT_PER_WORKER = 4
+#: Batches in flight per worker: enough to keep each busy, few enough that a campaign
+#: of a billion runs starts at once (the runs to do are never all submitted, or listed).
+BATCHES_IN_FLIGHT_PER_WORKER = 2
 
 
 def _windowed(submit, wait_any, todo, window: int):
@@ -198,11 +251,21 @@ def _windowed(submit, wait_any, todo, window: int):
                 pending.add(submit(run))
 
 
+def batches(runs: int, size: int, done) -> "itertools.Iterator[list[int]]":
+    """The campaign's batches that still have a run to do, lazily: runs [k size, (k + 1)
+    size), whole, so that a run is always flown with the same companions (a batch's steps
+    depend on all its missions) and a resumed campaign gives the same rows."""
+    for first in range(0, runs, size):
+        block = range(first, min(runs, first + size))
+        if any(run not in done for run in block):
+            yield list(block)
+
+
 def _local_rows(spec: RunSpec, todo, remaining: int, workers: int):
-    """Yields rows as runs finish: in this process for one worker, else in spawned ones."""
+    """Yields rows as batches finish: in this process for one worker, else in spawned ones."""
     if workers == 1:
-        for run in todo:
-            yield run_one(spec, run)
+        for runs in todo:
+            yield from run_batch(spec, runs)
         return
     workers = min(workers, remaining)
     executor = ProcessPoolExecutor(max_workers=workers,
@@ -215,13 +278,14 @@ def _local_rows(spec: RunSpec, todo, remaining: int, workers: int):
 
     finished = False
     try:
-        def submit(run):
+        def submit(runs):
             if len(executor._processes or {}) < workers:  # this submit may spawn a worker
                 with _sigint_ignored_while_spawning():
-                    return executor.submit(run_one, spec, run)
-            return executor.submit(run_one, spec, run)
+                    return executor.submit(run_batch, spec, runs)
+            return executor.submit(run_batch, spec, runs)
 
-        yield from _windowed(submit, wait_any, todo, RUNS_IN_FLIGHT_PER_WORKER * workers)
+        for rows in _windowed(submit, wait_any, todo, BATCHES_IN_FLIGHT_PER_WORKER * workers):
+            yield from rows
         finished = True
     finally:
         if finished:
@@ -273,8 +337,8 @@ def _dask_rows(spec: RunSpec, todo, client):
     spec_future = client.scatter(spec, broadcast=True)
     submitted = []
 
-    def submit(run):
-        future = client.submit(run_one, spec_future, run, pure=False)
+    def submit(runs):
+        future = client.submit(run_batch, spec_future, runs, pure=False)
         submitted.append(future)
         return future
 
@@ -282,10 +346,11 @@ def _dask_rows(spec: RunSpec, todo, client):
         done, rest = dask_wait(list(pending), return_when="FIRST_COMPLETED")
         return done, set(rest)
 
-    window = RUNS_IN_FLIGHT_PER_WORKER * max(1, sum(
+    threads = max(1, sum(
         w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values()))
     try:
-        yield from _windowed(submit, wait_any, todo, window)
+        for rows in _windowed(submit, wait_any, todo, BATCHES_IN_FLIGHT_PER_WORKER * threads):
+            yield from rows
     finally:
         client.cancel([f for f in submitted if not f.done()])
 
@@ -302,7 +367,8 @@ def _rows(spec: RunSpec, todo, remaining: int, workers: int, client):
 def _manifest(campaign: Campaign) -> dict:
     from quad_drake.provenance import campaign_provenance
     return {"fingerprint": campaign.fingerprint(), "runs": campaign.config.runs,
-            "seed": campaign.config.seed, **campaign.fingerprint_parts(),
+            "seed": campaign.config.seed, "batch_size": campaign.config.batch_size,
+            **campaign.fingerprint_parts(),
             "campaign_file": None if campaign.path is None else str(campaign.path),
             "scenario_file": None if campaign.scenario_path is None
             else str(campaign.scenario_path),
@@ -328,8 +394,8 @@ def _configuration_mismatch(old: dict, new: dict) -> str | None:
     """The campaign of a campaign.json (``old``) and what differs, if not this one, or None."""
     if old.get("fingerprint") == new["fingerprint"]:
         return None
-    differ = [f"{key} {old.get(key)} there, {new[key]} here" for key in ("runs", "seed")
-              if old.get(key) != new[key]]
+    differ = [f"{key} {old.get(key)} there, {new[key]} here"
+              for key in ("runs", "seed", "batch_size") if old.get(key) != new[key]]
     differ += [label for key, label in (("campaign_sha256", "another campaign file content"),
                                         ("scenario_sha256", "another base scenario"),
                                         ("columns", "other CSV columns"))
@@ -355,8 +421,8 @@ def _prepare(manifest: dict, out: Path, resume: bool) -> dict[int, str]:
     differs = _version_mismatch(old, manifest) or _configuration_mismatch(old, manifest)
     if differs:
         raise ConfigError(f"--out {out} holds {differs}: resuming needs the same quad-drake "
-                          f"version, runs, seed, campaign file content and base scenario; "
-                          f"choose another --out")
+                          f"version, runs, seed, batch size, campaign file content and base "
+                          f"scenario; choose another --out")
     rows = read_rows(csv_path)
     write_rows(csv_path, rows)  # drops a partial last line before appending
     return rows
@@ -396,8 +462,12 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
     manifest = _manifest(campaign)
     rows = _prepare(manifest, out, resume)
     runs = campaign.config.runs
-    todo = (i for i in range(runs) if i not in rows)  # lazy: runs may be a billion
+    # Lazy: runs may be a billion.
+    size = campaign.config.batch_size if campaign.config.backend == "batched" else 1
+    todo = batches(runs, size, rows)
     remaining = runs - sum(1 for i in rows if 0 <= i < runs)
+    # Workers beyond the batches to fly would sit idle.
+    workers = min(workers, max(1, -(-runs // size)))
     spec = RunSpec(config=campaign.config, scenario_yaml=campaign.scenario_yaml())
     counts = dict.fromkeys(OUTCOMES, 0)
     for line in rows.values():
@@ -410,6 +480,8 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
         bar.set_postfix(counts, refresh=False)
         with contextlib.closing(results):
             for row in results:
+                if row["run"] in rows:  # flown again with its batch, already written
+                    continue
                 line = format_row(row)
                 append_row(csv_path, line)
                 rows[row["run"]] = line

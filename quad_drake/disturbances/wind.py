@@ -24,9 +24,11 @@ value.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
+from numba import njit
 from pydrake.systems.framework import LeafSystem
 from scipy.linalg import expm, solve_continuous_lyapunov
 
@@ -78,6 +80,30 @@ def _discretize(A: np.ndarray, B: np.ndarray, h: float):
     return Ad, 0.5 * (Qd + Qd.T)
 
 
+@functools.lru_cache(maxsize=64)
+def _discrete_filter(component: str, length_scale: float, airspeed: float, h: float):
+    """(C for sigma = 1, Ad, chol(P), chol(Qd)) of a Dryden filter sampled every h [s].
+
+    The intensity sigma only scales C, so one discretization serves every sigma.
+    """
+    A, B, C = dryden_state_space(component, 1.0, length_scale, airspeed)
+    Ad, Qd = _discretize(A, B, h)
+    P = solve_continuous_lyapunov(A, -B @ B.T)
+    return C[0], Ad, np.linalg.cholesky(P), np.linalg.cholesky(Qd)
+
+
+@njit(cache=True)
+def _filter_states(Ad, x0, noise):
+    """x[0] = x0, x[k + 1] = Ad x[k] + noise[k]: the filter's states (n, order)."""
+    n, order = noise.shape
+    states = np.empty((n, order))
+    x = x0.copy()
+    for k in range(n):
+        states[k] = x
+        x = Ad @ x + noise[k]
+    return states
+
+
 def gust_frame(config: WindConfig) -> np.ndarray:
     """3x3 matrix whose columns are the u, v, w directions in the world frame.
 
@@ -116,17 +142,11 @@ def gust_history(config: WindConfig, duration: float) -> tuple[np.ndarray, np.nd
         for i, (name, sigma, L) in enumerate(zip("uvw", g.intensity, g.length_scale)):
             if sigma == 0:
                 continue
-            A, B, C = dryden_state_space(name, sigma, L, V)
-            Ad, Qd = _discretize(A, B, h)
-            P = solve_continuous_lyapunov(A, -B @ B.T)
+            C_unit, Ad, P_root, Qd_root = _discrete_filter(name, float(L), float(V), float(h))
             rng = np.random.default_rng(streams[i])
-            x = np.linalg.cholesky(P) @ rng.standard_normal(A.shape[0])
-            noise = rng.standard_normal((n, A.shape[0])) @ np.linalg.cholesky(Qd).T
-            states = np.empty((n, A.shape[0]))
-            for k in range(n):
-                states[k] = x
-                x = Ad @ x + noise[k]
-            local[i] = states @ C[0]
+            x = P_root @ rng.standard_normal(Ad.shape[0])
+            noise = rng.standard_normal((n, Ad.shape[0])) @ Qd_root.T
+            local[i] = _filter_states(np.ascontiguousarray(Ad), x, noise) @ (sigma * C_unit)
     return times, gust_frame(config) @ local
 
 

@@ -1,91 +1,113 @@
-"""Many closed loops in one derivative: the batched system's kernel (numba only in practice).
+"""Many closed loops in one derivative: the batched system's kernel.
 
 Mission i's state is X[i n:(i + 1) n] in FusedQuadrotorLoop's layout; its
 inputs, which the modular diagram takes from a TrajectorySource, WindForce,
 PushForce, SensorNoise and a constant source, are computed here from packed
-per-mission arrays with the same laws. A mission that is not active (ended
-or stopped) keeps its state: its derivative is zero.
+per-mission parameters (rows of ``floats`` and ``ints``, columns below) with
+the same laws. A mission that is not active (ended or stopped) keeps its
+state: its derivative is zero. ``held`` is the batch's discrete state: the
+push flags (N) then the held noise sample indices (N; -1 without a sensor).
 """
 
 import numpy as np
 
 from quad_drake.laws.binding import law
 from quad_drake.laws.closed_loop import closed_loop
+from quad_drake.laws.layout import N_GAINS, N_SWITCHES, N_VEHICLE
 from quad_drake.laws.reference import reference_derivatives
 from quad_drake.laws.wind import drag_force, sampled_value
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["mission_inputs", "batch_derivatives"]
+__all__ = ["mission_inputs", "batch_derivatives", "mission_outputs"]
+
+# Float columns: yaw [rad], controller vehicle, gains, simulated vehicle, motor time
+# constant [s], constant disturbance [N, N m], drag coefficient [kg/m], gust sample
+# period [s], push force [N], sensor bias (state units).
+F_YAW = 0
+F_CV = 1
+F_GV = F_CV + N_VEHICLE
+F_PV = F_GV + N_GAINS
+F_TAU = F_PV + N_VEHICLE
+F_CONSTANT = F_TAU + 1
+F_WIND_K = F_CONSTANT + 6
+F_AIR_PERIOD = F_WIND_K + 1
+F_PUSH = F_AIR_PERIOD + 1
+F_BIAS = F_PUSH + 3
+N_FLOATS = F_BIAS + 12
+# Int columns: the reference's first and last segment, the switches, the paper
+# plant, the first gust sample and their count (0: no wind).
+I_SEGMENTS = 0
+I_SWITCHES = 2
+I_PAPER = I_SWITCHES + N_SWITCHES
+I_AIR_FIRST = I_PAPER + 1
+I_AIR_COUNT = I_AIR_FIRST + 1
+N_INTS = I_AIR_COUNT + 1
 
 
 @law
-def mission_inputs(i, t, x, breaks, coefficients, segments, orders, constant, wind_k, air,
-                   air_first, air_count, air_period, push_force, push_on, bias, noise,
-                   noise_index, ref, js, xm, dist):
-    """Mission i's reference (9), jerk and snap (6), measured state (12) and disturbance (6)
-    at time t and state x, into ref, js, xm and dist."""
+def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficients, air, noise,
+                   ref, js, xm, dist):
+    """One mission's reference (9), jerk and snap (6), measured state (12) and disturbance
+    (6) at time t and state x, into ref, js, xm and dist; p, q: its float and int row,
+    noise: its noise samples (K, 12)."""
     derivatives = np.empty((5, 3))
-    reference_derivatives(breaks, coefficients, segments[i, 0], segments[i, 1], t, orders,
+    reference_derivatives(breaks, coefficients, q[I_SEGMENTS], q[I_SEGMENTS + 1], t, orders,
                           derivatives)
     for r in range(3):
         ref[r], ref[3 + r], ref[6 + r] = derivatives[0, r], derivatives[1, r], derivatives[2, r]
         js[r] = derivatives[3, r] if orders > 3 else 0.0
         js[3 + r] = derivatives[4, r] if orders > 4 else 0.0
-    k = noise_index[i]
     for j in range(12):
-        xm[j] = x[j] + bias[i, j] + noise[i, k, j] if k >= 0 else x[j]
+        xm[j] = x[j] + p[F_BIAS + j] + noise[noise_index, j] if noise_index >= 0 else x[j]
     for j in range(6):
-        dist[j] = constant[i, j]
-    if air_count[i] > 0:
-        samples = air[:, air_first[i]:air_first[i] + air_count[i]]
+        dist[j] = p[F_CONSTANT + j]
+    count = q[I_AIR_COUNT]
+    if count > 0:
+        samples = air[:, q[I_AIR_FIRST]:q[I_AIR_FIRST] + count]
+        period = p[F_AIR_PERIOD]
         fx, fy, fz = drag_force(
-            wind_k[i], sampled_value(samples, 0, air_period[i], air_count[i], t),
-            sampled_value(samples, 1, air_period[i], air_count[i], t),
-            sampled_value(samples, 2, air_period[i], air_count[i], t), x[6], x[7], x[8])
+            p[F_WIND_K], sampled_value(samples, 0, period, count, t),
+            sampled_value(samples, 1, period, count, t),
+            sampled_value(samples, 2, period, count, t), x[6], x[7], x[8])
         dist[0], dist[1], dist[2] = dist[0] + fx, dist[1] + fy, dist[2] + fz
-    if push_on[i] != 0:
+    if push_on != 0:
         for j in range(3):
-            dist[j] = dist[j] + push_force[i, j]
+            dist[j] = dist[j] + p[F_PUSH + j]
 
 
 @law
-def batch_derivatives(t, X, XDOT, n, active, breaks, coefficients, segments, orders, yaw, cv,
-                      gv, sw, pv, paper_plant, motor_tau, constant, wind_k, air, air_first,
-                      air_count, air_period, push_force, push_on, bias, noise, noise_index):
+def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, breaks, coefficients,
+                      air, noise):
     """XDOT for every mission of the batch (see the module docstring)."""
+    count = active.shape[0]
     ref, js, xm, dist = np.empty(9), np.empty(6), np.empty(12), np.empty(6)
     out = np.empty(11)
-    for i in range(active.shape[0]):
+    for i in range(count):
         base = i * n
         if active[i] == 0:
             for j in range(n):
                 XDOT[base + j] = 0.0
             continue
-        x = X[base:base + n]
-        mission_inputs(i, t, x, breaks, coefficients, segments, orders, constant, wind_k, air,
-                       air_first, air_count, air_period, push_force, push_on, bias, noise,
-                       noise_index, ref, js, xm, dist)
-        closed_loop(x, xm, ref, js, yaw[i], dist, cv[i], gv[i], sw[i], pv[i], paper_plant[i] != 0,
-                    motor_tau[i], XDOT[base:base + n], out)
+        x, p, q = X[base:base + n], floats[i], ints[i]
+        mission_inputs(t, x, p, q, orders, held[i], int(held[count + i]), breaks, coefficients,
+                       air, noise[i], ref, js, xm, dist)
+        closed_loop(x, xm, ref, js, p[F_YAW], dist, p[F_CV:F_CV + N_VEHICLE],
+                    p[F_GV:F_GV + N_GAINS], q[I_SWITCHES:I_SWITCHES + N_SWITCHES],
+                    p[F_PV:F_PV + N_VEHICLE], q[I_PAPER] != 0, p[F_TAU], XDOT[base:base + n],
+                    out)
 
 
 @law
-def mission_outputs(i, times, states, breaks, coefficients, segments, orders, yaw, cv, gv, sw,
-                    pv, paper_plant, motor_tau, constant, wind_k, air, air_first, air_count,
-                    air_period, push_force, push_on_at, bias, noise, noise_index_at, refs,
-                    measured, outputs):
-    """Mission i's logged signals at ``times`` (N) from its sampled ``states`` (N, n): the
-    reference (N, 9), the measured state (N, 12) and closed_loop's outputs (N, 11); the push
-    flags and noise indices in effect at each time are push_on_at, noise_index_at (N)."""
+def mission_outputs(times, states, p, q, orders, push_on, noise_index, breaks, coefficients, air,
+                    noise, refs, measured, outputs):
+    """One mission's logged signals at ``times`` (N) from its sampled ``states`` (N, n):
+    the reference (N, 9), the measured state (N, 12) and closed_loop's outputs (N, 11);
+    push_on, noise_index (N): the discrete state in effect at each time."""
     js, dist = np.empty(6), np.empty(6)
     xdot = np.empty(states.shape[1])
-    on = np.zeros(1, dtype=np.int64)
-    index = np.zeros(1, dtype=np.int64)
     for s in range(times.shape[0]):
-        on[0], index[0] = push_on_at[s], noise_index_at[s]
-        mission_inputs(0, times[s], states[s], breaks, coefficients, segments[i:i + 1], orders,
-                       constant[i:i + 1], wind_k[i:i + 1], air, air_first[i:i + 1],
-                       air_count[i:i + 1], air_period[i:i + 1], push_force[i:i + 1], on,
-                       bias[i:i + 1], noise[i:i + 1], index, refs[s], js, measured[s], dist)
-        closed_loop(states[s], measured[s], refs[s], js, yaw[i], dist, cv[i], gv[i], sw[i], pv[i],
-                    paper_plant[i] != 0, motor_tau[i], xdot, outputs[s])
+        mission_inputs(times[s], states[s], p, q, orders, push_on[s], noise_index[s], breaks,
+                       coefficients, air, noise, refs[s], js, measured[s], dist)
+        closed_loop(states[s], measured[s], refs[s], js, p[F_YAW], dist, p[F_CV:F_CV + N_VEHICLE],
+                    p[F_GV:F_GV + N_GAINS], q[I_SWITCHES:I_SWITCHES + N_SWITCHES],
+                    p[F_PV:F_PV + N_VEHICLE], q[I_PAPER] != 0, p[F_TAU], xdot, outputs[s])
