@@ -21,7 +21,7 @@ from scipy.spatial.transform import Rotation
 from quad_drake.config import ConfigError
 from quad_drake.controller import (GeometricConfig, GeometricController, LqrConfig,
                                    LqrController)
-from quad_drake.controller.geometric import body_rates, rotation_from_euler
+from quad_drake.laws.geometric import body_rates, rotation_from_euler
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant, quadrotor_derivatives
 from quad_drake.simulation import add_tracking_loop, constant_reference, simulate, with_hold

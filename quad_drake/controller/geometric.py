@@ -16,8 +16,8 @@ world and body z axes point down; here both point up (docs/equations.md
 
 with ki = 0 giving Lee's law exactly (the integral is this module's option,
 frozen while the mixer clips). R is built from the plant's ZYX Euler angles
-(docs/equations.md §1.2) and Omega = W(eta)^-1 eta_dot (§1.4), the
-conversions of quad_drake.plant.
+(docs/equations.md §1.2) and Omega = W(eta)^-1 eta_dot (§1.4). The law,
+one source for every scalar type: quad_drake.laws.geometric.
 
 Omega_d and Omega_d_dot come from differentiating R_d twice (the yaw
 reference is a constant input, so psi_d_dot = psi_d_ddot = 0), with F_d_dot
@@ -54,20 +54,18 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
-from quad_drake.controller.mixer import mix
 from quad_drake.controller.peer_ports import PeerControllerPorts
+from quad_drake.laws.geometric import DERIVATIVE_SOURCES, geometric_controller, geometric_gains
+from quad_drake.laws.layout import vehicle_vector
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import inverse_euler_rate_map
-from quad_drake.scalar_math import DRAKE_MATH, scalar_math
 
 __all__ = ["GeometricConfig", "GeometricController", "GeometricController_",
-           "GEOMETRIC_ATTITUDE_DERIVATIVES", "rotation_from_euler", "body_rates",
-           "euler_from_rotation", "geometric_law"]
+           "GEOMETRIC_ATTITUDE_DERIVATIVES"]
 
 #: Sources of Omega_d, Omega_d_dot (module docstring): "flatness" (the
 #: reference jerk and snap and the measured velocity error), "model" (Lee's
 #: appendix, with the model's acceleration) or "zero".
-GEOMETRIC_ATTITUDE_DERIVATIVES = ("flatness", "model", "zero")
+GEOMETRIC_ATTITUDE_DERIVATIVES = tuple(DERIVATIVE_SOURCES)
 
 
 @dataclass
@@ -102,134 +100,6 @@ class GeometricConfig:
                 f"{name}.attitude_derivatives = {self.attitude_derivatives!r}: valid values "
                 f"are {', '.join(GEOMETRIC_ATTITUDE_DERIVATIVES)}")
         return self
-
-
-# ---- small 3-vector algebra on lists, for any scalar type -----------------------------
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a, b):
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-
-
-def _lin(*terms):
-    """sum of c_k v_k for (c_k, v_k) pairs."""
-    return [sum((c * v[i] for c, v in terms), 0.0) for i in range(3)]
-
-
-def _normalized(v, v_dot, v_ddot, sm):
-    """u = v/|v| and its first two time derivatives."""
-    n = sm.sqrt(_dot(v, v))
-    u = [x / n for x in v]
-    n_dot = _dot(u, v_dot)
-    u_dot = [(v_dot[i] - u[i] * n_dot) / n for i in range(3)]
-    n_ddot = _dot(u_dot, v_dot) + _dot(u, v_ddot)
-    u_ddot = [(v_ddot[i] - 2 * u_dot[i] * n_dot - u[i] * n_ddot) / n for i in range(3)]
-    return u, u_dot, u_ddot
-
-
-def _columns_T_times(A_cols, B_cols):
-    """A^T B for matrices given by their columns."""
-    return [[_dot(A_cols[i], B_cols[j]) for j in range(3)] for i in range(3)]
-
-
-def _vee_skew(X):
-    """vee((X - X^T)/2)."""
-    return [0.5 * (X[2][1] - X[1][2]), 0.5 * (X[0][2] - X[2][0]), 0.5 * (X[1][0] - X[0][1])]
-
-
-def rotation_from_euler(roll, pitch, yaw, sm=DRAKE_MATH):
-    """R = R_z(yaw) R_y(pitch) R_x(roll) (docs/equations.md §1.2) as its three columns."""
-    cf, sf = sm.cos(roll), sm.sin(roll)
-    ct, st = sm.cos(pitch), sm.sin(pitch)
-    cp, sp = sm.cos(yaw), sm.sin(yaw)
-    return [[ct * cp, ct * sp, -st],
-            [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
-            [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct]]
-
-
-def body_rates(state, sm=DRAKE_MATH):
-    """Omega = (p, q, r) [rad/s] from the 12-state: W(eta)^-1 eta_dot (docs/equations.md §1.4)."""
-    phi, theta = state[3], state[4]
-    return list(inverse_euler_rate_map(sm.cos(phi), sm.sin(phi), sm.cos(theta), sm.sin(theta),
-                                       *state[9:12]))
-
-
-def euler_from_rotation(R_cols, sm=DRAKE_MATH):
-    """(roll, pitch, yaw) [rad] of a rotation given by its columns (ZYX, |pitch| <= pi/2)."""
-    b1, b2, b3 = R_cols
-    pitch = sm.asin(sm.min(sm.max(-b1[2], -1.0), 1.0))
-    return sm.atan2(b2[2], b3[2]), pitch, sm.atan2(b1[1], b1[0])
-
-
-def geometric_law(state, reference, yaw_ref, jerk_snap, e_i, params: QuadrotorParams,
-                  config: GeometricConfig, sm=DRAKE_MATH):
-    """Lee's law (module docstring): (f [N], M [N m] (3,), R_d's columns).
-
-    state: the plant's 12-state; reference: [p_d, v_d, a_d] (9); yaw_ref
-    [rad]; jerk_snap: [j_d (m/s^3), s_d (m/s^4)] or None (Omega_d = 0);
-    e_i: the position-error integral [m s] (3).
-    """
-    m, g = params.mass, params.gravity
-    kx, kv, ki, kR, kW = config.kx, config.kv, config.ki, config.kR, config.kOmega
-    J = (params.Ixx, params.Iyy, params.Izz)
-    R = rotation_from_euler(state[3], state[4], state[5], sm)
-    W = body_rates(state, sm)
-    e_x = [state[i] - reference[i] for i in range(3)]
-    e_v = [state[6 + i] - reference[3 + i] for i in range(3)]
-    a_d = reference[6:9]
-    F = [-kx * e_x[i] - kv * e_v[i] - ki * e_i[i] + m * a_d[i] for i in range(3)]
-    F[2] = F[2] + m * g
-    b3 = R[2]
-    f = _dot(F, b3)
-    yaw_c, yaw_s = sm.cos(yaw_ref), sm.sin(yaw_ref)
-    b1c = [yaw_c, yaw_s, 0.0]
-    if jerk_snap is None:
-        zero = [0.0, 0.0, 0.0]
-        F_dot = F_ddot = zero
-    elif config.attitude_derivatives == "model":
-        j_d, s_d = jerk_snap[0:3], jerk_snap[3:6]
-        # The model's acceleration and its derivative (R_dot e3 = R (Omega x e3)).
-        b3_dot = _lin((W[1], R[0]), (-W[0], R[1]))
-        ev_dot = [f * b3[i] / m - a_d[i] for i in range(3)]
-        ev_dot[2] = ev_dot[2] - g
-        F_dot = [-kx * e_v[i] - kv * ev_dot[i] - ki * e_x[i] + m * j_d[i] for i in range(3)]
-        f_dot = _dot(F_dot, b3) + _dot(F, b3_dot)
-        ev_ddot = [(f_dot * b3[i] + f * b3_dot[i]) / m - j_d[i] for i in range(3)]
-        F_ddot = [-kx * ev_dot[i] - kv * ev_ddot[i] - ki * e_v[i] + m * s_d[i]
-                  for i in range(3)]
-    else:  # "flatness": only the terms known without the acceleration
-        j_d, s_d = jerk_snap[0:3], jerk_snap[3:6]
-        F_dot = [-kx * e_v[i] - ki * e_x[i] + m * j_d[i] for i in range(3)]
-        F_ddot = [-ki * e_v[i] + m * s_d[i] for i in range(3)]
-    b3d, b3d_dot, b3d_ddot = _normalized(F, F_dot, F_ddot, sm)
-    # b1c is constant (constant yaw reference).
-    b2d, b2d_dot, b2d_ddot = _normalized(_cross(b3d, b1c), _cross(b3d_dot, b1c),
-                                         _cross(b3d_ddot, b1c), sm)
-    b1d = _cross(b2d, b3d)
-    Rd = [b1d, b2d, b3d]
-    RtRd = _columns_T_times(R, Rd)
-    e_R = _vee_skew(_columns_T_times(Rd, R))  # vee(Rd^T R - R^T Rd)/2
-    if jerk_snap is None:
-        Wd_b = Wd_dot_b = [0.0, 0.0, 0.0]
-    else:
-        b1d_dot = _lin((1.0, _cross(b2d_dot, b3d)), (1.0, _cross(b2d, b3d_dot)))
-        b1d_ddot = _lin((1.0, _cross(b2d_ddot, b3d)), (2.0, _cross(b2d_dot, b3d_dot)),
-                        (1.0, _cross(b2d, b3d_ddot)))
-        Wd = _vee_skew(_columns_T_times(Rd, [b1d_dot, b2d_dot, b3d_dot]))
-        # d/dt(Rd^T Rd_dot) = Rd_dot^T Rd_dot + Rd^T Rd_ddot, the first term symmetric.
-        Wd_dot = _vee_skew(_columns_T_times(Rd, [b1d_ddot, b2d_ddot, b3d_ddot]))
-        # R^T Rd applied to the desired rates: in the body frame.
-        Wd_b = [sum(RtRd[i][j] * Wd[j] for j in range(3)) for i in range(3)]
-        Wd_dot_b = [sum(RtRd[i][j] * Wd_dot[j] for j in range(3)) for i in range(3)]
-    e_W = [W[i] - Wd_b[i] for i in range(3)]
-    JW = [J[i] * W[i] for i in range(3)]
-    gyro = _cross(W, JW)
-    WxWd = _cross(W, Wd_b)
-    M = [-kR * e_R[i] - kW * e_W[i] + gyro[i] - J[i] * (WxWd[i] - Wd_dot_b[i])
-         for i in range(3)]
-    return f, M, Rd
 
 
 @TemplateSystem.define("GeometricController_")
@@ -270,26 +140,15 @@ def GeometricController_(T):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.config = (config or GeometricConfig()).validate()
-            self._sm = scalar_math(T)
-            self._declare_peer_ports(jerk_snap=self.config.attitude_derivatives != "zero",
-                                     integral=self.config.ki > 0)
+            self._declare_peer_ports(
+                T, geometric_controller,
+                (np.array(vehicle_vector(self.params)), np.array(geometric_gains(self.config)),
+                 DERIVATIVE_SOURCES[self.config.attitude_derivatives]),
+                jerk_snap=self.config.attitude_derivatives != "zero",
+                integral=self.config.ki > 0)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.config, converter=converter)
-
-        def _calc_law(self, context, value):
-            sm = self._sm
-            js = self._jerk_snap(context)
-            e_i = self._integrals(context) or (0.0, 0.0, 0.0)
-            f, M, Rd = geometric_law(self.state_input_port.Eval(context).tolist(),
-                                     self.reference_input_port.Eval(context).tolist(),
-                                     self.yaw_reference_input_port.Eval(context)[0], js, e_i,
-                                     self.params, self.config, sm)
-            l = self.params.arm_length
-            request = (f, M[0] / l, M[1] / l, M[2])
-            omega, clipping = mix(request, self.params, mode="desaturating")
-            value.set_value((omega, np.array(request), np.array(euler_from_rotation(Rd, sm)),
-                             clipping))
 
     return Impl
 

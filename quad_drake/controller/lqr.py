@@ -12,7 +12,7 @@ and ``LinearQuadraticRegulator(A_aug, B_aug, Q, R)`` gives K (4 x 15). With
 ``integral_weight = 0`` the integral columns are dropped and K (4 x 12) is
 the plain LQR of (A, B); the integral then removes no constant disturbance.
 
-Law (``lqr_law``), for any scalar type:
+Law (quad_drake.laws.lqr.lqr_controller, one source for every scalar type):
 
     w = w_ff - K [dx; xi],    dx = x - x_ref
 
@@ -46,14 +46,14 @@ from pydrake.systems.primitives import Linearize
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
-from quad_drake.controller.mixer import mix
 from quad_drake.controller.peer_ports import PeerControllerPorts
+from quad_drake.laws.layout import vehicle_vector
+from quad_drake.laws.lqr import lqr_controller
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
-from quad_drake.scalar_math import DRAKE_MATH, scalar_math
 
 __all__ = ["LqrConfig", "LqrDesign", "LqrController", "LqrController_", "design_lqr",
-           "linearize_plant_for_lqr", "reference_attitude", "lqr_law", "LQR_FEEDFORWARDS"]
+           "linearize_plant_for_lqr", "LQR_FEEDFORWARDS"]
 
 #: Reference feed-forwards: "acceleration" (attitude and thrust for a_ref),
 #: "flatness" (that, plus attitude rates from jerk and torques from snap).
@@ -164,78 +164,6 @@ def design_lqr(params: QuadrotorParams, config: LqrConfig) -> LqrDesign:
                      hover_rotor_speeds=np.full(4, params.hover_rotor_speed()))
 
 
-def reference_attitude(reference, yaw_ref, jerk_snap, params: QuadrotorParams,
-                       sm=DRAKE_MATH):
-    """Attitude, rates and thrust for the reference acceleration (no limits).
-
-    reference: [p (m), v (m/s), a (m/s^2)]; yaw_ref [rad]; jerk_snap: [j
-    (m/s^3), s (m/s^4)] or None. Returns (phi, theta, phi_dot, theta_dot,
-    phi_ddot, theta_ddot, U1): the roll and pitch [rad] for which the thrust
-    U1 = m |a + g e_z| [N] along body z gives a at yaw yaw_ref (equations.md
-    §3 without its limits), their exact first derivatives from the jerk
-    [rad/s], and small-angle second derivatives from the snap [rad/s^2]
-    (rates and accelerations zero without jerk_snap).
-    """
-    ax, ay, az = reference[6], reference[7], reference[8]
-    c, s = sm.cos(yaw_ref), sm.sin(yaw_ref)
-    fz = params.gravity + az
-    n2 = ax * ax + ay * ay + fz * fz
-    n = sm.sqrt(n2)
-    h = ax * s - ay * c  # n sin(phi)
-    k = ax * c + ay * s  # n cos(phi) sin(theta)
-    u = sm.min(sm.max(h / n, -1.0), 1.0)
-    phi = sm.asin(u)
-    theta = sm.atan2(k, fz)
-    U1 = params.mass * n
-    if jerk_snap is None:
-        return phi, theta, 0.0, 0.0, 0.0, 0.0, U1
-    jx, jy, jz, sx, sy, _ = jerk_snap
-    n_dot = (ax * jx + ay * jy + fz * jz) / n
-    u_dot = ((jx * s - jy * c) * n - h * n_dot) / n2
-    phi_dot = u_dot / sm.sqrt(sm.max(1.0 - u * u, 1e-12))
-    k_dot = jx * c + jy * s
-    theta_dot = (k_dot * fz - k * jz) / (k * k + fz * fz)
-    g = params.gravity
-    return (phi, theta, phi_dot, theta_dot, (sx * s - sy * c) / g, (sx * c + sy * s) / g, U1)
-
-
-def lqr_law(state, reference, yaw_ref, jerk_snap, xi, K, params: QuadrotorParams,
-            sm=DRAKE_MATH):
-    """Requested rotor speeds [rad/s] and the attitude aimed at (module docstring).
-
-    state: the plant's 12-state; reference (9); yaw_ref [rad]; jerk_snap (6)
-    or None; xi: the position-error integrals [m s] (empty without LQI);
-    K: the (4, 12 + len(xi)) gain as nested lists of floats.
-    Returns (w_request (4,), (phi_ref, theta_ref, yaw_ref)).
-    """
-    phi_r, theta_r, dphi_r, dtheta_r, ddphi_r, ddtheta_r, U1 = reference_attitude(
-        reference, yaw_ref, jerk_snap, params, sm)
-    psi = state[5]
-    c, s = sm.cos(psi), sm.sin(psi)
-
-    def heading_frame(wx, wy, wz):
-        # R_z(-psi) applied to a world vector.
-        return (c * wx + s * wy, -s * wx + c * wy, wz)
-
-    dp = heading_frame(*(state[i] - reference[i] for i in range(3)))
-    dv = heading_frame(*(state[6 + i] - reference[3 + i] for i in range(3)))
-    dyaw = sm.atan2(sm.sin(psi - yaw_ref), sm.cos(psi - yaw_ref))
-    dz = [*dp, state[3] - phi_r, state[4] - theta_r, dyaw, *dv,
-          state[9] - dphi_r, state[10] - dtheta_r, state[11]]
-    if len(xi):
-        dz += list(heading_frame(*xi))
-    l = params.arm_length
-    squares = params.squared_speeds_from_thrust_and_torques(
-        (U1, params.Ixx * ddphi_r / l, params.Iyy * ddtheta_r / l, 0.0))
-    w = []
-    for i in range(4):
-        feedback = 0.0
-        for k_ij, z_j in zip(K[i], dz):
-            feedback = feedback + k_ij * z_j
-        w.append(sm.sqrt(sm.max(squares[i], 0.0)) - feedback)
-    return w, (phi_r, theta_r, yaw_ref)
-
-
 @TemplateSystem.define("LqrController_")
 def LqrController_(T):
 
@@ -281,29 +209,15 @@ def LqrController_(T):
             self.design = design if design is not None else design_lqr(self.params,
                                                                         self.config)
             self.K = self.design.K
-            self._K = self.K.tolist()
-            self._sm = scalar_math(T)
-            self._declare_peer_ports(jerk_snap=self.config.feedforward == "flatness",
-                                     integral=self.config.integral)
+            flatness = self.config.feedforward == "flatness"
+            self._declare_peer_ports(
+                T, lqr_controller, (np.ascontiguousarray(self.K, dtype=float),
+                                    np.array(vehicle_vector(self.params)), int(flatness)),
+                jerk_snap=flatness, integral=self.config.integral)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.config, design=other.design,
                             converter=converter)
-
-        def _calc_law(self, context, value):
-            sm = self._sm
-            js = self._jerk_snap(context)
-            xi = self._integrals(context)
-            w, attitude = lqr_law(self.state_input_port.Eval(context).tolist(),
-                                  self.reference_input_port.Eval(context).tolist(),
-                                  self.yaw_reference_input_port.Eval(context)[0], js, xi,
-                                  self._K, self.params, sm)
-            # Squares with their sign, so that a (never seen) negative request
-            # stays a request for less thrust rather than more.
-            request = self.params.thrust_and_torques_from_squared_speeds(
-                [wi * sm.abs(wi) for wi in w])
-            omega, clipping = mix(request, self.params, mode="desaturating")
-            value.set_value((omega, np.array(request), np.array(attitude), clipping))
 
     return Impl
 

@@ -1,31 +1,48 @@
 """The ports, law cache and anti-windup integral the peer controllers share.
 
 A peer controller (controller/lqr.py, controller/geometric.py) is a
-LeafSystem with IntegralBacksteppingController's ports. Its ``_calc_law``
-computes, once per context, the tuple (rotor speeds [rad/s], requested U1..U4,
-attitude reference [rad], the mixer's clipping measure), which the three
-outputs and the integral's derivative read.
+LeafSystem with IntegralBacksteppingController's ports whose math is one
+composed law (quad_drake.laws.lqr.lqr_controller,
+quad_drake.laws.geometric.geometric_controller) of
+
+    (state (12), reference (9), yaw_reference, jerk_snap (6), integrals (3), *parameters)
+
+returning the 15-tuple (rotor speeds [rad/s] (4), requested U1..U4 (4),
+attitude reference [rad] (3), the mixer's clipping, the integrals'
+derivatives (3)). It is evaluated once per context; the three outputs and
+the integrals' derivative read it.
 """
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import ValueProducer
 
-from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE
+from quad_drake.laws import bind, target_for, warm_up
 
 __all__ = ["PeerControllerPorts"]
 
+# Where the composed law's result holds each output.
+ROTOR_SPEEDS, THRUST_AND_TORQUES, ATTITUDE_REFERENCE = slice(0, 4), slice(4, 8), slice(8, 11)
+INTEGRAL_RATES = slice(12, 15)
+_ZEROS3, _ZEROS6 = np.zeros(3), np.zeros(6)
+
 
 class PeerControllerPorts:
-    """Mixin for a LeafSystem_[T] subclass that defines ``_calc_law(context, value)``.
+    """Mixin for a LeafSystem_[T] subclass: ports, state and cache around one composed law.
 
     It must come before LeafSystem_[T] among the bases, so that its
-    DoCalcTimeDerivatives overrides the framework's.
+    DoCalcTimeDerivatives overrides the framework's. ``law_parameters``: the
+    law's arguments after the integrals (the same on every scalar type).
     """
 
-    def _declare_peer_ports(self, *, jerk_snap: bool, integral: bool) -> None:
-        """Declares the ports, the law cache and (``integral``) 3 position-error integrals [m s]."""
+    def _declare_peer_ports(self, T, law, parameters, *, jerk_snap: bool,
+                            integral: bool) -> None:
+        """Binds ``law`` for T with its trailing ``parameters`` (compiled now for float) and
+        declares the ports, the law cache and (``integral``) 3 position-error integrals [m s]."""
         self._integral = integral
+        self._law = bind(law, target_for(T))
+        self.law_parameters = tuple(parameters)
+        warm_up(self._law, np.zeros(12), np.zeros(9), 0.0, _ZEROS6, _ZEROS3, *self.law_parameters)
         self.state_input_port = self.DeclareVectorInputPort("state", 12)
         self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
         self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
@@ -56,32 +73,26 @@ class PeerControllerPorts:
         """Whether the reference_jerk_snap input exists and must be connected."""
         return self.reference_jerk_snap_input_port is not None
 
-    def _jerk_snap(self, context):
-        """The reference jerk and snap as a list, or None without that input."""
-        return (self.reference_jerk_snap_input_port.Eval(context).tolist()
-                if self.needs_jerk_snap else None)
-
-    def _integrals(self, context) -> list:
-        """The position-error integrals [m s], or [] without them."""
-        return (context.get_continuous_state_vector().CopyToVector().tolist()
-                if self._integral else [])
+    def _calc_law(self, context, value):
+        js = (self.reference_jerk_snap_input_port.Eval(context) if self.needs_jerk_snap
+              else _ZEROS6)
+        # Without the state the law still reads three integrals: zeros.
+        integrals = (context.get_continuous_state_vector().CopyToVector() if self._integral
+                     else _ZEROS3)
+        value.set_value(self._law(
+            self.state_input_port.Eval(context), self.reference_input_port.Eval(context),
+            self.yaw_reference_input_port.Eval(context)[0], js, integrals, *self.law_parameters))
 
     def _calc_rotor_speeds(self, context, output):
-        output.SetFromVector(self._law_cache.Eval(context)[0])
+        output.SetFromVector(np.array(self._law_cache.Eval(context)[ROTOR_SPEEDS]))
 
     def _calc_thrust_and_torques(self, context, output):
-        output.SetFromVector(self._law_cache.Eval(context)[1])
+        output.SetFromVector(np.array(self._law_cache.Eval(context)[THRUST_AND_TORQUES]))
 
     def _calc_attitude_reference(self, context, output):
-        output.SetFromVector(self._law_cache.Eval(context)[2])
+        output.SetFromVector(np.array(self._law_cache.Eval(context)[ATTITUDE_REFERENCE]))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        # Conditional integration: the integrals stop while the mixer clips.
-        if not self._integral:
-            return
-        state = self.state_input_port.Eval(context)
-        reference = self.reference_input_port.Eval(context)
-        clipping = self._law_cache.Eval(context)[3]
-        enabled = 1.0 - self._sm.min(clipping / ROTOR_FREEZE_SCALE, 1.0)
-        derivatives.get_mutable_vector().SetFromVector(
-            np.array([(state[i] - reference[i]) * enabled for i in range(3)]))
+        if self._integral:
+            derivatives.get_mutable_vector().SetFromVector(
+                np.array(self._law_cache.Eval(context)[INTEGRAL_RATES]))
