@@ -152,7 +152,7 @@ class Scenario:
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)  # OS4 by default
     controller: BacksteppingGains = field(default_factory=BacksteppingGains)  # gains, switches
     # Which controller flies: "backstepping" (the paper's, with ``controller``'s
-    # gains), "lqr" or "geometric" (peers with the same ports; modular backend).
+    # gains), "lqr" or "geometric" (peers with the same ports).
     controller_kind: str = "backstepping"
     lqr: LqrConfig = field(default_factory=LqrConfig)  # LQR weights (controller_kind: lqr)
     geometric: GeometricConfig = field(default_factory=GeometricConfig)  # SO(3) gains
@@ -211,10 +211,7 @@ class Scenario:
         self.lqr.validate(name="lqr")
         self.geometric.validate(name="geometric")
         self.controller_choice.validate()
-        if self.backend != "modular" and self.controller_kind != "backstepping":
-            raise ConfigError(f"controller_kind = {self.controller_kind!r} needs backend = "
-                              f"modular (the {self.backend} backend compiles the backstepping "
-                              f"controller)")
+
         self.output.validate()
         sim = self.simulator
         if sim.integration_scheme not in integration_schemes():

@@ -188,11 +188,13 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         log_period (each publish ends a step).
     backend: "modular" (plant and controller as the systems of Fig. 1) or
         "fused" (one quad_drake.fused.FusedQuadrotorLoop, which is both
-        ``loop.plant`` and ``loop.controller`` and holds the motor lag; no
-        sensor noise).
+        ``loop.plant`` and ``loop.controller`` and holds the motor lag;
+        "batched" flies one mission as "fused").
     controller: a controller system to use instead of the integral
-        backstepping one built from ``params`` and ``gains`` (modular backend
-        only). It must have the ports IntegralBacksteppingController has, as
+        backstepping one built from ``params`` and ``gains``: with the fused
+        backend an LqrController or GeometricController (float), whose laws
+        the fused loop compiles in; with the modular one any system with the
+        ports IntegralBacksteppingController has, as
         attributes: state_input_port, reference_input_port,
         yaw_reference_input_port, reference_jerk_snap_input_port (or None),
         rotor_speeds_output_port, thrust_and_torques_output_port,
@@ -201,14 +203,11 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     params = params or QuadrotorParams()
     disturbances = (disturbances or Disturbances()).validate()
     fused = backend in ("fused", "batched")  # one mission of a batch is the fused loop
-    if fused and controller is not None:
-        raise ValueError(f"backend = {backend!r} flies the integral backstepping controller "
-                         f"only; a peer controller needs backend = 'modular'")
     if fused:
         from quad_drake.fused import FusedQuadrotorLoop
         plant = ctrl = builder.AddNamedSystem("fused_loop", FusedQuadrotorLoop(
             params, gains, plant_params=plant_params, model=model,
-            motor_time_constant=disturbances.motor.time_constant))
+            motor_time_constant=disturbances.motor.time_constant, controller=controller))
     elif backend == "modular":
         plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params or params,
                                                                model=model))

@@ -14,6 +14,7 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from quad_drake.batched.system import BatchedQuadrotorLoops, MissionArrays
 from quad_drake.config import ConfigError
 from quad_drake.disturbances.sensor import noise_samples
+from quad_drake.fused.system import controller_parameters
 from quad_drake.disturbances.wind import air_velocity_samples
 from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
 from quad_drake.limits import MAX_LOG_SAMPLES
@@ -22,7 +23,7 @@ from quad_drake.simulation import (MAX_DISTANCE, MAX_PITCH, MAX_SPEED, Simulatio
                                    TrackingLogs, reason_outside_envelope,
                                    sample_times, with_hold)
 
-__all__ = ["BatchOutcome", "fly_batch", "batchable", "DIVERGENCE_SLACK"]
+__all__ = ["BatchOutcome", "fly_batch", "DIVERGENCE_SLACK"]
 
 #: Leaving the map by more than this [m] counts as divergence (as in mission.fly).
 DIVERGENCE_SLACK = 5.0
@@ -34,13 +35,6 @@ class BatchOutcome:
 
     result: object = None  # quad_drake.mission.FlightResult (no diagram)
     error: Exception | None = None
-
-
-def batchable(scenario) -> str | None:
-    """Why ``scenario`` cannot fly in a batch (None when it can)."""
-    if not scenario.controller_choice.is_backstepping:
-        return f"controller {scenario.controller_kind!r} (the batch flies backstepping only)"
-    return None
 
 
 def _coefficients(reference) -> tuple[np.ndarray, np.ndarray]:
@@ -58,9 +52,16 @@ def _mission(scenario, reference) -> MissionArrays:
     duration = reference.end_time()
     vehicle, gains = scenario.vehicle, scenario.controller
     plant = scenario.model_error.apply(vehicle) if scenario.model_error.is_active else vehicle
-    mode = gains.effective_attitude_derivatives
     tau = scenario.motor.time_constant if scenario.motor.is_active else 0.0
-    x0 = np.zeros(18 + (4 if mode == "filter" else 0) + (4 if tau > 0 else 0))
+    if scenario.controller_choice.is_backstepping:
+        controller, needs_jerk_snap = (), gains.effective_attitude_derivatives == "flatness"
+        states = 6 + (4 if gains.effective_attitude_derivatives == "filter" else 0)
+    else:
+        peer = scenario.controller_choice.build(vehicle)
+        controller, needs_jerk_snap = controller_parameters(peer), peer.needs_jerk_snap
+        states = controller[4]
+        vehicle = peer.params
+    x0 = np.zeros(12 + states + (4 if tau > 0 else 0))
     x0[:3], x0[5] = scenario.start, scenario.yaw
     if tau > 0:
         x0[-4:] = plant.hover_rotor_speed()
@@ -85,7 +86,8 @@ def _mission(scenario, reference) -> MissionArrays:
         push_force=np.asarray(push.force, float) if push.is_active else np.zeros(3),
         push_start=float(start), push_end=float(end),
         bias=np.asarray(sensor.bias, float) if sensor.is_active else np.zeros(12),
-        noise=noise, noise_period=float(sensor.period) if sensor.is_active else 1.0)
+        noise=noise, noise_period=float(sensor.period) if sensor.is_active else 1.0,
+        controller=controller, needs_jerk_snap=needs_jerk_snap)
 
 
 class _Record:
@@ -213,9 +215,6 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
     for k, scenario in enumerate(scenarios):
         try:
             scenario = scenario.resolved()
-            reason = batchable(scenario)
-            if reason is not None:
-                raise ConfigError(f"backend = 'batched' cannot fly {reason}")
             plan, trajectory = plan_mission(scenario) if plans is None else plans[k]
             reference = with_hold(trajectory.position, scenario.hold_time)
             samples = reference.end_time() / scenario.output.log_period

@@ -9,6 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.laws import batch as lb
 from quad_drake.laws import bind, warm_up
+from quad_drake.fused.system import controller_parameters
 from quad_drake.laws.closed_loop import N_OUTPUTS
 
 __all__ = ["MissionArrays", "BatchedQuadrotorLoops", "pack_missions"]
@@ -26,7 +27,8 @@ class MissionArrays:
     constant (6) [N, N m]; wind_k [kg/m] and air (3, M) [m/s] every
     air_period [s] (M = 0: no wind); push_force (3) [N] on [push_start,
     push_end) [s]; bias (12) and noise (K, 12) held every noise_period [s]
-    (K = 0: no sensor).
+    (K = 0: no sensor); controller: quad_drake.fused.controller_parameters of
+    a peer controller (empty: integral backstepping).
     """
 
     x0: np.ndarray
@@ -50,6 +52,8 @@ class MissionArrays:
     bias: np.ndarray
     noise: np.ndarray
     noise_period: float
+    controller: tuple = ()  # fused.controller_parameters: (kind, K, k, switch, states)
+    needs_jerk_snap: bool = False  # the controller reads the reference's jerk and snap
 
 
 def pack_missions(missions: list[MissionArrays]) -> dict:
@@ -57,6 +61,7 @@ def pack_missions(missions: list[MissionArrays]) -> dict:
     count = len(missions)
     degree = max(m.coefficients.shape[2] for m in missions)
     floats, ints = np.zeros((count, lb.N_FLOATS)), np.zeros((count, lb.N_INTS), dtype=np.int64)
+    gains = np.zeros((count, 4, 15))
     breaks, coefficients, first, air_first = [], [], 0, 0
     noise = np.zeros((count, max(1, max(len(m.noise) for m in missions)), 12))
     for i, m in enumerate(missions):
@@ -81,8 +86,13 @@ def pack_missions(missions: list[MissionArrays]) -> dict:
         floats[i, lb.F_PUSH:lb.F_PUSH + 3] = m.push_force
         floats[i, lb.F_BIAS:lb.F_BIAS + 12] = m.bias
         noise[i, :len(m.noise)] = m.noise
+        kind, K, k, switch, states = m.controller or controller_parameters(None)
+        ints[i, lb.I_KIND], ints[i, lb.I_PEER_SWITCH], ints[i, lb.I_PEER_STATES] = (
+            kind, switch, states)
+        gains[i] = K
+        floats[i, lb.F_PEER:lb.F_PEER + len(k)] = k
     air = [m.air for m in missions if m.air.shape[1]]
-    return dict(floats=floats, ints=ints, breaks=np.ascontiguousarray(np.concatenate(breaks)),
+    return dict(floats=floats, ints=ints, gains=gains, breaks=np.ascontiguousarray(np.concatenate(breaks)),
                 coefficients=np.ascontiguousarray(np.concatenate(coefficients)),
                 air=np.ascontiguousarray(np.concatenate(air, axis=1) if air else np.zeros((3, 1))),
                 noise=noise)
@@ -124,7 +134,8 @@ class BatchedQuadrotorLoops(LeafSystem):
                              f"({sorted(sizes)}); batch missions of one layout together")
         self.missions = missions
         self.count, self.n = len(missions), sizes.pop()
-        self.orders = 5 if any(m.sw[1] == 2 for m in missions) else 3
+        # Jerk and snap when a mission reads them (backstepping's flatness or a peer's).
+        self.orders = 5 if any(m.needs_jerk_snap for m in missions) else 3
         self.arrays = pack_missions(missions)
         self.active = np.ones(self.count, dtype=np.int64)
         self._kernel = bind(lb.batch_derivatives, "numba")
@@ -149,19 +160,21 @@ class BatchedQuadrotorLoops(LeafSystem):
         self._derivatives(0.0, x0, held)
         a = self.arrays
         warm_up(self._outputs, np.zeros(1), x0[None, :self.n].copy(), a["floats"][0],
-                a["ints"][0], self.orders, np.zeros(1, dtype=np.int64),
+                a["ints"][0], a["gains"][0], self.orders, np.zeros(1, dtype=np.int64),
                 np.zeros(1, dtype=np.int64), a["breaks"], a["coefficients"], a["air"],
                 a["noise"][0], np.empty((1, 9)), np.empty((1, 12)), np.empty((1, N_OUTPUTS)))
 
+    # Both updates read the value being built, not the context's: when they fall on the
+    # same step, the second must keep what the first wrote.
     def _switch_pushes(self, context, discrete_state):
         t = context.get_time()
-        held = context.get_discrete_state(self.held_group).CopyToVector()
+        held = discrete_state.get_mutable_vector(self.held_group).CopyToVector()
         held[:self.count] = (self._push[:, 0] <= t) & (t < self._push[:, 1])
         discrete_state.get_mutable_vector(self.held_group).SetFromVector(held)
 
     def _refresh(self, context, discrete_state, period):
         t = context.get_time()
-        held = context.get_discrete_state(self.held_group).CopyToVector()
+        held = discrete_state.get_mutable_vector(self.held_group).CopyToVector()
         mine = (self._noise_period == period) & (self._noise_last >= 0)
         index = held[self.count:]
         index[mine] = np.minimum(round(t / period), self._noise_last[mine])
@@ -171,7 +184,7 @@ class BatchedQuadrotorLoops(LeafSystem):
         a = self.arrays
         xdot = np.empty_like(x)
         self._kernel(t, x, xdot, self.n, self.orders, self.active, held, a["floats"],
-                     a["ints"], a["breaks"], a["coefficients"], a["air"], a["noise"])
+                     a["ints"], a["gains"], a["breaks"], a["coefficients"], a["air"], a["noise"])
         return xdot
 
     def DoCalcTimeDerivatives(self, context, derivatives):
@@ -190,7 +203,7 @@ class BatchedQuadrotorLoops(LeafSystem):
         refs, measured = np.empty((count, 9)), np.empty((count, 12))
         outputs = np.empty((count, N_OUTPUTS))
         self._outputs(np.ascontiguousarray(times, dtype=float), np.ascontiguousarray(states.T),
-                      a["floats"][i], a["ints"][i], self.orders,
+                      a["floats"][i], a["ints"][i], a["gains"][i], self.orders,
                       np.ascontiguousarray(push_on, dtype=np.int64),
                       np.ascontiguousarray(noise_index, dtype=np.int64), a["breaks"],
                       a["coefficients"], a["air"], a["noise"][i], refs, measured, outputs)

@@ -118,13 +118,12 @@ def _new_row(spec: RunSpec, run: int) -> dict:
 
 
 def _draw(spec: RunSpec, row: dict):
-    """Run ``row``'s resolved scenario, flown with the campaign's backend where it can be."""
+    """Run ``row``'s resolved scenario, with the campaign's backend."""
     from quad_drake.config import load_config
     from quad_drake.scenario import Scenario
     scenario = draw_scenario(spec.config, load_config(Scenario, data=spec.scenario_yaml),
                              row["seed"])
-    if spec.config.backend != "batched":
-        scenario.backend = spec.config.backend
+    scenario.backend = spec.config.backend
     return scenario.resolved()
 
 
@@ -175,25 +174,21 @@ def run_one(spec: RunSpec, run: int) -> dict:
 
 
 def run_batch(spec: RunSpec, runs: list[int]) -> list[dict]:
-    """Draws, flies and judges ``runs`` (quad_drake.batched.fly_batch for those it can fly,
-    alone with the scenario's backend for the others); returns their rows in that order.
+    """Draws, flies together (quad_drake.batched.fly_batch) and judges ``runs``; returns
+    their rows in that order. A run's wall_time_s is its share of the batch's wall time.
 
-    A run's wall_time_s is its share of the batch's wall time.
+    With the campaign's backend fused or modular, each run flies alone (run_one).
     """
     from quad_drake.batched import fly_batch
-    from quad_drake.batched.run import batchable
-    from quad_drake.mission import fly
 
+    if spec.config.backend != "batched":
+        return [run_one(spec, run) for run in runs]
     start = time.perf_counter()
     rows = [_new_row(spec, run) for run in runs]
     together = []
     for row in rows:
         try:
-            scenario = _draw(spec, row)
-            if spec.config.backend == "batched" and batchable(scenario) is None:
-                together.append((row, scenario))
-            else:
-                _fill(row, spec, metrics=fly(scenario).metrics)
+            together.append((row, _draw(spec, row)))
         except Exception as e:  # noqa: BLE001 - one bad run must not end the campaign
             _fill(row, spec, error=e)
     for (row, _), outcome in zip(together, fly_batch([s for _, s in together])):

@@ -11,12 +11,30 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from quad_drake.config import ConfigError
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.laws import bind, closed_loop
-from quad_drake.laws.closed_loop import FILTER_AT, N_OUTPUTS
+from quad_drake.laws.closed_loop import (CONTROLLER_BACKSTEPPING, CONTROLLER_GEOMETRIC,
+                                         CONTROLLER_LQR, N_OUTPUTS)
+from quad_drake.laws.geometric import N_GEOMETRIC
 from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 
-__all__ = ["FusedQuadrotorLoop"]
+__all__ = ["FusedQuadrotorLoop", "controller_parameters"]
+
+
+def controller_parameters(controller) -> tuple:
+    """closed_loop's (kind, K (4, 15), k (N_GEOMETRIC), switch, states) for ``controller``:
+    None (integral backstepping), an LqrController or a GeometricController (float)."""
+    from quad_drake.controller.lqr import LqrController
+    K, k = np.zeros((4, 15)), np.zeros(N_GEOMETRIC)
+    if controller is None:
+        return CONTROLLER_BACKSTEPPING, K, k, 0, 0
+    states = 3 if controller._integral else 0
+    if isinstance(controller, LqrController):
+        gain, _, use_js = controller.law_parameters
+        K[:, :gain.shape[1]] = gain
+        return CONTROLLER_LQR, K, k, int(use_js), states
+    _, gains, source = controller.law_parameters
+    return CONTROLLER_GEOMETRIC, K, np.array(gains, float), int(source), states
 
 
 class FusedQuadrotorLoop(LeafSystem):
@@ -43,24 +61,29 @@ class FusedQuadrotorLoop(LeafSystem):
     yaw_reference (1) [rad], reference_jerk_snap (6) [m/s^3, m/s^4],
     disturbance (6) world force [N] then body torque [N m] (unconnected:
     zero), measured_state (12) the plant state as the controller sees it (a
-    sensor's output; unconnected: the true state); state (12) the plant state, rotor_speeds (4) the commanded speeds
-    [rad/s], thrust_and_torques (4) U1..U4 [N, N, N, N m],
+    sensor's output; unconnected: the true state); state (12) the plant
+    state, rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4) U1..U4 [N, N, N, N m],
     attitude_reference (3) [rad]; actual_rotor_speeds (4) [rad/s] are the
     motor lag's states.
 
+    The controller is the integral backstepping one of ``params`` and
+    ``gains``, or ``controller``: a (float) LqrController or
+    GeometricController, whose law and parameters it takes.
+
     Continuous state: the plant's 12 first (so whatever reads the plant's
-    state from the context reads them), then the position and attitude
-    integrals (3 + 3), the command filter's 4 in "filter" mode, and the 4
-    actual rotor speeds when motor_time_constant > 0 (default: the plant's
-    hover speed). The derivative is quad_drake.laws.closed_loop.closed_loop,
-    the composition of the laws the modular systems evaluate, compiled with numba.
-    Float only: for linearization use the modular controller.
+    state from the context reads them), then the controller's (backstepping:
+    the position and attitude integrals (3 + 3) and the command filter's 4 in
+    "filter" mode; a peer: its 3 integrals if it has them), and the 4 actual
+    rotor speeds when motor_time_constant > 0 (default: the plant's hover
+    speed). The derivative is quad_drake.laws.closed_loop.closed_loop, the
+    composition of the laws the modular systems evaluate, compiled with
+    numba. Float only: for linearization use the modular diagram.
     """
 
     def __init__(self, params: QuadrotorParams | None = None,
                  gains: BacksteppingGains | None = None, *,
                  plant_params: QuadrotorParams | None = None, model: str = "newton_euler",
-                 motor_time_constant: float = 0.0):
+                 motor_time_constant: float = 0.0, controller=None):
         LeafSystem.__init__(self)
         if model not in PLANT_MODELS:
             raise ValueError(f"FusedQuadrotorLoop model = {model!r}: valid models are "
@@ -72,7 +95,12 @@ class FusedQuadrotorLoop(LeafSystem):
         self.gains = g = (gains or BacksteppingGains()).validate()
         self.plant_params = (plant_params or self.params).validate()
         self.model = model
-        mode = g.effective_attitude_derivatives
+        self.controller = controller
+        if controller is not None:  # the peer's own vehicle model
+            self.params = controller.params
+        (self._kind, self._K, self._k, self._switch,
+         self._peer_states) = controller_parameters(controller)
+        mode = g.effective_attitude_derivatives if controller is None else None
         self._cv = np.array(vehicle_vector(self.params))
         self._pv = np.array(vehicle_vector(self.plant_params))
         self._gv = np.array(gain_vector(g))
@@ -84,12 +112,12 @@ class FusedQuadrotorLoop(LeafSystem):
 
         self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
         self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
+        jerk_snap = mode == "flatness" if controller is None else controller.needs_jerk_snap
         self.reference_jerk_snap_input_port = (
-            self.DeclareVectorInputPort("reference_jerk_snap", 6) if mode == "flatness"
-            else None)
+            self.DeclareVectorInputPort("reference_jerk_snap", 6) if jerk_snap else None)
         self.disturbance_input_port = self.DeclareVectorInputPort("disturbance", 6)
         self.measured_state_input_port = self.DeclareVectorInputPort("measured_state", 12)
-        x0 = [np.zeros(18)]
+        x0 = [np.zeros(18 if controller is None else 12 + self._peer_states)]
         if mode == "filter":
             x0.append(np.zeros(4))
         if self.motor_time_constant > 0:
@@ -119,7 +147,7 @@ class FusedQuadrotorLoop(LeafSystem):
             setattr(self, f"{name}_output_port", port)
         self.actual_rotor_speeds_output_port = None
         if self.motor_time_constant > 0:
-            motor_at = FILTER_AT + (4 if mode == "filter" else 0)
+            motor_at = n - 4
             self.actual_rotor_speeds_output_port = self.DeclareVectorOutputPort(
                 "actual_rotor_speeds", 4, lambda context, output: output.SetFromVector(
                     context.get_continuous_state_vector().CopyToVector()[motor_at:]),
@@ -163,7 +191,8 @@ class FusedQuadrotorLoop(LeafSystem):
             self._outputs_law(rows, np.ascontiguousarray(rows[:, :12]), refs, jss, float(yaw),
                               np.ascontiguousarray(np.tile(dist, (count, 1))), self._cv,
                               self._gv, self._switches, self._pv, self._paper_plant,
-                              self.motor_time_constant, np.empty(self._n), outputs)
+                              self.motor_time_constant, self._kind, self._K, self._k,
+                              self._switch, self._peer_states, np.empty(self._n), outputs)
             data = {"reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
                     "thrust_and_torques": outputs[:, 4:8].T,
                     "attitude_reference": outputs[:, 8:11].T}
@@ -188,7 +217,8 @@ class FusedQuadrotorLoop(LeafSystem):
 
     def _call(self, x, xm, reference, jerk_snap, yaw, disturbance, xdot, outputs):
         self._law(x, xm, reference, jerk_snap, yaw, disturbance, self._cv, self._gv, self._switches,
-                  self._pv, self._paper_plant, self.motor_time_constant, xdot, outputs)
+                  self._pv, self._paper_plant, self.motor_time_constant, self._kind, self._K,
+                  self._k, self._switch, self._peer_states, xdot, outputs)
 
     def _calc_state(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:12])

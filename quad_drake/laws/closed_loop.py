@@ -1,14 +1,18 @@
-"""Plant and integral backstepping controller as one derivative: the composition of the laws.
+"""Plant and controller as one derivative: the composition of the laws.
 
 The modular diagram wires the same laws through ports; here they are called
 in the diagram's order on one state vector, which is what the fused and
 batched systems integrate.
 """
 
+import numpy as np
+
 from quad_drake.laws.attitude import attitude_torques
 from quad_drake.laws.attitude_derivatives import filter_accelerations, flatness_feedforward
 from quad_drake.laws.attitude_reference import SHORTFALL_FREEZE_SCALE, solve
 from quad_drake.laws.binding import law
+from quad_drake.laws.geometric import geometric_controller
+from quad_drake.laws.lqr import lqr_controller
 from quad_drake.laws.layout import (DERIVATIVES_FILTER, DERIVATIVES_FLATNESS, S_ANTI_WINDUP,
                                     S_DERIVATIVES, S_GYRO, S_HEADING_MEASURED, S_MIXER_CLIP,
                                     S_PAPER_FAITHFUL)
@@ -18,32 +22,26 @@ from quad_drake.laws.position import position_command
 from quad_drake.laws.rigid_body import rigid_body_derivatives
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["closed_loop", "FILTER_AT", "N_OUTPUTS"]
+__all__ = ["closed_loop", "closed_loop_outputs", "FILTER_AT", "N_OUTPUTS",
+           "CONTROLLER_BACKSTEPPING", "CONTROLLER_LQR", "CONTROLLER_GEOMETRIC"]
 
 FILTER_AT = 18  # the command filter's 4 states follow the plant's 12 and the 6 integrals
 N_OUTPUTS = 11  # rotor_speeds (4), thrust_and_torques (4), attitude_reference (3)
+CONTROLLER_BACKSTEPPING, CONTROLLER_LQR, CONTROLLER_GEOMETRIC = 0, 1, 2
 
 
 @law
-def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau, xdot, out):
-    """Time derivative of the closed loop into xdot, its logged outputs into out.
-
-    x: plant state (12), position integrals (3), attitude integrals (3), the
-    command filter's [roll_f, pitch_f, roll_f', pitch_f'] in filter mode,
-    then the 4 actual rotor speeds [rad/s] when motor_tau > 0 [s]; xm: the
-    plant state the controller sees (x[:12], or a sensor's measurement). ref (9),
-    js (6) [m/s^3, m/s^4], yaw_ref [rad], dist (6) [N, N m]: the modular
-    systems' inputs. cv, g, s: the controller's vehicle, gain and switch
-    vectors; pv: the simulated vehicle; paper_plant: the §1.5 plant model.
-    out: commanded rotor speeds (4), U1..U4 (4), attitude reference (3).
-    """
+def _backstepping(x, xm, ref, js, yaw_ref, cv, g, s, xdot, out):
+    """The integral backstepping controller's states' derivatives into xdot[12:], its
+    logged outputs into out[4:11]; returns the commanded rotor speeds and where the
+    controller's states end."""
     small_angle = s[S_PAPER_FAITHFUL] != 0
     mode = s[S_DERIVATIVES]
     Ux, Uy, Uz, ex, ey, ez = position_command(xm, ref, x[12:15], g, not small_angle)
     heading = xm[5] if s[S_HEADING_MEASURED] != 0 else yaw_ref
     U1, roll_d, pitch_d, shortfall = solve((Ux, Uy, Uz), heading, cv, g)
     d0, d1, d2, d3, d4, d5 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    motor_at = FILTER_AT
+    end = FILTER_AT
     if mode == DERIVATIVES_FILTER:
         f = x[FILTER_AT:FILTER_AT + 4]
         acc0, acc1 = filter_accelerations(roll_d, pitch_d, f, g)
@@ -51,7 +49,7 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_
         xdot[FILTER_AT + 2], xdot[FILTER_AT + 3] = acc0, acc1
         roll_d, pitch_d = f[0], f[1]
         d0, d1, d3, d4 = f[2], f[3], acc0, acc1
-        motor_at = FILTER_AT + 4
+        end = FILTER_AT + 4
     elif mode == DERIVATIVES_FLATNESS:
         d0, d1, d2, d3, d4, d5 = flatness_feedforward(ref, js, heading, cv, g)
     clip = s[S_MIXER_CLIP] != 0
@@ -69,6 +67,52 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_
         ez * enabled_position
     xdot[15], xdot[16], xdot[17] = e0 * enabled_attitude, e1 * enabled_attitude, \
         e2 * enabled_attitude
+    out[4], out[5], out[6], out[7] = U1, U2, U3, U4
+    out[8], out[9], out[10] = roll_d, pitch_d, yaw_ref
+    return w0, w1, w2, w3, end
+
+
+@law
+def _peer(x, xm, ref, js, yaw_ref, cv, kind, K, k, switch, states, xdot, out):
+    """A peer controller's (LQR or geometric) integrals' derivatives into xdot[12:12 +
+    states], its logged outputs into out[4:11]; returns the commanded rotor speeds and
+    where its states end."""
+    xi = x[12:15] if states > 0 else np.zeros(3)
+    if kind == CONTROLLER_LQR:
+        r = lqr_controller(xm, ref, yaw_ref, js, xi, K, cv, switch)
+    else:
+        r = geometric_controller(xm, ref, yaw_ref, js, xi, cv, k, switch)
+    for j in range(states):
+        xdot[12 + j] = r[12 + j]
+    for j in range(7):
+        out[4 + j] = r[4 + j]
+    return r[0], r[1], r[2], r[3], 12 + states
+
+
+@law
+def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau, kind, K, k,
+                switch, states, xdot, out):
+    """Time derivative of the closed loop into xdot, its logged outputs into out.
+
+    x: plant state (12), then the controller's states and, when motor_tau > 0
+    [s], the 4 actual rotor speeds [rad/s]. The controller (``kind``:
+    CONTROLLER_BACKSTEPPING, _LQR or _GEOMETRIC) is the integral backstepping
+    one (states: position and attitude integrals (3 + 3), then the command
+    filter's [roll_f, pitch_f, roll_f', pitch_f'] in filter mode; cv, g, s:
+    its vehicle, gain and switch vectors) or a peer (``states`` = 0 or 3
+    position-error integrals; K: the LQR gain (4, 12 or 15); k: the geometric
+    gains; switch: LQR's use of the jerk and snap, or the geometric law's
+    source of desired rates). xm: the plant state the controller sees (x[:12],
+    or a sensor's measurement); ref (9), js (6) [m/s^3, m/s^4], yaw_ref
+    [rad], dist (6) [N, N m]: the modular systems' inputs; pv: the simulated
+    vehicle; paper_plant: the §1.5 plant model. out: commanded rotor speeds
+    (4), U1..U4 (4), attitude reference (3).
+    """
+    if kind == CONTROLLER_BACKSTEPPING:
+        w0, w1, w2, w3, motor_at = _backstepping(x, xm, ref, js, yaw_ref, cv, g, s, xdot, out)
+    else:
+        w0, w1, w2, w3, motor_at = _peer(x, xm, ref, js, yaw_ref, cv, kind, K, k, switch,
+                                         states, xdot, out)
     a0, a1, a2, a3 = w0, w1, w2, w3
     if motor_tau > 0:
         a0, a1, a2, a3 = x[motor_at], x[motor_at + 1], x[motor_at + 2], x[motor_at + 3]
@@ -80,15 +124,13 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_
     for i in range(12):
         xdot[i] = plant[i]
     out[0], out[1], out[2], out[3] = w0, w1, w2, w3
-    out[4], out[5], out[6], out[7] = U1, U2, U3, U4
-    out[8], out[9], out[10] = roll_d, pitch_d, yaw_ref
 
 
 @law
 def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, cv, g, s, pv, paper_plant,
-                        motor_tau, xdot, outputs):
+                        motor_tau, kind, K, k, switch, peer_states, xdot, outputs):
     """closed_loop's logged outputs at N points: rows of states, measured (the controller's
     view of the plant states), refs, jss, dists into outputs."""
     for j in range(states.shape[0]):
         closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], cv, g, s, pv,
-                    paper_plant, motor_tau, xdot, outputs[j])
+                    paper_plant, motor_tau, kind, K, k, switch, peer_states, xdot, outputs[j])
