@@ -23,12 +23,13 @@ between the vehicle's bounding sphere and the obstacles (CLEARANCE_DEFINITION),
 which the planner keeps at least ``safety_margin``.
 
 Exactness. The SDF of a convex solid is a convex function of position, so along
-a segment it is a convex function of the segment parameter. The minimum is found
-by a vectorised golden-section search over all (segment, obstacle) pairs at once,
-run until the bracket is below 1e-15 of the segment length (value error below
+a segment it is a convex function of the segment parameter. Its minimum is found
+by golden-section search on every (segment, obstacle) pair that can matter, run
+until the bracket is below 1e-15 of the segment length (value error below
 1e-13 m for segments up to 100 m, because the SDF is 1-Lipschitz); the segment
 ends are always evaluated exactly. No sampling is involved. Pairs that cannot
-matter are pruned first with rigorous lower bounds (see ``_pair_lower_bounds``).
+matter are skipped with rigorous lower bounds. The loops are compiled with numba
+(quad_drake.planning.clearance_kernels).
 
 Units: metres throughout; the world frame has z up and the ground at z = 0.
 """
@@ -41,6 +42,8 @@ import numpy as np
 
 from quad_drake.config import ConfigError, check_finite, check_positive
 from quad_drake.limits import check_obstacle_count
+from quad_drake.planning import clearance_kernels as kernels
+from quad_drake.planning.clearance_kernels import box_sdf, tree_sdf
 
 __all__ = ["Tree", "Box", "Bounds", "World", "PathClearance", "CLEARANCE_DEFINITION",
            "clearance_beyond_radius"]
@@ -49,12 +52,6 @@ __all__ = ["Tree", "Box", "Bounds", "World", "PathClearance", "CLEARANCE_DEFINIT
 CLEARANCE_DEFINITION = ("beyond the vehicle radius: the distance [m] from the vehicle's "
                         "bounding sphere (radius arm_length + propeller_radius, centred on the "
                         "path) to the nearest obstacle surface; negative: contact")
-
-_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0  # 0.618..., golden-section ratio
-# Golden-section iterations: 0.618**72 = 8.6e-16 of the segment length.
-_GOLDEN_ITERATIONS = 72
-_CHUNK = 4096  # segments per vectorised batch
-
 
 @dataclass
 class Tree:
@@ -113,35 +110,6 @@ def _as_points(p, what: str) -> np.ndarray:
     return arr
 
 
-# ---- signed distance functions (vectorised by broadcasting) ------------------
-
-def tree_sdf(px, py, pz, cx, cy, radius, height):
-    """Signed distance [m] from points (px, py, pz) to solid vertical cylinders.
-
-    The cylinder has axis (cx, cy), radius ``radius`` and spans z in
-    [0, height]. All arguments broadcast. Exact Euclidean distance outside,
-    minus the distance to the surface inside.
-    """
-    dr = np.hypot(px - cx, py - cy) - radius
-    dz = np.abs(pz - 0.5 * height) - 0.5 * height
-    outside = np.hypot(np.maximum(dr, 0.0), np.maximum(dz, 0.0))
-    return outside + np.minimum(np.maximum(dr, dz), 0.0)
-
-
-def box_sdf(px, py, pz, cx, cy, cz, hx, hy, hz):
-    """Signed distance [m] from points to axis-aligned solid boxes.
-
-    (cx, cy, cz) is the centre and (hx, hy, hz) the half edge lengths [m].
-    All arguments broadcast.
-    """
-    qx = np.abs(px - cx) - hx
-    qy = np.abs(py - cy) - hy
-    qz = np.abs(pz - cz) - hz
-    outside = np.sqrt(np.maximum(qx, 0.0) ** 2 + np.maximum(qy, 0.0) ** 2
-                      + np.maximum(qz, 0.0) ** 2)
-    return outside + np.minimum(np.maximum(np.maximum(qx, qy), qz), 0.0)
-
-
 class _Obstacles:
     """All obstacles of a world as flat parameter arrays (index o in [0, n))."""
 
@@ -164,21 +132,8 @@ class _Obstacles:
             np.c_[trees[:, 0] + trees[:, 2], trees[:, 1] + trees[:, 2], trees[:, 3]],
             boxes[:, :3] + boxes[:, 3:]]).reshape(-1, 3)
         self.aabb_lo, self.aabb_hi = lo, hi
-
-    def sdf_pairs(self, p: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
-        """SDF of point p[k] (shape (m, 3)) to obstacle obstacle[k] (shape (m,))."""
-        out = np.empty(len(obstacle))
-        is_tree = obstacle < self.n_trees
-        if np.any(is_tree):
-            t = self.trees[obstacle[is_tree]]
-            q = p[is_tree]
-            out[is_tree] = tree_sdf(q[:, 0], q[:, 1], q[:, 2], t[:, 0], t[:, 1], t[:, 2], t[:, 3])
-        if not np.all(is_tree):
-            b = self.boxes[obstacle[~is_tree] - self.n_trees]
-            q = p[~is_tree]
-            out[~is_tree] = box_sdf(q[:, 0], q[:, 1], q[:, 2], b[:, 0], b[:, 1], b[:, 2],
-                                    b[:, 3], b[:, 4], b[:, 5])
-        return out
+        #: The arguments the clearance kernels take after the points.
+        self.kernel_arrays = (trees, boxes, lo, hi)
 
     def sdf_all(self, p: np.ndarray) -> np.ndarray:
         """SDF of every point (shape (m, 3)) to every obstacle: shape (m, n)."""
@@ -192,61 +147,6 @@ class _Obstacles:
             out[:, self.n_trees:] = box_sdf(x, y, z, b[:, 0], b[:, 1], b[:, 2],
                                             b[:, 3], b[:, 4], b[:, 5])
         return out
-
-    def pair_lower_bounds(self, a: np.ndarray, b: np.ndarray, f0: np.ndarray,
-                          f1: np.ndarray) -> np.ndarray:
-        """Rigorous lower bounds (m, n) on min SDF along segments a[k]-b[k].
-
-        * Lipschitz: the SDF is 1-Lipschitz, so on a segment of length L with
-          end values f0, f1 it is at least (f0 + f1 - L) / 2.
-        * Shape: the signed distance to a tree is at least the horizontal
-          distance from the segment to the trunk axis minus the radius (the
-          finite trunk lies inside the infinite cylinder, and a subset has the
-          larger SDF); when the segment's bounding box and the obstacle's are
-          separated, the distance is at least their gap.
-        These bounds are only used to skip pairs that cannot be the minimum.
-        """
-        length = np.linalg.norm(b - a, axis=1)[:, None]
-        lb = 0.5 * (f0 + f1 - length)
-        seg_lo = np.minimum(a, b)[:, None, :]
-        seg_hi = np.maximum(a, b)[:, None, :]
-        gap = np.maximum(np.maximum(self.aabb_lo[None] - seg_hi, seg_lo - self.aabb_hi[None]), 0.0)
-        gap = np.sqrt(np.sum(gap ** 2, axis=2))
-        # Separated boxes bound the (then positive) distance; touching ones say nothing.
-        lb = np.maximum(lb, np.where(gap > 0.0, gap, -np.inf))
-        if self.n_trees:
-            c = self.trees[:, :2][None]  # (1, nt, 2)
-            a2, d2 = a[:, None, :2], (b - a)[:, None, :2]
-            dd = np.sum(d2 ** 2, axis=2)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                s = np.where(dd > 0, np.sum((c - a2) * d2, axis=2) / dd, 0.0)
-            s = np.clip(s, 0.0, 1.0)[..., None]
-            horizontal = np.linalg.norm(a2 + s * d2 - c, axis=2) - self.trees[:, 2][None]
-            lb[:, :self.n_trees] = np.maximum(lb[:, :self.n_trees], horizontal)
-        return lb
-
-
-def _golden_min(fun, m: int, iterations: int = _GOLDEN_ITERATIONS):
-    """Vectorised golden-section minimisation of m convex functions on [0, 1].
-
-    ``fun(t)`` takes an (m,) array of parameters and returns the (m,) values.
-    Returns (t_best, f_best) with the bracket shrunk to 0.618**iterations.
-    """
-    lo = np.zeros(m)
-    hi = np.ones(m)
-    c = hi - _INV_PHI * (hi - lo)
-    d = lo + _INV_PHI * (hi - lo)
-    fc, fd = fun(c), fun(d)
-    for _ in range(iterations):
-        left = fc <= fd  # a minimiser lies in [lo, d]
-        hi = np.where(left, d, hi)
-        lo = np.where(left, lo, c)
-        t_new = np.where(left, hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo))
-        f_new = fun(t_new)
-        c, d, fc, fd = (np.where(left, t_new, d), np.where(left, c, t_new),
-                        np.where(left, f_new, fd), np.where(left, fc, f_new))
-    take_c = fc <= fd
-    return np.where(take_c, c, d), np.where(take_c, fc, fd)
 
 
 @dataclass
@@ -341,40 +241,14 @@ class World:
         """
         obs = self._obstacles()
         m = len(a)
-        if m > _CHUNK:  # bound the (segments x obstacles x 3) temporaries
-            parts = [self._segments_min(a[i:i + _CHUNK], b[i:i + _CHUNK], threshold)
-                     for i in range(0, m, _CHUNK)]
-            if threshold is not None:
-                return np.concatenate(parts)
-            return (np.concatenate([v for v, _ in parts]),
-                    np.concatenate([k for _, k in parts]))
         if obs.n == 0 or m == 0:
             if threshold is not None:
                 return np.ones(m, dtype=bool)
             return np.full(m, np.inf), np.full(m, -1)
-        f0 = obs.sdf_all(a)
-        f1 = obs.sdf_all(b)
-        ends = np.minimum(f0, f1)  # exact values at the segment ends
-        lb = obs.pair_lower_bounds(a, b, f0, f1)
+        a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
         if threshold is None:
-            best = ends.min(axis=1)
-            # A pair can hold the minimum only if its lower bound is below the
-            # best value known for its segment.
-            seg, o = np.nonzero(lb < best[:, None])
-        else:
-            blocked = np.any(ends < threshold, axis=1)
-            seg, o = np.nonzero((lb < threshold) & ~blocked[:, None])
-        if len(seg):
-            a_p, u_p = a[seg], (b - a)[seg]
-            _, f_min = _golden_min(lambda t: obs.sdf_pairs(a_p + t[:, None] * u_p, o), len(seg))
-            values = ends.copy()
-            values[seg, o] = np.minimum(values[seg, o], f_min)
-        else:
-            values = ends
-        if threshold is None:
-            k = np.argmin(values, axis=1)
-            return values[np.arange(m), k], k
-        return values.min(axis=1) >= threshold
+            return kernels.segment_minima(a, b, *obs.kernel_arrays)
+        return kernels.segments_above(a, b, threshold, *obs.kernel_arrays)
 
     def segment_clearance(self, p0, p1) -> float:
         """Minimum signed distance [m] from the segment p0-p1 to every obstacle.
@@ -419,16 +293,17 @@ class World:
         Checks the continuous path (every segment points[i]-points[i+1]
         exactly, not only the points). Returns PathClearance(clearance,
         segment_index, obstacle). A single point gives its point clearance
-        with segment_index 0. Fast: ~10^4 segments take a few tens of ms,
-        because only the obstacle(s) near each segment are minimised.
+        with segment_index 0. Fast: 10^4 segments among 36 obstacles take a few
+        ms, because the smallest vertex value bounds the answer and only the
+        pairs a lower bound leaves below it are minimised.
         """
         p = _as_points(points, "points").reshape(-1, 3)
         if len(p) == 0:
             raise ValueError("points: the path has no points")
         if len(p) == 1:
             p = np.vstack([p, p])
-        values, k = self._segments_min(p[:-1], p[1:], None)
-        i = int(np.argmin(values))
-        if not np.isfinite(values[i]):
+        obs = self._obstacles()
+        if obs.n == 0:
             return PathClearance(math.inf, -1, None)
-        return PathClearance(float(values[i]), i, self._obstacles().names[k[i]])
+        value, i, k = kernels.path_minimum(np.ascontiguousarray(p), *obs.kernel_arrays)
+        return PathClearance(float(value), int(i), obs.names[k])
