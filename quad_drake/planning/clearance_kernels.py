@@ -27,6 +27,9 @@ __all__ = ["tree_sdf", "box_sdf", "GOLDEN_ITERATIONS", "path_minimum", "segment_
 
 INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0  # 0.618..., golden-section ratio
 GOLDEN_ITERATIONS = 72  # 0.618**72 = 8.6e-16 of the segment length
+# m, far above the rounding error of an SDF or a bounding box gap (~1e-16 of the
+# coordinates): a pair farther than a cutoff by this much is above it when computed.
+FAR_MARGIN = 1e-6
 
 
 def tree_sdf(px, py, pz, cx, cy, radius, height):
@@ -72,15 +75,21 @@ def _sdf(o, x, y, z, trees, boxes):
 
 
 @njit(cache=True)
-def _golden_min(o, ax, ay, az, ux, uy, uz, trees, boxes):
+def _golden_min(o, ax, ay, az, ux, uy, uz, trees, boxes, stop_below=-np.inf):
     """Golden-section minimum [m] of the SDF to obstacle o along a + t u, t in [0, 1]
-    (the segment ends excluded: the callers take them exactly)."""
+    (the segment ends excluded: the callers take them exactly).
+
+    Returns early the first value below ``stop_below`` [m]: the smaller of the two
+    bracket values never increases, so the full search would end below it too.
+    """
     lo, hi = 0.0, 1.0
     c = hi - INV_PHI * (hi - lo)
     d = lo + INV_PHI * (hi - lo)
     fc = _sdf(o, ax + c * ux, ay + c * uy, az + c * uz, trees, boxes)
     fd = _sdf(o, ax + d * ux, ay + d * uy, az + d * uz, trees, boxes)
     for _ in range(GOLDEN_ITERATIONS):
+        if min(fc, fd) < stop_below:
+            break
         if fc <= fd:  # a minimiser lies in [lo, d]
             hi = d
             t = hi - INV_PHI * (hi - lo)
@@ -136,12 +145,13 @@ def _lower_bound_below(cutoff, o, a, b, f0, f1, trees, lo, hi):
 
 
 @njit(cache=True)
-def _box_gap_above(cutoff, o, a, b, lo, hi):
-    """True if the gap [m] between the bounding boxes of the segment a-b (a point if
-    a is b) and of obstacle o is positive and above cutoff [m]: then every point of the
-    segment is farther than cutoff from the obstacle."""
+def _far(cutoff, o, a, b, lo, hi):
+    """True if the bounding boxes of the segment a-b (a point if a is b) and of obstacle o
+    are more than cutoff + FAR_MARGIN [m] apart: then every computed SDF of the pair is
+    above cutoff, and no bound of ``_lower_bound_below`` can let it be searched."""
     gap2 = _box_gap2(o, a, b, lo, hi)
-    return gap2 > 0.0 and (cutoff <= 0.0 or gap2 > cutoff * cutoff)
+    g = cutoff + FAR_MARGIN
+    return gap2 > 0.0 and (g <= 0.0 or gap2 > g * g)
 
 
 @njit(cache=True)
@@ -163,7 +173,7 @@ def path_minimum(points, trees, boxes, lo, hi):
     best_value, best_segment, best_obstacle = np.inf, -1, -1
     for i in range(points.shape[0]):
         for o in range(n):
-            if _box_gap_above(best_value, o, points[i], points[i], lo, hi):
+            if _far(best_value, o, points[i], points[i], lo, hi):
                 continue
             value = _sdf(o, points[i, 0], points[i, 1], points[i, 2], trees, boxes)
             if value < best_value:
@@ -175,7 +185,7 @@ def path_minimum(points, trees, boxes, lo, hi):
         a, b = points[i], points[i + 1]
         have_end[:] = False
         for o in range(n):
-            if _box_gap_above(best_value, o, a, b, lo, hi):
+            if _far(best_value, o, a, b, lo, hi):
                 continue
             if not have_start[o]:
                 f_start[o], have_start[o] = _sdf(o, a[0], a[1], a[2], trees, boxes), True
@@ -209,6 +219,9 @@ def segment_minima(a, b, trees, boxes, lo, hi):
     for k in range(m):
         ends = np.inf
         for o in range(n):
+            if _far(ends, o, a[k], b[k], lo, hi):
+                f0[o] = f1[o] = np.inf  # neither an end value nor searched
+                continue
             f0[o] = _sdf(o, a[k, 0], a[k, 1], a[k, 2], trees, boxes)
             f1[o] = _sdf(o, b[k, 0], b[k, 1], b[k, 2], trees, boxes)
             ends = min(ends, f0[o], f1[o])
@@ -241,6 +254,9 @@ def segments_above(a, b, threshold, trees, boxes, lo, hi):
         ax, ay, az = a[k, 0], a[k, 1], a[k, 2]
         bx, by, bz = b[k, 0], b[k, 1], b[k, 2]
         for o in range(n):
+            if _far(threshold, o, a[k], b[k], lo, hi):
+                f0[o] = f1[o] = np.inf  # above the threshold, and not searched
+                continue
             f0[o] = _sdf(o, ax, ay, az, trees, boxes)
             f1[o] = _sdf(o, bx, by, bz, trees, boxes)
             if f0[o] < threshold or f1[o] < threshold:
@@ -251,7 +267,7 @@ def segments_above(a, b, threshold, trees, boxes, lo, hi):
         for o in range(n):
             if (_lower_bound_below(threshold, o, a[k], b[k], f0[o], f1[o], trees, lo, hi)
                     and _golden_min(o, ax, ay, az, bx - ax, by - ay, bz - az,
-                                    trees, boxes) < threshold):
+                                    trees, boxes, threshold) < threshold):
                 clear[k] = False
                 break
     return clear
