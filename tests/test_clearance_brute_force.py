@@ -70,12 +70,12 @@ def refined_minimum(world, a, b, o, t_best):
     return best
 
 
-def reference_pairs(world, a, b, cutoff):
-    """{(segment k, obstacle o): exact minimum} of every pair that may lie below cutoff [m]
-    (the others provably stay above it); cutoff None: the smallest sample of each segment."""
+def reference_pairs(world, a, b, per_segment):
+    """{(segment k, obstacle o): exact minimum} of every pair that may hold the minimum of
+    its segment (per_segment) or of all the segments: the others provably stay above the
+    smallest sample."""
     minima, t_best, spacing = sampled_minima(world, a, b)
-    if cutoff is None:
-        cutoff = minima.min(axis=1, keepdims=True)
+    cutoff = minima.min(axis=1, keepdims=True) if per_segment else minima.min()
     keep = minima - 0.5 * spacing[:, None] - 1e-12 <= cutoff
     return {(k, o): refined_minimum(world, a[k], b[k], o, t_best[k, o])
             for k, o in zip(*np.nonzero(keep))}
@@ -85,7 +85,8 @@ def assert_minimum(got_value, got_pair, pairs, what):
     """got_value is the minimum of pairs to rounding, got_pair the first pair holding it
     (or a pair within TIE of it)."""
     expected = min(pairs.values())
-    assert got_value == pytest.approx(expected, abs=TIE), f"{what}: {got_value} m, expected {expected} m"
+    assert got_value == pytest.approx(expected, abs=TIE), (
+        f"{what}: {got_value} m, expected {expected} m")
     ties = sorted(pair for pair, v in pairs.items() if v <= expected + TIE)
     assert got_pair in ties, f"{what}: minimum at {got_pair}, expected one of {ties}"
 
@@ -133,7 +134,8 @@ def tangent_segments(world, rng, offsets):
             mid = c + [h[0], 0.0, h[2]] + d * normal
         length = rng.uniform(0.5, 2.0)
         shift = rng.uniform(-0.2, 0.2) * length  # the closest point is not the middle sample
-        segments.append((mid - (0.5 * length + shift) * along, mid + (0.5 * length - shift) * along))
+        segments.append((mid - (0.5 * length + shift) * along,
+                         mid + (0.5 * length - shift) * along))
     return np.array([s[0] for s in segments]), np.array([s[1] for s in segments])
 
 
@@ -154,9 +156,7 @@ def test_path_clearance_equals_the_brute_force_minimum(case, seed):
     world = forest(rng, n_trees, n_boxes)
     path = random_polyline(rng, n, step, smooth)
     got = world.path_clearance(path)
-    # Every pair that may lie below the smallest sample of the whole path.
-    minima, _, _ = sampled_minima(world, path[:-1], path[1:])
-    pairs = reference_pairs(world, path[:-1], path[1:], cutoff=float(minima.min()))
+    pairs = reference_pairs(world, path[:-1], path[1:], per_segment=False)
     names = world.obstacle_names
     assert_minimum(got.clearance, (got.segment_index, names.index(got.obstacle)), pairs,
                    f"{case}, seed {seed}")
@@ -172,7 +172,7 @@ def test_near_touching_and_cutting_segments_equal_the_brute_force(seed):
     names = world.obstacle_names
     for k in range(len(a)):
         what = f"segment {k} (offset {offsets[k]} m)"
-        pairs = reference_pairs(world, a[k:k + 1], b[k:k + 1], None)
+        pairs = reference_pairs(world, a[k:k + 1], b[k:k + 1], per_segment=True)
         assert_minimum(values[k], (0, names.index(obstacle_names[k])), pairs, what)
         path = world.path_clearance(np.array([a[k], b[k]]))
         assert_minimum(path.clearance, (path.segment_index, names.index(path.obstacle)), pairs,
@@ -195,7 +195,7 @@ def test_segment_clearances_and_decisions_equal_the_brute_force(seed):
     names = world.obstacle_names
     reference = np.empty(len(a))
     for k in range(len(a)):
-        pairs = reference_pairs(world, a[k:k + 1], b[k:k + 1], None)
+        pairs = reference_pairs(world, a[k:k + 1], b[k:k + 1], per_segment=True)
         assert_minimum(values[k], (0, names.index(obstacle_names[k])), pairs, f"segment {k}")
         reference[k] = min(pairs.values())
     for threshold in (0.0, 0.4, 1.0):
@@ -208,7 +208,7 @@ def test_segment_clearances_and_decisions_equal_the_brute_force(seed):
 def test_ties_go_to_the_first_segment_and_obstacle():
     """A V-shaped path whose apex (a shared vertex) is nearest to two identical trunks:
     both segments and both trunks hold the minimum; the first of each is reported."""
-    twins = [Tree(x=0.0, y=0.0, radius=0.5, height=5.0), Tree(x=0.0, y=0.0, radius=0.5, height=5.0)]
+    twins = [Tree(x=0.0, y=0.0, radius=0.5, height=5.0) for _ in range(2)]
     world = World(trees=twins).validate()
     path = [[-2.0, 3.0, 1.0], [0.0, 2.0, 1.0], [2.0, 3.0, 1.0]]  # apex 2 m from the axis
     assert world.path_clearance(path) == (1.5, 0, "trees[0]")

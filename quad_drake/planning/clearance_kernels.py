@@ -156,6 +156,7 @@ def _far(cutoff, o, a, b, lo, hi):
 
 @njit(cache=True)
 def _earlier(i, o, best_i, best_o):
+    """True if pair (segment i, obstacle o) comes before (best_i, best_o)."""
     return i < best_i or (i == best_i and o < best_o)
 
 
