@@ -11,7 +11,7 @@ Every collision question in quad-drake goes through the exact signed distance
   clearance, zero means it touches, negative means it penetrates (the value is
   minus the deepest penetration along the segment).
 * ``World.path_clearance(points)``: the same over every segment of a polyline,
-  vectorised, with the segment and obstacle where the minimum occurs.
+  with the segment and obstacle where the minimum occurs.
 
 The obstacles are the real (NOT inflated) solids. Planning inflates them by
 ``vehicle_radius + safety_margin`` simply by requiring a clearance of at least
