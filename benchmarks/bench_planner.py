@@ -113,10 +113,9 @@ def mission_scenarios(count: int) -> list:
     mission."""
     from quad_drake.campaign.config import load_campaign
     from quad_drake.campaign.draw import draw_scenario, run_seed
-    from quad_drake.planning.random_forest import resolve_forest
     campaign = load_campaign(bundled_scenario_path(CAMPAIGN))
-    drawn = [resolve_forest(draw_scenario(campaign.config, campaign.scenario,
-                                          run_seed(campaign.config.seed, run)))
+    drawn = [draw_scenario(campaign.config, campaign.scenario,
+                           run_seed(campaign.config.seed, run)).resolved()
              for run in range(count)]
     return drawn + [load_scenario(bundled_scenario_path("paper_forest"))]
 

@@ -8,6 +8,7 @@ with loggers and, on request, SceneGraph + Meshcat.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
@@ -441,20 +442,26 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
         written["replay"] = write_replay_html(mission.meshcat, mission.visualizer,
                                               out / "replay.html", trail=logs.state[:3])
     if diagram_graph and mission is not None:
-        for key, path in write_diagram_graph(mission.diagram, out, "mission_diagram").items():
+        # The systems of Fig. 1, whatever backend flew.
+        diagram = mission.diagram if scenario.backend == "modular" else \
+            build_mission_diagram(dataclasses.replace(scenario, backend="modular"),
+                                  plan=result.plan, trajectory=result.trajectory).diagram
+        for key, path in write_diagram_graph(diagram, out, "mission_diagram").items():
             written[f"diagram_{key}"] = path
     return written
 
 
 def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:
-    """Renders the mission diagram and the controller subdiagram (DOT, and SVG with Graphviz).
+    """Renders the modular mission diagram (the paper's Fig. 1) and the controller subdiagram
+    (DOT, and SVG with Graphviz).
 
     Files: mission_diagram.{dot,svg} and controller_diagram.{dot,svg}, written
     as one set like write_outputs'.
     """
     from quad_drake.visualization.graph import write_diagram_graph
 
-    built = build_mission_diagram(scenario)
+    # The systems of Fig. 1, whatever backend the scenario flies with.
+    built = build_mission_diagram(dataclasses.replace(scenario.resolved(), backend="modular"))
     final = Path(out_dir)
     with output_folder(final) as tmp:
         written = {f"mission_{k}": v for k, v in write_diagram_graph(

@@ -173,7 +173,7 @@ def campaign_provenance(campaign) -> dict:
     """The ``provenance`` of a campaign (quad_drake.campaign.Campaign).
 
     As flight_provenance for the base scenario with the campaign's fixed
-    (``value:``) variations applied, and: ``campaign_file``; ``varied``, the
+    (``value:``) variations and backend applied, and: ``campaign_file``; ``varied``, the
     fields drawn per run; ``controller``, ``backend`` or ``plant_model`` is
     "varied" when drawn; ``disturbances`` also names those whose fields are
     drawn; ``gains`` names a ``copy:`` source and the gain fields varied.
@@ -184,6 +184,7 @@ def campaign_provenance(campaign) -> dict:
 
     config = campaign.config
     scenario = copy.deepcopy(campaign.scenario)
+    scenario.backend = config.backend  # what the runs fly with, unless drawn
     drawn = []
     for v in config.variations:
         if v.value is not None:

@@ -25,7 +25,8 @@ defaults below)::
     sensor_noise: {seed, period, position_std, ..., rate_bias}   # on what the controller sees
     model_error: {mass, Ixx, Iyy, Izz, Kf, Km, Jr}   # factors: plant = vehicle x factor
     motor:      {time_constant}   # s, first-order rotor-speed lag; 0 = ideal rotors
-    backend:    modular         # or "fused": plant and controller in one compiled system
+    backend:    fused           # plant and controller in one compiled system; "modular": the
+                                # systems of Fig. 1; "batched": as fused for one mission
     simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
     output:     {log_period, replay_period, recording}
 
@@ -166,9 +167,10 @@ class Scenario:
     sensor_noise: SensorNoiseConfig = field(default_factory=SensorNoiseConfig)  # controller input
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)  # plant / model factors
     motor: MotorConfig = field(default_factory=MotorConfig)  # rotor-speed lag [s]
-    # "modular" (the systems of Fig. 1) or "fused" (plant and controller in one
-    # compiled LeafSystem, quad_drake.fused; the same laws, quad_drake.laws).
-    backend: str = "modular"
+    # "fused" (plant and controller in one compiled LeafSystem, quad_drake.fused),
+    # "modular" (the systems of Fig. 1; the same laws, quad_drake.laws) or "batched"
+    # (a campaign's missions integrated together; one mission alone flies as fused).
+    backend: str = "fused"
 
     def validate(self) -> "Scenario":
         """Raises ConfigError naming the first invalid field; returns self.

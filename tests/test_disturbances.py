@@ -259,6 +259,12 @@ def test_sensor_noise_seed_changes_the_noise():
 
 # ---- model error -----------------------------------------------------------
 
+def _with_backend(path, backend):
+    scenario = load_scenario(path)
+    scenario.backend = backend
+    return scenario
+
+
 def test_model_error_scales_the_plant_and_leaves_the_controller_nominal(tmp_path):
     factors = dict(mass=1.15, Ixx=1.3, Iyy=1.25, Izz=1.2, Kf=0.95, Km=1.1, Jr=2.0)
     nominal = QuadrotorParams()
@@ -270,10 +276,12 @@ def test_model_error_scales_the_plant_and_leaves_the_controller_nominal(tmp_path
     path.write_text("world: {bounds: {min: [-1, -1, 0], max: [4, 4, 3]}}\n"
                     "start: [0, 0, 0]\ngoal: [3, 2, 1]\n"
                     "model_error: {mass: 1.15, Ixx: 1.3, Iyy: 1.25, Izz: 1.2, Kf: 0.95, "
-                    "Km: 1.1, Jr: 2.0}\n")
+                    "Km: 1.1, Jr: 2.0}\nbackend: modular\n")
     built = mission.build_mission_diagram(load_scenario(path))
     assert built.loop.plant.params == scaled
     assert built.loop.controller.params == nominal
+    fused = mission.build_mission_diagram(_with_backend(path, "fused"))
+    assert (fused.loop.plant.plant_params, fused.loop.plant.params) == (scaled, nominal)
 
 
 def test_heavier_plant_needs_more_thrust_at_hover():

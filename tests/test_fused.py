@@ -191,6 +191,7 @@ def test_fused_and_modular_trajectories_agree_at_a_fixed_step(paper, case):
 @pytest.mark.slow
 def test_fly_gives_the_same_metrics_with_the_fused_backend(paper):
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    scenario.backend = "modular"
     modular = mission.fly(scenario)
     scenario.backend = "fused"
     fused = mission.fly(scenario)
@@ -220,6 +221,6 @@ def test_backend_is_validated():
 
 def test_backend_loads_from_yaml(tmp_path):
     path = tmp_path / "s.yaml"
-    path.write_text("world: {}\nbackend: fused\n")
-    assert load_scenario(path).backend == "fused"
-    assert load_scenario(bundled_scenario_path("paper_forest")).backend == "modular"
+    path.write_text("world: {}\nbackend: modular\n")
+    assert load_scenario(path).backend == "modular"
+    assert load_scenario(bundled_scenario_path("paper_forest")).backend == "fused"

@@ -101,6 +101,7 @@ def test_paper_faithful_mission_succeeds():
 
 def test_mission_diagram_has_the_blocks_and_wires_of_fig1():
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
+    scenario.backend = "modular"
     built = mission.build_mission_diagram(scenario)
     diagram = built.diagram
     names = {s.get_name() for s in diagram.GetSystems()}

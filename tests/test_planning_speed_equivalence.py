@@ -20,7 +20,6 @@ from quad_drake.campaign.config import load_campaign
 from quad_drake.campaign.draw import draw_scenario, run_seed
 from quad_drake.planning import NoPathError, build_occupancy_grid, grid_dijkstra, plan_path
 from quad_drake.planning.astar import grid_astar
-from quad_drake.planning.random_forest import resolve_forest
 from quad_drake.scenario import bundled_scenario_path
 
 
@@ -126,8 +125,8 @@ def test_grid_astar_finds_scipys_cost_on_random_grids(seed):
 
 def campaign_scenarios(count):
     campaign = load_campaign(bundled_scenario_path("campaign_random_forests"))
-    return [resolve_forest(draw_scenario(campaign.config, campaign.scenario,
-                                         run_seed(campaign.config.seed, run)))
+    return [draw_scenario(campaign.config, campaign.scenario,
+                          run_seed(campaign.config.seed, run)).resolved()
             for run in range(count)]
 
 

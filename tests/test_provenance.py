@@ -207,7 +207,7 @@ def test_the_bundled_campaign_provenance_follows_its_file():
         "random_forest", str(bundled_scenario_path("random_forest")))
     assert p["gains"] == "copied from paper_forest_motor_lag"
     assert (p["controller"], p["backend"], p["plant_model"]) == (
-        "backstepping", "modular", "newton_euler")
+        "backstepping", "batched", "newton_euler")
     assert p["disturbances"] == ["gusts", "sensor_noise", "model_error", "motor_lag"]
     assert p["varied"] == ["forest.tree_count", "wind.gusts.intensity", "model_error.mass"]
     assert p["package_version"] == version("quad-drake")

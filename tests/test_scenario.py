@@ -108,7 +108,6 @@ vehicle: {mass: 0.6}
     ("planner: {kind: rrt}", r"planner.kind = 'rrt': valid planners are grid, gcs"),
     ("controller_kind: pid", r"controller_kind = 'pid': valid controllers are backstepping, "
                              r"lqr, geometric"),
-    ("controller_kind: lqr\nbackend: fused", r"controller_kind = 'lqr' needs backend = modular"),
     ("lqr: {position_weight: -1}", r"s.yaml: lqr.position_weight = -1.0: must be > 0"),
     ("lqr: {feedforward: full}", r"lqr.feedforward = 'full': valid values are acceleration, "
                                  r"flatness"),

@@ -315,9 +315,9 @@ class CampaignConfig:
     variations: list[Variation] = dataclasses.field(default_factory=list)  # drawn per run
     keep_seeds: list[str] = dataclasses.field(default_factory=list)  # seed paths not reseeded
     success: SuccessCriteria = dataclasses.field(default_factory=SuccessCriteria)
-    # "batched" (runs integrated together, quad_drake.batched; a run it cannot fly, a
-    # peer controller's, flies alone with its scenario's backend), or "fused" / "modular"
-    # for every run (overriding the scenario's backend).
+    # The backend the runs fly with (it replaces the base scenario's; a variation of
+    # ``backend`` draws one per run): "batched" (a batch's runs integrated together,
+    # quad_drake.batched), or "fused" / "modular" (each run alone).
     backend: str = "batched"
     # Runs per batch ("batched"): runs [k n, (k + 1) n) fly together. Each step of a batch
     # is as short as its hardest mission needs, so larger batches take more steps per

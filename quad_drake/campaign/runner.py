@@ -118,13 +118,12 @@ def _new_row(spec: RunSpec, run: int) -> dict:
 
 
 def _draw(spec: RunSpec, row: dict):
-    """Run ``row``'s resolved scenario, with the campaign's backend."""
+    """Run ``row``'s resolved scenario, with the campaign's backend unless it draws one."""
     from quad_drake.config import load_config
     from quad_drake.scenario import Scenario
-    scenario = draw_scenario(spec.config, load_config(Scenario, data=spec.scenario_yaml),
-                             row["seed"])
-    scenario.backend = spec.config.backend
-    return scenario.resolved()
+    base = load_config(Scenario, data=spec.scenario_yaml)
+    base.backend = spec.config.backend
+    return draw_scenario(spec.config, base, row["seed"]).resolved()
 
 
 def _fill(row: dict, spec: RunSpec, *, metrics: dict | None = None,
@@ -177,18 +176,22 @@ def run_batch(spec: RunSpec, runs: list[int]) -> list[dict]:
     """Draws, flies together (quad_drake.batched.fly_batch) and judges ``runs``; returns
     their rows in that order. A run's wall_time_s is its share of the batch's wall time.
 
-    With the campaign's backend fused or modular, each run flies alone (run_one).
+    A run whose backend is fused or modular (the campaign's, or a drawn one) flies alone.
     """
     from quad_drake.batched import fly_batch
 
-    if spec.config.backend != "batched":
-        return [run_one(spec, run) for run in runs]
+    from quad_drake.mission import fly
+
     start = time.perf_counter()
     rows = [_new_row(spec, run) for run in runs]
     together = []
     for row in rows:
         try:
-            together.append((row, _draw(spec, row)))
+            scenario = _draw(spec, row)
+            if scenario.backend == "batched":
+                together.append((row, scenario))
+            else:
+                _fill(row, spec, metrics=fly(scenario).metrics)
         except Exception as e:  # noqa: BLE001 - one bad run must not end the campaign
             _fill(row, spec, error=e)
     for (row, _), outcome in zip(together, fly_batch([s for _, s in together])):
