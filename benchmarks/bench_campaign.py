@@ -104,7 +104,11 @@ def with_backend(campaign, backend: str, runs: int):
     """The campaign with ``runs`` runs, every mission flown by ``backend``."""
     scenario = copy.deepcopy(campaign.scenario)
     scenario.backend = backend
-    return dataclasses.replace(campaign.with_overrides(runs=runs), scenario=scenario)
+    campaign = dataclasses.replace(campaign.with_overrides(runs=runs), scenario=scenario)
+    if hasattr(campaign.config, "backend"):  # a campaign's own backend replaces the scenario's
+        campaign = dataclasses.replace(
+            campaign, config=dataclasses.replace(campaign.config, backend=backend))
+    return campaign
 
 
 def run_timed(campaign, workers: int) -> tuple[float, list[dict]]:

@@ -18,7 +18,7 @@ reference solution:
   modular diagram's own EvalTimeDerivatives at (t, x) (its Python
   LeafSystems, evaluated through Drake's ports, no Simulator), and
   "compiled", the fused loop's numba function
-  quad_drake.fused.equations.closed_loop called directly with the reference
+  quad_drake.laws.closed_loop.closed_loop called directly with the reference
   read from the same PiecewisePolynomials;
 - Drake's C++ pydrake.examples.QuadrotorPlant under a
   pydrake.systems.controllers.LinearQuadraticRegulator, recovering hover from
@@ -62,7 +62,7 @@ from pydrake.systems.framework import DiagramBuilder
 from scipy.integrate import solve_ivp
 
 from quad_drake.atomic import atomic_path, write_text_atomic
-from quad_drake.fused import equations as eq
+from quad_drake.laws.closed_loop import N_OUTPUTS
 from quad_drake.mission import build_mission_diagram, plan_mission
 from quad_drake.recording import state_indices
 from quad_drake.scenario import bundled_scenario_path, load_scenario
@@ -143,7 +143,7 @@ class Mission:
         return f, x0, slice(at, at + 3)
 
     def compiled_rhs(self):
-        """f(t, x) calling quad_drake.fused.equations.closed_loop as FusedQuadrotorLoop does."""
+        """f(t, x) calling quad_drake.laws.closed_loop.closed_loop as FusedQuadrotorLoop does."""
         mission = self.build("fused")
         loop = mission.loop.plant
         reference = mission.reference
@@ -151,9 +151,8 @@ class Mission:
         jerk = _jerk_and_snap(reference)
         snap = jerk.derivative(1)
         ref, js, zeros6 = np.empty(9), np.zeros(6), np.zeros(6)
-        out = np.empty(eq.N_OUTPUTS)
+        out = np.empty(N_OUTPUTS)
         yaw = float(self.scenario.yaw)
-        args = (loop._cv, loop._minv, loop._pv, loop._mmix, loop._gv, loop._flags)
         if np.any(self.scenario.disturbance.as_vector()) or self.scenario.wind.is_active \
                 or self.scenario.push.is_active:
             raise SystemExit("bench_simulation: the compiled right-hand side carries no "
@@ -170,7 +169,7 @@ class Mission:
                 js[0:3] = jerk.value(t)[:, 0]
                 js[3:6] = snap.value(t)[:, 0]
             xdot = np.empty(x.size)
-            eq.closed_loop(x, ref, js, yaw, zeros6, *args, xdot, out)
+            loop._call(x, x[:12], ref, js, yaw, zeros6, xdot, out)
             return xdot
         return f, x0, slice(0, 3)
 
