@@ -106,9 +106,13 @@ class FusedQuadrotorLoop(LeafSystem):
         self._gv = np.array(gain_vector(g))
         self._switches = np.array(backstepping_switches(g, self.params), dtype=np.int64)
         self._paper_plant = model == "paper"
-        self._law = bind(closed_loop.closed_loop, "numba")
+        self._law = bind(closed_loop.packed_closed_loop, "numba")
         self._outputs_law = bind(closed_loop.closed_loop_outputs, "numba")
         self.motor_time_constant = float(motor_time_constant)
+        self._parameters = closed_loop.pack_parameters(
+            self._cv, self._gv, self._switches, self._pv, self._paper_plant,
+            self.motor_time_constant, self._kind, self._K, self._k, self._switch,
+            self._peer_states)
 
         self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
         self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
@@ -126,6 +130,7 @@ class FusedQuadrotorLoop(LeafSystem):
         self._n = n = x0.size
         self.DeclareContinuousState(BasicVector(x0))
         self._zeros6 = np.zeros(6)
+        self._xdot, self._outputs_scratch = np.empty(n), np.empty(N_OUTPUTS)
         # Compile (or load from numba's cache) now, at build time: a first
         # compile inside a simulation would take seconds of its wall time.
         self._call(x0, x0[:12], np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
@@ -189,10 +194,8 @@ class FusedQuadrotorLoop(LeafSystem):
             outputs = np.empty((count, N_OUTPUTS))
             rows = np.ascontiguousarray(states.T)
             self._outputs_law(rows, np.ascontiguousarray(rows[:, :12]), refs, jss, float(yaw),
-                              np.ascontiguousarray(np.tile(dist, (count, 1))), self._cv,
-                              self._gv, self._switches, self._pv, self._paper_plant,
-                              self.motor_time_constant, self._kind, self._K, self._k,
-                              self._switch, self._peer_states, np.empty(self._n), outputs)
+                              np.ascontiguousarray(np.tile(dist, (count, 1))),
+                              self._parameters, np.empty(self._n), outputs)
             data = {"reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
                     "thrust_and_torques": outputs[:, 4:8].T,
                     "attitude_reference": outputs[:, 8:11].T}
@@ -204,25 +207,29 @@ class FusedQuadrotorLoop(LeafSystem):
     def _evaluate(self, context, value):
         """The cache entry's calc: xdot and the logged outputs into the value's array."""
         result = value.get_mutable_value()
+        self._evaluate_into(context, result[:self._n], result[self._n:])
+
+    def _evaluate_into(self, context, xdot, outputs):
         x = context.get_continuous_state_vector().CopyToVector()
         js = (self.reference_jerk_snap_input_port.Eval(context) if self.needs_jerk_snap
               else self._zeros6)
         port = self.disturbance_input_port
         dist = port.Eval(context) if port.HasValue(context) else self._zeros6
         port = self.measured_state_input_port
-        xm = port.Eval(context) if port.HasValue(context) else x[:12]
-        self._call(x, xm, self.reference_input_port.Eval(context), js,
-                   self.yaw_reference_input_port.Eval(context)[0], dist, result[:self._n],
-                   result[self._n:])
+        xm = port.Eval(context) if port.HasValue(context) else x
+        self._law(x, xm, self.reference_input_port.Eval(context), js,
+                  self.yaw_reference_input_port.Eval(context)[0], dist, self._parameters, xdot,
+                  outputs)
 
     def _call(self, x, xm, reference, jerk_snap, yaw, disturbance, xdot, outputs):
-        self._law(x, xm, reference, jerk_snap, yaw, disturbance, self._cv, self._gv, self._switches,
-                  self._pv, self._paper_plant, self.motor_time_constant, self._kind, self._K,
-                  self._k, self._switch, self._peer_states, xdot, outputs)
+        self._law(x, xm, reference, jerk_snap, yaw, disturbance, self._parameters, xdot, outputs)
 
     def _calc_state(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:12])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        derivatives.get_mutable_vector().SetFromVector(
-            self._evaluation.Eval(context)[:self._n])
+        # Computed here rather than through the outputs' cache entry: during a simulation
+        # only the derivative is asked for (the logs are sampled afterwards), and the
+        # entry's bookkeeping would cost more than the compiled law.
+        self._evaluate_into(context, self._xdot, self._outputs_scratch)
+        derivatives.get_mutable_vector().SetFromVector(self._xdot)

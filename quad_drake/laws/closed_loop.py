@@ -13,16 +13,18 @@ from quad_drake.laws.attitude_reference import SHORTFALL_FREEZE_SCALE, solve
 from quad_drake.laws.binding import law
 from quad_drake.laws.geometric import geometric_controller
 from quad_drake.laws.lqr import lqr_controller
-from quad_drake.laws.layout import (DERIVATIVES_FILTER, DERIVATIVES_FLATNESS, S_ANTI_WINDUP,
-                                    S_DERIVATIVES, S_GYRO, S_HEADING_MEASURED, S_MIXER_CLIP,
-                                    S_PAPER_FAITHFUL)
+from quad_drake.laws.geometric import N_GEOMETRIC
+from quad_drake.laws.layout import (DERIVATIVES_FILTER, DERIVATIVES_FLATNESS, N_GAINS,
+                                    N_SWITCHES, N_VEHICLE, S_ANTI_WINDUP, S_DERIVATIVES, S_GYRO,
+                                    S_HEADING_MEASURED, S_MIXER_CLIP, S_PAPER_FAITHFUL)
 from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE, freeze, mix
 from quad_drake.laws.motor import motor_lag
 from quad_drake.laws.position import position_command
 from quad_drake.laws.rigid_body import rigid_body_derivatives
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["closed_loop", "closed_loop_outputs", "FILTER_AT", "N_OUTPUTS",
+__all__ = ["closed_loop", "packed_closed_loop", "closed_loop_outputs", "pack_parameters",
+           "FILTER_AT", "N_OUTPUTS",
            "CONTROLLER_BACKSTEPPING", "CONTROLLER_LQR", "CONTROLLER_GEOMETRIC"]
 
 FILTER_AT = 18  # the command filter's 4 states follow the plant's 12 and the 6 integrals
@@ -126,11 +128,42 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_
     out[0], out[1], out[2], out[3] = w0, w1, w2, w3
 
 
+# One float vector with every parameter of closed_loop (pack_parameters), so that the
+# fused system's call into the compiled law passes a few arrays rather than 19 arguments.
+P_CV = 0
+P_GV = P_CV + N_VEHICLE
+P_S = P_GV + N_GAINS
+P_PV = P_S + N_SWITCHES
+P_PAPER, P_TAU, P_KIND, P_SWITCH, P_STATES = (P_PV + N_VEHICLE + i for i in range(5))
+P_K = P_STATES + 1
+P_PEER = P_K + 60
+N_PARAMETERS = P_PEER + N_GEOMETRIC
+
+
+def pack_parameters(cv, g, s, pv, paper_plant, motor_tau, kind, K, k, switch, states):
+    """closed_loop's parameters (everything but the state and the inputs) as one vector."""
+    p = np.zeros(N_PARAMETERS)
+    p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV], p[P_PV:P_PV + N_VEHICLE] = cv, g, s, pv
+    p[P_PAPER], p[P_TAU], p[P_KIND], p[P_SWITCH], p[P_STATES] = (
+        float(paper_plant), motor_tau, kind, switch, states)
+    p[P_K:P_PEER] = np.asarray(K, float).reshape(60)
+    p[P_PEER:N_PARAMETERS] = k
+    return p
+
+
 @law
-def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, cv, g, s, pv, paper_plant,
-                        motor_tau, kind, K, k, switch, peer_states, xdot, outputs):
+def packed_closed_loop(x, xm, ref, js, yaw_ref, dist, p, xdot, out):
+    """closed_loop with its parameters packed by pack_parameters into p."""
+    closed_loop(x, xm, ref, js, yaw_ref, dist, p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV],
+                p[P_PV:P_PV + N_VEHICLE], p[P_PAPER] != 0, p[P_TAU], int(p[P_KIND]),
+                p[P_K:P_PEER].reshape((4, 15)), p[P_PEER:N_PARAMETERS], int(p[P_SWITCH]),
+                int(p[P_STATES]), xdot, out)
+
+
+@law
+def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, p, xdot, outputs):
     """closed_loop's logged outputs at N points: rows of states, measured (the controller's
-    view of the plant states), refs, jss, dists into outputs."""
+    view of the plant states), refs, jss, dists into outputs; p: pack_parameters'."""
     for j in range(states.shape[0]):
-        closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], cv, g, s, pv,
-                    paper_plant, motor_tau, kind, K, k, switch, peer_states, xdot, outputs[j])
+        packed_closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], p, xdot,
+                           outputs[j])
