@@ -1,0 +1,109 @@
+"""The batched backend (quad_drake.batched): many missions integrated together, each judged
+as if it had flown alone.
+
+A batch's integrator takes the union of the steps its missions need, so each
+mission is integrated at least as finely as alone: its metrics equal the
+solo flight's (mission.fly, fused backend) to within the integration
+tolerance, not to rounding.
+"""
+
+import dataclasses
+
+import pytest
+
+from quad_drake import mission
+from quad_drake.batched import fly_batch
+from quad_drake.campaign import load_campaign, run_seed
+from quad_drake.campaign.draw import draw_scenario
+from quad_drake.campaign.runner import batches
+from quad_drake.disturbances import PushConfig
+from quad_drake.planning import NoPathError
+from quad_drake.scenario import bundled_scenario_path
+from quad_drake.simulation import SimulationDiverged
+
+# Metric -> largest difference allowed between the batch and the solo flight. The
+# scenarios integrate at accuracy 1e-4 with RK3. Measured worst on the 50 missions of the
+# slow test: 3.6e-6 m (max error), 1.1e-6 m (clearance), 4.5e-5 deg, 2.0e-4 rad/s.
+TOLERANCES = {"max_position_error_m": 1e-4, "rms_position_error_m": 1e-4,
+              "final_position_error_m": 1e-4, "min_clearance_m": 1e-4, "max_tilt_deg": 1e-2,
+              "rotor_speed_max_rad_s": 1e-2, "rotor_speed_min_rad_s": 1e-2}
+
+
+def _drawn(count, first=0):
+    campaign = load_campaign(bundled_scenario_path("campaign_random_forests"))
+    return [draw_scenario(campaign.config, campaign.scenario,
+                          run_seed(campaign.config.seed, run)).resolved()
+            for run in range(first, first + count)]
+
+
+def _compare(batched, scenario):
+    """The largest |batch - alone| per metric, after checking the verdicts agree."""
+    try:
+        alone = mission.fly(dataclasses.replace(scenario, backend="fused"))
+    except NoPathError:
+        assert isinstance(batched.error, NoPathError), batched.error
+        return {}
+    assert batched.error is None, batched.error
+    got = batched.result.metrics
+    assert got["collision"] == alone.metrics["collision"]
+    assert got["simulated_time_s"] == alone.metrics["simulated_time_s"]
+    return {key: abs(got[key] - alone.metrics[key]) for key in TOLERANCES
+            if alone.metrics[key] is not None}
+
+
+def _check(differences):
+    for key, limit in TOLERANCES.items():
+        worst = max((d.get(key, 0.0) for d in differences), default=0.0)
+        assert worst <= limit, (key, worst)
+
+
+@pytest.mark.slow
+def test_fifty_drawn_missions_flown_together_equal_flying_each_alone():
+    scenarios = _drawn(50)
+    outcomes = fly_batch(scenarios)
+    differences = [_compare(o, s) for o, s in zip(outcomes, scenarios)]
+    assert sum(1 for d in differences if d) >= 45  # flown, not just planned
+    _check(differences)
+    # Not a comparison of identical computations: the batch steps differently.
+    assert max(d.get("max_position_error_m", 0.0) for d in differences) > 0
+
+
+def test_a_diverging_mission_stops_alone_and_the_others_fly_on():
+    scenarios = _drawn(3, first=1)
+    pushed = scenarios[1]
+    # 30 N s down in 0.1 s: about 57 m/s toward the ground, out of the map within 0.2 s.
+    pushed.push = PushConfig(impulse=[0.0, 0.0, -30.0], time=3.0, duration=0.1)
+    outcomes = fly_batch(scenarios)
+    assert isinstance(outcomes[1].error, SimulationDiverged), outcomes[1].error
+    assert "left the box" in str(outcomes[1].error)
+    logs = outcomes[1].error.logs
+    assert 3.0 < logs.time[-1] < 3.3 and logs.state[2, -1] < -5.0  # below the map
+    with pytest.raises(SimulationDiverged, match="left the box"):
+        mission.fly(dataclasses.replace(pushed, backend="fused"))
+    _check([_compare(outcomes[i], scenarios[i]) for i in (0, 2)])
+
+
+def test_missions_of_different_layouts_fly_in_one_call():
+    """A filter-mode mission (4 more states), one without motor lag and a default one."""
+    scenarios = _drawn(3, first=4)
+    scenarios[0].controller = dataclasses.replace(scenarios[0].controller,
+                                                  attitude_derivatives="filter")
+    scenarios[1].motor = dataclasses.replace(scenarios[1].motor, time_constant=0.0)
+    outcomes = fly_batch(scenarios)
+    _check([_compare(o, s) for o, s in zip(outcomes, scenarios)])
+
+
+def test_a_bad_mission_is_its_own_outcome():
+    scenarios = _drawn(2, first=7)
+    scenarios[0].output = dataclasses.replace(scenarios[0].output, log_period=1e-9)
+    outcomes = fly_batch(scenarios)
+    assert "log" in str(outcomes[0].error) and outcomes[1].error is None
+
+
+def test_campaign_batches_are_whole_and_skip_finished_ones():
+    assert list(batches(10, 4, set())) == [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9]]
+    # A batch with one missing run flies whole (its finished rows are not rewritten).
+    assert list(batches(10, 4, {0, 1, 2, 3, 4, 6, 7})) == [[4, 5, 6, 7], [8, 9]]
+    assert list(batches(3, 1, {1})) == [[0], [2]]
+    first = next(batches(10 ** 12, 32, set()))  # lazy: a trillion runs start at once
+    assert first == list(range(32))
