@@ -406,11 +406,24 @@ def _main(argv, signals) -> int:
         _check_option_dependencies(args)
         with signals.deferred():  # every command needs Drake; its import is not interruptible
             import pydrake.all  # noqa: F401
+            signals.defer_during_compiles()
         with _out_held(args):
             return args.func(args)
     except KeyboardInterrupt as e:
         print(f"{command}: {signals.describe(e)}", file=sys.stderr)
         return signals.exit_code(e)
+    except Exception as e:
+        interruption = signals.interruption_in(e)
+        if interruption is None:
+            return _failed(command, e)
+        print(f"{command}: {signals.describe(interruption)}", file=sys.stderr)
+        return signals.exit_code(interruption)
+
+
+def _failed(command: str, error: Exception) -> int:
+    """One line and the exit code for ``error``, raised by ``command``."""
+    try:
+        raise error
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"{command}: error: {_one_line(e)}", file=sys.stderr)
         return 2
@@ -421,8 +434,6 @@ def _main(argv, signals) -> int:
     except OSError as e:  # an output that cannot be written, found late
         print(f"{command}: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
         return 2
-    except SystemExit:
-        raise
     except Exception as e:  # a bug: one line, never a traceback (unless asked for)
         if os.environ.get("QUAD_DRAKE_TRACEBACK"):
             raise

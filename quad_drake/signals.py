@@ -10,8 +10,10 @@ and end in a traceback.
 
 import contextlib
 import signal
+import threading
 
-__all__ = ["Interrupted", "install", "restore", "deferred", "exit_code", "describe"]
+__all__ = ["Interrupted", "install", "restore", "deferred", "exit_code", "describe",
+           "interruption_in", "defer_during_compiles"]
 
 _HANDLED = (signal.SIGINT, signal.SIGTERM)
 
@@ -83,3 +85,67 @@ def describe(error: BaseException) -> str:
     signum = getattr(error, "signum", signal.SIGINT)
     return "interrupted" if signum == signal.SIGINT else \
         f"terminated ({signal.Signals(signum).name})"
+
+
+def interruption_in(error: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt (a signal) behind ``error``, if its chain holds one.
+
+    A signal handled while a C extension runs Python code (numba compiling or
+    calling back, a pydrake callback) comes back wrapped: a SystemError or
+    RuntimeError whose ``__context__`` is the Interrupted. Such an error is
+    the interruption, not a bug.
+    """
+    seen = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, KeyboardInterrupt):
+            return error
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__
+    return None
+
+
+_COMPILE_HOLD = []
+
+
+def defer_during_compiles() -> None:
+    """Holds SIGINT and SIGTERM while numba compiles or loads compiled code (main thread).
+
+    A KeyboardInterrupt raised inside numba's compiler leaves it half-built:
+    the process then fails later ("no compiled object yet") or crashes at exit.
+    Each compile holds the global compiler lock; while the main thread holds it
+    a signal is kept, and raised (signal.raise_signal) once the lock is free.
+    Installed once per process (the command line's, after importing Drake).
+    """
+    if _COMPILE_HOLD:
+        return
+    from numba.core import event
+
+    class Hold(event.Listener):
+        def __init__(self):
+            self.depth, self.previous, self.pending = 0, {}, []
+
+        def _keep(self, signum, frame):
+            self.pending.append(signum)
+
+        def on_start(self, ev):
+            if threading.current_thread() is not threading.main_thread():
+                return
+            self.depth += 1
+            if self.depth == 1:
+                self.previous = {s: signal.getsignal(s) for s in _HANDLED}
+                for s in _HANDLED:
+                    signal.signal(s, self._keep)
+
+        def on_end(self, ev):
+            if threading.current_thread() is not threading.main_thread():
+                return
+            self.depth -= 1
+            if self.depth == 0:
+                restore(self.previous)
+                if self.pending:
+                    signum, self.pending = self.pending[0], []
+                    signal.raise_signal(signum)
+
+    hold = Hold()
+    event.register("numba:compiler_lock", hold)
+    _COMPILE_HOLD.append(hold)

@@ -530,8 +530,9 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
             f"({config.integration_scheme}, accuracy {config.accuracy:g}): {message}",
             logs) from None
     except (ValueError, ZeroDivisionError, OverflowError) as e:
-        # The laws' float path uses Python's math, which raises where pydrake.math
-        # returns NaN: a state that overflowed inside a step of a diverging loop.
+        # Python arithmetic in a system's callback (a peer's or a user's system) raises
+        # where the compiled laws return NaN: a state that overflowed inside a step of a
+        # diverging loop.
         raise SimulationDiverged(
             f"simulation diverged at t = {simulator.get_context().get_time():.4f} s: a "
             f"non-finite value reached the equations ({type(e).__name__}: {e})",

@@ -212,3 +212,30 @@ def test_a_billion_run_campaign_shows_progress_at_once_and_stops_cleanly(tmp_pat
     last = rest.replace("\r", "\n").strip().splitlines()[-1]
     assert last.startswith("quad-drake campaign: terminated (SIGTERM): "), last
     assert "--resume" in last
+
+
+def test_a_signal_that_comes_back_wrapped_is_the_interruption(monkeypatch, capsys):
+    """A signal handled while a C extension runs Python code (numba compiling, a pydrake
+    callback) comes back as a SystemError or RuntimeError whose context is the Interrupted:
+    one line and 128 + signum, not an internal error."""
+    from quad_drake import cli, signals
+
+    def wrapped(args):
+        try:
+            raise signals.Interrupted(signal.SIGTERM)
+        except KeyboardInterrupt:
+            raise SystemError("CPUDispatcher(...) returned a result with an exception set")
+
+    def build():
+        parser = real_build()
+        for action in parser._subparsers._group_actions[0].choices.values():
+            if action.prog.endswith(" fly"):
+                action.set_defaults(func=wrapped)
+        return parser
+    real_build = cli._build_parser
+    monkeypatch.setattr(cli, "_build_parser", build)
+    assert cli.main(["fly", "--no-replay", "--out", "/tmp/never-written"]) == 128 + signal.SIGTERM
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "quad-drake fly: terminated (SIGTERM)"]
+    # An error without a signal behind it stays what it is.
+    assert signals.interruption_in(SystemError("x")) is None

@@ -119,11 +119,12 @@ def run(args) -> int:
               file=sys.stderr)
         result = run_campaign(campaign, args.out, workers=workers, resume=args.resume,
                               scheduler=args.scheduler, progress=not args.no_progress)
-    except CampaignInterrupted as e:  # its __context__: the KeyboardInterrupt (signal)
-        print(f"quad-drake campaign: {signals.describe(e.__context__)}: {e.finished} of "
+    except CampaignInterrupted as e:  # the signal: its cause, or the error it interrupted
+        why = signals.interruption_in(e.__cause__ or e.__context__)
+        print(f"quad-drake campaign: {signals.describe(why)}: {e.finished} of "
               f"{e.runs} runs are in {e.csv_path}; finish with: "
               f"{_resume_command(args, campaign)}", file=sys.stderr)
-        return signals.exit_code(e.__context__)
+        return signals.exit_code(why)
     except KeyboardInterrupt as e:
         print(f"quad-drake campaign: {signals.describe(e)}", file=sys.stderr)
         return signals.exit_code(e)

@@ -492,6 +492,10 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
     except Exception as e:
         if isinstance(e, CampaignError):
             raise
+        from quad_drake.signals import interruption_in
+        interruption = interruption_in(e)
+        if interruption is not None:  # a signal that came back wrapped (signals.interruption_in)
+            raise CampaignInterrupted(len(read_rows(csv_path)), runs, csv_path) from interruption
         raise CampaignError(f"the campaign stopped after {len(rows)} of {runs} runs "
                             f"({type(e).__name__}: {e}); the finished rows are in {csv_path}, and "
                             f"resuming goes on from there") from e

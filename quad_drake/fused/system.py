@@ -10,7 +10,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from quad_drake.config import ConfigError
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.laws import bind, closed_loop
+from quad_drake.laws import bind, closed_loop, warm_up
 from quad_drake.laws.closed_loop import (CONTROLLER_BACKSTEPPING, CONTROLLER_GEOMETRIC,
                                          CONTROLLER_LQR, N_OUTPUTS)
 from quad_drake.laws.geometric import N_GEOMETRIC
@@ -135,6 +135,9 @@ class FusedQuadrotorLoop(LeafSystem):
         # compile inside a simulation would take seconds of its wall time.
         self._call(x0, x0[:12], np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
                    np.empty(N_OUTPUTS))
+        warm_up(self._outputs_law, x0[None, :].copy(), x0[None, :12].copy(), np.zeros((1, 9)),
+                np.zeros((1, 6)), 0.0, np.zeros((1, 6)), self._parameters, np.empty(n),
+                np.empty((1, N_OUTPUTS)))
         # One evaluation per context gives the derivative and all three logged
         # outputs: [xdot (n), rotor_speeds, thrust_and_torques, attitude_reference].
         self._evaluation = self.DeclareCacheEntry(

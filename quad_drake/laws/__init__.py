@@ -7,10 +7,14 @@
 - attitude_derivatives: flatness feed-forward and command filter (§2.4);
 - attitude: the rotational backstepping law (§2.2);
 - motor: the first-order motor lag;
-- closed_loop: their composition, the fused system's derivative.
+- wind: the drag and the gust playback;
+- lqr, geometric: the peer controllers;
+- reference: a packed piecewise polynomial and its derivatives;
+- closed_loop: plant, controller and motor composed, the fused system's derivative;
+- batch: many closed loops with their sources, the batched system's derivative.
 
-binding.bind runs any of them on pydrake.math (AutoDiffXd, Expression),
-on Python floats, or compiled with numba.
+binding.bind runs any of them on pydrake.math (float, AutoDiffXd,
+Expression) or compiled with numba (float64).
 """
 
 from quad_drake.laws.binding import TARGETS, bind, law, target_for, warm_up

@@ -5,8 +5,8 @@ through the module-level name ``sm`` (sm.sin, sm.min, ...) and other laws
 by name. It is written once, in this package, and ``bind`` makes it run:
 
 - ``"drake"``: ``sm`` is pydrake.math, for AutoDiffXd and symbolic
-  Expression (the modular LeafSystems' scalar conversions, Linearize);
-- ``"float"``: ``sm`` is Python's math and built-ins, for plain floats;
+  Expression (the modular LeafSystems' scalar conversions, Linearize), and
+  floats;
 - ``"numba"``: ``sm`` is quad_drake.laws.numba_math and the function is
   compiled with numba (float64), the fast path of the fused and batched
   systems and of the modular systems' float instances.
@@ -25,7 +25,7 @@ from pathlib import Path
 
 __all__ = ["law", "bind", "target_for", "warm_up", "TARGETS", "numba_cache_dir"]
 
-TARGETS = ("drake", "float", "numba")
+TARGETS = ("drake", "numba")
 _LAWS: dict[str, types.FunctionType] = {}
 _BOUND: dict[tuple[str, str], object] = {}
 _MATH: dict[str, object] = {}
@@ -48,8 +48,6 @@ def _math(target: str):
     if target not in _MATH:
         if target == "drake":
             from quad_drake.scalar_math import DRAKE_MATH as m
-        elif target == "float":
-            from quad_drake.scalar_math import FLOAT_MATH as m
         else:
             from quad_drake.laws import numba_math as m
         _MATH[target] = m
