@@ -30,7 +30,7 @@ def thrust_and_torques(rotor_speeds, params: QuadrotorParams):
     w = rotor_speeds
     U = rigid_body.thrust_and_torques(w[0] * w[0], w[1] * w[1], w[2] * w[2], w[3] * w[3],
                                       vehicle_vector(params))
-    return (*U, w[0] - w[1] + w[2] - w[3])
+    return (*U, rigid_body.rotor_speed_sum(w[0], w[1], w[2], w[3]))
 
 
 def quadrotor_derivatives(state, rotor_speeds, disturbance,

@@ -92,7 +92,8 @@ def pack_missions(missions: list[MissionArrays]) -> dict:
         gains[i] = K
         floats[i, lb.F_PEER:lb.F_PEER + len(k)] = k
     air = [m.air for m in missions if m.air.shape[1]]
-    return dict(floats=floats, ints=ints, gains=gains, breaks=np.ascontiguousarray(np.concatenate(breaks)),
+    return dict(floats=floats, ints=ints, gains=gains,
+                breaks=np.ascontiguousarray(np.concatenate(breaks)),
                 coefficients=np.ascontiguousarray(np.concatenate(coefficients)),
                 air=np.ascontiguousarray(np.concatenate(air, axis=1) if air else np.zeros((3, 1))),
                 noise=noise)

@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.disturbances.config import PushConfig
+from quad_drake.laws.sources import pulse
 
 __all__ = ["PushForce"]
 
@@ -52,4 +53,5 @@ class PushForce(LeafSystem):
         discrete_state.get_mutable_vector(self._on).SetAtIndex(0, on)
 
     def _calc_disturbance(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._on).GetAtIndex(0) * self._force)
+        on = context.get_discrete_state(self._on).GetAtIndex(0)
+        output.SetFromVector(pulse(self._force, on))

@@ -6,12 +6,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.disturbances.config import SensorNoiseConfig
+from quad_drake.laws.sources import measured
 
 __all__ = ["SensorNoise", "noise_sample", "noise_samples"]
 
 
 def noise_samples(config: SensorNoiseConfig, count: int) -> np.ndarray:
-    """The first ``count`` noise samples (count, 12): sample k is held over [k period, (k+1) period).
+    """The first ``count`` noise samples (count, 12); sample k is held over [k period,
+    (k + 1) period).
 
     One random stream per seed, read in order, so a longer history starts with
     the samples of a shorter one: sample k is a pure function of (seed, k).
@@ -63,4 +65,4 @@ class SensorNoise(LeafSystem):
 
     def _calc_measured_state(self, context, output):
         noise = context.get_discrete_state(self._noise).CopyToVector()
-        output.SetFromVector(self.state_input_port.Eval(context) + self._bias + noise)
+        output.SetFromVector(measured(self.state_input_port.Eval(context), self._bias, noise))

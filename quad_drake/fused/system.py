@@ -62,7 +62,8 @@ class FusedQuadrotorLoop(LeafSystem):
     disturbance (6) world force [N] then body torque [N m] (unconnected:
     zero), measured_state (12) the plant state as the controller sees it (a
     sensor's output; unconnected: the true state); state (12) the plant
-    state, rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4) U1..U4 [N, N, N, N m],
+    state, rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4)
+    U1..U4 [N, N, N, N m],
     attitude_reference (3) [rad]; actual_rotor_speeds (4) [rad/s] are the
     motor lag's states.
 

@@ -8,6 +8,7 @@
 - attitude: the rotational backstepping law (§2.2);
 - motor: the first-order motor lag;
 - wind: the drag and the gust playback;
+- sources: a sensor's measurement and a push's pulse;
 - lqr, geometric: the peer controllers;
 - reference: a packed piecewise polynomial and its derivatives;
 - closed_loop: plant, controller and motor composed, the fused system's derivative;

@@ -4,7 +4,8 @@ from quad_drake.laws.binding import law
 from quad_drake.laws.layout import V_ARM, V_IXX, V_IYY, V_IZZ, V_JR
 from quad_drake.laws.mixer import mix
 from quad_drake.laws.position import channel_command
-from quad_drake.laws.rigid_body import euler_rate_coupling, inverse_euler_rate_map
+from quad_drake.laws.rigid_body import (euler_rate_coupling, inverse_euler_rate_map,
+                                        rotor_speed_sum)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["wrap_angle", "attitude_errors", "attitude_torques"]
@@ -86,11 +87,12 @@ def attitude_torques(x, ref, derivatives, chi, U1, v, g, small_angle, gyro, clip
         U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, omega_r, v, gyro)
         for _ in range(GYRO_PASSES if gyro else 0):
             w0, w1, w2, w3, _c = mix(U1, U2, U3, U4, v, clip)
-            U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, w0 - w1 + w2 - w3, v, gyro)
+            U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, rotor_speed_sum(w0, w1, w2, w3), v,
+                                              gyro)
         return U2, U3, U4, e0, e1, e2
     base = _exact_base(x, nu0, nu1, nu2, v)
     U2, U3, U4 = _exact_torques(base, omega_r, v, gyro)
     for _ in range(GYRO_PASSES if gyro else 0):
         w0, w1, w2, w3, _c = mix(U1, U2, U3, U4, v, clip)
-        U2, U3, U4 = _exact_torques(base, w0 - w1 + w2 - w3, v, gyro)
+        U2, U3, U4 = _exact_torques(base, rotor_speed_sum(w0, w1, w2, w3), v, gyro)
     return U2, U3, U4, e0, e1, e2

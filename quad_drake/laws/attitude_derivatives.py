@@ -82,7 +82,8 @@ def flatness_feedforward(ref, js, yaw, v, g):
 
 @law
 def filter_accelerations(roll_d, pitch_d, f, g):
-    """Command filter: f'' = wn^2 (cmd - f) - 2 zeta wn f' for f = [roll_f, pitch_f, roll_f', pitch_f']."""
+    """Command filter: f'' = wn^2 (cmd - f) - 2 zeta wn f' [rad/s^2] for the roll and pitch
+    of f = [roll_f, pitch_f, roll_f', pitch_f']."""
     wn, zeta = g[G_WN], g[G_ZETA]
     return (wn * wn * (roll_d - f[0]) - 2 * zeta * wn * f[2],
             wn * wn * (pitch_d - f[1]) - 2 * zeta * wn * f[3])

@@ -1,4 +1,4 @@
-"""The under-actuation solver: thrust and desired roll/pitch from accelerations (equations.md §3)."""
+"""The under-actuation solver: thrust and desired roll/pitch from accelerations (§3)."""
 
 from quad_drake.laws.binding import law
 from quad_drake.laws.layout import G_MIN_VERTICAL, G_TAN_TILT, V_A_MAX, V_A_MIN, V_GRAVITY, V_MASS
@@ -59,7 +59,8 @@ def acceleration_shortfall(Ux, Uy, Uz, hx, hy, az, v):
 
 @law
 def solve(command, heading, v, g):
-    """The solver's outputs from one limiting: (U1 [N], roll_d, pitch_d [rad], shortfall [m/s^2])."""
+    """The solver's outputs from one limiting: (U1 [N], roll_d, pitch_d [rad], shortfall
+    [m/s^2])."""
     hx, hy, az = limited_specific_thrust(command[0], command[1], command[2], v, g)
     U1, roll, pitch = attitude_from_limited(hx, hy, az, heading, v)
     return U1, roll, pitch, acceleration_shortfall(command[0], command[1], command[2],

@@ -16,6 +16,7 @@ from quad_drake.laws.closed_loop import closed_loop
 from quad_drake.laws.geometric import N_GEOMETRIC
 from quad_drake.laws.layout import N_GAINS, N_SWITCHES, N_VEHICLE
 from quad_drake.laws.reference import reference_derivatives
+from quad_drake.laws.sources import measured, pulse
 from quad_drake.laws.wind import drag_force, sampled_value
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
@@ -62,7 +63,8 @@ def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficient
         js[r] = derivatives[3, r] if orders > 3 else 0.0
         js[3 + r] = derivatives[4, r] if orders > 4 else 0.0
     for j in range(12):
-        xm[j] = x[j] + p[F_BIAS + j] + noise[noise_index, j] if noise_index >= 0 else x[j]
+        xm[j] = measured(x[j], p[F_BIAS + j], noise[noise_index, j]) if noise_index >= 0 \
+            else x[j]
     for j in range(6):
         dist[j] = p[F_CONSTANT + j]
     count = q[I_AIR_COUNT]
@@ -76,7 +78,7 @@ def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficient
         dist[0], dist[1], dist[2] = dist[0] + fx, dist[1] + fy, dist[2] + fz
     if push_on != 0:
         for j in range(3):
-            dist[j] = dist[j] + p[F_PUSH + j]
+            dist[j] = dist[j] + pulse(p[F_PUSH + j], 1.0)
 
 
 @law

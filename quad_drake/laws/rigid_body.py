@@ -5,7 +5,7 @@ from quad_drake.laws.layout import V_ARM, V_GRAVITY, V_IXX, V_IYY, V_IZZ, V_JR, 
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["inverse_euler_rate_map", "euler_rate_coupling", "thrust_and_torques",
-           "rigid_body_derivatives"]
+           "rotor_speed_sum", "rigid_body_derivatives"]
 
 
 @law
@@ -31,6 +31,12 @@ def thrust_and_torques(s0, s1, s2, s3, v):
 
 
 @law
+def rotor_speed_sum(w0, w1, w2, w3):
+    """Eq. 6: Omega_r = w1 - w2 + w3 - w4 [rad/s]; rotors 1 and 3 spin clockwise."""
+    return w0 - w1 + w2 - w3
+
+
+@law
 def rigid_body_derivatives(x, w0, w1, w2, w3, dist, v, paper):
     """Time derivative of the 12-state (§1.4; §1.5 when ``paper``), as a 12-tuple.
 
@@ -40,7 +46,7 @@ def rigid_body_derivatives(x, w0, w1, w2, w3, dist, v, paper):
     vector (quad_drake.laws.layout).
     """
     U1, U2, U3, U4 = thrust_and_torques(w0 * w0, w1 * w1, w2 * w2, w3 * w3, v)
-    omega_r = w0 - w1 + w2 - w3  # Eq. 6; rotors 1 and 3 spin clockwise
+    omega_r = rotor_speed_sum(w0, w1, w2, w3)
     phi, theta, psi = x[3], x[4], x[5]
     dphi, dtheta, dpsi = x[9], x[10], x[11]
     m, g, l = v[V_MASS], v[V_GRAVITY], v[V_ARM]
