@@ -16,10 +16,11 @@ from quad_drake.batched import fly_batch
 from quad_drake.campaign import load_campaign, run_seed
 from quad_drake.campaign.draw import draw_scenario
 from quad_drake.campaign.runner import batches
-from quad_drake.disturbances import PushConfig
+from quad_drake.controller import BacksteppingGains
+from quad_drake.disturbances import PushConfig, SensorNoiseConfig, WindConfig
 from quad_drake.planning import NoPathError
 from quad_drake.scenario import bundled_scenario_path
-from quad_drake.simulation import SimulationDiverged
+from quad_drake.simulation import SimulationDiverged, SimulationStalled
 
 # Metric -> largest difference allowed between the batch and the solo flight. The
 # scenarios integrate at accuracy 1e-4 with RK3. Measured worst on the 50 missions of the
@@ -81,6 +82,20 @@ def test_a_diverging_mission_stops_alone_and_the_others_fly_on():
     with pytest.raises(SimulationDiverged, match="left the box"):
         mission.fly(dataclasses.replace(pushed, backend="fused"))
     _check([_compare(outcomes[i], scenarios[i]) for i in (0, 2)])
+
+
+def test_a_stiff_mission_stalls_the_batch_and_every_mission_gets_its_own_verdict():
+    """Gains of 1e6 make one loop too stiff for the integrator: the batch's steps collapse,
+    the watchdog stops it, and the missions still flying fly again alone."""
+    scenarios = _drawn(3, first=10)
+    for s in scenarios:  # calm and ideal: such gains then stall the integrator, not diverge
+        s.motor = dataclasses.replace(s.motor, time_constant=0.0)
+        s.sensor_noise, s.wind = SensorNoiseConfig(), WindConfig()
+    stiff = {f"c{i}": 1e6 for i in range(1, 13)}
+    scenarios[2].controller = BacksteppingGains(**stiff)
+    outcomes = fly_batch(scenarios)
+    assert isinstance(outcomes[2].error, SimulationStalled), outcomes[2].error
+    _check([_compare(outcomes[i], scenarios[i]) for i in (0, 1)])
 
 
 def test_missions_of_different_layouts_fly_in_one_call():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -14,19 +15,20 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from quad_drake.batched.system import BatchedQuadrotorLoops, MissionArrays
 from quad_drake.config import ConfigError
 from quad_drake.disturbances.sensor import noise_samples
-from quad_drake.fused.system import controller_parameters
 from quad_drake.disturbances.wind import air_velocity_samples
+from quad_drake.fused.system import controller_parameters
 from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
 from quad_drake.limits import MAX_LOG_SAMPLES
 from quad_drake.recording import piecewise_cubic
 from quad_drake.simulation import (MAX_DISTANCE, MAX_PITCH, MAX_SPEED, SimulationDiverged,
-                                   TrackingLogs, reason_outside_envelope,
+                                   TrackingLogs, Watchdog, reason_outside_envelope,
                                    sample_times, with_hold)
 
 __all__ = ["BatchOutcome", "fly_batch", "DIVERGENCE_SLACK"]
 
 #: Leaving the map by more than this [m] counts as divergence (as in mission.fly).
 DIVERGENCE_SLACK = 5.0
+_STALLED = "batch stalled at"
 
 
 @dataclass
@@ -61,8 +63,7 @@ def _mission(scenario, reference) -> MissionArrays:
         controller, needs_jerk_snap = controller_parameters(peer), peer.needs_jerk_snap
         states = controller[4]
         vehicle = peer.params
-    x0 = np.zeros(12 + states + (4 if tau > 0 else 0))
-    x0[:3], x0[5] = scenario.start, scenario.yaw
+    x0 = np.zeros(12 + states + (4 if tau > 0 else 0))  # the plant's 12 set by fly_batch
     if tau > 0:
         x0[-4:] = plant.hover_rotor_speed()
     breaks, coefficients = _coefficients(reference)
@@ -132,7 +133,8 @@ def _first_outside(x, n, active, lo, hi):
 
 
 def _simulate(system: BatchedQuadrotorLoops, config, bounds):
-    """Integrates the batch; returns (record, {mission: (time, reason)} for failed ones, steps)."""
+    """Integrates the batch; returns (record, {mission: (time, reason)} for the failed ones,
+    steps, whether the batch's steps stalled (Watchdog) before every mission ended)."""
     builder = DiagramBuilder()
     builder.AddSystem(system)
     diagram = builder.Build()
@@ -143,6 +145,24 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
     record, failed = _Record(), {}
     n, ends = system.n, np.array([m.end_time for m in system.missions])
     lo, hi = bounds
+
+    watchdog = Watchdog()
+    steps = {"previous": None, "small": 0, "count": 0, "window_start": 0.0}
+
+    def stalled(t) -> bool:
+        """simulation.Watchdog's deterministic tests on the batch's steps."""
+        if steps["previous"] is None:
+            steps["previous"] = steps["window_start"] = t
+            return False
+        step, steps["previous"] = t - steps["previous"], t
+        steps["small"] = steps["small"] + 1 if step < watchdog.min_step_size else 0
+        if steps["small"] >= watchdog.small_steps:
+            return True
+        steps["count"] += 1
+        if steps["count"] == watchdog.step_window:
+            span, steps["count"], steps["window_start"] = t - steps["window_start"], 0, t
+            return span * watchdog.max_steps_per_sim_second < watchdog.step_window
+        return False
 
     def monitor(root_context):
         t = root_context.get_time()
@@ -157,6 +177,8 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
                 if system.active[i] and reason is not None:
                     system.active[i] = 0
                     failed[i] = (t, reason)
+        if stalled(t):
+            return EventStatus.Failed(None, f"{_STALLED} t = {t:.4f} s")
         return EventStatus.Succeeded()
 
     simulator.set_monitor(monitor)
@@ -167,13 +189,20 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
     for stop in stops:
         if not np.any(system.active):
             break
-        simulator.AdvanceTo(stop)
+        try:
+            simulator.AdvanceTo(stop)
+        except RuntimeError as e:
+            if _STALLED not in str(e):
+                raise
+            # Some mission is too stiff for the integrator: the others must not crawl
+            # with it. The ones still flying are flown again alone (fly_batch).
+            return record, failed, simulator.get_num_steps_taken(), True
         finished = (ends <= stop) & (system.active == 1)
         if np.any(finished):
             system.active[finished] = 0
             # The derivative cached for this state still moves the finished missions.
             sub.SetContinuousState(sub.get_continuous_state_vector().CopyToVector())
-    return record, failed, simulator.get_num_steps_taken()
+    return record, failed, simulator.get_num_steps_taken(), False
 
 
 def _logs(system, i, recorded, end, log_period) -> TrackingLogs:
@@ -204,7 +233,9 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
     (every scenario of a batch must share them, and the state layout:
     derivative mode and motor lag). A mission that leaves the envelope
     (mission.fly's: non-finite, 5 m outside the map, pitch at the Euler
-    singularity) stops there with a SimulationDiverged; the others go on.
+    singularity) stops there with a SimulationDiverged; the others go on. When the
+    batch's steps stall (simulation.Watchdog's step tests: a mission too stiff for the
+    integrator), the missions still flying are flown again alone, each with its watchdog.
     plans: (plan, trajectory) per scenario, when already planned.
     """
     from quad_drake.mission import (_initial_state, compute_metrics, plan_mission,
@@ -243,15 +274,28 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
     return outcomes
 
 
+def _alone(scenario, plan, trajectory) -> BatchOutcome:
+    """A mission of a stalled batch, flown alone with the fused loop (and its own watchdog)."""
+    from quad_drake.mission import fly
+    try:
+        return BatchOutcome(result=fly(dataclasses.replace(scenario, backend="fused"),
+                                       plan=plan, trajectory=trajectory))
+    except Exception as e:  # noqa: BLE001 - one mission's error is its outcome
+        return BatchOutcome(error=e)
+
+
 def _fly_group(entries, outcomes, compute_metrics, FlightResult):
     start = time.perf_counter()
     system = BatchedQuadrotorLoops([entry[4] for entry in entries])
     lo = np.array([np.asarray(e[1].world.bounds.min) - DIVERGENCE_SLACK for e in entries])
     hi = np.array([np.asarray(e[1].world.bounds.max) + DIVERGENCE_SLACK for e in entries])
-    record, failed, steps = _simulate(system, entries[0][1].simulator, (lo, hi))
+    record, failed, steps, stalled = _simulate(system, entries[0][1].simulator, (lo, hi))
     wall = time.perf_counter() - start
     recorded = record.arrays()
     for i, (k, scenario, plan, trajectory, mission) in enumerate(entries):
+        if stalled and system.active[i] and i not in failed:
+            outcomes[k] = _alone(scenario, plan, trajectory)
+            continue
         try:
             end = failed[i][0] if i in failed else mission.end_time
             logs = _logs(system, i, recorded, end, scenario.output.log_period)
