@@ -30,8 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from quad_drake.planning.dijkstra import (NoPathError, PaddedGrid, check_search_input, grid_moves,
-                                          move_lengths)
+from quad_drake.planning.dijkstra import NoPathError, move_lengths, padded_3d_search
 
 __all__ = ["grid_astar"]
 
@@ -126,12 +125,7 @@ def grid_astar(free: np.ndarray, start, goal, *, connectivity: int,
     Same arguments, result and errors as quad_drake.planning.grid_dijkstra
     (3-D grids only): (cost [m], (N, 3) cell path from start to goal).
     """
-    free = np.asarray(free, dtype=bool)
-    if free.ndim != 3:
-        raise ValueError(f"grid_astar needs a 3-D grid, not shape {free.shape}")
-    start, goal = check_search_input(free, start, goal, connectivity)
-    moves = grid_moves(3, connectivity)
-    grid = PaddedGrid(free, start, goal, moves)
+    grid, start, goal, moves = padded_3d_search("grid_astar", free, start, goal, connectivity)
     cost, came_by = _search(grid.flat, np.array(grid.shape, np.int64), grid.first, grid.last,
                             grid.steps, move_lengths(moves, resolution), float(resolution),
                             connectivity == 6)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from quad_drake.planning.dijkstra import NoPathError, PaddedGrid, check_search_input, grid_moves
+from quad_drake.planning.dijkstra import NoPathError, padded_3d_search
 
 __all__ = ["grid_dijkstra_buckets"]
 
@@ -91,14 +91,10 @@ def grid_dijkstra_buckets(free: np.ndarray, start, goal, *, connectivity: int,
     Same arguments, result and errors as quad_drake.planning.grid_dijkstra
     (3-D grids only): (cost [m], (N, 3) cell path from start to goal).
     """
-    free = np.asarray(free, dtype=bool)
-    if free.ndim != 3:
-        raise ValueError(f"grid_dijkstra_buckets needs a 3-D grid, not shape {free.shape}")
-    start, goal = check_search_input(free, start, goal, connectivity)
-    moves = grid_moves(3, connectivity)
+    grid, start, goal, moves = padded_3d_search("grid_dijkstra_buckets", free, start, goal,
+                                                connectivity)
     resolution = float(resolution)
     lengths = resolution * np.sqrt(np.sum(moves ** 2, axis=1).astype(float))
-    grid = PaddedGrid(free, start, goal, moves)
     cost, came_by = _search(grid.flat, grid.first, grid.last, grid.steps, lengths, resolution)
     if not np.isfinite(cost):
         raise NoPathError.between(start, goal)

@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["NoPathError", "grid_dijkstra", "check_search_input", "grid_moves", "move_lengths",
-           "PaddedGrid"]
+           "PaddedGrid", "padded_3d_search"]
 
 
 class NoPathError(ValueError):
@@ -97,6 +97,17 @@ class PaddedGrid:
         """(N, ndim) int cells (unpadded) from the start to the goal along ``came_by``."""
         cells = _trace(came_by, self.steps, self.first, self.last)
         return np.column_stack(np.unravel_index(cells, self.shape)).astype(int) - 1
+
+
+def padded_3d_search(search: str, free, start, goal, connectivity: int):
+    """A 3-D search's checked input: (PaddedGrid, start, goal, moves); ``search`` names the
+    caller in the error for a grid of another dimension."""
+    free = np.asarray(free, dtype=bool)
+    if free.ndim != 3:
+        raise ValueError(f"{search} needs a 3-D grid, not shape {free.shape}")
+    start, goal = check_search_input(free, start, goal, connectivity)
+    moves = grid_moves(3, connectivity)
+    return PaddedGrid(free, start, goal, moves), start, goal, moves
 
 
 @njit(cache=True, nogil=True)
