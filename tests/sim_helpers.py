@@ -9,7 +9,23 @@ from pydrake.polynomial import Polynomial
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.trajectories import PiecewisePolynomial
 
+from quad_drake.controller import GeometricConfig, GeometricController, LqrConfig, LqrController
+from quad_drake.params import QuadrotorParams
 from quad_drake.simulation import constant_reference, simulate_tracking
+
+#: The peer controllers' settings the peer tests cover, each built for the OS4 vehicle.
+PEER_CONTROLLERS = {
+    "lqr": lambda: LqrController(QuadrotorParams()),
+    "lqr_acceleration_ff": lambda: LqrController(QuadrotorParams(),
+                                                 LqrConfig(feedforward="acceleration")),
+    "lqr_no_integral": lambda: LqrController(QuadrotorParams(), LqrConfig(integral_weight=0.0)),
+    "geometric": lambda: GeometricController(QuadrotorParams()),
+    "geometric_zero_derivatives": lambda: GeometricController(
+        QuadrotorParams(), GeometricConfig(attitude_derivatives="zero")),
+    "geometric_lee": lambda: GeometricController(QuadrotorParams(), GeometricConfig(ki=0.0)),
+    "geometric_model": lambda: GeometricController(
+        QuadrotorParams(), GeometricConfig(attitude_derivatives="model")),
+}
 
 
 def quintic_move(p0, p1, tf, hold):

@@ -19,6 +19,7 @@ from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 
 from quad_drake.config import ConfigError
+from sim_helpers import PEER_CONTROLLERS
 from quad_drake.controller import (GeometricConfig, GeometricController, LqrConfig,
                                    LqrController)
 from quad_drake.laws.geometric import body_rates, rotation_from_euler
@@ -77,17 +78,7 @@ def _sorted(ev):
     return ev[np.lexsort((np.round(ev.imag, 6), np.round(ev.real, 6)))]
 
 
-CONTROLLERS = {
-    "lqr": lambda: LqrController(P),
-    "lqr_acceleration_ff": lambda: LqrController(P, LqrConfig(feedforward="acceleration")),
-    "lqr_no_integral": lambda: LqrController(P, LqrConfig(integral_weight=0.0)),
-    "geometric": lambda: GeometricController(P),
-    "geometric_zero_derivatives": lambda: GeometricController(
-        P, GeometricConfig(attitude_derivatives="zero")),
-    "geometric_lee": lambda: GeometricController(P, GeometricConfig(ki=0.0)),
-    "geometric_model": lambda: GeometricController(
-        P, GeometricConfig(attitude_derivatives="model")),
-}
+CONTROLLERS = PEER_CONTROLLERS
 
 
 # ---- ports and configs --------------------------------------------------------------------

@@ -12,7 +12,8 @@ state.
 import numpy as np
 import pytest
 
-from quad_drake.controller import GeometricConfig, GeometricController, LqrConfig, LqrController
+from sim_helpers import PEER_CONTROLLERS
+from quad_drake.controller import GeometricController, LqrController
 from quad_drake.laws import bind
 from quad_drake.laws.geometric import geometric_controller
 from quad_drake.laws.lqr import lqr_controller
@@ -20,17 +21,7 @@ from quad_drake.params import QuadrotorParams
 
 P = QuadrotorParams()
 
-CONTROLLERS = {
-    "lqr": lambda: LqrController(P),
-    "lqr_acceleration_ff": lambda: LqrController(P, LqrConfig(feedforward="acceleration")),
-    "lqr_no_integral": lambda: LqrController(P, LqrConfig(integral_weight=0.0)),
-    "geometric": lambda: GeometricController(P),
-    "geometric_zero": lambda: GeometricController(
-        P, GeometricConfig(attitude_derivatives="zero")),
-    "geometric_lee": lambda: GeometricController(P, GeometricConfig(ki=0.0)),
-    "geometric_model": lambda: GeometricController(
-        P, GeometricConfig(attitude_derivatives="model")),
-}
+CONTROLLERS = PEER_CONTROLLERS
 LAWS = {LqrController: lqr_controller, GeometricController: geometric_controller}
 
 
