@@ -17,9 +17,7 @@ from quad_drake.controller import GeometricController, LqrController
 from quad_drake.laws import bind
 from quad_drake.laws.geometric import geometric_controller
 from quad_drake.laws.lqr import lqr_controller
-from quad_drake.params import QuadrotorParams
 
-P = QuadrotorParams()
 
 CONTROLLERS = PEER_CONTROLLERS
 LAWS = {LqrController: lqr_controller, GeometricController: geometric_controller}
