@@ -1,7 +1,8 @@
 """Translational integral backstepping loop (equations.md §2.3)."""
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem_
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
@@ -77,31 +78,34 @@ def PositionLoop_(T):
             self.acceleration_shortfall_input_port = self.DeclareVectorInputPort(
                 "acceleration_shortfall", 1)
             self.DeclareContinuousState(3)
+            # One law evaluation per context serves the output and the integrals' rates.
+            self._law_cache = self.DeclareCacheEntry(
+                "position law", ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                              calc=self._calc_law),
+                {self.input_port_ticket(self.state_input_port.get_index()),
+                 self.input_port_ticket(self.reference_input_port.get_index()),
+                 self.xc_ticket()})
             self.acceleration_command_output_port = self.DeclareVectorOutputPort(
-                "acceleration_command", 3, self._calc_command,
-                prerequisites_of_calc={
-                    self.input_port_ticket(self.state_input_port.get_index()),
-                    self.input_port_ticket(self.reference_input_port.get_index()),
-                    self.xc_ticket()})
+                "acceleration_command", 3, self._calc_command, {self._law_cache.ticket()})
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.gains, converter=converter)
 
-        def _command(self, context):
+        def _calc_law(self, context, value):
             chi = context.get_continuous_state_vector().CopyToVector()
-            return self._law(self.state_input_port.Eval(context),
-                             self.reference_input_port.Eval(context), chi, self._gains,
-                             self._feedforward)
+            value.set_value(self._law(self.state_input_port.Eval(context),
+                                      self.reference_input_port.Eval(context), chi,
+                                      self._gains, self._feedforward))
 
         def _calc_command(self, context, output):
-            output.SetFromVector(np.array(self._command(context)[:3]))
+            output.SetFromVector(np.array(self._law_cache.Eval(context)[:3]))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             enabled = integration_enabled(
                 self, context, self._freeze,
                 (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE),
                 (self.acceleration_shortfall_input_port, SHORTFALL_FREEZE_SCALE))
-            errors = self._command(context)[3:]
+            errors = self._law_cache.Eval(context)[3:]
             derivatives.get_mutable_vector().SetFromVector(
                 np.array([e * enabled for e in errors]))
 
