@@ -18,6 +18,8 @@
         value: 0.1196
     keep_seeds: []                 # seed fields that keep the base scenario's value
     success: {max_final_error_m: 0.01, max_tilt_deg: null}
+    backend: batched               # or fused / modular: each run alone (default: batched)
+    batch_size: 32                 # runs flown together (default of --batch-size)
 
 Every integer field named ``seed`` in the scenario tree (forest.seed,
 wind.gusts.seed, sensor_noise.seed, ...) is set per run from the run seed
