@@ -9,6 +9,7 @@ tolerance, not to rounding.
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from quad_drake import mission
@@ -122,3 +123,53 @@ def test_campaign_batches_are_whole_and_skip_finished_ones():
     assert list(batches(3, 1, {1})) == [[0], [2]]
     first = next(batches(10 ** 12, 32, set()))  # lazy: a trillion runs start at once
     assert first == list(range(32))
+
+
+def test_a_batch_that_drake_stops_flies_each_unfinished_mission_alone(monkeypatch):
+    """Drake ending the batch's integration (say, error control below its minimum step) is
+    one mission's trouble: the missions still flying are flown again alone."""
+    from quad_drake.batched.system import BatchedQuadrotorLoops
+
+    scenarios = _drawn(2, first=12)
+    real, calls = BatchedQuadrotorLoops._derivatives, []
+
+    def failing(self, t, x, held):
+        calls.append(t)
+        if len(calls) > 200:
+            raise RuntimeError("Error control wants to select step smaller than minimum")
+        return real(self, t, x, held)
+    monkeypatch.setattr(BatchedQuadrotorLoops, "_derivatives", failing)
+    outcomes = fly_batch(scenarios)
+    monkeypatch.setattr(BatchedQuadrotorLoops, "_derivatives", real)
+    for outcome, scenario in zip(outcomes, scenarios):
+        alone = mission.fly(dataclasses.replace(scenario, backend="fused"))
+        assert outcome.error is None, outcome.error
+        assert outcome.result.metrics["max_position_error_m"] == \
+            alone.metrics["max_position_error_m"]  # flown alone: the same flight
+
+
+def test_the_batch_reference_is_drakes_piecewise_polynomial():
+    """laws.reference against PiecewisePolynomial (position to acceleration, held past the
+    ends) and simulation._jerk_and_snap (jerk and snap, zero from the end on), at breaks,
+    inside segments, before the start and past the end, with no hold segment."""
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from quad_drake.batched.run import _coefficients
+    from quad_drake.laws import bind
+    from quad_drake.laws.reference import reference_derivatives
+    from quad_drake.simulation import _jerk_and_snap
+
+    rng = np.random.default_rng(3)
+    times = np.cumsum(rng.uniform(0.5, 2.0, 5)) - 0.5
+    trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        times, rng.normal(size=(3, 5)), np.zeros(3), np.zeros(3))
+    jerk = _jerk_and_snap(trajectory)
+    breaks, coefficients = _coefficients(trajectory)
+    evaluate = bind(reference_derivatives, "numba")
+    out = np.empty((5, 3))
+    for t in [times[0] - 1.0, *times, *(0.5 * (times[1:] + times[:-1])), times[-1] + 1.0]:
+        evaluate(breaks, coefficients, 0, len(breaks) - 1, t, 5, out)
+        expected = [trajectory.value(t), trajectory.EvalDerivative(t, 1),
+                    trajectory.EvalDerivative(t, 2), jerk.value(t), jerk.EvalDerivative(t, 1)]
+        np.testing.assert_allclose(out, np.hstack(expected).T, rtol=1e-12, atol=1e-12,
+                                   err_msg=f"t = {t}")

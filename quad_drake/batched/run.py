@@ -111,9 +111,10 @@ class _Record:
 
 
 @njit(cache=True)
-def _first_outside(x, n, active, lo, hi):
+def _first_outside(x, n, active, lo, hi, max_distance, max_speed, max_pitch):
     """The first active mission whose plant state left the envelope (simulation.
-    reason_outside_envelope's tests, on the batch's state x), or -1."""
+    reason_outside_envelope's tests, on the batch's state x), or -1. The limits are
+    arguments: numba's cache would keep module constants from an older source."""
     for i in range(active.shape[0]):
         if active[i] == 0:
             continue
@@ -127,14 +128,15 @@ def _first_outside(x, n, active, lo, hi):
                 return i
             d2 += x[b + j] * x[b + j]
             v2 += x[b + 6 + j] * x[b + 6 + j]
-        if d2 > MAX_DISTANCE ** 2 or v2 > MAX_SPEED ** 2 or abs(x[b + 4]) > MAX_PITCH:
+        if d2 > max_distance ** 2 or v2 > max_speed ** 2 or abs(x[b + 4]) > max_pitch:
             return i
     return -1
 
 
 def _simulate(system: BatchedQuadrotorLoops, config, bounds):
     """Integrates the batch; returns (record, {mission: (time, reason)} for the failed ones,
-    steps, whether the batch's steps stalled (Watchdog) before every mission ended)."""
+    steps, whether the batch stopped (its steps stalled, or Drake stopped it) before every
+    mission ended)."""
     builder = DiagramBuilder()
     builder.AddSystem(system)
     diagram = builder.Build()
@@ -169,7 +171,7 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
         c = system.GetMyContextFromRoot(root_context)
         x = c.get_continuous_state_vector().CopyToVector()
         record.add(t, x, c.get_discrete_state(system.held_group).CopyToVector())
-        if _first_outside(x, n, system.active, lo, hi) >= 0:
+        if _first_outside(x, n, system.active, lo, hi, MAX_DISTANCE, MAX_SPEED, MAX_PITCH) >= 0:
             plant = x.reshape(system.count, n)[:, :12]
             for i in range(system.count):
                 reason = reason_outside_envelope(plant[i], MAX_DISTANCE, MAX_SPEED,
@@ -191,11 +193,10 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
             break
         try:
             simulator.AdvanceTo(stop)
-        except RuntimeError as e:
-            if _STALLED not in str(e):
-                raise
-            # Some mission is too stiff for the integrator: the others must not crawl
-            # with it. The ones still flying are flown again alone (fly_batch).
+        except RuntimeError:
+            # The batch's steps stalled (a mission too stiff for the integrator), or Drake
+            # stopped it (error control below its minimum step): one mission's trouble. The
+            # ones still flying are flown again alone, each to its own verdict (_fly_group).
             return record, failed, simulator.get_num_steps_taken(), True
         finished = (ends <= stop) & (system.active == 1)
         if np.any(finished):
@@ -275,7 +276,7 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
 
 
 def _alone(scenario, plan, trajectory) -> BatchOutcome:
-    """A mission of a stalled batch, flown alone with the fused loop (and its own watchdog)."""
+    """A mission of a stopped batch, flown alone with the fused loop (and its own watchdog)."""
     from quad_drake.mission import fly
     try:
         return BatchOutcome(result=fly(dataclasses.replace(scenario, backend="fused"),
@@ -286,14 +287,19 @@ def _alone(scenario, plan, trajectory) -> BatchOutcome:
 
 def _fly_group(entries, outcomes, compute_metrics, FlightResult):
     start = time.perf_counter()
-    system = BatchedQuadrotorLoops([entry[4] for entry in entries])
+    try:
+        system = BatchedQuadrotorLoops([entry[4] for entry in entries])
+    except Exception as e:  # noqa: BLE001 - the missions' outcome, not the campaign's end
+        for entry in entries:
+            outcomes[entry[0]].error = e
+        return
     lo = np.array([np.asarray(e[1].world.bounds.min) - DIVERGENCE_SLACK for e in entries])
     hi = np.array([np.asarray(e[1].world.bounds.max) + DIVERGENCE_SLACK for e in entries])
-    record, failed, steps, stalled = _simulate(system, entries[0][1].simulator, (lo, hi))
+    record, failed, steps, stopped = _simulate(system, entries[0][1].simulator, (lo, hi))
     wall = time.perf_counter() - start
     recorded = record.arrays()
     for i, (k, scenario, plan, trajectory, mission) in enumerate(entries):
-        if stalled and system.active[i] and i not in failed:
+        if stopped and system.active[i] and i not in failed:
             outcomes[k] = _alone(scenario, plan, trajectory)
             continue
         try:

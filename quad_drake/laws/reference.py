@@ -31,7 +31,8 @@ def segment_at(breaks, first, last, t):
 
 @law
 def reference_derivatives(breaks, coefficients, first, last, t, orders, out):
-    """Derivatives 0..orders-1 of the 3 rows at time t (clamped to the span) into out (orders, 3).
+    """Derivatives 0..orders-1 of the 3 rows at time t (clamped to the span; orders 3 and 4
+    zero from the end on) into out (orders, 3).
 
     Each derivative is the polynomial's coefficients differentiated as
     PiecewisePolynomial.derivative does (c_i i), evaluated by Horner's rule.
@@ -40,12 +41,16 @@ def reference_derivatives(breaks, coefficients, first, last, t, orders, out):
     tc = min(max(t, breaks[first]), breaks[last])
     dt = tc - breaks[k]
     degree = coefficients.shape[2] - 1
+    past_end = t >= breaks[last]
     for row in range(3):
         for order in range(orders):
             value = 0.0
-            for i in range(degree, order - 1, -1):
-                c = coefficients[k, row, i]
-                for j in range(order):
-                    c = c * (i - j)
-                value = value * dt + c
+            # From the end on the jerk and snap are zero (simulation._jerk_and_snap holds
+            # zero there), while the position, velocity and acceleration hold.
+            if not (past_end and order >= 3):
+                for i in range(degree, order - 1, -1):
+                    c = coefficients[k, row, i]
+                    for j in range(order):
+                        c = c * (i - j)
+                    value = value * dt + c
             out[order, row] = value
