@@ -16,8 +16,7 @@ from quad_drake.batched.system import BatchedQuadrotorLoops, MissionArrays
 from quad_drake.config import ConfigError
 from quad_drake.disturbances.sensor import noise_samples
 from quad_drake.disturbances.wind import air_velocity_samples
-from quad_drake.fused.system import controller_parameters
-from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
+from quad_drake.fused.system import initial_loop_state, loop_parameters, reads_jerk_snap
 from quad_drake.limits import MAX_LOG_SAMPLES
 from quad_drake.recording import piecewise_cubic
 from quad_drake.simulation import (MAX_DISTANCE, MAX_PITCH, MAX_SPEED, SimulationDiverged,
@@ -52,20 +51,13 @@ def _coefficients(reference) -> tuple[np.ndarray, np.ndarray]:
 
 def _mission(scenario, reference) -> MissionArrays:
     duration = reference.end_time()
-    vehicle, gains = scenario.vehicle, scenario.controller
+    vehicle = scenario.vehicle
     plant = scenario.model_error.apply(vehicle) if scenario.model_error.is_active else vehicle
     tau = scenario.motor.time_constant if scenario.motor.is_active else 0.0
-    if scenario.controller_choice.is_backstepping:
-        controller, needs_jerk_snap = (), gains.effective_attitude_derivatives == "flatness"
-        states = 6 + (4 if gains.effective_attitude_derivatives == "filter" else 0)
-    else:
-        peer = scenario.controller_choice.build(vehicle)
-        controller, needs_jerk_snap = controller_parameters(peer), peer.needs_jerk_snap
-        states = controller[4]
-        vehicle = peer.params
-    x0 = np.zeros(12 + states + (4 if tau > 0 else 0))  # the plant's 12 set by fly_batch
-    if tau > 0:
-        x0[-4:] = plant.hover_rotor_speed()
+    peer = (None if scenario.controller_choice.is_backstepping
+            else scenario.controller_choice.build(vehicle))
+    parameters = loop_parameters(vehicle, scenario.controller, plant, scenario.plant_model, tau,
+                                 peer)
     breaks, coefficients = _coefficients(reference)
     air_period, air = 1.0, np.zeros((3, 0))
     if scenario.wind.is_active:
@@ -77,18 +69,17 @@ def _mission(scenario, reference) -> MissionArrays:
     if sensor.is_active:
         noise = noise_samples(sensor, int(math.floor(duration / sensor.period)) + 2)
     return MissionArrays(
-        x0=x0, end_time=duration, breaks=breaks, coefficients=coefficients,
-        yaw=float(scenario.yaw), cv=np.array(vehicle_vector(vehicle)),
-        gv=np.array(gain_vector(gains)), sw=np.array(backstepping_switches(gains, vehicle)),
-        pv=np.array(vehicle_vector(plant)), paper_plant=scenario.plant_model == "paper",
-        motor_tau=float(tau), constant=np.asarray(scenario.disturbance.as_vector(), float),
+        # The plant's 12 are set by fly_batch.
+        x0=initial_loop_state(parameters, plant.hover_rotor_speed()), end_time=duration,
+        breaks=breaks, coefficients=coefficients, yaw=float(scenario.yaw),
+        parameters=parameters, constant=np.asarray(scenario.disturbance.as_vector(), float),
         wind_k=float(scenario.wind.drag_coefficient) if scenario.wind.is_active else 0.0,
         air=air, air_period=float(air_period),
         push_force=np.asarray(push.force, float) if push.is_active else np.zeros(3),
         push_start=float(start), push_end=float(end),
         bias=np.asarray(sensor.bias, float) if sensor.is_active else np.zeros(12),
         noise=noise, noise_period=float(sensor.period) if sensor.is_active else 1.0,
-        controller=controller, needs_jerk_snap=needs_jerk_snap)
+        needs_jerk_snap=reads_jerk_snap(scenario.controller, peer))
 
 
 class _Record:

@@ -9,8 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.laws import batch as lb
 from quad_drake.laws import bind, warm_up
-from quad_drake.fused.system import controller_parameters
-from quad_drake.laws.closed_loop import N_OUTPUTS
+from quad_drake.laws.closed_loop import N_OUTPUTS, P_TAU
 
 __all__ = ["MissionArrays", "BatchedQuadrotorLoops", "pack_missions"]
 
@@ -21,14 +20,13 @@ class MissionArrays:
 
     x0: the initial state (FusedQuadrotorLoop's layout); end_time [s];
     breaks (S + 1,) and coefficients (S, 3, d + 1): the position reference
-    as PiecewisePolynomial stores it; yaw [rad]; cv, gv, sw, pv: the
-    controller's vehicle, gain and switch vectors and the simulated vehicle
-    (quad_drake.laws.layout); paper_plant; motor_tau [s] (0: none);
-    constant (6) [N, N m]; wind_k [kg/m] and air (3, M) [m/s] every
-    air_period [s] (M = 0: no wind); push_force (3) [N] on [push_start,
-    push_end) [s]; bias (12) and noise (K, 12) held every noise_period [s]
-    (K = 0: no sensor); controller: quad_drake.fused.controller_parameters of
-    a peer controller (empty: integral backstepping).
+    as PiecewisePolynomial stores it; yaw [rad]; parameters: the controller's
+    and the simulated vehicle's, packed as the fused loop packs them
+    (quad_drake.fused.loop_parameters); constant (6) [N, N m]; wind_k [kg/m]
+    and air (3, M) [m/s] every air_period [s] (M = 0: no wind); push_force (3)
+    [N] on [push_start, push_end) [s]; bias (12) and noise (K, 12) held every
+    noise_period [s] (K = 0: no sensor); needs_jerk_snap: the controller reads
+    the reference's jerk and snap.
     """
 
     x0: np.ndarray
@@ -36,12 +34,7 @@ class MissionArrays:
     breaks: np.ndarray
     coefficients: np.ndarray
     yaw: float
-    cv: np.ndarray
-    gv: np.ndarray
-    sw: np.ndarray
-    pv: np.ndarray
-    paper_plant: bool
-    motor_tau: float
+    parameters: np.ndarray
     constant: np.ndarray
     wind_k: float
     air: np.ndarray
@@ -52,8 +45,7 @@ class MissionArrays:
     bias: np.ndarray
     noise: np.ndarray
     noise_period: float
-    controller: tuple = ()  # fused.controller_parameters: (kind, K, k, switch, states)
-    needs_jerk_snap: bool = False  # the controller reads the reference's jerk and snap
+    needs_jerk_snap: bool = False
 
 
 def pack_missions(missions: list[MissionArrays]) -> dict:
@@ -61,7 +53,6 @@ def pack_missions(missions: list[MissionArrays]) -> dict:
     count = len(missions)
     degree = max(m.coefficients.shape[2] for m in missions)
     floats, ints = np.zeros((count, lb.N_FLOATS)), np.zeros((count, lb.N_INTS), dtype=np.int64)
-    gains = np.zeros((count, 4, 15))
     breaks, coefficients, first, air_first = [], [], 0, 0
     noise = np.zeros((count, max(1, max(len(m.noise) for m in missions)), 12))
     for i, m in enumerate(missions):
@@ -72,28 +63,17 @@ def pack_missions(missions: list[MissionArrays]) -> dict:
         coefficients.append(padded)
         ints[i, lb.I_SEGMENTS:lb.I_SEGMENTS + 2] = first, first + segments
         first += segments + 1
-        ints[i, lb.I_SWITCHES:lb.I_SWITCHES + len(m.sw)] = m.sw
-        ints[i, lb.I_PAPER] = m.paper_plant
         ints[i, lb.I_AIR_FIRST], ints[i, lb.I_AIR_COUNT] = air_first, m.air.shape[1]
         air_first += m.air.shape[1]
         floats[i, lb.F_YAW] = m.yaw
-        floats[i, lb.F_CV:lb.F_CV + len(m.cv)] = m.cv
-        floats[i, lb.F_GV:lb.F_GV + len(m.gv)] = m.gv
-        floats[i, lb.F_PV:lb.F_PV + len(m.pv)] = m.pv
-        floats[i, lb.F_TAU] = m.motor_tau
+        floats[i, lb.F_LOOP:lb.F_CONSTANT] = m.parameters
         floats[i, lb.F_CONSTANT:lb.F_CONSTANT + 6] = m.constant
         floats[i, lb.F_WIND_K], floats[i, lb.F_AIR_PERIOD] = m.wind_k, m.air_period
         floats[i, lb.F_PUSH:lb.F_PUSH + 3] = m.push_force
         floats[i, lb.F_BIAS:lb.F_BIAS + 12] = m.bias
         noise[i, :len(m.noise)] = m.noise
-        kind, K, k, switch, states = m.controller or controller_parameters(None)
-        ints[i, lb.I_KIND], ints[i, lb.I_PEER_SWITCH], ints[i, lb.I_PEER_STATES] = (
-            kind, switch, states)
-        gains[i] = K
-        floats[i, lb.F_PEER:lb.F_PEER + len(k)] = k
     air = [m.air for m in missions if m.air.shape[1]]
-    return dict(floats=floats, ints=ints, gains=gains,
-                breaks=np.ascontiguousarray(np.concatenate(breaks)),
+    return dict(floats=floats, ints=ints, breaks=np.ascontiguousarray(np.concatenate(breaks)),
                 coefficients=np.ascontiguousarray(np.concatenate(coefficients)),
                 air=np.ascontiguousarray(np.concatenate(air, axis=1) if air else np.zeros((3, 1))),
                 noise=noise)
@@ -161,7 +141,7 @@ class BatchedQuadrotorLoops(LeafSystem):
         self._derivatives(0.0, x0, held)
         a = self.arrays
         warm_up(self._outputs, np.zeros(1), x0[None, :self.n].copy(), a["floats"][0],
-                a["ints"][0], a["gains"][0], self.orders, np.zeros(1, dtype=np.int64),
+                a["ints"][0], self.orders, np.zeros(1, dtype=np.int64),
                 np.zeros(1, dtype=np.int64), a["breaks"], a["coefficients"], a["air"],
                 a["noise"][0], np.empty((1, 9)), np.empty((1, 12)), np.empty((1, N_OUTPUTS)))
 
@@ -185,7 +165,7 @@ class BatchedQuadrotorLoops(LeafSystem):
         a = self.arrays
         xdot = np.empty_like(x)
         self._kernel(t, x, xdot, self.n, self.orders, self.active, held, a["floats"],
-                     a["ints"], a["gains"], a["breaks"], a["coefficients"], a["air"], a["noise"])
+                     a["ints"], a["breaks"], a["coefficients"], a["air"], a["noise"])
         return xdot
 
     def DoCalcTimeDerivatives(self, context, derivatives):
@@ -204,7 +184,7 @@ class BatchedQuadrotorLoops(LeafSystem):
         refs, measured = np.empty((count, 9)), np.empty((count, 12))
         outputs = np.empty((count, N_OUTPUTS))
         self._outputs(np.ascontiguousarray(times, dtype=float), np.ascontiguousarray(states.T),
-                      a["floats"][i], a["ints"][i], a["gains"][i], self.orders,
+                      a["floats"][i], a["ints"][i], self.orders,
                       np.ascontiguousarray(push_on, dtype=np.int64),
                       np.ascontiguousarray(noise_index, dtype=np.int64), a["breaks"],
                       a["coefficients"], a["air"], a["noise"][i], refs, measured, outputs)
@@ -213,7 +193,7 @@ class BatchedQuadrotorLoops(LeafSystem):
                 "reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
                 "thrust_and_torques": outputs[:, 4:8].T,
                 "attitude_reference": outputs[:, 8:11].T}
-        if m.motor_tau > 0:
+        if m.parameters[P_TAU] > 0:
             data["actual_rotor_speeds"] = states[self.n - 4:]
         if len(m.noise):
             data["measured_state"] = measured.T

@@ -14,14 +14,15 @@ from quad_drake.laws import bind, closed_loop, warm_up
 from quad_drake.laws.closed_loop import (CONTROLLER_BACKSTEPPING, CONTROLLER_GEOMETRIC,
                                          CONTROLLER_LQR, N_OUTPUTS)
 from quad_drake.laws.geometric import N_GEOMETRIC
-from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
+from quad_drake.laws.layout import (DERIVATIVES_FILTER, S_DERIVATIVES, backstepping_switches,
+                                    gain_vector, vehicle_vector)
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 
-__all__ = ["FusedQuadrotorLoop", "controller_parameters"]
+__all__ = ["FusedQuadrotorLoop", "loop_parameters", "initial_loop_state", "reads_jerk_snap"]
 
 
-def controller_parameters(controller) -> tuple:
+def _controller_parameters(controller) -> tuple:
     """closed_loop's (kind, K (4, 15), k (N_GEOMETRIC), switch, states) for ``controller``:
     None (integral backstepping), an LqrController or a GeometricController (float)."""
     from quad_drake.controller.lqr import LqrController
@@ -35,6 +36,45 @@ def controller_parameters(controller) -> tuple:
         return CONTROLLER_LQR, K, k, int(use_js), states
     _, gains, source = controller.law_parameters
     return CONTROLLER_GEOMETRIC, K, np.array(gains, float), int(source), states
+
+
+def loop_parameters(params: QuadrotorParams, gains: BacksteppingGains,
+                    plant_params: QuadrotorParams, model: str, motor_time_constant: float,
+                    controller=None) -> np.ndarray:
+    """closed_loop's packed parameters (laws.closed_loop.pack_parameters) for the
+    controller's vehicle model ``params`` (a peer ``controller``'s own instead), ``gains``,
+    the simulated vehicle ``plant_params``, the plant ``model`` and the motor lag [s]."""
+    if controller is not None:
+        params = controller.params
+    kind, K, k, switch, states = _controller_parameters(controller)
+    return closed_loop.pack_parameters(
+        np.array(vehicle_vector(params)), np.array(gain_vector(gains)),
+        np.array(backstepping_switches(gains, params), dtype=np.int64),
+        np.array(vehicle_vector(plant_params)), model == "paper", motor_time_constant, kind,
+        K, k, switch, states)
+
+
+def reads_jerk_snap(gains: BacksteppingGains, controller=None) -> bool:
+    """Whether the controller (backstepping with ``gains``, or a peer) reads the
+    reference's jerk and snap."""
+    if controller is not None:
+        return controller.needs_jerk_snap
+    return gains.effective_attitude_derivatives == "flatness"
+
+
+def initial_loop_state(parameters: np.ndarray, hover_rotor_speed: float) -> np.ndarray:
+    """The closed loop's state at rest for its packed ``parameters`` (loop_parameters):
+    zeros, and the rotors at ``hover_rotor_speed`` [rad/s] when there is a motor lag."""
+    if parameters[closed_loop.P_KIND] == CONTROLLER_BACKSTEPPING:
+        filtered = parameters[closed_loop.P_S + S_DERIVATIVES] == DERIVATIVES_FILTER
+        controller = 6 + (4 if filtered else 0)
+    else:
+        controller = int(parameters[closed_loop.P_STATES])
+    motor = parameters[closed_loop.P_TAU] > 0
+    x0 = np.zeros(12 + controller + (4 if motor else 0))
+    if motor:
+        x0[-4:] = hover_rotor_speed
+    return x0
 
 
 class FusedQuadrotorLoop(LeafSystem):
@@ -99,35 +139,20 @@ class FusedQuadrotorLoop(LeafSystem):
         self.controller = controller
         if controller is not None:  # the peer's own vehicle model
             self.params = controller.params
-        (self._kind, self._K, self._k, self._switch,
-         self._peer_states) = controller_parameters(controller)
-        mode = g.effective_attitude_derivatives if controller is None else None
-        self._cv = np.array(vehicle_vector(self.params))
-        self._pv = np.array(vehicle_vector(self.plant_params))
-        self._gv = np.array(gain_vector(g))
-        self._switches = np.array(backstepping_switches(g, self.params), dtype=np.int64)
-        self._paper_plant = model == "paper"
         self._law = bind(closed_loop.packed_closed_loop, "numba")
         self._outputs_law = bind(closed_loop.closed_loop_outputs, "numba")
         self.motor_time_constant = float(motor_time_constant)
-        self._parameters = closed_loop.pack_parameters(
-            self._cv, self._gv, self._switches, self._pv, self._paper_plant,
-            self.motor_time_constant, self._kind, self._K, self._k, self._switch,
-            self._peer_states)
+        self._parameters = loop_parameters(self.params, g, self.plant_params, model,
+                                           self.motor_time_constant, controller)
 
         self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
         self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
-        jerk_snap = mode == "flatness" if controller is None else controller.needs_jerk_snap
         self.reference_jerk_snap_input_port = (
-            self.DeclareVectorInputPort("reference_jerk_snap", 6) if jerk_snap else None)
+            self.DeclareVectorInputPort("reference_jerk_snap", 6)
+            if reads_jerk_snap(g, controller) else None)
         self.disturbance_input_port = self.DeclareVectorInputPort("disturbance", 6)
         self.measured_state_input_port = self.DeclareVectorInputPort("measured_state", 12)
-        x0 = [np.zeros(18 if controller is None else 12 + self._peer_states)]
-        if mode == "filter":
-            x0.append(np.zeros(4))
-        if self.motor_time_constant > 0:
-            x0.append(self.hover_rotor_speeds())
-        x0 = np.concatenate(x0)
+        x0 = initial_loop_state(self._parameters, self.plant_params.hover_rotor_speed())
         self._n = n = x0.size
         self.DeclareContinuousState(BasicVector(x0))
         self._zeros6 = np.zeros(6)

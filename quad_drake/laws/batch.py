@@ -12,9 +12,7 @@ push flags (N) then the held noise sample indices (N; -1 without a sensor).
 import numpy as np
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.closed_loop import closed_loop
-from quad_drake.laws.geometric import N_GEOMETRIC
-from quad_drake.laws.layout import N_GAINS, N_SWITCHES, N_VEHICLE
+from quad_drake.laws.closed_loop import N_PARAMETERS, packed_closed_loop
 from quad_drake.laws.reference import reference_derivatives
 from quad_drake.laws.sources import measured, pulse
 from quad_drake.laws.wind import drag_force, sampled_value
@@ -22,31 +20,23 @@ from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bi
 
 __all__ = ["mission_inputs", "batch_derivatives", "mission_outputs"]
 
-# Float columns: yaw [rad], controller vehicle, gains, simulated vehicle, motor time
-# constant [s], constant disturbance [N, N m], drag coefficient [kg/m], gust sample
-# period [s], push force [N], sensor bias (state units).
+# Float columns: yaw [rad], closed_loop's packed parameters (closed_loop.pack_parameters:
+# the controller and the simulated vehicle), constant disturbance [N, N m], drag coefficient
+# [kg/m], gust sample period [s], push force [N], sensor bias (state units).
 F_YAW = 0
-F_CV = 1
-F_GV = F_CV + N_VEHICLE
-F_PV = F_GV + N_GAINS
-F_TAU = F_PV + N_VEHICLE
-F_CONSTANT = F_TAU + 1
+F_LOOP = 1
+F_CONSTANT = F_LOOP + N_PARAMETERS
 F_WIND_K = F_CONSTANT + 6
 F_AIR_PERIOD = F_WIND_K + 1
 F_PUSH = F_AIR_PERIOD + 1
 F_BIAS = F_PUSH + 3
-F_PEER = F_BIAS + 12  # a geometric controller's gains
-N_FLOATS = F_PEER + N_GEOMETRIC
-# Int columns: the reference's first and last segment, the switches, the paper
-# plant, the first gust sample and their count (0: no wind), the controller (kind,
-# a peer's switch and its number of states: closed_loop's arguments).
+N_FLOATS = F_BIAS + 12
+# Int columns: the reference's first and last segment, the first gust sample and their
+# count (0: no wind).
 I_SEGMENTS = 0
-I_SWITCHES = 2
-I_PAPER = I_SWITCHES + N_SWITCHES
-I_AIR_FIRST = I_PAPER + 1
-I_AIR_COUNT = I_AIR_FIRST + 1
-I_KIND, I_PEER_SWITCH, I_PEER_STATES = I_AIR_COUNT + 1, I_AIR_COUNT + 2, I_AIR_COUNT + 3
-N_INTS = I_PEER_STATES + 1
+I_AIR_FIRST = 2
+I_AIR_COUNT = 3
+N_INTS = 4
 
 
 @law
@@ -82,10 +72,9 @@ def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficient
 
 
 @law
-def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, gains, breaks,
-                      coefficients, air, noise):
-    """XDOT for every mission of the batch (see the module docstring); gains: the
-    missions' LQR gains (N, 4, 15), zero for the other controllers."""
+def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, breaks, coefficients,
+                      air, noise):
+    """XDOT for every mission of the batch (see the module docstring)."""
     count = active.shape[0]
     ref, js, xm, dist = np.empty(9), np.empty(6), np.empty(12), np.empty(6)
     out = np.empty(11)
@@ -98,18 +87,14 @@ def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, gains, 
         x, p, q = X[base:base + n], floats[i], ints[i]
         mission_inputs(t, x, p, q, orders, held[i], int(held[count + i]), breaks, coefficients,
                        air, noise[i], ref, js, xm, dist)
-        closed_loop(x, xm, ref, js, p[F_YAW], dist, p[F_CV:F_CV + N_VEHICLE],
-                    p[F_GV:F_GV + N_GAINS], q[I_SWITCHES:I_SWITCHES + N_SWITCHES],
-                    p[F_PV:F_PV + N_VEHICLE], q[I_PAPER] != 0, p[F_TAU], q[I_KIND], gains[i],
-                    p[F_PEER:F_PEER + N_GEOMETRIC], q[I_PEER_SWITCH], q[I_PEER_STATES],
-                    XDOT[base:base + n], out)
+        packed_closed_loop(x, xm, ref, js, p[F_YAW], dist, p[F_LOOP:F_CONSTANT],
+                           XDOT[base:base + n], out)
 
 
 @law
-def mission_outputs(times, states, p, q, K, orders, push_on, noise_index, breaks, coefficients,
-                    air, noise, refs, measured, outputs):
-    """One mission's logged signals at ``times`` (N) from its sampled ``states`` (N, n)
-    (K: its LQR gain):
+def mission_outputs(times, states, p, q, orders, push_on, noise_index, breaks, coefficients, air,
+                    noise, refs, measured, outputs):
+    """One mission's logged signals at ``times`` (N) from its sampled ``states`` (N, n):
     the reference (N, 9), the measured state (N, 12) and closed_loop's outputs (N, 11);
     push_on, noise_index (N): the discrete state in effect at each time."""
     js, dist = np.empty(6), np.empty(6)
@@ -117,8 +102,5 @@ def mission_outputs(times, states, p, q, K, orders, push_on, noise_index, breaks
     for s in range(times.shape[0]):
         mission_inputs(times[s], states[s], p, q, orders, push_on[s], noise_index[s], breaks,
                        coefficients, air, noise, refs[s], js, measured[s], dist)
-        closed_loop(states[s], measured[s], refs[s], js, p[F_YAW], dist, p[F_CV:F_CV + N_VEHICLE],
-                    p[F_GV:F_GV + N_GAINS], q[I_SWITCHES:I_SWITCHES + N_SWITCHES],
-                    p[F_PV:F_PV + N_VEHICLE], q[I_PAPER] != 0, p[F_TAU], q[I_KIND], K,
-                    p[F_PEER:F_PEER + N_GEOMETRIC], q[I_PEER_SWITCH], q[I_PEER_STATES], xdot,
-                    outputs[s])
+        packed_closed_loop(states[s], measured[s], refs[s], js, p[F_YAW], dist,
+                           p[F_LOOP:F_CONSTANT], xdot, outputs[s])
