@@ -22,6 +22,7 @@ import pytest
 from pydrake.common.yaml import yaml_dump_typed
 
 from cli_helpers import default_sigint
+import scenario_texts
 from quad_drake.campaign import load_campaign, run_campaign, run_seed
 from quad_drake.campaign.draw import derived_seed, draw_scenario
 from quad_drake.campaign.results import COLUMNS, format_row, parse_row, read_rows
@@ -256,14 +257,7 @@ def test_run_one_classifies_every_way_a_run_can_end(tmp_path, monkeypatch):
 
     # A wall of boxes across the map: the planner finds no path.
     wall = tmp_path / "wall.yaml"
-    wall.write_text("""
-world:
-  bounds: {min: [0, 0, 0], max: [6, 4, 3]}
-  boxes: [{center: [3, 2, 1.5], size: [0.4, 4, 3]}]
-start: [1, 2, 1]
-goal: [5, 2, 1]
-planner: {resolution: 0.25}
-""")
+    wall.write_text(scenario_texts.WALL + "planner: {resolution: 0.25}\n")
     path = tmp_path / "c.yaml"
     path.write_text("scenario: wall.yaml\n")
     campaign = load_campaign(path)

@@ -9,6 +9,7 @@ import json
 
 import pytest
 
+from scenario_texts import ONE_TRUNK
 from quad_drake.campaign import load_campaign, run_seed
 from quad_drake.campaign.draw import draw_scenario
 from quad_drake.campaign.results import read_rows
@@ -17,15 +18,7 @@ from quad_drake.cli import main
 
 #: One trunk beside the straight line from (1, 2, 1) to (5, 2, 1); the fused backend and a
 #: 1 s hold keep each flight short.
-TINY = """
-world:
-  bounds: {min: [0, 0, 0], max: [6, 4, 3]}
-  trees: [{x: 3, y: 1, radius: 0.3, height: 3}]
-start: [1, 2, 1]
-goal: [5, 2, 1]
-hold_time: 1.0
-backend: fused
-"""
+TINY = ONE_TRUNK + "hold_time: 1.0\nbackend: fused\n"
 #: The start is free, inside the trunk (planning refuses it: a ConfigError) or outside the map
 #: (Scenario.validate refuses it). The 4 m quintic's peak acceleration is 10/sqrt(3) L / T^2:
 #: at 0.5 m/s (T = 8 s) 0.36 m/s^2, a tilt of atan(0.36 / 9.81) = 2.1 deg; at 2 m/s the

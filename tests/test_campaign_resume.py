@@ -9,18 +9,12 @@ row from the real run_batch, and no flight is needed.
 
 import pytest
 
+import scenario_texts
 from quad_drake.campaign import load_campaign, run_campaign, run_seed, runner, summary
 from quad_drake.campaign.results import COLUMNS, read_rows
 from quad_drake.campaign.runner import CampaignInterrupted
 
-WALL = """
-world:
-  bounds: {min: [0, 0, 0], max: [6, 4, 3]}
-  boxes: [{center: [3, 2, 1.5], size: [0.4, 4, 3]}]
-start: [1, 2, 1]
-goal: [5, 2, 1]
-planner: {resolution: 0.5}
-"""
+WALL = scenario_texts.WALL + "planner: {resolution: 0.5}\n"
 
 #: Rows of runs 0, 2 and 5 as a campaign interrupted out of order left them;
 #: their made-up values (a success on a wall) show they are kept, not flown again.

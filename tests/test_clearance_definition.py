@@ -12,18 +12,13 @@ import json
 import numpy as np
 import pytest
 
+from scenario_texts import ONE_TRUNK
 from quad_drake import mission
 from quad_drake.cli import main
 from quad_drake.scenario import load_scenario
 from quad_drake.simulation import TrackingLogs
 
-TINY = """
-world:
-  bounds: {min: [0, 0, 0], max: [6, 4, 3]}
-  trees: [{x: 3, y: 1, radius: 0.3, height: 3}]
-start: [1, 2, 1]
-goal: [5, 2, 1]
-"""
+TINY = ONE_TRUNK
 BEYOND_RADIUS = 1.0 - 0.3 - (0.232 + 0.15)  # m, by hand (module docstring)
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from scenario_texts import ONE_TRUNK
 from quad_drake import mission, provenance
 from quad_drake.campaign import load_campaign
 from quad_drake.cli import main
@@ -162,13 +163,7 @@ def test_metrics_json_and_the_summary_say_what_flew(tmp_path, monkeypatch, capsy
     """A short flight with model error and motor lag, the bundled tuned gains and the fused
     backend, its scenario given by a relative path."""
     monkeypatch.chdir(tmp_path)
-    Path("tiny.yaml").write_text("""
-world:
-  bounds: {min: [0, 0, 0], max: [6, 4, 3]}
-  trees: [{x: 3, y: 1, radius: 0.3, height: 3}]
-start: [1, 2, 1]
-goal: [5, 2, 1]
-hold_time: 1.0
+    Path("tiny.yaml").write_text(ONE_TRUNK + """hold_time: 1.0
 backend: fused
 plant_model: paper
 model_error: {mass: 1.02}
