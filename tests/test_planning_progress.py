@@ -7,6 +7,7 @@ The throttle is checked with a stand-in clock, and that library use prints
 nothing (and the CLI each line once) in fresh interpreters.
 """
 
+import contextlib
 import logging
 import subprocess
 import sys
@@ -39,19 +40,27 @@ class _Lines(logging.Handler):
         return [line for line in self.lines if text in line]
 
 
+@contextlib.contextmanager
+def _captured(handler=None):
+    """The progress records of the block, in ``handler`` (a new _Lines by default)."""
+    logger = logging.getLogger(progress.LOGGER_NAME)
+    handler, level = handler or _Lines(), logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    try:
+        yield handler
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+
+
 @pytest.fixture
 def lines(monkeypatch):
     """Every progress record of the test; every step reports at once."""
     monkeypatch.setattr(progress, "DELAY_S", 0.0)
     monkeypatch.setattr(progress, "INTERVAL_S", 0.0)
-    logger = logging.getLogger(progress.LOGGER_NAME)
-    handler = _Lines()
-    level = logger.level
-    logger.addHandler(handler)
-    logger.setLevel(logging.INFO)
-    yield handler
-    logger.removeHandler(handler)
-    logger.setLevel(level)
+    with _captured() as handler:
+        yield handler
 
 
 def _small_world() -> World:
@@ -142,10 +151,6 @@ def test_the_grid_build_reports_each_obstacle_and_condensing_each_jump(lines):
 def test_a_large_grid_search_is_announced_before_it_starts(monkeypatch, large):
     """skimage's Dijkstra holds the GIL, so a large search says so before it starts; a
     small one says nothing (delays as in use, a search that cannot be late)."""
-    logger = logging.getLogger(progress.LOGGER_NAME)
-    handler, level = _Lines(), logger.level
-    logger.addHandler(handler)
-    logger.setLevel(logging.INFO)
     seen_at_search = []
 
     class Stop(Exception):
@@ -158,12 +163,8 @@ def test_a_large_grid_search_is_announced_before_it_starts(monkeypatch, large):
     monkeypatch.setattr(planner_module, "LARGE_SEARCH_CELLS", cells if large else cells + 1)
     monkeypatch.setitem(planner_module.SEARCHES, "dijkstra", search)
     monkeypatch.setattr(progress, "DELAY_S", 1e9)
-    try:
-        with pytest.raises(Stop):
-            plan_path(world=_small_world(), config=PlannerConfig(resolution=0.25), **SMALL)
-    finally:
-        logger.removeHandler(handler)
-        logger.setLevel(level)
+    with _captured() as handler, pytest.raises(Stop):
+        plan_path(world=_small_world(), config=PlannerConfig(resolution=0.25), **SMALL)
     announced = [f"grid search (dijkstra, 6-connected, 41 x 33 x 21 = {cells:.3g} cells) ..."]
     assert seen_at_search == (announced if large else [])
     assert handler.lines == seen_at_search  # an interrupted step does not say "done"
@@ -172,10 +173,6 @@ def test_a_large_grid_search_is_announced_before_it_starts(monkeypatch, large):
 def test_gcs_steps_are_announced_before_iris_runs(monkeypatch):
     """Iris holds the GIL, so the region step says what it does before the first call
     (delays as in use: nothing else could speak)."""
-    logger = logging.getLogger(progress.LOGGER_NAME)
-    handler, level = _Lines(), logger.level
-    logger.addHandler(handler)
-    logger.setLevel(logging.INFO)
     seen = []
 
     class Stop(Exception):
@@ -186,12 +183,8 @@ def test_gcs_steps_are_announced_before_iris_runs(monkeypatch):
         raise Stop
     monkeypatch.setattr(gcs_module, "Iris", iris)
     monkeypatch.setattr(progress, "DELAY_S", 1e9)
-    try:
-        with pytest.raises(Stop):
-            plan_gcs(world=_small_world(), planner=PlannerConfig(resolution=0.25), **SMALL)
-    finally:
-        logger.removeHandler(handler)
-        logger.setLevel(level)
+    with _captured() as handler, pytest.raises(Stop):
+        plan_gcs(world=_small_world(), planner=PlannerConfig(resolution=0.25), **SMALL)
     assert len(seen) == 1 and seen[0].startswith("GCS regions (Iris) around the ")
     assert seen[0].endswith("-point grid path ...")
 
@@ -205,19 +198,11 @@ def test_throttle_and_delay(monkeypatch):
                         lambda **kwargs: type("T", (), {"start": lambda self: None})())
     monkeypatch.setattr(progress, "DELAY_S", 2.0)
     monkeypatch.setattr(progress, "INTERVAL_S", 0.5)
-    logger = logging.getLogger(progress.LOGGER_NAME)
-    handler, level = _Lines(), logger.level
-    logger.addHandler(handler)
-    logger.setLevel(logging.INFO)
-    try:
-        with progress.Step("work") as step:
-            for t, k in ((0.0, 1), (1.9, 2), (2.0, 3), (2.3, 4), (2.5, 5), (2.9, 6), (3.0, 7)):
-                now[0] = 100.0 + t
-                step.advance(k, 7, "items")
-            now[0] = 104.0
-    finally:
-        logger.removeHandler(handler)
-        logger.setLevel(level)
+    with _captured() as handler, progress.Step("work") as step:
+        for t, k in ((0.0, 1), (1.9, 2), (2.0, 3), (2.3, 4), (2.5, 5), (2.9, 6), (3.0, 7)):
+            now[0] = 100.0 + t
+            step.advance(k, 7, "items")
+        now[0] = 104.0
     assert handler.lines == ["work: 3/7 items", "work: 5/7 items", "work: 7/7 items",
                              "work: done in 4.0 s"]
 
@@ -227,18 +212,11 @@ def test_a_long_call_that_releases_the_gil_is_reported_while_it_runs(monkeypatch
     event that only that line sets; the timeout is a hang guard)."""
     monkeypatch.setattr(progress, "DELAY_S", 0.01)
     said = threading.Event()
-    logger = logging.getLogger(progress.LOGGER_NAME)
-    handler, level = _Lines(), logger.level
+    handler = _Lines()
     handler.emit = lambda record: (handler.lines.append(record.getMessage()), said.set())
-    logger.addHandler(handler)
-    logger.setLevel(logging.INFO)
-    try:
-        with progress.Step("solving"):
-            assert said.wait(60.0), "no progress line while the step ran"
-            during = list(handler.lines)
-    finally:
-        logger.removeHandler(handler)
-        logger.setLevel(level)
+    with _captured(handler), progress.Step("solving"):
+        assert said.wait(60.0), "no progress line while the step ran"
+        during = list(handler.lines)
     assert during == ["solving ..."]
     assert handler.lines[-1].startswith("solving: done in ")
 
