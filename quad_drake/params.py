@@ -8,13 +8,49 @@ dataclass field types at run time and needs real types, not strings.
 import dataclasses
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from quad_drake.config import ConfigError, check_nonnegative, check_positive, load_validated
+from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
+                               load_validated)
 
-__all__ = ["QuadrotorParams"]
+__all__ = ["QuadrotorParams", "AeroCoefficients"]
+
+
+@dataclass
+class AeroCoefficients:
+    """Rotor and body aerodynamic coefficients (docs/equations.md §11), all zero: none.
+
+    The model is RotorPy's (``rotorpy.vehicles.multirotor``, Folk et al.
+    2023), per rotor i with v_i its hub's velocity relative to the air in the
+    body frame and omega_i its speed [rad/s]:
+
+    Fields (SI units):
+        drag_x, drag_y, drag_z: body parasitic drag c_D per body axis,
+            D = -|v| diag(c_Dx, c_Dy, c_Dz) v [N/(m/s)^2 = kg/m].
+        rotor_drag_inplane: k_d, in-plane rotor (H-force) drag
+            H_i,xy = -k_d omega_i v_i,xy [N/((rad/s) (m/s)) = kg/rad].
+        rotor_drag_axial: k_z, induced-inflow drag along the rotor axis
+            H_i,z = -k_z omega_i v_i,z [kg/rad].
+        translational_lift: k_h, extra thrust k_h (v_i,x^2 + v_i,y^2) [kg/m].
+        flapping: k_flap, blade-flapping moment
+            M_i = -k_flap omega_i (v_i x e_z) [N m/((rad/s) (m/s)) = kg m/rad].
+    """
+
+    drag_x: float = 0.0  # kg/m
+    drag_y: float = 0.0  # kg/m
+    drag_z: float = 0.0  # kg/m
+    rotor_drag_inplane: float = 0.0  # kg/rad
+    rotor_drag_axial: float = 0.0  # kg/rad
+    translational_lift: float = 0.0  # kg/m
+    flapping: float = 0.0  # kg m/rad
+
+    def validate(self, name: str = "aero") -> "AeroCoefficients":
+        """Raises ConfigError naming the first negative or non-finite coefficient."""
+        for f in dataclasses.fields(self):
+            check_nonnegative(name, f.name, getattr(self, f.name))
+        return self
 
 
 @dataclass
@@ -35,6 +71,12 @@ class QuadrotorParams:
         gravity: gravitational acceleration g [m/s^2].
         propeller_radius: propeller radius [m]; with arm_length it gives the
             vehicle radius used to inflate obstacles.
+        rotor_angles: each rotor's azimuth [deg] from +x_B towards +y_B, in the
+            airframe's own rotor order (the order of the rotor_speeds ports).
+        rotor_spins: +1 clockwise seen from above (positive yaw reaction), -1
+            counterclockwise, per rotor.
+        motor_time_constant: the rotors' identified first-order lag [s].
+        aero: rotor and body aerodynamic coefficients (AeroCoefficients).
     """
 
     mass: float = 0.53  # kg; OS4 glob.m "Total mass"
@@ -52,6 +94,19 @@ class QuadrotorParams:
     # (a 30 cm propeller) is the largest that fits the 0.232 m "+" frame
     # without adjacent discs overlapping (rotor spacing sqrt(2)*l = 0.328 m).
     propeller_radius: float = 0.15
+    # deg; azimuth of each rotor's axis about the centre of mass, in the airframe's
+    # own rotor order, measured from +x_B towards +y_B (counterclockwise seen from
+    # above, z up). OS4 is a "+" frame: 1 front, 2 right, 3 rear, 4 left
+    # (Bouabdallah 2007, Fig. 1).
+    rotor_angles: list[float] = field(default_factory=lambda: [0.0, -90.0, 180.0, 90.0])
+    # +1: the rotor spins clockwise seen from above (its drag reaction on the body is
+    # +z_B, a positive yaw torque); -1: counterclockwise. OS4: rotors 1 and 3 clockwise.
+    rotor_spins: list[int] = field(default_factory=lambda: [1, -1, 1, -1])
+    # s; first-order lag from commanded to actual rotor speed, as identified (OS4:
+    # 1/8.36 rad/s from systema.mdl, equations.md §5.1). Informational: the
+    # scenario's ``motor`` block decides whether the lag is simulated.
+    motor_time_constant: float = 0.1196
+    aero: AeroCoefficients = field(default_factory=AeroCoefficients)  # none for OS4
 
     # ---- derived quantities -------------------------------------------------
     @property
@@ -107,8 +162,19 @@ class QuadrotorParams:
         for f in ("mass", "arm_length", "Ixx", "Iyy", "Izz", "Kf", "Km",
                   "max_rotor_speed", "gravity"):
             check_positive(name, f, getattr(self, f))
-        for f in ("Jr", "min_rotor_speed", "propeller_radius"):
+        for f in ("Jr", "min_rotor_speed", "propeller_radius", "motor_time_constant"):
             check_nonnegative(name, f, getattr(self, f))
+        for f in ("rotor_angles", "rotor_spins"):
+            if len(getattr(self, f)) != 4:
+                raise ConfigError(f"{name}.{f} = {getattr(self, f)!r}: a quadrotor has 4 "
+                                  f"rotors, so 4 values")
+        for i, angle in enumerate(self.rotor_angles):
+            check_finite(name, f"rotor_angles[{i}]", angle)
+        for i, spin in enumerate(self.rotor_spins):
+            if spin not in (1, -1):
+                raise ConfigError(f"{name}.rotor_spins[{i}] = {spin!r}: must be 1 (clockwise "
+                                  f"seen from above) or -1 (counterclockwise)")
+        self.aero.validate(f"{name}.aero")
         if self.min_rotor_speed >= self.max_rotor_speed:
             raise ConfigError(
                 f"{name}.min_rotor_speed = {self.min_rotor_speed!r} must be < "
