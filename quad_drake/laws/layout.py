@@ -7,6 +7,7 @@ module names the indices and builds the vectors from the dataclasses.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 __all__ = ["vehicle_vector", "gain_vector", "backstepping_switches"]
@@ -15,7 +16,13 @@ __all__ = ["vehicle_vector", "gain_vector", "backstepping_switches"]
 V_MASS, V_GRAVITY, V_ARM, V_IXX, V_IYY, V_IZZ, V_JR, V_KF, V_KM = range(9)
 V_LO, V_HI = 9, 10  # min_rotor_speed^2, max_rotor_speed^2 [(rad/s)^2]
 V_A_MAX, V_A_MIN = 11, 12  # max and min thrust / mass [m/s^2]
-N_VEHICLE = 13
+# Rotor geometry, in the airframe's own rotor order: hub positions x_i, y_i [m] in the
+# body frame and spins (+1 clockwise seen from above, -1 counterclockwise).
+V_ROTOR_X, V_ROTOR_Y, V_SPIN = 13, 17, 21
+# The aerodynamic coefficients, in AeroCoefficients' field order (quad_drake.params).
+V_AERO = 25
+A_DRAG_X, A_DRAG_Y, A_DRAG_Z, A_ROTOR_DRAG_INPLANE, A_ROTOR_DRAG_AXIAL, A_LIFT, A_FLAP = range(7)
+N_VEHICLE = 32
 
 # Backstepping gains: per channel (x, y, z, roll, pitch, yaw) the products of
 # equations.md §2.1 (*): c_a, lambda, 1 - c_a^2 + lambda, c_a + c_b, c_a lambda.
@@ -43,7 +50,22 @@ def vehicle_vector(p) -> tuple:
     v[V_LO], v[V_HI] = p.min_rotor_speed ** 2, p.max_rotor_speed ** 2
     v[V_A_MAX] = p.max_thrust() / p.mass
     v[V_A_MIN] = 4.0 * p.Kf * p.min_rotor_speed ** 2 / p.mass
+    for i, (angle, spin) in enumerate(zip(p.rotor_angles, p.rotor_spins)):
+        v[V_ROTOR_X + i], v[V_ROTOR_Y + i] = _on_axis(p.arm_length, angle)
+        v[V_SPIN + i] = spin
+    v[V_AERO:V_AERO + 7] = [getattr(p.aero, f.name) for f in dataclasses.fields(p.aero)]
     return tuple(float(x) for x in v)
+
+
+def _on_axis(radius: float, angle_deg: float) -> tuple:
+    """(x, y) [m] of a hub at ``radius`` and azimuth ``angle_deg``; multiples of 90 deg
+    land exactly on the axes (cos 90 deg would otherwise be 6e-17, not 0)."""
+    quarter = angle_deg / 90.0
+    if quarter == round(quarter):
+        c, s = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[int(round(quarter)) % 4]
+        return radius * c, radius * s
+    a = math.radians(angle_deg)
+    return radius * math.cos(a), radius * math.sin(a)
 
 
 def gain_vector(g) -> tuple:
