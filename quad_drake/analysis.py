@@ -5,10 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.forwarddiff import jacobian
 from pydrake.systems.primitives import ControllabilityMatrix, Linearize
 
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import ROTOR_NAMES, STATE_NAMES, QuadrotorPlant
+from quad_drake.laws import bind, rotation
+from quad_drake.plant import ROTOR_NAMES, STATE_NAMES, QuadrotorPlant, plant_state_from_euler
 
 __all__ = [
     "LinearModel", "linearize_plant_at_hover", "controllability_rank",
@@ -72,6 +74,12 @@ def linearize_plant_at_hover(params: QuadrotorParams | None = None, *,
     The operating point is zero velocity and attitude (except ``yaw`` [rad])
     at ``position`` [m], with every rotor at the hover speed [rad/s]; the
     disturbance input is left unconnected (zero). Inputs are rotor speeds.
+
+    The result is in the Euler 12 coordinates (STATE_NAMES) for every model:
+    the quaternion plant's 13 are reduced to these minimal coordinates with
+    the exact tangent maps of its Euler view (equations.md §10.3), A = T A_q
+    T+ and B = T B_q with T = d(euler_view)/dx_q and T+ =
+    d(plant_state_from_euler)/dx, which drops the quaternion norm's own mode.
     """
     plant = QuadrotorPlant(params, model=model)
     context = plant.CreateDefaultContext()
@@ -79,15 +87,22 @@ def linearize_plant_at_hover(params: QuadrotorParams | None = None, *,
     x0[0:3] = position
     x0[5] = yaw
     u0 = plant.hover_rotor_speeds()
-    context.SetContinuousState(x0)
+    plant.SetFromEuler(context, x0)
     plant.rotor_speeds_input_port.FixValue(context, u0)
     lin = Linearize(
         plant, context,
         input_port_index=plant.rotor_speeds_input_port.get_index(),
         output_port_index=plant.state_output_port.get_index(),
         equilibrium_check_tolerance=1e-9)
-    return LinearModel(A=lin.A(), B=lin.B(), state_names=STATE_NAMES,
+    A, B = lin.A(), lin.B()
+    if model == "quaternion":
+        view = bind(rotation.euler_view, "drake")
+        T = jacobian(lambda x: np.array(view(x)), plant.plant_state_from_euler(x0))
+        T_plus = jacobian(lambda x: plant_state_from_euler(x, model), x0)
+        A, B = T @ A @ T_plus, T @ B
+    return LinearModel(A=A, B=B, state_names=STATE_NAMES,
                        input_names=ROTOR_NAMES, x0=x0, u0=u0)
+
 
 
 def thrust_torque_input_matrix(model: LinearModel, params: QuadrotorParams) -> np.ndarray:

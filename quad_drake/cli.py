@@ -398,8 +398,9 @@ def _main(argv, signals) -> int:
     words = sys.argv[1:] if argv is None else list(argv)
     # Named before parsing: a signal can arrive while the parser is being built.
     command = " ".join(["quad-drake", *[w for w in words if not w.startswith("-")][:1]])
-    enable_cli_progress()
     try:
+        # Inside the try: a signal can arrive while the progress handler is set up too.
+        enable_cli_progress()
         parser = _build_parser()
         args = parser.parse_args(argv)
         command = f"quad-drake {args.command}"

@@ -12,8 +12,9 @@ TRAJECTORY_KINDS = ("quintic", "min_snap")
 FOREST_KINDS = ("scenario", "random")
 #: Scenario.controller_kind: the paper's integral backstepping, or a peer.
 CONTROLLER_KINDS = ("backstepping", "lqr", "geometric")
-#: Scenario.plant_model: full Newton-Euler equations, or the paper's small-angle model.
-PLANT_MODELS = ("newton_euler", "paper")
+#: Scenario.plant_model: full Newton-Euler equations in Euler angles, the paper's
+#: small-angle model, or the Newton-Euler body in quaternion coordinates (no singularity).
+PLANT_MODELS = ("newton_euler", "paper", "quaternion")
 #: Scenario.backend: the modular systems of Fig. 1, plant and controller fused in one
 #: compiled system, or batched (many missions integrated together; one mission alone
 #: flies the fused system).

@@ -89,16 +89,18 @@ class StepRecorder:
     diagram: the simulated Diagram; ports: name -> OutputPort (of any
     subsystem) to log; state_system: the system whose first ``state_size``
     continuous states are logged as "state" (the plant's), read from the
-    diagram's state vector directly. Call ``record(root_context, x)`` from the
+    diagram's state vector directly and, with ``state_view``, mapped by
+    state_view(states (state_size, N)) (the quaternion plant's Euler view). Call ``record(root_context, x)`` from the
     simulator's monitor (Drake also calls it after Initialize: t = 0).
     """
 
     def __init__(self, diagram, ports: dict, *, state_system, state_size: int = 12,
-                 batch=None):
+                 batch=None, state_view=None):
         self.diagram = diagram
         self._ports = [(name, port, port.get_system()) for name, port in ports.items()]
         self._state_system = state_system
         self._state_size = state_size
+        self._state_view = state_view
         # (system, f): f(times, that system's continuous states (n, N)) -> {name: (rows, N)}
         # gives some of the ports' values at once; the rest are evaluated point by point.
         self._batch = batch
@@ -136,6 +138,11 @@ class StepRecorder:
         self._discrete.append(discrete)
 
     @property
+    def empty(self) -> bool:
+        """Whether nothing has been recorded yet."""
+        return not self._times
+
+    @property
     def end_time(self) -> float:
         """The last recorded time [s]."""
         return self._times[-1]
@@ -168,7 +175,8 @@ class StepRecorder:
             ports = [entry for entry in ports if entry[0] not in data]
         if ports:
             data.update(self._evaluate_ports(ports, times, x, record_times, context_from))
-        data["state"] = x[self._state_slice]
+        data["state"] = (x[self._state_slice] if self._state_view is None
+                         else self._state_view(x[self._state_slice]))
         data["time"] = times
         return data
 

@@ -25,7 +25,8 @@ from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, Sen
                                      WindForce)
 from quad_drake.kinds import BACKENDS
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import QuadrotorPlant
+from quad_drake.plant import (KinematicsFromEuler, QuadrotorPlant, euler_states,
+                              plant_state_from_euler, state_size)
 from quad_drake.recording import RECORDINGS, StepRecorder
 
 __all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
@@ -229,7 +230,15 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                                              SensorNoise(disturbances.sensor_noise))
         builder.Connect(plant.state_output_port, loop.sensor.state_input_port)
         loop.controller_state_port = loop.sensor.measured_state_output_port
-    if not fused:
+    if not fused and getattr(ctrl, "reads_kinematics", False):
+        kinematics = plant.kinematics_output_port
+        if loop.sensor is not None:
+            # The sensor measures the Euler 12-state: its kinematics view is the controller's.
+            converter = builder.AddNamedSystem("measured_kinematics", KinematicsFromEuler())
+            builder.Connect(loop.controller_state_port, converter.state_input_port)
+            kinematics = converter.kinematics_output_port
+        builder.Connect(kinematics, ctrl.state_input_port)
+    elif not fused:
         builder.Connect(loop.controller_state_port, ctrl.state_input_port)
     elif loop.sensor is not None:
         builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
@@ -386,13 +395,18 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     lo = tuple(bounds[0]) if bounds is not None else (-math.inf,) * 3
     hi = tuple(bounds[1]) if bounds is not None else (math.inf,) * 3
     max_distance2, max_speed2 = max_distance ** 2, max_speed ** 2
-    max_pitch = MAX_PITCH
+    # The quaternion plant has no singular pitch; its velocity follows the quaternion.
+    quaternion = plant.model == "quaternion"
+    max_pitch = math.inf if quaternion else MAX_PITCH
+    n, velocity = state_size(plant.model), 7 if quaternion else 6
 
     def inside(x) -> bool:
-        px, py, pz, _, pitch, _, vx, vy, vz = x[:9]
+        px, py, pz = x[:3]
+        vx, vy, vz = x[velocity:velocity + 3]
         return (math.isfinite(sum(x)) and lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1]
                 and lo[2] <= pz <= hi[2] and px * px + py * py + pz * pz <= max_distance2
-                and vx * vx + vy * vy + vz * vz <= max_speed2 and abs(pitch) <= max_pitch)
+                and vx * vx + vy * vy + vz * vz <= max_speed2
+                and (quaternion or abs(x[4]) <= max_pitch))
 
     # Watchdog bookkeeping, updated once per step: the previous step's time,
     # short steps in a row, the steps and start time of the current step
@@ -416,8 +430,13 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
         else:
             x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector(
             ).CopyToVector()
-        if not inside(x[:12].tolist()):
-            reason = reason_outside_envelope(x, max_distance, max_speed, bounds)
+        if not inside(x[:n].tolist()):
+            euler = x[:12] if not quaternion or not np.all(np.isfinite(x[:n])) \
+                else euler_states(x[:n, None], plant.model)[:, 0]
+            reason = reason_outside_envelope(euler, max_distance, max_speed, bounds)
+            if recorder is not None and recorder.empty and np.all(np.isfinite(root_state)):
+                # A start outside the envelope: its logs hold that one state.
+                recorder.record(root_context, root_state)
             # Failed(None, ...): passing the Python plant here crashes pydrake 1.51.1.
             return EventStatus.Failed(None, f"{_DIVERGED} t = {t:.4f} s: {reason}")
         if recorder is not None:
@@ -465,8 +484,8 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
 
     config: Drake SimulatorConfig (scheme, accuracy, max step); default RK3
         with error control at accuracy 1e-6 and max step 10 ms.
-    initial_state: the plant's 12-state at t = 0 (default: at rest at the
-        reference's start, level).
+    initial_state: the Euler 12-state at t = 0 (default: at rest at the
+        reference's start, level); a quaternion plant starts at the same attitude.
     progress: optional callback progress(t, duration), called every ~0.1 s of
         simulated time.
     breakpoints: times [s] the integrator must stop at, e.g. the edges of a
@@ -474,7 +493,7 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     watchdog: limits on the integrator's progress (None: no limits).
     Raises SimulationError when Drake stops the run, SimulationDiverged (a
     SimulationError) when the state stops being finite or leaves |p| <= max_distance [m], |v| <= max_speed [m/s],
-    |pitch| < 90 deg, or the box ``bounds`` = (min, max) [m] when given, and
+    |pitch| < 90 deg (the Euler plants only), or the box ``bounds`` = (min, max) [m] when given, and
     SimulationStalled (a SimulationError) when the watchdog's limits are hit.
     Every error carries the logs recorded until then.
     Returns (logs, stats) with stats: wall_time [s] (simulation and sampling),
@@ -499,21 +518,26 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     plant_context = loop.plant.GetMyMutableContextFromRoot(context)
     # The plant's state comes first; a fused loop's integrals follow it.
     x0 = plant_context.get_continuous_state_vector().CopyToVector()
-    x0[:12] = np.asarray(initial_state, float)
+    plant_state = plant_state_from_euler(initial_state, loop.plant.model)
+    x0[:plant_state.size] = plant_state
     plant_context.SetContinuousState(x0)
     if bounds is not None:
         bounds = (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
     # Without periodic loggers every step the integrator takes is recorded.
+    model = loop.plant.model
     recorder = None if loop.loggers else StepRecorder(
         diagram, {name: port for name, port in loop.log_ports.items() if name != "state"},
-        state_system=loop.plant, batch=loop.batch_sampler)
+        state_system=loop.plant, batch=loop.batch_sampler, state_size=state_size(model),
+        state_view=(lambda states: euler_states(states, model)) if model == "quaternion"
+        else None)
     simulator.set_monitor(_monitor(loop.plant, max_distance, max_speed, bounds, watchdog,
                                    recorder, progress, duration))
-    simulator.Initialize()
     # The integrator stops at the breakpoints only.
     stops = {duration} | {float(t) for t in breakpoints if 0 < t < duration}
     start = time.perf_counter()
     try:
+        # Inside the try: the monitor already judges the initial state.
+        simulator.Initialize()
         for stop in sorted(stops):
             simulator.AdvanceTo(stop)
     except RuntimeError as e:

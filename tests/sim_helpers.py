@@ -10,8 +10,25 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.controller import GeometricConfig, GeometricController, LqrConfig, LqrController
+from quad_drake.laws import bind
+from quad_drake.laws.rotation import kinematics_from_euler
 from quad_drake.params import QuadrotorParams
 from quad_drake.simulation import constant_reference, simulate_tracking
+
+def controller_view(controller, state):
+    """What ``controller``'s state input reads for the Euler 12-state ``state`` (any scalar):
+    the state itself, or its kinematics view (laws.rotation) for the geometric controller."""
+    if getattr(controller, "reads_kinematics", False):
+        return np.array(bind(kinematics_from_euler, "drake")(state))
+    return state
+
+
+def plant_output_for(plant, controller):
+    """The plant's output port that ``controller``'s state input connects to."""
+    if getattr(controller, "reads_kinematics", False):
+        return plant.kinematics_output_port
+    return plant.state_output_port
+
 
 #: The peer controllers' settings the peer tests cover, each built for the OS4 vehicle.
 PEER_CONTROLLERS = {

@@ -25,6 +25,7 @@ from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.simulation import simulate
+from sim_helpers import plant_output_for
 
 FIXED_STEP = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False,
                              max_step_size=0.01)
@@ -34,7 +35,7 @@ def _modular(params, gains, plant_params, model, tau):
     b = DiagramBuilder()
     plant = b.AddSystem(QuadrotorPlant(plant_params, model=model))
     ctrl = b.AddSystem(IntegralBacksteppingController(params, gains))
-    b.Connect(plant.state_output_port, ctrl.state_input_port)
+    b.Connect(plant_output_for(plant, ctrl), ctrl.state_input_port)
     speeds, motor = ctrl.rotor_speeds_output_port, None
     if tau > 0:
         motor = b.AddSystem(MotorDynamics(tau))

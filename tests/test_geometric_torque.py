@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from quad_drake.controller import GeometricConfig, GeometricController
 from quad_drake.params import QuadrotorParams
+from sim_helpers import controller_view
 
 P = QuadrotorParams()
 CONFIG = GeometricConfig(attitude_derivatives="zero")
@@ -56,7 +57,8 @@ def test_torque_is_lees_law_with_the_gyroscopic_term_cancelled():
     p_d, yaw_d = np.array([0.0, 0.0, 2.0]), 0.5
     controller = GeometricController(P, CONFIG)
     context = controller.CreateDefaultContext()
-    controller.state_input_port.FixValue(context, np.concatenate([p, euler, v, euler_rates]))
+    controller.state_input_port.FixValue(context, controller_view(
+        controller, np.concatenate([p, euler, v, euler_rates])))
     controller.reference_input_port.FixValue(context, np.concatenate([p_d, np.zeros(6)]))
     controller.yaw_reference_input_port.FixValue(context, [yaw_d])
     f, M, omega, e_R = lee_thrust_and_torque(p, v, euler, euler_rates, p_d, yaw_d)

@@ -19,10 +19,10 @@ from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 
 from quad_drake.config import ConfigError
-from sim_helpers import PEER_CONTROLLERS
+from sim_helpers import PEER_CONTROLLERS, controller_view, plant_output_for
 from quad_drake.controller import (GeometricConfig, GeometricController, LqrConfig,
                                    LqrController)
-from quad_drake.laws.geometric import body_rates, rotation_from_euler
+from quad_drake.laws.rotation import kinematics_from_euler, rotation_from_euler
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant, quadrotor_derivatives
 from quad_drake.simulation import add_tracking_loop, constant_reference, simulate, with_hold
@@ -38,7 +38,7 @@ def _hover_loop(ctrl, *, position=(0.0, 0.0, 1.0), yaw=0.0, disturbance=None):
     b.AddNamedSystem("controller", ctrl)
     ref = b.AddSystem(ConstantVectorSource(np.concatenate([position, np.zeros(6)])))
     yaw_src = b.AddSystem(ConstantVectorSource([yaw]))
-    b.Connect(plant.state_output_port, ctrl.state_input_port)
+    b.Connect(plant_output_for(plant, ctrl), ctrl.state_input_port)
     b.Connect(ref.get_output_port(), ctrl.reference_input_port)
     b.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:
@@ -85,7 +85,8 @@ CONTROLLERS = PEER_CONTROLLERS
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_ports_match_the_backstepping_interface(name):
     ctrl = CONTROLLERS[name]()
-    sizes = {"state_input_port": 12, "reference_input_port": 9, "yaw_reference_input_port": 1,
+    sizes = {"state_input_port": 18 if name.startswith("geometric") else 12,
+             "reference_input_port": 9, "yaw_reference_input_port": 1,
              "rotor_speeds_output_port": 4, "thrust_and_torques_output_port": 4,
              "attitude_reference_output_port": 3}
     for attr, size in sizes.items():
@@ -200,7 +201,7 @@ def test_geometric_rotation_and_body_rates_match_the_plant():
         Rp = np.array(rotation_from_euler(*(eta + h * eta_dot))).T
         Rm = np.array(rotation_from_euler(*(eta - h * eta_dot))).T
         Wh = R.T @ (Rp - Rm) / (2 * h)
-        W = np.array(body_rates(x))
+        W = np.array(kinematics_from_euler(x)[15:])
         np.testing.assert_allclose([Wh[2, 1], Wh[0, 2], Wh[1, 0]], W, atol=1e-7)
         # The plant's accelerations: thrust along R e3, and J Omega_dot =
         # tau - Omega x J Omega + Jr Omega_r (q, -p, 0), which the law inverts.
@@ -208,8 +209,8 @@ def test_geometric_rotation_and_body_rates_match_the_plant():
         xdot = quadrotor_derivatives(x, w, np.zeros(6), P)
         U1, U2, U3, U4 = P.mixing_matrix() @ (w ** 2)
         np.testing.assert_allclose(xdot[6:9], R[:, 2] * U1 / P.mass - [0, 0, G], atol=1e-12)
-        W_next = np.array(body_rates(x + h * xdot))
-        W_prev = np.array(body_rates(x - h * xdot))
+        W_next = np.array(kinematics_from_euler(x + h * xdot)[15:])
+        W_prev = np.array(kinematics_from_euler(x - h * xdot)[15:])
         W_dot = (W_next - W_prev) / (2 * h)
         J = np.diag([P.Ixx, P.Iyy, P.Izz])
         omega_r = w[0] - w[1] + w[2] - w[3]
@@ -330,7 +331,7 @@ def test_scalar_conversion_gives_the_same_outputs(name):
 
     def outputs(system, state_value, scalar=float):
         ctx = system.CreateDefaultContext()
-        system.state_input_port.FixValue(ctx, state_value)
+        system.state_input_port.FixValue(ctx, controller_view(system, state_value))
         system.reference_input_port.FixValue(ctx, np.array([scalar(v) for v in reference]))
         system.yaw_reference_input_port.FixValue(ctx, np.array([scalar(0.3)]))
         if system.needs_jerk_snap:
@@ -362,7 +363,8 @@ def test_scalar_conversion_gives_the_same_outputs(name):
 def test_rotor_speeds_stay_within_the_limits_far_from_hover():
     for ctrl in (LqrController(P), GeometricController(P)):
         ctx = ctrl.CreateDefaultContext()
-        ctrl.state_input_port.FixValue(ctx, np.r_[5.0, -4, 0, 0.4, -0.3, 1.0, np.zeros(6)])
+        ctrl.state_input_port.FixValue(ctx, controller_view(
+            ctrl, np.r_[5.0, -4, 0, 0.4, -0.3, 1.0, np.zeros(6)]))
         ctrl.reference_input_port.FixValue(ctx, np.zeros(9))
         ctrl.yaw_reference_input_port.FixValue(ctx, [0.0])
         if ctrl.needs_jerk_snap:

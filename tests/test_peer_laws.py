@@ -12,7 +12,7 @@ state.
 import numpy as np
 import pytest
 
-from sim_helpers import PEER_CONTROLLERS
+from sim_helpers import PEER_CONTROLLERS, controller_view, plant_output_for
 from quad_drake.controller import GeometricController, LqrController
 from quad_drake.laws import bind
 from quad_drake.laws.geometric import geometric_controller
@@ -44,7 +44,8 @@ def test_compiled_law_equals_the_pydrake_math_law_on_floats(name):
     assert hasattr(compiled, "py_func") and not hasattr(drake, "py_func")
     clipped = 0
     for state, ref, yaw_ref, js, xi in _draws(5, 60):
-        args = (state, ref, yaw_ref, js, xi, *controller.law_parameters)
+        args = (np.array(controller_view(controller, state), float), ref, yaw_ref, js, xi,
+                *controller.law_parameters)
         got, expected = np.array(compiled(*args)), np.array(drake(*args))
         assert got.shape == (15,) and np.all(np.isfinite(got))
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
@@ -61,7 +62,7 @@ def test_system_outputs_are_the_laws_result(name):
     assert has_integrals == (name not in ("lqr_no_integral", "geometric_lee"))
     for state, ref, yaw_ref, js, xi in _draws(9, 10):
         context = controller.CreateDefaultContext()
-        controller.state_input_port.FixValue(context, state)
+        controller.state_input_port.FixValue(context, controller_view(controller, state))
         controller.reference_input_port.FixValue(context, ref)
         controller.yaw_reference_input_port.FixValue(context, [yaw_ref])
         if controller.needs_jerk_snap:
@@ -72,7 +73,8 @@ def test_system_outputs_are_the_laws_result(name):
             context.SetContinuousState(xi)
         else:
             xi = np.zeros(3)
-        expected = np.array(law(state, ref, yaw_ref, js, xi, *controller.law_parameters))
+        expected = np.array(law(controller_view(controller, state), ref, yaw_ref, js, xi,
+                                *controller.law_parameters))
         np.testing.assert_allclose(controller.rotor_speeds_output_port.Eval(context),
                                    expected[0:4], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(controller.thrust_and_torques_output_port.Eval(context),

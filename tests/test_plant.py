@@ -10,7 +10,8 @@ from quad_drake import QuadrotorParams, QuadrotorPlant
 from quad_drake.plant import PLANT_MODELS
 
 P = QuadrotorParams()
-MODELS = PLANT_MODELS
+# The Euler 12-state models; the quaternion plant has its own tests (test_quaternion_plant.py).
+MODELS = tuple(m for m in PLANT_MODELS if m != "quaternion")
 
 
 def xdot(state, omega, disturbance=None, params=P, model="newton_euler"):

@@ -18,6 +18,7 @@ from quad_drake.disturbances.sensor import noise_samples
 from quad_drake.disturbances.wind import air_velocity_samples
 from quad_drake.fused.system import initial_loop_state, loop_parameters, reads_jerk_snap
 from quad_drake.limits import MAX_LOG_SAMPLES
+from quad_drake.plant import euler_states, plant_state_from_euler, state_size
 from quad_drake.recording import piecewise_cubic
 from quad_drake.simulation import (MAX_DISTANCE, MAX_PITCH, MAX_SPEED, SimulationDiverged,
                                    TrackingLogs, Watchdog, reason_outside_envelope,
@@ -102,7 +103,7 @@ class _Record:
 
 
 @njit(cache=True)
-def _first_outside(x, n, active, lo, hi, max_distance, max_speed, max_pitch):
+def _first_outside(x, n, active, lo, hi, max_distance, max_speed, max_pitch, quaternion):
     """The first active mission whose plant state left the envelope (simulation.
     reason_outside_envelope's tests, on the batch's state x), or -1. The limits are
     arguments: numba's cache would keep module constants from an older source."""
@@ -111,15 +112,19 @@ def _first_outside(x, n, active, lo, hi, max_distance, max_speed, max_pitch):
             continue
         b = i * n
         d2, v2 = 0.0, 0.0
-        for j in range(12):
+        # The quaternion plant (13 states, velocity after the quaternion) has no singular
+        # pitch.
+        velocity = b + (7 if quaternion else 6)
+        for j in range(13 if quaternion else 12):
             if not math.isfinite(x[b + j]):
                 return i
         for j in range(3):
             if x[b + j] < lo[i, j] or x[b + j] > hi[i, j]:
                 return i
             d2 += x[b + j] * x[b + j]
-            v2 += x[b + 6 + j] * x[b + 6 + j]
-        if d2 > max_distance ** 2 or v2 > max_speed ** 2 or abs(x[b + 4]) > max_pitch:
+            v2 += x[velocity + j] * x[velocity + j]
+        if d2 > max_distance ** 2 or v2 > max_speed ** 2 or (
+                not quaternion and abs(x[b + 4]) > max_pitch):
             return i
     return -1
 
@@ -138,6 +143,7 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
     record, failed = _Record(), {}
     n, ends = system.n, np.array([m.end_time for m in system.missions])
     lo, hi = bounds
+    model = system.plant_model
 
     watchdog = Watchdog()
     steps = {"previous": None, "small": 0, "count": 0, "window_start": 0.0}
@@ -162,8 +168,9 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
         c = system.GetMyContextFromRoot(root_context)
         x = c.get_continuous_state_vector().CopyToVector()
         record.add(t, x, c.get_discrete_state(system.held_group).CopyToVector())
-        if _first_outside(x, n, system.active, lo, hi, MAX_DISTANCE, MAX_SPEED, MAX_PITCH) >= 0:
-            plant = x.reshape(system.count, n)[:, :12]
+        if _first_outside(x, n, system.active, lo, hi, MAX_DISTANCE, MAX_SPEED, MAX_PITCH,
+                          model == "quaternion") >= 0:
+            plant = euler_states(x.reshape(system.count, n)[:, :state_size(model)].T, model).T
             for i in range(system.count):
                 reason = reason_outside_envelope(plant[i], MAX_DISTANCE, MAX_SPEED,
                                                  (lo[i], hi[i]))
@@ -246,7 +253,8 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
                                   f"{MAX_LOG_SAMPLES:.0e}) at output.log_period = "
                                   f"{scenario.output.log_period!r} s")
             mission = _mission(scenario, reference)
-            mission.x0[:12] = _initial_state(scenario)
+            plant_state = plant_state_from_euler(_initial_state(scenario), scenario.plant_model)
+            mission.x0[:plant_state.size] = plant_state
             flying.append((k, scenario, plan, trajectory, mission))
         except Exception as e:  # noqa: BLE001 - one mission's error is its outcome
             outcomes[k].error = e
@@ -254,7 +262,7 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
     for entry in flying:
         scenario, mission = entry[1], entry[4]
         config = scenario.simulator
-        key = (mission.x0.size, config.integration_scheme, config.accuracy,
+        key = (mission.x0.size, scenario.plant_model, config.integration_scheme, config.accuracy,
                config.max_step_size, config.use_error_control)
         groups.setdefault(key, []).append(entry)
     for entries in groups.values():

@@ -9,7 +9,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.laws import batch as lb
 from quad_drake.laws import bind, warm_up
-from quad_drake.laws.closed_loop import N_OUTPUTS, P_TAU
+from quad_drake.laws.closed_loop import N_OUTPUTS, P_QUATERNION, P_TAU
+from quad_drake.plant import euler_states, state_size
 
 __all__ = ["MissionArrays", "BatchedQuadrotorLoops", "pack_missions"]
 
@@ -113,8 +114,15 @@ class BatchedQuadrotorLoops(LeafSystem):
         if len(sizes) != 1:
             raise ValueError(f"BatchedQuadrotorLoops: the missions' state sizes differ "
                              f"({sorted(sizes)}); batch missions of one layout together")
+        models = {bool(m.parameters[P_QUATERNION]) for m in missions}
+        if len(models) != 1:
+            raise ValueError("BatchedQuadrotorLoops: the missions mix the quaternion plant "
+                             "with the Euler ones; batch missions of one plant together")
         self.missions = missions
         self.count, self.n = len(missions), sizes.pop()
+        #: The plant's coordinates: "quaternion" or the Euler ones ("newton_euler" stands
+        #: for both Euler models, whose states read alike).
+        self.plant_model = "quaternion" if models.pop() else "newton_euler"
         # Jerk and snap when a mission reads them (backstepping's flatness or a peer's).
         self.orders = 5 if any(m.needs_jerk_snap for m in missions) else 3
         self.arrays = pack_missions(missions)
@@ -189,7 +197,8 @@ class BatchedQuadrotorLoops(LeafSystem):
                       np.ascontiguousarray(noise_index, dtype=np.int64), a["breaks"],
                       a["coefficients"], a["air"], a["noise"][i], refs, measured, outputs)
         m = self.missions[i]
-        data = {"time": np.asarray(times, float), "state": states[:12],
+        data = {"time": np.asarray(times, float),
+                "state": euler_states(states[:state_size(self.plant_model)], self.plant_model),
                 "reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
                 "thrust_and_torques": outputs[:, 4:8].T,
                 "attitude_reference": outputs[:, 8:11].T}

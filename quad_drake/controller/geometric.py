@@ -15,9 +15,11 @@ world and body z axes point down; here both point up (docs/equations.md
           - J (hat(Omega) R^T R_d Omega_d - R^T R_d Omega_d_dot)     [N m] (Lee 16)
 
 with ki = 0 giving Lee's law exactly (the integral is this module's option,
-frozen while the mixer clips). R is built from the plant's ZYX Euler angles
-(docs/equations.md §1.2) and Omega = W(eta)^-1 eta_dot (§1.4). The law,
-one source for every scalar type: quad_drake.laws.geometric.
+frozen while the mixer clips). R and Omega are read directly from the
+plant's kinematics output (quad_drake.laws.rotation; for the Euler plants
+R(eta) of §1.2 and Omega = W(eta)^-1 eta_dot of §1.4), so with the
+quaternion plant (§10) no attitude is singular. The law, one source for
+every scalar type: quad_drake.laws.geometric.
 
 Omega_d and Omega_d_dot come from differentiating R_d twice (the yaw
 reference is a constant input, so psi_d_dot = psi_d_ddot = 0), with F_d_dot
@@ -112,7 +114,7 @@ def GeometricController_(T):
 
             name: GeometricController
             input_ports:
-            - state
+            - kinematics
             - reference
             - yaw_reference
             - reference_jerk_snap ("flatness" and "model" attitude derivatives)
@@ -121,7 +123,9 @@ def GeometricController_(T):
             - thrust_and_torques
             - attitude_reference
 
-        - state (12): the plant's state (m, rad, m/s, rad/s).
+        - kinematics (18): the plant's kinematics output (position [m],
+          velocity [m/s], R's columns, body rates [rad/s]): R directly, so
+          any attitude is fine (100 deg pitch, upside down).
         - reference (9): desired position [m], velocity [m/s], acceleration [m/s^2].
         - yaw_reference (1): desired yaw [rad] (b1c's heading).
         - reference_jerk_snap (6): desired jerk [m/s^3] and snap [m/s^4].
@@ -145,7 +149,7 @@ def GeometricController_(T):
                 (np.array(vehicle_vector(self.params)), np.array(geometric_gains(self.config)),
                  DERIVATIVE_SOURCES[self.config.attitude_derivatives]),
                 jerk_snap=self.config.attitude_derivatives != "zero",
-                integral=self.config.ki > 0)
+                integral=self.config.ki > 0, kinematics=True)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.config, converter=converter)

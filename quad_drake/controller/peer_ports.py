@@ -7,6 +7,9 @@ quad_drake.laws.geometric.geometric_controller) of
 
     (state (12), reference (9), yaw_reference, jerk_snap (6), integrals (3), *parameters)
 
+(the geometric law reads the plant's kinematics view (18) instead of the
+Euler 12-state: its input port is then "kinematics", and ``reads_kinematics``
+is True)
 returning the 15-tuple (rotor speeds [rad/s] (4), requested U1..U4 (4),
 attitude reference [rad] (3), the mixer's clipping, the integrals'
 derivatives (3)). It is evaluated once per context; the three outputs and
@@ -18,6 +21,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import ValueProducer
 
 from quad_drake.laws import bind, target_for, warm_up
+from quad_drake.laws.rotation import N_KINEMATICS
 
 __all__ = ["PeerControllerPorts"]
 
@@ -36,14 +40,22 @@ class PeerControllerPorts:
     """
 
     def _declare_peer_ports(self, T, law, parameters, *, jerk_snap: bool,
-                            integral: bool) -> None:
+                            integral: bool, kinematics: bool = False) -> None:
         """Binds ``law`` for T with its trailing ``parameters`` (compiled now for float) and
-        declares the ports, the law cache and (``integral``) 3 position-error integrals [m s]."""
+        declares the ports, the law cache and (``integral``) 3 position-error integrals [m s].
+        ``kinematics``: the law reads the kinematics view (18) on an input port of that
+        name, not the Euler 12-state on "state"; either is ``state_input_port``."""
         self._integral = integral
         self._law = bind(law, target_for(T))
         self.law_parameters = tuple(parameters)
-        warm_up(self._law, np.zeros(12), np.zeros(9), 0.0, _ZEROS6, _ZEROS3, *self.law_parameters)
-        self.state_input_port = self.DeclareVectorInputPort("state", 12)
+        self.reads_kinematics = kinematics
+        size = N_KINEMATICS if kinematics else 12
+        at_rest = np.zeros(size)
+        if kinematics:
+            at_rest[6:15] = np.eye(3).ravel()
+        warm_up(self._law, at_rest, np.zeros(9), 0.0, _ZEROS6, _ZEROS3, *self.law_parameters)
+        self.state_input_port = self.DeclareVectorInputPort(
+            "kinematics" if kinematics else "state", size)
         self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
         self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
         inputs = [self.state_input_port, self.reference_input_port,

@@ -17,7 +17,8 @@ from quad_drake.laws.geometric import N_GEOMETRIC
 from quad_drake.laws.layout import (DERIVATIVES_FILTER, S_DERIVATIVES, backstepping_switches,
                                     gain_vector, vehicle_vector)
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import PLANT_MODELS
+from quad_drake.laws.rotation import euler_view
+from quad_drake.plant import PLANT_MODELS, plant_state_from_euler, state_size
 
 __all__ = ["FusedQuadrotorLoop", "loop_parameters", "initial_loop_state", "reads_jerk_snap"]
 
@@ -50,8 +51,8 @@ def loop_parameters(params: QuadrotorParams, gains: BacksteppingGains,
     return closed_loop.pack_parameters(
         np.array(vehicle_vector(params)), np.array(gain_vector(gains)),
         np.array(backstepping_switches(gains, params), dtype=np.int64),
-        np.array(vehicle_vector(plant_params)), model == "paper", motor_time_constant, kind,
-        K, k, switch, states)
+        np.array(vehicle_vector(plant_params)), model == "paper", model == "quaternion",
+        motor_time_constant, kind, K, k, switch, states)
 
 
 def reads_jerk_snap(gains: BacksteppingGains, controller=None) -> bool:
@@ -71,7 +72,10 @@ def initial_loop_state(parameters: np.ndarray, hover_rotor_speed: float) -> np.n
     else:
         controller = int(parameters[closed_loop.P_STATES])
     motor = parameters[closed_loop.P_TAU] > 0
-    x0 = np.zeros(12 + controller + (4 if motor else 0))
+    quaternion = parameters[closed_loop.P_QUATERNION] != 0
+    plant = closed_loop.plant_size(quaternion)
+    x0 = np.zeros(plant + controller + (4 if motor else 0))
+    x0[:plant] = plant_state_from_euler(np.zeros(12), "quaternion" if quaternion else "newton_euler")
     if motor:
         x0[-4:] = hover_rotor_speed
     return x0
@@ -100,9 +104,9 @@ class FusedQuadrotorLoop(LeafSystem):
     IntegralBacksteppingController: reference (9) [m, m/s, m/s^2],
     yaw_reference (1) [rad], reference_jerk_snap (6) [m/s^3, m/s^4],
     disturbance (6) world force [N] then body torque [N m] (unconnected:
-    zero), measured_state (12) the plant state as the controller sees it (a
-    sensor's output; unconnected: the true state); state (12) the plant
-    state, rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4)
+    zero), measured_state (12) the Euler 12-state as the controller sees it (a
+    sensor's output; unconnected: the true state); state (12) the plant's
+    Euler view (QuadrotorPlant's "state"), rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4)
     U1..U4 [N, N, N, N m],
     attitude_reference (3) [rad]; actual_rotor_speeds (4) [rad/s] are the
     motor lag's states.
@@ -111,8 +115,9 @@ class FusedQuadrotorLoop(LeafSystem):
     ``gains``, or ``controller``: a (float) LqrController or
     GeometricController, whose law and parameters it takes.
 
-    Continuous state: the plant's 12 first (so whatever reads the plant's
-    state from the context reads them), then the controller's (backstepping:
+    Continuous state: the plant's first (12, or 13 for model "quaternion":
+    QuadrotorPlant's state, so whatever reads the plant's state from the
+    context reads them), then the controller's (backstepping:
     the position and attitude integrals (3 + 3) and the command filter's 4 in
     "filter" mode; a peer: its 3 integrals if it has them), and the 4 actual
     rotor speeds when motor_time_constant > 0 (default: the plant's hover
@@ -154,16 +159,21 @@ class FusedQuadrotorLoop(LeafSystem):
         self.measured_state_input_port = self.DeclareVectorInputPort("measured_state", 12)
         x0 = initial_loop_state(self._parameters, self.plant_params.hover_rotor_speed())
         self._n = n = x0.size
+        self.state_size = state_size(model)
         self.DeclareContinuousState(BasicVector(x0))
-        self._zeros6 = np.zeros(6)
+        self._zeros6, self._true_state = np.zeros(6), np.zeros(0)
         self._xdot, self._outputs_scratch = np.empty(n), np.empty(N_OUTPUTS)
         # Compile (or load from numba's cache) now, at build time: a first
         # compile inside a simulation would take seconds of its wall time.
-        self._call(x0, x0[:12], np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
-                   np.empty(N_OUTPUTS))
-        warm_up(self._outputs_law, x0[None, :].copy(), x0[None, :12].copy(), np.zeros((1, 9)),
+        for xm in (self._true_state, np.zeros(12)):
+            self._call(x0, xm, np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
+                       np.empty(N_OUTPUTS))
+        warm_up(self._outputs_law, x0[None, :].copy(), np.zeros((1, 0)), np.zeros((1, 9)),
                 np.zeros((1, 6)), 0.0, np.zeros((1, 6)), self._parameters, np.empty(n),
                 np.empty((1, N_OUTPUTS)))
+        self._euler_view = bind(euler_view, "numba") if model == "quaternion" else None
+        if self._euler_view is not None:
+            warm_up(self._euler_view, x0)
         # One evaluation per context gives the derivative and all three logged
         # outputs: [xdot (n), rotor_speeds, thrust_and_torques, attitude_reference].
         self._evaluation = self.DeclareCacheEntry(
@@ -222,7 +232,7 @@ class FusedQuadrotorLoop(LeafSystem):
                    if self.needs_jerk_snap else np.zeros((count, 6)))
             outputs = np.empty((count, N_OUTPUTS))
             rows = np.ascontiguousarray(states.T)
-            self._outputs_law(rows, np.ascontiguousarray(rows[:, :12]), refs, jss, float(yaw),
+            self._outputs_law(rows, np.zeros((count, 0)), refs, jss, float(yaw),
                               np.ascontiguousarray(np.tile(dist, (count, 1))),
                               self._parameters, np.empty(self._n), outputs)
             data = {"reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
@@ -245,7 +255,7 @@ class FusedQuadrotorLoop(LeafSystem):
         port = self.disturbance_input_port
         dist = port.Eval(context) if port.HasValue(context) else self._zeros6
         port = self.measured_state_input_port
-        xm = port.Eval(context) if port.HasValue(context) else x
+        xm = port.Eval(context) if port.HasValue(context) else self._true_state
         self._law(x, xm, self.reference_input_port.Eval(context), js,
                   self.yaw_reference_input_port.Eval(context)[0], dist, self._parameters, xdot,
                   outputs)
@@ -254,7 +264,9 @@ class FusedQuadrotorLoop(LeafSystem):
         self._law(x, xm, reference, jerk_snap, yaw, disturbance, self._parameters, xdot, outputs)
 
     def _calc_state(self, context, output):
-        output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:12])
+        x = context.get_continuous_state_vector().CopyToVector()
+        output.SetFromVector(x[:12] if self._euler_view is None
+                             else np.array(self._euler_view(x)))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         # Computed here rather than through the outputs' cache entry: during a simulation

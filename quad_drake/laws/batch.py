@@ -12,7 +12,8 @@ push flags (N) then the held noise sample indices (N; -1 without a sensor).
 import numpy as np
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.closed_loop import N_PARAMETERS, packed_closed_loop
+from quad_drake.laws.closed_loop import N_PARAMETERS, P_QUATERNION, packed_closed_loop
+from quad_drake.laws.rotation import euler_view
 from quad_drake.laws.reference import reference_derivatives
 from quad_drake.laws.sources import measured, pulse
 from quad_drake.laws.wind import drag_force, sampled_value
@@ -42,9 +43,12 @@ N_INTS = 4
 @law
 def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficients, air, noise,
                    ref, js, xm, dist):
-    """One mission's reference (9), jerk and snap (6), measured state (12) and disturbance
-    (6) at time t and state x, into ref, js, xm and dist; p, q: its float and int row,
-    noise: its noise samples (K, 12)."""
+    """One mission's reference (9), jerk and snap (6), measured Euler state (12) and
+    disturbance (6) at time t and state x, into ref, js, xm and dist; p, q: its float and
+    int row, noise: its noise samples (K, 12). Returns what the controller reads: xm, or
+    (no sensor) an empty slice of it, the true state."""
+    quaternion = p[F_LOOP + P_QUATERNION] != 0
+    velocity = 7 if quaternion else 6
     derivatives = np.empty((5, 3))
     reference_derivatives(breaks, coefficients, q[I_SEGMENTS], q[I_SEGMENTS + 1], t, orders,
                           derivatives)
@@ -52,9 +56,14 @@ def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficient
         ref[r], ref[3 + r], ref[6 + r] = derivatives[0, r], derivatives[1, r], derivatives[2, r]
         js[r] = derivatives[3, r] if orders > 3 else 0.0
         js[3 + r] = derivatives[4, r] if orders > 4 else 0.0
-    for j in range(12):
-        xm[j] = measured(x[j], p[F_BIAS + j], noise[noise_index, j]) if noise_index >= 0 \
-            else x[j]
+    if noise_index >= 0:
+        if quaternion:
+            e = euler_view(x)
+            for j in range(12):
+                xm[j] = measured(e[j], p[F_BIAS + j], noise[noise_index, j])
+        else:
+            for j in range(12):
+                xm[j] = measured(x[j], p[F_BIAS + j], noise[noise_index, j])
     for j in range(6):
         dist[j] = p[F_CONSTANT + j]
     count = q[I_AIR_COUNT]
@@ -64,11 +73,13 @@ def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficient
         fx, fy, fz = drag_force(
             p[F_WIND_K], sampled_value(samples, 0, period, count, t),
             sampled_value(samples, 1, period, count, t),
-            sampled_value(samples, 2, period, count, t), x[6], x[7], x[8])
+            sampled_value(samples, 2, period, count, t), x[velocity], x[velocity + 1],
+            x[velocity + 2])
         dist[0], dist[1], dist[2] = dist[0] + fx, dist[1] + fy, dist[2] + fz
     if push_on != 0:
         for j in range(3):
             dist[j] = dist[j] + pulse(p[F_PUSH + j], 1.0)
+    return xm[:12] if noise_index >= 0 else xm[:0]
 
 
 @law
@@ -85,9 +96,9 @@ def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, breaks,
                 XDOT[base + j] = 0.0
             continue
         x, p, q = X[base:base + n], floats[i], ints[i]
-        mission_inputs(t, x, p, q, orders, held[i], int(held[count + i]), breaks, coefficients,
-                       air, noise[i], ref, js, xm, dist)
-        packed_closed_loop(x, xm, ref, js, p[F_YAW], dist, p[F_LOOP:F_CONSTANT],
+        seen = mission_inputs(t, x, p, q, orders, held[i], int(held[count + i]), breaks,
+                              coefficients, air, noise[i], ref, js, xm, dist)
+        packed_closed_loop(x, seen, ref, js, p[F_YAW], dist, p[F_LOOP:F_CONSTANT],
                            XDOT[base:base + n], out)
 
 
@@ -100,7 +111,7 @@ def mission_outputs(times, states, p, q, orders, push_on, noise_index, breaks, c
     js, dist = np.empty(6), np.empty(6)
     xdot = np.empty(states.shape[1])
     for s in range(times.shape[0]):
-        mission_inputs(times[s], states[s], p, q, orders, push_on[s], noise_index[s], breaks,
-                       coefficients, air, noise, refs[s], js, measured[s], dist)
-        packed_closed_loop(states[s], measured[s], refs[s], js, p[F_YAW], dist,
+        seen = mission_inputs(times[s], states[s], p, q, orders, push_on[s], noise_index[s],
+                              breaks, coefficients, air, noise, refs[s], js, measured[s], dist)
+        packed_closed_loop(states[s], seen, refs[s], js, p[F_YAW], dist,
                            p[F_LOOP:F_CONSTANT], xdot, outputs[s])

@@ -20,43 +20,53 @@ from quad_drake.laws.layout import (DERIVATIVES_FILTER, DERIVATIVES_FLATNESS, N_
 from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE, freeze, mix
 from quad_drake.laws.motor import motor_lag
 from quad_drake.laws.position import position_command
+from quad_drake.laws.quaternion_body import quaternion_body_derivatives
 from quad_drake.laws.rigid_body import rigid_body_derivatives
+from quad_drake.laws.rotation import (N_KINEMATICS, N_QUATERNION_STATE, euler_view,
+                                      kinematics_from_euler, kinematics_from_quaternion)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["closed_loop", "packed_closed_loop", "closed_loop_outputs", "pack_parameters",
-           "FILTER_AT", "N_OUTPUTS",
+           "plant_size", "N_OUTPUTS",
            "CONTROLLER_BACKSTEPPING", "CONTROLLER_LQR", "CONTROLLER_GEOMETRIC"]
 
-FILTER_AT = 18  # the command filter's 4 states follow the plant's 12 and the 6 integrals
 N_OUTPUTS = 11  # rotor_speeds (4), thrust_and_torques (4), attitude_reference (3)
 CONTROLLER_BACKSTEPPING, CONTROLLER_LQR, CONTROLLER_GEOMETRIC = 0, 1, 2
 
 
 @law
-def _backstepping(x, xm, ref, js, yaw_ref, cv, g, s, xdot, out):
-    """The integral backstepping controller's states' derivatives into xdot[12:], its
-    logged outputs into out[4:11]; returns the commanded rotor speeds and where the
-    controller's states end."""
+def plant_size(quaternion):
+    """The plant's states at the front of the loop state: 13 (quaternion) or 12 (Euler)."""
+    return N_QUATERNION_STATE if quaternion else 12
+
+
+@law
+def _backstepping(x, xm, ref, js, yaw_ref, cv, g, s, base, xdot, out):
+    """The integral backstepping controller's states' derivatives into xdot[base:] (its
+    states follow the plant's ``base``), its logged outputs into out[4:11]; returns the
+    commanded rotor speeds and where the controller's states end."""
     small_angle = s[S_PAPER_FAITHFUL] != 0
     mode = s[S_DERIVATIVES]
-    Ux, Uy, Uz, ex, ey, ez = position_command(xm, ref, x[12:15], g, not small_angle)
+    Ux, Uy, Uz, ex, ey, ez = position_command(xm, ref, x[base:base + 3], g, not small_angle)
     heading = xm[5] if s[S_HEADING_MEASURED] != 0 else yaw_ref
     U1, roll_d, pitch_d, shortfall = solve((Ux, Uy, Uz), heading, cv, g)
     d0, d1, d2, d3, d4, d5 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    end = FILTER_AT
+    # The command filter's 4 states follow the 6 integrals.
+    filter_at = base + 6
+    end = filter_at
     if mode == DERIVATIVES_FILTER:
-        f = x[FILTER_AT:FILTER_AT + 4]
+        f = x[filter_at:filter_at + 4]
         acc0, acc1 = filter_accelerations(roll_d, pitch_d, f, g)
-        xdot[FILTER_AT], xdot[FILTER_AT + 1] = f[2], f[3]
-        xdot[FILTER_AT + 2], xdot[FILTER_AT + 3] = acc0, acc1
+        xdot[filter_at], xdot[filter_at + 1] = f[2], f[3]
+        xdot[filter_at + 2], xdot[filter_at + 3] = acc0, acc1
         roll_d, pitch_d = f[0], f[1]
         d0, d1, d3, d4 = f[2], f[3], acc0, acc1
-        end = FILTER_AT + 4
+        end = filter_at + 4
     elif mode == DERIVATIVES_FLATNESS:
         d0, d1, d2, d3, d4, d5 = flatness_feedforward(ref, js, heading, cv, g)
     clip = s[S_MIXER_CLIP] != 0
     U2, U3, U4, e0, e1, e2 = attitude_torques(
-        xm, (roll_d, pitch_d, yaw_ref), (d0, d1, d2, d3, d4, d5), x[15:18], U1, cv, g,
+        xm, (roll_d, pitch_d, yaw_ref), (d0, d1, d2, d3, d4, d5), x[base + 3:base + 6], U1, cv, g,
         small_angle, s[S_GYRO] != 0, clip)
     w0, w1, w2, w3, clipping = mix(U1, U2, U3, U4, cv, clip)
     enabled_attitude, enabled_position = 1.0, 1.0
@@ -65,38 +75,69 @@ def _backstepping(x, xm, ref, js, yaw_ref, cv, g, s, xdot, out):
         enabled_position = enabled_attitude
         if not small_angle:
             enabled_position = enabled_position * freeze(shortfall, SHORTFALL_FREEZE_SCALE)
-    xdot[12], xdot[13], xdot[14] = ex * enabled_position, ey * enabled_position, \
-        ez * enabled_position
-    xdot[15], xdot[16], xdot[17] = e0 * enabled_attitude, e1 * enabled_attitude, \
-        e2 * enabled_attitude
+    xdot[base], xdot[base + 1], xdot[base + 2] = ex * enabled_position, \
+        ey * enabled_position, ez * enabled_position
+    xdot[base + 3], xdot[base + 4], xdot[base + 5] = e0 * enabled_attitude, \
+        e1 * enabled_attitude, e2 * enabled_attitude
     out[4], out[5], out[6], out[7] = U1, U2, U3, U4
     out[8], out[9], out[10] = roll_d, pitch_d, yaw_ref
     return w0, w1, w2, w3, end
 
 
 @law
-def _peer(x, xm, ref, js, yaw_ref, cv, kind, K, k, switch, states, xdot, out):
-    """A peer controller's (LQR or geometric) integrals' derivatives into xdot[12:12 +
-    states], its logged outputs into out[4:11]; returns the commanded rotor speeds and
-    where its states end."""
-    xi = x[12:15] if states > 0 else np.zeros(3)
+def _peer(x, xm, xk, ref, js, yaw_ref, cv, kind, K, k, switch, states, base, xdot, out):
+    """A peer controller's (LQR on the Euler view xm, geometric on the kinematics view xk)
+    integrals' derivatives into xdot[base:base + states], its logged outputs into
+    out[4:11]; returns the commanded rotor speeds and where its states end."""
+    xi = x[base:base + 3] if states > 0 else np.zeros(3)
     if kind == CONTROLLER_LQR:
         r = lqr_controller(xm, ref, yaw_ref, js, xi, K, cv, switch)
     else:
-        r = geometric_controller(xm, ref, yaw_ref, js, xi, cv, k, switch)
+        r = geometric_controller(xk, ref, yaw_ref, js, xi, cv, k, switch)
     for j in range(states):
-        xdot[12 + j] = r[12 + j]
+        xdot[base + j] = r[12 + j]
     for j in range(7):
         out[4 + j] = r[4 + j]
-    return r[0], r[1], r[2], r[3], 12 + states
+    return r[0], r[1], r[2], r[3], base + states
 
 
 @law
-def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_tau, kind, K, k,
-                switch, states, xdot, out):
+def _views(x, xm, quaternion, kinematics):
+    """The controller's Euler view (12) and, when ``kinematics``, its kinematics view (18)
+    of the loop state x: from the measured Euler state xm, or (xm empty) the plant's own."""
+    xe, xk = np.empty(12), np.empty(N_KINEMATICS)
+    if xm.shape[0] > 0:
+        for i in range(12):
+            xe[i] = xm[i]
+        if kinematics:
+            t = kinematics_from_euler(xm)
+            for i in range(N_KINEMATICS):
+                xk[i] = t[i]
+    elif quaternion:
+        e = euler_view(x)
+        for i in range(12):
+            xe[i] = e[i]
+        if kinematics:
+            t = kinematics_from_quaternion(x)
+            for i in range(N_KINEMATICS):
+                xk[i] = t[i]
+    else:
+        for i in range(12):
+            xe[i] = x[i]
+        if kinematics:
+            t = kinematics_from_euler(x)
+            for i in range(N_KINEMATICS):
+                xk[i] = t[i]
+    return xe, xk
+
+
+@law
+def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, quaternion, motor_tau,
+                kind, K, k, switch, states, xdot, out):
     """Time derivative of the closed loop into xdot, its logged outputs into out.
 
-    x: plant state (12), then the controller's states and, when motor_tau > 0
+    x: plant state (12; 13 for the ``quaternion`` plant, laws.quaternion_body),
+    then the controller's states and, when motor_tau > 0
     [s], the 4 actual rotor speeds [rad/s]. The controller (``kind``:
     CONTROLLER_BACKSTEPPING, _LQR or _GEOMETRIC) is the integral backstepping
     one (states: position and attitude integrals (3 + 3), then the command
@@ -104,17 +145,21 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_
     its vehicle, gain and switch vectors) or a peer (``states`` = 0 or 3
     position-error integrals; K: the LQR gain (4, 12 or 15); k: the geometric
     gains; switch: LQR's use of the jerk and snap, or the geometric law's
-    source of desired rates). xm: the plant state the controller sees (x[:12],
-    or a sensor's measurement); ref (9), js (6) [m/s^3, m/s^4], yaw_ref
+    source of desired rates). xm: a sensor's measurement of the Euler 12-state,
+    or an empty array: the controller sees the plant's true state (through
+    laws.rotation's views); ref (9), js (6) [m/s^3, m/s^4], yaw_ref
     [rad], dist (6) [N, N m]: the modular systems' inputs; pv: the simulated
     vehicle; paper_plant: the §1.5 plant model. out: commanded rotor speeds
     (4), U1..U4 (4), attitude reference (3).
     """
+    base = plant_size(quaternion)
+    xe, xk = _views(x, xm, quaternion, kind == CONTROLLER_GEOMETRIC)
     if kind == CONTROLLER_BACKSTEPPING:
-        w0, w1, w2, w3, motor_at = _backstepping(x, xm, ref, js, yaw_ref, cv, g, s, xdot, out)
+        w0, w1, w2, w3, motor_at = _backstepping(x, xe, ref, js, yaw_ref, cv, g, s, base, xdot,
+                                                 out)
     else:
-        w0, w1, w2, w3, motor_at = _peer(x, xm, ref, js, yaw_ref, cv, kind, K, k, switch,
-                                         states, xdot, out)
+        w0, w1, w2, w3, motor_at = _peer(x, xe, xk, ref, js, yaw_ref, cv, kind, K, k, switch,
+                                         states, base, xdot, out)
     a0, a1, a2, a3 = w0, w1, w2, w3
     if motor_tau > 0:
         a0, a1, a2, a3 = x[motor_at], x[motor_at + 1], x[motor_at + 2], x[motor_at + 3]
@@ -122,9 +167,14 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, motor_
         xdot[motor_at + 1] = motor_lag(w1, a1, motor_tau)
         xdot[motor_at + 2] = motor_lag(w2, a2, motor_tau)
         xdot[motor_at + 3] = motor_lag(w3, a3, motor_tau)
-    plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, pv, paper_plant)
-    for i in range(12):
-        xdot[i] = plant[i]
+    if quaternion:
+        body = quaternion_body_derivatives(x, a0, a1, a2, a3, dist, pv)
+        for i in range(N_QUATERNION_STATE):
+            xdot[i] = body[i]
+    else:
+        plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, pv, paper_plant)
+        for i in range(12):
+            xdot[i] = plant[i]
     out[0], out[1], out[2], out[3] = w0, w1, w2, w3
 
 
@@ -134,18 +184,20 @@ P_CV = 0
 P_GV = P_CV + N_VEHICLE
 P_S = P_GV + N_GAINS
 P_PV = P_S + N_SWITCHES
-P_PAPER, P_TAU, P_KIND, P_SWITCH, P_STATES = (P_PV + N_VEHICLE + i for i in range(5))
+P_PAPER, P_QUATERNION, P_TAU, P_KIND, P_SWITCH, P_STATES = (P_PV + N_VEHICLE + i
+                                                           for i in range(6))
 P_K = P_STATES + 1
 P_PEER = P_K + 60
 N_PARAMETERS = P_PEER + N_GEOMETRIC
 
 
-def pack_parameters(cv, g, s, pv, paper_plant, motor_tau, kind, K, k, switch, states):
+def pack_parameters(cv, g, s, pv, paper_plant, quaternion, motor_tau, kind, K, k, switch,
+                    states):
     """closed_loop's parameters (everything but the state and the inputs) as one vector."""
     p = np.zeros(N_PARAMETERS)
     p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV], p[P_PV:P_PV + N_VEHICLE] = cv, g, s, pv
-    p[P_PAPER], p[P_TAU], p[P_KIND], p[P_SWITCH], p[P_STATES] = (
-        float(paper_plant), motor_tau, kind, switch, states)
+    p[P_PAPER], p[P_QUATERNION], p[P_TAU], p[P_KIND], p[P_SWITCH], p[P_STATES] = (
+        float(paper_plant), float(quaternion), motor_tau, kind, switch, states)
     p[P_K:P_PEER] = np.asarray(K, float).reshape(60)
     p[P_PEER:N_PARAMETERS] = k
     return p
@@ -155,15 +207,17 @@ def pack_parameters(cv, g, s, pv, paper_plant, motor_tau, kind, K, k, switch, st
 def packed_closed_loop(x, xm, ref, js, yaw_ref, dist, p, xdot, out):
     """closed_loop with its parameters packed by pack_parameters into p."""
     closed_loop(x, xm, ref, js, yaw_ref, dist, p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV],
-                p[P_PV:P_PV + N_VEHICLE], p[P_PAPER] != 0, p[P_TAU], int(p[P_KIND]),
+                p[P_PV:P_PV + N_VEHICLE], p[P_PAPER] != 0, p[P_QUATERNION] != 0, p[P_TAU],
+                int(p[P_KIND]),
                 p[P_K:P_PEER].reshape((4, 15)), p[P_PEER:N_PARAMETERS], int(p[P_SWITCH]),
                 int(p[P_STATES]), xdot, out)
 
 
 @law
 def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, p, xdot, outputs):
-    """closed_loop's logged outputs at N points: rows of states, measured (the controller's
-    view of the plant states), refs, jss, dists into outputs; p: pack_parameters'."""
+    """closed_loop's logged outputs at N points: rows of states, measured (a sensor's
+    measurements, or N empty rows: the true state), refs, jss, dists into outputs; p:
+    pack_parameters'."""
     for j in range(states.shape[0]):
         packed_closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], p, xdot,
                            outputs[j])

@@ -2,21 +2,26 @@
 
 The derivation, the sources of Omega_d and Omega_d_dot and the defaults are
 in quad_drake.controller.geometric. Vectors are 3-tuples, rotations the
-3-tuple of their columns.
+3-tuple of their columns. The law reads the plant's kinematics view
+(quad_drake.laws.rotation: position, velocity, R, body rates), so it has no
+attitude singularity.
 """
 
 from quad_drake.laws.binding import law
 from quad_drake.laws.layout import V_ARM, V_GRAVITY, V_IXX, V_IYY, V_IZZ, V_MASS
 from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE, freeze, mix
-from quad_drake.laws.rigid_body import inverse_euler_rate_map
+from quad_drake.laws.rotation import euler_from_rotation
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["rotation_from_euler", "body_rates", "euler_from_rotation", "geometric_law",
-           "geometric_controller", "geometric_gains", "DERIVATIVE_SOURCES", "N_GEOMETRIC"]
+__all__ = ["geometric_law", "geometric_controller", "geometric_gains", "DERIVATIVE_SOURCES",
+           "N_GEOMETRIC"]
 
 # The gain vector: kx [N/m], kv [N s/m], ki [N/(m s)], kR [N m/rad], kOmega [N m s/rad].
 K_X, K_V, K_I, K_R, K_OMEGA = range(5)
 N_GEOMETRIC = 5
+# The tilt error (angle between b3 and b3d) beyond which the upside-down term acts:
+# cos(150 deg).
+FLIP_COS = 0.8660254037844386
 # Sources of Omega_d and Omega_d_dot (an int switch).
 DESIRED_RATES_ZERO, DESIRED_RATES_FLATNESS, DESIRED_RATES_MODEL = 0, 1, 2
 DERIVATIVE_SOURCES = {"flatness": DESIRED_RATES_FLATNESS, "model": DESIRED_RATES_MODEL,
@@ -77,31 +82,6 @@ def _times(X, a):
 
 
 @law
-def rotation_from_euler(roll, pitch, yaw):
-    """R = R_z(yaw) R_y(pitch) R_x(roll) (docs/equations.md §1.2) as its three columns."""
-    cf, sf = sm.cos(roll), sm.sin(roll)
-    ct, st = sm.cos(pitch), sm.sin(pitch)
-    cp, sp = sm.cos(yaw), sm.sin(yaw)
-    return ((ct * cp, ct * sp, -st),
-            (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
-            (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct))
-
-
-@law
-def body_rates(x):
-    """Omega = (p, q, r) [rad/s] from the 12-state: W(eta)^-1 eta_dot (docs/equations.md §1.4)."""
-    return inverse_euler_rate_map(sm.cos(x[3]), sm.sin(x[3]), sm.cos(x[4]), sm.sin(x[4]),
-                                  x[9], x[10], x[11])
-
-
-@law
-def euler_from_rotation(R):
-    """(roll, pitch, yaw) [rad] of a rotation given by its columns (ZYX, |pitch| <= pi/2)."""
-    pitch = sm.asin(sm.min(sm.max(-R[0][2], -1.0), 1.0))
-    return sm.atan2(R[1][2], R[2][2]), pitch, sm.atan2(R[0][1], R[0][0])
-
-
-@law
 def _force_derivatives(x, ref, js, e_x, e_v, F, f, R, W, v, k, source):
     """(F_dot, F_ddot) [N/s, N/s^2] of the desired force for the rates' ``source``."""
     if source == DESIRED_RATES_ZERO:
@@ -135,7 +115,8 @@ def _force_derivatives(x, ref, js, e_x, e_v, F, f, R, W, v, k, source):
 def geometric_law(x, ref, yaw_ref, js, e_i, v, k, source):
     """Lee's law: (f [N], M [N m] (3-tuple), R_d's columns).
 
-    x: the plant's 12-state; ref: [p_d, v_d, a_d] (9); yaw_ref [rad] (b1c's
+    x: the plant's kinematics view (18: p [m], v [m/s], R's columns, Omega
+    [rad/s]; quad_drake.laws.rotation); ref: [p_d, v_d, a_d] (9); yaw_ref [rad] (b1c's
     heading, constant); js: [j_d (m/s^3), s_d (m/s^4)] (6), read unless
     source is DESIRED_RATES_ZERO (then Omega_d = Omega_d_dot = 0); e_i: the
     position-error integral [m s] (3); v: the vehicle vector; k: the gain
@@ -144,10 +125,10 @@ def geometric_law(x, ref, yaw_ref, js, e_i, v, k, source):
     m, g = v[V_MASS], v[V_GRAVITY]
     kx, kv, ki, kR, kW = k[K_X], k[K_V], k[K_I], k[K_R], k[K_OMEGA]
     J = (v[V_IXX], v[V_IYY], v[V_IZZ])
-    R = rotation_from_euler(x[3], x[4], x[5])
-    W = body_rates(x)
+    R = ((x[6], x[7], x[8]), (x[9], x[10], x[11]), (x[12], x[13], x[14]))
+    W = (x[15], x[16], x[17])
     e_x = (x[0] - ref[0], x[1] - ref[1], x[2] - ref[2])
-    e_v = (x[6] - ref[3], x[7] - ref[4], x[8] - ref[5])
+    e_v = (x[3] - ref[3], x[4] - ref[4], x[5] - ref[5])
     F = (-kx * e_x[0] - kv * e_v[0] - ki * e_i[0] + m * ref[6],
          -kx * e_x[1] - kv * e_v[1] - ki * e_i[1] + m * ref[7],
          -kx * e_x[2] - kv * e_v[2] - ki * e_i[2] + m * ref[8] + m * g)
@@ -160,6 +141,12 @@ def geometric_law(x, ref, yaw_ref, js, e_i, v, k, source):
                                          _cross(b3d_ddot, b1c))
     Rd = (_cross(b2d, b3d), b2d, b3d)
     e_R = _vee_skew(_transpose_times(Rd, R))  # vee(Rd^T R - R^T Rd)/2
+    # Upside down, e_R vanishes (its error function's unstable critical point, and no
+    # continuous law on SO(3) is global): beyond FLIP_ANGLE of tilt error a roll term
+    # grows from 0 to 1 so that an upside-down vehicle rolls back, moving the unstable
+    # equilibrium to a tilt error of about 158 deg off the roll axis (equations.md §10.4).
+    flip = sm.max(0.0, -_dot(R[2], Rd[2]) - FLIP_COS) / (1.0 - FLIP_COS)
+    e_R = (e_R[0] + flip, e_R[1], e_R[2])
     Wd_b, Wd_dot_b = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     if source != DESIRED_RATES_ZERO:
         # b1d = b2d x b3d, differentiated twice.
