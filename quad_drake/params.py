@@ -15,7 +15,12 @@ import numpy as np
 from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
                                load_validated)
 
-__all__ = ["QuadrotorParams", "AeroCoefficients"]
+__all__ = ["QuadrotorParams", "AeroCoefficients", "SYMMETRY_TOLERANCE_DEG"]
+
+#: How far [deg] adjacent rotors may be from 90 deg apart (QuadrotorParams.validate): loose
+#: enough for angles written to 12 digits, tight enough that the mixer's inverse of the
+#: mixing matrix, which assumes 90 deg, stays exact to ~1e-11.
+SYMMETRY_TOLERANCE_DEG = 1e-9
 
 
 @dataclass
@@ -55,10 +60,15 @@ class AeroCoefficients:
 
 @dataclass
 class QuadrotorParams:
-    """Rigid-body and rotor parameters of a "+" quadrotor.
+    """Rigid-body and rotor parameters of a symmetric quadrotor.
 
-    Defaults are the OS4 simulator set of Bouabdallah and Becker (EPFL ASL
-    2005-06) as collected in ``docs/equations.md`` §5.1.
+    Symmetric: four rotors at arm_length from the centre of mass, 90 deg
+    apart, adjacent ones spinning in opposite directions (a "+" or an X
+    frame, in any rotor order; validate() refuses anything else). Defaults
+    are the OS4 simulator set of Bouabdallah and Becker (EPFL ASL 2005-06),
+    a "+" frame, as collected in ``docs/equations.md`` §5.1; the identified
+    airframes of ``quad_drake/airframes`` load with ``airframe(name)``
+    (equations.md §12).
 
     Fields (SI units):
         mass: total mass m [kg].
@@ -130,9 +140,12 @@ class QuadrotorParams:
     def mixing_matrix(self) -> np.ndarray:
         """M of Eq. 10 (equations.md §1.3): [U1, U2, U3, U4] = M @ omega**2.
 
-        U1 is the total thrust [N], U2 and U3 the roll and pitch thrust
-        differences [N] (torques l*U2, l*U3), U4 the yaw torque [N m];
-        omega**2 in (rad/s)^2.
+        U1 is the total thrust [N], U2 and U3 the roll and pitch torques over
+        the arm [N] (tau_x = l U2, tau_y = l U3), U4 the yaw torque [N m];
+        omega**2 in (rad/s)^2, in the airframe's own rotor order. Column i is
+        Kf (1, y_i/l, -x_i/l, 0) + Km (0, 0, 0, spin_i) for the hub (x_i, y_i)
+        at rotor_angles[i] and its spin rotor_spins[i]; for OS4's "+" it is
+        Eq. 10's matrix.
         """
         # Columns: Eq. 10 (quad_drake.laws.rigid_body) on unit squared speeds.
         return np.array([self.thrust_and_torques_from_squared_speeds(e)
@@ -174,6 +187,7 @@ class QuadrotorParams:
             if spin not in (1, -1):
                 raise ConfigError(f"{name}.rotor_spins[{i}] = {spin!r}: must be 1 (clockwise "
                                   f"seen from above) or -1 (counterclockwise)")
+        self._check_symmetric_quad(name)
         self.aero.validate(f"{name}.aero")
         if self.min_rotor_speed >= self.max_rotor_speed:
             raise ConfigError(
@@ -199,6 +213,27 @@ class QuadrotorParams:
                 f"m*g = {self.mass * self.gravity:.4g} N (mass {self.mass:g} kg, gravity "
                 f"{self.gravity:g} m/s^2)")
         return self
+
+    def _check_symmetric_quad(self, name: str) -> None:
+        """The laws' mixer (equations.md §1.3, §3.1) needs a symmetric quad: four rotors
+        90 deg apart around the centre of mass (all at arm_length), adjacent ones spinning
+        in opposite directions."""
+        angles, spins = self.rotor_angles, self.rotor_spins
+        around = sorted(range(4), key=lambda i: angles[i] % 360.0)
+        for k in range(4):
+            i, j = around[k], around[(k + 1) % 4]
+            gap = (angles[j] - angles[i]) % 360.0
+            if abs(gap - 90.0) > SYMMETRY_TOLERANCE_DEG:
+                raise ConfigError(
+                    f"{name}.rotor_angles = {list(angles)!r}: rotors {i + 1} and {j + 1} are "
+                    f"{gap:.9g} deg apart; a symmetric quad (a '+' or an X, the only frames "
+                    f"the mixer inverts) has its four rotors 90 deg apart")
+            if spins[i] == spins[j]:
+                raise ConfigError(
+                    f"{name}.rotor_spins = {list(spins)!r}: rotors {i + 1} and {j + 1} are "
+                    f"neighbours (rotor_angles {angles[i]:g} and {angles[j]:g} deg) and spin "
+                    f"the same way; a symmetric quad's adjacent rotors spin in opposite "
+                    f"directions, or it has no yaw authority without rolling or pitching")
 
     def replace(self, **changes) -> "QuadrotorParams":
         """A validated copy with some fields changed."""

@@ -28,9 +28,9 @@ _NO_DISTURBANCE = np.zeros(6)
 def thrust_and_torques(rotor_speeds, params: QuadrotorParams):
     """Eq. 10 on squared speeds: (U1 [N], U2 [N], U3 [N], U4 [N m], Omega_r [rad/s])."""
     w = rotor_speeds
-    U = rigid_body.thrust_and_torques(w[0] * w[0], w[1] * w[1], w[2] * w[2], w[3] * w[3],
-                                      vehicle_vector(params))
-    return (*U, rigid_body.rotor_speed_sum(w[0], w[1], w[2], w[3]))
+    v = vehicle_vector(params)
+    U = rigid_body.thrust_and_torques(w[0] * w[0], w[1] * w[1], w[2] * w[2], w[3] * w[3], v)
+    return (*U, rigid_body.rotor_speed_sum(w[0], w[1], w[2], w[3], v))
 
 
 def quadrotor_derivatives(state, rotor_speeds, disturbance,
@@ -65,8 +65,9 @@ def QuadrotorPlant_(T):
             output_ports:
             - state
 
-        - rotor_speeds (4): omega_1..4 [rad/s]; rotor 1 front (+x_B), 2 right,
-          3 rear, 4 left; rotors 1 and 3 spin clockwise seen from above.
+        - rotor_speeds (4): omega_1..4 [rad/s], in the airframe's rotor order
+          (params.rotor_angles, rotor_spins). OS4: rotor 1 front (+x_B), 2
+          right, 3 rear, 4 left; rotors 1 and 3 spin clockwise seen from above.
         - disturbance (6): world-frame force [N] then body-frame torque [N m];
           unconnected means zero.
         - state (12): [x, y, z, roll, pitch, yaw, xdot, ydot, zdot, rolldot,

@@ -87,12 +87,12 @@ def attitude_torques(x, ref, derivatives, chi, U1, v, g, small_angle, gyro, clip
         U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, omega_r, v, gyro)
         for _ in range(GYRO_PASSES if gyro else 0):
             w0, w1, w2, w3, _c = mix(U1, U2, U3, U4, v, clip)
-            U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, rotor_speed_sum(w0, w1, w2, w3), v,
-                                              gyro)
+            omega_r = rotor_speed_sum(w0, w1, w2, w3, v)
+            U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, omega_r, v, gyro)
         return U2, U3, U4, e0, e1, e2
     base = _exact_base(x, nu0, nu1, nu2, v)
     U2, U3, U4 = _exact_torques(base, omega_r, v, gyro)
     for _ in range(GYRO_PASSES if gyro else 0):
         w0, w1, w2, w3, _c = mix(U1, U2, U3, U4, v, clip)
-        U2, U3, U4 = _exact_torques(base, rotor_speed_sum(w0, w1, w2, w3), v, gyro)
+        U2, U3, U4 = _exact_torques(base, rotor_speed_sum(w0, w1, w2, w3, v), v, gyro)
     return U2, U3, U4, e0, e1, e2

@@ -22,7 +22,15 @@ V_ROTOR_X, V_ROTOR_Y, V_SPIN = 13, 17, 21
 # The aerodynamic coefficients, in AeroCoefficients' field order (quad_drake.params).
 V_AERO = 25
 A_DRAG_X, A_DRAG_Y, A_DRAG_Z, A_ROTOR_DRAG_INPLANE, A_ROTOR_DRAG_AXIAL, A_LIFT, A_FLAP = range(7)
-N_VEHICLE = 32
+# The mixing matrix M (equations.md §1.3) on unit arms, per rotor: U2 = Kf sum ROLL_i w_i^2
+# with ROLL_i = y_i / l, U3 = Kf sum PITCH_i w_i^2 with PITCH_i = -x_i / l (dimensionless).
+V_ROLL_ARM, V_PITCH_ARM = 32, 36
+# The desaturating mixer's frame (§3.1): the body frame turned about z_B by rotor 1's azimuth
+# alpha, in which the rotors lie on the axes (a "+"): cos alpha, sin alpha, and each rotor's
+# ROLL and PITCH coefficients in that frame (exactly -1, 0 or 1).
+V_MIX_COS, V_MIX_SIN = 40, 41
+V_MIX_ROLL, V_MIX_PITCH = 42, 46
+N_VEHICLE = 50
 
 # Backstepping gains: per channel (x, y, z, roll, pitch, yaw) the products of
 # equations.md §2.1 (*): c_a, lambda, 1 - c_a^2 + lambda, c_a + c_b, c_a lambda.
@@ -54,18 +62,36 @@ def vehicle_vector(p) -> tuple:
         v[V_ROTOR_X + i], v[V_ROTOR_Y + i] = _on_axis(p.arm_length, angle)
         v[V_SPIN + i] = spin
     v[V_AERO:V_AERO + 7] = [getattr(p.aero, f.name) for f in dataclasses.fields(p.aero)]
+    alpha = p.rotor_angles[0]
+    v[V_MIX_COS], v[V_MIX_SIN] = _on_axis(1.0, alpha)
+    for i, angle in enumerate(p.rotor_angles):
+        x, y = _on_axis(1.0, angle)
+        v[V_ROLL_ARM + i], v[V_PITCH_ARM + i] = y, -x
+        # A symmetric quad's rotors are 90 deg apart (QuadrotorParams.validate), so each
+        # lies on an axis of the mixer's frame: the quarter turns round exactly.
+        x, y = _on_axis(1.0, 90.0 * round((angle - alpha) / 90.0))
+        v[V_MIX_ROLL + i], v[V_MIX_PITCH + i] = y, -x
     return tuple(float(x) for x in v)
 
 
 def _on_axis(radius: float, angle_deg: float) -> tuple:
-    """(x, y) [m] of a hub at ``radius`` and azimuth ``angle_deg``; multiples of 90 deg
-    land exactly on the axes (cos 90 deg would otherwise be 6e-17, not 0)."""
-    quarter = angle_deg / 90.0
-    if quarter == round(quarter):
-        c, s = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[int(round(quarter)) % 4]
-        return radius * c, radius * s
-    a = math.radians(angle_deg)
-    return radius * math.cos(a), radius * math.sin(a)
+    """(x, y) [m] of a hub at ``radius`` and azimuth ``angle_deg`` [deg].
+
+    Whole quarter turns are exact, so multiples of 90 deg land exactly on the
+    axes (cos 90 deg would otherwise be 6e-17, not 0) and the diagonals of an
+    X frame have |x| = |y| = radius sqrt(1/2) exactly (cos 45 deg and sin 45
+    deg differ in the last bit).
+    """
+    quarter = math.floor(angle_deg / 90.0)
+    rest = angle_deg - 90.0 * quarter  # in [0, 90)
+    if rest == 45.0:
+        c = s = math.sqrt(0.5)
+    else:
+        c, s = math.cos(math.radians(rest)), math.sin(math.radians(rest))
+        c, s = (0.0, 1.0) if rest >= 90.0 else (1.0, 0.0) if rest == 0.0 else (c, s)
+    for _ in range(int(quarter) % 4):
+        c, s = -s, c  # a quarter turn counterclockwise, exact
+    return radius * c + 0.0, radius * s + 0.0
 
 
 def gain_vector(g) -> tuple:

@@ -1,7 +1,8 @@
 """The quadrotor rigid body (docs/equations.md §1): Eq. 10 mixing, Eq. 8 rate maps, §1.4/§1.5."""
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.layout import V_ARM, V_GRAVITY, V_IXX, V_IYY, V_IZZ, V_JR, V_KF, V_KM, V_MASS
+from quad_drake.laws.layout import (V_ARM, V_GRAVITY, V_IXX, V_IYY, V_IZZ, V_JR, V_KF, V_KM,
+                                    V_MASS, V_PITCH_ARM, V_ROLL_ARM, V_SPIN)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["inverse_euler_rate_map", "euler_rate_coupling", "thrust_and_torques",
@@ -24,16 +25,30 @@ def euler_rate_coupling(cf, sf, ct, st, dphi, dtheta, dpsi):
 
 @law
 def thrust_and_torques(s0, s1, s2, s3, v):
-    """Eq. 10 on squared rotor speeds [(rad/s)^2]: U1 [N], U2 [N], U3 [N], U4 [N m]."""
+    """Eq. 10 on squared rotor speeds [(rad/s)^2]: U1 [N], U2 [N], U3 [N], U4 [N m].
+
+    For any rotor layout (equations.md §1.3), with hubs (x_i, y_i) and spins
+    spin_i (+1 clockwise seen from above): U1 = Kf sum s_i, U2 = tau_x / l =
+    Kf sum (y_i / l) s_i, U3 = tau_y / l = -Kf sum (x_i / l) s_i, U4 = tau_z =
+    Km sum spin_i s_i. On OS4's "+" the unit-arm factors are exactly 0 or
+    +-1, so the sums are Eq. 10's to the bit.
+    """
     b, d = v[V_KF], v[V_KM]
-    return (b * s0 + b * s1 + b * s2 + b * s3, -b * s1 + b * s3, -b * s0 + b * s2,
-            d * s0 + -d * s1 + d * s2 + -d * s3)
+    r, p, n = V_ROLL_ARM, V_PITCH_ARM, V_SPIN
+    return (b * s0 + b * s1 + b * s2 + b * s3,
+            b * v[r] * s0 + b * v[r + 1] * s1 + b * v[r + 2] * s2 + b * v[r + 3] * s3,
+            b * v[p] * s0 + b * v[p + 1] * s1 + b * v[p + 2] * s2 + b * v[p + 3] * s3,
+            d * v[n] * s0 + d * v[n + 1] * s1 + d * v[n + 2] * s2 + d * v[n + 3] * s3)
 
 
 @law
-def rotor_speed_sum(w0, w1, w2, w3):
-    """Eq. 6: Omega_r = w1 - w2 + w3 - w4 [rad/s]; rotors 1 and 3 spin clockwise."""
-    return w0 - w1 + w2 - w3
+def rotor_speed_sum(w0, w1, w2, w3, v):
+    """Eq. 6: Omega_r = sum_i spin_i w_i [rad/s] (OS4: w1 - w2 + w3 - w4).
+
+    spin_i = +1 for a rotor turning clockwise seen from above (spin vector
+    -z_B), so the rotors' angular momentum is h_r = -Jr Omega_r e_z (§1.4).
+    """
+    return v[V_SPIN] * w0 + v[V_SPIN + 1] * w1 + v[V_SPIN + 2] * w2 + v[V_SPIN + 3] * w3
 
 
 @law
@@ -46,7 +61,7 @@ def rigid_body_derivatives(x, w0, w1, w2, w3, dist, v, paper):
     vector (quad_drake.laws.layout).
     """
     U1, U2, U3, U4 = thrust_and_torques(w0 * w0, w1 * w1, w2 * w2, w3 * w3, v)
-    omega_r = rotor_speed_sum(w0, w1, w2, w3)
+    omega_r = rotor_speed_sum(w0, w1, w2, w3, v)
     phi, theta, psi = x[3], x[4], x[5]
     dphi, dtheta, dpsi = x[9], x[10], x[11]
     m, g, l = v[V_MASS], v[V_GRAVITY], v[V_ARM]

@@ -77,13 +77,9 @@ COLORS = {
     "goal_pole": (0.85, 0.12, 0.10, 1.0),  # red
     "body": (0.15, 0.35, 0.80, 1.0),  # blue
     "arm": (0.20, 0.20, 0.22, 1.0),  # dark grey
-    "rotor_front": (1.00, 0.45, 0.00, 0.9),  # orange: rotor 1, +x_B
+    "rotor_front": (1.00, 0.45, 0.00, 0.9),  # orange: rotor 1 (OS4: the front one, +x_B)
     "rotor": (0.80, 0.82, 0.88, 0.9),  # light grey: rotors 2-4
 }
-
-#: Rotor axis positions in the body frame B, in units of the arm length l
-#: (equations.md §1.1, "+" layout): 1 front +x_B, 2 right -y_B, 3 rear, 4 left.
-_ROTOR_DIRECTIONS_B = ((1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 1.0))
 
 
 def _illustration(color) -> IllustrationProperties:
@@ -160,9 +156,15 @@ def _register_vehicle(scene_graph: SceneGraph, source_id, params: QuadrotorParam
     add("body", Box(0.4 * l, 0.4 * l, 0.2 * l), [0.0, 0.0, 0.0], COLORS["body"])
     arm_width, arm_height = 0.08 * l, 0.06 * l
     disc_thickness = 0.04 * l  # m; thin, but thick enough to render edge-on
-    for i, (dx, dy) in enumerate(_ROTOR_DIRECTIONS_B, start=1):
-        arm = Box(l, arm_width, arm_height) if dx else Box(arm_width, l, arm_height)
-        add(f"arm_{i}", arm, [0.5 * l * dx, 0.5 * l * dy, 0.0], COLORS["arm"])
+    # Each arm points from the centre to its rotor, at rotor_angles[i] from +x_B.
+    for i, angle in enumerate(params.rotor_angles, start=1):
+        dx, dy = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+        instance = GeometryInstance(
+            RigidTransform(RollPitchYaw(0.0, 0.0, math.radians(angle)),
+                           [0.5 * l * dx, 0.5 * l * dy, 0.0]),
+            Box(l, arm_width, arm_height), f"arm_{i}")
+        instance.set_illustration_properties(_illustration(COLORS["arm"]))
+        scene_graph.RegisterGeometry(source_id, frame_id, instance)
         if rp > 0:
             color = COLORS["rotor_front"] if i == 1 else COLORS["rotor"]
             add(f"rotor_{i}", Cylinder(rp, disc_thickness),
@@ -235,7 +237,7 @@ def add_forest_and_vehicle_geometry(
             ``world.bounds``), tree trunks (brown cylinders) and boxes (grey),
             and a frame "quadrotor" with the vehicle drawn to ``params``
             (body box, four arms of ``arm_length``, four rotor discs of
-            ``propeller_radius``; the front rotor 1 is orange).
+            ``propeller_radius`` at ``rotor_angles``; rotor 1 is orange).
         world: the forest (see the module docstring for the fields used).
         params: vehicle dimensions [m].
         state_port: an output port carrying the 12-state (e.g.
