@@ -31,7 +31,7 @@ MAX_CONFIG_BYTES = 256 * 1024
 
 __all__ = ["MAX_CONFIG_BYTES", "ConfigError", "load_config", "load_validated", "read_yaml_file",
            "parse_yaml", "check_positive", "check_nonnegative", "check_finite",
-           "check_integer"]
+           "check_integer", "check_types"]
 
 
 class ConfigError(ValueError):
@@ -260,6 +260,31 @@ def _check(value, schema, path: str) -> None:
                 f"unknown field '{sub}' (valid fields here: "
                 f"{', '.join(sorted(types))})")
         _check(item, types[key], sub)
+
+
+def _as_raw(value):
+    """``value`` as the YAML loader would have read it: mappings for dataclasses and
+    pydrake config classes, lists for sequences, Python numbers for NumPy's."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _as_raw(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    fields = getattr(type(value), "__fields__", None)
+    if fields is not None:
+        return {f.name: _as_raw(getattr(value, f.name)) for f in fields}
+    if isinstance(value, (list, tuple)) or type(value).__module__ == "numpy" and hasattr(
+            value, "tolist"):
+        raw = value.tolist() if hasattr(value, "tolist") else value
+        return [_as_raw(v) for v in raw] if isinstance(raw, (list, tuple)) else raw
+    return value
+
+
+def check_types(config, name: str = "") -> None:
+    """Raises ConfigError naming the first field of ``config`` (a dataclass, built in
+    Python rather than loaded) whose value does not have its declared type: what loading
+    from YAML checks (quad_drake.config), for configs made or changed in code."""
+    try:
+        _check(_as_raw(config), type(config), name)
+    except ConfigError as e:
+        raise ConfigError(str(e).replace("field '.", "field '")) from None
 
 
 def load_config(schema, *, filename: str | os.PathLike | None = None,

@@ -23,6 +23,8 @@ from quad_drake import provenance
 from quad_drake.atomic import atomic_path, output_folder, write_text_atomic
 from quad_drake.config import ConfigError
 from quad_drake.disturbances import Disturbances, wind
+from quad_drake.laws import bind
+from quad_drake.laws.rotation import kinematics_from_euler
 from quad_drake.limits import MAX_LOG_SAMPLES
 from quad_drake.planning import NoPathError, PlanResult, plan_path
 from quad_drake.planning.random_forest import describe_forest
@@ -161,8 +163,7 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
     loop = add_tracking_loop(
         builder, trajectory=reference, yaw=scenario.yaw, params=scenario.vehicle,
         gains=scenario.controller, model=scenario.plant_model,
-        plant_params=(scenario.model_error.apply(scenario.vehicle)
-                      if scenario.model_error.is_active else None),
+        plant_params=scenario.simulated_vehicle,
         disturbance=disturbance if np.any(disturbance) else None,
         disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
                                   sensor_noise=scenario.sensor_noise, motor=scenario.motor),
@@ -252,6 +253,35 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = 
                         logs=logs, metrics=metrics, stats=stats, mission=mission)
 
 
+def _max_body_rate(logs: TrackingLogs) -> float:
+    """max |Omega| [rad/s] over the logged samples (Omega = W(eta)^-1 eta_dot)."""
+    view = bind(kinematics_from_euler, "numba")
+    return max(float(np.linalg.norm(view(x)[15:18])) for x in np.ascontiguousarray(
+        logs.state.T))
+
+
+def _aero_force_bound(vehicle, air_speed: float, speed: float, rate: float,
+                      other_acceleration: float, dt: float) -> float:
+    """An upper bound on |aerodynamic force| [N] (docs/equations.md §11) between samples.
+
+    Each hub moves through the air at |u_i| <= U = |v_air| + |v| + |Omega| l, so the
+    rotor drag is at most w_max max(k_d, k_z) U, the lift k_h U^2 and the parasitic drag
+    max(c_D) (|v_air| + |v|)^2. Between samples dt [s] apart |v| grows by at most A dt / 2
+    (A: every force's bound, this one's included: three fixed-point passes), and |Omega|
+    is taken as twice the sampled maximum plus 1 rad/s (an assumption, not a bound: the
+    rates enter only through the hubs' |Omega| l, a small part of U).
+    """
+    a = vehicle.aero
+    k_rotor = vehicle.max_rotor_speed * max(a.rotor_drag_inplane, a.rotor_drag_axial)
+    c_body = max(a.drag_x, a.drag_y, a.drag_z)
+    force = 0.0
+    for _ in range(3):
+        v = air_speed + speed + (other_acceleration + force / vehicle.mass) * dt / 2
+        u = v + (2 * rate + 1.0) * vehicle.arm_length
+        force = 4 * (k_rotor * u + a.translational_lift * u * u) + c_body * v * v
+    return force
+
+
 def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
                     logs: TrackingLogs, stats: dict | None = None) -> dict:
     """Tracking, safety and effort figures of a flight (lengths m, angles deg, times s).
@@ -283,15 +313,20 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
     err = logs.position_error
     dt = float(np.max(np.diff(logs.time))) if len(logs.time) > 1 else 0.0
     v = scenario.vehicle
-    plant = scenario.model_error.apply(v)
+    plant = scenario.simulated_vehicle
     # |acceleration| <= (max thrust + every force's bound) / m + g for any state.
     push = np.linalg.norm(scenario.push.force) if scenario.push.is_active else 0.0
     a_bound = (plant.max_thrust() + np.linalg.norm(scenario.disturbance.force) + push
                ) / plant.mass + plant.gravity
-    if scenario.wind.is_active:
-        drag = wind.drag_force_bound(
-            scenario.wind.drag_coefficient, wind.max_air_speed(scenario.wind, logs.time[-1]),
-            float(np.max(np.linalg.norm(logs.state[6:9], axis=0))), a_bound, plant.mass, dt)
+    speed = float(np.max(np.linalg.norm(logs.state[6:9], axis=0)))
+    air_speed = (wind.max_air_speed(scenario.wind, logs.time[-1])
+                 if scenario.wind.acts_on(plant) else 0.0)
+    if plant.has_aero:
+        a_bound += _aero_force_bound(plant, air_speed, speed, _max_body_rate(logs), a_bound,
+                                     dt) / plant.mass
+    elif scenario.wind.is_active:
+        drag = wind.drag_force_bound(scenario.wind.drag_coefficient, air_speed, speed, a_bound,
+                                     plant.mass, dt)
         a_bound += drag / plant.mass
     chord_bound = a_bound * dt ** 2 / 8.0
     with Step(f"flight clearance check ({p.shape[1]} samples, "

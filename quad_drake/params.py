@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
-                               load_validated)
+                               check_types, load_validated)
 
-__all__ = ["QuadrotorParams", "AeroCoefficients", "SYMMETRY_TOLERANCE_DEG"]
+__all__ = ["QuadrotorParams", "AeroCoefficients", "AeroConfig", "SYMMETRY_TOLERANCE_DEG"]
 
 #: How far [deg] adjacent rotors may be from 90 deg apart (QuadrotorParams.validate): loose
 #: enough for angles written to 12 digits, tight enough that the mixer's inverse of the
@@ -55,6 +55,29 @@ class AeroCoefficients:
         """Raises ConfigError naming the first negative or non-finite coefficient."""
         for f in dataclasses.fields(self):
             check_nonnegative(name, f.name, getattr(self, f.name))
+        return self
+
+
+@dataclass
+class AeroConfig:
+    """The scenario's ``aero:`` block: whether the simulated vehicle's aerodynamics act.
+
+    enabled: the plant evaluates vehicle.aero's rotor and body aerodynamics
+    (docs/equations.md §11) relative to the air, the wind acting through them
+    (the wind block's own drag, wind.drag_coefficient, is then not applied:
+    the parasitic drag is vehicle.aero's). Off by default, as in the paper.
+    """
+
+    enabled: bool = False
+
+    def validate(self, vehicle: "QuadrotorParams", name: str = "aero") -> "AeroConfig":
+        """Raises ConfigError when enabled for a vehicle without any coefficient."""
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
+        if self.enabled and not vehicle.has_aero:
+            raise ConfigError(
+                f"{name}.enabled = true, but vehicle.aero's coefficients are all zero: "
+                f"give them (docs/equations.md §11) or choose an airframe that has them")
         return self
 
 
@@ -125,6 +148,15 @@ class QuadrotorParams:
         return self.arm_length + self.propeller_radius
 
     @property
+    def has_aero(self) -> bool:
+        """Whether any aerodynamic coefficient is nonzero (the plant then evaluates §11)."""
+        return any(getattr(self.aero, f.name) != 0 for f in dataclasses.fields(self.aero))
+
+    def without_aero(self) -> "QuadrotorParams":
+        """A copy with every aerodynamic coefficient zero (the ideal rotors of §1.3)."""
+        return dataclasses.replace(self, aero=AeroCoefficients())
+
+    @property
     def inertia(self) -> np.ndarray:
         """Diagonal inertia matrix J [kg m^2]."""
         return np.diag([self.Ixx, self.Iyy, self.Izz])
@@ -172,6 +204,7 @@ class QuadrotorParams:
     def validate(self) -> "QuadrotorParams":
         """Raises ConfigError (a ValueError) naming the first non-physical field."""
         name = "QuadrotorParams"
+        check_types(self, name)
         for f in ("mass", "arm_length", "Ixx", "Iyy", "Izz", "Kf", "Km",
                   "max_rotor_speed", "gravity"):
             check_positive(name, f, getattr(self, f))

@@ -31,7 +31,7 @@ QUATERNION_STATE_NAMES = ("x", "y", "z", "qw", "qx", "qy", "qz",
 KINEMATICS_NAMES = ("x", "y", "z", "xdot", "ydot", "zdot", "R00", "R10", "R20", "R01", "R11",
                     "R21", "R02", "R12", "R22", "p", "q", "r")
 ROTOR_NAMES = ("omega1", "omega2", "omega3", "omega4")
-_NO_DISTURBANCE = np.zeros(6)
+_NO_DISTURBANCE, _STILL_AIR = np.zeros(6), np.zeros(3)
 
 
 def state_size(model: str) -> int:
@@ -69,7 +69,8 @@ def thrust_and_torques(rotor_speeds, params: QuadrotorParams):
 
 
 def quadrotor_derivatives(state, rotor_speeds, disturbance,
-                          params: QuadrotorParams, model: str = "newton_euler"):
+                          params: QuadrotorParams, model: str = "newton_euler",
+                          wind_velocity=(0.0, 0.0, 0.0)):
     """Time derivative of the plant state (equations.md §1.4, §1.5 or §10), any scalar.
 
     state: for "newton_euler" and "paper" [x, y, z, roll, pitch, yaw, xdot,
@@ -78,7 +79,8 @@ def quadrotor_derivatives(state, rotor_speeds, disturbance,
     rad/s); rotor_speeds: omega_1..4 [rad/s]; disturbance: world force [N]
     then body torque [N m]; model: "newton_euler" (exact rigid body), "paper"
     (small-angle Eq. 11, corrected) or "quaternion" (the exact rigid body
-    without a singularity). The laws: quad_drake.laws.rigid_body and
+    without a singularity); wind_velocity [m/s] (world), which params.aero's
+    aerodynamics (§11) see. The laws: quad_drake.laws.rigid_body and
     quad_drake.laws.quaternion_body.
     """
     if model not in PLANT_MODELS:
@@ -86,9 +88,10 @@ def quadrotor_derivatives(state, rotor_speeds, disturbance,
     w = rotor_speeds
     if model == "quaternion":
         return np.array(quaternion_body.quaternion_body_derivatives(
-            state, w[0], w[1], w[2], w[3], disturbance, vehicle_vector(params)))
+            state, w[0], w[1], w[2], w[3], disturbance, wind_velocity, vehicle_vector(params)))
     return np.array(rigid_body.rigid_body_derivatives(
-        state, w[0], w[1], w[2], w[3], disturbance, vehicle_vector(params), model == "paper"))
+        state, w[0], w[1], w[2], w[3], disturbance, wind_velocity, vehicle_vector(params),
+        model == "paper"))
 
 
 @TemplateSystem.define("QuadrotorPlant_")
@@ -103,6 +106,7 @@ def QuadrotorPlant_(T):
             input_ports:
             - rotor_speeds
             - disturbance
+            - wind_velocity
             output_ports:
             - state
             - kinematics
@@ -112,6 +116,10 @@ def QuadrotorPlant_(T):
           right, 3 rear, 4 left; rotors 1 and 3 spin clockwise seen from above.
         - disturbance (6): world-frame force [N] then body-frame torque [N m];
           unconnected means zero.
+        - wind_velocity (3): the air's velocity [m/s], world frame; the
+          aerodynamics of params.aero (§11) act on the airspeed relative to it.
+          Unconnected means still air; without aerodynamic coefficients it is
+          not read.
         - state (12): the Euler view [x, y, z, roll, pitch, yaw, xdot, ydot,
           zdot, rolldot, pitchdot, yawdot] (m, rad, m/s, rad/s; world frame z
           up, ZYX Euler angles). For the Euler models it is the continuous
@@ -145,21 +153,25 @@ def QuadrotorPlant_(T):
             at_rest = plant_state_from_euler(np.zeros(12), model)
             if self._quaternion:
                 law = bind(quaternion_body.quaternion_body_derivatives, target)
-                self._law = lambda x, w0, w1, w2, w3, d, v: law(x, w0, w1, w2, w3, d, v)
+                self._law = law
                 self._kinematics = bind(rotation.kinematics_from_quaternion, target)
                 self._euler_view = bind(rotation.euler_view, target)
-                warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, self._vehicle)
+                warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, _STILL_AIR,
+                        self._vehicle)
                 warm_up(self._euler_view, at_rest)
             else:
                 law, paper = bind(rigid_body.rigid_body_derivatives, target), model == "paper"
-                self._law = lambda x, w0, w1, w2, w3, d, v: law(x, w0, w1, w2, w3, d, v, paper)
+                self._law = lambda x, w0, w1, w2, w3, d, a, v: law(x, w0, w1, w2, w3, d, a, v,
+                                                                   paper)
                 self._kinematics = bind(rotation.kinematics_from_euler, target)
-                warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, self._vehicle, paper)
+                warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, _STILL_AIR,
+                        self._vehicle, paper)
             warm_up(self._kinematics, at_rest)
             self.rotor_speeds_input_port = self.DeclareVectorInputPort(
                 "rotor_speeds", 4)
             self.disturbance_input_port = self.DeclareVectorInputPort(
                 "disturbance", 6)
+            self.wind_velocity_input_port = self.DeclareVectorInputPort("wind_velocity", 3)
             state_index = self.DeclareContinuousState(BasicVector_[T](at_rest))
             state_only = {self.xc_ticket()}
             if self._quaternion:
@@ -185,8 +197,10 @@ def QuadrotorPlant_(T):
             w = self.rotor_speeds_input_port.Eval(context)
             port = self.disturbance_input_port
             dist = port.Eval(context) if port.HasValue(context) else _NO_DISTURBANCE
+            port = self.wind_velocity_input_port
+            air = port.Eval(context) if port.HasValue(context) else _STILL_AIR
             derivatives.get_mutable_vector().SetFromVector(np.array(self._law(
-                x, w[0], w[1], w[2], w[3], dist, self._vehicle)))
+                x, w[0], w[1], w[2], w[3], dist, air, self._vehicle)))
 
         def plant_state_from_euler(self, x) -> np.ndarray:
             """This plant's state for the Euler 12-state ``x`` (module function)."""

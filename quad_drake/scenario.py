@@ -17,7 +17,7 @@ defaults below)::
     controller_kind: backstepping   # or "lqr" / "geometric" (quad_drake.controller.select)
     lqr:        {LqrConfig fields}         # weights and feed-forward of controller_kind: lqr
     geometric:  {GeometricConfig fields}   # gains of controller_kind: geometric
-    plant_model: newton_euler   # or "paper" (the small-angle model)
+    plant_model: newton_euler   # or "paper" (the small-angle model) or "quaternion"
     hold_time:  5.0             # s, hover at the goal after the trajectory ends
     disturbance: {force: [Fx, Fy, Fz], torque: [tx, ty, tz]}   # N (world), N m (body)
     wind:       {mean_velocity, drag_coefficient, gusts: {intensity, length_scale, ...}}
@@ -25,6 +25,7 @@ defaults below)::
     sensor_noise: {seed, period, position_std, ..., rate_bias}   # on what the controller sees
     model_error: {mass, Ixx, Iyy, Izz, Kf, Km, Jr}   # factors: plant = vehicle x factor
     motor:      {time_constant}   # s, first-order rotor-speed lag; 0 = ideal rotors
+    aero:       {enabled: false}   # vehicle.aero's rotor and body aerodynamics (§11)
     backend:    fused           # plant and controller in one compiled system; "modular": the
                                 # systems of Fig. 1; "batched": as fused for one mission
     simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
@@ -47,7 +48,7 @@ from pathlib import Path
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
-                               load_validated)
+                               check_types, load_validated)
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.controller.geometric import GeometricConfig
 from quad_drake.controller.lqr import LqrConfig
@@ -56,7 +57,7 @@ from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushC
                                             SensorNoiseConfig, WindConfig)
 from quad_drake.limits import (MAX_FLIGHT_DURATION_S, MAX_LOG_SAMPLES, check_clearance_samples,
                                check_reference_duration, min_reference_duration)
-from quad_drake.params import QuadrotorParams
+from quad_drake.params import AeroConfig, QuadrotorParams
 from quad_drake.plant import PLANT_MODELS
 from quad_drake.recording import RECORDINGS
 from quad_drake.planning.gcs import GcsConfig
@@ -167,6 +168,7 @@ class Scenario:
     sensor_noise: SensorNoiseConfig = field(default_factory=SensorNoiseConfig)  # controller input
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)  # plant / model factors
     motor: MotorConfig = field(default_factory=MotorConfig)  # rotor-speed lag [s]
+    aero: AeroConfig = field(default_factory=AeroConfig)  # vehicle.aero's aerodynamics on/off
     # "fused" (plant and controller in one compiled LeafSystem, quad_drake.fused),
     # "modular" (the systems of Fig. 1; the same laws, quad_drake.laws) or "batched"
     # (a campaign's missions integrated together; one mission alone flies as fused).
@@ -180,6 +182,7 @@ class Scenario:
         within quad_drake.limits (_check_bounded_work). Whether they are clear of
         the inflated obstacles is checked by plan_path (it needs the margin).
         """
+        check_types(self)  # a scenario built or changed in code: the loader's type checks
         self.world.validate(name="world")
         self.forest.validate(name="forest")
         self.planner.validate(name="planner")
@@ -207,6 +210,7 @@ class Scenario:
         self.sensor_noise.validate()
         self.model_error.apply(self.vehicle)
         self.motor.validate()
+        self.aero.validate(self.vehicle)
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend = {self.backend!r}: valid backends are "
                               f"{', '.join(BACKENDS)}")
@@ -263,6 +267,14 @@ class Scenario:
         """Whether the integrator adapts its steps to simulator.accuracy (else: fixed steps)."""
         return (self.simulator.use_error_control
                 and self.simulator.integration_scheme not in FIXED_STEP_SCHEMES)
+
+    @property
+    def simulated_vehicle(self) -> QuadrotorParams:
+        """The vehicle the plant flies: ``vehicle`` with model_error's factors, and its
+        aerodynamic coefficients only when aero.enabled (the controller keeps ``vehicle``)."""
+        plant = self.model_error.apply(self.vehicle) if self.model_error.is_active \
+            else self.vehicle
+        return plant if self.aero.enabled else plant.without_aero()
 
     @property
     def controller_choice(self) -> ControllerChoice:

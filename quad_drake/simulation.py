@@ -174,7 +174,9 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     disturbances: wind, push, sensor noise and motor lag (quad_drake.disturbances);
         only the active ones add systems. The wind's gusts are drawn for the
         trajectory's duration (then held); the wind and the push add to
-        ``disturbance`` (an Adder); the sensor sits between the plant's state
+        ``disturbance`` (an Adder), or, when the simulated vehicle has aerodynamic
+        coefficients (QuadrotorParams.has_aero), the wind's velocity feeds the plant's
+        wind_velocity input and acts through them; the sensor sits between the plant's state
         and the controller, the motor between the controller's rotor speeds
         and the plant's, starting at the plant's hover speed. Loggers keep the
         true state and the commanded rotor speeds; "actual_rotor_speeds" (with
@@ -253,11 +255,16 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     if disturbance is not None:
         forces.append(builder.AddNamedSystem("disturbance", ConstantVectorSource(
             np.asarray(disturbance, float))).get_output_port())
-    if disturbances.wind.is_active:
+    simulated = plant_params or params
+    if disturbances.wind.acts_on(simulated):
         loop.wind = builder.AddNamedSystem("wind", WindForce(disturbances.wind,
                                                              trajectory.end_time()))
         builder.Connect(plant.state_output_port, loop.wind.state_input_port)
-        forces.append(loop.wind.disturbance_output_port)
+        if simulated.has_aero:
+            # The vehicle's aerodynamics see the air: no drag of the wind block's own.
+            builder.Connect(loop.wind.wind_velocity_output_port, plant.wind_velocity_input_port)
+        else:
+            forces.append(loop.wind.disturbance_output_port)
     if disturbances.push.is_active:
         loop.push = builder.AddNamedSystem("push", PushForce(disturbances.push))
         forces.append(loop.push.disturbance_output_port)

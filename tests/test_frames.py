@@ -150,7 +150,7 @@ def test_the_plant_rotates_by_the_first_principles_torque(frame):
         P, Q, R = rates
         expected = omega_dot - np.array([-Q * R, P * R, -P * Q])
         for target in TARGETS:
-            got = bind(rigid_body_derivatives, target)(x, *w, np.zeros(6), v, False)
+            got = bind(rigid_body_derivatives, target)(x, *w, np.zeros(6), np.zeros(3), v, False)
             np.testing.assert_allclose(got[9:], expected, rtol=1e-10, atol=1e-10)
 
 

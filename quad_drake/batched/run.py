@@ -53,7 +53,7 @@ def _coefficients(reference) -> tuple[np.ndarray, np.ndarray]:
 def _mission(scenario, reference) -> MissionArrays:
     duration = reference.end_time()
     vehicle = scenario.vehicle
-    plant = scenario.model_error.apply(vehicle) if scenario.model_error.is_active else vehicle
+    plant = scenario.simulated_vehicle
     tau = scenario.motor.time_constant if scenario.motor.is_active else 0.0
     peer = (None if scenario.controller_choice.is_backstepping
             else scenario.controller_choice.build(vehicle))
@@ -61,7 +61,7 @@ def _mission(scenario, reference) -> MissionArrays:
                                  peer)
     breaks, coefficients = _coefficients(reference)
     air_period, air = 1.0, np.zeros((3, 0))
-    if scenario.wind.is_active:
+    if scenario.wind.acts_on(plant):
         air_period, air = air_velocity_samples(scenario.wind, duration)
     push = scenario.push
     start, end = push.edges if push.is_active else (0.0, 0.0)

@@ -30,7 +30,7 @@ MIN_GUST_AIRSPEED = 1.0
 
 
 def _check_vector(owner: str, name: str, value, *, nonnegative: bool = False) -> None:
-    if len(value) != 3:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
         raise ConfigError(f"{owner}.{name} = {value!r}: must have 3 entries")
     for i, x in enumerate(value):
         (check_nonnegative if nonnegative else check_finite)(owner, f"{name}[{i}]", x)
@@ -90,6 +90,16 @@ class WindConfig:
     def is_active(self) -> bool:
         return self.drag_coefficient > 0 and (any(x != 0 for x in self.mean_velocity)
                                               or self.gusts.is_active)
+
+    @property
+    def blows(self) -> bool:
+        """Whether the air moves (a mean wind or gusts), whatever the drag coefficient."""
+        return any(x != 0 for x in self.mean_velocity) or self.gusts.is_active
+
+    def acts_on(self, vehicle) -> bool:
+        """Whether this wind acts on ``vehicle`` (QuadrotorParams): through its
+        aerodynamics when it has them (vehicle.has_aero), else through this block's drag."""
+        return self.blows if vehicle.has_aero else self.is_active
 
     @property
     def gust_airspeed(self) -> float:

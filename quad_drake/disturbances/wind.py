@@ -178,11 +178,14 @@ class WindForce(LeafSystem):
         - state
         output_ports:
         - disturbance
+        - wind_velocity
 
     - state (12): the plant's (true) state; its velocity [m/s] enters the drag.
     - disturbance (6): k |v_air - v| (v_air - v) [N] (world frame), then a
       zero body torque [N m]; v_air(t) = mean wind + Dryden gusts (see the
       module docstring), drawn for [0, duration] at construction.
+    - wind_velocity (3): v_air(t) [m/s], world frame (for a plant whose own
+      aerodynamics see the air, docs/equations.md §11).
     """
 
     def __init__(self, config: WindConfig, duration: float):
@@ -196,12 +199,18 @@ class WindForce(LeafSystem):
         self.state_input_port = self.DeclareVectorInputPort("state", 12)
         self.disturbance_output_port = self.DeclareVectorOutputPort(
             "disturbance", 6, self._calc_disturbance)
+        self.wind_velocity_output_port = self.DeclareVectorOutputPort(
+            "wind_velocity", 3, lambda context, output: output.SetFromVector(
+                self._air_velocity(context)), {self.time_ticket()})
+
+    def _air_velocity(self, context) -> list:
+        t, count = context.get_time(), self._air.shape[1]
+        return [self._sampled(self._air, row, self._period, count, t) for row in range(3)]
 
     def _calc_disturbance(self, context, output):
         v = self.state_input_port.Eval(context)
-        t, count = context.get_time(), self._air.shape[1]
-        air = [self._sampled(self._air, row, self._period, count, t) for row in range(3)]
-        force = self._drag(self.config.drag_coefficient, *air, v[6], v[7], v[8])
+        force = self._drag(self.config.drag_coefficient, *self._air_velocity(context), v[6],
+                           v[7], v[8])
         output.SetFromVector(np.array([*force, 0.0, 0.0, 0.0]))
 
 

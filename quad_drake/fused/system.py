@@ -93,6 +93,7 @@ class FusedQuadrotorLoop(LeafSystem):
         - reference_jerk_snap (flatness mode only)
         - disturbance
         - measured_state
+        - wind_velocity
         output_ports:
         - state
         - rotor_speeds
@@ -106,7 +107,8 @@ class FusedQuadrotorLoop(LeafSystem):
     disturbance (6) world force [N] then body torque [N m] (unconnected:
     zero), measured_state (12) the Euler 12-state as the controller sees it (a
     sensor's output; unconnected: the true state); state (12) the plant's
-    Euler view (QuadrotorPlant's "state"), rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4)
+    Euler view (QuadrotorPlant's "state"), wind_velocity (3) [m/s] the air's
+    velocity the aerodynamics see (unconnected: still air), rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4)
     U1..U4 [N, N, N, N m],
     attitude_reference (3) [rad]; actual_rotor_speeds (4) [rad/s] are the
     motor lag's states.
@@ -157,20 +159,21 @@ class FusedQuadrotorLoop(LeafSystem):
             if reads_jerk_snap(g, controller) else None)
         self.disturbance_input_port = self.DeclareVectorInputPort("disturbance", 6)
         self.measured_state_input_port = self.DeclareVectorInputPort("measured_state", 12)
+        self.wind_velocity_input_port = self.DeclareVectorInputPort("wind_velocity", 3)
         x0 = initial_loop_state(self._parameters, self.plant_params.hover_rotor_speed())
         self._n = n = x0.size
         self.state_size = state_size(model)
         self.DeclareContinuousState(BasicVector(x0))
-        self._zeros6, self._true_state = np.zeros(6), np.zeros(0)
+        self._zeros3, self._zeros6, self._true_state = np.zeros(3), np.zeros(6), np.zeros(0)
         self._xdot, self._outputs_scratch = np.empty(n), np.empty(N_OUTPUTS)
         # Compile (or load from numba's cache) now, at build time: a first
         # compile inside a simulation would take seconds of its wall time.
         for xm in (self._true_state, np.zeros(12)):
-            self._call(x0, xm, np.zeros(9), self._zeros6, 0.0, self._zeros6, np.empty(n),
-                       np.empty(N_OUTPUTS))
+            self._law(x0, xm, np.zeros(9), self._zeros6, 0.0, self._zeros6, self._zeros3,
+                      self._parameters, np.empty(n), np.empty(N_OUTPUTS))
         warm_up(self._outputs_law, x0[None, :].copy(), np.zeros((1, 0)), np.zeros((1, 9)),
-                np.zeros((1, 6)), 0.0, np.zeros((1, 6)), self._parameters, np.empty(n),
-                np.empty((1, N_OUTPUTS)))
+                np.zeros((1, 6)), 0.0, np.zeros((1, 6)), np.zeros((1, 3)), self._parameters,
+                np.empty(n), np.empty((1, N_OUTPUTS)))
         self._euler_view = bind(euler_view, "numba") if model == "quaternion" else None
         if self._euler_view is not None:
             warm_up(self._euler_view, x0)
@@ -234,7 +237,8 @@ class FusedQuadrotorLoop(LeafSystem):
             rows = np.ascontiguousarray(states.T)
             self._outputs_law(rows, np.zeros((count, 0)), refs, jss, float(yaw),
                               np.ascontiguousarray(np.tile(dist, (count, 1))),
-                              self._parameters, np.empty(self._n), outputs)
+                              np.zeros((count, 3)), self._parameters, np.empty(self._n),
+                              outputs)
             data = {"reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
                     "thrust_and_torques": outputs[:, 4:8].T,
                     "attitude_reference": outputs[:, 8:11].T}
@@ -256,12 +260,11 @@ class FusedQuadrotorLoop(LeafSystem):
         dist = port.Eval(context) if port.HasValue(context) else self._zeros6
         port = self.measured_state_input_port
         xm = port.Eval(context) if port.HasValue(context) else self._true_state
+        port = self.wind_velocity_input_port
+        air = port.Eval(context) if port.HasValue(context) else self._zeros3
         self._law(x, xm, self.reference_input_port.Eval(context), js,
-                  self.yaw_reference_input_port.Eval(context)[0], dist, self._parameters, xdot,
-                  outputs)
-
-    def _call(self, x, xm, reference, jerk_snap, yaw, disturbance, xdot, outputs):
-        self._law(x, xm, reference, jerk_snap, yaw, disturbance, self._parameters, xdot, outputs)
+                  self.yaw_reference_input_port.Eval(context)[0], dist, air, self._parameters,
+                  xdot, outputs)
 
     def _calc_state(self, context, output):
         x = context.get_continuous_state_vector().CopyToVector()

@@ -10,10 +10,10 @@ the thrust) and relative to the air, so a wind acts through v_body.
 from quad_drake.laws.binding import law
 from quad_drake.laws.layout import (A_DRAG_X, A_DRAG_Y, A_DRAG_Z, A_FLAP, A_LIFT,
                                     A_ROTOR_DRAG_AXIAL, A_ROTOR_DRAG_INPLANE, V_AERO,
-                                    V_ROTOR_X, V_ROTOR_Y)
+                                    V_AERO_ON, V_ROTOR_X, V_ROTOR_Y)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["aero_wrench", "rotor_aero_wrench", "AIRSPEED_SQUARED_FLOOR"]
+__all__ = ["aero_wrench", "rotor_aero_wrench", "loads", "AIRSPEED_SQUARED_FLOOR"]
 
 # (m/s)^2: the smallest normal IEEE-754 binary64 number (sys.float_info.min). The parasitic
 # drag's |v| is sqrt(max(|v|^2, this)): identical to sqrt(|v|^2) whenever |v|^2 is a normal
@@ -76,3 +76,27 @@ def aero_wrench(v_body, W, w0, w1, w2, w3, v):
             a[3] + b[3] + c[3] + d[3],
             a[4] + b[4] + c[4] + d[4],
             a[5] + b[5] + c[5] + d[5])
+
+
+@law
+def loads(R, velocity, air, W, w0, w1, w2, w3, dist, v):
+    """The loads on the body beyond the ideal rotors: the disturbance plus, when the vehicle
+    has aerodynamic coefficients (V_AERO_ON), aero_wrench. A 6-tuple: world force [N], body
+    torque [N m].
+
+    R: body to world, as its columns; velocity: the body's [m/s] and air: the wind's
+    [m/s], world frame; W: body rates [rad/s]; w0..w3: rotor speeds [rad/s]; dist: the
+    disturbance input (world force, body torque); v: the vehicle vector.
+    """
+    if v[V_AERO_ON] == 0:
+        return dist[0], dist[1], dist[2], dist[3], dist[4], dist[5]
+    ux, uy, uz = velocity[0] - air[0], velocity[1] - air[1], velocity[2] - air[2]
+    # R^T u: the airspeed in the body frame.
+    v_body = (R[0][0] * ux + R[0][1] * uy + R[0][2] * uz,
+              R[1][0] * ux + R[1][1] * uy + R[1][2] * uz,
+              R[2][0] * ux + R[2][1] * uy + R[2][2] * uz)
+    a = aero_wrench(v_body, W, w0, w1, w2, w3, v)
+    return (dist[0] + R[0][0] * a[0] + R[1][0] * a[1] + R[2][0] * a[2],
+            dist[1] + R[0][1] * a[0] + R[1][1] * a[1] + R[2][1] * a[2],
+            dist[2] + R[0][2] * a[0] + R[1][2] * a[1] + R[2][2] * a[2],
+            dist[3] + a[3], dist[4] + a[4], dist[5] + a[5])

@@ -12,7 +12,8 @@ push flags (N) then the held noise sample indices (N; -1 without a sensor).
 import numpy as np
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.closed_loop import N_PARAMETERS, P_QUATERNION, packed_closed_loop
+from quad_drake.laws.closed_loop import N_PARAMETERS, P_PV, P_QUATERNION, packed_closed_loop
+from quad_drake.laws.layout import V_AERO_ON
 from quad_drake.laws.rotation import euler_view
 from quad_drake.laws.reference import reference_derivatives
 from quad_drake.laws.sources import measured, pulse
@@ -42,12 +43,15 @@ N_INTS = 4
 
 @law
 def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficients, air, noise,
-                   ref, js, xm, dist):
-    """One mission's reference (9), jerk and snap (6), measured Euler state (12) and
-    disturbance (6) at time t and state x, into ref, js, xm and dist; p, q: its float and
-    int row, noise: its noise samples (K, 12). Returns what the controller reads: xm, or
-    (no sensor) an empty slice of it, the true state."""
+                   ref, js, xm, dist, wind):
+    """One mission's reference (9), jerk and snap (6), measured Euler state (12),
+    disturbance (6) and wind velocity (3) at time t and state x, into ref, js, xm, dist and
+    wind; p, q: its float and int row, noise: its noise samples (K, 12). The wind acts
+    through the simulated vehicle's aerodynamics when it has them (V_AERO_ON), else through
+    the wind block's drag in dist. Returns what the controller reads: xm, or (no sensor) an
+    empty slice of it, the true state."""
     quaternion = p[F_LOOP + P_QUATERNION] != 0
+    aero = p[F_LOOP + P_PV + V_AERO_ON] != 0
     velocity = 7 if quaternion else 6
     derivatives = np.empty((5, 3))
     reference_derivatives(breaks, coefficients, q[I_SEGMENTS], q[I_SEGMENTS + 1], t, orders,
@@ -66,16 +70,17 @@ def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficient
                 xm[j] = measured(x[j], p[F_BIAS + j], noise[noise_index, j])
     for j in range(6):
         dist[j] = p[F_CONSTANT + j]
+    wind[0], wind[1], wind[2] = 0.0, 0.0, 0.0
     count = q[I_AIR_COUNT]
     if count > 0:
         samples = air[:, q[I_AIR_FIRST]:q[I_AIR_FIRST] + count]
         period = p[F_AIR_PERIOD]
-        fx, fy, fz = drag_force(
-            p[F_WIND_K], sampled_value(samples, 0, period, count, t),
-            sampled_value(samples, 1, period, count, t),
-            sampled_value(samples, 2, period, count, t), x[velocity], x[velocity + 1],
-            x[velocity + 2])
-        dist[0], dist[1], dist[2] = dist[0] + fx, dist[1] + fy, dist[2] + fz
+        for j in range(3):
+            wind[j] = sampled_value(samples, j, period, count, t)
+        if not aero:
+            fx, fy, fz = drag_force(p[F_WIND_K], wind[0], wind[1], wind[2], x[velocity],
+                                    x[velocity + 1], x[velocity + 2])
+            dist[0], dist[1], dist[2] = dist[0] + fx, dist[1] + fy, dist[2] + fz
     if push_on != 0:
         for j in range(3):
             dist[j] = dist[j] + pulse(p[F_PUSH + j], 1.0)
@@ -87,7 +92,7 @@ def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, breaks,
                       air, noise):
     """XDOT for every mission of the batch (see the module docstring)."""
     count = active.shape[0]
-    ref, js, xm, dist = np.empty(9), np.empty(6), np.empty(12), np.empty(6)
+    ref, js, xm, dist, wind = np.empty(9), np.empty(6), np.empty(12), np.empty(6), np.empty(3)
     out = np.empty(11)
     for i in range(count):
         base = i * n
@@ -97,8 +102,8 @@ def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, breaks,
             continue
         x, p, q = X[base:base + n], floats[i], ints[i]
         seen = mission_inputs(t, x, p, q, orders, held[i], int(held[count + i]), breaks,
-                              coefficients, air, noise[i], ref, js, xm, dist)
-        packed_closed_loop(x, seen, ref, js, p[F_YAW], dist, p[F_LOOP:F_CONSTANT],
+                              coefficients, air, noise[i], ref, js, xm, dist, wind)
+        packed_closed_loop(x, seen, ref, js, p[F_YAW], dist, wind, p[F_LOOP:F_CONSTANT],
                            XDOT[base:base + n], out)
 
 
@@ -108,10 +113,11 @@ def mission_outputs(times, states, p, q, orders, push_on, noise_index, breaks, c
     """One mission's logged signals at ``times`` (N) from its sampled ``states`` (N, n):
     the reference (N, 9), the measured state (N, 12) and closed_loop's outputs (N, 11);
     push_on, noise_index (N): the discrete state in effect at each time."""
-    js, dist = np.empty(6), np.empty(6)
+    js, dist, wind = np.empty(6), np.empty(6), np.empty(3)
     xdot = np.empty(states.shape[1])
     for s in range(times.shape[0]):
         seen = mission_inputs(times[s], states[s], p, q, orders, push_on[s], noise_index[s],
-                              breaks, coefficients, air, noise, refs[s], js, measured[s], dist)
-        packed_closed_loop(states[s], seen, refs[s], js, p[F_YAW], dist,
+                              breaks, coefficients, air, noise, refs[s], js, measured[s], dist,
+                              wind)
+        packed_closed_loop(states[s], seen, refs[s], js, p[F_YAW], dist, wind,
                            p[F_LOOP:F_CONSTANT], xdot, outputs[s])

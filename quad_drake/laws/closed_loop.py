@@ -132,8 +132,8 @@ def _views(x, xm, quaternion, kinematics):
 
 
 @law
-def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, quaternion, motor_tau,
-                kind, K, k, switch, states, xdot, out):
+def closed_loop(x, xm, ref, js, yaw_ref, dist, air, cv, g, s, pv, paper_plant, quaternion,
+                motor_tau, kind, K, k, switch, states, xdot, out):
     """Time derivative of the closed loop into xdot, its logged outputs into out.
 
     x: plant state (12; 13 for the ``quaternion`` plant, laws.quaternion_body),
@@ -148,7 +148,8 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, quater
     source of desired rates). xm: a sensor's measurement of the Euler 12-state,
     or an empty array: the controller sees the plant's true state (through
     laws.rotation's views); ref (9), js (6) [m/s^3, m/s^4], yaw_ref
-    [rad], dist (6) [N, N m]: the modular systems' inputs; pv: the simulated
+    [rad], dist (6) [N, N m], air (3) [m/s] (the wind's velocity, which the
+    vehicle's aerodynamics see): the modular systems' inputs; pv: the simulated
     vehicle; paper_plant: the §1.5 plant model. out: commanded rotor speeds
     (4), U1..U4 (4), attitude reference (3).
     """
@@ -168,11 +169,11 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, cv, g, s, pv, paper_plant, quater
         xdot[motor_at + 2] = motor_lag(w2, a2, motor_tau)
         xdot[motor_at + 3] = motor_lag(w3, a3, motor_tau)
     if quaternion:
-        body = quaternion_body_derivatives(x, a0, a1, a2, a3, dist, pv)
+        body = quaternion_body_derivatives(x, a0, a1, a2, a3, dist, air, pv)
         for i in range(N_QUATERNION_STATE):
             xdot[i] = body[i]
     else:
-        plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, pv, paper_plant)
+        plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, air, pv, paper_plant)
         for i in range(12):
             xdot[i] = plant[i]
     out[0], out[1], out[2], out[3] = w0, w1, w2, w3
@@ -204,9 +205,9 @@ def pack_parameters(cv, g, s, pv, paper_plant, quaternion, motor_tau, kind, K, k
 
 
 @law
-def packed_closed_loop(x, xm, ref, js, yaw_ref, dist, p, xdot, out):
+def packed_closed_loop(x, xm, ref, js, yaw_ref, dist, air, p, xdot, out):
     """closed_loop with its parameters packed by pack_parameters into p."""
-    closed_loop(x, xm, ref, js, yaw_ref, dist, p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV],
+    closed_loop(x, xm, ref, js, yaw_ref, dist, air, p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV],
                 p[P_PV:P_PV + N_VEHICLE], p[P_PAPER] != 0, p[P_QUATERNION] != 0, p[P_TAU],
                 int(p[P_KIND]),
                 p[P_K:P_PEER].reshape((4, 15)), p[P_PEER:N_PARAMETERS], int(p[P_SWITCH]),
@@ -214,10 +215,10 @@ def packed_closed_loop(x, xm, ref, js, yaw_ref, dist, p, xdot, out):
 
 
 @law
-def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, p, xdot, outputs):
+def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, airs, p, xdot, outputs):
     """closed_loop's logged outputs at N points: rows of states, measured (a sensor's
-    measurements, or N empty rows: the true state), refs, jss, dists into outputs; p:
+    measurements, or N empty rows: the true state), refs, jss, dists, airs into outputs; p:
     pack_parameters'."""
     for j in range(states.shape[0]):
-        packed_closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], p, xdot,
-                           outputs[j])
+        packed_closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], airs[j],
+                           p, xdot, outputs[j])

@@ -30,7 +30,9 @@ V_ROLL_ARM, V_PITCH_ARM = 32, 36
 # ROLL and PITCH coefficients in that frame (exactly -1, 0 or 1).
 V_MIX_COS, V_MIX_SIN = 40, 41
 V_MIX_ROLL, V_MIX_PITCH = 42, 46
-N_VEHICLE = 50
+# 1 when any aerodynamic coefficient is nonzero: the plant evaluates laws.aero (§11).
+V_AERO_ON = 50
+N_VEHICLE = 51
 
 # Backstepping gains: per channel (x, y, z, roll, pitch, yaw) the products of
 # equations.md §2.1 (*): c_a, lambda, 1 - c_a^2 + lambda, c_a + c_b, c_a lambda.
@@ -62,6 +64,7 @@ def vehicle_vector(p) -> tuple:
         v[V_ROTOR_X + i], v[V_ROTOR_Y + i] = _on_axis(p.arm_length, angle)
         v[V_SPIN + i] = spin
     v[V_AERO:V_AERO + 7] = [getattr(p.aero, f.name) for f in dataclasses.fields(p.aero)]
+    v[V_AERO_ON] = float(any(c != 0 for c in v[V_AERO:V_AERO + 7]))
     alpha = p.rotor_angles[0]
     v[V_MIX_COS], v[V_MIX_SIN] = _on_axis(1.0, alpha)
     for i, angle in enumerate(p.rotor_angles):

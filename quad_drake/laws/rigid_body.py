@@ -1,18 +1,14 @@
 """The quadrotor rigid body (docs/equations.md §1): Eq. 10 mixing, Eq. 8 rate maps, §1.4/§1.5."""
 
+from quad_drake.laws.aero import loads
 from quad_drake.laws.binding import law
+from quad_drake.laws.rotation import inverse_euler_rate_map
 from quad_drake.laws.layout import (V_ARM, V_GRAVITY, V_IXX, V_IYY, V_IZZ, V_JR, V_KF, V_KM,
                                     V_MASS, V_PITCH_ARM, V_ROLL_ARM, V_SPIN)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["inverse_euler_rate_map", "euler_rate_coupling", "thrust_and_torques",
            "rotor_speed_sum", "rigid_body_derivatives"]
-
-
-@law
-def inverse_euler_rate_map(cf, sf, ct, st, a, b, c):
-    """W(eta)^-1 (a, b, c) from cos/sin of roll (cf, sf) and pitch (ct, st) (Eq. 8 inverted)."""
-    return (a - st * c, cf * b + sf * ct * c, -sf * b + cf * ct * c)
 
 
 @law
@@ -52,13 +48,14 @@ def rotor_speed_sum(w0, w1, w2, w3, v):
 
 
 @law
-def rigid_body_derivatives(x, w0, w1, w2, w3, dist, v, paper):
+def rigid_body_derivatives(x, w0, w1, w2, w3, dist, air, v, paper):
     """Time derivative of the 12-state (§1.4; §1.5 when ``paper``), as a 12-tuple.
 
     x: [x, y, z, roll, pitch, yaw, xdot, ydot, zdot, rolldot, pitchdot, yawdot]
     (m, rad, m/s, rad/s; ZYX Euler angles, z up); w0..w3: rotor speeds
-    [rad/s]; dist: world force [N] then body torque [N m]; v: the vehicle
-    vector (quad_drake.laws.layout).
+    [rad/s]; dist: world force [N] then body torque [N m]; air: the wind's
+    velocity [m/s] (world), which the aerodynamics (§11, when the vehicle has
+    coefficients) see; v: the vehicle vector (quad_drake.laws.layout).
     """
     U1, U2, U3, U4 = thrust_and_torques(w0 * w0, w1 * w1, w2 * w2, w3 * w3, v)
     omega_r = rotor_speed_sum(w0, w1, w2, w3, v)
@@ -69,22 +66,28 @@ def rigid_body_derivatives(x, w0, w1, w2, w3, dist, v, paper):
     cf, sf = sm.cos(phi), sm.sin(phi)
     ct, st = sm.cos(theta), sm.sin(theta)
     cp, sp = sm.cos(psi), sm.sin(psi)
+    # R's columns (§1.2), for the aerodynamics; the small-angle model takes eta_dot for Omega.
+    R = ((ct * cp, ct * sp, -st), (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
+         (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct))
+    p, q, r = dphi, dtheta, dpsi
+    if not paper:
+        p, q, r = inverse_euler_rate_map(cf, sf, ct, st, dphi, dtheta, dpsi)
+    f = loads(R, (x[6], x[7], x[8]), air, (p, q, r), w0, w1, w2, w3, dist, v)
     # Eq. 4: the thrust acts along the body z axis, R e_z.
-    ax = (cf * st * cp + sf * sp) * U1 / m + dist[0] / m
-    ay = (cf * st * sp - sf * cp) * U1 / m + dist[1] / m
-    az = cf * ct * U1 / m - g + dist[2] / m
+    ax = R[2][0] * U1 / m + f[0] / m
+    ay = R[2][1] * U1 / m + f[1] / m
+    az = R[2][2] * U1 / m - g + f[2] / m
     if paper:
         ddphi = (Iy - Iz) / Ix * dtheta * dpsi + Jr / Ix * dtheta * omega_r \
-            + (l * U2 + dist[3]) / Ix
+            + (l * U2 + f[3]) / Ix
         ddtheta = (Iz - Ix) / Iy * dphi * dpsi - Jr / Iy * dphi * omega_r \
-            + (l * U3 + dist[4]) / Iy
-        ddpsi = (Ix - Iy) / Iz * dphi * dtheta + (U4 + dist[5]) / Iz
+            + (l * U3 + f[4]) / Iy
+        ddpsi = (Ix - Iy) / Iz * dphi * dtheta + (U4 + f[5]) / Iz
     else:
-        p, q, r = inverse_euler_rate_map(cf, sf, ct, st, dphi, dtheta, dpsi)
         # J Omega_dot = tau - Omega x J Omega + Jr Omega_r (q, -p, 0).
-        dp = ((Iy - Iz) * q * r + Jr * omega_r * q + l * U2 + dist[3]) / Ix
-        dq = ((Iz - Ix) * p * r - Jr * omega_r * p + l * U3 + dist[4]) / Iy
-        dr = ((Ix - Iy) * p * q + U4 + dist[5]) / Iz
+        dp = ((Iy - Iz) * q * r + Jr * omega_r * q + l * U2 + f[3]) / Ix
+        dq = ((Iz - Ix) * p * r - Jr * omega_r * p + l * U3 + f[4]) / Iy
+        dr = ((Ix - Iy) * p * q + U4 + f[5]) / Iz
         # eta_ddot = W (Omega_dot - d/dt(W^-1) eta_dot).
         c0, c1, c2 = euler_rate_coupling(cf, sf, ct, st, dphi, dtheta, dpsi)
         h0, h1, h2 = dp - c0, dq - c1, dr - c2

@@ -17,10 +17,9 @@ here from any plant state:
 """
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.rigid_body import inverse_euler_rate_map
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["rotation_from_euler", "euler_from_rotation", "rotation_from_quaternion",
+__all__ = ["inverse_euler_rate_map", "rotation_from_euler", "euler_from_rotation", "rotation_from_quaternion",
            "quaternion_from_euler", "quaternion_rate", "euler_rates", "euler_view",
            "kinematics_from_euler", "kinematics_from_quaternion", "N_KINEMATICS",
            "N_QUATERNION_STATE"]
@@ -28,6 +27,12 @@ __all__ = ["rotation_from_euler", "euler_from_rotation", "rotation_from_quaterni
 #: Sizes: the kinematics view, and the quaternion plant's state [p, q, v, Omega].
 N_KINEMATICS = 18
 N_QUATERNION_STATE = 13
+
+
+@law
+def inverse_euler_rate_map(cf, sf, ct, st, a, b, c):
+    """W(eta)^-1 (a, b, c) from cos/sin of roll (cf, sf) and pitch (ct, st) (Eq. 8 inverted)."""
+    return (a - st * c, cf * b + sf * ct * c, -sf * b + cf * ct * c)
 
 
 @law

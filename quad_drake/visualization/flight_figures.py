@@ -43,7 +43,7 @@ def flight_figures(result) -> dict[str, Figure]:
     fig4 = path_figures(scenario.world, waypoints=planned, flown_path=logs.state[:3].T,
                         title="Fig. 4 flight among the trees", **ends)
     phases = flight_phases(result)
-    flown = scenario.model_error.apply(scenario.vehicle)  # the simulated vehicle
+    flown = scenario.simulated_vehicle
     return {
         "fig3_top": fig3[0], "fig3_3d": fig3[1], "fig4_top": fig4[0], "fig4_3d": fig4[1],
         "fig5": figures.position_figure(logs.time, logs.state, logs.reference, phases),
