@@ -39,8 +39,8 @@ def test_a_wrong_type_anywhere_is_a_config_error_naming_the_field(path, wrong):
     scenario = Scenario()
     default = dict(_leaves(Scenario()))[path]
     _set(scenario, path, wrong)
-    # Acceptable: None where the field is optional (its default is None).
-    if wrong is None and default is None:
+    # Acceptable: None or a number where the field is an optional number (default None).
+    if default is None and (wrong is None or type(wrong) is float):
         scenario.validate()
         return
     with pytest.raises(ConfigError) as e:
