@@ -15,8 +15,14 @@ from quad_drake.progress import enable_cli_progress
 __all__ = ["main"]
 
 
-def _load_params(path):
+def _load_params(path, vehicle=None):
     from quad_drake.params import QuadrotorParams
+    if path and vehicle:
+        raise ConfigError(f"--params {path} and --vehicle {vehicle} both give the vehicle: "
+                          f"give one (a file may start from an airframe with 'airframe: "
+                          f"{vehicle}')")
+    if vehicle:
+        return QuadrotorParams.airframe(vehicle)
     return _option_file("--params", QuadrotorParams.from_yaml, path) if path \
         else QuadrotorParams()
 
@@ -25,7 +31,7 @@ def _cmd_linearize(args) -> int:
     import json
 
     from quad_drake import analysis
-    params = _load_params(args.params)
+    params = _load_params(args.params, args.vehicle)
     if args.closed_loop:
         from quad_drake.controller.select import ControllerChoice
         if args.gains and args.controller not in (None, "backstepping"):
@@ -157,6 +163,13 @@ def _cmd_fly(args) -> int:
         option = "--gains" if args.gains else "--paper-faithful"
         raise ConfigError(f"{option} sets the backstepping controller, but controller_kind = "
                           f"{args.controller or scenario.controller_kind!r} flies")
+    if args.vehicle:
+        from quad_drake.params import QuadrotorParams
+        scenario.vehicle = QuadrotorParams.airframe(args.vehicle)
+        try:  # the airframe with the scenario's world, trajectory and controller
+            scenario.validate()
+        except ConfigError as e:
+            raise ConfigError(f"--vehicle {args.vehicle} (with {source}): {e}") from None
     gains_source = None
     if args.gains:
         from quad_drake.controller.gains import (BacksteppingGains, bundled_gains_names,
@@ -238,6 +251,10 @@ def _build_parser() -> argparse.ArgumentParser:
                          "controllability and eigenvalues")
     lin.add_argument("--params", metavar="FILE", help="vehicle parameters YAML "
                      "(QuadrotorParams fields); default: OS4")
+    from quad_drake.airframes import AIRFRAMES
+    lin.add_argument("--vehicle", choices=AIRFRAMES, metavar="NAME",
+                     help=f"an identified airframe instead of --params: "
+                          f"{', '.join(AIRFRAMES)} (quad_drake/airframes)")
     lin.add_argument("--model", choices=("newton_euler", "paper"),
                      default="newton_euler", help="plant model (default: newton_euler)")
     lin.add_argument("--closed-loop", action="store_true",
@@ -267,6 +284,9 @@ def _build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--meshcat", action="store_true",
                      help="live view: print the Meshcat URL, and keep the server up after "
                           "the flight until Enter or Ctrl-C")
+    fly.add_argument("--vehicle", choices=AIRFRAMES, metavar="NAME",
+                     help=f"fly an identified airframe instead of the scenario's vehicle: "
+                          f"{', '.join(AIRFRAMES)} (quad_drake/airframes)")
     fly.add_argument("--integrator", metavar="SCHEME",
                      help="Drake integration scheme, e.g. runge_kutta3, runge_kutta5, "
                           "radau3 (default: the scenario's)")

@@ -5,6 +5,12 @@ is walked against the schema so that an unknown field or a value of the wrong
 type is reported as ``ConfigError: FILE: field 'vehicle.mass': ...`` instead of
 Drake's messages, which name neither the file nor the nesting path.
 
+A dataclass may offer named presets: with a class attribute ``YAML_PRESET_KEY`` and a
+classmethod ``yaml_preset(name)``, a field of its type may be given as the preset's name
+(``vehicle: crazyflie``) or as a mapping that names it and overrides some fields
+(``vehicle: {airframe: crazyflie, mass: 0.031}``); the preset replaces the defaults of
+that field. A file of the dataclass itself may name one at its top level.
+
 Files are read strictly (``read_yaml_file``, ``parse_yaml``): a regular UTF-8
 file of at most 256 KiB; a key given twice, an anchor or alias, a tag, or a
 plain value that YAML 1.1 and 1.2 read differently (``yes``, ``on``, ``0755``,
@@ -146,6 +152,11 @@ def _node_value(node, path: str, seen: set):
     return result
 
 
+def _an(word: str) -> str:
+    """``word`` with its indefinite article."""
+    return f"{'an' if word[:1] in 'aeiou' else 'a'} {word}"
+
+
 def _kind_of(value) -> str:
     return {list: "a list", str: "a string", bool: "a boolean", int: "a number",
             float: "a number"}.get(type(value), type(value).__name__)
@@ -250,16 +261,81 @@ def _check(value, schema, path: str) -> None:
     if types is None:
         return
     if not isinstance(value, dict):
+        preset = getattr(schema, "YAML_PRESET_KEY", None)
+        named = f"{_an(preset)} name or " if preset else ""
         raise ConfigError(
-            f"field '{path or '<root>'}': expected a mapping of "
+            f"field '{path or '<root>'}': expected {named}a mapping of "
             f"{sorted(types)}, got {value!r}")
+    preset = getattr(schema, "YAML_PRESET_KEY", None)
     for key, item in value.items():
         sub = f"{path}.{key}" if path else str(key)
         if key not in types:
+            named = [f"{preset} (a name)"] if preset else []
             raise ConfigError(
                 f"unknown field '{sub}' (valid fields here: "
-                f"{', '.join(sorted(types))})")
+                f"{', '.join(named + sorted(types))})")
         _check(item, types[key], sub)
+
+
+def _preset(schema, value, path: str):
+    """(preset, the rest of ``value``) when ``value`` names a preset of ``schema``, else None.
+
+    ``value`` is a preset name (a string) or a mapping holding schema.YAML_PRESET_KEY.
+    """
+    key = getattr(schema, "YAML_PRESET_KEY", None)
+    if key is None or not dataclasses.is_dataclass(schema):
+        return None
+    if isinstance(value, str):
+        name, rest = value, {}
+    elif isinstance(value, dict) and key in value:
+        rest = {k: v for k, v in value.items() if k != key}
+        name = value[key]
+        path = f"{path}.{key}" if path else key
+        if not isinstance(name, str):
+            raise ConfigError(f"field '{path}': expected {_an(key)} name (a string), got "
+                              f"{name!r}")
+    else:
+        return None
+    try:
+        return schema.yaml_preset(name), rest
+    except ConfigError as e:
+        raise ConfigError(f"field '{path or '<root>'}': {e}") from None
+
+
+def _apply_presets(raw, schema, defaults, path: str = "") -> tuple:
+    """(raw, defaults, changed) with every preset ``raw`` names taken out of it.
+
+    A field naming a preset keeps only its overrides in ``raw`` and gets the
+    preset as its defaults (``defaults`` is copied first when anything changes);
+    the walk follows nested dataclass fields given as mappings.
+    """
+    import copy
+    changed = False
+    found = _preset(schema, raw, path) if not path else None
+    if found is not None:  # the file of the preset's schema itself names one
+        defaults, raw = copy.deepcopy(found[0]), found[1]
+        changed = True
+    types = _field_types(schema)
+    if types is None or not isinstance(raw, dict):
+        return raw, defaults, changed
+    raw = dict(raw)
+    for key, value in raw.items():
+        field_type = types.get(key)
+        if field_type is None or not dataclasses.is_dataclass(field_type):
+            continue
+        sub = f"{path}.{key}" if path else key
+        found = _preset(field_type, value, sub)
+        inner = getattr(defaults, key)
+        if found is not None:
+            inner, value = found
+            raw[key] = value
+        value, inner, nested = _apply_presets(value, field_type, inner, sub)
+        if found is not None or nested:
+            if not changed:
+                defaults, changed = copy.deepcopy(defaults), True
+            raw[key] = value
+            setattr(defaults, key, inner)
+    return raw, defaults, changed
 
 
 def load_config(schema, *, filename: str | os.PathLike | None = None,
@@ -301,14 +377,17 @@ def _load_text(schema, text: str, where: str, defaults, required: tuple, *, from
         empty = "is empty" if not raw else f"has no {', '.join(missing)}"
         raise ConfigError(f"{where}: {empty}: a {schema.__name__} file must give "
                           f"{', '.join(required)} (the other fields have defaults)")
+    defaults = defaults if defaults is not None else schema()
     try:
+        raw, defaults, named = _apply_presets(raw, schema, defaults)
         _check(raw, schema, "")
     except ConfigError as e:
         raise ConfigError(f"{where}: {e}") from None
+    if named:  # Drake reads the overrides alone, on the preset's defaults
+        text = yaml.safe_dump(raw, default_flow_style=False, sort_keys=False)
     from pydrake.common.yaml import yaml_load_typed  # here: the CLI's --help needs no Drake
     try:
-        return yaml_load_typed(schema=schema, data=text or "{}",
-                               defaults=defaults if defaults is not None else schema())
+        return yaml_load_typed(schema=schema, data=text or "{}", defaults=defaults)
     except (RuntimeError, ValueError, TypeError) as e:
         raise ConfigError(f"{where}: {e}") from None
 

@@ -118,6 +118,23 @@ class QuadrotorParams:
     motor_time_constant: float = 0.1196
     aero: AeroCoefficients = field(default_factory=AeroCoefficients)  # none for OS4
 
+    #: A scenario names an airframe instead of listing the fields (quad_drake.config):
+    #: ``vehicle: crazyflie`` or ``vehicle: {airframe: crazyflie, mass: 0.031}``.
+    YAML_PRESET_KEY = "airframe"
+
+    # ---- the airframe library ------------------------------------------------
+    @classmethod
+    def airframe(cls, name: str) -> "QuadrotorParams":
+        """The identified airframe ``name`` of quad_drake/airframes (quad_drake.airframes.
+        AIRFRAMES: os4, crazyflie, ...), validated; ConfigError listing the names otherwise."""
+        from quad_drake.airframes import load_airframe
+        return load_airframe(name)
+
+    @classmethod
+    def yaml_preset(cls, name: str) -> "QuadrotorParams":
+        """The config loader's hook for ``YAML_PRESET_KEY``: the airframe ``name``."""
+        return cls.airframe(name)
+
     # ---- derived quantities -------------------------------------------------
     @property
     def vehicle_radius(self) -> float:
@@ -241,5 +258,8 @@ class QuadrotorParams:
 
     @classmethod
     def from_yaml(cls, filename: str | os.PathLike) -> "QuadrotorParams":
-        """Loads and validates parameters from a YAML file (missing fields keep defaults)."""
+        """Loads and validates parameters from a YAML file (missing fields keep defaults).
+
+        ``airframe: NAME`` in the file starts from that airframe instead of OS4.
+        """
         return load_validated(cls, filename)

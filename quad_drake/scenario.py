@@ -12,7 +12,8 @@ defaults below)::
     gcs:        {GcsConfig fields}   # regions and GCS settings of planner.kind: gcs
     trajectory: {kind, average_speed, max_acceleration, speed_reduction}   # kind: quintic or min_snap
     min_snap:   {degree, solver, time_allocation, ...}   # MinSnapSettings of trajectory.kind: min_snap
-    vehicle:    {QuadrotorParams fields}
+    vehicle:    {QuadrotorParams fields}   # OS4; or an airframe: crazyflie, or
+                # {airframe: crazyflie, mass: 0.031} (quad_drake.airframes)
     controller: {BacksteppingGains fields}
     controller_kind: backstepping   # or "lqr" / "geometric" (quad_drake.controller.select)
     lqr:        {LqrConfig fields}         # weights and feed-forward of controller_kind: lqr
@@ -150,7 +151,8 @@ class Scenario:
     gcs: GcsConfig = field(default_factory=GcsConfig)  # planner.kind: gcs settings
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # kind and limits
     min_snap: MinSnapSettings = field(default_factory=MinSnapSettings)  # trajectory.kind: min_snap
-    vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)  # OS4 by default
+    # OS4 by default; ``vehicle: NAME`` is an identified airframe (quad_drake.airframes)
+    vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)
     controller: BacksteppingGains = field(default_factory=BacksteppingGains)  # gains, switches
     # Which controller flies: "backstepping" (the paper's, with ``controller``'s
     # gains), "lqr" or "geometric" (peers with the same ports).

@@ -18,8 +18,11 @@ def forbid_long_work(monkeypatch) -> None:
     """Makes each entry point in LONG_WORK raise AssertionError naming itself."""
     import importlib
 
+    # Every module first: importing one (quad_drake.tuning.optimize) imports others that
+    # bind an entry point by name (tuning.flights: plan_mission), which must not be a stub.
+    modules = {name: importlib.import_module(name) for name in LONG_WORK}
     for module_name, names in LONG_WORK.items():
-        module = importlib.import_module(module_name)
+        module = modules[module_name]
         for name in names:
             def started(*args, _name=f"{module_name}.{name}", **kwargs):
                 raise AssertionError(f"{_name} was called: the long work started")

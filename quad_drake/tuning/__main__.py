@@ -30,6 +30,10 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
                         help=f"a {QUICK_EVALUATIONS}-evaluation search (smoke test)")
     parser.add_argument("--max-evaluations", type=int, default=None,
                         help="cost evaluations (default: TuningConfig's)")
+    from quad_drake.airframes import AIRFRAMES
+    parser.add_argument("--vehicle", choices=AIRFRAMES, metavar="NAME", default=None,
+                        help=f"the identified airframe the flights fly: {', '.join(AIRFRAMES)} "
+                             f"(default: the scenario's vehicle, OS4)")
     return parser
 
 
@@ -65,8 +69,8 @@ def run(args) -> int:
         if args.quick and args.max_evaluations is not None:
             raise ConfigError(f"--quick runs a {QUICK_EVALUATIONS}-evaluation smoke test: give "
                               f"--max-evaluations {args.max_evaluations} without it")
-        apply_options(config, args, {"seed": "seed", "max_evaluations": "max_evaluations"},
-                      source="quad-drake tune")
+        apply_options(config, args, {"seed": "seed", "max_evaluations": "max_evaluations",
+                                     "vehicle": "vehicle"}, source="quad-drake tune")
         _check_out_file(args.out)
     except ConfigError as e:
         print(f"quad-drake tune: error: {e}", file=sys.stderr)
@@ -78,7 +82,8 @@ def run(args) -> int:
                   f"best {best:.4f}", flush=True)
 
     smoke = SMOKE_TEST if args.quick else ""
-    print(f"tuning {', '.join(config.tuned)} ({config.method}, seed {config.seed}, "
+    on = f" of {config.vehicle}" if config.vehicle else ""
+    print(f"tuning {', '.join(config.tuned)}{on} ({config.method}, seed {config.seed}, "
           f"{config.max_evaluations} evaluations){': ' + smoke if smoke else ''}", flush=True)
     result = tune_gains(config, progress=progress)
     path = write_gains(args.out, result, smoke_test=args.quick)

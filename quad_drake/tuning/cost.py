@@ -110,7 +110,8 @@ class Evaluation:
 
 def make_flights(config: TuningConfig) -> TuningFlights:
     """The flights ``config``'s cost flies (plans the mission: ~0.5 s)."""
-    return TuningFlights(scenario=config.scenario, step_duration=config.step_duration,
+    return TuningFlights(scenario=config.scenario, vehicle=config.vehicle,
+                         step_duration=config.step_duration,
                          position_step=config.position_step,
                          yaw_step=math.radians(config.yaw_step_deg),
                          yaw_step_flown=config.flies_yaw_step,

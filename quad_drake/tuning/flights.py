@@ -95,13 +95,18 @@ class TuningFlights:
 
     scenario: a bundled scenario name (e.g. "paper_forest"); it is flown
     with backend "fused" and the gains under test as its controller.
+    vehicle: an airframe name (quad_drake.airframes) every flight flies instead of the
+    scenario's vehicle; None: the scenario's.
     """
 
-    def __init__(self, *, scenario: str = "paper_forest", step_duration: float = 10.0,
+    def __init__(self, *, scenario: str = "paper_forest", vehicle: str | None = None,
+                 step_duration: float = 10.0,
                  position_step: float = 1.0, yaw_step: float = math.radians(45.0),
                  yaw_step_flown: bool = True, combined_steps=()):
         base = load_scenario(bundled_scenario_path(scenario))
         base.backend = "fused"
+        if vehicle is not None:
+            base.vehicle = QuadrotorParams.airframe(vehicle)
         self.scenario: ResolvedScenario = base.resolved()
         self.plan, self.trajectory = plan_mission(self.scenario)
         self.step_duration = float(step_duration)

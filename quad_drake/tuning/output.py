@@ -87,7 +87,8 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
         + " quad_drake.tuning (the cost is documented there).",
         "# Load with quad_drake.config.load_validated(BacksteppingGains, path).",
         f"# Regenerate: python -m quad_drake.tuning {'--quick ' if smoke_test else ''}"
-        f"--seed {config.seed} --out <this file>",
+        + (f"--vehicle {config.vehicle} " if config.vehicle else "")
+        + f"--seed {config.seed} --out <this file>",
         f"# date: {date.isoformat()} (UTC)",
         f"# cost: {result.cost:.6g} (start gains: {result.start.cost:.6g}, "
         f"{100 * (1 - result.cost / result.start.cost):.1f} % lower)",
@@ -101,7 +102,8 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
         f"wall time {result.wall_time:.1f} s",
         f"# tuned: {', '.join(config.tuned)}",
         f"# bounds: {', '.join(f'{k} {config.bounds_of(k)}' for k in config.tuned)}",
-        f"# flights: bundled scenario {config.scenario} (backend fused); from hover at "
+        f"# flights: bundled scenario {config.scenario} (backend fused"
+        + (f", airframe {config.vehicle}" if config.vehicle else "") + "); from hover at "
         f"(0, 0, 2) m, {config.step_duration:g} s: x and z steps of {config.position_step:g} m"
         + (f", a yaw step of {config.yaw_step_deg:g} deg" if config.flies_yaw_step else "")
         + "".join(f"; combined{k + 1}: {size:g} m along {tuple(float(v) for v in direction)} "
