@@ -200,7 +200,8 @@ def test_desaturation_keeps_the_roll_pitch_direction(frame, target):
         scale = np.dot(D[1:3], U[1:3]) / np.dot(U[1:3], U[1:3])
         assert 0.0 < scale <= 1.0 + 1e-12
         np.testing.assert_allclose(D[1:3], scale * U[1:3], atol=1e-9 * np.abs(U[1:3]).max())
-        assert clipping > 0.0
+        if clipping == 0.0:  # a request that happened to be within reach: delivered whole
+            np.testing.assert_allclose(D, U, rtol=1e-9)
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -345,3 +346,250 @@ def test_an_x_frame_flies_the_same_on_every_backend(tmp_path, kind):
     np.testing.assert_allclose(fused.state[:3], plus.state[:3], atol=1e-2)
     # ... with other rotor speeds: rotor 1 is front-right, not front.
     assert np.abs(fused.rotor_speeds - plus.rotor_speeds).max() > 1.0
+
+
+# ---- the airframes against their sources' documented conventions -------------------------
+#
+# Body frame x forward, y left, z up (equations.md §1.1). A rotor's thrust f = Kf w^2 along
+# +z_B at hub r gives the torque r x f e_z = (y f, -x f, 0): raising a rotor on the left
+# (y > 0) rolls positive (the left side rises), one in front (x > 0) pitches negative (nose
+# up). Its drag torque opposes its spin and reaches the body through the motor as
+# -Km w^2 times its spin direction: a rotor turning clockwise seen from above spins about
+# -z_B, so the body gets +Km w^2 e_z, a positive yaw torque (rotor_spins +1).
+
+from quad_drake.airframes import AIRFRAMES  # noqa: E402
+
+AIRFRAME = {name: QuadrotorParams.airframe(name) for name in AIRFRAMES}
+
+#: Each source's documented layout, in its own words and motor order.
+DOCUMENTED = {
+    # equations.md §1.1 (Bouabdallah 2007, Fig. 1): "+", rotors 1 and 3 clockwise.
+    "os4": [("front", "CW"), ("right", "CCW"), ("rear", "CW"), ("left", "CCW")],
+    # Bitcraze: M1 front-right, then clockwise seen from above; M1, M3 counterclockwise
+    # (crazyflie-firmware power_distribution_quadrotor.c, CrazyS crazyflie2.xacro).
+    "crazyflie": [("front-right", "CCW"), ("rear-right", "CW"), ("rear-left", "CCW"),
+                  ("front-left", "CW")],
+    # RotorPy's hummingbird_params.py: r1 (+d, +d), r2 (+d, -d), r3 (-d, -d), r4 (-d, +d),
+    # rotor_directions [1, -1, 1, -1] (+1: clockwise, test_rotorpys_direction_is_...).
+    "hummingbird": [("front-left", "CW"), ("front-right", "CCW"), ("rear-right", "CW"),
+                    ("rear-left", "CCW")],
+    # PX4 airframe reference "Quadrotor x" / geometries/quad_x.toml.
+    "px4_sih_quadx": [("front-right", "CCW"), ("rear-left", "CCW"), ("front-left", "CW"),
+                      ("rear-right", "CW")],
+}
+_PLACES = {"front": 0.0, "front-left": 45.0, "left": 90.0, "rear-left": 135.0, "rear": 180.0,
+           "rear-right": -135.0, "right": -90.0, "front-right": -45.0}
+
+
+def test_the_library_is_documented_here():
+    assert set(DOCUMENTED) == set(AIRFRAMES)
+
+
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_rotor_order_and_spins_are_the_sources(name):
+    p = AIRFRAME[name]
+    for i, (place, spin) in enumerate(DOCUMENTED[name]):
+        expected = np.array([math.cos(math.radians(_PLACES[place])),
+                             math.sin(math.radians(_PLACES[place]))])
+        np.testing.assert_allclose(hubs(p)[i, :2] / p.arm_length, expected, atol=1e-12,
+                                   err_msg=f"{name} rotor {i + 1} should be {place}")
+        assert p.rotor_spins[i] == {"CW": 1, "CCW": -1}[spin], f"{name} rotor {i + 1}"
+
+
+@pytest.mark.parametrize("target", TARGETS)
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_raising_one_rotor_gives_the_documented_torque_signs(name, target):
+    """From hover, one rotor 1 % faster: roll +/- for a left/right rotor, pitch -/+ for a
+    front/rear one, yaw + for a clockwise one; none where the rotor sits on the axis."""
+    p = AIRFRAME[name]
+    v = np.array(vehicle_vector(p))
+    law = bind(thrust_and_torques, target)
+    hover = np.full(4, p.hover_rotor_speed())
+    base = np.array(law(*(hover ** 2), v))
+    for i, (place, spin) in enumerate(DOCUMENTED[name]):
+        w = hover.copy()
+        w[i] *= 1.01
+        dU = np.array(law(*(w ** 2), v)) - base
+        roll = 1 if "left" in place else -1 if "right" in place else 0
+        pitch = -1 if "front" in place else 1 if "rear" in place else 0
+        yaw = 1 if spin == "CW" else -1
+        scale = np.abs(dU).max()
+        assert dU[0] > 0
+        signs = [0 if abs(d) < 1e-12 * scale else int(np.sign(d)) for d in dU[1:]]
+        assert signs == [roll, pitch, yaw], f"{name} rotor {i + 1} ({place}, {spin})"
+
+
+def test_rotorpys_direction_is_the_yaw_reaction_so_plus_one_is_clockwise():
+    """RotorPy's moment is sum_i dir_i k_m w_i^2 e_z (z_B up): a rotor alone gives a yaw
+    moment of sign dir. The reaction of a rotor spinning about s e_z is -k_m w^2 s e_z,
+    so dir = -s: +1 spins about -z_B, clockwise seen from above, as rotor_spins +1."""
+    from rotorpy.vehicles.crazyflie_params import quad_params
+    from rotorpy.vehicles.multirotor import Multirotor
+    vehicle = Multirotor(quad_params, aero=False)
+    for i, direction in enumerate(quad_params["rotor_directions"]):
+        w = np.zeros(4)
+        w[i] = 1000.0
+        _, M = vehicle.compute_body_wrench(np.zeros(3), w, np.zeros(3))
+        assert M[2] == pytest.approx(direction * quad_params["k_m"] * 1e6, rel=1e-12)
+        spin_axis_z = -direction  # the rotor's spin vector along z_B
+        clockwise_from_above = spin_axis_z < 0
+        assert clockwise_from_above == (direction == 1)
+
+
+#: RotorPy's files, and our rotor i = their rotor ORDER[i] (found from the hub positions).
+ROTORPY = {"crazyflie": ("crazyflie_params", [1, 2, 3, 0]),
+           "hummingbird": ("hummingbird_params", [0, 1, 2, 3]),
+           "px4_sih_quadx": ("px4_sihsim_quadx_params", [0, 1, 2, 3])}
+
+
+def _rotorpy(name):
+    import importlib
+    module, order = ROTORPY[name]
+    return importlib.import_module(f"rotorpy.vehicles.{module}").quad_params, order
+
+
+@pytest.mark.parametrize("name", ROTORPY)
+def test_hubs_and_spins_are_rotorpys(name):
+    """Our rotor i sits where RotorPy's rotor ORDER[i] sits and spins as its direction says."""
+    p = AIRFRAME[name]
+    peer, order = _rotorpy(name)
+    theirs = np.array(list(peer["rotor_pos"].values()))
+    for i, j in enumerate(order):
+        np.testing.assert_allclose(hubs(p)[i], theirs[j], rtol=0, atol=1e-11,
+                                   err_msg=f"{name} rotor {i + 1}")
+        assert p.rotor_spins[i] == peer["rotor_directions"][j], f"{name} rotor {i + 1}"
+
+
+@pytest.mark.parametrize("target", TARGETS)
+@pytest.mark.parametrize("name", ROTORPY)
+def test_thrust_and_torques_is_rotorpys_body_wrench(name, target):
+    """RotorPy's Multirotor.compute_body_wrench (aero off, its own file's numbers) equals
+    (0, 0, U1) and (l U2, l U3, U4) to 1e-9 at random rotor speeds and body rates."""
+    from rotorpy.vehicles.multirotor import Multirotor
+    p = AIRFRAME[name]
+    peer, order = _rotorpy(name)
+    assert (peer["k_eta"], peer["k_m"]) == (p.Kf, p.Km)
+    vehicle = Multirotor(peer, aero=False)
+    v = np.array(vehicle_vector(p))
+    law = bind(thrust_and_torques, target)
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        w = rng.uniform(0.0, p.max_rotor_speed, 4)
+        theirs = np.empty(4)
+        theirs[order] = w
+        F, M = vehicle.compute_body_wrench(rng.normal(size=3), theirs, rng.normal(size=3))
+        U1, U2, U3, U4 = law(*(w ** 2), v)
+        wrench = np.array([0.0, 0.0, U1, p.arm_length * U2, p.arm_length * U3, U4])
+        scale = max(np.abs(F).max(), 1e-300)
+        np.testing.assert_allclose(wrench[:3], F, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(wrench[3:], M, rtol=0, atol=1e-9 * np.abs(M).max())
+
+
+def test_the_crazyflie_mix_is_the_firmwares_allocation():
+    """Bitcraze's powerDistributionForceTorque (crazyflie-firmware
+    src/modules/src/power_distribution_quadrotor.c) allocates per motor, with arm = 0.7071
+    ARM_LENGTH: f = T/4 + (-+++, ...) tau/(4 arm) + yaw tau_z/(4 THRUST2TORQUE); our
+    squared_speeds, times Kf, is that allocation with ARM_LENGTH = arm_length and
+    THRUST2TORQUE = Km/Kf."""
+    p = AIRFRAME["crazyflie"]
+    v = np.array(vehicle_vector(p))
+    arm, k = math.sqrt(0.5) * p.arm_length, p.Km / p.Kf
+    # motorForces[0..3] signs of (rollPart, pitchPart, yawPart), M1..M4:
+    signs = np.array([[-1, -1, -1], [-1, 1, 1], [1, 1, -1], [1, -1, 1]])
+    rng = np.random.default_rng(12)
+    for target in TARGETS:
+        for _ in range(50):
+            T = rng.uniform(0.1, 0.5)
+            tau = rng.uniform(-1e-3, 1e-3, 3)
+            firmware = T / 4 + signs @ (np.array([tau[0] / arm, tau[1] / arm, tau[2] / k]) / 4)
+            U = (T, tau[0] / p.arm_length, tau[1] / p.arm_length, tau[2])
+            ours = p.Kf * np.array(bind(squared_speeds, target)(*U, v))
+            np.testing.assert_allclose(ours, firmware, rtol=1e-12, atol=1e-15)
+
+
+def test_the_crazyflie_signs_are_crazyflows_mixing_matrix():
+    """Crazyflow 0.4's dynamics/first_principles/params.toml [cf2x_L250] mixing_matrix (rows
+    roll, pitch, yaw per motor M1..M4): the signs of y_i, -x_i and the spins."""
+    crazyflow = np.array([[-1.0, -1.0, 1.0, 1.0], [-1.0, 1.0, 1.0, -1.0],
+                          [-1.0, 1.0, -1.0, 1.0]])
+    p = AIRFRAME["crazyflie"]
+    r = hubs(p)
+    np.testing.assert_array_equal(np.sign(np.round(r[:, 1], 12)), crazyflow[0])
+    np.testing.assert_array_equal(np.sign(np.round(-r[:, 0], 12)), crazyflow[1])
+    np.testing.assert_array_equal(p.rotor_spins, crazyflow[2])
+
+
+def test_the_px4_torques_are_sihs():
+    """PX4's SIH quadcopter (simulator_sih/sih.cpp, generate_force_and_torques; FRD body
+    frame) from per-motor thrusts f_i = SIH_T_MAX u_i: M = (L (-f0 + f1 + f2 - f3),
+    L (f0 - f1 + f2 - f3), (Q_MAX / T_MAX) (f0 + f1 - f2 - f3)), with L = RotorPy's d and
+    Q_MAX / T_MAX = Km / Kf; in our FLU frame (x, -y, -z)."""
+    p = AIRFRAME["px4_sih_quadx"]
+    v = np.array(vehicle_vector(p))
+    L, q = p.arm_length * math.sqrt(0.5), p.Km / p.Kf
+    assert L == pytest.approx(0.17, rel=1e-15) and q == pytest.approx(0.1 / 5.0, rel=1e-15)
+    rng = np.random.default_rng(13)
+    for target in TARGETS:
+        for _ in range(50):
+            f = rng.uniform(0.0, 5.0, 4)  # N, u_i in [0, 1] times SIH_T_MAX = 5 N
+            frd = np.array([L * (-f[0] + f[1] + f[2] - f[3]), L * (f[0] - f[1] + f[2] - f[3]),
+                            q * (f[0] + f[1] - f[2] - f[3])])
+            U1, U2, U3, U4 = bind(thrust_and_torques, target)(*(f / p.Kf), v)
+            assert U1 == pytest.approx(f.sum(), rel=1e-12)
+            np.testing.assert_allclose([p.arm_length * U2, p.arm_length * U3, U4],
+                                       frd * [1, -1, -1], rtol=1e-12, atol=1e-12)
+
+
+def test_os4_is_eq_10():
+    """OS4's mixing is the paper's Eq. 10 (equations.md §1.3, OS4's U2bin.m) entry for
+    entry: U2 = b (w4^2 - w2^2), U3 = b (w3^2 - w1^2), U4 = d (w1^2 - w2^2 + w3^2 - w4^2)."""
+    p = AIRFRAME["os4"]
+    b, d = p.Kf, p.Km
+    eq10 = np.array([[b, b, b, b], [0, -b, 0, b], [-b, 0, b, 0], [d, -d, d, -d]])
+    np.testing.assert_array_equal(p.mixing_matrix(), eq10)
+
+
+def test_the_hummingbird_flies_its_real_plus_layout_too():
+    """rotors_simulator's hummingbird.xacro: front (cw), left (ccw), back (cw), right (ccw)."""
+    p = AIRFRAME["hummingbird"].replace(rotor_angles=[0.0, 90.0, 180.0, -90.0],
+                                        rotor_spins=[1, -1, 1, -1])
+    np.testing.assert_allclose(hubs(p)[:, :2] / p.arm_length,
+                               [[1, 0], [0, 1], [-1, 0], [0, -1]], atol=1e-15)
+    v = np.array(vehicle_vector(p))
+    s = np.array([400.0, 450.0, 500.0, 550.0]) ** 2
+    U = bind(thrust_and_torques, "numba")(*s, v)
+    np.testing.assert_allclose(bind(squared_speeds, "numba")(*U, v), s, rtol=1e-12)
+
+
+@pytest.mark.parametrize("target", TARGETS)
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_every_airframe_inverts_and_mixes(name, target):
+    """squared_speeds(thrust_and_torques(s)) = s; mix() of a reachable request gives it back
+    with no clipping; out of reach, the delivered (tau_x, tau_y) keeps the request's
+    direction and the rotors stay within their limits."""
+    p = AIRFRAME[name]
+    v = np.array(vehicle_vector(p))
+    forward, inverse, mixer = (bind(f, target) for f in (thrust_and_torques, squared_speeds,
+                                                          mix))
+    lo, hi = _limits(p)
+    rng = np.random.default_rng(14)
+    for w in rng.uniform(0.05, 0.95, (50, 4)) * p.max_rotor_speed:
+        U = forward(*(w ** 2), v)
+        np.testing.assert_allclose(inverse(*U, v), w ** 2, rtol=1e-12, atol=1e-12 * hi)
+        for clip in (True, False):
+            *got, clipping = mixer(*U, v, clip)
+            np.testing.assert_allclose(got, w, rtol=1e-10)
+            assert clipping <= 1e-9 * hi
+    for U in _saturating_requests(p, 100, seed=15):
+        *w, clipping = mixer(*U, v, False)
+        w = np.array(w)
+        assert np.all(w ** 2 >= lo - 1e-9 * hi) and np.all(w ** 2 <= hi * (1 + 1e-12))
+        D = as_U(p, *body_wrench(p, w))
+        scale = np.dot(D[1:3], U[1:3]) / np.dot(U[1:3], U[1:3])
+        assert 0.0 < scale <= 1.0 + 1e-12
+        np.testing.assert_allclose(D[1:3], scale * U[1:3], atol=1e-9 * np.abs(U[1:3]).max())
+        if clipping == 0.0:  # a request that happened to be within reach: delivered whole
+            np.testing.assert_allclose(D, U, rtol=1e-9)
+    # Most of these requests are out of reach.
+    clipped = [mixer(*U, v, False)[4] > 0 for U in _saturating_requests(p, 100, seed=15)]
+    assert sum(clipped) > 80
