@@ -286,3 +286,37 @@ def test_linearize_refuses_params_and_vehicle_together(tmp_path, capsys):
     path.write_text("mass: 0.6\n")
     assert cli_main(["linearize", "--params", str(path), "--vehicle", "os4"]) == 2
     assert "--vehicle os4 both give the vehicle" in capsys.readouterr().err
+
+
+# ---- the README ---------------------------------------------------------------------------
+
+def test_the_readme_shows_the_generated_airframe_section():
+    """The README's table and diagrams are readme_section()'s output, from the YAML files
+    (regenerate: python -m quad_drake.airframes.readme --write README.md)."""
+    from pathlib import Path
+
+    from quad_drake.airframes.readme import BEGIN, END, readme_section
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    assert text[text.index(BEGIN) + len(BEGIN):text.index(END)] == f"\n{readme_section()}\n"
+
+
+@pytest.mark.parametrize("name", LIBRARY)
+def test_each_diagram_puts_each_rotor_where_its_file_does(name):
+    """Read back from the drawing: rotor i's label lies in the direction of its azimuth from
+    the body (front up, +y_B left, a character twice as tall as wide) and shows its spin."""
+    import math
+
+    from quad_drake.airframes.readme import frame_diagram
+    p = QuadrotorParams.airframe(name)
+    lines = frame_diagram(p, name).splitlines()
+    row_b = next(r for r, line in enumerate(lines) if "[B]" in line)
+    col_b = lines[row_b].index("[B]") + 1
+    for i, (angle, spin) in enumerate(zip(p.rotor_angles, p.rotor_spins), start=1):
+        arrow = "↻" if spin > 0 else "↺"
+        [(row, col)] = [(r, line.index(f"{i}{arrow}")) for r, line in enumerate(lines[:-1])
+                        if f"{i}{arrow}" in line]
+        x_page, y_page = row_b - row, (col_b - col) / 2.0  # up: +x_B, left: +y_B
+        drawn = math.degrees(math.atan2(y_page, x_page))
+        error = (drawn - angle + 180.0) % 360.0 - 180.0
+        assert abs(error) < 15.0, f"{name} rotor {i}: drawn at {drawn:.0f} deg, not {angle}"
+    assert lines[-1].startswith("1 ")  # the legend: every rotor's place and spin in words
