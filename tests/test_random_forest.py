@@ -173,8 +173,9 @@ def test_too_many_trees_say_how_many_fit():
 @pytest.mark.parametrize("changes, message", [
     ({"kind": "dense"}, "forest.kind = 'dense': valid kinds are scenario, random"),
     ({"seed": -1}, "forest.seed = -1: must be an integer >= 0"),
-    ({"tree_count": 2.5}, "forest.tree_count = 2.5: must be an integer >= 0"),
-    ({"box_count": True}, "forest.box_count = True: must be an integer >= 0"),
+    # A wrong type is caught by the loader's type check (quad_drake.config.check_types).
+    ({"tree_count": 2.5}, "field 'forest.tree_count': expected an integer, got 2.5"),
+    ({"box_count": True}, "field 'forest.box_count': expected an integer, got True"),
     ({"tree_density": -0.1}, "forest.tree_density = -0.1: must be >= 0"),
     ({"min_spacing": math.nan}, "forest.min_spacing = nan: must be a finite number"),
     ({"endpoint_clearance": -1.0}, "forest.endpoint_clearance = -1.0: must be >= 0"),
