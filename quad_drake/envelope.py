@@ -94,27 +94,33 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
 
 
 def _cell(args):
-    size, yaw_deg, direction, gains, duration, controller = args
-    out = fly_combined_step(size * direction, math.radians(yaw_deg), gains=gains,
-                            duration=duration, controller=controller)
+    size, yaw_deg, direction, gains, duration, controller, params, config = args
+    out = fly_combined_step(size * direction, math.radians(yaw_deg), params=params,
+                            gains=gains, duration=duration, controller=controller,
+                            config=config)
     out.logs = None  # the sweep keeps only the figures (and pickles small)
     return out
 
 
 def envelope_rows(gains: BacksteppingGains, *, sizes, yaw_steps_deg, directions=ENVELOPE_DIRECTIONS,
                   duration: float = 20.0, workers: int = 1,
-                  controller: ControllerChoice | None = None) -> list[dict]:
+                  controller: ControllerChoice | None = None,
+                  params: QuadrotorParams | None = None,
+                  config: SimulatorConfig | None = None) -> list[dict]:
     """The worst case over ``directions`` for every (step size [m], yaw step [deg]).
 
     controller: a peer controller flown instead of the backstepping one with
-    ``gains`` (the tilt is still judged against ``gains.tilt_limit_deg``).
+    ``gains`` (the tilt is still judged against ``gains.tilt_limit_deg``);
+    params: the vehicle (default OS4), e.g. an airframe of quad_drake.airframes;
+    config: the integrator (default fly_combined_step's).
 
     Each row: size_m, yaw_deg, holds (every direction held, see
     StepOutcome.holds with the gains' tilt limit), max_tilt_deg,
     max_final_position_error_m, max_final_yaw_error_deg, failures (count).
     ``workers`` > 1 flies the cells in that many processes.
     """
-    jobs = [(s, y, d, gains, duration, controller) for s in sizes for y in yaw_steps_deg for d in directions]
+    jobs = [(s, y, d, gains, duration, controller, params, config) for s in sizes
+            for y in yaw_steps_deg for d in directions]
     if workers > 1:
         import multiprocessing
         with multiprocessing.get_context("spawn").Pool(workers) as pool:

@@ -163,7 +163,7 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
     loop = add_tracking_loop(
         builder, trajectory=reference, yaw=scenario.yaw, params=scenario.vehicle,
         gains=scenario.controller, model=scenario.plant_model,
-        plant_params=scenario.simulated_vehicle,
+        plant_params=scenario.simulated_vehicle, aero=scenario.aero.enabled,
         disturbance=disturbance if np.any(disturbance) else None,
         disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
                                   sensor_noise=scenario.sensor_noise, motor=scenario.motor),

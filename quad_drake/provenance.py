@@ -8,7 +8,8 @@ and summary.json; ``provenance_rows`` prints either. Both hold:
   ``scenario_file`` (the file it named);
 * ``controller`` (the kind), ``gains`` (where its gains came from: a
   ``--gains`` file, a bundled set, the scenario's block or the defaults),
-  ``backend`` and ``plant_model``;
+  ``backend`` and ``plant_model``; ``vehicle`` (the airframe of
+  quad_drake.airframes it is, or "custom") and ``aero`` (aero.enabled);
 * ``disturbances``: the names of those on (DISTURBANCES), [] for none;
 * ``package_version`` (installed quad-drake, None when not installed) and
   ``git``: {``revision``, ``dirty``} of the checkout the code was imported
@@ -110,9 +111,10 @@ def code_version() -> tuple[str | None, dict | None]:
 
 def disturbances_on(scenario) -> list[str]:
     """Names (DISTURBANCES keys) of the disturbances ``scenario`` flies with."""
-    drag = scenario.wind.drag_coefficient > 0  # without drag the wind has no effect
-    on = {"wind": drag and any(x != 0 for x in scenario.wind.mean_velocity),
-          "gusts": drag and scenario.wind.gusts.is_active,
+    # The wind acts through the vehicle's aerodynamics (aero.enabled) or the block's drag.
+    acts = scenario.wind.acts_on(scenario.simulated_vehicle)
+    on = {"wind": acts and any(x != 0 for x in scenario.wind.mean_velocity),
+          "gusts": acts and scenario.wind.gusts.is_active,
           "push": scenario.push.is_active,
           "constant_disturbance": any(x != 0 for x in scenario.disturbance.as_vector()),
           "sensor_noise": scenario.sensor_noise.is_active,
@@ -156,7 +158,14 @@ def flight_provenance(scenario, sources: Sources | None = None) -> dict:
             "controller": scenario.controller_kind,
             "gains": gains_source(scenario, sources.gains),
             "backend": scenario.backend, "plant_model": scenario.plant_model,
+            "vehicle": vehicle_name(scenario.vehicle), "aero": scenario.aero.enabled,
             "disturbances": disturbances_on(scenario), **_version_fields()}
+
+
+def vehicle_name(params) -> str:
+    """The airframe (quad_drake.airframes) ``params`` is, or "custom"."""
+    from quad_drake.airframes import airframe_name
+    return airframe_name(params) or "custom"
 
 
 def _disturbance_of(path: str) -> str | None:
@@ -205,9 +214,11 @@ def campaign_provenance(campaign) -> dict:
             else str(campaign.scenario_path))),
         "gains": gains, "varied": drawn}
     for key, field in (("controller", "controller_kind"), ("backend", "backend"),
-                       ("plant_model", "plant_model")):
+                       ("plant_model", "plant_model"), ("aero", "aero.enabled")):
         if field in drawn:
             provenance[key] = "varied"
+    if any(f == "vehicle" or f.startswith("vehicle.") for f in drawn):
+        provenance["vehicle"] = "varied"
     on = set(provenance["disturbances"]) | {_disturbance_of(f) for f in drawn}
     provenance["disturbances"] = [name for name in DISTURBANCES if name in on]
     return provenance
@@ -223,8 +234,10 @@ def provenance_rows(provenance: dict) -> list[tuple[str, str]]:
     if p["scenario_file"] is not None and p["scenario_file"] != p["scenario"]:
         scenario += f" ({p['scenario_file']})"
     rows.append(("scenario", scenario))
+    aero = {True: "on", False: "off"}.get(p.get("aero"), p.get("aero"))
     rows.append(("flown with", f"controller {p['controller']} (gains: {p['gains']}), backend "
-                               f"{p['backend']}, plant model {p['plant_model']}"))
+                               f"{p['backend']}, plant model {p['plant_model']}, vehicle "
+                               f"{p.get('vehicle')}, aerodynamics {aero}"))
     rows.append(("disturbances", ", ".join(d.replace("_", " ") for d in p["disturbances"])
                  or "none"))
     if p.get("varied"):

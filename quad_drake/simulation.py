@@ -160,7 +160,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       model: str = "newton_euler", disturbance=None,
                       disturbances: Disturbances | None = None,
                       log_period: float = 0.01, backend: str = "modular",
-                      recording: str = "steps", controller=None) -> TrackingLoop:
+                      recording: str = "steps", controller=None,
+                      aero: bool = False) -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
@@ -170,6 +171,9 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     yaw: constant yaw reference [rad].
     params: the controller's vehicle model; plant_params: the simulated
         vehicle (default: the same, i.e. no model mismatch).
+    aero: whether the simulated vehicle's aerodynamic coefficients act
+        (docs/equations.md §11; the scenario's ``aero.enabled``); off, the
+        plant flies plant_params.without_aero(), the ideal rotors of §1.3.
     disturbance: constant 6-vector (world force [N], body torque [N m]) or None.
     disturbances: wind, push, sensor noise and motor lag (quad_drake.disturbances);
         only the active ones add systems. The wind's gusts are drawn for the
@@ -204,6 +208,9 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         attitude_reference_output_port, and a ``needs_jerk_snap`` property.
     """
     params = params or QuadrotorParams()
+    plant_params = plant_params or params
+    if not aero:
+        plant_params = plant_params.without_aero()
     disturbances = (disturbances or Disturbances()).validate()
     fused = backend in ("fused", "batched")  # one mission of a batch is the fused loop
     if fused:
@@ -212,7 +219,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
             params, gains, plant_params=plant_params, model=model,
             motor_time_constant=disturbances.motor.time_constant, controller=controller))
     elif backend == "modular":
-        plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params or params,
+        plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params,
                                                                model=model))
         ctrl = builder.AddNamedSystem("controller", controller if controller is not None
                                       else IntegralBacksteppingController(params, gains))
@@ -255,12 +262,11 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     if disturbance is not None:
         forces.append(builder.AddNamedSystem("disturbance", ConstantVectorSource(
             np.asarray(disturbance, float))).get_output_port())
-    simulated = plant_params or params
-    if disturbances.wind.acts_on(simulated):
+    if disturbances.wind.acts_on(plant_params):
         loop.wind = builder.AddNamedSystem("wind", WindForce(disturbances.wind,
                                                              trajectory.end_time()))
         builder.Connect(plant.state_output_port, loop.wind.state_input_port)
-        if simulated.has_aero:
+        if plant_params.has_aero:
             # The vehicle's aerodynamics see the air: no drag of the wind block's own.
             builder.Connect(loop.wind.wind_velocity_output_port, plant.wind_velocity_input_port)
         else:

@@ -138,11 +138,15 @@ def test_the_wind_acts_through_the_aerodynamics_and_not_the_wind_blocks_drag(bac
     x0 = np.zeros(12)
     x0[2] = 1.0
     common = dict(duration=3.0, params=params.without_aero(), plant_params=params,
-                  initial_state=x0, backend=backend)
+                  initial_state=x0, backend=backend, aero=True)
     with_aero = simulate_tracking(reference, disturbances=Disturbances(wind=wind), **common)
     # Without aerodynamics the same block acts through its own (much larger) drag.
     block = simulate_tracking(reference, disturbances=Disturbances(wind=wind),
-                              **{**common, "plant_params": params.without_aero()})
+                              **{**common, "aero": False})
+    # The switch is the one way in: off by default, whatever plant_params holds.
+    default = simulate_tracking(reference, disturbances=Disturbances(wind=wind),
+                                **{k: v for k, v in common.items() if k != "aero"})
+    np.testing.assert_array_equal(default.state, block.state)
     still = simulate_tracking(reference, **common)
     drift = with_aero.state[0, -1] - still.state[0, -1]
     assert drift > 1e-3  # pushed downwind (+x), the integral still pulling it back
@@ -157,7 +161,7 @@ def test_fused_and_modular_fly_the_same_aero_flight_in_gusts():
     x0[2] = 1.0
     logs = {backend: simulate_tracking(
         reference, duration=2.0, params=params.without_aero(), plant_params=params,
-        initial_state=x0, backend=backend, model="quaternion",
+        initial_state=x0, backend=backend, model="quaternion", aero=True,
         disturbances=Disturbances(wind=wind)) for backend in ("modular", "fused")}
     np.testing.assert_allclose(logs["fused"].state, logs["modular"].state, atol=1e-6)
 

@@ -86,13 +86,13 @@ def test_a_diverging_mission_stops_alone_and_the_others_fly_on():
 
 
 def test_a_stiff_mission_stalls_the_batch_and_every_mission_gets_its_own_verdict():
-    """Gains of 1e6 make one loop too stiff for the integrator: the batch's steps collapse,
+    """Gains of 1e7 make one loop too stiff for the integrator: the batch's steps collapse,
     the watchdog stops it, and the missions still flying fly again alone."""
     scenarios = _drawn(3, first=10)
     for s in scenarios:  # calm and ideal: such gains then stall the integrator, not diverge
         s.motor = dataclasses.replace(s.motor, time_constant=0.0)
         s.sensor_noise, s.wind = SensorNoiseConfig(), WindConfig()
-    stiff = {f"c{i}": 1e6 for i in range(1, 13)}
+    stiff = {f"c{i}": 1e7 for i in range(1, 13)}
     scenarios[2].controller = BacksteppingGains(**stiff)
     outcomes = fly_batch(scenarios)
     assert isinstance(outcomes[2].error, SimulationStalled), outcomes[2].error

@@ -181,7 +181,8 @@ motor: {time_constant: 0.02}
         assert isinstance(p["git"]["dirty"], bool)
     assert p == {"scenario": "tiny.yaml", "scenario_file": "tiny.yaml", "controller":
                  "backstepping", "gains": "bundled tuned", "backend": "fused",
-                 "plant_model": "paper", "disturbances": ["model_error", "motor_lag"],
+                 "plant_model": "paper", "vehicle": "os4", "aero": False,
+                 "disturbances": ["model_error", "motor_lag"],
                  "package_version": version("quad-drake"), "git": git}
     assert "  scenario " in printed and " tiny.yaml\n" in printed
     assert ("controller backstepping (gains: bundled tuned), backend fused, plant model paper"

@@ -144,6 +144,19 @@ class BacksteppingGains:
         """Loads and validates gains from a YAML file (missing fields keep defaults)."""
         return load_validated(cls, filename)
 
+    #: A scenario may name a shipped gain set: ``controller: tuned_crazyflie``, or
+    #: ``controller: {gains: tuned_crazyflie, tilt_limit_deg: 30}`` to change some of it.
+    YAML_PRESET_KEY = "gains"
+
+    @classmethod
+    def yaml_preset(cls, name: str) -> "BacksteppingGains":
+        """The config loader's hook for ``YAML_PRESET_KEY``: the shipped gain set ``name``."""
+        try:
+            path = bundled_gains_path(name)
+        except FileNotFoundError as e:
+            raise ConfigError(str(e)) from None
+        return load_validated(cls, path)
+
 
 _GAINS_DIR = Path(__file__).resolve().parent.parent / "gains"
 

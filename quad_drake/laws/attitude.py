@@ -1,7 +1,7 @@
 """The rotational integral backstepping law (docs/equations.md §2.2)."""
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.layout import V_ARM, V_IXX, V_IYY, V_IZZ, V_JR
+from quad_drake.laws.layout import V_ARM, V_HI, V_IXX, V_IYY, V_IZZ, V_JR
 from quad_drake.laws.mixer import mix
 from quad_drake.laws.position import channel_command
 from quad_drake.laws.rigid_body import (euler_rate_coupling, inverse_euler_rate_map,
@@ -15,6 +15,21 @@ __all__ = ["wrap_angle", "attitude_errors", "attitude_torques"]
 # two passes leave ~1e-13 rad/s near hover and up to ~1e-3 rad/s at
 # 0.6 rad / 2 rad/s states: a residual torque ~1e-7 N m.
 GYRO_PASSES = 2
+# The passes read each rotor's speed as at least this fraction of max_rotor_speed. A
+# rotor driven to 0 rad/s has w = sqrt(w^2) with an unbounded slope there, which makes the
+# passes' map from torque to Omega_r non-Lipschitz and the loop stiff (the Crazyflie's
+# 1 m step stalled RK3 with both rotors of a pair at 0 rad/s); the floor bounds the slope
+# at 1/(2 floor) and errs by at most 4 floor in Omega_r (a torque of Jr 4 floor |Omega|).
+GYRO_SPEED_FLOOR = 0.01
+
+
+@law
+def _compensated_speed_sum(w0, w1, w2, w3, v):
+    """Omega_r [rad/s] for the gyroscopic compensation: rotor_speed_sum with each speed
+    at least GYRO_SPEED_FLOOR max_rotor_speed."""
+    floor = GYRO_SPEED_FLOOR * sm.sqrt(v[V_HI])
+    return rotor_speed_sum(sm.max(w0, floor), sm.max(w1, floor), sm.max(w2, floor),
+                           sm.max(w3, floor), v)
 
 
 @law
@@ -87,12 +102,12 @@ def attitude_torques(x, ref, derivatives, chi, U1, v, g, small_angle, gyro, clip
         U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, omega_r, v, gyro)
         for _ in range(GYRO_PASSES if gyro else 0):
             w0, w1, w2, w3, _c = mix(U1, U2, U3, U4, v, clip)
-            omega_r = rotor_speed_sum(w0, w1, w2, w3, v)
+            omega_r = _compensated_speed_sum(w0, w1, w2, w3, v)
             U2, U3, U4 = _small_angle_torques(x, nu0, nu1, nu2, omega_r, v, gyro)
         return U2, U3, U4, e0, e1, e2
     base = _exact_base(x, nu0, nu1, nu2, v)
     U2, U3, U4 = _exact_torques(base, omega_r, v, gyro)
     for _ in range(GYRO_PASSES if gyro else 0):
         w0, w1, w2, w3, _c = mix(U1, U2, U3, U4, v, clip)
-        U2, U3, U4 = _exact_torques(base, rotor_speed_sum(w0, w1, w2, w3, v), v, gyro)
+        U2, U3, U4 = _exact_torques(base, _compensated_speed_sum(w0, w1, w2, w3, v), v, gyro)
     return U2, U3, U4, e0, e1, e2

@@ -123,10 +123,23 @@ class TuningConfig:
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     initial_step: float = 0.5  # initial simplex / direction length in log-gain (x1.65)
     start: BacksteppingGains = field(default_factory=BacksteppingGains)  # start and fixed gains
-    scenario: str = "paper_forest"  # the bundled mission flown by the cost
+    # The bundled mission flown by the cost; None: the vehicle's own paper forest
+    # (quad_drake.airframes.missions: paper_forest scaled to its size; paper_forest itself
+    # for OS4 and without a vehicle).
+    scenario: str | None = None
     # The identified airframe (quad_drake.airframes.AIRFRAMES) every flight flies instead
     # of the scenario's vehicle; None: the scenario's own (OS4 for paper_forest).
     vehicle: str | None = None
+
+    @property
+    def mission(self) -> str:
+        """The bundled scenario the cost flies (``scenario``, or the vehicle's own)."""
+        if self.scenario is not None:
+            return self.scenario
+        if self.vehicle is None:
+            return "paper_forest"
+        from quad_drake.airframes.missions import mission_name
+        return mission_name(self.vehicle)
     step_duration: float = 10.0  # s, each step flight
     position_step: float = 1.0  # m, the x and z steps from hover at (0, 0, 2) m
     yaw_step_deg: float = 45.0  # deg, the yaw step (flown when a yaw gain is tuned)
@@ -182,14 +195,14 @@ class TuningConfig:
             if not low <= value <= high:
                 raise ConfigError(f"{name}.start.{PARAMETERS[key][0]} = {value!r}: outside "
                                   f"the bounds of {key!r} ({low:g}, {high:g})")
-        if self.scenario not in bundled_scenario_names():
-            raise ConfigError(f"{name}.scenario = {self.scenario!r}: not a bundled scenario "
-                              f"(have: {', '.join(bundled_scenario_names())})")
         if self.vehicle is not None:
             from quad_drake.airframes import AIRFRAMES
             if self.vehicle not in AIRFRAMES:
                 raise ConfigError(f"{name}.vehicle = {self.vehicle!r}: unknown airframe "
                                   f"(airframes: {', '.join(AIRFRAMES)})")
+        if self.mission not in bundled_scenario_names():
+            raise ConfigError(f"{name}.scenario = {self.mission!r}: not a bundled scenario "
+                              f"(have: {', '.join(bundled_scenario_names())})")
         check_positive(name, "step_duration", self.step_duration)
         check_positive(name, "position_step", self.position_step)
         check_positive(name, "yaw_step_deg", self.yaw_step_deg)

@@ -110,7 +110,7 @@ class Evaluation:
 
 def make_flights(config: TuningConfig) -> TuningFlights:
     """The flights ``config``'s cost flies (plans the mission: ~0.5 s)."""
-    return TuningFlights(scenario=config.scenario, vehicle=config.vehicle,
+    return TuningFlights(scenario=config.mission, vehicle=config.vehicle,
                          step_duration=config.step_duration,
                          position_step=config.position_step,
                          yaw_step=math.radians(config.yaw_step_deg),

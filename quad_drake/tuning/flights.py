@@ -211,6 +211,8 @@ class TuningFlights:
         builder = DiagramBuilder()
         loop = add_tracking_loop(builder, trajectory=constant_reference(goal, self.step_duration),
                                  yaw=yaw, params=self.scenario.vehicle, gains=gains,
+                                 plant_params=self.scenario.simulated_vehicle,
+                                 aero=self.scenario.aero.enabled,
                                  model=self.scenario.plant_model, backend="fused")
         diagram = builder.Build()
         logs, _ = simulate(diagram, loop, duration=self.step_duration,

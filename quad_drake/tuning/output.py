@@ -102,7 +102,7 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
         f"wall time {result.wall_time:.1f} s",
         f"# tuned: {', '.join(config.tuned)}",
         f"# bounds: {', '.join(f'{k} {config.bounds_of(k)}' for k in config.tuned)}",
-        f"# flights: bundled scenario {config.scenario} (backend fused"
+        f"# flights: bundled scenario {config.mission} (backend fused"
         + (f", airframe {config.vehicle}" if config.vehicle else "") + "); from hover at "
         f"(0, 0, 2) m, {config.step_duration:g} s: x and z steps of {config.position_step:g} m"
         + (f", a yaw step of {config.yaw_step_deg:g} deg" if config.flies_yaw_step else "")
