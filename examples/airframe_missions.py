@@ -9,6 +9,7 @@ integrator) with the same gains.
 """
 
 import argparse
+import dataclasses
 import sys
 
 from quad_drake.airframes import AIRFRAMES, load_airframe
@@ -31,12 +32,14 @@ def main(argv=None) -> int:
           "(yaw 0/30/90°): max tilt [°], max final error [mm] |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name in AIRFRAMES:
-        scenario = load_scenario(bundled_scenario_path(mission_name(name)))
+        gains = load_validated(BacksteppingGains, bundled_gains_path(tuned_gains_name(name)))
+        # OS4's paper_forest keeps the paper's gains; every airframe flies its tuned ones here.
+        scenario = dataclasses.replace(
+            load_scenario(bundled_scenario_path(mission_name(name))), controller=gains)
         result = fly(scenario)
         m = result.metrics
         envelope = "not flown"
         if not args.no_envelope:
-            gains = load_validated(BacksteppingGains, bundled_gains_path(tuned_gains_name(name)))
             rows = envelope_rows(gains, sizes=[1.0], yaw_steps_deg=YAW_STEPS_DEG,
                                  params=load_airframe(name), config=scenario.simulator)
             held = all(r["holds"] for r in rows)
