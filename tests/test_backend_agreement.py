@@ -27,18 +27,10 @@ from quad_drake.disturbances import (GustConfig, MotorConfig, PushConfig, Sensor
                                      WindConfig)
 from quad_drake.disturbances.config import ModelErrorConfig
 from quad_drake.scenario import DisturbanceConfig, load_scenario
+from scenario_texts import HOP
 
 FIXED_STEP = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False,
                              max_step_size=0.005)
-HOP = """
-world: {bounds: {min: [0, 0, 0], max: [6, 4, 3]}}
-start: [1, 1, 1]
-goal: [3.5, 2.5, 1.6]
-yaw: 0.3
-hold_time: 0.5
-planner: {resolution: 0.25}
-trajectory: {average_speed: 1.0}
-"""
 
 CONTROLLERS = {
     "backstepping": {},

@@ -22,6 +22,7 @@ from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.mixer import mix, squared_speeds
 from quad_drake.laws.rigid_body import rigid_body_derivatives, rotor_speed_sum, thrust_and_torques
 from quad_drake.params import QuadrotorParams
+from scenario_texts import HOP
 
 TARGETS = ("drake", "numba")
 OS4 = QuadrotorParams()
@@ -183,16 +184,12 @@ def _saturating_requests(p, n=200, seed=6):
                             rng.uniform(-4, 4, n) * p.Km * p.max_rotor_speed ** 2])
 
 
-@pytest.mark.parametrize("target", TARGETS)
-@pytest.mark.parametrize("frame", FRAMES)
-def test_desaturation_keeps_the_roll_pitch_direction(frame, target):
-    """Out of reach, the delivered (tau_x, tau_y) is the requested one scaled by (0, 1]; the
-    speeds stay within the limits; a request within reach in roll and pitch keeps them."""
-    p = FRAMES[frame]
-    v = np.array(vehicle_vector(p))
+def _check_desaturated(p, v, mixer, requests):
+    """The desaturating mixer on out-of-reach ``requests``: speeds within the limits, the
+    delivered (tau_x, tau_y) the requested one scaled by (0, 1], and a request within
+    reach delivered whole."""
     lo, hi = _limits(p)
-    mixer = bind(mix, target)
-    for U in _saturating_requests(p):
+    for U in requests:
         *w, clipping = mixer(*U, v, False)
         w = np.array(w)
         assert np.all(w ** 2 >= lo - 1e-9 * hi) and np.all(w ** 2 <= hi * (1 + 1e-12))
@@ -202,6 +199,16 @@ def test_desaturation_keeps_the_roll_pitch_direction(frame, target):
         np.testing.assert_allclose(D[1:3], scale * U[1:3], atol=1e-9 * np.abs(U[1:3]).max())
         if clipping == 0.0:  # a request that happened to be within reach: delivered whole
             np.testing.assert_allclose(D, U, rtol=1e-9)
+
+
+@pytest.mark.parametrize("target", TARGETS)
+@pytest.mark.parametrize("frame", FRAMES)
+def test_desaturation_keeps_the_roll_pitch_direction(frame, target):
+    """Out of reach, the delivered (tau_x, tau_y) is the requested one scaled by (0, 1]; the
+    speeds stay within the limits; a request within reach in roll and pitch keeps them."""
+    p = FRAMES[frame]
+    _check_desaturated(p, np.array(vehicle_vector(p)), bind(mix, target),
+                       _saturating_requests(p))
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -310,15 +317,8 @@ def test_laws_run_on_autodiff_and_expression_for_an_x_frame():
 
 # ---- flights ------------------------------------------------------------------------------
 
-HOP = """
-world: {bounds: {min: [0, 0, 0], max: [6, 4, 3]}}
-start: [1, 1, 1]
-goal: [3.5, 2.5, 1.6]
-yaw: 0.3
-hold_time: 0.5
-planner: {resolution: 0.25}
-trajectory: {average_speed: 1.0}
-simulator: {integration_scheme: runge_kutta3, use_error_control: false, max_step_size: 0.005}
+# The hop with fixed steps.
+FIXED_HOP = HOP + """simulator: {integration_scheme: runge_kutta3, use_error_control: false, max_step_size: 0.005}
 """
 
 
@@ -330,7 +330,7 @@ def test_an_x_frame_flies_the_same_on_every_backend(tmp_path, kind):
     from quad_drake import mission
     from quad_drake.scenario import load_scenario
     path = tmp_path / "hop.yaml"
-    path.write_text(HOP)
+    path.write_text(FIXED_HOP)
     runs = {}
     for frame, backend in (("px4_quad_x", "modular"), ("px4_quad_x", "fused"),
                            ("os4_plus", "fused")):
@@ -580,16 +580,7 @@ def test_every_airframe_inverts_and_mixes(name, target):
             *got, clipping = mixer(*U, v, clip)
             np.testing.assert_allclose(got, w, rtol=1e-10)
             assert clipping <= 1e-9 * hi
-    for U in _saturating_requests(p, 100, seed=15):
-        *w, clipping = mixer(*U, v, False)
-        w = np.array(w)
-        assert np.all(w ** 2 >= lo - 1e-9 * hi) and np.all(w ** 2 <= hi * (1 + 1e-12))
-        D = as_U(p, *body_wrench(p, w))
-        scale = np.dot(D[1:3], U[1:3]) / np.dot(U[1:3], U[1:3])
-        assert 0.0 < scale <= 1.0 + 1e-12
-        np.testing.assert_allclose(D[1:3], scale * U[1:3], atol=1e-9 * np.abs(U[1:3]).max())
-        if clipping == 0.0:  # a request that happened to be within reach: delivered whole
-            np.testing.assert_allclose(D, U, rtol=1e-9)
+    _check_desaturated(p, v, mixer, _saturating_requests(p, 100, seed=15))
     # Most of these requests are out of reach.
     clipped = [mixer(*U, v, False)[4] > 0 for U in _saturating_requests(p, 100, seed=15)]
     assert sum(clipped) > 80

@@ -102,32 +102,28 @@ def _peer(x, xm, xk, ref, js, yaw_ref, cv, kind, K, k, switch, states, base, xdo
 
 
 @law
+def _copy(values, out, count):
+    for i in range(count):
+        out[i] = values[i]
+
+
+@law
 def _views(x, xm, quaternion, kinematics):
     """The controller's Euler view (12) and, when ``kinematics``, its kinematics view (18)
     of the loop state x: from the measured Euler state xm, or (xm empty) the plant's own."""
     xe, xk = np.empty(12), np.empty(N_KINEMATICS)
     if xm.shape[0] > 0:
-        for i in range(12):
-            xe[i] = xm[i]
+        _copy(xm, xe, 12)
         if kinematics:
-            t = kinematics_from_euler(xm)
-            for i in range(N_KINEMATICS):
-                xk[i] = t[i]
+            _copy(kinematics_from_euler(xm), xk, N_KINEMATICS)
     elif quaternion:
-        e = euler_view(x)
-        for i in range(12):
-            xe[i] = e[i]
+        _copy(euler_view(x), xe, 12)
         if kinematics:
-            t = kinematics_from_quaternion(x)
-            for i in range(N_KINEMATICS):
-                xk[i] = t[i]
+            _copy(kinematics_from_quaternion(x), xk, N_KINEMATICS)
     else:
-        for i in range(12):
-            xe[i] = x[i]
+        _copy(x, xe, 12)
         if kinematics:
-            t = kinematics_from_euler(x)
-            for i in range(N_KINEMATICS):
-                xk[i] = t[i]
+            _copy(kinematics_from_euler(x), xk, N_KINEMATICS)
     return xe, xk
 
 
