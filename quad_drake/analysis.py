@@ -11,6 +11,7 @@ from pydrake.systems.primitives import ControllabilityMatrix, Linearize
 from quad_drake.params import QuadrotorParams
 from quad_drake.laws import bind, rotation
 from quad_drake.plant import ROTOR_NAMES, STATE_NAMES, QuadrotorPlant, plant_state_from_euler
+from quad_drake.recording import state_indices
 
 __all__ = [
     "LinearModel", "linearize_plant_at_hover", "controllability_rank",
@@ -96,9 +97,7 @@ def linearize_plant_at_hover(params: QuadrotorParams | None = None, *,
         equilibrium_check_tolerance=1e-9)
     A, B = lin.A(), lin.B()
     if model == "quaternion":
-        view = bind(rotation.euler_view, "drake")
-        T = jacobian(lambda x: np.array(view(x)), plant.plant_state_from_euler(x0))
-        T_plus = jacobian(lambda x: plant_state_from_euler(x, model), x0)
+        T, T_plus = _euler_tangent_maps(plant, x0)
         A, B = T @ A @ T_plus, T @ B
     return LinearModel(A=A, B=B, state_names=STATE_NAMES,
                        input_names=ROTOR_NAMES, x0=x0, u0=u0)
@@ -298,7 +297,8 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     ref = b.AddNamedSystem("reference", ConstantVectorSource(
         np.concatenate([position, np.zeros(6)])))
     yaw_src = b.AddNamedSystem("yaw_reference", ConstantVectorSource([yaw]))
-    b.Connect(plant.state_output_port, ctrl.state_input_port)
+    b.Connect(plant.kinematics_output_port if getattr(ctrl, "reads_kinematics", False)
+              else plant.state_output_port, ctrl.state_input_port)
     b.Connect(ref.get_output_port(), ctrl.reference_input_port)
     b.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:
@@ -366,7 +366,7 @@ def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=
     x_plant = np.zeros(12)
     x_plant[0:3] = position
     x_plant[5] = yaw
-    plant.GetMyMutableContextFromRoot(context).SetContinuousState(x_plant)
+    plant.SetFromEuler(plant.GetMyMutableContextFromRoot(context), x_plant)
     names = continuous_state_names(diagram)
     residual = diagram.EvalTimeDerivatives(context).CopyToVector()
     worst = int(np.argmax(np.abs(residual)))
@@ -377,8 +377,32 @@ def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=
             f"{equilibrium_tolerance:g})")
     lin = Linearize(diagram, context, equilibrium_check_tolerance=equilibrium_tolerance)
     x0 = context.get_continuous_state_vector().CopyToVector()
-    return LinearModel(A=lin.A(), B=lin.B(), state_names=names, input_names=(), x0=x0,
+    A, B = lin.A(), lin.B()
+    if model == "quaternion":
+        # The plant's 13 states to the 12 Euler coordinates, the others as they are.
+        at = state_indices(diagram, plant)
+        T_plant, T_plus_plant = _euler_tangent_maps(plant, x_plant)
+        n = A.shape[0]
+        T = np.zeros((n - 1, n))
+        T_plus = np.zeros((n, n - 1))
+        T[at.start:at.start + 12, at] = T_plant
+        T_plus[at, at.start:at.start + 12] = T_plus_plant
+        rest = [i for i in range(n) if not at.start <= i < at.stop]
+        T[[at.start + 12 + k for k in range(len(rest))], rest] = 1.0
+        T_plus[rest, [at.start + 12 + k for k in range(len(rest))]] = 1.0
+        A, B = T @ A @ T_plus, T @ B
+        x0 = np.concatenate([x0[:at.start], x_plant, x0[at.stop:]])
+        names = names[:at.start] + STATE_NAMES + names[at.stop:]
+    return LinearModel(A=A, B=B, state_names=names, input_names=(), x0=x0,
                        u0=np.zeros(0))
+
+
+def _euler_tangent_maps(plant, x_euler):
+    """(T, T+) at the Euler 12-state x_euler of a quaternion plant: T = d(euler_view)/dx_q
+    (12 x 13) and T+ = d(plant_state_from_euler)/dx (13 x 12), both by AutoDiffXd."""
+    view = bind(rotation.euler_view, "drake")
+    T = jacobian(lambda x: np.array(view(x)), plant.plant_state_from_euler(x_euler))
+    return T, jacobian(lambda x: plant_state_from_euler(x, "quaternion"), x_euler)
 
 
 def label_modes(model: LinearModel) -> tuple[np.ndarray, list[str]]:

@@ -255,7 +255,7 @@ def _build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--vehicle", choices=AIRFRAMES, metavar="NAME",
                      help=f"an identified airframe instead of --params: "
                           f"{', '.join(AIRFRAMES)} (quad_drake/airframes)")
-    lin.add_argument("--model", choices=("newton_euler", "paper"),
+    lin.add_argument("--model", choices=PLANT_MODELS,
                      default="newton_euler", help="plant model (default: newton_euler)")
     lin.add_argument("--closed-loop", action="store_true",
                      help="linearize plant + integral backstepping controller")

@@ -173,3 +173,17 @@ def test_the_batch_reference_is_drakes_piecewise_polynomial():
                     trajectory.EvalDerivative(t, 2), jerk.value(t), jerk.EvalDerivative(t, 1)]
         np.testing.assert_allclose(out, np.hstack(expected).T, rtol=1e-12, atol=1e-12,
                                    err_msg=f"t = {t}")
+
+
+def test_quaternion_missions_fly_together_as_each_alone():
+    """The quaternion plant in the batch kernel: its 13 states, the Euler view the controller,
+    the sensor and the logs read, the velocity the wind's drag reads."""
+    scenarios = [dataclasses.replace(s, plant_model="quaternion") for s in _drawn(2, first=4)]
+    outcomes = fly_batch(scenarios)
+    differences = [_compare(o, s) for o, s in zip(outcomes, scenarios)]
+    assert all(differences)  # both flown
+    _check(differences)
+    for o, s in zip(outcomes, scenarios):
+        euler = mission.fly(dataclasses.replace(s, backend="fused", plant_model="newton_euler"))
+        assert o.result.metrics["max_position_error_m"] == pytest.approx(
+            euler.metrics["max_position_error_m"], abs=1e-3)

@@ -245,3 +245,17 @@ def test_backstepping_flies_the_paper_mission_as_on_the_euler_plant(backend):
     for key in ("max_position_error_m", "final_position_error_m", "min_clearance_m"):
         assert quaternion.metrics[key] == pytest.approx(euler.metrics[key], abs=2e-5), key
     assert np.max(np.abs(quaternion.logs.state[:3] - euler.logs.state[:3])) < 1e-4
+
+
+@pytest.mark.parametrize("kind", ["backstepping", "geometric"])
+def test_closed_loop_hover_linearization_is_the_euler_loops(kind):
+    from quad_drake.analysis import linearize_closed_loop_at_hover
+    from quad_drake.controller.select import ControllerChoice
+    choice = None if kind == "backstepping" else ControllerChoice(kind=kind)
+    euler = linearize_closed_loop_at_hover(P, model="newton_euler", yaw=0.3, controller=choice)
+    quaternion = linearize_closed_loop_at_hover(P, model="quaternion", yaw=0.3,
+                                                controller=choice)
+    assert quaternion.state_names == euler.state_names
+    np.testing.assert_allclose(quaternion.A, euler.A, atol=1e-9)
+    np.testing.assert_allclose(quaternion.x0, euler.x0, atol=1e-15)
+    assert np.max(euler.eigenvalues.real) < 0
