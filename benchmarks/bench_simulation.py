@@ -150,7 +150,8 @@ class Mission:
         d1, d2 = reference.derivative(1), reference.derivative(2)
         jerk = _jerk_and_snap(reference)
         snap = jerk.derivative(1)
-        ref, js, zeros6 = np.empty(9), np.zeros(6), np.zeros(6)
+        ref, js, zeros6, still_air = np.empty(9), np.zeros(6), np.zeros(6), np.zeros(3)
+        true_state = np.zeros(0)  # no sensor: the loop reads the plant's own state
         out = np.empty(N_OUTPUTS)
         yaw = float(self.scenario.yaw)
         if np.any(self.scenario.disturbance.as_vector()) or self.scenario.wind.is_active \
@@ -169,7 +170,8 @@ class Mission:
                 js[0:3] = jerk.value(t)[:, 0]
                 js[3:6] = snap.value(t)[:, 0]
             xdot = np.empty(x.size)
-            loop._call(x, x[:12], ref, js, yaw, zeros6, xdot, out)
+            loop._law(x, true_state, ref, js, yaw, zeros6, still_air, loop._parameters, xdot,
+                      out)
             return xdot
         return f, x0, slice(0, 3)
 

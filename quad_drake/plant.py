@@ -149,11 +149,10 @@ def QuadrotorPlant_(T):
             target = target_for(T)
             self._vehicle = np.array(vehicle_vector(self.params))
             self._quaternion = model == "quaternion"
-            self.state_size = n = state_size(model)
+            self.state_size = state_size(model)
             at_rest = plant_state_from_euler(np.zeros(12), model)
             if self._quaternion:
-                law = bind(quaternion_body.quaternion_body_derivatives, target)
-                self._law = law
+                self._law = law = bind(quaternion_body.quaternion_body_derivatives, target)
                 self._kinematics = bind(rotation.kinematics_from_quaternion, target)
                 self._euler_view = bind(rotation.euler_view, target)
                 warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, _STILL_AIR,

@@ -410,7 +410,7 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     max_distance2, max_speed2 = max_distance ** 2, max_speed ** 2
     # The quaternion plant has no singular pitch; its velocity follows the quaternion.
     quaternion = plant.model == "quaternion"
-    max_pitch = math.inf if quaternion else MAX_PITCH
+    max_pitch = MAX_PITCH
     n, velocity = state_size(plant.model), 7 if quaternion else 6
 
     def inside(x) -> bool:

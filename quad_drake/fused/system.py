@@ -75,7 +75,8 @@ def initial_loop_state(parameters: np.ndarray, hover_rotor_speed: float) -> np.n
     quaternion = parameters[closed_loop.P_QUATERNION] != 0
     plant = closed_loop.plant_size(quaternion)
     x0 = np.zeros(plant + controller + (4 if motor else 0))
-    x0[:plant] = plant_state_from_euler(np.zeros(12), "quaternion" if quaternion else "newton_euler")
+    x0[:plant] = plant_state_from_euler(np.zeros(12),
+                                        "quaternion" if quaternion else "newton_euler")
     if motor:
         x0[-4:] = hover_rotor_speed
     return x0
@@ -108,7 +109,8 @@ class FusedQuadrotorLoop(LeafSystem):
     zero), measured_state (12) the Euler 12-state as the controller sees it (a
     sensor's output; unconnected: the true state); state (12) the plant's
     Euler view (QuadrotorPlant's "state"), wind_velocity (3) [m/s] the air's
-    velocity the aerodynamics see (unconnected: still air), rotor_speeds (4) the commanded speeds [rad/s], thrust_and_torques (4)
+    velocity the aerodynamics see (unconnected: still air), rotor_speeds (4)
+    the commanded speeds [rad/s], thrust_and_torques (4)
     U1..U4 [N, N, N, N m],
     attitude_reference (3) [rad]; actual_rotor_speeds (4) [rad/s] are the
     motor lag's states.

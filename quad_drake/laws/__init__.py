@@ -1,6 +1,9 @@
 """The equations of the closed loop, each written once (docs/equations.md says which is where).
 
-- rigid_body: the plant (Eq. 10 mixing, Eq. 8 rate maps, §1.4 and §1.5);
+- rigid_body: the plant in Euler angles (Eq. 10 mixing, §1.4 and §1.5);
+- quaternion_body: the same body in quaternion coordinates (§10);
+- rotation: rotations, quaternions, Eq. 8's rate maps and the plant's two views (§10.2);
+- aero: the rotor and body aerodynamics (§11);
 - mixer: the inverse mixing within the rotor limits, and the integral freeze;
 - position: the translational backstepping law (§2.1, §2.3);
 - attitude_reference: the under-actuation solver (§3);
