@@ -110,6 +110,7 @@ def QuadrotorPlant_(T):
             output_ports:
             - state
             - kinematics
+            - specific_force
 
         - rotor_speeds (4): omega_1..4 [rad/s], in the airframe's rotor order
           (params.rotor_angles, rotor_spins). OS4: rotor 1 front (+x_B), 2
@@ -128,7 +129,10 @@ def QuadrotorPlant_(T):
         - kinematics (18): [p (3) m, v (3) m/s, R's columns (9), body rates
           (3) rad/s] (KINEMATICS_NAMES), the view without a singularity
           (laws.rotation).
-        Neither output depends on an input (no direct feedthrough).
+        - specific_force (3): R^T (a + g e_z) [m/s^2], body frame: what an
+          accelerometer at the centre of mass measures (quad_drake.sensors).
+        state and kinematics depend on the state only (no direct feedthrough);
+        specific_force on the inputs too.
 
         Continuous state: the Euler 12-state for ``model`` "newton_euler" (the
         full rigid body with gyroscopic rotor term, §1.4) or "paper" (the
@@ -183,6 +187,8 @@ def QuadrotorPlant_(T):
                 "kinematics", rotation.N_KINEMATICS, lambda context, output:
                 output.SetFromVector(np.array(self._kinematics(self._state(context)))),
                 state_only)
+            self.specific_force_output_port = self.DeclareVectorOutputPort(
+                "specific_force", 3, self._calc_specific_force)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.model, converter=converter)
@@ -200,6 +206,18 @@ def QuadrotorPlant_(T):
             air = port.Eval(context) if port.HasValue(context) else _STILL_AIR
             derivatives.get_mutable_vector().SetFromVector(np.array(self._law(
                 x, w[0], w[1], w[2], w[3], dist, air, self._vehicle)))
+
+        def _calc_specific_force(self, context, output):
+            # What an accelerometer measures: R^T (v_dot + g e_z), from the derivative itself.
+            # Plain scalars (tolist): Drake also evaluates this on a context it has allocated
+            # but not yet filled (NaN), where NumPy's elementwise add would warn.
+            at = 7 if self._quaternion else 6
+            vdot = self.EvalTimeDerivatives(context).CopyToVector()[at:at + 3].tolist()
+            a = (vdot[0], vdot[1], vdot[2] + self.params.gravity)
+            k = self._kinematics(self._state(context))
+            output.SetFromVector(np.array([k[6] * a[0] + k[7] * a[1] + k[8] * a[2],
+                                           k[9] * a[0] + k[10] * a[1] + k[11] * a[2],
+                                           k[12] * a[0] + k[13] * a[1] + k[14] * a[2]]))
 
         def plant_state_from_euler(self, x) -> np.ndarray:
             """This plant's state for the Euler 12-state ``x`` (module function)."""

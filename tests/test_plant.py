@@ -40,8 +40,14 @@ def test_ports_and_state_order():
     assert plant.disturbance_input_port.size() == 6
     assert plant.state_output_port.size() == 12
     assert plant.GetInputPort("rotor_speeds").get_index() == plant.rotor_speeds_input_port.get_index()
-    # The output is the state: no feedthrough, so the controller loop closes.
-    assert not plant.HasAnyDirectFeedthrough()
+    # The state and kinematics outputs have no feedthrough, so the controller loop closes;
+    # the specific force (what an accelerometer measures) depends on the rotor speeds.
+    for output in (plant.state_output_port, plant.kinematics_output_port):
+        for port in (plant.rotor_speeds_input_port, plant.disturbance_input_port,
+                     plant.wind_velocity_input_port):
+            assert not plant.HasDirectFeedthrough(port.get_index(), output.get_index())
+    assert plant.HasDirectFeedthrough(plant.rotor_speeds_input_port.get_index(),
+                                      plant.specific_force_output_port.get_index())
 
 
 @pytest.mark.parametrize("model", MODELS)

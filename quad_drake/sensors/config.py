@@ -1,0 +1,57 @@
+"""The sensors' scenario blocks (docs/equations.md §13).
+
+No `from __future__ import annotations`: Drake's yaml_load_typed reads the field types at
+run time.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+from quad_drake.config import ConfigError, check_finite, check_integer, check_nonnegative, \
+    check_positive
+
+__all__ = ["ImuConfig"]
+
+
+@dataclass
+class ImuConfig:
+    """An inertial measurement unit: a 3-axis accelerometer and a 3-axis gyroscope.
+
+    Each axis: y_k = sat(x(t_k) + b_k + n_k) at t_k = k / rate, with white noise n_k of
+    density ``*_noise_density`` (std density sqrt(rate)), a bias b that starts at
+    ``*_initial_bias`` and walks with ``*_random_walk`` (b_{k+1} = b_k + random_walk /
+    sqrt(rate) w_k), and sat the clamp to +-``*_range`` (0: none). The accelerometer
+    measures the specific force R^T (a + g e_z) [m/s^2] in the body frame, the gyroscope
+    the body rates [rad/s]. The defaults are Kalibr's example IMU (ethz-asl/kalibr wiki,
+    "IMU Noise Model": the ADIS16448 of the VI-Sensor), a MEMS unit of the common grade;
+    the ranges are the ADIS16448 datasheet's (+-18 g, +-1000 deg/s).
+    """
+
+    enabled: bool = False
+    rate: float = 200.0  # Hz; Kalibr example update_rate
+    accel_noise_density: float = 2.0e-3  # (m/s^2)/sqrt(Hz); Kalibr example
+    accel_random_walk: float = 3.0e-3  # (m/s^2)/sqrt(s) = m/s^3/sqrt(Hz); Kalibr example
+    gyro_noise_density: float = 1.6968e-4  # (rad/s)/sqrt(Hz); Kalibr example
+    gyro_random_walk: float = 1.9393e-5  # (rad/s)/sqrt(s) = rad/s^2/sqrt(Hz); Kalibr example
+    accel_range: float = 18 * 9.80665  # m/s^2; ADIS16448 datasheet +-18 g
+    gyro_range: float = math.radians(1000.0)  # rad/s; ADIS16448 datasheet +-1000 deg/s
+    accel_initial_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s^2
+    gyro_initial_bias: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # rad/s
+    seed: int = 0  # the noise streams' seed (sample k is a function of (seed, k))
+
+    def validate(self, name: str = "imu") -> "ImuConfig":
+        """Raises ConfigError naming the first bad field; returns self."""
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
+        check_positive(name, "rate", self.rate)
+        for f in ("accel_noise_density", "accel_random_walk", "gyro_noise_density",
+                  "gyro_random_walk", "accel_range", "gyro_range"):
+            check_nonnegative(name, f, getattr(self, f))
+        for f in ("accel_initial_bias", "gyro_initial_bias"):
+            value = getattr(self, f)
+            if not isinstance(value, (list, tuple)) or len(value) != 3:
+                raise ConfigError(f"{name}.{f} = {value!r}: must have 3 entries")
+            for i, x in enumerate(value):
+                check_finite(name, f"{f}[{i}]", x)
+        check_integer(name, "seed", self.seed)
+        return self
