@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from quad_drake.config import ConfigError, check_finite, check_integer, check_nonnegative, \
     check_positive
 
-__all__ = ["ImuConfig"]
+__all__ = ["ImuConfig", "MocapConfig"]
 
 
 @dataclass
@@ -53,5 +53,43 @@ class ImuConfig:
                 raise ConfigError(f"{name}.{f} = {value!r}: must have 3 entries")
             for i, x in enumerate(value):
                 check_finite(name, f"{f}[{i}]", x)
+        check_integer(name, "seed", self.seed)
+        return self
+
+
+@dataclass
+class MocapConfig:
+    """A motion-capture (or GNSS + compass) pose source: position and attitude, late and lossy.
+
+    Sample k is taken of the true pose at t_k = k / rate and delivered ``latency`` s later
+    (rounded to whole samples); the position gets white noise of ``position_std`` [m] per
+    axis, the attitude a small rotation with white components of ``attitude_std`` [rad]
+    (body frame); each sample is lost with probability ``dropout`` (the output holds the
+    last delivered pose and ``valid`` is 0). The defaults are of an optical system (Vicon
+    and OptiTrack specify sub-millimetre noise at 100-360 Hz and a few ms of latency):
+    assumptions of that order, not a datasheet's.
+    """
+
+    enabled: bool = False
+    rate: float = 100.0  # Hz
+    latency: float = 0.01  # s, from the pose to its delivery
+    position_std: float = 1e-3  # m per axis
+    attitude_std: float = 0.005  # rad per axis (0.29 deg)
+    dropout: float = 0.0  # probability that a sample is lost, in [0, 1)
+    seed: int = 0
+
+    def validate(self, name: str = "mocap") -> "MocapConfig":
+        """Raises ConfigError naming the first bad field; returns self."""
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
+        check_positive(name, "rate", self.rate)
+        for f in ("latency", "position_std", "attitude_std", "dropout"):
+            check_nonnegative(name, f, getattr(self, f))
+        if self.dropout >= 1:
+            raise ConfigError(f"{name}.dropout = {self.dropout!r}: must be < 1 (a probability "
+                              f"that some samples arrive)")
+        if self.latency * self.rate > 1000:
+            raise ConfigError(f"{name}.latency = {self.latency!r} s at rate = {self.rate!r} Hz:"
+                              f" more than 1000 samples in flight")
         check_integer(name, "seed", self.seed)
         return self
