@@ -31,6 +31,7 @@ from quad_drake.planning.random_forest import describe_forest
 from quad_drake.planning.world import CLEARANCE_DEFINITION, clearance_beyond_radius
 from quad_drake.progress import Step
 from quad_drake.scenario import ResolvedScenario, Scenario
+from quad_drake.sensors import Sensors
 from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
                                    TrackingLoop, add_tracking_loop, sample_times, simulate,
                                    with_hold)
@@ -164,6 +165,7 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
         builder, trajectory=reference, yaw=scenario.yaw, params=scenario.vehicle,
         gains=scenario.controller, model=scenario.plant_model,
         plant_params=scenario.simulated_vehicle, aero=scenario.aero.enabled,
+        sensors=Sensors(imu=scenario.imu, mocap=scenario.mocap),
         disturbance=disturbance if np.any(disturbance) else None,
         disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
                                   sensor_noise=scenario.sensor_noise, motor=scenario.motor),

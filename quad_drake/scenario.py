@@ -27,6 +27,8 @@ defaults below)::
     model_error: {mass, Ixx, Iyy, Izz, Kf, Km, Jr}   # factors: plant = vehicle x factor
     motor:      {time_constant}   # s, first-order rotor-speed lag; 0 = ideal rotors
     aero:       {enabled: false}   # vehicle.aero's rotor and body aerodynamics (§11)
+    imu:        {enabled, rate, accel_noise_density, ...}   # an IMU on the plant, logged (§13)
+    mocap:      {enabled, rate, latency, position_std, attitude_std, dropout}   # logged (§13)
     backend:    fused           # plant and controller in one compiled system; "modular": the
                                 # systems of Fig. 1; "batched": as fused for one mission
     simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
@@ -59,6 +61,7 @@ from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushC
 from quad_drake.limits import (MAX_FLIGHT_DURATION_S, MAX_LOG_SAMPLES, check_clearance_samples,
                                check_reference_duration, min_reference_duration)
 from quad_drake.params import AeroConfig, QuadrotorParams
+from quad_drake.sensors.config import ImuConfig, MocapConfig
 from quad_drake.plant import PLANT_MODELS
 from quad_drake.recording import RECORDINGS
 from quad_drake.planning.gcs import GcsConfig
@@ -171,6 +174,8 @@ class Scenario:
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)  # plant / model factors
     motor: MotorConfig = field(default_factory=MotorConfig)  # rotor-speed lag [s]
     aero: AeroConfig = field(default_factory=AeroConfig)  # vehicle.aero's aerodynamics on/off
+    imu: ImuConfig = field(default_factory=ImuConfig)  # an accelerometer + gyroscope, logged
+    mocap: MocapConfig = field(default_factory=MocapConfig)  # a pose source, logged
     # "fused" (plant and controller in one compiled LeafSystem, quad_drake.fused),
     # "modular" (the systems of Fig. 1; the same laws, quad_drake.laws) or "batched"
     # (a campaign's missions integrated together; one mission alone flies as fused).
@@ -213,6 +218,8 @@ class Scenario:
         self.model_error.apply(self.vehicle)
         self.motor.validate()
         self.aero.validate(self.vehicle)
+        self.imu.validate()
+        self.mocap.validate()
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend = {self.backend!r}: valid backends are "
                               f"{', '.join(BACKENDS)}")

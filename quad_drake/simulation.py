@@ -28,6 +28,7 @@ from quad_drake.params import QuadrotorParams
 from quad_drake.plant import (KinematicsFromEuler, QuadrotorPlant, euler_states,
                               plant_state_from_euler, state_size)
 from quad_drake.recording import RECORDINGS, StepRecorder
+from quad_drake.sensors import ImuSensor, MocapSensor, Sensors
 
 __all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
            "MAX_DISTANCE", "MAX_SPEED", "MAX_PITCH", "reason_outside_envelope",
@@ -72,6 +73,8 @@ class TrackingLoop:
     push: PushForce | None = None  # the force pulse, when configured
     sensor: SensorNoise | None = None  # between plant and controller, when configured
     motor: MotorDynamics | None = None  # between controller and plant, when configured
+    imu: ImuSensor | None = None  # fed by the plant, logged, when configured
+    mocap: MocapSensor | None = None  # fed by the plant, logged, when configured
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -91,6 +94,8 @@ class TrackingLogs:
     attitude_reference: np.ndarray  # (3, N) desired roll, pitch, yaw [rad]
     actual_rotor_speeds: np.ndarray | None = None  # (4, N) with motor lag [rad/s]
     measured_state: np.ndarray | None = None  # (12, N) with sensor noise: what the controller saw
+    imu: np.ndarray | None = None  # (6, N) with an IMU: accelerometer [m/s^2], gyroscope [rad/s]
+    mocap: np.ndarray | None = None  # (8, N) with mocap: position [m], quaternion, valid
     # times [s] -> the same flight's TrackingLogs at those times (recording="steps").
     sampler: Callable[[np.ndarray], "TrackingLogs"] | None = field(
         default=None, repr=False, compare=False)
@@ -161,7 +166,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       disturbances: Disturbances | None = None,
                       log_period: float = 0.01, backend: str = "modular",
                       recording: str = "steps", controller=None,
-                      aero: bool = False) -> TrackingLoop:
+                      aero: bool = False, sensors: Sensors | None = None) -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
@@ -171,6 +176,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     yaw: constant yaw reference [rad].
     params: the controller's vehicle model; plant_params: the simulated
         vehicle (default: the same, i.e. no model mismatch).
+    sensors: the IMU and mocap (quad_drake.sensors) the vehicle carries, fed by the
+        plant and logged ("imu", "mocap"); nothing reads them yet.
     aero: whether the simulated vehicle's aerodynamic coefficients act
         (docs/equations.md §11; the scenario's ``aero.enabled``); off, the
         plant flies plant_params.without_aero(), the ideal rotors of §1.3.
@@ -302,8 +309,19 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         ports["actual_rotor_speeds"] = plant.actual_rotor_speeds_output_port
     if loop.sensor is not None:
         ports["measured_state"] = loop.sensor.measured_state_output_port
+    sensors = (sensors or Sensors()).validate()
+    if sensors.imu.enabled:
+        loop.imu = builder.AddNamedSystem("imu", ImuSensor(sensors.imu))
+        builder.Connect(plant.specific_force_output_port, loop.imu.specific_force_input_port)
+        builder.Connect(plant.kinematics_output_port, loop.imu.kinematics_input_port)
+        ports["imu"] = loop.imu.imu_output_port
+    if sensors.mocap.enabled:
+        loop.mocap = builder.AddNamedSystem("mocap", MocapSensor(sensors.mocap))
+        builder.Connect(plant.kinematics_output_port, loop.mocap.kinematics_input_port)
+        ports["mocap"] = loop.mocap.mocap_output_port
     loop.log_ports = ports
-    if fused and loop.wind is None and loop.push is None and loop.sensor is None:
+    if (fused and loop.wind is None and loop.push is None and loop.sensor is None
+            and loop.imu is None and loop.mocap is None):
         # Every logged input is then a function of time: one compiled pass samples them.
         loop.batch_sampler = (plant, plant.output_sampler(trajectory, jerk_snap, yaw,
                                                           disturbance))

@@ -99,3 +99,38 @@ def test_bad_config_names_the_field():
         MocapConfig(latency=-0.1).validate()
     with pytest.raises(ConfigError, match=r"mocap.rate = 0"):
         MocapConfig(rate=0).validate()
+
+
+def test_a_mission_carries_and_logs_both_sensors_on_both_backends():
+    import dataclasses
+
+    from quad_drake.batched import fly_batch
+    from quad_drake.mission import fly
+    from quad_drake.scenario import bundled_scenario_path, load_scenario
+    from quad_drake.sensors import ImuConfig
+
+    base = dataclasses.replace(load_scenario(bundled_scenario_path("paper_forest")),
+                               hold_time=0.5)
+    carried = dataclasses.replace(base, imu=ImuConfig(enabled=True, seed=3),
+                                  mocap=MocapConfig(enabled=True, seed=4))
+    flights = {b: fly(dataclasses.replace(carried, backend=b)) for b in ("modular", "fused")}
+    bare = fly(dataclasses.replace(base, backend="fused"))
+    for backend, result in flights.items():
+        logs = result.logs
+        assert logs.imu.shape == (6, logs.time.size) and logs.mocap.shape == (8, logs.time.size)
+        # Nothing reads them: the flight is the bare one (to the integrator's tolerance; the
+        # sensors' samples end steps).
+        assert result.metrics["max_position_error_m"] == pytest.approx(
+            bare.metrics["max_position_error_m"], abs=1e-5)
+        taken = logs.time >= 0.05  # after the first samples
+        # Level flight at 5 deg tilt at most: the accelerometer's z near g, the mocap's
+        # position within 1 cm of the true one 10 ms before (a 3 m/s flight: 3 cm).
+        assert np.all(np.abs(logs.imu[2, taken] - 9.806) < 3.0)
+        lag = np.abs(logs.mocap[:3, taken] - logs.state[:3, taken])
+        assert np.max(lag) < 0.06 and np.all(logs.mocap[7, taken] == 1.0)
+    np.testing.assert_allclose(flights["fused"].logs.imu, flights["modular"].logs.imu,
+                               atol=1e-6)
+    np.testing.assert_allclose(flights["fused"].logs.mocap, flights["modular"].logs.mocap,
+                               atol=1e-6)
+    outcome = fly_batch([carried])[0]
+    assert isinstance(outcome.error, ConfigError) and "imu.enabled" in str(outcome.error)

@@ -51,6 +51,10 @@ def _coefficients(reference) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _mission(scenario, reference) -> MissionArrays:
+    for block in ("imu", "mocap"):
+        if getattr(scenario, block).enabled:
+            raise ConfigError(f"{block}.enabled = true: the batched backend does not carry "
+                              f"the sensors yet; fly this mission with backend fused or modular")
     duration = reference.end_time()
     vehicle = scenario.vehicle
     plant = scenario.simulated_vehicle

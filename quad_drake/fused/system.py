@@ -17,7 +17,8 @@ from quad_drake.laws.geometric import N_GEOMETRIC
 from quad_drake.laws.layout import (DERIVATIVES_FILTER, S_DERIVATIVES, backstepping_switches,
                                     gain_vector, vehicle_vector)
 from quad_drake.params import QuadrotorParams
-from quad_drake.laws.rotation import euler_view
+from quad_drake.laws.rotation import (N_KINEMATICS, euler_view, kinematics_from_euler,
+                                      kinematics_from_quaternion)
 from quad_drake.plant import PLANT_MODELS, plant_state_from_euler, state_size
 
 __all__ = ["FusedQuadrotorLoop", "loop_parameters", "initial_loop_state", "reads_jerk_snap"]
@@ -97,6 +98,8 @@ class FusedQuadrotorLoop(LeafSystem):
         - wind_velocity
         output_ports:
         - state
+        - kinematics
+        - specific_force
         - rotor_speeds
         - thrust_and_torques
         - attitude_reference
@@ -108,7 +111,8 @@ class FusedQuadrotorLoop(LeafSystem):
     disturbance (6) world force [N] then body torque [N m] (unconnected:
     zero), measured_state (12) the Euler 12-state as the controller sees it (a
     sensor's output; unconnected: the true state); state (12) the plant's
-    Euler view (QuadrotorPlant's "state"), wind_velocity (3) [m/s] the air's
+    Euler view (QuadrotorPlant's "state"), kinematics (18) and specific_force
+    (3) [m/s^2] as QuadrotorPlant's, wind_velocity (3) [m/s] the air's
     velocity the aerodynamics see (unconnected: still air), rotor_speeds (4)
     the commanded speeds [rad/s], thrust_and_torques (4)
     U1..U4 [N, N, N, N m],
@@ -194,6 +198,18 @@ class FusedQuadrotorLoop(LeafSystem):
                 name, size, lambda context, output, a=start, b=start + size:
                 output.SetFromVector(self._evaluation.Eval(context)[a:b]))
             setattr(self, f"{name}_output_port", port)
+        # The plant's kinematics view and specific force, as QuadrotorPlant's (the sensors').
+        quaternion = model == "quaternion"
+        self._kinematics = bind(kinematics_from_quaternion if quaternion
+                                else kinematics_from_euler, "numba")
+        warm_up(self._kinematics, x0)
+        self._velocity_at = 7 if quaternion else 6
+        self.kinematics_output_port = self.DeclareVectorOutputPort(
+            "kinematics", N_KINEMATICS, lambda context, output: output.SetFromVector(
+                np.array(self._kinematics(context.get_continuous_state_vector().CopyToVector()))),
+            prerequisites_of_calc=state_only)
+        self.specific_force_output_port = self.DeclareVectorOutputPort(
+            "specific_force", 3, self._calc_specific_force)
         self.actual_rotor_speeds_output_port = None
         if self.motor_time_constant > 0:
             motor_at = n - 4
@@ -267,6 +283,16 @@ class FusedQuadrotorLoop(LeafSystem):
         self._law(x, xm, self.reference_input_port.Eval(context), js,
                   self.yaw_reference_input_port.Eval(context)[0], dist, air, self._parameters,
                   xdot, outputs)
+
+    def _calc_specific_force(self, context, output):
+        # R^T (v_dot + g e_z), the derivative from the one evaluation of the closed loop.
+        at = self._velocity_at
+        vdot = self._evaluation.Eval(context)[at:at + 3].tolist()
+        a = (vdot[0], vdot[1], vdot[2] + self.plant_params.gravity)
+        k = self._kinematics(context.get_continuous_state_vector().CopyToVector())
+        output.SetFromVector(np.array([k[6] * a[0] + k[7] * a[1] + k[8] * a[2],
+                                       k[9] * a[0] + k[10] * a[1] + k[11] * a[2],
+                                       k[12] * a[0] + k[13] * a[1] + k[14] * a[2]]))
 
     def _calc_state(self, context, output):
         x = context.get_continuous_state_vector().CopyToVector()

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from quad_drake.config import ConfigError, check_finite, check_integer, check_nonnegative, \
     check_positive
 
-__all__ = ["ImuConfig", "MocapConfig"]
+__all__ = ["ImuConfig", "MocapConfig", "Sensors"]
 
 
 @dataclass
@@ -92,4 +92,18 @@ class MocapConfig:
             raise ConfigError(f"{name}.latency = {self.latency!r} s at rate = {self.rate!r} Hz:"
                               f" more than 1000 samples in flight")
         check_integer(name, "seed", self.seed)
+        return self
+
+
+@dataclass
+class Sensors:
+    """The sensors a flight carries (each off unless enabled): add_tracking_loop's
+    ``sensors``, from the scenario's ``imu`` and ``mocap`` blocks."""
+
+    imu: ImuConfig = field(default_factory=ImuConfig)
+    mocap: MocapConfig = field(default_factory=MocapConfig)
+
+    def validate(self) -> "Sensors":
+        self.imu.validate()
+        self.mocap.validate()
         return self
