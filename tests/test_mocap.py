@@ -101,16 +101,18 @@ def test_bad_config_names_the_field():
         MocapConfig(rate=0).validate()
 
 
-def test_a_mission_carries_and_logs_both_sensors_on_both_backends():
+def test_a_mission_carries_and_logs_both_sensors_on_both_backends(tmp_path):
     import dataclasses
 
     from quad_drake.batched import fly_batch
     from quad_drake.mission import fly
-    from quad_drake.scenario import bundled_scenario_path, load_scenario
+    from quad_drake.scenario import load_scenario
     from quad_drake.sensors import ImuConfig
+    from scenario_texts import ONE_TRUNK
 
-    base = dataclasses.replace(load_scenario(bundled_scenario_path("paper_forest")),
-                               hold_time=0.5)
+    path = tmp_path / "one_trunk.yaml"
+    path.write_text(ONE_TRUNK + "hold_time: 0.5\n")
+    base = load_scenario(path)
     carried = dataclasses.replace(base, imu=ImuConfig(enabled=True, seed=3),
                                   mocap=MocapConfig(enabled=True, seed=4))
     flights = {b: fly(dataclasses.replace(carried, backend=b)) for b in ("modular", "fused")}
@@ -123,8 +125,8 @@ def test_a_mission_carries_and_logs_both_sensors_on_both_backends():
         assert result.metrics["max_position_error_m"] == pytest.approx(
             bare.metrics["max_position_error_m"], abs=1e-5)
         taken = logs.time >= 0.05  # after the first samples
-        # Level flight at 5 deg tilt at most: the accelerometer's z near g, the mocap's
-        # position within 1 cm of the true one 10 ms before (a 3 m/s flight: 3 cm).
+        # A gentle flight: the accelerometer's z near g, the mocap's position that of 10 ms
+        # before (at most a few cm at these speeds).
         assert np.all(np.abs(logs.imu[2, taken] - 9.806) < 3.0)
         lag = np.abs(logs.mocap[:3, taken] - logs.state[:3, taken])
         assert np.max(lag) < 0.06 and np.all(logs.mocap[7, taken] == 1.0)
