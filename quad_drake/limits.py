@@ -26,7 +26,7 @@ import math
 from quad_drake.config import ConfigError
 
 __all__ = ["MAX_OBSTACLES", "MAX_FLIGHT_DURATION_S", "MAX_CLEARANCE_SAMPLES",
-           "MAX_LOG_SAMPLES", "min_reference_duration", "check_obstacle_count",
+           "MAX_LOG_SAMPLES", "MAX_SENSOR_RATE_HZ", "min_reference_duration", "check_obstacle_count",
            "check_reference_duration", "check_clearance_samples"]
 
 #: Obstacles (trees + boxes) of a world.
@@ -38,6 +38,9 @@ MAX_CLEARANCE_SAMPLES = 1e6
 #: Logged samples per flight (1-2.5 GB of logs and their copies); longer runs are
 #: almost certainly a mistake in the scenario (a tiny speed or log period).
 MAX_LOG_SAMPLES = 5e6
+#: Hz, fastest sensor sampling: each sample is a discrete update that ends an integrator
+#: step (MEMS IMUs sample at up to a few kHz, optical mocap at up to ~2 kHz).
+MAX_SENSOR_RATE_HZ = 10000.0
 
 
 def min_reference_duration(distance: float, speed: float, acceleration: float) -> float:

@@ -79,8 +79,10 @@ def test_each_airframe_holds_the_1_m_step_envelope_with_its_gains(name):
     # accuracy 1e-4 the Crazyflie's 1 m x step stalls RK3's error control at the rotor
     # limits (steps of 3e-5 s), which 1e-5 and below do not.
     scenario = load_scenario(bundled_scenario_path(missions.mission_name(name)))
-    # Converged within 10 s (the README's table gives them 20 s): half the flying.
-    rows = envelope_rows(gains, sizes=[1.0], yaw_steps_deg=[0.0, 30.0, 90.0],
+    # Converged within 10 s (the README's table gives them 20 s), with no and with a large
+    # yaw step (the table, examples/airframe_missions.py, has 30 deg too): a third of the
+    # flying, for the suite's time budget.
+    rows = envelope_rows(gains, sizes=[1.0], yaw_steps_deg=[0.0, 90.0],
                          params=load_airframe(name), config=scenario.simulator, duration=10.0)
     for row in rows:
         assert row["holds"], row

@@ -102,6 +102,8 @@ def test_initial_bias_range_and_seed():
 def test_bad_config_names_the_field():
     with pytest.raises(ConfigError, match=r"imu.rate = 0"):
         ImuConfig(rate=0).validate()
+    with pytest.raises(ConfigError, match=r"imu.rate = 1e\+300 Hz: at most 10000 Hz"):
+        ImuConfig(rate=1e300).validate()
     with pytest.raises(ConfigError, match=r"imu.gyro_noise_density = -1"):
         ImuConfig(gyro_noise_density=-1).validate()
     with pytest.raises(ConfigError, match=r"imu.accel_initial_bias"):

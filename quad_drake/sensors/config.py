@@ -9,8 +9,16 @@ from dataclasses import dataclass, field
 
 from quad_drake.config import ConfigError, check_finite, check_integer, check_nonnegative, \
     check_positive
+from quad_drake.limits import MAX_SENSOR_RATE_HZ
 
 __all__ = ["ImuConfig", "MocapConfig", "Sensors"]
+
+
+def _check_rate(name: str, rate) -> None:
+    check_positive(name, "rate", rate)
+    if rate > MAX_SENSOR_RATE_HZ:
+        raise ConfigError(f"{name}.rate = {rate!r} Hz: at most {MAX_SENSOR_RATE_HZ:g} Hz (each "
+                          f"sample ends an integrator step)")
 
 
 @dataclass
@@ -43,7 +51,7 @@ class ImuConfig:
         """Raises ConfigError naming the first bad field; returns self."""
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
-        check_positive(name, "rate", self.rate)
+        _check_rate(name, self.rate)
         for f in ("accel_noise_density", "accel_random_walk", "gyro_noise_density",
                   "gyro_random_walk", "accel_range", "gyro_range"):
             check_nonnegative(name, f, getattr(self, f))
@@ -82,7 +90,7 @@ class MocapConfig:
         """Raises ConfigError naming the first bad field; returns self."""
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
-        check_positive(name, "rate", self.rate)
+        _check_rate(name, self.rate)
         for f in ("latency", "position_std", "attitude_std", "dropout"):
             check_nonnegative(name, f, getattr(self, f))
         if self.dropout >= 1:
