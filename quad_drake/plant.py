@@ -170,6 +170,8 @@ def QuadrotorPlant_(T):
                 warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, _STILL_AIR,
                         self._vehicle, paper)
             warm_up(self._kinematics, at_rest)
+            # Evaluated at the sensors' rates only: pydrake.math, no compile at start-up.
+            self._specific_force = bind(rotation.specific_force, "drake")
             self.rotor_speeds_input_port = self.DeclareVectorInputPort(
                 "rotor_speeds", 4)
             self.disturbance_input_port = self.DeclareVectorInputPort(
@@ -208,16 +210,12 @@ def QuadrotorPlant_(T):
                 x, w[0], w[1], w[2], w[3], dist, air, self._vehicle)))
 
         def _calc_specific_force(self, context, output):
-            # What an accelerometer measures: R^T (v_dot + g e_z), from the derivative itself.
-            # Plain scalars (tolist): Drake also evaluates this on a context it has allocated
-            # but not yet filled (NaN), where NumPy's elementwise add would warn.
+            # From the derivative itself. Plain scalars (tolist): Drake also evaluates this on
+            # a context it has allocated but not yet filled (NaN), where NumPy would warn.
             at = 7 if self._quaternion else 6
-            vdot = self.EvalTimeDerivatives(context).CopyToVector()[at:at + 3].tolist()
-            a = (vdot[0], vdot[1], vdot[2] + self.params.gravity)
-            k = self._kinematics(self._state(context))
-            output.SetFromVector(np.array([k[6] * a[0] + k[7] * a[1] + k[8] * a[2],
-                                           k[9] * a[0] + k[10] * a[1] + k[11] * a[2],
-                                           k[12] * a[0] + k[13] * a[1] + k[14] * a[2]]))
+            a = self.EvalTimeDerivatives(context).CopyToVector()[at:at + 3].tolist()
+            output.SetFromVector(np.array(self._specific_force(
+                self._kinematics(self._state(context)), *a, self.params.gravity)))
 
         def plant_state_from_euler(self, x) -> np.ndarray:
             """This plant's state for the Euler 12-state ``x`` (module function)."""

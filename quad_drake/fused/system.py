@@ -18,7 +18,7 @@ from quad_drake.laws.layout import (DERIVATIVES_FILTER, S_DERIVATIVES, backstepp
                                     gain_vector, vehicle_vector)
 from quad_drake.params import QuadrotorParams
 from quad_drake.laws.rotation import (N_KINEMATICS, euler_view, kinematics_from_euler,
-                                      kinematics_from_quaternion)
+                                      kinematics_from_quaternion, specific_force)
 from quad_drake.plant import PLANT_MODELS, plant_state_from_euler, state_size
 
 __all__ = ["FusedQuadrotorLoop", "loop_parameters", "initial_loop_state", "reads_jerk_snap"]
@@ -203,6 +203,8 @@ class FusedQuadrotorLoop(LeafSystem):
         self._kinematics = bind(kinematics_from_quaternion if quaternion
                                 else kinematics_from_euler, "numba")
         warm_up(self._kinematics, x0)
+        # Evaluated at the sensors' rates only: pydrake.math, no compile at start-up.
+        self._specific_force = bind(specific_force, "drake")
         self._velocity_at = 7 if quaternion else 6
         self.kinematics_output_port = self.DeclareVectorOutputPort(
             "kinematics", N_KINEMATICS, lambda context, output: output.SetFromVector(
@@ -285,14 +287,12 @@ class FusedQuadrotorLoop(LeafSystem):
                   xdot, outputs)
 
     def _calc_specific_force(self, context, output):
-        # R^T (v_dot + g e_z), the derivative from the one evaluation of the closed loop.
+        # The derivative from the one evaluation of the closed loop.
         at = self._velocity_at
-        vdot = self._evaluation.Eval(context)[at:at + 3].tolist()
-        a = (vdot[0], vdot[1], vdot[2] + self.plant_params.gravity)
-        k = self._kinematics(context.get_continuous_state_vector().CopyToVector())
-        output.SetFromVector(np.array([k[6] * a[0] + k[7] * a[1] + k[8] * a[2],
-                                       k[9] * a[0] + k[10] * a[1] + k[11] * a[2],
-                                       k[12] * a[0] + k[13] * a[1] + k[14] * a[2]]))
+        a = self._evaluation.Eval(context)[at:at + 3].tolist()
+        output.SetFromVector(np.array(self._specific_force(
+            self._kinematics(context.get_continuous_state_vector().CopyToVector()), *a,
+            self.plant_params.gravity)))
 
     def _calc_state(self, context, output):
         x = context.get_continuous_state_vector().CopyToVector()

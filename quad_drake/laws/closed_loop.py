@@ -109,21 +109,23 @@ def _copy(values, out, count):
 
 @law
 def _views(x, xm, quaternion, kinematics):
-    """The controller's Euler view (12) and, when ``kinematics``, its kinematics view (18)
-    of the loop state x: from the measured Euler state xm, or (xm empty) the plant's own."""
+    """The controller's view of the loop state x: the Euler 12-state, or, when
+    ``kinematics`` (the geometric law), the kinematics view (18), the other left unset;
+    from the measured Euler state xm, or (xm empty) the plant's own state."""
     xe, xk = np.empty(12), np.empty(N_KINEMATICS)
-    if xm.shape[0] > 0:
-        _copy(xm, xe, 12)
-        if kinematics:
+    if kinematics:
+        if xm.shape[0] > 0:
             _copy(kinematics_from_euler(xm), xk, N_KINEMATICS)
+        elif quaternion:
+            _copy(kinematics_from_quaternion(x), xk, N_KINEMATICS)
+        else:
+            _copy(kinematics_from_euler(x), xk, N_KINEMATICS)
+    elif xm.shape[0] > 0:
+        _copy(xm, xe, 12)
     elif quaternion:
         _copy(euler_view(x), xe, 12)
-        if kinematics:
-            _copy(kinematics_from_quaternion(x), xk, N_KINEMATICS)
     else:
         _copy(x, xe, 12)
-        if kinematics:
-            _copy(kinematics_from_euler(x), xk, N_KINEMATICS)
     return xe, xk
 
 

@@ -21,7 +21,8 @@ from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bi
 
 __all__ = ["inverse_euler_rate_map", "rotation_from_euler", "euler_from_rotation", "rotation_from_quaternion",
            "quaternion_from_euler", "quaternion_rate", "euler_rates", "euler_view",
-           "kinematics_from_euler", "kinematics_from_quaternion", "N_KINEMATICS",
+           "kinematics_from_euler", "kinematics_from_quaternion", "specific_force",
+           "N_KINEMATICS",
            "N_QUATERNION_STATE"]
 
 #: Sizes: the kinematics view, and the quaternion plant's state [p, q, v, Omega].
@@ -126,3 +127,12 @@ def kinematics_from_quaternion(x):
     return (x[0], x[1], x[2], x[7], x[8], x[9],
             R[0][0], R[0][1], R[0][2], R[1][0], R[1][1], R[1][2], R[2][0], R[2][1], R[2][2],
             x[10], x[11], x[12])
+
+
+@law
+def specific_force(k, ax, ay, az, g):
+    """R^T (a + g e_z) [m/s^2], body frame: what an accelerometer at the centre of mass
+    measures, from the kinematics view k (its R) and the acceleration a [m/s^2] (world)."""
+    az = az + g
+    return (k[6] * ax + k[7] * ay + k[8] * az, k[9] * ax + k[10] * ay + k[11] * az,
+            k[12] * ax + k[13] * ay + k[14] * az)
