@@ -304,13 +304,22 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     if ctrl.needs_jerk_snap:
         js = b.AddNamedSystem("reference_jerk_snap", ConstantVectorSource(np.zeros(6)))
         b.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
+    if getattr(ctrl, "needs_crackle", False):
+        crackle = b.AddNamedSystem("reference_crackle", ConstantVectorSource(np.zeros(3)))
+        b.Connect(crackle.get_output_port(), ctrl.reference_crackle_input_port)
     rotor_speeds = ctrl.rotor_speeds_output_port
+    measured_speeds = getattr(ctrl, "measured_rotor_speeds_input_port", None)
+    if measured_speeds is not None:
+        from quad_drake.controller.rotor_loop import check_rotor_loop
+        check_rotor_loop(ctrl.gains, ctrl.params, motor_time_constant)
     if motor_time_constant > 0:
         from quad_drake.disturbances import MotorDynamics
         motor = b.AddNamedSystem("motor_dynamics", MotorDynamics(
             motor_time_constant, plant.hover_rotor_speeds()))
         b.Connect(rotor_speeds, motor.rotor_speed_commands_input_port)
         rotor_speeds = motor.rotor_speeds_output_port
+    if measured_speeds is not None:
+        b.Connect(rotor_speeds, measured_speeds)  # the rotor-speed loop reads the motors
     b.Connect(rotor_speeds, plant.rotor_speeds_input_port)
     diagram = b.Build()
     diagram.set_name("hover_loop")

@@ -19,6 +19,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from quad_drake.controller import BacksteppingGains
 from quad_drake.controller.attitude import wrap_angle
 from quad_drake.controller.select import ControllerChoice
+from quad_drake.disturbances import Disturbances, MotorConfig
 from quad_drake.params import QuadrotorParams
 from quad_drake.simulation import (SimulationError, TrackingLogs, constant_reference,
                                    simulate_tracking)
@@ -57,12 +58,16 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
                       gains: BacksteppingGains | None = None, duration: float = 20.0,
                       hover=(0.0, 0.0, 5.0), config: SimulatorConfig | None = None,
                       log_period: float = 0.01,
-                      controller: ControllerChoice | None = None) -> StepOutcome:
+                      controller: ControllerChoice | None = None,
+                      motor_time_constant: float = 0.0,
+                      backend: str = "modular") -> StepOutcome:
     """From hover at ``hover`` [m], yaw 0, step the reference by ``position_step``
     [m] and ``yaw_step`` [rad]; fly ``duration`` [s] (RK3, accuracy 1e-4 by default).
 
     controller: a peer controller to fly instead of the integral backstepping
-    one with ``gains`` (quad_drake.controller.select).
+    one with ``gains`` (quad_drake.controller.select); motor_time_constant [s] > 0:
+    the rotors lag the commands by it (starting at the hover speed); backend: the
+    tracking loop's (add_tracking_loop).
 
     The final errors are those of the last logged sample. A run the
     simulation stops (divergence, stall) has ``failure`` set and the errors
@@ -77,10 +82,12 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
     failure = None
     peer = (controller.build(params or QuadrotorParams())
             if controller is not None and not controller.is_backstepping else None)
+    disturbances = Disturbances(motor=MotorConfig(time_constant=motor_time_constant))
     try:
         logs = simulate_tracking(constant_reference(target, duration), duration=duration,
                                  yaw=yaw_step, params=params, gains=gains, initial_state=x0,
-                                 config=config, log_period=log_period, controller=peer)
+                                 config=config, log_period=log_period, controller=peer,
+                                 disturbances=disturbances, backend=backend)
     except SimulationError as e:
         logs, failure = e.logs, str(e)
     final = logs.state[:, -1]
@@ -94,10 +101,10 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
 
 
 def _cell(args):
-    size, yaw_deg, direction, gains, duration, controller, params, config = args
+    size, yaw_deg, direction, gains, duration, controller, params, config, tau, backend = args
     out = fly_combined_step(size * direction, math.radians(yaw_deg), params=params,
                             gains=gains, duration=duration, controller=controller,
-                            config=config)
+                            config=config, motor_time_constant=tau, backend=backend)
     out.logs = None  # the sweep keeps only the figures (and pickles small)
     return out
 
@@ -106,20 +113,23 @@ def envelope_rows(gains: BacksteppingGains, *, sizes, yaw_steps_deg, directions=
                   duration: float = 20.0, workers: int = 1,
                   controller: ControllerChoice | None = None,
                   params: QuadrotorParams | None = None,
-                  config: SimulatorConfig | None = None) -> list[dict]:
+                  config: SimulatorConfig | None = None, motor_time_constant: float = 0.0,
+                  backend: str = "modular") -> list[dict]:
     """The worst case over ``directions`` for every (step size [m], yaw step [deg]).
 
     controller: a peer controller flown instead of the backstepping one with
     ``gains`` (the tilt is still judged against ``gains.tilt_limit_deg``);
     params: the vehicle (default OS4), e.g. an airframe of quad_drake.airframes;
-    config: the integrator (default fly_combined_step's).
+    config: the integrator (default fly_combined_step's); motor_time_constant [s],
+    backend: as fly_combined_step's.
 
     Each row: size_m, yaw_deg, holds (every direction held, see
     StepOutcome.holds with the gains' tilt limit), max_tilt_deg,
     max_final_position_error_m, max_final_yaw_error_deg, failures (count).
     ``workers`` > 1 flies the cells in that many processes.
     """
-    jobs = [(s, y, d, gains, duration, controller, params, config) for s in sizes
+    jobs = [(s, y, d, gains, duration, controller, params, config, motor_time_constant, backend)
+            for s in sizes
             for y in yaw_steps_deg for d in directions]
     if workers > 1:
         import multiprocessing

@@ -21,6 +21,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOu
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
+from quad_drake.controller.rotor_loop import check_rotor_loop
 from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, SensorNoise,
                                      WindForce)
 from quad_drake.kinds import BACKENDS
@@ -260,11 +261,17 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
     builder.Connect(ref.get_output_port(), ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
-    jerk_snap = _jerk_and_snap(trajectory) if ctrl.needs_jerk_snap else None
+    needs_crackle = getattr(ctrl, "needs_crackle", False)
+    jerk_snap = (_jerk_and_snap(trajectory) if ctrl.needs_jerk_snap or needs_crackle
+                 else None)
     if ctrl.needs_jerk_snap:
         js = builder.AddNamedSystem("jerk_snap_source", TrajectorySource(
             jerk_snap, output_derivative_order=1))
         builder.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
+    if needs_crackle:
+        crackle = builder.AddNamedSystem("crackle_source", TrajectorySource(
+            jerk_snap.derivative(2), output_derivative_order=0))
+        builder.Connect(crackle.get_output_port(), ctrl.reference_crackle_input_port)
     forces = []
     if disturbance is not None:
         forces.append(builder.AddNamedSystem("disturbance", ConstantVectorSource(
@@ -294,6 +301,11 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
             disturbances.motor.time_constant, plant.hover_rotor_speeds()))
         builder.Connect(rotor_speeds, loop.motor.rotor_speed_commands_input_port)
         rotor_speeds = loop.motor.rotor_speeds_output_port
+    measured_speeds = getattr(ctrl, "measured_rotor_speeds_input_port", None)
+    if measured_speeds is not None and not fused:
+        check_rotor_loop(ctrl.gains, ctrl.params, disturbances.motor.time_constant
+                         if disturbances.motor.is_active else 0.0)
+        builder.Connect(rotor_speeds, measured_speeds)
     if not fused:
         builder.Connect(rotor_speeds, plant.rotor_speeds_input_port)
     ports = {

@@ -46,6 +46,9 @@ CONTROLLERS = {
     "geometric_lee_model": {"controller_kind": "geometric", "geometric": GeometricConfig(
         ki=0.0, attitude_derivatives="model")},
 }
+# Flown with the disturbances that have a motor lag only (the last test).
+WITH_MOTORS = {"backstepping_rotor_loop": {"controller": BacksteppingGains(
+    rotor_speed_loop=True)}}
 DISTURBANCES = {
     "none": {},
     "constant": {"disturbance": DisturbanceConfig(force=[0.3, -0.2, 0.1],
@@ -72,7 +75,8 @@ def _scenario(tmp_path, controller, disturbance, plant, backend):
     path = tmp_path / "hop.yaml"
     path.write_text(HOP)
     s = load_scenario(path)
-    for key, value in {**CONTROLLERS[controller], **DISTURBANCES[disturbance]}.items():
+    settings = {**CONTROLLERS, **WITH_MOTORS}[controller]
+    for key, value in {**settings, **DISTURBANCES[disturbance]}.items():
         setattr(s, key, dataclasses.replace(value) if dataclasses.is_dataclass(value) else value)
     s.plant_model, s.backend = plant, backend
     s.simulator = FIXED_STEP
@@ -100,3 +104,13 @@ def test_fused_and_batched_fly_the_modular_flight(tmp_path, controller, disturba
     assert np.ptp(modular.logs.state[0]) > 2.0
     _check(fused.logs, modular.logs, "fused")
     _check(batched.result.logs, modular.logs, "batched")
+
+
+
+@pytest.mark.parametrize("disturbance", [
+    "all", pytest.param("motor_lag", marks=pytest.mark.slow)])
+def test_the_rotor_speed_loop_flies_alike_on_every_backend(tmp_path, disturbance):
+    # Only the cases with a lag: the rotor-speed loop reads the motors. The controller
+    # models OS4's 0.1196 s lag, the plant's is 0.03 s (a model error).
+    test_fused_and_batched_fly_the_modular_flight(tmp_path, "backstepping_rotor_loop",
+                                                  disturbance, "newton_euler")

@@ -16,7 +16,9 @@ from quad_drake.batched.system import BatchedQuadrotorLoops, MissionArrays
 from quad_drake.config import ConfigError
 from quad_drake.disturbances.sensor import noise_samples
 from quad_drake.disturbances.wind import air_velocity_samples
-from quad_drake.fused.system import initial_loop_state, loop_parameters, reads_jerk_snap
+from quad_drake.controller.rotor_loop import check_rotor_loop
+from quad_drake.fused.system import (initial_loop_state, loop_parameters, reads_crackle,
+                                     reads_jerk_snap)
 from quad_drake.limits import MAX_LOG_SAMPLES
 from quad_drake.plant import euler_states, plant_state_from_euler, state_size
 from quad_drake.recording import piecewise_cubic
@@ -61,6 +63,7 @@ def _mission(scenario, reference) -> MissionArrays:
     tau = scenario.motor.time_constant if scenario.motor.is_active else 0.0
     peer = (None if scenario.controller_choice.is_backstepping
             else scenario.controller_choice.build(vehicle))
+    check_rotor_loop(scenario.controller, vehicle, tau, peer)
     parameters = loop_parameters(vehicle, scenario.controller, plant, scenario.plant_model, tau,
                                  peer)
     breaks, coefficients = _coefficients(reference)
@@ -84,7 +87,8 @@ def _mission(scenario, reference) -> MissionArrays:
         push_start=float(start), push_end=float(end),
         bias=np.asarray(sensor.bias, float) if sensor.is_active else np.zeros(12),
         noise=noise, noise_period=float(sensor.period) if sensor.is_active else 1.0,
-        needs_jerk_snap=reads_jerk_snap(scenario.controller, peer))
+        needs_jerk_snap=reads_jerk_snap(scenario.controller, peer),
+        needs_crackle=reads_crackle(scenario.controller, peer))
 
 
 class _Record:

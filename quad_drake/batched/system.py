@@ -26,8 +26,8 @@ class MissionArrays:
     (quad_drake.fused.loop_parameters); constant (6) [N, N m]; wind_k [kg/m]
     and air (3, M) [m/s] every air_period [s] (M = 0: no wind); push_force (3)
     [N] on [push_start, push_end) [s]; bias (12) and noise (K, 12) held every
-    noise_period [s] (K = 0: no sensor); needs_jerk_snap: the controller reads
-    the reference's jerk and snap.
+    noise_period [s] (K = 0: no sensor); needs_jerk_snap, needs_crackle: the
+    controller reads the reference's jerk and snap, and its crackle.
     """
 
     x0: np.ndarray
@@ -47,6 +47,7 @@ class MissionArrays:
     noise: np.ndarray
     noise_period: float
     needs_jerk_snap: bool = False
+    needs_crackle: bool = False
 
 
 def pack_missions(missions: list[MissionArrays]) -> dict:
@@ -123,8 +124,10 @@ class BatchedQuadrotorLoops(LeafSystem):
         #: The plant's coordinates: "quaternion" or the Euler ones ("newton_euler" stands
         #: for both Euler models, whose states read alike).
         self.plant_model = "quaternion" if models.pop() else "newton_euler"
-        # Jerk and snap when a mission reads them (backstepping's flatness or a peer's).
-        self.orders = 5 if any(m.needs_jerk_snap for m in missions) else 3
+        # Jerk and snap when a mission reads them (backstepping's flatness or a peer's), and
+        # the crackle for a rotor-speed loop.
+        self.orders = (6 if any(m.needs_crackle for m in missions)
+                       else 5 if any(m.needs_jerk_snap for m in missions) else 3)
         self.arrays = pack_missions(missions)
         self.active = np.ones(self.count, dtype=np.int64)
         self._kernel = bind(lb.batch_derivatives, "numba")

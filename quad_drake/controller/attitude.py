@@ -55,6 +55,7 @@ def AttitudeLoop_(T):
             - rotor_saturation
             output_ports:
             - torques
+            - integrals
 
         - state (12): plant state.
         - attitude_reference (3): desired roll, pitch, yaw [rad].
@@ -67,6 +68,8 @@ def AttitudeLoop_(T):
           Unconnected means no saturation.
         - torques (3): U2 [N], U3 [N] (roll/pitch thrust differences; torque
           = arm_length * U) and U4 [N m].
+
+        - integrals (3): the state chi [rad s].
 
         State: chi = integrals of the roll, pitch and wrapped yaw errors [rad s].
         The default law inverts the exact Euler-angle rigid-body dynamics,
@@ -101,7 +104,9 @@ def AttitudeLoop_(T):
             self.thrust_input_port = self.DeclareVectorInputPort("thrust", 1)
             self.rotor_saturation_input_port = self.DeclareVectorInputPort(
                 "rotor_saturation", 1)
-            self.DeclareContinuousState(3)
+            index = self.DeclareContinuousState(3)
+            # The integrals, for the rotor-speed loop (which evaluates the whole law again).
+            self.integrals_output_port = self.DeclareStateOutputPort("integrals", index)
             used = (self.state_input_port, self.attitude_reference_input_port,
                     self.attitude_reference_derivatives_input_port,
                     self.thrust_input_port)

@@ -83,6 +83,17 @@ class BacksteppingGains:
     # has, so the thrust points where the position loop asks even while it
     # turns) or "reference" (Eq. 17). "reference" when paper_faithful.
     heading: str = "measured"
+    # Rotor-speed loop (equations.md §14): the motors' first-order lag is part of the
+    # design. The mixer's speeds become the desired ones w_d, and the motors are commanded
+    # w_cmd = w + tau (w_d' + k_w (w_d - w)) from their measured speeds w, with tau the
+    # vehicle's motor_time_constant and w_d' the derivative of the whole law along the
+    # model's flow (the flatness feed-forward one derivative higher: the reference's
+    # crackle). Needs a simulation with a motor lag (the measured speeds are its state).
+    rotor_speed_loop: bool = False
+    # k_w [1/s]: the rotor-speed error's decay rate. 25/s keeps the command within the
+    # 0-260 rad/s range of OS4's rotors for the 1 m steps of the envelope (w - w_d jumps
+    # where the reference's snap does) yet settles 8 times faster than the motor itself.
+    rotor_speed_gain: float = 25.0
 
     def validate(self) -> "BacksteppingGains":
         """Raises ConfigError (a ValueError) naming the first bad gain."""
@@ -107,6 +118,11 @@ class BacksteppingGains:
             raise ConfigError(f"{name}.tilt_limit_deg = {self.tilt_limit_deg!r}: "
                               "must be < 90")
         check_positive(name, "min_vertical_acceleration", self.min_vertical_acceleration)
+        check_positive(name, "rotor_speed_gain", self.rotor_speed_gain)
+        if self.rotor_speed_loop and self.effective_attitude_derivatives == "filter":
+            raise ConfigError(f"{name}.rotor_speed_loop = true with attitude_derivatives = "
+                              "'filter': the rotor-speed loop differentiates the law along "
+                              "the reference, which needs 'flatness' (or 'zero')")
         for f in fields(self):
             if f.type is bool and not isinstance(getattr(self, f.name), bool):
                 raise ConfigError(f"{name}.{f.name} = {getattr(self, f.name)!r}: "

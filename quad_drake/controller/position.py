@@ -44,6 +44,7 @@ def PositionLoop_(T):
             - acceleration_shortfall
             output_ports:
             - acceleration_command
+            - integrals
 
         - state (12): plant state (m, rad, m/s, rad/s).
         - reference (9): desired position [m], velocity [m/s] and acceleration
@@ -56,6 +57,7 @@ def PositionLoop_(T):
           integrals are frozen too. Unconnected means no limit.
         - acceleration_command (3): (Ux, Uy, Uz) [m/s^2], the acceleration the
           thrust must add to gravity compensation.
+        - integrals (3): the state chi [m s].
 
         State: chi = integrals of the x, y, z position errors [m s].
         """
@@ -77,7 +79,9 @@ def PositionLoop_(T):
                 "rotor_saturation", 1)
             self.acceleration_shortfall_input_port = self.DeclareVectorInputPort(
                 "acceleration_shortfall", 1)
-            self.DeclareContinuousState(3)
+            index = self.DeclareContinuousState(3)
+            # The integrals, for the rotor-speed loop (which evaluates the whole law again).
+            self.integrals_output_port = self.DeclareStateOutputPort("integrals", index)
             # One law evaluation per context serves the output and the integrals' rates.
             self._law_cache = self.DeclareCacheEntry(
                 "position law", ValueProducer(allocate=lambda: AbstractValue.Make(None),

@@ -10,6 +10,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from quad_drake.config import ConfigError
 from quad_drake.controller.gains import BacksteppingGains
+from quad_drake.controller.rotor_loop import check_rotor_loop
 from quad_drake.laws import bind, closed_loop, warm_up
 from quad_drake.laws.closed_loop import (CONTROLLER_BACKSTEPPING, CONTROLLER_GEOMETRIC,
                                          CONTROLLER_LQR, N_OUTPUTS)
@@ -21,7 +22,8 @@ from quad_drake.laws.rotation import (N_KINEMATICS, euler_view, kinematics_from_
                                       kinematics_from_quaternion, specific_force)
 from quad_drake.plant import PLANT_MODELS, plant_state_from_euler, state_size
 
-__all__ = ["FusedQuadrotorLoop", "loop_parameters", "initial_loop_state", "reads_jerk_snap"]
+__all__ = ["FusedQuadrotorLoop", "loop_parameters", "initial_loop_state", "reads_jerk_snap",
+           "reads_crackle"]
 
 
 def _controller_parameters(controller) -> tuple:
@@ -64,6 +66,12 @@ def reads_jerk_snap(gains: BacksteppingGains, controller=None) -> bool:
     return gains.effective_attitude_derivatives == "flatness"
 
 
+def reads_crackle(gains: BacksteppingGains, controller=None) -> bool:
+    """Whether the controller reads the reference's crackle: the backstepping law with the
+    rotor-speed loop (laws.rotor_loop)."""
+    return controller is None and gains.rotor_speed_loop
+
+
 def initial_loop_state(parameters: np.ndarray, hover_rotor_speed: float) -> np.ndarray:
     """The closed loop's state at rest for its packed ``parameters`` (loop_parameters):
     zeros, and the rotors at ``hover_rotor_speed`` [rad/s] when there is a motor lag."""
@@ -93,6 +101,7 @@ class FusedQuadrotorLoop(LeafSystem):
         - reference
         - yaw_reference
         - reference_jerk_snap (flatness mode only)
+        - reference_crackle (rotor-speed loop only)
         - disturbance
         - measured_state
         - wind_velocity
@@ -108,7 +117,7 @@ class FusedQuadrotorLoop(LeafSystem):
     The ports mean what they mean on QuadrotorPlant and
     IntegralBacksteppingController: reference (9) [m, m/s, m/s^2],
     yaw_reference (1) [rad], reference_jerk_snap (6) [m/s^3, m/s^4],
-    disturbance (6) world force [N] then body torque [N m] (unconnected:
+    reference_crackle (3) [m/s^5], disturbance (6) world force [N] then body torque [N m] (unconnected:
     zero), measured_state (12) the Euler 12-state as the controller sees it (a
     sensor's output; unconnected: the true state); state (12) the plant's
     Euler view (QuadrotorPlant's "state"), kinematics (18) and specific_force
@@ -155,6 +164,7 @@ class FusedQuadrotorLoop(LeafSystem):
         self._law = bind(closed_loop.packed_closed_loop, "numba")
         self._outputs_law = bind(closed_loop.closed_loop_outputs, "numba")
         self.motor_time_constant = float(motor_time_constant)
+        check_rotor_loop(g, self.params, self.motor_time_constant, controller)
         self._parameters = loop_parameters(self.params, g, self.plant_params, model,
                                            self.motor_time_constant, controller)
 
@@ -163,6 +173,9 @@ class FusedQuadrotorLoop(LeafSystem):
         self.reference_jerk_snap_input_port = (
             self.DeclareVectorInputPort("reference_jerk_snap", 6)
             if reads_jerk_snap(g, controller) else None)
+        self.reference_crackle_input_port = (
+            self.DeclareVectorInputPort("reference_crackle", 3)
+            if reads_crackle(g, controller) else None)
         self.disturbance_input_port = self.DeclareVectorInputPort("disturbance", 6)
         self.measured_state_input_port = self.DeclareVectorInputPort("measured_state", 12)
         self.wind_velocity_input_port = self.DeclareVectorInputPort("wind_velocity", 3)
@@ -171,14 +184,15 @@ class FusedQuadrotorLoop(LeafSystem):
         self.state_size = state_size(model)
         self.DeclareContinuousState(BasicVector(x0))
         self._zeros3, self._zeros6, self._true_state = np.zeros(3), np.zeros(6), np.zeros(0)
+        self._js = np.zeros(9)  # the law's jerk, snap and crackle
         self._xdot, self._outputs_scratch = np.empty(n), np.empty(N_OUTPUTS)
         # Compile (or load from numba's cache) now, at build time: a first
         # compile inside a simulation would take seconds of its wall time.
         for xm in (self._true_state, np.zeros(12)):
-            self._law(x0, xm, np.zeros(9), self._zeros6, 0.0, self._zeros6, self._zeros3,
+            self._law(x0, xm, np.zeros(9), self._js, 0.0, self._zeros6, self._zeros3,
                       self._parameters, np.empty(n), np.empty(N_OUTPUTS))
         warm_up(self._outputs_law, x0[None, :].copy(), np.zeros((1, 0)), np.zeros((1, 9)),
-                np.zeros((1, 6)), 0.0, np.zeros((1, 6)), np.zeros((1, 3)), self._parameters,
+                np.zeros((1, 9)), 0.0, np.zeros((1, 6)), np.zeros((1, 3)), self._parameters,
                 np.empty(n), np.empty((1, N_OUTPUTS)))
         self._euler_view = bind(euler_view, "numba") if model == "quaternion" else None
         if self._euler_view is not None:
@@ -225,6 +239,11 @@ class FusedQuadrotorLoop(LeafSystem):
         """Whether the reference_jerk_snap input exists and must be connected."""
         return self.reference_jerk_snap_input_port is not None
 
+    @property
+    def needs_crackle(self) -> bool:
+        """Whether the reference_crackle input exists and must be connected."""
+        return self.reference_crackle_input_port is not None
+
     def hover_rotor_speeds(self) -> np.ndarray:
         """The four equal rotor speeds that hold the simulated vehicle still [rad/s]."""
         return np.full(4, self.plant_params.hover_rotor_speed())
@@ -244,15 +263,19 @@ class FusedQuadrotorLoop(LeafSystem):
         """
         derivatives = [reference, reference.derivative(1), reference.derivative(2)]
         snap = jerk_snap.derivative(1) if self.needs_jerk_snap else None
+        crackle = jerk_snap.derivative(2) if self.needs_crackle else None
         dist = np.zeros(6) if disturbance is None else np.asarray(disturbance, float)
 
         def sample(times, states):
             count = len(times)
             refs = np.ascontiguousarray(np.vstack([d.vector_values(times)
                                                    for d in derivatives]).T)
-            jss = (np.ascontiguousarray(np.vstack([jerk_snap.vector_values(times),
-                                                   snap.vector_values(times)]).T)
-                   if self.needs_jerk_snap else np.zeros((count, 6)))
+            jss = np.zeros((count, 9))
+            if self.needs_jerk_snap:
+                jss[:, 0:3], jss[:, 3:6] = (jerk_snap.vector_values(times).T,
+                                            snap.vector_values(times).T)
+            if self.needs_crackle:
+                jss[:, 6:9] = crackle.vector_values(times).T
             outputs = np.empty((count, N_OUTPUTS))
             rows = np.ascontiguousarray(states.T)
             self._outputs_law(rows, np.zeros((count, 0)), refs, jss, float(yaw),
@@ -274,8 +297,11 @@ class FusedQuadrotorLoop(LeafSystem):
 
     def _evaluate_into(self, context, xdot, outputs):
         x = context.get_continuous_state_vector().CopyToVector()
-        js = (self.reference_jerk_snap_input_port.Eval(context) if self.needs_jerk_snap
-              else self._zeros6)
+        js = self._js
+        if self.needs_jerk_snap:
+            js[0:6] = self.reference_jerk_snap_input_port.Eval(context)
+        if self.needs_crackle:
+            js[6:9] = self.reference_crackle_input_port.Eval(context)
         port = self.disturbance_input_port
         dist = port.Eval(context) if port.HasValue(context) else self._zeros6
         port = self.measured_state_input_port

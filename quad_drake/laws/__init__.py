@@ -9,6 +9,8 @@
 - attitude_reference: the under-actuation solver (§3);
 - attitude_derivatives: flatness feed-forward and command filter (§2.4);
 - attitude: the rotational backstepping law (§2.2);
+- backstepping: the whole backstepping controller, position loop to mixer, as one law;
+- rotor_loop: the rotor-speed loop through the motor lag (§14);
 - motor: the first-order motor lag;
 - wind: the drag and the gust playback;
 - sources: a sensor's measurement and a push's pulse;

@@ -44,7 +44,7 @@ N_INTS = 4
 @law
 def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficients, air, noise,
                    ref, js, xm, dist, wind):
-    """One mission's reference (9), jerk and snap (6), measured Euler state (12),
+    """One mission's reference (9), jerk, snap and crackle (9), measured Euler state (12),
     disturbance (6) and wind velocity (3) at time t and state x, into ref, js, xm, dist and
     wind; p, q: its float and int row, noise: its noise samples (K, 12). The wind acts
     through the simulated vehicle's aerodynamics when it has them (V_AERO_ON), else through
@@ -53,13 +53,14 @@ def mission_inputs(t, x, p, q, orders, push_on, noise_index, breaks, coefficient
     quaternion = p[F_LOOP + P_QUATERNION] != 0
     aero = p[F_LOOP + P_PV + V_AERO_ON] != 0
     velocity = 7 if quaternion else 6
-    derivatives = np.empty((5, 3))
+    derivatives = np.empty((6, 3))
     reference_derivatives(breaks, coefficients, q[I_SEGMENTS], q[I_SEGMENTS + 1], t, orders,
                           derivatives)
     for r in range(3):
         ref[r], ref[3 + r], ref[6 + r] = derivatives[0, r], derivatives[1, r], derivatives[2, r]
         js[r] = derivatives[3, r] if orders > 3 else 0.0
         js[3 + r] = derivatives[4, r] if orders > 4 else 0.0
+        js[6 + r] = derivatives[5, r] if orders > 5 else 0.0
     if noise_index >= 0:
         if quaternion:
             e = euler_view(x)
@@ -92,7 +93,7 @@ def batch_derivatives(t, X, XDOT, n, orders, active, held, floats, ints, breaks,
                       air, noise):
     """XDOT for every mission of the batch (see the module docstring)."""
     count = active.shape[0]
-    ref, js, xm, dist, wind = np.empty(9), np.empty(6), np.empty(12), np.empty(6), np.empty(3)
+    ref, js, xm, dist, wind = np.empty(9), np.empty(9), np.empty(12), np.empty(6), np.empty(3)
     out = np.empty(11)
     for i in range(count):
         base = i * n
@@ -113,7 +114,7 @@ def mission_outputs(times, states, p, q, orders, push_on, noise_index, breaks, c
     """One mission's logged signals at ``times`` (N) from its sampled ``states`` (N, n):
     the reference (N, 9), the measured state (N, 12) and closed_loop's outputs (N, 11);
     push_on, noise_index (N): the discrete state in effect at each time."""
-    js, dist, wind = np.empty(6), np.empty(6), np.empty(3)
+    js, dist, wind = np.empty(9), np.empty(6), np.empty(3)
     xdot = np.empty(states.shape[1])
     for s in range(times.shape[0]):
         seen = mission_inputs(times[s], states[s], p, q, orders, push_on[s], noise_index[s],

@@ -7,23 +7,18 @@ batched systems integrate.
 
 import numpy as np
 
-from quad_drake.laws.attitude import attitude_torques
-from quad_drake.laws.attitude_derivatives import filter_accelerations, flatness_feedforward
-from quad_drake.laws.attitude_reference import SHORTFALL_FREEZE_SCALE, solve
+from quad_drake.laws.backstepping import backstepping, backstepping_states
 from quad_drake.laws.binding import law
 from quad_drake.laws.geometric import geometric_controller
 from quad_drake.laws.lqr import lqr_controller
 from quad_drake.laws.geometric import N_GEOMETRIC
-from quad_drake.laws.layout import (DERIVATIVES_FILTER, DERIVATIVES_FLATNESS, N_GAINS,
-                                    N_SWITCHES, N_VEHICLE, S_ANTI_WINDUP, S_DERIVATIVES, S_GYRO,
-                                    S_HEADING_MEASURED, S_MIXER_CLIP, S_PAPER_FAITHFUL)
-from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE, freeze, mix
+from quad_drake.laws.layout import N_GAINS, N_SWITCHES, N_VEHICLE, S_ROTOR_LOOP
 from quad_drake.laws.motor import motor_lag
-from quad_drake.laws.position import position_command
 from quad_drake.laws.quaternion_body import quaternion_body_derivatives
 from quad_drake.laws.rigid_body import rigid_body_derivatives
 from quad_drake.laws.rotation import (N_KINEMATICS, N_QUATERNION_STATE, euler_view,
                                       kinematics_from_euler, kinematics_from_quaternion)
+from quad_drake.laws.rotor_loop import motor_aware_speeds
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["closed_loop", "packed_closed_loop", "closed_loop_outputs", "pack_parameters",
@@ -38,50 +33,6 @@ CONTROLLER_BACKSTEPPING, CONTROLLER_LQR, CONTROLLER_GEOMETRIC = 0, 1, 2
 def plant_size(quaternion):
     """The plant's states at the front of the loop state: 13 (quaternion) or 12 (Euler)."""
     return N_QUATERNION_STATE if quaternion else 12
-
-
-@law
-def _backstepping(x, xm, ref, js, yaw_ref, cv, g, s, base, xdot, out):
-    """The integral backstepping controller's states' derivatives into xdot[base:] (its
-    states follow the plant's ``base``), its logged outputs into out[4:11]; returns the
-    commanded rotor speeds and where the controller's states end."""
-    small_angle = s[S_PAPER_FAITHFUL] != 0
-    mode = s[S_DERIVATIVES]
-    Ux, Uy, Uz, ex, ey, ez = position_command(xm, ref, x[base:base + 3], g, not small_angle)
-    heading = xm[5] if s[S_HEADING_MEASURED] != 0 else yaw_ref
-    U1, roll_d, pitch_d, shortfall = solve((Ux, Uy, Uz), heading, cv, g)
-    d0, d1, d2, d3, d4, d5 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    # The command filter's 4 states follow the 6 integrals.
-    filter_at = base + 6
-    end = filter_at
-    if mode == DERIVATIVES_FILTER:
-        f = x[filter_at:filter_at + 4]
-        acc0, acc1 = filter_accelerations(roll_d, pitch_d, f, g)
-        xdot[filter_at], xdot[filter_at + 1] = f[2], f[3]
-        xdot[filter_at + 2], xdot[filter_at + 3] = acc0, acc1
-        roll_d, pitch_d = f[0], f[1]
-        d0, d1, d3, d4 = f[2], f[3], acc0, acc1
-        end = filter_at + 4
-    elif mode == DERIVATIVES_FLATNESS:
-        d0, d1, d2, d3, d4, d5 = flatness_feedforward(ref, js, heading, cv, g)
-    clip = s[S_MIXER_CLIP] != 0
-    U2, U3, U4, e0, e1, e2 = attitude_torques(
-        xm, (roll_d, pitch_d, yaw_ref), (d0, d1, d2, d3, d4, d5), x[base + 3:base + 6], U1, cv, g,
-        small_angle, s[S_GYRO] != 0, clip)
-    w0, w1, w2, w3, clipping = mix(U1, U2, U3, U4, cv, clip)
-    enabled_attitude, enabled_position = 1.0, 1.0
-    if s[S_ANTI_WINDUP] != 0:
-        enabled_attitude = freeze(clipping, ROTOR_FREEZE_SCALE)
-        enabled_position = enabled_attitude
-        if not small_angle:
-            enabled_position = enabled_position * freeze(shortfall, SHORTFALL_FREEZE_SCALE)
-    xdot[base], xdot[base + 1], xdot[base + 2] = ex * enabled_position, \
-        ey * enabled_position, ez * enabled_position
-    xdot[base + 3], xdot[base + 4], xdot[base + 5] = e0 * enabled_attitude, \
-        e1 * enabled_attitude, e2 * enabled_attitude
-    out[4], out[5], out[6], out[7] = U1, U2, U3, U4
-    out[8], out[9], out[10] = roll_d, pitch_d, yaw_ref
-    return w0, w1, w2, w3, end
 
 
 @law
@@ -145,7 +96,8 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, air, cv, g, s, pv, paper_plant, q
     gains; switch: LQR's use of the jerk and snap, or the geometric law's
     source of desired rates). xm: a sensor's measurement of the Euler 12-state,
     or an empty array: the controller sees the plant's true state (through
-    laws.rotation's views); ref (9), js (6) [m/s^3, m/s^4], yaw_ref
+    laws.rotation's views); ref (9), js (9: jerk, snap, crackle) [m/s^3, m/s^4,
+    m/s^5; the crackle is read by the rotor-speed loop only], yaw_ref
     [rad], dist (6) [N, N m], air (3) [m/s] (the wind's velocity, which the
     vehicle's aerodynamics see): the modular systems' inputs; pv: the simulated
     vehicle; paper_plant: the §1.5 plant model. out: commanded rotor speeds
@@ -153,9 +105,15 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, air, cv, g, s, pv, paper_plant, q
     """
     base = plant_size(quaternion)
     xe, xk = _views(x, xm, quaternion, kind == CONTROLLER_GEOMETRIC)
-    if kind == CONTROLLER_BACKSTEPPING:
-        w0, w1, w2, w3, motor_at = _backstepping(x, xe, ref, js, yaw_ref, cv, g, s, base, xdot,
-                                                 out)
+    if kind == CONTROLLER_BACKSTEPPING and s[S_ROTOR_LOOP] != 0:
+        # The rotor-speed loop reads the motors' speeds: the motor states after the
+        # controller's (the loop is built only with a lag, motor_tau > 0).
+        at = base + backstepping_states(s)
+        w0, w1, w2, w3, motor_at = motor_aware_speeds(x, xe, ref, js, yaw_ref, x[at:at + 4],
+                                                      cv, g, s, base, xdot, out)
+    elif kind == CONTROLLER_BACKSTEPPING:
+        w0, w1, w2, w3, motor_at = backstepping(x, xe, ref, js, yaw_ref, cv, g, s, base, xdot,
+                                                out)
     else:
         w0, w1, w2, w3, motor_at = _peer(x, xe, xk, ref, js, yaw_ref, cv, kind, K, k, switch,
                                          states, base, xdot, out)

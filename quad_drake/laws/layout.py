@@ -32,20 +32,24 @@ V_MIX_COS, V_MIX_SIN = 40, 41
 V_MIX_ROLL, V_MIX_PITCH = 42, 46
 # 1 when any aerodynamic coefficient is nonzero: the plant evaluates laws.aero (§11).
 V_AERO_ON = 50
-N_VEHICLE = 51
+# The rotors' identified first-order lag [s] (QuadrotorParams.motor_time_constant): the
+# rotor-speed loop's model of its motors (laws.rotor_loop).
+V_MOTOR_TAU = 51
+N_VEHICLE = 52
 
 # Backstepping gains: per channel (x, y, z, roll, pitch, yaw) the products of
 # equations.md §2.1 (*): c_a, lambda, 1 - c_a^2 + lambda, c_a + c_b, c_a lambda.
 G_CHANNELS = 0
 G_PER_CHANNEL = 5
 G_WN, G_ZETA, G_MIN_VERTICAL, G_TAN_TILT = 30, 31, 32, 33
-N_GAINS = 34
+G_ROTOR_GAIN = 34  # the rotor-speed loop's error gain k_w [1/s]
+N_GAINS = 35
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 # Backstepping switches (ints).
 S_PAPER_FAITHFUL, S_DERIVATIVES, S_HEADING_MEASURED, S_MIXER_CLIP = 0, 1, 2, 3
-S_GYRO, S_ANTI_WINDUP = 4, 5
-N_SWITCHES = 6
+S_GYRO, S_ANTI_WINDUP, S_ROTOR_LOOP = 4, 5, 6
+N_SWITCHES = 7
 DERIVATIVES_ZERO, DERIVATIVES_FILTER, DERIVATIVES_FLATNESS = 0, 1, 2
 DERIVATIVE_MODES = {"zero": DERIVATIVES_ZERO, "filter": DERIVATIVES_FILTER,
                     "flatness": DERIVATIVES_FLATNESS}
@@ -65,6 +69,7 @@ def vehicle_vector(p) -> tuple:
         v[V_SPIN + i] = spin
     v[V_AERO:V_AERO + 7] = [getattr(p.aero, f.name) for f in dataclasses.fields(p.aero)]
     v[V_AERO_ON] = float(any(c != 0 for c in v[V_AERO:V_AERO + 7]))
+    v[V_MOTOR_TAU] = p.motor_time_constant
     alpha = p.rotor_angles[0]
     v[V_MIX_COS], v[V_MIX_SIN] = _on_axis(1.0, alpha)
     for i, angle in enumerate(p.rotor_angles):
@@ -107,6 +112,7 @@ def gain_vector(g) -> tuple:
     v[G_WN], v[G_ZETA] = g.filter_bandwidth, g.filter_damping
     v[G_MIN_VERTICAL] = g.min_vertical_acceleration
     v[G_TAN_TILT] = math.tan(g.tilt_limit)
+    v[G_ROTOR_GAIN] = g.rotor_speed_gain
     return tuple(float(x) for x in v)
 
 
@@ -119,4 +125,5 @@ def backstepping_switches(g, params) -> tuple:
     s[S_MIXER_CLIP] = int(g.effective_mixer == "clip")
     s[S_GYRO] = int(g.gyro_compensation and params.Jr != 0)
     s[S_ANTI_WINDUP] = int(g.anti_windup)
+    s[S_ROTOR_LOOP] = int(g.rotor_speed_loop)
     return tuple(s)

@@ -31,7 +31,7 @@ def segment_at(breaks, first, last, t):
 
 @law
 def reference_derivatives(breaks, coefficients, first, last, t, orders, out):
-    """Derivatives 0..orders-1 of the 3 rows at time t (clamped to the span; orders 3 and 4
+    """Derivatives 0..orders-1 of the 3 rows at time t (clamped to the span; orders 3 and up
     zero from the end on) into out (orders, 3).
 
     Each derivative is the polynomial's coefficients differentiated as
