@@ -255,6 +255,7 @@ _STATE_NAMES_OF_SYSTEM = {
     "attitude_loop": ("chi_roll", "chi_pitch", "chi_yaw"),
     "command_filter": ("roll_f", "pitch_f", "roll_f_dot", "pitch_f_dot"),
     "motor_dynamics": _MOTOR_STATES,
+    "disturbance_observer": ("a_ext_x", "a_ext_y", "a_ext_z"),
     # The peers' position-error integrals (world frame: x, y, z).
     "lqr_controller": ("chi_x", "chi_y", "chi_z"),
     "geometric_controller": ("chi_x", "chi_y", "chi_z"),
@@ -276,7 +277,9 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     jerk and snap (flatness mode) are zero. ``plant_params`` lets the plant
     differ from the controller's model (default: the same).
     ``motor_time_constant`` [s] > 0 puts a MotorDynamics lag (4 states,
-    starting at the plant's hover speed) between controller and plant.
+    starting at the plant's hover speed) between controller and plant. Gains with a
+    disturbance observer (equations.md §16) put it between reference and controller
+    (3 states), fed by the plant's specific force, as add_tracking_loop does.
     """
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
@@ -299,7 +302,18 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     yaw_src = b.AddNamedSystem("yaw_reference", ConstantVectorSource([yaw]))
     b.Connect(plant.kinematics_output_port if getattr(ctrl, "reads_kinematics", False)
               else plant.state_output_port, ctrl.state_input_port)
-    b.Connect(ref.get_output_port(), ctrl.reference_input_port)
+    reference = ref.get_output_port()
+    bandwidth = getattr(getattr(ctrl, "gains", None), "disturbance_observer_bandwidth", 0.0)
+    observer = None
+    if bandwidth > 0:
+        from quad_drake.controller.observer import ExternalAccelerationObserver
+        observer = b.AddNamedSystem("disturbance_observer",
+                                    ExternalAccelerationObserver(params, bandwidth))
+        b.Connect(reference, observer.reference_input_port)
+        b.Connect(plant.specific_force_output_port, observer.specific_force_input_port)
+        b.Connect(plant.state_output_port, observer.state_input_port)
+        reference = observer.compensated_reference_output_port
+    b.Connect(reference, ctrl.reference_input_port)
     b.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:
         js = b.AddNamedSystem("reference_jerk_snap", ConstantVectorSource(np.zeros(6)))
@@ -320,6 +334,8 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
         rotor_speeds = motor.rotor_speeds_output_port
     if measured_speeds is not None:
         b.Connect(rotor_speeds, measured_speeds)  # the rotor-speed loop reads the motors
+    if observer is not None:
+        b.Connect(rotor_speeds, observer.rotor_speeds_input_port)
     b.Connect(rotor_speeds, plant.rotor_speeds_input_port)
     diagram = b.Build()
     diagram.set_name("hover_loop")

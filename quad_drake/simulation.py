@@ -21,6 +21,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOu
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
+from quad_drake.controller.observer import ExternalAccelerationObserver
 from quad_drake.controller.rotor_loop import check_rotor_loop
 from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, SensorNoise,
                                      WindForce)
@@ -76,6 +77,8 @@ class TrackingLoop:
     motor: MotorDynamics | None = None  # between controller and plant, when configured
     imu: ImuSensor | None = None  # fed by the plant, logged, when configured
     mocap: MocapSensor | None = None  # fed by the plant, logged, when configured
+    # Between the reference source and the controller, with a disturbance observer.
+    observer: ExternalAccelerationObserver | None = None
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -259,7 +262,18 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(loop.controller_state_port, ctrl.state_input_port)
     elif loop.sensor is not None:
         builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
-    builder.Connect(ref.get_output_port(), ctrl.reference_input_port)
+    reference = ref.get_output_port()
+    bandwidth = (gains or BacksteppingGains()).disturbance_observer_bandwidth
+    if bandwidth > 0 and controller is None:
+        loop.observer = builder.AddNamedSystem("disturbance_observer",
+                                               ExternalAccelerationObserver(params, bandwidth))
+        builder.Connect(reference, loop.observer.reference_input_port)
+        # An ideal accelerometer: the plant's specific force.
+        builder.Connect(plant.specific_force_output_port,
+                        loop.observer.specific_force_input_port)
+        builder.Connect(loop.controller_state_port, loop.observer.state_input_port)
+        reference = loop.observer.compensated_reference_output_port
+    builder.Connect(reference, ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     needs_crackle = getattr(ctrl, "needs_crackle", False)
     jerk_snap = (_jerk_and_snap(trajectory) if ctrl.needs_jerk_snap or needs_crackle
@@ -301,6 +315,10 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
             disturbances.motor.time_constant, plant.hover_rotor_speeds()))
         builder.Connect(rotor_speeds, loop.motor.rotor_speed_commands_input_port)
         rotor_speeds = loop.motor.rotor_speeds_output_port
+    if loop.observer is not None:
+        builder.Connect(plant.actual_rotor_speeds_output_port
+                        if fused and disturbances.motor.is_active else rotor_speeds,
+                        loop.observer.rotor_speeds_input_port)
     measured_speeds = getattr(ctrl, "measured_rotor_speeds_input_port", None)
     if measured_speeds is not None and not fused:
         check_rotor_loop(ctrl.gains, ctrl.params, disturbances.motor.time_constant
@@ -333,7 +351,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         ports["mocap"] = loop.mocap.mocap_output_port
     loop.log_ports = ports
     if (fused and loop.wind is None and loop.push is None and loop.sensor is None
-            and loop.imu is None and loop.mocap is None):
+            and loop.imu is None and loop.mocap is None and loop.observer is None):
         # Every logged input is then a function of time: one compiled pass samples them.
         loop.batch_sampler = (plant, plant.output_sampler(trajectory, jerk_snap, yaw,
                                                           disturbance))

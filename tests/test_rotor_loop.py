@@ -7,6 +7,8 @@ targets of issue 19 (OS4's 0.1196 s lag: the paper mission within 0.5 cm, the 1 
 envelope with a 30 deg yaw step).
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.polynomial import Polynomial
@@ -99,18 +101,22 @@ def test_the_commands_hold_a_lagged_motor_on_the_desired_speed():
                                * OS4_MOTOR_TAU + 1e-6)
 
 
-def test_the_hover_poles_are_the_ideal_ones_and_minus_k_w():
+def test_the_hover_poles_are_the_ideal_ones_minus_k_w_and_the_observer_s():
     # The rotor-speed errors obey e' = -k_w e, decoupled: the loop with the lag has the
-    # poles of the same gains on instant rotors, and four at -k_w.
+    # poles of the same gains on instant rotors, and four at -k_w. The observer's raw
+    # estimate is identically zero where the model is exact, so its three states only
+    # add their own poles at -bandwidth.
     lagged = linearize_closed_loop_at_hover(gains=MOTOR_AWARE, motor_time_constant=OS4_MOTOR_TAU)
     ideal_gains = BacksteppingGains(**{f"c{i}": getattr(MOTOR_AWARE, f"c{i}")
                                        for i in range(1, 13)})
     ideal = linearize_closed_loop_at_hover(gains=ideal_gains)
     expected = np.concatenate([np.linalg.eigvals(ideal.A),
-                               np.full(4, -MOTOR_AWARE.rotor_speed_gain)])
+                               np.full(4, -MOTOR_AWARE.rotor_speed_gain),
+                               np.full(3, -MOTOR_AWARE.disturbance_observer_bandwidth)])
     got = np.linalg.eigvals(lagged.A)
-    assert len(got) == len(expected) == 22
+    assert len(got) == len(expected) == 25
     np.testing.assert_allclose(np.sort_complex(got), np.sort_complex(expected), atol=1e-6)
+    assert sum(name.startswith("a_ext") for name in lagged.state_names) == 3
     # The lag-limited gains' slowest hover poles (equations.md §5.1) sat at -0.54 1/s with
     # K_P = 1.55 1/s^2; these keep the ideal K_P = 23 1/s^2.
     assert MOTOR_AWARE.channel("x")[0] * MOTOR_AWARE.channel("x")[1] + 1 > 20
@@ -165,6 +171,9 @@ def test_a_rotor_speed_loop_without_a_motor_lag_is_refused(backend):
     scenario.motor = MotorConfig(time_constant=0.0)
     scenario.backend = backend
     if backend == "batched":
+        # The batch does not carry the observer (tests/test_drag_aware.py): without it.
+        scenario.controller = dataclasses.replace(scenario.controller,
+                                                  disturbance_observer_bandwidth=0.0)
         [outcome] = fly_batch([scenario])
         assert isinstance(outcome.error, ConfigError), outcome.error
         assert "motor.time_constant" in str(outcome.error)

@@ -57,6 +57,12 @@ def _mission(scenario, reference) -> MissionArrays:
         if getattr(scenario, block).enabled:
             raise ConfigError(f"{block}.enabled = true: the batched backend does not carry "
                               f"the sensors yet; fly this mission with backend fused or modular")
+    if (scenario.controller_choice.is_backstepping
+            and scenario.controller.disturbance_observer_bandwidth > 0):
+        raise ConfigError("controller.disturbance_observer_bandwidth = "
+                          f"{scenario.controller.disturbance_observer_bandwidth!r}: the batched "
+                          "backend does not carry the observer yet; fly this mission with "
+                          "backend fused or modular")
     duration = reference.end_time()
     vehicle = scenario.vehicle
     plant = scenario.simulated_vehicle

@@ -94,6 +94,11 @@ class BacksteppingGains:
     # 0-260 rad/s range of OS4's rotors for the 1 m steps of the envelope (w - w_d jumps
     # where the reference's snap does) yet settles 8 times faster than the motor itself.
     rotor_speed_gain: float = 25.0
+    # Drag-aware control (equations.md §16): bandwidth [rad/s] of the observer that
+    # estimates the acceleration which is not the rotors' thrust (drag, wind, pushes,
+    # mass error) from the accelerometer, the attitude and the rotor speeds, and takes
+    # it out of the reference acceleration the feed-forward asks for. 0: off.
+    disturbance_observer_bandwidth: float = 0.0
 
     def validate(self) -> "BacksteppingGains":
         """Raises ConfigError (a ValueError) naming the first bad gain."""
@@ -119,6 +124,13 @@ class BacksteppingGains:
                               "must be < 90")
         check_positive(name, "min_vertical_acceleration", self.min_vertical_acceleration)
         check_positive(name, "rotor_speed_gain", self.rotor_speed_gain)
+        check_nonnegative(name, "disturbance_observer_bandwidth",
+                          self.disturbance_observer_bandwidth)
+        if self.disturbance_observer_bandwidth > 0 and self.paper_faithful:
+            raise ConfigError(f"{name}.disturbance_observer_bandwidth = "
+                              f"{self.disturbance_observer_bandwidth!r} with paper_faithful: "
+                              "the paper's law drops the acceleration feed-forward the "
+                              "observer acts through")
         if self.rotor_speed_loop and self.effective_attitude_derivatives == "filter":
             raise ConfigError(f"{name}.rotor_speed_loop = true with attitude_derivatives = "
                               "'filter': the rotor-speed loop differentiates the law along "
