@@ -8,7 +8,7 @@ Three measurements on this machine, each a ratio against a baseline measured
 in the same run:
 
 1. Campaign: N missions (--missions) of the bundled campaign
-   campaign_random_forests (gusts, sensor noise, motor lag, mass error),
+   campaign_lag_limited (gusts, sensor noise, motor lag, mass error),
    flown by quad_drake.campaign.run_campaign on each worker count of
    --workers, for every backend of quad_drake.kinds.BACKENDS (a backend
    added there is measured without editing this file). A backend that
@@ -57,7 +57,9 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-CAMPAIGN = "campaign_random_forests"
+# By path: a baseline revision older than this file's name runs it too (its scenarios,
+# random_forest and paper_forest_motor_lag, are bundled there).
+CAMPAIGN = str(HERE.parent / "quad_drake" / "scenarios" / "campaign_lag_limited.yaml")
 PAPER = "paper_forest"
 #: The code the throughput ratios are taken against: the revision whose campaign flew only
 #: the modular diagram (and the fused one without sensor noise).
@@ -443,7 +445,7 @@ def report(args, current, old, peers, cpp, loads, total) -> str:
            f"{', '.join(f'{x:.2f}' for x in loads[1])} at end; whole run {total:.0f} s.", ""]
     if isinstance(old, str):
         out += [f"Baseline revision not measured: {old}", ""]
-    out += [f"Campaign {CAMPAIGN}, {args.missions} missions:", ""]
+    out += [f"Campaign {Path(CAMPAIGN).stem}, {args.missions} missions:", ""]
     out += campaign_table(current["campaign"], old, args.baseline)
     if peers:
         vehicles, duration = peer_work(current["campaign"], args.peer_flights)

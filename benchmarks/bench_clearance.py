@@ -5,7 +5,7 @@
 
 ``campaign``: the flight clearance check of ``mission.compute_metrics``
 (``World.path_clearance`` of the logged positions, 10 ms apart) of the first
-``--missions`` runs drawn from the bundled ``campaign_random_forests``
+``--missions`` runs drawn from the bundled ``campaign_lag_limited``
 campaign, each flown once with the fused backend. Prints the milliseconds per
 mission (median and max over the missions, each mission's time the best of
 ``--repeats``) with the baseline and with this tree, and how many results
@@ -37,7 +37,7 @@ from quad_drake.campaign.draw import draw_scenario, run_seed
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-CAMPAIGN = ROOT / "quad_drake" / "scenarios" / "campaign_random_forests.yaml"
+CAMPAIGN = ROOT / "quad_drake" / "scenarios" / "campaign_lag_limited.yaml"
 
 
 def baseline_module(rev: str) -> types.ModuleType:

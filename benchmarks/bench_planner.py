@@ -6,7 +6,7 @@
 
 ``campaign``: the planning time per mission (``plan_mission``: grid, search,
 condensing and trajectory; the random forest is generated beforehand) of the
-first ``--missions`` runs drawn from the bundled ``campaign_random_forests``
+first ``--missions`` runs drawn from the bundled ``campaign_lag_limited``
 campaign and of the paper mission, with ``--baseline-rev`` (exported by
 ``git archive`` to a temporary folder and imported from there), with this
 tree, and with this tree and each planner.algorithm of ``--algorithms``;
@@ -52,7 +52,7 @@ from quad_drake.planning.grid import free_cell_threshold
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-CAMPAIGN = "campaign_random_forests"
+CAMPAIGN = "campaign_lag_limited"
 
 
 def naive_dijkstra(free, start, goal, connectivity, resolution):

@@ -11,6 +11,7 @@ and summary.json; ``provenance_rows`` prints either. Both hold:
   ``backend`` and ``plant_model``; ``vehicle`` (the airframe of
   quad_drake.airframes it is, or "custom") and ``aero`` (aero.enabled);
 * ``disturbances``: the names of those on (DISTURBANCES), [] for none;
+* ``state_source``: what the controller reads its state from (state_source);
 * ``package_version`` (installed quad-drake, None when not installed) and
   ``git``: {``revision``, ``dirty``} of the checkout the code was imported
   from, None when it is not a git checkout or git cannot tell.
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = ["Sources", "DISTURBANCES", "GIT_TIMEOUT_S", "package_version", "git_revision",
-           "code_version", "disturbances_on", "gains_source", "flight_provenance",
+           "code_version", "disturbances_on", "state_source", "gains_source", "flight_provenance",
            "campaign_provenance", "provenance_rows"]
 
 #: The disturbances a provenance names, in this order, and the Scenario block of each.
@@ -159,7 +160,16 @@ def flight_provenance(scenario, sources: Sources | None = None) -> dict:
             "gains": gains_source(scenario, sources.gains),
             "backend": scenario.backend, "plant_model": scenario.plant_model,
             "vehicle": vehicle_name(scenario.vehicle), "aero": scenario.aero.enabled,
-            "disturbances": disturbances_on(scenario), **_version_fields()}
+            "disturbances": disturbances_on(scenario),
+            "state_source": state_source(scenario), **_version_fields()}
+
+
+def state_source(scenario) -> str:
+    """What the controller reads its state from: "estimator (imu + mocap)", "sensor
+    noise" (the true state plus the sensor_noise block's) or "true state"."""
+    if scenario.estimator.enabled and scenario.estimator.feeds_controller:
+        return "estimator (imu + mocap)"
+    return "sensor noise" if scenario.sensor_noise.is_active else "true state"
 
 
 def vehicle_name(params) -> str:
@@ -240,6 +250,8 @@ def provenance_rows(provenance: dict) -> list[tuple[str, str]]:
                                f"{p.get('vehicle')}, aerodynamics {aero}"))
     rows.append(("disturbances", ", ".join(d.replace("_", " ") for d in p["disturbances"])
                  or "none"))
+    if p.get("state_source") is not None:
+        rows.append(("controller reads", p["state_source"]))
     if p.get("varied"):
         rows.append(("drawn per run", ", ".join(p["varied"])))
     version = f"quad-drake {p['package_version'] or 'unknown (not installed)'}"

@@ -29,6 +29,7 @@ defaults below)::
     aero:       {enabled: false}   # vehicle.aero's rotor and body aerodynamics (§11)
     imu:        {enabled, rate, accel_noise_density, ...}   # an IMU on the plant, logged (§13)
     mocap:      {enabled, rate, latency, position_std, attitude_std, dropout}   # logged (§13)
+    estimator:  {enabled, feeds_controller, initial_*_std, ...}   # EKF on imu + mocap (§15)
     backend:    fused           # plant and controller in one compiled system; "modular": the
                                 # systems of Fig. 1; "batched": as fused for one mission
     simulator:  {integration_scheme, accuracy, max_step_size, ...}   # Drake SimulatorConfig
@@ -61,6 +62,7 @@ from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushC
 from quad_drake.limits import (MAX_FLIGHT_DURATION_S, MAX_LOG_SAMPLES, check_clearance_samples,
                                check_reference_duration, min_reference_duration)
 from quad_drake.params import AeroConfig, QuadrotorParams
+from quad_drake.estimation import EstimatorConfig
 from quad_drake.sensors.config import ImuConfig, MocapConfig
 from quad_drake.plant import PLANT_MODELS
 from quad_drake.recording import RECORDINGS
@@ -176,6 +178,8 @@ class Scenario:
     aero: AeroConfig = field(default_factory=AeroConfig)  # vehicle.aero's aerodynamics on/off
     imu: ImuConfig = field(default_factory=ImuConfig)  # an accelerometer + gyroscope, logged
     mocap: MocapConfig = field(default_factory=MocapConfig)  # a pose source, logged
+    # The error-state EKF on the IMU and mocap; the controller flies on its estimate.
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     # "fused" (plant and controller in one compiled LeafSystem, quad_drake.fused),
     # "modular" (the systems of Fig. 1; the same laws, quad_drake.laws) or "batched"
     # (a campaign's missions integrated together; one mission alone flies as fused).
@@ -220,6 +224,14 @@ class Scenario:
         self.aero.validate(self.vehicle)
         self.imu.validate()
         self.mocap.validate()
+        self.estimator.validate()
+        if self.estimator.enabled and not (self.imu.enabled and self.mocap.enabled):
+            raise ConfigError("estimator.enabled = true needs imu.enabled and mocap.enabled: "
+                              "the filter reads both")
+        if (self.estimator.enabled and self.estimator.feeds_controller
+                and self.sensor_noise.is_active):
+            raise ConfigError("estimator.feeds_controller = true with sensor_noise: both "
+                              "would give the controller its state; use one")
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend = {self.backend!r}: valid backends are "
                               f"{', '.join(BACKENDS)}")

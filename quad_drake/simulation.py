@@ -23,6 +23,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
 from quad_drake.controller.observer import ExternalAccelerationObserver
 from quad_drake.controller.rotor_loop import check_rotor_loop
+from quad_drake.config import ConfigError
+from quad_drake.estimation import EstimatorConfig, ErrorStateEkf
 from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, SensorNoise,
                                      WindForce)
 from quad_drake.kinds import BACKENDS
@@ -79,6 +81,8 @@ class TrackingLoop:
     mocap: MocapSensor | None = None  # fed by the plant, logged, when configured
     # Between the reference source and the controller, with a disturbance observer.
     observer: ExternalAccelerationObserver | None = None
+    # Fed by the IMU and the mocap; the controller reads it (estimator.feeds_controller).
+    estimator: ErrorStateEkf | None = None
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -100,6 +104,7 @@ class TrackingLogs:
     measured_state: np.ndarray | None = None  # (12, N) with sensor noise: what the controller saw
     imu: np.ndarray | None = None  # (6, N) with an IMU: accelerometer [m/s^2], gyroscope [rad/s]
     mocap: np.ndarray | None = None  # (8, N) with mocap: position [m], quaternion, valid
+    estimated_state: np.ndarray | None = None  # (12, N) with the estimator: its Euler 12-state
     # times [s] -> the same flight's TrackingLogs at those times (recording="steps").
     sampler: Callable[[np.ndarray], "TrackingLogs"] | None = field(
         default=None, repr=False, compare=False)
@@ -170,7 +175,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       disturbances: Disturbances | None = None,
                       log_period: float = 0.01, backend: str = "modular",
                       recording: str = "steps", controller=None,
-                      aero: bool = False, sensors: Sensors | None = None) -> TrackingLoop:
+                      aero: bool = False, sensors: Sensors | None = None,
+                      estimator: EstimatorConfig | None = None) -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
@@ -180,8 +186,16 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     yaw: constant yaw reference [rad].
     params: the controller's vehicle model; plant_params: the simulated
         vehicle (default: the same, i.e. no model mismatch).
+    gains: the backstepping controller's; with rotor_speed_loop it reads the motor lag's
+        speeds (the lag must be on: ConfigError otherwise) and the reference's crackle;
+        with disturbance_observer_bandwidth > 0 an ExternalAccelerationObserver sits
+        between the reference source and the controller (docs/equations.md §14, §16).
     sensors: the IMU and mocap (quad_drake.sensors) the vehicle carries, fed by the
-        plant and logged ("imu", "mocap"); nothing reads them yet.
+        plant and logged ("imu", "mocap").
+    estimator: the error-state EKF (quad_drake.estimation) on the IMU and mocap, when
+        enabled (both sensors must be): the controller flies on its estimated_state
+        (unless feeds_controller is false: then it runs alongside), logged
+        ("estimated_state"); the filter starts at rest at the trajectory's start.
     aero: whether the simulated vehicle's aerodynamic coefficients act
         (docs/equations.md §11; the scenario's ``aero.enabled``); off, the
         plant flies plant_params.without_aero(), the ideal rotors of §1.3.
@@ -250,17 +264,44 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                                              SensorNoise(disturbances.sensor_noise))
         builder.Connect(plant.state_output_port, loop.sensor.state_input_port)
         loop.controller_state_port = loop.sensor.measured_state_output_port
+    sensors = (sensors or Sensors()).validate()
+    if sensors.imu.enabled:
+        loop.imu = builder.AddNamedSystem("imu", ImuSensor(sensors.imu))
+        builder.Connect(plant.specific_force_output_port, loop.imu.specific_force_input_port)
+        builder.Connect(plant.kinematics_output_port, loop.imu.kinematics_input_port)
+    if sensors.mocap.enabled:
+        loop.mocap = builder.AddNamedSystem("mocap", MocapSensor(sensors.mocap))
+        builder.Connect(plant.kinematics_output_port, loop.mocap.kinematics_input_port)
+    estimator = (estimator or EstimatorConfig()).validate()
+    if estimator.enabled:
+        if loop.imu is None or loop.mocap is None:
+            raise ConfigError("estimator.enabled = true needs imu.enabled and mocap.enabled: "
+                              "the filter reads both")
+        if loop.sensor is not None and estimator.feeds_controller:
+            raise ConfigError("estimator.feeds_controller = true with sensor_noise: both "
+                              "would give the controller its state; use one")
+        # It starts where simulate() starts by default: at rest at the reference's start.
+        start = np.zeros(12)
+        start[:3] = trajectory.value(trajectory.start_time()).ravel()
+        loop.estimator = builder.AddNamedSystem("estimator", ErrorStateEkf(
+            estimator, sensors.imu, sensors.mocap, plant_params.gravity, start))
+        builder.Connect(loop.imu.imu_output_port, loop.estimator.imu_input_port)
+        builder.Connect(loop.mocap.mocap_output_port, loop.estimator.mocap_input_port)
+        if estimator.feeds_controller:
+            loop.controller_state_port = loop.estimator.estimated_state_output_port
+    measured = loop.controller_state_port is not plant.state_output_port
     if not fused and getattr(ctrl, "reads_kinematics", False):
         kinematics = plant.kinematics_output_port
-        if loop.sensor is not None:
-            # The sensor measures the Euler 12-state: its kinematics view is the controller's.
+        if measured:
+            # A sensor or the estimator gives the Euler 12-state: its kinematics view is the
+            # controller's.
             converter = builder.AddNamedSystem("measured_kinematics", KinematicsFromEuler())
             builder.Connect(loop.controller_state_port, converter.state_input_port)
             kinematics = converter.kinematics_output_port
         builder.Connect(kinematics, ctrl.state_input_port)
     elif not fused:
         builder.Connect(loop.controller_state_port, ctrl.state_input_port)
-    elif loop.sensor is not None:
+    elif measured:
         builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
     reference = ref.get_output_port()
     bandwidth = (gains or BacksteppingGains()).disturbance_observer_bandwidth
@@ -268,8 +309,10 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         loop.observer = builder.AddNamedSystem("disturbance_observer",
                                                ExternalAccelerationObserver(params, bandwidth))
         builder.Connect(reference, loop.observer.reference_input_port)
-        # An ideal accelerometer: the plant's specific force.
-        builder.Connect(plant.specific_force_output_port,
+        # The estimator's bias-corrected accelerometer, or an ideal one: the plant's.
+        builder.Connect(loop.estimator.specific_force_output_port
+                        if loop.estimator is not None and estimator.feeds_controller
+                        else plant.specific_force_output_port,
                         loop.observer.specific_force_input_port)
         builder.Connect(loop.controller_state_port, loop.observer.state_input_port)
         reference = loop.observer.compensated_reference_output_port
@@ -339,16 +382,12 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         ports["actual_rotor_speeds"] = plant.actual_rotor_speeds_output_port
     if loop.sensor is not None:
         ports["measured_state"] = loop.sensor.measured_state_output_port
-    sensors = (sensors or Sensors()).validate()
-    if sensors.imu.enabled:
-        loop.imu = builder.AddNamedSystem("imu", ImuSensor(sensors.imu))
-        builder.Connect(plant.specific_force_output_port, loop.imu.specific_force_input_port)
-        builder.Connect(plant.kinematics_output_port, loop.imu.kinematics_input_port)
+    if loop.imu is not None:
         ports["imu"] = loop.imu.imu_output_port
-    if sensors.mocap.enabled:
-        loop.mocap = builder.AddNamedSystem("mocap", MocapSensor(sensors.mocap))
-        builder.Connect(plant.kinematics_output_port, loop.mocap.kinematics_input_port)
+    if loop.mocap is not None:
         ports["mocap"] = loop.mocap.mocap_output_port
+    if loop.estimator is not None:
+        ports["estimated_state"] = loop.estimator.estimated_state_output_port
     loop.log_ports = ports
     if (fused and loop.wind is None and loop.push is None and loop.sensor is None
             and loop.imu is None and loop.mocap is None and loop.observer is None):

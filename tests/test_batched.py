@@ -32,7 +32,7 @@ TOLERANCES = {"max_position_error_m": 1e-4, "rms_position_error_m": 1e-4,
 
 
 def _drawn(count, first=0):
-    campaign = load_campaign(bundled_scenario_path("campaign_random_forests"))
+    campaign = load_campaign(bundled_scenario_path("campaign_lag_limited"))
     return [draw_scenario(campaign.config, campaign.scenario,
                           run_seed(campaign.config.seed, run)).resolved()
             for run in range(first, first + count)]

@@ -83,7 +83,7 @@ def test_quick_run_measures_every_backend(tmp_path):
         assert float(cells[7]) == pytest.approx(e["vehicle_seconds"] / e["wall"], abs=0.05)
     # The simulated seconds of run 0 are those its flight reaches (the backend and the
     # sensor noise change neither the plan nor the end time).
-    base = load_campaign(campaign_file("campaign_random_forests"))
+    base = load_campaign(campaign_file("campaign_lag_limited"))
     scenario = draw_scenario(base.config, base.scenario, run_seed(base.config.seed, 0))
     scenario.sensor_noise = type(scenario.sensor_noise)()
     scenario.backend = "fused"

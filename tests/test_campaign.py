@@ -309,7 +309,9 @@ def test_summary_counts_and_excludes_forests_without_a_path():
 
 # ---- the campaign: 20 seeded random forests, locally and through Dask --------------------
 
-CAMPAIGN = bundled_scenario_path("campaign_random_forests")
+# The lag-limited campaign: it flies on the batched fast path, which the machinery tests
+# here (batches, resume, Dask) exercise; the realistic one is tests/test_realistic_campaign.py's.
+CAMPAIGN = bundled_scenario_path("campaign_lag_limited")
 RUNS = 20
 
 

@@ -3,7 +3,8 @@ mocap, flying the tracking loop on the true state: consistency (NEES against chi
 bounds), accuracy against the raw mocap, bias learning, dropouts and latency, bad configs.
 
 The truth is the plant's kinematics output logged at every IMU tick; each estimate is paired
-with the truth at the time it is of (its estimate_time output). Attitude errors are computed
+with the truth at the time it is of (its estimate_time output); estimated_state, carried to
+the time it is read at, with the truth logged at that time. Attitude errors are computed
 with SciPy's rotations (independent of the filter's quaternion helpers).
 """
 
@@ -60,7 +61,9 @@ def fly(duration, imu, mocap, estimator=None):
     at = np.searchsorted(t, logs["time"][0] - 1e-9)
     assert np.allclose(t[at], logs["time"][0], atol=1e-9)
     logs["truth"] = logs["kinematics"][:, at]
-    logs["true_state"] = logs["state"][:, at]
+    # estimated_state is carried to the time it is read at: the truth logged with it.
+    logs["true_state"] = logs["state"]
+    logs["true_state_then"] = logs["state"][:, at]  # the rates are the latest sample's
     logs["t"] = logs["time"][0]
     logs["counters"] = ekf.counters(ekf.GetMyContextFromRoot(context))
     imu_x = loop.imu.GetMyContextFromRoot(context).get_discrete_state(0).CopyToVector()
@@ -129,7 +132,8 @@ def test_estimated_state_is_the_plants_euler_view(flight):
     assert np.max(np.abs(x[6:9, judged] - truth[6:9, judged])) < 0.02  # m/s
     # Rates: the gyro's white noise (1.7e-4 rad/s/sqrt(Hz) x sqrt(200 Hz) = 2.4e-3 rad/s per
     # sample) and the bias error.
-    rate_rms = np.sqrt(np.mean((x[9:12, judged] - truth[9:12, judged]) ** 2, axis=1))
+    then = flight["true_state_then"]
+    rate_rms = np.sqrt(np.mean((x[9:12, judged] - then[9:12, judged]) ** 2, axis=1))
     assert np.all(rate_rms < 4e-3), rate_rms
 
 

@@ -124,7 +124,7 @@ def test_grid_astar_finds_scipys_cost_on_random_grids(seed):
 # ---- plan_path on the campaign's forests --------------------------------------------
 
 def campaign_scenarios(count):
-    campaign = load_campaign(bundled_scenario_path("campaign_random_forests"))
+    campaign = load_campaign(bundled_scenario_path("campaign_lag_limited"))
     return [draw_scenario(campaign.config, campaign.scenario,
                           run_seed(campaign.config.seed, run)).resolved()
             for run in range(count)]

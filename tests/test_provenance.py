@@ -182,7 +182,7 @@ motor: {time_constant: 0.02}
     assert p == {"scenario": "tiny.yaml", "scenario_file": "tiny.yaml", "controller":
                  "backstepping", "gains": "bundled tuned", "backend": "fused",
                  "plant_model": "paper", "vehicle": "os4", "aero": False,
-                 "disturbances": ["model_error", "motor_lag"],
+                 "disturbances": ["model_error", "motor_lag"], "state_source": "true state",
                  "package_version": version("quad-drake"), "git": git}
     assert "  scenario " in printed and " tiny.yaml\n" in printed
     assert ("controller backstepping (gains: bundled tuned), backend fused, plant model paper"
@@ -195,18 +195,25 @@ motor: {time_constant: 0.02}
 
 def test_the_bundled_campaign_provenance_follows_its_file():
     """campaign_random_forests.yaml: random_forest.yaml, controller and motor copied from
-    paper_forest_motor_lag, gusts, a mass error and sensor noise drawn or set per run."""
+    paper_forest_motor_aware, gusts and a mass error drawn per run, the IMU, mocap and
+    estimator set; campaign_lag_limited.yaml: the lag-limited gains and sensor noise."""
     campaign = load_campaign(bundled_scenario_path("campaign_random_forests"))
     p = provenance.campaign_provenance(campaign)
     assert p["campaign_file"] == str(bundled_scenario_path("campaign_random_forests"))
     assert (p["scenario"], p["scenario_file"]) == (
         "random_forest", str(bundled_scenario_path("random_forest")))
-    assert p["gains"] == "copied from paper_forest_motor_lag"
+    assert p["gains"] == "copied from paper_forest_motor_aware"
     assert (p["controller"], p["backend"], p["plant_model"]) == (
-        "backstepping", "batched", "newton_euler")
-    assert p["disturbances"] == ["gusts", "sensor_noise", "model_error", "motor_lag"]
+        "backstepping", "fused", "newton_euler")
+    assert p["disturbances"] == ["gusts", "model_error", "motor_lag"]
+    assert p["state_source"] == "estimator (imu + mocap)"
     assert p["varied"] == ["forest.tree_count", "wind.gusts.intensity", "model_error.mass"]
     assert p["package_version"] == version("quad-drake")
+    old = provenance.campaign_provenance(
+        load_campaign(bundled_scenario_path("campaign_lag_limited")))
+    assert old["gains"] == "copied from paper_forest_motor_lag" and old["backend"] == "batched"
+    assert old["disturbances"] == ["gusts", "sensor_noise", "model_error", "motor_lag"]
+    assert old["state_source"] == "sensor noise"
 
 
 def test_a_drawn_controller_backend_or_model_is_reported_as_varied(tmp_path):

@@ -27,6 +27,9 @@ class EstimatorConfig:
     """
 
     enabled: bool = False
+    # Whether the controller flies on the estimate (true) or on the true state with the
+    # filter running alongside, logged, for comparison (false).
+    feeds_controller: bool = True
     initial_position_std: float = 0.1  # m per axis (assumption)
     initial_velocity_std: float = 0.1  # m/s per axis (assumption)
     initial_attitude_std: float = 0.1  # rad per axis; PX4 EKF2_ANGERR_INIT
@@ -53,6 +56,9 @@ class EstimatorConfig:
         """Raises ConfigError naming the first bad field; returns self."""
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
+        if not isinstance(self.feeds_controller, bool):
+            raise ConfigError(f"{name}.feeds_controller = {self.feeds_controller!r}: must be "
+                              "true or false")
         for f in self._INITIAL:
             check_positive(name, f, getattr(self, f))
         for f in self._NOISE:

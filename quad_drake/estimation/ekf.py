@@ -176,19 +176,25 @@ class ErrorStateEkf(LeafSystem):
         - covariance_diagonal
         - covariance
         - estimate_time
+        - specific_force
 
     - imu (6): ImuSensor's output: specific force [m/s^2] then body rates [rad/s] (body).
     - mocap (8): MocapSensor's output: position [m], quaternion (w, x, y, z), valid (0/1).
     - estimated_state (12): the Euler 12-state the controllers read [p (m), (roll, pitch,
       yaw) (rad, ZYX, from q; yaw unwrapped, continuous), v (m/s), Euler rates (rad/s)]; the
       rates are W(eta) (gyro - b_g) (laws.rotation.euler_rates) from the latest IMU sample
-      (direct feedthrough from imu: that sample is of the estimate's own time).
+      (direct feedthrough from imu), and the estimate of the last IMU tick t_k is carried
+      to the context's time t (< t_k + 1/rate) on that sample: p + v dt + a dt^2 / 2,
+      v + a dt, q Exp(omega dt), with a = R (f - b_a) - g e_z (the rates stay the
+      sample's: nothing measures the angular acceleration).
     - estimate (16): the nominal state, ESTIMATE_NAMES: p [m], v [m/s], q (w, x, y, z)
       world-from-body, b_a [m/s^2], b_g [rad/s].
     - covariance_diagonal (15): diag P, the variances of ERROR_STATE_NAMES (m^2, (m/s)^2,
       rad^2 (body frame), (m/s^2)^2, (rad/s)^2).
     - covariance (225): P itself, row-major.
     - estimate_time (1): the time [s] the estimate is of (the last IMU tick).
+    - specific_force (3): the latest accelerometer sample less the estimated bias b_a
+      [m/s^2] (body): what the drag-aware observer (equations.md §16) reads.
 
     Discrete state: the nominal state (16), P (225), a history of the last IMU ticks (each:
     time, nominal state, P, and the IMU sample that carried it to the next tick) long enough
@@ -254,7 +260,7 @@ class ErrorStateEkf(LeafSystem):
         self._rates = bind(rotation.euler_rates, "drake")
         self.estimated_state_output_port = self.DeclareVectorOutputPort(
             "estimated_state", 12, self._calc_estimated_state,
-            {self.xd_ticket(), self.imu_input_port.ticket()})
+            {self.xd_ticket(), self.imu_input_port.ticket(), self.time_ticket()})
         self.estimate_output_port = self.DeclareVectorOutputPort(
             "estimate", N_ESTIMATE, lambda context, out: out.SetFromVector(
                 context.get_discrete_state(self._x).CopyToVector()), state)
@@ -264,6 +270,11 @@ class ErrorStateEkf(LeafSystem):
         self.covariance_output_port = self.DeclareVectorOutputPort(
             "covariance", N_ERROR * N_ERROR, lambda context, out: out.SetFromVector(
                 context.get_discrete_state(self._P).CopyToVector()), state)
+        self.specific_force_output_port = self.DeclareVectorOutputPort(
+            "specific_force", 3, lambda context, out: out.SetFromVector(
+                np.asarray(self.imu_input_port.Eval(context), float)[0:3]
+                - context.get_discrete_state(self._x).CopyToVector()[10:13]),
+            {self.xd_ticket(), self.imu_input_port.ticket()})
         self.estimate_time_output_port = self.DeclareVectorOutputPort(
             "estimate_time", 1, lambda context, out: out.SetFromVector(
                 context.get_discrete_state(self._meta).CopyToVector()[6:7]), state)
@@ -357,11 +368,18 @@ class ErrorStateEkf(LeafSystem):
     def _calc_estimated_state(self, context, output):
         x = context.get_discrete_state(self._x).CopyToVector()
         meta = context.get_discrete_state(self._meta).CopyToVector()
-        roll, pitch, yaw = self._euler(self._rotation(*x[6:10]))
+        u = np.array(self.imu_input_port.Eval(context), float)
+        omega = u[3:6] - x[13:16]
+        # The estimate is of the last IMU tick; the controller asks at t, up to one IMU
+        # period later (3 m/s x 5 ms = 1.5 cm): carried to t on the latest sample.
+        dt = max(context.get_time() - meta[6], 0.0)
+        q = quaternion_product(x[6:10], quaternion_exp(omega * dt))
+        a = rotation_of(x[6:10]) @ (u[0:3] - x[10:13]) - np.array([0.0, 0.0, self.gravity])
+        p, v = x[0:3] + x[3:6] * dt + 0.5 * a * dt * dt, x[3:6] + a * dt
+        roll, pitch, yaw = self._euler(self._rotation(*q))
         yaw = float(yaw) + 2 * math.pi * round((meta[5] - float(yaw)) / (2 * math.pi))
-        omega = np.array(self.imu_input_port.Eval(context), float)[3:6] - x[13:16]
         rates = self._rates(roll, pitch, *omega)
-        output.SetFromVector(np.array([*x[0:3], roll, pitch, yaw, *x[3:6], *rates], float))
+        output.SetFromVector(np.array([*p, roll, pitch, yaw, *v, *rates], float))
 
     def counters(self, context) -> dict:
         """The filter's counters in ``context`` (its own): IMU ticks, history entries, fixes
