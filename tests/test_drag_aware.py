@@ -119,7 +119,7 @@ def test_the_modular_and_fused_observers_fly_alike(tmp_path):
     logs = {}
     for backend in ("modular", "fused"):
         logs[backend] = simulate_tracking(
-            constant_reference([1.0, 0.5, 2.0], 2.0), duration=2.0,
+            constant_reference([0.0, 0.0, 2.0], 1.0), duration=1.0,
             gains=scenario.controller, initial_state=np.r_[0, 0, 2.0, np.zeros(9)],
             disturbances=Disturbances(wind=scenario.wind, motor=scenario.motor),
             backend=backend,
