@@ -16,9 +16,12 @@ default gains of paper_forest.yaml). New: the motor-aware gains (gains/motor_awa
 rotor-speed loop and the drag-aware observer; on ideal rotors there is no motor to model,
 so the same gains without the rotor-speed loop).
 
-    python examples/real_conditions.py
+    python examples/real_conditions.py [--quick]
+
+--quick flies the first two conditions only (a few seconds).
 """
 
+import argparse
 import dataclasses
 import sys
 
@@ -54,10 +57,13 @@ def scenario(controller: str, condition: str):
     return s.validate()
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="ideal and lag only")
+    args = parser.parse_args(argv)
     print("| condition | old: max / RMS error [cm] | new: max / RMS error [cm] |")
     print("|---|---|---|")
-    for condition in CONDITIONS:
+    for condition in CONDITIONS[:2] if args.quick else CONDITIONS:
         cells = []
         for controller in ("old", "new"):
             m = fly(scenario(controller, condition)).metrics

@@ -30,20 +30,24 @@ def run(args, cwd, timeout=900):
     ("disturbance_cases.py", ["--quick"], []),
     ("vehicle_models.py", ["--quick"], []),
     ("airframe_missions.py", ["--no-envelope"], []),
+    ("real_conditions.py", ["--quick"], []),
 ])
 def test_example_runs(tmp_path, example, args, expected):
     out = tmp_path / "out"
     takes_out = example not in ("hover_linearization.py", "compare_controllers.py",
                                 "flight_envelope.py", "disturbance_cases.py",
-                                "vehicle_models.py", "airframe_missions.py")
+                                "vehicle_models.py", "airframe_missions.py",
+                                "real_conditions.py")
     extra = ["--out", str(out)] if takes_out else []
     stdout = run([str(ROOT / "examples" / example), *args, *extra], cwd=tmp_path)
     for name in expected:
         assert (out / name).stat().st_size > 0, name
-    if example in ("vehicle_models.py", "airframe_missions.py"):
-        # The header and a row per flight: 2 winds x 2 plants x aero off/on; 4 airframes.
+    if example in ("vehicle_models.py", "airframe_missions.py", "real_conditions.py"):
+        # The header and a row per flight: 2 winds x 2 plants x aero off/on; 4 airframes;
+        # 2 conditions.
         rows = [line for line in stdout.splitlines() if line.startswith("| ")]
-        assert len(rows) == 1 + (8 if example == "vehicle_models.py" else 4), stdout
+        count = {"vehicle_models.py": 8, "airframe_missions.py": 4, "real_conditions.py": 2}
+        assert len(rows) == 1 + count[example], stdout
         assert "(collision)" not in stdout
     if example == "hover_linearization.py":
         assert "controllability rank 12 of 12" in stdout
