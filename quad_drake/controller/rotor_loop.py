@@ -83,9 +83,9 @@ def RotorSpeedLoop_(T):
             self._gains = np.array(gain_vector(self.gains))
             self._switches = np.array(backstepping_switches(self.gains, self.params),
                                       dtype=np.int64)
-            self._example = np.zeros(6), np.zeros(12), np.zeros(9), np.zeros(9)
-            warm_up(self._law, *self._example[:4], 0.0, np.zeros(4), self._vehicle,
-                    self._gains, self._switches, 0, np.zeros(6), np.zeros(11))
+            warm_up(self._law, np.zeros(6), np.zeros(12), np.zeros(9), np.zeros(9), 0.0,
+                    np.zeros(4), self._vehicle, self._gains, self._switches, 0, np.zeros(6),
+                    np.zeros(11))
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)

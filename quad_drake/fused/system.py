@@ -15,8 +15,8 @@ from quad_drake.laws import bind, closed_loop, warm_up
 from quad_drake.laws.closed_loop import (CONTROLLER_BACKSTEPPING, CONTROLLER_GEOMETRIC,
                                          CONTROLLER_LQR, N_OUTPUTS)
 from quad_drake.laws.geometric import N_GEOMETRIC
-from quad_drake.laws.layout import (DERIVATIVES_FILTER, S_DERIVATIVES, backstepping_switches,
-                                    gain_vector, vehicle_vector)
+from quad_drake.laws.backstepping import backstepping_states
+from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
 from quad_drake.laws.rotation import (N_KINEMATICS, euler_view, kinematics_from_euler,
                                       kinematics_from_quaternion, specific_force)
@@ -76,8 +76,7 @@ def initial_loop_state(parameters: np.ndarray, hover_rotor_speed: float) -> np.n
     """The closed loop's state at rest for its packed ``parameters`` (loop_parameters):
     zeros, and the rotors at ``hover_rotor_speed`` [rad/s] when there is a motor lag."""
     if parameters[closed_loop.P_KIND] == CONTROLLER_BACKSTEPPING:
-        filtered = parameters[closed_loop.P_S + S_DERIVATIVES] == DERIVATIVES_FILTER
-        controller = 6 + (4 if filtered else 0)
+        controller = backstepping_states(parameters[closed_loop.P_S:closed_loop.P_PV])
     else:
         controller = int(parameters[closed_loop.P_STATES])
     motor = parameters[closed_loop.P_TAU] > 0
