@@ -72,12 +72,34 @@ def quaternion_log(q) -> np.ndarray:
     return 2.0 * math.atan2(n, q[0]) / n * q[1:]
 
 
+# The plant's conversions (laws/rotation.py), on floats.
+_ROTATION = bind(rotation.rotation_from_quaternion, "drake")
+_EULER = bind(rotation.euler_from_rotation, "drake")
+
+
 def rotation_of(q) -> np.ndarray:
-    """R(q), body to world, for a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    """R(q), body to world, for a quaternion (w, x, y, z): laws.rotation's
+    rotation_from_quaternion (which gives the columns) as a matrix."""
+    return np.array(_ROTATION(*q), float).T
+
+
+def _unwrapped(yaw: float, previous: float) -> float:
+    """yaw [rad] shifted by whole turns to within pi of previous [rad]."""
+    return yaw + 2 * math.pi * round((previous - yaw) / (2 * math.pi))
+
+
+def _nominal_step(x, f, w, dt, gravity):
+    """The nominal state x (16) carried dt [s] on the bias-corrected specific force f
+    [m/s^2] and body rate w [rad/s]: p + v dt + a dt^2 / 2, v + a dt, q Exp(w dt) with
+    a = R f - g e_z; the biases kept. Returns (x_next, R, Exp(w dt))."""
+    p, v, q = x[0:3], x[3:6], x[6:10]
+    R = rotation_of(q)
+    a = R @ f - np.array([0.0, 0.0, gravity])
+    dq = quaternion_exp(w * dt)
+    q_next = quaternion_product(q, dq)
+    q_next = q_next / np.linalg.norm(q_next)
+    return (np.concatenate([p + v * dt + 0.5 * dt * dt * a, v + a * dt, q_next, x[10:16]]),
+            R, dq)
 
 
 def propagate(x, P, u, dt, gravity, noise, u_previous=None) -> tuple[np.ndarray, np.ndarray]:
@@ -89,7 +111,7 @@ def propagate(x, P, u, dt, gravity, noise, u_previous=None) -> tuple[np.ndarray,
     are extrapolated from both (Adams-Bashforth 2: 3/2 u - 1/2 u_previous, the older force
     first rotated into the body axes at t_{k-1}): second order in dt, where the held
     sample alone lags the motion by half a step. Without it (the first step), u is held."""
-    p, v, q, ba, bg = x[0:3], x[3:6], x[6:10], x[10:13], x[13:16]
+    ba, bg = x[10:13], x[13:16]
     f = u[0:3] - ba
     w = u[3:6] - bg
     if u_previous is not None:
@@ -97,12 +119,7 @@ def propagate(x, P, u, dt, gravity, noise, u_previous=None) -> tuple[np.ndarray,
         f = 1.5 * f - 0.5 * rotation_of(quaternion_exp(-w_previous * dt)) @ (
             u_previous[0:3] - ba)
         w = 1.5 * w - 0.5 * w_previous
-    R = rotation_of(q)
-    a = R @ f - np.array([0.0, 0.0, gravity])
-    dq = quaternion_exp(w * dt)
-    q_next = quaternion_product(q, dq)
-    q_next = q_next / np.linalg.norm(q_next)
-    x_next = np.concatenate([p + v * dt + 0.5 * dt * dt * a, v + a * dt, q_next, ba, bg])
+    x_next, R, dq = _nominal_step(x, f, w, dt, gravity)
     eye = np.eye(3)
     F = np.eye(N_ERROR)
     F[0:3, 3:6] = eye * dt
@@ -255,8 +272,6 @@ class ErrorStateEkf(LeafSystem):
         self.imu_input_port = self.DeclareVectorInputPort("imu", 6)
         self.mocap_input_port = self.DeclareVectorInputPort("mocap", 8)
         state = {self.xd_ticket()}
-        self._euler = bind(rotation.euler_from_rotation, "drake")
-        self._rotation = bind(rotation.rotation_from_quaternion, "drake")
         self._rates = bind(rotation.euler_rates, "drake")
         self.estimated_state_output_port = self.DeclareVectorOutputPort(
             "estimated_state", 12, self._calc_estimated_state,
@@ -361,9 +376,7 @@ class ErrorStateEkf(LeafSystem):
 
     @staticmethod
     def _unwrapped_yaw(q, previous: float) -> float:
-        w, x, y, z = q
-        yaw = math.atan2(2 * (x * y + w * z), 1 - 2 * (y * y + z * z))
-        return yaw + 2 * math.pi * round((previous - yaw) / (2 * math.pi))
+        return _unwrapped(float(_EULER(_ROTATION(*q))[2]), previous)
 
     def _calc_estimated_state(self, context, output):
         x = context.get_discrete_state(self._x).CopyToVector()
@@ -373,13 +386,11 @@ class ErrorStateEkf(LeafSystem):
         # The estimate is of the last IMU tick; the controller asks at t, up to one IMU
         # period later (3 m/s x 5 ms = 1.5 cm): carried to t on the latest sample.
         dt = max(context.get_time() - meta[6], 0.0)
-        q = quaternion_product(x[6:10], quaternion_exp(omega * dt))
-        a = rotation_of(x[6:10]) @ (u[0:3] - x[10:13]) - np.array([0.0, 0.0, self.gravity])
-        p, v = x[0:3] + x[3:6] * dt + 0.5 * a * dt * dt, x[3:6] + a * dt
-        roll, pitch, yaw = self._euler(self._rotation(*q))
-        yaw = float(yaw) + 2 * math.pi * round((meta[5] - float(yaw)) / (2 * math.pi))
+        now, _, _ = _nominal_step(x, u[0:3] - x[10:13], omega, dt, self.gravity)
+        roll, pitch, yaw = _EULER(_ROTATION(*now[6:10]))
         rates = self._rates(roll, pitch, *omega)
-        output.SetFromVector(np.array([*p, roll, pitch, yaw, *v, *rates], float))
+        output.SetFromVector(np.array([*now[0:3], roll, pitch, _unwrapped(float(yaw), meta[5]),
+                                       *now[3:6], *rates], float))
 
     def counters(self, context) -> dict:
         """The filter's counters in ``context`` (its own): IMU ticks, history entries, fixes
