@@ -302,17 +302,11 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     yaw_src = b.AddNamedSystem("yaw_reference", ConstantVectorSource([yaw]))
     b.Connect(plant.kinematics_output_port if getattr(ctrl, "reads_kinematics", False)
               else plant.state_output_port, ctrl.state_input_port)
-    reference = ref.get_output_port()
+    from quad_drake.controller.observer import add_observer
     bandwidth = getattr(getattr(ctrl, "gains", None), "disturbance_observer_bandwidth", 0.0)
-    observer = None
-    if bandwidth > 0:
-        from quad_drake.controller.observer import ExternalAccelerationObserver
-        observer = b.AddNamedSystem("disturbance_observer",
-                                    ExternalAccelerationObserver(params, bandwidth))
-        b.Connect(reference, observer.reference_input_port)
-        b.Connect(plant.specific_force_output_port, observer.specific_force_input_port)
-        b.Connect(plant.state_output_port, observer.state_input_port)
-        reference = observer.compensated_reference_output_port
+    observer, reference = add_observer(b, params, bandwidth, ref.get_output_port(),
+                                       plant.specific_force_output_port,
+                                       plant.state_output_port)
     b.Connect(reference, ctrl.reference_input_port)
     b.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:

@@ -225,13 +225,8 @@ class Scenario:
         self.imu.validate()
         self.mocap.validate()
         self.estimator.validate()
-        if self.estimator.enabled and not (self.imu.enabled and self.mocap.enabled):
-            raise ConfigError("estimator.enabled = true needs imu.enabled and mocap.enabled: "
-                              "the filter reads both")
-        if (self.estimator.enabled and self.estimator.feeds_controller
-                and self.sensor_noise.is_active):
-            raise ConfigError("estimator.feeds_controller = true with sensor_noise: both "
-                              "would give the controller its state; use one")
+        self.estimator.check_inputs(self.imu.enabled, self.mocap.enabled,
+                                    self.sensor_noise.is_active)
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend = {self.backend!r}: valid backends are "
                               f"{', '.join(BACKENDS)}")

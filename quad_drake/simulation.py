@@ -21,9 +21,8 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOu
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
-from quad_drake.controller.observer import ExternalAccelerationObserver
+from quad_drake.controller.observer import ExternalAccelerationObserver, add_observer
 from quad_drake.controller.rotor_loop import check_rotor_loop
-from quad_drake.config import ConfigError
 from quad_drake.estimation import EstimatorConfig, ErrorStateEkf
 from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, SensorNoise,
                                      WindForce)
@@ -273,13 +272,9 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         loop.mocap = builder.AddNamedSystem("mocap", MocapSensor(sensors.mocap))
         builder.Connect(plant.kinematics_output_port, loop.mocap.kinematics_input_port)
     estimator = (estimator or EstimatorConfig()).validate()
+    estimator.check_inputs(loop.imu is not None, loop.mocap is not None,
+                           loop.sensor is not None)
     if estimator.enabled:
-        if loop.imu is None or loop.mocap is None:
-            raise ConfigError("estimator.enabled = true needs imu.enabled and mocap.enabled: "
-                              "the filter reads both")
-        if loop.sensor is not None and estimator.feeds_controller:
-            raise ConfigError("estimator.feeds_controller = true with sensor_noise: both "
-                              "would give the controller its state; use one")
         # It starts where simulate() starts by default: at rest at the reference's start.
         start = np.zeros(12)
         start[:3] = trajectory.value(trajectory.start_time()).ravel()
@@ -303,19 +298,13 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(loop.controller_state_port, ctrl.state_input_port)
     elif measured:
         builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
-    reference = ref.get_output_port()
     bandwidth = (gains or BacksteppingGains()).disturbance_observer_bandwidth
-    if bandwidth > 0 and controller is None:
-        loop.observer = builder.AddNamedSystem("disturbance_observer",
-                                               ExternalAccelerationObserver(params, bandwidth))
-        builder.Connect(reference, loop.observer.reference_input_port)
+    loop.observer, reference = add_observer(
+        builder, params, bandwidth if controller is None else 0.0, ref.get_output_port(),
         # The estimator's bias-corrected accelerometer, or an ideal one: the plant's.
-        builder.Connect(loop.estimator.specific_force_output_port
-                        if loop.estimator is not None and estimator.feeds_controller
-                        else plant.specific_force_output_port,
-                        loop.observer.specific_force_input_port)
-        builder.Connect(loop.controller_state_port, loop.observer.state_input_port)
-        reference = loop.observer.compensated_reference_output_port
+        loop.estimator.specific_force_output_port
+        if loop.estimator is not None and estimator.feeds_controller
+        else plant.specific_force_output_port, loop.controller_state_port)
     builder.Connect(reference, ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     needs_crackle = getattr(ctrl, "needs_crackle", False)

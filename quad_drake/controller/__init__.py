@@ -3,8 +3,6 @@
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Multiplexer
 
-from quad_drake.config import ConfigError
-
 from quad_drake.controller.attitude import AttitudeLoop, AttitudeLoop_
 from quad_drake.controller.attitude_derivatives import (CommandFilter, CommandFilter_,
                                                         FlatnessFeedforward,
@@ -14,7 +12,8 @@ from quad_drake.controller.attitude_reference import (AttitudeReferenceSolver,
 from quad_drake.controller.gains import ATTITUDE_DERIVATIVE_MODES, BacksteppingGains
 from quad_drake.controller.mixer import RotorMixer, RotorMixer_
 from quad_drake.controller.position import PositionLoop, PositionLoop_
-from quad_drake.controller.rotor_loop import RotorSpeedLoop, RotorSpeedLoop_
+from quad_drake.controller.rotor_loop import (RotorSpeedLoop, RotorSpeedLoop_,
+                                              check_motor_model)
 from quad_drake.params import QuadrotorParams
 
 __all__ = [
@@ -123,10 +122,7 @@ class IntegralBacksteppingController(Diagram):
                       position.acceleration_shortfall_input_port)
         rotor_speeds = mixer.rotor_speeds_output_port
         if self.gains.rotor_speed_loop:
-            if not self.params.motor_time_constant > 0:
-                raise ConfigError("controller.rotor_speed_loop = true needs the vehicle's "
-                                  "motor_time_constant > 0 (it is "
-                                  f"{self.params.motor_time_constant!r} s)")
+            check_motor_model(self.gains, self.params)
             loop = b.AddNamedSystem("rotor_speed_loop", RotorSpeedLoop(self.params, self.gains))
             b.ConnectInput("state", loop.state_input_port)
             b.ConnectInput("reference", loop.reference_input_port)

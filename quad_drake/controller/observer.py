@@ -10,7 +10,7 @@ from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.observer import external_acceleration, observer_rates
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["ExternalAccelerationObserver", "ExternalAccelerationObserver_"]
+__all__ = ["ExternalAccelerationObserver", "ExternalAccelerationObserver_", "add_observer"]
 
 
 @TemplateSystem.define("ExternalAccelerationObserver_")
@@ -91,3 +91,20 @@ def ExternalAccelerationObserver_(T):
 
 
 ExternalAccelerationObserver = ExternalAccelerationObserver_[None]
+
+
+def add_observer(builder, params: QuadrotorParams, bandwidth: float, reference,
+                 specific_force, state):
+    """Adds an ExternalAccelerationObserver of ``bandwidth`` [rad/s] to ``builder`` when it
+    is > 0, fed by the output ports ``reference`` (9), ``specific_force`` (3) and
+    ``state`` (12); its rotor_speeds input is the caller's to connect. Returns (observer,
+    the reference the controller reads): (None, ``reference``) when off."""
+    if not bandwidth > 0:
+        return None, reference
+    observer = builder.AddNamedSystem("disturbance_observer",
+                                      ExternalAccelerationObserver(params, bandwidth))
+    builder.Connect(reference, observer.reference_input_port)
+    builder.Connect(specific_force, observer.specific_force_input_port)
+    builder.Connect(state, observer.state_input_port)
+    return observer, observer.compensated_reference_output_port
+

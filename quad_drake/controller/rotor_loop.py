@@ -12,7 +12,14 @@ from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_v
 from quad_drake.laws.rotor_loop import motor_aware_speeds
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["RotorSpeedLoop", "RotorSpeedLoop_", "check_rotor_loop"]
+__all__ = ["RotorSpeedLoop", "RotorSpeedLoop_", "check_rotor_loop", "check_motor_model"]
+
+
+def check_motor_model(gains: BacksteppingGains, params: QuadrotorParams) -> None:
+    """ConfigError unless a rotor-speed loop's vehicle model has a motor lag to invert."""
+    if gains.rotor_speed_loop and not params.motor_time_constant > 0:
+        raise ConfigError("controller.rotor_speed_loop = true needs the vehicle's "
+                          f"motor_time_constant > 0 (it is {params.motor_time_constant!r} s)")
 
 
 def check_rotor_loop(gains: BacksteppingGains, params: QuadrotorParams,
@@ -27,9 +34,7 @@ def check_rotor_loop(gains: BacksteppingGains, params: QuadrotorParams,
         raise ConfigError("controller.rotor_speed_loop = true needs a motor lag in the "
                           f"simulation (motor.time_constant = {motor_time_constant!r} s): "
                           "the loop reads the motors' speeds")
-    if not params.motor_time_constant > 0:
-        raise ConfigError("controller.rotor_speed_loop = true needs the vehicle's "
-                          f"motor_time_constant > 0 (it is {params.motor_time_constant!r} s)")
+    check_motor_model(gains, params)
 
 
 # Float and AutoDiffXd (Linearize) only. Drake proves a LeafSystem's feedthrough by

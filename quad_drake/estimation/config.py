@@ -68,6 +68,19 @@ class EstimatorConfig:
         check_nonnegative(name, "innovation_gate", self.innovation_gate)
         return self
 
+    def check_inputs(self, imu_enabled: bool, mocap_enabled: bool,
+                     sensor_noise_active: bool) -> None:
+        """ConfigError unless an enabled filter has both its sensors and is the one source
+        of the controller's state."""
+        if not self.enabled:
+            return
+        if not (imu_enabled and mocap_enabled):
+            raise ConfigError("estimator.enabled = true needs imu.enabled and mocap.enabled: "
+                              "the filter reads both")
+        if self.feeds_controller and sensor_noise_active:
+            raise ConfigError("estimator.feeds_controller = true with sensor_noise: both "
+                              "would give the controller its state; use one")
+
     def noise(self, imu, mocap) -> dict:
         """The six noise figures the filter uses: this block's, or the sensors' (ImuConfig
         ``imu``, MocapConfig ``mocap``) where null. Raises ConfigError when the mocap's
