@@ -12,15 +12,13 @@ import dataclasses
 import numpy as np
 import pytest
 
+from campaign_runs import drawn_runs
 from quad_drake import mission
 from quad_drake.batched import fly_batch
-from quad_drake.campaign import load_campaign, run_seed
-from quad_drake.campaign.draw import draw_scenario
 from quad_drake.campaign.runner import batches
 from quad_drake.controller import BacksteppingGains
 from quad_drake.disturbances import PushConfig, SensorNoiseConfig, WindConfig
 from quad_drake.planning import NoPathError
-from quad_drake.scenario import bundled_scenario_path
 from quad_drake.simulation import SimulationDiverged, SimulationStalled
 
 # Metric -> largest difference allowed between the batch and the solo flight. The
@@ -32,10 +30,7 @@ TOLERANCES = {"max_position_error_m": 1e-4, "rms_position_error_m": 1e-4,
 
 
 def _drawn(count, first=0):
-    campaign = load_campaign(bundled_scenario_path("campaign_lag_limited"))
-    return [draw_scenario(campaign.config, campaign.scenario,
-                          run_seed(campaign.config.seed, run)).resolved()
-            for run in range(first, first + count)]
+    return drawn_runs("campaign_lag_limited", count, first)[1]
 
 
 def _compare(batched, scenario):

@@ -16,11 +16,9 @@ import scipy.sparse
 from scipy.sparse.csgraph import dijkstra
 from skimage.graph import MCP_Geometric
 
-from quad_drake.campaign.config import load_campaign
-from quad_drake.campaign.draw import draw_scenario, run_seed
+from campaign_runs import drawn_runs
 from quad_drake.planning import NoPathError, build_occupancy_grid, grid_dijkstra, plan_path
 from quad_drake.planning.astar import grid_astar
-from quad_drake.scenario import bundled_scenario_path
 
 
 def skimage_path(free, start, goal, connectivity, resolution):
@@ -124,10 +122,7 @@ def test_grid_astar_finds_scipys_cost_on_random_grids(seed):
 # ---- plan_path on the campaign's forests --------------------------------------------
 
 def campaign_scenarios(count):
-    campaign = load_campaign(bundled_scenario_path("campaign_lag_limited"))
-    return [draw_scenario(campaign.config, campaign.scenario,
-                          run_seed(campaign.config.seed, run)).resolved()
-            for run in range(count)]
+    return drawn_runs("campaign_lag_limited", count)[1]
 
 
 def test_astar_plans_the_optimal_cost_on_the_campaigns_forests():

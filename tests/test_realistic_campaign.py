@@ -5,23 +5,12 @@ README; here, that each drawn run is what the file says: the motor-aware control
 estimator, the IMU and the mocap, gusts, a mass error and OS4's lag, judged at 2 cm.
 """
 
-from quad_drake.campaign import load_campaign
-from quad_drake.campaign.draw import draw_scenario, run_seed
+from campaign_runs import drawn_runs
 from quad_drake.controller import BacksteppingGains
-from quad_drake.scenario import bundled_scenario_path
-
-CAMPAIGN = bundled_scenario_path("campaign_random_forests")
-
-
-def _drawn(count):
-    campaign = load_campaign(CAMPAIGN)
-    return campaign, [draw_scenario(campaign.config, campaign.scenario,
-                                    run_seed(campaign.config.seed, run)).resolved()
-                      for run in range(count)]
 
 
 def test_every_run_flies_the_motor_aware_controller_on_the_estimator():
-    campaign, drawn = _drawn(20)
+    campaign, drawn = drawn_runs("campaign_random_forests", 20)
     assert campaign.config.runs >= 200
     assert campaign.config.success.max_final_error_m == 0.02
     assert campaign.config.backend == "fused"
