@@ -4,8 +4,9 @@ Pure constants with no imports, so that building the command line (``--help``,
 ``--version``) does not load Drake or NumPy.
 """
 
-#: Scenario.planner.kind: grid Dijkstra with condensing, or Drake's graph of convex sets.
-PLANNER_KINDS = ("grid", "gcs")
+#: Scenario.planner.kind: grid Dijkstra with condensing, Drake's graph of convex sets, or
+#: the receding-horizon planner on the map a range sensor builds in flight.
+PLANNER_KINDS = ("grid", "gcs", "online")
 #: Scenario.trajectory.kind: rest-to-rest quintics, or minimum snap through the waypoints.
 TRAJECTORY_KINDS = ("quintic", "min_snap")
 #: Scenario.forest.kind: the scenario's own obstacles, or a seeded random forest in its map.

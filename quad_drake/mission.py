@@ -72,6 +72,17 @@ class MissionDiagram:
     scene_graph: object = None
     visualizer: object = None
     meshcat: object = None
+    online: OnlineSystems | None = None  # planner.kind online: sensor, mapper, planner
+
+
+@dataclass
+class OnlineSystems:
+    """The systems of online planning (planner.kind: online), named in the diagram."""
+
+    sensor: object  # quad_drake.sensors.range.RangeSensor, fed by the plant's kinematics
+    mapper: object  # quad_drake.planning.online.OccupancyMapper
+    planner: object  # quad_drake.planning.online.RecedingHorizonPlanner
+    source: object  # quad_drake.trajectory.continuation.PlannedTrajectorySource
 
 
 @dataclass
@@ -120,6 +131,8 @@ def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
     forest has no path the NoPathError names its seed and obstacle counts.
     """
     scenario = scenario.resolved()
+    if scenario.planner.kind == "online":
+        return _known_map_plan(scenario)
     if scenario.planner.kind == "gcs":
         from quad_drake.planning.gcs import plan_gcs
         plan = plan_gcs(scenario, config=scenario.gcs)
@@ -145,6 +158,58 @@ def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
     return plan, traj
 
 
+def _known_map_plan(scenario: ResolvedScenario):
+    """planner.kind online: the grid planner's plan and quintics on the whole map, the
+    flight the online one is measured against; (None, None) when that map has no path."""
+    known = dataclasses.replace(scenario, planner=dataclasses.replace(scenario.planner,
+                                                                      kind="grid"))
+    try:
+        return plan_mission(ResolvedScenario(**vars(known)))
+    except NoPathError:
+        return None, None
+
+
+def _add_online_systems(builder: DiagramBuilder, scenario: ResolvedScenario) -> OnlineSystems:
+    """The lidar, the mapper, the receding-horizon planner and the trajectory source it
+    feeds (add_tracking_loop adds the source; the plant feeds the sensor)."""
+    from quad_drake.planning.online import (OccupancyMapper, RecedingHorizonPlanner,
+                                            map_inflation)
+    from quad_drake.sensors.range import RangeSensor
+    from quad_drake.trajectory.continuation import PlannedTrajectorySource
+
+    online, sensor_config = scenario.online, scenario.sensor
+    inflation = map_inflation(scenario.vehicle.vehicle_radius + scenario.planner.safety_margin,
+                              online.map_resolution)
+    _check_online_start(scenario, inflation)
+    sensor = builder.AddNamedSystem("range_sensor", RangeSensor(sensor_config, scenario.world))
+    mapper = builder.AddNamedSystem("occupancy_mapper", OccupancyMapper(
+        scenario.world.bounds, online.map_resolution, inflation, sensor.num_rays,
+        1.0 / sensor_config.rate, scenario.start, min_obstacle_size=online.min_obstacle_size))
+    planner = builder.AddNamedSystem("online_planner", RecedingHorizonPlanner(
+        online, scenario.start, scenario.goal,
+        average_speed=scenario.trajectory.average_speed,
+        max_acceleration=scenario.trajectory.max_acceleration,
+        horizon=online.horizon or sensor_config.max_range))
+    source = PlannedTrajectorySource(scenario.start)
+    source.duration = online.timeout
+    builder.Connect(sensor.scan_output_port, mapper.scan_input_port)
+    builder.Connect(mapper.map_output_port, planner.map_input_port)
+    return OnlineSystems(sensor=sensor, mapper=mapper, planner=planner, source=source)
+
+
+def _check_online_start(scenario: ResolvedScenario, inflation: float) -> None:
+    """The map starts with the inflation ball round the start known free: the start must
+    keep that ball (and its cells, half a diagonal more) clear of every obstacle."""
+    needed = inflation + 0.5 * math.sqrt(3.0) * scenario.online.map_resolution
+    obstacle, d = scenario.world.nearest_obstacle(scenario.start)
+    if d < needed:
+        raise ConfigError(
+            f"start {list(scenario.start)} is {d:.4g} m from obstacle {obstacle}: "
+            f"planner.kind online needs {needed:.4g} m (the map's inflation "
+            f"{inflation:.4g} m + half a cell's diagonal at online.map_resolution = "
+            f"{scenario.online.map_resolution!r} m), the take-off ball it assumes clear")
+
+
 def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
                           trajectory: Trajectory | None = None,
                           meshcat=None) -> MissionDiagram:
@@ -156,13 +221,24 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
     A Scenario is resolved first, as in fly().
     """
     scenario = scenario.resolved()
-    if plan is None or trajectory is None:
-        plan, trajectory = plan_mission(scenario)
-    reference = with_hold(trajectory.position, scenario.hold_time)
-    disturbance = scenario.disturbance.as_vector()
     builder = DiagramBuilder()
+    online = None
+    if scenario.planner.kind == "online":
+        # The known-map plan is flown by nobody: the metrics compare against it.
+        if plan is None:
+            plan, trajectory = plan_mission(scenario)
+        online = _add_online_systems(builder, scenario)
+        reference = None
+        duration = scenario.online.timeout + scenario.hold_time
+    else:
+        if plan is None or trajectory is None:
+            plan, trajectory = plan_mission(scenario)
+        reference = with_hold(trajectory.position, scenario.hold_time)
+        duration = reference.end_time()
+    disturbance = scenario.disturbance.as_vector()
     loop = add_tracking_loop(
-        builder, trajectory=reference, yaw=scenario.yaw, params=scenario.vehicle,
+        builder, trajectory=reference, reference_source=online and online.source,
+        yaw=scenario.yaw, params=scenario.vehicle,
         gains=scenario.controller, model=scenario.plant_model,
         plant_params=scenario.simulated_vehicle, aero=scenario.aero.enabled,
         sensors=Sensors(imu=scenario.imu, mocap=scenario.mocap), estimator=scenario.estimator,
@@ -170,7 +246,9 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
         disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
                                   sensor_noise=scenario.sensor_noise, motor=scenario.motor),
         log_period=scenario.output.log_period, backend=scenario.backend,
-        recording=scenario.output.recording,
+        # The step recorder replays vector state only: the map and the planner's
+        # trajectories are abstract state, so an online flight logs periodically.
+        recording="periodic" if online else scenario.output.recording,
         controller=(None if scenario.controller_choice.is_backstepping
                     else scenario.controller_choice.build(scenario.vehicle)))
     scene_graph = visualizer = None
@@ -192,11 +270,16 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
         visualizer = add_meshcat_visualizer(builder, scene_graph, meshcat,
                                             publish_period=scenario.output.replay_period)
         set_camera_to_bounds(meshcat, scenario.world)
+    if online is not None:
+        builder.Connect(loop.plant.kinematics_output_port, online.sensor.kinematics_input_port)
+        builder.Connect(online.planner.trajectory_output_port,
+                        online.source.trajectory_input_port)
     diagram = builder.Build()
     diagram.set_name("quad_drake_mission")
     return MissionDiagram(diagram=diagram, loop=loop, plan=plan, trajectory=trajectory,
-                          reference=reference, duration=reference.end_time(),
-                          scene_graph=scene_graph, visualizer=visualizer, meshcat=meshcat)
+                          reference=reference, duration=duration,
+                          scene_graph=scene_graph, visualizer=visualizer, meshcat=meshcat,
+                          online=online)
 
 
 def _initial_state(scenario: Scenario) -> np.ndarray:
@@ -245,14 +328,49 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = 
     slack = 5.0  # m
     bounds = (np.asarray(scenario.world.bounds.min) - slack,
               np.asarray(scenario.world.bounds.max) + slack)
+    finished = None if mission.online is None else _arrived_and_held(
+        mission.online.planner, scenario.hold_time)
     logs, stats = simulate(mission.diagram, mission.loop, duration=mission.duration,
                            config=scenario.simulator, initial_state=_initial_state(scenario),
                            progress=progress, bounds=bounds,
-                           breakpoints=mission.loop.breakpoints)
-    metrics = compute_metrics(scenario, mission.plan, mission.trajectory, logs, stats)
+                           breakpoints=mission.loop.breakpoints, finished=finished)
+    plan, trajectory = mission.plan, mission.trajectory
+    if mission.online is not None:
+        plan = trajectory = _online_flight(mission, logs, stats)
+    metrics = compute_metrics(scenario, plan, trajectory, logs, stats)
     metrics["provenance"] = provenance.flight_provenance(scenario, sources)
-    return FlightResult(scenario=scenario, plan=mission.plan, trajectory=mission.trajectory,
+    return FlightResult(scenario=scenario, plan=plan, trajectory=trajectory,
                         logs=logs, metrics=metrics, stats=stats, mission=mission)
+
+
+def _arrived_and_held(planner, hold_time: float):
+    """simulate()'s ``finished`` for an online mission: the planner found its trajectory
+    in effect ends at the goal, and the vehicle has held there for hold_time [s]."""
+    def finished(root_context) -> bool:
+        state = planner.planner_state(root_context)
+        return (bool(state.replans) and state.replans[-1].outcome == "arrived"
+                and root_context.get_time() >= state.active.end_time + hold_time)
+    return finished
+
+
+def _online_flight(mission: MissionDiagram, logs: TrackingLogs, stats: dict):
+    """The OnlineFlight read from the planner and the mapper at the flight's end."""
+    from quad_drake.planning.online import OnlineFlight, executed_reference
+
+    context = stats["context"]
+    state = mission.online.planner.planner_state(context)
+    occupancy = mission.online.mapper.GetMyContextFromRoot(context).get_abstract_state(
+        0).get_value()
+    end = float(logs.time[-1])
+    arrived = bool(state.replans) and state.replans[-1].outcome == "arrived"
+    known = mission.trajectory
+    return OnlineFlight(
+        replans=state.replans, history=state.history, arrived=arrived,
+        total_duration=state.active.end_time if arrived else end,
+        position=executed_reference(state.history, end),
+        known_map_flight_time_s=None if known is None else float(known.total_duration),
+        scans=occupancy.scans, occupied_cells=int(occupancy.occupied.sum()),
+        known_cells=int(occupancy.known.sum()))
 
 
 def _max_body_rate(logs: TrackingLogs) -> float:
@@ -394,16 +512,19 @@ def _plan_metrics(scenario: Scenario, plan, trajectory) -> dict:
     quintics run on the checked segments; None for them).
     """
     checked = getattr(trajectory, "clearance", None)
-    common = {"planner": scenario.planner.kind,
-              "trajectory": "gcs" if scenario.planner.kind == "gcs" else scenario.trajectory.kind,
+    kind = scenario.planner.kind
+    common = {"planner": kind,
+              "trajectory": kind if kind in ("gcs", "online") else scenario.trajectory.kind,
               "waypoints": plan.waypoints.tolist(), "planning_time_s": plan.planning_time_s,
               # GCS's solve is part of its planning time already.
               "trajectory_time_s": (0.0 if trajectory is plan
                                     else float(getattr(trajectory, "solve_time_s", 0.0))),
               "trajectory_clearance_m": (None if checked is None else clearance_beyond_radius(
                   checked, scenario.vehicle.vehicle_radius))}
-    if scenario.planner.kind == "gcs":
+    if kind == "gcs":
         return {**common, "path_length_m": plan.path_length, "gcs_regions": len(plan.regions)}
+    if kind == "online":
+        return {**common, "path_length_m": reference_length(plan.position), **plan.to_dict()}
     return {**common, "path_length_m": plan.condensed_length,
             "raw_path_length_m": plan.raw_length,
             "condensed_path_length_m": plan.condensed_length,
@@ -515,6 +636,23 @@ def format_error_length(meters: float, decimals: int = 3) -> str:
     return f"{100 * meters:.{decimals}f} cm"
 
 
+def _online_rows(metrics: dict) -> list[tuple[str, str]]:
+    times = metrics["replan_time_s"]
+    known = metrics["known_map_flight_time_s"]
+    return [
+        ("online planning", f"{'reached the goal' if metrics['reached_goal'] else 'did NOT reach the goal'}"
+                            f" after {metrics['replans']} replans ("
+                            f"{metrics['trajectories_handed_over']} trajectories handed over)"),
+        ("replan time", "none" if times["p50"] is None else
+         f"p50 {1e3 * times['p50']:.2f} ms, p99 {1e3 * times['p99']:.2f} ms, "
+         f"max {1e3 * times['max']:.2f} ms"),
+        ("known-map flight", "no path on the known map" if known is None else
+         f"{known:.2f} s" + (f" (online / known {metrics['flight_time_ratio']:.3f})"
+                             if metrics["flight_time_ratio"] is not None else "")),
+        ("flown reference", f"{metrics['path_length_m']:.2f} m"),
+    ]
+
+
 def summary_table(metrics: dict) -> str:
     """A plain-text table of what flew (metrics' provenance, when given) and the headline
     metrics."""
@@ -522,7 +660,8 @@ def summary_table(metrics: dict) -> str:
         *(provenance.provenance_rows(metrics["provenance"]) if "provenance" in metrics else []),
         *([("GCS path", f"{metrics['path_length_m']:.2f} m ({metrics['gcs_regions']} "
                         f"convex regions, {len(metrics['waypoints']) - 1} segments)")]
-          if metrics.get("planner") == "gcs" else [
+          if metrics.get("planner") == "gcs" else _online_rows(metrics)
+          if metrics.get("planner") == "online" else [
             ("raw Dijkstra path", f"{metrics['raw_path_length_m']:.2f} m"),
             ("condensed path", f"{metrics['condensed_path_length_m']:.2f} m "
                                f"({metrics['path_reduction_percent']:.1f} % shorter)"),

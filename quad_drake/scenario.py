@@ -8,7 +8,9 @@ defaults below)::
     start:      [x, y, z]       # m
     goal:       [x, y, z]       # m
     yaw:        0.0             # rad, constant yaw reference (the paper's pilot-given yaw)
-    planner:    {kind, resolution, connectivity, safety_margin, algorithm}   # kind: grid or gcs
+    planner:    {kind, resolution, connectivity, safety_margin, algorithm}   # grid, gcs, online
+    sensor:     {horizontal_fov, vertical_fov, max_range, rate, range_std, dropout, ...}  # lidar
+    online:     {rate, map_resolution, horizon, timeout, candidates}   # planner.kind: online
     gcs:        {GcsConfig fields}   # regions and GCS settings of planner.kind: gcs
     trajectory: {kind, average_speed, max_acceleration, speed_reduction}   # kind: quintic or min_snap
     min_snap:   {degree, solver, time_allocation, ...}   # MinSnapSettings of trajectory.kind: min_snap
@@ -63,7 +65,8 @@ from quad_drake.limits import (MAX_FLIGHT_DURATION_S, MAX_LOG_SAMPLES, check_cle
                                check_reference_duration, min_reference_duration)
 from quad_drake.params import AeroConfig, QuadrotorParams
 from quad_drake.estimation import EstimatorConfig
-from quad_drake.sensors.config import ImuConfig, MocapConfig
+from quad_drake.sensors.config import ImuConfig, MocapConfig, RangeSensorConfig
+from quad_drake.planning.online_config import OnlinePlannerConfig
 from quad_drake.plant import PLANT_MODELS
 from quad_drake.recording import RECORDINGS
 from quad_drake.planning.gcs import GcsConfig
@@ -155,6 +158,9 @@ class Scenario:
     yaw: float = 0.0  # rad, constant yaw reference for the whole flight
     planner: PlannerConfig = field(default_factory=PlannerConfig)  # grid Dijkstra settings
     gcs: GcsConfig = field(default_factory=GcsConfig)  # planner.kind: gcs settings
+    # planner.kind: online: the lidar that maps the forest in flight, and the replanner
+    sensor: RangeSensorConfig = field(default_factory=RangeSensorConfig)
+    online: OnlinePlannerConfig = field(default_factory=OnlinePlannerConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # kind and limits
     min_snap: MinSnapSettings = field(default_factory=MinSnapSettings)  # trajectory.kind: min_snap
     # OS4 by default; ``vehicle: NAME`` is an identified airframe (quad_drake.airframes)
@@ -203,6 +209,13 @@ class Scenario:
         if self.planner.kind == "gcs" and self.trajectory.kind != "quintic":
             raise ConfigError(f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
                               f"with planner.kind = 'gcs': GCS plans the trajectory itself")
+        self.sensor.validate(name="sensor")
+        self.online.validate(name="online")
+        if self.planner.kind == "online" and self.trajectory.kind != "quintic":
+            raise ConfigError(f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
+                              f"with planner.kind = 'online': the online planner makes its own "
+                              f"trajectories (at trajectory.average_speed and "
+                              f"max_acceleration)")
         try:
             self.vehicle.validate()
         except ConfigError as e:

@@ -14,7 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.analysis import (ApplySimulatorConfig, Simulator, SimulatorConfig,
+                                      SimulatorStatus)
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOutput,
                                         TrajectorySource)
@@ -61,7 +62,7 @@ class TrackingLoop:
 
     plant: QuadrotorPlant
     controller: IntegralBacksteppingController
-    reference_source: TrajectorySource
+    reference_source: TrajectorySource  # or a PlannedTrajectorySource (online planning)
     # name -> the output port each logged signal comes from ("state": the plant's).
     log_ports: dict = field(default_factory=dict)
     log_period: float = 0.01  # s, the period the logs are sampled at
@@ -82,6 +83,12 @@ class TrackingLoop:
     observer: ExternalAccelerationObserver | None = None
     # Fed by the IMU and the mocap; the controller reads it (estimator.feeds_controller).
     estimator: ErrorStateEkf | None = None
+
+    @property
+    def reference_port(self):
+        """The reference source's position, velocity, acceleration output (9)."""
+        return getattr(self.reference_source, "reference_output_port", None) or \
+            self.reference_source.get_output_port()
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -166,7 +173,7 @@ def _jerk_and_snap(trajectory: PiecewisePolynomial) -> PiecewisePolynomial:
     return jerk
 
 
-def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomial,
+def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomial | None,
                       yaw: float = 0.0, params: QuadrotorParams | None = None,
                       gains: BacksteppingGains | None = None,
                       plant_params: QuadrotorParams | None = None,
@@ -175,13 +182,18 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
                       log_period: float = 0.01, backend: str = "modular",
                       recording: str = "steps", controller=None,
                       aero: bool = False, sensors: Sensors | None = None,
-                      estimator: EstimatorConfig | None = None) -> TrackingLoop:
+                      estimator: EstimatorConfig | None = None,
+                      reference_source=None) -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
         derivatives feed the controller (and its third and fourth the flatness
         feed-forward when the gains use it). Past its end the reference holds
-        its end values and jerk and snap are zero.
+        its end values and jerk and snap are zero. None with ``reference_source``.
+    reference_source: instead of a fixed trajectory, a system with the outputs
+        reference_output_port (9), jerk_snap_output_port (6), crackle_output_port (3),
+        and the attributes start_position [m] and duration [s] (the longest it plays:
+        the gusts are drawn for it), e.g. the online planner's PlannedTrajectorySource.
     yaw: constant yaw reference [rad].
     params: the controller's vehicle model; plant_params: the simulated
         vehicle (default: the same, i.e. no model mismatch).
@@ -252,8 +264,15 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     if recording not in RECORDINGS:
         raise ValueError(f"recording = {recording!r}: valid recordings are "
                          f"{', '.join(RECORDINGS)}")
-    ref = builder.AddNamedSystem("trajectory_source",
-                                 TrajectorySource(trajectory, output_derivative_order=2))
+    if reference_source is None:
+        ref = builder.AddNamedSystem("trajectory_source",
+                                     TrajectorySource(trajectory, output_derivative_order=2))
+        start_position = trajectory.value(trajectory.start_time()).ravel()
+        reference_end = trajectory.end_time()
+    else:
+        ref = builder.AddNamedSystem("trajectory_source", reference_source)
+        start_position, reference_end = reference_source.start_position, \
+            reference_source.duration
     yaw_src = builder.AddNamedSystem("yaw_reference", ConstantVectorSource([float(yaw)]))
     loop = TrackingLoop(plant=plant, controller=ctrl, reference_source=ref,
                         controller_state_port=plant.state_output_port,
@@ -277,7 +296,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     if estimator.enabled:
         # It starts where simulate() starts by default: at rest at the reference's start.
         start = np.zeros(12)
-        start[:3] = trajectory.value(trajectory.start_time()).ravel()
+        start[:3] = start_position
         loop.estimator = builder.AddNamedSystem("estimator", ErrorStateEkf(
             estimator, sensors.imu, sensors.mocap, plant_params.gravity, start))
         builder.Connect(loop.imu.imu_output_port, loop.estimator.imu_input_port)
@@ -300,7 +319,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
     bandwidth = (gains or BacksteppingGains()).disturbance_observer_bandwidth
     loop.observer, reference = add_observer(
-        builder, params, bandwidth if controller is None else 0.0, ref.get_output_port(),
+        builder, params, bandwidth if controller is None else 0.0, loop.reference_port,
         # The estimator's bias-corrected accelerometer, or an ideal one: the plant's.
         loop.estimator.specific_force_output_port
         if loop.estimator is not None and estimator.feeds_controller
@@ -308,13 +327,18 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     builder.Connect(reference, ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     needs_crackle = getattr(ctrl, "needs_crackle", False)
-    jerk_snap = (_jerk_and_snap(trajectory) if ctrl.needs_jerk_snap or needs_crackle
-                 else None)
-    if ctrl.needs_jerk_snap:
+    jerk_snap = (_jerk_and_snap(trajectory) if (ctrl.needs_jerk_snap or needs_crackle)
+                 and reference_source is None else None)
+    if reference_source is not None:
+        if ctrl.needs_jerk_snap:
+            builder.Connect(ref.jerk_snap_output_port, ctrl.reference_jerk_snap_input_port)
+        if needs_crackle:
+            builder.Connect(ref.crackle_output_port, ctrl.reference_crackle_input_port)
+    elif ctrl.needs_jerk_snap:
         js = builder.AddNamedSystem("jerk_snap_source", TrajectorySource(
             jerk_snap, output_derivative_order=1))
         builder.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
-    if needs_crackle:
+    if needs_crackle and reference_source is None:
         crackle = builder.AddNamedSystem("crackle_source", TrajectorySource(
             jerk_snap.derivative(2), output_derivative_order=0))
         builder.Connect(crackle.get_output_port(), ctrl.reference_crackle_input_port)
@@ -324,7 +348,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
             np.asarray(disturbance, float))).get_output_port())
     if disturbances.wind.acts_on(plant_params):
         loop.wind = builder.AddNamedSystem("wind", WindForce(disturbances.wind,
-                                                             trajectory.end_time()))
+                                                             reference_end))
         builder.Connect(plant.state_output_port, loop.wind.state_input_port)
         if plant_params.has_aero:
             # The vehicle's aerodynamics see the air: no drag of the wind block's own.
@@ -360,7 +384,7 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(rotor_speeds, plant.rotor_speeds_input_port)
     ports = {
         "state": plant.state_output_port,
-        "reference": ref.get_output_port(),
+        "reference": loop.reference_port,
         "rotor_speeds": ctrl.rotor_speeds_output_port,
         "thrust_and_torques": ctrl.thrust_and_torques_output_port,
         "attitude_reference": ctrl.attitude_reference_output_port,
@@ -379,7 +403,8 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         ports["estimated_state"] = loop.estimator.estimated_state_output_port
     loop.log_ports = ports
     if (fused and loop.wind is None and loop.push is None and loop.sensor is None
-            and loop.imu is None and loop.mocap is None and loop.observer is None):
+            and loop.imu is None and loop.mocap is None and loop.observer is None
+            and reference_source is None):
         # Every logged input is then a function of time: one compiled pass samples them.
         loop.batch_sampler = (plant, plant.output_sampler(trajectory, jerk_snap, yaw,
                                                           disturbance))
@@ -473,7 +498,7 @@ def reason_outside_envelope(x, max_distance, max_speed, bounds):
 
 def _monitor(plant, max_distance: float, max_speed: float, bounds,
              watchdog: Watchdog | None, recorder: StepRecorder | None, progress=None,
-             duration: float = math.inf):
+             duration: float = math.inf, finished=None):
     """A Simulator monitor that records the step (with a recorder), reports progress
     every 0.1 s of simulated time, and fails the run when the vehicle leaves the
     envelope or the integrator stalls (see Watchdog)."""
@@ -536,6 +561,8 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
             # Reported from here, not by stopping the integrator at each 0.1 s.
             next_report = (math.inf if t >= duration
                            else min(0.1 * (math.floor(t / 0.1) + 1), duration))
+        if finished is not None and finished(root_context):
+            return EventStatus.ReachedTermination(None, "finished")
         if watchdog is None:
             return succeeded
         if previous is None:
@@ -567,8 +594,8 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
 def simulate(diagram, loop: TrackingLoop, *, duration: float,
              config: SimulatorConfig | None = None, initial_state=None,
              progress=None, max_distance: float = MAX_DISTANCE, max_speed: float = MAX_SPEED,
-             bounds=None, breakpoints=(), watchdog: Watchdog | None = Watchdog()
-             ) -> tuple[TrackingLogs, dict]:
+             bounds=None, breakpoints=(), watchdog: Watchdog | None = Watchdog(),
+             finished: Callable | None = None) -> tuple[TrackingLogs, dict]:
     """Simulates ``diagram`` (containing ``loop``) from t = 0 to ``duration`` [s].
 
     config: Drake SimulatorConfig (scheme, accuracy, max step); default RK3
@@ -580,13 +607,15 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     breakpoints: times [s] the integrator must stop at, e.g. the edges of a
         force pulse, so that no step straddles a discontinuity of an input.
     watchdog: limits on the integrator's progress (None: no limits).
+    finished: finished(root_context) -> True ends the run early, after the step it is
+        checked at (e.g. an online mission that has arrived and held).
     Raises SimulationError when Drake stops the run, SimulationDiverged (a
     SimulationError) when the state stops being finite or leaves |p| <= max_distance [m], |v| <= max_speed [m/s],
     |pitch| < 90 deg (the Euler plants only), or the box ``bounds`` = (min, max) [m] when given, and
     SimulationStalled (a SimulationError) when the watchdog's limits are hit.
     Every error carries the logs recorded until then.
     Returns (logs, stats) with stats: wall_time [s] (simulation and sampling),
-    steps, realtime_ratio.
+    steps, realtime_ratio, and context (the simulator's final root context).
     Without periodic loggers in ``loop`` (add_tracking_loop's recording="steps")
     every step is recorded and the logs are sampled every ``loop.log_period``
     afterwards (quad_drake.recording); logs.resampled(period) samples the same
@@ -602,7 +631,7 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     context = simulator.get_mutable_context()
     if initial_state is None:
         initial_state = np.zeros(12)
-        initial_state[:3] = loop.reference_source.get_output_port().Eval(
+        initial_state[:3] = loop.reference_port.Eval(
             loop.reference_source.GetMyContextFromRoot(context))[:3]
     plant_context = loop.plant.GetMyMutableContextFromRoot(context)
     # The plant's state comes first; a fused loop's integrals follow it.
@@ -620,7 +649,7 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         state_view=(lambda states: euler_states(states, model)) if model == "quaternion"
         else None)
     simulator.set_monitor(_monitor(loop.plant, max_distance, max_speed, bounds, watchdog,
-                                   recorder, progress, duration))
+                                   recorder, progress, duration, finished))
     # The integrator stops at the breakpoints only.
     stops = {duration} | {float(t) for t in breakpoints if 0 < t < duration}
     start = time.perf_counter()
@@ -628,7 +657,9 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         # Inside the try: the monitor already judges the initial state.
         simulator.Initialize()
         for stop in sorted(stops):
-            simulator.AdvanceTo(stop)
+            status = simulator.AdvanceTo(stop)
+            if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+                break
     except RuntimeError as e:
         logs = _collect(loop, context, recorder)
         message = str(e)
@@ -653,8 +684,10 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     logs = _collect(loop, context, recorder)
     # Sampling the recorded steps is part of the run's cost.
     wall = time.perf_counter() - start
+    simulated = context.get_time()  # below duration when ``finished`` ended the run
     stats = {"wall_time": wall, "steps": simulator.get_integrator().get_num_steps_taken(),
-             "realtime_ratio": duration / wall if wall > 0 else float("inf")}
+             "realtime_ratio": simulated / wall if wall > 0 else float("inf"),
+             "context": context}
     return logs, stats
 
 

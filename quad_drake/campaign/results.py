@@ -40,11 +40,14 @@ __all__ = ["COLUMNS", "OUTCOMES", "CSV_NAME", "MANIFEST_NAME", "format_row", "pa
 #: The CSV columns, in order (lengths m, angles deg, times s).
 COLUMNS = ("run", "seed", "outcome", "success", "collision", "min_clearance_m", "max_error_m",
            "final_error_m", "max_tilt_deg", "saturation_time_s", "wall_time_s",
+           "flight_time_s", "flight_time_ratio", "replans", "replan_time_p99_s",
            "failure_reason")
+#: Columns only some runs fill (planner.kind online: the last three); empty otherwise.
+OPTIONAL = ("flight_time_s", "flight_time_ratio", "replans", "replan_time_p99_s")
 #: A run's outcomes: flown and a success, flown and a failure, not flown for want of a
 #: path, not flown because its drawn scenario is invalid.
 OUTCOMES = ("ok", "failed", "no_path", "invalid_config")
-_INT = ("run", "seed")
+_INT = ("run", "seed", "replans")
 _BOOL = ("success", "collision")
 _TEXT = ("outcome", "failure_reason")
 CSV_NAME = "runs.csv"
@@ -66,7 +69,8 @@ def _format(value) -> str:
 def format_row(row: dict) -> str:
     """One CSV line (with its newline) for a row dict with the keys COLUMNS."""
     buffer = io.StringIO()
-    csv.writer(buffer, lineterminator="\n").writerow([_format(row[c]) for c in COLUMNS])
+    csv.writer(buffer, lineterminator="\n").writerow(
+        [_format(row[c] if c not in OPTIONAL else row.get(c)) for c in COLUMNS])
     return buffer.getvalue()
 
 

@@ -154,7 +154,12 @@ def _fill(row: dict, spec: RunSpec, *, metrics: dict | None = None,
             max_error_m=float(metrics["max_position_error_m"]),
             final_error_m=float(metrics["final_position_error_m"]),
             max_tilt_deg=float(metrics["max_tilt_deg"]),
-            saturation_time_s=float(metrics["saturated_fraction"] * metrics["simulated_time_s"]))
+            saturation_time_s=float(metrics["saturated_fraction"] * metrics["simulated_time_s"]),
+            flight_time_s=float(metrics["flight_time_s"]))
+        if metrics.get("planner") == "online":
+            row.update(flight_time_ratio=metrics["flight_time_ratio"],
+                       replans=int(metrics["replans"]),
+                       replan_time_p99_s=metrics["replan_time_s"]["p99"])
     return row
 
 
@@ -188,7 +193,8 @@ def run_batch(spec: RunSpec, runs: list[int]) -> list[dict]:
     for row in rows:
         try:
             scenario = _draw(spec, row)
-            if scenario.backend == "batched":
+            # An online mission's planner is its own: it flies alone, on the fused loop.
+            if scenario.backend == "batched" and scenario.planner.kind != "online":
                 together.append((row, scenario))
             else:
                 _fill(row, spec, metrics=fly(scenario).metrics)

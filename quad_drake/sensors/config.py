@@ -11,7 +11,7 @@ from quad_drake.config import ConfigError, check_finite, check_integer, check_no
     check_positive
 from quad_drake.limits import MAX_SENSOR_RATE_HZ
 
-__all__ = ["ImuConfig", "MocapConfig", "Sensors"]
+__all__ = ["ImuConfig", "MocapConfig", "Sensors", "RangeSensorConfig", "MAX_RANGE_RAYS"]
 
 
 def _check_rate(name: str, rate) -> None:
@@ -115,3 +115,69 @@ class Sensors:
         self.imu.validate()
         self.mocap.validate()
         return self
+
+
+#: Most rays one scan may cast (each is tested against every obstacle).
+MAX_RANGE_RAYS = 20000
+
+
+@dataclass
+class RangeSensorConfig:
+    """A scanning lidar at the vehicle's centre, fixed to the body (the scenario's
+    ``sensor:`` block; used by ``planner.kind: online``).
+
+    Rays fan out in the body frame over ``horizontal_fov`` (centred on body x) in
+    ``horizontal_resolution`` steps and over ``vertical_fov`` (centred on the body's
+    x-y plane) in ``vertical_resolution`` steps. Each scan, taken every 1/rate s, gives
+    per ray the exact distance to the first surface of a trunk, a box or the ground
+    (z = 0) within ``max_range``, plus Gaussian noise of ``range_std``; a ray returns
+    nothing with probability ``dropout`` (the mapper then learns nothing from it). The
+    defaults are a wide-angle spinning lidar of the Ouster OS0's class (360 x 90 deg; 46
+    beams 2 deg apart, 2 deg in azimuth; 10 m range). A narrow vertical field (a 30 deg
+    VLP-16) cannot see the space just above and below the vehicle, which the planner
+    needs known free (docs/equations.md §17.3).
+    """
+
+    horizontal_fov: float = 360.0  # deg, azimuth span centred on body x
+    horizontal_resolution: float = 2.0  # deg between azimuths
+    vertical_fov: float = 90.0  # deg, elevation span centred on the body x-y plane
+    vertical_resolution: float = 2.0  # deg between elevations
+    max_range: float = 10.0  # m; beyond it a ray returns "nothing within range"
+    rate: float = 10.0  # Hz, scans per second
+    range_std: float = 0.01  # m, Gaussian noise on each range (1 sigma)
+    dropout: float = 0.01  # probability that a ray returns nothing at all
+    seed: int = 0  # the noise's seed (scan k is a function of (seed, k))
+
+    def validate(self, name: str = "sensor") -> "RangeSensorConfig":
+        """Raises ConfigError naming the first bad field; returns self."""
+        _check_rate(name, self.rate)
+        check_positive(name, "horizontal_fov", self.horizontal_fov)
+        if self.horizontal_fov > 360.0:
+            raise ConfigError(f"{name}.horizontal_fov = {self.horizontal_fov!r} deg: at most 360")
+        check_nonnegative(name, "vertical_fov", self.vertical_fov)
+        if self.vertical_fov >= 180.0:
+            raise ConfigError(f"{name}.vertical_fov = {self.vertical_fov!r} deg: must be < 180")
+        check_positive(name, "horizontal_resolution", self.horizontal_resolution)
+        check_positive(name, "vertical_resolution", self.vertical_resolution)
+        check_positive(name, "max_range", self.max_range)
+        check_nonnegative(name, "range_std", self.range_std)
+        check_finite(name, "dropout", self.dropout)
+        if not 0.0 <= self.dropout < 1.0:
+            raise ConfigError(f"{name}.dropout = {self.dropout!r}: a probability in [0, 1)")
+        check_integer(name, "seed", self.seed)
+        rays = self.ray_counts()
+        if rays[0] * rays[1] > MAX_RANGE_RAYS:
+            raise ConfigError(
+                f"{name}: {rays[0]} azimuths x {rays[1]} elevations = {rays[0] * rays[1]} rays "
+                f"per scan (> {MAX_RANGE_RAYS}): use a coarser horizontal_resolution "
+                f"({self.horizontal_resolution!r} deg) or vertical_resolution "
+                f"({self.vertical_resolution!r} deg)")
+        return self
+
+    def ray_counts(self) -> tuple[int, int]:
+        """(azimuths, elevations) of one scan."""
+        full = self.horizontal_fov >= 360.0 - 1e-9
+        h = int(math.floor(self.horizontal_fov / self.horizontal_resolution + 1e-9))
+        h = max(h, 1) if full else h + 1
+        v = int(math.floor(self.vertical_fov / self.vertical_resolution + 1e-9)) + 1
+        return h, v

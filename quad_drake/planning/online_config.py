@@ -1,0 +1,55 @@
+"""The online planner's scenario block (docs/equations.md §17).
+
+No `from __future__ import annotations`: Drake's yaml_load_typed reads the field types at
+run time.
+"""
+
+from dataclasses import dataclass
+
+from quad_drake.config import ConfigError, check_finite, check_positive
+from quad_drake.limits import MAX_SENSOR_RATE_HZ
+
+__all__ = ["OnlinePlannerConfig"]
+
+
+@dataclass
+class OnlinePlannerConfig:
+    """The online planner's settings (the scenario's ``online:`` block; used by
+    ``planner.kind: online``, with the ``sensor:`` block's lidar).
+
+    The planner inflates the map by planner.safety_margin + the vehicle radius + half a
+    map cell's diagonal (map_inflation) and flies trajectory.average_speed and
+    trajectory.max_acceleration.
+    """
+
+    rate: float = 10.0  # Hz, replans per second
+    map_resolution: float = 0.1  # m, the occupancy map's cell edge
+    # m, farthest local goal from the reference position; 0: the sensor's max_range
+    horizon: float = 0.0
+    timeout: float = 60.0  # s of flight after which the mission stops short of the goal
+    candidates: int = 8  # path points tried as local goals per replan, farthest first
+    # The guide search runs on every guide_stride-th map cell per axis (2: 8x fewer cells);
+    # the local goal and the trajectory are checked on the full map.
+    guide_stride: int = 2
+    # m: unknown pockets thinner than this (the gaps between the lidar's beams) count as
+    # free when a trajectory is checked; every obstacle is assumed at least this wide.
+    min_obstacle_size: float = 0.3
+
+    def validate(self, name: str = "online") -> "OnlinePlannerConfig":
+        """Raises ConfigError naming the first bad field; returns self."""
+        check_positive(name, "rate", self.rate)
+        if self.rate > MAX_SENSOR_RATE_HZ:
+            raise ConfigError(f"{name}.rate = {self.rate!r} Hz: at most "
+                              f"{MAX_SENSOR_RATE_HZ:g} Hz")
+        check_positive(name, "map_resolution", self.map_resolution)
+        check_finite(name, "horizon", self.horizon)
+        if self.horizon < 0:
+            raise ConfigError(f"{name}.horizon = {self.horizon!r} m: must be >= 0 (0: the "
+                              f"sensor's max_range)")
+        check_positive(name, "timeout", self.timeout)
+        check_positive(name, "min_obstacle_size", self.min_obstacle_size)
+        for key in ("candidates", "guide_stride"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"{name}.{key} = {value!r}: must be an integer >= 1")
+        return self
