@@ -44,7 +44,8 @@ def _before(f1, g1, f2, g2):
 
 
 @njit(cache=True, nogil=True)
-def _search(flat, shape, start, target, steps, lengths, resolution, six):
+def _search(flat, shape, start, target, steps, lengths, resolution, six, dear, surcharge,
+            weight):
     """(cost, move index per cell: -1 the start or unreached, else the move that reached it)."""
     n = flat.size
     ny, nz = shape[1], shape[2]
@@ -86,7 +87,8 @@ def _search(flat, shape, start, target, steps, lengths, resolution, six):
             neighbour = index + steps[m]
             if taken[neighbour] or not flat[neighbour]:
                 continue
-            candidate = d + lengths[m]
+            candidate = d + (lengths[m] * (1.0 + surcharge) if surcharge and dear[neighbour]
+                             else lengths[m])
             if not candidate < g[neighbour]:
                 continue
             g[neighbour] = candidate
@@ -100,7 +102,7 @@ def _search(flat, shape, start, target, steps, lengths, resolution, six):
                 low, high = min(a, b, e), max(a, b, e)
                 middle = a + b + e - low - high
                 h = resolution * (root3 * low + root2 * (middle - low) + (high - middle))
-            f = candidate + _SHRINK * h
+            f = candidate + weight * h
             if size == keys.shape[0]:
                 keys = np.concatenate((keys, np.empty(size)))
                 costs = np.concatenate((costs, np.empty(size)))
@@ -119,16 +121,29 @@ def _search(flat, shape, start, target, steps, lengths, resolution, six):
 
 
 def grid_astar(free: np.ndarray, start, goal, *, connectivity: int,
-               resolution: float = 1.0) -> tuple[float, np.ndarray]:
+               resolution: float = 1.0, dear: np.ndarray | None = None,
+               surcharge: float = 0.0, heuristic_weight: float = 1.0
+               ) -> tuple[float, np.ndarray]:
     """Shortest path between two cells of a 3-D boolean ``free`` grid (A*).
 
     Same arguments, result and errors as quad_drake.planning.grid_dijkstra
     (3-D grids only): (cost [m], (N, 3) cell path from start to goal).
+    dear: optional bool grid (free's shape): a move into a dear cell costs
+    (1 + ``surcharge``) times its length (surcharge >= 0, so h stays a lower bound).
+    heuristic_weight: f = g + heuristic_weight h; above 1 (weighted A*) far fewer cells
+    are taken and the cost found is within that factor of the optimum (Pohl 1970).
     """
     grid, start, goal, moves = padded_3d_search("grid_astar", free, start, goal, connectivity)
+    if dear is None or not surcharge > 0:
+        flat_dear, surcharge = np.zeros(1, np.bool_), 0.0
+    else:
+        padded = np.zeros(grid.shape, dtype=bool)
+        padded[1:-1, 1:-1, 1:-1] = dear
+        flat_dear = padded.ravel()
     cost, came_by = _search(grid.flat, np.array(grid.shape, np.int64), grid.first, grid.last,
                             grid.steps, move_lengths(moves, resolution), float(resolution),
-                            connectivity == 6)
+                            connectivity == 6, flat_dear, float(surcharge),
+                            _SHRINK * float(heuristic_weight))
     if not np.isfinite(cost):
         raise NoPathError.between(start, goal)
     return float(cost), grid.path(came_by)

@@ -6,7 +6,10 @@ Cells follow quad_drake.planning.grid's convention (cell (i, j, k) is the cube o
 until a ray reaches it; then it holds a log-odds L (an int8, clamped to
 [L_MIN, L_MAX]): every scan adds L_HIT to the cell of each return and L_MISS to every
 other cell a ray crossed (a cell both crossed and hit in one scan counts as hit, as in
-OctoMap). A cell is *occupied* when L > 0, *free* when L < 0.
+OctoMap). A cell is *occupied* when L > 0, *free* when L < 0. The forest is static, so
+an occupied cell stays occupied: misses never clear it (the rays that graze a trunk
+cross the cells its surface cuts without hitting it there; clearing them would open
+holes in the trunk).
 
 Two inflated views answer the planner's questions:
 
@@ -136,6 +139,9 @@ def _integrate(logodds, occupied_near, ball, origin, resolution, ground, sensor,
         flat = touched[m]
         old = flat_l[flat]
         was_occupied = old != UNKNOWN and old > 0
+        if was_occupied:
+            mark[flat] = 0
+            continue  # a static forest: a hit cell stays occupied
         base = 0 if old == UNKNOWN else old
         new = base + (L_HIT if mark[flat] == 2 else L_MISS)
         new = min(max(new, L_MIN), L_MAX)

@@ -37,7 +37,7 @@ from pydrake.systems.framework import LeafSystem
 from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.dijkstra import NoPathError
 from quad_drake.planning.online_config import OnlinePlannerConfig
-from quad_drake.planning.occupancy import OccupancyMap, points_safe, segment_safe
+from quad_drake.planning.occupancy import UNKNOWN, OccupancyMap, points_safe, segment_safe
 from quad_drake.trajectory.continuation import RestSegment, allocate_rest_segment
 
 __all__ = ["OnlinePlannerConfig", "OccupancyMapper", "RecedingHorizonPlanner", "Replan",
@@ -76,6 +76,7 @@ class OccupancyMapper(LeafSystem):
         LeafSystem.__init__(self)
         initial = OccupancyMap(bounds.min, bounds.max, resolution, inflation,
                                min_obstacle_size)
+        _warm_up()
         initial.clear_ball(start)
         self.num_rays = int(num_rays)
         self.scan_input_port = self.DeclareVectorInputPort("scan", 3 + 4 * self.num_rays)
@@ -109,6 +110,8 @@ class PlannerState:
 
     active: RestSegment
     replans: tuple = ()
+    # Guide cells (stride grid) closed to the search: where it stood still, blocked.
+    blocked: tuple = ()
     # The trajectories in effect, (start time [s], segment): the flown reference.
     history: tuple = field(default=())
 
@@ -189,23 +192,32 @@ class RecedingHorizonPlanner(LeafSystem):
         t = context.get_time()
         current = self.planner_state(context)
         occupancy: OccupancyMap = self.map_input_port.Eval(context)
-        outcome, segment, guide = self.plan(occupancy, current.active, t)
+        outcome, segment, guide, block = self.plan(occupancy, current.active, t,
+                                                   current.blocked)
         wall = time.perf_counter() - start_wall
         history = current.history + ((t, segment),) if segment is not None else current.history
         record = Replan(time=t, wall_time=wall, outcome=outcome, segment=segment, guide=guide)
         state.get_mutable_abstract_state(int(self._state)).set_value(PlannerState(
             active=segment if segment is not None else current.active,
-            replans=current.replans + (record,), history=history))
+            replans=current.replans + (record,), history=history,
+            blocked=current.blocked + ((block,) if block is not None else ())))
 
-    def plan(self, occupancy: OccupancyMap, active: RestSegment, t: float):
-        """(outcome, new segment or None, guide path or None) at time t [s]."""
+    def plan(self, occupancy: OccupancyMap, active: RestSegment, t: float,
+             blocked: tuple = ()):
+        """(outcome, new segment or None, guide path or None, guide cell to block or None)
+        at time t [s].
+
+        A vehicle at rest whose guide leads nowhere safe would wait there for good (its
+        scans no longer change): the guide's first point beyond the safe part is then
+        closed to later searches, which look for another way.
+        """
         if (np.linalg.norm(active.end_point - self.goal) < 1e-9
                 and self._still_safe(occupancy, active, t)):
-            return "arrived", None, None  # the trajectory in effect ends at the goal
+            return "arrived", None, None, None  # the trajectory in effect ends at the goal
         state = active.derivatives(t, order=3)
-        guide = self._guide(occupancy, state[0])
+        guide = self._guide(occupancy, state[0], blocked)
         if guide is None:
-            return "kept", None, None
+            return "kept", None, None, None
         args = occupancy.safety_args()
         picks = np.empty(self.config.candidates, np.int64)
         found = _farthest_visible(*args, np.ascontiguousarray(state[0]), guide, self.horizon,
@@ -217,15 +229,26 @@ class RecedingHorizonPlanner(LeafSystem):
             segment = allocate_rest_segment(t, state, end, average_speed=self.average_speed,
                                             max_acceleration=self.max_acceleration)
             if self._segment_safe(occupancy, segment, t, args):
-                return "new", segment, guide
-        return "kept", None, guide
+                return "new", segment, guide, None
+        block = None
+        if t >= active.end_time:  # at rest, and no way on along this guide
+            beyond = guide[min(picks[0] + 1 if found else 1, len(guide) - 1)]
+            block = tuple(int(v) for v in np.rint(
+                (beyond - occupancy.origin) / (occupancy.resolution * self.config.guide_stride)))
+        return "kept", None, guide, block
 
-    def _guide(self, occupancy: OccupancyMap, position) -> np.ndarray | None:
+    def _guide(self, occupancy: OccupancyMap, position, blocked=()) -> np.ndarray | None:
         """The A* path (K, 3) [m] from ``position`` to the goal on the traversable grid
         (every guide_stride-th cell), starting at ``position`` and ending at the goal; None
         without one."""
         stride = self.config.guide_stride
+        # Every stride-th cell: a passage a single map cell wide may be missed (the guide
+        # goes round), never invented.
         free = np.ascontiguousarray(occupancy.traversable[::stride, ::stride, ::stride])
+        unknown = occupancy.logodds[::stride, ::stride, ::stride] == UNKNOWN
+        for cell_index in blocked:
+            lo = np.maximum(np.asarray(cell_index) - 1, 0)
+            free[lo[0]:cell_index[0] + 2, lo[1]:cell_index[1] + 2, lo[2]:cell_index[2] + 2] = False
         step = occupancy.resolution * stride
 
         def cell(p):
@@ -235,7 +258,9 @@ class RecedingHorizonPlanner(LeafSystem):
         if start is None or goal is None:
             return None
         try:
-            _, cells = grid_astar(free, start, goal, connectivity=26, resolution=step)
+            _, cells = grid_astar(free, start, goal, connectivity=26, resolution=step,
+                                  dear=unknown, surcharge=self.config.unknown_surcharge,
+                                  heuristic_weight=self.config.guide_heuristic_weight)
         except NoPathError:
             return None
         path = occupancy.origin + step * cells.astype(float)
@@ -254,6 +279,18 @@ class RecedingHorizonPlanner(LeafSystem):
 
     def _still_safe(self, occupancy: OccupancyMap, segment: RestSegment, t: float) -> bool:
         return self._segment_safe(occupancy, segment, t, occupancy.safety_args())
+
+
+def _warm_up() -> None:
+    """Compiles (or loads) the mapping and planning kernels on a tiny map, before a
+    simulation starts: a first compile inside it would stall the integrator's watchdog."""
+    tiny = OccupancyMap([0.0, 0.0, 0.0], [1.0, 1.0, 1.0], 0.25, 0.3)
+    tiny.integrate([0.5, 0.5, 0.5], np.array([[0.9, 0.5, 0.5, 1.0], [0.1, 0.5, 0.5, 0.0]]))
+    path = np.array([[0.5, 0.5, 0.5], [0.75, 0.5, 0.5]])
+    _farthest_visible(*tiny.safety_args(), path[0], path, 1.0, 1, np.empty(1, np.int64))
+    free = np.ones((2, 2, 2), bool)
+    grid_astar(free, (0, 0, 0), (1, 1, 1), connectivity=26, dear=free, surcharge=1.0,
+               heuristic_weight=2.0)
 
 
 def _inside(grid: np.ndarray, index) -> bool:

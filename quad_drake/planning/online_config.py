@@ -31,6 +31,13 @@ class OnlinePlannerConfig:
     # The guide search runs on every guide_stride-th map cell per axis (2: 8x fewer cells);
     # the local goal and the trajectory are checked on the full map.
     guide_stride: int = 2
+    # Unknown cells count as free for the guide search, at (1 + this) times a move's length:
+    # of two routes it prefers the one through space already seen unless the other is much
+    # shorter, and it does not climb over trunks whose tops it has not seen.
+    unknown_surcharge: float = 0.5
+    # The guide's A* weighs its distance-to-goal bound by this (weighted A*): 1 is optimal,
+    # larger takes far fewer cells for a guide at most that factor longer.
+    guide_heuristic_weight: float = 1.3
     # m: unknown pockets thinner than this (the gaps between the lidar's beams) count as
     # free when a trajectory is checked; every obstacle is assumed at least this wide.
     min_obstacle_size: float = 0.3
@@ -48,6 +55,14 @@ class OnlinePlannerConfig:
                               f"sensor's max_range)")
         check_positive(name, "timeout", self.timeout)
         check_positive(name, "min_obstacle_size", self.min_obstacle_size)
+        check_finite(name, "guide_heuristic_weight", self.guide_heuristic_weight)
+        if self.guide_heuristic_weight < 1:
+            raise ConfigError(f"{name}.guide_heuristic_weight = "
+                              f"{self.guide_heuristic_weight!r}: must be >= 1")
+        check_finite(name, "unknown_surcharge", self.unknown_surcharge)
+        if self.unknown_surcharge < 0:
+            raise ConfigError(f"{name}.unknown_surcharge = {self.unknown_surcharge!r}: must "
+                              f"be >= 0")
         for key in ("candidates", "guide_stride"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

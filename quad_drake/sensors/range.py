@@ -146,6 +146,8 @@ class RangeSensor(LeafSystem):
         self.config = config.validate()
         self.directions = ray_directions(config)
         self.trees, self.boxes = obstacle_arrays(world)
+        # Compiled (or loaded) now, not inside the first scan of a simulation.
+        cast_rays(np.zeros(3), self.directions[:1].copy(), 1.0, self.trees, self.boxes)
         n = len(self.directions)
         self.num_rays = n
         initial = np.zeros(3 + 4 * n + 1)
