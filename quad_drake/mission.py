@@ -184,7 +184,8 @@ def _add_online_systems(builder: DiagramBuilder, scenario: ResolvedScenario) -> 
     sensor = builder.AddNamedSystem("range_sensor", RangeSensor(sensor_config, scenario.world))
     mapper = builder.AddNamedSystem("occupancy_mapper", OccupancyMapper(
         scenario.world.bounds, online.map_resolution, inflation, sensor.num_rays,
-        1.0 / sensor_config.rate, scenario.start, min_obstacle_size=online.min_obstacle_size))
+        1.0 / sensor_config.rate, scenario.start, min_obstacle_size=online.min_obstacle_size,
+        guide_clearance=online.guide_clearance))
     planner = builder.AddNamedSystem("online_planner", RecedingHorizonPlanner(
         online, scenario.start, scenario.goal,
         average_speed=scenario.trajectory.average_speed,

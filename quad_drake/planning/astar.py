@@ -122,8 +122,8 @@ def _search(flat, shape, start, target, steps, lengths, resolution, six, dear, s
 
 def grid_astar(free: np.ndarray, start, goal, *, connectivity: int,
                resolution: float = 1.0, dear: np.ndarray | None = None,
-               surcharge: float = 0.0, heuristic_weight: float = 1.0
-               ) -> tuple[float, np.ndarray]:
+               surcharge: float = 0.0, heuristic_weight: float = 1.0,
+               vertical_weight: float = 1.0) -> tuple[float, np.ndarray]:
     """Shortest path between two cells of a 3-D boolean ``free`` grid (A*).
 
     Same arguments, result and errors as quad_drake.planning.grid_dijkstra
@@ -132,6 +132,8 @@ def grid_astar(free: np.ndarray, start, goal, *, connectivity: int,
     (1 + ``surcharge``) times its length (surcharge >= 0, so h stays a lower bound).
     heuristic_weight: f = g + heuristic_weight h; above 1 (weighted A*) far fewer cells
     are taken and the cost found is within that factor of the optimum (Pohl 1970).
+    vertical_weight: a move's length counts its z component this many times (>= 1, so h
+    stays a lower bound): climbing costs more than flying level.
     """
     grid, start, goal, moves = padded_3d_search("grid_astar", free, start, goal, connectivity)
     if dear is None or not surcharge > 0:
@@ -141,7 +143,8 @@ def grid_astar(free: np.ndarray, start, goal, *, connectivity: int,
         padded[1:-1, 1:-1, 1:-1] = dear
         flat_dear = padded.ravel()
     cost, came_by = _search(grid.flat, np.array(grid.shape, np.int64), grid.first, grid.last,
-                            grid.steps, move_lengths(moves, resolution), float(resolution),
+                            grid.steps, move_lengths(moves * np.array([1, 1, vertical_weight]),
+                                                     resolution), float(resolution),
                             connectivity == 6, flat_dear, float(surcharge),
                             _SHRINK * float(heuristic_weight))
     if not np.isfinite(cost):

@@ -83,8 +83,8 @@ def _touch(mark, touched, count, cell, nx, ny, nz, value):
 
 
 @njit(cache=True, nogil=True)
-def _integrate(logodds, occupied_near, ball, origin, resolution, ground, sensor, rays,
-               mark, touched):
+def _integrate(logodds, occupied_near, ball, occupied_wide, wide_ball, origin, resolution,
+               ground, sensor, rays, mark, touched):
     """Adds one scan; returns the number of cells it changed. mark (flat int8 scratch,
     zero on entry and exit) and touched (flat int64 scratch) are the map's."""
     nx, ny, nz = logodds.shape
@@ -153,6 +153,7 @@ def _integrate(logodds, occupied_near, ball, origin, resolution, ground, sensor,
             j = (flat // nz) % ny
             i = flat // (ny * nz)
             _spread(occupied_near, ball, i, j, k, 1 if occupied else -1)
+            _spread(occupied_wide, wide_ball, i, j, k, 1 if occupied else -1)
     return count
 
 
@@ -248,7 +249,7 @@ class OccupancyMap:
     """
 
     def __init__(self, bounds_min, bounds_max, resolution: float, inflation: float,
-                 min_obstacle_size: float = 0.3):
+                 min_obstacle_size: float = 0.3, wide_inflation: float = 0.0):
         lo, hi = np.asarray(bounds_min, float), np.asarray(bounds_max, float)
         self.origin = lo
         self.resolution = float(resolution)
@@ -264,6 +265,18 @@ class OccupancyMap:
                 f"coarser map resolution")
         self.logodds = np.full(self.shape, UNKNOWN, dtype=np.int8)
         self.occupied_near = np.zeros(self.shape, dtype=np.uint16)
+        # Occupied cells within wide_inflation (0: none counted), for a guide that keeps
+        # away from the obstacles.
+        self.wide_inflation = float(wide_inflation)
+        self.wide_ball = (ball_offsets(wide_inflation, resolution) if wide_inflation > 0
+                          else np.zeros((0, 3), np.int64))
+        if len(self.wide_ball) > MAX_BALL_CELLS:
+            raise ConfigError(
+                f"online.map_resolution = {resolution!r} m: the guide's clearance ball of "
+                f"{wide_inflation:.3g} m spans {len(self.wide_ball)} cells (> "
+                f"{MAX_BALL_CELLS}): use a coarser map resolution or a smaller "
+                f"online.guide_clearance")
+        self.occupied_wide = np.zeros(self.shape, dtype=np.uint16)
         self.scans = 0
         self._scratch()
 
@@ -278,6 +291,7 @@ class OccupancyMap:
         other.__dict__.update(self.__dict__)
         other.logodds = self.logodds.copy()
         other.occupied_near = self.occupied_near.copy()
+        other.occupied_wide = self.occupied_wide.copy()
         return other
 
     def copy(self) -> "OccupancyMap":
@@ -300,9 +314,9 @@ class OccupancyMap:
         rays = np.ascontiguousarray(rays, dtype=float).reshape(-1, 4)
         ground = 0.5 * self.resolution
         self.scans += 1
-        return int(_integrate(self.logodds, self.occupied_near, self.ball, self.origin,
-                              self.resolution, ground, np.asarray(sensor, float), rays,
-                              self._mark, self._touched))
+        return int(_integrate(self.logodds, self.occupied_near, self.ball, self.occupied_wide,
+                              self.wide_ball, self.origin, self.resolution, ground,
+                              np.asarray(sensor, float), rays, self._mark, self._touched))
 
     @property
     def known(self) -> np.ndarray:

@@ -72,10 +72,11 @@ class OccupancyMapper(LeafSystem):
 
     def __init__(self, bounds, resolution: float, inflation: float, num_rays: int,
                  period: float, start, *, min_obstacle_size: float = 0.3,
-                 offset: float | None = None):
+                 guide_clearance: float = 0.0, offset: float | None = None):
         LeafSystem.__init__(self)
         initial = OccupancyMap(bounds.min, bounds.max, resolution, inflation,
-                               min_obstacle_size)
+                               min_obstacle_size,
+                               inflation + guide_clearance if guide_clearance > 0 else 0.0)
         _warm_up()
         initial.clear_ball(start)
         self.num_rays = int(num_rays)
@@ -245,7 +246,10 @@ class RecedingHorizonPlanner(LeafSystem):
         # Every stride-th cell: a passage a single map cell wide may be missed (the guide
         # goes round), never invented.
         free = np.ascontiguousarray(occupancy.traversable[::stride, ::stride, ::stride])
-        unknown = occupancy.logodds[::stride, ::stride, ::stride] == UNKNOWN
+        # Dear: unknown, or within guide_clearance of the inflated obstacles, so the guide
+        # keeps to the middle of a gap, where the local goals can be safe.
+        dear = ((occupancy.logodds[::stride, ::stride, ::stride] == UNKNOWN)
+                | (occupancy.occupied_wide[::stride, ::stride, ::stride] > 0))
         for cell_index in blocked:
             lo = np.maximum(np.asarray(cell_index) - 1, 0)
             free[lo[0]:cell_index[0] + 2, lo[1]:cell_index[1] + 2, lo[2]:cell_index[2] + 2] = False
@@ -259,8 +263,9 @@ class RecedingHorizonPlanner(LeafSystem):
             return None
         try:
             _, cells = grid_astar(free, start, goal, connectivity=26, resolution=step,
-                                  dear=unknown, surcharge=self.config.unknown_surcharge,
-                                  heuristic_weight=self.config.guide_heuristic_weight)
+                                  dear=dear, surcharge=self.config.unknown_surcharge,
+                                  heuristic_weight=self.config.guide_heuristic_weight,
+                                  vertical_weight=self.config.vertical_weight)
         except NoPathError:
             return None
         path = occupancy.origin + step * cells.astype(float)
@@ -290,7 +295,8 @@ def _warm_up() -> None:
     _farthest_visible(*tiny.safety_args(), path[0], path, 1.0, 1, np.empty(1, np.int64))
     free = np.ones((2, 2, 2), bool)
     grid_astar(free, (0, 0, 0), (1, 1, 1), connectivity=26, dear=free, surcharge=1.0,
-               heuristic_weight=2.0)
+               heuristic_weight=2.0, vertical_weight=2.0)
+
 
 
 def _inside(grid: np.ndarray, index) -> bool:

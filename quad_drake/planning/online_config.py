@@ -38,6 +38,12 @@ class OnlinePlannerConfig:
     # The guide's A* weighs its distance-to-goal bound by this (weighted A*): 1 is optimal,
     # larger takes far fewer cells for a guide at most that factor longer.
     guide_heuristic_weight: float = 1.3
+    # m beyond the map's inflation where the guide pays the surcharge too: it keeps to the
+    # middle of gaps, where a trajectory's end can be safe.
+    guide_clearance: float = 0.3
+    # A guide move's vertical component counts this many times: climbing over unseen
+    # treetops is dearer than going round.
+    vertical_weight: float = 2.0
     # m: unknown pockets thinner than this (the gaps between the lidar's beams) count as
     # free when a trajectory is checked; every obstacle is assumed at least this wide.
     min_obstacle_size: float = 0.3
@@ -59,6 +65,14 @@ class OnlinePlannerConfig:
         if self.guide_heuristic_weight < 1:
             raise ConfigError(f"{name}.guide_heuristic_weight = "
                               f"{self.guide_heuristic_weight!r}: must be >= 1")
+        check_finite(name, "guide_clearance", self.guide_clearance)
+        if self.guide_clearance < 0:
+            raise ConfigError(f"{name}.guide_clearance = {self.guide_clearance!r} m: must "
+                              f"be >= 0")
+        check_finite(name, "vertical_weight", self.vertical_weight)
+        if self.vertical_weight < 1:
+            raise ConfigError(f"{name}.vertical_weight = {self.vertical_weight!r}: must "
+                              f"be >= 1")
         check_finite(name, "unknown_surcharge", self.unknown_surcharge)
         if self.unknown_surcharge < 0:
             raise ConfigError(f"{name}.unknown_surcharge = {self.unknown_surcharge!r}: must "

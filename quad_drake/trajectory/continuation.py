@@ -109,21 +109,21 @@ class RestSegment:
 
 
 def allocate_rest_segment(t0: float, state, end, *, average_speed: float,
-                          max_acceleration: float, max_tries: int = 12) -> RestSegment:
-    """A RestSegment from ``state`` to rest at ``end``: the duration starts at the path's
-    length / average_speed [m/s] (and never below what stopping from the current speed
-    takes at max_acceleration [m/s^2]) and grows by 20 % until the sampled peak
-    acceleration is within ``max_acceleration`` (at most ``max_tries`` times)."""
+                          max_acceleration: float, max_tries: int = 30) -> RestSegment:
+    """A RestSegment from ``state`` to rest at ``end``: the duration starts at the
+    straight distance / average_speed [m/s] (at least what stopping from the current
+    speed takes at max_acceleration [m/s^2], and 0.1 s) and grows by 10 % until the
+    sampled peak acceleration is within ``max_acceleration`` (at most ``max_tries``
+    times): the shortest such duration, as the quintics' 80 % loop seeks."""
     s = np.asarray(state, dtype=float).reshape(4, 3)
     length = float(np.linalg.norm(np.asarray(end, float) - s[0]))
     speed = float(np.linalg.norm(s[1]))
-    T = max(length / average_speed, 2.0 * speed / max_acceleration,
-            math.sqrt(5.77 * length / max_acceleration), 0.1)
+    T = max(length / average_speed, speed / max_acceleration, 0.1)
     segment = RestSegment.to_rest(t0, s, end, T)
     for _ in range(max_tries):
         if segment.max_norms()[1] <= max_acceleration:
             break
-        T *= 1.2
+        T *= 1.1
         segment = RestSegment.to_rest(t0, s, end, T)
     return segment
 
