@@ -371,7 +371,7 @@ def _online_flight(mission: MissionDiagram, logs: TrackingLogs, stats: dict):
         position=executed_reference(state.history, end),
         known_map_flight_time_s=None if known is None else float(known.total_duration),
         scans=occupancy.scans, occupied_cells=int(occupancy.occupied.sum()),
-        known_cells=int(occupancy.known.sum()))
+        known_cells=int(occupancy.known.sum()), occupied_points=occupancy.occupied_points())
 
 
 def _max_body_rate(logs: TrackingLogs) -> float:
@@ -592,12 +592,14 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
                             waypoints=plan.waypoints, goal=np.asarray(scenario.goal, float),
                             vehicle_radius=scenario.vehicle.vehicle_radius,
                             **({"gcs_path": plan.sampled_path()} if gcs else
-                               {"raw_path": plan.raw_path}))
+                               {"raw_path": plan.raw_path}), **_online_arrays(plan))
     for name, fig in flight_figures(result).items():
         written[name] = save_figure(fig, out / FILES[name])
     mission = result.mission
     if replay and mission is not None and mission.visualizer is not None:
-        from quad_drake.visualization.replay import write_replay_html
+        from quad_drake.visualization.replay import draw_online_plan, write_replay_html
+        if scenario.planner.kind == "online":
+            draw_online_plan(mission.meshcat, plan)
         written["replay"] = write_replay_html(mission.meshcat, mission.visualizer,
                                               out / "replay.html", trail=logs.state[:3])
     if diagram_graph and mission is not None:
@@ -608,6 +610,17 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
         for key, path in write_diagram_graph(diagram, out, "mission_diagram").items():
             written[f"diagram_{key}"] = path
     return written
+
+
+def _online_arrays(plan) -> dict[str, np.ndarray]:
+    """flight.npz's online-planning arrays: the final map's occupied cells [m], every
+    replan's time and computation [s], each handed-over trajectory's rest point [m]."""
+    if not hasattr(plan, "replans"):
+        return {}
+    return {"map_occupied_points": plan.occupied_points,
+            "replan_times": np.array([r.time for r in plan.replans]),
+            "replan_wall_times": np.array([r.wall_time for r in plan.replans]),
+            "trajectory_ends": plan.waypoints}
 
 
 def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:

@@ -339,6 +339,35 @@ class Scenario:
                 f"(vehicle.max_rotor_speed {v.max_rotor_speed:g} rad/s)")
 
 
+    def _check_online_work(self) -> None:
+        """planner.kind online: the map's cells, its inflation balls and the flight's
+        longest duration stay within quad_drake.limits."""
+        from quad_drake.planning.occupancy import MAX_BALL_CELLS
+        from quad_drake.planning.online import map_inflation
+        online = self.online
+        check_grid_size(self.world, online.map_resolution, field="online.map_resolution")
+        inflation = map_inflation(self.vehicle.vehicle_radius + self.planner.safety_margin,
+                                  online.map_resolution)
+        for what, radius in (("the map's inflation", inflation),
+                             ("the guide's clearance", inflation + online.guide_clearance)):
+            cells = 4.19 * (radius / online.map_resolution + 1) ** 3  # a ball's cells, at most
+            if cells > MAX_BALL_CELLS:
+                raise ConfigError(
+                    f"online.map_resolution = {online.map_resolution!r} m: {what} "
+                    f"({radius:.4g} m) spans up to {cells:.3g} cells (> {MAX_BALL_CELLS}): use "
+                    f"a coarser map resolution" + (" or a smaller online.guide_clearance"
+                                                   if "guide" in what else ""))
+        if online.timeout + self.hold_time > MAX_FLIGHT_DURATION_S:
+            raise ConfigError(
+                f"online.timeout = {online.timeout!r} s: with hold_time = {self.hold_time!r} s "
+                f"the flight may last more than {MAX_FLIGHT_DURATION_S:g} s")
+        samples = (online.timeout + self.hold_time) / self.output.log_period
+        if samples > MAX_LOG_SAMPLES:
+            raise ConfigError(
+                f"output.log_period = {self.output.log_period!r} s: an online flight of up to "
+                f"online.timeout = {online.timeout!r} s + hold_time = {self.hold_time!r} s "
+                f"would log {samples:.3g} samples, above the limit of {MAX_LOG_SAMPLES:.0e}")
+
     def _check_bounded_work(self) -> None:
         """The run's unavoidable work must stay within quad_drake.limits (before any of it).
 
@@ -373,6 +402,8 @@ class Scenario:
         if traj.kind == "min_snap" and not gcs:
             check_clearance_samples(shortest / self.min_snap.clearance_period,
                                     period=self.min_snap.clearance_period, duration=shortest)
+        if self.planner.kind == "online":
+            self._check_online_work()
         samples = (shortest + self.hold_time) / self.output.log_period
         if samples > MAX_LOG_SAMPLES:
             raise ConfigError(

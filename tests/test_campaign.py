@@ -212,7 +212,8 @@ def test_rows_round_trip_exactly_and_a_partial_last_line_is_dropped(tmp_path):
     row = dict(run=3, seed=2 ** 64 - 1, outcome="failed", success=False, collision=None,
                min_clearance_m=0.1 + 0.2, max_error_m=np.float64(1e-300), final_error_m=1 / 3,
                max_tilt_deg=5.0, saturation_time_s=0.0, wall_time_s=2.5,
-               failure_reason='error: ValueError: "a, b"\nline two')
+               flight_time_s=12.5, flight_time_ratio=None, replans=7,
+               replan_time_p99_s=0.0125, failure_reason='error: ValueError: "a, b"\nline two')
     line = format_row(row)
     assert line.count("\n") == 1
     back = parse_row(line)

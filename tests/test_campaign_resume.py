@@ -19,9 +19,9 @@ WALL = scenario_texts.WALL + "planner: {resolution: 0.5}\n"
 #: Rows of runs 0, 2 and 5 as a campaign interrupted out of order left them;
 #: their made-up values (a success on a wall) show they are kept, not flown again.
 FINISHED = {
-    0: "0,11,ok,true,false,0.5,0.01,0.002,4.0,0.0,1.5,\n",
-    2: "2,22,ok,true,false,0.25,0.02,0.003,5.0,0.0,2.5,\n",
-    5: "5,55,failed,false,true,0.0,0.03,0.004,6.0,0.1,3.5,collision\n",
+    0: "0,11,ok,true,false,0.5,0.01,0.002,4.0,0.0,1.5,9.5,,,,\n",
+    2: "2,22,ok,true,false,0.25,0.02,0.003,5.0,0.0,2.5,9.5,,,,\n",
+    5: "5,55,failed,false,true,0.0,0.03,0.004,6.0,0.1,3.5,9.5,,,,collision\n",
 }
 
 

@@ -193,6 +193,7 @@ def run(args) -> int:
     stderr and returns 2.
     """
     from quad_drake.config import ConfigError
+    from quad_drake.planning import NoPathError
     try:
         from quad_drake.atomic import check_output_folder, output_folder
         from quad_drake.mission import plan_mission
@@ -210,8 +211,13 @@ def run(args) -> int:
             plan, trajectory = plan_mission(scenario)
         except ValueError as e:  # a start in an obstacle, no path, ...: name the file
             raise ConfigError(f"{source}: {e}") from None
+        if plan is None:  # planner.kind online on a map with no path
+            raise NoPathError("the known map has no path from start to goal")
         report = plan_report(scenario, plan, trajectory)
         report["scenario"] = str(source)
+        if scenario.planner.kind == "online":
+            report["note"] = ("planner.kind online plans in flight (quad-drake fly): this is "
+                              "the known-map plan its flights are measured against")
         files = {}
         if args.out:
             from quad_drake.visualization.path_figures import save_path_figures
@@ -236,6 +242,8 @@ def run(args) -> int:
         print(json.dumps(report, indent=2))
     else:
         print(format_report(report, source))
+        if "note" in report:
+            print(f"note: {report['note']}")
         for name, path in files.items():
             print(f"wrote {name}: {path}")
     return 0

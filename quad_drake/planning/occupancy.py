@@ -100,21 +100,40 @@ def _integrate(logodds, occupied_near, ball, occupied_wide, wide_ball, origin, r
         d = np.empty(3)
         for j in range(3):
             d[j] = (rays[r, j] - origin[j]) / resolution + 0.5 - u0[j]
+        # Only the part inside the grid's box is walked (u in [0, n) per axis).
+        lo, hi = 0.0, 1.0
+        for j, n in ((0, nx), (1, ny), (2, nz)):
+            if d[j] == 0.0:
+                if not 0.0 <= u0[j] < n:
+                    lo, hi = 1.0, 0.0
+            else:
+                ta, tb = (0.0 - u0[j]) / d[j], (n - u0[j]) / d[j]
+                if ta > tb:
+                    ta, tb = tb, ta
+                lo, hi = max(lo, ta), min(hi, tb)
+        if lo > hi:
+            continue  # the ray never enters the grid
+        if hi < 1.0:
+            hit = False  # its end lies outside the grid
+        start = np.empty(3)
+        for j in range(3):
+            start[j] = u0[j] + lo * d[j]
+            d[j] *= hi - lo
         cell = np.empty(3, np.int64)
         step = np.empty(3, np.int64)
         t_max = np.empty(3)
         t_delta = np.empty(3)
         last = np.empty(3, np.int64)
         for j in range(3):
-            cell[j] = int(math.floor(u0[j]))
-            last[j] = int(math.floor(u0[j] + d[j]))
+            cell[j] = int(math.floor(start[j]))
+            last[j] = int(math.floor(start[j] + d[j]))
             if d[j] > 0.0:
                 step[j] = 1
-                t_max[j] = (cell[j] + 1.0 - u0[j]) / d[j]
+                t_max[j] = (cell[j] + 1.0 - start[j]) / d[j]
                 t_delta[j] = 1.0 / d[j]
             elif d[j] < 0.0:
                 step[j] = -1
-                t_max[j] = (u0[j] - cell[j]) / -d[j]
+                t_max[j] = (start[j] - cell[j]) / -d[j]
                 t_delta[j] = -1.0 / d[j]
             else:
                 step[j] = 0

@@ -375,6 +375,17 @@ class OnlineFlight:
     scans: int = 0
     occupied_cells: int = 0
     known_cells: int = 0
+    occupied_points: np.ndarray | None = None  # (K, 3) m, the final map's occupied cells
+
+    @property
+    def breaks(self) -> list[float]:
+        """The replans that handed a trajectory over, then the arrival [s]."""
+        return [t for t, _ in self.history] + [self.total_duration]
+
+    def trajectory_samples(self, count: int = 30) -> list[np.ndarray]:
+        """Each handed-over trajectory from its hand-over to its rest, (count, 3) m."""
+        return [seg.sample(np.linspace(t, max(seg.end_time, t), count))
+                for t, seg in self.history[1:]]
 
     @property
     def waypoints(self) -> np.ndarray:

@@ -135,15 +135,17 @@ class PlanResult:
         }
 
 
-def check_grid_size(world: World, resolution: float) -> tuple[int, int, int]:
-    """The grid shape of ``world`` at ``resolution`` [m]; ConfigError beyond MAX_GRID_CELLS."""
+def check_grid_size(world: World, resolution: float,
+                    field: str = "planner.resolution") -> tuple[int, int, int]:
+    """The grid shape of ``world`` at ``resolution`` [m]; ConfigError (naming ``field``)
+    beyond MAX_GRID_CELLS."""
     shape = grid_shape(world, resolution)
     cells = math.prod(shape)
     if cells > MAX_GRID_CELLS:
         gigabytes = cells * _BYTES_PER_CELL // 10**9
         nx, ny, nz = (_count(n, "d") for n in shape)
         raise ConfigError(
-            f"planner.resolution = {resolution!r} m gives a {nx} x {ny} x {nz} grid "
+            f"{field} = {resolution!r} m gives a {nx} x {ny} x {nz} grid "
             f"({_count(cells, '.3g')} cells, about {_count(gigabytes, '.0f')} GB "
             f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution or "
             f"smaller world.bounds (min {_fmt(world.bounds.min)}, max "

@@ -119,6 +119,8 @@ class Sensors:
 
 #: Most rays one scan may cast (each is tested against every obstacle).
 MAX_RANGE_RAYS = 20000
+#: Longest range a lidar may have [m] (a long-range unit's class).
+MAX_SENSOR_RANGE_M = 1000.0
 
 
 @dataclass
@@ -160,6 +162,9 @@ class RangeSensorConfig:
         check_positive(name, "horizontal_resolution", self.horizontal_resolution)
         check_positive(name, "vertical_resolution", self.vertical_resolution)
         check_positive(name, "max_range", self.max_range)
+        if self.max_range > MAX_SENSOR_RANGE_M:
+            raise ConfigError(f"{name}.max_range = {self.max_range!r} m: at most "
+                              f"{MAX_SENSOR_RANGE_M:g} m")
         check_nonnegative(name, "range_std", self.range_std)
         check_finite(name, "dropout", self.dropout)
         if not 0.0 <= self.dropout < 1.0:

@@ -5,6 +5,7 @@ each is saved as. A GCS plan has no grid path: its sampled trajectory stands
 for it in Fig. 3, whose top view also shows the plan's convex regions.
 """
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from quad_drake.visualization import figures
@@ -31,7 +32,25 @@ def flight_figures(result) -> dict[str, Figure]:
     logs, scenario, plan = result.logs, result.scenario, result.plan
     inflation = scenario.vehicle.vehicle_radius + scenario.planner.safety_margin
     ends = dict(start=scenario.start, goal=scenario.goal, inflation=inflation)
-    if scenario.planner.kind == "gcs":
+    if scenario.planner.kind == "online":
+        # The map built in flight and every trajectory handed over, on the true forest.
+        samples = plan.trajectory_samples()
+        fig3 = path_figures(scenario.world, raw_path=plan.position.vector_values(
+            np.linspace(0.0, plan.total_duration, 400)).T, raw_label="flown reference",
+            title="Fig. 3 online plans on the map built in flight", **ends)
+        ax = fig3[0].axes[0]
+        points = plan.occupied_points
+        if points is not None and len(points):
+            ax.scatter(points[:, 0], points[:, 1], s=1, color="tab:orange", alpha=0.5,
+                       label="occupied map cells")
+        for k, s in enumerate(samples):
+            ax.plot(s[:, 0], s[:, 1], color="tab:blue", lw=0.5, alpha=0.4,
+                    label="handed-over trajectories" if k == 0 else None)
+        fig3[0].legends.clear()
+        fig3[0].legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3,
+                       fontsize=8)
+        planned = None
+    elif scenario.planner.kind == "gcs":
         fig3 = path_figures(scenario.world, raw_path=plan.sampled_path(),
                             raw_label="GCS trajectory", regions=plan.regions,
                             title="Fig. 3 GCS trajectory and regions", **ends)

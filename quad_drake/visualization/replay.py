@@ -421,6 +421,25 @@ def _has_recorded_animation(html: str) -> bool:
 TRAIL_RGBA = (0.85, 0.10, 0.65, 1.0)
 
 
+#: Colours of the online planner's map cells and trajectories in the replay.
+MAP_RGBA, PLAN_RGBA = (0.85, 0.35, 0.1, 1.0), (0.2, 0.4, 0.9, 0.6)
+
+
+def draw_online_plan(meshcat: Meshcat, flight) -> None:
+    """Adds an online flight's map and plans to the scene: the occupied cells of the map it
+    built (what the lidar hit) as points at "/online/map", and every trajectory the planner
+    handed over as a line under "/online/trajectories"."""
+    from pydrake.perception import BaseField, Fields, PointCloud
+    points = np.asarray(flight.occupied_points, float).reshape(-1, 3)
+    if len(points):
+        cloud = PointCloud(len(points), Fields(BaseField.kXYZs))
+        cloud.mutable_xyzs()[:] = points.T
+        meshcat.SetObject("/online/map", cloud, point_size=0.05, rgba=Rgba(*MAP_RGBA))
+    for k, samples in enumerate(flight.trajectory_samples()):
+        meshcat.SetLine(f"/online/trajectories/{k}", np.asfortranarray(samples.T), 1.0,
+                        Rgba(*PLAN_RGBA))
+
+
 def write_replay_html(meshcat: Meshcat, visualizer: MeshcatVisualizer,
                       path: str | os.PathLike, *,
                       require_animation: bool = True, trail=None) -> Path:
