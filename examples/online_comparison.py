@@ -16,7 +16,7 @@ touching a trunk. The difficulty of a forest is stated by its trunk density
 planner's path is (its detour).
 
     python examples/online_comparison.py --out online_comparison [--forests 200]
-        [--sweep-forests 5] [--quick]
+        [--sweep-forests 5] [--workers 2] [--quick]
 
 Writes runs.csv, summary.json, summary.md (the README's table) and online_comparison.png
 into --out (one set, written atomically).
@@ -223,11 +223,13 @@ def main(argv=None) -> int:
     parser.add_argument("--sweep-forests", type=int, default=5)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--quick", action="store_true",
-                        help="4 campaign forests, 1 per sweep cell, 2 densities, 2 m/s")
+                        help="1 campaign forest, 1 sweep forest of 10 trunks, 2 m/s")
     args = parser.parse_args(argv)
     densities, speeds = (10, 20, 30, 40, 50, 60), (1.0, 2.0, 3.0)
     if args.quick:
-        args.forests, args.sweep_forests, densities, speeds = 4, 1, (10, 30), (2.0,)
+        args.forests, args.sweep_forests, densities, speeds = 1, 1, (10,), (2.0,)
+        print("quick smoke test: 1 campaign forest, 1 sweep forest of 10 trunks at 2 m/s "
+              "(the comparison: --forests 200 --sweep-forests 5, 10-60 trunks, 1-3 m/s)")
     todo = jobs(args.forests, args.sweep_forests, densities, speeds)
     rows = []
     with ProcessPoolExecutor(args.workers) as pool:

@@ -348,7 +348,7 @@ def _arrived_and_held(planner, hold_time: float):
     """simulate()'s ``finished`` for an online mission: the planner found its trajectory
     in effect ends at the goal, and the vehicle has held there for hold_time [s]."""
     def finished(root_context) -> bool:
-        state = planner.planner_state(root_context)
+        state = planner.planner_state(planner.GetMyContextFromRoot(root_context))
         return (bool(state.replans) and state.replans[-1].outcome == "arrived"
                 and root_context.get_time() >= state.active.end_time + hold_time)
     return finished
@@ -359,9 +359,9 @@ def _online_flight(mission: MissionDiagram, logs: TrackingLogs, stats: dict):
     from quad_drake.planning.online import OnlineFlight, executed_reference
 
     context = stats["context"]
-    state = mission.online.planner.planner_state(context)
-    occupancy = mission.online.mapper.GetMyContextFromRoot(context).get_abstract_state(
-        0).get_value()
+    planner, mapper = mission.online.planner, mission.online.mapper
+    state = planner.planner_state(planner.GetMyContextFromRoot(context))
+    occupancy = mapper.occupancy(mapper.GetMyContextFromRoot(context))
     end = float(logs.time[-1])
     arrived = bool(state.replans) and state.replans[-1].outcome == "arrived"
     known = mission.trajectory

@@ -31,6 +31,8 @@ def run(args, cwd, timeout=900):
     ("vehicle_models.py", ["--quick"], []),
     ("airframe_missions.py", ["--no-envelope"], []),
     ("real_conditions.py", ["--quick"], []),
+    ("online_comparison.py", ["--quick", "--workers", "1"],
+     ["runs.csv", "summary.md", "online_comparison.png"]),
 ])
 def test_example_runs(tmp_path, example, args, expected):
     out = tmp_path / "out"

@@ -242,9 +242,11 @@ def points_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, poin
 
 
 @njit(cache=True, nogil=True)
-def segment_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, a, b):
+def segment_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, a, b,
+                 escape=0.0):
     """True if every point of the segment a-b, sampled at most resolution / 4 apart
-    (ends included), lies in a safe cell."""
+    (ends included), lies in a safe cell; the points within ``escape`` [m] of a are not
+    asked to (a way out for a vehicle the map has caught in unsafe space)."""
     length = math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2)
     n = max(1, int(math.ceil(4.0 * length / resolution)))
     pts = np.empty((n + 1, 3))
@@ -254,7 +256,7 @@ def segment_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, a, 
             pts[s, j] = a[j] + f * (b[j] - a[j])
     safe = points_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, pts)
     for s in range(n + 1):
-        if not safe[s]:
+        if not safe[s] and s * length / n >= escape:
             return False
     return True
 

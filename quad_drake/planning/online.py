@@ -6,9 +6,13 @@
 - RecedingHorizonPlanner: every 1/rate s, from the current reference state (position,
   velocity, acceleration, jerk of the trajectory it handed over last), it
 
-  1. searches the map's ``traversable`` grid (unknown counts as free: the goal lies
-     beyond the sensor's range) from the reference position's cell to the goal's with
-     the project's A* (quad_drake.planning.astar.grid_astar, 26-connected);
+  1. searches the map's ``traversable`` grid (every guide_stride-th cell) from the
+     reference position's cell to the goal's with the project's A*
+     (quad_drake.planning.astar.grid_astar, 26-connected, weighted): unknown space counts
+     as free, at a surcharge (the goal lies beyond the sensor's range, so the search must
+     cross the unknown, but of two ways it prefers the one already seen), and so does the
+     space within guide_clearance of the inflated obstacles (the guide keeps to the middle
+     of gaps); climbing costs vertical_weight times more;
   2. takes as local goal the farthest cell of that path, within ``horizon`` of the
      reference position, that a straight segment reaches through *safe* cells (every
      cell within the inflation known free; the paper's line-of-sight condensing on the
@@ -86,10 +90,13 @@ class OccupancyMapper(LeafSystem):
             period, 0.5 * period if offset is None else offset, self._integrate)
         self.map_output_port = self.DeclareStateOutputPort("map", self._map)
 
+    def occupancy(self, context) -> OccupancyMap:
+        """The OccupancyMap in this system's ``context``."""
+        return context.get_abstract_state(int(self._map)).get_value()
+
     def _integrate(self, context, state):
         scan = self.scan_input_port.Eval(context)
-        occupancy = context.get_abstract_state(int(self._map)).get_value()
-        updated = occupancy.copy()
+        updated = self.occupancy(context).copy()
         updated.integrate(scan[:3], scan[3:].reshape(self.num_rays, 4))
         state.get_mutable_abstract_state(int(self._map)).set_value(updated)
 
@@ -120,9 +127,13 @@ class PlannerState:
         return self  # immutable
 
 
+#: The most recent blocked guide cells the search avoids (older ones lapse).
+MAX_BLOCKED = 20
+
+
 @njit(cache=True, nogil=True)
 def _farthest_visible(logodds, ball, origin, resolution, size, memo, pocket_memo, start,
-                      path, limit, count, out):
+                      path, limit, count, out, escape):
     """Indices (into ``out``, at most ``count``) of the points of ``path`` (from the far end,
     within ``limit`` [m] of ``start``) that a safe straight segment from ``start`` reaches,
     farthest first; returns how many were found."""
@@ -134,7 +145,7 @@ def _farthest_visible(logodds, ball, origin, resolution, size, memo, pocket_memo
         if d > limit * limit:
             continue
         if segment_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, start,
-                        path[i]):
+                        path[i], escape):
             out[found] = i
             found += 1
             if found == count:
@@ -180,9 +191,7 @@ class RecedingHorizonPlanner(LeafSystem):
             prerequisites_of_calc={self.all_state_ticket()})
 
     def planner_state(self, context) -> PlannerState:
-        """The PlannerState in ``context`` (this system's, or the root's)."""
-        if context.num_abstract_states() != 1 or context.num_continuous_states():
-            context = self.GetMyContextFromRoot(context)
+        """The PlannerState in this system's ``context``."""
         return context.get_abstract_state(int(self._state)).get_value()
 
     def _calc_trajectory(self, context, output):
@@ -220,16 +229,19 @@ class RecedingHorizonPlanner(LeafSystem):
         if guide is None:
             return "kept", None, None, None
         args = occupancy.safety_args()
+        # New hits can leave the vehicle's own spot unsafe (a surface seen closer than it
+        # was): the first inflation's length of the way out is then not asked to be safe.
+        escape = 0.0 if points_safe(*args, state[:1]).all() else occupancy.inflation
         picks = np.empty(self.config.candidates, np.int64)
         found = _farthest_visible(*args, np.ascontiguousarray(state[0]), guide, self.horizon,
-                                  self.config.candidates, picks)
+                                  self.config.candidates, picks, escape)
         for i in picks[:found]:
             end = guide[i]
             if np.linalg.norm(end - state[0]) < 0.5 * occupancy.resolution:
                 break  # no progress left on this path
             segment = allocate_rest_segment(t, state, end, average_speed=self.average_speed,
                                             max_acceleration=self.max_acceleration)
-            if self._segment_safe(occupancy, segment, t, args):
+            if self._segment_safe(occupancy, segment, t, args, escape):
                 return "new", segment, guide, None
         block = None
         if t >= active.end_time:  # at rest, and no way on along this guide
@@ -250,13 +262,17 @@ class RecedingHorizonPlanner(LeafSystem):
         # keeps to the middle of a gap, where the local goals can be safe.
         dear = ((occupancy.logodds[::stride, ::stride, ::stride] == UNKNOWN)
                 | (occupancy.occupied_wide[::stride, ::stride, ::stride] > 0))
-        for cell_index in blocked:
-            lo = np.maximum(np.asarray(cell_index) - 1, 0)
-            free[lo[0]:cell_index[0] + 2, lo[1]:cell_index[1] + 2, lo[2]:cell_index[2] + 2] = False
         step = occupancy.resolution * stride
 
         def cell(p):
             return np.rint((np.asarray(p, float) - occupancy.origin) / step).astype(np.int64)
+        here = cell(position)
+        for cell_index in blocked[-MAX_BLOCKED:]:
+            # Never round the vehicle itself: it would shut it in.
+            if np.max(np.abs(np.asarray(cell_index) - here)) <= 2:
+                continue
+            lo = np.maximum(np.asarray(cell_index) - 1, 0)
+            free[lo[0]:cell_index[0] + 2, lo[1]:cell_index[1] + 2, lo[2]:cell_index[2] + 2] = False
         start = _nearest_free(free, cell(position))
         goal = _nearest_free(free, cell(self.goal), reach=1)
         if start is None or goal is None:
@@ -274,13 +290,17 @@ class RecedingHorizonPlanner(LeafSystem):
                                     else np.vstack([position, self.goal]))
 
     def _segment_safe(self, occupancy: OccupancyMap, segment: RestSegment, t: float,
-                      args: tuple) -> bool:
-        """Every point of the segment from t on, sampled at most a quarter cell apart."""
+                      args: tuple, escape: float = 0.0) -> bool:
+        """Every point of the segment from t on, sampled at most a quarter cell apart,
+        but the ones within ``escape`` [m] of its start."""
         speed = segment.max_norms()[0]
         span = max(segment.end_time - t, 0.0)
         n = max(2, int(math.ceil(4.0 * speed * span / occupancy.resolution)) + 1)
         points = segment.sample(np.linspace(t, t + span, n))
-        return bool(np.all(points_safe(*args, points)))
+        safe = points_safe(*args, points)
+        if escape > 0:
+            safe |= np.linalg.norm(points - points[0], axis=1) < escape
+        return bool(np.all(safe))
 
     def _still_safe(self, occupancy: OccupancyMap, segment: RestSegment, t: float) -> bool:
         return self._segment_safe(occupancy, segment, t, occupancy.safety_args())
@@ -292,7 +312,7 @@ def _warm_up() -> None:
     tiny = OccupancyMap([0.0, 0.0, 0.0], [1.0, 1.0, 1.0], 0.25, 0.3)
     tiny.integrate([0.5, 0.5, 0.5], np.array([[0.9, 0.5, 0.5, 1.0], [0.1, 0.5, 0.5, 0.0]]))
     path = np.array([[0.5, 0.5, 0.5], [0.75, 0.5, 0.5]])
-    _farthest_visible(*tiny.safety_args(), path[0], path, 1.0, 1, np.empty(1, np.int64))
+    _farthest_visible(*tiny.safety_args(), path[0], path, 1.0, 1, np.empty(1, np.int64), 0.0)
     free = np.ones((2, 2, 2), bool)
     grid_astar(free, (0, 0, 0), (1, 1, 1), connectivity=26, dear=free, surcharge=1.0,
                heuristic_weight=2.0, vertical_weight=2.0)
