@@ -127,8 +127,9 @@ class PlannerState:
         return self  # immutable
 
 
-#: The most recent blocked guide cells the search avoids (older ones lapse).
-MAX_BLOCKED = 20
+#: The most recent blocked guide cells the search avoids (older ones lapse), and how near
+#: the vehicle (guide cells, Chebyshev) none is.
+MAX_BLOCKED, BLOCK_REACH = 20, 2
 
 
 @njit(cache=True, nogil=True)
@@ -245,9 +246,14 @@ class RecedingHorizonPlanner(LeafSystem):
                 return "new", segment, guide, None
         block = None
         if t >= active.end_time:  # at rest, and no way on along this guide
-            beyond = guide[min(picks[0] + 1 if found else 1, len(guide) - 1)]
-            block = tuple(int(v) for v in np.rint(
-                (beyond - occupancy.origin) / (occupancy.resolution * self.config.guide_stride)))
+            step = occupancy.resolution * self.config.guide_stride
+            cells = np.rint((guide - occupancy.origin) / step).astype(np.int64)
+            # The guide's first cell beyond the safe part that is not next to the vehicle
+            # (_guide never closes the vehicle's own surroundings).
+            away = np.max(np.abs(cells - cells[0]), axis=1) > BLOCK_REACH
+            away[:picks[0] + 1 if found else 1] = False
+            if away.any():
+                block = tuple(int(v) for v in cells[int(np.argmax(away))])
         return "kept", None, guide, block
 
     def _guide(self, occupancy: OccupancyMap, position, blocked=()) -> np.ndarray | None:
@@ -269,7 +275,7 @@ class RecedingHorizonPlanner(LeafSystem):
         here = cell(position)
         for cell_index in blocked[-MAX_BLOCKED:]:
             # Never round the vehicle itself: it would shut it in.
-            if np.max(np.abs(np.asarray(cell_index) - here)) <= 2:
+            if np.max(np.abs(np.asarray(cell_index) - here)) <= BLOCK_REACH:
                 continue
             lo = np.maximum(np.asarray(cell_index) - 1, 0)
             free[lo[0]:cell_index[0] + 2, lo[1]:cell_index[1] + 2, lo[2]:cell_index[2] + 2] = False

@@ -6,8 +6,8 @@ run time.
 
 from dataclasses import dataclass
 
-from quad_drake.config import ConfigError, check_finite, check_positive
-from quad_drake.limits import MAX_SENSOR_RATE_HZ
+from quad_drake.config import ConfigError, check_finite, check_integer, check_positive
+from quad_drake.sensors.config import check_rate
 
 __all__ = ["OnlinePlannerConfig"]
 
@@ -43,42 +43,25 @@ class OnlinePlannerConfig:
     guide_clearance: float = 0.3
     # A guide move's vertical component counts this many times: climbing over unseen
     # treetops is dearer than going round.
-    vertical_weight: float = 2.0
+    vertical_weight: float = 3.0
     # m: unknown pockets thinner than this (the gaps between the lidar's beams) count as
     # free when a trajectory is checked; every obstacle is assumed at least this wide.
     min_obstacle_size: float = 0.3
 
     def validate(self, name: str = "online") -> "OnlinePlannerConfig":
         """Raises ConfigError naming the first bad field; returns self."""
-        check_positive(name, "rate", self.rate)
-        if self.rate > MAX_SENSOR_RATE_HZ:
-            raise ConfigError(f"{name}.rate = {self.rate!r} Hz: at most "
-                              f"{MAX_SENSOR_RATE_HZ:g} Hz")
-        check_positive(name, "map_resolution", self.map_resolution)
-        check_finite(name, "horizon", self.horizon)
-        if self.horizon < 0:
-            raise ConfigError(f"{name}.horizon = {self.horizon!r} m: must be >= 0 (0: the "
-                              f"sensor's max_range)")
-        check_positive(name, "timeout", self.timeout)
-        check_positive(name, "min_obstacle_size", self.min_obstacle_size)
-        check_finite(name, "guide_heuristic_weight", self.guide_heuristic_weight)
-        if self.guide_heuristic_weight < 1:
-            raise ConfigError(f"{name}.guide_heuristic_weight = "
-                              f"{self.guide_heuristic_weight!r}: must be >= 1")
-        check_finite(name, "guide_clearance", self.guide_clearance)
-        if self.guide_clearance < 0:
-            raise ConfigError(f"{name}.guide_clearance = {self.guide_clearance!r} m: must "
-                              f"be >= 0")
-        check_finite(name, "vertical_weight", self.vertical_weight)
-        if self.vertical_weight < 1:
-            raise ConfigError(f"{name}.vertical_weight = {self.vertical_weight!r}: must "
-                              f"be >= 1")
-        check_finite(name, "unknown_surcharge", self.unknown_surcharge)
-        if self.unknown_surcharge < 0:
-            raise ConfigError(f"{name}.unknown_surcharge = {self.unknown_surcharge!r}: must "
-                              f"be >= 0")
-        for key in ("candidates", "guide_stride"):
+        check_rate(name, self.rate)
+        for key in ("map_resolution", "timeout", "min_obstacle_size"):
+            check_positive(name, key, getattr(self, key))
+        # Fields with a lower bound: (field, bound, what the bound keeps true).
+        for key, low, why in (("horizon", 0.0, " (0: the sensor's max_range)"),
+                              ("guide_clearance", 0.0, ""), ("unknown_surcharge", 0.0, ""),
+                              ("guide_heuristic_weight", 1.0, ""),
+                              ("vertical_weight", 1.0, "")):
             value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"{name}.{key} = {value!r}: must be an integer >= 1")
+            check_finite(name, key, value)
+            if value < low:
+                raise ConfigError(f"{name}.{key} = {value!r}: must be >= {low:g}{why}")
+        for key in ("candidates", "guide_stride"):
+            check_integer(name, key, getattr(self, key), minimum=1)
         return self

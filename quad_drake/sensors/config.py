@@ -14,7 +14,8 @@ from quad_drake.limits import MAX_SENSOR_RATE_HZ
 __all__ = ["ImuConfig", "MocapConfig", "Sensors", "RangeSensorConfig", "MAX_RANGE_RAYS"]
 
 
-def _check_rate(name: str, rate) -> None:
+def check_rate(name: str, rate) -> None:
+    """Raises ConfigError unless ``name``.rate is a rate in (0, MAX_SENSOR_RATE_HZ] Hz."""
     check_positive(name, "rate", rate)
     if rate > MAX_SENSOR_RATE_HZ:
         raise ConfigError(f"{name}.rate = {rate!r} Hz: at most {MAX_SENSOR_RATE_HZ:g} Hz (each "
@@ -51,7 +52,7 @@ class ImuConfig:
         """Raises ConfigError naming the first bad field; returns self."""
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
-        _check_rate(name, self.rate)
+        check_rate(name, self.rate)
         for f in ("accel_noise_density", "accel_random_walk", "gyro_noise_density",
                   "gyro_random_walk", "accel_range", "gyro_range"):
             check_nonnegative(name, f, getattr(self, f))
@@ -90,7 +91,7 @@ class MocapConfig:
         """Raises ConfigError naming the first bad field; returns self."""
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
-        _check_rate(name, self.rate)
+        check_rate(name, self.rate)
         for f in ("latency", "position_std", "attitude_std", "dropout"):
             check_nonnegative(name, f, getattr(self, f))
         if self.dropout >= 1:
@@ -152,7 +153,7 @@ class RangeSensorConfig:
 
     def validate(self, name: str = "sensor") -> "RangeSensorConfig":
         """Raises ConfigError naming the first bad field; returns self."""
-        _check_rate(name, self.rate)
+        check_rate(name, self.rate)
         check_positive(name, "horizontal_fov", self.horizontal_fov)
         if self.horizontal_fov > 360.0:
             raise ConfigError(f"{name}.horizontal_fov = {self.horizontal_fov!r} deg: at most 360")
