@@ -93,6 +93,25 @@ def fly_one(job: dict) -> dict:
     return row
 
 
+_INTS, _BOOLS, _TEXTS = ("forest", "seed", "trees", "replans"), ("reached", "collision"), \
+    ("part", "planner", "outcome", "reason")
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The rows of a runs.csv this script wrote, typed as fly_one returns them."""
+    rows = []
+    with open(path, newline="") as f:
+        for raw in csv.DictReader(f):
+            row = {}
+            for key in FIELDS:
+                text = raw[key]
+                row[key] = (text if key in _TEXTS else None if text == "" else
+                            int(text) if key in _INTS else text == "True" if key in _BOOLS
+                            else float(text))
+            rows.append(row)
+    return rows
+
+
 def jobs(forests: int, sweep_forests: int, densities, speeds) -> list[dict]:
     from quad_drake.campaign import load_campaign
     from quad_drake.campaign.draw import draw_scenario, run_seed
@@ -156,6 +175,7 @@ def summarize(rows: list[dict]) -> dict:
             "wilson_95": [lo, hi], "collisions": sum(bool(r["collision"]) for r in rs),
             "flight_time_ratio_median": float(np.median(ratios)) if ratios else None,
             "flight_time_ratio_p90": float(np.percentile(ratios, 90)) if ratios else None,
+            "within_1_25": (float(np.mean(np.asarray(ratios) <= 1.25)) if ratios else None),
             "replan_p99_ms_median": float(np.median(p99)) if p99 else None,
             "replan_max_ms": float(max(mx)) if mx else None})
     known_rows = [r for r in rows if r["planner"] == "grid" and r["outcome"] == "ok"]
@@ -169,7 +189,7 @@ def summarize(rows: list[dict]) -> dict:
 
 def table(summary: dict) -> str:
     lines = ["| forests | trunks | speed | range | success (Wilson 95 %) | collisions | "
-             "flight time / known (median, p90) | replan p99 (median), max |",
+             "flight time / known: median, p90, share <= 1.25 | replan p99 (median), max |",
              "|---|---|---|---|---|---|---|---|"]
     for g in summary["groups"]:
         rate = ("-" if g["success_rate"] is None else
@@ -177,7 +197,8 @@ def table(summary: dict) -> str:
                 f"{100 * g['success_rate']:.1f} % ({100 * g['wilson_95'][0]:.1f}-"
                 f"{100 * g['wilson_95'][1]:.1f})")
         ratio = ("-" if g["flight_time_ratio_median"] is None else
-                 f"{g['flight_time_ratio_median']:.2f}, {g['flight_time_ratio_p90']:.2f}")
+                 f"{g['flight_time_ratio_median']:.2f}, {g['flight_time_ratio_p90']:.2f}, "
+                 f"{100 * g['within_1_25']:.0f} %")
         replan = ("-" if g["replan_p99_ms_median"] is None else
                   f"{g['replan_p99_ms_median']:.1f} ms, {g['replan_max_ms']:.0f} ms")
         lines.append(f"| {g['part']} | {g['trees']} | {g['speed_m_s']:g} m/s | "
@@ -222,6 +243,8 @@ def main(argv=None) -> int:
     parser.add_argument("--forests", type=int, default=200)
     parser.add_argument("--sweep-forests", type=int, default=5)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--from-csv", metavar="CSV",
+                        help="summarize the runs.csv of an earlier comparison (no flights)")
     parser.add_argument("--quick", action="store_true",
                         help="1 campaign forest, 1 sweep forest of 10 trunks, 2 m/s")
     args = parser.parse_args(argv)
@@ -230,8 +253,12 @@ def main(argv=None) -> int:
         args.forests, args.sweep_forests, densities, speeds = 1, 1, (10,), (2.0,)
         print("quick smoke test: 1 campaign forest, 1 sweep forest of 10 trunks at 2 m/s "
               "(the comparison: --forests 200 --sweep-forests 5, 10-60 trunks, 1-3 m/s)")
-    todo = jobs(args.forests, args.sweep_forests, densities, speeds)
-    rows = []
+    if args.from_csv:
+        rows = read_rows(Path(args.from_csv))
+        todo = []
+    else:
+        todo = jobs(args.forests, args.sweep_forests, densities, speeds)
+        rows = []
     with ProcessPoolExecutor(args.workers) as pool:
         for k, row in enumerate(pool.map(fly_one, todo, chunksize=1)):
             rows.append(row)

@@ -263,7 +263,7 @@ class RecedingHorizonPlanner(LeafSystem):
         stride = self.config.guide_stride
         # Every stride-th cell: a passage a single map cell wide may be missed (the guide
         # goes round), never invented.
-        free = np.ascontiguousarray(occupancy.traversable[::stride, ::stride, ::stride])
+        free = occupancy.occupied_near[::stride, ::stride, ::stride] == 0  # traversable
         # Dear: unknown, or within guide_clearance of the inflated obstacles, so the guide
         # keeps to the middle of a gap, where the local goals can be safe.
         dear = ((occupancy.logodds[::stride, ::stride, ::stride] == UNKNOWN)
