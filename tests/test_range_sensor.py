@@ -9,11 +9,11 @@ from quad_drake.config import ConfigError
 from quad_drake.planning.world import Box, Bounds, Tree, World
 from quad_drake.sensors.config import RangeSensorConfig
 from quad_drake.sensors.range import (DROPPED, HIT, NO_RETURN, RangeSensor, cast_rays,
-                                      obstacle_arrays, ray_directions)
+                                      ray_directions)
 
 
 def _ranges(world, origin, directions, max_range=50.0):
-    trees, boxes = obstacle_arrays(world)
+    trees, boxes = world.obstacle_arrays()[:2]
     d = np.asarray(directions, float)
     d = d / np.linalg.norm(d, axis=1, keepdims=True)
     return cast_rays(np.asarray(origin, float), np.ascontiguousarray(d), max_range, trees,

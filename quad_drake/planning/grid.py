@@ -108,16 +108,9 @@ def build_occupancy_grid(world: World, resolution: float, *, threshold: float,
     origin = np.asarray(world.bounds.min, dtype=float)
     axes = [origin[i] + resolution * np.arange(shape[i]) for i in range(3)]
     occupied = np.zeros(shape, dtype=bool)
-    trees = np.array([[t.x, t.y, t.radius, t.height] for t in world.trees],
-                     dtype=float).reshape(-1, 4)
-    boxes = np.array([list(b.center) + [0.5 * float(v) for v in b.size] for b in world.boxes],
-                     dtype=float).reshape(-1, 6)
-    # Bounding boxes [m] of every obstacle, trees first; then, per obstacle, the
+    # The obstacles, their bounding boxes [m] (trees first); then, per obstacle, the
     # first and last cell whose centre lies in the box grown by threshold.
-    lo = np.vstack([np.c_[trees[:, 0] - trees[:, 2], trees[:, 1] - trees[:, 2],
-                          np.zeros(len(trees))], boxes[:, :3] - boxes[:, 3:]])
-    hi = np.vstack([np.c_[trees[:, 0] + trees[:, 2], trees[:, 1] + trees[:, 2], trees[:, 3]],
-                    boxes[:, :3] + boxes[:, 3:]])
+    trees, boxes, lo, hi = world.obstacle_arrays()
     first = np.maximum(np.ceil((lo - threshold - origin) / resolution - 1e-9).astype(int), 0)
     last = np.minimum(np.floor((hi + threshold - origin) / resolution + 1e-9).astype(int),
                       np.asarray(shape) - 1)

@@ -199,6 +199,12 @@ class World:
             self._cache = cache
         return cache[1]
 
+    def obstacle_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The obstacles as arrays [m]: trees (n, 4) x, y, radius, height; boxes (m, 6)
+        centre, half sizes; and every obstacle's bounding box, lower and upper corners
+        (n + m, 3), trees first: this world's cached arrays, not to be modified."""
+        return self._obstacles().kernel_arrays
+
     @property
     def obstacle_names(self) -> list[str]:
         """Names of all obstacles: "trees[i]" then "boxes[j]" (their YAML paths)."""

@@ -18,7 +18,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from quad_drake.sensors.config import RangeSensorConfig
 
 __all__ = ["RangeSensor", "cast_rays", "ray_directions", "scan_draws", "HIT", "NO_RETURN",
-           "DROPPED", "obstacle_arrays"]
+           "DROPPED"]
 
 #: Per-ray status in a scan: a surface within range, nothing within range, no answer.
 HIT, NO_RETURN, DROPPED = 1.0, 0.0, -1.0
@@ -41,15 +41,6 @@ def ray_directions(config: RangeSensorConfig) -> np.ndarray:
     a, e = np.meshgrid(azimuth, elevation, indexing="ij")
     return np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)],
                     axis=-1).reshape(-1, 3)
-
-
-def obstacle_arrays(world) -> tuple[np.ndarray, np.ndarray]:
-    """(trees (n, 4): x, y, radius, height; boxes (m, 6): centre, half sizes) [m]."""
-    trees = np.array([[t.x, t.y, t.radius, t.height] for t in world.trees],
-                     dtype=float).reshape(-1, 4)
-    boxes = np.array([list(b.center) + [0.5 * float(s) for s in b.size] for b in world.boxes],
-                     dtype=float).reshape(-1, 6)
-    return trees, boxes
 
 
 @njit(cache=True, nogil=True)
@@ -145,7 +136,7 @@ class RangeSensor(LeafSystem):
         LeafSystem.__init__(self)
         self.config = config.validate()
         self.directions = ray_directions(config)
-        self.trees, self.boxes = obstacle_arrays(world)
+        self.trees, self.boxes = world.obstacle_arrays()[:2]
         # Compiled (or loaded) now, not inside the first scan of a simulation.
         cast_rays(np.zeros(3), self.directions[:1].copy(), 1.0, self.trees, self.boxes)
         n = len(self.directions)
