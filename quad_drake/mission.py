@@ -164,7 +164,7 @@ def _known_map_plan(scenario: ResolvedScenario):
     known = dataclasses.replace(scenario, planner=dataclasses.replace(scenario.planner,
                                                                       kind="grid"))
     try:
-        return plan_mission(ResolvedScenario(**vars(known)))
+        return plan_mission(known)
     except NoPathError:
         return None, None
 

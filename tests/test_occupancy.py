@@ -2,6 +2,7 @@
 explicit, and the inflated views the planner reads; checked against the world's exact
 geometry."""
 
+import copy
 import math
 
 import numpy as np
@@ -114,7 +115,7 @@ def test_the_start_ball_is_known_free_before_any_scan():
 def test_a_copy_is_independent():
     world = _world()
     m = _scanned(world, [[1.0, 1.0, 1.5]])
-    c = m.copy()
+    c = copy.deepcopy(m)  # what Drake does to abstract state at each update
     c.integrate([7.0, 5.0, 1.5], np.array([[7.5, 5.5, 1.5, HIT]]))
     assert c.occupied.sum() == m.occupied.sum() + 1
     with pytest.raises(AssertionError):

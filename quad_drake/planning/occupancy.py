@@ -315,10 +315,6 @@ class OccupancyMap:
         other.occupied_wide = self.occupied_wide.copy()
         return other
 
-    def copy(self) -> "OccupancyMap":
-        """An independent copy (the scratch arrays shared)."""
-        return self.__deepcopy__({})
-
     def clear_ball(self, point) -> None:
         """Marks the cells within the inflation of ``point``'s cell [m] known free (a spot
         known to be clear, such as the take-off point)."""

@@ -96,9 +96,10 @@ class OccupancyMapper(LeafSystem):
 
     def _integrate(self, context, state):
         scan = self.scan_input_port.Eval(context)
-        updated = self.occupancy(context).copy()
-        updated.integrate(scan[:3], scan[3:].reshape(self.num_rays, 4))
-        state.get_mutable_abstract_state(int(self._map)).set_value(updated)
+        # ``state`` is Drake's copy of the context's state (OccupancyMap.__deepcopy__): the
+        # scan goes into it, the context's map is left as it was.
+        state.get_mutable_abstract_state(int(self._map)).get_mutable_value().integrate(
+            scan[:3], scan[3:].reshape(self.num_rays, 4))
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 __all__ = ["RestSegment", "PlannedTrajectorySource", "allocate_rest_segment"]
 
@@ -154,13 +154,23 @@ class PlannedTrajectorySource(LeafSystem):
         self.start_position = np.asarray(start, dtype=float)
         self.trajectory_input_port = self.DeclareAbstractInputPort(
             "trajectory", AbstractValue.Make(RestSegment.hover(0.0, self.start_position)))
+        # The three outputs share one evaluation of the trajectory per time.
+        self._derivatives = self.DeclareCacheEntry(
+            "derivatives", ValueProducer(
+                allocate=lambda: AbstractValue.Make(np.zeros((6, 3))),
+                calc=lambda c, value: value.set_value(self.trajectory_input_port.Eval(
+                    c).derivatives(c.get_time()))),
+            prerequisites_of_calc={self.time_ticket(), self.input_port_ticket(
+                self.trajectory_input_port.get_index())})
         self.reference_output_port = self.DeclareVectorOutputPort(
-            "reference", 9, lambda c, o: o.SetFromVector(self._derivatives(c)[0:3].ravel()))
+            "reference", 9, lambda c, o: o.SetFromVector(self._rows(c, 0, 3)),
+            prerequisites_of_calc={self._derivatives.ticket()})
         self.jerk_snap_output_port = self.DeclareVectorOutputPort(
-            "reference_jerk_snap", 6,
-            lambda c, o: o.SetFromVector(self._derivatives(c)[3:5].ravel()))
+            "reference_jerk_snap", 6, lambda c, o: o.SetFromVector(self._rows(c, 3, 5)),
+            prerequisites_of_calc={self._derivatives.ticket()})
         self.crackle_output_port = self.DeclareVectorOutputPort(
-            "reference_crackle", 3, lambda c, o: o.SetFromVector(self._derivatives(c)[5]))
+            "reference_crackle", 3, lambda c, o: o.SetFromVector(self._rows(c, 5, 6)),
+            prerequisites_of_calc={self._derivatives.ticket()})
 
-    def _derivatives(self, context) -> np.ndarray:
-        return self.trajectory_input_port.Eval(context).derivatives(context.get_time())
+    def _rows(self, context, first: int, last: int) -> np.ndarray:
+        return self._derivatives.Eval(context)[first:last].ravel()
