@@ -73,6 +73,7 @@ FLOWN = ("ok", "failed")
 
 # --- quad-drake: the campaign and the paper mission (also run at the baseline revision) ---
 
+
 def flight_seconds(row: dict, planned: float) -> float:
     """Simulated seconds of one campaign row: ``planned`` (trajectory + hold) for a finished
     flight, the time it stopped at for an aborted one, 0 for a run that did not fly."""
@@ -109,7 +110,8 @@ def with_backend(campaign, backend: str, runs: int):
     campaign = dataclasses.replace(campaign.with_overrides(runs=runs), scenario=scenario)
     if hasattr(campaign.config, "backend"):  # a campaign's own backend replaces the scenario's
         campaign = dataclasses.replace(
-            campaign, config=dataclasses.replace(campaign.config, backend=backend))
+            campaign, config=dataclasses.replace(campaign.config, backend=backend)
+        )
     return campaign
 
 
@@ -146,14 +148,23 @@ def measure_campaign(missions: int, workers: list[int]) -> list[dict]:
             if durations is None:  # the same draws for every backend: planned once, untimed
                 durations = planned_seconds(campaign, [r["seed"] for r in rows])
             seconds = [flight_seconds(r, durations.get(r["seed"], 0.0)) for r in rows]
-            entry = dict(backend=backend, workers=k, wall=wall, missions=len(rows),
-                         flown=sum(r["outcome"] in FLOWN for r in rows),
-                         succeeded=sum(bool(r["success"]) for r in rows),
-                         vehicle_seconds=sum(seconds), flight_seconds=seconds)
+            entry = dict(
+                backend=backend,
+                workers=k,
+                wall=wall,
+                missions=len(rows),
+                flown=sum(r["outcome"] in FLOWN for r in rows),
+                succeeded=sum(bool(r["success"]) for r in rows),
+                vehicle_seconds=sum(seconds),
+                flight_seconds=seconds,
+            )
             results.append(entry)
-            print(f"campaign {backend}, {k} worker(s): {len(rows)} missions in {wall:.1f} s, "
-                  f"{entry['flown']} flown ({entry['vehicle_seconds']:.0f} vehicle-s), "
-                  f"{entry['succeeded']} succeeded", flush=True)
+            print(
+                f"campaign {backend}, {k} worker(s): {len(rows)} missions in {wall:.1f} s, "
+                f"{entry['flown']} flown ({entry['vehicle_seconds']:.0f} vehicle-s), "
+                f"{entry['succeeded']} succeeded",
+                flush=True,
+            )
     return results
 
 
@@ -189,16 +200,28 @@ def measure_paper(duration: float | None, repeats: int) -> dict:
             entries.append(dict(backend=backend, skipped=str(e)))
             continue
 
-        def run():
-            return simulate(mission.diagram, mission.loop, duration=length,
-                            config=flown.simulator, initial_state=_initial_state(flown))
+        def run(mission=mission, flown=flown):
+            return simulate(
+                mission.diagram,
+                mission.loop,
+                duration=length,
+                config=flown.simulator,
+                initial_state=_initial_state(flown),
+            )
+
         _, stats = run()  # a first run compiles or loads what the backend needs
         wall, walls = timed(run, repeats)
         entries.append(dict(backend=backend, wall=wall, walls=walls, steps=stats["steps"]))
-        print(f"paper mission {backend}: {wall:.3f} s for {length:.1f} s "
-              f"({stats['steps']} steps)", flush=True)
-    return dict(duration=length, max_step=scenario.simulator.max_step_size,
-                accuracy=scenario.simulator.accuracy, backends=entries)
+        print(
+            f"paper mission {backend}: {wall:.3f} s for {length:.1f} s ({stats['steps']} steps)",
+            flush=True,
+        )
+    return dict(
+        duration=length,
+        max_step=scenario.simulator.max_step_size,
+        accuracy=scenario.simulator.accuracy,
+        backends=entries,
+    )
 
 
 def mission_duration(scenario, trajectory) -> float:
@@ -209,24 +232,41 @@ def mission_duration(scenario, trajectory) -> float:
 def measure_quad_drake(args) -> dict:
     """Every quad-drake measurement with the quad_drake this Python imports."""
     import quad_drake
-    return dict(package=str(Path(quad_drake.__file__).resolve().parent),
-                campaign=measure_campaign(args.missions, args.workers),
-                paper=measure_paper(args.paper_duration, args.repeats))
+
+    return dict(
+        package=str(Path(quad_drake.__file__).resolve().parent),
+        campaign=measure_campaign(args.missions, args.workers),
+        paper=measure_paper(args.paper_duration, args.repeats),
+    )
 
 
 def in_subprocess(part: str, args, env=None, cwd=None) -> dict | str:
     """PARTS[part] run by this script in a fresh Python: its result, or why it failed."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "result.json"
-        command = [sys.executable, str(Path(__file__).resolve()), "--part", part, str(out),
-                   "--missions", str(args.missions), "--repeats", str(args.repeats),
-                   "--workers", *map(str, args.workers), "--flights", str(args.flights),
-                   "--seconds", str(args.seconds), "--rotorpy-budget", str(args.rotorpy_budget)]
+        command = [
+            sys.executable,
+            str(Path(__file__).resolve()),
+            "--part",
+            part,
+            str(out),
+            "--missions",
+            str(args.missions),
+            "--repeats",
+            str(args.repeats),
+            "--workers",
+            *map(str, args.workers),
+            "--flights",
+            str(args.flights),
+            "--seconds",
+            str(args.seconds),
+            "--rotorpy-budget",
+            str(args.rotorpy_budget),
+        ]
         if args.paper_duration:
             command += ["--paper-duration", str(args.paper_duration)]
         # In a folder of its own: what a peer leaves behind (MuJoCo's log) goes with it.
-        run = subprocess.run(command, cwd=cwd or tmp, env=env, stderr=subprocess.PIPE,
-                             text=True)
+        run = subprocess.run(command, cwd=cwd or tmp, env=env, stderr=subprocess.PIPE, text=True)
         if run.returncode != 0:
             last = (run.stderr.strip().splitlines() or ["no message"])[-1]
             return f"failed (exit {run.returncode}): {last}"
@@ -236,15 +276,15 @@ def in_subprocess(part: str, args, env=None, cwd=None) -> dict | str:
 def baseline(revision: str, args) -> dict | str:
     """measure_quad_drake at git ``revision`` (in a subprocess), or why it could not run."""
     with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", str(HERE.parent), "archive", revision,
-                                  "quad_drake"], capture_output=True)
+        archive = subprocess.run(
+            ["git", "-C", str(HERE.parent), "archive", revision, "quad_drake"], capture_output=True
+        )
         if archive.returncode != 0:
             return f"git archive {revision} failed: {archive.stderr.decode().strip()}"
         subprocess.run(["tar", "-x", "-C", tmp], input=archive.stdout, check=True)
         # PYTHONPATH comes before site-packages and an editable install's finder: the
         # extracted package is the one imported, by the subprocess and by its workers.
-        result = in_subprocess("quad-drake", args, env=dict(os.environ, PYTHONPATH=tmp),
-                               cwd=tmp)
+        result = in_subprocess("quad-drake", args, env=dict(os.environ, PYTHONPATH=tmp), cwd=tmp)
         if isinstance(result, str):
             return f"revision {revision} {result}"
         if not result["package"].startswith(str(Path(tmp).resolve())):
@@ -254,15 +294,16 @@ def baseline(revision: str, args) -> dict | str:
 
 # --- the peers ---
 
+
 def quintic_reference(t, duration: float):
     """Position, velocity, acceleration [m, m/s, m/s^2] at times ``t`` (any shape) of the
     peers' reference: rest to rest from START to START + WAYPOINT in ``duration`` / 2 s, then
     hover. Arrays of shape t.shape + (3,)."""
     rise = duration / 2.0
     tau = np.clip(np.asarray(t, float) / rise, 0.0, 1.0)[..., None]
-    s = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
-    ds = 30 * tau ** 2 * (1 - tau) ** 2 / rise
-    dds = 60 * tau * (1 - tau) * (1 - 2 * tau) / rise ** 2
+    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    ds = 30 * tau**2 * (1 - tau) ** 2 / rise
+    dds = 60 * tau * (1 - tau) * (1 - 2 * tau) / rise**2
     return START + s * WAYPOINT, ds * WAYPOINT, dds * WAYPOINT
 
 
@@ -282,8 +323,7 @@ def measure_crazyflow(vehicles: int, duration: float) -> dict | str:
     def start():
         sim.reset()
         data = sim.data
-        sim.data = data.replace(states=data.states.replace(
-            pos=data.states.pos.at[...].set(START)))
+        sim.data = data.replace(states=data.states.replace(pos=data.states.pos.at[...].set(START)))
 
     def fly(n):
         for i in range(n):
@@ -292,6 +332,7 @@ def measure_crazyflow(vehicles: int, duration: float) -> dict | str:
             sim.state_control(command)
             sim.step(steps_per_command)
         return np.asarray(sim.data.states.pos)[:, 0]
+
     start()
     fly(1)  # compiles the step
     start()
@@ -299,11 +340,16 @@ def measure_crazyflow(vehicles: int, duration: float) -> dict | str:
     final = fly(commands)
     wall = time.perf_counter() - t0
     error = float(np.max(np.linalg.norm(final - (START + WAYPOINT), axis=1)))
-    return dict(name=f"Crazyflow {version('crazyflow')}",
-                detail=f"{vehicles} vehicles batched, Euler {sim.freq} Hz, state control "
-                       f"{sim.control_freq} Hz",
-                vehicles=vehicles, duration=duration, wall=wall,
-                vehicle_seconds=vehicles * duration, final_error_m=error)
+    return dict(
+        name=f"Crazyflow {version('crazyflow')}",
+        detail=f"{vehicles} vehicles batched, Euler {sim.freq} Hz, state control "
+        f"{sim.control_freq} Hz",
+        vehicles=vehicles,
+        duration=duration,
+        wall=wall,
+        vehicle_seconds=vehicles * duration,
+        final_error_m=error,
+    )
 
 
 class _RotorPyReference:
@@ -315,8 +361,16 @@ class _RotorPyReference:
     def update(self, t):
         p, v, a = quintic_reference(t, self.duration)
         zero = np.zeros(3)
-        return {"x": p, "x_dot": v, "x_ddot": a, "x_dddot": zero, "x_ddddot": zero,
-                "yaw": 0.0, "yaw_dot": 0.0, "yaw_ddot": 0.0}
+        return {
+            "x": p,
+            "x_dot": v,
+            "x_ddot": a,
+            "x_dddot": zero,
+            "x_ddddot": zero,
+            "yaw": 0.0,
+            "yaw_dot": 0.0,
+            "yaw_ddot": 0.0,
+        }
 
 
 def measure_rotorpy(flights: int, duration: float, budget: float) -> dict | str:
@@ -331,21 +385,34 @@ def measure_rotorpy(flights: int, duration: float, budget: float) -> dict | str:
         return f"not installed ({e.name}): {INSTALL_HINT}"
     walls, errors, simulated = [], [], 0.0
     while len(walls) < flights and sum(walls) < budget:
-        state = {"x": START.copy(), "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]),
-                 "w": np.zeros(3), "wind": np.zeros(3),
-                 "rotor_speeds": np.full(4, 1788.53)}  # RotorPy's Crazyflie hover speed
-        env = Environment(vehicle=Multirotor(quad_params, initial_state=state),
-                          controller=SE3Control(quad_params),
-                          trajectory=_RotorPyReference(duration), sim_rate=100)
+        state = {
+            "x": START.copy(),
+            "v": np.zeros(3),
+            "q": np.array([0.0, 0.0, 0.0, 1.0]),
+            "w": np.zeros(3),
+            "wind": np.zeros(3),
+            "rotor_speeds": np.full(4, 1788.53),
+        }  # RotorPy's Crazyflie hover speed
+        env = Environment(
+            vehicle=Multirotor(quad_params, initial_state=state),
+            controller=SE3Control(quad_params),
+            trajectory=_RotorPyReference(duration),
+            sim_rate=100,
+        )
         t0 = time.perf_counter()
         result = env.run(t_final=duration, terminate=False)
         walls.append(time.perf_counter() - t0)
         simulated += float(result["time"][-1])
         errors.append(float(np.linalg.norm(result["state"]["x"][-1] - (START + WAYPOINT))))
-    return dict(name=f"RotorPy {version('rotorpy')}",
-                detail=f"{len(walls)} flights one after another, SE3 control, 100 Hz",
-                vehicles=len(walls), duration=duration, wall=sum(walls),
-                vehicle_seconds=simulated, final_error_m=max(errors))
+    return dict(
+        name=f"RotorPy {version('rotorpy')}",
+        detail=f"{len(walls)} flights one after another, SE3 control, 100 Hz",
+        vehicles=len(walls),
+        duration=duration,
+        wall=sum(walls),
+        vehicle_seconds=simulated,
+        final_error_m=max(errors),
+    )
 
 
 def peer_work(campaign: list[dict], flights: int | None) -> tuple[int, float]:
@@ -363,11 +430,13 @@ def cpp_reference(duration: float, accuracy: float, max_step: float, repeats: in
     if str(HERE) not in sys.path:
         sys.path.insert(0, str(HERE))
     from bench_simulation import drake_cpp_lqr
+
     wall, walls, steps = drake_cpp_lqr(duration, accuracy, repeats, math.inf, max_step)
     return dict(wall=wall, walls=walls, steps=steps)
 
 
 # --- the report ---
+
 
 def throughput(entry: dict) -> float:
     """Vehicle-seconds per wall second of a measured campaign or peer."""
@@ -382,25 +451,34 @@ def campaign_table(current: list[dict], old, revision: str) -> list[str]:
     """Markdown rows: each measured campaign, with its ratio to the baseline's modular
     diagram on the same number of workers (this revision's when no baseline ran)."""
     reference_code = revision if isinstance(old, dict) else "this revision"
-    reference = {e["workers"]: e for e in (old["campaign"] if isinstance(old, dict) else current)
-                 if e["backend"] == "modular" and "skipped" not in e}
-    rows = ["| code | backend | workers | missions (flown) | wall [s] | missions / min "
-            "| vehicle-s | vehicle-s / wall s | × modular of " + reference_code + " |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    reference = {
+        e["workers"]: e
+        for e in (old["campaign"] if isinstance(old, dict) else current)
+        if e["backend"] == "modular" and "skipped" not in e
+    }
+    rows = [
+        "| code | backend | workers | missions (flown) | wall [s] | missions / min "
+        "| vehicle-s | vehicle-s / wall s | × modular of " + reference_code + " |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     runs = [(revision, old["campaign"])] if isinstance(old, dict) else []
     runs.append(("this revision", current))
     for code, entries in runs:
         for e in entries:
             if "skipped" in e:
-                rows.append(f"| {code} | {e['backend']} | — | — | — | — | — | — | cannot fly it: "
-                            f"{e['skipped']} |")
+                rows.append(
+                    f"| {code} | {e['backend']} | — | — | — | — | — | — | cannot fly it: "
+                    f"{e['skipped']} |"
+                )
                 continue
             rate = throughput(e)
             ref = reference.get(e["workers"])
             ratio = rate / throughput(ref) if ref else None
-            rows.append(f"| {code} | {e['backend']} | {e['workers']} | {e['missions']} "
-                        f"({e['flown']}) | {e['wall']:.1f} | {60 * e['missions'] / e['wall']:.1f} "
-                        f"| {e['vehicle_seconds']:.0f} | {rate:.1f} | {fmt(ratio, '.2f')} |")
+            rows.append(
+                f"| {code} | {e['backend']} | {e['workers']} | {e['missions']} "
+                f"({e['flown']}) | {e['wall']:.1f} | {60 * e['missions'] / e['wall']:.1f} "
+                f"| {e['vehicle_seconds']:.0f} | {rate:.1f} | {fmt(ratio, '.2f')} |"
+            )
     return rows
 
 
@@ -409,23 +487,31 @@ def peer_table(peers: list, current: list[dict]) -> list[str]:
     best = max((e for e in current if "skipped" not in e), key=throughput, default=None)
     rate = throughput(best) if best else None
     label = f"{best['backend']}, {best['workers']} worker(s)" if best else "none"
-    rows = [f"| peer | what | vehicle-s | wall [s] | vehicle-s / wall s | final error [m] "
-            f"| quad-drake's best ({label}) ÷ peer |", "|---|---|---|---|---|---|---|"]
+    rows = [
+        f"| peer | what | vehicle-s | wall [s] | vehicle-s / wall s | final error [m] "
+        f"| quad-drake's best ({label}) ÷ peer |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for name, peer in peers:
         if isinstance(peer, str):
             rows.append(f"| {name} | {peer} | — | — | — | — | — |")
             continue
         peer_rate = throughput(peer)
-        rows.append(f"| {peer['name']} | {peer['detail']} | {peer['vehicle_seconds']:.0f} "
-                    f"| {peer['wall']:.2f} | {peer_rate:.1f} | {peer['final_error_m']:.2g} "
-                    f"| {fmt(rate / peer_rate if rate else None, '.3g')} |")
+        rows.append(
+            f"| {peer['name']} | {peer['detail']} | {peer['vehicle_seconds']:.0f} "
+            f"| {peer['wall']:.2f} | {peer_rate:.1f} | {peer['final_error_m']:.2g} "
+            f"| {fmt(rate / peer_rate if rate else None, '.3g')} |"
+        )
     return rows
 
 
 def paper_table(current: dict, old, revision: str, cpp: dict) -> list[str]:
     """Markdown rows: the paper mission's wall time per backend, over Drake's C++ + LQR."""
-    rows = [f"| code | backend | wall [s] | steps | × Drake C++ + LQR ({cpp['wall'] * 1e3:.1f} ms, "
-            f"{cpp['steps']} steps) |", "|---|---|---|---|---|"]
+    rows = [
+        f"| code | backend | wall [s] | steps | × Drake C++ + LQR ({cpp['wall'] * 1e3:.1f} ms, "
+        f"{cpp['steps']} steps) |",
+        "|---|---|---|---|---|",
+    ]
     runs = [(revision, old["paper"])] if isinstance(old, dict) else []
     runs.append(("this revision", current))
     for code, paper in runs:
@@ -433,61 +519,96 @@ def paper_table(current: dict, old, revision: str, cpp: dict) -> list[str]:
             if "skipped" in e:
                 rows.append(f"| {code} | {e['backend']} | — | — | cannot fly it: {e['skipped']} |")
             else:
-                rows.append(f"| {code} | {e['backend']} | {e['wall']:.3f} | {e['steps']} "
-                            f"| {e['wall'] / cpp['wall']:.1f} |")
+                rows.append(
+                    f"| {code} | {e['backend']} | {e['wall']:.3f} | {e['steps']} "
+                    f"| {e['wall'] / cpp['wall']:.1f} |"
+                )
     return rows
 
 
 def report(args, current, old, peers, cpp, loads, total) -> str:
     """The three tables and the machine they were measured on, as Markdown."""
-    out = [f"Machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}; load "
-           f"(1, 5, 15 min) {', '.join(f'{x:.2f}' for x in loads[0])} at start, "
-           f"{', '.join(f'{x:.2f}' for x in loads[1])} at end; whole run {total:.0f} s.", ""]
+    out = [
+        f"Machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}; load "
+        f"(1, 5, 15 min) {', '.join(f'{x:.2f}' for x in loads[0])} at start, "
+        f"{', '.join(f'{x:.2f}' for x in loads[1])} at end; whole run {total:.0f} s.",
+        "",
+    ]
     if isinstance(old, str):
         out += [f"Baseline revision not measured: {old}", ""]
     out += [f"Campaign {Path(CAMPAIGN).stem}, {args.missions} missions:", ""]
     out += campaign_table(current["campaign"], old, args.baseline)
     if peers:
         vehicles, duration = peer_work(current["campaign"], args.peer_flights)
-        out += ["", f"Peers: {vehicles} flights of {duration:.1f} s, hover to a waypoint "
-                    f"{np.linalg.norm(WAYPOINT):g} m away (the campaign's vehicle-seconds):", ""]
+        out += [
+            "",
+            f"Peers: {vehicles} flights of {duration:.1f} s, hover to a waypoint "
+            f"{np.linalg.norm(WAYPOINT):g} m away (the campaign's vehicle-seconds):",
+            "",
+        ]
         out += peer_table(peers, current["campaign"])
     paper = current["paper"]
-    out += ["", f"Paper mission ({PAPER}, {paper['duration']:.1f} s simulated, accuracy "
-                f"{paper['accuracy']:g}, max step {paper['max_step']:g} s; Drake C++ "
-                f"QuadrotorPlant + LQR recovering hover for as long, RK3 at the same accuracy; "
-                f"median of {args.repeats}):", ""]
+    out += [
+        "",
+        f"Paper mission ({PAPER}, {paper['duration']:.1f} s simulated, accuracy "
+        f"{paper['accuracy']:g}, max step {paper['max_step']:g} s; Drake C++ "
+        f"QuadrotorPlant + LQR recovering hover for as long, RK3 at the same accuracy; "
+        f"median of {args.repeats}):",
+        "",
+    ]
     out += paper_table(paper, old, args.baseline, cpp)
     return "\n".join(out)
 
 
 #: What ``--part NAME PATH`` runs (and writes to PATH as JSON).
-PARTS = {"quad-drake": measure_quad_drake,
-         "Crazyflow": lambda args: measure_crazyflow(args.flights, args.seconds),
-         "RotorPy": lambda args: measure_rotorpy(args.flights, args.seconds,
-                                                 args.rotorpy_budget)}
+PARTS = {
+    "quad-drake": measure_quad_drake,
+    "Crazyflow": lambda args: measure_crazyflow(args.flights, args.seconds),
+    "RotorPy": lambda args: measure_rotorpy(args.flights, args.seconds, args.rotorpy_budget),
+}
 
 
 def parse_args(argv):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--missions", type=int, help="campaign missions per measurement "
-                        "(default 40; --quick: 2)")
-    parser.add_argument("--workers", type=int, nargs="+", help="worker counts to measure "
-                        "(default 1 2; --quick: 1)")
-    parser.add_argument("--repeats", type=int, help="paper-mission runs per backend, the "
-                        "median is reported (default 3; --quick: 1)")
-    parser.add_argument("--baseline", default=None, metavar="REV",
-                        help=f"git revision the ratios are taken against (default "
-                             f"{BASELINE_REVISION}; --quick: none); '' to skip")
+    parser.add_argument(
+        "--missions", type=int, help="campaign missions per measurement (default 40; --quick: 2)"
+    )
+    parser.add_argument(
+        "--workers", type=int, nargs="+", help="worker counts to measure (default 1 2; --quick: 1)"
+    )
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        help="paper-mission runs per backend, the median is reported (default 3; --quick: 1)",
+    )
+    parser.add_argument(
+        "--baseline",
+        default=None,
+        metavar="REV",
+        help=f"git revision the ratios are taken against (default "
+        f"{BASELINE_REVISION}; --quick: none); '' to skip",
+    )
     parser.add_argument("--no-peers", action="store_true", help="skip Crazyflow and RotorPy")
-    parser.add_argument("--peer-flights", type=int, metavar="N",
-                        help="the peers fly the campaign's vehicle-seconds in N flights, "
-                             "Crazyflow all at once (default: one per flown mission; "
-                             "--quick: 8)")
-    parser.add_argument("--rotorpy-budget", type=float, metavar="S",
-                        help="wall seconds RotorPy may fly for (default 60; --quick: 5)")
-    parser.add_argument("--paper-duration", type=float, help="simulate only the first S "
-                        "seconds of the paper mission (default: all of it; --quick: 5)")
+    parser.add_argument(
+        "--peer-flights",
+        type=int,
+        metavar="N",
+        help="the peers fly the campaign's vehicle-seconds in N flights, "
+        "Crazyflow all at once (default: one per flown mission; "
+        "--quick: 8)",
+    )
+    parser.add_argument(
+        "--rotorpy-budget",
+        type=float,
+        metavar="S",
+        help="wall seconds RotorPy may fly for (default 60; --quick: 5)",
+    )
+    parser.add_argument(
+        "--paper-duration",
+        type=float,
+        help="simulate only the first S "
+        "seconds of the paper mission (default: all of it; --quick: 5)",
+    )
     parser.add_argument("--quick", action="store_true", help="smoke test: see the docstring")
     parser.add_argument("--json", metavar="PATH", help="also write every figure as JSON")
     # One part of the run in a subprocess (quad-drake at the baseline revision, each peer):
@@ -495,9 +616,15 @@ def parse_args(argv):
     parser.add_argument("--flights", type=int, default=8, help=argparse.SUPPRESS)
     parser.add_argument("--seconds", type=float, default=20.0, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    defaults = dict(missions=(2, 40), workers=([1], [1, 2]), repeats=(1, 3),
-                    baseline=("", BASELINE_REVISION), paper_duration=(5.0, None),
-                    rotorpy_budget=(5.0, 60.0), peer_flights=(8, None))
+    defaults = dict(
+        missions=(2, 40),
+        workers=([1], [1, 2]),
+        repeats=(1, 3),
+        baseline=("", BASELINE_REVISION),
+        paper_duration=(5.0, None),
+        rotorpy_budget=(5.0, 60.0),
+        peer_flights=(8, None),
+    )
     for key, (quick, full) in defaults.items():
         if getattr(args, key) is None:
             setattr(args, key, quick if args.quick else full)
@@ -535,8 +662,11 @@ def main(argv=None) -> int:
     print(text)
     if args.json:
         from quad_drake.atomic import write_text_atomic
-        write_text_atomic(Path(args.json), json.dumps(
-            dict(current=current, baseline=old, peers=dict(peers), cpp=cpp), indent=1))
+
+        write_text_atomic(
+            Path(args.json),
+            json.dumps(dict(current=current, baseline=old, peers=dict(peers), cpp=cpp), indent=1),
+        )
     return 0
 
 

@@ -42,8 +42,13 @@ CAMPAIGN = ROOT / "quad_drake" / "scenarios" / "campaign_lag_limited.yaml"
 
 def baseline_module(rev: str) -> types.ModuleType:
     """The world module of revision ``rev``, executed as a module of its own."""
-    source = subprocess.run(["git", "show", f"{rev}:quad_drake/planning/world.py"], cwd=ROOT,
-                            check=True, capture_output=True, text=True).stdout
+    source = subprocess.run(
+        ["git", "show", f"{rev}:quad_drake/planning/world.py"],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     module = types.ModuleType(f"baseline_world_{rev}")
     exec(compile(source, f"{rev}:quad_drake/planning/world.py", "exec"), module.__dict__)
     return module
@@ -54,7 +59,8 @@ def as_world(module, world):
     return module.World(
         bounds=module.Bounds(**dataclasses.asdict(world.bounds)),
         trees=[module.Tree(**dataclasses.asdict(t)) for t in world.trees],
-        boxes=[module.Box(**dataclasses.asdict(b)) for b in world.boxes]).validate()
+        boxes=[module.Box(**dataclasses.asdict(b)) for b in world.boxes],
+    ).validate()
 
 
 def best_wall(call, repeats: int) -> float:
@@ -74,7 +80,7 @@ def compare(worlds, query, repeats):
     walls = [[], []]
     for _ in range(repeats):
         for side, w in enumerate(worlds):
-            walls[side].append(best_wall(lambda: query(w), 1))
+            walls[side].append(best_wall(lambda w=w: query(w), 1))
     same = all(_identical(results[0], r) for r in results[1:])
     return min(walls[0]), min(walls[1]), same
 
@@ -92,15 +98,18 @@ def campaign_flights(missions: int):
     """(world, logged positions (N, 3)) of the campaign's first runs, flown fused."""
     campaign = load_campaign(CAMPAIGN)
     for index in range(missions):
-        scenario = draw_scenario(campaign.config, campaign.scenario,
-                                 run_seed(campaign.config.seed, index)).resolved()
+        scenario = draw_scenario(
+            campaign.config, campaign.scenario, run_seed(campaign.config.seed, index)
+        ).resolved()
         result = mission.fly(dataclasses.replace(scenario, backend="fused"))
         yield scenario.world, result.logs.state[:3].T.copy()
 
 
 def line(label, base_s, this_s, same) -> str:
-    return (f"{label}: baseline {1e3 * base_s:.2f} ms, this tree {1e3 * this_s:.2f} ms "
-            f"({base_s / this_s:.0f}x), results {'identical' if same else 'DIFFER'}")
+    return (
+        f"{label}: baseline {1e3 * base_s:.2f} ms, this tree {1e3 * this_s:.2f} ms "
+        f"({base_s / this_s:.0f}x), results {'identical' if same else 'DIFFER'}"
+    )
 
 
 def main() -> None:
@@ -116,17 +125,24 @@ def main() -> None:
     rows = []
     for world, points in campaign_flights(args.missions):
         worlds = (as_world(baseline, world), world)
-        rows.append((len(points), len(world.trees) + len(world.boxes),
-                     *compare(worlds, lambda w: w.path_clearance(points), args.repeats)))
+        rows.append(
+            (
+                len(points),
+                len(world.trees) + len(world.boxes),
+                *compare(worlds, lambda w, points=points: w.path_clearance(points), args.repeats),
+            )
+        )
     base_ms = 1e3 * np.array([r[2] for r in rows])
     this_ms = 1e3 * np.array([r[3] for r in rows])
-    print(f"campaign flight clearance check, {len(rows)} missions "
-          f"({min(r[0] for r in rows)}-{max(r[0] for r in rows)} samples, "
-          f"{min(r[1] for r in rows)}-{max(r[1] for r in rows)} obstacles), ms per mission: "
-          f"baseline median {np.median(base_ms):.2f} max {base_ms.max():.2f}, this tree median "
-          f"{np.median(this_ms):.2f} max {this_ms.max():.2f} "
-          f"({np.median(base_ms) / np.median(this_ms):.0f}x); identical results "
-          f"{sum(r[4] for r in rows)}/{len(rows)}")
+    print(
+        f"campaign flight clearance check, {len(rows)} missions "
+        f"({min(r[0] for r in rows)}-{max(r[0] for r in rows)} samples, "
+        f"{min(r[1] for r in rows)}-{max(r[1] for r in rows)} obstacles), ms per mission: "
+        f"baseline median {np.median(base_ms):.2f} max {base_ms.max():.2f}, this tree median "
+        f"{np.median(this_ms):.2f} max {this_ms.max():.2f} "
+        f"({np.median(base_ms) / np.median(this_ms):.0f}x); identical results "
+        f"{sum(r[4] for r in rows)}/{len(rows)}"
+    )
 
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     paper = scenario.world.validate()
@@ -139,12 +155,24 @@ def main() -> None:
     a = rng.uniform(paper.bounds.min, paper.bounds.max, (n, 3))
     b = a + rng.normal(0.0, 1.0, (n, 3))
     label = f"paper forest ({len(paper.obstacle_names)} obstacles), {n} segments"
-    print(line(f"{label}, path_clearance", *compare(
-        worlds, lambda w: w.path_clearance(path), args.repeats)))
-    print(line(f"{label}, segment_clearances", *compare(
-        worlds, lambda w: w.segment_clearances(a, b), args.repeats)))
-    print(line(f"{label}, segments_clear(0.5 m)", *compare(
-        worlds, lambda w: w.segments_clear(a, b, 0.5), args.repeats)))
+    print(
+        line(
+            f"{label}, path_clearance",
+            *compare(worlds, lambda w: w.path_clearance(path), args.repeats),
+        )
+    )
+    print(
+        line(
+            f"{label}, segment_clearances",
+            *compare(worlds, lambda w: w.segment_clearances(a, b), args.repeats),
+        )
+    )
+    print(
+        line(
+            f"{label}, segments_clear(0.5 m)",
+            *compare(worlds, lambda w: w.segments_clear(a, b, 0.5), args.repeats),
+        )
+    )
     print("load " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 

@@ -57,9 +57,11 @@ CAMPAIGN = "campaign_lag_limited"
 
 def naive_dijkstra(free, start, goal, connectivity, resolution):
     """Textbook Dijkstra in pure Python over the implicit grid (for the baseline)."""
-    offsets = [(d, resolution * math.sqrt(sum(c * c for c in d)))
-               for d in itertools.product((-1, 0, 1), repeat=3)
-               if any(d) and (connectivity == 26 or sum(map(abs, d)) == 1)]
+    offsets = [
+        (d, resolution * math.sqrt(sum(c * c for c in d)))
+        for d in itertools.product((-1, 0, 1), repeat=3)
+        if any(d) and (connectivity == 26 or sum(map(abs, d)) == 1)
+    ]
     nx, ny, nz = free.shape
     dist = {start: 0.0}
     visited = set()
@@ -92,31 +94,47 @@ def max_rss_gb() -> float:
 def one(resolution: float, connectivity: int, algorithm: str) -> dict:
     """One plan in this process: its figures and this process's peak memory."""
     from quad_drake.planning.planner import SEARCHES
+
     t0 = time.perf_counter()
     SEARCHES[algorithm](np.ones((3, 3, 3), bool), (0, 0, 0), (2, 2, 2), connectivity=26)
     load = time.perf_counter() - t0
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
-    config = PlannerConfig(resolution=resolution, connectivity=connectivity,
-                           safety_margin=scenario.planner.safety_margin, algorithm=algorithm)
+    config = PlannerConfig(
+        resolution=resolution,
+        connectivity=connectivity,
+        safety_margin=scenario.planner.safety_margin,
+        algorithm=algorithm,
+    )
     plan = plan_path(scenario, config=config)
-    return {"shape": list(plan.grid_shape), "plan": plan.planning_time_s,
-            "search": plan.search_time_s, "raw": plan.raw_length,
-            "condensed": plan.condensed_length, "reduction": plan.reduction_percent,
-            "rss_gb": max_rss_gb(), "load": load}
+    return {
+        "shape": list(plan.grid_shape),
+        "plan": plan.planning_time_s,
+        "search": plan.search_time_s,
+        "raw": plan.raw_length,
+        "condensed": plan.condensed_length,
+        "reduction": plan.reduction_percent,
+        "rss_gb": max_rss_gb(),
+        "load": load,
+    }
 
 
 # ---- campaign missions: this tree against a baseline revision ------------------------
 # The functions below run under either revision: they use only the API both have.
+
 
 def mission_scenarios(count: int) -> list:
     """The first ``count`` runs of the bundled campaign (forests generated), then the paper
     mission."""
     from quad_drake.campaign.config import load_campaign
     from quad_drake.campaign.draw import draw_scenario, run_seed
+
     campaign = load_campaign(bundled_scenario_path(CAMPAIGN))
-    drawn = [draw_scenario(campaign.config, campaign.scenario,
-                           run_seed(campaign.config.seed, run)).resolved()
-             for run in range(count)]
+    drawn = [
+        draw_scenario(
+            campaign.config, campaign.scenario, run_seed(campaign.config.seed, run)
+        ).resolved()
+        for run in range(count)
+    ]
     return drawn + [load_scenario(bundled_scenario_path("paper_forest"))]
 
 
@@ -138,6 +156,7 @@ def time_missions(count: int, algorithm: str | None = None) -> dict:
     plan_digest; with ``algorithm``, every mission's planner.algorithm set to it."""
     from quad_drake.mission import plan_mission
     from quad_drake.planning import NoPathError
+
     scenarios = mission_scenarios(count)
     if algorithm is not None:
         for scenario in scenarios:
@@ -159,8 +178,9 @@ def time_missions(count: int, algorithm: str | None = None) -> dict:
 
 def export_revision(rev: str, folder: str) -> None:
     """The tree of git revision ``rev`` of this repository, written into ``folder``."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], capture_output=True,
-                             check=True).stdout
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", rev], capture_output=True, check=True
+    ).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(folder, filter="data")
 
@@ -169,8 +189,14 @@ def missions_in(source: str, count: int, algorithm: str | None = None) -> dict:
     """time_missions(count, algorithm) in a new process importing quad_drake from ``source``."""
     env = dict(os.environ, PYTHONPATH=source)
     command = [sys.executable, __file__, "--time-missions", str(count)]
-    run = subprocess.run(command + (["--algorithm", algorithm] if algorithm else []),
-                         capture_output=True, text=True, check=True, env=env, cwd=source)
+    run = subprocess.run(
+        command + (["--algorithm", algorithm] if algorithm else []),
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
+        cwd=source,
+    )
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
@@ -193,49 +219,72 @@ def campaign_section(count: int, rev: str, rounds: int, algorithms) -> None:
             for label, (source, algorithm) in runs.items():
                 results[label].append(missions_in(source, count, algorithm))
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    print(f"{CAMPAIGN}: planning per mission (plan_mission: grid, search, condensing, "
-          f"trajectory; forests generated beforehand), first {count} runs, fastest of "
-          f"{rounds} rounds; load now {load}")
-    print(f"{'':>12} {'median [ms]':>12} {'p90 [ms]':>9} {'max [ms]':>9} "
-          f"{'paper mission [s]':>18} {'same cost':>10} {'same plan':>10}")
+    print(
+        f"{CAMPAIGN}: planning per mission (plan_mission: grid, search, condensing, "
+        f"trajectory; forests generated beforehand), first {count} runs, fastest of "
+        f"{rounds} rounds; load now {load}"
+    )
+    print(
+        f"{'':>12} {'median [ms]':>12} {'p90 [ms]':>9} {'max [ms]':>9} "
+        f"{'paper mission [s]':>18} {'same cost':>10} {'same plan':>10}"
+    )
     reference = results[rev][0] if rev in results else None
     for label, rs in results.items():
         t = np.min([r["seconds"] for r in rs], axis=0)
         ms = 1e3 * t[:-1]
         same = ""
         if reference is not None:
-            cost = [math.isclose(a, b, rel_tol=1e-12)
-                    for a, b in zip(rs[0]["costs"], reference["costs"])]
+            cost = [
+                math.isclose(a, b, rel_tol=1e-12)
+                for a, b in zip(rs[0]["costs"], reference["costs"])
+            ]
             plan = [a == b for a, b in zip(rs[0]["digests"], reference["digests"])]
-            same = "".join(f"{f'{sum(x[:-1])}/{count}' + ('+P' if x[-1] else ''):>11}"
-                           for x in (cost, plan))
-        print(f"{label:>12} {np.median(ms):12.1f} {np.percentile(ms, 90):9.1f} "
-              f"{ms.max():9.1f} {t[-1]:18.3f}{same}")
+            same = "".join(
+                f"{f'{sum(x[:-1])}/{count}' + ('+P' if x[-1] else ''):>11}" for x in (cost, plan)
+            )
+        print(
+            f"{label:>12} {np.median(ms):12.1f} {np.percentile(ms, 90):9.1f} "
+            f"{ms.max():9.1f} {t[-1]:18.3f}{same}"
+        )
     if reference is not None:
-        print(f"same cost, same plan: missions whose raw path cost (to 1e-12) and whose whole "
-              f"plan (bit for bit) equal {rev}'s; +P: the paper mission too")
+        print(
+            f"same cost, same plan: missions whose raw path cost (to 1e-12) and whose whole "
+            f"plan (bit for bit) equal {rev}'s; +P: the paper mission too"
+        )
 
 
 # ---- the paper forest's grids, and the naive baseline ---------------------------------
 
+
 def grids_section(resolutions, connectivities) -> None:
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
     inflation = scenario.vehicle.vehicle_radius + scenario.planner.safety_margin
-    print(f"paper forest: {len(scenario.world.trees)} trees, {len(scenario.world.boxes)} boxes, "
-          f"inflation {inflation:.3f} m")
-    print(f"{'res [m]':>8} {'conn':>4} {'search':>9} {'grid':>16} {'cells':>10} "
-          f"{'plan [s]':>9} {'search [s]':>10} {'raw [m]':>19} {'cond [m]':>9} {'red %':>6} "
-          f"{'peak GB':>8} {'numba load [s]':>14}")
+    print(
+        f"paper forest: {len(scenario.world.trees)} trees, {len(scenario.world.boxes)} boxes, "
+        f"inflation {inflation:.3f} m"
+    )
+    print(
+        f"{'res [m]':>8} {'conn':>4} {'search':>9} {'grid':>16} {'cells':>10} "
+        f"{'plan [s]':>9} {'search [s]':>10} {'raw [m]':>19} {'cond [m]':>9} {'red %':>6} "
+        f"{'peak GB':>8} {'numba load [s]':>14}"
+    )
     for res in resolutions:
         for conn in connectivities:
             for algorithm in ("dijkstra", "buckets", "astar"):
-                run = subprocess.run([sys.executable, __file__, "--one", str(res), str(conn),
-                                      algorithm], capture_output=True, text=True, check=True)
+                run = subprocess.run(
+                    [sys.executable, __file__, "--one", str(res), str(conn), algorithm],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                )
                 r = json.loads(run.stdout.strip().splitlines()[-1])
-                print(f"{res:8.3g} {conn:4d} {algorithm:>9} {'x'.join(map(str, r['shape'])):>16} "
-                      f"{np.prod(r['shape']):10d} {r['plan']:9.3f} {r['search']:10.3f} "
-                      f"{r['raw']:19.15f} {r['condensed']:9.2f} {r['reduction']:6.1f} "
-                      f"{r['rss_gb']:8.2f} {r['load']:14.2f}", flush=True)
+                print(
+                    f"{res:8.3g} {conn:4d} {algorithm:>9} {'x'.join(map(str, r['shape'])):>16} "
+                    f"{np.prod(r['shape']):10d} {r['plan']:9.3f} {r['search']:10.3f} "
+                    f"{r['raw']:19.15f} {r['condensed']:9.2f} {r['reduction']:6.1f} "
+                    f"{r['rss_gb']:8.2f} {r['load']:14.2f}",
+                    flush=True,
+                )
 
 
 def naive_section(res: float, connectivities) -> None:
@@ -255,9 +304,11 @@ def naive_section(res: float, connectivities) -> None:
         cost_naive = naive_dijkstra(grid.free, start, goal, conn, res)
         t_naive = time.perf_counter() - t0
         assert abs(cost - cost_naive) < 1e-9, (cost, cost_naive)
-        print(f"  {conn:2d}-connected, {np.prod(grid.shape)} cells: compiled {t_fast:.3f} s, "
-              f"pure-Python heapq {t_naive:.3f} s, ratio {t_naive / t_fast:.1f}x, "
-              f"cost {cost:.3f} m (equal)")
+        print(
+            f"  {conn:2d}-connected, {np.prod(grid.shape)} cells: compiled {t_fast:.3f} s, "
+            f"pure-Python heapq {t_naive:.3f} s, ratio {t_naive / t_fast:.1f}x, "
+            f"cost {cost:.3f} m (equal)"
+        )
 
 
 SECTIONS = ("campaign", "grids", "naive")
@@ -266,20 +317,40 @@ SECTIONS = ("campaign", "grids", "naive")
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS))
-    parser.add_argument("--missions", type=int, default=50,
-                        help="campaign runs to plan (default 50)")
-    parser.add_argument("--baseline-rev", default="35a4497",
-                        help="git revision the campaign missions are also planned with")
-    parser.add_argument("--rounds", type=int, default=2,
-                        help="alternating rounds of the campaign timing (default 2)")
-    parser.add_argument("--algorithms", nargs="*", default=["astar"],
-                        help="planner.algorithm values this tree is also timed with")
+    parser.add_argument(
+        "--missions", type=int, default=50, help="campaign runs to plan (default 50)"
+    )
+    parser.add_argument(
+        "--baseline-rev",
+        default="35a4497",
+        help="git revision the campaign missions are also planned with",
+    )
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=2,
+        help="alternating rounds of the campaign timing (default 2)",
+    )
+    parser.add_argument(
+        "--algorithms",
+        nargs="*",
+        default=["astar"],
+        help="planner.algorithm values this tree is also timed with",
+    )
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.2, 0.1])
     parser.add_argument("--connectivities", type=int, nargs="+", default=[6, 26])
-    parser.add_argument("--baseline", type=float, default=0.5,
-                        help="resolution [m] of the naive-vs-compiled baseline grid")
-    parser.add_argument("--one", nargs=3, metavar=("RESOLUTION", "CONNECTIVITY", "ALGORITHM"),
-                        help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--baseline",
+        type=float,
+        default=0.5,
+        help="resolution [m] of the naive-vs-compiled baseline grid",
+    )
+    parser.add_argument(
+        "--one",
+        nargs=3,
+        metavar=("RESOLUTION", "CONNECTIVITY", "ALGORITHM"),
+        help=argparse.SUPPRESS,
+    )
     parser.add_argument("--time-missions", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--algorithm", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)

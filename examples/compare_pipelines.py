@@ -75,11 +75,24 @@ def _flight(scenario, planned=None) -> dict:
     """The figures of one flight of ``scenario``; planned: a (plan, trajectory) to fly."""
     plan, trajectory = planned or (None, None)
     m = mission.fly(scenario, plan=plan, trajectory=trajectory).metrics
-    return {key: m[key] for key in (
-        "planning_time_s", "trajectory_time_s", "reference_length_m", "flight_time_s",
-        "min_clearance_m", "collision", "max_position_error_m", "rms_position_error_m",
-        "final_position_error_m", "max_tilt_deg", "rms_rotor_speed_deviation_rad_s",
-        "saturated_fraction", "wall_time_s")}
+    return {
+        key: m[key]
+        for key in (
+            "planning_time_s",
+            "trajectory_time_s",
+            "reference_length_m",
+            "flight_time_s",
+            "min_clearance_m",
+            "collision",
+            "max_position_error_m",
+            "rms_position_error_m",
+            "final_position_error_m",
+            "max_tilt_deg",
+            "rms_rotor_speed_deviation_rad_s",
+            "saturated_fraction",
+            "wall_time_s",
+        )
+    }
 
 
 def _envelope(scenario, workers: int) -> dict:
@@ -89,14 +102,22 @@ def _envelope(scenario, workers: int) -> dict:
     (StepOutcome.holds); converged_m: converged whatever the tilt, and the largest tilt
     of those flights (the peers have no tilt limit of their own). None: not even the first.
     """
-    rows = envelope_rows(scenario.controller, sizes=ENVELOPE_SIZES,
-                         yaw_steps_deg=(ENVELOPE_YAW_DEG,), directions=ENVELOPE_DIRECTIONS,
-                         workers=workers, controller=scenario.controller_choice)
+    rows = envelope_rows(
+        scenario.controller,
+        sizes=ENVELOPE_SIZES,
+        yaw_steps_deg=(ENVELOPE_YAW_DEG,),
+        directions=ENVELOPE_DIRECTIONS,
+        workers=workers,
+        controller=scenario.controller_choice,
+    )
     held = converged = tilt = None
     holding = True  # every smaller size held too
     for row in sorted(rows, key=lambda r: r["size_m"]):
-        if row["failures"] or row["max_final_position_error_m"] >= 0.01 or (
-                row["max_final_yaw_error_deg"] >= 1.0):
+        if (
+            row["failures"]
+            or row["max_final_position_error_m"] >= 0.01
+            or (row["max_final_yaw_error_deg"] >= 1.0)
+        ):
             break
         converged, tilt = row["size_m"], max(row["max_tilt_deg"], tilt or 0.0)
         holding = holding and row["holds"]
@@ -132,50 +153,74 @@ def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
 
 
 #: The line above a --quick run's table: its columns are the full run's first ones.
-QUICK_NOTE = ("quick smoke test: the nominal missions only; the disturbance and envelope "
-              "columns of the README's table need the full run")
+QUICK_NOTE = (
+    "quick smoke test: the nominal missions only; the disturbance and envelope "
+    "columns of the README's table need the full run"
+)
 
 
 def markdown_table(results: list[dict]) -> str:
     """The README's comparison table."""
     full = "robustness" in results[0]
     error = mission.format_error_length
-    head = ["pipeline", "planning + trajectory", "reference length", "flight time", "min clearance",
-            "max error", "RMS error", "effort (RMS rotor dev.)", "sim wall time"]
+    head = [
+        "pipeline",
+        "planning + trajectory",
+        "reference length",
+        "flight time",
+        "min clearance",
+        "max error",
+        "RMS error",
+        "effort (RMS rotor dev.)",
+        "sim wall time",
+    ]
     if full:
         head += [f"max error, {case}" for case in ROBUSTNESS]
         head += [f"step + {ENVELOPE_YAW_DEG:g} deg yaw: held / converged (max tilt)"]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for row in results:
         n = row["nominal"]
-        cells = [row["pipeline"], f"{n['planning_time_s'] + n['trajectory_time_s']:.2f} s",
-                 f"{n['reference_length_m']:.2f} m", f"{n['flight_time_s']:.2f} s",
-                 f"{n['min_clearance_m']:.3f} m", error(n["max_position_error_m"]),
-                 error(n["rms_position_error_m"]),
-                 f"{n['rms_rotor_speed_deviation_rad_s']:.2f} rad/s",
-                 f"{n['wall_time_s']:.2f} s"]
+        cells = [
+            row["pipeline"],
+            f"{n['planning_time_s'] + n['trajectory_time_s']:.2f} s",
+            f"{n['reference_length_m']:.2f} m",
+            f"{n['flight_time_s']:.2f} s",
+            f"{n['min_clearance_m']:.3f} m",
+            error(n["max_position_error_m"]),
+            error(n["rms_position_error_m"]),
+            f"{n['rms_rotor_speed_deviation_rad_s']:.2f} rad/s",
+            f"{n['wall_time_s']:.2f} s",
+        ]
         if full:
             for case in ROBUSTNESS:
                 r = row["robustness"][case]
-                cells.append(error(r["max_position_error_m"])
-                             + (" **collision**" if r["collision"] else ""))
+                cells.append(
+                    error(r["max_position_error_m"]) + (" **collision**" if r["collision"] else "")
+                )
             env = row["envelope"]
             size = lambda v: "none" if v is None else f"{v:g} m"  # noqa: E731
-            cells.append(f"{size(env['held_m'])} / {size(env['converged_m'])}"
-                         + ("" if env["max_tilt_deg"] is None
-                            else f" ({env['max_tilt_deg']:.0f} deg)"))
+            cells.append(
+                f"{size(env['held_m'])} / {size(env['converged_m'])}"
+                + ("" if env["max_tilt_deg"] is None else f" ({env['max_tilt_deg']:.0f} deg)")
+            )
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="the nominal missions only (a smoke test)")
-    parser.add_argument("--out", metavar="DIR",
-                        help="also write comparison.json and comparison.md into DIR")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="processes for the envelope flights (default: one per core)")
+    parser.add_argument(
+        "--quick", action="store_true", help="the nominal missions only (a smoke test)"
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", help="also write comparison.json and comparison.md into DIR"
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="processes for the envelope flights (default: one per core)",
+    )
     args = parser.parse_args(argv)
     if args.out:
         check_output_folder(args.out)
@@ -183,12 +228,15 @@ def main(argv=None) -> int:
     results = compare(quick=args.quick, workers=args.workers)
     table = (QUICK_NOTE + "\n\n" if args.quick else "") + markdown_table(results)
     print(table)
-    print(f"\n{len(results)} pipelines compared in {time.perf_counter() - start:.0f} s",
-          file=sys.stderr)
+    print(
+        f"\n{len(results)} pipelines compared in {time.perf_counter() - start:.0f} s",
+        file=sys.stderr,
+    )
     if args.out:
         with output_folder(args.out) as tmp:
-            write_text_atomic(tmp / "comparison.json",
-                              json.dumps(results, indent=2, allow_nan=False) + "\n")
+            write_text_atomic(
+                tmp / "comparison.json", json.dumps(results, indent=2, allow_nan=False) + "\n"
+            )
             write_text_atomic(tmp / "comparison.md", table + "\n")
     return 0
 

@@ -12,8 +12,12 @@ import sys
 import numpy as np
 
 from quad_drake import BacksteppingGains, QuadrotorParams
-from quad_drake.analysis import (closed_loop_report, format_matrix, format_open_loop_spectrum,
-                                 linearize_plant_at_hover)
+from quad_drake.analysis import (
+    closed_loop_report,
+    format_matrix,
+    format_open_loop_spectrum,
+    linearize_plant_at_hover,
+)
 
 
 def main(argv=None) -> int:

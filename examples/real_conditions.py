@@ -25,16 +25,27 @@ import argparse
 import dataclasses
 import sys
 
-from quad_drake.disturbances import GustConfig, ModelErrorConfig, MotorConfig, \
-    SensorNoiseConfig, WindConfig
+from quad_drake.disturbances import (
+    GustConfig,
+    ModelErrorConfig,
+    MotorConfig,
+    SensorNoiseConfig,
+    WindConfig,
+)
 from quad_drake.estimation import EstimatorConfig
 from quad_drake.mission import fly
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.sensors.config import ImuConfig, MocapConfig
 
 CONDITIONS = ("ideal", "lag", "lag + noise + gusts", "+ estimator")
-NOISE = SensorNoiseConfig(period=0.01, position_std=0.002, attitude_std=0.001745,
-                          velocity_std=0.01, rate_std=0.008727, seed=1)
+NOISE = SensorNoiseConfig(
+    period=0.01,
+    position_std=0.002,
+    attitude_std=0.001745,
+    velocity_std=0.01,
+    rate_std=0.008727,
+    seed=1,
+)
 
 
 def scenario(controller: str, condition: str):
@@ -43,9 +54,11 @@ def scenario(controller: str, condition: str):
     s = load_scenario(bundled_scenario_path(lagged))
     if condition == "ideal":
         s.motor = MotorConfig(time_constant=0.0)
-        s.controller = (load_scenario(bundled_scenario_path("paper_forest")).controller
-                        if controller == "old"
-                        else dataclasses.replace(s.controller, rotor_speed_loop=False))
+        s.controller = (
+            load_scenario(bundled_scenario_path("paper_forest")).controller
+            if controller == "old"
+            else dataclasses.replace(s.controller, rotor_speed_loop=False)
+        )
     if condition in CONDITIONS[2:]:
         s.wind = WindConfig(gusts=GustConfig(intensity=[0.75, 0.75, 0.375], seed=1))
         s.model_error = ModelErrorConfig(mass=1.05)
@@ -67,8 +80,9 @@ def main(argv=None) -> int:
         cells = []
         for controller in ("old", "new"):
             m = fly(scenario(controller, condition)).metrics
-            cells.append(f"{100 * m['max_position_error_m']:.2f} / "
-                         f"{100 * m['rms_position_error_m']:.2f}")
+            cells.append(
+                f"{100 * m['max_position_error_m']:.2f} / {100 * m['rms_position_error_m']:.2f}"
+            )
         print(f"| {condition} | {cells[0]} | {cells[1]} |", flush=True)
     return 0
 

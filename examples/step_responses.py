@@ -46,8 +46,10 @@ def main(argv=None) -> int:
     # A quick run has not settled: its last error is no final error.
     end = f"error at {duration:g} s" if args.quick else "final error"
     if args.quick:
-        print(f"quick smoke test: {duration:g} s runs instead of {args.duration:g} s; the "
-              f"responses have not settled")
+        print(
+            f"quick smoke test: {duration:g} s runs instead of {args.duration:g} s; the "
+            f"responses have not settled"
+        )
     os.makedirs(args.out, exist_ok=True)
     for axis in STEPS:
         logs, signal, size = step_response(axis, duration)
@@ -64,15 +66,21 @@ def main(argv=None) -> int:
         ax.grid(True, alpha=0.3)
         ax.legend()
         save_figure(fig, os.path.join(args.out, f"step_{axis}.png"))
-        print(f"{axis:>3} step: overshoot {overshoot:5.2f} %, {end} {final:.3g} {unit}, "
-              f"rotors {logs.rotor_speeds.min():.1f}-{logs.rotor_speeds.max():.1f} rad/s")
+        print(
+            f"{axis:>3} step: overshoot {overshoot:5.2f} %, {end} {final:.3g} {unit}, "
+            f"rotors {logs.rotor_speeds.min():.1f}-{logs.rotor_speeds.max():.1f} rad/s"
+        )
         if axis == "x":
             fig = Figure(figsize=(7, 6), layout="constrained")
             axes = fig.subplots(3, 1, sharex=True)
             for k, name in enumerate(("roll", "pitch", "yaw")):
                 axes[k].plot(logs.time, np.degrees(logs.state[3 + k]), label=name)
-                axes[k].plot(logs.time, np.degrees(logs.attitude_reference[k]), "--",
-                             label=f"{name} reference")
+                axes[k].plot(
+                    logs.time,
+                    np.degrees(logs.attitude_reference[k]),
+                    "--",
+                    label=f"{name} reference",
+                )
                 axes[k].set_ylabel(f"{name} [deg]")
                 axes[k].grid(True, alpha=0.3)
                 axes[k].legend(loc="upper right")

@@ -36,26 +36,39 @@ def rows(vehicle: str, *, quick: bool = False) -> list[dict]:
             for aero in (False, True):
                 if aero and not base.vehicle.has_aero:
                     continue
-                scenario = dataclasses.replace(base, plant_model=plant, wind=wind,
-                                               aero=AeroConfig(enabled=aero))
+                scenario = dataclasses.replace(
+                    base, plant_model=plant, wind=wind, aero=AeroConfig(enabled=aero)
+                )
                 result = fly(scenario)
                 m = result.metrics
-                out.append({"wind": wind_name, "plant": plant, "aero": "on" if aero else "off",
-                            "max_mm": 1e3 * m["max_position_error_m"],
-                            "rms_mm": 1e3 * m["rms_position_error_m"],
-                            "clearance_m": m["min_clearance_m"], "collision": m["collision"],
-                            "steps": m["integrator_steps"],
-                            "wall_s": result.stats["wall_time"]})
+                out.append(
+                    {
+                        "wind": wind_name,
+                        "plant": plant,
+                        "aero": "on" if aero else "off",
+                        "max_mm": 1e3 * m["max_position_error_m"],
+                        "rms_mm": 1e3 * m["rms_position_error_m"],
+                        "clearance_m": m["min_clearance_m"],
+                        "collision": m["collision"],
+                        "steps": m["integrator_steps"],
+                        "wall_s": result.stats["wall_time"],
+                    }
+                )
     return out
 
 
 def table(data: list[dict]) -> str:
-    lines = ["| air | plant | aero | max error [mm] | RMS error [mm] | min clearance [m] | "
-             "steps | wall time [s] |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| air | plant | aero | max error [mm] | RMS error [mm] | min clearance [m] | "
+        "steps | wall time [s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in data:
         clearance = f"{r['clearance_m']:.3f}" + (" (collision)" if r["collision"] else "")
-        lines.append(f"| {r['wind']} | {r['plant']} | {r['aero']} | {r['max_mm']:.3f} | "
-                     f"{r['rms_mm']:.4f} | {clearance} | {r['steps']} | {r['wall_s']:.2f} |")
+        lines.append(
+            f"| {r['wind']} | {r['plant']} | {r['aero']} | {r['max_mm']:.3f} | "
+            f"{r['rms_mm']:.4f} | {clearance} | {r['steps']} | {r['wall_s']:.2f} |"
+        )
     return "\n".join(lines)
 
 
@@ -64,8 +77,10 @@ def main(argv=None) -> int:
     parser.add_argument("--vehicle", default="hummingbird", choices=AIRFRAMES)
     parser.add_argument("--quick", action="store_true", help="no hover after the trajectory")
     args = parser.parse_args(argv)
-    print(f"{args.vehicle}: {mission_name(args.vehicle)}, fused backend"
-          + (" (quick: no final hover; not the README's table)" if args.quick else ""))
+    print(
+        f"{args.vehicle}: {mission_name(args.vehicle)}, fused backend"
+        + (" (quick: no final hover; not the README's table)" if args.quick else "")
+    )
     print(table(rows(args.vehicle, quick=args.quick)))
     return 0
 

@@ -6,12 +6,21 @@ quad_drake`` and the command line's ``--help`` and ``--version`` do not load Dra
 
 from quad_drake.lazy import lazy_exports
 
-__all__ = ["BacksteppingGains", "ConfigError", "IntegralBacksteppingController",
-           "QuadrotorParams", "QuadrotorPlant", "QuadrotorPlant_"]
+__all__ = [
+    "BacksteppingGains",
+    "ConfigError",
+    "IntegralBacksteppingController",
+    "QuadrotorParams",
+    "QuadrotorPlant",
+    "QuadrotorPlant_",
+]
 
-__getattr__, __dir__ = lazy_exports(__name__, {
-    "controller": ("BacksteppingGains", "IntegralBacksteppingController"),
-    "config": ("ConfigError",),
-    "params": ("QuadrotorParams",),
-    "plant": ("QuadrotorPlant", "QuadrotorPlant_"),
-})
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "controller": ("BacksteppingGains", "IntegralBacksteppingController"),
+        "config": ("ConfigError",),
+        "params": ("QuadrotorParams",),
+        "plant": ("QuadrotorPlant", "QuadrotorPlant_"),
+    },
+)

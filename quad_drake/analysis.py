@@ -8,17 +8,30 @@ import numpy as np
 from pydrake.forwarddiff import jacobian
 from pydrake.systems.primitives import ControllabilityMatrix, Linearize
 
-from quad_drake.params import QuadrotorParams
 from quad_drake.laws import bind, rotation
+from quad_drake.params import QuadrotorParams
 from quad_drake.plant import ROTOR_NAMES, STATE_NAMES, QuadrotorPlant, plant_state_from_euler
 from quad_drake.recording import state_indices
 
 __all__ = [
-    "LinearModel", "linearize_plant_at_hover", "controllability_rank",
-    "format_matrix", "format_eigenvalues", "format_open_loop_spectrum", "jordan_blocks_at_zero",
-    "integrator_chains", "closed_loop_data", "mode_table", "thrust_torque_input_matrix",
-    "build_hover_loop", "continuous_state_names", "linearize_closed_loop_at_hover",
-    "label_modes", "closed_loop_report", "NotAnEquilibrium", "ClosedLoopUnstable",
+    "LinearModel",
+    "linearize_plant_at_hover",
+    "controllability_rank",
+    "format_matrix",
+    "format_eigenvalues",
+    "format_open_loop_spectrum",
+    "jordan_blocks_at_zero",
+    "integrator_chains",
+    "closed_loop_data",
+    "mode_table",
+    "thrust_torque_input_matrix",
+    "build_hover_loop",
+    "continuous_state_names",
+    "linearize_closed_loop_at_hover",
+    "label_modes",
+    "closed_loop_report",
+    "NotAnEquilibrium",
+    "ClosedLoopUnstable",
 ]
 
 
@@ -62,14 +75,18 @@ def controllability_rank(A: np.ndarray, B: np.ndarray, tol: float | None = None)
 
 def _as_linear_system(A, B):
     from pydrake.systems.primitives import LinearSystem
+
     n, m = B.shape
     return LinearSystem(A, B, np.zeros((0, n)), np.zeros((0, m)))
 
 
-def linearize_plant_at_hover(params: QuadrotorParams | None = None, *,
-                             model: str = "newton_euler",
-                             position=(0.0, 0.0, 0.0), yaw: float = 0.0
-                             ) -> LinearModel:
+def linearize_plant_at_hover(
+    params: QuadrotorParams | None = None,
+    *,
+    model: str = "newton_euler",
+    position=(0.0, 0.0, 0.0),
+    yaw: float = 0.0,
+) -> LinearModel:
     """Linearizes QuadrotorPlant at hover with Drake's Linearize (AutoDiffXd).
 
     The operating point is zero velocity and attitude (except ``yaw`` [rad])
@@ -91,17 +108,17 @@ def linearize_plant_at_hover(params: QuadrotorParams | None = None, *,
     plant.SetFromEuler(context, x0)
     plant.rotor_speeds_input_port.FixValue(context, u0)
     lin = Linearize(
-        plant, context,
+        plant,
+        context,
         input_port_index=plant.rotor_speeds_input_port.get_index(),
         output_port_index=plant.state_output_port.get_index(),
-        equilibrium_check_tolerance=1e-9)
+        equilibrium_check_tolerance=1e-9,
+    )
     A, B = lin.A(), lin.B()
     if model == "quaternion":
         T, T_plus = _euler_tangent_maps(plant, x0)
         A, B = T @ A @ T_plus, T @ B
-    return LinearModel(A=A, B=B, state_names=STATE_NAMES,
-                       input_names=ROTOR_NAMES, x0=x0, u0=u0)
-
+    return LinearModel(A=A, B=B, state_names=STATE_NAMES, input_names=ROTOR_NAMES, x0=x0, u0=u0)
 
 
 def thrust_torque_input_matrix(model: LinearModel, params: QuadrotorParams) -> np.ndarray:
@@ -113,8 +130,15 @@ def thrust_torque_input_matrix(model: LinearModel, params: QuadrotorParams) -> n
     return model.B @ domega_dU
 
 
-def format_matrix(M: np.ndarray, row_names, col_names, *, width: int = 0,
-                  precision: int = 4, zero_tolerance: float = 1e-12) -> str:
+def format_matrix(
+    M: np.ndarray,
+    row_names,
+    col_names,
+    *,
+    width: int = 0,
+    precision: int = 4,
+    zero_tolerance: float = 1e-12,
+) -> str:
     """A table with labelled rows and aligned columns, two spaces apart at least.
 
     Entries within zero_tolerance * max|M| of zero (the round-off of an
@@ -123,8 +147,10 @@ def format_matrix(M: np.ndarray, row_names, col_names, *, width: int = 0,
     """
     M = np.asarray(M, float)
     scale = float(np.max(np.abs(M))) if M.size else 0.0
-    cells = [["0" if abs(v) <= zero_tolerance * scale else f"{v:.{precision}g}" for v in row]
-             for row in M]
+    cells = [
+        ["0" if abs(v) <= zero_tolerance * scale else f"{v:.{precision}g}" for v in row]
+        for row in M
+    ]
     width = max([width, *(len(c) for c in col_names), *(len(c) for row in cells for c in row)])
     name_w = max(len(n) for n in row_names)
     lines = [" " * name_w + "".join(f"  {c:>{width}}" for c in col_names)]
@@ -185,8 +211,10 @@ def format_open_loop_spectrum(lin) -> str:
     if np.max(np.abs(lin.eigenvalues)) > 1e-9 * max(float(np.max(np.abs(A))), 1.0):
         return format_eigenvalues(lin.eigenvalues)
     blocks = jordan_blocks_at_zero(A)
-    lines = [f"all {A.shape[0]} eigenvalues are 0: A is nilpotent (A^{blocks[0]} = 0), with "
-             f"Jordan blocks of sizes {', '.join(map(str, blocks))} at 0:"]
+    lines = [
+        f"all {A.shape[0]} eigenvalues are 0: A is nilpotent (A^{blocks[0]} = 0), with "
+        f"Jordan blocks of sizes {', '.join(map(str, blocks))} at 0:"
+    ]
     chains = integrator_chains(A, lin.state_names)
     if chains is None:
         return "\n".join(lines)
@@ -207,9 +235,14 @@ def mode_table(eigenvalues: np.ndarray, labels=None) -> list[dict]:
         mag = abs(ev)
         zeta = -ev.real / mag if mag > 0 else float("nan")
         tau = -1.0 / ev.real if ev.real != 0 else float("inf")
-        rows.append({"eigenvalue": complex(ev), "damping_ratio": zeta,
-                     "time_constant": tau,
-                     "label": labels[i] if labels is not None else ""})
+        rows.append(
+            {
+                "eigenvalue": complex(ev),
+                "damping_ratio": zeta,
+                "time_constant": tau,
+                "label": labels[i] if labels is not None else "",
+            }
+        )
     return rows
 
 
@@ -231,12 +264,11 @@ def format_eigenvalues(eigenvalues: np.ndarray, labels=None) -> str:
 #: pitch and y only with roll, so those pairs form one channel each.
 _CHANNEL_OF_STATE = {}
 for _channel, _states in {
-        "x-pitch": ("x", "xdot", "chi_x", "pitch", "pitchdot", "chi_pitch",
-                    "pitch_f", "pitch_f_dot"),
-        "y-roll": ("y", "ydot", "chi_y", "roll", "rolldot", "chi_roll",
-                   "roll_f", "roll_f_dot"),
-        "z": ("z", "zdot", "chi_z"),
-        "yaw": ("yaw", "yawdot", "chi_yaw")}.items():
+    "x-pitch": ("x", "xdot", "chi_x", "pitch", "pitchdot", "chi_pitch", "pitch_f", "pitch_f_dot"),
+    "y-roll": ("y", "ydot", "chi_y", "roll", "rolldot", "chi_roll", "roll_f", "roll_f_dot"),
+    "z": ("z", "zdot", "chi_z"),
+    "yaw": ("yaw", "yawdot", "chi_yaw"),
+}.items():
     _CHANNEL_OF_STATE.update(dict.fromkeys(_states, _channel))
 #: The motor lag's four states, and the rotor-speed combinations that act on
 #: one channel each at hover (rows orthonormal): the sum on z, 3 - 1 on
@@ -244,8 +276,8 @@ for _channel, _states in {
 _MOTOR_STATES = tuple(f"{n}_actual" for n in ROTOR_NAMES)
 _ROTOR_COMBINATIONS = {
     "rotors_sum": ("z", (0.5, 0.5, 0.5, 0.5)),
-    "rotors_3-1": ("x-pitch", (-0.5 ** 0.5, 0.0, 0.5 ** 0.5, 0.0)),
-    "rotors_4-2": ("y-roll", (0.0, -0.5 ** 0.5, 0.0, 0.5 ** 0.5)),
+    "rotors_3-1": ("x-pitch", (-(0.5**0.5), 0.0, 0.5**0.5, 0.0)),
+    "rotors_4-2": ("y-roll", (0.0, -(0.5**0.5), 0.0, 0.5**0.5)),
     "rotors_13-24": ("yaw", (0.5, -0.5, 0.5, -0.5)),
 }
 _CHANNEL_OF_STATE.update({n: c for n, (c, _) in _ROTOR_COMBINATIONS.items()})
@@ -262,10 +294,17 @@ _STATE_NAMES_OF_SYSTEM = {
 }
 
 
-def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
-                     model: str = "newton_euler", position=(0.0, 0.0, 1.0),
-                     yaw: float = 0.0, plant_params: QuadrotorParams | None = None,
-                     motor_time_constant: float = 0.0, controller=None):
+def build_hover_loop(
+    params: QuadrotorParams | None = None,
+    gains=None,
+    *,
+    model: str = "newton_euler",
+    position=(0.0, 0.0, 1.0),
+    yaw: float = 0.0,
+    plant_params: QuadrotorParams | None = None,
+    motor_time_constant: float = 0.0,
+    controller=None,
+):
     """Plant + IntegralBacksteppingController holding a constant reference.
 
     controller: a quad_drake.controller.select.ControllerChoice to close the
@@ -285,7 +324,6 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     from pydrake.systems.primitives import ConstantVectorSource
 
     from quad_drake.controller import IntegralBacksteppingController
-
     from quad_drake.disturbances import MotorConfig
 
     # A negative or NaN lag is an error, not "no lag" (the test below would skip it).
@@ -297,16 +335,27 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
         ctrl = b.AddNamedSystem(f"{controller.kind}_controller", controller.build(params))
     else:
         ctrl = b.AddNamedSystem("controller", IntegralBacksteppingController(params, gains))
-    ref = b.AddNamedSystem("reference", ConstantVectorSource(
-        np.concatenate([position, np.zeros(6)])))
+    ref = b.AddNamedSystem(
+        "reference", ConstantVectorSource(np.concatenate([position, np.zeros(6)]))
+    )
     yaw_src = b.AddNamedSystem("yaw_reference", ConstantVectorSource([yaw]))
-    b.Connect(plant.kinematics_output_port if getattr(ctrl, "reads_kinematics", False)
-              else plant.state_output_port, ctrl.state_input_port)
+    b.Connect(
+        plant.kinematics_output_port
+        if getattr(ctrl, "reads_kinematics", False)
+        else plant.state_output_port,
+        ctrl.state_input_port,
+    )
     from quad_drake.controller.observer import add_observer
+
     bandwidth = getattr(getattr(ctrl, "gains", None), "disturbance_observer_bandwidth", 0.0)
-    observer, reference = add_observer(b, params, bandwidth, ref.get_output_port(),
-                                       plant.specific_force_output_port,
-                                       plant.state_output_port)
+    observer, reference = add_observer(
+        b,
+        params,
+        bandwidth,
+        ref.get_output_port(),
+        plant.specific_force_output_port,
+        plant.state_output_port,
+    )
     b.Connect(reference, ctrl.reference_input_port)
     b.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     if ctrl.needs_jerk_snap:
@@ -319,11 +368,14 @@ def build_hover_loop(params: QuadrotorParams | None = None, gains=None, *,
     measured_speeds = getattr(ctrl, "measured_rotor_speeds_input_port", None)
     if measured_speeds is not None:
         from quad_drake.controller.rotor_loop import check_rotor_loop
+
         check_rotor_loop(ctrl.gains, ctrl.params, motor_time_constant)
     if motor_time_constant > 0:
         from quad_drake.disturbances import MotorDynamics
-        motor = b.AddNamedSystem("motor_dynamics", MotorDynamics(
-            motor_time_constant, plant.hover_rotor_speeds()))
+
+        motor = b.AddNamedSystem(
+            "motor_dynamics", MotorDynamics(motor_time_constant, plant.hover_rotor_speeds())
+        )
         b.Connect(rotor_speeds, motor.rotor_speed_commands_input_port)
         rotor_speeds = motor.rotor_speeds_output_port
     if measured_speeds is not None:
@@ -361,12 +413,17 @@ class NotAnEquilibrium(ValueError):
     """The hover operating point is not an equilibrium of the closed loop."""
 
 
-def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=None, *,
-                                   model: str = "newton_euler",
-                                   position=(0.0, 0.0, 1.0), yaw: float = 0.0,
-                                   motor_time_constant: float = 0.0,
-                                   equilibrium_tolerance: float = 1e-6,
-                                   controller=None) -> LinearModel:
+def linearize_closed_loop_at_hover(
+    params: QuadrotorParams | None = None,
+    gains=None,
+    *,
+    model: str = "newton_euler",
+    position=(0.0, 0.0, 1.0),
+    yaw: float = 0.0,
+    motor_time_constant: float = 0.0,
+    equilibrium_tolerance: float = 1e-6,
+    controller=None,
+) -> LinearModel:
     """Linearizes plant + controller at hover with Drake's Linearize (AutoDiffXd).
 
     The operating point is the hover equilibrium: the plant at the reference,
@@ -377,10 +434,15 @@ def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=
     Raises NotAnEquilibrium (a ValueError) naming the state whose derivative
     is largest when some |derivative| exceeds ``equilibrium_tolerance``.
     """
-    diagram, plant, _ = build_hover_loop(params, gains, model=model,
-                                         position=position, yaw=yaw,
-                                         motor_time_constant=motor_time_constant,
-                                         controller=controller)
+    diagram, plant, _ = build_hover_loop(
+        params,
+        gains,
+        model=model,
+        position=position,
+        yaw=yaw,
+        motor_time_constant=motor_time_constant,
+        controller=controller,
+    )
     context = diagram.CreateDefaultContext()
     x_plant = np.zeros(12)
     x_plant[0:3] = position
@@ -393,7 +455,8 @@ def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=
         raise NotAnEquilibrium(
             f"hover at {list(position)} m, yaw {yaw:g} rad is not an equilibrium of the closed "
             f"loop: d/dt {names[worst]} = {residual[worst]:.3g} (tolerance "
-            f"{equilibrium_tolerance:g})")
+            f"{equilibrium_tolerance:g})"
+        )
     lin = Linearize(diagram, context, equilibrium_check_tolerance=equilibrium_tolerance)
     x0 = context.get_continuous_state_vector().CopyToVector()
     A, B = lin.A(), lin.B()
@@ -404,16 +467,15 @@ def linearize_closed_loop_at_hover(params: QuadrotorParams | None = None, gains=
         n = A.shape[0]
         T = np.zeros((n - 1, n))
         T_plus = np.zeros((n, n - 1))
-        T[at.start:at.start + 12, at] = T_plant
-        T_plus[at, at.start:at.start + 12] = T_plus_plant
+        T[at.start : at.start + 12, at] = T_plant
+        T_plus[at, at.start : at.start + 12] = T_plus_plant
         rest = [i for i in range(n) if not at.start <= i < at.stop]
         T[[at.start + 12 + k for k in range(len(rest))], rest] = 1.0
         T_plus[rest, [at.start + 12 + k for k in range(len(rest))]] = 1.0
         A, B = T @ A @ T_plus, T @ B
-        x0 = np.concatenate([x0[:at.start], x_plant, x0[at.stop:]])
-        names = names[:at.start] + STATE_NAMES + names[at.stop:]
-    return LinearModel(A=A, B=B, state_names=names, input_names=(), x0=x0,
-                       u0=np.zeros(0))
+        x0 = np.concatenate([x0[: at.start], x_plant, x0[at.stop :]])
+        names = names[: at.start] + STATE_NAMES + names[at.stop :]
+    return LinearModel(A=A, B=B, state_names=names, input_names=(), x0=x0, u0=np.zeros(0))
 
 
 def _euler_tangent_maps(plant, x_euler):
@@ -448,8 +510,13 @@ def label_modes(model: LinearModel) -> tuple[np.ndarray, list[str]]:
     channels = [_CHANNEL_OF_STATE.get(n, n) for n in names]
     groups = {c: [i for i, ci in enumerate(channels) if ci == c] for c in dict.fromkeys(channels)}
     scale = max(np.max(np.abs(A)), 1.0)
-    coupled = any(np.max(np.abs(A[np.ix_(rows, [j for j in range(len(names)) if j not in rows])]),
-                         initial=0.0) > 1e-9 * scale for rows in groups.values())
+    coupled = any(
+        np.max(
+            np.abs(A[np.ix_(rows, [j for j in range(len(names)) if j not in rows])]), initial=0.0
+        )
+        > 1e-9 * scale
+        for rows in groups.values()
+    )
     entries = []
     if not coupled:
         for channel, rows in groups.items():
@@ -476,9 +543,15 @@ class ClosedLoopUnstable(RuntimeError):
         self.report = report
 
 
-def closed_loop_data(*, params: QuadrotorParams | None = None, gains=None, gains_file=None,
-                     model: str = "newton_euler", motor_time_constant: float = 0.0,
-                     controller=None) -> dict:
+def closed_loop_data(
+    *,
+    params: QuadrotorParams | None = None,
+    gains=None,
+    gains_file=None,
+    model: str = "newton_euler",
+    motor_time_constant: float = 0.0,
+    controller=None,
+) -> dict:
     """The closed-loop hover linearization and its labelled modes (see closed_loop_report).
 
     controller: a quad_drake.controller.select.ControllerChoice for a peer
@@ -491,30 +564,56 @@ def closed_loop_data(*, params: QuadrotorParams | None = None, gains=None, gains
 
     if gains is None:
         gains = BacksteppingGains.from_yaml(gains_file) if gains_file else BacksteppingGains()
-    lin = linearize_closed_loop_at_hover(params, gains, model=model,
-                                         motor_time_constant=motor_time_constant,
-                                         controller=controller)
+    lin = linearize_closed_loop_at_hover(
+        params, gains, model=model, motor_time_constant=motor_time_constant, controller=controller
+    )
     ev, labels = label_modes(lin)
     table = mode_table(ev, labels)
     worst = float(max(ev.real))
     zeta = float(min(r["damping_ratio"] for r in table))
-    modes = [{"real": r["eigenvalue"].real, "imag": r["eigenvalue"].imag,
-              "damping_ratio": r["damping_ratio"], "time_constant_s": r["time_constant"],
-              "mode": r["label"]} for r in table]
+    modes = [
+        {
+            "real": r["eigenvalue"].real,
+            "imag": r["eigenvalue"].imag,
+            "damping_ratio": r["damping_ratio"],
+            "time_constant_s": r["time_constant"],
+            "mode": r["label"],
+        }
+        for r in table
+    ]
     kind = "backstepping" if controller is None else controller.kind
-    return {"gains": gains, "controller": kind, "linear_model": lin, "eigenvalues": ev,
-            "labels": labels, "max_real_part": worst, "min_damping_ratio": zeta,
-            "json": {"loop": "closed", "model": model, "controller": kind,
-                     "motor_time_constant_s": motor_time_constant,
-                     "states": list(lin.state_names), "modes": modes,
-                     "max_real_part": worst, "min_damping_ratio": zeta,
-                     "stable": worst < 0}}
+    return {
+        "gains": gains,
+        "controller": kind,
+        "linear_model": lin,
+        "eigenvalues": ev,
+        "labels": labels,
+        "max_real_part": worst,
+        "min_damping_ratio": zeta,
+        "json": {
+            "loop": "closed",
+            "model": model,
+            "controller": kind,
+            "motor_time_constant_s": motor_time_constant,
+            "states": list(lin.state_names),
+            "modes": modes,
+            "max_real_part": worst,
+            "min_damping_ratio": zeta,
+            "stable": worst < 0,
+        },
+    }
 
 
-def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
-                       gains_file=None, model: str = "newton_euler",
-                       motor_time_constant: float = 0.0,
-                       raise_if_unstable: bool = False, data: dict | None = None) -> str:
+def closed_loop_report(
+    *,
+    params: QuadrotorParams | None = None,
+    gains=None,
+    gains_file=None,
+    model: str = "newton_euler",
+    motor_time_constant: float = 0.0,
+    raise_if_unstable: bool = False,
+    data: dict | None = None,
+) -> str:
     """Text report of the closed-loop hover linearization (eigenvalues by mode).
 
     ``motor_time_constant`` [s] > 0 includes the rotors' first-order lag.
@@ -523,16 +622,26 @@ def closed_loop_report(*, params: QuadrotorParams | None = None, gains=None,
     ClosedLoopUnstable (its message names the mode; ``report`` is the text).
     """
     if data is None:
-        data = closed_loop_data(params=params, gains=gains, gains_file=gains_file, model=model,
-                                motor_time_constant=motor_time_constant)
+        data = closed_loop_data(
+            params=params,
+            gains=gains,
+            gains_file=gains_file,
+            model=model,
+            motor_time_constant=motor_time_constant,
+        )
     gains, lin, facts = data["gains"], data["linear_model"], data["json"]
     ev, labels = data["eigenvalues"], data["labels"]
-    worst, zeta, tau = data["max_real_part"], data["min_damping_ratio"], \
-        facts["motor_time_constant_s"]
-    law = (f"integral backstepping, attitude derivatives "
-           f"{gains.effective_attitude_derivatives!r}, paper_faithful={gains.paper_faithful}"
-           if data.get("controller", "backstepping") == "backstepping"
-           else {"lqr": "LQR about hover", "geometric": "geometric on SO(3)"}[data["controller"]])
+    worst, zeta, tau = (
+        data["max_real_part"],
+        data["min_damping_ratio"],
+        facts["motor_time_constant_s"],
+    )
+    law = (
+        f"integral backstepping, attitude derivatives "
+        f"{gains.effective_attitude_derivatives!r}, paper_faithful={gains.paper_faithful}"
+        if data.get("controller", "backstepping") == "backstepping"
+        else {"lqr": "LQR about hover", "geometric": "geometric on SO(3)"}[data["controller"]]
+    )
     lines = [
         f"closed loop (plant model {facts['model']!r} + {law}"
         + (f", motor lag {tau:g} s" if tau > 0 else "")
@@ -554,5 +663,6 @@ def unstable_message(data: dict) -> str:
     """The mode with the largest real part, in words (for an unstable closed loop)."""
     ev, labels = data["eigenvalues"], data["labels"]
     k = int(np.argmax(ev.real))
-    return (f"the closed loop is unstable at hover: eigenvalue {ev[k]:.5g} 1/s in the "
-            f"{labels[k]} mode")
+    return (
+        f"the closed loop is unstable at hover: eigenvalue {ev[k]:.5g} 1/s in the {labels[k]} mode"
+    )

@@ -9,8 +9,15 @@ import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text_atomic", "check_writable_folder", "check_output_folder",
-           "output_folder", "output_lock", "MANIFEST_NAME"]
+__all__ = [
+    "atomic_path",
+    "write_text_atomic",
+    "check_writable_folder",
+    "check_output_folder",
+    "output_folder",
+    "output_lock",
+    "MANIFEST_NAME",
+]
 
 
 def _umask() -> int:
@@ -29,8 +36,9 @@ def atomic_path(path, suffix: str | None = None):
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix,
-                               dir=path.parent)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=path.parent
+    )
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
     try:
@@ -80,8 +88,9 @@ def check_writable_folder(path, *, option: str = "--out") -> Path:
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".quad-drake-probe-", dir=parent))
     except OSError as e:
-        raise ConfigError(f"{option} {path}: cannot write in {parent} "
-                          f"({e.strerror or e})") from None
+        raise ConfigError(
+            f"{option} {path}: cannot write in {parent} ({e.strerror or e})"
+        ) from None
     return path
 
 
@@ -96,9 +105,11 @@ def check_output_folder(path, *, option: str = "--out") -> Path:
 
     path = check_writable_folder(path, option=option)
     if path.is_dir() and any(path.iterdir()) and not (path / MANIFEST_NAME).is_file():
-        raise ConfigError(f"{option} {path}: the folder holds files that are not a "
-                          f"quad-drake run's (no {MANIFEST_NAME}); choose an empty or new "
-                          f"folder")
+        raise ConfigError(
+            f"{option} {path}: the folder holds files that are not a "
+            f"quad-drake run's (no {MANIFEST_NAME}); choose an empty or new "
+            f"folder"
+        )
     check_writable_folder(path.absolute().parent, option=option)
     return path
 
@@ -149,8 +160,9 @@ def _output_error(error: OSError, path: Path, tmp: Path | None, option: str):
         with contextlib.suppress(ValueError):
             name = path / Path(name).relative_to(tmp)
     where = f" ({name})" if name is not None and Path(name) != path else ""
-    return ConfigError(f"{option} {path}: cannot write the outputs{where}: "
-                       f"{error.strerror or error}")
+    return ConfigError(
+        f"{option} {path}: cannot write the outputs{where}: {error.strerror or error}"
+    )
 
 
 @contextlib.contextmanager
@@ -177,9 +189,11 @@ def output_lock(path, *, option: str = "--out"):
                 os.close(fd)
                 if e.errno not in (errno.EAGAIN, errno.EACCES):
                     raise
-                raise ConfigError(f"{option} {path}: another run (process {holder}) is "
-                                  f"writing it; wait for it to end or choose another "
-                                  f"{option}") from None
+                raise ConfigError(
+                    f"{option} {path}: another run (process {holder}) is "
+                    f"writing it; wait for it to end or choose another "
+                    f"{option}"
+                ) from None
             # A holder that just finished may have removed the file we opened: retry.
             with contextlib.suppress(FileNotFoundError):
                 if os.stat(lock).st_ino == os.fstat(fd).st_ino:

@@ -8,7 +8,6 @@ import os
 import sys
 from pathlib import Path
 
-
 from quad_drake.config import ConfigError
 from quad_drake.progress import enable_cli_progress
 
@@ -17,58 +16,85 @@ __all__ = ["main"]
 
 def _load_params(path, vehicle=None):
     from quad_drake.params import QuadrotorParams
+
     if path and vehicle:
-        raise ConfigError(f"--params {path} and --vehicle {vehicle} both give the vehicle: "
-                          f"give one (a file may start from an airframe with 'airframe: "
-                          f"{vehicle}')")
+        raise ConfigError(
+            f"--params {path} and --vehicle {vehicle} both give the vehicle: "
+            f"give one (a file may start from an airframe with 'airframe: "
+            f"{vehicle}')"
+        )
     if vehicle:
         return QuadrotorParams.airframe(vehicle)
-    return _option_file("--params", QuadrotorParams.from_yaml, path) if path \
-        else QuadrotorParams()
+    return _option_file("--params", QuadrotorParams.from_yaml, path) if path else QuadrotorParams()
 
 
 def _cmd_linearize(args) -> int:
     import json
 
     from quad_drake import analysis
+
     params = _load_params(args.params, args.vehicle)
     if args.closed_loop:
         from quad_drake.controller.select import ControllerChoice
+
         if args.gains and args.controller not in (None, "backstepping"):
-            raise ConfigError(f"--gains sets the backstepping controller, but --controller "
-                              f"{args.controller} closes the loop")
+            raise ConfigError(
+                f"--gains sets the backstepping controller, but --controller "
+                f"{args.controller} closes the loop"
+            )
         tau = args.motor_time_constant if args.motor_time_constant is not None else 0.0
         if not (math.isfinite(tau) and tau >= 0):
             raise ConfigError(f"--motor-time-constant {tau!r}: must be a finite lag >= 0 s")
         from quad_drake.controller.gains import BacksteppingGains
-        gains = _option_file("--gains", BacksteppingGains.from_yaml, args.gains) \
-            if args.gains else None
-        data = analysis.closed_loop_data(params=params, gains=gains,
-                                         model=args.model, motor_time_constant=tau,
-                                         controller=ControllerChoice(
-                                             kind=args.controller or "backstepping"))
-        print(json.dumps(data["json"], indent=2) if args.json
-              else analysis.closed_loop_report(data=data))
+
+        gains = (
+            _option_file("--gains", BacksteppingGains.from_yaml, args.gains) if args.gains else None
+        )
+        data = analysis.closed_loop_data(
+            params=params,
+            gains=gains,
+            model=args.model,
+            motor_time_constant=tau,
+            controller=ControllerChoice(kind=args.controller or "backstepping"),
+        )
+        print(
+            json.dumps(data["json"], indent=2)
+            if args.json
+            else analysis.closed_loop_report(data=data)
+        )
         if not data["json"]["stable"]:
-            print(f"quad-drake linearize: error: {analysis.unstable_message(data)}",
-                  file=sys.stderr)
+            print(
+                f"quad-drake linearize: error: {analysis.unstable_message(data)}", file=sys.stderr
+            )
             return 3
         return 0
     lin = analysis.linearize_plant_at_hover(params, model=args.model)
     B_U = analysis.thrust_torque_input_matrix(lin, params)
     if args.json:
-        print(json.dumps({
-            "loop": "open", "model": args.model, "hover_rotor_speed_rad_s": float(lin.u0[0]),
-            "states": list(lin.state_names), "inputs": list(lin.input_names),
-            "A": lin.A.tolist(), "B": lin.B.tolist(), "B_thrust_torques": B_U.tolist(),
-            "controllability_rank": int(lin.controllability_rank()),
-            "eigenvalues": [[float(e.real), float(e.imag)] for e in lin.eigenvalues],
-            "jordan_blocks_at_zero": analysis.jordan_blocks_at_zero(lin.A),
-            "integrator_chains": analysis.integrator_chains(lin.A, lin.state_names)},
-            indent=2))
+        print(
+            json.dumps(
+                {
+                    "loop": "open",
+                    "model": args.model,
+                    "hover_rotor_speed_rad_s": float(lin.u0[0]),
+                    "states": list(lin.state_names),
+                    "inputs": list(lin.input_names),
+                    "A": lin.A.tolist(),
+                    "B": lin.B.tolist(),
+                    "B_thrust_torques": B_U.tolist(),
+                    "controllability_rank": int(lin.controllability_rank()),
+                    "eigenvalues": [[float(e.real), float(e.imag)] for e in lin.eigenvalues],
+                    "jordan_blocks_at_zero": analysis.jordan_blocks_at_zero(lin.A),
+                    "integrator_chains": analysis.integrator_chains(lin.A, lin.state_names),
+                },
+                indent=2,
+            )
+        )
         return 0
-    print(f"QuadrotorPlant(model={args.model!r}) linearized at hover "
-          f"(rotor speeds {lin.u0[0]:.3f} rad/s) with Drake's Linearize (AutoDiffXd)\n")
+    print(
+        f"QuadrotorPlant(model={args.model!r}) linearized at hover "
+        f"(rotor speeds {lin.u0[0]:.3f} rad/s) with Drake's Linearize (AutoDiffXd)\n"
+    )
     print("A (xdot = A dx + B domega):")
     print(analysis.format_matrix(lin.A, lin.state_names, lin.state_names))
     print("\nB [per rad/s]:")
@@ -84,6 +110,7 @@ def _cmd_linearize(args) -> int:
 def _scenario_source(name):
     """A scenario file's path: ``name`` itself, or the bundled scenario of that name."""
     from quad_drake.scenario import bundled_scenario_names, bundled_scenario_path
+
     if name is None:
         return bundled_scenario_path("paper_forest")
     if not os.path.exists(name) and name in bundled_scenario_names():
@@ -93,12 +120,14 @@ def _scenario_source(name):
 
 def _load_scenario(name):
     from quad_drake.scenario import load_scenario
+
     return load_scenario(_scenario_source(name))
 
 
 def _meshcat():
     """A Meshcat server, without Drake's "listening at" line (the caller says what it is for)."""
     from pydrake.geometry import Meshcat
+
     log = logging.getLogger("drake")
     level = log.level
     log.setLevel(logging.WARNING)
@@ -120,8 +149,10 @@ class _ProgressBar:
         frac = min(1.0, t / duration)
         if self.interactive:
             filled = int(round(frac * self.width))
-            sys.stderr.write(f"\r  [{'#' * filled}{'.' * (self.width - filled)}] "
-                             f"{t:6.2f} / {duration:.2f} s simulated")
+            sys.stderr.write(
+                f"\r  [{'#' * filled}{'.' * (self.width - filled)}] "
+                f"{t:6.2f} / {duration:.2f} s simulated"
+            )
             if frac >= 1.0:
                 sys.stderr.write("\n")
             sys.stderr.flush()
@@ -129,15 +160,25 @@ class _ProgressBar:
             tenth = int(frac * 10)
             if tenth != self._last:
                 self._last = tenth
-                print(f"  {100 * tenth // 10:3d} % ({t:.1f} / {duration:.1f} s simulated)",
-                      file=sys.stderr, flush=True)
+                print(
+                    f"  {100 * tenth // 10:3d} % ({t:.1f} / {duration:.1f} s simulated)",
+                    file=sys.stderr,
+                    flush=True,
+                )
 
 
 #: fly's options and the scenario fields they set (quad_drake.options.apply_options).
-_FLY_OPTIONS = {"integrator": "simulator.integration_scheme", "accuracy": "simulator.accuracy",
-                "forest": "forest.kind", "seed": "forest.seed", "backend": "backend",
-                "planner": "planner.kind", "trajectory": "trajectory.kind",
-                "controller": "controller_kind", "paper_faithful": "controller.paper_faithful"}
+_FLY_OPTIONS = {
+    "integrator": "simulator.integration_scheme",
+    "accuracy": "simulator.accuracy",
+    "forest": "forest.kind",
+    "seed": "forest.seed",
+    "backend": "backend",
+    "planner": "planner.kind",
+    "trajectory": "trajectory.kind",
+    "controller": "controller_kind",
+    "paper_faithful": "controller.paper_faithful",
+}
 
 
 def _option_file(option: str, load, path):
@@ -158,13 +199,17 @@ def _cmd_fly(args) -> int:
     check_output_folder(args.out)
     source = args.scenario or "paper_forest"
     scenario = _load_scenario(args.scenario)
-    if (args.gains or args.paper_faithful) and (args.controller or scenario.controller_kind) \
-            != "backstepping":
+    if (args.gains or args.paper_faithful) and (
+        args.controller or scenario.controller_kind
+    ) != "backstepping":
         option = "--gains" if args.gains else "--paper-faithful"
-        raise ConfigError(f"{option} sets the backstepping controller, but controller_kind = "
-                          f"{args.controller or scenario.controller_kind!r} flies")
+        raise ConfigError(
+            f"{option} sets the backstepping controller, but controller_kind = "
+            f"{args.controller or scenario.controller_kind!r} flies"
+        )
     if args.vehicle:
         from quad_drake.params import QuadrotorParams
+
         scenario.vehicle = QuadrotorParams.airframe(args.vehicle)
         try:  # the airframe with the scenario's world, trajectory and controller
             scenario.validate()
@@ -172,8 +217,12 @@ def _cmd_fly(args) -> int:
             raise ConfigError(f"--vehicle {args.vehicle} (with {source}): {e}") from None
     gains_source = None
     if args.gains:
-        from quad_drake.controller.gains import (BacksteppingGains, bundled_gains_names,
-                                                 bundled_gains_path)
+        from quad_drake.controller.gains import (
+            BacksteppingGains,
+            bundled_gains_names,
+            bundled_gains_path,
+        )
+
         gains, gains_source = args.gains, f"file {args.gains}"
         if not os.path.exists(gains) and gains in bundled_gains_names():
             gains, gains_source = bundled_gains_path(gains), f"bundled {args.gains}"
@@ -184,41 +233,57 @@ def _cmd_fly(args) -> int:
             raise ConfigError(f"--gains {args.gains} (with {source}): {e}") from None
     from quad_drake.options import apply_options
     from quad_drake.planning.cli import check_seed_applies
+
     # --paper-faithful after --gains, which replaces the whole controller block
     apply_options(scenario, args, _FLY_OPTIONS, source=source)
     check_seed_applies(args, scenario, source)
     if args.accuracy is not None and not scenario.error_controlled:
-        why = ("is fixed-step" if scenario.simulator.use_error_control
-               else "runs with simulator.use_error_control: false")
-        raise ConfigError(f"--accuracy {args.accuracy:g} applies only to an error-controlled "
-                          f"integration, but {scenario.simulator.integration_scheme} {why}")
+        why = (
+            "is fixed-step"
+            if scenario.simulator.use_error_control
+            else "runs with simulator.use_error_control: false"
+        )
+        raise ConfigError(
+            f"--accuracy {args.accuracy:g} applies only to an error-controlled "
+            f"integration, but {scenario.simulator.integration_scheme} {why}"
+        )
     meshcat = None
     if args.meshcat or not args.no_replay:
         meshcat = _meshcat()
     if args.meshcat:
         print(f"live view: open {meshcat.web_url()} in a browser", file=sys.stderr)
-    print(f"flying {args.scenario or 'the bundled paper forest'} "
-          f"({scenario.simulator.integration_scheme}, accuracy {scenario.simulator.accuracy:g})",
-          file=sys.stderr)
+    print(
+        f"flying {args.scenario or 'the bundled paper forest'} "
+        f"({scenario.simulator.integration_scheme}, accuracy {scenario.simulator.accuracy:g})",
+        file=sys.stderr,
+    )
     from quad_drake.provenance import Sources
-    sources = Sources(scenario=source, scenario_file=str(_scenario_source(args.scenario)),
-                      gains=gains_source)
+
+    sources = Sources(
+        scenario=source, scenario_file=str(_scenario_source(args.scenario)), gains=gains_source
+    )
     try:
-        result = mission.fly(scenario.resolved(), meshcat=meshcat, progress=_ProgressBar(),
-                             sources=sources)
+        result = mission.fly(
+            scenario.resolved(), meshcat=meshcat, progress=_ProgressBar(), sources=sources
+        )
     except ValueError as e:  # forest, planning or run-length errors: name the file
         raise ConfigError(f"{args.scenario or 'paper_forest.yaml'}: {e}") from None
     except SimulationError as e:
-        print(f"quad-drake fly: error: {e} ({len(e.logs.time)} samples were logged)",
-              file=sys.stderr)
+        print(
+            f"quad-drake fly: error: {e} ({len(e.logs.time)} samples were logged)", file=sys.stderr
+        )
         return 3
-    written = mission.write_outputs(result, args.out,
-                                    replay=meshcat is not None and not args.no_replay)
+    written = mission.write_outputs(
+        result, args.out, replay=meshcat is not None and not args.no_replay
+    )
     print(mission.summary_table(result.metrics))
     print(f"outputs in {args.out}: " + ", ".join(sorted(p.name for p in written.values())))
     if args.meshcat:
-        print(f"Meshcat stays up at {meshcat.web_url()}: press Enter or Ctrl-C to exit",
-              file=sys.stderr, flush=True)
+        print(
+            f"Meshcat stays up at {meshcat.web_url()}: press Enter or Ctrl-C to exit",
+            file=sys.stderr,
+            flush=True,
+        )
         try:
             input()
         except EOFError:
@@ -238,102 +303,180 @@ def _cmd_diagram(args) -> int:
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    from quad_drake.kinds import BACKENDS, CONTROLLER_KINDS, FOREST_KINDS, PLANT_MODELS
+    from quad_drake.kinds import CONTROLLER_KINDS, PLANT_MODELS
 
     parser = _Parser(
         prog="quad-drake",
         description="Quadrotor obstacle avoidance with integral backstepping, "
-                    "as a Drake systems diagram.")
+        "as a Drake systems diagram.",
+    )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    lin = sub.add_parser("linearize", help="linearize at hover and print A, B, "
-                         "controllability and eigenvalues")
-    lin.add_argument("--params", metavar="FILE", help="vehicle parameters YAML "
-                     "(QuadrotorParams fields); default: OS4")
+    lin = sub.add_parser(
+        "linearize", help="linearize at hover and print A, B, controllability and eigenvalues"
+    )
+    lin.add_argument(
+        "--params",
+        metavar="FILE",
+        help="vehicle parameters YAML (QuadrotorParams fields); default: OS4",
+    )
     from quad_drake.airframes import AIRFRAMES
-    lin.add_argument("--vehicle", choices=AIRFRAMES, metavar="NAME",
-                     help=f"an identified airframe instead of --params: "
-                          f"{', '.join(AIRFRAMES)} (quad_drake/airframes)")
-    lin.add_argument("--model", choices=PLANT_MODELS,
-                     default="newton_euler", help="plant model (default: newton_euler)")
-    lin.add_argument("--closed-loop", action="store_true",
-                     help="linearize plant + integral backstepping controller")
-    lin.add_argument("--gains", metavar="FILE",
-                     help="controller gains YAML (BacksteppingGains fields), "
-                          "with --closed-loop")
-    lin.add_argument("--controller", choices=CONTROLLER_KINDS,
-                     help="the controller closing the loop, with --closed-loop (default: "
-                          "backstepping; lqr and geometric use their default settings)")
-    lin.add_argument("--json", action="store_true",
-                     help="print the matrices and the spectrum as JSON")
-    lin.add_argument("--motor-time-constant", type=float, metavar="TAU",
-                     help="first-order rotor lag [s] between controller and plant, with "
-                          "--closed-loop (default 0: ideal rotors; OS4: 0.1196)")
+
+    lin.add_argument(
+        "--vehicle",
+        choices=AIRFRAMES,
+        metavar="NAME",
+        help=f"an identified airframe instead of --params: "
+        f"{', '.join(AIRFRAMES)} (quad_drake/airframes)",
+    )
+    lin.add_argument(
+        "--model",
+        choices=PLANT_MODELS,
+        default="newton_euler",
+        help="plant model (default: newton_euler)",
+    )
+    lin.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="linearize plant + integral backstepping controller",
+    )
+    lin.add_argument(
+        "--gains",
+        metavar="FILE",
+        help="controller gains YAML (BacksteppingGains fields), with --closed-loop",
+    )
+    lin.add_argument(
+        "--controller",
+        choices=CONTROLLER_KINDS,
+        help="the controller closing the loop, with --closed-loop (default: "
+        "backstepping; lqr and geometric use their default settings)",
+    )
+    lin.add_argument(
+        "--json", action="store_true", help="print the matrices and the spectrum as JSON"
+    )
+    lin.add_argument(
+        "--motor-time-constant",
+        type=float,
+        metavar="TAU",
+        help="first-order rotor lag [s] between controller and plant, with "
+        "--closed-loop (default 0: ideal rotors; OS4: 0.1196)",
+    )
     lin.set_defaults(func=_cmd_linearize)
 
     fly = sub.add_parser("fly", help="plan and fly a scenario (default: the paper forest)")
-    fly.add_argument("scenario", nargs="?", metavar="SCENARIO",
-                     help="scenario file, or the name of a bundled scenario such as "
-                          "paper_forest_motor_lag (default: paper_forest)")
-    fly.add_argument("--out", default="out/fly", metavar="DIR",
-                     help="output folder, replaced as a whole by this run's files "
-                          "(default: out/fly)")
-    fly.add_argument("--no-replay", action="store_true",
-                     help="do not record the Meshcat replay.html")
-    fly.add_argument("--meshcat", action="store_true",
-                     help="live view: print the Meshcat URL, and keep the server up after "
-                          "the flight until Enter or Ctrl-C")
-    fly.add_argument("--vehicle", choices=AIRFRAMES, metavar="NAME",
-                     help=f"fly an identified airframe instead of the scenario's vehicle: "
-                          f"{', '.join(AIRFRAMES)} (quad_drake/airframes)")
-    fly.add_argument("--integrator", metavar="SCHEME",
-                     help="Drake integration scheme, e.g. runge_kutta3, runge_kutta5, "
-                          "radau3 (default: the scenario's)")
-    fly.add_argument("--accuracy", type=float, metavar="A",
-                     help="integrator accuracy (default: the scenario's)")
-    fly.add_argument("--paper-faithful", action="store_true",
-                     help="use the paper's control law (controller.paper_faithful)")
-    fly.add_argument("--forest", choices=("scenario", "random"),
-                     help="the scenario's trees and boxes, or a seeded random forest in its "
-                          "map (forest.kind; default: the scenario's)")
-    fly.add_argument("--seed", type=int, metavar="N",
-                     help="random forest seed (forest.seed; default: the scenario's)")
-    fly.add_argument("--backend", choices=("modular", "fused"),
-                     help="modular systems of Fig. 1, or plant and controller fused into one "
-                          "compiled system (backend; default: the scenario's)")
+    fly.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO",
+        help="scenario file, or the name of a bundled scenario such as "
+        "paper_forest_motor_lag (default: paper_forest)",
+    )
+    fly.add_argument(
+        "--out",
+        default="out/fly",
+        metavar="DIR",
+        help="output folder, replaced as a whole by this run's files (default: out/fly)",
+    )
+    fly.add_argument(
+        "--no-replay", action="store_true", help="do not record the Meshcat replay.html"
+    )
+    fly.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="live view: print the Meshcat URL, and keep the server up after "
+        "the flight until Enter or Ctrl-C",
+    )
+    fly.add_argument(
+        "--vehicle",
+        choices=AIRFRAMES,
+        metavar="NAME",
+        help=f"fly an identified airframe instead of the scenario's vehicle: "
+        f"{', '.join(AIRFRAMES)} (quad_drake/airframes)",
+    )
+    fly.add_argument(
+        "--integrator",
+        metavar="SCHEME",
+        help="Drake integration scheme, e.g. runge_kutta3, runge_kutta5, "
+        "radau3 (default: the scenario's)",
+    )
+    fly.add_argument(
+        "--accuracy", type=float, metavar="A", help="integrator accuracy (default: the scenario's)"
+    )
+    fly.add_argument(
+        "--paper-faithful",
+        action="store_true",
+        help="use the paper's control law (controller.paper_faithful)",
+    )
+    fly.add_argument(
+        "--forest",
+        choices=("scenario", "random"),
+        help="the scenario's trees and boxes, or a seeded random forest in its "
+        "map (forest.kind; default: the scenario's)",
+    )
+    fly.add_argument(
+        "--seed",
+        type=int,
+        metavar="N",
+        help="random forest seed (forest.seed; default: the scenario's)",
+    )
+    fly.add_argument(
+        "--backend",
+        choices=("modular", "fused"),
+        help="modular systems of Fig. 1, or plant and controller fused into one "
+        "compiled system (backend; default: the scenario's)",
+    )
     from quad_drake.planning.cli import add_planner_arguments
+
     add_planner_arguments(fly)
-    fly.add_argument("--controller", choices=CONTROLLER_KINDS,
-                     help="integral backstepping, or a peer: LQR about hover, geometric "
-                          "on SO(3) (controller_kind; default: the scenario's)")
-    fly.add_argument("--gains", metavar="FILE",
-                     help="backstepping gains YAML (BacksteppingGains fields) replacing the "
-                          "scenario's controller block, or the name of a bundled set: "
-                          "tuned (the automatically tuned gains)")
+    fly.add_argument(
+        "--controller",
+        choices=CONTROLLER_KINDS,
+        help="integral backstepping, or a peer: LQR about hover, geometric "
+        "on SO(3) (controller_kind; default: the scenario's)",
+    )
+    fly.add_argument(
+        "--gains",
+        metavar="FILE",
+        help="backstepping gains YAML (BacksteppingGains fields) replacing the "
+        "scenario's controller block, or the name of a bundled set: "
+        "tuned (the automatically tuned gains)",
+    )
     fly.set_defaults(func=_cmd_fly)
 
     diagram = sub.add_parser("diagram", help="render the mission and controller diagrams")
-    diagram.add_argument("scenario", nargs="?", metavar="SCENARIO",
-                         help="scenario file or bundled scenario name (default: paper_forest)")
-    diagram.add_argument("--out", default="out/diagrams", metavar="DIR",
-                         help="output folder (default: out/diagrams)")
+    diagram.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO",
+        help="scenario file or bundled scenario name (default: paper_forest)",
+    )
+    diagram.add_argument(
+        "--out", default="out/diagrams", metavar="DIR", help="output folder (default: out/diagrams)"
+    )
     diagram.set_defaults(func=_cmd_diagram)
 
     from quad_drake.planning import cli as plan_cli
+
     plan = sub.add_parser("plan", help="plan the path and trajectory of a scenario")
     plan_cli.configure_parser(plan)
     plan.set_defaults(func=plan_cli.run)
 
     from quad_drake.tuning import __main__ as tune_cli
-    tune = sub.add_parser("tune", help="tune the backstepping gains automatically "
-                          "(cost and search: quad_drake.tuning)")
+
+    tune = sub.add_parser(
+        "tune",
+        help="tune the backstepping gains automatically (cost and search: quad_drake.tuning)",
+    )
     tune_cli.configure_parser(tune)
     tune.set_defaults(func=tune_cli.run)
 
     from quad_drake.campaign import cli as campaign_cli
-    campaign = sub.add_parser("campaign", help="a Monte Carlo campaign of missions drawn "
-                              "from a campaign file, in parallel")
+
+    campaign = sub.add_parser(
+        "campaign",
+        help="a Monte Carlo campaign of missions drawn from a campaign file, in parallel",
+    )
     campaign_cli.configure_parser(campaign)
     campaign.set_defaults(func=campaign_cli.run)
     return parser
@@ -341,6 +484,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
+
     try:
         return version("quad-drake")
     except PackageNotFoundError:
@@ -350,13 +494,29 @@ def _version() -> str:
 #: Options that only apply together with another: (command, option's dest, does it
 #: apply to these args?, what it needs). Given where it does not apply, an option is
 #: refused, never ignored (_check_option_dependencies).
-_APPLIES_ONLY = tuple(("linearize", dest, lambda a: a.closed_loop, "--closed-loop")
-                      for dest in ("gains", "controller", "motor_time_constant")) + (
-    ("campaign", "workers", lambda a: a.scheduler is None,
-     "local workers: the Dask scheduler of --scheduler has its own"),
-) + tuple(("campaign", dest, lambda a: a.write_scenario is None,
-           "a campaign run: --write-scenario only writes one run's scenario")
-          for dest in ("resume", "workers", "scheduler", "no_progress"))
+_APPLIES_ONLY = (
+    tuple(
+        ("linearize", dest, lambda a: a.closed_loop, "--closed-loop")
+        for dest in ("gains", "controller", "motor_time_constant")
+    )
+    + (
+        (
+            "campaign",
+            "workers",
+            lambda a: a.scheduler is None,
+            "local workers: the Dask scheduler of --scheduler has its own",
+        ),
+    )
+    + tuple(
+        (
+            "campaign",
+            dest,
+            lambda a: a.write_scenario is None,
+            "a campaign run: --write-scenario only writes one run's scenario",
+        )
+        for dest in ("resume", "workers", "scheduler", "no_progress")
+    )
+)
 
 
 @contextlib.contextmanager
@@ -367,6 +527,7 @@ def _out_held(args):
         yield
         return
     from quad_drake.atomic import check_writable_folder, output_lock
+
     # tune writes one file; the others a folder
     check_writable_folder(Path(out).absolute().parent if args.command == "tune" else out)
     with output_lock(out):
@@ -380,11 +541,11 @@ def _check_option_dependencies(args) -> None:
     quietly fall back to the default.
     """
     from quad_drake.options import as_typed, is_given
+
     for dest, value in vars(args).items():
         if value == "" and isinstance(value, str):
             name = dest.upper() if dest in ("scenario", "campaign") else as_typed(dest, True)
-            raise ConfigError(f"{name} '': an empty value (leave the option out for the "
-                              f"default)")
+            raise ConfigError(f"{name} '': an empty value (leave the option out for the default)")
     for command, dest, applies, needs in _APPLIES_ONLY:
         value = getattr(args, dest, None)
         if args.command == command and is_given(value) and not applies(args):
@@ -407,6 +568,7 @@ def main(argv=None) -> int:
     the traceback); 130 / 143: stopped by Ctrl-C / SIGTERM.
     """
     from quad_drake import signals
+
     previous_handlers = signals.install()
     try:
         return _main(argv, signals)
@@ -427,6 +589,7 @@ def _main(argv, signals) -> int:
         _check_option_dependencies(args)
         with signals.deferred():  # every command needs Drake; its import is not interruptible
             import pydrake.all  # noqa: F401
+
             signals.defer_during_compiles()
         with _out_held(args):
             return args.func(args)
@@ -458,8 +621,11 @@ def _failed(command: str, error: Exception) -> int:
     except Exception as e:  # a bug: one line, never a traceback (unless asked for)
         if os.environ.get("QUAD_DRAKE_TRACEBACK"):
             raise
-        print(f"{command}: internal error: {type(e).__name__}: {_one_line(e)} (a bug: "
-              f"QUAD_DRAKE_TRACEBACK=1 shows where)", file=sys.stderr)
+        print(
+            f"{command}: internal error: {type(e).__name__}: {_one_line(e)} (a bug: "
+            f"QUAD_DRAKE_TRACEBACK=1 shows where)",
+            file=sys.stderr,
+        )
         return 70
 
 

@@ -35,9 +35,19 @@ from quad_drake.progress import Step
 #: parsing one takes seconds (PyYAML, then Drake's loader: both pure Python).
 MAX_CONFIG_BYTES = 256 * 1024
 
-__all__ = ["MAX_CONFIG_BYTES", "ConfigError", "load_config", "load_validated", "read_yaml_file",
-           "parse_yaml", "check_positive", "check_nonnegative", "check_finite",
-           "check_integer", "check_types"]
+__all__ = [
+    "MAX_CONFIG_BYTES",
+    "ConfigError",
+    "load_config",
+    "load_validated",
+    "read_yaml_file",
+    "parse_yaml",
+    "check_positive",
+    "check_nonnegative",
+    "check_finite",
+    "check_integer",
+    "check_types",
+]
 
 
 class ConfigError(ValueError):
@@ -56,15 +66,19 @@ def read_yaml_file(filename: str | os.PathLike, where: str | None = None) -> str
     except FileNotFoundError:
         raise FileNotFoundError(f"config file not found: {where}") from None
     except (OSError, ValueError) as e:
-        raise ConfigError(f"{where}: cannot read it ({getattr(e, 'strerror', None) or e})") \
-            from None
+        raise ConfigError(
+            f"{where}: cannot read it ({getattr(e, 'strerror', None) or e})"
+        ) from None
     if stat.S_ISDIR(info.st_mode):
         raise ConfigError(f"{where}: is a folder, not a YAML file")
     if not stat.S_ISREG(info.st_mode):
-        raise ConfigError(f"{where}: is not a regular file (a device, pipe or socket); "
-                          f"give a YAML file")
-    too_big = ConfigError(f"{where}: {info.st_size / 1024:.0f} KiB: config files are limited "
-                          f"to {MAX_CONFIG_BYTES // 1024} KiB")
+        raise ConfigError(
+            f"{where}: is not a regular file (a device, pipe or socket); give a YAML file"
+        )
+    too_big = ConfigError(
+        f"{where}: {info.st_size / 1024:.0f} KiB: config files are limited "
+        f"to {MAX_CONFIG_BYTES // 1024} KiB"
+    )
     if info.st_size > MAX_CONFIG_BYTES:
         raise too_big
     try:
@@ -77,19 +91,31 @@ def read_yaml_file(filename: str | os.PathLike, where: str | None = None) -> str
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise ConfigError(f"{where}: is not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
-                          f"{e.start}); a config file is YAML text") from None
+        raise ConfigError(
+            f"{where}: is not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
+            f"{e.start}); a config file is YAML text"
+        ) from None
 
 
 # Plain scalars as YAML 1.2's core schema reads them (as Drake's loader does) ...
 _NULL = re.compile(r"(?:null|Null|NULL|~)?\Z")
-_BOOL = {"true": True, "True": True, "TRUE": True, "false": False, "False": False,
-         "FALSE": False}
+_BOOL = {"true": True, "True": True, "TRUE": True, "false": False, "False": False, "FALSE": False}
 _INT = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\Z")
 _FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?\Z")
-_SPECIAL = {".inf": math.inf, ".Inf": math.inf, ".INF": math.inf, "+.inf": math.inf,
-            "+.Inf": math.inf, "+.INF": math.inf, "-.inf": -math.inf, "-.Inf": -math.inf,
-            "-.INF": -math.inf, ".nan": math.nan, ".NaN": math.nan, ".NAN": math.nan}
+_SPECIAL = {
+    ".inf": math.inf,
+    ".Inf": math.inf,
+    ".INF": math.inf,
+    "+.inf": math.inf,
+    "+.Inf": math.inf,
+    "+.INF": math.inf,
+    "-.inf": -math.inf,
+    "-.Inf": -math.inf,
+    "-.INF": -math.inf,
+    ".nan": math.nan,
+    ".NaN": math.nan,
+    ".NAN": math.nan,
+}
 # ... and those that YAML 1.1 (PyYAML, many other tools) reads as something else.
 _AMBIGUOUS = re.compile(
     r"(?:y|Y|yes|Yes|YES|n|N|no|No|NO|on|On|ON|off|Off|OFF"  # 1.1 booleans
@@ -97,7 +123,8 @@ _AMBIGUOUS = re.compile(
     r"|[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?"  # 1.1 base 60 (1:30)
     r"|[-+]?(?:[0-9][0-9_]*)?\.?[0-9_]*_[0-9_]*(?:[eE][-+]?[0-9]+)?"  # 1.1 digit groups (1_000)
     r"|[0-9]{4}-[0-9]{1,2}-[0-9]{1,2}(?:[Tt ].*)?"  # 1.1 timestamps
-    r"|=|<<)\Z")
+    r"|=|<<)\Z"
+)
 
 
 def _plain_scalar(text: str, line: int, path: str):
@@ -106,9 +133,11 @@ def _plain_scalar(text: str, line: int, path: str):
     if text in _BOOL:
         return _BOOL[text]
     if _AMBIGUOUS.match(text):
-        raise ConfigError(f"line {line}: field '{path or '<root>'}': the plain value {text} "
-                          f"reads differently in YAML 1.1 and 1.2; quote it ('{text}') for "
-                          f"a string, or write true/false or a plain decimal number")
+        raise ConfigError(
+            f"line {line}: field '{path or '<root>'}': the plain value {text} "
+            f"reads differently in YAML 1.1 and 1.2; quote it ('{text}') for "
+            f"a string, or write true/false or a plain decimal number"
+        )
     if _INT.match(text):
         return int(text)
     if _FLOAT.match(text):
@@ -121,17 +150,26 @@ def _plain_scalar(text: str, line: int, path: str):
 def _node_value(node, path: str, seen: set):
     line = node.start_mark.line + 1
     if id(node) in seen:
-        raise ConfigError(f"line {line}: field '{path or '<root>'}': anchors and aliases "
-                          f"(& and *) are not supported; write the value out")
+        raise ConfigError(
+            f"line {line}: field '{path or '<root>'}': anchors and aliases "
+            f"(& and *) are not supported; write the value out"
+        )
     seen.add(id(node))
     kind = {yaml.ScalarNode: yaml.ScalarNode, yaml.SequenceNode: yaml.SequenceNode}.get(
-        type(node), yaml.MappingNode)
-    implicit = yaml.SafeLoader.resolve(yaml.SafeLoader, kind, getattr(node, "value", None)
-                                       if kind is yaml.ScalarNode else None, (True, False))
+        type(node), yaml.MappingNode
+    )
+    implicit = yaml.SafeLoader.resolve(
+        yaml.SafeLoader,
+        kind,
+        getattr(node, "value", None) if kind is yaml.ScalarNode else None,
+        (True, False),
+    )
     quoted = isinstance(node, yaml.ScalarNode) and node.style is not None
     if not quoted and node.tag != implicit:
-        raise ConfigError(f"line {line}: field '{path or '<root>'}': the tag {node.tag} is "
-                          f"not supported; write the value without it")
+        raise ConfigError(
+            f"line {line}: field '{path or '<root>'}': the tag {node.tag} is "
+            f"not supported; write the value without it"
+        )
     if isinstance(node, yaml.ScalarNode):
         if quoted:
             return node.value  # a quoted or block scalar is a string
@@ -141,13 +179,14 @@ def _node_value(node, path: str, seen: set):
     result = {}
     for key_node, value_node in node.value:
         if not isinstance(key_node, yaml.ScalarNode):
-            raise ConfigError(f"line {key_node.start_mark.line + 1}: field "
-                              f"'{path or '<root>'}': a key must be a plain name")
+            raise ConfigError(
+                f"line {key_node.start_mark.line + 1}: field "
+                f"'{path or '<root>'}': a key must be a plain name"
+            )
         key = key_node.value
         sub = f"{path}.{key}" if path else key
         if key in result:
-            raise ConfigError(f"line {key_node.start_mark.line + 1}: field '{sub}' is given "
-                              f"twice")
+            raise ConfigError(f"line {key_node.start_mark.line + 1}: field '{sub}' is given twice")
         result[key] = _node_value(value_node, sub, seen)
     return result
 
@@ -158,8 +197,13 @@ def _an(word: str) -> str:
 
 
 def _kind_of(value) -> str:
-    return {list: "a list", str: "a string", bool: "a boolean", int: "a number",
-            float: "a number"}.get(type(value), type(value).__name__)
+    return {
+        list: "a list",
+        str: "a string",
+        bool: "a boolean",
+        int: "a number",
+        float: "a number",
+    }.get(type(value), type(value).__name__)
 
 
 def parse_yaml(text: str):
@@ -206,8 +250,10 @@ MAX_MAGNITUDE = 1e12
 
 def _check_magnitude(value, path: str) -> None:
     if math.isfinite(value) and abs(value) > MAX_MAGNITUDE:
-        raise ConfigError(f"field '{path}': {value!r} is out of range (a value here has "
-                          f"magnitude <= {MAX_MAGNITUDE:g})")
+        raise ConfigError(
+            f"field '{path}': {value!r} is out of range (a value here has "
+            f"magnitude <= {MAX_MAGNITUDE:g})"
+        )
 
 
 def _check(value, schema, path: str) -> None:
@@ -226,7 +272,7 @@ def _check(value, schema, path: str) -> None:
                 pass
         names = " or ".join(getattr(o, "__name__", None) or str(o) for o in options)
         raise ConfigError(f"field '{path}': expected {names}, got {value!r}")
-    if origin in (list, typing.List):
+    if origin in (list, list):
         if not isinstance(value, list):
             raise ConfigError(f"field '{path}': expected a list, got {value!r}")
         for i, item in enumerate(value):
@@ -238,8 +284,7 @@ def _check(value, schema, path: str) -> None:
             for i, v in enumerate(items):
                 _check_magnitude(v, f"{path}[{i}]" if isinstance(value, list) else path)
             return
-        raise ConfigError(f"field '{path}': expected a number or a list of numbers, "
-                          f"got {value!r}")
+        raise ConfigError(f"field '{path}': expected a number or a list of numbers, got {value!r}")
     if schema is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             _check_magnitude(value, path)
@@ -265,15 +310,16 @@ def _check(value, schema, path: str) -> None:
         named = f"{_an(preset)} name or " if preset else ""
         raise ConfigError(
             f"field '{path or '<root>'}': expected {named}a mapping of "
-            f"{sorted(types)}, got {value!r}")
+            f"{sorted(types)}, got {value!r}"
+        )
     preset = getattr(schema, "YAML_PRESET_KEY", None)
     for key, item in value.items():
         sub = f"{path}.{key}" if path else str(key)
         if key not in types:
             named = [f"{preset} (a name)"] if preset else []
             raise ConfigError(
-                f"unknown field '{sub}' (valid fields here: "
-                f"{', '.join(named + sorted(types))})")
+                f"unknown field '{sub}' (valid fields here: {', '.join(named + sorted(types))})"
+            )
         _check(item, types[key], sub)
 
 
@@ -285,8 +331,11 @@ def _as_raw(value):
     fields = getattr(type(value), "__fields__", None)
     if fields is not None:
         return {f.name: _as_raw(getattr(value, f.name)) for f in fields}
-    if isinstance(value, (list, tuple)) or type(value).__module__ == "numpy" and hasattr(
-            value, "tolist"):
+    if (
+        isinstance(value, (list, tuple))
+        or type(value).__module__ == "numpy"
+        and hasattr(value, "tolist")
+    ):
         raw = value.tolist() if hasattr(value, "tolist") else value
         return [_as_raw(v) for v in raw] if isinstance(raw, (list, tuple)) else raw
     return value
@@ -317,8 +366,7 @@ def _preset(schema, value, path: str):
         name = value[key]
         path = f"{path}.{key}" if path else key
         if not isinstance(name, str):
-            raise ConfigError(f"field '{path}': expected {_an(key)} name (a string), got "
-                              f"{name!r}")
+            raise ConfigError(f"field '{path}': expected {_an(key)} name (a string), got {name!r}")
     else:
         return None
     try:
@@ -335,6 +383,7 @@ def _apply_presets(raw, schema, defaults, path: str = "") -> tuple:
     the walk follows nested dataclass fields given as mappings.
     """
     import copy
+
     changed = False
     found = _preset(schema, raw, path) if not path else None
     if found is not None:  # the file of the preset's schema itself names one
@@ -363,8 +412,14 @@ def _apply_presets(raw, schema, defaults, path: str = "") -> tuple:
     return raw, defaults, changed
 
 
-def load_config(schema, *, filename: str | os.PathLike | None = None,
-                data: str | None = None, defaults=None, required: tuple = ()):
+def load_config(
+    schema,
+    *,
+    filename: str | os.PathLike | None = None,
+    data: str | None = None,
+    defaults=None,
+    required: tuple = (),
+):
     """Loads ``schema`` (a dataclass) from a YAML file or string.
 
     Missing fields keep the values of ``defaults`` (or the schema's defaults),
@@ -378,8 +433,7 @@ def load_config(schema, *, filename: str | os.PathLike | None = None,
     where = str(filename) if filename is not None else "<yaml string>"
     text = read_yaml_file(filename, where) if filename is not None else data
     with Step(f"reading {where} ({len(text) / 1024:.0f} KiB of YAML)"):
-        return _load_text(schema, text, where, defaults, required,
-                          from_file=filename is not None)
+        return _load_text(schema, text, where, defaults, required, from_file=filename is not None)
 
 
 def _load_text(schema, text: str, where: str, defaults, required: tuple, *, from_file: bool):
@@ -390,18 +444,23 @@ def _load_text(schema, text: str, where: str, defaults, required: tuple, *, from
         raise ConfigError(f"{where}: {e}") from None
     if raw is None and from_file:
         # An empty file is a mistake more often than a wish for every default.
-        raise ConfigError(f"{where}: is empty: a {schema.__name__} file must give " + (
-            ", ".join(required) if required else "at least one field"))
+        raise ConfigError(
+            f"{where}: is empty: a {schema.__name__} file must give "
+            + (", ".join(required) if required else "at least one field")
+        )
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):
-        raise ConfigError(f"{where}: holds {_kind_of(raw)}, not a mapping of "
-                          f"{schema.__name__} fields")
+        raise ConfigError(
+            f"{where}: holds {_kind_of(raw)}, not a mapping of {schema.__name__} fields"
+        )
     missing = [name for name in required if not isinstance(raw, dict) or name not in raw]
     if missing:
         empty = "is empty" if not raw else f"has no {', '.join(missing)}"
-        raise ConfigError(f"{where}: {empty}: a {schema.__name__} file must give "
-                          f"{', '.join(required)} (the other fields have defaults)")
+        raise ConfigError(
+            f"{where}: {empty}: a {schema.__name__} file must give "
+            f"{', '.join(required)} (the other fields have defaults)"
+        )
     defaults = defaults if defaults is not None else schema()
     try:
         raw, defaults, named = _apply_presets(raw, schema, defaults)
@@ -411,6 +470,7 @@ def _load_text(schema, text: str, where: str, defaults, required: tuple, *, from
     if named:  # Drake reads the overrides alone, on the preset's defaults
         text = yaml.safe_dump(raw, default_flow_style=False, sort_keys=False)
     from pydrake.common.yaml import yaml_load_typed  # here: the CLI's --help needs no Drake
+
     try:
         return yaml_load_typed(schema=schema, data=text or "{}", defaults=defaults)
     except (RuntimeError, ValueError, TypeError) as e:
@@ -428,8 +488,7 @@ def load_validated(schema, filename: str | os.PathLike, *, required: tuple = ())
 
 def check_finite(owner: str, name: str, value: float) -> None:
     """Raises ConfigError unless ``value`` is a finite number."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) \
-            or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(f"{owner}.{name} = {value!r}: must be a finite number")
 
 

@@ -21,16 +21,31 @@ from quad_drake.controller.attitude import wrap_angle
 from quad_drake.controller.select import ControllerChoice
 from quad_drake.disturbances import Disturbances, MotorConfig
 from quad_drake.params import QuadrotorParams
-from quad_drake.simulation import (SimulationError, TrackingLogs, constant_reference,
-                                   simulate_tracking)
+from quad_drake.simulation import (
+    SimulationError,
+    TrackingLogs,
+    constant_reference,
+    simulate_tracking,
+)
 
 __all__ = ["StepOutcome", "fly_combined_step", "envelope_rows", "ENVELOPE_DIRECTIONS"]
 
 #: Unit directions the envelope sweep tries for every step size: the axes,
 #: horizontal and vertical diagonals, and the space diagonals up and down.
-ENVELOPE_DIRECTIONS = tuple(np.asarray(d, float) / np.linalg.norm(d) for d in (
-    (1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 0, -1), (1, 1, 0), (-1, 1, 0),
-    (1, 0, 1), (1, 1, 1), (1, -1, -1)))
+ENVELOPE_DIRECTIONS = tuple(
+    np.asarray(d, float) / np.linalg.norm(d)
+    for d in (
+        (1, 0, 0),
+        (0, 1, 0),
+        (0, 0, 1),
+        (0, 0, -1),
+        (1, 1, 0),
+        (-1, 1, 0),
+        (1, 0, 1),
+        (1, 1, 1),
+        (1, -1, -1),
+    )
+)
 
 
 @dataclass
@@ -45,22 +60,37 @@ class StepOutcome:
     failure: str | None  # why the simulation stopped early, or None
     logs: TrackingLogs
 
-    def holds(self, *, tilt_limit_deg: float, tilt_slack_deg: float = 3.0,
-              position_tolerance_m: float = 0.01, yaw_tolerance_deg: float = 1.0) -> bool:
+    def holds(
+        self,
+        *,
+        tilt_limit_deg: float,
+        tilt_slack_deg: float = 3.0,
+        position_tolerance_m: float = 0.01,
+        yaw_tolerance_deg: float = 1.0,
+    ) -> bool:
         """Converged within the tolerances, and the tilt stayed within limit + slack."""
-        return (self.failure is None
-                and self.max_tilt_deg <= tilt_limit_deg + tilt_slack_deg
-                and self.final_position_error_m < position_tolerance_m
-                and self.final_yaw_error_deg < yaw_tolerance_deg)
+        return (
+            self.failure is None
+            and self.max_tilt_deg <= tilt_limit_deg + tilt_slack_deg
+            and self.final_position_error_m < position_tolerance_m
+            and self.final_yaw_error_deg < yaw_tolerance_deg
+        )
 
 
-def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams | None = None,
-                      gains: BacksteppingGains | None = None, duration: float = 20.0,
-                      hover=(0.0, 0.0, 5.0), config: SimulatorConfig | None = None,
-                      log_period: float = 0.01,
-                      controller: ControllerChoice | None = None,
-                      motor_time_constant: float = 0.0,
-                      backend: str = "modular") -> StepOutcome:
+def fly_combined_step(
+    position_step,
+    yaw_step: float,
+    *,
+    params: QuadrotorParams | None = None,
+    gains: BacksteppingGains | None = None,
+    duration: float = 20.0,
+    hover=(0.0, 0.0, 5.0),
+    config: SimulatorConfig | None = None,
+    log_period: float = 0.01,
+    controller: ControllerChoice | None = None,
+    motor_time_constant: float = 0.0,
+    backend: str = "modular",
+) -> StepOutcome:
     """From hover at ``hover`` [m], yaw 0, step the reference by ``position_step``
     [m] and ``yaw_step`` [rad]; fly ``duration`` [s] (RK3, accuracy 1e-4 by default).
 
@@ -77,17 +107,30 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
     target = hover + np.asarray(position_step, float)
     x0 = np.zeros(12)
     x0[:3] = hover
-    config = config or SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-4,
-                                       max_step_size=0.05)
+    config = config or SimulatorConfig(
+        integration_scheme="runge_kutta3", accuracy=1e-4, max_step_size=0.05
+    )
     failure = None
-    peer = (controller.build(params or QuadrotorParams())
-            if controller is not None and not controller.is_backstepping else None)
+    peer = (
+        controller.build(params or QuadrotorParams())
+        if controller is not None and not controller.is_backstepping
+        else None
+    )
     disturbances = Disturbances(motor=MotorConfig(time_constant=motor_time_constant))
     try:
-        logs = simulate_tracking(constant_reference(target, duration), duration=duration,
-                                 yaw=yaw_step, params=params, gains=gains, initial_state=x0,
-                                 config=config, log_period=log_period, controller=peer,
-                                 disturbances=disturbances, backend=backend)
+        logs = simulate_tracking(
+            constant_reference(target, duration),
+            duration=duration,
+            yaw=yaw_step,
+            params=params,
+            gains=gains,
+            initial_state=x0,
+            config=config,
+            log_period=log_period,
+            controller=peer,
+            disturbances=disturbances,
+            backend=backend,
+        )
     except SimulationError as e:
         logs, failure = e.logs, str(e)
     final = logs.state[:, -1]
@@ -97,24 +140,43 @@ def fly_combined_step(position_step, yaw_step: float, *, params: QuadrotorParams
         yaw_step_deg=math.degrees(yaw_step),
         max_tilt_deg=float(logs.tilt_deg.max()),
         final_position_error_m=float(np.linalg.norm(final[:3] - target)),
-        final_yaw_error_deg=abs(math.degrees(yaw_error)), failure=failure, logs=logs)
+        final_yaw_error_deg=abs(math.degrees(yaw_error)),
+        failure=failure,
+        logs=logs,
+    )
 
 
 def _cell(args):
     size, yaw_deg, direction, gains, duration, controller, params, config, tau, backend = args
-    out = fly_combined_step(size * direction, math.radians(yaw_deg), params=params,
-                            gains=gains, duration=duration, controller=controller,
-                            config=config, motor_time_constant=tau, backend=backend)
+    out = fly_combined_step(
+        size * direction,
+        math.radians(yaw_deg),
+        params=params,
+        gains=gains,
+        duration=duration,
+        controller=controller,
+        config=config,
+        motor_time_constant=tau,
+        backend=backend,
+    )
     out.logs = None  # the sweep keeps only the figures (and pickles small)
     return out
 
 
-def envelope_rows(gains: BacksteppingGains, *, sizes, yaw_steps_deg, directions=ENVELOPE_DIRECTIONS,
-                  duration: float = 20.0, workers: int = 1,
-                  controller: ControllerChoice | None = None,
-                  params: QuadrotorParams | None = None,
-                  config: SimulatorConfig | None = None, motor_time_constant: float = 0.0,
-                  backend: str = "modular") -> list[dict]:
+def envelope_rows(
+    gains: BacksteppingGains,
+    *,
+    sizes,
+    yaw_steps_deg,
+    directions=ENVELOPE_DIRECTIONS,
+    duration: float = 20.0,
+    workers: int = 1,
+    controller: ControllerChoice | None = None,
+    params: QuadrotorParams | None = None,
+    config: SimulatorConfig | None = None,
+    motor_time_constant: float = 0.0,
+    backend: str = "modular",
+) -> list[dict]:
     """The worst case over ``directions`` for every (step size [m], yaw step [deg]).
 
     controller: a peer controller flown instead of the backstepping one with
@@ -128,11 +190,15 @@ def envelope_rows(gains: BacksteppingGains, *, sizes, yaw_steps_deg, directions=
     max_final_position_error_m, max_final_yaw_error_deg, failures (count).
     ``workers`` > 1 flies the cells in that many processes.
     """
-    jobs = [(s, y, d, gains, duration, controller, params, config, motor_time_constant, backend)
-            for s in sizes
-            for y in yaw_steps_deg for d in directions]
+    jobs = [
+        (s, y, d, gains, duration, controller, params, config, motor_time_constant, backend)
+        for s in sizes
+        for y in yaw_steps_deg
+        for d in directions
+    ]
     if workers > 1:
         import multiprocessing
+
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
             outcomes = pool.map(_cell, jobs)
     else:
@@ -140,14 +206,17 @@ def envelope_rows(gains: BacksteppingGains, *, sizes, yaw_steps_deg, directions=
     rows = []
     per_cell = len(directions)
     for k in range(0, len(outcomes), per_cell):
-        cell = outcomes[k:k + per_cell]
+        cell = outcomes[k : k + per_cell]
         size, yaw = jobs[k][0], jobs[k][1]
-        rows.append({
-            "size_m": size, "yaw_deg": yaw,
-            "holds": all(o.holds(tilt_limit_deg=gains.tilt_limit_deg) for o in cell),
-            "max_tilt_deg": max(o.max_tilt_deg for o in cell),
-            "max_final_position_error_m": max(o.final_position_error_m for o in cell),
-            "max_final_yaw_error_deg": max(o.final_yaw_error_deg for o in cell),
-            "failures": sum(o.failure is not None for o in cell),
-        })
+        rows.append(
+            {
+                "size_m": size,
+                "yaw_deg": yaw,
+                "holds": all(o.holds(tilt_limit_deg=gains.tilt_limit_deg) for o in cell),
+                "max_tilt_deg": max(o.max_tilt_deg for o in cell),
+                "max_final_position_error_m": max(o.final_position_error_m for o in cell),
+                "max_final_yaw_error_deg": max(o.final_yaw_error_deg for o in cell),
+                "failures": sum(o.failure is not None for o in cell),
+            }
+        )
     return rows

@@ -25,9 +25,17 @@ import math
 
 from quad_drake.config import ConfigError
 
-__all__ = ["MAX_OBSTACLES", "MAX_FLIGHT_DURATION_S", "MAX_CLEARANCE_SAMPLES",
-           "MAX_LOG_SAMPLES", "MAX_SENSOR_RATE_HZ", "min_reference_duration", "check_obstacle_count",
-           "check_reference_duration", "check_clearance_samples"]
+__all__ = [
+    "MAX_OBSTACLES",
+    "MAX_FLIGHT_DURATION_S",
+    "MAX_CLEARANCE_SAMPLES",
+    "MAX_LOG_SAMPLES",
+    "MAX_SENSOR_RATE_HZ",
+    "min_reference_duration",
+    "check_obstacle_count",
+    "check_reference_duration",
+    "check_clearance_samples",
+]
 
 #: Obstacles (trees + boxes) of a world.
 MAX_OBSTACLES = 1000
@@ -60,7 +68,8 @@ def check_obstacle_count(trees: int, boxes: int, *, name: str) -> None:
         raise ConfigError(
             f"{name}: {trees} trees and {boxes} boxes = {trees + boxes} obstacles, above the "
             f"limit of {MAX_OBSTACLES}: every clearance check compares each point of a path "
-            f"with each obstacle")
+            f"with each obstacle"
+        )
 
 
 def check_reference_duration(duration: float, *, what: str, cause: str) -> None:
@@ -70,15 +79,19 @@ def check_reference_duration(duration: float, *, what: str, cause: str) -> None:
     settings that make it that long ("trajectory.max_acceleration = ...").
     """
     if not duration <= MAX_FLIGHT_DURATION_S:
-        raise ConfigError(f"{cause}: {what} would last {duration:.4g} s, above the limit of "
-                          f"{MAX_FLIGHT_DURATION_S:g} s of flight")
+        raise ConfigError(
+            f"{cause}: {what} would last {duration:.4g} s, above the limit of "
+            f"{MAX_FLIGHT_DURATION_S:g} s of flight"
+        )
 
 
-def check_clearance_samples(samples: float, *, period: float, duration: float,
-                            name: str = "min_snap.clearance_period") -> None:
+def check_clearance_samples(
+    samples: float, *, period: float, duration: float, name: str = "min_snap.clearance_period"
+) -> None:
     """ConfigError when a clearance check needs more than MAX_CLEARANCE_SAMPLES chords."""
     if samples > MAX_CLEARANCE_SAMPLES:
         raise ConfigError(
             f"{name} = {period!r} s: checking the clearance of {duration:.4g} s of reference "
             f"takes {samples:.3g} samples, above the limit of {MAX_CLEARANCE_SAMPLES:.0e}: "
-            f"use a longer period")
+            f"use a longer period"
+        )

@@ -32,9 +32,16 @@ from quad_drake.planning.world import CLEARANCE_DEFINITION, clearance_beyond_rad
 from quad_drake.progress import Step
 from quad_drake.scenario import ResolvedScenario, Scenario
 from quad_drake.sensors import Sensors
-from quad_drake.simulation import (SimulationDiverged, SimulationError, TrackingLogs,
-                                   TrackingLoop, add_tracking_loop, sample_times, simulate,
-                                   with_hold)
+from quad_drake.simulation import (
+    SimulationDiverged,
+    SimulationError,
+    TrackingLogs,
+    TrackingLoop,
+    add_tracking_loop,
+    sample_times,
+    simulate,
+    with_hold,
+)
 from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
 
 if TYPE_CHECKING:
@@ -46,9 +53,21 @@ if TYPE_CHECKING:
     Plan = PlanResult | GcsPlan
     Trajectory = QuinticTrajectory | MinSnapTrajectory | GcsPlan
 
-__all__ = ["MissionDiagram", "FlightResult", "plan_mission", "build_mission_diagram",
-           "fly", "compute_metrics", "reference_length", "format_error_length", "write_outputs", "write_mission_graphs", "summary_table",
-           "SimulationDiverged", "SimulationError"]
+__all__ = [
+    "MissionDiagram",
+    "FlightResult",
+    "plan_mission",
+    "build_mission_diagram",
+    "fly",
+    "compute_metrics",
+    "reference_length",
+    "format_error_length",
+    "write_outputs",
+    "write_mission_graphs",
+    "summary_table",
+    "SimulationDiverged",
+    "SimulationError",
+]
 
 
 #: Period [s] of the samples the metrics are computed from, whatever the
@@ -135,6 +154,7 @@ def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
         return _known_map_plan(scenario)
     if scenario.planner.kind == "gcs":
         from quad_drake.planning.gcs import plan_gcs
+
         plan = plan_gcs(scenario, config=scenario.gcs)
         return plan, plan
     try:
@@ -146,23 +166,30 @@ def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
     settings = scenario.trajectory
     if settings.kind == "min_snap":
         from quad_drake.trajectory.min_snap import plan_min_snap_trajectory
-        traj = plan_min_snap_trajectory(plan, scenario.world,
-                                        average_speed=settings.average_speed,
-                                        max_acceleration=settings.max_acceleration,
-                                        **vars(scenario.min_snap))
+
+        traj = plan_min_snap_trajectory(
+            plan,
+            scenario.world,
+            average_speed=settings.average_speed,
+            max_acceleration=settings.max_acceleration,
+            **vars(scenario.min_snap),
+        )
     else:
         traj = plan_quintic_trajectory(
-            plan.waypoints, average_speed=settings.average_speed,
+            plan.waypoints,
+            average_speed=settings.average_speed,
             max_acceleration=settings.max_acceleration,
-            speed_reduction=settings.speed_reduction)
+            speed_reduction=settings.speed_reduction,
+        )
     return plan, traj
 
 
 def _known_map_plan(scenario: ResolvedScenario):
     """planner.kind online: the grid planner's plan and quintics on the whole map, the
     flight the online one is measured against; (None, None) when that map has no path."""
-    known = dataclasses.replace(scenario, planner=dataclasses.replace(scenario.planner,
-                                                                      kind="grid"))
+    known = dataclasses.replace(
+        scenario, planner=dataclasses.replace(scenario.planner, kind="grid")
+    )
     try:
         return plan_mission(known)
     except NoPathError:
@@ -172,25 +199,40 @@ def _known_map_plan(scenario: ResolvedScenario):
 def _add_online_systems(builder: DiagramBuilder, scenario: ResolvedScenario) -> OnlineSystems:
     """The lidar, the mapper, the receding-horizon planner and the trajectory source it
     feeds (add_tracking_loop adds the source; the plant feeds the sensor)."""
-    from quad_drake.planning.online import (OccupancyMapper, RecedingHorizonPlanner,
-                                            map_inflation)
+    from quad_drake.planning.online import OccupancyMapper, RecedingHorizonPlanner, map_inflation
     from quad_drake.sensors.range import RangeSensor
     from quad_drake.trajectory.continuation import PlannedTrajectorySource
 
     online, sensor_config = scenario.online, scenario.sensor
-    inflation = map_inflation(scenario.vehicle.vehicle_radius + scenario.planner.safety_margin,
-                              online.map_resolution)
+    inflation = map_inflation(
+        scenario.vehicle.vehicle_radius + scenario.planner.safety_margin, online.map_resolution
+    )
     _check_online_start(scenario, inflation)
     sensor = builder.AddNamedSystem("range_sensor", RangeSensor(sensor_config, scenario.world))
-    mapper = builder.AddNamedSystem("occupancy_mapper", OccupancyMapper(
-        scenario.world.bounds, online.map_resolution, inflation, sensor.num_rays,
-        1.0 / sensor_config.rate, scenario.start, min_obstacle_size=online.min_obstacle_size,
-        guide_clearance=online.guide_clearance))
-    planner = builder.AddNamedSystem("online_planner", RecedingHorizonPlanner(
-        online, scenario.start, scenario.goal,
-        average_speed=scenario.trajectory.average_speed,
-        max_acceleration=scenario.trajectory.max_acceleration,
-        horizon=online.horizon or sensor_config.max_range))
+    mapper = builder.AddNamedSystem(
+        "occupancy_mapper",
+        OccupancyMapper(
+            scenario.world.bounds,
+            online.map_resolution,
+            inflation,
+            sensor.num_rays,
+            1.0 / sensor_config.rate,
+            scenario.start,
+            min_obstacle_size=online.min_obstacle_size,
+            guide_clearance=online.guide_clearance,
+        ),
+    )
+    planner = builder.AddNamedSystem(
+        "online_planner",
+        RecedingHorizonPlanner(
+            online,
+            scenario.start,
+            scenario.goal,
+            average_speed=scenario.trajectory.average_speed,
+            max_acceleration=scenario.trajectory.max_acceleration,
+            horizon=online.horizon or sensor_config.max_range,
+        ),
+    )
     source = PlannedTrajectorySource(scenario.start)
     source.duration = online.timeout
     builder.Connect(sensor.scan_output_port, mapper.scan_input_port)
@@ -208,12 +250,17 @@ def _check_online_start(scenario: ResolvedScenario, inflation: float) -> None:
             f"start {list(scenario.start)} is {d:.4g} m from obstacle {obstacle}: "
             f"planner.kind online needs {needed:.4g} m (the map's inflation "
             f"{inflation:.4g} m + half a cell's diagonal at online.map_resolution = "
-            f"{scenario.online.map_resolution!r} m), the take-off ball it assumes clear")
+            f"{scenario.online.map_resolution!r} m), the take-off ball it assumes clear"
+        )
 
 
-def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
-                          trajectory: Trajectory | None = None,
-                          meshcat=None) -> MissionDiagram:
+def build_mission_diagram(
+    scenario: Scenario,
+    *,
+    plan: Plan | None = None,
+    trajectory: Trajectory | None = None,
+    meshcat=None,
+) -> MissionDiagram:
     """Wires the mission diagram of Fig. 1 for ``scenario``.
 
     plan, trajectory: reuse an existing plan (default: plan_mission(scenario)).
@@ -238,49 +285,81 @@ def build_mission_diagram(scenario: Scenario, *, plan: Plan | None = None,
         duration = reference.end_time()
     disturbance = scenario.disturbance.as_vector()
     loop = add_tracking_loop(
-        builder, trajectory=reference, reference_source=online and online.source,
-        yaw=scenario.yaw, params=scenario.vehicle,
-        gains=scenario.controller, model=scenario.plant_model,
-        plant_params=scenario.simulated_vehicle, aero=scenario.aero.enabled,
-        sensors=Sensors(imu=scenario.imu, mocap=scenario.mocap), estimator=scenario.estimator,
+        builder,
+        trajectory=reference,
+        reference_source=online and online.source,
+        yaw=scenario.yaw,
+        params=scenario.vehicle,
+        gains=scenario.controller,
+        model=scenario.plant_model,
+        plant_params=scenario.simulated_vehicle,
+        aero=scenario.aero.enabled,
+        sensors=Sensors(imu=scenario.imu, mocap=scenario.mocap),
+        estimator=scenario.estimator,
         disturbance=disturbance if np.any(disturbance) else None,
-        disturbances=Disturbances(wind=scenario.wind, push=scenario.push,
-                                  sensor_noise=scenario.sensor_noise, motor=scenario.motor),
-        log_period=scenario.output.log_period, backend=scenario.backend,
+        disturbances=Disturbances(
+            wind=scenario.wind,
+            push=scenario.push,
+            sensor_noise=scenario.sensor_noise,
+            motor=scenario.motor,
+        ),
+        log_period=scenario.output.log_period,
+        backend=scenario.backend,
         # The step recorder replays vector state only: the map and the planner's
         # trajectories are abstract state, so an online flight logs periodically.
         recording="periodic" if online else scenario.output.recording,
-        controller=(None if scenario.controller_choice.is_backstepping
-                    else scenario.controller_choice.build(scenario.vehicle)))
+        controller=(
+            None
+            if scenario.controller_choice.is_backstepping
+            else scenario.controller_choice.build(scenario.vehicle)
+        ),
+    )
     scene_graph = visualizer = None
     if meshcat is not None:
         from pydrake.geometry import SceneGraph
 
-        from quad_drake.visualization.replay import (add_forest_and_vehicle_geometry,
-                                                     add_meshcat_visualizer,
-                                                     set_camera_to_bounds)
+        from quad_drake.visualization.replay import (
+            add_forest_and_vehicle_geometry,
+            add_meshcat_visualizer,
+            set_camera_to_bounds,
+        )
+
         scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
         # Drawn 3x true size: at 1x the vehicle is ~15 px in a whole-forest view.
         # The start and goal spheres are as large as the drawn vehicle, which
         # hovers inside the (translucent) goal sphere at the end.
         add_forest_and_vehicle_geometry(
-            builder, scene_graph, world=scenario.world, params=scenario.vehicle,
-            state_port=loop.plant.state_output_port, start=scenario.start,
-            goal=scenario.goal, vehicle_scale=REPLAY_VEHICLE_SCALE,
-            marker_radius=REPLAY_VEHICLE_SCALE * scenario.vehicle.vehicle_radius)
-        visualizer = add_meshcat_visualizer(builder, scene_graph, meshcat,
-                                            publish_period=scenario.output.replay_period)
+            builder,
+            scene_graph,
+            world=scenario.world,
+            params=scenario.vehicle,
+            state_port=loop.plant.state_output_port,
+            start=scenario.start,
+            goal=scenario.goal,
+            vehicle_scale=REPLAY_VEHICLE_SCALE,
+            marker_radius=REPLAY_VEHICLE_SCALE * scenario.vehicle.vehicle_radius,
+        )
+        visualizer = add_meshcat_visualizer(
+            builder, scene_graph, meshcat, publish_period=scenario.output.replay_period
+        )
         set_camera_to_bounds(meshcat, scenario.world)
     if online is not None:
         builder.Connect(loop.plant.kinematics_output_port, online.sensor.kinematics_input_port)
-        builder.Connect(online.planner.trajectory_output_port,
-                        online.source.trajectory_input_port)
+        builder.Connect(online.planner.trajectory_output_port, online.source.trajectory_input_port)
     diagram = builder.Build()
     diagram.set_name("quad_drake_mission")
-    return MissionDiagram(diagram=diagram, loop=loop, plan=plan, trajectory=trajectory,
-                          reference=reference, duration=duration,
-                          scene_graph=scene_graph, visualizer=visualizer, meshcat=meshcat,
-                          online=online)
+    return MissionDiagram(
+        diagram=diagram,
+        loop=loop,
+        plan=plan,
+        trajectory=trajectory,
+        reference=reference,
+        duration=duration,
+        scene_graph=scene_graph,
+        visualizer=visualizer,
+        meshcat=meshcat,
+        online=online,
+    )
 
 
 def _initial_state(scenario: Scenario) -> np.ndarray:
@@ -290,9 +369,15 @@ def _initial_state(scenario: Scenario) -> np.ndarray:
     return x0
 
 
-def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = None,
-        trajectory: Trajectory | None = None,
-        sources: provenance.Sources | None = None) -> FlightResult:
+def fly(
+    scenario: Scenario,
+    *,
+    meshcat=None,
+    progress=None,
+    plan: Plan | None = None,
+    trajectory: Trajectory | None = None,
+    sources: provenance.Sources | None = None,
+) -> FlightResult:
     """Plans, builds and simulates the mission; returns logs and metrics.
 
     plan, trajectory: an earlier plan_mission(scenario) result to fly again
@@ -322,35 +407,60 @@ def fly(scenario: Scenario, *, meshcat=None, progress=None, plan: Plan | None = 
             f"the run would log {samples:.3g} samples (> {MAX_LOG_SAMPLES:.0e}): "
             f"{mission.trajectory.total_duration:.4g} s of flight (trajectory.average_speed = "
             f"{scenario.trajectory.average_speed!r} m/s) + hold_time = {scenario.hold_time!r} s "
-            f"at output.log_period = {scenario.output.log_period!r} s")
+            f"at output.log_period = {scenario.output.log_period!r} s"
+        )
     if mission.visualizer is not None:
         mission.visualizer.StartRecording()
     # Leaving the map by more than this counts as divergence.
     slack = 5.0  # m
-    bounds = (np.asarray(scenario.world.bounds.min) - slack,
-              np.asarray(scenario.world.bounds.max) + slack)
-    finished = None if mission.online is None else _arrived_and_held(
-        mission.online.planner, scenario.hold_time)
-    logs, stats = simulate(mission.diagram, mission.loop, duration=mission.duration,
-                           config=scenario.simulator, initial_state=_initial_state(scenario),
-                           progress=progress, bounds=bounds,
-                           breakpoints=mission.loop.breakpoints, finished=finished)
+    bounds = (
+        np.asarray(scenario.world.bounds.min) - slack,
+        np.asarray(scenario.world.bounds.max) + slack,
+    )
+    finished = (
+        None
+        if mission.online is None
+        else _arrived_and_held(mission.online.planner, scenario.hold_time)
+    )
+    logs, stats = simulate(
+        mission.diagram,
+        mission.loop,
+        duration=mission.duration,
+        config=scenario.simulator,
+        initial_state=_initial_state(scenario),
+        progress=progress,
+        bounds=bounds,
+        breakpoints=mission.loop.breakpoints,
+        finished=finished,
+    )
     plan, trajectory = mission.plan, mission.trajectory
     if mission.online is not None:
         plan = trajectory = _online_flight(mission, logs, stats)
     metrics = compute_metrics(scenario, plan, trajectory, logs, stats)
     metrics["provenance"] = provenance.flight_provenance(scenario, sources)
-    return FlightResult(scenario=scenario, plan=plan, trajectory=trajectory,
-                        logs=logs, metrics=metrics, stats=stats, mission=mission)
+    return FlightResult(
+        scenario=scenario,
+        plan=plan,
+        trajectory=trajectory,
+        logs=logs,
+        metrics=metrics,
+        stats=stats,
+        mission=mission,
+    )
 
 
 def _arrived_and_held(planner, hold_time: float):
     """simulate()'s ``finished`` for an online mission: the planner found its trajectory
     in effect ends at the goal, and the vehicle has held there for hold_time [s]."""
+
     def finished(root_context) -> bool:
         state = planner.planner_state(planner.GetMyContextFromRoot(root_context))
-        return (bool(state.replans) and state.replans[-1].outcome == "arrived"
-                and root_context.get_time() >= state.active.end_time + hold_time)
+        return (
+            bool(state.replans)
+            and state.replans[-1].outcome == "arrived"
+            and root_context.get_time() >= state.active.end_time + hold_time
+        )
+
     return finished
 
 
@@ -366,23 +476,28 @@ def _online_flight(mission: MissionDiagram, logs: TrackingLogs, stats: dict):
     arrived = bool(state.replans) and state.replans[-1].outcome == "arrived"
     known = mission.trajectory
     return OnlineFlight(
-        replans=state.replans, history=state.history, arrived=arrived,
+        replans=state.replans,
+        history=state.history,
+        arrived=arrived,
         total_duration=state.active.end_time if arrived else end,
         position=executed_reference(state.history, end),
         known_map_flight_time_s=None if known is None else float(known.total_duration),
-        scans=occupancy.scans, occupied_cells=int(occupancy.occupied.sum()),
-        known_cells=int(occupancy.known.sum()), occupied_points=occupancy.occupied_points())
+        scans=occupancy.scans,
+        occupied_cells=int(occupancy.occupied.sum()),
+        known_cells=int(occupancy.known.sum()),
+        occupied_points=occupancy.occupied_points(),
+    )
 
 
 def _max_body_rate(logs: TrackingLogs) -> float:
     """max |Omega| [rad/s] over the logged samples (Omega = W(eta)^-1 eta_dot)."""
     view = bind(kinematics_from_euler, "numba")
-    return max(float(np.linalg.norm(view(x)[15:18])) for x in np.ascontiguousarray(
-        logs.state.T))
+    return max(float(np.linalg.norm(view(x)[15:18])) for x in np.ascontiguousarray(logs.state.T))
 
 
-def _aero_force_bound(vehicle, air_speed: float, speed: float, rate: float,
-                      other_acceleration: float, dt: float) -> float:
+def _aero_force_bound(
+    vehicle, air_speed: float, speed: float, rate: float, other_acceleration: float, dt: float
+) -> float:
     """An upper bound on |aerodynamic force| [N] (docs/equations.md §11) between samples.
 
     Each hub moves through the air at |u_i| <= U = |v_air| + |v| + |Omega| l, so the
@@ -403,8 +518,13 @@ def _aero_force_bound(vehicle, air_speed: float, speed: float, rate: float,
     return force
 
 
-def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
-                    logs: TrackingLogs, stats: dict | None = None) -> dict:
+def compute_metrics(
+    scenario: Scenario,
+    plan: Plan,
+    trajectory: Trajectory,
+    logs: TrackingLogs,
+    stats: dict | None = None,
+) -> dict:
     """Tracking, safety and effort figures of a flight (lengths m, angles deg, times s).
 
     min_clearance_m is the clearance beyond the vehicle radius, as plan's
@@ -428,7 +548,8 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
     """
     scenario = scenario.resolved()
     if logs.sampler is not None and not np.array_equal(
-            logs.time, sample_times(float(logs.time[-1]), METRICS_PERIOD)):
+        logs.time, sample_times(float(logs.time[-1]), METRICS_PERIOD)
+    ):
         logs = logs.resampled(METRICS_PERIOD)
     p = logs.state[:3]
     err = logs.position_error
@@ -437,21 +558,28 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
     plant = scenario.simulated_vehicle
     # |acceleration| <= (max thrust + every force's bound) / m + g for any state.
     push = np.linalg.norm(scenario.push.force) if scenario.push.is_active else 0.0
-    a_bound = (plant.max_thrust() + np.linalg.norm(scenario.disturbance.force) + push
-               ) / plant.mass + plant.gravity
+    a_bound = (
+        plant.max_thrust() + np.linalg.norm(scenario.disturbance.force) + push
+    ) / plant.mass + plant.gravity
     speed = float(np.max(np.linalg.norm(logs.state[6:9], axis=0)))
-    air_speed = (wind.max_air_speed(scenario.wind, logs.time[-1])
-                 if scenario.wind.acts_on(plant) else 0.0)
+    air_speed = (
+        wind.max_air_speed(scenario.wind, logs.time[-1]) if scenario.wind.acts_on(plant) else 0.0
+    )
     if plant.has_aero:
-        a_bound += _aero_force_bound(plant, air_speed, speed, _max_body_rate(logs), a_bound,
-                                     dt) / plant.mass
+        a_bound += (
+            _aero_force_bound(plant, air_speed, speed, _max_body_rate(logs), a_bound, dt)
+            / plant.mass
+        )
     elif scenario.wind.is_active:
-        drag = wind.drag_force_bound(scenario.wind.drag_coefficient, air_speed, speed, a_bound,
-                                     plant.mass, dt)
+        drag = wind.drag_force_bound(
+            scenario.wind.drag_coefficient, air_speed, speed, a_bound, plant.mass, dt
+        )
         a_bound += drag / plant.mass
-    chord_bound = a_bound * dt ** 2 / 8.0
-    with Step(f"flight clearance check ({p.shape[1]} samples, "
-              f"{len(scenario.world.obstacle_names)} obstacles)"):
+    chord_bound = a_bound * dt**2 / 8.0
+    with Step(
+        f"flight clearance check ({p.shape[1]} samples, "
+        f"{len(scenario.world.obstacle_names)} obstacles)"
+    ):
         clearance = scenario.world.path_clearance(p.T)
     vehicle_radius = v.vehicle_radius
     min_clearance = clearance_beyond_radius(clearance.clearance, vehicle_radius)
@@ -470,7 +598,7 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
         "reference_length_m": reference_length(trajectory.position),
         "simulated_time_s": float(logs.time[-1]),
         "max_position_error_m": float(err.max()),
-        "rms_position_error_m": float(np.sqrt(np.mean(err ** 2))),
+        "rms_position_error_m": float(np.sqrt(np.mean(err**2))),
         "final_position_error_m": float(np.linalg.norm(p[:, -1] - np.asarray(scenario.goal))),
         "min_clearance_m": min_clearance,
         "clearance_definition": CLEARANCE_DEFINITION,
@@ -486,20 +614,29 @@ def compute_metrics(scenario: Scenario, plan: Plan, trajectory: Trajectory,
         "saturated_fraction": float(np.mean(at_limit)),
         # Control effort: RMS over samples and rotors of the commanded speed's
         # departure from the controller model's hover speed.
-        "rms_rotor_speed_deviation_rad_s": float(np.sqrt(np.mean(
-            (w - scenario.vehicle.hover_rotor_speed()) ** 2))),
-        "controller": ({"kind": "backstepping",
-                        "paper_faithful": scenario.controller.paper_faithful,
-                        "attitude_derivatives":
-                            scenario.controller.effective_attitude_derivatives}
-                       if scenario.controller_choice.is_backstepping
-                       else {"kind": scenario.controller_kind}),
+        "rms_rotor_speed_deviation_rad_s": float(
+            np.sqrt(np.mean((w - scenario.vehicle.hover_rotor_speed()) ** 2))
+        ),
+        "controller": (
+            {
+                "kind": "backstepping",
+                "paper_faithful": scenario.controller.paper_faithful,
+                "attitude_derivatives": scenario.controller.effective_attitude_derivatives,
+            }
+            if scenario.controller_choice.is_backstepping
+            else {"kind": scenario.controller_kind}
+        ),
         "integrator": scenario.simulator.integration_scheme,
         "accuracy": scenario.simulator.accuracy,
     }
     if stats:
-        metrics.update({"wall_time_s": stats["wall_time"], "integrator_steps": stats["steps"],
-                        "sim_to_wall_ratio": stats["realtime_ratio"]})
+        metrics.update(
+            {
+                "wall_time_s": stats["wall_time"],
+                "integrator_steps": stats["steps"],
+                "sim_to_wall_ratio": stats["realtime_ratio"],
+            }
+        )
     return metrics
 
 
@@ -514,22 +651,32 @@ def _plan_metrics(scenario: Scenario, plan, trajectory) -> dict:
     """
     checked = getattr(trajectory, "clearance", None)
     kind = scenario.planner.kind
-    common = {"planner": kind,
-              "trajectory": kind if kind in ("gcs", "online") else scenario.trajectory.kind,
-              "waypoints": plan.waypoints.tolist(), "planning_time_s": plan.planning_time_s,
-              # GCS's solve is part of its planning time already.
-              "trajectory_time_s": (0.0 if trajectory is plan
-                                    else float(getattr(trajectory, "solve_time_s", 0.0))),
-              "trajectory_clearance_m": (None if checked is None else clearance_beyond_radius(
-                  checked, scenario.vehicle.vehicle_radius))}
+    common = {
+        "planner": kind,
+        "trajectory": kind if kind in ("gcs", "online") else scenario.trajectory.kind,
+        "waypoints": plan.waypoints.tolist(),
+        "planning_time_s": plan.planning_time_s,
+        # GCS's solve is part of its planning time already.
+        "trajectory_time_s": (
+            0.0 if trajectory is plan else float(getattr(trajectory, "solve_time_s", 0.0))
+        ),
+        "trajectory_clearance_m": (
+            None
+            if checked is None
+            else clearance_beyond_radius(checked, scenario.vehicle.vehicle_radius)
+        ),
+    }
     if kind == "gcs":
         return {**common, "path_length_m": plan.path_length, "gcs_regions": len(plan.regions)}
     if kind == "online":
         return {**common, "path_length_m": reference_length(plan.position), **plan.to_dict()}
-    return {**common, "path_length_m": plan.condensed_length,
-            "raw_path_length_m": plan.raw_length,
-            "condensed_path_length_m": plan.condensed_length,
-            "path_reduction_percent": plan.reduction_percent}
+    return {
+        **common,
+        "path_length_m": plan.condensed_length,
+        "raw_path_length_m": plan.raw_length,
+        "condensed_path_length_m": plan.condensed_length,
+        "path_reduction_percent": plan.reduction_percent,
+    }
 
 
 def reference_length(position: PiecewisePolynomial, *, step: float = 1e-3) -> float:
@@ -553,8 +700,9 @@ def reference_length(position: PiecewisePolynomial, *, step: float = 1e-3) -> fl
     return total
 
 
-def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,
-                  diagram_graph: bool = True) -> dict[str, Path]:
+def write_outputs(
+    result: FlightResult, out_dir, *, replay: bool = True, diagram_graph: bool = True
+) -> dict[str, Path]:
     """Writes metrics.json, flight.npz, the figures, replay.html and the diagram graph.
 
     The files form one set (quad_drake.atomic.output_folder): they are written
@@ -571,8 +719,9 @@ def write_outputs(result: FlightResult, out_dir, *, replay: bool = True,
     return {name: final / path.relative_to(tmp) for name, path in written.items()}
 
 
-def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
-                   diagram_graph: bool) -> dict[str, Path]:
+def _write_outputs(
+    result: FlightResult, out: Path, *, replay: bool, diagram_graph: bool
+) -> dict[str, Path]:
     from quad_drake.visualization.figures import save_figure
     from quad_drake.visualization.flight_figures import FILES, flight_figures
     from quad_drake.visualization.graph import write_diagram_graph
@@ -581,32 +730,47 @@ def _write_outputs(result: FlightResult, out: Path, *, replay: bool,
     gcs = scenario.planner.kind == "gcs"  # no grid path: the sampled trajectory stands for it
     written: dict[str, Path] = {}
     written["metrics"] = out / "metrics.json"
-    write_text_atomic(written["metrics"],
-                      json.dumps(result.metrics, indent=2, allow_nan=False) + "\n")
+    write_text_atomic(
+        written["metrics"], json.dumps(result.metrics, indent=2, allow_nan=False) + "\n"
+    )
     written["flight"] = out / "flight.npz"
     with atomic_path(written["flight"]) as tmp:
-        np.savez_compressed(tmp, time=logs.time, state=logs.state, reference=logs.reference,
-                            rotor_speeds=logs.rotor_speeds,
-                            thrust_and_torques=logs.thrust_and_torques,
-                            attitude_reference=logs.attitude_reference,
-                            waypoints=plan.waypoints, goal=np.asarray(scenario.goal, float),
-                            vehicle_radius=scenario.vehicle.vehicle_radius,
-                            **({"gcs_path": plan.sampled_path()} if gcs else
-                               {"raw_path": plan.raw_path}), **_online_arrays(plan))
+        np.savez_compressed(
+            tmp,
+            time=logs.time,
+            state=logs.state,
+            reference=logs.reference,
+            rotor_speeds=logs.rotor_speeds,
+            thrust_and_torques=logs.thrust_and_torques,
+            attitude_reference=logs.attitude_reference,
+            waypoints=plan.waypoints,
+            goal=np.asarray(scenario.goal, float),
+            vehicle_radius=scenario.vehicle.vehicle_radius,
+            **({"gcs_path": plan.sampled_path()} if gcs else {"raw_path": plan.raw_path}),
+            **_online_arrays(plan),
+        )
     for name, fig in flight_figures(result).items():
         written[name] = save_figure(fig, out / FILES[name])
     mission = result.mission
     if replay and mission is not None and mission.visualizer is not None:
         from quad_drake.visualization.replay import draw_online_plan, write_replay_html
+
         if scenario.planner.kind == "online":
             draw_online_plan(mission.meshcat, plan)
-        written["replay"] = write_replay_html(mission.meshcat, mission.visualizer,
-                                              out / "replay.html", trail=logs.state[:3])
+        written["replay"] = write_replay_html(
+            mission.meshcat, mission.visualizer, out / "replay.html", trail=logs.state[:3]
+        )
     if diagram_graph and mission is not None:
         # The systems of Fig. 1, whatever backend flew.
-        diagram = mission.diagram if scenario.backend == "modular" else \
-            build_mission_diagram(dataclasses.replace(scenario, backend="modular"),
-                                  plan=result.plan, trajectory=result.trajectory).diagram
+        diagram = (
+            mission.diagram
+            if scenario.backend == "modular"
+            else build_mission_diagram(
+                dataclasses.replace(scenario, backend="modular"),
+                plan=result.plan,
+                trajectory=result.trajectory,
+            ).diagram
+        )
         for key, path in write_diagram_graph(diagram, out, "mission_diagram").items():
             written[f"diagram_{key}"] = path
     return written
@@ -617,10 +781,12 @@ def _online_arrays(plan) -> dict[str, np.ndarray]:
     replan's time and computation [s], each handed-over trajectory's rest point [m]."""
     if not hasattr(plan, "replans"):
         return {}
-    return {"map_occupied_points": plan.occupied_points,
-            "replan_times": np.array([r.time for r in plan.replans]),
-            "replan_wall_times": np.array([r.wall_time for r in plan.replans]),
-            "trajectory_ends": plan.waypoints}
+    return {
+        "map_occupied_points": plan.occupied_points,
+        "replan_times": np.array([r.time for r in plan.replans]),
+        "replan_wall_times": np.array([r.wall_time for r in plan.replans]),
+        "trajectory_ends": plan.waypoints,
+    }
 
 
 def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:
@@ -636,10 +802,20 @@ def write_mission_graphs(scenario: Scenario, out_dir) -> dict[str, Path]:
     built = build_mission_diagram(dataclasses.replace(scenario.resolved(), backend="modular"))
     final = Path(out_dir)
     with output_folder(final) as tmp:
-        written = {f"mission_{k}": v for k, v in write_diagram_graph(
-            built.diagram, tmp, "mission_diagram", max_depth=1).items()}
-        written.update({f"controller_{k}": v for k, v in write_diagram_graph(
-            built.loop.controller, tmp, "controller_diagram", max_depth=1).items()})
+        written = {
+            f"mission_{k}": v
+            for k, v in write_diagram_graph(
+                built.diagram, tmp, "mission_diagram", max_depth=1
+            ).items()
+        }
+        written.update(
+            {
+                f"controller_{k}": v
+                for k, v in write_diagram_graph(
+                    built.loop.controller, tmp, "controller_diagram", max_depth=1
+                ).items()
+            }
+        )
     return {name: final / path.relative_to(tmp) for name, path in written.items()}
 
 
@@ -654,15 +830,30 @@ def _online_rows(metrics: dict) -> list[tuple[str, str]]:
     times = metrics["replan_time_s"]
     known = metrics["known_map_flight_time_s"]
     return [
-        ("online planning", f"{'reached the goal' if metrics['reached_goal'] else 'did NOT reach the goal'}"
-                            f" after {metrics['replans']} replans ("
-                            f"{metrics['trajectories_handed_over']} trajectories handed over)"),
-        ("replan time", "none" if times["p50"] is None else
-         f"p50 {1e3 * times['p50']:.2f} ms, p99 {1e3 * times['p99']:.2f} ms, "
-         f"max {1e3 * times['max']:.2f} ms"),
-        ("known-map flight", "no path on the known map" if known is None else
-         f"{known:.2f} s" + (f" (online / known {metrics['flight_time_ratio']:.3f})"
-                             if metrics["flight_time_ratio"] is not None else "")),
+        (
+            "online planning",
+            f"{'reached the goal' if metrics['reached_goal'] else 'did NOT reach the goal'}"
+            f" after {metrics['replans']} replans ("
+            f"{metrics['trajectories_handed_over']} trajectories handed over)",
+        ),
+        (
+            "replan time",
+            "none"
+            if times["p50"] is None
+            else f"p50 {1e3 * times['p50']:.2f} ms, p99 {1e3 * times['p99']:.2f} ms, "
+            f"max {1e3 * times['max']:.2f} ms",
+        ),
+        (
+            "known-map flight",
+            "no path on the known map"
+            if known is None
+            else f"{known:.2f} s"
+            + (
+                f" (online / known {metrics['flight_time_ratio']:.3f})"
+                if metrics["flight_time_ratio"] is not None
+                else ""
+            ),
+        ),
         ("flown reference", f"{metrics['path_length_m']:.2f} m"),
     ]
 
@@ -672,26 +863,46 @@ def summary_table(metrics: dict) -> str:
     metrics."""
     rows = [
         *(provenance.provenance_rows(metrics["provenance"]) if "provenance" in metrics else []),
-        *([("GCS path", f"{metrics['path_length_m']:.2f} m ({metrics['gcs_regions']} "
-                        f"convex regions, {len(metrics['waypoints']) - 1} segments)")]
-          if metrics.get("planner") == "gcs" else _online_rows(metrics)
-          if metrics.get("planner") == "online" else [
-            ("raw Dijkstra path", f"{metrics['raw_path_length_m']:.2f} m"),
-            ("condensed path", f"{metrics['condensed_path_length_m']:.2f} m "
-                               f"({metrics['path_reduction_percent']:.1f} % shorter)"),
-            ("waypoints", str(len(metrics["waypoints"])))]),
+        *(
+            [
+                (
+                    "GCS path",
+                    f"{metrics['path_length_m']:.2f} m ({metrics['gcs_regions']} "
+                    f"convex regions, {len(metrics['waypoints']) - 1} segments)",
+                )
+            ]
+            if metrics.get("planner") == "gcs"
+            else _online_rows(metrics)
+            if metrics.get("planner") == "online"
+            else [
+                ("raw Dijkstra path", f"{metrics['raw_path_length_m']:.2f} m"),
+                (
+                    "condensed path",
+                    f"{metrics['condensed_path_length_m']:.2f} m "
+                    f"({metrics['path_reduction_percent']:.1f} % shorter)",
+                ),
+                ("waypoints", str(len(metrics["waypoints"]))),
+            ]
+        ),
         ("flight time", f"{metrics['flight_time_s']:.2f} s ({metrics['trajectory']})"),
-        ("max position error", format_error_length(metrics['max_position_error_m'])),
-        ("RMS position error", format_error_length(metrics['rms_position_error_m'])),
-        ("final position error", format_error_length(metrics['final_position_error_m'], 4)),
-        ("min clearance", "no obstacles" if metrics["min_clearance_m"] is None else
-         f"{metrics['min_clearance_m']:.3f} m beyond the vehicle radius (planned margin "
-         f"{metrics['safety_margin_m']:.2f} m, {metrics['min_clearance_obstacle']})"),
+        ("max position error", format_error_length(metrics["max_position_error_m"])),
+        ("RMS position error", format_error_length(metrics["rms_position_error_m"])),
+        ("final position error", format_error_length(metrics["final_position_error_m"], 4)),
+        (
+            "min clearance",
+            "no obstacles"
+            if metrics["min_clearance_m"] is None
+            else f"{metrics['min_clearance_m']:.3f} m beyond the vehicle radius (planned margin "
+            f"{metrics['safety_margin_m']:.2f} m, {metrics['min_clearance_obstacle']})",
+        ),
         ("collision", "yes" if metrics["collision"] else "no"),
         ("max tilt", f"{metrics['max_tilt_deg']:.2f} deg"),
-        ("rotor speeds", f"{metrics['rotor_speed_min_rad_s']:.1f}-"
-                         f"{metrics['rotor_speed_max_rad_s']:.1f} rad/s "
-                         f"(saturated {100 * metrics['saturated_fraction']:.1f} % of the time)"),
+        (
+            "rotor speeds",
+            f"{metrics['rotor_speed_min_rad_s']:.1f}-"
+            f"{metrics['rotor_speed_max_rad_s']:.1f} rad/s "
+            f"(saturated {100 * metrics['saturated_fraction']:.1f} % of the time)",
+        ),
     ]
     if "sim_to_wall_ratio" in metrics:
         rows.append(("simulated / wall time", f"{metrics['sim_to_wall_ratio']:.2f}"))

@@ -4,7 +4,6 @@ No `from __future__ import annotations` here: Drake's yaml_load_typed reads the
 dataclass field types at run time and needs real types, not strings.
 """
 
-
 import dataclasses
 import math
 import os
@@ -12,8 +11,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
-                               check_types, load_validated)
+from quad_drake.config import (
+    ConfigError,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_types,
+    load_validated,
+)
 
 __all__ = ["QuadrotorParams", "AeroCoefficients", "AeroConfig", "SYMMETRY_TOLERANCE_DEG"]
 
@@ -77,7 +82,8 @@ class AeroConfig:
         if self.enabled and not vehicle.has_aero:
             raise ConfigError(
                 f"{name}.enabled = true, but vehicle.aero's coefficients are all zero: "
-                f"give them (docs/equations.md §11) or choose an airframe that has them")
+                f"give them (docs/equations.md §11) or choose an airframe that has them"
+            )
         return self
 
 
@@ -151,6 +157,7 @@ class QuadrotorParams:
         """The identified airframe ``name`` of quad_drake/airframes (quad_drake.airframes.
         AIRFRAMES: os4, crazyflie, ...), validated; ConfigError listing the names otherwise."""
         from quad_drake.airframes import load_airframe
+
         return load_airframe(name)
 
     @classmethod
@@ -184,7 +191,7 @@ class QuadrotorParams:
 
     def max_thrust(self) -> float:
         """Total thrust with all rotors at max_rotor_speed [N]."""
-        return 4.0 * self.Kf * self.max_rotor_speed ** 2
+        return 4.0 * self.Kf * self.max_rotor_speed**2
 
     def mixing_matrix(self) -> np.ndarray:
         """M of Eq. 10 (equations.md §1.3): [U1, U2, U3, U4] = M @ omega**2.
@@ -197,24 +204,28 @@ class QuadrotorParams:
         Eq. 10's matrix.
         """
         # Columns: Eq. 10 (quad_drake.laws.rigid_body) on unit squared speeds.
-        return np.array([self.thrust_and_torques_from_squared_speeds(e)
-                         for e in np.eye(4).tolist()]).T
+        return np.array(
+            [self.thrust_and_torques_from_squared_speeds(e) for e in np.eye(4).tolist()]
+        ).T
 
     def inverse_mixing_matrix(self) -> np.ndarray:
         """The inverse of mixing_matrix(): omega**2 = Minv @ U (quad_drake.laws.mixer)."""
-        return np.array([self.squared_speeds_from_thrust_and_torques(e)
-                         for e in np.eye(4).tolist()]).T
+        return np.array(
+            [self.squared_speeds_from_thrust_and_torques(e) for e in np.eye(4).tolist()]
+        ).T
 
     def thrust_and_torques_from_squared_speeds(self, squared_speeds) -> tuple:
         """mixing_matrix() @ omega**2 for any scalar type (quad_drake.laws.rigid_body)."""
         from quad_drake.laws.layout import vehicle_vector
         from quad_drake.laws.rigid_body import thrust_and_torques
+
         return thrust_and_torques(*squared_speeds, vehicle_vector(self))
 
     def squared_speeds_from_thrust_and_torques(self, thrust_and_torques) -> tuple:
         """inverse_mixing_matrix() @ (U1, U2, U3, U4) for any scalar type [(rad/s)^2]."""
         from quad_drake.laws.layout import vehicle_vector
         from quad_drake.laws.mixer import squared_speeds
+
         return squared_speeds(*thrust_and_torques, vehicle_vector(self))
 
     # ---- validation and loading --------------------------------------------
@@ -222,27 +233,40 @@ class QuadrotorParams:
         """Raises ConfigError (a ValueError) naming the first non-physical field."""
         name = "QuadrotorParams"
         check_types(self, name)
-        for f in ("mass", "arm_length", "Ixx", "Iyy", "Izz", "Kf", "Km",
-                  "max_rotor_speed", "gravity"):
+        for f in (
+            "mass",
+            "arm_length",
+            "Ixx",
+            "Iyy",
+            "Izz",
+            "Kf",
+            "Km",
+            "max_rotor_speed",
+            "gravity",
+        ):
             check_positive(name, f, getattr(self, f))
         for f in ("Jr", "min_rotor_speed", "propeller_radius", "motor_time_constant"):
             check_nonnegative(name, f, getattr(self, f))
         for f in ("rotor_angles", "rotor_spins"):
             if len(getattr(self, f)) != 4:
-                raise ConfigError(f"{name}.{f} = {getattr(self, f)!r}: a quadrotor has 4 "
-                                  f"rotors, so 4 values")
+                raise ConfigError(
+                    f"{name}.{f} = {getattr(self, f)!r}: a quadrotor has 4 rotors, so 4 values"
+                )
         for i, angle in enumerate(self.rotor_angles):
             check_finite(name, f"rotor_angles[{i}]", angle)
         for i, spin in enumerate(self.rotor_spins):
             if spin not in (1, -1):
-                raise ConfigError(f"{name}.rotor_spins[{i}] = {spin!r}: must be 1 (clockwise "
-                                  f"seen from above) or -1 (counterclockwise)")
+                raise ConfigError(
+                    f"{name}.rotor_spins[{i}] = {spin!r}: must be 1 (clockwise "
+                    f"seen from above) or -1 (counterclockwise)"
+                )
         self._check_symmetric_quad(name)
         self.aero.validate(f"{name}.aero")
         if self.min_rotor_speed >= self.max_rotor_speed:
             raise ConfigError(
                 f"{name}.min_rotor_speed = {self.min_rotor_speed!r} must be < "
-                f"max_rotor_speed = {self.max_rotor_speed!r}")
+                f"max_rotor_speed = {self.max_rotor_speed!r}"
+            )
         moments = {"Ixx": self.Ixx, "Iyy": self.Iyy, "Izz": self.Izz}
         for f, value in moments.items():
             others = sum(v for k, v in moments.items() if k != f)
@@ -250,18 +274,21 @@ class QuadrotorParams:
             if value > others * (1 + 1e-12):
                 raise ConfigError(
                     f"{name}.{f} = {value!r} breaks the triangle inequality of "
-                    f"inertia: it exceeds the sum of the other two ({others!r})")
-        if 4.0 * self.Kf * self.min_rotor_speed ** 2 >= self.mass * self.gravity:
+                    f"inertia: it exceeds the sum of the other two ({others!r})"
+                )
+        if 4.0 * self.Kf * self.min_rotor_speed**2 >= self.mass * self.gravity:
             raise ConfigError(
                 f"{name}.min_rotor_speed = {self.min_rotor_speed!r} rad/s cannot hover: "
                 f"at that speed the thrust already carries the weight (hover speed "
-                f"{math.sqrt(self.mass * self.gravity / (4 * self.Kf)):.4g} rad/s)")
+                f"{math.sqrt(self.mass * self.gravity / (4 * self.Kf)):.4g} rad/s)"
+            )
         if self.max_thrust() <= self.mass * self.gravity:
             raise ConfigError(
                 f"{name}.max_rotor_speed = {self.max_rotor_speed!r} rad/s cannot "
                 f"carry the weight: max thrust {self.max_thrust():.4g} N <= "
                 f"m*g = {self.mass * self.gravity:.4g} N (mass {self.mass:g} kg, gravity "
-                f"{self.gravity:g} m/s^2)")
+                f"{self.gravity:g} m/s^2)"
+            )
         return self
 
     def _check_symmetric_quad(self, name: str) -> None:
@@ -277,13 +304,15 @@ class QuadrotorParams:
                 raise ConfigError(
                     f"{name}.rotor_angles = {list(angles)!r}: rotors {i + 1} and {j + 1} are "
                     f"{gap:.9g} deg apart; a symmetric quad (a '+' or an X, the only frames "
-                    f"the mixer inverts) has its four rotors 90 deg apart")
+                    f"the mixer inverts) has its four rotors 90 deg apart"
+                )
             if spins[i] == spins[j]:
                 raise ConfigError(
                     f"{name}.rotor_spins = {list(spins)!r}: rotors {i + 1} and {j + 1} are "
                     f"neighbours (rotor_angles {angles[i]:g} and {angles[j]:g} deg) and spin "
                     f"the same way; a symmetric quad's adjacent rotors spin in opposite "
-                    f"directions, or it has no yaw authority without rolling or pitching")
+                    f"directions, or it has no yaw authority without rolling or pitching"
+                )
 
     def replace(self, **changes) -> "QuadrotorParams":
         """A validated copy with some fields changed."""

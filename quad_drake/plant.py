@@ -13,23 +13,78 @@ from quad_drake.laws.rigid_body import euler_rate_coupling, inverse_euler_rate_m
 from quad_drake.params import QuadrotorParams
 
 __all__ = [
-    "QuadrotorPlant", "QuadrotorPlant_", "PLANT_MODELS", "STATE_NAMES",
-    "QUATERNION_STATE_NAMES", "KINEMATICS_NAMES", "ROTOR_NAMES", "quadrotor_derivatives",
-    "thrust_and_torques", "euler_rate_coupling", "inverse_euler_rate_map", "state_size",
-    "plant_state_from_euler", "euler_states", "KinematicsFromEuler", "KinematicsFromEuler_",
+    "QuadrotorPlant",
+    "QuadrotorPlant_",
+    "PLANT_MODELS",
+    "STATE_NAMES",
+    "QUATERNION_STATE_NAMES",
+    "KINEMATICS_NAMES",
+    "ROTOR_NAMES",
+    "quadrotor_derivatives",
+    "thrust_and_torques",
+    "euler_rate_coupling",
+    "inverse_euler_rate_map",
+    "state_size",
+    "plant_state_from_euler",
+    "euler_states",
+    "KinematicsFromEuler",
+    "KinematicsFromEuler_",
 ]
 
 #: The Euler 12-state's order (the same as pydrake.examples.QuadrotorPlant): the
 #: state of the "newton_euler" and "paper" models, and every plant's "state" output.
-STATE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw",
-               "xdot", "ydot", "zdot", "rolldot", "pitchdot", "yawdot")
+STATE_NAMES = (
+    "x",
+    "y",
+    "z",
+    "roll",
+    "pitch",
+    "yaw",
+    "xdot",
+    "ydot",
+    "zdot",
+    "rolldot",
+    "pitchdot",
+    "yawdot",
+)
 #: The "quaternion" model's state: position, unit quaternion (w, x, y, z; body to
 #: world), velocity, body rates.
-QUATERNION_STATE_NAMES = ("x", "y", "z", "qw", "qx", "qy", "qz",
-                          "xdot", "ydot", "zdot", "p", "q", "r")
+QUATERNION_STATE_NAMES = (
+    "x",
+    "y",
+    "z",
+    "qw",
+    "qx",
+    "qy",
+    "qz",
+    "xdot",
+    "ydot",
+    "zdot",
+    "p",
+    "q",
+    "r",
+)
 #: The "kinematics" output: position, velocity, the rotation's columns, body rates.
-KINEMATICS_NAMES = ("x", "y", "z", "xdot", "ydot", "zdot", "R00", "R10", "R20", "R01", "R11",
-                    "R21", "R02", "R12", "R22", "p", "q", "r")
+KINEMATICS_NAMES = (
+    "x",
+    "y",
+    "z",
+    "xdot",
+    "ydot",
+    "zdot",
+    "R00",
+    "R10",
+    "R20",
+    "R01",
+    "R11",
+    "R21",
+    "R02",
+    "R12",
+    "R22",
+    "p",
+    "q",
+    "r",
+)
 ROTOR_NAMES = ("omega1", "omega2", "omega3", "omega4")
 _NO_DISTURBANCE, _STILL_AIR = np.zeros(6), np.zeros(3)
 
@@ -56,8 +111,7 @@ def euler_states(states, model: str) -> np.ndarray:
     if model != "quaternion":
         return states[:12]
     view = bind(rotation.euler_view, "numba")
-    return np.array([view(column) for column in np.ascontiguousarray(states.T)]).reshape(
-        -1, 12).T
+    return np.array([view(column) for column in np.ascontiguousarray(states.T)]).reshape(-1, 12).T
 
 
 def thrust_and_torques(rotor_speeds, params: QuadrotorParams):
@@ -68,9 +122,14 @@ def thrust_and_torques(rotor_speeds, params: QuadrotorParams):
     return (*U, rigid_body.rotor_speed_sum(w[0], w[1], w[2], w[3], v))
 
 
-def quadrotor_derivatives(state, rotor_speeds, disturbance,
-                          params: QuadrotorParams, model: str = "newton_euler",
-                          wind_velocity=(0.0, 0.0, 0.0)):
+def quadrotor_derivatives(
+    state,
+    rotor_speeds,
+    disturbance,
+    params: QuadrotorParams,
+    model: str = "newton_euler",
+    wind_velocity=(0.0, 0.0, 0.0),
+):
     """Time derivative of the plant state (equations.md §1.4, §1.5 or §10), any scalar.
 
     state: for "newton_euler" and "paper" [x, y, z, roll, pitch, yaw, xdot,
@@ -87,11 +146,24 @@ def quadrotor_derivatives(state, rotor_speeds, disturbance,
         raise ValueError(f"model = {model!r}: valid models are {', '.join(PLANT_MODELS)}")
     w = rotor_speeds
     if model == "quaternion":
-        return np.array(quaternion_body.quaternion_body_derivatives(
-            state, w[0], w[1], w[2], w[3], disturbance, wind_velocity, vehicle_vector(params)))
-    return np.array(rigid_body.rigid_body_derivatives(
-        state, w[0], w[1], w[2], w[3], disturbance, wind_velocity, vehicle_vector(params),
-        model == "paper"))
+        return np.array(
+            quaternion_body.quaternion_body_derivatives(
+                state, w[0], w[1], w[2], w[3], disturbance, wind_velocity, vehicle_vector(params)
+            )
+        )
+    return np.array(
+        rigid_body.rigid_body_derivatives(
+            state,
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            disturbance,
+            wind_velocity,
+            vehicle_vector(params),
+            model == "paper",
+        )
+    )
 
 
 @TemplateSystem.define("QuadrotorPlant_")
@@ -141,13 +213,14 @@ def QuadrotorPlant_(T):
         stabilizing term in its rate (laws.rotation.quaternion_rate).
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       model: str = "newton_euler", converter=None):
+        def _construct(
+            self, params: QuadrotorParams | None = None, model: str = "newton_euler", converter=None
+        ):
             LeafSystem_[T].__init__(self, converter)
             if model not in PLANT_MODELS:
                 raise ValueError(
-                    f"QuadrotorPlant model = {model!r}: valid models are "
-                    f"{', '.join(PLANT_MODELS)}")
+                    f"QuadrotorPlant model = {model!r}: valid models are {', '.join(PLANT_MODELS)}"
+                )
             self.params = (params or QuadrotorParams()).validate()
             self.model = model
             target = target_for(T)
@@ -159,38 +232,58 @@ def QuadrotorPlant_(T):
                 self._law = law = bind(quaternion_body.quaternion_body_derivatives, target)
                 self._kinematics = bind(rotation.kinematics_from_quaternion, target)
                 self._euler_view = bind(rotation.euler_view, target)
-                warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, _STILL_AIR,
-                        self._vehicle)
+                warm_up(
+                    law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, _STILL_AIR, self._vehicle
+                )
                 warm_up(self._euler_view, at_rest)
             else:
                 law, paper = bind(rigid_body.rigid_body_derivatives, target), model == "paper"
-                self._law = lambda x, w0, w1, w2, w3, d, a, v: law(x, w0, w1, w2, w3, d, a, v,
-                                                                   paper)
+                self._law = lambda x, w0, w1, w2, w3, d, a, v: law(
+                    x, w0, w1, w2, w3, d, a, v, paper
+                )
                 self._kinematics = bind(rotation.kinematics_from_euler, target)
-                warm_up(law, at_rest, 0.0, 0.0, 0.0, 0.0, _NO_DISTURBANCE, _STILL_AIR,
-                        self._vehicle, paper)
+                warm_up(
+                    law,
+                    at_rest,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    _NO_DISTURBANCE,
+                    _STILL_AIR,
+                    self._vehicle,
+                    paper,
+                )
             warm_up(self._kinematics, at_rest)
             # Evaluated at the sensors' rates only: pydrake.math, no compile at start-up.
             self._specific_force = bind(rotation.specific_force, "drake")
-            self.rotor_speeds_input_port = self.DeclareVectorInputPort(
-                "rotor_speeds", 4)
-            self.disturbance_input_port = self.DeclareVectorInputPort(
-                "disturbance", 6)
+            self.rotor_speeds_input_port = self.DeclareVectorInputPort("rotor_speeds", 4)
+            self.disturbance_input_port = self.DeclareVectorInputPort("disturbance", 6)
             self.wind_velocity_input_port = self.DeclareVectorInputPort("wind_velocity", 3)
             state_index = self.DeclareContinuousState(BasicVector_[T](at_rest))
             state_only = {self.xc_ticket()}
             if self._quaternion:
                 self.state_output_port = self.DeclareVectorOutputPort(
-                    "state", 12, lambda context, output: output.SetFromVector(np.array(
-                        self._euler_view(self._state(context)))), state_only)
+                    "state",
+                    12,
+                    lambda context, output: output.SetFromVector(
+                        np.array(self._euler_view(self._state(context)))
+                    ),
+                    state_only,
+                )
             else:
                 self.state_output_port = self.DeclareStateOutputPort("state", state_index)
             self.kinematics_output_port = self.DeclareVectorOutputPort(
-                "kinematics", rotation.N_KINEMATICS, lambda context, output:
-                output.SetFromVector(np.array(self._kinematics(self._state(context)))),
-                state_only)
+                "kinematics",
+                rotation.N_KINEMATICS,
+                lambda context, output: output.SetFromVector(
+                    np.array(self._kinematics(self._state(context)))
+                ),
+                state_only,
+            )
             self.specific_force_output_port = self.DeclareVectorOutputPort(
-                "specific_force", 3, self._calc_specific_force)
+                "specific_force", 3, self._calc_specific_force
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.model, converter=converter)
@@ -206,16 +299,22 @@ def QuadrotorPlant_(T):
             dist = port.Eval(context) if port.HasValue(context) else _NO_DISTURBANCE
             port = self.wind_velocity_input_port
             air = port.Eval(context) if port.HasValue(context) else _STILL_AIR
-            derivatives.get_mutable_vector().SetFromVector(np.array(self._law(
-                x, w[0], w[1], w[2], w[3], dist, air, self._vehicle)))
+            derivatives.get_mutable_vector().SetFromVector(
+                np.array(self._law(x, w[0], w[1], w[2], w[3], dist, air, self._vehicle))
+            )
 
         def _calc_specific_force(self, context, output):
             # From the derivative itself. Plain scalars (tolist): Drake also evaluates this on
             # a context it has allocated but not yet filled (NaN), where NumPy would warn.
             at = 7 if self._quaternion else 6
-            a = self.EvalTimeDerivatives(context).CopyToVector()[at:at + 3].tolist()
-            output.SetFromVector(np.array(self._specific_force(
-                self._kinematics(self._state(context)), *a, self.params.gravity)))
+            a = self.EvalTimeDerivatives(context).CopyToVector()[at : at + 3].tolist()
+            output.SetFromVector(
+                np.array(
+                    self._specific_force(
+                        self._kinematics(self._state(context)), *a, self.params.gravity
+                    )
+                )
+            )
 
         def plant_state_from_euler(self, x) -> np.ndarray:
             """This plant's state for the Euler 12-state ``x`` (module function)."""
@@ -260,8 +359,12 @@ def KinematicsFromEuler_(T):
             warm_up(self._law, np.zeros(12))
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.kinematics_output_port = self.DeclareVectorOutputPort(
-                "kinematics", rotation.N_KINEMATICS, lambda context, output:
-                output.SetFromVector(np.array(self._law(self.state_input_port.Eval(context)))))
+                "kinematics",
+                rotation.N_KINEMATICS,
+                lambda context, output: output.SetFromVector(
+                    np.array(self._law(self.state_input_port.Eval(context)))
+                ),
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, converter=converter)

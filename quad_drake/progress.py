@@ -122,7 +122,7 @@ class Step:
                     self._say(f"{self.what}: still running ({now - self._start:.0f} s)")
                 wait = max(0.05, self._last + REPEAT_S - now)
 
-    def __enter__(self) -> "Step":
+    def __enter__(self) -> Step:
         self._start = self._last = time.monotonic()
         if not _logger.isEnabledFor(logging.INFO):
             self._stop.set()  # nobody listens: no lines, no thread

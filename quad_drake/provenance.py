@@ -28,14 +28,31 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Sources", "DISTURBANCES", "GIT_TIMEOUT_S", "package_version", "git_revision",
-           "code_version", "disturbances_on", "state_source", "gains_source", "flight_provenance",
-           "campaign_provenance", "provenance_rows"]
+__all__ = [
+    "Sources",
+    "DISTURBANCES",
+    "GIT_TIMEOUT_S",
+    "package_version",
+    "git_revision",
+    "code_version",
+    "disturbances_on",
+    "state_source",
+    "gains_source",
+    "flight_provenance",
+    "campaign_provenance",
+    "provenance_rows",
+]
 
 #: The disturbances a provenance names, in this order, and the Scenario block of each.
-DISTURBANCES = {"wind": "wind", "gusts": "wind.gusts", "push": "push",
-                "constant_disturbance": "disturbance", "sensor_noise": "sensor_noise",
-                "model_error": "model_error", "motor_lag": "motor"}
+DISTURBANCES = {
+    "wind": "wind",
+    "gusts": "wind.gusts",
+    "push": "push",
+    "constant_disturbance": "disturbance",
+    "sensor_noise": "sensor_noise",
+    "model_error": "model_error",
+    "motor_lag": "motor",
+}
 
 #: Longest wait [s] for one git command: a provenance never holds a run up for long.
 GIT_TIMEOUT_S = 2.0
@@ -57,6 +74,7 @@ class Sources:
 def package_version() -> str | None:
     """The installed quad-drake's version (importlib.metadata), None when not installed."""
     from importlib.metadata import PackageNotFoundError, version
+
     try:
         return version("quad-drake")
     except PackageNotFoundError:
@@ -69,9 +87,15 @@ def _git(root: Path, *args: str) -> str | None:
     env = {k: v for k, v in os.environ.items() if not k.startswith("GIT_")}
     env["GIT_OPTIONAL_LOCKS"] = "0"  # status must not take the index lock of a running git
     try:
-        process = subprocess.Popen(["git", "-C", str(root), *args], stdin=subprocess.DEVNULL,
-                                   stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env,
-                                   text=True, start_new_session=True)
+        process = subprocess.Popen(
+            ["git", "-C", str(root), *args],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=env,
+            text=True,
+            start_new_session=True,
+        )
     except OSError:  # no git on PATH, or not executable
         return None
     try:
@@ -114,13 +138,15 @@ def disturbances_on(scenario) -> list[str]:
     """Names (DISTURBANCES keys) of the disturbances ``scenario`` flies with."""
     # The wind acts through the vehicle's aerodynamics (aero.enabled) or the block's drag.
     acts = scenario.wind.acts_on(scenario.simulated_vehicle)
-    on = {"wind": acts and any(x != 0 for x in scenario.wind.mean_velocity),
-          "gusts": acts and scenario.wind.gusts.is_active,
-          "push": scenario.push.is_active,
-          "constant_disturbance": any(x != 0 for x in scenario.disturbance.as_vector()),
-          "sensor_noise": scenario.sensor_noise.is_active,
-          "model_error": scenario.model_error.is_active,
-          "motor_lag": scenario.motor.is_active}
+    on = {
+        "wind": acts and any(x != 0 for x in scenario.wind.mean_velocity),
+        "gusts": acts and scenario.wind.gusts.is_active,
+        "push": scenario.push.is_active,
+        "constant_disturbance": any(x != 0 for x in scenario.disturbance.as_vector()),
+        "sensor_noise": scenario.sensor_noise.is_active,
+        "model_error": scenario.model_error.is_active,
+        "motor_lag": scenario.motor.is_active,
+    }
     return [name for name in DISTURBANCES if on[name]]
 
 
@@ -128,14 +154,20 @@ def _gains_block(scenario) -> tuple[str, object, object]:
     """(Scenario block, its value, its default) of the gains of the controller that flies."""
     if scenario.controller_kind == "lqr":
         from quad_drake.controller.lqr import LqrConfig
+
         return "lqr", scenario.lqr, LqrConfig()
     if scenario.controller_kind == "geometric":
         from quad_drake.controller.geometric import GeometricConfig
+
         return "geometric", scenario.geometric, GeometricConfig()
     from quad_drake.controller.gains import BacksteppingGains
+
     # paper_faithful switches the law, not the gains (metrics' "controller" reports it).
-    return ("controller", dataclasses.replace(scenario.controller, paper_faithful=False),
-            BacksteppingGains())
+    return (
+        "controller",
+        dataclasses.replace(scenario.controller, paper_faithful=False),
+        BacksteppingGains(),
+    )
 
 
 def gains_source(scenario, given: str | None = None) -> str:
@@ -155,13 +187,19 @@ def _version_fields() -> dict:
 def flight_provenance(scenario, sources: Sources | None = None) -> dict:
     """The ``provenance`` of one flight of ``scenario`` (see the module docstring)."""
     sources = sources or Sources()
-    return {"scenario": sources.scenario, "scenario_file": sources.scenario_file,
-            "controller": scenario.controller_kind,
-            "gains": gains_source(scenario, sources.gains),
-            "backend": scenario.backend, "plant_model": scenario.plant_model,
-            "vehicle": vehicle_name(scenario.vehicle), "aero": scenario.aero.enabled,
-            "disturbances": disturbances_on(scenario),
-            "state_source": state_source(scenario), **_version_fields()}
+    return {
+        "scenario": sources.scenario,
+        "scenario_file": sources.scenario_file,
+        "controller": scenario.controller_kind,
+        "gains": gains_source(scenario, sources.gains),
+        "backend": scenario.backend,
+        "plant_model": scenario.plant_model,
+        "vehicle": vehicle_name(scenario.vehicle),
+        "aero": scenario.aero.enabled,
+        "disturbances": disturbances_on(scenario),
+        "state_source": state_source(scenario),
+        **_version_fields(),
+    }
 
 
 def state_source(scenario) -> str:
@@ -175,6 +213,7 @@ def state_source(scenario) -> str:
 def vehicle_name(params) -> str:
     """The airframe (quad_drake.airframes) ``params`` is, or "custom"."""
     from quad_drake.airframes import airframe_name
+
     return airframe_name(params) or "custom"
 
 
@@ -183,7 +222,8 @@ def _disturbance_of(path: str) -> str | None:
     best = None
     for name, block in DISTURBANCES.items():
         if (path == block or path.startswith(block + ".")) and (
-                best is None or len(block) > len(DISTURBANCES[best])):
+            best is None or len(block) > len(DISTURBANCES[best])
+        ):
             best = name
     return best
 
@@ -218,13 +258,24 @@ def campaign_provenance(campaign) -> dict:
         gains += "; set by the campaign: " + ", ".join(tuned)
     provenance = {
         "campaign_file": None if campaign.path is None else str(campaign.path),
-        **flight_provenance(scenario, Sources(
-            scenario=config.scenario,
-            scenario_file=None if campaign.scenario_path is None
-            else str(campaign.scenario_path))),
-        "gains": gains, "varied": drawn}
-    for key, field in (("controller", "controller_kind"), ("backend", "backend"),
-                       ("plant_model", "plant_model"), ("aero", "aero.enabled")):
+        **flight_provenance(
+            scenario,
+            Sources(
+                scenario=config.scenario,
+                scenario_file=None
+                if campaign.scenario_path is None
+                else str(campaign.scenario_path),
+            ),
+        ),
+        "gains": gains,
+        "varied": drawn,
+    }
+    for key, field in (
+        ("controller", "controller_kind"),
+        ("backend", "backend"),
+        ("plant_model", "plant_model"),
+        ("aero", "aero.enabled"),
+    ):
         if field in drawn:
             provenance[key] = "varied"
     if any(f == "vehicle" or f.startswith("vehicle.") for f in drawn):
@@ -245,11 +296,17 @@ def provenance_rows(provenance: dict) -> list[tuple[str, str]]:
         scenario += f" ({p['scenario_file']})"
     rows.append(("scenario", scenario))
     aero = {True: "on", False: "off"}.get(p.get("aero"), p.get("aero"))
-    rows.append(("flown with", f"controller {p['controller']} (gains: {p['gains']}), backend "
-                               f"{p['backend']}, plant model {p['plant_model']}, vehicle "
-                               f"{p.get('vehicle')}, aerodynamics {aero}"))
-    rows.append(("disturbances", ", ".join(d.replace("_", " ") for d in p["disturbances"])
-                 or "none"))
+    rows.append(
+        (
+            "flown with",
+            f"controller {p['controller']} (gains: {p['gains']}), backend "
+            f"{p['backend']}, plant model {p['plant_model']}, vehicle "
+            f"{p.get('vehicle')}, aerodynamics {aero}",
+        )
+    )
+    rows.append(
+        ("disturbances", ", ".join(d.replace("_", " ") for d in p["disturbances"]) or "none")
+    )
     if p.get("state_source") is not None:
         rows.append(("controller reads", p["state_source"]))
     if p.get("varied"):

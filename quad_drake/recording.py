@@ -28,14 +28,15 @@ per step, a third more on RK3.
 from __future__ import annotations
 
 import numpy as np
+
 from quad_drake.kinds import RECORDINGS
 
 __all__ = ["RECORDINGS", "StepRecorder", "piecewise_cubic", "state_indices"]
 
 
-
-def piecewise_cubic(times: np.ndarray, values: np.ndarray, at: np.ndarray,
-                    starts: np.ndarray | None = None) -> np.ndarray:
+def piecewise_cubic(
+    times: np.ndarray, values: np.ndarray, at: np.ndarray, starts: np.ndarray | None = None
+) -> np.ndarray:
     """Interpolates ``values`` (rows, N) at times[k] to the times ``at``: (rows, len(at)).
 
     On each interval [times[k], times[k+1]] a cubic through four recorded
@@ -49,8 +50,7 @@ def piecewise_cubic(times: np.ndarray, values: np.ndarray, at: np.ndarray,
     if n == 1:
         return np.repeat(values[:, :1], len(at), axis=1)
     k = np.clip(np.searchsorted(times, at, side="right") - 1, 0, n - 2)
-    bounds = np.unique(np.concatenate([[0], [] if starts is None else starts, [n - 1]])
-                       ).astype(int)
+    bounds = np.unique(np.concatenate([[0], [] if starts is None else starts, [n - 1]])).astype(int)
     piece = np.searchsorted(bounds, k, side="right") - 1
     lo, hi = bounds[piece], bounds[piece + 1]  # the piece's first and last record
     count = np.minimum(4, hi - lo + 1)
@@ -78,8 +78,9 @@ def state_indices(diagram, system, size: int | None = None) -> slice:
     index = index[:size] if size is not None else index
     first = int(index[0])
     if not np.array_equal(index, np.arange(first, first + len(index))):
-        raise RuntimeError(f"the state of {system.get_name()} is not contiguous in the "
-                           f"diagram's state vector")
+        raise RuntimeError(
+            f"the state of {system.get_name()} is not contiguous in the diagram's state vector"
+        )
     return slice(first, first + len(index))
 
 
@@ -94,8 +95,16 @@ class StepRecorder:
     simulator's monitor (Drake also calls it after Initialize: t = 0).
     """
 
-    def __init__(self, diagram, ports: dict, *, state_system, state_size: int = 12,
-                 batch=None, state_view=None):
+    def __init__(
+        self,
+        diagram,
+        ports: dict,
+        *,
+        state_system,
+        state_size: int = 12,
+        batch=None,
+        state_view=None,
+    ):
         self.diagram = diagram
         self._ports = [(name, port, port.get_system()) for name, port in ports.items()]
         self._state_system = state_system
@@ -116,8 +125,7 @@ class StepRecorder:
         if self._state_slice is None:
             if root_context.num_abstract_states():
                 raise NotImplementedError("StepRecorder: abstract state is not recorded")
-            self._state_slice = state_indices(self.diagram, self._state_system,
-                                              self._state_size)
+            self._state_slice = state_indices(self.diagram, self._state_system, self._state_size)
             if self._batch is not None:
                 self._batch_slice = state_indices(self.diagram, self._batch[0])
             self._num_groups = root_context.num_discrete_state_groups()
@@ -128,8 +136,9 @@ class StepRecorder:
         the context's vector) and its discrete state."""
         self.state_slice(root_context)
         t = root_context.get_time()
-        discrete = [root_context.get_discrete_state(i).CopyToVector()
-                    for i in range(self._num_groups)]
+        discrete = [
+            root_context.get_discrete_state(i).CopyToVector() for i in range(self._num_groups)
+        ]
         if self._times and t == self._times[-1]:
             # The same instant again (a stop time): keep the latest reading.
             self._times.pop(), self._states.pop(), self._discrete.pop()
@@ -150,9 +159,14 @@ class StepRecorder:
     def _update_starts(self) -> np.ndarray:
         """Record indices after which the discrete state changed (a derivative jump)."""
         d = self._discrete
-        return np.array([k for k in range(len(d) - 1)
-                         if any(not np.array_equal(a, b) for a, b in zip(d[k], d[k + 1]))],
-                        dtype=int)
+        return np.array(
+            [
+                k
+                for k in range(len(d) - 1)
+                if any(not np.array_equal(a, b) for a, b in zip(d[k], d[k + 1]))
+            ],
+            dtype=int,
+        )
 
     def sample(self, times, context_from) -> dict[str, np.ndarray]:
         """The logged signals at ``times`` [s] (within the recorded span): name -> (rows, N).
@@ -165,18 +179,22 @@ class StepRecorder:
         record_times = np.array(self._times)
         times = np.asarray(times, float)
         if times.size and (times[0] < record_times[0] or times[-1] > record_times[-1]):
-            raise ValueError(f"sample times {times[0]:g}..{times[-1]:g} s lie outside the "
-                             f"recorded {record_times[0]:g}..{record_times[-1]:g} s")
-        x = piecewise_cubic(record_times, np.array(self._states).T, times,
-                            self._update_starts())
+            raise ValueError(
+                f"sample times {times[0]:g}..{times[-1]:g} s lie outside the "
+                f"recorded {record_times[0]:g}..{record_times[-1]:g} s"
+            )
+        x = piecewise_cubic(record_times, np.array(self._states).T, times, self._update_starts())
         data, ports = {}, self._ports
         if self._batch is not None:
             data = self._batch[1](times, x[self._batch_slice])
             ports = [entry for entry in ports if entry[0] not in data]
         if ports:
             data.update(self._evaluate_ports(ports, times, x, record_times, context_from))
-        data["state"] = (x[self._state_slice] if self._state_view is None
-                         else self._state_view(x[self._state_slice]))
+        data["state"] = (
+            x[self._state_slice]
+            if self._state_view is None
+            else self._state_view(x[self._state_slice])
+        )
         data["time"] = times
         return data
 

@@ -12,6 +12,13 @@ import pydrake.math as drake_math
 __all__ = ["DRAKE_MATH"]
 
 DRAKE_MATH = SimpleNamespace(
-    sin=drake_math.sin, cos=drake_math.cos, tan=drake_math.tan, sqrt=drake_math.sqrt,
-    asin=drake_math.asin, atan2=drake_math.atan2, abs=drake_math.abs, min=drake_math.min,
-    max=drake_math.max)
+    sin=drake_math.sin,
+    cos=drake_math.cos,
+    tan=drake_math.tan,
+    sqrt=drake_math.sqrt,
+    asin=drake_math.asin,
+    atan2=drake_math.atan2,
+    abs=drake_math.abs,
+    min=drake_math.min,
+    max=drake_math.max,
+)

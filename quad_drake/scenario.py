@@ -53,33 +53,59 @@ from pathlib import Path
 
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
-from quad_drake.config import (ConfigError, check_finite, check_nonnegative, check_positive,
-                               check_types, load_validated)
+from quad_drake.config import (
+    ConfigError,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_types,
+    load_validated,
+)
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.controller.geometric import GeometricConfig
 from quad_drake.controller.lqr import LqrConfig
 from quad_drake.controller.select import ControllerChoice
-from quad_drake.disturbances.config import (ModelErrorConfig, MotorConfig, PushConfig,
-                                            SensorNoiseConfig, WindConfig)
-from quad_drake.limits import (MAX_FLIGHT_DURATION_S, MAX_LOG_SAMPLES, check_clearance_samples,
-                               check_reference_duration, min_reference_duration)
-from quad_drake.params import AeroConfig, QuadrotorParams
+from quad_drake.disturbances.config import (
+    ModelErrorConfig,
+    MotorConfig,
+    PushConfig,
+    SensorNoiseConfig,
+    WindConfig,
+)
 from quad_drake.estimation import EstimatorConfig
-from quad_drake.sensors.config import ImuConfig, MocapConfig, RangeSensorConfig
-from quad_drake.planning.online_config import OnlinePlannerConfig
-from quad_drake.plant import PLANT_MODELS
-from quad_drake.recording import RECORDINGS
+from quad_drake.kinds import BACKENDS
+from quad_drake.limits import (
+    MAX_FLIGHT_DURATION_S,
+    MAX_LOG_SAMPLES,
+    check_clearance_samples,
+    check_reference_duration,
+    min_reference_duration,
+)
+from quad_drake.params import AeroConfig, QuadrotorParams
 from quad_drake.planning.gcs import GcsConfig
+from quad_drake.planning.online_config import OnlinePlannerConfig
 from quad_drake.planning.planner import PlannerConfig, check_grid_size
 from quad_drake.planning.random_forest import ForestConfig, scenario_forest
 from quad_drake.planning.world import World
+from quad_drake.plant import PLANT_MODELS
+from quad_drake.recording import RECORDINGS
+from quad_drake.sensors.config import ImuConfig, MocapConfig, RangeSensorConfig
 from quad_drake.trajectory import PEAK_SPEED_FACTOR, TrajectoryConfig
 from quad_drake.trajectory.min_snap import MinSnapSettings
-from quad_drake.kinds import BACKENDS
 
-__all__ = ["Scenario", "ResolvedScenario", "ForestConfig", "PlannerConfig", "TrajectoryConfig",
-           "DisturbanceConfig", "OutputConfig", "default_simulator_config", "load_scenario",
-           "bundled_scenario_path", "bundled_scenario_names"]
+__all__ = [
+    "Scenario",
+    "ResolvedScenario",
+    "ForestConfig",
+    "PlannerConfig",
+    "TrajectoryConfig",
+    "DisturbanceConfig",
+    "OutputConfig",
+    "default_simulator_config",
+    "load_scenario",
+    "bundled_scenario_path",
+    "bundled_scenario_names",
+]
 
 _SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
@@ -120,8 +146,10 @@ class OutputConfig:
         check_positive(name, "log_period", self.log_period)
         check_positive(name, "replay_period", self.replay_period)
         if self.recording not in RECORDINGS:
-            raise ConfigError(f"{name}.recording = {self.recording!r}: valid recordings are "
-                              f"{', '.join(RECORDINGS)}")
+            raise ConfigError(
+                f"{name}.recording = {self.recording!r}: valid recordings are "
+                f"{', '.join(RECORDINGS)}"
+            )
         return self
 
 
@@ -143,8 +171,9 @@ def default_simulator_config() -> SimulatorConfig:
     (to 1e-6 m) at 2.5 times the speed; the README's integrator table has
     the measurements.
     """
-    return SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-4,
-                           max_step_size=0.05, use_error_control=True)
+    return SimulatorConfig(
+        integration_scheme="runge_kutta3", accuracy=1e-4, max_step_size=0.05, use_error_control=True
+    )
 
 
 @dataclass
@@ -207,15 +236,19 @@ class Scenario:
         self.trajectory.validate(name="trajectory")
         self.min_snap.validate(name="min_snap")
         if self.planner.kind == "gcs" and self.trajectory.kind != "quintic":
-            raise ConfigError(f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
-                              f"with planner.kind = 'gcs': GCS plans the trajectory itself")
+            raise ConfigError(
+                f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
+                f"with planner.kind = 'gcs': GCS plans the trajectory itself"
+            )
         self.sensor.validate(name="sensor")
         self.online.validate(name="online")
         if self.planner.kind == "online" and self.trajectory.kind != "quintic":
-            raise ConfigError(f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
-                              f"with planner.kind = 'online': the online planner makes its own "
-                              f"trajectories (at trajectory.average_speed and "
-                              f"max_acceleration)")
+            raise ConfigError(
+                f"trajectory.kind = {self.trajectory.kind!r} cannot be combined "
+                f"with planner.kind = 'online': the online planner makes its own "
+                f"trajectories (at trajectory.average_speed and "
+                f"max_acceleration)"
+            )
         try:
             self.vehicle.validate()
         except ConfigError as e:
@@ -225,8 +258,9 @@ class Scenario:
         except ConfigError as e:
             raise ConfigError(f"controller: {e}") from None
         if self.plant_model not in PLANT_MODELS:
-            raise ConfigError(f"plant_model = {self.plant_model!r}: valid models are "
-                              f"{', '.join(PLANT_MODELS)}")
+            raise ConfigError(
+                f"plant_model = {self.plant_model!r}: valid models are {', '.join(PLANT_MODELS)}"
+            )
         check_nonnegative("scenario", "hold_time", self.hold_time)
         self.disturbance.validate()
         self.wind.validate()
@@ -238,11 +272,13 @@ class Scenario:
         self.imu.validate()
         self.mocap.validate()
         self.estimator.validate()
-        self.estimator.check_inputs(self.imu.enabled, self.mocap.enabled,
-                                    self.sensor_noise.is_active)
+        self.estimator.check_inputs(
+            self.imu.enabled, self.mocap.enabled, self.sensor_noise.is_active
+        )
         if self.backend not in BACKENDS:
-            raise ConfigError(f"backend = {self.backend!r}: valid backends are "
-                              f"{', '.join(BACKENDS)}")
+            raise ConfigError(
+                f"backend = {self.backend!r}: valid backends are {', '.join(BACKENDS)}"
+            )
         self.lqr.validate(name="lqr")
         self.geometric.validate(name="geometric")
         self.controller_choice.validate()
@@ -250,12 +286,16 @@ class Scenario:
         self.output.validate()
         sim = self.simulator
         if sim.integration_scheme not in integration_schemes():
-            raise ConfigError(f"simulator.integration_scheme = {sim.integration_scheme!r}: "
-                              f"valid schemes are {', '.join(integration_schemes())}")
+            raise ConfigError(
+                f"simulator.integration_scheme = {sim.integration_scheme!r}: "
+                f"valid schemes are {', '.join(integration_schemes())}"
+            )
         check_positive("simulator", "accuracy", sim.accuracy)
         if not 1e-12 <= sim.accuracy <= 1.0:
-            raise ConfigError(f"simulator.accuracy = {sim.accuracy!r}: must be in "
-                              "[1e-12, 1] (relative error per step)")
+            raise ConfigError(
+                f"simulator.accuracy = {sim.accuracy!r}: must be in "
+                "[1e-12, 1] (relative error per step)"
+            )
         check_positive("simulator", "max_step_size", sim.max_step_size)
         self._check_reference_feasible()
         check_finite("scenario", "yaw", self.yaw)
@@ -269,7 +309,8 @@ class Scenario:
             if not self.world.bounds.contains(p):
                 raise ConfigError(
                     f"{name} {list(p)} is outside world.bounds "
-                    f"(min {list(self.world.bounds.min)}, max {list(self.world.bounds.max)})")
+                    f"(min {list(self.world.bounds.min)}, max {list(self.world.bounds.max)})"
+                )
         if math.dist(self.start, self.goal) < 1e-9:
             raise ConfigError(f"goal {list(self.goal)} coincides with start {list(self.start)}")
         self._check_bounded_work()
@@ -294,22 +335,24 @@ class Scenario:
     @property
     def error_controlled(self) -> bool:
         """Whether the integrator adapts its steps to simulator.accuracy (else: fixed steps)."""
-        return (self.simulator.use_error_control
-                and self.simulator.integration_scheme not in FIXED_STEP_SCHEMES)
+        return (
+            self.simulator.use_error_control
+            and self.simulator.integration_scheme not in FIXED_STEP_SCHEMES
+        )
 
     @property
     def simulated_vehicle(self) -> QuadrotorParams:
         """The vehicle the plant flies: ``vehicle`` with model_error's factors, and its
         aerodynamic coefficients only when aero.enabled (the controller keeps ``vehicle``)."""
-        plant = self.model_error.apply(self.vehicle) if self.model_error.is_active \
-            else self.vehicle
+        plant = self.model_error.apply(self.vehicle) if self.model_error.is_active else self.vehicle
         return plant if self.aero.enabled else plant.without_aero()
 
     @property
     def controller_choice(self) -> ControllerChoice:
         """The controller that flies (kind and its settings)."""
-        return ControllerChoice(kind=self.controller_kind, gains=self.controller, lqr=self.lqr,
-                                geometric=self.geometric)
+        return ControllerChoice(
+            kind=self.controller_kind, gains=self.controller, lqr=self.lqr, geometric=self.geometric
+        )
 
     def _check_reference_feasible(self) -> None:
         """The reference's peak acceleration limit must be flyable within the solver's limits.
@@ -323,12 +366,15 @@ class Scenario:
         thrust of m (g + a_max) (<= the rotors' maximum).
         """
         g, v, c = self.vehicle.gravity, self.vehicle, self.controller
-        bound = min(g * math.sin(c.tilt_limit), g - c.min_vertical_acceleration,
-                    v.max_thrust() / v.mass - g)
+        bound = min(
+            g * math.sin(c.tilt_limit), g - c.min_vertical_acceleration, v.max_thrust() / v.mass - g
+        )
         # GCS plans with its own limit when it has one.
-        name, limit = ("gcs.max_acceleration", self.gcs.max_acceleration) if (
-            self.planner.kind == "gcs" and self.gcs.max_acceleration is not None) else (
-            "trajectory.max_acceleration", self.trajectory.max_acceleration)
+        name, limit = (
+            ("gcs.max_acceleration", self.gcs.max_acceleration)
+            if (self.planner.kind == "gcs" and self.gcs.max_acceleration is not None)
+            else ("trajectory.max_acceleration", self.trajectory.max_acceleration)
+        )
         if limit > bound:
             raise ConfigError(
                 f"{name} = {limit!r} m/s^2 "
@@ -336,37 +382,44 @@ class Scenario:
                 f"controller.tilt_limit_deg ({c.tilt_limit_deg:g} deg), "
                 f"controller.min_vertical_acceleration ({c.min_vertical_acceleration:g} "
                 f"m/s^2, of vehicle.gravity {g:g}) and the rotors' maximum thrust "
-                f"(vehicle.max_rotor_speed {v.max_rotor_speed:g} rad/s)")
-
+                f"(vehicle.max_rotor_speed {v.max_rotor_speed:g} rad/s)"
+            )
 
     def _check_online_work(self) -> None:
         """planner.kind online: the map's cells, its inflation balls and the flight's
         longest duration stay within quad_drake.limits."""
         from quad_drake.planning.occupancy import MAX_BALL_CELLS
         from quad_drake.planning.online import map_inflation
+
         online = self.online
         check_grid_size(self.world, online.map_resolution, field="online.map_resolution")
-        inflation = map_inflation(self.vehicle.vehicle_radius + self.planner.safety_margin,
-                                  online.map_resolution)
-        for what, radius in (("the map's inflation", inflation),
-                             ("the guide's clearance", inflation + online.guide_clearance)):
+        inflation = map_inflation(
+            self.vehicle.vehicle_radius + self.planner.safety_margin, online.map_resolution
+        )
+        for what, radius in (
+            ("the map's inflation", inflation),
+            ("the guide's clearance", inflation + online.guide_clearance),
+        ):
             cells = 4.19 * (radius / online.map_resolution + 1) ** 3  # a ball's cells, at most
             if cells > MAX_BALL_CELLS:
                 raise ConfigError(
                     f"online.map_resolution = {online.map_resolution!r} m: {what} "
                     f"({radius:.4g} m) spans up to {cells:.3g} cells (> {MAX_BALL_CELLS}): use "
-                    f"a coarser map resolution" + (" or a smaller online.guide_clearance"
-                                                   if "guide" in what else ""))
+                    f"a coarser map resolution"
+                    + (" or a smaller online.guide_clearance" if "guide" in what else "")
+                )
         if online.timeout + self.hold_time > MAX_FLIGHT_DURATION_S:
             raise ConfigError(
                 f"online.timeout = {online.timeout!r} s: with hold_time = {self.hold_time!r} s "
-                f"the flight may last more than {MAX_FLIGHT_DURATION_S:g} s")
+                f"the flight may last more than {MAX_FLIGHT_DURATION_S:g} s"
+            )
         samples = (online.timeout + self.hold_time) / self.output.log_period
         if samples > MAX_LOG_SAMPLES:
             raise ConfigError(
                 f"output.log_period = {self.output.log_period!r} s: an online flight of up to "
                 f"online.timeout = {online.timeout!r} s + hold_time = {self.hold_time!r} s "
-                f"would log {samples:.3g} samples, above the limit of {MAX_LOG_SAMPLES:.0e}")
+                f"would log {samples:.3g} samples, above the limit of {MAX_LOG_SAMPLES:.0e}"
+            )
 
     def _check_bounded_work(self) -> None:
         """The run's unavoidable work must stay within quad_drake.limits (before any of it).
@@ -382,12 +435,16 @@ class Scenario:
         if self.forest.kind == "random":
             self.forest.check_obstacle_count(self.world.bounds)
         traj, gcs = self.trajectory, self.planner.kind == "gcs"
-        accel = ("gcs.max_acceleration", self.gcs.max_acceleration, "m/s^2") if (
-            gcs and self.gcs.max_acceleration is not None) else (
-            "trajectory.max_acceleration", traj.max_acceleration, "m/s^2")
-        speed = ("gcs.max_speed", self.gcs.max_speed, "m/s") if (
-            gcs and self.gcs.max_speed is not None) else (
-            "trajectory.average_speed", traj.average_speed, "m/s")
+        accel = (
+            ("gcs.max_acceleration", self.gcs.max_acceleration, "m/s^2")
+            if (gcs and self.gcs.max_acceleration is not None)
+            else ("trajectory.max_acceleration", traj.max_acceleration, "m/s^2")
+        )
+        speed = (
+            ("gcs.max_speed", self.gcs.max_speed, "m/s")
+            if (gcs and self.gcs.max_speed is not None)
+            else ("trajectory.average_speed", traj.average_speed, "m/s")
+        )
         # Quintics average at most average_speed; min-snap peaks at 15/8 of it.
         peak = speed[1] * (PEAK_SPEED_FACTOR if traj.kind == "min_snap" and not gcs else 1.0)
         distance = math.dist(self.start, self.goal)
@@ -396,12 +453,19 @@ class Scenario:
         if self.hold_time > MAX_FLIGHT_DURATION_S:
             blamed = ("hold_time", self.hold_time, "s")
         check_reference_duration(
-            shortest + self.hold_time, cause=f"{blamed[0]} = {blamed[1]!r} {blamed[2]}",
-            what=(f"the fastest rest-to-rest reference over the {distance:.4g} m from start "
-                  f"to goal, with hold_time = {self.hold_time!r} s,"))
+            shortest + self.hold_time,
+            cause=f"{blamed[0]} = {blamed[1]!r} {blamed[2]}",
+            what=(
+                f"the fastest rest-to-rest reference over the {distance:.4g} m from start "
+                f"to goal, with hold_time = {self.hold_time!r} s,"
+            ),
+        )
         if traj.kind == "min_snap" and not gcs:
-            check_clearance_samples(shortest / self.min_snap.clearance_period,
-                                    period=self.min_snap.clearance_period, duration=shortest)
+            check_clearance_samples(
+                shortest / self.min_snap.clearance_period,
+                period=self.min_snap.clearance_period,
+                duration=shortest,
+            )
         if self.planner.kind == "online":
             self._check_online_work()
         samples = (shortest + self.hold_time) / self.output.log_period
@@ -409,7 +473,8 @@ class Scenario:
             raise ConfigError(
                 f"output.log_period = {self.output.log_period!r} s: the run would log at least "
                 f"{samples:.3g} samples ({shortest:.4g} s of flight + hold_time = "
-                f"{self.hold_time!r} s), above the limit of {MAX_LOG_SAMPLES:.0e}")
+                f"{self.hold_time!r} s), above the limit of {MAX_LOG_SAMPLES:.0e}"
+            )
 
 
 class ResolvedScenario(Scenario):
@@ -446,6 +511,7 @@ def bundled_scenario_path(name: str = "paper_forest") -> Path:
     """Path of a bundled scenario, e.g. ``bundled_scenario_path("paper_forest")``."""
     path = _SCENARIO_DIR / f"{name}.yaml"
     if not path.is_file():
-        raise FileNotFoundError(f"no bundled scenario {name!r} (have: "
-                                f"{', '.join(bundled_scenario_names()) or 'none'})")
+        raise FileNotFoundError(
+            f"no bundled scenario {name!r} (have: {', '.join(bundled_scenario_names()) or 'none'})"
+        )
     return path

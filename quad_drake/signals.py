@@ -12,8 +12,16 @@ import contextlib
 import signal
 import threading
 
-__all__ = ["Interrupted", "install", "restore", "deferred", "exit_code", "describe",
-           "interruption_in", "defer_during_compiles"]
+__all__ = [
+    "Interrupted",
+    "install",
+    "restore",
+    "deferred",
+    "exit_code",
+    "describe",
+    "interruption_in",
+    "defer_during_compiles",
+]
 
 _HANDLED = (signal.SIGINT, signal.SIGTERM)
 
@@ -83,8 +91,9 @@ def exit_code(error: BaseException) -> int:
 def describe(error: BaseException) -> str:
     """'interrupted' (Ctrl-C) or 'terminated (SIGTERM)'."""
     signum = getattr(error, "signum", signal.SIGINT)
-    return "interrupted" if signum == signal.SIGINT else \
-        f"terminated ({signal.Signals(signum).name})"
+    return (
+        "interrupted" if signum == signal.SIGINT else f"terminated ({signal.Signals(signum).name})"
+    )
 
 
 def interruption_in(error: BaseException) -> KeyboardInterrupt | None:

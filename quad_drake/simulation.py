@@ -14,36 +14,61 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import (ApplySimulatorConfig, Simulator, SimulatorConfig,
-                                      SimulatorStatus)
+from pydrake.systems.analysis import (
+    ApplySimulatorConfig,
+    Simulator,
+    SimulatorConfig,
+    SimulatorStatus,
+)
 from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOutput,
-                                        TrajectorySource)
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    LogVectorOutput,
+    TrajectorySource,
+)
 from pydrake.trajectories import PiecewisePolynomial
 
 from quad_drake.controller import BacksteppingGains, IntegralBacksteppingController
 from quad_drake.controller.observer import ExternalAccelerationObserver, add_observer
 from quad_drake.controller.rotor_loop import check_rotor_loop
-from quad_drake.estimation import EstimatorConfig, ErrorStateEkf
-from quad_drake.disturbances import (Disturbances, MotorDynamics, PushForce, SensorNoise,
-                                     WindForce)
+from quad_drake.disturbances import Disturbances, MotorDynamics, PushForce, SensorNoise, WindForce
+from quad_drake.estimation import ErrorStateEkf, EstimatorConfig
 from quad_drake.kinds import BACKENDS
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import (KinematicsFromEuler, QuadrotorPlant, euler_states,
-                              plant_state_from_euler, state_size)
+from quad_drake.plant import (
+    KinematicsFromEuler,
+    QuadrotorPlant,
+    euler_states,
+    plant_state_from_euler,
+    state_size,
+)
 from quad_drake.recording import RECORDINGS, StepRecorder
 from quad_drake.sensors import ImuSensor, MocapSensor, Sensors
 
-__all__ = ["TrackingLoop", "TrackingLogs", "SimulationError", "SimulationDiverged",
-           "MAX_DISTANCE", "MAX_SPEED", "MAX_PITCH", "reason_outside_envelope",
-           "SimulationStalled", "add_tracking_loop", "simulate", "simulate_tracking",
-           "constant_reference", "with_hold", "sample_times"]
+__all__ = [
+    "TrackingLoop",
+    "TrackingLogs",
+    "SimulationError",
+    "SimulationDiverged",
+    "MAX_DISTANCE",
+    "MAX_SPEED",
+    "MAX_PITCH",
+    "reason_outside_envelope",
+    "SimulationStalled",
+    "add_tracking_loop",
+    "simulate",
+    "simulate_tracking",
+    "constant_reference",
+    "with_hold",
+    "sample_times",
+]
 
 
 class SimulationError(RuntimeError):
     """The simulation stopped early; ``logs`` holds what was recorded until then."""
 
-    def __init__(self, message: str, logs: "TrackingLogs"):
+    def __init__(self, message: str, logs: TrackingLogs):
         super().__init__(message)
         self.logs = logs
 
@@ -87,8 +112,10 @@ class TrackingLoop:
     @property
     def reference_port(self):
         """The reference source's position, velocity, acceleration output (9)."""
-        return getattr(self.reference_source, "reference_output_port", None) or \
-            self.reference_source.get_output_port()
+        return (
+            getattr(self.reference_source, "reference_output_port", None)
+            or self.reference_source.get_output_port()
+        )
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -112,10 +139,11 @@ class TrackingLogs:
     mocap: np.ndarray | None = None  # (8, N) with mocap: position [m], quaternion, valid
     estimated_state: np.ndarray | None = None  # (12, N) with the estimator: its Euler 12-state
     # times [s] -> the same flight's TrackingLogs at those times (recording="steps").
-    sampler: Callable[[np.ndarray], "TrackingLogs"] | None = field(
-        default=None, repr=False, compare=False)
+    sampler: Callable[[np.ndarray], TrackingLogs] | None = field(
+        default=None, repr=False, compare=False
+    )
 
-    def resampled(self, period: float) -> "TrackingLogs":
+    def resampled(self, period: float) -> TrackingLogs:
         """The same flight sampled every ``period`` [s] (see sample_times).
 
         Only a flight recorded at its integrator's steps (add_tracking_loop's
@@ -129,8 +157,9 @@ class TrackingLogs:
     @property
     def tilt_deg(self) -> np.ndarray:
         """Angle between body z and world z [deg] per sample: acos(cos roll cos pitch)."""
-        return np.degrees(np.arccos(np.clip(np.cos(self.state[3]) * np.cos(self.state[4]),
-                                            -1.0, 1.0)))
+        return np.degrees(
+            np.arccos(np.clip(np.cos(self.state[3]) * np.cos(self.state[4]), -1.0, 1.0))
+        )
 
     @property
     def position_error(self) -> np.ndarray:
@@ -173,17 +202,26 @@ def _jerk_and_snap(trajectory: PiecewisePolynomial) -> PiecewisePolynomial:
     return jerk
 
 
-def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomial | None,
-                      yaw: float = 0.0, params: QuadrotorParams | None = None,
-                      gains: BacksteppingGains | None = None,
-                      plant_params: QuadrotorParams | None = None,
-                      model: str = "newton_euler", disturbance=None,
-                      disturbances: Disturbances | None = None,
-                      log_period: float = 0.01, backend: str = "modular",
-                      recording: str = "steps", controller=None,
-                      aero: bool = False, sensors: Sensors | None = None,
-                      estimator: EstimatorConfig | None = None,
-                      reference_source=None) -> TrackingLoop:
+def add_tracking_loop(
+    builder: DiagramBuilder,
+    *,
+    trajectory: PiecewisePolynomial | None,
+    yaw: float = 0.0,
+    params: QuadrotorParams | None = None,
+    gains: BacksteppingGains | None = None,
+    plant_params: QuadrotorParams | None = None,
+    model: str = "newton_euler",
+    disturbance=None,
+    disturbances: Disturbances | None = None,
+    log_period: float = 0.01,
+    backend: str = "modular",
+    recording: str = "steps",
+    controller=None,
+    aero: bool = False,
+    sensors: Sensors | None = None,
+    estimator: EstimatorConfig | None = None,
+    reference_source=None,
+) -> TrackingLoop:
     """Adds reference source, controller, plant and loggers to ``builder``.
 
     trajectory: position reference (3 rows) [m]; its first and second
@@ -251,35 +289,47 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     fused = backend in ("fused", "batched")  # one mission of a batch is the fused loop
     if fused:
         from quad_drake.fused import FusedQuadrotorLoop
-        plant = ctrl = builder.AddNamedSystem("fused_loop", FusedQuadrotorLoop(
-            params, gains, plant_params=plant_params, model=model,
-            motor_time_constant=disturbances.motor.time_constant, controller=controller))
+
+        plant = ctrl = builder.AddNamedSystem(
+            "fused_loop",
+            FusedQuadrotorLoop(
+                params,
+                gains,
+                plant_params=plant_params,
+                model=model,
+                motor_time_constant=disturbances.motor.time_constant,
+                controller=controller,
+            ),
+        )
     elif backend == "modular":
-        plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params,
-                                                               model=model))
-        ctrl = builder.AddNamedSystem("controller", controller if controller is not None
-                                      else IntegralBacksteppingController(params, gains))
+        plant = builder.AddNamedSystem("plant", QuadrotorPlant(plant_params, model=model))
+        ctrl = builder.AddNamedSystem(
+            "controller",
+            controller if controller is not None else IntegralBacksteppingController(params, gains),
+        )
     else:
         raise ValueError(f"backend = {backend!r}: valid backends are {', '.join(BACKENDS)}")
     if recording not in RECORDINGS:
-        raise ValueError(f"recording = {recording!r}: valid recordings are "
-                         f"{', '.join(RECORDINGS)}")
+        raise ValueError(f"recording = {recording!r}: valid recordings are {', '.join(RECORDINGS)}")
     if reference_source is None:
-        ref = builder.AddNamedSystem("trajectory_source",
-                                     TrajectorySource(trajectory, output_derivative_order=2))
+        ref = builder.AddNamedSystem(
+            "trajectory_source", TrajectorySource(trajectory, output_derivative_order=2)
+        )
         start_position = trajectory.value(trajectory.start_time()).ravel()
         reference_end = trajectory.end_time()
     else:
         ref = builder.AddNamedSystem("trajectory_source", reference_source)
-        start_position, reference_end = reference_source.start_position, \
-            reference_source.duration
+        start_position, reference_end = reference_source.start_position, reference_source.duration
     yaw_src = builder.AddNamedSystem("yaw_reference", ConstantVectorSource([float(yaw)]))
-    loop = TrackingLoop(plant=plant, controller=ctrl, reference_source=ref,
-                        controller_state_port=plant.state_output_port,
-                        log_period=float(log_period))
+    loop = TrackingLoop(
+        plant=plant,
+        controller=ctrl,
+        reference_source=ref,
+        controller_state_port=plant.state_output_port,
+        log_period=float(log_period),
+    )
     if disturbances.sensor_noise.is_active:
-        loop.sensor = builder.AddNamedSystem("sensor_noise",
-                                             SensorNoise(disturbances.sensor_noise))
+        loop.sensor = builder.AddNamedSystem("sensor_noise", SensorNoise(disturbances.sensor_noise))
         builder.Connect(plant.state_output_port, loop.sensor.state_input_port)
         loop.controller_state_port = loop.sensor.measured_state_output_port
     sensors = (sensors or Sensors()).validate()
@@ -291,14 +341,15 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         loop.mocap = builder.AddNamedSystem("mocap", MocapSensor(sensors.mocap))
         builder.Connect(plant.kinematics_output_port, loop.mocap.kinematics_input_port)
     estimator = (estimator or EstimatorConfig()).validate()
-    estimator.check_inputs(loop.imu is not None, loop.mocap is not None,
-                           loop.sensor is not None)
+    estimator.check_inputs(loop.imu is not None, loop.mocap is not None, loop.sensor is not None)
     if estimator.enabled:
         # It starts where simulate() starts by default: at rest at the reference's start.
         start = np.zeros(12)
         start[:3] = start_position
-        loop.estimator = builder.AddNamedSystem("estimator", ErrorStateEkf(
-            estimator, sensors.imu, sensors.mocap, plant_params.gravity, start))
+        loop.estimator = builder.AddNamedSystem(
+            "estimator",
+            ErrorStateEkf(estimator, sensors.imu, sensors.mocap, plant_params.gravity, start),
+        )
         builder.Connect(loop.imu.imu_output_port, loop.estimator.imu_input_port)
         builder.Connect(loop.mocap.mocap_output_port, loop.estimator.mocap_input_port)
         if estimator.feeds_controller:
@@ -319,36 +370,48 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(loop.controller_state_port, ctrl.measured_state_input_port)
     bandwidth = (gains or BacksteppingGains()).disturbance_observer_bandwidth
     loop.observer, reference = add_observer(
-        builder, params, bandwidth if controller is None else 0.0, loop.reference_port,
+        builder,
+        params,
+        bandwidth if controller is None else 0.0,
+        loop.reference_port,
         # The estimator's bias-corrected accelerometer, or an ideal one: the plant's.
         loop.estimator.specific_force_output_port
         if loop.estimator is not None and estimator.feeds_controller
-        else plant.specific_force_output_port, loop.controller_state_port)
+        else plant.specific_force_output_port,
+        loop.controller_state_port,
+    )
     builder.Connect(reference, ctrl.reference_input_port)
     builder.Connect(yaw_src.get_output_port(), ctrl.yaw_reference_input_port)
     needs_crackle = getattr(ctrl, "needs_crackle", False)
-    jerk_snap = (_jerk_and_snap(trajectory) if (ctrl.needs_jerk_snap or needs_crackle)
-                 and reference_source is None else None)
+    jerk_snap = (
+        _jerk_and_snap(trajectory)
+        if (ctrl.needs_jerk_snap or needs_crackle) and reference_source is None
+        else None
+    )
     if reference_source is not None:
         if ctrl.needs_jerk_snap:
             builder.Connect(ref.jerk_snap_output_port, ctrl.reference_jerk_snap_input_port)
         if needs_crackle:
             builder.Connect(ref.crackle_output_port, ctrl.reference_crackle_input_port)
     elif ctrl.needs_jerk_snap:
-        js = builder.AddNamedSystem("jerk_snap_source", TrajectorySource(
-            jerk_snap, output_derivative_order=1))
+        js = builder.AddNamedSystem(
+            "jerk_snap_source", TrajectorySource(jerk_snap, output_derivative_order=1)
+        )
         builder.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
     if needs_crackle and reference_source is None:
-        crackle = builder.AddNamedSystem("crackle_source", TrajectorySource(
-            jerk_snap.derivative(2), output_derivative_order=0))
+        crackle = builder.AddNamedSystem(
+            "crackle_source", TrajectorySource(jerk_snap.derivative(2), output_derivative_order=0)
+        )
         builder.Connect(crackle.get_output_port(), ctrl.reference_crackle_input_port)
     forces = []
     if disturbance is not None:
-        forces.append(builder.AddNamedSystem("disturbance", ConstantVectorSource(
-            np.asarray(disturbance, float))).get_output_port())
+        forces.append(
+            builder.AddNamedSystem(
+                "disturbance", ConstantVectorSource(np.asarray(disturbance, float))
+            ).get_output_port()
+        )
     if disturbances.wind.acts_on(plant_params):
-        loop.wind = builder.AddNamedSystem("wind", WindForce(disturbances.wind,
-                                                             reference_end))
+        loop.wind = builder.AddNamedSystem("wind", WindForce(disturbances.wind, reference_end))
         builder.Connect(plant.state_output_port, loop.wind.state_input_port)
         if plant_params.has_aero:
             # The vehicle's aerodynamics see the air: no drag of the wind block's own.
@@ -367,18 +430,26 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
         builder.Connect(forces[0], plant.disturbance_input_port)
     rotor_speeds = ctrl.rotor_speeds_output_port
     if disturbances.motor.is_active and not fused:
-        loop.motor = builder.AddNamedSystem("motor_dynamics", MotorDynamics(
-            disturbances.motor.time_constant, plant.hover_rotor_speeds()))
+        loop.motor = builder.AddNamedSystem(
+            "motor_dynamics",
+            MotorDynamics(disturbances.motor.time_constant, plant.hover_rotor_speeds()),
+        )
         builder.Connect(rotor_speeds, loop.motor.rotor_speed_commands_input_port)
         rotor_speeds = loop.motor.rotor_speeds_output_port
     if loop.observer is not None:
-        builder.Connect(plant.actual_rotor_speeds_output_port
-                        if fused and disturbances.motor.is_active else rotor_speeds,
-                        loop.observer.rotor_speeds_input_port)
+        builder.Connect(
+            plant.actual_rotor_speeds_output_port
+            if fused and disturbances.motor.is_active
+            else rotor_speeds,
+            loop.observer.rotor_speeds_input_port,
+        )
     measured_speeds = getattr(ctrl, "measured_rotor_speeds_input_port", None)
     if measured_speeds is not None and not fused:
-        check_rotor_loop(ctrl.gains, ctrl.params, disturbances.motor.time_constant
-                         if disturbances.motor.is_active else 0.0)
+        check_rotor_loop(
+            ctrl.gains,
+            ctrl.params,
+            disturbances.motor.time_constant if disturbances.motor.is_active else 0.0,
+        )
         builder.Connect(rotor_speeds, measured_speeds)
     if not fused:
         builder.Connect(rotor_speeds, plant.rotor_speeds_input_port)
@@ -402,12 +473,18 @@ def add_tracking_loop(builder: DiagramBuilder, *, trajectory: PiecewisePolynomia
     if loop.estimator is not None:
         ports["estimated_state"] = loop.estimator.estimated_state_output_port
     loop.log_ports = ports
-    if (fused and loop.wind is None and loop.push is None and loop.sensor is None
-            and loop.imu is None and loop.mocap is None and loop.observer is None
-            and reference_source is None):
+    if (
+        fused
+        and loop.wind is None
+        and loop.push is None
+        and loop.sensor is None
+        and loop.imu is None
+        and loop.mocap is None
+        and loop.observer is None
+        and reference_source is None
+    ):
         # Every logged input is then a function of time: one compiled pass samples them.
-        loop.batch_sampler = (plant, plant.output_sampler(trajectory, jerk_snap, yaw,
-                                                          disturbance))
+        loop.batch_sampler = (plant, plant.output_sampler(trajectory, jerk_snap, yaw, disturbance))
     if recording == "periodic":
         for name, port in ports.items():
             logger = LogVectorOutput(port, builder, publish_period=log_period)
@@ -428,13 +505,16 @@ def sample_times(end: float, period: float) -> np.ndarray:
 def _collect(loop: TrackingLoop, context, recorder: StepRecorder | None) -> TrackingLogs:
     if recorder is None:
         data = {name: logger.FindLog(context) for name, logger in loop.loggers.items()}
-        return TrackingLogs(time=data["state"].sample_times().copy(),
-                            **{name: log.data().copy() for name, log in data.items()})
+        return TrackingLogs(
+            time=data["state"].sample_times().copy(),
+            **{name: log.data().copy() for name, log in data.items()},
+        )
     # A context of its own: the simulator's keeps the final state for the caller.
     snapshot = context.Clone()
 
     def sampler(times):
         return TrackingLogs(**recorder.sample(times, snapshot), sampler=sampler)
+
     return sampler(sample_times(recorder.end_time, loop.log_period))
 
 
@@ -485,10 +565,14 @@ def reason_outside_envelope(x, max_distance, max_speed, bounds):
     if not np.all(np.isfinite(x)):
         return "the state is not finite (NaN or inf)"
     if bounds is not None and (np.any(x[:3] < bounds[0]) or np.any(x[:3] > bounds[1])):
-        return (f"the vehicle left the box {np.round(bounds[0], 3).tolist()} - "
-                f"{np.round(bounds[1], 3).tolist()} m at {np.round(x[:3], 3).tolist()}")
+        return (
+            f"the vehicle left the box {np.round(bounds[0], 3).tolist()} - "
+            f"{np.round(bounds[1], 3).tolist()} m at {np.round(x[:3], 3).tolist()}"
+        )
     if np.linalg.norm(x[:3]) > max_distance:
-        return f"the vehicle is {np.linalg.norm(x[:3]):.3g} m from the origin (> {max_distance:g} m)"
+        return (
+            f"the vehicle is {np.linalg.norm(x[:3]):.3g} m from the origin (> {max_distance:g} m)"
+        )
     if np.linalg.norm(x[6:9]) > max_speed:
         return f"the speed is {np.linalg.norm(x[6:9]):.3g} m/s (> {max_speed:g} m/s)"
     if abs(x[4]) > MAX_PITCH:
@@ -496,9 +580,17 @@ def reason_outside_envelope(x, max_distance, max_speed, bounds):
     return None
 
 
-def _monitor(plant, max_distance: float, max_speed: float, bounds,
-             watchdog: Watchdog | None, recorder: StepRecorder | None, progress=None,
-             duration: float = math.inf, finished=None):
+def _monitor(
+    plant,
+    max_distance: float,
+    max_speed: float,
+    bounds,
+    watchdog: Watchdog | None,
+    recorder: StepRecorder | None,
+    progress=None,
+    duration: float = math.inf,
+    finished=None,
+):
     """A Simulator monitor that records the step (with a recorder), reports progress
     every 0.1 s of simulated time, and fails the run when the vehicle leaves the
     envelope or the integrator stalls (see Watchdog)."""
@@ -508,7 +600,7 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     # per-call overhead on a 12-vector would cost more than the step of a fused loop.
     lo = tuple(bounds[0]) if bounds is not None else (-math.inf,) * 3
     hi = tuple(bounds[1]) if bounds is not None else (math.inf,) * 3
-    max_distance2, max_speed2 = max_distance ** 2, max_speed ** 2
+    max_distance2, max_speed2 = max_distance**2, max_speed**2
     # The quaternion plant has no singular pitch; its velocity follows the quaternion.
     quaternion = plant.model == "quaternion"
     max_pitch = MAX_PITCH
@@ -516,11 +608,16 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
 
     def inside(x) -> bool:
         px, py, pz = x[:3]
-        vx, vy, vz = x[velocity:velocity + 3]
-        return (math.isfinite(sum(x)) and lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1]
-                and lo[2] <= pz <= hi[2] and px * px + py * py + pz * pz <= max_distance2
-                and vx * vx + vy * vy + vz * vz <= max_speed2
-                and (quaternion or abs(x[4]) <= max_pitch))
+        vx, vy, vz = x[velocity : velocity + 3]
+        return (
+            math.isfinite(sum(x))
+            and lo[0] <= px <= hi[0]
+            and lo[1] <= py <= hi[1]
+            and lo[2] <= pz <= hi[2]
+            and px * px + py * py + pz * pz <= max_distance2
+            and vx * vx + vy * vy + vz * vz <= max_speed2
+            and (quaternion or abs(x[4]) <= max_pitch)
+        )
 
     # Watchdog bookkeeping, updated once per step: the previous step's time,
     # short steps in a row, the steps and start time of the current step
@@ -531,9 +628,13 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
     wall_start, wall_sim_start = started, None
 
     def stalled(t, message):
-        return EventStatus.Failed(None, (
-            f"{_STALLED} t = {t:.4f} s: {message}; the gains are likely too high "
-            f"for the integrator (a stiff loop), or the loop is diverging"))
+        return EventStatus.Failed(
+            None,
+            (
+                f"{_STALLED} t = {t:.4f} s: {message}; the gains are likely too high "
+                f"for the integrator (a stiff loop), or the loop is diverging"
+            ),
+        )
 
     def monitor(root_context):
         nonlocal previous, small, count, window_start, wall_start, wall_sim_start, next_report
@@ -542,11 +643,17 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
             root_state = root_context.get_continuous_state_vector().CopyToVector()
             x = root_state[recorder.state_slice(root_context)]
         else:
-            x = plant.GetMyContextFromRoot(root_context).get_continuous_state_vector(
-            ).CopyToVector()
+            x = (
+                plant.GetMyContextFromRoot(root_context)
+                .get_continuous_state_vector()
+                .CopyToVector()
+            )
         if not inside(x[:n].tolist()):
-            euler = x[:12] if not quaternion or not np.all(np.isfinite(x[:n])) \
+            euler = (
+                x[:12]
+                if not quaternion or not np.all(np.isfinite(x[:n]))
                 else euler_states(x[:n, None], plant.model)[:, 0]
+            )
             reason = reason_outside_envelope(euler, max_distance, max_speed, bounds)
             if recorder is not None and recorder.empty and np.all(np.isfinite(root_state)):
                 # A start outside the envelope: its logs hold that one state.
@@ -559,8 +666,9 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
         if t >= next_report:
             progress(min(t, duration), duration)
             # Reported from here, not by stopping the integrator at each 0.1 s.
-            next_report = (math.inf if t >= duration
-                           else min(0.1 * (math.floor(t / 0.1) + 1), duration))
+            next_report = (
+                math.inf if t >= duration else min(0.1 * (math.floor(t / 0.1) + 1), duration)
+            )
         if finished is not None and finished(root_context):
             return EventStatus.ReachedTermination(None, "finished")
         if watchdog is None:
@@ -571,31 +679,50 @@ def _monitor(plant, max_distance: float, max_speed: float, bounds,
         step, previous = t - previous, t
         small = small + 1 if step < watchdog.min_step_size else 0
         if small >= watchdog.small_steps:
-            return stalled(t, f"{small} steps in a row were shorter than "
-                              f"{watchdog.min_step_size:g} s (last {step:.2g} s)")
+            return stalled(
+                t,
+                f"{small} steps in a row were shorter than "
+                f"{watchdog.min_step_size:g} s (last {step:.2g} s)",
+            )
         count += 1
         if count == watchdog.step_window:
             span, count, window_start = t - window_start, 0, t
             if span * watchdog.max_steps_per_sim_second < watchdog.step_window:
-                return stalled(t, f"{watchdog.step_window} steps advanced the simulation by "
-                                  f"{span:.3g} s (mean step {span / watchdog.step_window:.2g} s)")
+                return stalled(
+                    t,
+                    f"{watchdog.step_window} steps advanced the simulation by "
+                    f"{span:.3g} s (mean step {span / watchdog.step_window:.2g} s)",
+                )
         now = clock()
         wall = now - wall_start
         if wall < watchdog.window_wall_time or now - started < watchdog.grace_wall_time:
             return succeeded
         if wall > watchdog.max_wall_per_sim_second * (t - wall_sim_start):
-            return stalled(t, f"{wall:.1f} s of wall time advanced the simulation by "
-                              f"{t - wall_sim_start:.3g} s")
+            return stalled(
+                t,
+                f"{wall:.1f} s of wall time advanced the simulation by {t - wall_sim_start:.3g} s",
+            )
         wall_start, wall_sim_start = now, t
         return succeeded
+
     return monitor
 
 
-def simulate(diagram, loop: TrackingLoop, *, duration: float,
-             config: SimulatorConfig | None = None, initial_state=None,
-             progress=None, max_distance: float = MAX_DISTANCE, max_speed: float = MAX_SPEED,
-             bounds=None, breakpoints=(), watchdog: Watchdog | None = Watchdog(),
-             finished: Callable | None = None) -> tuple[TrackingLogs, dict]:
+def simulate(
+    diagram,
+    loop: TrackingLoop,
+    *,
+    duration: float,
+    config: SimulatorConfig | None = None,
+    initial_state=None,
+    progress=None,
+    max_distance: float = MAX_DISTANCE,
+    max_speed: float = MAX_SPEED,
+    bounds=None,
+    breakpoints=(),
+    watchdog: Watchdog | None = Watchdog(),
+    finished: Callable | None = None,
+) -> tuple[TrackingLogs, dict]:
     """Simulates ``diagram`` (containing ``loop``) from t = 0 to ``duration`` [s].
 
     config: Drake SimulatorConfig (scheme, accuracy, max step); default RK3
@@ -623,8 +750,9 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     """
     if not (duration > 0 and math.isfinite(duration)):
         raise ValueError(f"duration = {duration!r}: must be a finite number > 0")
-    config = config or SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-6,
-                                       max_step_size=0.01)
+    config = config or SimulatorConfig(
+        integration_scheme="runge_kutta3", accuracy=1e-6, max_step_size=0.01
+    )
     simulator = Simulator(diagram)
     # ApplySimulatorConfig replaces the integrator, so it comes first.
     ApplySimulatorConfig(config, simulator)
@@ -632,24 +760,45 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
     if initial_state is None:
         initial_state = np.zeros(12)
         initial_state[:3] = loop.reference_port.Eval(
-            loop.reference_source.GetMyContextFromRoot(context))[:3]
+            loop.reference_source.GetMyContextFromRoot(context)
+        )[:3]
     plant_context = loop.plant.GetMyMutableContextFromRoot(context)
     # The plant's state comes first; a fused loop's integrals follow it.
     x0 = plant_context.get_continuous_state_vector().CopyToVector()
     plant_state = plant_state_from_euler(initial_state, loop.plant.model)
-    x0[:plant_state.size] = plant_state
+    x0[: plant_state.size] = plant_state
     plant_context.SetContinuousState(x0)
     if bounds is not None:
         bounds = (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
     # Without periodic loggers every step the integrator takes is recorded.
     model = loop.plant.model
-    recorder = None if loop.loggers else StepRecorder(
-        diagram, {name: port for name, port in loop.log_ports.items() if name != "state"},
-        state_system=loop.plant, batch=loop.batch_sampler, state_size=state_size(model),
-        state_view=(lambda states: euler_states(states, model)) if model == "quaternion"
-        else None)
-    simulator.set_monitor(_monitor(loop.plant, max_distance, max_speed, bounds, watchdog,
-                                   recorder, progress, duration, finished))
+    recorder = (
+        None
+        if loop.loggers
+        else StepRecorder(
+            diagram,
+            {name: port for name, port in loop.log_ports.items() if name != "state"},
+            state_system=loop.plant,
+            batch=loop.batch_sampler,
+            state_size=state_size(model),
+            state_view=(lambda states: euler_states(states, model))
+            if model == "quaternion"
+            else None,
+        )
+    )
+    simulator.set_monitor(
+        _monitor(
+            loop.plant,
+            max_distance,
+            max_speed,
+            bounds,
+            watchdog,
+            recorder,
+            progress,
+            duration,
+            finished,
+        )
+    )
     # The integrator stops at the breakpoints only.
     stops = {duration} | {float(t) for t in breakpoints if 0 < t < duration}
     start = time.perf_counter()
@@ -665,14 +814,15 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         message = str(e)
         for marker, error in ((_DIVERGED, SimulationDiverged), (_STALLED, SimulationStalled)):
             if marker in message:
-                message = message[message.index(marker):].rstrip('"')
+                message = message[message.index(marker) :].rstrip('"')
                 raise error(f"simulation {message}", logs) from None
         # Anything else Drake stops on (e.g. error control asking for a step
         # below the minimum) is reported with the time it happened.
         raise SimulationError(
             f"simulation failed at t = {simulator.get_context().get_time():.4f} s "
             f"({config.integration_scheme}, accuracy {config.accuracy:g}): {message}",
-            logs) from None
+            logs,
+        ) from None
     except (ValueError, ZeroDivisionError, OverflowError) as e:
         # Python arithmetic in a system's callback (a peer's or a user's system) raises
         # where the compiled laws return NaN: a state that overflowed inside a step of a
@@ -680,20 +830,29 @@ def simulate(diagram, loop: TrackingLoop, *, duration: float,
         raise SimulationDiverged(
             f"simulation diverged at t = {simulator.get_context().get_time():.4f} s: a "
             f"non-finite value reached the equations ({type(e).__name__}: {e})",
-            _collect(loop, context, recorder)) from None
+            _collect(loop, context, recorder),
+        ) from None
     logs = _collect(loop, context, recorder)
     # Sampling the recorded steps is part of the run's cost.
     wall = time.perf_counter() - start
     simulated = context.get_time()  # below duration when ``finished`` ended the run
-    stats = {"wall_time": wall, "steps": simulator.get_integrator().get_num_steps_taken(),
-             "realtime_ratio": simulated / wall if wall > 0 else float("inf"),
-             "context": context}
+    stats = {
+        "wall_time": wall,
+        "steps": simulator.get_integrator().get_num_steps_taken(),
+        "realtime_ratio": simulated / wall if wall > 0 else float("inf"),
+        "context": context,
+    }
     return logs, stats
 
 
-def simulate_tracking(trajectory: PiecewisePolynomial, *, duration: float | None = None,
-                      config: SimulatorConfig | None = None, initial_state=None,
-                      **loop_options) -> TrackingLogs:
+def simulate_tracking(
+    trajectory: PiecewisePolynomial,
+    *,
+    duration: float | None = None,
+    config: SimulatorConfig | None = None,
+    initial_state=None,
+    **loop_options,
+) -> TrackingLogs:
     """Builds the tracking loop alone (no visualization), simulates, returns its logs.
 
     loop_options go to add_tracking_loop (yaw, params, gains, plant_params,
@@ -704,7 +863,12 @@ def simulate_tracking(trajectory: PiecewisePolynomial, *, duration: float | None
     loop = add_tracking_loop(builder, trajectory=trajectory, **loop_options)
     diagram = builder.Build()
     diagram.set_name("tracking_loop")
-    logs, _ = simulate(diagram, loop, duration=duration or trajectory.end_time(),
-                       config=config, initial_state=initial_state,
-                       breakpoints=loop.breakpoints)
+    logs, _ = simulate(
+        diagram,
+        loop,
+        duration=duration or trajectory.end_time(),
+        config=config,
+        initial_state=initial_state,
+        breakpoints=loop.breakpoints,
+    )
     return logs

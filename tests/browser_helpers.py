@@ -16,4 +16,5 @@ REQUIRED = os.environ.get("QUAD_DRAKE_REQUIRE_BROWSER") == "1"
 requires_browser = pytest.mark.skipif(
     not REQUIRED and find_chromium() is None,
     reason="headless Chromium is not installed (sudo apt-get install -y chromium); "
-           "QUAD_DRAKE_REQUIRE_BROWSER=1 makes this a failure, as in CI")
+    "QUAD_DRAKE_REQUIRE_BROWSER=1 makes this a failure, as in CI",
+)

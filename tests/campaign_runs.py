@@ -8,6 +8,9 @@ from quad_drake.scenario import bundled_scenario_path
 def drawn_runs(name: str, count: int, first: int = 0):
     """(the campaign, its runs first..first + count - 1 drawn from its own seed, resolved)."""
     campaign = load_campaign(bundled_scenario_path(name))
-    return campaign, [draw_scenario(campaign.config, campaign.scenario,
-                                    run_seed(campaign.config.seed, run)).resolved()
-                      for run in range(first, first + count)]
+    return campaign, [
+        draw_scenario(
+            campaign.config, campaign.scenario, run_seed(campaign.config.seed, run)
+        ).resolved()
+        for run in range(first, first + count)
+    ]

@@ -24,8 +24,10 @@ def forbid_long_work(monkeypatch) -> None:
     for module_name, names in LONG_WORK.items():
         module = modules[module_name]
         for name in names:
+
             def started(*args, _name=f"{module_name}.{name}", **kwargs):
                 raise AssertionError(f"{_name} was called: the long work started")
+
             monkeypatch.setattr(module, name, started)
 
 

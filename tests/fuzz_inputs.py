@@ -58,26 +58,73 @@ HANG_GUARD_S = 120.0
 
 #: Replacement values for a field, by what they probe.
 VALUE_MUTATIONS = {
-    "nan": math.nan, "inf": math.inf, "-inf": -math.inf, "negative": -1.0, "zero": 0,
-    "huge": 1e300, "-huge": -1e300, "large": 1e9, "string": "abc", "true": True, "null": None,
-    "empty_list": [], "empty_map": {}, "empty_string": "", "list": [1.0, 2.0],
-    "map": {"a": 1}, "big_int": 10**12, "negative_int": -3,
+    "nan": math.nan,
+    "inf": math.inf,
+    "-inf": -math.inf,
+    "negative": -1.0,
+    "zero": 0,
+    "huge": 1e300,
+    "-huge": -1e300,
+    "large": 1e9,
+    "string": "abc",
+    "true": True,
+    "null": None,
+    "empty_list": [],
+    "empty_map": {},
+    "empty_string": "",
+    "list": [1.0, 2.0],
+    "map": {"a": 1},
+    "big_int": 10**12,
+    "negative_int": -3,
 }
 
 #: Plain YAML values that YAML 1.1 and 1.2 read differently (written unquoted).
-AMBIGUOUS_TEXTS = ("yes", "no", "on", "off", "y", "0755", "1:30", "1_000", "2020-01-01",
-                   "0x1F", "0o17")
+AMBIGUOUS_TEXTS = (
+    "yes",
+    "no",
+    "on",
+    "off",
+    "y",
+    "0755",
+    "1:30",
+    "1_000",
+    "2020-01-01",
+    "0x1F",
+    "0o17",
+)
 
 #: File-level mutations (the whole file replaced, or the path made something else).
-FILE_MUTATIONS = ("binary", "not_yaml", "list", "scalar", "empty", "folder", "fifo",
-                  "device", "huge", "duplicate_key", "alias", "tag", "deep", "missing_file",
-                  "bom_and_nul", "tabs")
+FILE_MUTATIONS = (
+    "binary",
+    "not_yaml",
+    "list",
+    "scalar",
+    "empty",
+    "folder",
+    "fifo",
+    "device",
+    "huge",
+    "duplicate_key",
+    "alias",
+    "tag",
+    "deep",
+    "missing_file",
+    "bom_and_nul",
+    "tabs",
+)
 
 #: Options whose effect comes after the long work (output format or outputs only):
 #: the gate cannot see them, so "changed nothing before the gate" is not "ignored".
-AFTER_THE_GATE = {("linearize", "--json"), ("plan", "--json"), ("campaign", "--no-progress"),
-                  ("fly", "--meshcat"), ("plan", "--out"), ("fly", "--out"), ("tune", "--out"),
-                  ("fly", "--no-replay")}
+AFTER_THE_GATE = {
+    ("linearize", "--json"),
+    ("plan", "--json"),
+    ("campaign", "--no-progress"),
+    ("fly", "--meshcat"),
+    ("plan", "--out"),
+    ("fly", "--out"),
+    ("tune", "--out"),
+    ("fly", "--no-replay"),
+}
 
 
 class _Gate(BaseException):
@@ -101,6 +148,7 @@ class _FakeMeshcat:
 
 
 # --- seeds -----------------------------------------------------------------------------
+
 
 @dataclasses.dataclass(frozen=True)
 class Seed:
@@ -127,29 +175,62 @@ def seeds() -> list[Seed]:
         path = bundled_scenario_path(name)
         if name.startswith("campaign"):
             # The campaign names its base scenario; a copy in the case folder keeps it.
-            out.append(Seed(name, path.read_text(), CampaignConfig,
-                            (("campaign", "{file}", "--out", "{out}", "--runs", "2"),),
-                            "campaign.config"))
+            out.append(
+                Seed(
+                    name,
+                    path.read_text(),
+                    CampaignConfig,
+                    (("campaign", "{file}", "--out", "{out}", "--runs", "2"),),
+                    "campaign.config",
+                )
+            )
             continue
-        out.append(Seed(name, path.read_text(), Scenario,
-                        (("fly", "{file}", "--out", "{out}", "--no-replay"),
-                         ("plan", "{file}"), ("diagram", "{file}", "--out", "{out}")),
-                        "scenario"))
-    out.append(Seed("tuned_gains", Path(SHIPPED_GAINS_PATH).read_text(), BacksteppingGains,
-                    (("fly", "--gains", "{file}", "--out", "{out}", "--no-replay"),
-                     ("linearize", "--closed-loop", "--gains", "{file}")),
-                    "gains"))
-    out.append(Seed("params", yaml_dump_typed(QuadrotorParams()), QuadrotorParams,
-                    (("linearize", "--params", "{file}"),
-                     ("linearize", "--closed-loop", "--params", "{file}")),
-                    "params"))
+        out.append(
+            Seed(
+                name,
+                path.read_text(),
+                Scenario,
+                (
+                    ("fly", "{file}", "--out", "{out}", "--no-replay"),
+                    ("plan", "{file}"),
+                    ("diagram", "{file}", "--out", "{out}"),
+                ),
+                "scenario",
+            )
+        )
+    out.append(
+        Seed(
+            "tuned_gains",
+            Path(SHIPPED_GAINS_PATH).read_text(),
+            BacksteppingGains,
+            (
+                ("fly", "--gains", "{file}", "--out", "{out}", "--no-replay"),
+                ("linearize", "--closed-loop", "--gains", "{file}"),
+            ),
+            "gains",
+        )
+    )
+    out.append(
+        Seed(
+            "params",
+            yaml_dump_typed(QuadrotorParams()),
+            QuadrotorParams,
+            (
+                ("linearize", "--params", "{file}"),
+                ("linearize", "--closed-loop", "--params", "{file}"),
+            ),
+            "params",
+        )
+    )
     return out
 
 
 # --- the schema's fields ---------------------------------------------------------------
 
+
 def _field_types(schema):
     from quad_drake.config import _field_types as types
+
     return types(schema)
 
 
@@ -231,13 +312,19 @@ def get_path(obj, path: str):
 
 def _same(expected, actual) -> bool:
     if isinstance(expected, dict):  # a block as written: each field it gives
-        return all(_same(v, actual.get(k) if isinstance(actual, dict) else
-                         getattr(actual, k, _MISSING)) for k, v in expected.items())
+        return all(
+            _same(v, actual.get(k) if isinstance(actual, dict) else getattr(actual, k, _MISSING))
+            for k, v in expected.items()
+        )
     if isinstance(expected, (list, tuple)):
-        actual = list(actual) if hasattr(actual, "__len__") and not isinstance(actual, str) \
-            else actual
-        return isinstance(actual, list) and len(actual) == len(expected) and all(
-            _same(e, a) for e, a in zip(expected, actual))
+        actual = (
+            list(actual) if hasattr(actual, "__len__") and not isinstance(actual, str) else actual
+        )
+        return (
+            isinstance(actual, list)
+            and len(actual) == len(expected)
+            and all(_same(e, a) for e, a in zip(expected, actual))
+        )
     if isinstance(expected, bool) or isinstance(actual, bool):
         return type(expected) is type(actual) and expected == actual
     if isinstance(expected, (int, float)) and isinstance(actual, (int, float)):
@@ -246,6 +333,7 @@ def _same(expected, actual) -> bool:
 
 
 # --- cases -----------------------------------------------------------------------------
+
 
 @dataclasses.dataclass
 class Case:
@@ -268,13 +356,15 @@ def _dump(data) -> str:
 
 def draw_case(pick, seed_list: list[Seed]) -> Case:
     """A case; ``pick(options)`` chooses one of a list (random.choice or hypothesis)."""
-    family = pick(("field", "field", "field", "unknown_key", "file", "ambiguous", "option",
-                   "option"))
+    family = pick(
+        ("field", "field", "field", "unknown_key", "file", "ambiguous", "option", "option")
+    )
     if family == "option":
         return _option_case(pick, seed_list)
     seed = pick(seed_list)
     command = list(pick(seed.commands))
     from quad_drake.config import parse_yaml
+
     data = parse_yaml(seed.text) or {}
     if family == "file":
         kind = pick(FILE_MUTATIONS)
@@ -322,11 +412,15 @@ def _file_case(kind: str, seed: Seed, command: list, data: dict) -> Case:
         "empty": "",
         "huge": None,  # made when the case runs
         "duplicate_key": seed.text + "\n" + seed.text.split("\n", 1)[0] + "\n"
-        if not seed.text.startswith("#") else _dump(data) + _dump(
-            {next(iter(data)): data[next(iter(data))]}),
-        "alias": _dump({**data, "_anchor": None}).replace("_anchor: null", "")
-        .replace(f"{next(iter(data))}:", f"{next(iter(data))}: &a", 1) + "\nx: *a\n",
-        "tag": _dump(data).replace(f"{next(iter(data))}:", f"{next(iter(data))}: !!python/object:os.system", 1),
+        if not seed.text.startswith("#")
+        else _dump(data) + _dump({next(iter(data)): data[next(iter(data))]}),
+        "alias": _dump({**data, "_anchor": None})
+        .replace("_anchor: null", "")
+        .replace(f"{next(iter(data))}:", f"{next(iter(data))}: &a", 1)
+        + "\nx: *a\n",
+        "tag": _dump(data).replace(
+            f"{next(iter(data))}:", f"{next(iter(data))}: !!python/object:os.system", 1
+        ),
         "deep": "world: " + "[" * 600 + "]" * 600 + "\n",
         "bom_and_nul": "\ufeff" + _dump(data) + "\x00\n",
         "tabs": "\t" + _dump(data).replace("\n", "\n\t"),
@@ -337,6 +431,7 @@ def _file_case(kind: str, seed: Seed, command: list, data: dict) -> Case:
 
 def _parser():
     from quad_drake.cli import _build_parser
+
     return _build_parser()
 
 
@@ -348,10 +443,14 @@ def _subcommands(parser) -> dict:
 
 
 #: A valid argv to start each command's option cases from.
-BASE_ARGV = {"fly": ["fly", "--out", "{out}", "--no-replay"], "plan": ["plan"],
-             "diagram": ["diagram", "--out", "{out}"], "linearize": ["linearize"],
-             "tune": ["tune", "--out", "{out}/gains.yaml"],
-             "campaign": ["campaign", "--out", "{out}", "--runs", "2"]}
+BASE_ARGV = {
+    "fly": ["fly", "--out", "{out}", "--no-replay"],
+    "plan": ["plan"],
+    "diagram": ["diagram", "--out", "{out}"],
+    "linearize": ["linearize"],
+    "tune": ["tune", "--out", "{out}/gains.yaml"],
+    "campaign": ["campaign", "--out", "{out}", "--runs", "2"],
+}
 
 
 def option_values(action) -> list[str]:
@@ -364,15 +463,31 @@ def option_values(action) -> list[str]:
         return ["nan", "inf", "-inf", "-1", "0", "1e300", "1e-300", "abc", "", "3e-5", "0.5"]
     if action.type is int:
         return ["-1", "0", "1", "7", "1000000000", "1e3", "x", ""]
-    return ["{missing}", "{folder}", "{fifo}", "{empty}", "/dev/null", "", "tuned", "{params}",
-            "paper_forest_motor_lag", "tcp://127.0.0.1:1", "{out}/sub", "/proc/x", "/sys/x"]
+    return [
+        "{missing}",
+        "{folder}",
+        "{fifo}",
+        "{empty}",
+        "/dev/null",
+        "",
+        "tuned",
+        "{params}",
+        "paper_forest_motor_lag",
+        "tcp://127.0.0.1:1",
+        "{out}/sub",
+        "/proc/x",
+        "/sys/x",
+    ]
 
 
 def _option_case(pick, seed_list) -> Case:
     subs = _subcommands(_parser())
     command = pick(sorted(subs))
-    actions = [a for a in subs[command]._actions
-               if a.option_strings and not isinstance(a, argparse._HelpAction)]
+    actions = [
+        a
+        for a in subs[command]._actions
+        if a.option_strings and not isinstance(a, argparse._HelpAction)
+    ]
     chosen = []
     for _ in range(pick((1, 1, 1, 2, 3))):
         action = pick(actions)
@@ -383,10 +498,9 @@ def _option_case(pick, seed_list) -> Case:
         flag = action.option_strings[-1]
         if flag in argv:  # the base's own option: replace its value
             i = argv.index(flag)
-            del argv[i:i + (1 if action.nargs == 0 else 2)]
+            del argv[i : i + (1 if action.nargs == 0 else 2)]
         argv += [flag] if value is None else [flag, value]
-    flags = " ".join(a.option_strings[-1] + ("" if v is None else f" {v!r}")
-                     for a, v in chosen)
+    flags = " ".join(a.option_strings[-1] + ("" if v is None else f" {v!r}") for a, v in chosen)
     last = chosen[-1][0].option_strings[-1]
     baseline = _without(argv, last, chosen[-1][0].nargs == 0)
     return Case(f"{command} {flags}", argv, option=last, baseline=baseline)
@@ -407,6 +521,7 @@ def _without(argv, flag, is_flag) -> list[str]:
 
 # --- running a case --------------------------------------------------------------------
 
+
 @contextlib.contextmanager
 def gated():
     """Replaces the long work by _Gate; restores everything afterwards."""
@@ -417,19 +532,41 @@ def gated():
     def gate(what, keep):
         def stop(*args, **kwargs):
             raise _Gate(what, keep(*args, **kwargs))
+
         return stop
 
     patches = [
-        (mission, "fly", gate("fly", lambda scenario, **kw: {
-            "scenario": scenario, "replay": kw.get("meshcat") is not None})),
+        (
+            mission,
+            "fly",
+            gate(
+                "fly",
+                lambda scenario, **kw: {
+                    "scenario": scenario,
+                    "replay": kw.get("meshcat") is not None,
+                },
+            ),
+        ),
         (mission, "plan_mission", gate("plan", lambda scenario, **kw: {"scenario": scenario})),
-        (mission, "write_mission_graphs", gate("diagram", lambda scenario, out, **kw: {
-            "scenario": scenario, "out": str(out)})),
+        (
+            mission,
+            "write_mission_graphs",
+            gate("diagram", lambda scenario, out, **kw: {"scenario": scenario, "out": str(out)}),
+        ),
         (analysis, "closed_loop_data", gate("linearize", lambda **kw: dict(kw))),
-        (analysis, "linearize_plant_at_hover", gate("linearize", lambda params, **kw: {
-            "params": params, **kw})),
-        (runner, "run_campaign", gate("campaign", lambda campaign, out, **kw: {
-            "campaign": campaign, "out": str(out), **kw})),
+        (
+            analysis,
+            "linearize_plant_at_hover",
+            gate("linearize", lambda params, **kw: {"params": params, **kw}),
+        ),
+        (
+            runner,
+            "run_campaign",
+            gate(
+                "campaign",
+                lambda campaign, out, **kw: {"campaign": campaign, "out": str(out), **kw},
+            ),
+        ),
         (optimize, "tune_gains", gate("tune", lambda config, **kw: {"config": config})),
         (cli, "_meshcat", lambda: _FakeMeshcat()),
     ]
@@ -454,9 +591,14 @@ class Result:
 
 
 def _make_places(root: Path) -> dict:
-    places = {"out": str(root / "out"), "missing": str(root / "no_such_file.yaml"),
-              "folder": str(root / "a_folder"), "fifo": str(root / "a_fifo"),
-              "empty": str(root / "empty.yaml"), "params": ""}
+    places = {
+        "out": str(root / "out"),
+        "missing": str(root / "no_such_file.yaml"),
+        "folder": str(root / "a_folder"),
+        "fifo": str(root / "a_fifo"),
+        "empty": str(root / "empty.yaml"),
+        "params": "",
+    }
     os.makedirs(places["folder"], exist_ok=True)
     if not os.path.exists(places["fifo"]):
         os.mkfifo(places["fifo"])
@@ -467,8 +609,7 @@ def _make_places(root: Path) -> dict:
 
 
 def _fill(argv, places, file) -> list[str]:
-    return [w.replace("{file}", file or "").format(**places) if "{" in w else w
-            for w in argv]
+    return [w.replace("{file}", file or "").format(**places) if "{" in w else w for w in argv]
 
 
 def _write_case_file(case: Case, root: Path) -> str | None:
@@ -503,6 +644,7 @@ def _write_case_file(case: Case, root: Path) -> str | None:
 
 def _copy_campaign_scenarios(seed: Seed, root: Path) -> None:
     from quad_drake.scenario import bundled_scenario_names, bundled_scenario_path
+
     for name in bundled_scenario_names():
         target = root / f"{name}.yaml"
         if not name.startswith("campaign") and not target.exists():
@@ -582,8 +724,11 @@ def _names_expected(case: Case, file) -> list[tuple[str, ...]]:
     """Groups of words the error must hold (any one group, all of its words)."""
     if case.option is not None:
         flags = [w for w in case.argv if w.startswith("--")]
-        return [(f,) for f in flags] + [(w,) for w in case.argv if w.endswith(".yaml")] + \
-            [("argument",)]
+        return (
+            [(f,) for f in flags]
+            + [(w,) for w in case.argv if w.endswith(".yaml")]
+            + [("argument",)]
+        )
     if case.path is None:
         return [(file,)]
     keys = [k for k in _split(case.path) if isinstance(k, str)]
@@ -622,11 +767,13 @@ def _check_reflected(case: Case, gate: _Gate, shown: str) -> Result:
     try:
         actual = get_path(obj, case.path)
     except (AttributeError, IndexError, KeyError, TypeError):
-        return Result("silent", f"{shown}: {case.path} set but not found in the loaded "
-                                f"config", 0)
+        return Result("silent", f"{shown}: {case.path} set but not found in the loaded config", 0)
     if not _same(case.value, actual):
-        return Result("silent", f"{shown}: {case.path} = {case.value!r} was accepted, but the "
-                                f"run got {actual!r}", 0)
+        return Result(
+            "silent",
+            f"{shown}: {case.path} = {case.value!r} was accepted, but the run got {actual!r}",
+            0,
+        )
     return Result("valid", shown, 0)
 
 
@@ -645,15 +792,22 @@ def _fingerprint(gate: _Gate, stderr: str) -> str:
             return [plain(v) for v in value]
         return repr(value)
 
-    return json.dumps({"what": gate.what, "payload": plain(gate.payload),
-                       "said": [line for line in stderr.splitlines()
-                                if not line.startswith("  ")]}, sort_keys=True, default=repr)
+    return json.dumps(
+        {
+            "what": gate.what,
+            "payload": plain(gate.payload),
+            "said": [line for line in stderr.splitlines() if not line.startswith("  ")],
+        },
+        sort_keys=True,
+        default=repr,
+    )
 
 
 def _option_tables() -> dict:
     """The options each command maps onto scenario fields (quad_drake.options)."""
     from quad_drake import cli
     from quad_drake.planning import cli as plan_cli
+
     return {"fly": cli._FLY_OPTIONS, "plan": plan_cli._PLAN_OPTIONS}
 
 
@@ -670,8 +824,11 @@ def _check_option_reflected(case: Case, argv, gate: _Gate) -> Result | None:
     value = True if action.nargs == 0 else (action.type or str)(argv[i + 1])
     actual = get_path(gate.payload["scenario"], table[action.dest])
     if not _same(value, actual):
-        return Result("ignored", f"{' '.join(argv)}: {case.option} {value!r} gave "
-                                 f"{table[action.dest]} = {actual!r}", 0)
+        return Result(
+            "ignored",
+            f"{' '.join(argv)}: {case.option} {value!r} gave {table[action.dest]} = {actual!r}",
+            0,
+        )
     return Result("valid", " ".join(argv), 0)
 
 
@@ -700,8 +857,11 @@ def _check_not_ignored(case: Case, places: dict, gate: _Gate, stderr: str) -> Re
         code, _, err, other, _ = run_argv(_fill(argv, places, None))
         if other is not None and _fingerprint(other, err) != _fingerprint(base_gate, base_err):
             return Result("valid", " ".join(case.argv), 0)
-    return Result("ignored", f"{' '.join(case.argv)}: {case.option} changes nothing "
-                             f"(with any value) before the work", 0)
+    return Result(
+        "ignored",
+        f"{' '.join(case.argv)}: {case.option} changes nothing (with any value) before the work",
+        0,
+    )
 
 
 def _action(command, flag):
@@ -726,9 +886,14 @@ def run_for_real(case: Case, root: Path, guard_s: float = 600.0) -> Result:
     file = _write_case_file(case, root)
     argv = _fill(case.argv, places, file)
     start = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", *argv], cwd=root,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "quad_drake.cli", *argv],
+        cwd=root,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     lines, stamps = [], [start]
     timer = threading.Timer(guard_s, proc.kill)
     timer.start()
@@ -760,11 +925,17 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--show", type=int, default=30, help="findings to print")
     parser.add_argument("--json", metavar="FILE", help="write the counts as JSON")
-    parser.add_argument("--real-every", type=int, default=0, metavar="N",
-                        help="also run every N-th valid fly/plan file case for real "
-                             "(a subprocess), to find what only the long work shows")
+    parser.add_argument(
+        "--real-every",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also run every N-th valid fly/plan file case for real "
+        "(a subprocess), to find what only the long work shows",
+    )
     args = parser.parse_args(argv)
     import logging
+
     logging.getLogger("drake").setLevel(logging.WARNING)
     rng = random.Random(args.seed)
     seed_list = seeds()
@@ -778,8 +949,12 @@ def main(argv=None) -> int:
             root.mkdir()
             result = run_case(case, root)
             _remove(root)
-            if (args.real_every and result.outcome == "valid" and case.seed is not None
-                    and case.argv[0] in ("fly", "plan")):
+            if (
+                args.real_every
+                and result.outcome == "valid"
+                and case.seed is not None
+                and case.argv[0] in ("fly", "plan")
+            ):
                 valid_files += 1
                 if valid_files % args.real_every == 0:
                     root.mkdir()
@@ -798,28 +973,41 @@ def main(argv=None) -> int:
             if (i + 1) % 500 == 0:
                 print(f"{i + 1} cases, {dict(counts)}", file=sys.stderr, flush=True)
     wall = time.perf_counter() - start
-    print(f"{args.cases} cases (seed {args.seed}) in {wall:.0f} s: " + ", ".join(
-        f"{k} {counts[k]}" for k in ("error", "valid", *FINDINGS)))
+    print(
+        f"{args.cases} cases (seed {args.seed}) in {wall:.0f} s: "
+        + ", ".join(f"{k} {counts[k]}" for k in ("error", "valid", *FINDINGS))
+    )
     print(f"slowest case: {slowest[0]:.2f} s ({slowest[1]})")
     if args.real_every:
-        print(f"run for real: {sum(real_counts.values())} valid cases: " + ", ".join(
-            f"{k} {real_counts[k]}" for k in ("error", "valid", *FINDINGS)))
-        print(f"longest silence of a real run: {longest_silence[0]:.1f} s "
-              f"({longest_silence[1]})")
-    for line in findings[:args.show]:
+        print(
+            f"run for real: {sum(real_counts.values())} valid cases: "
+            + ", ".join(f"{k} {real_counts[k]}" for k in ("error", "valid", *FINDINGS))
+        )
+        print(f"longest silence of a real run: {longest_silence[0]:.1f} s ({longest_silence[1]})")
+    for line in findings[: args.show]:
         print(line)
     if args.json:
-        Path(args.json).write_text(json.dumps({"cases": args.cases, "seed": args.seed,
-                                               "counts": dict(counts), "wall_s": wall,
-                                               "slowest_s": slowest[0],
-                                               "real_counts": dict(real_counts),
-                                               "longest_silence_s": longest_silence[0],
-                                               "findings": findings}, indent=2))
+        Path(args.json).write_text(
+            json.dumps(
+                {
+                    "cases": args.cases,
+                    "seed": args.seed,
+                    "counts": dict(counts),
+                    "wall_s": wall,
+                    "slowest_s": slowest[0],
+                    "real_counts": dict(real_counts),
+                    "longest_silence_s": longest_silence[0],
+                    "findings": findings,
+                },
+                indent=2,
+            )
+        )
     return 1 if findings else 0
 
 
 def _remove(root: Path) -> None:
     import shutil
+
     for p in root.rglob("*"):
         with contextlib.suppress(OSError):
             if stat.S_ISFIFO(p.lstat().st_mode):

@@ -22,8 +22,7 @@ from pydrake.symbolic import Evaluate, Expression, Variable
 
 from quad_drake.laws import bind
 from quad_drake.laws.aero import aero_wrench
-from quad_drake.laws.layout import (V_AERO, V_KF, V_KM, V_ROTOR_X, V_ROTOR_Y, V_SPIN,
-                                    vehicle_vector)
+from quad_drake.laws.layout import V_AERO, V_KF, V_KM, V_ROTOR_X, V_ROTOR_Y, V_SPIN, vehicle_vector
 from quad_drake.params import AeroCoefficients, QuadrotorParams
 
 rotorpy_multirotor = pytest.importorskip("rotorpy.vehicles.multirotor")
@@ -50,14 +49,21 @@ def _plus_frame(base):
     Hummingbird's arm, spins as OS4's, every coefficient non-zero (test inputs)."""
     params = _all_nonzero(base)
     d = 0.17  # m, hummingbird_params.py's arm length
-    params["rotor_pos"] = {"r1": np.array([d, 0.0, 0.0]), "r2": np.array([0.0, -d, 0.0]),
-                           "r3": np.array([-d, 0.0, 0.0]), "r4": np.array([0.0, d, 0.0])}
+    params["rotor_pos"] = {
+        "r1": np.array([d, 0.0, 0.0]),
+        "r2": np.array([0.0, -d, 0.0]),
+        "r3": np.array([-d, 0.0, 0.0]),
+        "r4": np.array([0.0, d, 0.0]),
+    }
     params["rotor_directions"] = np.array([1, -1, 1, -1])
     return params
 
 
-AIRFRAMES = {"hummingbird": HUMMINGBIRD, "hummingbird_all_coefficients": _all_nonzero(HUMMINGBIRD),
-             "plus_all_coefficients": _plus_frame(HUMMINGBIRD)}
+AIRFRAMES = {
+    "hummingbird": HUMMINGBIRD,
+    "hummingbird_all_coefficients": _all_nonzero(HUMMINGBIRD),
+    "plus_all_coefficients": _plus_frame(HUMMINGBIRD),
+}
 
 
 def quadrotor_params_from_rotorpy(rp) -> QuadrotorParams:
@@ -72,17 +78,30 @@ def quadrotor_params_from_rotorpy(rp) -> QuadrotorParams:
     arms = [math.hypot(h[0], h[1]) for h in hubs]
     assert max(arms) - min(arms) < 1e-12 and all(h[2] == 0.0 for h in hubs)
     return QuadrotorParams(
-        mass=rp["mass"], arm_length=arms[0], Ixx=rp["Ixx"], Iyy=rp["Iyy"], Izz=rp["Izz"],
-        Jr=0.0, Kf=rp["k_eta"], Km=rp["k_m"], min_rotor_speed=float(rp["rotor_speed_min"]),
-        max_rotor_speed=float(rp["rotor_speed_max"]), gravity=9.81,
+        mass=rp["mass"],
+        arm_length=arms[0],
+        Ixx=rp["Ixx"],
+        Iyy=rp["Iyy"],
+        Izz=rp["Izz"],
+        Jr=0.0,
+        Kf=rp["k_eta"],
+        Km=rp["k_m"],
+        min_rotor_speed=float(rp["rotor_speed_min"]),
+        max_rotor_speed=float(rp["rotor_speed_max"]),
+        gravity=9.81,
         propeller_radius=rp["rotor_radius"],
         rotor_angles=[math.degrees(math.atan2(h[1], h[0])) for h in hubs],
         rotor_spins=[int(s) for s in rp["rotor_directions"]],
         motor_time_constant=rp["tau_m"],
         aero=AeroCoefficients(
-            drag_x=rp.get("c_Dx", 0.0), drag_y=rp.get("c_Dy", 0.0), drag_z=rp.get("c_Dz", 0.0),
-            rotor_drag_inplane=rp.get("k_d", 0.0), rotor_drag_axial=rp.get("k_z", 0.0),
-            translational_lift=rp.get("k_h", 0.0), flapping=rp.get("k_flap", 0.0)),
+            drag_x=rp.get("c_Dx", 0.0),
+            drag_y=rp.get("c_Dy", 0.0),
+            drag_z=rp.get("c_Dz", 0.0),
+            rotor_drag_inplane=rp.get("k_d", 0.0),
+            rotor_drag_axial=rp.get("k_z", 0.0),
+            translational_lift=rp.get("k_h", 0.0),
+            flapping=rp.get("k_flap", 0.0),
+        ),
     ).validate()
 
 
@@ -90,8 +109,11 @@ def _draws(seed, count, rotor_speed_max):
     """(v_body [m/s], W [rad/s], rotor speeds [rad/s]): up to 12 m/s per axis, 8 rad/s."""
     rng = np.random.default_rng(seed)
     for _ in range(count):
-        yield (rng.uniform(-12, 12, 3), rng.uniform(-8, 8, 3),
-               rng.uniform(0.3, 1.0, 4) * rotor_speed_max)
+        yield (
+            rng.uniform(-12, 12, 3),
+            rng.uniform(-8, 8, 3),
+            rng.uniform(0.3, 1.0, 4) * rotor_speed_max,
+        )
 
 
 def _ideal_wrench(speeds, v):
@@ -119,11 +141,14 @@ def _scaled_error(got, expected, arm):
     """max deviation of forces over |F| and of moments over arm |F| + |M| (the wrench's scale)."""
     F_scale = np.linalg.norm(expected[:3])
     M_scale = arm * F_scale + np.linalg.norm(expected[3:])
-    return max(np.max(np.abs(got[:3] - expected[:3])) / F_scale,
-               np.max(np.abs(got[3:] - expected[3:])) / M_scale)
+    return max(
+        np.max(np.abs(got[:3] - expected[:3])) / F_scale,
+        np.max(np.abs(got[3:] - expected[3:])) / M_scale,
+    )
 
 
 # --- against RotorPy -----------------------------------------------------------------------
+
 
 def test_rotorpy_reads_every_coefficient_and_the_hummingbird_has_rotor_aerodynamics():
     quad = Multirotor(AIRFRAMES["hummingbird_all_coefficients"], aero=True)
@@ -138,8 +163,15 @@ def test_the_vehicle_vector_has_rotorpys_hubs_and_coefficients():
         quad = Multirotor(rp, aero=True)
         hubs = np.array([[v[V_ROTOR_X + i], v[V_ROTOR_Y + i], 0.0] for i in range(4)])
         np.testing.assert_allclose(hubs, quad.rotor_geometry, rtol=0, atol=1e-15)
-        assert v[V_AERO:V_AERO + 7] == (quad.c_Dx, quad.c_Dy, quad.c_Dz, quad.k_d, quad.k_z,
-                                        quad.k_h, quad.k_flap)
+        assert v[V_AERO : V_AERO + 7] == (
+            quad.c_Dx,
+            quad.c_Dy,
+            quad.c_Dz,
+            quad.k_d,
+            quad.k_z,
+            quad.k_h,
+            quad.k_flap,
+        )
 
 
 def test_rotorpy_rotor_directions_are_our_spins():
@@ -154,7 +186,8 @@ def test_rotorpy_rotor_directions_are_our_spins():
         assert Mz == pytest.approx(params.rotor_spins[i] * params.Km * 1e6, rel=1e-12)
     # The "+" frame's Eq. 10 yaw row has the same signs: d (w1^2 - w2^2 + w3^2 - w4^2).
     assert QuadrotorParams().mixing_matrix()[3].tolist() == [
-        s * QuadrotorParams().Km for s in QuadrotorParams().rotor_spins]
+        s * QuadrotorParams().Km for s in QuadrotorParams().rotor_spins
+    ]
 
 
 @pytest.mark.parametrize("name", sorted(AIRFRAMES))
@@ -181,10 +214,10 @@ def test_aero_wrench_equals_rotorpys_aero_terms(name):
     v = vehicle_vector(params)
     worst = 0.0
     for v_body, W, speeds in _draws(19, 20, rp["rotor_speed_max"]):
-        expected = (_rotorpy_wrench(with_aero, W, speeds, v_body)
-                    - _rotorpy_wrench(without, W, speeds, v_body))
-        worst = max(worst, _scaled_error(_ours(v_body, W, speeds, v), expected,
-                                         params.arm_length))
+        expected = _rotorpy_wrench(with_aero, W, speeds, v_body) - _rotorpy_wrench(
+            without, W, speeds, v_body
+        )
+        worst = max(worst, _scaled_error(_ours(v_body, W, speeds, v), expected, params.arm_length))
     assert worst < 1e-9
 
 
@@ -213,8 +246,20 @@ def _ideal_jacobian(speeds, v):
     -x_i, 0) + 2 spin_i Km w_i e_z."""
     J = np.zeros((6, 10))
     for i, w in enumerate(speeds):
-        J[:, 6 + i] = 2 * w * np.array([0.0, 0.0, v[V_KF], v[V_KF] * v[V_ROTOR_Y + i],
-                                        -v[V_KF] * v[V_ROTOR_X + i], v[V_SPIN + i] * v[V_KM]])
+        J[:, 6 + i] = (
+            2
+            * w
+            * np.array(
+                [
+                    0.0,
+                    0.0,
+                    v[V_KF],
+                    v[V_KF] * v[V_ROTOR_Y + i],
+                    -v[V_KF] * v[V_ROTOR_X + i],
+                    v[V_SPIN + i] * v[V_KM],
+                ]
+            )
+        )
     return J
 
 
@@ -226,8 +271,10 @@ def test_autodiff_jacobian_equals_rotorpys_complex_step_jacobian(name):
     v = vehicle_vector(params)
     draws = list(_draws(20, 10, rp["rotor_speed_max"]))
     # and at zero airspeed (hover, no wind: where Linearize evaluates it), with and without rates
-    draws += [(np.zeros(3), np.zeros(3), np.full(4, 0.6 * rp["rotor_speed_max"])),
-              (np.zeros(3), np.array([1.0, -2.0, 0.5]), np.full(4, 0.6 * rp["rotor_speed_max"]))]
+    draws += [
+        (np.zeros(3), np.zeros(3), np.full(4, 0.6 * rp["rotor_speed_max"])),
+        (np.zeros(3), np.array([1.0, -2.0, 0.5]), np.full(4, 0.6 * rp["rotor_speed_max"])),
+    ]
     for v_body, W, speeds in draws:
         expected = _rotorpy_jacobian(quad, v_body, W, speeds)
         value, J = _autodiff_jacobian(v_body, W, speeds, v)
@@ -240,6 +287,7 @@ def test_autodiff_jacobian_equals_rotorpys_complex_step_jacobian(name):
 
 # --- first principles ----------------------------------------------------------------------
 
+
 def _vector(**aero):
     """The vehicle vector of the Hummingbird's X frame with only the given coefficients."""
     params = quadrotor_params_from_rotorpy(HUMMINGBIRD)
@@ -247,8 +295,15 @@ def _vector(**aero):
     return vehicle_vector(params)
 
 
-ALL = dict(drag_x=0.4e-2, drag_y=0.7e-2, drag_z=1e-2, rotor_drag_inplane=1.19e-4,
-           rotor_drag_axial=2.32e-4, translational_lift=3.39e-3, flapping=1e-5)
+ALL = dict(
+    drag_x=0.4e-2,
+    drag_y=0.7e-2,
+    drag_z=1e-2,
+    rotor_drag_inplane=1.19e-4,
+    rotor_drag_axial=2.32e-4,
+    translational_lift=3.39e-3,
+    flapping=1e-5,
+)
 
 
 def test_zero_airspeed_and_rates_give_no_aerodynamic_wrench():
@@ -281,25 +336,31 @@ def test_each_term_alone_has_its_closed_form_and_scaling():
         drag = _vector(drag_x=0.4e-2, drag_y=0.7e-2, drag_z=1e-2)
         got = _ours(vb, W, speeds, drag)
         np.testing.assert_allclose(
-            got, np.r_[-np.linalg.norm(vb) * np.array([0.4e-2, 0.7e-2, 1e-2]) * vb, 0, 0, 0],
-            rtol=1e-14, atol=0)
+            got,
+            np.r_[-np.linalg.norm(vb) * np.array([0.4e-2, 0.7e-2, 1e-2]) * vb, 0, 0, 0],
+            rtol=1e-14,
+            atol=0,
+        )
         np.testing.assert_allclose(_ours(2 * vb, W, speeds, drag), 4 * got, rtol=1e-14)
         assert _ours(vb, W, 2 * speeds, drag).tolist() == got.tolist()
         # translational lift k_h (vx^2 + vy^2) e_z per rotor: quadratic in v, no moment on a
         # frame whose hubs sum to zero, independent of w and of v_z
         lift = _vector(translational_lift=3.39e-3)
         got = _ours(vb, W, speeds, lift)
-        np.testing.assert_allclose(got, [0, 0, 4 * 3.39e-3 * (vx * vx + vy * vy), 0, 0, 0],
-                                   rtol=1e-14, atol=1e-15)
-        np.testing.assert_allclose(_ours(2 * vb, W, speeds, lift), 4 * got, rtol=1e-14,
-                                   atol=1e-15)
+        np.testing.assert_allclose(
+            got, [0, 0, 4 * 3.39e-3 * (vx * vx + vy * vy), 0, 0, 0], rtol=1e-14, atol=1e-15
+        )
+        np.testing.assert_allclose(_ours(2 * vb, W, speeds, lift), 4 * got, rtol=1e-14, atol=1e-15)
         np.testing.assert_allclose(_ours([vx, vy, 3 * vz], W, speeds, lift), got, atol=1e-15)
         # flapping -k_flap w_i (v x e_z): a moment only, linear in w and in v
         flap = _vector(flapping=1e-5)
         got = _ours(vb, W, speeds, flap)
         np.testing.assert_allclose(
-            got, np.r_[0, 0, 0, -1e-5 * speeds.sum() * np.array([vy, -vx, 0.0])],
-            rtol=1e-14, atol=1e-18)
+            got,
+            np.r_[0, 0, 0, -1e-5 * speeds.sum() * np.array([vy, -vx, 0.0])],
+            rtol=1e-14,
+            atol=1e-18,
+        )
         np.testing.assert_allclose(_ours(vb, W, 2 * speeds, flap), 2 * got, rtol=1e-14)
         np.testing.assert_allclose(_ours(2 * vb, W, speeds, flap), 2 * got, rtol=1e-14)
 
@@ -311,12 +372,15 @@ def test_rates_move_each_hub_through_the_air():
     v = _vector(rotor_drag_inplane=kd)
     arm = quadrotor_params_from_rotorpy(HUMMINGBIRD).arm_length
     got = _ours(np.zeros(3), [0.0, 0.0, 3.0], [1000.0] * 4, v)
-    np.testing.assert_allclose(got, [0, 0, 0, 0, 0, -4 * 1000.0 * kd * 3.0 * arm * arm],
-                               rtol=1e-13, atol=1e-17)
+    np.testing.assert_allclose(
+        got, [0, 0, 0, 0, 0, -4 * 1000.0 * kd * 3.0 * arm * arm], rtol=1e-13, atol=1e-17
+    )
 
 
-MIRRORS = {"x_frame": ([1, 0, 3, 2], HUMMINGBIRD), "plus_frame": ([0, 3, 2, 1], AIRFRAMES[
-    "plus_all_coefficients"])}
+MIRRORS = {
+    "x_frame": ([1, 0, 3, 2], HUMMINGBIRD),
+    "plus_frame": ([0, 3, 2, 1], AIRFRAMES["plus_all_coefficients"]),
+}
 
 
 @pytest.mark.parametrize("frame", sorted(MIRRORS))
@@ -351,8 +415,7 @@ def test_drag_terms_dissipate_power():
     wrench is sum_i H_i . v_i + D . v_body = -sum_i w_i (k_d |v_i,xy|^2 + k_z v_iz^2)
     - |v| sum_j c_Dj v_j^2 <= 0, whatever the rates."""
     c, kd, kz = np.array([0.4e-2, 0.7e-2, 1e-2]), 1.19e-4, 2.32e-4
-    v = _vector(drag_x=c[0], drag_y=c[1], drag_z=c[2], rotor_drag_inplane=kd,
-                rotor_drag_axial=kz)
+    v = _vector(drag_x=c[0], drag_y=c[1], drag_z=c[2], rotor_drag_inplane=kd, rotor_drag_axial=kz)
     hubs = [np.array([v[V_ROTOR_X + i], v[V_ROTOR_Y + i], 0.0]) for i in range(4)]
     for k, (v_body, W, speeds) in enumerate(_draws(7, 20, 1500.0)):
         if k < 5:
@@ -360,9 +423,9 @@ def test_drag_terms_dissipate_power():
         got = _ours(v_body, W, speeds, v)
         power = got[:3] @ v_body + got[3:] @ W
         local = [v_body + np.cross(W, r) for r in hubs]
-        expected = (-sum(w * (kd * (u[0] ** 2 + u[1] ** 2) + kz * u[2] ** 2)
-                         for w, u in zip(speeds, local))
-                    - np.linalg.norm(v_body) * np.sum(c * v_body ** 2))
+        expected = -sum(
+            w * (kd * (u[0] ** 2 + u[1] ** 2) + kz * u[2] ** 2) for w, u in zip(speeds, local)
+        ) - np.linalg.norm(v_body) * np.sum(c * v_body**2)
         assert power < 0
         assert power == pytest.approx(expected, rel=1e-12)
 
@@ -386,8 +449,9 @@ def test_autodiff_gradient_at_zero_airspeed_is_finite_and_exact():
             expected[3:, j] += np.cross(r, H) - ALL["flapping"] * w * np.cross(e, [0, 0, 1.0])
     np.testing.assert_allclose(J[:, 0:3], expected, rtol=1e-14, atol=1e-18)
     # the parasitic drag alone: zero gradient (its floor contributes sqrt(DBL_MIN) c = 1e-156)
-    _, J = _autodiff_jacobian(np.zeros(3), np.zeros(3), speeds, _vector(drag_x=1.0, drag_y=1.0,
-                                                                        drag_z=1.0))
+    _, J = _autodiff_jacobian(
+        np.zeros(3), np.zeros(3), speeds, _vector(drag_x=1.0, drag_y=1.0, drag_z=1.0)
+    )
     assert np.all(np.isfinite(J)) and np.max(np.abs(J)) < 1e-150
 
 
@@ -398,8 +462,9 @@ def test_symbolic_expression_matches_the_float_law():
     xs = [Variable(n) for n in ("vx", "vy", "vz", "p", "q", "r", "w0", "w1", "w2", "w3")]
     e = [Expression(x) for x in xs]
     out = DRAKE(tuple(e[0:3]), tuple(e[3:6]), *e[6:10], v)
-    for v_body, W, speeds in list(_draws(8, 5, 1500.0)) + [(np.zeros(3), np.zeros(3),
-                                                            np.full(4, 900.0))]:
+    for v_body, W, speeds in list(_draws(8, 5, 1500.0)) + [
+        (np.zeros(3), np.zeros(3), np.full(4, 900.0))
+    ]:
         env = dict(zip(xs, np.r_[v_body, W, speeds]))
         got = np.array([Evaluate([o], env)[0, 0] for o in out])
         np.testing.assert_allclose(got, _ours(v_body, W, speeds, v), rtol=1e-14, atol=1e-16)
@@ -414,13 +479,16 @@ def test_symbolic_expression_matches_the_float_law():
 def test_compiled_law_equals_the_pydrake_math_law_on_floats():
     compiled = bind(aero_wrench, "numba")
     assert hasattr(compiled, "py_func") and not hasattr(DRAKE, "py_func")
-    for name, rp in sorted(AIRFRAMES.items()):
+    for _name, rp in sorted(AIRFRAMES.items()):
         v = vehicle_vector(quadrotor_params_from_rotorpy(rp))
         draws = list(_draws(9, 20, 1500.0)) + [(np.zeros(3), np.zeros(3), np.full(4, 900.0))]
         for v_body, W, speeds in draws:
             expected = _ours(v_body, W, speeds, v)
-            for vb, rates, vec in ((tuple(v_body), tuple(W), v),
-                                   (np.asarray(v_body), np.asarray(W), np.asarray(v))):
+            for vb, rates, vec in (
+                (tuple(v_body), tuple(W), v),
+                (np.asarray(v_body), np.asarray(W), np.asarray(v)),
+            ):
                 got = np.array(compiled(vb, rates, *speeds, vec))
-                np.testing.assert_allclose(got, expected, rtol=1e-12,
-                                           atol=1e-12 * np.max(np.abs(expected)))
+                np.testing.assert_allclose(
+                    got, expected, rtol=1e-12, atol=1e-12 * np.max(np.abs(expected))
+                )

@@ -10,7 +10,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.config import ConfigError
 from quad_drake.disturbances import Disturbances
@@ -126,8 +125,11 @@ def _aero_os4():
     """OS4 with the Hummingbird's aerodynamic coefficients scaled by mass (test values)."""
     rp = quadrotor_params_from_rotorpy(HUMMINGBIRD).aero
     scale = QuadrotorParams().mass / HUMMINGBIRD["mass"]
-    return QuadrotorParams(aero=AeroCoefficients(
-        **{f.name: getattr(rp, f.name) * scale for f in dataclasses.fields(rp)})).validate()
+    return QuadrotorParams(
+        aero=AeroCoefficients(
+            **{f.name: getattr(rp, f.name) * scale for f in dataclasses.fields(rp)}
+        )
+    ).validate()
 
 
 @pytest.mark.parametrize("backend", ["modular", "fused"])
@@ -137,15 +139,25 @@ def test_the_wind_acts_through_the_aerodynamics_and_not_the_wind_blocks_drag(bac
     reference = constant_reference([0.0, 0.0, 1.0], 3.0)
     x0 = np.zeros(12)
     x0[2] = 1.0
-    common = dict(duration=3.0, params=params.without_aero(), plant_params=params,
-                  initial_state=x0, backend=backend, aero=True)
+    common = dict(
+        duration=3.0,
+        params=params.without_aero(),
+        plant_params=params,
+        initial_state=x0,
+        backend=backend,
+        aero=True,
+    )
     with_aero = simulate_tracking(reference, disturbances=Disturbances(wind=wind), **common)
     # Without aerodynamics the same block acts through its own (much larger) drag.
-    block = simulate_tracking(reference, disturbances=Disturbances(wind=wind),
-                              **{**common, "aero": False})
+    block = simulate_tracking(
+        reference, disturbances=Disturbances(wind=wind), **{**common, "aero": False}
+    )
     # The switch is the one way in: off by default, whatever plant_params holds.
-    default = simulate_tracking(reference, disturbances=Disturbances(wind=wind),
-                                **{k: v for k, v in common.items() if k != "aero"})
+    default = simulate_tracking(
+        reference,
+        disturbances=Disturbances(wind=wind),
+        **{k: v for k, v in common.items() if k != "aero"},
+    )
     np.testing.assert_array_equal(default.state, block.state)
     still = simulate_tracking(reference, **common)
     drift = with_aero.state[0, -1] - still.state[0, -1]
@@ -155,14 +167,26 @@ def test_the_wind_acts_through_the_aerodynamics_and_not_the_wind_blocks_drag(bac
 
 def test_fused_and_modular_fly_the_same_aero_flight_in_gusts():
     params = _aero_os4()
-    wind = WindConfig(mean_velocity=[2.0, -1.0, 0.0], gusts=GustConfig(intensity=[1.0, 1.0, 0.5], seed=4))
+    wind = WindConfig(
+        mean_velocity=[2.0, -1.0, 0.0], gusts=GustConfig(intensity=[1.0, 1.0, 0.5], seed=4)
+    )
     reference = constant_reference([0.0, 0.0, 1.0], 2.0)
     x0 = np.zeros(12)
     x0[2] = 1.0
-    logs = {backend: simulate_tracking(
-        reference, duration=2.0, params=params.without_aero(), plant_params=params,
-        initial_state=x0, backend=backend, model="quaternion", aero=True,
-        disturbances=Disturbances(wind=wind)) for backend in ("modular", "fused")}
+    logs = {
+        backend: simulate_tracking(
+            reference,
+            duration=2.0,
+            params=params.without_aero(),
+            plant_params=params,
+            initial_state=x0,
+            backend=backend,
+            model="quaternion",
+            aero=True,
+            disturbances=Disturbances(wind=wind),
+        )
+        for backend in ("modular", "fused")
+    }
     np.testing.assert_allclose(logs["fused"].state, logs["modular"].state, atol=1e-6)
 
 
@@ -180,8 +204,9 @@ def test_scenario_aero_switch():
 @pytest.mark.parametrize("backend", ["fused", "batched"])
 def test_paper_mission_with_aero_on_both_fast_backends(backend):
     scenario = load_scenario(bundled_scenario_path("paper_forest"))
-    scenario = dataclasses.replace(scenario, vehicle=_aero_os4(), aero=AeroConfig(enabled=True),
-                                   backend=backend)
+    scenario = dataclasses.replace(
+        scenario, vehicle=_aero_os4(), aero=AeroConfig(enabled=True), backend=backend
+    )
     result = fly(scenario)
     ideal = fly(dataclasses.replace(scenario, aero=AeroConfig(enabled=False)))
     # Drag the controller does not model: worse than ideal, still far from a collision.

@@ -10,10 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from quad_drake.airframes import AIRFRAMES, load_airframe
-from quad_drake.airframes import missions
-from quad_drake.controller.gains import BacksteppingGains, bundled_gains_path
+from quad_drake.airframes import AIRFRAMES, load_airframe, missions
 from quad_drake.config import load_validated
+from quad_drake.controller.gains import BacksteppingGains, bundled_gains_path
 from quad_drake.envelope import envelope_rows
 from quad_drake.mission import fly
 from quad_drake.scenario import bundled_scenario_path, load_scenario
@@ -32,18 +31,21 @@ def test_a_mission_is_the_paper_forest_scaled_by_the_vehicle_radius(name):
     assert missions.mission_scale(name) == pytest.approx(s)
     rel = 1e-5  # the files keep six significant digits
     np.testing.assert_allclose(scaled.goal, np.multiply(base.goal, s), rtol=rel)
-    np.testing.assert_allclose(scaled.world.bounds.max, np.multiply(base.world.bounds.max, s),
-                               rtol=rel)
+    np.testing.assert_allclose(
+        scaled.world.bounds.max, np.multiply(base.world.bounds.max, s), rtol=rel
+    )
     for a, b in zip(scaled.world.trees, base.world.trees):
         assert (a.x, a.y, a.radius) == pytest.approx((b.x * s, b.y * s, b.radius * s), rel=rel)
     # The tree line's gaps stay narrower than the vehicle, relative to its size.
     assert scaled.planner.resolution == pytest.approx(base.planner.resolution * s, rel=rel)
     assert scaled.trajectory.average_speed == pytest.approx(
-        base.trajectory.average_speed * math.sqrt(s), rel=rel)
+        base.trajectory.average_speed * math.sqrt(s), rel=rel
+    )
     assert scaled.trajectory.max_acceleration == base.trajectory.max_acceleration
     assert scaled.vehicle == load_airframe(name)
     assert scaled.controller == load_validated(
-        BacksteppingGains, bundled_gains_path(missions.tuned_gains_name(name)))
+        BacksteppingGains, bundled_gains_path(missions.tuned_gains_name(name))
+    )
 
 
 @pytest.mark.parametrize("name", AIRFRAMES)
@@ -82,7 +84,13 @@ def test_each_airframe_holds_the_1_m_step_envelope_with_its_gains(name):
     # Converged within 10 s (the README's table gives them 20 s), with no and with a large
     # yaw step (the table, examples/airframe_missions.py, has 30 deg too): a third of the
     # flying, for the suite's time budget.
-    rows = envelope_rows(gains, sizes=[1.0], yaw_steps_deg=[0.0, 90.0],
-                         params=load_airframe(name), config=scenario.simulator, duration=10.0)
+    rows = envelope_rows(
+        gains,
+        sizes=[1.0],
+        yaw_steps_deg=[0.0, 90.0],
+        params=load_airframe(name),
+        config=scenario.simulator,
+        duration=10.0,
+    )
     for row in rows:
         assert row["holds"], row

@@ -13,17 +13,21 @@ import re
 import numpy as np
 import pytest
 import yaml
+from cli_helpers import forbid_long_work
 from pydrake.common.yaml import yaml_dump_typed
+from scenario_texts import ONE_TRUNK
 
-from quad_drake.airframes import (AIRFRAME_DIR, AIRFRAMES, airframe_name, airframe_path,
-                                  load_airframe)
+from quad_drake.airframes import (
+    AIRFRAME_DIR,
+    AIRFRAMES,
+    airframe_name,
+    airframe_path,
+    load_airframe,
+)
 from quad_drake.cli import main as cli_main
 from quad_drake.config import ConfigError, load_config
 from quad_drake.params import AeroCoefficients, QuadrotorParams
 from quad_drake.scenario import Scenario, load_scenario
-
-from cli_helpers import forbid_long_work
-from scenario_texts import ONE_TRUNK
 
 LIBRARY = ("crazyflie", "hummingbird", "os4", "px4_sih_quadx")
 NAMES_LISTED = r"airframes: crazyflie, hummingbird, os4, px4_sih_quadx"
@@ -77,12 +81,24 @@ def test_the_numbers_are_the_cited_files():
     from rotorpy.vehicles.crazyflie_params import quad_params as cf
     from rotorpy.vehicles.hummingbird_params import quad_params as hb
     from rotorpy.vehicles.px4_sihsim_quadx_params import quad_params as px4
-    pairs = (("k_eta", "Kf"), ("k_m", "Km"), ("tau_m", "motor_time_constant"),
-             ("mass", "mass"), ("rotor_speed_max", "max_rotor_speed"),
-             ("rotor_speed_min", "min_rotor_speed"))
-    aero = (("c_Dx", "drag_x"), ("c_Dy", "drag_y"), ("c_Dz", "drag_z"),
-            ("k_d", "rotor_drag_inplane"), ("k_z", "rotor_drag_axial"),
-            ("k_h", "translational_lift"), ("k_flap", "flapping"))
+
+    pairs = (
+        ("k_eta", "Kf"),
+        ("k_m", "Km"),
+        ("tau_m", "motor_time_constant"),
+        ("mass", "mass"),
+        ("rotor_speed_max", "max_rotor_speed"),
+        ("rotor_speed_min", "min_rotor_speed"),
+    )
+    aero = (
+        ("c_Dx", "drag_x"),
+        ("c_Dy", "drag_y"),
+        ("c_Dz", "drag_z"),
+        ("k_d", "rotor_drag_inplane"),
+        ("k_z", "rotor_drag_axial"),
+        ("k_h", "translational_lift"),
+        ("k_flap", "flapping"),
+    )
     for name, peer in (("crazyflie", cf), ("hummingbird", hb), ("px4_sih_quadx", px4)):
         p = QuadrotorParams.airframe(name)
         for theirs, ours in pairs:
@@ -98,17 +114,20 @@ def test_the_numbers_are_the_cited_files():
     # carries Forster's instead.
     assert cf["Izz"] > cf["Ixx"] + cf["Iyy"]
     with pytest.raises(ConfigError, match="triangle inequality"):
-        QuadrotorParams.airframe("crazyflie").replace(Ixx=cf["Ixx"], Iyy=cf["Iyy"],
-                                                      Izz=cf["Izz"])
+        QuadrotorParams.airframe("crazyflie").replace(Ixx=cf["Ixx"], Iyy=cf["Iyy"], Izz=cf["Izz"])
 
 
 # ---- the API ------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("bad", ["foo", "OS4", "os4.yaml", "../airframes/os4", "", None, 3])
 def test_an_unknown_airframe_lists_the_names(bad):
     for load in (QuadrotorParams.airframe, load_airframe, airframe_path):
-        with pytest.raises(ConfigError, match=rf"unknown airframe {re.escape(repr(bad))} "
-                                              rf"\({NAMES_LISTED}\)"):
+        with pytest.raises(
+            ConfigError,
+            match=rf"unknown airframe {re.escape(repr(bad))} "
+            rf"\({NAMES_LISTED}\)",
+        ):
             load(bad)
 
 
@@ -128,12 +147,16 @@ def test_a_params_file_may_start_from_an_airframe(tmp_path):
     expected.mass, expected.aero.drag_x = 0.6, 0.02
     assert p == expected
     path.write_text("airframe: nope\n")
-    with pytest.raises(ConfigError, match=rf"{re.escape(str(path))}: field 'airframe': "
-                                          rf"unknown airframe 'nope'"):
+    with pytest.raises(
+        ConfigError,
+        match=rf"{re.escape(str(path))}: field 'airframe': "
+        rf"unknown airframe 'nope'",
+    ):
         QuadrotorParams.from_yaml(path)
 
 
 # ---- scenarios ----------------------------------------------------------------------------
+
 
 def _scenario(tmp_path, vehicle: str):
     path = tmp_path / "s.yaml"
@@ -148,15 +171,21 @@ def test_a_scenario_names_its_airframe(tmp_path, name):
 
 
 def test_a_scenario_overrides_fields_of_its_airframe(tmp_path):
-    s = load_scenario(_scenario(tmp_path, "vehicle:\n  airframe: crazyflie\n  mass: 0.031\n"
-                                          "  aero: {drag_z: 0.001}\n  rotor_spins: [1, -1, 1, -1]\n"))
+    s = load_scenario(
+        _scenario(
+            tmp_path,
+            "vehicle:\n  airframe: crazyflie\n  mass: 0.031\n"
+            "  aero: {drag_z: 0.001}\n  rotor_spins: [1, -1, 1, -1]\n",
+        )
+    )
     expected = QuadrotorParams.airframe("crazyflie")
     expected.mass, expected.aero.drag_z = 0.031, 0.001
     expected.rotor_spins = [1, -1, 1, -1]
     assert s.vehicle == expected  # the other aero coefficients stay the airframe's
     # The flow style, and the rest of the file is read as usual.
-    s = load_scenario(_scenario(tmp_path, "vehicle: {airframe: px4_sih_quadx, Jr: 1.0e-5}\n"
-                                          "hold_time: 2.5\n"))
+    s = load_scenario(
+        _scenario(tmp_path, "vehicle: {airframe: px4_sih_quadx, Jr: 1.0e-5}\nhold_time: 2.5\n")
+    )
     assert s.vehicle == QuadrotorParams.airframe("px4_sih_quadx").replace(Jr=1e-5)
     assert s.hold_time == 2.5 and s.world.trees[0].radius == 0.3
 
@@ -167,24 +196,39 @@ def test_a_named_airframe_dumps_and_loads_back(tmp_path):
     assert again.vehicle == s.vehicle and again.vehicle.mass == 0.55
 
 
-@pytest.mark.parametrize("vehicle, message", [
-    ("vehicle: crazyfly\n",
-     rf"field 'vehicle': unknown airframe 'crazyfly' \({NAMES_LISTED}\)"),
-    ("vehicle: {airframe: foo, mass: 1}\n",
-     rf"field 'vehicle.airframe': unknown airframe 'foo' \({NAMES_LISTED}\)"),
-    ("vehicle: {airframe: 2}\n", r"field 'vehicle.airframe': expected an airframe name"),
-    ("vehicle: {airframe: [os4]}\n", r"field 'vehicle.airframe': expected an airframe name"),
-    ("vehicle: {airframe: crazyflie, mas: 0.03}\n",
-     r"unknown field 'vehicle.mas' \(valid fields here: airframe \(a name\), Ixx"),
-    ("vehicle: {airframe: crazyflie, mass: heavy}\n",
-     r"field 'vehicle.mass': expected a number, got 'heavy'"),
-    ("vehicle: {airframe: crazyflie, aero: {drag: 1}}\n", r"unknown field 'vehicle.aero.drag'"),
-    ("vehicle: [crazyflie]\n", r"field 'vehicle': expected an airframe name or a mapping"),
-    ("vehicle: {airframe: crazyflie, mass: -1}\n",
-     r"vehicle: QuadrotorParams.mass = -1(\.0)?: must be > 0"),
-    ("vehicle: {airframe: crazyflie, rotor_angles: [0, 90, 180, 200]}\n",
-     r"vehicle: QuadrotorParams.rotor_angles = "),
-])
+@pytest.mark.parametrize(
+    "vehicle, message",
+    [
+        (
+            "vehicle: crazyfly\n",
+            rf"field 'vehicle': unknown airframe 'crazyfly' \({NAMES_LISTED}\)",
+        ),
+        (
+            "vehicle: {airframe: foo, mass: 1}\n",
+            rf"field 'vehicle.airframe': unknown airframe 'foo' \({NAMES_LISTED}\)",
+        ),
+        ("vehicle: {airframe: 2}\n", r"field 'vehicle.airframe': expected an airframe name"),
+        ("vehicle: {airframe: [os4]}\n", r"field 'vehicle.airframe': expected an airframe name"),
+        (
+            "vehicle: {airframe: crazyflie, mas: 0.03}\n",
+            r"unknown field 'vehicle.mas' \(valid fields here: airframe \(a name\), Ixx",
+        ),
+        (
+            "vehicle: {airframe: crazyflie, mass: heavy}\n",
+            r"field 'vehicle.mass': expected a number, got 'heavy'",
+        ),
+        ("vehicle: {airframe: crazyflie, aero: {drag: 1}}\n", r"unknown field 'vehicle.aero.drag'"),
+        ("vehicle: [crazyflie]\n", r"field 'vehicle': expected an airframe name or a mapping"),
+        (
+            "vehicle: {airframe: crazyflie, mass: -1}\n",
+            r"vehicle: QuadrotorParams.mass = -1(\.0)?: must be > 0",
+        ),
+        (
+            "vehicle: {airframe: crazyflie, rotor_angles: [0, 90, 180, 200]}\n",
+            r"vehicle: QuadrotorParams.rotor_angles = ",
+        ),
+    ],
+)
 def test_a_bad_airframe_in_a_scenario_names_the_file_and_field(tmp_path, vehicle, message):
     path = _scenario(tmp_path, vehicle)
     with pytest.raises(ConfigError, match=rf"^{re.escape(str(path))}: {message}"):
@@ -193,9 +237,11 @@ def test_a_bad_airframe_in_a_scenario_names_the_file_and_field(tmp_path, vehicle
 
 # ---- the command line ---------------------------------------------------------------------
 
+
 def test_fly_vehicle_replaces_the_scenarios_vehicle(tmp_path, monkeypatch, capsys):
     """fly --vehicle NAME flies that airframe (the flight itself is stubbed out here)."""
     import quad_drake.mission as mission
+
     flown = []
 
     def fly(scenario, **kwargs):
@@ -204,8 +250,20 @@ def test_fly_vehicle_replaces_the_scenarios_vehicle(tmp_path, monkeypatch, capsy
 
     monkeypatch.setattr(mission, "fly", fly)
     path = _scenario(tmp_path, "vehicle: {mass: 0.6}\n")
-    assert cli_main(["fly", str(path), "--vehicle", "hummingbird", "--no-replay",
-                     "--out", str(tmp_path / "out")]) == 2
+    assert (
+        cli_main(
+            [
+                "fly",
+                str(path),
+                "--vehicle",
+                "hummingbird",
+                "--no-replay",
+                "--out",
+                str(tmp_path / "out"),
+            ]
+        )
+        == 2
+    )
     assert flown[0].vehicle == QuadrotorParams.airframe("hummingbird")
     assert "stub: not flown" in capsys.readouterr().err
 
@@ -213,8 +271,10 @@ def test_fly_vehicle_replaces_the_scenarios_vehicle(tmp_path, monkeypatch, capsy
 def test_fly_vehicle_flies_the_airframe(tmp_path):
     path = _scenario(tmp_path, "hold_time: 0.5\n")
     out = tmp_path / "out"
-    assert cli_main(["fly", str(path), "--vehicle", "crazyflie", "--no-replay",
-                     "--out", str(out)]) == 0
+    assert (
+        cli_main(["fly", str(path), "--vehicle", "crazyflie", "--no-replay", "--out", str(out)])
+        == 0
+    )
     flight = np.load(out / "flight.npz")
     speeds = flight["rotor_speeds"]
     hover = QuadrotorParams.airframe("crazyflie").hover_rotor_speed()
@@ -234,22 +294,29 @@ def test_an_unknown_vehicle_option_lists_the_airframes(command, monkeypatch, cap
     assert all(f"'{name}'" in err for name in LIBRARY), err
 
 
-def test_fly_vehicle_that_cannot_fly_the_scenario_names_the_option(tmp_path, monkeypatch,
-                                                                   capsys):
+def test_fly_vehicle_that_cannot_fly_the_scenario_names_the_option(tmp_path, monkeypatch, capsys):
     """A reference acceleration the scenario's Crazyflie (thrust-to-weight 1.95) flies but
     OS4 (1.63) cannot: refused before any work, naming --vehicle and the scenario."""
     forbid_long_work(monkeypatch)
-    path = _scenario(tmp_path, "vehicle: crazyflie\ncontroller: {tilt_limit_deg: 60}\n"
-                               "trajectory: {max_acceleration: 7.0}\n")
+    path = _scenario(
+        tmp_path,
+        "vehicle: crazyflie\ncontroller: {tilt_limit_deg: 60}\n"
+        "trajectory: {max_acceleration: 7.0}\n",
+    )
     load_scenario(path)
-    assert cli_main(["fly", str(path), "--vehicle", "os4", "--out", str(tmp_path / "o"),
-                     "--no-replay"]) == 2
+    assert (
+        cli_main(
+            ["fly", str(path), "--vehicle", "os4", "--out", str(tmp_path / "o"), "--no-replay"]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert f"--vehicle os4 (with {path}): trajectory.max_acceleration = 7.0" in err, err
 
 
 def test_tune_vehicle_reaches_the_tuning_config(tmp_path, monkeypatch, capsys):
     import quad_drake.tuning.optimize as optimize
+
     seen = []
 
     def tune_gains(config, **kwargs):
@@ -257,8 +324,9 @@ def test_tune_vehicle_reaches_the_tuning_config(tmp_path, monkeypatch, capsys):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(optimize, "tune_gains", tune_gains)
-    assert cli_main(["tune", "--vehicle", "px4_sih_quadx", "--out",
-                     str(tmp_path / "g.yaml")]) == 130
+    assert (
+        cli_main(["tune", "--vehicle", "px4_sih_quadx", "--out", str(tmp_path / "g.yaml")]) == 130
+    )
     assert seen[0].vehicle == "px4_sih_quadx"
     assert "tuning" in capsys.readouterr().out
 
@@ -266,11 +334,15 @@ def test_tune_vehicle_reaches_the_tuning_config(tmp_path, monkeypatch, capsys):
 def test_tuning_flights_fly_the_configured_airframe():
     from quad_drake.tuning.config import TuningConfig
     from quad_drake.tuning.cost import make_flights
+
     config = TuningConfig(vehicle="crazyflie").validate()
     assert make_flights(config).scenario.vehicle == QuadrotorParams.airframe("crazyflie")
     assert make_flights(TuningConfig()).scenario.vehicle == QuadrotorParams()
-    with pytest.raises(ConfigError, match=rf"TuningConfig.vehicle = 'nope': unknown airframe "
-                                          rf"\({NAMES_LISTED}\)"):
+    with pytest.raises(
+        ConfigError,
+        match=rf"TuningConfig.vehicle = 'nope': unknown airframe "
+        rf"\({NAMES_LISTED}\)",
+    ):
         TuningConfig(vehicle="nope").validate()
 
 
@@ -278,7 +350,8 @@ def test_linearize_vehicle_is_that_airframe(capsys):
     assert cli_main(["linearize", "--vehicle", "px4_sih_quadx", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["hover_rotor_speed_rad_s"] == pytest.approx(
-        QuadrotorParams.airframe("px4_sih_quadx").hover_rotor_speed(), rel=1e-12)
+        QuadrotorParams.airframe("px4_sih_quadx").hover_rotor_speed(), rel=1e-12
+    )
 
 
 def test_linearize_refuses_params_and_vehicle_together(tmp_path, capsys):
@@ -290,14 +363,16 @@ def test_linearize_refuses_params_and_vehicle_together(tmp_path, capsys):
 
 # ---- the README ---------------------------------------------------------------------------
 
+
 def test_the_readme_shows_the_generated_airframe_section():
     """The README's table and diagrams are readme_section()'s output, from the YAML files
     (regenerate: python -m quad_drake.airframes.readme --write README.md)."""
     from pathlib import Path
 
     from quad_drake.airframes.readme import BEGIN, END, readme_section
+
     text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
-    assert text[text.index(BEGIN) + len(BEGIN):text.index(END)] == f"\n{readme_section()}\n"
+    assert text[text.index(BEGIN) + len(BEGIN) : text.index(END)] == f"\n{readme_section()}\n"
 
 
 @pytest.mark.parametrize("name", LIBRARY)
@@ -307,14 +382,18 @@ def test_each_diagram_puts_each_rotor_where_its_file_does(name):
     import math
 
     from quad_drake.airframes.readme import frame_diagram
+
     p = QuadrotorParams.airframe(name)
     lines = frame_diagram(p, name).splitlines()
     row_b = next(r for r, line in enumerate(lines) if "[B]" in line)
     col_b = lines[row_b].index("[B]") + 1
     for i, (angle, spin) in enumerate(zip(p.rotor_angles, p.rotor_spins), start=1):
         arrow = "↻" if spin > 0 else "↺"
-        [(row, col)] = [(r, line.index(f"{i}{arrow}")) for r, line in enumerate(lines[:-1])
-                        if f"{i}{arrow}" in line]
+        [(row, col)] = [
+            (r, line.index(f"{i}{arrow}"))
+            for r, line in enumerate(lines[:-1])
+            if f"{i}{arrow}" in line
+        ]
         x_page, y_page = row_b - row, (col_b - col) / 2.0  # up: +x_B, left: +y_B
         drawn = math.degrees(math.atan2(y_page, x_page))
         error = (drawn - angle + 180.0) % 360.0 - 180.0

@@ -4,10 +4,15 @@ import numpy as np
 import pytest
 
 from quad_drake import QuadrotorParams, QuadrotorPlant
-from quad_drake.analysis import (controllability_rank, format_matrix,
-                                 format_open_loop_spectrum, integrator_chains,
-                                 jordan_blocks_at_zero, linearize_plant_at_hover,
-                                 thrust_torque_input_matrix)
+from quad_drake.analysis import (
+    controllability_rank,
+    format_matrix,
+    format_open_loop_spectrum,
+    integrator_chains,
+    jordan_blocks_at_zero,
+    linearize_plant_at_hover,
+    thrust_torque_input_matrix,
+)
 
 P = QuadrotorParams()
 
@@ -16,8 +21,8 @@ def analytic_AB(p):
     """equations.md §1.6 in the plant's state order."""
     A = np.zeros((12, 12))
     A[0:6, 6:12] = np.eye(6)
-    A[6, 4] = p.gravity    # xdd = +g pitch
-    A[7, 3] = -p.gravity   # ydd = -g roll
+    A[6, 4] = p.gravity  # xdd = +g pitch
+    A[7, 3] = -p.gravity  # ydd = -g roll
     B_U = np.zeros((12, 4))
     B_U[8, 0] = 1 / p.mass
     B_U[9, 1] = p.arm_length / p.Ixx
@@ -97,8 +102,11 @@ def test_open_loop_spectrum_is_the_hover_integrator_chains():
     lin = linearize_plant_at_hover(QuadrotorParams())
     # At hover x is reached from pitch rate through pitch and x velocity (g), y from roll rate.
     assert integrator_chains(lin.A, lin.state_names) == [
-        ["rolldot", "roll", "ydot", "y"], ["pitchdot", "pitch", "xdot", "x"],
-        ["zdot", "z"], ["yawdot", "yaw"]]
+        ["rolldot", "roll", "ydot", "y"],
+        ["pitchdot", "pitch", "xdot", "x"],
+        ["zdot", "z"],
+        ["yawdot", "yaw"],
+    ]
     text = format_open_loop_spectrum(lin)
     assert "all 12 eigenvalues are 0" in text and "4, 4, 2, 2" in text
     assert "nan" not in text and "inf" not in text
@@ -109,16 +117,26 @@ def test_cli_linearize_json(tmp_path):
     import json
     import subprocess
     import sys
-    out = subprocess.run([sys.executable, "-m", "quad_drake.cli", "linearize", "--json"],
-                         capture_output=True, text=True, check=True, cwd=tmp_path).stdout
+
+    out = subprocess.run(
+        [sys.executable, "-m", "quad_drake.cli", "linearize", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tmp_path,
+    ).stdout
     data = json.loads(out)
     assert data["jordan_blocks_at_zero"] == [4, 4, 2, 2] and data["controllability_rank"] == 12
     A = np.array(data["A"])
     g = QuadrotorParams().gravity
     assert A[data["states"].index("xdot"), data["states"].index("pitch")] == pytest.approx(g)
-    out = subprocess.run([sys.executable, "-m", "quad_drake.cli", "linearize", "--closed-loop",
-                          "--json"], capture_output=True, text=True, check=True,
-                         cwd=tmp_path).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "quad_drake.cli", "linearize", "--closed-loop", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tmp_path,
+    ).stdout
     closed = json.loads(out)
     assert closed["stable"] and len(closed["modes"]) == len(closed["states"]) == 18
     assert all(m["real"] < 0 for m in closed["modes"])
@@ -133,9 +151,22 @@ def test_peer_closed_loop_spectrum_is_the_lqr_design():
     import sys
 
     from quad_drake.controller.lqr import LqrConfig, design_lqr
-    out = subprocess.run([sys.executable, "-m", "quad_drake.cli", "linearize", "--closed-loop",
-                          "--controller", "lqr", "--json"], capture_output=True, text=True,
-                         check=True).stdout
+
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "quad_drake.cli",
+            "linearize",
+            "--closed-loop",
+            "--controller",
+            "lqr",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     data = json.loads(out)
     assert data["controller"] == "lqr" and data["stable"]
     assert data["states"][12:] == ["chi_x", "chi_y", "chi_z"]

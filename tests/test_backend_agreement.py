@@ -17,47 +17,65 @@ import itertools
 import numpy as np
 import pytest
 from pydrake.systems.analysis import SimulatorConfig
+from scenario_texts import HOP
 
 from quad_drake import mission
 from quad_drake.batched import fly_batch
 from quad_drake.controller import BacksteppingGains
 from quad_drake.controller.geometric import GeometricConfig
 from quad_drake.controller.lqr import LqrConfig
-from quad_drake.disturbances import (GustConfig, MotorConfig, PushConfig, SensorNoiseConfig,
-                                     WindConfig)
+from quad_drake.disturbances import (
+    GustConfig,
+    MotorConfig,
+    PushConfig,
+    SensorNoiseConfig,
+    WindConfig,
+)
 from quad_drake.disturbances.config import ModelErrorConfig
 from quad_drake.scenario import DisturbanceConfig, load_scenario
-from scenario_texts import HOP
 
-FIXED_STEP = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False,
-                             max_step_size=0.005)
+FIXED_STEP = SimulatorConfig(
+    integration_scheme="runge_kutta3", use_error_control=False, max_step_size=0.005
+)
 
 CONTROLLERS = {
     "backstepping": {},
     "backstepping_filter": {"controller": BacksteppingGains(attitude_derivatives="filter")},
-    "backstepping_zero_clip": {"controller": BacksteppingGains(attitude_derivatives="zero",
-                                                               mixer="clip",
-                                                               heading="reference")},
+    "backstepping_zero_clip": {
+        "controller": BacksteppingGains(
+            attitude_derivatives="zero", mixer="clip", heading="reference"
+        )
+    },
     "backstepping_paper": {"controller": BacksteppingGains(paper_faithful=True)},
     "lqr": {"controller_kind": "lqr"},
-    "lqr_no_integral_acceleration": {"controller_kind": "lqr", "lqr": LqrConfig(
-        integral_weight=0.0, feedforward="acceleration")},
+    "lqr_no_integral_acceleration": {
+        "controller_kind": "lqr",
+        "lqr": LqrConfig(integral_weight=0.0, feedforward="acceleration"),
+    },
     "geometric": {"controller_kind": "geometric"},
-    "geometric_lee_model": {"controller_kind": "geometric", "geometric": GeometricConfig(
-        ki=0.0, attitude_derivatives="model")},
+    "geometric_lee_model": {
+        "controller_kind": "geometric",
+        "geometric": GeometricConfig(ki=0.0, attitude_derivatives="model"),
+    },
 }
 # Flown with the disturbances that have a motor lag only (the last test).
-WITH_MOTORS = {"backstepping_rotor_loop": {"controller": BacksteppingGains(
-    rotor_speed_loop=True)}}
+WITH_MOTORS = {"backstepping_rotor_loop": {"controller": BacksteppingGains(rotor_speed_loop=True)}}
 DISTURBANCES = {
     "none": {},
-    "constant": {"disturbance": DisturbanceConfig(force=[0.3, -0.2, 0.1],
-                                                  torque=[1e-3, 0.0, -1e-3])},
-    "wind": {"wind": WindConfig(mean_velocity=[1.5, -0.5, 0.0], drag_coefficient=0.05,
-                                gusts=GustConfig(intensity=[0.8, 0.8, 0.4], seed=3))},
+    "constant": {
+        "disturbance": DisturbanceConfig(force=[0.3, -0.2, 0.1], torque=[1e-3, 0.0, -1e-3])
+    },
+    "wind": {
+        "wind": WindConfig(
+            mean_velocity=[1.5, -0.5, 0.0],
+            drag_coefficient=0.05,
+            gusts=GustConfig(intensity=[0.8, 0.8, 0.4], seed=3),
+        )
+    },
     "push": {"push": PushConfig(impulse=[0.2, 0.1, -0.05], time=1.0, duration=0.1)},
-    "sensor_noise": {"sensor_noise": SensorNoiseConfig(position_std=0.002, rate_std=0.01,
-                                                       period=0.01, seed=5)},
+    "sensor_noise": {
+        "sensor_noise": SensorNoiseConfig(position_std=0.002, rate_std=0.01, period=0.01, seed=5)
+    },
     "motor_lag": {"motor": MotorConfig(time_constant=0.03)},
     "model_error": {"model_error": ModelErrorConfig(mass=1.05, Ixx=0.95, Kf=1.02)},
 }
@@ -66,9 +84,11 @@ PLANTS = ("newton_euler", "paper")
 CASES = list(itertools.product(CONTROLLERS, DISTURBANCES, PLANTS))
 # The fast tier: every controller with every disturbance at once, every disturbance
 # with the default controller, and the paper plant once.
-FAST = {(c, "all", "newton_euler") for c in CONTROLLERS} | {
-    ("backstepping", d, "newton_euler") for d in DISTURBANCES} | {
-    ("lqr", "all", "paper")}
+FAST = (
+    {(c, "all", "newton_euler") for c in CONTROLLERS}
+    | {("backstepping", d, "newton_euler") for d in DISTURBANCES}
+    | {("lqr", "all", "paper")}
+)
 
 
 def _scenario(tmp_path, controller, disturbance, plant, backend):
@@ -86,15 +106,27 @@ def _scenario(tmp_path, controller, disturbance, plant, backend):
 def _check(logs, reference, what):
     assert logs.state.shape == reference.state.shape, what
     np.testing.assert_allclose(logs.state, reference.state, rtol=0, atol=1e-9, err_msg=what)
-    for name in ("rotor_speeds", "thrust_and_torques", "attitude_reference",
-                 "actual_rotor_speeds", "measured_state"):
+    for name in (
+        "rotor_speeds",
+        "thrust_and_torques",
+        "attitude_reference",
+        "actual_rotor_speeds",
+        "measured_state",
+    ):
         if getattr(reference, name) is not None:
-            np.testing.assert_allclose(getattr(logs, name), getattr(reference, name),
-                                       rtol=1e-9, atol=1e-9, err_msg=f"{what}: {name}")
+            np.testing.assert_allclose(
+                getattr(logs, name),
+                getattr(reference, name),
+                rtol=1e-9,
+                atol=1e-9,
+                err_msg=f"{what}: {name}",
+            )
 
 
-@pytest.mark.parametrize("controller, disturbance, plant", [
-    pytest.param(*case, marks=() if case in FAST else pytest.mark.slow) for case in CASES])
+@pytest.mark.parametrize(
+    "controller, disturbance, plant",
+    [pytest.param(*case, marks=() if case in FAST else pytest.mark.slow) for case in CASES],
+)
 def test_fused_and_batched_fly_the_modular_flight(tmp_path, controller, disturbance, plant):
     modular = mission.fly(_scenario(tmp_path, controller, disturbance, plant, "modular"))
     fused = mission.fly(_scenario(tmp_path, controller, disturbance, plant, "fused"))
@@ -106,11 +138,10 @@ def test_fused_and_batched_fly_the_modular_flight(tmp_path, controller, disturba
     _check(batched.result.logs, modular.logs, "batched")
 
 
-
-@pytest.mark.parametrize("disturbance", [
-    "all", pytest.param("motor_lag", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("disturbance", ["all", pytest.param("motor_lag", marks=pytest.mark.slow)])
 def test_the_rotor_speed_loop_flies_alike_on_every_backend(tmp_path, disturbance):
     # Only the cases with a lag: the rotor-speed loop reads the motors. The controller
     # models OS4's 0.1196 s lag, the plant's is 0.03 s (a model error).
-    test_fused_and_batched_fly_the_modular_flight(tmp_path, "backstepping_rotor_loop",
-                                                  disturbance, "newton_euler")
+    test_fused_and_batched_fly_the_modular_flight(
+        tmp_path, "backstepping_rotor_loop", disturbance, "newton_euler"
+    )

@@ -11,8 +11,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from campaign_runs import drawn_runs
+
 from quad_drake import mission
 from quad_drake.batched import fly_batch
 from quad_drake.campaign.runner import batches
@@ -24,9 +24,15 @@ from quad_drake.simulation import SimulationDiverged, SimulationStalled
 # Metric -> largest difference allowed between the batch and the solo flight. The
 # scenarios integrate at accuracy 1e-4 with RK3. Measured worst on the 50 missions of the
 # slow test: 3.6e-6 m (max error), 1.1e-6 m (clearance), 4.5e-5 deg, 2.0e-4 rad/s.
-TOLERANCES = {"max_position_error_m": 1e-4, "rms_position_error_m": 1e-4,
-              "final_position_error_m": 1e-4, "min_clearance_m": 1e-4, "max_tilt_deg": 1e-2,
-              "rotor_speed_max_rad_s": 1e-2, "rotor_speed_min_rad_s": 1e-2}
+TOLERANCES = {
+    "max_position_error_m": 1e-4,
+    "rms_position_error_m": 1e-4,
+    "final_position_error_m": 1e-4,
+    "min_clearance_m": 1e-4,
+    "max_tilt_deg": 1e-2,
+    "rotor_speed_max_rad_s": 1e-2,
+    "rotor_speed_min_rad_s": 1e-2,
+}
 
 
 def _drawn(count, first=0):
@@ -44,8 +50,11 @@ def _compare(batched, scenario):
     got = batched.result.metrics
     assert got["collision"] == alone.metrics["collision"]
     assert got["simulated_time_s"] == alone.metrics["simulated_time_s"]
-    return {key: abs(got[key] - alone.metrics[key]) for key in TOLERANCES
-            if alone.metrics[key] is not None}
+    return {
+        key: abs(got[key] - alone.metrics[key])
+        for key in TOLERANCES
+        if alone.metrics[key] is not None
+    }
 
 
 def _check(differences):
@@ -97,8 +106,9 @@ def test_a_stiff_mission_stalls_the_batch_and_every_mission_gets_its_own_verdict
 def test_missions_of_different_layouts_fly_in_one_call():
     """A filter-mode mission (4 more states), one without motor lag and a default one."""
     scenarios = _drawn(3, first=4)
-    scenarios[0].controller = dataclasses.replace(scenarios[0].controller,
-                                                  attitude_derivatives="filter")
+    scenarios[0].controller = dataclasses.replace(
+        scenarios[0].controller, attitude_derivatives="filter"
+    )
     scenarios[1].motor = dataclasses.replace(scenarios[1].motor, time_constant=0.0)
     outcomes = fly_batch(scenarios)
     _check([_compare(o, s) for o, s in zip(outcomes, scenarios)])
@@ -116,7 +126,7 @@ def test_campaign_batches_are_whole_and_skip_finished_ones():
     # A batch with one missing run flies whole (its finished rows are not rewritten).
     assert list(batches(10, 4, {0, 1, 2, 3, 4, 6, 7})) == [[4, 5, 6, 7], [8, 9]]
     assert list(batches(3, 1, {1})) == [[0], [2]]
-    first = next(batches(10 ** 12, 32, set()))  # lazy: a trillion runs start at once
+    first = next(batches(10**12, 32, set()))  # lazy: a trillion runs start at once
     assert first == list(range(32))
 
 
@@ -133,14 +143,16 @@ def test_a_batch_that_drake_stops_flies_each_unfinished_mission_alone(monkeypatc
         if len(calls) > 200:
             raise RuntimeError("Error control wants to select step smaller than minimum")
         return real(self, t, x, held)
+
     monkeypatch.setattr(BatchedQuadrotorLoops, "_derivatives", failing)
     outcomes = fly_batch(scenarios)
     monkeypatch.setattr(BatchedQuadrotorLoops, "_derivatives", real)
     for outcome, scenario in zip(outcomes, scenarios):
         alone = mission.fly(dataclasses.replace(scenario, backend="fused"))
         assert outcome.error is None, outcome.error
-        assert outcome.result.metrics["max_position_error_m"] == \
-            alone.metrics["max_position_error_m"]  # flown alone: the same flight
+        assert (
+            outcome.result.metrics["max_position_error_m"] == alone.metrics["max_position_error_m"]
+        )  # flown alone: the same flight
 
 
 def test_the_batch_reference_is_drakes_piecewise_polynomial():
@@ -157,17 +169,24 @@ def test_the_batch_reference_is_drakes_piecewise_polynomial():
     rng = np.random.default_rng(3)
     times = np.cumsum(rng.uniform(0.5, 2.0, 5)) - 0.5
     trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-        times, rng.normal(size=(3, 5)), np.zeros(3), np.zeros(3))
+        times, rng.normal(size=(3, 5)), np.zeros(3), np.zeros(3)
+    )
     jerk = _jerk_and_snap(trajectory)
     breaks, coefficients = _coefficients(trajectory)
     evaluate = bind(reference_derivatives, "numba")
     out = np.empty((5, 3))
     for t in [times[0] - 1.0, *times, *(0.5 * (times[1:] + times[:-1])), times[-1] + 1.0]:
         evaluate(breaks, coefficients, 0, len(breaks) - 1, t, 5, out)
-        expected = [trajectory.value(t), trajectory.EvalDerivative(t, 1),
-                    trajectory.EvalDerivative(t, 2), jerk.value(t), jerk.EvalDerivative(t, 1)]
-        np.testing.assert_allclose(out, np.hstack(expected).T, rtol=1e-12, atol=1e-12,
-                                   err_msg=f"t = {t}")
+        expected = [
+            trajectory.value(t),
+            trajectory.EvalDerivative(t, 1),
+            trajectory.EvalDerivative(t, 2),
+            jerk.value(t),
+            jerk.EvalDerivative(t, 1),
+        ]
+        np.testing.assert_allclose(
+            out, np.hstack(expected).T, rtol=1e-12, atol=1e-12, err_msg=f"t = {t}"
+        )
 
 
 def test_quaternion_missions_fly_together_as_each_alone():
@@ -181,4 +200,5 @@ def test_quaternion_missions_fly_together_as_each_alone():
     for o, s in zip(outcomes, scenarios):
         euler = mission.fly(dataclasses.replace(s, backend="fused", plant_model="newton_euler"))
         assert o.result.metrics["max_position_error_m"] == pytest.approx(
-            euler.metrics["max_position_error_m"], abs=1e-3)
+            euler.metrics["max_position_error_m"], abs=1e-3
+        )

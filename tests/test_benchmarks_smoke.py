@@ -25,16 +25,26 @@ def test_flight_seconds_counts_what_was_simulated():
     bench = load_bench()
     finished = {"outcome": "failed", "final_error_m": 0.2, "failure_reason": "not converged"}
     assert bench.flight_seconds(finished, 24.5) == 24.5
-    diverged = {"outcome": "failed", "final_error_m": None,
-                "failure_reason": "diverged: t = 3.2500 s: the vehicle left the map"}
+    diverged = {
+        "outcome": "failed",
+        "final_error_m": None,
+        "failure_reason": "diverged: t = 3.2500 s: the vehicle left the map",
+    }
     assert bench.flight_seconds(diverged, 24.5) == 3.25
-    failed = {"outcome": "failed", "final_error_m": None,
-              "failure_reason": "simulation error: failed at t = 1.5e+01 s (runge_kutta3, "
-                                "accuracy 0.0001): step size"}
+    failed = {
+        "outcome": "failed",
+        "final_error_m": None,
+        "failure_reason": "simulation error: failed at t = 1.5e+01 s (runge_kutta3, "
+        "accuracy 0.0001): step size",
+    }
     assert bench.flight_seconds(failed, 24.5) == 15.0
     for outcome in ("no_path", "invalid_config"):
-        assert bench.flight_seconds({"outcome": outcome, "final_error_m": None,
-                                     "failure_reason": outcome}, 24.5) == 0.0
+        assert (
+            bench.flight_seconds(
+                {"outcome": outcome, "final_error_m": None, "failure_reason": outcome}, 24.5
+            )
+            == 0.0
+        )
     # A recorded simulated time wins over the plan.
     assert bench.flight_seconds({**finished, "simulated_time_s": "7.5"}, 24.5) == 7.5
 
@@ -63,9 +73,14 @@ def test_quick_run_measures_every_backend(tmp_path):
     from quad_drake.mission import fly
 
     out = tmp_path / "bench.json"
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--no-peers", "--json",
-                           str(out)], cwd=tmp_path, env=dict(os.environ, MPLBACKEND="Agg"),
-                          capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--quick", "--no-peers", "--json", str(out)],
+        cwd=tmp_path,
+        env=dict(os.environ, MPLBACKEND="Agg"),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert proc.returncode == 0, proc.stderr
     result = json.loads(out.read_text())
     campaign = result["current"]["campaign"]
@@ -76,8 +91,11 @@ def test_quick_run_measures_every_backend(tmp_path):
         assert e["missions"] == 2 and e["workers"] == 1
         assert e["vehicle_seconds"] == pytest.approx(math.fsum(e["flight_seconds"]))
         # Its table row: missions per minute and vehicle-seconds per wall second.
-        row = next(line for line in proc.stdout.splitlines()
-                   if line.startswith(f"| this revision | {e['backend']} | 1 |"))
+        row = next(
+            line
+            for line in proc.stdout.splitlines()
+            if line.startswith(f"| this revision | {e['backend']} | 1 |")
+        )
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert float(cells[5]) == pytest.approx(120 / e["wall"], abs=0.05)
         assert float(cells[7]) == pytest.approx(e["vehicle_seconds"] / e["wall"], abs=0.05)

@@ -8,8 +8,8 @@ not flown.
 import json
 
 import pytest
-
 from scenario_texts import ONE_TRUNK
+
 from quad_drake.campaign import load_campaign, run_seed
 from quad_drake.campaign.draw import draw_scenario
 from quad_drake.campaign.results import read_rows
@@ -47,12 +47,26 @@ def test_invalid_draws_are_counted_apart_and_left_out_of_the_success_rate(tmp_pa
     (tmp_path / "tiny.yaml").write_text(TINY)
     (tmp_path / "c.yaml").write_text(CAMPAIGN)
     campaign = load_campaign(tmp_path / "c.yaml")
-    expected = [_expected_outcome(draw_scenario(campaign.config, campaign.scenario,
-                                                run_seed(0, i))) for i in range(8)]
+    expected = [
+        _expected_outcome(draw_scenario(campaign.config, campaign.scenario, run_seed(0, i)))
+        for i in range(8)
+    ]
     assert {"ok", "failed", "invalid_config"} <= set(expected)  # the test covers each
     out = tmp_path / "out"
-    assert main(["campaign", str(tmp_path / "c.yaml"), "--workers", "1", "--no-progress",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "campaign",
+                str(tmp_path / "c.yaml"),
+                "--workers",
+                "1",
+                "--no-progress",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
 
     rows = [r for _, r in sorted(read_rows(out / "runs.csv").items())]
@@ -71,7 +85,8 @@ def test_invalid_draws_are_counted_apart_and_left_out_of_the_success_rate(tmp_pa
     assert (summary["flown"], summary["successes"]) == (ok + failed, ok)
     assert summary["success_rate"] == ok / (ok + failed)
     assert summary["success_rate_wilson_95"] == pytest.approx(
-        list(wilson_interval(ok, ok + failed)))
+        list(wilson_interval(ok, ok + failed))
+    )
     assert summary["failure_reasons"] == {"tilt limit": failed}
     assert "flown" in summary["success_rate_definition"]
     assert "invalid_config" in summary["success_rate_definition"]
@@ -84,26 +99,39 @@ def test_invalid_draws_are_counted_apart_and_left_out_of_the_success_rate(tmp_pa
 
 def _row(run, outcome, reason="", final=0.001):
     flown = outcome in ("ok", "failed")
-    return dict(run=run, seed=100 + run, outcome=outcome, success=outcome == "ok",
-                collision=False if flown else None, min_clearance_m=0.2 if flown else None,
-                max_error_m=0.01 if flown else None, final_error_m=final if flown else None,
-                max_tilt_deg=5.0 if flown else None, saturation_time_s=0.0 if flown else None,
-                wall_time_s=1.0, failure_reason=reason)
+    return dict(
+        run=run,
+        seed=100 + run,
+        outcome=outcome,
+        success=outcome == "ok",
+        collision=False if flown else None,
+        min_clearance_m=0.2 if flown else None,
+        max_error_m=0.01 if flown else None,
+        final_error_m=final if flown else None,
+        max_tilt_deg=5.0 if flown else None,
+        saturation_time_s=0.0 if flown else None,
+        wall_time_s=1.0,
+        failure_reason=reason,
+    )
 
 
 def test_summary_of_hand_made_rows_separates_the_four_outcomes():
-    rows = ([_row(i, "ok") for i in range(6)]
-            + [_row(6, "failed", "not converged (3 cm)", final=0.03),
-               _row(7, "no_path", "no_path"),
-               _row(8, "invalid_config", "invalid scenario: vehicle: mass = -1.0"),
-               _row(9, "invalid_config", "invalid scenario: start (3, 1, 1) is inside")])
+    rows = [_row(i, "ok") for i in range(6)] + [
+        _row(6, "failed", "not converged (3 cm)", final=0.03),
+        _row(7, "no_path", "no_path"),
+        _row(8, "invalid_config", "invalid scenario: vehicle: mass = -1.0"),
+        _row(9, "invalid_config", "invalid scenario: start (3, 1, 1) is inside"),
+    ]
     s = summarize(rows)
     # 10 runs: 1 without a path and 2 invalid are not flown; 6 of the 7 flown succeed.
     assert (s["runs"], s["no_path"], s["invalid_config"], s["flown"]) == (10, 1, 2, 7)
     assert s["successes"] == 6 and s["success_rate"] == 6 / 7
     assert s["failure_reasons"] == {"not converged": 1, "no_path": 1}
-    assert s["first_invalid_config"] == {"run": 8, "seed": 108, "failure_reason":
-                                         "invalid scenario: vehicle: mass = -1.0"}
+    assert s["first_invalid_config"] == {
+        "run": 8,
+        "seed": 108,
+        "failure_reason": "invalid scenario: vehicle: mass = -1.0",
+    }
     assert s["worst_failure"]["run"] == 6
     assert s["metrics"]["final_error_m"]["n"] == 7
 

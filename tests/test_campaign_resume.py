@@ -8,8 +8,8 @@ row from the real run_batch, and no flight is needed.
 """
 
 import pytest
-
 import scenario_texts
+
 from quad_drake.campaign import load_campaign, run_campaign, run_seed, runner, summary
 from quad_drake.campaign.results import COLUMNS, read_rows
 from quad_drake.campaign.runner import CampaignInterrupted
@@ -25,15 +25,18 @@ FINISHED = {
 }
 
 
-@pytest.mark.parametrize("batch_size, batches", [
-    (1, [[1], [3], [4]]),  # one run a batch: exactly the missing runs fly
-    (4, [[0, 1, 2, 3], [4, 5]]),  # whole batches fly again, their finished rows are kept
-])
-def test_resume_flies_the_batches_of_the_missing_runs(tmp_path, monkeypatch, batch_size,
-                                                      batches):
+@pytest.mark.parametrize(
+    "batch_size, batches",
+    [
+        (1, [[1], [3], [4]]),  # one run a batch: exactly the missing runs fly
+        (4, [[0, 1, 2, 3], [4, 5]]),  # whole batches fly again, their finished rows are kept
+    ],
+)
+def test_resume_flies_the_batches_of_the_missing_runs(tmp_path, monkeypatch, batch_size, batches):
     (tmp_path / "wall.yaml").write_text(WALL)
-    (tmp_path / "c.yaml").write_text(f"scenario: wall.yaml\nruns: 6\nseed: 3\n"
-                                     f"batch_size: {batch_size}\n")
+    (tmp_path / "c.yaml").write_text(
+        f"scenario: wall.yaml\nruns: 6\nseed: 3\nbatch_size: {batch_size}\n"
+    )
     campaign = load_campaign(tmp_path / "c.yaml")
     out = tmp_path / "out"
     # The histograms are not what is checked here, and they cost more than the runs.
@@ -42,16 +45,19 @@ def test_resume_flies_the_batches_of_the_missing_runs(tmp_path, monkeypatch, bat
 
     def interrupt(spec, runs):
         raise KeyboardInterrupt
+
     monkeypatch.setattr(runner, "run_batch", interrupt)
     with pytest.raises(CampaignInterrupted):  # leaves the manifest that resuming checks
         run_campaign(campaign, out)
     # What the workers had finished: runs 0, 2, 5 in completion order (5 first).
-    (out / "runs.csv").write_text(",".join(COLUMNS) + "\n" + FINISHED[5] + FINISHED[0]
-                                  + FINISHED[2])
+    (out / "runs.csv").write_text(
+        ",".join(COLUMNS) + "\n" + FINISHED[5] + FINISHED[0] + FINISHED[2]
+    )
 
     def spy(spec, runs):
         flown.append(runs)
         return real_run_batch(spec, runs)
+
     monkeypatch.setattr(runner, "run_batch", spy)
     result = run_campaign(campaign, out, resume=True)
     assert flown == batches
@@ -64,5 +70,6 @@ def test_resume_flies_the_batches_of_the_missing_runs(tmp_path, monkeypatch, bat
         assert (row["seed"], row["failure_reason"]) == (run_seed(3, run), "no_path")
     assert [r["run"] for r in result.rows] == list(range(6))
     assert (out / "runs.csv").read_text().splitlines()[1:] == [
-        rows[i].rstrip("\n") for i in range(6)]  # rewritten in run order
+        rows[i].rstrip("\n") for i in range(6)
+    ]  # rewritten in run order
     assert (result.summary["runs"], result.summary["no_path"]) == (6, 3)

@@ -77,8 +77,10 @@ def reference_pairs(world, a, b, per_segment):
     minima, t_best, spacing = sampled_minima(world, a, b)
     cutoff = minima.min(axis=1, keepdims=True) if per_segment else minima.min()
     keep = minima - 0.5 * spacing[:, None] - 1e-12 <= cutoff
-    return {(k, o): refined_minimum(world, a[k], b[k], o, t_best[k, o])
-            for k, o in zip(*np.nonzero(keep))}
+    return {
+        (k, o): refined_minimum(world, a[k], b[k], o, t_best[k, o])
+        for k, o in zip(*np.nonzero(keep))
+    }
 
 
 def assert_minimum(got_value, got_pair, pairs, what):
@@ -86,20 +88,33 @@ def assert_minimum(got_value, got_pair, pairs, what):
     (or a pair within TIE of it)."""
     expected = min(pairs.values())
     assert got_value == pytest.approx(expected, abs=TIE), (
-        f"{what}: {got_value} m, expected {expected} m")
+        f"{what}: {got_value} m, expected {expected} m"
+    )
     ties = sorted(pair for pair, v in pairs.items() if v <= expected + TIE)
     assert got_pair in ties, f"{what}: minimum at {got_pair}, expected one of {ties}"
 
 
 # ---- worlds and paths ------------------------------------------------------------
 
+
 def forest(rng, n_trees, n_boxes):
     """Trees (campaign-like sizes) and boxes scattered over a 12 m x 12 m plot."""
-    trees = [Tree(x=float(rng.uniform(0, 12)), y=float(rng.uniform(0, 12)),
-                  radius=float(rng.uniform(0.15, 0.6)), height=float(rng.uniform(1.0, 9.0)))
-             for _ in range(n_trees)]
-    boxes = [Box(center=rng.uniform([0, 0, 0.3], [12, 12, 3]).tolist(),
-                 size=rng.uniform(0.3, 2.5, 3).tolist()) for _ in range(n_boxes)]
+    trees = [
+        Tree(
+            x=float(rng.uniform(0, 12)),
+            y=float(rng.uniform(0, 12)),
+            radius=float(rng.uniform(0.15, 0.6)),
+            height=float(rng.uniform(1.0, 9.0)),
+        )
+        for _ in range(n_trees)
+    ]
+    boxes = [
+        Box(
+            center=rng.uniform([0, 0, 0.3], [12, 12, 3]).tolist(),
+            size=rng.uniform(0.3, 2.5, 3).tolist(),
+        )
+        for _ in range(n_boxes)
+    ]
     return World(bounds=Bounds([-2, -2, 0], [14, 14, 10]), trees=trees, boxes=boxes).validate()
 
 
@@ -123,8 +138,10 @@ def tangent_segments(world, rng, offsets):
         if o < len(world.trees):  # horizontal chord at distance radius + d from the axis
             t = world.trees[o]
             phi = rng.uniform(0, 2 * np.pi)
-            normal, along = np.array([np.cos(phi), np.sin(phi), 0.0]), np.array(
-                [-np.sin(phi), np.cos(phi), 0.0])
+            normal, along = (
+                np.array([np.cos(phi), np.sin(phi), 0.0]),
+                np.array([-np.sin(phi), np.cos(phi), 0.0]),
+            )
             mid = np.array([t.x, t.y, 0.5 * t.height]) + (t.radius + d) * normal
         else:  # over a top edge of the box, parallel to it, diagonally offset by d
             bx = world.boxes[o - len(world.trees)]
@@ -134,8 +151,9 @@ def tangent_segments(world, rng, offsets):
             mid = c + [h[0], 0.0, h[2]] + d * normal
         length = rng.uniform(0.5, 2.0)
         shift = rng.uniform(-0.2, 0.2) * length  # the closest point is not the middle sample
-        segments.append((mid - (0.5 * length + shift) * along,
-                         mid + (0.5 * length - shift) * along))
+        segments.append(
+            (mid - (0.5 * length + shift) * along, mid + (0.5 * length - shift) * along)
+        )
     return np.array([s[0] for s in segments]), np.array([s[1] for s in segments])
 
 
@@ -158,8 +176,9 @@ def test_path_clearance_equals_the_brute_force_minimum(case, seed):
     got = world.path_clearance(path)
     pairs = reference_pairs(world, path[:-1], path[1:], per_segment=False)
     names = world.obstacle_names
-    assert_minimum(got.clearance, (got.segment_index, names.index(got.obstacle)), pairs,
-                   f"{case}, seed {seed}")
+    assert_minimum(
+        got.clearance, (got.segment_index, names.index(got.obstacle)), pairs, f"{case}, seed {seed}"
+    )
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -172,17 +191,22 @@ def test_near_touching_and_cutting_segments_equal_the_brute_force(seed):
     names = world.obstacle_names
     for k in range(len(a)):
         what = f"segment {k} (offset {offsets[k]} m)"
-        pairs = reference_pairs(world, a[k:k + 1], b[k:k + 1], per_segment=True)
+        pairs = reference_pairs(world, a[k : k + 1], b[k : k + 1], per_segment=True)
         assert_minimum(values[k], (0, names.index(obstacle_names[k])), pairs, what)
         path = world.path_clearance(np.array([a[k], b[k]]))
-        assert_minimum(path.clearance, (path.segment_index, names.index(path.obstacle)), pairs,
-                       f"path of {what}")
+        assert_minimum(
+            path.clearance,
+            (path.segment_index, names.index(path.obstacle)),
+            pairs,
+            f"path of {what}",
+        )
         expected = min(pairs.values())
         for threshold in (expected - 1e-9, expected + 1e-9, 0.0):
             if abs(expected - threshold) > TIE:
-                clear = world.segments_clear(a[k:k + 1], b[k:k + 1], threshold)
+                clear = world.segments_clear(a[k : k + 1], b[k : k + 1], threshold)
                 assert clear.tolist() == [expected >= threshold], (
-                    f"{what}: min {expected} m, threshold {threshold} m")
+                    f"{what}: min {expected} m, threshold {threshold} m"
+                )
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -195,14 +219,15 @@ def test_segment_clearances_and_decisions_equal_the_brute_force(seed):
     names = world.obstacle_names
     reference = np.empty(len(a))
     for k in range(len(a)):
-        pairs = reference_pairs(world, a[k:k + 1], b[k:k + 1], per_segment=True)
+        pairs = reference_pairs(world, a[k : k + 1], b[k : k + 1], per_segment=True)
         assert_minimum(values[k], (0, names.index(obstacle_names[k])), pairs, f"segment {k}")
         reference[k] = min(pairs.values())
     for threshold in (0.0, 0.4, 1.0):
         decided = np.abs(reference - threshold) > TIE
         clear = world.segments_clear(a, b, threshold)
-        np.testing.assert_array_equal(clear[decided], (reference >= threshold)[decided],
-                                      err_msg=f"threshold {threshold} m")
+        np.testing.assert_array_equal(
+            clear[decided], (reference >= threshold)[decided], err_msg=f"threshold {threshold} m"
+        )
 
 
 def test_ties_go_to_the_first_segment_and_obstacle():

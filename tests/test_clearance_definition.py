@@ -11,8 +11,8 @@ import json
 
 import numpy as np
 import pytest
-
 from scenario_texts import ONE_TRUNK
+
 from quad_drake import mission
 from quad_drake.cli import main
 from quad_drake.scenario import load_scenario
@@ -40,9 +40,14 @@ def _straight_line_logs(scenario, n=1001) -> TrackingLogs:
     state[:3] = np.linspace(scenario.start, scenario.goal, n).T
     reference = np.zeros((9, n))
     reference[:3] = state[:3]
-    return TrackingLogs(time=np.linspace(0.0, 10.0, n), state=state, reference=reference,
-                        rotor_speeds=np.full((4, n), scenario.vehicle.hover_rotor_speed()),
-                        thrust_and_torques=np.zeros((4, n)), attitude_reference=np.zeros((3, n)))
+    return TrackingLogs(
+        time=np.linspace(0.0, 10.0, n),
+        state=state,
+        reference=reference,
+        rotor_speeds=np.full((4, n), scenario.vehicle.hover_rotor_speed()),
+        thrust_and_torques=np.zeros((4, n)),
+        attitude_reference=np.zeros((3, n)),
+    )
 
 
 def test_plan_and_fly_report_the_same_clearance_of_the_same_straight_line(tiny, capsys):
@@ -58,7 +63,8 @@ def test_plan_and_fly_report_the_same_clearance_of_the_same_straight_line(tiny, 
     # fly's clearance of the flown path is a lower bound: the same distance less the most
     # the path can leave the chords between samples.
     assert metrics["min_clearance_m"] + metrics["clearance_chord_bound_m"] == pytest.approx(
-        BEYOND_RADIUS, abs=1e-12)
+        BEYOND_RADIUS, abs=1e-12
+    )
     assert 0 < metrics["clearance_chord_bound_m"] < 0.01
     assert metrics["clearance_definition"] == report["clearance_definition"]
     assert report["clearance_definition"].startswith("beyond the vehicle radius")

@@ -28,10 +28,15 @@ def _set(obj, path, value):
 
 
 WRONG = ([1.0, 2.0], 1.5, "x", None, True)
-CASES = [(path, wrong) for path, value in _leaves(Scenario()) for wrong in WRONG
-         if type(wrong) is not type(value) and not (
-             isinstance(value, (int, float)) and not isinstance(value, bool)
-             and type(wrong) is float)]
+CASES = [
+    (path, wrong)
+    for path, value in _leaves(Scenario())
+    for wrong in WRONG
+    if type(wrong) is not type(value)
+    and not (
+        isinstance(value, (int, float)) and not isinstance(value, bool) and type(wrong) is float
+    )
+]
 
 
 @pytest.mark.parametrize("path,wrong", CASES, ids=[f"{p}={w!r}" for p, w in CASES])

@@ -5,14 +5,20 @@ import math
 
 import numpy as np
 import pytest
+from sim_helpers import fly, quintic_move, step_reference
 
 from quad_drake import ConfigError, QuadrotorParams
 from quad_drake.analysis import label_modes, linearize_closed_loop_at_hover
-from quad_drake.controller import (AttitudeLoop, AttitudeReferenceSolver, BacksteppingGains,
-                                   IntegralBacksteppingController, PositionLoop, RotorMixer)
+from quad_drake.controller import (
+    AttitudeLoop,
+    AttitudeReferenceSolver,
+    BacksteppingGains,
+    IntegralBacksteppingController,
+    PositionLoop,
+    RotorMixer,
+)
 from quad_drake.controller.attitude_reference import solve_attitude_reference
 from quad_drake.controller.mixer import mix
-from sim_helpers import fly, quintic_move, step_reference
 
 P = QuadrotorParams()
 G = BacksteppingGains()
@@ -24,26 +30,36 @@ def char_poly_roots(c_a, c_b, lam):
     return np.sort_complex(np.roots([1, c_a + c_b, c_a * c_b + 1 + lam, lam * c_b]))
 
 
-@pytest.mark.parametrize("gains", [
-    BacksteppingGains(),
-    BacksteppingGains(c7=2.0, c8=4.5, lambda4=0.5, c5=4.0, c6=7.0, lambda3=2.0),
-    BacksteppingGains(paper_faithful=True),
-])
+@pytest.mark.parametrize(
+    "gains",
+    [
+        BacksteppingGains(),
+        BacksteppingGains(c7=2.0, c8=4.5, lambda4=0.5, c5=4.0, c6=7.0, lambda3=2.0),
+        BacksteppingGains(paper_faithful=True),
+    ],
+)
 def test_closed_loop_hover_eigenvalues(gains):
     lin = linearize_closed_loop_at_hover(P, gains)
     assert lin.A.shape == (18, 18), lin.state_names
     ev, labels = label_modes(lin)
     assert np.all(ev.real < 0), ev
     for channel, axis in (("z", "z"), ("yaw", "yaw")):
-        got = np.sort_complex(np.array([e for e, l in zip(ev, labels) if l.startswith(channel + " ")]))
-        np.testing.assert_allclose(got, char_poly_roots(*gains.channel(axis)), atol=1e-8,
-                                   err_msg=f"{channel} eigenvalues vs the §2.1 polynomial")
+        got = np.sort_complex(
+            np.array([e for e, l in zip(ev, labels) if l.startswith(channel + " ")])
+        )
+        np.testing.assert_allclose(
+            got,
+            char_poly_roots(*gains.channel(axis)),
+            atol=1e-8,
+            err_msg=f"{channel} eigenvalues vs the §2.1 polynomial",
+        )
 
 
 def test_g_rec_matches_reference_spectrum():
     """equations.md §6: G_rec gives max Re = -0.0399 and the x-y attitude pair -35.022."""
-    g_rec = BacksteppingGains(c7=3, c8=3, c9=3, c10=3, c11=3, c12=3,
-                              lambda4=1, lambda5=1, lambda6=1)
+    g_rec = BacksteppingGains(
+        c7=3, c8=3, c9=3, c10=3, c11=3, c12=3, lambda4=1, lambda5=1, lambda6=1
+    )
     ev = linearize_closed_loop_at_hover(P, g_rec).eigenvalues
     assert max(ev.real) == pytest.approx(-0.0399, abs=1e-4)
     assert min(ev.real) == pytest.approx(-35.022, abs=1e-3)
@@ -54,7 +70,12 @@ def test_scalar_conversion_and_feedthrough():
     assert ctrl.num_continuous_states() == 6
     ctrl.ToAutoDiffXd()
     ctrl.ToSymbolic()
-    for system in (PositionLoop(G), AttitudeReferenceSolver(P, G), AttitudeLoop(P, G), RotorMixer(P)):
+    for system in (
+        PositionLoop(G),
+        AttitudeReferenceSolver(P, G),
+        AttitudeLoop(P, G),
+        RotorMixer(P),
+    ):
         system.ToAutoDiffXd()
         system.ToSymbolic()
     pos = PositionLoop(G)
@@ -63,21 +84,22 @@ def test_scalar_conversion_and_feedthrough():
     # The anti-windup input feeds only the integrator: no algebraic loop with the mixer.
     assert not pos.HasDirectFeedthrough(pos.rotor_saturation_input_port.get_index(), out)
     att = AttitudeLoop(P, G)
-    assert not att.HasDirectFeedthrough(att.rotor_saturation_input_port.get_index(),
-                                        att.torques_output_port.get_index())
+    assert not att.HasDirectFeedthrough(
+        att.rotor_saturation_input_port.get_index(), att.torques_output_port.get_index()
+    )
 
 
 def test_mixer_inverts_eq10_and_flags_clipping():
     rng = np.random.default_rng(0)
     for _ in range(100):
         w = rng.uniform(50, 250, 4)
-        U = P.mixing_matrix() @ w ** 2
+        U = P.mixing_matrix() @ w**2
         w_back, clip = mix(U, P)
         np.testing.assert_allclose(w_back, w, rtol=1e-10)
         assert clip == 0.0
     w_back, clip = mix([20.0, 0, 0, 0], P)  # 20 N > 4 Kf w_max^2 = 8.46 N
     np.testing.assert_allclose(w_back, WMAX)
-    assert clip == pytest.approx(4 * (20.0 / (4 * P.Kf) - WMAX ** 2))
+    assert clip == pytest.approx(4 * (20.0 / (4 * P.Kf) - WMAX**2))
 
 
 def _independent_request(U, vehicle=P):
@@ -86,21 +108,24 @@ def _independent_request(U, vehicle=P):
 
 
 def test_clip_mixer_clips_each_rotor_and_sums_the_clipping():
-    lo, hi = WMIN ** 2, WMAX ** 2
+    lo, hi = WMIN**2, WMAX**2
     rng = np.random.default_rng(7)
     clipped_cases = 0
     for _ in range(500):
-        U = np.array([rng.uniform(0, 12), rng.uniform(-3, 3), rng.uniform(-3, 3),
-                      rng.uniform(-0.3, 0.3)])
+        U = np.array(
+            [rng.uniform(0, 12), rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-0.3, 0.3)]
+        )
         request = _independent_request(U)
         w, clip = mix(U, P, mode="clip")
-        np.testing.assert_allclose(w ** 2, np.clip(request, lo, hi), rtol=1e-9, atol=1e-6)
-        assert clip == pytest.approx(np.abs(request - np.clip(request, lo, hi)).sum(),
-                                     rel=1e-9, abs=1e-6)
+        np.testing.assert_allclose(w**2, np.clip(request, lo, hi), rtol=1e-9, atol=1e-6)
+        assert clip == pytest.approx(
+            np.abs(request - np.clip(request, lo, hi)).sum(), rel=1e-9, abs=1e-6
+        )
         clipped_cases += clip > 0
     assert 0 < clipped_cases < 500, clipped_cases  # both cases occur
-    with pytest.raises(ValueError,
-                       match="mixer mode = 'bogus': valid modes are desaturating, clip$"):
+    with pytest.raises(
+        ValueError, match="mixer mode = 'bogus': valid modes are desaturating, clip$"
+    ):
         mix([1.0, 0, 0, 0], P, mode="bogus")
 
 
@@ -111,14 +136,15 @@ P_IDLE = QuadrotorParams(min_rotor_speed=60.0).validate()
 
 @pytest.mark.parametrize("vehicle", [P, P_IDLE], ids=["os4", "idle_60"])
 def test_desaturating_mixer_gives_up_yaw_then_thrust_never_roll_pitch_direction(vehicle):
-    lo, hi = vehicle.min_rotor_speed ** 2, vehicle.max_rotor_speed ** 2
+    lo, hi = vehicle.min_rotor_speed**2, vehicle.max_rotor_speed**2
     rng = np.random.default_rng(1)
     M = vehicle.mixing_matrix()
     for _ in range(2000):
-        U = np.array([rng.uniform(0, 12), rng.uniform(-3, 3), rng.uniform(-3, 3),
-                      rng.uniform(-0.3, 0.3)])
+        U = np.array(
+            [rng.uniform(0, 12), rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-0.3, 0.3)]
+        )
         w, clip = mix(U, vehicle)
-        s = w ** 2
+        s = w**2
         assert np.all(s >= lo - 1e-6) and np.all(s <= hi + 1e-6), (U, w)
         request = _independent_request(U, vehicle)
         if np.all((request >= lo) & (request <= hi)):
@@ -151,6 +177,7 @@ def test_desaturating_mixer_gives_up_yaw_then_thrust_never_roll_pitch_direction(
 
 def test_acceleration_shortfall_is_zero_exactly_when_no_limit_acts():
     from quad_drake.controller.attitude_reference import acceleration_shortfall
+
     assert acceleration_shortfall([1.0, -0.5, 0.3], P, G) == 0.0
     tan_limit = math.tan(G.tilt_limit)
     # Horizontal demand beyond the tilt limit at g: the excess is what is removed.
@@ -158,7 +185,8 @@ def test_acceleration_shortfall_is_zero_exactly_when_no_limit_acts():
     assert shortfall == pytest.approx(P.gravity * tan_limit, rel=1e-12)
     # A fall faster than g - min_vertical_acceleration is clamped.
     assert acceleration_shortfall([0.0, 0.0, -P.gravity], P, G) == pytest.approx(
-        G.min_vertical_acceleration)
+        G.min_vertical_acceleration
+    )
 
 
 @pytest.mark.slow
@@ -170,8 +198,9 @@ def test_quintic_tracking_default_and_paper_faithful():
         results[name] = r["position_error"].max()
         assert WMIN <= r["rotor_speeds"].min() and r["rotor_speeds"].max() <= WMAX
     assert results["default"] < 0.005, f"max error {results['default'] * 100:.4f} cm >= 0.5 cm"
-    assert results["paper_faithful"] < 0.05, \
+    assert results["paper_faithful"] < 0.05, (
         f"paper-faithful max error {results['paper_faithful'] * 100:.3f} cm >= 5 cm"
+    )
     # The paper's position law has no acceleration feed-forward (docs/equations.md, Eq 14), so
     # it trails the quintic by about a centimetre (measured 1.28 cm; 0.06 cm with one).
     assert results["paper_faithful"] > 0.005, results
@@ -205,9 +234,12 @@ def test_integral_action_rejects_constant_force():
     x0[2] = 2.0
     force = [0.3, 0.0, 0.3, 0, 0, 0]
     with_i = fly(hold, x0=x0, disturbance=force)["position_error"][-1]
-    no_i = fly(hold, x0=x0, disturbance=force,
-               gains=BacksteppingGains(lambda4=0, lambda5=0, lambda6=0,
-                                       lambda1=0, lambda2=0, lambda3=0))["position_error"][-1]
+    no_i = fly(
+        hold,
+        x0=x0,
+        disturbance=force,
+        gains=BacksteppingGains(lambda4=0, lambda5=0, lambda6=0, lambda1=0, lambda2=0, lambda3=0),
+    )["position_error"][-1]
     assert with_i < 1e-3, f"steady-state error {with_i * 1000:.3f} mm with integral action"
     # Without it the error settles at F/(m K_P) with K_P = 1 + c c' (§2.1, lambda = 0).
     c, c_prime, _ = G.channel("x")
@@ -255,6 +287,7 @@ def test_flatness_feedforward_is_zero_where_the_solver_limits_act():
     """A reference falling faster than 0.8 g: the solver clamps g + Uz, so the
     unlimited flatness angles (and their pole at g + a_z = 0) must not be fed forward."""
     from quad_drake.controller import FlatnessFeedforward
+
     ff = FlatnessFeedforward(P, G)
     ctx = ff.CreateDefaultContext()
     # The angles are differentiated at the measured heading, like the solver's.
@@ -276,8 +309,12 @@ def test_flatness_feedforward_is_zero_where_the_solver_limits_act():
     h = 1e-6
     plus = solve_attitude_reference(a + h * j, 0.4, P, G)
     minus = solve_attitude_reference(a - h * j, 0.4, P, G)
-    np.testing.assert_allclose(out[:2], [(plus[1] - minus[1]) / (2 * h),
-                                         (plus[2] - minus[2]) / (2 * h)], rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        out[:2],
+        [(plus[1] - minus[1]) / (2 * h), (plus[2] - minus[2]) / (2 * h)],
+        rtol=1e-6,
+        atol=1e-9,
+    )
 
 
 @pytest.mark.slow
@@ -312,7 +349,9 @@ def test_descent_beyond_free_fall_recovers():
 def test_jerk_and_snap_are_zero_after_the_trajectory_ends():
     """Drake clamps a PiecewisePolynomial past its end; the loop must not feed the end jerk."""
     from pydrake.systems.framework import DiagramBuilder
+
     from quad_drake.simulation import add_tracking_loop
+
     traj = quintic_move([0, 0, 0], [25, 18, 10], 20.0, hold=1.0).slice(0, 1)  # no hold
     assert np.linalg.norm(traj.derivative(3).value(25.0)) > 0.1  # what Drake would hold
     builder = DiagramBuilder()
@@ -329,7 +368,14 @@ def test_jerk_and_snap_are_zero_after_the_trajectory_ends():
 
 
 def rotation(roll, pitch, yaw):
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    cr, sr, cp, sp, cy, sy = (
+        np.cos(roll),
+        np.sin(roll),
+        np.cos(pitch),
+        np.sin(pitch),
+        np.cos(yaw),
+        np.sin(yaw),
+    )
     Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
@@ -339,12 +385,16 @@ def rotation(roll, pitch, yaw):
 def test_attitude_reference_solver_random_commands():
     rng = np.random.default_rng(42)
     n = 4000
-    commands = np.concatenate([
-        rng.normal(scale=3.0, size=(n // 2, 3)),            # ordinary
-        rng.normal(scale=100.0, size=(n // 4, 3)),          # huge
-        np.column_stack([rng.normal(size=(n // 8, 2)), rng.uniform(-50, -9.806, n // 8)]),  # falling
-        np.tile([0.0, 0.0, -P.gravity], (n // 8, 1)),       # exactly zero thrust
-    ])
+    commands = np.concatenate(
+        [
+            rng.normal(scale=3.0, size=(n // 2, 3)),  # ordinary
+            rng.normal(scale=100.0, size=(n // 4, 3)),  # huge
+            np.column_stack(
+                [rng.normal(size=(n // 8, 2)), rng.uniform(-50, -9.806, n // 8)]
+            ),  # falling
+            np.tile([0.0, 0.0, -P.gravity], (n // 8, 1)),  # exactly zero thrust
+        ]
+    )
     yaws = rng.uniform(-np.pi, np.pi, len(commands))
     tilt = G.tilt_limit
     a_max = P.max_thrust() / P.mass
@@ -353,10 +403,13 @@ def test_attitude_reference_solver_random_commands():
         U1, roll, pitch = solve_attitude_reference(U, yaw, P, G)
         assert np.isfinite([U1, roll, pitch]).all(), (U, yaw)
         assert np.arccos(np.cos(roll) * np.cos(pitch)) <= tilt + 1e-12, (U, yaw)
-        assert 4 * P.Kf * WMIN ** 2 <= U1 <= P.max_thrust() * (1 + 1e-12)
+        assert 4 * P.Kf * WMIN**2 <= U1 <= P.max_thrust() * (1 + 1e-12)
         az = P.gravity + U[2]
-        if (az >= G.min_vertical_acceleration and np.hypot(U[0], U[1]) <= az * np.tan(tilt)
-                and np.linalg.norm([U[0], U[1], az]) <= a_max):
+        if (
+            az >= G.min_vertical_acceleration
+            and np.hypot(U[0], U[1]) <= az * np.tan(tilt)
+            and np.linalg.norm([U[0], U[1], az]) <= a_max
+        ):
             achieved = rotation(roll, pitch, yaw) @ [0, 0, U1 / P.mass] - [0, 0, P.gravity]
             np.testing.assert_allclose(achieved, U, atol=1e-9)
             exact += 1
@@ -404,9 +457,17 @@ def test_solver_thrust_direction_at_the_measured_heading(heading):
         assert angle > 10.0, angle
 
 
-@pytest.mark.parametrize("field,value", [("c1", 0.0), ("c9", -2.0), ("lambda2", float("nan")),
-                                         ("lambda5", -1.0), ("tilt_limit_deg", 95.0),
-                                         ("attitude_derivatives", "magic")])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("c1", 0.0),
+        ("c9", -2.0),
+        ("lambda2", float("nan")),
+        ("lambda5", -1.0),
+        ("tilt_limit_deg", 95.0),
+        ("attitude_derivatives", "magic"),
+    ],
+)
 def test_bad_gains_name_the_gain(field, value):
     with pytest.raises(ConfigError, match=field):
         BacksteppingGains(**{field: value}).validate()
@@ -438,20 +499,32 @@ def test_yaw_step_across_pi_turns_the_short_way():
     assert np.max(run["position_error"]) < 0.01
 
 
-@pytest.mark.parametrize("axis,channel,other", [
-    ("x", "x-pitch", "y-roll"), ("y", "y-roll", "x-pitch"),
-    ("pitch", "x-pitch", "y-roll"), ("roll", "y-roll", "x-pitch")])
+@pytest.mark.parametrize(
+    "axis,channel,other",
+    [
+        ("x", "x-pitch", "y-roll"),
+        ("y", "y-roll", "x-pitch"),
+        ("pitch", "x-pitch", "y-roll"),
+        ("roll", "y-roll", "x-pitch"),
+    ],
+)
 def test_each_gain_moves_only_its_own_channel(axis, channel, other):
     """Hover modes: changing the gains of one axis moves that channel's eigenvalues only
     (a law that used the x gains for y, or pitch's for roll, would move the other)."""
     index = {"roll": 1, "pitch": 2, "x": 5, "y": 6}[axis]
-    changed = BacksteppingGains(**{f"c{2 * index - 1}": 1.7 * G.channel(axis)[0],
-                                   f"lambda{index}": 0.6 * G.channel(axis)[2]})
+    changed = BacksteppingGains(
+        **{
+            f"c{2 * index - 1}": 1.7 * G.channel(axis)[0],
+            f"lambda{index}": 0.6 * G.channel(axis)[2],
+        }
+    )
 
     def spectrum(gains, name):
         ev, labels = label_modes(linearize_closed_loop_at_hover(P, gains))
-        return np.sort_complex(np.array([e for e, l in zip(ev, labels)
-                                         if l.startswith(name + " ")]))
+        return np.sort_complex(
+            np.array([e for e, l in zip(ev, labels) if l.startswith(name + " ")])
+        )
+
     assert np.max(np.abs(spectrum(changed, channel) - spectrum(G, channel))) > 0.05
     np.testing.assert_allclose(spectrum(changed, other), spectrum(G, other), atol=1e-9)
     # Roll and pitch (and x and y) are symmetric for the OS4 (Ixx = Iyy).
@@ -471,8 +544,9 @@ def test_command_filter_step_is_the_second_order_response(wn, zeta):
     builder = DiagramBuilder()
     step = np.array([0.2, -0.1, 0.7])
     source = builder.AddSystem(ConstantVectorSource(step))
-    filt = builder.AddSystem(CommandFilter(BacksteppingGains(filter_bandwidth=wn,
-                                                             filter_damping=zeta)))
+    filt = builder.AddSystem(
+        CommandFilter(BacksteppingGains(filter_bandwidth=wn, filter_damping=zeta))
+    )
     builder.Connect(source.get_output_port(), filt.attitude_reference_input_port)
     angles = LogVectorOutput(filt.attitude_reference_output_port, builder, 1e-3)
     rates = LogVectorOutput(filt.attitude_reference_derivatives_output_port, builder, 1e-3)
@@ -483,13 +557,14 @@ def test_command_filter_step_is_the_second_order_response(wn, zeta):
     context = simulator.get_context()
     t = angles.FindLog(context).sample_times()
     if zeta < 1:
-        wd = wn * math.sqrt(1 - zeta ** 2)
-        unit = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t)
-                                             + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
-        unit_rate = wn / math.sqrt(1 - zeta ** 2) * np.exp(-zeta * wn * t) * np.sin(wd * t)
+        wd = wn * math.sqrt(1 - zeta**2)
+        unit = 1 - np.exp(-zeta * wn * t) * (
+            np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t)
+        )
+        unit_rate = wn / math.sqrt(1 - zeta**2) * np.exp(-zeta * wn * t) * np.sin(wd * t)
     else:  # critical damping
         unit = 1 - np.exp(-wn * t) * (1 + wn * t)
-        unit_rate = wn ** 2 * t * np.exp(-wn * t)
+        unit_rate = wn**2 * t * np.exp(-wn * t)
     got, got_rates = angles.FindLog(context).data(), rates.FindLog(context).data()
     for k in (0, 1):
         np.testing.assert_allclose(got[k], step[k] * unit, atol=1e-6)
@@ -501,10 +576,11 @@ def test_solver_thrust_never_below_what_idling_rotors_give():
     """Rotors that cannot go below 120 rad/s give at least 4 Kf w_min^2 of thrust: a command
     for less (a fast descent) gets exactly that floor, level."""
     vehicle = QuadrotorParams(min_rotor_speed=120.0).validate()
-    floor = 4 * vehicle.Kf * vehicle.min_rotor_speed ** 2
+    floor = 4 * vehicle.Kf * vehicle.min_rotor_speed**2
     assert floor / vehicle.mass > G.min_vertical_acceleration  # the floor is what binds
-    U1, roll, pitch = solve_attitude_reference([0.0, 0.0, -vehicle.gravity + 0.5], 0.0,
-                                               vehicle, G)[:3]
+    U1, roll, pitch = solve_attitude_reference([0.0, 0.0, -vehicle.gravity + 0.5], 0.0, vehicle, G)[
+        :3
+    ]
     assert U1 == pytest.approx(floor, rel=1e-12) and roll == 0.0 and pitch == 0.0
     # Above the floor the thrust is the commanded one: m |(Ux, Uy, g + Uz)|.
     U1, _, _ = solve_attitude_reference([1.0, -0.5, 0.3], 0.0, vehicle, G)[:3]
@@ -538,11 +614,13 @@ def test_attitude_law_inverts_the_plants_rotational_dynamics(law, gyro):
         if law == "exact":
             base = _exact_base(state.tolist(), *nu, v)
 
-            def torques(omega_r):
+            def torques(omega_r, base=base, v=v):
                 return _exact_torques(base, omega_r, v, gyro)
         else:
-            def torques(omega_r):
+
+            def torques(omega_r, state=state, nu=nu, v=v):
                 return _small_angle_torques(state.tolist(), *nu, omega_r, v, gyro)
+
         U1 = vehicle.mass * vehicle.gravity
         omega_r = 0.0
         for _ in range(30):  # the gyroscopic fixed point, to convergence
@@ -550,8 +628,9 @@ def test_attitude_law_inverts_the_plants_rotational_dynamics(law, gyro):
             omega_r = w[0] - w[1] + w[2] - w[3]
         assert clip == 0.0, "the test must stay within the rotor limits"
         model = "newton_euler" if law == "exact" else "paper"
-        accelerations = quadrotor_derivatives(state.tolist(), w.tolist(), [0.0] * 6,
-                                              vehicle, model)[9:12]
+        accelerations = quadrotor_derivatives(
+            state.tolist(), w.tolist(), [0.0] * 6, vehicle, model
+        )[9:12]
         worst = max(worst, float(np.max(np.abs(np.array(accelerations) - nu))))
     assert worst < 1e-6, worst
 
@@ -577,8 +656,15 @@ def test_attitude_law_on_the_reference_flies_the_reference_accelerations(paper_f
         state = np.zeros(12)
         state[3:6], state[9:12] = reference, rates
         thrust = vehicle.mass * vehicle.gravity
-        U = attitude_law(state.tolist(), reference.tolist(), [*rates, *accelerations],
-                         [0.0, 0.0, 0.0], thrust, vehicle, gains)
+        U = attitude_law(
+            state.tolist(),
+            reference.tolist(),
+            [*rates, *accelerations],
+            [0.0, 0.0, 0.0],
+            thrust,
+            vehicle,
+            gains,
+        )
         w, clip = mix([thrust, *U], vehicle)
         assert clip == 0.0
         model = "paper" if paper_faithful else "newton_euler"
@@ -586,14 +672,18 @@ def test_attitude_law_on_the_reference_flies_the_reference_accelerations(paper_f
         worst = max(worst, float(np.max(np.abs(np.array(flown[9:12]) - accelerations))))
         # Without the compensation the law ignores the rotors' inertia: it then flies the
         # reference exactly on a plant without one, and not on the real plant.
-        U = attitude_law(state.tolist(), reference.tolist(), [*rates, *accelerations],
-                         [0.0, 0.0, 0.0], thrust, vehicle,
-                         BacksteppingGains(paper_faithful=paper_faithful,
-                                           gyro_compensation=False))
+        U = attitude_law(
+            state.tolist(),
+            reference.tolist(),
+            [*rates, *accelerations],
+            [0.0, 0.0, 0.0],
+            thrust,
+            vehicle,
+            BacksteppingGains(paper_faithful=paper_faithful, gyro_compensation=False),
+        )
         w, _ = mix([thrust, *U], vehicle)
         inertia_free = dataclasses.replace(vehicle, Jr=0.0)
-        flown = quadrotor_derivatives(state.tolist(), w.tolist(), [0.0] * 6, inertia_free,
-                                      model)
+        flown = quadrotor_derivatives(state.tolist(), w.tolist(), [0.0] * 6, inertia_free, model)
         np.testing.assert_allclose(flown[9:12], accelerations, atol=1e-9)
     assert worst < 1e-6, worst
 
@@ -609,19 +699,20 @@ def test_flatness_derivatives_are_the_time_derivatives_of_the_solvers_angles():
         yaw = float(rng.uniform(-math.pi, math.pi))
         t = float(rng.uniform(0.0, 1.0))
 
-        def acceleration(s, k=0):
-            powers = [[1, s, s * s, s ** 3], [0, 1, 2 * s, 3 * s * s], [0, 0, 2, 6 * s]][k]
+        def acceleration(s, k=0, c=c):
+            powers = [[1, s, s * s, s**3], [0, 1, 2 * s, 3 * s * s], [0, 0, 2, 6 * s]][k]
             return c @ np.array(powers, float)
 
-        def angles(s):
+        def angles(s, yaw=yaw):
             _, roll, pitch = solve_attitude_reference(acceleration(s).tolist(), yaw, P, G)[:3]
             return np.array([roll, pitch])
 
         rates_and_accelerations = flatness_attitude_derivatives(
-            acceleration(t), acceleration(t, 1), acceleration(t, 2), yaw, P.gravity)
+            acceleration(t), acceleration(t, 1), acceleration(t, 2), yaw, P.gravity
+        )
         h = 1e-4
         first = (angles(t + h) - angles(t - h)) / (2 * h)
-        second = (angles(t + h) - 2 * angles(t) + angles(t - h)) / h ** 2
+        second = (angles(t + h) - 2 * angles(t) + angles(t - h)) / h**2
         np.testing.assert_allclose(rates_and_accelerations[:2], first, atol=1e-7)
         np.testing.assert_allclose(rates_and_accelerations[2:], second, atol=1e-5)
 

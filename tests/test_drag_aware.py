@@ -35,9 +35,10 @@ def test_the_raw_estimate_is_the_force_that_is_not_thrust(target):
     rng = np.random.default_rng(1)
     roll, pitch, yaw = rng.uniform(-0.5, 0.5, 3)
     w = params.hover_rotor_speed() + rng.uniform(-20, 20, 4)
-    thrust = params.Kf * np.sum(w ** 2)
+    thrust = params.Kf * np.sum(w**2)
     # An independent rotation: Drake's RollPitchYaw is the plant's ZYX convention.
     from pydrake.math import RollPitchYaw
+
     R = RollPitchYaw(roll, pitch, yaw).ToRotationMatrix().matrix()
     force = np.array([0.7, -0.3, 0.2])  # N, world
     a = R[:, 2] * thrust / params.mass - np.array([0, 0, params.gravity]) + force / params.mass
@@ -51,8 +52,13 @@ def test_the_raw_estimate_is_the_force_that_is_not_thrust(target):
 def _hover(gains, **options):
     x0 = np.zeros(12)
     x0[2] = 2.0
-    return simulate_tracking(constant_reference([0.0, 0.0, 2.0], 6.0), duration=6.0,
-                             gains=gains, initial_state=x0, **options)
+    return simulate_tracking(
+        constant_reference([0.0, 0.0, 2.0], 6.0),
+        duration=6.0,
+        gains=gains,
+        initial_state=x0,
+        **options,
+    )
 
 
 def test_a_constant_push_is_estimated_as_force_over_mass_and_rejected_faster():
@@ -72,20 +78,28 @@ def test_a_constant_push_is_estimated_as_force_over_mass_and_rejected_faster():
     assert observed[t > 3.0].max() < 0.1 * plain[t > 3.0].max()
     # The estimate itself, at the end: the observer of a diagram run to 6 s.
     from pydrake.systems.framework import DiagramBuilder
-    from quad_drake.simulation import add_tracking_loop, simulate
+
+    from quad_drake.simulation import add_tracking_loop
+
     builder = DiagramBuilder()
-    loop = add_tracking_loop(builder, trajectory=constant_reference([0, 0, 2.0], 6.0),
-                             gains=OBSERVER, disturbance=disturbance)
+    loop = add_tracking_loop(
+        builder,
+        trajectory=constant_reference([0, 0, 2.0], 6.0),
+        gains=OBSERVER,
+        disturbance=disturbance,
+    )
     diagram = builder.Build()
     x0 = np.zeros(12)
     x0[2] = 2.0
     from pydrake.systems.analysis import Simulator
+
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     loop.plant.GetMyMutableContextFromRoot(context).SetContinuousState(x0)
     simulator.AdvanceTo(6.0)
     estimate = loop.observer.external_acceleration_output_port.Eval(
-        loop.observer.GetMyContextFromRoot(context))
+        loop.observer.GetMyContextFromRoot(context)
+    )
     np.testing.assert_allclose(estimate, force / params.mass, atol=1e-6)
 
 
@@ -106,24 +120,30 @@ def test_a_mass_error_shows_as_a_vertical_acceleration():
     np.testing.assert_allclose(rate / 20.0, [0, 0, params.gravity * (1 - 1.05)], atol=1e-12)
     # And the compensated reference carries it: a_d - a_ext.
     context.SetContinuousState([0.1, -0.2, 0.3])
-    np.testing.assert_allclose(observer.compensated_reference_output_port.Eval(context)[6:],
-                               [-0.1, 0.2, -0.3])
+    np.testing.assert_allclose(
+        observer.compensated_reference_output_port.Eval(context)[6:], [-0.1, 0.2, -0.3]
+    )
 
 
 def test_the_modular_and_fused_observers_fly_alike(tmp_path):
     scenario = load_scenario(bundled_scenario_path("paper_forest_motor_aware"))
     k = scenario.wind.drag_coefficient
-    scenario.wind = WindConfig(mean_velocity=[math.sqrt(0.5 / k), 0.0, 0.0],
-                               gusts=GustConfig(intensity=[0.3, 0.3, 0.15], seed=1))
+    scenario.wind = WindConfig(
+        mean_velocity=[math.sqrt(0.5 / k), 0.0, 0.0],
+        gusts=GustConfig(intensity=[0.3, 0.3, 0.15], seed=1),
+    )
     scenario.model_error = ModelErrorConfig(mass=1.03)
     logs = {}
     for backend in ("modular", "fused"):
         logs[backend] = simulate_tracking(
-            constant_reference([0.0, 0.0, 2.0], 1.0), duration=1.0,
-            gains=scenario.controller, initial_state=np.r_[0, 0, 2.0, np.zeros(9)],
+            constant_reference([0.0, 0.0, 2.0], 1.0),
+            duration=1.0,
+            gains=scenario.controller,
+            initial_state=np.r_[0, 0, 2.0, np.zeros(9)],
             disturbances=Disturbances(wind=scenario.wind, motor=scenario.motor),
             backend=backend,
-            plant_params=scenario.simulated_vehicle)
+            plant_params=scenario.simulated_vehicle,
+        )
     np.testing.assert_allclose(logs["fused"].state, logs["modular"].state, atol=1e-7)
 
 
@@ -134,16 +154,19 @@ def test_the_paper_mission_in_a_1_N_wind_with_gusts_is_drag_aware():
     scenario = load_scenario(bundled_scenario_path("paper_forest_motor_aware"))
     assert scenario.trajectory.average_speed == 3.0
     k = scenario.wind.drag_coefficient
-    scenario.wind = WindConfig(mean_velocity=[math.sqrt(1.0 / k), 0.0, 0.0],
-                               gusts=GustConfig(intensity=[0.3, 0.3, 0.15], seed=1))
+    scenario.wind = WindConfig(
+        mean_velocity=[math.sqrt(1.0 / k), 0.0, 0.0],
+        gusts=GustConfig(intensity=[0.3, 0.3, 0.15], seed=1),
+    )
     figures = {}
     for bandwidth in (0.0, scenario.controller.disturbance_observer_bandwidth):
-        scenario.controller = dataclasses.replace(scenario.controller,
-                                                  disturbance_observer_bandwidth=bandwidth)
+        scenario.controller = dataclasses.replace(
+            scenario.controller, disturbance_observer_bandwidth=bandwidth
+        )
         result = mission.fly(scenario)
         error, t = result.logs.position_error, result.logs.time
         assert not result.metrics["collision"]
-        figures[bandwidth] = (np.sqrt(np.mean(error ** 2)), error[t > 2.0].max())
+        figures[bandwidth] = (np.sqrt(np.mean(error**2)), error[t > 2.0].max())
     (rms_off, max_off), (rms_on, max_on) = figures[0.0], figures[20.0]
     assert rms_on < 0.25 * rms_off and max_on < 0.25 * max_off
     assert max_on < 0.01  # m

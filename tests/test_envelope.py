@@ -33,7 +33,8 @@ def _check(outcome, step, yaw):
     body_z_up = np.cos(s[3]) * np.cos(s[4])
     tilt = np.degrees(np.arccos(np.clip(body_z_up, -1, 1)))
     assert tilt.max() <= GAINS.tilt_limit_deg + TILT_SLACK_DEG, (
-        f"step {step} m, yaw {math.degrees(yaw):.1f} deg: tilt {tilt.max():.2f} deg")
+        f"step {step} m, yaw {math.degrees(yaw):.1f} deg: tilt {tilt.max():.2f} deg"
+    )
     error = np.linalg.norm(s[:3, -1] - target)
     yaw_error = abs(math.degrees(math.remainder(s[5, -1] - yaw, 2 * math.pi)))
     assert error < 0.01, f"step {step} m, yaw {math.degrees(yaw):.1f} deg: {100 * error:.3f} cm"
@@ -51,8 +52,13 @@ def combined_steps(draw):
 
 
 @pytest.mark.slow
-@settings(max_examples=12, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=12,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 @given(combined_steps())
 @example(((0.0, 1.0, 0.0), math.radians(30)))  # tilted past 130 deg and crashed
 @example(((0.5, 0.5, 0.0), math.radians(30)))  # crashed

@@ -18,9 +18,15 @@ from quad_drake.envelope import StepOutcome, envelope_rows
 
 LIMIT = 35.0  # deg, tilt limit the outcomes are judged against
 
-GOOD = StepOutcome(position_step=(1.0, 0.0, 0.0), yaw_step_deg=30.0, max_tilt_deg=LIMIT + 2.0,
-                   final_position_error_m=0.004, final_yaw_error_deg=0.3, failure=None,
-                   logs=None)
+GOOD = StepOutcome(
+    position_step=(1.0, 0.0, 0.0),
+    yaw_step_deg=30.0,
+    max_tilt_deg=LIMIT + 2.0,
+    final_position_error_m=0.004,
+    final_yaw_error_deg=0.3,
+    failure=None,
+    logs=None,
+)
 
 
 def test_a_converged_step_within_the_tilt_slack_holds():
@@ -28,13 +34,17 @@ def test_a_converged_step_within_the_tilt_slack_holds():
     assert dataclasses.replace(GOOD, max_tilt_deg=LIMIT + 3.0).holds(tilt_limit_deg=LIMIT)
 
 
-@pytest.mark.parametrize("change", [
-    {"final_yaw_error_deg": 1.5},     # heading 1.5 deg off, the rest converged
-    {"final_yaw_error_deg": 179.0},
-    {"final_position_error_m": 0.02},
-    {"max_tilt_deg": LIMIT + 3.5},
-    {"failure": "simulation diverged at t = 3.2 s"},
-], ids=["yaw", "yaw_reversed", "position", "tilt", "failure"])
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"final_yaw_error_deg": 1.5},  # heading 1.5 deg off, the rest converged
+        {"final_yaw_error_deg": 179.0},
+        {"final_position_error_m": 0.02},
+        {"max_tilt_deg": LIMIT + 3.5},
+        {"failure": "simulation diverged at t = 3.2 s"},
+    ],
+    ids=["yaw", "yaw_reversed", "position", "tilt", "failure"],
+)
 def test_one_criterion_missed_fails_the_step(change):
     assert not dataclasses.replace(GOOD, **change).holds(tilt_limit_deg=LIMIT)
 
@@ -56,18 +66,20 @@ def fake_step(position_step, yaw_step, **_):
     yaw_deg = math.degrees(yaw_step)
     down, along_y = position_step[2] < 0, position_step[1] > 0
     return StepOutcome(
-        position_step=tuple(position_step), yaw_step_deg=yaw_deg,
+        position_step=tuple(position_step),
+        yaw_step_deg=yaw_deg,
         max_tilt_deg=10.0 * size + (1.0 if along_y else 0.0),
         final_position_error_m=0.05 if size == 2.0 and down else 0.001 * size,
         final_yaw_error_deg=4.0 if yaw_deg == 90.0 and along_y else 0.1,
-        failure=None, logs=None)
+        failure=None,
+        logs=None,
+    )
 
 
 def test_a_row_holds_only_when_every_direction_holds(monkeypatch):
     monkeypatch.setattr(envelope, "fly_combined_step", fake_step)
     gains = BacksteppingGains(tilt_limit_deg=LIMIT)
-    rows = envelope_rows(gains, sizes=[1.0, 2.0], yaw_steps_deg=[0.0, 90.0],
-                         directions=DIRECTIONS)
+    rows = envelope_rows(gains, sizes=[1.0, 2.0], yaw_steps_deg=[0.0, 90.0], directions=DIRECTIONS)
     # Worked out from fake_step: (size, yaw) -> holds, max tilt, max errors.
     expected = [
         (1.0, 0.0, True, 11.0, 0.001, 0.1),
@@ -89,7 +101,12 @@ def test_a_failed_direction_is_counted_and_fails_the_row(monkeypatch):
         if position_step[0] > 0:
             out.failure = "simulation diverged at t = 1.0 s"
         return out
+
     monkeypatch.setattr(envelope, "fly_combined_step", one_diverges)
-    rows = envelope_rows(BacksteppingGains(tilt_limit_deg=LIMIT), sizes=[1.0],
-                         yaw_steps_deg=[0.0], directions=DIRECTIONS)
+    rows = envelope_rows(
+        BacksteppingGains(tilt_limit_deg=LIMIT),
+        sizes=[1.0],
+        yaw_steps_deg=[0.0],
+        directions=DIRECTIONS,
+    )
     assert [(r["holds"], r["failures"]) for r in rows] == [(False, 1)]

@@ -17,12 +17,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 from scipy.spatial.transform import Rotation
 from scipy.stats import chi2
+from sim_helpers import quintic_move
 
 from quad_drake.config import ConfigError
 from quad_drake.estimation import ErrorStateEkf, EstimatorConfig
 from quad_drake.sensors import ImuConfig, MocapConfig, Sensors
 from quad_drake.simulation import add_tracking_loop
-from sim_helpers import quintic_move
 
 START = np.array([0.0, 0.0, 1.0])
 BURN_IN = 2.0  # s: the filter's start from its initial covariance is not judged
@@ -36,22 +36,34 @@ def fly(duration, imu, mocap, estimator=None):
     hold), with the sensors and the EKF; returns the logs at every IMU tick."""
     estimator = estimator or EstimatorConfig(enabled=True)
     builder = DiagramBuilder()
-    loop = add_tracking_loop(builder, trajectory=quintic_move(START, [2, 1, 2], 3.0, duration),
-                             sensors=Sensors(imu, mocap), recording="periodic", log_period=0.1)
+    loop = add_tracking_loop(
+        builder,
+        trajectory=quintic_move(START, [2, 1, 2], 3.0, duration),
+        sensors=Sensors(imu, mocap),
+        recording="periodic",
+        log_period=0.1,
+    )
     x0 = np.concatenate([START, np.zeros(9)])
-    ekf = builder.AddNamedSystem("ekf", ErrorStateEkf(estimator, imu, mocap,
-                                                      loop.plant.params.gravity, x0))
+    ekf = builder.AddNamedSystem(
+        "ekf", ErrorStateEkf(estimator, imu, mocap, loop.plant.params.gravity, x0)
+    )
     builder.Connect(loop.imu.imu_output_port, ekf.imu_input_port)
     builder.Connect(loop.mocap.mocap_output_port, ekf.mocap_input_port)
-    ports = {"estimate": ekf.estimate_output_port, "time": ekf.estimate_time_output_port,
-             "P": ekf.covariance_output_port, "estimated_state": ekf.estimated_state_output_port,
-             "kinematics": loop.plant.kinematics_output_port,
-             "state": loop.plant.state_output_port}
+    ports = {
+        "estimate": ekf.estimate_output_port,
+        "time": ekf.estimate_time_output_port,
+        "P": ekf.covariance_output_port,
+        "estimated_state": ekf.estimated_state_output_port,
+        "kinematics": loop.plant.kinematics_output_port,
+        "state": loop.plant.state_output_port,
+    }
     loggers = {n: LogVectorOutput(p, builder, 1.0 / imu.rate) for n, p in ports.items()}
     diagram = builder.Build()
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-6,
-                                         max_step_size=0.01), simulator)
+    ApplySimulatorConfig(
+        SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-6, max_step_size=0.01),
+        simulator,
+    )
     context = simulator.get_mutable_context()
     loop.plant.SetFromEuler(loop.plant.GetMyMutableContextFromRoot(context), x0)
     simulator.AdvanceTo(duration)
@@ -76,13 +88,19 @@ def errors(logs):
     """The 9-dim error (position, velocity, attitude as a body-frame rotation vector) and
     its NEES against P's 9 x 9 block, at each logged estimate."""
     truth, est = logs["truth"], logs["estimate"]
-    R_true = Rotation.from_matrix(np.stack([truth[6:15, i].reshape(3, 3).T
-                                            for i in range(truth.shape[1])]))
+    R_true = Rotation.from_matrix(
+        np.stack([truth[6:15, i].reshape(3, 3).T for i in range(truth.shape[1])])
+    )
     R_est = Rotation.from_quat(np.stack([est[[7, 8, 9, 6], i] for i in range(est.shape[1])]))
-    e = np.vstack([truth[0:3] - est[0:3], truth[3:6] - est[3:6],
-                   (R_est.inv() * R_true).as_rotvec().T])
-    nees = np.array([e[:, i] @ np.linalg.solve(logs["P"][:, i].reshape(15, 15)[:9, :9],
-                                               e[:, i]) for i in range(e.shape[1])])
+    e = np.vstack(
+        [truth[0:3] - est[0:3], truth[3:6] - est[3:6], (R_est.inv() * R_true).as_rotvec().T]
+    )
+    nees = np.array(
+        [
+            e[:, i] @ np.linalg.solve(logs["P"][:, i].reshape(15, 15)[:9, :9], e[:, i])
+            for i in range(e.shape[1])
+        ]
+    )
     return e, nees
 
 
@@ -139,9 +157,11 @@ def test_estimated_state_is_the_plants_euler_view(flight):
 
 def test_biases_are_learned():
     accel_bias, gyro_bias = [0.15, -0.1, 0.2], [0.01, -0.02, 0.015]  # m/s^2, rad/s
-    logs = fly(8.0, ImuConfig(enabled=True, seed=5, accel_initial_bias=accel_bias,
-                              gyro_initial_bias=gyro_bias),
-               MocapConfig(enabled=True, seed=105))
+    logs = fly(
+        8.0,
+        ImuConfig(enabled=True, seed=5, accel_initial_bias=accel_bias, gyro_initial_bias=gyro_bias),
+        MocapConfig(enabled=True, seed=105),
+    )
     est = logs["estimate"][10:16, -1]
     sd = np.sqrt(logs["P"][:, -1].reshape(15, 15).diagonal()[9:15])
     true = logs["true_biases"]  # the biases have walked a little from their initial values
@@ -155,8 +175,11 @@ def test_biases_are_learned():
 
 def test_dropouts_and_latency_stay_consistent():
     duration = 10.0
-    logs = fly(duration, ImuConfig(enabled=True, seed=7),
-               MocapConfig(enabled=True, seed=107, dropout=0.2, latency=0.03))
+    logs = fly(
+        duration,
+        ImuConfig(enabled=True, seed=7),
+        MocapConfig(enabled=True, seed=107, dropout=0.2, latency=0.03),
+    )
     c = logs["counters"]
     fixes = duration * 100
     assert abs(c["lost"] - 0.2 * fixes) < 4 * math.sqrt(fixes * 0.2 * 0.8) + 4
@@ -172,8 +195,13 @@ def test_dropouts_and_latency_stay_consistent():
 def test_dead_reckoning_follows_the_plant():
     """Without mocap fixes (all lost) and with a perfect IMU the filter integrates the
     plant's motion: the second-order increments keep the drift to millimetres in 3 s."""
-    imu = ImuConfig(enabled=True, accel_noise_density=0.0, gyro_noise_density=0.0,
-                    accel_random_walk=0.0, gyro_random_walk=0.0)
+    imu = ImuConfig(
+        enabled=True,
+        accel_noise_density=0.0,
+        gyro_noise_density=0.0,
+        accel_random_walk=0.0,
+        gyro_random_walk=0.0,
+    )
     est = EstimatorConfig(enabled=True, position_std=1e-3, attitude_std=5e-3)
     logs = fly(3.0, imu, MocapConfig(enabled=True, dropout=0.999999), est)
     assert logs["counters"]["fused"] == 0
@@ -185,12 +213,21 @@ def test_dead_reckoning_follows_the_plant():
     assert np.max(np.abs(e[6:9])) < 4e-4
 
 
-@pytest.mark.parametrize("field, value", [
-    ("initial_position_std", 0.0), ("initial_velocity_std", -1.0),
-    ("initial_attitude_std", math.nan), ("initial_accel_bias_std", "x"),
-    ("initial_gyro_bias_std", math.inf), ("accel_noise_density", -1e-3),
-    ("gyro_random_walk", math.nan), ("position_std", -1.0), ("innovation_gate", -1.0),
-    ("enabled", 1)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("initial_position_std", 0.0),
+        ("initial_velocity_std", -1.0),
+        ("initial_attitude_std", math.nan),
+        ("initial_accel_bias_std", "x"),
+        ("initial_gyro_bias_std", math.inf),
+        ("accel_noise_density", -1e-3),
+        ("gyro_random_walk", math.nan),
+        ("position_std", -1.0),
+        ("innovation_gate", -1.0),
+        ("enabled", 1),
+    ],
+)
 def test_bad_config_names_the_field(field, value):
     with pytest.raises(ConfigError, match=field):
         EstimatorConfig(**{field: value}).validate()
@@ -198,7 +235,8 @@ def test_bad_config_names_the_field(field, value):
 
 def test_a_perfect_mocap_without_override_is_refused():
     with pytest.raises(ConfigError, match="position_std"):
-        ErrorStateEkf(EstimatorConfig(), ImuConfig(), MocapConfig(position_std=0.0), 9.81,
-                      np.zeros(12))
+        ErrorStateEkf(
+            EstimatorConfig(), ImuConfig(), MocapConfig(position_std=0.0), 9.81, np.zeros(12)
+        )
     with pytest.raises(ConfigError, match="initial_state"):
         ErrorStateEkf(EstimatorConfig(), ImuConfig(), MocapConfig(), 9.81, np.zeros(11))

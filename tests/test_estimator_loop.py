@@ -4,6 +4,7 @@ block, its wiring on the modular and fused backends, and what it costs in tracki
 import numpy as np
 import pytest
 from pydrake.systems.analysis import SimulatorConfig
+from scenario_texts import HOP
 
 from quad_drake import mission
 from quad_drake.config import ConfigError
@@ -11,10 +12,10 @@ from quad_drake.disturbances import SensorNoiseConfig
 from quad_drake.estimation import EstimatorConfig
 from quad_drake.scenario import load_scenario
 from quad_drake.sensors.config import ImuConfig, MocapConfig
-from scenario_texts import HOP
 
-FIXED_STEP = SimulatorConfig(integration_scheme="runge_kutta3", use_error_control=False,
-                             max_step_size=0.005)
+FIXED_STEP = SimulatorConfig(
+    integration_scheme="runge_kutta3", use_error_control=False, max_step_size=0.005
+)
 
 
 def _hop(tmp_path, backend="fused", feeds_controller=True, **extra):
@@ -36,7 +37,7 @@ def test_the_controller_flies_on_the_estimate(tmp_path):
         logs = result.logs
         assert logs.estimated_state is not None
         error = np.linalg.norm(logs.estimated_state[:3] - logs.state[:3], axis=0)
-        assert np.sqrt(np.mean(error ** 2)) < 1e-3  # m; the mocap alone: 1.7 mm RMS
+        assert np.sqrt(np.mean(error**2)) < 1e-3  # m; the mocap alone: 1.7 mm RMS
     # On the true state the hop is the ideal one; on the estimate it differs, slightly.
     difference = np.abs(on.logs.state[:3] - beside.logs.state[:3]).max()
     assert 1e-5 < difference < 5e-3
@@ -49,16 +50,21 @@ def test_modular_and_fused_fly_the_same_estimate(tmp_path):
     for backend in ("modular", "fused"):
         flights[backend] = mission.fly(_hop(tmp_path, backend, simulator=FIXED_STEP)).logs
     np.testing.assert_allclose(flights["fused"].state, flights["modular"].state, atol=1e-9)
-    np.testing.assert_allclose(flights["fused"].estimated_state,
-                               flights["modular"].estimated_state, atol=1e-9)
+    np.testing.assert_allclose(
+        flights["fused"].estimated_state, flights["modular"].estimated_state, atol=1e-9
+    )
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"imu": ImuConfig(enabled=False)}, "estimator.enabled = true needs imu.enabled"),
-    ({"mocap": MocapConfig(enabled=False)}, "needs imu.enabled and mocap.enabled"),
-    ({"sensor_noise": SensorNoiseConfig(position_std=0.01)}, "estimator.feeds_controller"),
-])
-def test_an_estimator_without_its_sensors_or_beside_sensor_noise_is_refused(tmp_path, change,
-                                                                          message):
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"imu": ImuConfig(enabled=False)}, "estimator.enabled = true needs imu.enabled"),
+        ({"mocap": MocapConfig(enabled=False)}, "needs imu.enabled and mocap.enabled"),
+        ({"sensor_noise": SensorNoiseConfig(position_std=0.01)}, "estimator.feeds_controller"),
+    ],
+)
+def test_an_estimator_without_its_sensors_or_beside_sensor_noise_is_refused(
+    tmp_path, change, message
+):
     with pytest.raises(ConfigError, match=message):
         _hop(tmp_path, **change)

@@ -48,7 +48,8 @@ def assert_legends_clear_of_the_axes(fig):
         box = legend.get_window_extent()
         for ax in fig.axes:
             assert not box.overlaps(ax.get_window_extent()), (
-                f"legend {box} overlaps the axes {ax.get_window_extent()}")
+                f"legend {box} overlaps the axes {ax.get_window_extent()}"
+            )
 
 
 def rotor_inputs():
@@ -62,20 +63,24 @@ def rotor_inputs():
 
 def test_rotor_speeds_are_deviations_from_hover_with_the_limits_in_view():
     params, hover, speeds, deviation, limits = rotor_inputs()
-    fig = drawn(figures.rotor_speed_figure(T, speeds, limits, params.hover_rotor_speed(),
-                                           PHASES))
+    fig = drawn(figures.rotor_speed_figure(T, speeds, limits, params.hover_rotor_speed(), PHASES))
     top, zoom = fig.axes
     low, high = limits[0] - hover, limits[1] - hover  # about -204 and +56 rad/s
     for ax in (top, zoom):
-        rotors = {line.get_label(): line for line in ax.get_lines()
-                  if line.get_label().startswith("rotor ")}
+        rotors = {
+            line.get_label(): line
+            for line in ax.get_lines()
+            if line.get_label().startswith("rotor ")
+        }
         for k in range(4):
-            np.testing.assert_allclose(rotors[f"rotor {k + 1}"].get_ydata(), deviation[k],
-                                       atol=1e-9)
+            np.testing.assert_allclose(
+                rotors[f"rotor {k + 1}"].get_ydata(), deviation[k], atol=1e-9
+            )
     y0, y1 = top.get_ylim()
     assert y0 < low and y1 > high, (top.get_ylim(), low, high)
-    drawn_limits = sorted(line.get_ydata()[0] for line in top.get_lines()
-                          if line.get_linestyle() == "-.")
+    drawn_limits = sorted(
+        line.get_ydata()[0] for line in top.get_lines() if line.get_linestyle() == "-."
+    )
     assert drawn_limits == pytest.approx([low, high])
     assert f"{hover:.1f} rad/s" in top.get_title()
     # The zoom shows the deviations large: they span most of its height.
@@ -90,18 +95,21 @@ def time_figures(phases):
     state[0] = np.minimum(t, 8.0)
     reference = np.zeros((9, t.size))
     _, _, speeds, _, limits = rotor_inputs()
-    return {"position": figures.position_figure(t, state, reference, phases),
-            "attitude": figures.attitude_figure(t, state, np.zeros((3, t.size)), phases),
-            "tracking error": figures.tracking_error_figure(t, state, reference, phases),
-            "rotors": figures.rotor_speed_figure(t, speeds, limits, 203.7, phases)}
+    return {
+        "position": figures.position_figure(t, state, reference, phases),
+        "attitude": figures.attitude_figure(t, state, np.zeros((3, t.size)), phases),
+        "tracking error": figures.tracking_error_figure(t, state, reference, phases),
+        "rotors": figures.rotor_speed_figure(t, speeds, limits, 203.7, phases),
+    }
 
 
 @pytest.mark.parametrize("name", ["position", "attitude", "tracking error", "rotors"])
 def test_arrival_and_hover_are_marked_on_every_panel(name):
     fig = drawn(time_figures(PHASES)[name])
     for ax in fig.axes:
-        vertical = [line.get_xdata()[0] for line in ax.get_lines()
-                    if len(set(line.get_xdata())) == 1]
+        vertical = [
+            line.get_xdata()[0] for line in ax.get_lines() if len(set(line.get_xdata())) == 1
+        ]
         assert sorted(vertical) == [4.0, 8.0], vertical  # the waypoint, the arrival
         spans = [data_x_range(ax, p) for p in ax.patches]
         assert [s for s in spans if s == pytest.approx((8.0, 10.0), abs=1e-6)], spans
@@ -120,21 +128,24 @@ def test_without_phases_nothing_is_marked():
 
 # ---- GCS regions in the top view --------------------------------------------------------
 
+
 def test_top_view_draws_each_region_as_its_xy_projection():
-    world = World(bounds=Bounds([0, 0, 0], [10, 6, 4]),
-                  trees=[Tree(x=5.0, y=3.0, radius=0.5, height=10.0)])
+    world = World(
+        bounds=Bounds([0, 0, 0], [10, 6, 4]), trees=[Tree(x=5.0, y=3.0, radius=0.5, height=10.0)]
+    )
     box = HPolyhedron.MakeBox([0.5, 1.0, 0.0], [3.0, 5.0, 2.0])
     # The simplex with vertices 0, (2, 0, 0), (0, 2, 0), (0, 0, 2), shifted by (6, 1, 1):
     # its top view is the triangle (6, 1), (8, 1), (6, 3).
     a = np.array([[-1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0], [1.0, 1.0, 1.0]])
     shift = np.array([6.0, 1.0, 1.0])
     simplex = HPolyhedron(a, np.array([0.0, 0.0, 0.0, 2.0]) + a @ shift)
-    top, _ = path_figures(world, raw_path=[[1, 2, 1], [7, 1.5, 1.5]],
-                          regions=[box, simplex])
+    top, _ = path_figures(world, raw_path=[[1, 2, 1], [7, 1.5, 1.5]], regions=[box, simplex])
     polygons = [p for p in top.axes[0].patches if isinstance(p, Polygon)]
     assert len(polygons) == 2
-    expected = [{(0.5, 1.0), (3.0, 1.0), (3.0, 5.0), (0.5, 5.0)},
-                {(6.0, 1.0), (8.0, 1.0), (6.0, 3.0)}]
+    expected = [
+        {(0.5, 1.0), (3.0, 1.0), (3.0, 5.0), (0.5, 5.0)},
+        {(6.0, 1.0), (8.0, 1.0), (6.0, 3.0)},
+    ]
     for polygon, corners in zip(polygons, expected):
         xy = polygon.get_xy()
         drawn_corners = {(round(x, 9) + 0.0, round(y, 9) + 0.0) for x, y in xy}
@@ -171,8 +182,9 @@ def test_flight_figures_mark_the_arrival_at_the_flight_time(tiny_gcs_flight):
     assert end - arrival == pytest.approx(1.5, abs=0.011)  # the scenario's hold_time
     for name in ("fig5", "fig6", "tracking_error", "rotor_speeds"):
         for ax in figs[name].axes:
-            vertical = {line.get_xdata()[0] for line in ax.get_lines()
-                        if len(set(line.get_xdata())) == 1}
+            vertical = {
+                line.get_xdata()[0] for line in ax.get_lines() if len(set(line.get_xdata())) == 1
+            }
             assert max(vertical) == pytest.approx(arrival, abs=1e-9), (name, vertical)
             spans = [data_x_range(ax, p) for p in ax.patches]
             assert [s for s in spans if s == pytest.approx((arrival, end), abs=1e-6)], spans
@@ -197,21 +209,34 @@ def test_gcs_top_view_holds_every_region_around_its_seed(tiny_gcs_flight):
 
 # ---- campaign histograms -----------------------------------------------------------------
 
+
 def campaign_row(run, success, max_error, final, reason=""):
     no_path = reason == "no_path"
     outcome = "ok" if success else ("no_path" if no_path else "failed")
-    return dict(run=run, seed=run, outcome=outcome, success=success, collision=None if no_path else False,
-                max_error_m=None if no_path else max_error, final_error_m=final,
-                min_clearance_m=None if no_path else 0.2 + 0.01 * run,
-                max_tilt_deg=None if no_path else 5.0 + run, saturation_time_s=0.0,
-                wall_time_s=1.0, failure_reason=reason)
+    return dict(
+        run=run,
+        seed=run,
+        outcome=outcome,
+        success=success,
+        collision=None if no_path else False,
+        max_error_m=None if no_path else max_error,
+        final_error_m=final,
+        min_clearance_m=None if no_path else 0.2 + 0.01 * run,
+        max_tilt_deg=None if no_path else 5.0 + run,
+        saturation_time_s=0.0,
+        wall_time_s=1.0,
+        failure_reason=reason,
+    )
 
 
-ROWS = [campaign_row(0, True, 0.010, 0.001), campaign_row(1, True, 0.011, 0.0012),
-        campaign_row(2, True, 0.012, 0.0011),
-        campaign_row(3, False, 0.050, 0.2, "not converged (20 cm)"),
-        campaign_row(4, False, 0.080, None, "diverged"),
-        campaign_row(5, False, None, None, "no_path")]
+ROWS = [
+    campaign_row(0, True, 0.010, 0.001),
+    campaign_row(1, True, 0.011, 0.0012),
+    campaign_row(2, True, 0.012, 0.0011),
+    campaign_row(3, False, 0.050, 0.2, "not converged (20 cm)"),
+    campaign_row(4, False, 0.080, None, "diverged"),
+    campaign_row(5, False, None, None, "no_path"),
+]
 
 
 def test_histograms_count_runs_in_integers_coloured_by_outcome():
@@ -222,8 +247,7 @@ def test_histograms_count_runs_in_integers_coloured_by_outcome():
         ticks = [t for t in ax.get_yticks() if y0 <= t <= y1]
         assert len(ticks) >= 2 and all(float(t).is_integer() for t in ticks), (key, ticks)
         successes, failures = ax.containers  # stacked: successes below, failures on top
-        for bars, outcome, success in ((successes, "success", True),
-                                       (failures, "failure", False)):
+        for bars, outcome, success in ((successes, "success", True), (failures, "failure", False)):
             expected = sum(1 for r in ROWS if r[key] is not None and r["success"] == success)
             heights = [p.get_height() for p in bars.patches]
             assert sum(heights) == expected, (key, outcome, heights)

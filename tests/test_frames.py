@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Variable
+from scenario_texts import HOP
 
 from quad_drake.config import ConfigError
 from quad_drake.laws import bind
@@ -22,7 +23,6 @@ from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.mixer import mix, squared_speeds
 from quad_drake.laws.rigid_body import rigid_body_derivatives, rotor_speed_sum, thrust_and_torques
 from quad_drake.params import QuadrotorParams
-from scenario_texts import HOP
 
 TARGETS = ("drake", "numba")
 OS4 = QuadrotorParams()
@@ -32,14 +32,16 @@ OS4 = QuadrotorParams()
 #: "+" turned by 30 deg (symmetric, if unusual).
 FRAMES = {
     "os4_plus": OS4,
-    "plus_renumbered": OS4.replace(rotor_angles=[90.0, 0.0, -90.0, 180.0],
-                                   rotor_spins=[-1, 1, -1, 1]),
-    "px4_quad_x": OS4.replace(rotor_angles=[-45.0, 135.0, 45.0, -135.0],
-                              rotor_spins=[-1, -1, 1, 1]),
-    "crazyflie_x": OS4.replace(rotor_angles=[-45.0, -135.0, 135.0, 45.0],
-                               rotor_spins=[-1, 1, -1, 1]),
-    "turned_30": OS4.replace(rotor_angles=[30.0, 120.0, 210.0, 300.0],
-                             rotor_spins=[1, -1, 1, -1]),
+    "plus_renumbered": OS4.replace(
+        rotor_angles=[90.0, 0.0, -90.0, 180.0], rotor_spins=[-1, 1, -1, 1]
+    ),
+    "px4_quad_x": OS4.replace(
+        rotor_angles=[-45.0, 135.0, 45.0, -135.0], rotor_spins=[-1, -1, 1, 1]
+    ),
+    "crazyflie_x": OS4.replace(
+        rotor_angles=[-45.0, -135.0, 135.0, 45.0], rotor_spins=[-1, 1, -1, 1]
+    ),
+    "turned_30": OS4.replace(rotor_angles=[30.0, 120.0, 210.0, 300.0], rotor_spins=[1, -1, 1, -1]),
 }
 
 
@@ -64,13 +66,17 @@ def as_U(p, thrust, torque):
 
 # ---- validation --------------------------------------------------------------------------
 
-@pytest.mark.parametrize("angles, spins, field", [
-    ([0.0, 90.0, 180.0, 260.0], [1, -1, 1, -1], "rotor_angles"),
-    ([0.0, 0.0, 180.0, 90.0], [1, -1, 1, -1], "rotor_angles"),
-    ([0.0, 120.0, 240.0, 300.0], [1, -1, 1, -1], "rotor_angles"),
-    ([45.0, 135.0, 225.0, 315.0], [1, 1, -1, -1], "rotor_spins"),
-    ([0.0, 180.0, 90.0, 270.0], [1, -1, 1, -1], "rotor_spins"),  # opposite rotors differ
-])
+
+@pytest.mark.parametrize(
+    "angles, spins, field",
+    [
+        ([0.0, 90.0, 180.0, 260.0], [1, -1, 1, -1], "rotor_angles"),
+        ([0.0, 0.0, 180.0, 90.0], [1, -1, 1, -1], "rotor_angles"),
+        ([0.0, 120.0, 240.0, 300.0], [1, -1, 1, -1], "rotor_angles"),
+        ([45.0, 135.0, 225.0, 315.0], [1, 1, -1, -1], "rotor_spins"),
+        ([0.0, 180.0, 90.0, 270.0], [1, -1, 1, -1], "rotor_spins"),  # opposite rotors differ
+    ],
+)
 def test_only_symmetric_quads_validate(angles, spins, field):
     with pytest.raises(ConfigError, match=rf"QuadrotorParams\.{field} = "):
         OS4.replace(rotor_angles=angles, rotor_spins=spins)
@@ -87,6 +93,7 @@ def test_every_numbering_of_a_symmetric_quad_validates():
 
 # ---- thrust and torques, their inverse ----------------------------------------------------
 
+
 @pytest.mark.parametrize("target", TARGETS)
 @pytest.mark.parametrize("frame", FRAMES)
 def test_thrust_and_torques_is_the_first_principles_wrench(frame, target):
@@ -95,10 +102,14 @@ def test_thrust_and_torques_is_the_first_principles_wrench(frame, target):
     law = bind(thrust_and_torques, target)
     for w in np.random.default_rng(2).uniform(0.0, p.max_rotor_speed, (50, 4)):
         expected = as_U(p, *body_wrench(p, w))
-        got = np.array(law(*(w ** 2), v))
+        got = np.array(law(*(w**2), v))
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
-    np.testing.assert_allclose(p.mixing_matrix(), np.column_stack(
-        [as_U(p, *body_wrench(p, e)) for e in np.eye(4)]), rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(
+        p.mixing_matrix(),
+        np.column_stack([as_U(p, *body_wrench(p, e)) for e in np.eye(4)]),
+        rtol=1e-12,
+        atol=1e-18,
+    )
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -109,14 +120,19 @@ def test_squared_speeds_inverts_the_mixing(frame, target):
     v = np.array(vehicle_vector(p))
     forward, inverse = bind(thrust_and_torques, target), bind(squared_speeds, target)
     rng = np.random.default_rng(3)
-    for s in rng.uniform(0.0, p.max_rotor_speed ** 2, (50, 4)):
-        np.testing.assert_allclose(inverse(*forward(*s, v), v), s, rtol=1e-12,
-                                   atol=1e-12 * p.max_rotor_speed ** 2)
+    for s in rng.uniform(0.0, p.max_rotor_speed**2, (50, 4)):
+        np.testing.assert_allclose(
+            inverse(*forward(*s, v), v), s, rtol=1e-12, atol=1e-12 * p.max_rotor_speed**2
+        )
     M = p.mixing_matrix()
     np.testing.assert_allclose(p.inverse_mixing_matrix(), np.linalg.inv(M), rtol=1e-12)
     # The rows of M are orthogonal: M M^T is diagonal, (4 Kf^2, 2 Kf^2, 2 Kf^2, 4 Km^2).
-    np.testing.assert_allclose(M @ M.T, np.diag([4 * p.Kf ** 2, 2 * p.Kf ** 2, 2 * p.Kf ** 2,
-                                                 4 * p.Km ** 2]), rtol=1e-12, atol=1e-24)
+    np.testing.assert_allclose(
+        M @ M.T,
+        np.diag([4 * p.Kf**2, 2 * p.Kf**2, 2 * p.Kf**2, 4 * p.Km**2]),
+        rtol=1e-12,
+        atol=1e-24,
+    )
 
 
 @pytest.mark.parametrize("frame", FRAMES)
@@ -157,8 +173,9 @@ def test_the_plant_rotates_by_the_first_principles_torque(frame):
 
 # ---- the mixer ---------------------------------------------------------------------------
 
+
 def _limits(p):
-    return p.min_rotor_speed ** 2, p.max_rotor_speed ** 2
+    return p.min_rotor_speed**2, p.max_rotor_speed**2
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -172,16 +189,21 @@ def test_mix_passes_a_reachable_request(frame, target):
         for clip in (True, False):
             *got, clipping = mixer(*U, v, clip)
             np.testing.assert_allclose(got, w, rtol=1e-11)
-            assert clipping < 1e-7 * p.max_rotor_speed ** 2
+            assert clipping < 1e-7 * p.max_rotor_speed**2
 
 
 def _saturating_requests(p, n=200, seed=6):
     """(U1, U2, U3, U4) far outside the rotors' reach in every channel."""
     rng = np.random.default_rng(seed)
     hover = p.mass * p.gravity
-    t_max = p.Kf * p.max_rotor_speed ** 2
-    return np.column_stack([rng.uniform(0.3, 1.8, n) * hover, rng.uniform(-4, 4, (n, 2)) * t_max,
-                            rng.uniform(-4, 4, n) * p.Km * p.max_rotor_speed ** 2])
+    t_max = p.Kf * p.max_rotor_speed**2
+    return np.column_stack(
+        [
+            rng.uniform(0.3, 1.8, n) * hover,
+            rng.uniform(-4, 4, (n, 2)) * t_max,
+            rng.uniform(-4, 4, n) * p.Km * p.max_rotor_speed**2,
+        ]
+    )
 
 
 def _check_desaturated(p, v, mixer, requests):
@@ -192,7 +214,7 @@ def _check_desaturated(p, v, mixer, requests):
     for U in requests:
         *w, clipping = mixer(*U, v, False)
         w = np.array(w)
-        assert np.all(w ** 2 >= lo - 1e-9 * hi) and np.all(w ** 2 <= hi * (1 + 1e-12))
+        assert np.all(w**2 >= lo - 1e-9 * hi) and np.all(w**2 <= hi * (1 + 1e-12))
         D = as_U(p, *body_wrench(p, w))
         scale = np.dot(D[1:3], U[1:3]) / np.dot(U[1:3], U[1:3])
         assert 0.0 < scale <= 1.0 + 1e-12
@@ -207,8 +229,7 @@ def test_desaturation_keeps_the_roll_pitch_direction(frame, target):
     """Out of reach, the delivered (tau_x, tau_y) is the requested one scaled by (0, 1]; the
     speeds stay within the limits; a request within reach in roll and pitch keeps them."""
     p = FRAMES[frame]
-    _check_desaturated(p, np.array(vehicle_vector(p)), bind(mix, target),
-                       _saturating_requests(p))
+    _check_desaturated(p, np.array(vehicle_vector(p)), bind(mix, target), _saturating_requests(p))
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -227,8 +248,12 @@ def test_desaturation_turns_with_the_frame(target):
             U_turned = (U[0], c * U[1] - s * U[2], s * U[1] + c * U[2], U[3])
             got = mixer(*U_turned, v_turned, False)
             # In squared speeds: near a zero speed the square root magnifies rounding.
-            np.testing.assert_allclose(np.square(got[:4]), np.square(expected[:4]), rtol=0,
-                                       atol=rtol * plus.max_rotor_speed ** 2)
+            np.testing.assert_allclose(
+                np.square(got[:4]),
+                np.square(expected[:4]),
+                rtol=0,
+                atol=rtol * plus.max_rotor_speed**2,
+            )
             assert got[4] == pytest.approx(expected[4], rel=rtol, abs=rtol * 1e5)
 
 
@@ -239,17 +264,23 @@ def test_mix_follows_the_rotor_numbering(target):
     base = FRAMES["px4_quad_x"]
     v_base = np.array(vehicle_vector(base))
     for order in itertools.permutations(range(4)):
-        p = base.replace(rotor_angles=[base.rotor_angles[i] for i in order],
-                         rotor_spins=[base.rotor_spins[i] for i in order])
+        p = base.replace(
+            rotor_angles=[base.rotor_angles[i] for i in order],
+            rotor_spins=[base.rotor_spins[i] for i in order],
+        )
         v = np.array(vehicle_vector(p))
         for U in _saturating_requests(base, 20, seed=8):
-            np.testing.assert_allclose(inverse(*U, v), np.array(inverse(*U, v_base))[list(order)],
-                                       rtol=1e-12)
+            np.testing.assert_allclose(
+                inverse(*U, v), np.array(inverse(*U, v_base))[list(order)], rtol=1e-12
+            )
             for clip in (True, False):
                 got, expected = mixer(*U, v, clip), mixer(*U, v_base, clip)
-                np.testing.assert_allclose(np.square(got[:4]),
-                                           np.square(expected[:4])[list(order)], rtol=0,
-                                           atol=1e-12 * base.max_rotor_speed ** 2)
+                np.testing.assert_allclose(
+                    np.square(got[:4]),
+                    np.square(expected[:4])[list(order)],
+                    rtol=0,
+                    atol=1e-12 * base.max_rotor_speed**2,
+                )
                 assert got[4] == pytest.approx(expected[4], rel=1e-9, abs=1e-6)
 
 
@@ -270,15 +301,18 @@ def test_desaturating_mix_is_the_plus_mixer_on_an_x_frame_turned():
         k = H / max(H, abs(P0), abs(R0))
         P, R = k * P0, k * R0
         c = min(max(c0, lo + (abs(P) + abs(R)) / 2), hi - (abs(P) + abs(R)) / 2)
-        Y = min(max(Y0, max(lo + abs(P) - c, c - hi + abs(R))),
-                min(hi - abs(P) - c, c - lo - abs(R)))
+        Y = min(
+            max(Y0, max(lo + abs(P) - c, c - hi + abs(R))), min(hi - abs(P) - c, c - lo - abs(R))
+        )
         # In the turned frame rotor 1 is at +x', 3 (front-left) at +y', 2 at -x', 4 at -y'.
         expected = np.clip([c + Y - P, c + Y + P, c - Y + R, c - Y - R], lo, hi)
-        np.testing.assert_allclose(np.square(bind(mix, "numba")(*U, v, False)[:4]), expected,
-                                   rtol=0, atol=1e-12 * hi)
+        np.testing.assert_allclose(
+            np.square(bind(mix, "numba")(*U, v, False)[:4]), expected, rtol=0, atol=1e-12 * hi
+        )
 
 
 # ---- scalar types -------------------------------------------------------------------------
+
 
 def test_laws_run_on_autodiff_and_expression_for_an_x_frame():
     """AutoDiffXd: the value is the float one, the derivative the finite difference;
@@ -296,30 +330,41 @@ def test_laws_run_on_autodiff_and_expression_for_an_x_frame():
         out = drake(*ad, v)
         np.testing.assert_allclose([o.value() for o in out], f(*x, v), rtol=1e-14)
         h = 1e-6 * np.abs(x).max()
-        J = np.column_stack([(np.array(f(*(x + h * e), v)) - np.array(f(*(x - h * e), v)))
-                             / (2 * h) for e in np.eye(4)])
-        np.testing.assert_allclose(np.array([o.derivatives() for o in out]), J, rtol=1e-6,
-                                   atol=1e-9 * np.abs(J).max())
+        J = np.column_stack(
+            [
+                (np.array(f(*(x + h * e), v)) - np.array(f(*(x - h * e), v))) / (2 * h)
+                for e in np.eye(4)
+            ]
+        )
+        np.testing.assert_allclose(
+            np.array([o.derivatives() for o in out]), J, rtol=1e-6, atol=1e-9 * np.abs(J).max()
+        )
         xs = [Variable(f"x{i}") for i in range(4)]
         env = dict(zip(xs, x))
-        np.testing.assert_allclose([e.Evaluate(env) for e in drake(*xs, v)], f(*x, v),
-                                   rtol=1e-13)
+        np.testing.assert_allclose([e.Evaluate(env) for e in drake(*xs, v)], f(*x, v), rtol=1e-13)
     for clip in (True, False):
         ad = [AutoDiffXd(ui, np.eye(4)[i]) for i, ui in enumerate(U)]
         out = bind(mix, "drake")(*ad, v, clip)
-        np.testing.assert_allclose([o.value() for o in out], bind(mix, "numba")(*U, v, clip),
-                                   rtol=1e-13)
+        np.testing.assert_allclose(
+            [o.value() for o in out], bind(mix, "numba")(*U, v, clip), rtol=1e-13
+        )
         xs = [Variable(f"u{i}") for i in range(4)]
         env = dict(zip(xs, U))
-        np.testing.assert_allclose([e.Evaluate(env) for e in bind(mix, "drake")(*xs, v, clip)],
-                                   bind(mix, "numba")(*U, v, clip), rtol=1e-13)
+        np.testing.assert_allclose(
+            [e.Evaluate(env) for e in bind(mix, "drake")(*xs, v, clip)],
+            bind(mix, "numba")(*U, v, clip),
+            rtol=1e-13,
+        )
 
 
 # ---- flights ------------------------------------------------------------------------------
 
 # The hop with fixed steps.
-FIXED_HOP = HOP + """simulator: {integration_scheme: runge_kutta3, use_error_control: false, max_step_size: 0.005}
+FIXED_HOP = (
+    HOP
+    + """simulator: {integration_scheme: runge_kutta3, use_error_control: false, max_step_size: 0.005}
 """
+)
 
 
 @pytest.mark.parametrize("kind", ["backstepping", "lqr", "geometric"])
@@ -329,11 +374,15 @@ def test_an_x_frame_flies_the_same_on_every_backend(tmp_path, kind):
     whichever rotors make them)."""
     from quad_drake import mission
     from quad_drake.scenario import load_scenario
+
     path = tmp_path / "hop.yaml"
     path.write_text(FIXED_HOP)
     runs = {}
-    for frame, backend in (("px4_quad_x", "modular"), ("px4_quad_x", "fused"),
-                           ("os4_plus", "fused")):
+    for frame, backend in (
+        ("px4_quad_x", "modular"),
+        ("px4_quad_x", "fused"),
+        ("os4_plus", "fused"),
+    ):
         s = load_scenario(path)
         s.vehicle = dataclasses.replace(FRAMES[frame])
         s.controller_kind, s.backend = kind, backend
@@ -367,18 +416,38 @@ DOCUMENTED = {
     "os4": [("front", "CW"), ("right", "CCW"), ("rear", "CW"), ("left", "CCW")],
     # Bitcraze: M1 front-right, then clockwise seen from above; M1, M3 counterclockwise
     # (crazyflie-firmware power_distribution_quadrotor.c, CrazyS crazyflie2.xacro).
-    "crazyflie": [("front-right", "CCW"), ("rear-right", "CW"), ("rear-left", "CCW"),
-                  ("front-left", "CW")],
+    "crazyflie": [
+        ("front-right", "CCW"),
+        ("rear-right", "CW"),
+        ("rear-left", "CCW"),
+        ("front-left", "CW"),
+    ],
     # RotorPy's hummingbird_params.py: r1 (+d, +d), r2 (+d, -d), r3 (-d, -d), r4 (-d, +d),
     # rotor_directions [1, -1, 1, -1] (+1: clockwise, test_rotorpys_direction_is_...).
-    "hummingbird": [("front-left", "CW"), ("front-right", "CCW"), ("rear-right", "CW"),
-                    ("rear-left", "CCW")],
+    "hummingbird": [
+        ("front-left", "CW"),
+        ("front-right", "CCW"),
+        ("rear-right", "CW"),
+        ("rear-left", "CCW"),
+    ],
     # PX4 airframe reference "Quadrotor x" / geometries/quad_x.toml.
-    "px4_sih_quadx": [("front-right", "CCW"), ("rear-left", "CCW"), ("front-left", "CW"),
-                      ("rear-right", "CW")],
+    "px4_sih_quadx": [
+        ("front-right", "CCW"),
+        ("rear-left", "CCW"),
+        ("front-left", "CW"),
+        ("rear-right", "CW"),
+    ],
 }
-_PLACES = {"front": 0.0, "front-left": 45.0, "left": 90.0, "rear-left": 135.0, "rear": 180.0,
-           "rear-right": -135.0, "right": -90.0, "front-right": -45.0}
+_PLACES = {
+    "front": 0.0,
+    "front-left": 45.0,
+    "left": 90.0,
+    "rear-left": 135.0,
+    "rear": 180.0,
+    "rear-right": -135.0,
+    "right": -90.0,
+    "front-right": -45.0,
+}
 
 
 def test_the_library_is_documented_here():
@@ -389,10 +458,15 @@ def test_the_library_is_documented_here():
 def test_rotor_order_and_spins_are_the_sources(name):
     p = AIRFRAME[name]
     for i, (place, spin) in enumerate(DOCUMENTED[name]):
-        expected = np.array([math.cos(math.radians(_PLACES[place])),
-                             math.sin(math.radians(_PLACES[place]))])
-        np.testing.assert_allclose(hubs(p)[i, :2] / p.arm_length, expected, atol=1e-12,
-                                   err_msg=f"{name} rotor {i + 1} should be {place}")
+        expected = np.array(
+            [math.cos(math.radians(_PLACES[place])), math.sin(math.radians(_PLACES[place]))]
+        )
+        np.testing.assert_allclose(
+            hubs(p)[i, :2] / p.arm_length,
+            expected,
+            atol=1e-12,
+            err_msg=f"{name} rotor {i + 1} should be {place}",
+        )
         assert p.rotor_spins[i] == {"CW": 1, "CCW": -1}[spin], f"{name} rotor {i + 1}"
 
 
@@ -405,11 +479,11 @@ def test_raising_one_rotor_gives_the_documented_torque_signs(name, target):
     v = np.array(vehicle_vector(p))
     law = bind(thrust_and_torques, target)
     hover = np.full(4, p.hover_rotor_speed())
-    base = np.array(law(*(hover ** 2), v))
+    base = np.array(law(*(hover**2), v))
     for i, (place, spin) in enumerate(DOCUMENTED[name]):
         w = hover.copy()
         w[i] *= 1.01
-        dU = np.array(law(*(w ** 2), v)) - base
+        dU = np.array(law(*(w**2), v)) - base
         roll = 1 if "left" in place else -1 if "right" in place else 0
         pitch = -1 if "front" in place else 1 if "rear" in place else 0
         yaw = 1 if spin == "CW" else -1
@@ -425,6 +499,7 @@ def test_rotorpys_direction_is_the_yaw_reaction_so_plus_one_is_clockwise():
     so dir = -s: +1 spins about -z_B, clockwise seen from above, as rotor_spins +1."""
     from rotorpy.vehicles.crazyflie_params import quad_params
     from rotorpy.vehicles.multirotor import Multirotor
+
     vehicle = Multirotor(quad_params, aero=False)
     for i, direction in enumerate(quad_params["rotor_directions"]):
         w = np.zeros(4)
@@ -437,13 +512,16 @@ def test_rotorpys_direction_is_the_yaw_reaction_so_plus_one_is_clockwise():
 
 
 #: RotorPy's files, and our rotor i = their rotor ORDER[i] (found from the hub positions).
-ROTORPY = {"crazyflie": ("crazyflie_params", [1, 2, 3, 0]),
-           "hummingbird": ("hummingbird_params", [0, 1, 2, 3]),
-           "px4_sih_quadx": ("px4_sihsim_quadx_params", [0, 1, 2, 3])}
+ROTORPY = {
+    "crazyflie": ("crazyflie_params", [1, 2, 3, 0]),
+    "hummingbird": ("hummingbird_params", [0, 1, 2, 3]),
+    "px4_sih_quadx": ("px4_sihsim_quadx_params", [0, 1, 2, 3]),
+}
 
 
 def _rotorpy(name):
     import importlib
+
     module, order = ROTORPY[name]
     return importlib.import_module(f"rotorpy.vehicles.{module}").quad_params, order
 
@@ -455,8 +533,9 @@ def test_hubs_and_spins_are_rotorpys(name):
     peer, order = _rotorpy(name)
     theirs = np.array(list(peer["rotor_pos"].values()))
     for i, j in enumerate(order):
-        np.testing.assert_allclose(hubs(p)[i], theirs[j], rtol=0, atol=1e-11,
-                                   err_msg=f"{name} rotor {i + 1}")
+        np.testing.assert_allclose(
+            hubs(p)[i], theirs[j], rtol=0, atol=1e-11, err_msg=f"{name} rotor {i + 1}"
+        )
         assert p.rotor_spins[i] == peer["rotor_directions"][j], f"{name} rotor {i + 1}"
 
 
@@ -466,6 +545,7 @@ def test_thrust_and_torques_is_rotorpys_body_wrench(name, target):
     """RotorPy's Multirotor.compute_body_wrench (aero off, its own file's numbers) equals
     (0, 0, U1) and (l U2, l U3, U4) to 1e-9 at random rotor speeds and body rates."""
     from rotorpy.vehicles.multirotor import Multirotor
+
     p = AIRFRAME[name]
     peer, order = _rotorpy(name)
     assert (peer["k_eta"], peer["k_m"]) == (p.Kf, p.Km)
@@ -478,7 +558,7 @@ def test_thrust_and_torques_is_rotorpys_body_wrench(name, target):
         theirs = np.empty(4)
         theirs[order] = w
         F, M = vehicle.compute_body_wrench(rng.normal(size=3), theirs, rng.normal(size=3))
-        U1, U2, U3, U4 = law(*(w ** 2), v)
+        U1, U2, U3, U4 = law(*(w**2), v)
         wrench = np.array([0.0, 0.0, U1, p.arm_length * U2, p.arm_length * U3, U4])
         scale = max(np.abs(F).max(), 1e-300)
         np.testing.assert_allclose(wrench[:3], F, rtol=0, atol=1e-9 * scale)
@@ -510,8 +590,7 @@ def test_the_crazyflie_mix_is_the_firmwares_allocation():
 def test_the_crazyflie_signs_are_crazyflows_mixing_matrix():
     """Crazyflow 0.4's dynamics/first_principles/params.toml [cf2x_L250] mixing_matrix (rows
     roll, pitch, yaw per motor M1..M4): the signs of y_i, -x_i and the spins."""
-    crazyflow = np.array([[-1.0, -1.0, 1.0, 1.0], [-1.0, 1.0, 1.0, -1.0],
-                          [-1.0, 1.0, -1.0, 1.0]])
+    crazyflow = np.array([[-1.0, -1.0, 1.0, 1.0], [-1.0, 1.0, 1.0, -1.0], [-1.0, 1.0, -1.0, 1.0]])
     p = AIRFRAME["crazyflie"]
     r = hubs(p)
     np.testing.assert_array_equal(np.sign(np.round(r[:, 1], 12)), crazyflow[0])
@@ -532,12 +611,21 @@ def test_the_px4_torques_are_sihs():
     for target in TARGETS:
         for _ in range(50):
             f = rng.uniform(0.0, 5.0, 4)  # N, u_i in [0, 1] times SIH_T_MAX = 5 N
-            frd = np.array([L * (-f[0] + f[1] + f[2] - f[3]), L * (f[0] - f[1] + f[2] - f[3]),
-                            q * (f[0] + f[1] - f[2] - f[3])])
+            frd = np.array(
+                [
+                    L * (-f[0] + f[1] + f[2] - f[3]),
+                    L * (f[0] - f[1] + f[2] - f[3]),
+                    q * (f[0] + f[1] - f[2] - f[3]),
+                ]
+            )
             U1, U2, U3, U4 = bind(thrust_and_torques, target)(*(f / p.Kf), v)
             assert U1 == pytest.approx(f.sum(), rel=1e-12)
-            np.testing.assert_allclose([p.arm_length * U2, p.arm_length * U3, U4],
-                                       frd * [1, -1, -1], rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(
+                [p.arm_length * U2, p.arm_length * U3, U4],
+                frd * [1, -1, -1],
+                rtol=1e-12,
+                atol=1e-12,
+            )
 
 
 def test_os4_is_eq_10():
@@ -551,10 +639,12 @@ def test_os4_is_eq_10():
 
 def test_the_hummingbird_flies_its_real_plus_layout_too():
     """rotors_simulator's hummingbird.xacro: front (cw), left (ccw), back (cw), right (ccw)."""
-    p = AIRFRAME["hummingbird"].replace(rotor_angles=[0.0, 90.0, 180.0, -90.0],
-                                        rotor_spins=[1, -1, 1, -1])
-    np.testing.assert_allclose(hubs(p)[:, :2] / p.arm_length,
-                               [[1, 0], [0, 1], [-1, 0], [0, -1]], atol=1e-15)
+    p = AIRFRAME["hummingbird"].replace(
+        rotor_angles=[0.0, 90.0, 180.0, -90.0], rotor_spins=[1, -1, 1, -1]
+    )
+    np.testing.assert_allclose(
+        hubs(p)[:, :2] / p.arm_length, [[1, 0], [0, 1], [-1, 0], [0, -1]], atol=1e-15
+    )
     v = np.array(vehicle_vector(p))
     s = np.array([400.0, 450.0, 500.0, 550.0]) ** 2
     U = bind(thrust_and_torques, "numba")(*s, v)
@@ -569,13 +659,12 @@ def test_every_airframe_inverts_and_mixes(name, target):
     direction and the rotors stay within their limits."""
     p = AIRFRAME[name]
     v = np.array(vehicle_vector(p))
-    forward, inverse, mixer = (bind(f, target) for f in (thrust_and_torques, squared_speeds,
-                                                          mix))
+    forward, inverse, mixer = (bind(f, target) for f in (thrust_and_torques, squared_speeds, mix))
     lo, hi = _limits(p)
     rng = np.random.default_rng(14)
     for w in rng.uniform(0.05, 0.95, (50, 4)) * p.max_rotor_speed:
-        U = forward(*(w ** 2), v)
-        np.testing.assert_allclose(inverse(*U, v), w ** 2, rtol=1e-12, atol=1e-12 * hi)
+        U = forward(*(w**2), v)
+        np.testing.assert_allclose(inverse(*U, v), w**2, rtol=1e-12, atol=1e-12 * hi)
         for clip in (True, False):
             *got, clipping = mixer(*U, v, clip)
             np.testing.assert_allclose(got, w, rtol=1e-10)

@@ -10,11 +10,10 @@ import logging
 import tempfile
 from pathlib import Path
 
+import fuzz_inputs as fz
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-import fuzz_inputs as fz
 
 logging.getLogger("drake").setLevel(logging.WARNING)
 
@@ -30,14 +29,14 @@ def _run(case: fz.Case) -> fz.Result:
 
 
 def _assert_no_finding(case: fz.Case, result: fz.Result) -> None:
-    assert result.outcome in ("error", "valid"), f"[{result.outcome}] {case.label}: " \
-                                                 f"{result.detail}"
+    assert result.outcome in ("error", "valid"), f"[{result.outcome}] {case.label}: {result.detail}"
 
 
 @pytest.mark.parametrize("kind", fz.FILE_MUTATIONS)
 @pytest.mark.parametrize("seed", SEEDS, ids=[s.name for s in SEEDS])
 def test_every_broken_file_is_one_clear_error(seed, kind):
     from quad_drake.config import parse_yaml
+
     for command in seed.commands:
         case = fz._file_case(kind, seed, list(command), parse_yaml(seed.text))
         result = _run(case)
@@ -55,15 +54,18 @@ def _options():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command,action", list(_options()),
-                         ids=lambda v: v if isinstance(v, str) else v.option_strings[-1])
+@pytest.mark.parametrize(
+    "command,action",
+    list(_options()),
+    ids=lambda v: v if isinstance(v, str) else v.option_strings[-1],
+)
 def test_every_option_value_is_applied_or_refused(command, action):
     flag = action.option_strings[-1]
     for value in fz.option_values(action):
         argv = list(fz.BASE_ARGV[command])
         if flag in argv:
             i = argv.index(flag)
-            del argv[i:i + (1 if action.nargs == 0 else 2)]
+            del argv[i : i + (1 if action.nargs == 0 else 2)]
         baseline = list(argv)
         argv += [flag] if value is None else [flag, value]
         case = fz.Case(f"{command} {flag} {value!r}", argv, option=flag, baseline=baseline)
@@ -78,27 +80,50 @@ def test_the_oracle_catches_a_silent_fallback_and_an_unclear_error():
         what, payload = "fly", {"scenario": None}
 
     from quad_drake.scenario import bundled_scenario_path, load_scenario
+
     Gate.payload["scenario"] = load_scenario(bundled_scenario_path("paper_forest"))
     case = fz.Case("hold_time = huge", ["fly"], seed, path="hold_time", value=1e300)
     assert fz._check_reflected(case, Gate, "fly").outcome == "silent"
     case.value = Gate.payload["scenario"].hold_time
     assert fz._check_reflected(case, Gate, "fly").outcome == "valid"
     case.value = 1e300
-    unclear = fz.judge(case, ["fly"], "paper_forest.yaml", 2,
-                       "quad-drake fly: error: paper_forest.yaml: must be > 0\n", None)
+    unclear = fz.judge(
+        case,
+        ["fly"],
+        "paper_forest.yaml",
+        2,
+        "quad-drake fly: error: paper_forest.yaml: must be > 0\n",
+        None,
+    )
     assert unclear.outcome == "unclear"
-    clear = fz.judge(case, ["fly"], "paper_forest.yaml", 2,
-                     "quad-drake fly: error: paper_forest.yaml: hold_time = 1e300: too long\n",
-                     None)
+    clear = fz.judge(
+        case,
+        ["fly"],
+        "paper_forest.yaml",
+        2,
+        "quad-drake fly: error: paper_forest.yaml: hold_time = 1e300: too long\n",
+        None,
+    )
     assert clear.outcome == "error"
-    two_lines = fz.judge(case, ["fly"], "paper_forest.yaml", 2,
-                         "Traceback (most recent call last):\nquad-drake fly: error: x\n", None)
+    two_lines = fz.judge(
+        case,
+        ["fly"],
+        "paper_forest.yaml",
+        2,
+        "Traceback (most recent call last):\nquad-drake fly: error: x\n",
+        None,
+    )
     assert two_lines.outcome == "traceback"
 
 
 @pytest.mark.slow
-@settings(max_examples=120, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(
+    max_examples=120,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 @given(st.data())
 def test_fuzz_every_input(data):
     case = fz.draw_case(lambda options: data.draw(st.sampled_from(list(options))), SEEDS)

@@ -16,8 +16,13 @@ from pydrake.systems.framework import DiagramBuilder
 
 from quad_drake.config import ConfigError
 from quad_drake.planning import Bounds, Box, NoPathError, PlannerConfig, Tree, World
-from quad_drake.planning.gcs import (GcsConfig, bezier_to_power, obstacle_polytopes, peak_norm,
-                                     plan_gcs)
+from quad_drake.planning.gcs import (
+    GcsConfig,
+    bezier_to_power,
+    obstacle_polytopes,
+    peak_norm,
+    plan_gcs,
+)
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.simulation import add_tracking_loop, simulate, with_hold
 
@@ -35,13 +40,23 @@ def plan(scenario):
 @pytest.fixture(scope="module")
 def small():
     """A small world with trees and a box, planned at a coarse grid (fast)."""
-    world = World(bounds=Bounds(min=[0.0, 0.0, 0.0], max=[10.0, 8.0, 5.0]),
-                  trees=[Tree(x=3.0, y=3.0, radius=0.4, height=10.0),
-                         Tree(x=6.0, y=5.0, radius=0.3, height=3.0)],
-                  boxes=[Box(center=[5.0, 2.0, 1.5], size=[1.0, 3.0, 3.0])])
-    kwargs = dict(world=world, start=[0.5, 0.5, 0.0], goal=[9.0, 7.0, 2.0],
-                  planner=PlannerConfig(resolution=0.25, safety_margin=0.1),
-                  vehicle_radius=0.3, max_speed=2.0, max_acceleration=1.5)
+    world = World(
+        bounds=Bounds(min=[0.0, 0.0, 0.0], max=[10.0, 8.0, 5.0]),
+        trees=[
+            Tree(x=3.0, y=3.0, radius=0.4, height=10.0),
+            Tree(x=6.0, y=5.0, radius=0.3, height=3.0),
+        ],
+        boxes=[Box(center=[5.0, 2.0, 1.5], size=[1.0, 3.0, 3.0])],
+    )
+    kwargs = dict(
+        world=world,
+        start=[0.5, 0.5, 0.0],
+        goal=[9.0, 7.0, 2.0],
+        planner=PlannerConfig(resolution=0.25, safety_margin=0.1),
+        vehicle_radius=0.3,
+        max_speed=2.0,
+        max_acceleration=1.5,
+    )
     return kwargs, plan_gcs(**kwargs)
 
 
@@ -78,10 +93,13 @@ def _region_samples(region, rng: np.random.Generator, per_facet: int, interior: 
 
 # ---- regions ---------------------------------------------------------------------
 
+
 def test_obstacle_polytopes_contain_the_inflated_obstacles():
     """Points just inside the inflated surface lie in the polytope (circumscribed)."""
-    world = World(trees=[Tree(x=1.0, y=2.0, radius=0.5, height=4.0)],
-                  boxes=[Box(center=[5.0, 5.0, 1.0], size=[2.0, 1.0, 2.0])])
+    world = World(
+        trees=[Tree(x=1.0, y=2.0, radius=0.5, height=4.0)],
+        boxes=[Box(center=[5.0, 5.0, 1.0], size=[2.0, 1.0, 2.0])],
+    )
     grow = 0.3
     tree_poly, box_poly = obstacle_polytopes(world, grow, sides=8)
     rng = np.random.default_rng(1)
@@ -114,11 +132,13 @@ def test_paper_forest_regions_are_collision_free(plan, scenario):
         worst = min(worst, float(clearance.min()))
         assert clearance.min() >= plan.inflation, (
             f"region {k}: a sample is {clearance.min():.6f} m from an obstacle, "
-            f"expected >= inflation {plan.inflation} m")
+            f"expected >= inflation {plan.inflation} m"
+        )
         assert np.all(pts >= lo - 1e-9) and np.all(pts <= hi + 1e-9), f"region {k} leaves the map"
     assert worst < plan.inflation + 0.1, (
         f"no region comes near an obstacle (closest {worst:.3f} m): the regions are suspiciously "
-        f"small")
+        f"small"
+    )
 
 
 def test_small_world_regions_are_collision_free(small):
@@ -131,6 +151,7 @@ def test_small_world_regions_are_collision_free(small):
 
 # ---- trajectory ------------------------------------------------------------------
 
+
 @pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper", "small"])
 def test_trajectory_stays_in_its_regions(plan, small, which):
@@ -142,7 +163,8 @@ def test_trajectory_stays_in_its_regions(plan, small, which):
         A, b = p.regions[j].A(), p.regions[j].b()
         cp = seg.control_points()
         assert np.max(A @ cp - b[:, None]) <= 1e-6, (
-            f"segment {k}: a control point leaves region {j}")
+            f"segment {k}: a control point leaves region {j}"
+        )
         t = np.linspace(seg.start_time(), seg.end_time(), 200)
         x = np.hstack([p.position.value(ti) for ti in t])
         assert np.max(A @ x - b[:, None]) <= 1e-6, f"segment {k}: a sample leaves region {j}"
@@ -152,8 +174,11 @@ def test_trajectory_stays_in_its_regions(plan, small, which):
 @pytest.mark.parametrize("which", ["paper", "small"])
 def test_start_goal_rest_and_continuity(plan, small, scenario, which):
     p = plan if which == "paper" else small[1]
-    start, goal = ((scenario.start, scenario.goal) if which == "paper"
-                   else (small[0]["start"], small[0]["goal"]))
+    start, goal = (
+        (scenario.start, scenario.goal)
+        if which == "paper"
+        else (small[0]["start"], small[0]["goal"])
+    )
     q, v, a = p.position, p.position.derivative(1), p.position.derivative(2)
     t0, t1 = q.start_time(), q.end_time()
     assert t0 == 0.0 and p.total_duration == pytest.approx(t1)
@@ -165,12 +190,16 @@ def test_start_goal_rest_and_continuity(plan, small, scenario, which):
     # C2 in time: left and right limits agree at every interior break.
     for k in range(1, q.get_number_of_segments()):
         tb = q.start_time(k)
-        for d, name, scale in ((q, "position", 1.0), (v, "velocity", p.max_speed),
-                               (a, "acceleration", p.max_acceleration)):
+        for d, name, scale in (
+            (q, "position", 1.0),
+            (v, "velocity", p.max_speed),
+            (a, "acceleration", p.max_acceleration),
+        ):
             left = d.value(tb - 1e-12 * max(1.0, tb)).ravel()
             right = d.value(tb).ravel()
             assert np.linalg.norm(left - right) < 1e-6 * scale + 1e-9, (
-                f"{name} jumps by {np.linalg.norm(left - right):.3g} at break {k} (t = {tb})")
+                f"{name} jumps by {np.linalg.norm(left - right):.3g} at break {k} (t = {tb})"
+            )
     np.testing.assert_allclose(p.breaks, q.get_segment_times())
     np.testing.assert_allclose(p.waypoints[0], start, atol=1e-6)
     np.testing.assert_allclose(p.waypoints[-1], goal, atol=1e-6)
@@ -180,7 +209,7 @@ def test_start_goal_rest_and_continuity(plan, small, scenario, which):
 def test_power_basis_is_the_bezier_curve(plan):
     """The PiecewisePolynomial equals de Casteljau's evaluation of each segment to 1e-9 m."""
     worst = 0.0
-    for k, seg in enumerate(plan.segments):
+    for seg in plan.segments:
         h = seg.end_time() - seg.start_time()
         for s in np.linspace(0.0, 1.0, 41):
             expected = _de_casteljau(seg.control_points(), s)
@@ -200,8 +229,9 @@ def test_bezier_to_power_random_curves():
             value = c @ tau ** np.arange(order + 1)
             np.testing.assert_allclose(value, _de_casteljau(points, s), atol=1e-9)
         # Derivative at s = 0: order (P1 - P0) / h.
-        np.testing.assert_allclose(c[:, 1], order * (points[:, 1] - points[:, 0]) / h,
-                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            c[:, 1], order * (points[:, 1] - points[:, 0]) / h, rtol=1e-12, atol=1e-12
+        )
 
 
 def test_peak_norm_matches_dense_sampling():
@@ -209,7 +239,7 @@ def test_peak_norm_matches_dense_sampling():
     for _ in range(5):
         c = rng.normal(size=(3, 5))
         t = np.linspace(0.0, 2.0, 200001)
-        dense = np.max(np.linalg.norm(c @ np.vstack([t ** k for k in range(5)]), axis=0))
+        dense = np.max(np.linalg.norm(c @ np.vstack([t**k for k in range(5)]), axis=0))
         assert peak_norm(c, 2.0) == pytest.approx(dense, rel=1e-8)
 
 
@@ -237,7 +267,8 @@ def test_clearance_and_length(plan, scenario):
     sampled = world.point_clearance(x).min()
     assert plan.clearance <= sampled + 1e-12, "the clearance bound exceeds a sampled clearance"
     assert plan.clearance >= plan.inflation, (
-        f"trajectory clearance {plan.clearance:.4f} m < inflation {plan.inflation} m")
+        f"trajectory clearance {plan.clearance:.4f} m < inflation {plan.inflation} m"
+    )
     assert sampled - plan.clearance < 1e-3, "the clearance bound is loose by more than 1 mm"
     polyline = float(np.sum(np.linalg.norm(np.diff(x, axis=0), axis=1)))
     assert plan.path_length == pytest.approx(polyline, rel=1e-6)
@@ -249,14 +280,29 @@ def test_clearance_and_length(plan, scenario):
 
 # ---- errors ----------------------------------------------------------------------
 
-@pytest.mark.parametrize("field, value", [
-    ("order", 2), ("order", 4.0), ("continuity_order", 0), ("continuity_order", 5),
-    ("max_speed", -1.0), ("max_acceleration", 0.0), ("time_weight", -1.0),
-    ("min_segment_duration", 0.0), ("max_segment_duration", 1e-4), ("polygon_sides", 2),
-    ("region_margin", 0.0), ("seed_offset", float("nan")), ("max_regions", 1),
-    ("max_rounded_paths", 0), ("acceleration_iterations", -1), ("prune_regions", 1),
-    ("solver", "cplex"),
-])
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("order", 2),
+        ("order", 4.0),
+        ("continuity_order", 0),
+        ("continuity_order", 5),
+        ("max_speed", -1.0),
+        ("max_acceleration", 0.0),
+        ("time_weight", -1.0),
+        ("min_segment_duration", 0.0),
+        ("max_segment_duration", 1e-4),
+        ("polygon_sides", 2),
+        ("region_margin", 0.0),
+        ("seed_offset", float("nan")),
+        ("max_regions", 1),
+        ("max_rounded_paths", 0),
+        ("acceleration_iterations", -1),
+        ("prune_regions", 1),
+        ("solver", "cplex"),
+    ],
+)
 def test_config_validation_names_the_field(field, value):
     config = GcsConfig(**{field: value})
     with pytest.raises(ConfigError, match=rf"gcs\.{field}"):
@@ -274,33 +320,49 @@ def test_bad_endpoints_and_no_path(small):
         plan_gcs(**{**kwargs, "start": [3.0, 3.0, 1.0]})  # inside the trunk
     with pytest.raises(ConfigError, match="goal"):
         plan_gcs(**{**kwargs, "goal": [11.0, 7.0, 2.0]})  # outside the map
-    walled = World(bounds=kwargs["world"].bounds,
-                   boxes=[Box(center=[5.0, 4.0, 2.5], size=[0.5, 8.0, 5.0])])
+    walled = World(
+        bounds=kwargs["world"].bounds, boxes=[Box(center=[5.0, 4.0, 2.5], size=[0.5, 8.0, 5.0])]
+    )
     with pytest.raises(NoPathError):
         plan_gcs(**{**kwargs, "world": walled})
 
 
 # ---- flight ----------------------------------------------------------------------
 
+
 @pytest.mark.slow
 def test_flight_through_the_paper_forest(plan, scenario):
     """The fused loop flies the GCS trajectory without touching a tree."""
     builder = DiagramBuilder()
-    loop = add_tracking_loop(builder, trajectory=with_hold(plan.position, 2.0),
-                             backend="fused", gains=scenario.controller, params=scenario.vehicle)
+    loop = add_tracking_loop(
+        builder,
+        trajectory=with_hold(plan.position, 2.0),
+        backend="fused",
+        gains=scenario.controller,
+        params=scenario.vehicle,
+    )
     diagram = builder.Build()
     x0 = np.zeros(12)
     x0[:3] = scenario.start
-    logs, _ = simulate(diagram, loop, duration=plan.total_duration + 2.0, initial_state=x0,
-                       config=scenario.simulator)
+    logs, _ = simulate(
+        diagram,
+        loop,
+        duration=plan.total_duration + 2.0,
+        initial_state=x0,
+        config=scenario.simulator,
+    )
     flown = logs.state[:3].T
     centre = scenario.world.path_clearance(flown).clearance
     error = float(logs.position_error.max())
     radius = scenario.vehicle.vehicle_radius
-    print(f"flown centre clearance {centre:.4f} m (inflation {plan.inflation:.3f} m, vehicle "
-          f"radius {radius:.3f} m), max tracking error {error:.5f} m")
-    assert centre > radius, (f"the vehicle sphere touches an obstacle: centre clearance "
-                             f"{centre:.4f} m <= vehicle radius {radius} m")
+    print(
+        f"flown centre clearance {centre:.4f} m (inflation {plan.inflation:.3f} m, vehicle "
+        f"radius {radius:.3f} m), max tracking error {error:.5f} m"
+    )
+    assert centre > radius, (
+        f"the vehicle sphere touches an obstacle: centre clearance "
+        f"{centre:.4f} m <= vehicle radius {radius} m"
+    )
     assert np.linalg.norm(flown[-1] - scenario.goal) < 0.01
 
 

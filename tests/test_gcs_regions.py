@@ -21,8 +21,13 @@ def overlap_depth(p: HPolyhedron, q: HPolyhedron) -> float:
     A, b = np.vstack([p.A(), q.A()]), np.concatenate([p.b(), q.b()])
     norms = np.linalg.norm(A, axis=1)
     # max r s.t. A x + r |a_i| <= b, r bounded below so that the LP is never infeasible.
-    res = linprog(c=np.r_[np.zeros(A.shape[1]), -1.0], A_ub=np.c_[A, norms], b_ub=b,
-                  bounds=[(None, None)] * A.shape[1] + [(-100.0, 100.0)], method="highs")
+    res = linprog(
+        c=np.r_[np.zeros(A.shape[1]), -1.0],
+        A_ub=np.c_[A, norms],
+        b_ub=b,
+        bounds=[(None, None)] * A.shape[1] + [(-100.0, 100.0)],
+        method="highs",
+    )
     assert res.status == 0, res.message
     return float(res.x[-1])
 
@@ -30,8 +35,10 @@ def overlap_depth(p: HPolyhedron, q: HPolyhedron) -> float:
 # One trunk (radius 0.3 m, inflation 0.3 + 0.1 m); the start 0.2 mm beyond the
 # inflated trunk, towards a corner of its 32-gon prism. It is a valid start, but
 # it lies inside the prism Iris is given (inflation + region_margin = 1 mm more).
-WORLD = World(bounds=Bounds(min=[0.0, 0.0, 0.0], max=[6.0, 4.0, 3.0]),
-              trees=[Tree(x=3.0, y=2.0, radius=0.3, height=10.0)])
+WORLD = World(
+    bounds=Bounds(min=[0.0, 0.0, 0.0], max=[6.0, 4.0, 3.0]),
+    trees=[Tree(x=3.0, y=2.0, radius=0.3, height=10.0)],
+)
 INFLATION = 0.4
 ANGLE = math.pi - math.pi / 32  # measured from +x about the trunk: a corner of the 32-gon
 START = [3.0 + 0.7002 * math.cos(ANGLE), 2.0 + 0.7002 * math.sin(ANGLE), 1.0]
@@ -48,15 +55,26 @@ def test_a_region_iris_grows_into_the_inflated_trunk_is_refused():
     options.iteration_limit = config.iris_iteration_limit
     options.termination_threshold = config.iris_termination_threshold
     trunk = obstacle_polytopes(WORLD, INFLATION, config.polygon_sides)[0]
-    region = Iris(obstacle_polytopes(WORLD, INFLATION + config.region_margin,
-                                     config.polygon_sides), np.array(START), domain, options)
+    region = Iris(
+        obstacle_polytopes(WORLD, INFLATION + config.region_margin, config.polygon_sides),
+        np.array(START),
+        domain,
+        options,
+    )
     assert region.PointInSet(START, 1e-6) and overlap_depth(region, trunk) > 1e-3
     # So no certified region holds the start: either the planner says so, or every
     # region it returns keeps clear of the inflated trunk.
     try:
-        plan = plan_gcs(world=WORLD, start=START, goal=[5.5, 2.0, 1.0],
-                        planner=PlannerConfig(resolution=0.25, safety_margin=0.1),
-                        vehicle_radius=0.3, max_speed=2.0, max_acceleration=1.5, config=config)
+        plan = plan_gcs(
+            world=WORLD,
+            start=START,
+            goal=[5.5, 2.0, 1.0],
+            planner=PlannerConfig(resolution=0.25, safety_margin=0.1),
+            vehicle_radius=0.3,
+            max_speed=2.0,
+            max_acceleration=1.5,
+            config=config,
+        )
     except NoPathError as e:
         assert "certified region holding the start" in str(e)
     else:

@@ -14,10 +14,10 @@ differences, not from the controller's helpers. With Z up the thrust is
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+from sim_helpers import controller_view
 
 from quad_drake.controller import GeometricConfig, GeometricController
 from quad_drake.params import QuadrotorParams
-from sim_helpers import controller_view
 
 P = QuadrotorParams()
 CONFIG = GeometricConfig(attitude_derivatives="zero")
@@ -57,8 +57,9 @@ def test_torque_is_lees_law_with_the_gyroscopic_term_cancelled():
     p_d, yaw_d = np.array([0.0, 0.0, 2.0]), 0.5
     controller = GeometricController(P, CONFIG)
     context = controller.CreateDefaultContext()
-    controller.state_input_port.FixValue(context, controller_view(
-        controller, np.concatenate([p, euler, v, euler_rates])))
+    controller.state_input_port.FixValue(
+        context, controller_view(controller, np.concatenate([p, euler, v, euler_rates]))
+    )
     controller.reference_input_port.FixValue(context, np.concatenate([p_d, np.zeros(6)]))
     controller.yaw_reference_input_port.FixValue(context, [yaw_d])
     f, M, omega, e_R = lee_thrust_and_torque(p, v, euler, euler_rates, p_d, yaw_d)
@@ -73,5 +74,6 @@ def test_torque_is_lees_law_with_the_gyroscopic_term_cancelled():
     assert abs(U[0] - f) < 1e-9 * f
     np.testing.assert_allclose(got, M, rtol=0, atol=1e-7)
     # Euler's equation with this torque: no gyroscopic coupling left.
-    np.testing.assert_allclose(got - gyro, -CONFIG.kR * e_R - CONFIG.kOmega * omega,
-                               rtol=0, atol=1e-7)
+    np.testing.assert_allclose(
+        got - gyro, -CONFIG.kR * e_R - CONFIG.kOmega * omega, rtol=0, atol=1e-7
+    )

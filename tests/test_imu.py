@@ -45,7 +45,7 @@ def _allan_deviation(y: np.ndarray, rate: float, m: int) -> float:
     """Overlapping Allan deviation of the rate samples y at tau = m / rate [s]."""
     tau = m / rate
     theta = np.concatenate([[0.0], np.cumsum(y)]) / rate
-    d = theta[2 * m:] - 2 * theta[m:-m] + theta[:-2 * m]
+    d = theta[2 * m :] - 2 * theta[m:-m] + theta[: -2 * m]
     return math.sqrt(np.sum(d * d) / (2 * tau * tau * len(d)))
 
 
@@ -80,19 +80,31 @@ def test_bias_random_walk_has_its_allan_slope():
     np.testing.assert_allclose(steps.std(axis=0), expected / math.sqrt(rate), rtol=0.02)
     # Allan deviation K sqrt(tau / 3) at tau = 1 s (200 samples), over the six axes (each
     # estimate alone has ~10 % scatter at 200 s of record).
-    ratios = [_allan_deviation(drift[:, a], rate, 200) / (expected[a] * math.sqrt(1.0 / 3))
-              for a in range(6)]
+    ratios = [
+        _allan_deviation(drift[:, a], rate, 200) / (expected[a] * math.sqrt(1.0 / 3))
+        for a in range(6)
+    ]
     assert np.mean(ratios) == pytest.approx(1.0, rel=0.1), ratios
 
 
 def test_initial_bias_range_and_seed():
-    config = ImuConfig(enabled=True, accel_initial_bias=[0.1, -0.2, 0.3],
-                       gyro_initial_bias=[0.01, 0.0, -0.02], accel_noise_density=0.0,
-                       gyro_noise_density=0.0, accel_random_walk=0.0, gyro_random_walk=0.0)
+    config = ImuConfig(
+        enabled=True,
+        accel_initial_bias=[0.1, -0.2, 0.3],
+        gyro_initial_bias=[0.01, 0.0, -0.02],
+        accel_noise_density=0.0,
+        gyro_noise_density=0.0,
+        accel_random_walk=0.0,
+        gyro_random_walk=0.0,
+    )
     y = _record(config, 3, rates=(0.5, 0.0, 0.0))
     np.testing.assert_allclose(y[-1], [0.1, -0.2, G + 0.3, 0.51, 0.0, -0.02], atol=1e-12)
-    clipped = _record(dataclasses.replace(config, accel_range=5.0, gyro_range=1.0), 2,
-                      force=(0.0, 0.0, 100.0), rates=(-3.0, 0.0, 0.0))
+    clipped = _record(
+        dataclasses.replace(config, accel_range=5.0, gyro_range=1.0),
+        2,
+        force=(0.0, 0.0, 100.0),
+        rates=(-3.0, 0.0, 0.0),
+    )
     assert clipped[-1, 2] == 5.0 and clipped[-1, 3] == -1.0
     a = _record(ImuConfig(seed=7), 50)
     np.testing.assert_array_equal(a, _record(ImuConfig(seed=7), 50))
@@ -126,9 +138,10 @@ def test_specific_force_is_thrust_and_disturbance_over_mass_in_the_body_frame(mo
         plant.disturbance_input_port.FixValue(context, np.r_[force, 0.0, 0.0, 0.0])
         R = np.array(plant.kinematics_output_port.Eval(context)[6:15]).reshape(3, 3).T
         # Gravity is not felt; the thrust is along b3 whatever the attitude.
-        expected = np.array([0.0, 0.0, P.Kf * np.sum(w ** 2) / P.mass]) + R.T @ force / P.mass
-        np.testing.assert_allclose(plant.specific_force_output_port.Eval(context), expected,
-                                   atol=1e-12)
+        expected = np.array([0.0, 0.0, P.Kf * np.sum(w**2) / P.mass]) + R.T @ force / P.mass
+        np.testing.assert_allclose(
+            plant.specific_force_output_port.Eval(context), expected, atol=1e-12
+        )
     free = plant.CreateDefaultContext()
     plant.rotor_speeds_input_port.FixValue(free, np.zeros(4))
     np.testing.assert_allclose(plant.specific_force_output_port.Eval(free), 0.0, atol=1e-15)
@@ -145,8 +158,10 @@ def test_in_a_diagram_the_imu_holds_sample_k_over_its_period():
     b.Connect(plant.kinematics_output_port, imu.kinematics_input_port)
     simulator = Simulator(b.Build())
     context = simulator.get_mutable_context()
-    plant.SetFromEuler(plant.GetMyMutableContextFromRoot(context),
-                       plant_state_from_euler(np.zeros(12), "newton_euler"))
+    plant.SetFromEuler(
+        plant.GetMyMutableContextFromRoot(context),
+        plant_state_from_euler(np.zeros(12), "newton_euler"),
+    )
     simulator.AdvanceTo(0.105)
     sample = imu.imu_output_port.Eval(imu.GetMyContextFromRoot(context))
     # Sample 10 (t = 0.1 s) is held until 0.11 s: climbing at constant thrust, level.

@@ -28,15 +28,20 @@ def hover_command(yaw, yaw_ref):
     CONTROLLER.yaw_reference_input_port.FixValue(context, [yaw_ref])
     if CONTROLLER.needs_jerk_snap:
         CONTROLLER.reference_jerk_snap_input_port.FixValue(context, np.zeros(6))
-    return (CONTROLLER.thrust_and_torques_output_port.Eval(context),
-            CONTROLLER.rotor_speeds_output_port.Eval(context))
+    return (
+        CONTROLLER.thrust_and_torques_output_port.Eval(context),
+        CONTROLLER.rotor_speeds_output_port.Eval(context),
+    )
 
 
-@pytest.mark.parametrize("yaw, yaw_ref, turn", [
-    (math.pi - 0.05, -math.pi + 0.05, 0.1),   # across +pi: turn left by 0.1 rad
-    (-math.pi + 0.05, math.pi - 0.05, -0.1),  # across -pi: turn right by 0.1 rad
-    (math.pi - 0.05, 3 * math.pi + 0.05, 0.1),  # the same reference two turns on
-])
+@pytest.mark.parametrize(
+    "yaw, yaw_ref, turn",
+    [
+        (math.pi - 0.05, -math.pi + 0.05, 0.1),  # across +pi: turn left by 0.1 rad
+        (-math.pi + 0.05, math.pi - 0.05, -0.1),  # across -pi: turn right by 0.1 rad
+        (math.pi - 0.05, 3 * math.pi + 0.05, 0.1),  # the same reference two turns on
+    ],
+)
 def test_yaw_reference_across_pi_commands_the_short_turn(yaw, yaw_ref, turn):
     request, speeds = hover_command(yaw, yaw_ref)
     same_turn_from_zero, speeds_from_zero = hover_command(0.0, turn)

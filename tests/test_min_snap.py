@@ -21,8 +21,12 @@ from quad_drake.planning import plan_path
 from quad_drake.planning.world import Bounds, Tree, World
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.simulation import add_tracking_loop, simulate, with_hold
-from quad_drake.trajectory import (MinSnapClearanceError, MinSnapConfig,
-                                   plan_min_snap_trajectory, solve_min_snap)
+from quad_drake.trajectory import (
+    MinSnapClearanceError,
+    MinSnapConfig,
+    plan_min_snap_trajectory,
+    solve_min_snap,
+)
 from quad_drake.trajectory.min_snap import trajectory_clearance
 
 DT_DENSE = 1e-3  # s, the tests' own sampling of the trajectories
@@ -33,8 +37,9 @@ def _jumps(pp, n):
     d = pp.derivative(n) if n else pp
     out = []
     for i in range(1, pp.get_number_of_segments()):
-        left = [d.getPolynomial(i - 1, r, 0).EvaluateUnivariate(pp.duration(i - 1))
-                for r in range(3)]
+        left = [
+            d.getPolynomial(i - 1, r, 0).EvaluateUnivariate(pp.duration(i - 1)) for r in range(3)
+        ]
         right = [d.getPolynomial(i, r, 0).EvaluateUnivariate(0.0) for r in range(3)]
         out.append(np.max(np.abs(np.subtract(left, right))))
     return np.array(out)
@@ -48,6 +53,7 @@ def _dense(pp, n=0, dt=DT_DENSE):
 
 # ---- the QP from first principles -------------------------------------------------
 
+
 def test_single_rest_to_rest_segment_is_the_closed_form_degree_7_polynomial():
     w0, w1, tf = np.array([1.0, -2.0, 0.5]), np.array([4.0, 2.0, -1.5]), 2.5
     # Degree 9 leaves the QP two free coefficients per axis; the optimum must not use them.
@@ -55,12 +61,16 @@ def test_single_rest_to_rest_segment_is_the_closed_form_degree_7_polynomial():
     dw = w1 - w0
     shape = np.array([0, 0, 0, 0, 35, -84, 70, -20, 0, 0], dtype=float)
     expected = w0[:, None] * np.eye(10)[0][None] + dw[:, None] * shape[None]
-    np.testing.assert_allclose(sol.coefficients[0], expected, atol=1e-8,
-                               err_msg="rest-to-rest min snap is L(35s^4-84s^5+70s^6-20s^7)")
+    np.testing.assert_allclose(
+        sol.coefficients[0],
+        expected,
+        atol=1e-8,
+        err_msg="rest-to-rest min snap is L(35s^4-84s^5+70s^6-20s^7)",
+    )
     # ∫ (x'''')² dt = |Δw|² T^-7 ∫_0^1 (p'''')² ds, integrated here with numpy.
     p4 = np.polynomial.Polynomial(shape).deriv(4)
     integral = (p4 * p4).integ()(1.0) - (p4 * p4).integ()(0.0)
-    assert sol.cost == pytest.approx(dw @ dw * integral / tf ** 7, rel=1e-8)
+    assert sol.cost == pytest.approx(dw @ dw * integral / tf**7, rel=1e-8)
     assert sol.solver == "Clarabel"
 
 
@@ -80,29 +90,29 @@ def _independent_kkt(waypoints, durations, degree=7):
         tau = 0.5 * tf * (nodes + 1.0)
         rows = np.array([deriv_row(4, t) for t in tau])  # (8, nc)
         block = rows.T @ (rows * (0.5 * tf * weights)[:, None])
-        q[i * nc:(i + 1) * nc, i * nc:(i + 1) * nc] = block
+        q[i * nc : (i + 1) * nc, i * nc : (i + 1) * nc] = block
     solutions = []
     for axis in range(3):
         a, b = [], []
         for i, tf in enumerate(durations):
             for tau, w in ((0.0, waypoints[i, axis]), (tf, waypoints[i + 1, axis])):
                 r = np.zeros(m * nc)
-                r[i * nc:(i + 1) * nc] = deriv_row(0, tau)
+                r[i * nc : (i + 1) * nc] = deriv_row(0, tau)
                 a.append(r), b.append(w)
         for n in (1, 2, 3):
             for i, tau in ((0, 0.0), (m - 1, durations[-1])):
                 r = np.zeros(m * nc)
-                r[i * nc:(i + 1) * nc] = deriv_row(n, tau)
+                r[i * nc : (i + 1) * nc] = deriv_row(n, tau)
                 a.append(r), b.append(0.0)
         for i in range(m - 1):
             for n in (1, 2, 3, 4):
                 r = np.zeros(m * nc)
-                r[i * nc:(i + 1) * nc] = deriv_row(n, durations[i])
-                r[(i + 1) * nc:(i + 2) * nc] = -deriv_row(n, 0.0)
+                r[i * nc : (i + 1) * nc] = deriv_row(n, durations[i])
+                r[(i + 1) * nc : (i + 2) * nc] = -deriv_row(n, 0.0)
                 a.append(r), b.append(0.0)
         a, b = np.array(a), np.array(b)
         kkt = np.block([[2 * q, a.T], [a, np.zeros((len(a), len(a)))]])
-        x = np.linalg.solve(kkt, np.concatenate([np.zeros(m * nc), b]))[:m * nc]
+        x = np.linalg.solve(kkt, np.concatenate([np.zeros(m * nc), b]))[: m * nc]
         solutions.append(x.reshape(m, nc))
     return np.stack(solutions, axis=1)  # (m, 3, nc) local-time coefficients
 
@@ -117,10 +127,12 @@ def test_multi_segment_optimum_matches_an_independent_kkt_solve_and_is_c6():
     for i, tf in enumerate(durations):
         tau = np.linspace(0.0, tf, 50)
         mine = sol.position.vector_values(starts[i] + tau)
-        theirs = np.stack([np.polynomial.polynomial.polyval(tau, ref[i, axis])
-                           for axis in range(3)])
-        np.testing.assert_allclose(mine, theirs, atol=1e-8,
-                                   err_msg=f"segment {i} differs from the numpy KKT optimum")
+        theirs = np.stack(
+            [np.polynomial.polynomial.polyval(tau, ref[i, axis]) for axis in range(3)]
+        )
+        np.testing.assert_allclose(
+            mine, theirs, atol=1e-8, err_msg=f"segment {i} differs from the numpy KKT optimum"
+        )
     # Euler-Lagrange: the optimum is C^6 although only C^4 is imposed.
     for n in (5, 6):
         assert np.max(_jumps(sol.position, n)) < 1e-6, f"derivative {n} jumps: not optimal"
@@ -134,19 +146,22 @@ def test_osqp_is_selectable_and_reaches_the_same_optimum_less_tightly():
     b = solve_min_snap(waypoints, durations, solver="osqp")
     assert b.solver == "OSQP"
     t = np.linspace(0, durations.sum(), 200)
-    np.testing.assert_allclose(b.position.vector_values(t), a.position.vector_values(t),
-                               atol=1e-5)
+    np.testing.assert_allclose(b.position.vector_values(t), a.position.vector_values(t), atol=1e-5)
 
 
 # ---- the paper forest ------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def forest():
     scenario = load_scenario(bundled_scenario_path())
     plan = plan_path(scenario)
     traj = plan_min_snap_trajectory(
-        plan, scenario.world, average_speed=scenario.trajectory.average_speed,
-        max_acceleration=scenario.trajectory.max_acceleration)
+        plan,
+        scenario.world,
+        average_speed=scenario.trajectory.average_speed,
+        max_acceleration=scenario.trajectory.max_acceleration,
+    )
     return scenario, plan, traj
 
 
@@ -163,8 +178,11 @@ def test_continuity_through_snap_and_rest_at_both_ends(forest):
             value = np.max(np.abs(d.value(t)))
             assert value <= 1e-9, f"derivative {n} at t = {t} is {value:.3g}, not at rest"
     np.testing.assert_allclose(pp.vector_values(traj.breaks).T, traj.waypoints, atol=1e-9)
-    np.testing.assert_allclose(traj.breaks, [pp.start_time()] + [pp.end_time(i) for i in
-                                             range(pp.get_number_of_segments())], atol=1e-12)
+    np.testing.assert_allclose(
+        traj.breaks,
+        [pp.start_time()] + [pp.end_time(i) for i in range(pp.get_number_of_segments())],
+        atol=1e-12,
+    )
     # The planner's waypoints are all flown through, in order.
     rows = [int(np.argmin(np.linalg.norm(traj.waypoints - w, axis=1))) for w in plan.waypoints]
     assert rows == sorted(rows) and np.allclose(traj.waypoints[rows], plan.waypoints)
@@ -206,7 +224,8 @@ def test_faster_than_the_quintics_and_summary_is_json(forest):
     _, quintic = plan_mission(scenario)
     assert traj.total_duration < quintic.total_duration, (
         f"min snap {traj.total_duration:.2f} s is not faster than the quintics "
-        f"{quintic.total_duration:.2f} s")
+        f"{quintic.total_duration:.2f} s"
+    )
     summary = json.loads(json.dumps(traj.to_dict()))
     assert summary["total_duration_s"] == pytest.approx(traj.total_duration)
     assert summary["solver"] == "Clarabel"
@@ -217,15 +236,21 @@ def test_faster_than_the_quintics_and_summary_is_json(forest):
 def _fly(scenario, position):
     reference = with_hold(position, 2.0)
     builder = DiagramBuilder()
-    loop = add_tracking_loop(builder, trajectory=reference, yaw=scenario.yaw,
-                             params=scenario.vehicle, gains=scenario.controller,
-                             backend="fused")
+    loop = add_tracking_loop(
+        builder,
+        trajectory=reference,
+        yaw=scenario.yaw,
+        params=scenario.vehicle,
+        gains=scenario.controller,
+        backend="fused",
+    )
     diagram = builder.Build()
     x0 = np.zeros(12)
     x0[:3] = scenario.start
     x0[5] = scenario.yaw
-    return simulate(diagram, loop, duration=reference.end_time(), initial_state=x0,
-                    config=scenario.simulator)
+    return simulate(
+        diagram, loop, duration=reference.end_time(), initial_state=x0, config=scenario.simulator
+    )
 
 
 @pytest.mark.slow
@@ -235,12 +260,14 @@ def test_flight_on_the_paper_forest_has_no_collision(forest):
     metrics = compute_metrics(scenario, plan, traj, logs, stats)
     assert not metrics["collision"] and metrics["min_clearance_m"] > 0, metrics["min_clearance_m"]
     centre = scenario.world.path_clearance(logs.state[:3].T).clearance
-    print(f"\nmin snap {traj.total_duration:.3f} s, flown centre clearance {centre:.4f} m "
-          f"(inflation {plan.inflation:.3f} m), "
-          f"vehicle clearance {metrics['min_clearance_m']:.4f} m, "
-          f"max error {metrics['max_position_error_m']:.3e} m, "
-          f"rms {metrics['rms_position_error_m']:.3e} m, "
-          f"final {metrics['final_position_error_m']:.3e} m, steps {stats['steps']}")
+    print(
+        f"\nmin snap {traj.total_duration:.3f} s, flown centre clearance {centre:.4f} m "
+        f"(inflation {plan.inflation:.3f} m), "
+        f"vehicle clearance {metrics['min_clearance_m']:.4f} m, "
+        f"max error {metrics['max_position_error_m']:.3e} m, "
+        f"rms {metrics['rms_position_error_m']:.3e} m, "
+        f"final {metrics['final_position_error_m']:.3e} m, steps {stats['steps']}"
+    )
     assert metrics["final_position_error_m"] < 0.01
     # The flatness feed-forward needs jerk and snap: continuous here, while the
     # quintics' jerk jumps at every waypoint, so min snap is tracked more closely.
@@ -255,18 +282,31 @@ def test_flight_on_the_paper_forest_has_no_collision(forest):
 def test_corner_cutting_adds_chord_midpoints_or_fails_loudly(forest):
     scenario, plan, _ = forest
     # Durations proportional to length cut a corner on the paper forest.
-    traj = plan_min_snap_trajectory(plan, scenario.world, average_speed=3.0,
-                                    max_acceleration=1.0, time_allocation="proportional")
+    traj = plan_min_snap_trajectory(
+        plan,
+        scenario.world,
+        average_speed=3.0,
+        max_acceleration=1.0,
+        time_allocation="proportional",
+    )
     assert traj.inserted_waypoints > 0
     assert len(traj.waypoints) == len(plan.waypoints) + traj.inserted_waypoints
     assert traj.clearance >= plan.inflation
     for w in traj.waypoints:  # every inserted point lies on the condensed path
-        d = min(np.linalg.norm(np.cross(b - a, w - a)) / np.linalg.norm(b - a)
-                for a, b in zip(plan.waypoints[:-1], plan.waypoints[1:]))
+        d = min(
+            np.linalg.norm(np.cross(b - a, w - a)) / np.linalg.norm(b - a)
+            for a, b in zip(plan.waypoints[:-1], plan.waypoints[1:])
+        )
         assert d < 1e-9
     with pytest.raises(MinSnapClearanceError, match="inflation"):
-        plan_min_snap_trajectory(plan, scenario.world, average_speed=3.0, max_acceleration=1.0,
-                                 time_allocation="proportional", max_inserted_waypoints=0)
+        plan_min_snap_trajectory(
+            plan,
+            scenario.world,
+            average_speed=3.0,
+            max_acceleration=1.0,
+            time_allocation="proportional",
+            max_inserted_waypoints=0,
+        )
     # The cut is real: uniform time scaling keeps the geometric path, so the
     # unscaled QP through the planner's waypoints shows it on a dense sampling.
     lengths = np.linalg.norm(np.diff(plan.waypoints, axis=0), axis=1)
@@ -284,22 +324,40 @@ def test_a_trajectory_leaving_the_map_box_is_split_until_inside():
     _, p = _dense(solve_min_snap(waypoints, lengths).position)
     lo, hi = np.array(world.bounds.min), np.array(world.bounds.max)
     assert np.any(p.T < lo) or np.any(p.T > hi), "the test needs a first solve that leaves"
-    traj = plan_min_snap_trajectory(plan, world, average_speed=2.0, max_acceleration=1.0,
-                                    time_allocation="proportional")
+    traj = plan_min_snap_trajectory(
+        plan, world, average_speed=2.0, max_acceleration=1.0, time_allocation="proportional"
+    )
     assert traj.inserted_waypoints > 0 and traj.bounds_excess <= 1e-9
     _, p = _dense(traj.position)
     assert np.all(p.T >= lo - 1e-9) and np.all(p.T <= hi + 1e-9)
-    assert math.isinf(traj.clearance) and json.loads(
-        json.dumps(traj.to_dict(), allow_nan=False))["clearance_m"] is None
+    assert (
+        math.isinf(traj.clearance)
+        and json.loads(json.dumps(traj.to_dict(), allow_nan=False))["clearance_m"] is None
+    )
     with pytest.raises(MinSnapClearanceError, match="leaves the map bounds"):
-        plan_min_snap_trajectory(plan, world, average_speed=2.0, max_acceleration=1.0,
-                                 time_allocation="proportional", max_inserted_waypoints=0)
+        plan_min_snap_trajectory(
+            plan,
+            world,
+            average_speed=2.0,
+            max_acceleration=1.0,
+            time_allocation="proportional",
+            max_inserted_waypoints=0,
+        )
 
 
-@pytest.mark.parametrize("field, value", [
-    ("average_speed", 0.0), ("max_acceleration", -1.0), ("degree", 6), ("solver", "gurobi"),
-    ("time_allocation", "fast"), ("clearance_period", 0.0), ("max_inserted_waypoints", -1),
-    ("allocation_evaluations", 1.5)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("average_speed", 0.0),
+        ("max_acceleration", -1.0),
+        ("degree", 6),
+        ("solver", "gurobi"),
+        ("time_allocation", "fast"),
+        ("clearance_period", 0.0),
+        ("max_inserted_waypoints", -1),
+        ("allocation_evaluations", 1.5),
+    ],
+)
 def test_config_errors_name_the_field(field, value):
     with pytest.raises(ConfigError, match=f"min_snap.{field} = "):
         MinSnapConfig(**{field: value}).validate()
@@ -314,15 +372,16 @@ def test_clearance_bound_is_below_the_true_clearance_even_at_coarse_sampling():
     sol = solve_min_snap(waypoints, [2.0, 2.0])
     bulge = sol.position.value(1.468).ravel()
     centre = bulge[:2] + 0.8 * np.array([-1.0, 1.0]) / math.sqrt(2.0)
-    world = World(bounds=Bounds(min=[-1.0, -1.0, 0.0], max=[5.0, 5.0, 3.0]),
-                  trees=[Tree(x=float(centre[0]), y=float(centre[1]), radius=0.3, height=5.0)])
+    world = World(
+        bounds=Bounds(min=[-1.0, -1.0, 0.0], max=[5.0, 5.0, 3.0]),
+        trees=[Tree(x=float(centre[0]), y=float(centre[1]), radius=0.3, height=5.0)],
+    )
     _, p = _dense(sol.position, dt=1e-4)
     truth = float(np.min(world.point_clearance(p.T)))
     _, v = _dense(sol.position, 1, dt=1e-4)
     v_max = np.max(np.linalg.norm(v, axis=0))
     for period in (0.01, 0.3, 1.0, 2.0):
-        bound, nearest = trajectory_clearance(sol.coefficients, sol.durations, world,
-                                              period=period)
+        bound, nearest = trajectory_clearance(sol.coefficients, sol.durations, world, period=period)
         assert np.min(bound) <= truth + 1e-9, f"period {period}: bound above the truth"
         assert np.min(bound) >= truth - v_max * period / 2, f"period {period}: bound too loose"
         assert nearest == ["trees[0]", "trees[0]"]

@@ -32,8 +32,7 @@ def _run(config, inputs):
 
 
 def test_noise_has_its_standard_deviations_and_no_correlation():
-    config = MocapConfig(enabled=True, latency=0.0, position_std=2e-3, attitude_std=0.01,
-                         seed=4)
+    config = MocapConfig(enabled=True, latency=0.0, position_std=2e-3, attitude_std=0.01, seed=4)
     R = Rotation.from_euler("ZYX", [0.7, -0.3, 0.2]).as_matrix()
     p = np.array([1.0, -2.0, 3.0])
     n = 20000
@@ -55,8 +54,9 @@ def test_noise_has_its_standard_deviations_and_no_correlation():
 
 @pytest.mark.parametrize("latency,rate", [(0.0, 100.0), (0.03, 100.0), (0.012, 250.0)])
 def test_latency_delivers_the_pose_of_latency_ago(latency, rate):
-    config = MocapConfig(enabled=True, rate=rate, latency=latency, position_std=0.0,
-                         attitude_std=0.0)
+    config = MocapConfig(
+        enabled=True, rate=rate, latency=latency, position_std=0.0, attitude_std=0.0
+    )
     delay = round(latency * rate)
     inputs = [_kinematics([0.01 * k, 0.0, 0.0], np.eye(3)) for k in range(40)]
     out = _run(config, inputs)
@@ -67,8 +67,9 @@ def test_latency_delivers_the_pose_of_latency_ago(latency, rate):
 
 
 def test_dropouts_hold_the_last_pose_at_their_rate():
-    config = MocapConfig(enabled=True, latency=0.0, dropout=0.2, position_std=0.0,
-                         attitude_std=0.0, seed=9)
+    config = MocapConfig(
+        enabled=True, latency=0.0, dropout=0.2, position_std=0.0, attitude_std=0.0, seed=9
+    )
     n = 10000
     inputs = [_kinematics([0.001 * k, 0.0, 0.0], np.eye(3)) for k in range(n)]
     out = _run(config, inputs)
@@ -104,35 +105,38 @@ def test_bad_config_names_the_field():
 def test_a_mission_carries_and_logs_both_sensors_on_both_backends(tmp_path):
     import dataclasses
 
+    from scenario_texts import ONE_TRUNK
+
     from quad_drake.batched import fly_batch
     from quad_drake.mission import fly
     from quad_drake.scenario import load_scenario
     from quad_drake.sensors import ImuConfig
-    from scenario_texts import ONE_TRUNK
 
     path = tmp_path / "one_trunk.yaml"
     path.write_text(ONE_TRUNK + "hold_time: 0.5\n")
     base = load_scenario(path)
-    carried = dataclasses.replace(base, imu=ImuConfig(enabled=True, seed=3),
-                                  mocap=MocapConfig(enabled=True, seed=4))
+    carried = dataclasses.replace(
+        base, imu=ImuConfig(enabled=True, seed=3), mocap=MocapConfig(enabled=True, seed=4)
+    )
     flights = {b: fly(dataclasses.replace(carried, backend=b)) for b in ("modular", "fused")}
     bare = fly(dataclasses.replace(base, backend="fused"))
-    for backend, result in flights.items():
+    for result in flights.values():
         logs = result.logs
         assert logs.imu.shape == (6, logs.time.size) and logs.mocap.shape == (8, logs.time.size)
         # Nothing reads them: the flight is the bare one (to the integrator's tolerance; the
         # sensors' samples end steps).
         assert result.metrics["max_position_error_m"] == pytest.approx(
-            bare.metrics["max_position_error_m"], abs=1e-5)
+            bare.metrics["max_position_error_m"], abs=1e-5
+        )
         taken = logs.time >= 0.05  # after the first samples
         # A gentle flight: the accelerometer's z near g, the mocap's position that of 10 ms
         # before (at most a few cm at these speeds).
         assert np.all(np.abs(logs.imu[2, taken] - 9.806) < 3.0)
         lag = np.abs(logs.mocap[:3, taken] - logs.state[:3, taken])
         assert np.max(lag) < 0.06 and np.all(logs.mocap[7, taken] == 1.0)
-    np.testing.assert_allclose(flights["fused"].logs.imu, flights["modular"].logs.imu,
-                               atol=1e-6)
-    np.testing.assert_allclose(flights["fused"].logs.mocap, flights["modular"].logs.mocap,
-                               atol=1e-6)
+    np.testing.assert_allclose(flights["fused"].logs.imu, flights["modular"].logs.imu, atol=1e-6)
+    np.testing.assert_allclose(
+        flights["fused"].logs.mocap, flights["modular"].logs.mocap, atol=1e-6
+    )
     outcome = fly_batch([carried])[0]
     assert isinstance(outcome.error, ConfigError) and "imu.enabled" in str(outcome.error)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from quad_drake.planning.occupancy import UNKNOWN, OccupancyMap, ball_offsets
-from quad_drake.planning.world import Box, Bounds, Tree, World
+from quad_drake.planning.world import Bounds, Box, Tree, World
 from quad_drake.sensors.config import RangeSensorConfig
 from quad_drake.sensors.range import HIT, NO_RETURN, RangeSensor
 
@@ -67,9 +67,11 @@ def test_safety_needs_known_free_space_round_a_point_but_forgives_thin_pockets()
 
 
 def _world():
-    return World(bounds=Bounds(min=[0, 0, 0], max=[8, 6, 3]),
-                 trees=[Tree(x=4.0, y=3.0, radius=0.4, height=10.0)],
-                 boxes=[Box(center=[6.0, 1.5, 0.5], size=[0.8, 0.8, 1.0])])
+    return World(
+        bounds=Bounds(min=[0, 0, 0], max=[8, 6, 3]),
+        trees=[Tree(x=4.0, y=3.0, radius=0.4, height=10.0)],
+        boxes=[Box(center=[6.0, 1.5, 0.5], size=[0.8, 0.8, 1.0])],
+    )
 
 
 def _scanned(world, poses):
@@ -96,8 +98,11 @@ def test_a_map_from_many_scans_converges_to_the_true_occupancy():
     # The space round the poses is seen: of the cells more than a cell clear of every
     # obstacle, 0.2 - 2.8 m high, all but a few percent are known free; the trunk's and
     # the box's interiors stay unknown (no ray enters a solid).
-    clear = (sdf > RES) & (centres[:, 2].reshape(m.shape) > 0.2) & \
-        (centres[:, 2].reshape(m.shape) < 2.8)
+    clear = (
+        (sdf > RES)
+        & (centres[:, 2].reshape(m.shape) > 0.2)
+        & (centres[:, 2].reshape(m.shape) < 2.8)
+    )
     assert np.mean(m.free[clear]) > 0.97
     inside = sdf < -half_diagonal
     assert inside.sum() > 100 and not m.known[inside].any()

@@ -11,7 +11,7 @@ import pytest
 
 from quad_drake import mission
 from quad_drake.config import ConfigError
-from quad_drake.planning.world import Box, Bounds, Tree, World
+from quad_drake.planning.world import Bounds, Box, Tree, World
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.trajectory.continuation import RestSegment, allocate_rest_segment
 
@@ -35,8 +35,9 @@ def test_a_rest_segment_starts_at_the_state_and_ends_at_rest():
 
 
 def test_the_allocated_duration_keeps_the_acceleration_limit():
-    seg = allocate_rest_segment(0.0, STATE, [9.0, 6.0, 1.5], average_speed=2.0,
-                                max_acceleration=1.0)
+    seg = allocate_rest_segment(
+        0.0, STATE, [9.0, 6.0, 1.5], average_speed=2.0, max_acceleration=1.0
+    )
     t = np.linspace(0.0, seg.duration, 2001)
     p = seg.sample(t)
     a = np.diff(p, 2, axis=0) / (t[1] - t[0]) ** 2  # independent of the coefficients
@@ -50,9 +51,13 @@ def test_the_allocated_duration_keeps_the_acceleration_limit():
 def _small_online(**changes):
     s = load_scenario(bundled_scenario_path("random_forest_online"))
     s.forest.kind = "scenario"
-    s.world = World(bounds=Bounds(min=[0.0, 0.0, 0.0], max=[10.0, 6.0, 3.0]),
-                    trees=[Tree(x=5.0, y=3.0, radius=0.4, height=10.0),
-                           Tree(x=7.0, y=1.6, radius=0.3, height=10.0)])
+    s.world = World(
+        bounds=Bounds(min=[0.0, 0.0, 0.0], max=[10.0, 6.0, 3.0]),
+        trees=[
+            Tree(x=5.0, y=3.0, radius=0.4, height=10.0),
+            Tree(x=7.0, y=1.6, radius=0.3, height=10.0),
+        ],
+    )
     s.start, s.goal = [1.5, 3.0, 1.0], [8.8, 3.2, 1.2]
     s.hold_time = 1.0
     s.online.timeout = 20.0
@@ -73,7 +78,8 @@ def test_an_online_flight_reaches_the_goal_round_an_unseen_trunk(small_flight):
     assert m["replans"] > 5 and m["trajectories_handed_over"] > 5
     assert m["known_map_flight_time_s"] > 0
     assert m["flight_time_ratio"] == pytest.approx(
-        m["flight_time_s"] / m["known_map_flight_time_s"])
+        m["flight_time_s"] / m["known_map_flight_time_s"]
+    )
     times = m["replan_time_s"]
     assert 0 < times["p50"] <= times["p99"] <= times["max"]
     # The straight line runs through the trunk at (5, 3): the flight went round it.
@@ -139,10 +145,12 @@ def test_online_planning_input_errors_name_the_field():
     s.start = [4.2, 3.0, 1.0]  # 0.4 m from the trunk's surface
     with pytest.raises(ConfigError, match="start"):
         mission.fly(s)
-    for field, value, name in (("timeout", 1e6, "online.timeout"),
-                               ("map_resolution", 1e-3, "online.map_resolution"),
-                               ("rate", 0.0, "online.rate"),
-                               ("vertical_weight", 0.5, "online.vertical_weight")):
+    for field, value, name in (
+        ("timeout", 1e6, "online.timeout"),
+        ("map_resolution", 1e-3, "online.map_resolution"),
+        ("rate", 0.0, "online.rate"),
+        ("vertical_weight", 0.5, "online.vertical_weight"),
+    ):
         s = _small_online()
         setattr(s.online, field, value)
         with pytest.raises(ConfigError, match=name):
@@ -152,11 +160,14 @@ def test_online_planning_input_errors_name_the_field():
 def test_an_online_campaign_reports_replans_and_the_flight_time_ratio(tmp_path):
     from quad_drake.campaign import load_campaign
     from quad_drake.campaign.runner import run_campaign
+
     path = tmp_path / "c.yaml"
-    path.write_text("scenario: random_forest_online\nruns: 2\nseed: 3\nbackend: batched\n"
-                    "variations:\n  - {field: forest.tree_count, value: 12}\n"
-                    "  - {field: hold_time, value: 1.0}\n"
-                    "success:\n  max_final_error_m: 0.05\n")
+    path.write_text(
+        "scenario: random_forest_online\nruns: 2\nseed: 3\nbackend: batched\n"
+        "variations:\n  - {field: forest.tree_count, value: 12}\n"
+        "  - {field: hold_time, value: 1.0}\n"
+        "success:\n  max_final_error_m: 0.05\n"
+    )
     result = run_campaign(load_campaign(path), tmp_path / "out")
     rows = result.rows
     assert len(rows) == 2
@@ -168,6 +179,7 @@ def test_an_online_campaign_reports_replans_and_the_flight_time_ratio(tmp_path):
 
 def test_an_online_flight_writes_its_map_and_plans(small_flight, tmp_path):
     from pydrake.geometry import Meshcat
+
     meshcat = Meshcat()
     result = mission.fly(_small_online(), meshcat=meshcat)
     written = mission.write_outputs(result, tmp_path / "out", diagram_graph=False)
@@ -178,8 +190,10 @@ def test_an_online_flight_writes_its_map_and_plans(small_flight, tmp_path):
     sdf = result.scenario.world.point_clearance(points)
     assert np.all(np.abs(sdf) <= 0.5 * math.sqrt(3.0) * 0.1 + 1e-9)
     assert len(data["replan_times"]) == result.metrics["replans"] + sum(
-        r.outcome == "arrived" for r in result.plan.replans)
+        r.outcome == "arrived" for r in result.plan.replans
+    )
     from quad_drake.visualization.replay import replay_commands
+
     commands = replay_commands(written["replay"].read_text())
     assert any(b"/online/map" in c for c in commands)
     assert sum(b"/online/trajectories/" in c for c in commands) == len(result.plan.history) - 1

@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 import pytest
-
 from cli_helpers import default_sigint, forbid_long_work
+
 from quad_drake.atomic import MANIFEST_NAME, output_folder
 from quad_drake.cli import _scenario_source, main
 from quad_drake.scenario import bundled_scenario_path
@@ -27,8 +27,15 @@ ENV = dict(os.environ, MPLBACKEND="Agg")
 
 
 def _cli(args, cwd, timeout=900, **kw):
-    return subprocess.run([sys.executable, "-m", "quad_drake.cli", *args], cwd=cwd, env=ENV,
-                          capture_output=True, text=True, timeout=timeout, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "quad_drake.cli", *args],
+        cwd=cwd,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        **kw,
+    )
 
 
 def _short_scenario(tmp_path) -> Path:
@@ -38,8 +45,7 @@ def _short_scenario(tmp_path) -> Path:
 
 
 def _snapshot(folder: Path) -> dict:
-    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*"))
-            if p.is_file()}
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 @pytest.fixture
@@ -53,15 +59,22 @@ def places(tmp_path):
 
 
 @pytest.mark.parametrize("command", ["fly", "plan", "diagram"])
-@pytest.mark.parametrize("where,message", [
-    ("file", "is a file, not a folder"),
-    ("under_file", "cannot create it"),
-    ("foreign", "not a quad-drake run's"),
-])
-def test_bad_out_is_refused_before_the_work(tmp_path, places, monkeypatch, capsys, command,
-                                            where, message):
-    target = {"file": places["file"], "under_file": places["file"] / "x",
-              "foreign": places["foreign"]}[where]
+@pytest.mark.parametrize(
+    "where,message",
+    [
+        ("file", "is a file, not a folder"),
+        ("under_file", "cannot create it"),
+        ("foreign", "not a quad-drake run's"),
+    ],
+)
+def test_bad_out_is_refused_before_the_work(
+    tmp_path, places, monkeypatch, capsys, command, where, message
+):
+    target = {
+        "file": places["file"],
+        "under_file": places["file"] / "x",
+        "foreign": places["foreign"],
+    }[where]
     before = {p: p.read_bytes() for p in (places["file"], places["foreign"] / "notes.txt")}
     forbid_long_work(monkeypatch)  # planning, flying or rendering would fail the test
     assert main([command, "--out", str(target)]) == 2
@@ -71,8 +84,9 @@ def test_bad_out_is_refused_before_the_work(tmp_path, places, monkeypatch, capsy
     assert sorted(os.listdir(places["foreign"])) == ["notes.txt"]
 
 
-@pytest.mark.parametrize("where,message", [("file", "is a file, not a folder"),
-                                           ("under_file", "cannot create it")])
+@pytest.mark.parametrize(
+    "where,message", [("file", "is a file, not a folder"), ("under_file", "cannot create it")]
+)
 def test_campaign_out_is_checked_first(tmp_path, places, monkeypatch, capsys, where, message):
     target = places["file"] if where == "file" else places["file"] / "x"
     forbid_long_work(monkeypatch)
@@ -130,14 +144,21 @@ def test_fly_replaces_an_earlier_run_and_prints_no_meshcat_url(tmp_path):
 def _interrupt(args, cwd, ready, timeout=600):
     """Runs the CLI, sends SIGINT once ready(stderr lines so far) is true; returns
     (returncode, stderr). ``timeout`` [s] only guards against a hang."""
-    proc = subprocess.Popen([sys.executable, "-m", "quad_drake.cli", *args], cwd=cwd, env=ENV,
-                            preexec_fn=default_sigint, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "quad_drake.cli", *args],
+        cwd=cwd,
+        env=ENV,
+        preexec_fn=default_sigint,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     lines = []
 
     def read():
         for line in proc.stderr:
             lines.append(line)
+
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
     deadline = time.monotonic() + timeout
@@ -154,14 +175,17 @@ def _interrupt(args, cwd, ready, timeout=600):
 def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path):
     scenario = _short_scenario(tmp_path)
     out = tmp_path / "o"
-    assert _cli(["fly", str(scenario), "--out", str(out), "--no-replay"],
-                cwd=tmp_path).returncode == 0
+    assert (
+        _cli(["fly", str(scenario), "--out", str(out), "--no-replay"], cwd=tmp_path).returncode == 0
+    )
     earlier = _snapshot(out)
 
     def writing(_):
         return any(p.name.startswith(".o.new-") for p in tmp_path.iterdir())
-    code, stderr = _interrupt(["fly", str(scenario), "--out", str(out), "--no-replay"],
-                              tmp_path, writing)
+
+    code, stderr = _interrupt(
+        ["fly", str(scenario), "--out", str(out), "--no-replay"], tmp_path, writing
+    )
     assert code == 130, stderr
     assert stderr.strip().splitlines()[-1] == "quad-drake fly: interrupted"
     assert "Traceback" not in stderr
@@ -174,10 +198,14 @@ def test_ctrl_c_during_the_flight_is_one_line(tmp_path):
     scenario = _short_scenario(tmp_path)
 
     def flying(lines):  # a progress line past 0 %: the simulation runs
-        return any(line.endswith("s simulated)\n") and not line.lstrip().startswith("0 %")
-                   for line in lines)
-    code, stderr = _interrupt(["fly", str(scenario), "--out", str(tmp_path / "o"),
-                               "--no-replay"], tmp_path, flying)
+        return any(
+            line.endswith("s simulated)\n") and not line.lstrip().startswith("0 %")
+            for line in lines
+        )
+
+    code, stderr = _interrupt(
+        ["fly", str(scenario), "--out", str(tmp_path / "o"), "--no-replay"], tmp_path, flying
+    )
     assert code == 130 and "Traceback" not in stderr, stderr
     assert stderr.strip().splitlines()[-1] == "quad-drake fly: interrupted"
     assert not (tmp_path / "o").exists()
@@ -188,7 +216,8 @@ def test_version_and_bundled_scenario_names(tmp_path):
     proc = _cli(["--version"], cwd=tmp_path)
     assert proc.returncode == 0 and proc.stdout.strip().startswith("quad-drake "), proc
     assert _scenario_source("paper_forest_motor_lag") == bundled_scenario_path(
-        "paper_forest_motor_lag")
+        "paper_forest_motor_lag"
+    )
     local = tmp_path / "paper_forest"
     local.write_text("x")
     os.chdir(tmp_path)
@@ -214,8 +243,11 @@ def test_diagram_output_is_deterministic(tmp_path):
 @pytest.mark.slow
 def test_fly_meshcat_is_a_live_view_that_says_so(tmp_path):
     scenario = _short_scenario(tmp_path)
-    proc = _cli(["fly", str(scenario), "--out", str(tmp_path / "o"), "--meshcat",
-                 "--no-replay"], cwd=tmp_path, stdin=subprocess.DEVNULL)  # Enter = end of input
+    proc = _cli(
+        ["fly", str(scenario), "--out", str(tmp_path / "o"), "--meshcat", "--no-replay"],
+        cwd=tmp_path,
+        stdin=subprocess.DEVNULL,
+    )  # Enter = end of input
     assert proc.returncode == 0, proc.stderr
     assert "live view: open http://" in proc.stderr and "Meshcat stays up at" in proc.stderr
     assert not (tmp_path / "o" / "replay.html").exists()

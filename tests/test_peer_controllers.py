@@ -17,11 +17,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
+from sim_helpers import PEER_CONTROLLERS, controller_view, plant_output_for
 
 from quad_drake.config import ConfigError
-from sim_helpers import PEER_CONTROLLERS, controller_view, plant_output_for
-from quad_drake.controller import (GeometricConfig, GeometricController, LqrConfig,
-                                   LqrController)
+from quad_drake.controller import GeometricConfig, GeometricController, LqrConfig, LqrController
 from quad_drake.laws.rotation import kinematics_from_euler, rotation_from_euler
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant, quadrotor_derivatives
@@ -68,8 +67,12 @@ def _plant_linearization():
     context = plant.CreateDefaultContext()
     plant.rotor_speeds_input_port.FixValue(context, np.full(4, P.hover_rotor_speed()))
     plant.disturbance_input_port.FixValue(context, np.zeros(6))
-    lin = Linearize(plant, context, input_port_index=plant.rotor_speeds_input_port.get_index(),
-                    output_port_index=plant.state_output_port.get_index())
+    lin = Linearize(
+        plant,
+        context,
+        input_port_index=plant.rotor_speeds_input_port.get_index(),
+        output_port_index=plant.state_output_port.get_index(),
+    )
     return lin.A(), lin.B()
 
 
@@ -85,33 +88,42 @@ CONTROLLERS = PEER_CONTROLLERS
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_ports_match_the_backstepping_interface(name):
     ctrl = CONTROLLERS[name]()
-    sizes = {"state_input_port": 18 if name.startswith("geometric") else 12,
-             "reference_input_port": 9, "yaw_reference_input_port": 1,
-             "rotor_speeds_output_port": 4, "thrust_and_torques_output_port": 4,
-             "attitude_reference_output_port": 3}
+    sizes = {
+        "state_input_port": 18 if name.startswith("geometric") else 12,
+        "reference_input_port": 9,
+        "yaw_reference_input_port": 1,
+        "rotor_speeds_output_port": 4,
+        "thrust_and_torques_output_port": 4,
+        "attitude_reference_output_port": 3,
+    }
     for attr, size in sizes.items():
         assert getattr(ctrl, attr).size() == size, attr
     # Like the backstepping controller, the rotor speeds feed through from
     # the state (the plant's output has no feedthrough, so the loop closes).
-    assert ctrl.HasDirectFeedthrough(ctrl.state_input_port.get_index(),
-                                     ctrl.rotor_speeds_output_port.get_index())
+    assert ctrl.HasDirectFeedthrough(
+        ctrl.state_input_port.get_index(), ctrl.rotor_speeds_output_port.get_index()
+    )
     js = ctrl.reference_jerk_snap_input_port
     assert ctrl.needs_jerk_snap == (js is not None)
     if js is not None:
         assert js.size() == 6
     # "flatness" modes need jerk and snap; the others have no such port.
-    assert ctrl.needs_jerk_snap == (name in ("lqr", "lqr_no_integral", "geometric",
-                                             "geometric_lee", "geometric_model"))
+    assert ctrl.needs_jerk_snap == (
+        name in ("lqr", "lqr_no_integral", "geometric", "geometric_lee", "geometric_model")
+    )
 
 
-@pytest.mark.parametrize("make, field, value", [
-    (lambda **kw: LqrConfig(**kw), "position_weight", 0.0),
-    (lambda **kw: LqrConfig(**kw), "integral_weight", -1.0),
-    (lambda **kw: LqrConfig(**kw), "feedforward", "jerk"),
-    (lambda **kw: GeometricConfig(**kw), "kR", -2.0),
-    (lambda **kw: GeometricConfig(**kw), "ki", float("nan")),
-    (lambda **kw: GeometricConfig(**kw), "attitude_derivatives", "filter"),
-])
+@pytest.mark.parametrize(
+    "make, field, value",
+    [
+        (lambda **kw: LqrConfig(**kw), "position_weight", 0.0),
+        (lambda **kw: LqrConfig(**kw), "integral_weight", -1.0),
+        (lambda **kw: LqrConfig(**kw), "feedforward", "jerk"),
+        (lambda **kw: GeometricConfig(**kw), "kR", -2.0),
+        (lambda **kw: GeometricConfig(**kw), "ki", float("nan")),
+        (lambda **kw: GeometricConfig(**kw), "attitude_derivatives", "filter"),
+    ],
+)
 def test_config_validation_names_field_and_value(make, field, value):
     with pytest.raises(ConfigError, match=rf"{field} = {value!r}"):
         make(**{field: value}).validate(name="ctl")
@@ -132,9 +144,15 @@ def test_plant_linearization_matches_first_principles():
 
 @pytest.mark.parametrize("integral_weight", [100.0, 0.0])
 def test_lqr_gain_equals_drake_lqr_on_the_plant_linearization(integral_weight):
-    cfg = LqrConfig(position_weight=50.0, roll_pitch_weight=3.0, yaw_weight=20.0,
-                    velocity_weight=7.0, euler_rate_weight=0.5,
-                    integral_weight=integral_weight, rotor_speed_weight=0.02)
+    cfg = LqrConfig(
+        position_weight=50.0,
+        roll_pitch_weight=3.0,
+        yaw_weight=20.0,
+        velocity_weight=7.0,
+        euler_rate_weight=0.5,
+        integral_weight=integral_weight,
+        rotor_speed_weight=0.02,
+    )
     ctrl = LqrController(P, cfg)
     A, B = _plant_linearization()
     q = [50.0] * 3 + [3.0, 3.0, 20.0] + [7.0] * 3 + [0.5] * 3
@@ -156,8 +174,9 @@ def test_lqr_closed_loop_is_the_designed_linear_loop(yaw):
     ctrl = LqrController(P)
     d = ctrl.design
     expected = np.linalg.eigvals(d.A_aug - d.B_aug @ d.K)
-    np.testing.assert_allclose(_sorted(_closed_loop_eigenvalues(ctrl, yaw=yaw)),
-                               _sorted(expected), atol=1e-6)
+    np.testing.assert_allclose(
+        _sorted(_closed_loop_eigenvalues(ctrl, yaw=yaw)), _sorted(expected), atol=1e-6
+    )
 
 
 # ---- stability --------------------------------------------------------------------------
@@ -173,11 +192,13 @@ def test_geometric_hover_spectrum_is_the_gains_polynomials():
     """With Lee's attitude derivatives the loop splits into his error systems."""
     cfg = GeometricConfig(attitude_derivatives="model")
     ev = _closed_loop_eigenvalues(GeometricController(P, cfg), yaw=0.4)
-    expected = np.concatenate([
-        np.tile(np.roots([P.mass, cfg.kv, cfg.kx, cfg.ki]), 3),
-        np.tile(np.roots([P.Ixx, cfg.kOmega, cfg.kR]), 2),  # Ixx = Iyy
-        np.roots([P.Izz, cfg.kOmega, cfg.kR]),
-    ])
+    expected = np.concatenate(
+        [
+            np.tile(np.roots([P.mass, cfg.kv, cfg.kx, cfg.ki]), 3),
+            np.tile(np.roots([P.Ixx, cfg.kOmega, cfg.kR]), 2),  # Ixx = Iyy
+            np.roots([P.Izz, cfg.kOmega, cfg.kR]),
+        ]
+    )
     # A double pole (kOmega = 2 sqrt(kR Ixx)) is found to ~sqrt(eps) only.
     np.testing.assert_allclose(_sorted(ev), _sorted(expected), atol=2e-5 * 20)
 
@@ -194,7 +215,8 @@ def test_geometric_rotation_and_body_rates_match_the_plant():
         phi, theta, psi = x[3:6]
         R = np.array(rotation_from_euler(phi, theta, psi)).T  # columns -> matrix
         np.testing.assert_allclose(
-            R, Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix(), atol=1e-14)
+            R, Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix(), atol=1e-14
+        )
         # R_dot = R hat(Omega): differentiate R along the Euler rates.
         h = 1e-6
         eta, eta_dot = x[3:6], x[9:12]
@@ -207,7 +229,7 @@ def test_geometric_rotation_and_body_rates_match_the_plant():
         # tau - Omega x J Omega + Jr Omega_r (q, -p, 0), which the law inverts.
         w = rng.uniform(150, 250, 4)
         xdot = quadrotor_derivatives(x, w, np.zeros(6), P)
-        U1, U2, U3, U4 = P.mixing_matrix() @ (w ** 2)
+        U1, U2, U3, U4 = P.mixing_matrix() @ (w**2)
         np.testing.assert_allclose(xdot[6:9], R[:, 2] * U1 / P.mass - [0, 0, G], atol=1e-12)
         W_next = np.array(kinematics_from_euler(x + h * xdot)[15:])
         W_prev = np.array(kinematics_from_euler(x - h * xdot)[15:])
@@ -222,8 +244,9 @@ def test_geometric_rotation_and_body_rates_match_the_plant():
 # ---- step responses ------------------------------------------------------------------
 def _fly(ctrl, trajectory, duration, *, initial_state=None, disturbance=None):
     b = DiagramBuilder()
-    loop = add_tracking_loop(b, trajectory=trajectory, params=P, controller=ctrl,
-                             disturbance=disturbance)
+    loop = add_tracking_loop(
+        b, trajectory=trajectory, params=P, controller=ctrl, disturbance=disturbance
+    )
     diagram = b.Build()
     logs, stats = simulate(diagram, loop, duration=duration, initial_state=initial_state)
     return logs, stats
@@ -233,8 +256,12 @@ def test_lqr_one_metre_step_follows_its_linear_design_and_settles():
     """A 1 m x step from hover: the nonlinear loop follows expm((A - B K) t) z0."""
     ctrl = LqrController(P)
     d = ctrl.design
-    logs, _ = _fly(ctrl, constant_reference([1.0, 0.0, 1.0], 25.0), 25.0,
-                   initial_state=np.r_[0.0, 0, 1, np.zeros(9)])
+    logs, _ = _fly(
+        ctrl,
+        constant_reference([1.0, 0.0, 1.0], 25.0),
+        25.0,
+        initial_state=np.r_[0.0, 0, 1, np.zeros(9)],
+    )
     # Linear prediction: z(t) = expm((A - B K) t) z0 with z0 = x0 - x_ref, xi(0) = 0.
     z0 = np.zeros(d.A_aug.shape[0])
     z0[0] = -1.0
@@ -269,8 +296,9 @@ def test_geometric_attitude_error_decays_as_its_gains_predict():
     phi0 = 0.1
     x0 = np.zeros(12)
     x0[2], x0[3] = 1.0, phi0
-    logs, _ = _fly(GeometricController(P, cfg), constant_reference([0.0, 0.0, 1.0], 1.0), 0.6,
-                   initial_state=x0)
+    logs, _ = _fly(
+        GeometricController(P, cfg), constant_reference([0.0, 0.0, 1.0], 1.0), 0.6, initial_state=x0
+    )
     t = logs.time
     e_R = np.empty((3, len(t)))
     for k in range(len(t)):
@@ -284,20 +312,22 @@ def test_geometric_attitude_error_decays_as_its_gains_predict():
     de0 = math.cos(phi0) * cfg.kv * math.sin(phi0) * math.cos(phi0) / P.mass
     predicted = (e0 + (de0 + wn * e0) * t) * np.exp(-wn * t)
     assert np.abs(e_R[0] - predicted).max() < 2e-3, (
-        f"max |e_R,x - prediction| = {np.abs(e_R[0] - predicted).max():.2e}")
+        f"max |e_R,x - prediction| = {np.abs(e_R[0] - predicted).max():.2e}"
+    )
     assert np.abs(e_R[1:]).max() < 1e-3
     assert np.abs(e_R[:, t >= 0.5]).max() < 2e-3
 
 
-@pytest.mark.parametrize("make", [lambda: LqrController(P), lambda: GeometricController(P)],
-                         ids=["lqr", "geometric"])
+@pytest.mark.parametrize(
+    "make", [lambda: LqrController(P), lambda: GeometricController(P)], ids=["lqr", "geometric"]
+)
 def test_yaw_step_turns_in_place(make):
     """A 1 rad yaw reference at hover: the heading converges, the position stays."""
     b = DiagramBuilder()
-    loop = add_tracking_loop(b, trajectory=constant_reference([0.0, 0.0, 1.0], 8.0), yaw=1.0,
-                             params=P, controller=make())
-    logs, _ = simulate(b.Build(), loop, duration=8.0,
-                       initial_state=np.r_[0.0, 0, 1, np.zeros(9)])
+    loop = add_tracking_loop(
+        b, trajectory=constant_reference([0.0, 0.0, 1.0], 8.0), yaw=1.0, params=P, controller=make()
+    )
+    logs, _ = simulate(b.Build(), loop, duration=8.0, initial_state=np.r_[0.0, 0, 1, np.zeros(9)])
     assert logs.state[5, -1] == pytest.approx(1.0, abs=2e-3)
     assert np.abs(logs.state[:3] - [[0.0], [0.0], [1.0]]).max() < 0.01
     assert np.all(logs.rotor_speeds <= P.max_rotor_speed)
@@ -307,15 +337,25 @@ def test_yaw_step_turns_in_place(make):
 def test_geometric_without_integral_settles_where_the_force_balances():
     """Lee's law (ki = 0) with 1 N along x: -kx e_x = -1 N, so e_x = 1/kx."""
     cfg = GeometricConfig(ki=0.0)
-    logs, _ = _fly(GeometricController(P, cfg), constant_reference([0.0, 0.0, 1.0], 8.0), 8.0,
-                   initial_state=np.r_[0.0, 0, 1, np.zeros(9)], disturbance=[1, 0, 0, 0, 0, 0])
+    logs, _ = _fly(
+        GeometricController(P, cfg),
+        constant_reference([0.0, 0.0, 1.0], 8.0),
+        8.0,
+        initial_state=np.r_[0.0, 0, 1, np.zeros(9)],
+        disturbance=[1, 0, 0, 0, 0, 0],
+    )
     assert logs.state[0, -1] == pytest.approx(1.0 / cfg.kx, rel=2e-3)
 
 
 @pytest.mark.parametrize("make", [lambda: LqrController(P), lambda: GeometricController(P)])
 def test_integral_action_removes_a_constant_force(make):
-    logs, _ = _fly(make(), constant_reference([0.0, 0.0, 1.0], 25.0), 25.0,
-                   initial_state=np.r_[0.0, 0, 1, np.zeros(9)], disturbance=[1, 0, 0, 0, 0, 0])
+    logs, _ = _fly(
+        make(),
+        constant_reference([0.0, 0.0, 1.0], 25.0),
+        25.0,
+        initial_state=np.r_[0.0, 0, 1, np.zeros(9)],
+        disturbance=[1, 0, 0, 0, 0, 0],
+    )
     assert np.linalg.norm(logs.state[:3, -1] - [0, 0, 1]) < 5e-3
 
 
@@ -324,8 +364,7 @@ def test_integral_action_removes_a_constant_force(make):
 def test_scalar_conversion_gives_the_same_outputs(name):
     ctrl = CONTROLLERS[name]()
     rng = np.random.default_rng(3)
-    state = np.r_[rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.2, 0.2, 3),
-                  rng.uniform(-0.5, 0.5, 6)]
+    state = np.r_[rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.2, 0.2, 3), rng.uniform(-0.5, 0.5, 6)]
     reference = rng.uniform(-0.5, 0.5, 9)
     js = rng.uniform(-0.2, 0.2, 6)
 
@@ -335,12 +374,16 @@ def test_scalar_conversion_gives_the_same_outputs(name):
         system.reference_input_port.FixValue(ctx, np.array([scalar(v) for v in reference]))
         system.yaw_reference_input_port.FixValue(ctx, np.array([scalar(0.3)]))
         if system.needs_jerk_snap:
-            system.reference_jerk_snap_input_port.FixValue(
-                ctx, np.array([scalar(v) for v in js]))
+            system.reference_jerk_snap_input_port.FixValue(ctx, np.array([scalar(v) for v in js]))
         ctx.SetContinuousState(np.array([scalar(v) for v in (0.01, -0.02, 0.03)]))
-        return [p.Eval(ctx) for p in (system.rotor_speeds_output_port,
-                                      system.thrust_and_torques_output_port,
-                                      system.attitude_reference_output_port)]
+        return [
+            p.Eval(ctx)
+            for p in (
+                system.rotor_speeds_output_port,
+                system.thrust_and_torques_output_port,
+                system.attitude_reference_output_port,
+            )
+        ]
 
     expected = outputs(ctrl, state)
     ad = outputs(ctrl.ToAutoDiffXd(), np.array([AutoDiffXd(v) for v in state]), AutoDiffXd)
@@ -363,8 +406,9 @@ def test_scalar_conversion_gives_the_same_outputs(name):
 def test_rotor_speeds_stay_within_the_limits_far_from_hover():
     for ctrl in (LqrController(P), GeometricController(P)):
         ctx = ctrl.CreateDefaultContext()
-        ctrl.state_input_port.FixValue(ctx, controller_view(
-            ctrl, np.r_[5.0, -4, 0, 0.4, -0.3, 1.0, np.zeros(6)]))
+        ctrl.state_input_port.FixValue(
+            ctx, controller_view(ctrl, np.r_[5.0, -4, 0, 0.4, -0.3, 1.0, np.zeros(6)])
+        )
         ctrl.reference_input_port.FixValue(ctx, np.zeros(9))
         ctrl.yaw_reference_input_port.FixValue(ctx, [0.0])
         if ctrl.needs_jerk_snap:
@@ -373,7 +417,7 @@ def test_rotor_speeds_stay_within_the_limits_far_from_hover():
         assert np.all(w >= P.min_rotor_speed) and np.all(w <= P.max_rotor_speed + 1e-9)
         # The request exceeds the limits there, so the mixer acted.
         U = ctrl.thrust_and_torques_output_port.Eval(ctx)
-        delivered = P.mixing_matrix() @ (w ** 2)
+        delivered = P.mixing_matrix() @ (w**2)
         assert np.abs(U - delivered).max() > 1e-3
 
 
@@ -382,33 +426,40 @@ def test_rotor_speeds_stay_within_the_limits_far_from_hover():
 def paper_mission():
     from quad_drake.mission import plan_mission
     from quad_drake.scenario import bundled_scenario_path, load_scenario
+
     scenario = load_scenario(bundled_scenario_path())
     _, trajectory = plan_mission(scenario)
     return scenario, trajectory
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("make", [lambda p: LqrController(p), lambda p: GeometricController(p)],
-                         ids=["lqr", "geometric"])
+@pytest.mark.parametrize(
+    "make", [lambda p: LqrController(p), lambda p: GeometricController(p)], ids=["lqr", "geometric"]
+)
 def test_peer_controller_flies_the_paper_mission_without_collision(paper_mission, make):
     scenario, trajectory = paper_mission
     reference = with_hold(trajectory.position, scenario.hold_time)
     b = DiagramBuilder()
-    loop = add_tracking_loop(b, trajectory=reference, yaw=scenario.yaw,
-                             params=scenario.vehicle, model=scenario.plant_model,
-                             controller=make(scenario.vehicle))
+    loop = add_tracking_loop(
+        b,
+        trajectory=reference,
+        yaw=scenario.yaw,
+        params=scenario.vehicle,
+        model=scenario.plant_model,
+        controller=make(scenario.vehicle),
+    )
     diagram = b.Build()
     x0 = np.zeros(12)
     x0[:3], x0[5] = scenario.start, scenario.yaw
-    logs, _ = simulate(diagram, loop, duration=reference.end_time(), config=scenario.simulator,
-                       initial_state=x0)
+    logs, _ = simulate(
+        diagram, loop, duration=reference.end_time(), config=scenario.simulator, initial_state=x0
+    )
     logs = logs.resampled(0.01)
     # As mission.compute_metrics: exact distance to the flown polyline, less
     # the vehicle radius and the chord bound |a|max dt^2 / 8.
     v = scenario.vehicle
-    chord = (v.max_thrust() / v.mass + v.gravity) * 0.01 ** 2 / 8
-    clearance = (scenario.world.path_clearance(logs.state[:3].T).clearance
-                 - v.vehicle_radius - chord)
+    chord = (v.max_thrust() / v.mass + v.gravity) * 0.01**2 / 8
+    clearance = scenario.world.path_clearance(logs.state[:3].T).clearance - v.vehicle_radius - chord
     max_error = logs.position_error.max()
     assert clearance > 0, f"collision: clearance {clearance:.4f} m"
     # The plan keeps safety_margin (0.2 m) beyond the vehicle radius; a

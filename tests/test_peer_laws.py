@@ -11,13 +11,12 @@ state.
 
 import numpy as np
 import pytest
+from sim_helpers import PEER_CONTROLLERS, controller_view
 
-from sim_helpers import PEER_CONTROLLERS, controller_view, plant_output_for
 from quad_drake.controller import GeometricController, LqrController
 from quad_drake.laws import bind
 from quad_drake.laws.geometric import geometric_controller
 from quad_drake.laws.lqr import lqr_controller
-
 
 CONTROLLERS = PEER_CONTROLLERS
 LAWS = {LqrController: lqr_controller, GeometricController: geometric_controller}
@@ -29,11 +28,20 @@ def _draws(seed, count):
     rng = np.random.default_rng(seed)
     for i in range(count):
         s = 0.1 if i < count // 2 else 3.0
-        state = np.r_[rng.uniform(-1, 1, 3) * s, rng.uniform(-0.4, 0.4, 2) * s,
-                      rng.uniform(-4, 4), rng.uniform(-1, 1, 6) * s]
+        state = np.r_[
+            rng.uniform(-1, 1, 3) * s,
+            rng.uniform(-0.4, 0.4, 2) * s,
+            rng.uniform(-4, 4),
+            rng.uniform(-1, 1, 6) * s,
+        ]
         yaw_ref = state[5] + 2 * np.pi * rng.integers(-1, 2) + rng.uniform(-1, 1) * s
-        yield (state, rng.uniform(-1, 1, 9) * s, yaw_ref, rng.uniform(-1, 1, 6) * s,
-               rng.uniform(-0.5, 0.5, 3) * s)
+        yield (
+            state,
+            rng.uniform(-1, 1, 9) * s,
+            yaw_ref,
+            rng.uniform(-1, 1, 6) * s,
+            rng.uniform(-0.5, 0.5, 3) * s,
+        )
 
 
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
@@ -44,8 +52,14 @@ def test_compiled_law_equals_the_pydrake_math_law_on_floats(name):
     assert hasattr(compiled, "py_func") and not hasattr(drake, "py_func")
     clipped = 0
     for state, ref, yaw_ref, js, xi in _draws(5, 60):
-        args = (np.array(controller_view(controller, state), float), ref, yaw_ref, js, xi,
-                *controller.law_parameters)
+        args = (
+            np.array(controller_view(controller, state), float),
+            ref,
+            yaw_ref,
+            js,
+            xi,
+            *controller.law_parameters,
+        )
         got, expected = np.array(compiled(*args)), np.array(drake(*args))
         assert got.shape == (15,) and np.all(np.isfinite(got))
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
@@ -73,14 +87,26 @@ def test_system_outputs_are_the_laws_result(name):
             context.SetContinuousState(xi)
         else:
             xi = np.zeros(3)
-        expected = np.array(law(controller_view(controller, state), ref, yaw_ref, js, xi,
-                                *controller.law_parameters))
-        np.testing.assert_allclose(controller.rotor_speeds_output_port.Eval(context),
-                                   expected[0:4], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(controller.thrust_and_torques_output_port.Eval(context),
-                                   expected[4:8], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(controller.attitude_reference_output_port.Eval(context),
-                                   expected[8:11], rtol=1e-12, atol=1e-12)
+        expected = np.array(
+            law(
+                controller_view(controller, state), ref, yaw_ref, js, xi, *controller.law_parameters
+            )
+        )
+        np.testing.assert_allclose(
+            controller.rotor_speeds_output_port.Eval(context), expected[0:4], rtol=1e-12, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            controller.thrust_and_torques_output_port.Eval(context),
+            expected[4:8],
+            rtol=1e-12,
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(
+            controller.attitude_reference_output_port.Eval(context),
+            expected[8:11],
+            rtol=1e-12,
+            atol=1e-12,
+        )
         if has_integrals:
             xi_dot = controller.EvalTimeDerivatives(context).CopyToVector()
             np.testing.assert_allclose(xi_dot, expected[12:15], rtol=1e-12, atol=1e-12)

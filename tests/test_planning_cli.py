@@ -9,8 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from quad_drake.planning import cli
-from quad_drake.planning import plan_path
+from quad_drake.planning import cli, plan_path
 from quad_drake.scenario import bundled_scenario_path, load_scenario
 from quad_drake.visualization.path_figures import save_figure, save_path_figures
 
@@ -56,12 +55,24 @@ def test_text_report_and_figures(tmp_path, capsys):
     scenario = tmp_path / "small.yaml"
     scenario.write_text(SMALL)
     out = tmp_path / "out"
-    assert cli.run(parse([str(scenario), "--resolution", "0.5", "--connectivity", "6",
-                          "--out", str(out)])) == 0
+    assert (
+        cli.run(
+            parse([str(scenario), "--resolution", "0.5", "--connectivity", "6", "--out", str(out)])
+        )
+        == 0
+    )
     text = capsys.readouterr().out
-    for needle in ("grid: 21 x 13 x 9", "0.5 m, 6-connected", "planning time:",
-                   "raw Dijkstra path:", "condensed path:", "% shorter", "waypoints [m]:",
-                   "total flight time:", "reductions"):
+    for needle in (
+        "grid: 21 x 13 x 9",
+        "0.5 m, 6-connected",
+        "planning time:",
+        "raw Dijkstra path:",
+        "condensed path:",
+        "% shorter",
+        "waypoints [m]:",
+        "total flight time:",
+        "reductions",
+    ):
         assert needle in text, f"report lacks {needle!r}:\n{text}"
     for name in ("path_top.png", "path_3d.png"):
         data = (out / name).read_bytes()
@@ -71,10 +82,13 @@ def test_text_report_and_figures(tmp_path, capsys):
     assert not [f for f in os.listdir(out) if f.startswith(".")], "temporary files left behind"
 
 
-@pytest.mark.parametrize("argv_tail, message", [
-    (["--resolution", "-0.2"], "planner.resolution = -0.2: must be > 0"),
-    (["--resolution", "0"], "planner.resolution = 0.0: must be > 0"),
-])
+@pytest.mark.parametrize(
+    "argv_tail, message",
+    [
+        (["--resolution", "-0.2"], "planner.resolution = -0.2: must be > 0"),
+        (["--resolution", "0"], "planner.resolution = 0.0: must be > 0"),
+    ],
+)
 def test_bad_override_is_one_line_exit_2(tmp_path, capsys, argv_tail, message):
     scenario = tmp_path / "small.yaml"
     scenario.write_text(SMALL)
@@ -96,10 +110,12 @@ def test_bad_files_are_one_line_exit_2(tmp_path, capsys):
     assert cli.run(parse([str(inside)])) == 2
     assert "start (5, 3, 1) is inside obstacle trees[0]" in capsys.readouterr().err
     wall = tmp_path / "wall.yaml"
-    trees = ", ".join(f"{{x: 5, y: {y:.1f}, radius: 0.3, height: 10}}"
-                      for y in np.arange(-0.2, 6.3, 0.6))
-    wall.write_text(SMALL.replace("trees: [{x: 5, y: 3, radius: 0.5, height: 10}]",
-                                  f"trees: [{trees}]"))
+    trees = ", ".join(
+        f"{{x: 5, y: {y:.1f}, radius: 0.3, height: 10}}" for y in np.arange(-0.2, 6.3, 0.6)
+    )
+    wall.write_text(
+        SMALL.replace("trees: [{x: 5, y: 3, radius: 0.5, height: 10}]", f"trees: [{trees}]")
+    )
     assert cli.run(parse([str(wall)])) == 2
     assert "no collision-free path" in capsys.readouterr().err
 
@@ -109,8 +125,13 @@ def test_python_dash_m_entry_point(tmp_path):
     scenario = tmp_path / "small.yaml"
     scenario.write_text(SMALL)
     env = dict(os.environ, MPLBACKEND="Agg")
-    done = subprocess.run([sys.executable, "-m", "quad_drake.planning.cli", str(scenario),
-                           "--json"], capture_output=True, text=True, timeout=600, env=env)
+    done = subprocess.run(
+        [sys.executable, "-m", "quad_drake.planning.cli", str(scenario), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["connectivity"] == 26
 
@@ -119,9 +140,15 @@ def test_save_figure_is_atomic_and_flown_path_is_drawn(tmp_path):
     s = load_scenario(tmp_path_yaml(tmp_path))
     plan = plan_path(s)
     flown = plan.waypoints + 0.05
-    files = save_path_figures(s.world, tmp_path / "figs", raw_path=plan.raw_path,
-                              waypoints=plan.waypoints, flown_path=flown,
-                              inflation=plan.inflation, prefix="fig4")
+    files = save_path_figures(
+        s.world,
+        tmp_path / "figs",
+        raw_path=plan.raw_path,
+        waypoints=plan.waypoints,
+        flown_path=flown,
+        inflation=plan.inflation,
+        prefix="fig4",
+    )
     assert sorted(p.name for p in files.values()) == ["fig4_3d.png", "fig4_top.png"]
     before = files["top"].read_bytes()
     # A failing save leaves the old file intact and no temporary file.
@@ -151,15 +178,26 @@ def test_figures_explain_themselves():
     from quad_drake.visualization import figures
     from quad_drake.visualization.path_figures import path_figures
 
-    world = World(bounds=Bounds([0, 0, 0], [10, 6, 4]),
-                  trees=[Tree(x=5.0, y=3.0, radius=0.5, height=10.0)],
-                  boxes=[Box([2.0, 4.5, 1.0], [1.0, 1.0, 2.0])])
+    world = World(
+        bounds=Bounds([0, 0, 0], [10, 6, 4]),
+        trees=[Tree(x=5.0, y=3.0, radius=0.5, height=10.0)],
+        boxes=[Box([2.0, 4.5, 1.0], [1.0, 1.0, 2.0])],
+    )
     waypoints = np.array([[0.5, 0.5, 1.0], [5.0, 5.2, 2.5], [9.5, 5.5, 3.0]])
-    top, fig3d = path_figures(world, raw_path=waypoints, waypoints=waypoints,
-                              flown_path=waypoints, inflation=0.4)
+    top, fig3d = path_figures(
+        world, raw_path=waypoints, waypoints=waypoints, flown_path=waypoints, inflation=0.4
+    )
     labels = [t.get_text() for t in top.legends[0].get_texts()]
-    for expected in ("tree trunks", "boxes", "inflated by 0.4 m", "raw path", "condensed path",
-                     "flown path", "waypoints", "map bounds"):
+    for expected in (
+        "tree trunks",
+        "boxes",
+        "inflated by 0.4 m",
+        "raw path",
+        "condensed path",
+        "flown path",
+        "waypoints",
+        "map bounds",
+    ):
         assert any(expected in label for label in labels), (expected, labels)
     notes = [t.get_text() for t in top.axes[0].texts]
     assert {"1 m", "2.5 m", "3 m"} <= set(notes) and "top 2 m" in notes, notes
@@ -168,8 +206,9 @@ def test_figures_explain_themselves():
 
     # Time plots: the reference is drawn above the flown signal, waypoints are marked.
     t = np.linspace(0, 4, 50)
-    fig = figures.position_figure(t, np.zeros((12, 50)), np.zeros((9, 50)),
-                                  figures.Phases(waypoint_times=(1.5, 3.0)))
+    fig = figures.position_figure(
+        t, np.zeros((12, 50)), np.zeros((9, 50)), figures.Phases(waypoint_times=(1.5, 3.0))
+    )
     assert isinstance(fig, Figure)
     ax = fig.axes[0]
     lines = {line.get_label(): line for line in ax.get_lines()}

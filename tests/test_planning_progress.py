@@ -64,14 +64,17 @@ def lines(monkeypatch):
 
 
 def _small_world() -> World:
-    return World(bounds=Bounds(min=[0.0, 0.0, 0.0], max=[10.0, 8.0, 5.0]),
-                 trees=[Tree(x=3.0, y=3.0, radius=0.4, height=10.0),
-                        Tree(x=6.0, y=5.0, radius=0.3, height=3.0)],
-                 boxes=[Box(center=[5.0, 2.0, 1.5], size=[1.0, 3.0, 3.0])]).validate()
+    return World(
+        bounds=Bounds(min=[0.0, 0.0, 0.0], max=[10.0, 8.0, 5.0]),
+        trees=[
+            Tree(x=3.0, y=3.0, radius=0.4, height=10.0),
+            Tree(x=6.0, y=5.0, radius=0.3, height=3.0),
+        ],
+        boxes=[Box(center=[5.0, 2.0, 1.5], size=[1.0, 3.0, 3.0])],
+    ).validate()
 
 
-SMALL = dict(start=[0.5, 0.5, 0.0], goal=[9.0, 7.0, 2.0],
-             vehicle_radius=0.3)
+SMALL = dict(start=[0.5, 0.5, 0.0], goal=[9.0, 7.0, 2.0], vehicle_radius=0.3)
 
 
 def test_each_gcs_region_and_re_solve_reports(lines, monkeypatch):
@@ -86,11 +89,17 @@ def test_each_gcs_region_and_re_solve_reports(lines, monkeypatch):
     def counted_solve(*args, **kwargs):
         solves.append(kwargs.get("acceleration"))
         return solve(*args, **kwargs)
+
     monkeypatch.setattr(gcs_module, "Iris", counted_iris)
     monkeypatch.setattr(gcs_module, "_solve_gcs", counted_solve)
-    plan = plan_gcs(world=_small_world(),
-                    planner=PlannerConfig(resolution=0.25, safety_margin=0.1), max_speed=2.0,
-                    max_acceleration=1.5, config=GcsConfig(), **SMALL)
+    plan = plan_gcs(
+        world=_small_world(),
+        planner=PlannerConfig(resolution=0.25, safety_margin=0.1),
+        max_speed=2.0,
+        max_acceleration=1.5,
+        config=GcsConfig(),
+        **SMALL,
+    )
     region_lines = lines.matching("regions (gcs.max_regions)")
     assert len(iris_calls) >= 2 and len(region_lines) == len(iris_calls)
     # The lines count the kept regions one by one; pruning then keeps some of them.
@@ -102,7 +111,8 @@ def test_each_gcs_region_and_re_solve_reports(lines, monkeypatch):
     re_solves = lines.matching("re-solves with the acceleration bound")
     assert len(re_solves) == len([a for a in solves if a is not None]) >= 1
     assert [line.split(": ")[1].split(" ")[0] for line in re_solves] == [
-        f"{k}/3" for k in range(1, len(re_solves) + 1)]
+        f"{k}/3" for k in range(1, len(re_solves) + 1)
+    ]
     assert any(line.startswith("GCS solve over") and "done in" in line for line in lines.lines)
 
 
@@ -120,17 +130,20 @@ def test_each_min_snap_allocation_qp_reports(lines, monkeypatch):
     def counted(*args, **kwargs):
         allocation_qps[0] += in_allocation[0]
         return solve(*args, **kwargs)
+
     monkeypatch.setattr(min_snap_module, "_allocate", flagged)
     monkeypatch.setattr(min_snap_module, "solve_min_snap", counted)
     world = _small_world()
     plan = plan_path(world=world, config=PlannerConfig(resolution=0.25), **SMALL)
     assert len(plan.waypoints) >= 3  # two segments at least: the durations are searched
-    trajectory = plan_min_snap_trajectory(plan, world, average_speed=2.0, max_acceleration=1.0,
-                                          allocation_evaluations=30)
+    trajectory = plan_min_snap_trajectory(
+        plan, world, average_speed=2.0, max_acceleration=1.0, allocation_evaluations=30
+    )
     qp_lines = lines.matching("QPs solved (snap time allocation")
     assert allocation_qps[0] >= 2 and len(qp_lines) == allocation_qps[0]
     assert [int(line.split(": ")[1].split(" ")[0]) for line in qp_lines] == sorted(
-        int(line.split(": ")[1].split(" ")[0]) for line in qp_lines)
+        int(line.split(": ")[1].split(" ")[0]) for line in qp_lines
+    )
     assert trajectory.qp_solves > allocation_qps[0]  # the scaling QPs are not allocation
     assert f"min-snap trajectory through {len(plan.waypoints)} waypoints ..." in lines.lines
 
@@ -139,7 +152,8 @@ def test_the_grid_build_reports_each_obstacle_and_condensing_each_jump(lines):
     plan = plan_path(world=_small_world(), config=PlannerConfig(resolution=0.25), **SMALL)
     obstacle_lines = lines.matching(" obstacles")
     assert [line.split(": ")[-1] for line in obstacle_lines] == [
-        f"{k}/3 obstacles" for k in (1, 2, 3)]
+        f"{k}/3 obstacles" for k in (1, 2, 3)
+    ]
     assert obstacle_lines[0].startswith("occupancy grid (41 x 33 x 21 = 2.84e+04 cells)")
     jumps = [line for line in lines.matching("-point raw path: ") if line.endswith(" points")]
     # One line per condensing jump: every waypoint after the start.
@@ -159,6 +173,7 @@ def test_a_large_grid_search_is_announced_before_it_starts(monkeypatch, large):
     def search(*args, **kwargs):
         seen_at_search.extend(handler.lines)
         raise Stop
+
     cells = 41 * 33 * 21
     monkeypatch.setattr(planner_module, "LARGE_SEARCH_CELLS", cells if large else cells + 1)
     monkeypatch.setitem(planner_module.SEARCHES, "dijkstra", search)
@@ -181,6 +196,7 @@ def test_gcs_steps_are_announced_before_iris_runs(monkeypatch):
     def iris(*args, **kwargs):
         seen.extend(handler.lines)
         raise Stop
+
     monkeypatch.setattr(gcs_module, "Iris", iris)
     monkeypatch.setattr(progress, "DELAY_S", 1e9)
     with _captured() as handler, pytest.raises(Stop):
@@ -194,8 +210,9 @@ def test_throttle_and_delay(monkeypatch):
     stand-in; no watcher thread)."""
     now = [100.0]
     monkeypatch.setattr(progress.time, "monotonic", lambda: now[0])
-    monkeypatch.setattr(progress.threading, "Thread",
-                        lambda **kwargs: type("T", (), {"start": lambda self: None})())
+    monkeypatch.setattr(
+        progress.threading, "Thread", lambda **kwargs: type("T", (), {"start": lambda self: None})()
+    )
     monkeypatch.setattr(progress, "DELAY_S", 2.0)
     monkeypatch.setattr(progress, "INTERVAL_S", 0.5)
     with _captured() as handler, progress.Step("work") as step:
@@ -203,8 +220,12 @@ def test_throttle_and_delay(monkeypatch):
             now[0] = 100.0 + t
             step.advance(k, 7, "items")
         now[0] = 104.0
-    assert handler.lines == ["work: 3/7 items", "work: 5/7 items", "work: 7/7 items",
-                             "work: done in 4.0 s"]
+    assert handler.lines == [
+        "work: 3/7 items",
+        "work: 5/7 items",
+        "work: 7/7 items",
+        "work: done in 4.0 s",
+    ]
 
 
 def test_a_long_call_that_releases_the_gil_is_reported_while_it_runs(monkeypatch):
@@ -235,14 +256,22 @@ with progress.Step("step") as step:
 """
 
 
-@pytest.mark.parametrize("mode, expected", [
-    ((), []),
-    (("cli",), ["  step ...", "  step: 1/2 things", "  step: done in"]),
-    (("root", "cli"), ["  step ...", "  step: 1/2 things", "  step: done in"]),
-])
+@pytest.mark.parametrize(
+    "mode, expected",
+    [
+        ((), []),
+        (("cli",), ["  step ...", "  step: 1/2 things", "  step: done in"]),
+        (("root", "cli"), ["  step ...", "  step: 1/2 things", "  step: done in"]),
+    ],
+)
 def test_progress_prints_only_when_enabled_and_once(mode, expected):
-    proc = subprocess.run([sys.executable, "-c", _SCRIPT, *mode], capture_output=True,
-                          text=True, timeout=120, cwd=ROOT)
+    proc = subprocess.run(
+        [sys.executable, "-c", _SCRIPT, *mode],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
     assert proc.returncode == 0, proc.stderr
     got = proc.stderr.splitlines()
     assert len(got) == len(expected) and all(g.startswith(e) for g, e in zip(got, expected)), got
@@ -251,11 +280,13 @@ def test_progress_prints_only_when_enabled_and_once(mode, expected):
 
 def test_the_cli_enables_progress_first(monkeypatch):
     from quad_drake import cli
+
     calls = []
 
     def parser():
         calls.append("parser")
         raise SystemExit(0)
+
     monkeypatch.setattr(cli, "enable_cli_progress", lambda: calls.append("enabled"))
     monkeypatch.setattr(cli, "_build_parser", parser)
     with pytest.raises(SystemExit):

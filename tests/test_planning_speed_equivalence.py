@@ -13,19 +13,21 @@ import math
 import numpy as np
 import pytest
 import scipy.sparse
+from campaign_runs import drawn_runs
 from scipy.sparse.csgraph import dijkstra
 from skimage.graph import MCP_Geometric
 
-from campaign_runs import drawn_runs
 from quad_drake.planning import NoPathError, build_occupancy_grid, grid_dijkstra, plan_path
 from quad_drake.planning.astar import grid_astar
 
 
 def skimage_path(free, start, goal, connectivity, resolution):
     """(cost, path) of skimage's Dijkstra with unit cost in free cells; None if unreachable."""
-    mcp = MCP_Geometric(np.where(free, 1.0, np.inf),
-                        fully_connected=connectivity == 3 ** free.ndim - 1,
-                        sampling=(resolution,) * free.ndim)
+    mcp = MCP_Geometric(
+        np.where(free, 1.0, np.inf),
+        fully_connected=connectivity == 3**free.ndim - 1,
+        sampling=(resolution,) * free.ndim,
+    )
     cumulative, _ = mcp.find_costs([start], [goal])
     if not np.isfinite(cumulative[goal]):
         return None
@@ -39,7 +41,7 @@ def random_case(seed):
     free = rng.random(shape) > rng.uniform(0.0, 0.5)
     start, goal = (tuple(int(rng.integers(0, n)) for n in shape) for _ in range(2))
     free[start] = free[goal] = True
-    connectivity = (2 * ndim, 3 ** ndim - 1)[seed % 2]
+    connectivity = (2 * ndim, 3**ndim - 1)[seed % 2]
     resolution = float(rng.choice([1.0, 0.1, 0.2, 0.25, 0.3, 0.7]))
     return free, start, goal, connectivity, resolution
 
@@ -52,8 +54,7 @@ def test_grid_dijkstra_returns_skimages_cost_and_path(seed):
         with pytest.raises(NoPathError):
             grid_dijkstra(free, start, goal, connectivity=connectivity, resolution=resolution)
         return
-    cost, path = grid_dijkstra(free, start, goal, connectivity=connectivity,
-                               resolution=resolution)
+    cost, path = grid_dijkstra(free, start, goal, connectivity=connectivity, resolution=resolution)
     assert cost == expected[0], f"cost {cost!r} != skimage's {expected[0]!r}"
     np.testing.assert_array_equal(path, expected[1], err_msg="another path than skimage's")
 
@@ -73,10 +74,14 @@ def test_grid_dijkstra_ties_on_an_open_grid_as_skimage(connectivity):
 
 # ---- A* against scipy's Dijkstra on the explicit graph -----------------------------
 
+
 def scipy_cost(free, start, goal, connectivity, resolution):
     """Shortest distance by scipy.sparse.csgraph.dijkstra over the explicit edge list."""
-    moves = [m for m in itertools.product((-1, 0, 1), repeat=3)
-             if any(m) and (connectivity == 26 or sum(map(abs, m)) == 1)]
+    moves = [
+        m
+        for m in itertools.product((-1, 0, 1), repeat=3)
+        if any(m) and (connectivity == 26 or sum(map(abs, m)) == 1)
+    ]
     index = np.arange(free.size).reshape(free.shape)
     rows, cols, weights = [], [], []
     for m in moves:
@@ -86,9 +91,10 @@ def scipy_cost(free, start, goal, connectivity, resolution):
         rows.append(index[src][both])
         cols.append(index[dst][both])
         weights.append(np.full(both.sum(), resolution * math.sqrt(sum(c * c for c in m))))
-    graph = scipy.sparse.csr_matrix((np.concatenate(weights),
-                                     (np.concatenate(rows), np.concatenate(cols))),
-                                    shape=(free.size, free.size))
+    graph = scipy.sparse.csr_matrix(
+        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(free.size, free.size),
+    )
     return float(dijkstra(graph, indices=index[start])[index[goal]])
 
 
@@ -106,8 +112,7 @@ def test_grid_astar_finds_scipys_cost_on_random_grids(seed):
         with pytest.raises(NoPathError):
             grid_astar(free, start, goal, connectivity=connectivity, resolution=resolution)
         return
-    cost, path = grid_astar(free, start, goal, connectivity=connectivity,
-                            resolution=resolution)
+    cost, path = grid_astar(free, start, goal, connectivity=connectivity, resolution=resolution)
     assert cost == pytest.approx(expected, rel=1e-12, abs=1e-12)
     assert tuple(path[0]) == start and tuple(path[-1]) == goal
     steps = np.diff(path, axis=0)
@@ -121,6 +126,7 @@ def test_grid_astar_finds_scipys_cost_on_random_grids(seed):
 
 # ---- plan_path on the campaign's forests --------------------------------------------
 
+
 def campaign_scenarios(count):
     return drawn_runs("campaign_lag_limited", count)[1]
 
@@ -129,10 +135,10 @@ def test_astar_plans_the_optimal_cost_on_the_campaigns_forests():
     """On the first campaign runs, A* through plan_path finds the cost skimage's
     Dijkstra finds on the same grid."""
     for scenario in campaign_scenarios(8):
-        plan = plan_path(scenario, config=dataclasses.replace(scenario.planner,
-                                                              algorithm="astar"))
-        grid = build_occupancy_grid(scenario.world, plan.resolution,
-                                    threshold=plan.free_cell_threshold)
+        plan = plan_path(scenario, config=dataclasses.replace(scenario.planner, algorithm="astar"))
+        grid = build_occupancy_grid(
+            scenario.world, plan.resolution, threshold=plan.free_cell_threshold
+        )
         start, goal = (tuple(int(i) for i in plan.raw_cells[k]) for k in (0, -1))
         expected, _ = skimage_path(grid.free, start, goal, plan.connectivity, plan.resolution)
         assert plan.dijkstra_cost == pytest.approx(expected, rel=1e-12)

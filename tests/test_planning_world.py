@@ -14,8 +14,8 @@ import pytest
 from quad_drake.config import ConfigError
 from quad_drake.planning import Bounds, Box, Tree, World
 
-
 # ---- independent reference distances (closest point of the solid) ------------
+
 
 def ref_tree_distance(p, tree):
     """Signed distance via the closest point of the solid cylinder."""
@@ -40,8 +40,10 @@ def ref_box_distance(p, box):
 
 
 def ref_point(world, p):
-    return min([ref_tree_distance(p, t) for t in world.trees]
-               + [ref_box_distance(p, b) for b in world.boxes])
+    return min(
+        [ref_tree_distance(p, t) for t in world.trees]
+        + [ref_box_distance(p, b) for b in world.boxes]
+    )
 
 
 def ref_segment(world, a, b, samples=401, zooms=14, zoom_samples=41):
@@ -67,15 +69,27 @@ def ref_segment(world, a, b, samples=401, zooms=14, zoom_samples=41):
 
 
 def random_world(rng, n_trees=6, n_boxes=3):
-    trees = [Tree(x=float(rng.uniform(0, 10)), y=float(rng.uniform(0, 10)),
-                  radius=float(rng.uniform(0.2, 1.0)), height=float(rng.uniform(2, 8)))
-             for _ in range(n_trees)]
-    boxes = [Box(center=rng.uniform([0, 0, 0.5], [10, 10, 5]).tolist(),
-                 size=rng.uniform(0.5, 3.0, 3).tolist()) for _ in range(n_boxes)]
+    trees = [
+        Tree(
+            x=float(rng.uniform(0, 10)),
+            y=float(rng.uniform(0, 10)),
+            radius=float(rng.uniform(0.2, 1.0)),
+            height=float(rng.uniform(2, 8)),
+        )
+        for _ in range(n_trees)
+    ]
+    boxes = [
+        Box(
+            center=rng.uniform([0, 0, 0.5], [10, 10, 5]).tolist(),
+            size=rng.uniform(0.5, 3.0, 3).tolist(),
+        )
+        for _ in range(n_boxes)
+    ]
     return World(bounds=Bounds([-1, -1, 0], [11, 11, 10]), trees=trees, boxes=boxes).validate()
 
 
 # ---- point distances ------------------------------------------------------------
+
 
 def test_tree_point_distance_closed_forms():
     w = World(trees=[Tree(x=2.0, y=3.0, radius=0.5, height=4.0)]).validate()
@@ -89,7 +103,8 @@ def test_tree_point_distance_closed_forms():
     }
     for p, expected in cases.items():
         assert w.point_clearance(p) == pytest.approx(expected, abs=1e-12), (
-            f"tree point {p}: expected signed distance {expected} m")
+            f"tree point {p}: expected signed distance {expected} m"
+        )
 
 
 def test_box_point_distance_closed_forms():
@@ -103,7 +118,8 @@ def test_box_point_distance_closed_forms():
     }
     for p, expected in cases.items():
         assert w.point_clearance(p) == pytest.approx(expected, abs=1e-12), (
-            f"box point {p}: expected signed distance {expected} m")
+            f"box point {p}: expected signed distance {expected} m"
+        )
 
 
 def test_point_clearance_matches_reference_on_random_points():
@@ -112,16 +128,20 @@ def test_point_clearance_matches_reference_on_random_points():
     points = rng.uniform([-1, -1, 0], [11, 11, 9], (300, 3))
     got = w.point_clearance(points)
     expected = np.array([ref_point(w, p) for p in points])
-    np.testing.assert_allclose(got, expected, atol=1e-12,
-                               err_msg="vectorised SDF differs from the closest-point reference")
+    np.testing.assert_allclose(
+        got, expected, atol=1e-12, err_msg="vectorised SDF differs from the closest-point reference"
+    )
     assert w.point_clearance(points[0]) == pytest.approx(expected[0], abs=1e-12)
 
 
 # ---- segment distances ------------------------------------------------------------
 
+
 def test_segment_clearance_closed_forms():
-    w = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=5.0)],
-              boxes=[Box(center=[10.0, 0.0, 1.0], size=[2.0, 2.0, 2.0])]).validate()
+    w = World(
+        trees=[Tree(x=0.0, y=0.0, radius=1.0, height=5.0)],
+        boxes=[Box(center=[10.0, 0.0, 1.0], size=[2.0, 2.0, 2.0])],
+    ).validate()
     # Horizontal segment passing the trunk at 3 m from its axis: 3 - 1 = 2 m.
     assert w.segment_clearance([-4, 3, 2], [4, 3, 2]) == pytest.approx(2.0, abs=1e-12)
     # Segment over the trunk top at height 7: 2 m.
@@ -132,7 +152,8 @@ def test_segment_clearance_closed_forms():
     # distance sqrt((2-2t)^2 + (2t)^2) is smallest at t = 1/2: sqrt(2) m.
     d = w.segment_clearance([13.0, 0.0, 2.0], [11.0, 0.0, 4.0])
     assert d == pytest.approx(math.sqrt(2.0), abs=1e-12), (
-        "segment (13,0,2)-(11,0,4): closest to the box edge (11, 0, 2), expected sqrt(2) m")
+        "segment (13,0,2)-(11,0,4): closest to the box edge (11, 0, 2), expected sqrt(2) m"
+    )
     # Zero-length segment = point clearance.
     assert w.segment_clearance([0, 4, 1], [0, 4, 1]) == pytest.approx(3.0, abs=1e-12)
 
@@ -151,7 +172,8 @@ def test_segment_clearance_matches_independent_minimisation():
         # real points); the exact value may only be below it by rounding.
         assert got <= expected + 1e-12, f"segment {a}->{b}: {got} above reference {expected}"
         assert got == pytest.approx(expected, abs=1e-12), (
-            f"segment {a}->{b}: clearance {got} m, independent minimisation {expected} m")
+            f"segment {a}->{b}: clearance {got} m, independent minimisation {expected} m"
+        )
     assert worst < 1e-12
 
 
@@ -163,8 +185,9 @@ def test_segments_clear_is_the_exact_threshold_test():
     values, _ = w.segment_clearances(a, b)
     for threshold in (0.0, 0.3, 0.8):
         clear = w.segments_clear(a, b, threshold)
-        np.testing.assert_array_equal(clear, values >= threshold,
-                                      err_msg=f"threshold {threshold} m decision differs")
+        np.testing.assert_array_equal(
+            clear, values >= threshold, err_msg=f"threshold {threshold} m decision differs"
+        )
 
 
 def test_path_clearance_finds_the_global_minimum_segment_and_obstacle():
@@ -172,19 +195,18 @@ def test_path_clearance_finds_the_global_minimum_segment_and_obstacle():
     w = random_world(rng)
     path = np.cumsum(rng.normal(0, 0.7, (60, 3)), axis=0) + [5, 5, 4]
     got = w.path_clearance(path)
-    per_segment = [ref_segment(w, path[i], path[i + 1], samples=101)
-                   for i in range(len(path) - 1)]
+    per_segment = [ref_segment(w, path[i], path[i + 1], samples=101) for i in range(len(path) - 1)]
     i = int(np.argmin(per_segment))
     assert got.clearance == pytest.approx(per_segment[i], abs=1e-12)
     assert got.segment_index == i, f"expected the minimum on segment {i}"
     names = w.obstacle_names
     p_near = path[i]
     # The named obstacle must realise the minimum clearance on that segment.
-    single = World(trees=[t for k, t in enumerate(w.trees) if names[k] == got.obstacle],
-                   boxes=[b for k, b in enumerate(w.boxes)
-                          if names[len(w.trees) + k] == got.obstacle]).validate()
-    assert single.segment_clearance(p_near, path[i + 1]) == pytest.approx(got.clearance,
-                                                                          abs=1e-12)
+    single = World(
+        trees=[t for k, t in enumerate(w.trees) if names[k] == got.obstacle],
+        boxes=[b for k, b in enumerate(w.boxes) if names[len(w.trees) + k] == got.obstacle],
+    ).validate()
+    assert single.segment_clearance(p_near, path[i + 1]) == pytest.approx(got.clearance, abs=1e-12)
     clearance, index, obstacle = got  # unpacks as a triple
     assert (clearance, index, obstacle) == tuple(got)
 
@@ -212,20 +234,24 @@ def test_no_obstacles_gives_infinite_clearance():
     assert w.path_clearance([[0, 0, 0], [1, 1, 1]]) == (math.inf, -1, None)
 
 
-@pytest.mark.parametrize("world, field", [
-    (World(trees=[Tree(radius=-0.1)]), "world.trees[0].radius"),
-    (World(trees=[Tree(), Tree(height=0.0)]), "world.trees[1].height"),
-    (World(boxes=[Box(size=[1.0, 0.0, 1.0])]), "world.boxes[0].size[1]"),
-    (World(boxes=[Box(center=[0.0, 0.0])]), "world.boxes[0].center"),
-    (World(bounds=Bounds(min=[0, 0, 5], max=[1, 1, 5])), "world.bounds"),
-    (World(trees=[Tree(x=float("nan"))]), "world.trees[0].x"),
-])
+@pytest.mark.parametrize(
+    "world, field",
+    [
+        (World(trees=[Tree(radius=-0.1)]), "world.trees[0].radius"),
+        (World(trees=[Tree(), Tree(height=0.0)]), "world.trees[1].height"),
+        (World(boxes=[Box(size=[1.0, 0.0, 1.0])]), "world.boxes[0].size[1]"),
+        (World(boxes=[Box(center=[0.0, 0.0])]), "world.boxes[0].center"),
+        (World(bounds=Bounds(min=[0, 0, 5], max=[1, 1, 5])), "world.bounds"),
+        (World(trees=[Tree(x=float("nan"))]), "world.trees[0].x"),
+    ],
+)
 def test_validate_names_the_bad_field(world, field):
     with pytest.raises(ConfigError, match=field.replace("[", r"\[").replace("]", r"\]")):
         world.validate()
 
 
 # ---- bounds, input checks, query shapes -------------------------------------------
+
 
 def test_bounds_contain_their_faces_and_corners_within_the_slack():
     b = Bounds(min=[-2.0, -1.0, 0.0], max=[3.0, 4.0, 5.0])
@@ -245,28 +271,54 @@ def test_bounds_contain_their_faces_and_corners_within_the_slack():
 def test_bad_points_are_named_in_the_error():
     w = World(trees=[Tree()]).validate()
     cases = [
-        (lambda: w.point_clearance([1.0, 2.0]), "p: expected 3 coordinates per point, got shape (2,)"),
-        (lambda: w.point_clearances([[1.0, 2.0, math.inf]]),
-         "points: coordinates must be finite, got [[1.0, 2.0, inf]]"),
-        (lambda: w.nearest_obstacle([0.0, 0.0, 0.0, 0.0]),
-         "p: expected 3 coordinates per point, got shape (4,)"),
-        (lambda: w.segment_clearance([0, 0, 0], [0, 0]), "p1: expected 3 coordinates per point, got shape (2,)"),
-        (lambda: w.segment_clearance([0, 0, math.nan], [0, 0, 0]),
-         "p0: coordinates must be finite, got [0.0, 0.0, nan]"),
-        (lambda: w.segment_clearances([[0, 0]], [[0, 0, 0]]),
-         "p0: expected 3 coordinates per point, got shape (1, 2)"),
-        (lambda: w.segment_clearances([[0, 0, 0]], [[0, 0]]),
-         "p1: expected 3 coordinates per point, got shape (1, 2)"),
-        (lambda: w.segment_clearances([[0, 0, 0]], [[0, 0, 0], [1, 1, 1]]),
-         "p0 and p1 must have the same shape, got (1, 3) and (2, 3)"),
-        (lambda: w.segments_clear([[0, 0]], [[0, 0, 0]], 0.1),
-         "p0: expected 3 coordinates per point, got shape (1, 2)"),
-        (lambda: w.segments_clear([[0, 0, 0]], [[0, math.inf, 0]], 0.1),
-         "p1: coordinates must be finite, got [[0.0, inf, 0.0]]"),
-        (lambda: w.segments_clear([[0, 0, 0]] * 3, [[0, 0, 0]], 0.1),
-         "p0 and p1 must have the same shape, got (3, 3) and (1, 3)"),
-        (lambda: w.path_clearance([[0, 0, 0, 0], [1, 1, 1, 1]]),
-         "points: expected 3 coordinates per point, got shape (2, 4)"),
+        (
+            lambda: w.point_clearance([1.0, 2.0]),
+            "p: expected 3 coordinates per point, got shape (2,)",
+        ),
+        (
+            lambda: w.point_clearances([[1.0, 2.0, math.inf]]),
+            "points: coordinates must be finite, got [[1.0, 2.0, inf]]",
+        ),
+        (
+            lambda: w.nearest_obstacle([0.0, 0.0, 0.0, 0.0]),
+            "p: expected 3 coordinates per point, got shape (4,)",
+        ),
+        (
+            lambda: w.segment_clearance([0, 0, 0], [0, 0]),
+            "p1: expected 3 coordinates per point, got shape (2,)",
+        ),
+        (
+            lambda: w.segment_clearance([0, 0, math.nan], [0, 0, 0]),
+            "p0: coordinates must be finite, got [0.0, 0.0, nan]",
+        ),
+        (
+            lambda: w.segment_clearances([[0, 0]], [[0, 0, 0]]),
+            "p0: expected 3 coordinates per point, got shape (1, 2)",
+        ),
+        (
+            lambda: w.segment_clearances([[0, 0, 0]], [[0, 0]]),
+            "p1: expected 3 coordinates per point, got shape (1, 2)",
+        ),
+        (
+            lambda: w.segment_clearances([[0, 0, 0]], [[0, 0, 0], [1, 1, 1]]),
+            "p0 and p1 must have the same shape, got (1, 3) and (2, 3)",
+        ),
+        (
+            lambda: w.segments_clear([[0, 0]], [[0, 0, 0]], 0.1),
+            "p0: expected 3 coordinates per point, got shape (1, 2)",
+        ),
+        (
+            lambda: w.segments_clear([[0, 0, 0]], [[0, math.inf, 0]], 0.1),
+            "p1: coordinates must be finite, got [[0.0, inf, 0.0]]",
+        ),
+        (
+            lambda: w.segments_clear([[0, 0, 0]] * 3, [[0, 0, 0]], 0.1),
+            "p0 and p1 must have the same shape, got (3, 3) and (1, 3)",
+        ),
+        (
+            lambda: w.path_clearance([[0, 0, 0, 0], [1, 1, 1, 1]]),
+            "points: expected 3 coordinates per point, got shape (2, 4)",
+        ),
         (lambda: w.path_clearance(np.zeros((0, 3))), "points: the path has no points"),
     ]
     for call, message in cases:
@@ -276,8 +328,10 @@ def test_bad_points_are_named_in_the_error():
 
 
 def test_query_shapes_and_names():
-    w = World(trees=[Tree(x=0.0, y=0.0, radius=1.0, height=2.0)],
-              boxes=[Box(center=[5.0, 0.0, 1.0], size=[2.0, 2.0, 2.0])]).validate()
+    w = World(
+        trees=[Tree(x=0.0, y=0.0, radius=1.0, height=2.0)],
+        boxes=[Box(center=[5.0, 0.0, 1.0], size=[2.0, 2.0, 2.0])],
+    ).validate()
     assert w.obstacle_names == ["trees[0]", "boxes[0]"]
     one = w.point_clearance([2.0, 0.0, 1.0])
     assert type(one) is float and one == 1.0
@@ -289,8 +343,9 @@ def test_query_shapes_and_names():
     assert w.point_clearances([3.0, 0.0, 4.0]).shape == (1, 2)
     assert w.nearest_obstacle([2.5, 0.0, 1.0]) == ("trees[0]", 1.5)
     assert w.nearest_obstacle([3.5, 0.0, 1.0]) == ("boxes[0]", 0.5)
-    values, names = w.segment_clearances([[2.0, 0.0, 1.0], [3.0, 3.0, 1.0]],
-                                         [[2.0, 0.0, 4.0], [7.0, 3.0, 1.0]])
+    values, names = w.segment_clearances(
+        [[2.0, 0.0, 1.0], [3.0, 3.0, 1.0]], [[2.0, 0.0, 4.0], [7.0, 3.0, 1.0]]
+    )
     np.testing.assert_allclose(values, [1.0, 2.0], atol=1e-12)
     assert names == ["trees[0]", "boxes[0]"]
     # One point: its point clearance, on segment 0.
@@ -298,8 +353,9 @@ def test_query_shapes_and_names():
     empty = World().validate()
     assert empty.nearest_obstacle([0, 0, 0]) == (None, math.inf)
     assert empty.obstacle_names == []
-    np.testing.assert_array_equal(empty.point_clearance([[0, 0, 0], [1, 1, 1]]),
-                                  [math.inf, math.inf])
+    np.testing.assert_array_equal(
+        empty.point_clearance([[0, 0, 0], [1, 1, 1]]), [math.inf, math.inf]
+    )
     values, names = empty.segment_clearances([[0, 0, 0]], [[1, 1, 1]])
     assert values.tolist() == [math.inf] and names == [None]
     clear = empty.segments_clear([[0, 0, 0], [1, 0, 0]], [[1, 1, 1], [2, 0, 0]], 5.0)
@@ -320,6 +376,7 @@ def test_obstacle_arrays_follow_edits_to_the_lists():
 
 
 # ---- segments the pruning bounds must not skip -------------------------------------
+
 
 def test_deepest_point_inside_a_segment_is_found():
     """Segments whose ends are shallower than their interior (every case is a pair that
@@ -361,40 +418,67 @@ def test_segments_clear_on_more_segments_than_one_batch():
     b = a + rng.normal(0, 1.0, (5000, 3))
     values, names = w.segment_clearances(a, b)
     assert len(values) == len(names) == 5000
-    np.testing.assert_allclose(values[4090:4100], [w.segment_clearance(p, q) for p, q in
-                                                   zip(a[4090:4100], b[4090:4100])], atol=1e-12)
+    np.testing.assert_allclose(
+        values[4090:4100],
+        [w.segment_clearance(p, q) for p, q in zip(a[4090:4100], b[4090:4100])],
+        atol=1e-12,
+    )
     for threshold in (0.0, 0.5):
         clear = w.segments_clear(a, b, threshold)
         assert clear.dtype == bool and clear.shape == (5000,)
         np.testing.assert_array_equal(clear, values >= threshold)
 
 
-@pytest.mark.parametrize("world, message", [
-    (World(bounds=Bounds(min=[0, 0], max=[1, 1, 1])),
-     "world.bounds.min = [0, 0]: must have 3 entries (x, y, z)"),
-    (World(bounds=Bounds(min=[0, 0, 0], max=[1, 1, 1, 1])),
-     "world.bounds.max = [1, 1, 1, 1]: must have 3 entries (x, y, z)"),
-    (World(bounds=Bounds(min=[0, math.nan, 0], max=[1, 1, 1])),
-     "world.bounds.min[1] = nan: must be a finite number"),
-    (World(bounds=Bounds(min=[0, 0, 0], max=[1, 1, math.inf])),
-     "world.bounds.max[2] = inf: must be a finite number"),
-    (World(bounds=Bounds(min=[0, 0, 0], max=[0, 1, 1])),
-     "world.bounds: min[0] = 0 must be < max[0] = 0"),
-    (World(bounds=Bounds(min=[0, 0, 2.5], max=[1, 1, 2.0])),
-     "world.bounds: min[2] = 2.5 must be < max[2] = 2.0"),
-    (World(trees=[Tree(x=math.inf)]), "world.trees[0].x = inf: must be a finite number"),
-    (World(trees=[Tree(), Tree(y=math.nan)]), "world.trees[1].y = nan: must be a finite number"),
-    (World(trees=[Tree(radius=0.0)]), "world.trees[0].radius = 0.0: must be > 0"),
-    (World(trees=[Tree(height=-1.0)]), "world.trees[0].height = -1.0: must be > 0"),
-    (World(boxes=[Box(center=[0, 0, 0], size=[1, 1, 1, 1])]),
-     "world.boxes[0].size = [1, 1, 1, 1]: must have 3 entries (x, y, z)"),
-    (World(boxes=[Box(), Box(center=[math.nan, 0, 0])]),
-     "world.boxes[1].center[0] = nan: must be a finite number"),
-    (World(boxes=[Box(center=[0, 0, math.inf])]),
-     "world.boxes[0].center[2] = inf: must be a finite number"),
-    (World(boxes=[Box(size=[0.0, 1.0, 1.0])]), "world.boxes[0].size[0] = 0.0: must be > 0"),
-    (World(boxes=[Box(size=[1.0, 1.0, -2.0])]), "world.boxes[0].size[2] = -2.0: must be > 0"),
-])
+@pytest.mark.parametrize(
+    "world, message",
+    [
+        (
+            World(bounds=Bounds(min=[0, 0], max=[1, 1, 1])),
+            "world.bounds.min = [0, 0]: must have 3 entries (x, y, z)",
+        ),
+        (
+            World(bounds=Bounds(min=[0, 0, 0], max=[1, 1, 1, 1])),
+            "world.bounds.max = [1, 1, 1, 1]: must have 3 entries (x, y, z)",
+        ),
+        (
+            World(bounds=Bounds(min=[0, math.nan, 0], max=[1, 1, 1])),
+            "world.bounds.min[1] = nan: must be a finite number",
+        ),
+        (
+            World(bounds=Bounds(min=[0, 0, 0], max=[1, 1, math.inf])),
+            "world.bounds.max[2] = inf: must be a finite number",
+        ),
+        (
+            World(bounds=Bounds(min=[0, 0, 0], max=[0, 1, 1])),
+            "world.bounds: min[0] = 0 must be < max[0] = 0",
+        ),
+        (
+            World(bounds=Bounds(min=[0, 0, 2.5], max=[1, 1, 2.0])),
+            "world.bounds: min[2] = 2.5 must be < max[2] = 2.0",
+        ),
+        (World(trees=[Tree(x=math.inf)]), "world.trees[0].x = inf: must be a finite number"),
+        (
+            World(trees=[Tree(), Tree(y=math.nan)]),
+            "world.trees[1].y = nan: must be a finite number",
+        ),
+        (World(trees=[Tree(radius=0.0)]), "world.trees[0].radius = 0.0: must be > 0"),
+        (World(trees=[Tree(height=-1.0)]), "world.trees[0].height = -1.0: must be > 0"),
+        (
+            World(boxes=[Box(center=[0, 0, 0], size=[1, 1, 1, 1])]),
+            "world.boxes[0].size = [1, 1, 1, 1]: must have 3 entries (x, y, z)",
+        ),
+        (
+            World(boxes=[Box(), Box(center=[math.nan, 0, 0])]),
+            "world.boxes[1].center[0] = nan: must be a finite number",
+        ),
+        (
+            World(boxes=[Box(center=[0, 0, math.inf])]),
+            "world.boxes[0].center[2] = inf: must be a finite number",
+        ),
+        (World(boxes=[Box(size=[0.0, 1.0, 1.0])]), "world.boxes[0].size[0] = 0.0: must be > 0"),
+        (World(boxes=[Box(size=[1.0, 1.0, -2.0])]), "world.boxes[0].size[2] = -2.0: must be > 0"),
+    ],
+)
 def test_validate_messages_in_full(world, message):
     with pytest.raises(ConfigError) as info:
         world.validate()
@@ -402,9 +486,11 @@ def test_validate_messages_in_full(world, message):
 
 
 def test_validate_accepts_the_limits_and_uses_the_given_name():
-    w = World(bounds=Bounds(min=[0, 0, 0], max=[1e-9, 1, 1]),
-              trees=[Tree(radius=1e-6, height=1e-6)],
-              boxes=[Box(size=[1e-6, 1e-6, 1e-6])])
+    w = World(
+        bounds=Bounds(min=[0, 0, 0], max=[1e-9, 1, 1]),
+        trees=[Tree(radius=1e-6, height=1e-6)],
+        boxes=[Box(size=[1e-6, 1e-6, 1e-6])],
+    )
     assert w.validate() is w
     with pytest.raises(ConfigError) as info:
         World(trees=[Tree(radius=-1.0)]).validate(name="scenario.world")
@@ -431,8 +517,12 @@ def test_wide_stump_is_found_from_every_side():
     box of the stump that used its height for its radius (or lost its centre) would lie
     farther than 0.5 m from some of these segments and skip them."""
     stump = World(trees=[Tree(x=0.0, y=0.0, radius=2.0, height=0.5)]).validate()
-    for a, b in [([-1.5, -2, 0.25], [-1.5, 2, 0.25]), ([1.5, -2, 0.25], [1.5, 2, 0.25]),
-                 ([-2, -1.5, 0.25], [2, -1.5, 0.25]), ([-2, 1.5, 0.25], [2, 1.5, 0.25])]:
+    for a, b in [
+        ([-1.5, -2, 0.25], [-1.5, 2, 0.25]),
+        ([1.5, -2, 0.25], [1.5, 2, 0.25]),
+        ([-2, -1.5, 0.25], [2, -1.5, 0.25]),
+        ([-2, 1.5, 0.25], [2, 1.5, 0.25]),
+    ]:
         assert stump.point_clearance(a) == 0.5 and stump.point_clearance(b) == 0.5
         assert stump.segment_clearance(a, b) == pytest.approx(-0.25, abs=1e-12), f"{a} -> {b}"
         assert stump.segments_clear([a], [b], 0.0).tolist() == [False], f"{a} -> {b}"

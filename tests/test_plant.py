@@ -39,15 +39,21 @@ def test_ports_and_state_order():
     assert plant.rotor_speeds_input_port.size() == 4
     assert plant.disturbance_input_port.size() == 6
     assert plant.state_output_port.size() == 12
-    assert plant.GetInputPort("rotor_speeds").get_index() == plant.rotor_speeds_input_port.get_index()
+    assert (
+        plant.GetInputPort("rotor_speeds").get_index() == plant.rotor_speeds_input_port.get_index()
+    )
     # The state and kinematics outputs have no feedthrough, so the controller loop closes;
     # the specific force (what an accelerometer measures) depends on the rotor speeds.
     for output in (plant.state_output_port, plant.kinematics_output_port):
-        for port in (plant.rotor_speeds_input_port, plant.disturbance_input_port,
-                     plant.wind_velocity_input_port):
+        for port in (
+            plant.rotor_speeds_input_port,
+            plant.disturbance_input_port,
+            plant.wind_velocity_input_port,
+        ):
             assert not plant.HasDirectFeedthrough(port.get_index(), output.get_index())
-    assert plant.HasDirectFeedthrough(plant.rotor_speeds_input_port.get_index(),
-                                      plant.specific_force_output_port.get_index())
+    assert plant.HasDirectFeedthrough(
+        plant.rotor_speeds_input_port.get_index(), plant.specific_force_output_port.get_index()
+    )
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -78,8 +84,7 @@ def test_single_axis_torque(model, axis):
     U[axis + 1] = [0.05, -0.04, 0.002][axis]
     d = xdot(np.zeros(12), speeds_for(U), model=model)
     expected = np.zeros(3)
-    expected[axis] = [P.arm_length * U[1] / P.Ixx, P.arm_length * U[2] / P.Iyy,
-                      U[3] / P.Izz][axis]
+    expected[axis] = [P.arm_length * U[1] / P.Ixx, P.arm_length * U[2] / P.Iyy, U[3] / P.Izz][axis]
     np.testing.assert_allclose(d[9:12], expected, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(d[6:9], 0, atol=1e-12)
     # Sign conventions of equations.md §1.1: +U2 (rotor 4 faster) rolls right-handed
@@ -90,8 +95,10 @@ def test_single_axis_torque(model, axis):
 @pytest.mark.parametrize("model", MODELS)
 def test_roll_and_pitch_tilt_thrust_the_documented_way(model):
     mg = P.mass * P.gravity
-    roll = np.zeros(12); roll[3] = 0.1
-    pitch = np.zeros(12); pitch[4] = 0.1
+    roll = np.zeros(12)
+    roll[3] = 0.1
+    pitch = np.zeros(12)
+    pitch[4] = 0.1
     d_roll = xdot(roll, speeds_for([mg, 0, 0, 0]), model=model)
     d_pitch = xdot(pitch, speeds_for([mg, 0, 0, 0]), model=model)
     assert d_roll[7] == pytest.approx(-np.sin(0.1) * P.gravity, rel=1e-12)  # ydd ~ -g roll
@@ -106,19 +113,23 @@ def test_gyroscopic_term(model):
     U2 = b * (omega[3] ** 2 - omega[1] ** 2)
     U3 = b * (omega[2] ** 2 - omega[0] ** 2)
     q = 0.8
-    s = np.zeros(12); s[10] = q  # pitch rate only, level attitude: Omega = eta_dot
+    s = np.zeros(12)
+    s[10] = q  # pitch rate only, level attitude: Omega = eta_dot
     dd = xdot(s, omega, model=model)
     expected_roll = (P.Jr * omega_r * q + P.arm_length * U2) / P.Ixx
     assert dd[9] == pytest.approx(expected_roll, rel=1e-12)
     assert P.Jr * omega_r * q / P.Ixx > 0.05 * abs(expected_roll)  # the term is visible
     p = -0.6
-    s = np.zeros(12); s[9] = p
+    s = np.zeros(12)
+    s[9] = p
     dd = xdot(s, omega, model=model)
     expected_pitch = (-P.Jr * omega_r * p + P.arm_length * U3) / P.Iyy
     assert dd[10] == pytest.approx(expected_pitch, rel=1e-12)
     # Jr = 0: the gyroscopic terms vanish and only the mixer torques remain.
     no_rotor = P.replace(Jr=0.0)
-    s = np.zeros(12); s[9] = p; s[10] = q
+    s = np.zeros(12)
+    s[9] = p
+    s[10] = q
     dd = xdot(s, omega, params=no_rotor, model=model)
     # Level attitude and zero yaw rate: the Omega x J Omega terms are zero too.
     assert dd[9] == pytest.approx(P.arm_length * U2 / P.Ixx, rel=1e-12)
@@ -138,14 +149,20 @@ def test_newton_euler_against_body_rate_equations():
         Ry = np.array([[np.cos(th), 0, np.sin(th)], [0, 1, 0], [-np.sin(th), 0, np.cos(th)]])
         Rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
         R = Rz @ Ry @ Rx
+
         def W(e):
             f, t = e[0], e[1]
-            return np.array([[1, np.sin(f) * np.tan(t), np.cos(f) * np.tan(t)],
-                             [0, np.cos(f), -np.sin(f)],
-                             [0, np.sin(f) / np.cos(t), np.cos(f) / np.cos(t)]])
+            return np.array(
+                [
+                    [1, np.sin(f) * np.tan(t), np.cos(f) * np.tan(t)],
+                    [0, np.cos(f), -np.sin(f)],
+                    [0, np.sin(f) / np.cos(t), np.cos(f) / np.cos(t)],
+                ]
+            )
+
         eta, deta = s[3:6], s[9:12]
         Om = np.linalg.solve(W(eta), deta)
-        U = P.mixing_matrix() @ w ** 2
+        U = P.mixing_matrix() @ w**2
         wr = w[0] - w[1] + w[2] - w[3]
         J = P.inertia
         tau = np.array([P.arm_length * U[1], P.arm_length * U[2], U[3]]) + dist[3:]
@@ -162,6 +179,7 @@ def test_newton_euler_against_body_rate_equations():
 
 def test_models_agree_near_hover_and_differ_at_30_degrees():
     from quad_drake.analysis import linearize_plant_at_hover
+
     ne = linearize_plant_at_hover(model="newton_euler")
     pa = linearize_plant_at_hover(model="paper")
     np.testing.assert_allclose(ne.A, pa.A, atol=1e-12)
@@ -201,8 +219,10 @@ def test_symbolic_matches_float(model):
     plant = QuadrotorPlant(model=model)
     sym = plant.ToSymbolic()
     ctx = sym.CreateDefaultContext()
-    xs = [Variable(n) for n in ("x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz",
-                                "dphi", "dtheta", "dpsi")]
+    xs = [
+        Variable(n)
+        for n in ("x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "dphi", "dtheta", "dpsi")
+    ]
     ws = [Variable(f"w{i}") for i in range(4)]
     ctx.SetContinuousState(xs)
     sym.rotor_speeds_input_port.FixValue(ctx, ws)

@@ -13,8 +13,8 @@ from importlib.metadata import version
 from pathlib import Path
 
 import pytest
-
 from scenario_texts import ONE_TRUNK
+
 from quad_drake import mission, provenance
 from quad_drake.campaign import load_campaign
 from quad_drake.cli import main
@@ -25,17 +25,32 @@ needs_git = pytest.mark.skipif(shutil.which("git") is None, reason="git is not i
 
 # ---- the git revision ----------------------------------------------------------------------
 
+
 def _git(repo, *args):
-    subprocess.run(["git", "-C", str(repo), "-c", "user.name=t", "-c", "user.email=t@t",
-                    "-c", "commit.gpgsign=false", *args], check=True, capture_output=True,
-                   timeout=60)
+    subprocess.run(
+        [
+            "git",
+            "-C",
+            str(repo),
+            "-c",
+            "user.name=t",
+            "-c",
+            "user.email=t@t",
+            "-c",
+            "commit.gpgsign=false",
+            *args,
+        ],
+        check=True,
+        capture_output=True,
+        timeout=60,
+    )
 
 
 def _head_from_files(repo: Path) -> str:
     """The commit HEAD names, read from .git without git."""
     ref = (repo / ".git" / "HEAD").read_text().strip()
     assert ref.startswith("ref: ")
-    return (repo / ".git" / ref[len("ref: "):]).read_text().strip()
+    return (repo / ".git" / ref[len("ref: ") :]).read_text().strip()
 
 
 @needs_git
@@ -88,15 +103,19 @@ def test_a_git_that_does_not_answer_is_given_up(tmp_path, monkeypatch):
 
 # ---- disturbances and gains ----------------------------------------------------------------
 
-@pytest.mark.parametrize("change, name", [
-    (lambda s: setattr(s.wind, "mean_velocity", [1.0, 0.0, 0.0]), "wind"),
-    (lambda s: setattr(s.wind.gusts, "intensity", [0.5, 0.0, 0.0]), "gusts"),
-    (lambda s: setattr(s.push, "impulse", [0.0, 0.2, 0.0]), "push"),
-    (lambda s: setattr(s.disturbance, "torque", [0.0, 0.0, 0.01]), "constant_disturbance"),
-    (lambda s: setattr(s.sensor_noise, "rate_bias", [0.0, 0.01, 0.0]), "sensor_noise"),
-    (lambda s: setattr(s.model_error, "Kf", 0.9), "model_error"),
-    (lambda s: setattr(s.motor, "time_constant", 0.1196), "motor_lag"),
-])
+
+@pytest.mark.parametrize(
+    "change, name",
+    [
+        (lambda s: setattr(s.wind, "mean_velocity", [1.0, 0.0, 0.0]), "wind"),
+        (lambda s: setattr(s.wind.gusts, "intensity", [0.5, 0.0, 0.0]), "gusts"),
+        (lambda s: setattr(s.push, "impulse", [0.0, 0.2, 0.0]), "push"),
+        (lambda s: setattr(s.disturbance, "torque", [0.0, 0.0, 0.01]), "constant_disturbance"),
+        (lambda s: setattr(s.sensor_noise, "rate_bias", [0.0, 0.01, 0.0]), "sensor_noise"),
+        (lambda s: setattr(s.model_error, "Kf", 0.9), "model_error"),
+        (lambda s: setattr(s.motor, "time_constant", 0.1196), "motor_lag"),
+    ],
+)
 def test_each_disturbance_is_named_when_on(change, name):
     scenario = Scenario()
     assert provenance.disturbances_on(scenario) == []
@@ -130,17 +149,22 @@ def test_gains_source_names_the_block_of_the_controller_that_flies():
 
 # ---- fly -------------------------------------------------------------------------------------
 
+
 class _Stop(BaseException):  # passes main's net for internal errors
     pass
 
 
-@pytest.mark.parametrize("argv, scenario, gains", [
-    ([], "paper_forest", None),
-    (["paper_forest_motor_lag", "--gains", "tuned"], "paper_forest_motor_lag", "bundled tuned"),
-    (["--gains", "{gains_file}"], "paper_forest", "file {gains_file}"),
-])
-def test_fly_passes_the_sources_as_the_user_named_them(tmp_path, monkeypatch, argv, scenario,
-                                                       gains):
+@pytest.mark.parametrize(
+    "argv, scenario, gains",
+    [
+        ([], "paper_forest", None),
+        (["paper_forest_motor_lag", "--gains", "tuned"], "paper_forest_motor_lag", "bundled tuned"),
+        (["--gains", "{gains_file}"], "paper_forest", "file {gains_file}"),
+    ],
+)
+def test_fly_passes_the_sources_as_the_user_named_them(
+    tmp_path, monkeypatch, argv, scenario, gains
+):
     """What the command line hands mission.fly, without flying."""
     gains_file = tmp_path / "g.yaml"
     gains_file.write_text("c7: 3.0\n")
@@ -152,10 +176,20 @@ def test_fly_passes_the_sources_as_the_user_named_them(tmp_path, monkeypatch, ar
 
     monkeypatch.setattr(mission, "fly", fly)
     with pytest.raises(_Stop):
-        main(["fly", *(a.format(gains_file=gains_file) for a in argv), "--no-replay",
-              "--out", str(tmp_path / "out")])
-    assert seen == {"scenario": scenario, "scenario_file": str(bundled_scenario_path(scenario)),
-                    "gains": None if gains is None else gains.format(gains_file=gains_file)}
+        main(
+            [
+                "fly",
+                *(a.format(gains_file=gains_file) for a in argv),
+                "--no-replay",
+                "--out",
+                str(tmp_path / "out"),
+            ]
+        )
+    assert seen == {
+        "scenario": scenario,
+        "scenario_file": str(bundled_scenario_path(scenario)),
+        "gains": None if gains is None else gains.format(gains_file=gains_file),
+    }
 
 
 @needs_git
@@ -163,35 +197,55 @@ def test_metrics_json_and_the_summary_say_what_flew(tmp_path, monkeypatch, capsy
     """A short flight with model error and motor lag, the bundled tuned gains and the fused
     backend, its scenario given by a relative path."""
     monkeypatch.chdir(tmp_path)
-    Path("tiny.yaml").write_text(ONE_TRUNK + """hold_time: 1.0
+    Path("tiny.yaml").write_text(
+        ONE_TRUNK
+        + """hold_time: 1.0
 backend: fused
 plant_model: paper
 model_error: {mass: 1.02}
 motor: {time_constant: 0.02}
-""")
+"""
+    )
     assert main(["fly", "tiny.yaml", "--gains", "tuned", "--no-replay", "--out", "out"]) == 0
     printed = capsys.readouterr().out
     p = json.loads(Path("out/metrics.json").read_text())["provenance"]
     root = Path(provenance.__file__).resolve().parent.parent
     git = None
     if (root / ".git").exists():
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], text=True,
-                              capture_output=True, check=True, timeout=60).stdout.strip()
+        head = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            text=True,
+            capture_output=True,
+            check=True,
+            timeout=60,
+        ).stdout.strip()
         git = {"revision": head, "dirty": p["git"]["dirty"]}
         assert isinstance(p["git"]["dirty"], bool)
-    assert p == {"scenario": "tiny.yaml", "scenario_file": "tiny.yaml", "controller":
-                 "backstepping", "gains": "bundled tuned", "backend": "fused",
-                 "plant_model": "paper", "vehicle": "os4", "aero": False,
-                 "disturbances": ["model_error", "motor_lag"], "state_source": "true state",
-                 "package_version": version("quad-drake"), "git": git}
+    assert p == {
+        "scenario": "tiny.yaml",
+        "scenario_file": "tiny.yaml",
+        "controller": "backstepping",
+        "gains": "bundled tuned",
+        "backend": "fused",
+        "plant_model": "paper",
+        "vehicle": "os4",
+        "aero": False,
+        "disturbances": ["model_error", "motor_lag"],
+        "state_source": "true state",
+        "package_version": version("quad-drake"),
+        "git": git,
+    }
     assert "  scenario " in printed and " tiny.yaml\n" in printed
-    assert ("controller backstepping (gains: bundled tuned), backend fused, plant model paper"
-            in printed)
+    assert (
+        "controller backstepping (gains: bundled tuned), backend fused, plant model paper"
+        in printed
+    )
     assert "model error, motor lag" in printed
     assert f"quad-drake {version('quad-drake')}" in printed
 
 
 # ---- campaigns -------------------------------------------------------------------------------
+
 
 def test_the_bundled_campaign_provenance_follows_its_file():
     """campaign_random_forests.yaml: random_forest.yaml, controller and motor copied from
@@ -201,16 +255,22 @@ def test_the_bundled_campaign_provenance_follows_its_file():
     p = provenance.campaign_provenance(campaign)
     assert p["campaign_file"] == str(bundled_scenario_path("campaign_random_forests"))
     assert (p["scenario"], p["scenario_file"]) == (
-        "random_forest", str(bundled_scenario_path("random_forest")))
+        "random_forest",
+        str(bundled_scenario_path("random_forest")),
+    )
     assert p["gains"] == "copied from paper_forest_motor_aware"
     assert (p["controller"], p["backend"], p["plant_model"]) == (
-        "backstepping", "fused", "newton_euler")
+        "backstepping",
+        "fused",
+        "newton_euler",
+    )
     assert p["disturbances"] == ["gusts", "model_error", "motor_lag"]
     assert p["state_source"] == "estimator (imu + mocap)"
     assert p["varied"] == ["forest.tree_count", "wind.gusts.intensity", "model_error.mass"]
     assert p["package_version"] == version("quad-drake")
     old = provenance.campaign_provenance(
-        load_campaign(bundled_scenario_path("campaign_lag_limited")))
+        load_campaign(bundled_scenario_path("campaign_lag_limited"))
+    )
     assert old["gains"] == "copied from paper_forest_motor_lag" and old["backend"] == "batched"
     assert old["disturbances"] == ["gusts", "sensor_noise", "model_error", "motor_lag"]
     assert old["state_source"] == "sensor noise"
@@ -226,8 +286,7 @@ variations:
   - {field: push.impulse, value: [0.0, 0.0, 0.0]}
 """)
     p = provenance.campaign_provenance(load_campaign(tmp_path / "c.yaml"))
-    assert (p["plant_model"], p["backend"], p["controller"]) == ("varied", "fused",
-                                                                 "backstepping")
+    assert (p["plant_model"], p["backend"], p["controller"]) == ("varied", "fused", "backstepping")
     assert p["gains"] == "scenario controller block; set by the campaign: controller.c7"
     assert p["disturbances"] == []  # a push of 0 set in every run is off
     assert p["varied"] == ["plant_model"]
@@ -253,12 +312,16 @@ def test_campaign_files_carry_the_provenance(tmp_path, capsys):
     assert f"quad-drake {version('quad-drake')}" in printed
 
 
-@pytest.mark.parametrize("made_by, message", [
-    (("0.0.1", None), "holds a campaign made by quad-drake 0.0.1 (this is {now})"),
-    ((None, None), "holds a campaign made by quad-drake unknown (this is {now})"),
-])
-def test_resume_refuses_a_folder_made_by_another_version(tmp_path, monkeypatch, capsys,
-                                                         made_by, message):
+@pytest.mark.parametrize(
+    "made_by, message",
+    [
+        (("0.0.1", None), "holds a campaign made by quad-drake 0.0.1 (this is {now})"),
+        ((None, None), "holds a campaign made by quad-drake unknown (this is {now})"),
+    ],
+)
+def test_resume_refuses_a_folder_made_by_another_version(
+    tmp_path, monkeypatch, capsys, made_by, message
+):
     path, out = tmp_path / "c.yaml", tmp_path / "out"
     path.write_text(INSTANT)
     with monkeypatch.context() as m:
@@ -270,7 +333,8 @@ def test_resume_refuses_a_folder_made_by_another_version(tmp_path, monkeypatch, 
     assert "Traceback" not in err
     # One line after the campaign's "campaign c.yaml: 1 runs, ..." banner.
     assert err.splitlines()[-1].startswith(
-        f"quad-drake campaign: error: --out {out} {message.format(now=version('quad-drake'))}")
+        f"quad-drake campaign: error: --out {out} {message.format(now=version('quad-drake'))}"
+    )
     assert len(err.splitlines()) == 2
 
 
@@ -278,19 +342,23 @@ def test_resume_refuses_a_folder_made_at_another_git_revision(tmp_path, monkeypa
     path, out = tmp_path / "c.yaml", tmp_path / "out"
     path.write_text(INSTANT)
     now = version("quad-drake")
-    monkeypatch.setattr(provenance, "code_version",
-                        lambda: (now, {"revision": "a" * 40, "dirty": False}))
+    monkeypatch.setattr(
+        provenance, "code_version", lambda: (now, {"revision": "a" * 40, "dirty": False})
+    )
     assert _campaign(path, "--out", str(out)) == 0
     # Another dirty state of the same commit is the same revision.
-    monkeypatch.setattr(provenance, "code_version",
-                        lambda: (now, {"revision": "a" * 40, "dirty": True}))
+    monkeypatch.setattr(
+        provenance, "code_version", lambda: (now, {"revision": "a" * 40, "dirty": True})
+    )
     assert _campaign(path, "--out", str(out), "--resume") == 0
-    monkeypatch.setattr(provenance, "code_version",
-                        lambda: (now, {"revision": "b" * 40, "dirty": False}))
+    monkeypatch.setattr(
+        provenance, "code_version", lambda: (now, {"revision": "b" * 40, "dirty": False})
+    )
     capsys.readouterr()
     assert _campaign(path, "--out", str(out), "--resume") == 2
-    assert (f"--out {out} holds a campaign made at git revision {'a' * 12} (this is "
-            f"{'b' * 12})") in capsys.readouterr().err
+    assert (
+        f"--out {out} holds a campaign made at git revision {'a' * 12} (this is {'b' * 12})"
+    ) in capsys.readouterr().err
 
 
 def test_resume_names_what_differs_in_the_configuration(tmp_path, capsys):
@@ -300,8 +368,10 @@ def test_resume_names_what_differs_in_the_configuration(tmp_path, capsys):
     path.write_text(INSTANT.replace("paper_forest", "base.yaml"))
     assert _campaign(path, "--out", str(out)) == 0
     capsys.readouterr()
-    for options, what in ((["--runs", "2"], "another campaign (runs 1 there, 2 here)"),
-                          (["--seed", "4"], "another campaign (seed 0 there, 4 here)")):
+    for options, what in (
+        (["--runs", "2"], "another campaign (runs 1 there, 2 here)"),
+        (["--seed", "4"], "another campaign (seed 0 there, 4 here)"),
+    ):
         assert _campaign(path, "--out", str(out), "--resume", *options) == 2
         assert f"--out {out} holds {what}" in capsys.readouterr().err
     path.write_text(INSTANT.replace("paper_forest", "base.yaml") + "success: {max_tilt_deg: 30}\n")

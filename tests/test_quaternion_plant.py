@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, Variable
-from pydrake.systems.analysis import Simulator, SimulatorConfig, ApplySimulatorConfig
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
@@ -26,7 +26,7 @@ from quad_drake.mission import fly
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant, euler_states, plant_state_from_euler
 from quad_drake.scenario import bundled_scenario_path, load_scenario
-from quad_drake.simulation import (SimulationDiverged, constant_reference, simulate_tracking)
+from quad_drake.simulation import SimulationDiverged, constant_reference, simulate_tracking
 
 P = QuadrotorParams()
 HOVER = P.hover_rotor_speed()
@@ -67,7 +67,9 @@ def test_agrees_with_the_euler_plant_over_two_seconds():
     breaks = np.linspace(0, 2, 9)
     # Smooth rotor speeds around hover: a differential that keeps |pitch| < 80 deg.
     knots = HOVER + rng.uniform(-4, 4, (4, breaks.size))
-    speeds = PiecewisePolynomial.CubicShapePreserving(breaks, knots, zero_end_point_derivatives=True)
+    speeds = PiecewisePolynomial.CubicShapePreserving(
+        breaks, knots, zero_end_point_derivatives=True
+    )
     times = np.linspace(0.25, 2.0, 8)
     euler = _open_loop("newton_euler", x0, speeds, times)
     quaternion = _open_loop("quaternion", x0, speeds, times)
@@ -83,16 +85,39 @@ def _rotorpy_vehicle():
     """RotorPy's Multirotor for OS4's "+" frame (rotor 1 at +x, then clockwise seen from
     above; rotors 1 and 3 clockwise), aero off. RotorPy has no rotor inertia term."""
     from rotorpy.vehicles.multirotor import Multirotor
+
     l = P.arm_length
     params = {
-        "mass": P.mass, "Ixx": P.Ixx, "Iyy": P.Iyy, "Izz": P.Izz, "Ixy": 0.0, "Ixz": 0.0,
-        "Iyz": 0.0, "num_rotors": 4,
-        "rotor_pos": {"r1": np.array([l, 0, 0]), "r2": np.array([0, -l, 0]),
-                      "r3": np.array([-l, 0, 0]), "r4": np.array([0, l, 0])},
-        "rotor_directions": np.array([1, -1, 1, -1]), "rI": np.array([0.0, 0.0, 0.0]),
-        "c_Dx": 0.0, "c_Dy": 0.0, "c_Dz": 0.0, "k_eta": P.Kf, "k_m": P.Km, "k_d": 0.0,
-        "k_z": 0.0, "k_h": 0.0, "k_flap": 0.0, "tau_m": 0.05, "rotor_speed_min": 0.0,
-        "rotor_speed_max": P.max_rotor_speed, "motor_noise_std": 0.0}
+        "mass": P.mass,
+        "Ixx": P.Ixx,
+        "Iyy": P.Iyy,
+        "Izz": P.Izz,
+        "Ixy": 0.0,
+        "Ixz": 0.0,
+        "Iyz": 0.0,
+        "num_rotors": 4,
+        "rotor_pos": {
+            "r1": np.array([l, 0, 0]),
+            "r2": np.array([0, -l, 0]),
+            "r3": np.array([-l, 0, 0]),
+            "r4": np.array([0, l, 0]),
+        },
+        "rotor_directions": np.array([1, -1, 1, -1]),
+        "rI": np.array([0.0, 0.0, 0.0]),
+        "c_Dx": 0.0,
+        "c_Dy": 0.0,
+        "c_Dz": 0.0,
+        "k_eta": P.Kf,
+        "k_m": P.Km,
+        "k_d": 0.0,
+        "k_z": 0.0,
+        "k_h": 0.0,
+        "k_flap": 0.0,
+        "tau_m": 0.05,
+        "rotor_speed_min": 0.0,
+        "rotor_speed_max": P.max_rotor_speed,
+        "motor_noise_std": 0.0,
+    }
     vehicle = Multirotor(params, aero=False)
     return vehicle, vehicle.g
 
@@ -145,8 +170,7 @@ def test_quaternion_norm_returns_to_one_in_closed_form():
         q = context.get_continuous_state_vector().CopyToVector()[3:7]
         expected = 1.0 / (1.0 - (1.0 - 1.0 / n0) * math.exp(-2 * NORM_GAIN * t))
         assert q @ q == pytest.approx(expected, rel=1e-9)
-        np.testing.assert_allclose(plant.state_output_port.Eval(context)[3:6], attitude,
-                                   atol=1e-9)
+        np.testing.assert_allclose(plant.state_output_port.Eval(context)[3:6], attitude, atol=1e-9)
 
 
 def test_scalar_types_agree_and_linearization_is_the_euler_plants():
@@ -162,15 +186,20 @@ def test_scalar_types_agree_and_linearization_is_the_euler_plants():
         return system.EvalTimeDerivatives(context).CopyToVector()
 
     expected = derivative(plant, x, w)
-    ad = derivative(plant.ToAutoDiffXd(), np.array([AutoDiffXd(v) for v in x]),
-                    np.array([AutoDiffXd(v) for v in w]))
+    ad = derivative(
+        plant.ToAutoDiffXd(),
+        np.array([AutoDiffXd(v) for v in x]),
+        np.array([AutoDiffXd(v) for v in w]),
+    )
     np.testing.assert_allclose([v.value() for v in ad], expected, rtol=1e-13, atol=1e-13)
     variables = [Variable(f"x{i}") for i in range(13)]
-    sym = derivative(plant.ToSymbolic(), np.array([Expression(v) for v in variables]),
-                     np.array([Expression(v) for v in w]))
+    sym = derivative(
+        plant.ToSymbolic(),
+        np.array([Expression(v) for v in variables]),
+        np.array([Expression(v) for v in w]),
+    )
     env = dict(zip(variables, x))
-    np.testing.assert_allclose([e.Evaluate(env) for e in sym], expected, rtol=1e-12,
-                               atol=1e-12)
+    np.testing.assert_allclose([e.Evaluate(env) for e in sym], expected, rtol=1e-12, atol=1e-12)
     # At hover the minimal-coordinate linearization is the Euler plant's (their rate maps
     # are the identity there), the quaternion norm's own mode dropped.
     for yaw in (0.0, 0.7):
@@ -189,8 +218,7 @@ def test_euler_view_round_trip_and_rotation():
         xq = plant_state_from_euler(x, "quaternion")
         np.testing.assert_allclose(euler_states(xq[:, None], "quaternion")[:, 0], x, atol=1e-12)
         R = Rotation.from_quat(np.r_[xq[4:7], xq[3]]).as_matrix()
-        np.testing.assert_allclose(
-            R, Rotation.from_euler("ZYX", x[5:2:-1]).as_matrix(), atol=1e-14)
+        np.testing.assert_allclose(R, Rotation.from_euler("ZYX", x[5:2:-1]).as_matrix(), atol=1e-14)
 
 
 # ---- flying through the singularity -----------------------------------------------------
@@ -199,9 +227,14 @@ def _recover(backend, start, duration=5.0):
     x0[2] = 5.0
     for index, value in start.items():
         x0[index] = value
-    return simulate_tracking(constant_reference([0.0, 0.0, 5.0], duration), duration=duration,
-                             model="quaternion", backend=backend, initial_state=x0,
-                             controller=GeometricController(P))
+    return simulate_tracking(
+        constant_reference([0.0, 0.0, 5.0], duration),
+        duration=duration,
+        model="quaternion",
+        backend=backend,
+        initial_state=x0,
+        controller=GeometricController(P),
+    )
 
 
 STARTS = {
@@ -231,9 +264,14 @@ def test_the_euler_plant_cannot_start_at_100_deg_pitch():
     with pytest.raises(SimulationDiverged, match="Euler singularity"):
         x0 = np.zeros(12)
         x0[2], x0[4] = 5.0, math.radians(100)
-        simulate_tracking(constant_reference([0.0, 0.0, 5.0], 1.0), duration=1.0,
-                          model="newton_euler", backend="fused", initial_state=x0,
-                          controller=GeometricController(P))
+        simulate_tracking(
+            constant_reference([0.0, 0.0, 5.0], 1.0),
+            duration=1.0,
+            model="newton_euler",
+            backend="fused",
+            initial_state=x0,
+            controller=GeometricController(P),
+        )
 
 
 @pytest.mark.parametrize("backend", ["modular", "fused"])
@@ -251,10 +289,10 @@ def test_backstepping_flies_the_paper_mission_as_on_the_euler_plant(backend):
 def test_closed_loop_hover_linearization_is_the_euler_loops(kind):
     from quad_drake.analysis import linearize_closed_loop_at_hover
     from quad_drake.controller.select import ControllerChoice
+
     choice = None if kind == "backstepping" else ControllerChoice(kind=kind)
     euler = linearize_closed_loop_at_hover(P, model="newton_euler", yaw=0.3, controller=choice)
-    quaternion = linearize_closed_loop_at_hover(P, model="quaternion", yaw=0.3,
-                                                controller=choice)
+    quaternion = linearize_closed_loop_at_hover(P, model="quaternion", yaw=0.3, controller=choice)
     assert quaternion.state_names == euler.state_names
     np.testing.assert_allclose(quaternion.A, euler.A, atol=1e-9)
     np.testing.assert_allclose(quaternion.x0, euler.x0, atol=1e-15)

@@ -35,17 +35,27 @@ def _example(name: str):
 
 def _table_rows(text: str) -> list[list[str]]:
     """The cells of each markdown table line (header, then rows; the rule skipped)."""
-    return [[c.strip() for c in line.strip().strip("|").split("|")]
-            for line in text.splitlines() if line.startswith("| ")]
+    return [
+        [c.strip() for c in line.strip().strip("|").split("|")]
+        for line in text.splitlines()
+        if line.startswith("| ")
+    ]
 
 
 def _metrics(**extra) -> dict:
-    return {"max_position_error_m": 0.01, "final_position_error_m": 0.001,
-            "min_clearance_m": 0.3, "max_tilt_deg": 5.0, "rotor_speed_min_rad_s": 300.0,
-            "rotor_speed_max_rad_s": 400.0, **extra}
+    return {
+        "max_position_error_m": 0.01,
+        "final_position_error_m": 0.001,
+        "min_clearance_m": 0.3,
+        "max_tilt_deg": 5.0,
+        "rotor_speed_min_rad_s": 300.0,
+        "rotor_speed_max_rad_s": 400.0,
+        **extra,
+    }
 
 
 # ---- compare_controllers ----------------------------------------------------------------
+
 
 @pytest.mark.parametrize("quick", [True, False])
 def test_compare_controllers_labels_the_simulated_time(monkeypatch, capsys, quick):
@@ -54,11 +64,16 @@ def test_compare_controllers_labels_the_simulated_time(monkeypatch, capsys, quic
 
     def simulate(reference, *, duration, **kwargs):
         durations.append(duration)
-        return SimpleNamespace(position_error=np.array([0.002, 0.001]),
-                               rotor_speeds=np.array([[380.0, 420.0]]))
+        return SimpleNamespace(
+            position_error=np.array([0.002, 0.001]), rotor_speeds=np.array([[380.0, 420.0]])
+        )
+
     monkeypatch.setattr(example, "simulate_tracking", simulate)
-    monkeypatch.setattr(example.mission, "fly", lambda scenario: flown.append(1) or
-                        SimpleNamespace(metrics=_metrics()))
+    monkeypatch.setattr(
+        example.mission,
+        "fly",
+        lambda scenario: flown.append(1) or SimpleNamespace(metrics=_metrics()),
+    )
     example.main(["--quick"] if quick else [])
     lines = capsys.readouterr().out.splitlines()
     assert len(set(durations)) == 1
@@ -76,18 +91,22 @@ def test_compare_controllers_labels_the_simulated_time(monkeypatch, capsys, quic
         assert not any(QUICK in line for line in lines)
     # An error in cm under each error column of the header, and no column without one.
     columns = 2 if quick else 4  # max and end error; full: + forest max and final
-    for line in lines[-len(example.VARIANTS):]:
+    for line in lines[-len(example.VARIANTS) :]:
         assert line.count(" cm") == columns, line
 
 
 # ---- disturbance_cases ------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("quick", [True, False])
 def test_disturbance_cases_names_the_mission_it_flew(monkeypatch, capsys, quick):
     example = _example("disturbance_cases")
     flown = []
-    monkeypatch.setattr(example.mission, "fly", lambda scenario: flown.append(scenario) or
-                        SimpleNamespace(metrics=_metrics()))
+    monkeypatch.setattr(
+        example.mission,
+        "fly",
+        lambda scenario: flown.append(scenario) or SimpleNamespace(metrics=_metrics()),
+    )
     example.main(["--quick"] if quick else [])
     out = capsys.readouterr().out
     rows = _table_rows(out)
@@ -96,9 +115,11 @@ def test_disturbance_cases_names_the_mission_it_flew(monkeypatch, capsys, quick)
     paper_bounds = load_scenario(bundled_scenario_path("paper_forest")).world.bounds
     if quick:
         assert len(flown) == 2 and all(s.world.bounds == random_bounds for s in flown)
-        assert out.splitlines()[0] == (f"{QUICK} 2 of the {len(DISTURBANCE_CASES)} cases on "
-                                       f"random_forest.yaml, not the paper mission; not the "
-                                       f"README's table")
+        assert out.splitlines()[0] == (
+            f"{QUICK} 2 of the {len(DISTURBANCE_CASES)} cases on "
+            f"random_forest.yaml, not the paper mission; not the "
+            f"README's table"
+        )
     else:
         assert len(flown) == len(DISTURBANCE_CASES)
         assert all(s.world.bounds == paper_bounds for s in flown)
@@ -107,6 +128,7 @@ def test_disturbance_cases_names_the_mission_it_flew(monkeypatch, capsys, quick)
 
 # ---- flight_envelope --------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("quick", [True, False])
 def test_flight_envelope_says_what_it_flew(monkeypatch, capsys, quick):
     example = _example("flight_envelope")
@@ -114,9 +136,20 @@ def test_flight_envelope_says_what_it_flew(monkeypatch, capsys, quick):
 
     def rows(gains, *, sizes, yaw_steps_deg, directions, duration, workers):
         asked.append((len(sizes), len(yaw_steps_deg), len(directions), duration))
-        return [{"size_m": s, "yaw_deg": y, "holds": True, "failures": 0, "max_tilt_deg": 10.0,
-                 "max_final_position_error_m": 0.001, "max_final_yaw_error_deg": 0.1}
-                for s in sizes for y in yaw_steps_deg]
+        return [
+            {
+                "size_m": s,
+                "yaw_deg": y,
+                "holds": True,
+                "failures": 0,
+                "max_tilt_deg": 10.0,
+                "max_final_position_error_m": 0.001,
+                "max_final_yaw_error_deg": 0.1,
+            }
+            for s in sizes
+            for y in yaw_steps_deg
+        ]
+
     monkeypatch.setattr(example, "envelope_rows", rows)
     example.main(["--workers", "1"] + (["--quick"] if quick else []))
     out = capsys.readouterr().out
@@ -128,7 +161,8 @@ def test_flight_envelope_says_what_it_flew(monkeypatch, capsys, quick):
         assert out.splitlines()[0] == (
             f"{QUICK} {sizes} step size, {yaws} yaw steps, {directions} of the "
             f"{len(ENVELOPE_DIRECTIONS)} directions, {duration:g} s flights (holds: converged by "
-            f"{duration:g} s); not the README's envelope")
+            f"{duration:g} s); not the README's envelope"
+        )
         assert (directions, duration) == (2, 5.0)
     else:
         assert (directions, duration) == (len(ENVELOPE_DIRECTIONS), 20.0)
@@ -137,16 +171,25 @@ def test_flight_envelope_says_what_it_flew(monkeypatch, capsys, quick):
 
 # ---- compare_pipelines ------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("quick", [True, False])
-def test_compare_pipelines_has_a_number_under_every_column(monkeypatch, capsys, tmp_path,
-                                                           quick):
+def test_compare_pipelines_has_a_number_under_every_column(monkeypatch, capsys, tmp_path, quick):
     example = _example("compare_pipelines")
-    flight = {"planning_time_s": 0.5, "trajectory_time_s": 0.0, "reference_length_m": 39.0,
-              "flight_time_s": 32.0, "min_clearance_m": 0.2, "collision": False,
-              "max_position_error_m": 5e-4, "rms_position_error_m": 5e-5,
-              "final_position_error_m": 1e-5, "max_tilt_deg": 5.0,
-              "rms_rotor_speed_deviation_rad_s": 1.4, "saturated_fraction": 0.0,
-              "wall_time_s": 1.0}
+    flight = {
+        "planning_time_s": 0.5,
+        "trajectory_time_s": 0.0,
+        "reference_length_m": 39.0,
+        "flight_time_s": 32.0,
+        "min_clearance_m": 0.2,
+        "collision": False,
+        "max_position_error_m": 5e-4,
+        "rms_position_error_m": 5e-5,
+        "final_position_error_m": 1e-5,
+        "max_tilt_deg": 5.0,
+        "rms_rotor_speed_deviation_rad_s": 1.4,
+        "saturated_fraction": 0.0,
+        "wall_time_s": 1.0,
+    }
 
     def compare(*, quick, workers):
         rows = []
@@ -157,6 +200,7 @@ def test_compare_pipelines_has_a_number_under_every_column(monkeypatch, capsys, 
                 row["envelope"] = {"held_m": 4.0, "converged_m": 4.0, "max_tilt_deg": 35.0}
             rows.append(row)
         return rows
+
     monkeypatch.setattr(example, "compare", compare)
     out_dir = tmp_path / "cmp"
     example.main((["--quick"] if quick else []) + ["--out", str(out_dir)])
@@ -175,12 +219,16 @@ def test_compare_pipelines_has_a_number_under_every_column(monkeypatch, capsys, 
 
 # ---- paper_forest -----------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("quick", [True, False])
 def test_paper_forest_says_its_hover_was_cut(monkeypatch, capsys, tmp_path, quick):
     example = _example("paper_forest")
     flown = []
-    monkeypatch.setattr(example.mission, "fly", lambda scenario, meshcat=None: flown.append(
-        scenario) or SimpleNamespace(metrics={}))
+    monkeypatch.setattr(
+        example.mission,
+        "fly",
+        lambda scenario, meshcat=None: flown.append(scenario) or SimpleNamespace(metrics={}),
+    )
     monkeypatch.setattr(example.mission, "write_outputs", lambda *a, **k: {})
     monkeypatch.setattr(example.mission, "summary_table", lambda metrics: "table")
     example.main(["--out", str(tmp_path / "o"), "--no-replay"] + (["--quick"] if quick else []))
@@ -191,28 +239,35 @@ def test_paper_forest_says_its_hover_was_cut(monkeypatch, capsys, tmp_path, quic
         assert hold < shipped
         assert out.splitlines()[0] == (
             f"{QUICK} {hold:g} s of hover at the goal (the scenario's: {shipped:g} s) and no "
-            f"replay; the final error is not the README's")
+            f"replay; the final error is not the README's"
+        )
     else:
         assert flown[0].hold_time == shipped and QUICK not in out
 
 
 # ---- step_responses ---------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("quick", [True, False])
-def test_step_responses_call_an_unsettled_error_by_its_time(monkeypatch, capsys, tmp_path,
-                                                            quick):
+def test_step_responses_call_an_unsettled_error_by_its_time(monkeypatch, capsys, tmp_path, quick):
     example = _example("step_responses")
     durations, titles = [], []
 
     def response(axis, duration):
         durations.append(duration)
         t = np.linspace(0.0, duration, 5)
-        logs = SimpleNamespace(time=t, state=np.zeros((12, 5)), rotor_speeds=np.full((4, 5), 400.0),
-                               attitude_reference=np.zeros((3, 5)))
+        logs = SimpleNamespace(
+            time=t,
+            state=np.zeros((12, 5)),
+            rotor_speeds=np.full((4, 5), 400.0),
+            attitude_reference=np.zeros((3, 5)),
+        )
         return logs, np.linspace(0.0, 0.9, 5), 1.0
+
     monkeypatch.setattr(example, "step_response", response)
-    monkeypatch.setattr(example, "save_figure",
-                        lambda fig, path: titles.append(fig.axes[0].get_title()))
+    monkeypatch.setattr(
+        example, "save_figure", lambda fig, path: titles.append(fig.axes[0].get_title())
+    )
     example.main(["--out", str(tmp_path / "o")] + (["--quick"] if quick else []))
     lines = capsys.readouterr().out.splitlines()
     steps = [line for line in lines if " step: overshoot" in line]
@@ -230,6 +285,7 @@ def test_step_responses_call_an_unsettled_error_by_its_time(monkeypatch, capsys,
 
 # ---- tune ------------------------------------------------------------------------------
 
+
 def _fake_tuning(monkeypatch, calls):
     import quad_drake.tuning.optimize as optimize
     import quad_drake.tuning.output as output
@@ -238,10 +294,18 @@ def _fake_tuning(monkeypatch, calls):
         calls.append(config.max_evaluations)
         evaluation = SimpleNamespace(cost=1.0, breakdown={"position": 1.0}, figures={})
         best = SimpleNamespace(cost=0.8, breakdown={"position": 0.8}, figures={})
-        return optimize.TuningResult(config=config, gains=BacksteppingGains(), cost=0.8,
-                                     breakdown=best.breakdown, best=best, start=evaluation,
-                                     evaluations=config.max_evaluations, wall_time=1.0,
-                                     message="max_evaluations reached")
+        return optimize.TuningResult(
+            config=config,
+            gains=BacksteppingGains(),
+            cost=0.8,
+            breakdown=best.breakdown,
+            best=best,
+            start=evaluation,
+            evaluations=config.max_evaluations,
+            wall_time=1.0,
+            message="max_evaluations reached",
+        )
+
     monkeypatch.setattr(optimize, "tune_gains", tune)
     monkeypatch.setattr(output, "figures_summary", lambda evaluation: "figures")
 
@@ -249,6 +313,7 @@ def _fake_tuning(monkeypatch, calls):
 @pytest.mark.parametrize("quick", [True, False])
 def test_tune_quick_says_its_gains_are_a_smoke_test(monkeypatch, capsys, tmp_path, quick):
     from quad_drake.tuning import __main__ as tune_cli
+
     calls = []
     _fake_tuning(monkeypatch, calls)
     out = tmp_path / "g.yaml"
@@ -262,8 +327,10 @@ def test_tune_quick_says_its_gains_are_a_smoke_test(monkeypatch, capsys, tmp_pat
         assert printed.strip().splitlines()[-1] == f"gains written to {out} ({tune_cli.SMOKE_TEST})"
         assert not any(line.startswith("tuned") for line in printed.splitlines())
         first = text.splitlines()[0]
-        assert first.startswith(f"# SMOKE TEST ({tune_cli.QUICK_EVALUATIONS} evaluations, "
-                                f"--quick): these gains are NOT a tuning result")
+        assert first.startswith(
+            f"# SMOKE TEST ({tune_cli.QUICK_EVALUATIONS} evaluations, "
+            f"--quick): these gains are NOT a tuning result"
+        )
         assert "python -m quad_drake.tuning --quick --seed" in text
         assert "gains tuned by" not in text
     else:
@@ -274,11 +341,14 @@ def test_tune_quick_says_its_gains_are_a_smoke_test(monkeypatch, capsys, tmp_pat
 
 def test_tune_quick_with_max_evaluations_is_refused(monkeypatch, capsys, tmp_path):
     from quad_drake.tuning import __main__ as tune_cli
+
     calls = []
     _fake_tuning(monkeypatch, calls)
     out = tmp_path / "g.yaml"
     assert tune_cli.main(["--quick", "--max-evaluations", "50", "--out", str(out)]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
-    assert lines == ["quad-drake tune: error: --quick runs a 6-evaluation smoke test: give "
-                     "--max-evaluations 50 without it"]
+    assert lines == [
+        "quad-drake tune: error: --quick runs a 6-evaluation smoke test: give "
+        "--max-evaluations 50 without it"
+    ]
     assert not calls and not out.exists()

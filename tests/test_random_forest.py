@@ -10,11 +10,9 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from quad_drake import cli, mission
 from quad_drake.config import ConfigError, load_config
-from quad_drake.planning import Bounds, NoPathError, plan_path
-from quad_drake.planning import random_forest
+from quad_drake.planning import Bounds, NoPathError, plan_path, random_forest
 from quad_drake.planning.random_forest import ForestConfig, generate_forest
-from quad_drake.scenario import (ResolvedScenario, Scenario, bundled_scenario_path,
-                                 load_scenario)
+from quad_drake.scenario import ResolvedScenario, Scenario, bundled_scenario_path, load_scenario
 from quad_drake.simulation import SimulationError
 
 BOUNDS = Bounds(min=[0.0, 0.0, 0.0], max=[12.0, 10.0, 4.0])
@@ -33,8 +31,10 @@ hold_time: 0.5
 
 # A box as wide as the map and higher than it: wherever it stands (it keeps
 # clear of start and goal, so between them) it cuts the goal off.
-WALL = SMALL.replace("tree_count: 12,", "tree_count: 2, box_count: 1, box_size_min: "
-                     "[0.5, 10, 5], box_size_max: [0.5, 10, 5],")
+WALL = SMALL.replace(
+    "tree_count: 12,",
+    "tree_count: 2, box_count: 1, box_size_min: [0.5, 10, 5], box_size_max: [0.5, 10, 5],",
+)
 
 
 def small(tmp_path=None, text=SMALL):
@@ -53,6 +53,7 @@ def forest(seed=0, **changes):
 
 # ---- independent geometry (closest points, not the SDFs of world.py) --------
 
+
 def point_to_tree(p, t):
     radial = max(math.hypot(p[0] - t.x, p[1] - t.y) - t.radius, 0.0)
     vertical = max(p[2] - t.height, -p[2], 0.0)
@@ -69,21 +70,23 @@ def footprint_gaps(world):
     gaps = []
     trees, boxes = world.trees, world.boxes
     for i, a in enumerate(trees):
-        for b in trees[i + 1:]:
+        for b in trees[i + 1 :]:
             gaps.append(math.hypot(a.x - b.x, a.y - b.y) - a.radius - b.radius)
         for b in boxes:
             c, h = np.asarray(b.center[:2]), 0.5 * np.asarray(b.size[:2])
             nearest = np.clip([a.x, a.y], c - h, c + h)
             gaps.append(float(np.linalg.norm(nearest - [a.x, a.y])) - a.radius)
     for i, a in enumerate(boxes):
-        for b in boxes[i + 1:]:
-            sep = (np.abs(np.subtract(a.center[:2], b.center[:2]))
-                   - 0.5 * (np.asarray(a.size[:2]) + np.asarray(b.size[:2])))
+        for b in boxes[i + 1 :]:
+            sep = np.abs(np.subtract(a.center[:2], b.center[:2])) - 0.5 * (
+                np.asarray(a.size[:2]) + np.asarray(b.size[:2])
+            )
             gaps.append(float(np.linalg.norm(np.maximum(sep, 0.0))))
     return np.array(gaps)
 
 
 # ---- generation --------------------------------------------------------------
+
 
 def test_same_seed_same_forest_other_seeds_differ():
     a, b = forest(7, box_count=2), forest(7, box_count=2)
@@ -96,8 +99,15 @@ def test_same_seed_same_forest_other_seeds_differ():
 
 
 def test_counts_ranges_bounds_and_spacing():
-    config = dict(tree_count=30, radius=[0.15, 0.35], height=[5.0, 9.0], min_spacing=0.7,
-                  box_count=3, box_size_min=[0.5, 0.8, 1.0], box_size_max=[1.5, 2.0, 3.0])
+    config = dict(
+        tree_count=30,
+        radius=[0.15, 0.35],
+        height=[5.0, 9.0],
+        min_spacing=0.7,
+        box_count=3,
+        box_size_min=[0.5, 0.8, 1.0],
+        box_size_max=[1.5, 2.0, 3.0],
+    )
     for seed in range(5):
         w = forest(seed, **config)
         assert len(w.trees) == 30 and len(w.boxes) == 3
@@ -126,21 +136,31 @@ def test_density_overrides_the_count():
 def test_start_and_goal_are_free_for_many_seeds():
     inflation, extra = 0.582, 0.8
     for seed in range(50):
-        w = generate_forest(ForestConfig(kind="random", seed=seed, tree_count=45,
-                                         min_spacing=0.2, box_count=4,
-                                         endpoint_clearance=extra),
-                            bounds=BOUNDS, start=START, goal=GOAL, inflation=inflation)
+        w = generate_forest(
+            ForestConfig(
+                kind="random",
+                seed=seed,
+                tree_count=45,
+                min_spacing=0.2,
+                box_count=4,
+                endpoint_clearance=extra,
+            ),
+            bounds=BOUNDS,
+            start=START,
+            goal=GOAL,
+            inflation=inflation,
+        )
         for p in (START, GOAL):
-            d = min([point_to_tree(p, t) for t in w.trees] + [point_to_box(p, b)
-                                                              for b in w.boxes])
+            d = min([point_to_tree(p, t) for t in w.trees] + [point_to_box(p, b) for b in w.boxes])
             assert d >= inflation + extra - 1e-9, (seed, p, d)
 
 
 def test_every_seed_plans_or_has_no_path_never_a_bad_endpoint():
     """A resolved random forest keeps enough room to join start and goal to a coarse grid."""
     base = small()
-    base.forest = ForestConfig(kind="random", tree_count=25, min_spacing=0.1,
-                               endpoint_clearance=0.0)
+    base.forest = ForestConfig(
+        kind="random", tree_count=25, min_spacing=0.1, endpoint_clearance=0.0
+    )
     inflation = base.vehicle.vehicle_radius + base.planner.safety_margin
     attach = math.sqrt(3) * 0.5 + 0.5 * math.sqrt(3) * 0.5  # 26-connected at 0.5 m
     outcomes = []
@@ -170,21 +190,26 @@ def test_too_many_trees_say_how_many_fit():
         forest(0, box_count=1, box_size_max=[13.0, 1.0, 1.0])
 
 
-@pytest.mark.parametrize("changes, message", [
-    ({"kind": "dense"}, "forest.kind = 'dense': valid kinds are scenario, random"),
-    ({"seed": -1}, "forest.seed = -1: must be an integer >= 0"),
-    # A wrong type is caught by the loader's type check (quad_drake.config.check_types).
-    ({"tree_count": 2.5}, "field 'forest.tree_count': expected an integer, got 2.5"),
-    ({"box_count": True}, "field 'forest.box_count': expected an integer, got True"),
-    ({"tree_density": -0.1}, "forest.tree_density = -0.1: must be >= 0"),
-    ({"min_spacing": math.nan}, "forest.min_spacing = nan: must be a finite number"),
-    ({"endpoint_clearance": -1.0}, "forest.endpoint_clearance = -1.0: must be >= 0"),
-    ({"radius": [0.5, 0.2]}, "forest.radius = [0.5, 0.2]: must be [min, max]"),
-    ({"radius": [0.5]}, "forest.radius = [0.5]: must have 2 entries"),
-    ({"height": [0.0, 3.0]}, "forest.height[0] = 0.0: must be > 0"),
-    ({"box_size_min": [1.0, 3.0, 1.0]}, "forest.box_size_min[1] = 3.0 must be <= "
-                                        "box_size_max[1] = 2.0"),
-])
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"kind": "dense"}, "forest.kind = 'dense': valid kinds are scenario, random"),
+        ({"seed": -1}, "forest.seed = -1: must be an integer >= 0"),
+        # A wrong type is caught by the loader's type check (quad_drake.config.check_types).
+        ({"tree_count": 2.5}, "field 'forest.tree_count': expected an integer, got 2.5"),
+        ({"box_count": True}, "field 'forest.box_count': expected an integer, got True"),
+        ({"tree_density": -0.1}, "forest.tree_density = -0.1: must be >= 0"),
+        ({"min_spacing": math.nan}, "forest.min_spacing = nan: must be a finite number"),
+        ({"endpoint_clearance": -1.0}, "forest.endpoint_clearance = -1.0: must be >= 0"),
+        ({"radius": [0.5, 0.2]}, "forest.radius = [0.5, 0.2]: must be [min, max]"),
+        ({"radius": [0.5]}, "forest.radius = [0.5]: must have 2 entries"),
+        ({"height": [0.0, 3.0]}, "forest.height[0] = 0.0: must be > 0"),
+        (
+            {"box_size_min": [1.0, 3.0, 1.0]},
+            "forest.box_size_min[1] = 3.0 must be <= box_size_max[1] = 2.0",
+        ),
+    ],
+)
 def test_validation_names_the_field(changes, message):
     s = small()
     for key, value in changes.items():
@@ -202,6 +227,7 @@ def test_yaml_errors_name_the_forest_field():
 
 
 # ---- scenario integration ----------------------------------------------------
+
 
 def test_scenario_forest_is_left_alone_and_resolving_is_idempotent():
     paper = load_scenario(bundled_scenario_path("paper_forest"))
@@ -233,8 +259,11 @@ def _count_generations(monkeypatch) -> list:
 def test_a_scenario_is_resolved_once_per_fly(monkeypatch):
     """fly generates the forest once, and every step reads that one world."""
     calls = _count_generations(monkeypatch)
-    s = small(text=SMALL.replace("goal: [11, 9, 2]", "goal: [4, 3, 1.5]")
-              .replace("tree_count: 12", "tree_count: 4"))
+    s = small(
+        text=SMALL.replace("goal: [11, 9, 2]", "goal: [4, 3, 1.5]").replace(
+            "tree_count: 12", "tree_count: 4"
+        )
+    )
     result = mission.fly(s)
     assert len(calls) == 1
     flown = result.scenario
@@ -272,14 +301,18 @@ def test_no_path_is_a_no_path_error_naming_the_forest():
 
 
 def test_fly_uses_the_generated_world():
-    s = small(text=SMALL.replace("goal: [11, 9, 2]", "goal: [4, 3, 1.5]")
-              .replace("tree_count: 12", "tree_count: 4"))
+    s = small(
+        text=SMALL.replace("goal: [11, 9, 2]", "goal: [4, 3, 1.5]").replace(
+            "tree_count: 12", "tree_count: 4"
+        )
+    )
     result = mission.fly(s)
     generated = s.resolved().world
     assert s.world.trees == [] and result.scenario.world.trees == generated.trees
     clearance = generated.path_clearance(result.states[:3].T).clearance
     assert result.metrics["min_clearance_m"] == pytest.approx(
-        clearance - s.vehicle.vehicle_radius - result.metrics["clearance_chord_bound_m"])
+        clearance - s.vehicle.vehicle_radius - result.metrics["clearance_chord_bound_m"]
+    )
     assert result.metrics["collision"] is False
 
 
@@ -299,6 +332,7 @@ def test_bundled_random_forest_plans_short_flights():
 
 
 # ---- command line ------------------------------------------------------------
+
 
 def test_plan_cli_random_forest(capsys):
     argv = ["plan", "--forest", "random", "--seed", "3", "--resolution", "0.5", "--json"]

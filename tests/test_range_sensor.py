@@ -6,18 +6,16 @@ import numpy as np
 import pytest
 
 from quad_drake.config import ConfigError
-from quad_drake.planning.world import Box, Bounds, Tree, World
+from quad_drake.planning.world import Bounds, Box, Tree, World
 from quad_drake.sensors.config import RangeSensorConfig
-from quad_drake.sensors.range import (DROPPED, HIT, NO_RETURN, RangeSensor, cast_rays,
-                                      ray_directions)
+from quad_drake.sensors.range import DROPPED, HIT, NO_RETURN, RangeSensor, cast_rays, ray_directions
 
 
 def _ranges(world, origin, directions, max_range=50.0):
     trees, boxes = world.obstacle_arrays()[:2]
     d = np.asarray(directions, float)
     d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    return cast_rays(np.asarray(origin, float), np.ascontiguousarray(d), max_range, trees,
-                     boxes)
+    return cast_rays(np.asarray(origin, float), np.ascontiguousarray(d), max_range, trees, boxes)
 
 
 def test_a_ray_meets_a_trunk_side_at_the_distance_to_its_surface():
@@ -56,15 +54,21 @@ def test_a_ray_meets_a_box_at_its_nearest_face_or_edge():
 
 
 def test_the_nearest_of_several_surfaces_wins_and_max_range_cuts():
-    world = World(trees=[Tree(x=8.0, y=0.0, radius=0.5, height=10.0)],
-                  boxes=[Box(center=[5.0, 0.0, 1.0], size=[1.0, 1.0, 2.0])])
+    world = World(
+        trees=[Tree(x=8.0, y=0.0, radius=0.5, height=10.0)],
+        boxes=[Box(center=[5.0, 0.0, 1.0], size=[1.0, 1.0, 2.0])],
+    )
     assert _ranges(world, [0.0, 0.0, 1.0], [[1, 0, 0]])[0] == pytest.approx(4.5, abs=1e-12)
     assert np.isinf(_ranges(world, [0.0, 0.0, 1.0], [[1, 0, 0]], max_range=4.0)[0])
 
 
 def test_ray_directions_span_the_field_of_view():
-    c = RangeSensorConfig(horizontal_fov=360.0, horizontal_resolution=90.0, vertical_fov=20.0,
-                          vertical_resolution=10.0)
+    c = RangeSensorConfig(
+        horizontal_fov=360.0,
+        horizontal_resolution=90.0,
+        vertical_fov=20.0,
+        vertical_resolution=10.0,
+    )
     d = ray_directions(c)
     assert c.ray_counts() == (4, 3) and d.shape == (12, 3)
     assert np.allclose(np.linalg.norm(d, axis=1), 1.0)
@@ -72,25 +76,32 @@ def test_ray_directions_span_the_field_of_view():
     azimuth = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
     assert sorted(set(np.round(elevation, 9))) == [-10.0, 0.0, 10.0]
     assert sorted(set(np.round(azimuth, 9))) == [-180.0, -90.0, 0.0, 90.0]
-    narrow = RangeSensorConfig(horizontal_fov=90.0, horizontal_resolution=45.0,
-                               vertical_fov=0.0)
+    narrow = RangeSensorConfig(horizontal_fov=90.0, horizontal_resolution=45.0, vertical_fov=0.0)
     assert narrow.ray_counts() == (3, 1)  # -45, 0, +45 deg, both edges included
 
 
 def test_a_scan_turns_with_the_body_and_reports_each_ray_status():
-    world = World(bounds=Bounds(min=[-10, -10, 0], max=[10, 10, 5]),
-                  trees=[Tree(x=0.0, y=4.0, radius=0.5, height=10.0)])
-    c = RangeSensorConfig(horizontal_fov=360.0, horizontal_resolution=90.0, vertical_fov=0.0,
-                          max_range=8.0, range_std=0.0, dropout=0.0)
+    world = World(
+        bounds=Bounds(min=[-10, -10, 0], max=[10, 10, 5]),
+        trees=[Tree(x=0.0, y=4.0, radius=0.5, height=10.0)],
+    )
+    c = RangeSensorConfig(
+        horizontal_fov=360.0,
+        horizontal_resolution=90.0,
+        vertical_fov=0.0,
+        max_range=8.0,
+        range_std=0.0,
+        dropout=0.0,
+    )
     sensor = RangeSensor(c, world)
     yaw = math.pi / 2  # body x along world y: the body's 0 deg ray meets the trunk
-    R = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0],
-                  [0, 0, 1]])
+    R = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]])
     scan = sensor.scan([0.0, 0.0, 1.0], R, 0)
     assert np.allclose(scan[:3], [0, 0, 1])
     rays = scan[3:].reshape(-1, 4)
-    forward = int(np.argmin(np.abs(np.degrees(np.arctan2(
-        *ray_directions(c)[:, [1, 0]].T)))))  # the body's 0 deg azimuth
+    forward = int(
+        np.argmin(np.abs(np.degrees(np.arctan2(*ray_directions(c)[:, [1, 0]].T))))
+    )  # the body's 0 deg azimuth
     assert rays[forward, 3] == HIT
     assert np.allclose(rays[forward, :3], [0.0, 3.5, 1.0], atol=1e-12)
     others = np.delete(rays, forward, axis=0)
@@ -111,16 +122,25 @@ def test_noise_and_dropouts_are_seeded_and_of_the_configured_size():
     assert abs(dropped - 0.25) < 4 * math.sqrt(0.25 * 0.75 / n)
     # The downward rays hit the ground at 20 / sin(-elevation): the noise is the rest.
     d = ray_directions(c)
-    down = (rays[:, 3] == HIT)
+    down = rays[:, 3] == HIT
     true = 20.0 / -d[down, 2]
     measured = np.linalg.norm(rays[down, :3] - [0, 0, 20], axis=1)
     error = measured - true
     assert abs(np.std(error) - 0.05) < 0.1 * 0.05 and abs(np.mean(error)) < 0.01
 
 
-@pytest.mark.parametrize("field, value", [
-    ("horizontal_fov", 400.0), ("vertical_fov", 180.0), ("max_range", 0.0),
-    ("max_range", 1e6), ("dropout", 1.0), ("horizontal_resolution", 0.001), ("rate", 0.0)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("horizontal_fov", 400.0),
+        ("vertical_fov", 180.0),
+        ("max_range", 0.0),
+        ("max_range", 1e6),
+        ("dropout", 1.0),
+        ("horizontal_resolution", 0.001),
+        ("rate", 0.0),
+    ],
+)
 def test_bad_sensor_settings_name_the_field(field, value):
     with pytest.raises(ConfigError, match=f"sensor.*{field}"):
         RangeSensorConfig(**{field: value}).validate()

@@ -6,6 +6,7 @@ estimator, the IMU and the mocap, gusts, a mass error and OS4's lag, judged at 2
 """
 
 from campaign_runs import drawn_runs
+
 from quad_drake.controller import BacksteppingGains
 
 
@@ -26,6 +27,10 @@ def test_every_run_flies_the_motor_aware_controller_on_the_estimator():
         assert min(s.wind.gusts.intensity) >= 0.25 and s.wind.gusts.is_active
         assert 15 <= s.forest.tree_count <= 30
     # Each run has its own forest, gusts and sensor noise.
-    for seeds in ({s.forest.seed for s in drawn}, {s.wind.gusts.seed for s in drawn},
-                  {s.imu.seed for s in drawn}, {s.mocap.seed for s in drawn}):
+    for seeds in (
+        {s.forest.seed for s in drawn},
+        {s.wind.gusts.seed for s in drawn},
+        {s.imu.seed for s in drawn},
+        {s.mocap.seed for s in drawn},
+    ):
         assert len(seeds) == len(drawn)

@@ -29,12 +29,15 @@ class Counter(LeafSystem):
         self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(T, 0.0, self._update)
         self.count_output_port = self.DeclareVectorOutputPort(
-            "count", 1, lambda context, out: out.SetFromVector(
-                context.get_discrete_state(0).get_value()))
+            "count",
+            1,
+            lambda context, out: out.SetFromVector(context.get_discrete_state(0).get_value()),
+        )
 
     def _update(self, context, discrete_state):
         discrete_state.get_mutable_vector(0).SetFromVector(
-            context.get_discrete_state(0).get_value() + 1.0)
+            context.get_discrete_state(0).get_value() + 1.0
+        )
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         x1 = context.get_continuous_state_vector()[1]
@@ -48,15 +51,21 @@ def recorded_counter(duration, accuracy, max_step_size, stops=()):
     counter = builder.AddSystem(Counter())
     diagram = builder.Build()
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta3", accuracy=accuracy,
-                                         max_step_size=max_step_size), simulator)
+    ApplySimulatorConfig(
+        SimulatorConfig(
+            integration_scheme="runge_kutta3", accuracy=accuracy, max_step_size=max_step_size
+        ),
+        simulator,
+    )
     simulator.get_mutable_context().SetContinuousState([0.0, 1.0])
-    recorder = StepRecorder(diagram, {"count": counter.count_output_port},
-                            state_system=counter, state_size=2)
+    recorder = StepRecorder(
+        diagram, {"count": counter.count_output_port}, state_system=counter, state_size=2
+    )
 
     def monitor(root_context):
         recorder.record(root_context, root_context.get_continuous_state_vector().CopyToVector())
         return EventStatus.Succeeded()
+
     simulator.set_monitor(monitor)
     simulator.Initialize()
     for stop in sorted({*stops, duration}):
@@ -75,14 +84,21 @@ def expected(times):
 # period at accuracy 1e-3, about six at 1e-6, and 12.5 with 10 ms steps at most.
 @pytest.mark.parametrize("accuracy, max_step_size", [(1e-3, 0.5), (1e-6, 0.5), (1e-6, 0.01)])
 def test_recorded_discrete_state_is_the_one_in_effect_at_and_after_each_update(
-        accuracy, max_step_size):
+    accuracy, max_step_size
+):
     duration = 2.0
     recorder, context = recorded_counter(duration, accuracy, max_step_size)
     updates = T * np.arange(int(duration / T) + 1)  # exact: T is a power of two
-    times = np.unique(np.concatenate([
-        np.arange(321) / 160.0,  # every 6.25 ms, on each update time among them
-        updates[:-1] + 1e-9, updates[1:] - 1e-9,  # either side of each update
-        updates[:-1] + 0.3 * T]))
+    times = np.unique(
+        np.concatenate(
+            [
+                np.arange(321) / 160.0,  # every 6.25 ms, on each update time among them
+                updates[:-1] + 1e-9,
+                updates[1:] - 1e-9,  # either side of each update
+                updates[:-1] + 0.3 * T,
+            ]
+        )
+    )
     data = recorder.sample(times, context)
     n, x0, x1 = expected(times)
     np.testing.assert_array_equal(data["count"][0], n)

@@ -23,8 +23,8 @@ from quad_drake.disturbances import Disturbances, MotorConfig
 from quad_drake.envelope import envelope_rows
 from quad_drake.laws import bind
 from quad_drake.laws.backstepping import backstepping
-from quad_drake.laws.rigid_body import rigid_body_derivatives
 from quad_drake.laws.layout import backstepping_switches, gain_vector, vehicle_vector
+from quad_drake.laws.rigid_body import rigid_body_derivatives
 from quad_drake.laws.rotor_loop import motor_aware_speeds, shifted_reference
 from quad_drake.params import QuadrotorParams
 from quad_drake.scenario import bundled_scenario_path, load_scenario
@@ -58,8 +58,11 @@ def test_the_taylor_shift_is_exact_on_a_quintic():
 
 def _vectors(gains=MOTOR_AWARE, params=None):
     params = params or QuadrotorParams()
-    return (np.array(vehicle_vector(params)), np.array(gain_vector(gains)),
-            np.array(backstepping_switches(gains, params), dtype=np.int64))
+    return (
+        np.array(vehicle_vector(params)),
+        np.array(gain_vector(gains)),
+        np.array(backstepping_switches(gains, params), dtype=np.int64),
+    )
 
 
 def test_the_commands_hold_a_lagged_motor_on_the_desired_speed():
@@ -76,10 +79,17 @@ def test_the_commands_hold_a_lagged_motor_on_the_desired_speed():
 
     def values(when):
         return [d.value(when).ravel() for d in derivs]
+
     at = values(t)
     ref, js = np.concatenate(at[:3]), np.concatenate(at[3:])
-    xe = np.concatenate([ref[:3] + [0.001, -0.002, 0.001], [0.0005, -0.0004, 0.001],
-                         ref[3:6] + [0.002, 0.0, -0.001], [0.001, -0.002, 0.0005]])
+    xe = np.concatenate(
+        [
+            ref[:3] + [0.001, -0.002, 0.001],
+            [0.0005, -0.0004, 0.001],
+            ref[3:6] + [0.002, 0.0, -0.001],
+            [0.001, -0.002, 0.0005],
+        ]
+    )
     chi = np.array([0.001, -0.001, 0.002, 0.0001, 0.0, -0.0002])
     law = bind(motor_aware_speeds, "numba")
     desired = bind(backstepping, "numba")
@@ -90,15 +100,28 @@ def test_the_commands_hold_a_lagged_motor_on_the_desired_speed():
     flow = np.array(rigid_body_derivatives(xe, *measured, np.zeros(6), np.zeros(3), cv, False))
     dt = 1e-6
     later = values(t + dt)
-    w_later = np.array(desired(chi + dt * xdot, xe + dt * flow, np.concatenate(later[:3]),
-                               np.concatenate(later[3:]), 0.0, cv, g, s, 0, np.zeros(6),
-                               np.zeros(11))[:4])
+    w_later = np.array(
+        desired(
+            chi + dt * xdot,
+            xe + dt * flow,
+            np.concatenate(later[:3]),
+            np.concatenate(later[3:]),
+            0.0,
+            cv,
+            g,
+            s,
+            0,
+            np.zeros(6),
+            np.zeros(11),
+        )[:4]
+    )
     rate = (w_later - w_d) / dt
     k = MOTOR_AWARE.rotor_speed_gain
     expected = measured + OS4_MOTOR_TAU * (rate + k * (w_d - measured))
     assert np.all((expected > 0) & (expected < 260.0))  # no limit acts here
-    np.testing.assert_allclose(commands, expected, rtol=0, atol=1e-3 * np.abs(rate).max()
-                               * OS4_MOTOR_TAU + 1e-6)
+    np.testing.assert_allclose(
+        commands, expected, rtol=0, atol=1e-3 * np.abs(rate).max() * OS4_MOTOR_TAU + 1e-6
+    )
 
 
 def test_the_hover_poles_are_the_ideal_ones_minus_k_w_and_the_observer_s():
@@ -107,12 +130,17 @@ def test_the_hover_poles_are_the_ideal_ones_minus_k_w_and_the_observer_s():
     # estimate is identically zero where the model is exact, so its three states only
     # add their own poles at -bandwidth.
     lagged = linearize_closed_loop_at_hover(gains=MOTOR_AWARE, motor_time_constant=OS4_MOTOR_TAU)
-    ideal_gains = BacksteppingGains(**{f"c{i}": getattr(MOTOR_AWARE, f"c{i}")
-                                       for i in range(1, 13)})
+    ideal_gains = BacksteppingGains(
+        **{f"c{i}": getattr(MOTOR_AWARE, f"c{i}") for i in range(1, 13)}
+    )
     ideal = linearize_closed_loop_at_hover(gains=ideal_gains)
-    expected = np.concatenate([np.linalg.eigvals(ideal.A),
-                               np.full(4, -MOTOR_AWARE.rotor_speed_gain),
-                               np.full(3, -MOTOR_AWARE.disturbance_observer_bandwidth)])
+    expected = np.concatenate(
+        [
+            np.linalg.eigvals(ideal.A),
+            np.full(4, -MOTOR_AWARE.rotor_speed_gain),
+            np.full(3, -MOTOR_AWARE.disturbance_observer_bandwidth),
+        ]
+    )
     got = np.linalg.eigvals(lagged.A)
     assert len(got) == len(expected) == 25
     np.testing.assert_allclose(np.sort_complex(got), np.sort_complex(expected), atol=1e-6)
@@ -147,8 +175,13 @@ def test_the_motor_aware_scenario_is_the_paper_forest():
 
 
 def test_the_one_metre_envelope_with_a_30_deg_yaw_step_holds_behind_the_lag():
-    [row] = envelope_rows(MOTOR_AWARE, sizes=[1.0], yaw_steps_deg=[30],
-                          motor_time_constant=OS4_MOTOR_TAU, backend="fused")
+    [row] = envelope_rows(
+        MOTOR_AWARE,
+        sizes=[1.0],
+        yaw_steps_deg=[30],
+        motor_time_constant=OS4_MOTOR_TAU,
+        backend="fused",
+    )
     assert row["failures"] == 0
     assert row["holds"], row  # tilt within 35 + 3 deg, 1 cm and 1 deg at the end
 
@@ -159,9 +192,14 @@ def test_the_default_attitude_gains_tumble_on_a_step_behind_the_lag():
     gains = BacksteppingGains(rotor_speed_loop=True, rotor_speed_gain=40.0)
     x0 = np.zeros(12)
     x0[2] = 5.0
-    logs = simulate_tracking(constant_reference([1.0, 0.0, 5.0], 1.5), duration=1.5,
-                             gains=gains, initial_state=x0, backend="fused",
-                             disturbances=Disturbances(motor=MotorConfig(OS4_MOTOR_TAU)))
+    logs = simulate_tracking(
+        constant_reference([1.0, 0.0, 5.0], 1.5),
+        duration=1.5,
+        gains=gains,
+        initial_state=x0,
+        backend="fused",
+        disturbances=Disturbances(motor=MotorConfig(OS4_MOTOR_TAU)),
+    )
     assert logs.tilt_deg.max() > 60.0
 
 
@@ -172,8 +210,9 @@ def test_a_rotor_speed_loop_without_a_motor_lag_is_refused(backend):
     scenario.backend = backend
     if backend == "batched":
         # The batch does not carry the observer (tests/test_drag_aware.py): without it.
-        scenario.controller = dataclasses.replace(scenario.controller,
-                                                  disturbance_observer_bandwidth=0.0)
+        scenario.controller = dataclasses.replace(
+            scenario.controller, disturbance_observer_bandwidth=0.0
+        )
         [outcome] = fly_batch([scenario])
         assert isinstance(outcome.error, ConfigError), outcome.error
         assert "motor.time_constant" in str(outcome.error)

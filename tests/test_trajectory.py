@@ -14,11 +14,15 @@ from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 
 from quad_drake.config import ConfigError
 from quad_drake.trajectory import (
-    PEAK_ACCELERATION_FACTOR, TrajectoryConfig, plan_quintic_trajectory,
-    quintic_segment_timing)
+    PEAK_ACCELERATION_FACTOR,
+    TrajectoryConfig,
+    plan_quintic_trajectory,
+    quintic_segment_timing,
+)
 
-WAYPOINTS = np.array([[0.0, 0.0, 0.0], [15.2, 6.2, 6.8], [26.4, 8.6, 7.6],
-                      [26.4, 10.2, 7.6], [25.0, 18.0, 10.0]])
+WAYPOINTS = np.array(
+    [[0.0, 0.0, 0.0], [15.2, 6.2, 6.8], [26.4, 8.6, 7.6], [26.4, 10.2, 7.6], [25.0, 18.0, 10.0]]
+)
 
 
 def test_equations_md_section_4_numbers():
@@ -42,16 +46,17 @@ def test_reduction_count_matches_the_closed_form():
         v0 = rng.uniform(0.2, 8.0)
         a_max = rng.uniform(0.1, 5.0)
         t = quintic_segment_timing(L, average_speed=v0, max_acceleration=a_max)
-        a0 = PEAK_ACCELERATION_FACTOR * v0 ** 2 / L
+        a0 = PEAK_ACCELERATION_FACTOR * v0**2 / L
         k = max(0, math.ceil(math.log(a0 / a_max) / (2 * math.log(1.25))))
         # Exactly-on-the-boundary cases may differ by rounding; the random draw avoids them.
         assert t.reductions == k, f"L={L}, V0={v0}, a_max={a_max}: {t.reductions} != {k}"
-        assert t.average_speed == pytest.approx(v0 * 0.8 ** k, rel=1e-12)
+        assert t.average_speed == pytest.approx(v0 * 0.8**k, rel=1e-12)
         assert t.peak_acceleration <= a_max
         if k:
             faster = v0 * 0.8 ** (k - 1)
-            assert PEAK_ACCELERATION_FACTOR * faster ** 2 / L > a_max, (
-                "the loop stopped later than needed")
+            assert PEAK_ACCELERATION_FACTOR * faster**2 / L > a_max, (
+                "the loop stopped later than needed"
+            )
 
 
 @pytest.fixture(scope="module")
@@ -65,14 +70,17 @@ def test_positions_velocities_accelerations_at_waypoints(traj):
     assert pos.get_number_of_segments() == len(WAYPOINTS) - 1
     np.testing.assert_allclose(traj.breaks, pos.get_segment_times(), atol=0)
     for k, t in enumerate(traj.breaks):
-        np.testing.assert_allclose(pos.value(t).ravel(), WAYPOINTS[k], atol=1e-12,
-                                   err_msg=f"position at waypoint {k}")
+        np.testing.assert_allclose(
+            pos.value(t).ravel(), WAYPOINTS[k], atol=1e-12, err_msg=f"position at waypoint {k}"
+        )
         for side in (t - 1e-12, t, t + 1e-12):
             side = min(max(side, traj.breaks[0]), traj.breaks[-1])
-            np.testing.assert_allclose(vel.value(side).ravel(), 0.0, atol=1e-9,
-                                       err_msg=f"velocity at waypoint {k}")
-            np.testing.assert_allclose(acc.value(side).ravel(), 0.0, atol=1e-9,
-                                       err_msg=f"acceleration at waypoint {k}")
+            np.testing.assert_allclose(
+                vel.value(side).ravel(), 0.0, atol=1e-9, err_msg=f"velocity at waypoint {k}"
+            )
+            np.testing.assert_allclose(
+                acc.value(side).ravel(), 0.0, atol=1e-9, err_msg=f"acceleration at waypoint {k}"
+            )
     assert traj.total_duration == pytest.approx(sum(traj.segment_durations))
 
 
@@ -100,7 +108,7 @@ def test_peak_acceleration_and_the_reduction_loop(traj):
         first_guess = PEAK_ACCELERATION_FACTOR * 3.0**2 / seg.length
         assert first_guess > 1.0, "every segment here is too fast at 3 m/s"
         assert seg.reductions >= 1, f"segment {k}: the 80 % loop did not run"
-        assert seg.average_speed == pytest.approx(3.0 * 0.8 ** seg.reductions)
+        assert seg.average_speed == pytest.approx(3.0 * 0.8**seg.reductions)
         assert seg.duration == pytest.approx(seg.length / seg.average_speed)
     np.testing.assert_array_equal(traj.segment_reductions, [s.reductions for s in traj.segments])
 
@@ -114,10 +122,12 @@ def test_jerk_and_snap_are_exact_polynomial_derivatives(traj):
         # r''' = Δr/tf³ (60 − 360 s + 360 s²), r'''' = Δr/tf⁴ (−360 + 720 s).
         for s in (0.0, 0.25, 0.5, 0.9):
             t = start + s * tf if s > 0 else start
-            np.testing.assert_allclose(jerk.value(t).ravel(),
-                                       dr / tf**3 * (60 - 360 * s + 360 * s**2), atol=1e-9)
-            np.testing.assert_allclose(snap.value(t).ravel(),
-                                       dr / tf**4 * (-360 + 720 * s), atol=1e-9)
+            np.testing.assert_allclose(
+                jerk.value(t).ravel(), dr / tf**3 * (60 - 360 * s + 360 * s**2), atol=1e-9
+            )
+            np.testing.assert_allclose(
+                snap.value(t).ravel(), dr / tf**4 * (-360 + 720 * s), atol=1e-9
+            )
 
 
 def test_trajectory_source_outputs_position_velocity_acceleration(traj):
@@ -133,32 +143,42 @@ def test_trajectory_source_outputs_position_velocity_acceleration(traj):
     assert data.shape[0] == 9
     for i in range(0, len(times), 7):
         t = times[i]
-        expected = np.concatenate([traj.position.value(t).ravel(),
-                                   traj.position.derivative(1).value(t).ravel(),
-                                   traj.position.derivative(2).value(t).ravel()])
+        expected = np.concatenate(
+            [
+                traj.position.value(t).ravel(),
+                traj.position.derivative(1).value(t).ravel(),
+                traj.position.derivative(2).value(t).ravel(),
+            ]
+        )
         np.testing.assert_allclose(data[:, i], expected, atol=1e-12)
 
 
 def test_start_time_shifts_the_breaks():
-    tr = plan_quintic_trajectory(WAYPOINTS[:2], average_speed=1.0, max_acceleration=2.0,
-                                 start_time=5.0)
+    tr = plan_quintic_trajectory(
+        WAYPOINTS[:2], average_speed=1.0, max_acceleration=2.0, start_time=5.0
+    )
     assert tr.breaks[0] == 5.0 and tr.position.start_time() == 5.0
     assert tr.segments[0].reductions == 0, "1 m/s over 17.8 m is slow enough"
     np.testing.assert_allclose(tr.position.value(5.0).ravel(), WAYPOINTS[0])
 
 
-@pytest.mark.parametrize("kw, message", [
-    (dict(average_speed=0.0), r"average_speed = 0.0: must be > 0"),
-    (dict(average_speed=-1.0), r"average_speed = -1.0: must be > 0"),
-    (dict(max_acceleration=0.0), r"max_acceleration = 0.0: must be > 0"),
-    (dict(speed_reduction=1.0), r"speed_reduction = 1.0: must be in \(0, 1\)"),
-    (dict(speed_reduction=0.0), r"speed_reduction = 0.0: must be > 0"),
-    (dict(waypoints=[[0, 0, 0], [1, 1, 1], [1, 1, 1]]),
-     r"waypoints\[1\] and waypoints\[2\] coincide"),
-    (dict(waypoints=[[0, 0, 0]]), r"K >= 2"),
-    (dict(waypoints=[[0, 0], [1, 1]]), r"\(K, 3\)"),
-    (dict(waypoints=[[0, 0, 0], [1, float("nan"), 1]]), r"finite"),
-])
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        (dict(average_speed=0.0), r"average_speed = 0.0: must be > 0"),
+        (dict(average_speed=-1.0), r"average_speed = -1.0: must be > 0"),
+        (dict(max_acceleration=0.0), r"max_acceleration = 0.0: must be > 0"),
+        (dict(speed_reduction=1.0), r"speed_reduction = 1.0: must be in \(0, 1\)"),
+        (dict(speed_reduction=0.0), r"speed_reduction = 0.0: must be > 0"),
+        (
+            dict(waypoints=[[0, 0, 0], [1, 1, 1], [1, 1, 1]]),
+            r"waypoints\[1\] and waypoints\[2\] coincide",
+        ),
+        (dict(waypoints=[[0, 0, 0]]), r"K >= 2"),
+        (dict(waypoints=[[0, 0], [1, 1]]), r"\(K, 3\)"),
+        (dict(waypoints=[[0, 0, 0], [1, float("nan"), 1]]), r"finite"),
+    ],
+)
 def test_bad_input_is_named(kw, message):
     args = dict(waypoints=WAYPOINTS, average_speed=2.0, max_acceleration=1.0)
     args.update(kw)

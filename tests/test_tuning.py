@@ -14,20 +14,30 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import forbid_long_work
 from scipy import signal
 
-from cli_helpers import forbid_long_work
 from quad_drake import BacksteppingGains, ConfigError, QuadrotorParams
 from quad_drake.cli import main as cli_main
 from quad_drake.config import load_validated
 from quad_drake.envelope import fly_combined_step
 from quad_drake.mission import fly
 from quad_drake.scenario import bundled_scenario_path, load_scenario
-from quad_drake.tuning import (SHIPPED_GAINS_PATH, Constraints, CostWeights, FlightFigures,
-                               TuningConfig, cost_breakdown, evaluate_gains, gains_yaml,
-                               load_tuned_gains, make_flights, tune_gains, write_gains)
-from quad_drake.tuning.cost import (CLEARANCE_SCALE, OVERSHOOT_SCALE, SATURATION_SCALE,
-                                    TILT_SCALE)
+from quad_drake.tuning import (
+    SHIPPED_GAINS_PATH,
+    Constraints,
+    CostWeights,
+    FlightFigures,
+    TuningConfig,
+    cost_breakdown,
+    evaluate_gains,
+    gains_yaml,
+    load_tuned_gains,
+    make_flights,
+    tune_gains,
+    write_gains,
+)
+from quad_drake.tuning.cost import CLEARANCE_SCALE, OVERSHOOT_SCALE, SATURATION_SCALE, TILT_SCALE
 from quad_drake.tuning.flights import HOVER
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,9 +48,22 @@ COMBINED_SLACK = 1.0
 #: 1.951 then): their stiff attitude loop overshoots the commanded 35 deg tilt to 43.9 deg
 #: on a 2 m x step with a 30 deg yaw step.
 ENVELOPE_SHRINKING_GAINS = BacksteppingGains(
-    c1=56.4449, c2=28.9617, c3=56.4449, c4=28.9617, c5=8.28229, c6=10.8802, c7=13.5209,
-    c8=4.57305, c9=4.63517, c10=3.79191, c11=4.63517, c12=3.79191, lambda4=2.20037,
-    lambda5=4.14607, lambda6=4.14607)
+    c1=56.4449,
+    c2=28.9617,
+    c3=56.4449,
+    c4=28.9617,
+    c5=8.28229,
+    c6=10.8802,
+    c7=13.5209,
+    c8=4.57305,
+    c9=4.63517,
+    c10=3.79191,
+    c11=4.63517,
+    c12=3.79191,
+    lambda4=2.20037,
+    lambda5=4.14607,
+    lambda6=4.14607,
+)
 
 
 @pytest.fixture(scope="module")
@@ -62,38 +85,51 @@ def default_evaluation(flights):
 
 # --- configuration -------------------------------------------------------------------------
 
-@pytest.mark.parametrize("changes,named", [
-    ({"seed": -1}, "TuningConfig.seed"),
-    ({"seed": 1.5}, "TuningConfig.seed"),
-    ({"max_evaluations": 0}, "TuningConfig.max_evaluations"),
-    ({"method": "bfgs"}, "TuningConfig.method"),
-    ({"tuned": []}, "TuningConfig.tuned"),
-    ({"tuned": ["c13"]}, "'c13'"),
-    ({"tuned": ["c7", "c7"]}, "named twice"),
-    ({"tuned": ["c9"]}, "'c9'"),  # x and y are tied: c9 alone is not a parameter
-    ({"bounds": {"c7": (5.0, 1.0)}}, "TuningConfig.bounds['c7']"),
-    ({"bounds": {"c7": (0.0, 1.0)}}, "TuningConfig.bounds['c7'].low"),
-    ({"bounds": {"c77": (1.0, 2.0)}}, "'c77'"),
-    ({"start": BacksteppingGains(c7=50.0)}, "TuningConfig.start.c7 = 50.0"),
-    ({"start": BacksteppingGains(c7=-1.0)}, "TuningConfig.start: BacksteppingGains.c7"),
-    ({"initial_step": 0.0}, "TuningConfig.initial_step"),
-    ({"step_duration": -1.0}, "TuningConfig.step_duration"),
-    ({"scenario": "no_such_forest"}, "TuningConfig.scenario = 'no_such_forest'"),
-    ({"yaw_step_deg": 200.0}, "TuningConfig.yaw_step_deg"),
-    ({"combined_steps": [((0.0, 0.0, 0.0), 2.0, 30.0)]}, "TuningConfig.combined_steps[0]"),
-    ({"combined_steps": [((1.0, 0.0), 2.0, 30.0)]}, "TuningConfig.combined_steps[0]"),
-    ({"combined_steps": [((1.0, 0.0, 0.0), -2.0, 30.0)]}, "TuningConfig.combined_steps[0].size"),
-    ({"combined_steps": [((1.0, 0.0, 0.0), 2.0)]}, "TuningConfig.combined_steps[0] = "),
-    ({"combined_steps": [2.0]}, "TuningConfig.combined_steps[0] = 2.0"),
-    ({"combined_steps": [((1.0, 0.0, 0.0), 2.0, 180.0)]},
-     "TuningConfig.combined_steps[0].yaw_step_deg"),
-    ({"constraints": Constraints(combined_tilt_slack_deg=-1.0)},
-     "TuningConfig.constraints.combined_tilt_slack_deg"),
-    ({"weights": CostWeights(overshoot=-1.0)}, "TuningConfig.weights.overshoot"),
-    ({"constraints": Constraints(max_overshoot=1.5)}, "TuningConfig.constraints.max_overshoot"),
-    ({"constraints": Constraints(max_step_saturated_fraction=-0.1)},
-     "TuningConfig.constraints.max_step_saturated_fraction"),
-])
+
+@pytest.mark.parametrize(
+    "changes,named",
+    [
+        ({"seed": -1}, "TuningConfig.seed"),
+        ({"seed": 1.5}, "TuningConfig.seed"),
+        ({"max_evaluations": 0}, "TuningConfig.max_evaluations"),
+        ({"method": "bfgs"}, "TuningConfig.method"),
+        ({"tuned": []}, "TuningConfig.tuned"),
+        ({"tuned": ["c13"]}, "'c13'"),
+        ({"tuned": ["c7", "c7"]}, "named twice"),
+        ({"tuned": ["c9"]}, "'c9'"),  # x and y are tied: c9 alone is not a parameter
+        ({"bounds": {"c7": (5.0, 1.0)}}, "TuningConfig.bounds['c7']"),
+        ({"bounds": {"c7": (0.0, 1.0)}}, "TuningConfig.bounds['c7'].low"),
+        ({"bounds": {"c77": (1.0, 2.0)}}, "'c77'"),
+        ({"start": BacksteppingGains(c7=50.0)}, "TuningConfig.start.c7 = 50.0"),
+        ({"start": BacksteppingGains(c7=-1.0)}, "TuningConfig.start: BacksteppingGains.c7"),
+        ({"initial_step": 0.0}, "TuningConfig.initial_step"),
+        ({"step_duration": -1.0}, "TuningConfig.step_duration"),
+        ({"scenario": "no_such_forest"}, "TuningConfig.scenario = 'no_such_forest'"),
+        ({"yaw_step_deg": 200.0}, "TuningConfig.yaw_step_deg"),
+        ({"combined_steps": [((0.0, 0.0, 0.0), 2.0, 30.0)]}, "TuningConfig.combined_steps[0]"),
+        ({"combined_steps": [((1.0, 0.0), 2.0, 30.0)]}, "TuningConfig.combined_steps[0]"),
+        (
+            {"combined_steps": [((1.0, 0.0, 0.0), -2.0, 30.0)]},
+            "TuningConfig.combined_steps[0].size",
+        ),
+        ({"combined_steps": [((1.0, 0.0, 0.0), 2.0)]}, "TuningConfig.combined_steps[0] = "),
+        ({"combined_steps": [2.0]}, "TuningConfig.combined_steps[0] = 2.0"),
+        (
+            {"combined_steps": [((1.0, 0.0, 0.0), 2.0, 180.0)]},
+            "TuningConfig.combined_steps[0].yaw_step_deg",
+        ),
+        (
+            {"constraints": Constraints(combined_tilt_slack_deg=-1.0)},
+            "TuningConfig.constraints.combined_tilt_slack_deg",
+        ),
+        ({"weights": CostWeights(overshoot=-1.0)}, "TuningConfig.weights.overshoot"),
+        ({"constraints": Constraints(max_overshoot=1.5)}, "TuningConfig.constraints.max_overshoot"),
+        (
+            {"constraints": Constraints(max_step_saturated_fraction=-0.1)},
+            "TuningConfig.constraints.max_step_saturated_fraction",
+        ),
+    ],
+)
 def test_bad_config_names_the_field(changes, named):
     with pytest.raises(ConfigError) as info:
         dataclasses.replace(TuningConfig(), **changes).validate()
@@ -106,8 +142,15 @@ def test_default_config_is_valid_and_flies_the_yaw_step_only_for_yaw_gains():
 
 
 def test_combined_flights_are_the_configured_steps_with_unit_directions(flights):
-    assert flights.names == ("mission", "x_step", "z_step", "yaw_step", "combined1",
-                             "combined2", "combined3")
+    assert flights.names == (
+        "mission",
+        "x_step",
+        "z_step",
+        "yaw_step",
+        "combined1",
+        "combined2",
+        "combined3",
+    )
     step1, yaw1 = flights.combined["combined1"]
     step2, yaw2 = flights.combined["combined2"]
     step3, yaw3 = flights.combined["combined3"]
@@ -120,6 +163,7 @@ def test_combined_flights_are_the_configured_steps_with_unit_directions(flights)
 
 
 # --- the cost from first principles --------------------------------------------------------
+
 
 def _linear_z_step(c_a, c_b, lam, t):
     """The z channel's step response from the error dynamics of gains.py.
@@ -146,7 +190,7 @@ def test_unsaturated_z_step_overshoot_and_iae_are_the_error_polynomials(flights,
     t = np.linspace(0.0, 10.0, 100001)
     z, u = _linear_z_step(1.0, 2.0, lam, t)
     # Within the rotors' thrust range and above the solver's vertical-acceleration floor.
-    a_max = 4 * p.Kf * p.max_rotor_speed ** 2 / p.mass - p.gravity
+    a_max = 4 * p.Kf * p.max_rotor_speed**2 / p.mass - p.gravity
     assert u.max() < a_max - 1.0 and u.min() > gains.min_vertical_acceleration - p.gravity
     overshoot = z.max() - 1.0
     assert (overshoot > 0.10) == violates, overshoot
@@ -163,81 +207,126 @@ def test_unsaturated_z_step_overshoot_and_iae_are_the_error_polynomials(flights,
 
 
 def _step(**changes):
-    base = dict(name="x_step", duration=10.0, max_tilt_deg=TILT_LIMIT,
-                saturated_fraction=0.05, overshoot=0.10, iae=0.5)
+    base = dict(
+        name="x_step",
+        duration=10.0,
+        max_tilt_deg=TILT_LIMIT,
+        saturated_fraction=0.05,
+        overshoot=0.10,
+        iae=0.5,
+    )
     return FlightFigures(**{**base, **changes})
 
 
 def _combined(**changes):
-    base = dict(name="combined1", duration=10.0, max_tilt_deg=TILT_LIMIT + COMBINED_SLACK,
-                saturated_fraction=0.6, final_position_error_m=0.5, final_yaw_error_deg=5.0)
+    base = dict(
+        name="combined1",
+        duration=10.0,
+        max_tilt_deg=TILT_LIMIT + COMBINED_SLACK,
+        saturated_fraction=0.6,
+        final_position_error_m=0.5,
+        final_yaw_error_deg=5.0,
+    )
     return FlightFigures(**{**base, **changes})
 
 
 def _mission(**changes):
-    base = dict(name="mission", duration=37.5, max_tilt_deg=TILT_LIMIT, saturated_fraction=0.0,
-                max_error_m=2e-3, rms_error_m=3e-4, min_clearance_m=0.0)
+    base = dict(
+        name="mission",
+        duration=37.5,
+        max_tilt_deg=TILT_LIMIT,
+        saturated_fraction=0.0,
+        max_error_m=2e-3,
+        rms_error_m=3e-4,
+        min_clearance_m=0.0,
+    )
     return FlightFigures(**{**base, **changes})
 
 
 def test_performance_terms_are_the_figures_over_their_scales():
-    terms = cost_breakdown({"mission": _mission(), "x_step": _step()}, tilt_limit_deg=TILT_LIMIT,
-                           weights=CostWeights(mission_rms=2.0, mission_max=3.0, step_iae=4.0))
+    terms = cost_breakdown(
+        {"mission": _mission(), "x_step": _step()},
+        tilt_limit_deg=TILT_LIMIT,
+        weights=CostWeights(mission_rms=2.0, mission_max=3.0, step_iae=4.0),
+    )
     assert terms["mission_rms"] == pytest.approx(2.0 * 3e-4 / 1e-4)  # per 0.1 mm
     assert terms["mission_max"] == pytest.approx(3.0 * 2e-3 / 1e-3)  # per 1 mm
     assert terms["x_step_iae"] == pytest.approx(4.0 * 0.5)  # per 1 s
     assert sum(terms.values()) == pytest.approx(6.0 + 6.0 + 2.0)
 
 
-@pytest.mark.parametrize("flight,field,limit,outside,term,scale", [
-    ("x_step", "overshoot", 0.10, 0.1003, "x_step_overshoot", OVERSHOOT_SCALE),
-    ("x_step", "max_tilt_deg", TILT_LIMIT, TILT_LIMIT + 0.02, "x_step_tilt", TILT_SCALE),
-    ("x_step", "saturated_fraction", 0.05, 0.051, "x_step_saturation", SATURATION_SCALE),
-    ("mission", "saturated_fraction", 0.0, 0.001, "mission_saturation", SATURATION_SCALE),
-    ("mission", "max_tilt_deg", TILT_LIMIT, TILT_LIMIT + 0.5, "mission_tilt", TILT_SCALE),
-    ("mission", "min_clearance_m", 0.0, -0.002, "mission_collision", CLEARANCE_SCALE),
-    # Combined steps: the tilt limit has the slack; saturation and settling are not scored.
-    ("combined1", "max_tilt_deg", TILT_LIMIT + COMBINED_SLACK, TILT_LIMIT + COMBINED_SLACK + 0.02,
-     "combined1_tilt", TILT_SCALE),
-])
+@pytest.mark.parametrize(
+    "flight,field,limit,outside,term,scale",
+    [
+        ("x_step", "overshoot", 0.10, 0.1003, "x_step_overshoot", OVERSHOOT_SCALE),
+        ("x_step", "max_tilt_deg", TILT_LIMIT, TILT_LIMIT + 0.02, "x_step_tilt", TILT_SCALE),
+        ("x_step", "saturated_fraction", 0.05, 0.051, "x_step_saturation", SATURATION_SCALE),
+        ("mission", "saturated_fraction", 0.0, 0.001, "mission_saturation", SATURATION_SCALE),
+        ("mission", "max_tilt_deg", TILT_LIMIT, TILT_LIMIT + 0.5, "mission_tilt", TILT_SCALE),
+        ("mission", "min_clearance_m", 0.0, -0.002, "mission_collision", CLEARANCE_SCALE),
+        # Combined steps: the tilt limit has the slack; saturation and settling are not scored.
+        (
+            "combined1",
+            "max_tilt_deg",
+            TILT_LIMIT + COMBINED_SLACK,
+            TILT_LIMIT + COMBINED_SLACK + 0.02,
+            "combined1_tilt",
+            TILT_SCALE,
+        ),
+    ],
+)
 def test_each_penalty_activates_exactly_when_its_constraint_is_violated(
-        flight, field, limit, outside, term, scale):
+    flight, field, limit, outside, term, scale
+):
     """At the limit every penalty is zero; just beyond it only that penalty is non-zero and
     equals weight x excess / scale (weight 10)."""
     make = {"mission": _mission, "combined1": _combined}.get(flight, _step)
     at_limit = cost_breakdown({flight: make(**{field: limit})}, tilt_limit_deg=TILT_LIMIT)
     beyond = cost_breakdown({flight: make(**{field: outside})}, tilt_limit_deg=TILT_LIMIT)
-    penalties = [k for k in at_limit if k.endswith(("overshoot", "tilt", "saturation",
-                                                    "collision", "failure"))]
+    penalties = [
+        k
+        for k in at_limit
+        if k.endswith(("overshoot", "tilt", "saturation", "collision", "failure"))
+    ]
     assert all(at_limit[k] == 0.0 for k in penalties), at_limit
     assert beyond[term] == pytest.approx(10.0 * abs(outside - limit) / scale, rel=1e-9)
     assert all(beyond[k] == 0.0 for k in penalties if k != term), beyond
-    inside = cost_breakdown({flight: make(**{field: limit - math.copysign(1e-3, outside - limit)})},
-                            tilt_limit_deg=TILT_LIMIT)
+    inside = cost_breakdown(
+        {flight: make(**{field: limit - math.copysign(1e-3, outside - limit)})},
+        tilt_limit_deg=TILT_LIMIT,
+    )
     assert inside[term] == 0.0
 
 
 def test_combined_step_scores_only_tilt_and_failure():
-    terms = cost_breakdown({"combined2": _combined(name="combined2", saturated_fraction=1.0,
-                                                   final_position_error_m=3.0)},
-                           tilt_limit_deg=TILT_LIMIT)
+    terms = cost_breakdown(
+        {
+            "combined2": _combined(
+                name="combined2", saturated_fraction=1.0, final_position_error_m=3.0
+            )
+        },
+        tilt_limit_deg=TILT_LIMIT,
+    )
     assert terms == {"combined2_tilt": 0.0, "combined2_failure": 0.0}
     failed = FlightFigures(name="combined2", duration=10.0, failed=True, stop_time=5.0)
     terms = cost_breakdown({"combined2": failed}, tilt_limit_deg=TILT_LIMIT)
     assert terms == {"combined2_tilt": 0.0, "combined2_failure": pytest.approx(1.5e5)}
 
 
-@pytest.mark.parametrize("gains,violates", [(BacksteppingGains(), False),
-                                            (ENVELOPE_SHRINKING_GAINS, True)])
+@pytest.mark.parametrize(
+    "gains,violates", [(BacksteppingGains(), False), (ENVELOPE_SHRINKING_GAINS, True)]
+)
 def test_combined_step_tilt_penalty_is_the_flown_tilt_beyond_limit_plus_slack(
-        flights, gains, violates):
+    flights, gains, violates
+):
     """The 2 m x + 30 deg yaw flight (fused) flies the tilt the modular diagram flies
     (quad_drake.envelope, an independent build of the loop); the penalty is 10 per degree
     beyond 35 + 1 deg exactly when that tilt crosses it: the default gains stay at the
     commanded 35 deg, the old stiff gains overshoot to ~44 deg."""
     figures = flights.fly_combined("combined1", gains)
-    modular = fly_combined_step((2.0, 0.0, 0.0), math.radians(30.0), gains=gains,
-                                duration=10.0, hover=HOVER)
+    modular = fly_combined_step(
+        (2.0, 0.0, 0.0), math.radians(30.0), gains=gains, duration=10.0, hover=HOVER
+    )
     assert not figures.failed and modular.failure is None
     assert figures.max_tilt_deg == pytest.approx(modular.max_tilt_deg, abs=0.05)
     assert (modular.max_tilt_deg > TILT_LIMIT + COMBINED_SLACK) == violates, modular.max_tilt_deg
@@ -275,9 +364,11 @@ def test_default_gains_are_feasible_and_their_mission_terms_are_flys_metrics(def
     scenario.backend = "fused"
     m = fly(scenario).metrics
     assert default_evaluation.breakdown["mission_rms"] == pytest.approx(
-        m["rms_position_error_m"] / 1e-4, rel=1e-9)
+        m["rms_position_error_m"] / 1e-4, rel=1e-9
+    )
     assert default_evaluation.breakdown["mission_max"] == pytest.approx(
-        m["max_position_error_m"] / 1e-3, rel=1e-9)
+        m["max_position_error_m"] / 1e-3, rel=1e-9
+    )
     assert default_evaluation.cost == pytest.approx(sum(default_evaluation.breakdown.values()))
 
 
@@ -305,15 +396,19 @@ def test_same_seed_same_gains_and_cost_other_seed_other_search(small_result, def
     assert small_result.cost == min(h["cost"] for h in small_result.history)
     assert small_result.cost <= small_result.start.cost
     # Only the tuned gains moved.
-    moved = {f.name for f in dataclasses.fields(BacksteppingGains)
-             if getattr(small_result.gains, f.name) != getattr(BacksteppingGains(), f.name)}
+    moved = {
+        f.name
+        for f in dataclasses.fields(BacksteppingGains)
+        if getattr(small_result.gains, f.name) != getattr(BacksteppingGains(), f.name)
+    }
     assert moved <= {"c5", "c6"}
 
 
 @pytest.mark.slow
 def test_powell_search_stays_within_its_budget_and_bounds():
-    config = TuningConfig(method="powell", max_evaluations=3, tuned=["c5"],
-                          bounds={"c5": (5.0, 7.0)})
+    config = TuningConfig(
+        method="powell", max_evaluations=3, tuned=["c5"], bounds={"c5": (5.0, 7.0)}
+    )
     result = tune_gains(config)
     assert result.evaluations == 3 == len(result.history)
     assert all(5.0 <= h["parameters"]["c5"] <= 7.0 for h in result.history), result.history
@@ -330,6 +425,7 @@ def test_written_gains_load_back_exactly(small_result, tmp_path):
 
 
 # --- the shipped gains ---------------------------------------------------------------------
+
 
 @pytest.mark.slow
 def test_shipped_file_is_a_gains_file_with_its_cost_seed_and_date(shipped):
@@ -373,11 +469,11 @@ def test_tuned_gains_fly_the_paper_mission_within_the_constraints(shipped):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("direction,size,yaw_deg", [((1.0, 0.0, 0.0), 2.0, 30.0),
-                                                    ((1.0, -1.0, -1.0), 4.0, 30.0),
-                                                    ((1.0, 0.0, 0.0), 4.0, 90.0)])
-def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, direction, size,
-                                                               yaw_deg):
+@pytest.mark.parametrize(
+    "direction,size,yaw_deg",
+    [((1.0, 0.0, 0.0), 2.0, 30.0), ((1.0, -1.0, -1.0), 4.0, 30.0), ((1.0, 0.0, 0.0), 4.0, 90.0)],
+)
+def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, direction, size, yaw_deg):
     """quad_drake.envelope's verdict (modular backend, its default simulator, 20 s from hover
     at (0, 0, 5) m) on the worst cells of the sweep: with a 30 deg yaw step x at 2 m (where
     the gains tuned without combined steps tilted to 43.9 deg) and (1, -1, -1) at 4 m (51.0
@@ -387,8 +483,11 @@ def test_shipped_gains_hold_the_envelopes_worst_combined_steps(shipped, directio
     step = size * np.asarray(direction) / np.linalg.norm(direction)
     outcome = fly_combined_step(step, math.radians(yaw_deg), gains=gains)
     assert outcome.holds(tilt_limit_deg=gains.tilt_limit_deg), (
-        outcome.failure, outcome.max_tilt_deg, outcome.final_position_error_m,
-        outcome.final_yaw_error_deg)
+        outcome.failure,
+        outcome.max_tilt_deg,
+        outcome.final_position_error_m,
+        outcome.final_yaw_error_deg,
+    )
     old = fly_combined_step(step, math.radians(yaw_deg), gains=ENVELOPE_SHRINKING_GAINS)
     assert not old.holds(tilt_limit_deg=gains.tilt_limit_deg)  # the check can fail
 
@@ -400,15 +499,20 @@ def test_tuning_from_the_fixed_seed_reproduces_the_shipped_gains_cost(shipped):
     result = tune_gains(TuningConfig())
     assert result.evaluations == 120
     assert result.cost == pytest.approx(evaluation.cost, rel=0.01), (
-        f"tuned {result.cost} ({result.parameters}) vs shipped {evaluation.cost}")
+        f"tuned {result.cost} ({result.parameters}) vs shipped {evaluation.cost}"
+    )
 
 
 @pytest.mark.slow
 def test_entry_point_quick_run_writes_loadable_gains(tmp_path):
     out = tmp_path / "gains.yaml"
-    run = subprocess.run([sys.executable, "-m", "quad_drake.tuning", "--quick", "--seed", "2",
-                          "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
-                         timeout=600)
+    run = subprocess.run(
+        [sys.executable, "-m", "quad_drake.tuning", "--quick", "--seed", "2", "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert run.returncode == 0, run.stderr
     assert "start cost" in run.stdout and "smoke-test best cost" in run.stdout, run.stdout
     gains = load_validated(BacksteppingGains, out)
@@ -418,9 +522,21 @@ def test_entry_point_quick_run_writes_loadable_gains(tmp_path):
 
 @pytest.mark.slow
 def test_entry_point_rejects_a_bad_seed(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "quad_drake.tuning", "--seed", "-3",
-                          "--out", str(tmp_path / "g.yaml")], cwd=ROOT, capture_output=True,
-                         text=True, timeout=600)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "quad_drake.tuning",
+            "--seed",
+            "-3",
+            "--out",
+            str(tmp_path / "g.yaml"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert run.returncode == 2 and "TuningConfig.seed" in run.stderr, run.stderr
     assert not (tmp_path / "g.yaml").exists()
 

@@ -35,9 +35,10 @@ def airframe_path(name: str) -> Path:
     return AIRFRAME_DIR / f"{name}.yaml"
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _loaded(name: str):
     from quad_drake.params import QuadrotorParams
+
     return QuadrotorParams.from_yaml(airframe_path(name))
 
 

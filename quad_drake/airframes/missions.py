@@ -27,8 +27,14 @@ import sys
 
 from quad_drake.airframes import AIRFRAMES, load_airframe
 
-__all__ = ["REFERENCE_AIRFRAME", "mission_scale", "mission_name", "tuned_gains_name",
-           "scaled_mission_text", "SCALED_AIRFRAMES"]
+__all__ = [
+    "REFERENCE_AIRFRAME",
+    "mission_scale",
+    "mission_name",
+    "tuned_gains_name",
+    "scaled_mission_text",
+    "SCALED_AIRFRAMES",
+]
 
 #: The airframe the paper's forest was laid out for.
 REFERENCE_AIRFRAME = "os4"
@@ -64,9 +70,12 @@ def _vector(values, s: float) -> str:
 def scaled_mission_text(name: str) -> str:
     """The YAML text of airframe ``name``'s mission (module docstring)."""
     from quad_drake.scenario import bundled_scenario_path, load_scenario
+
     if name not in SCALED_AIRFRAMES:
-        raise ValueError(f"airframe {name!r}: no scaled mission (scaled airframes: "
-                         f"{', '.join(SCALED_AIRFRAMES)})")
+        raise ValueError(
+            f"airframe {name!r}: no scaled mission (scaled airframes: "
+            f"{', '.join(SCALED_AIRFRAMES)})"
+        )
     base = load_scenario(bundled_scenario_path("paper_forest"))
     s = mission_scale(name)
     root = math.sqrt(s)
@@ -86,13 +95,16 @@ def scaled_mission_text(name: str) -> str:
         "  trees:",
     ]
     for k, t in enumerate(w.trees):
-        lines.append(f"    - {{x: {_number(t.x * s)}, y: {_number(t.y * s)}, "
-                     f"radius: {_number(t.radius * s)}, height: {_number(t.height * s)}}}"
-                     f"  # trees[{k}]")
+        lines.append(
+            f"    - {{x: {_number(t.x * s)}, y: {_number(t.y * s)}, "
+            f"radius: {_number(t.radius * s)}, height: {_number(t.height * s)}}}"
+            f"  # trees[{k}]"
+        )
     lines.append("  boxes:")
     for k, b in enumerate(w.boxes):
-        lines.append(f"    - {{center: {_vector(b.center, s)}, size: {_vector(b.size, s)}}}"
-                     f"  # boxes[{k}]")
+        lines.append(
+            f"    - {{center: {_vector(b.center, s)}, size: {_vector(b.size, s)}}}  # boxes[{k}]"
+        )
     p, t = base.planner, base.trajectory
     lines += [
         f"start: {_vector(base.start, s)}  # m",
@@ -121,8 +133,10 @@ def main(argv=None) -> int:
     """--write: (re)writes every scaled mission; --check: exit 1 if a shipped one differs."""
     from quad_drake.atomic import write_text_atomic
     from quad_drake.scenario import bundled_scenario_path
-    parser = argparse.ArgumentParser(prog="python -m quad_drake.airframes.missions",
-                                     description=__doc__.split("\n\n")[0])
+
+    parser = argparse.ArgumentParser(
+        prog="python -m quad_drake.airframes.missions", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--write", action="store_true", help="write the scenario files")
     args = parser.parse_args(argv)
     stale = []

@@ -9,7 +9,10 @@
 from quad_drake.lazy import lazy_exports
 
 __all__ = ["BatchedQuadrotorLoops", "MissionArrays", "BatchOutcome", "fly_batch"]
-__getattr__, __dir__ = lazy_exports(__name__, {
-    "system": ("BatchedQuadrotorLoops", "MissionArrays"),
-    "run": ("BatchOutcome", "fly_batch"),
-})
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "system": ("BatchedQuadrotorLoops", "MissionArrays"),
+        "run": ("BatchOutcome", "fly_batch"),
+    },
+)

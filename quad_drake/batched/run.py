@@ -14,17 +14,29 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 
 from quad_drake.batched.system import BatchedQuadrotorLoops, MissionArrays
 from quad_drake.config import ConfigError
+from quad_drake.controller.rotor_loop import check_rotor_loop
 from quad_drake.disturbances.sensor import noise_samples
 from quad_drake.disturbances.wind import air_velocity_samples
-from quad_drake.controller.rotor_loop import check_rotor_loop
-from quad_drake.fused.system import (initial_loop_state, loop_parameters, reads_crackle,
-                                     reads_jerk_snap)
+from quad_drake.fused.system import (
+    initial_loop_state,
+    loop_parameters,
+    reads_crackle,
+    reads_jerk_snap,
+)
 from quad_drake.limits import MAX_LOG_SAMPLES
 from quad_drake.plant import euler_states, plant_state_from_euler, state_size
 from quad_drake.recording import piecewise_cubic
-from quad_drake.simulation import (MAX_DISTANCE, MAX_PITCH, MAX_SPEED, SimulationDiverged,
-                                   TrackingLogs, Watchdog, reason_outside_envelope,
-                                   sample_times, with_hold)
+from quad_drake.simulation import (
+    MAX_DISTANCE,
+    MAX_PITCH,
+    MAX_SPEED,
+    SimulationDiverged,
+    TrackingLogs,
+    Watchdog,
+    reason_outside_envelope,
+    sample_times,
+    with_hold,
+)
 
 __all__ = ["BatchOutcome", "fly_batch", "DIVERGENCE_SLACK"]
 
@@ -48,30 +60,40 @@ def _coefficients(reference) -> tuple[np.ndarray, np.ndarray]:
     for k in range(segments):
         for row in range(3):
             values = reference.getPolynomial(k, row, 0).GetCoefficients()
-            c[k, row, :len(values)] = values
+            c[k, row, : len(values)] = values
     return np.asarray(reference.get_segment_times(), float), c
 
 
 def _mission(scenario, reference) -> MissionArrays:
     for block in ("imu", "mocap"):
         if getattr(scenario, block).enabled:
-            raise ConfigError(f"{block}.enabled = true: the batched backend does not carry "
-                              f"the sensors yet; fly this mission with backend fused or modular")
-    if (scenario.controller_choice.is_backstepping
-            and scenario.controller.disturbance_observer_bandwidth > 0):
-        raise ConfigError("controller.disturbance_observer_bandwidth = "
-                          f"{scenario.controller.disturbance_observer_bandwidth!r}: the batched "
-                          "backend does not carry the observer yet; fly this mission with "
-                          "backend fused or modular")
+            raise ConfigError(
+                f"{block}.enabled = true: the batched backend does not carry "
+                f"the sensors yet; fly this mission with backend fused or modular"
+            )
+    if (
+        scenario.controller_choice.is_backstepping
+        and scenario.controller.disturbance_observer_bandwidth > 0
+    ):
+        raise ConfigError(
+            "controller.disturbance_observer_bandwidth = "
+            f"{scenario.controller.disturbance_observer_bandwidth!r}: the batched "
+            "backend does not carry the observer yet; fly this mission with "
+            "backend fused or modular"
+        )
     duration = reference.end_time()
     vehicle = scenario.vehicle
     plant = scenario.simulated_vehicle
     tau = scenario.motor.time_constant if scenario.motor.is_active else 0.0
-    peer = (None if scenario.controller_choice.is_backstepping
-            else scenario.controller_choice.build(vehicle))
+    peer = (
+        None
+        if scenario.controller_choice.is_backstepping
+        else scenario.controller_choice.build(vehicle)
+    )
     check_rotor_loop(scenario.controller, vehicle, tau, peer)
-    parameters = loop_parameters(vehicle, scenario.controller, plant, scenario.plant_model, tau,
-                                 peer)
+    parameters = loop_parameters(
+        vehicle, scenario.controller, plant, scenario.plant_model, tau, peer
+    )
     breaks, coefficients = _coefficients(reference)
     air_period, air = 1.0, np.zeros((3, 0))
     if scenario.wind.acts_on(plant):
@@ -84,17 +106,25 @@ def _mission(scenario, reference) -> MissionArrays:
         noise = noise_samples(sensor, int(math.floor(duration / sensor.period)) + 2)
     return MissionArrays(
         # The plant's 12 are set by fly_batch.
-        x0=initial_loop_state(parameters, plant.hover_rotor_speed()), end_time=duration,
-        breaks=breaks, coefficients=coefficients, yaw=float(scenario.yaw),
-        parameters=parameters, constant=np.asarray(scenario.disturbance.as_vector(), float),
+        x0=initial_loop_state(parameters, plant.hover_rotor_speed()),
+        end_time=duration,
+        breaks=breaks,
+        coefficients=coefficients,
+        yaw=float(scenario.yaw),
+        parameters=parameters,
+        constant=np.asarray(scenario.disturbance.as_vector(), float),
         wind_k=float(scenario.wind.drag_coefficient) if scenario.wind.is_active else 0.0,
-        air=air, air_period=float(air_period),
+        air=air,
+        air_period=float(air_period),
         push_force=np.asarray(push.force, float) if push.is_active else np.zeros(3),
-        push_start=float(start), push_end=float(end),
+        push_start=float(start),
+        push_end=float(end),
         bias=np.asarray(sensor.bias, float) if sensor.is_active else np.zeros(12),
-        noise=noise, noise_period=float(sensor.period) if sensor.is_active else 1.0,
+        noise=noise,
+        noise_period=float(sensor.period) if sensor.is_active else 1.0,
         needs_jerk_snap=reads_jerk_snap(scenario.controller, peer),
-        needs_crackle=reads_crackle(scenario.controller, peer))
+        needs_crackle=reads_crackle(scenario.controller, peer),
+    )
 
 
 class _Record:
@@ -137,8 +167,11 @@ def _first_outside(x, n, active, lo, hi, max_distance, max_speed, max_pitch, qua
                 return i
             d2 += x[b + j] * x[b + j]
             v2 += x[velocity + j] * x[velocity + j]
-        if d2 > max_distance ** 2 or v2 > max_speed ** 2 or (
-                not quaternion and abs(x[b + 4]) > max_pitch):
+        if (
+            d2 > max_distance**2
+            or v2 > max_speed**2
+            or (not quaternion and abs(x[b + 4]) > max_pitch)
+        ):
             return i
     return -1
 
@@ -182,12 +215,23 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
         c = system.GetMyContextFromRoot(root_context)
         x = c.get_continuous_state_vector().CopyToVector()
         record.add(t, x, c.get_discrete_state(system.held_group).CopyToVector())
-        if _first_outside(x, n, system.active, lo, hi, MAX_DISTANCE, MAX_SPEED, MAX_PITCH,
-                          model == "quaternion") >= 0:
-            plant = euler_states(x.reshape(system.count, n)[:, :state_size(model)].T, model).T
+        if (
+            _first_outside(
+                x,
+                n,
+                system.active,
+                lo,
+                hi,
+                MAX_DISTANCE,
+                MAX_SPEED,
+                MAX_PITCH,
+                model == "quaternion",
+            )
+            >= 0
+        ):
+            plant = euler_states(x.reshape(system.count, n)[:, : state_size(model)].T, model).T
             for i in range(system.count):
-                reason = reason_outside_envelope(plant[i], MAX_DISTANCE, MAX_SPEED,
-                                                 (lo[i], hi[i]))
+                reason = reason_outside_envelope(plant[i], MAX_DISTANCE, MAX_SPEED, (lo[i], hi[i]))
                 if system.active[i] and reason is not None:
                     system.active[i] = 0
                     failed[i] = (t, reason)
@@ -197,9 +241,15 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
 
     simulator.set_monitor(monitor)
     simulator.Initialize()
-    stops = sorted({float(e) for e in ends} | {
-        float(t) for m in system.missions for t in (m.push_start, m.push_end)
-        if m.push_end > m.push_start and 0 < t < m.end_time})
+    stops = sorted(
+        {float(e) for e in ends}
+        | {
+            float(t)
+            for m in system.missions
+            for t in (m.push_start, m.push_end)
+            if m.push_end > m.push_start and 0 < t < m.end_time
+        }
+    )
     for stop in stops:
         if not np.any(system.active):
             break
@@ -223,7 +273,7 @@ def _logs(system, i, recorded, end, log_period) -> TrackingLogs:
     keep = all_times <= end + 1e-12
     times = all_times[keep]
     n = system.n
-    states = all_states[keep, i * n:(i + 1) * n].T
+    states = all_states[keep, i * n : (i + 1) * n].T
     held = all_held[keep][:, [i, system.count + i]].T
     changes = np.nonzero(np.any(held[:, 1:] != held[:, :-1], axis=0))[0]
 
@@ -231,8 +281,11 @@ def _logs(system, i, recorded, end, log_period) -> TrackingLogs:
         x = piecewise_cubic(times, states, at, changes)
         # The discrete state recorded at the end of the step that reaches a time.
         step_end = np.searchsorted(times, at, side="left")
-        return TrackingLogs(**system.mission_signals(i, at, x, held[0, step_end],
-                                                     held[1, step_end]), sampler=sampler)
+        return TrackingLogs(
+            **system.mission_signals(i, at, x, held[0, step_end], held[1, step_end]),
+            sampler=sampler,
+        )
+
     return sampler(sample_times(float(times[-1]), log_period))
 
 
@@ -251,8 +304,8 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
     integrator), the missions still flying are flown again alone, each with its watchdog.
     plans: (plan, trajectory) per scenario, when already planned.
     """
-    from quad_drake.mission import (_initial_state, compute_metrics, plan_mission,
-                                    FlightResult)
+    from quad_drake.mission import FlightResult, _initial_state, compute_metrics, plan_mission
+
     start = time.perf_counter()
     outcomes = [BatchOutcome() for _ in scenarios]
     flying = []
@@ -263,12 +316,14 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
             reference = with_hold(trajectory.position, scenario.hold_time)
             samples = reference.end_time() / scenario.output.log_period
             if samples > MAX_LOG_SAMPLES:
-                raise ConfigError(f"the run would log {samples:.3g} samples (> "
-                                  f"{MAX_LOG_SAMPLES:.0e}) at output.log_period = "
-                                  f"{scenario.output.log_period!r} s")
+                raise ConfigError(
+                    f"the run would log {samples:.3g} samples (> "
+                    f"{MAX_LOG_SAMPLES:.0e}) at output.log_period = "
+                    f"{scenario.output.log_period!r} s"
+                )
             mission = _mission(scenario, reference)
             plant_state = plant_state_from_euler(_initial_state(scenario), scenario.plant_model)
-            mission.x0[:plant_state.size] = plant_state
+            mission.x0[: plant_state.size] = plant_state
             flying.append((k, scenario, plan, trajectory, mission))
         except Exception as e:  # noqa: BLE001 - one mission's error is its outcome
             outcomes[k].error = e
@@ -276,8 +331,14 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
     for entry in flying:
         scenario, mission = entry[1], entry[4]
         config = scenario.simulator
-        key = (mission.x0.size, scenario.plant_model, config.integration_scheme, config.accuracy,
-               config.max_step_size, config.use_error_control)
+        key = (
+            mission.x0.size,
+            scenario.plant_model,
+            config.integration_scheme,
+            config.accuracy,
+            config.max_step_size,
+            config.use_error_control,
+        )
         groups.setdefault(key, []).append(entry)
     for entries in groups.values():
         _fly_group(entries, outcomes, compute_metrics, FlightResult)
@@ -291,9 +352,13 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
 def _alone(scenario, plan, trajectory) -> BatchOutcome:
     """A mission of a stopped batch, flown alone with the fused loop (and its own watchdog)."""
     from quad_drake.mission import fly
+
     try:
-        return BatchOutcome(result=fly(dataclasses.replace(scenario, backend="fused"),
-                                       plan=plan, trajectory=trajectory))
+        return BatchOutcome(
+            result=fly(
+                dataclasses.replace(scenario, backend="fused"), plan=plan, trajectory=trajectory
+            )
+        )
     except Exception as e:  # noqa: BLE001 - one mission's error is its outcome
         return BatchOutcome(error=e)
 
@@ -320,12 +385,21 @@ def _fly_group(entries, outcomes, compute_metrics, FlightResult):
             logs = _logs(system, i, recorded, end, scenario.output.log_period)
             if i in failed:
                 raise SimulationDiverged(
-                    f"simulation diverged at t = {failed[i][0]:.4f} s: {failed[i][1]}", logs)
-            stats = {"wall_time": wall / len(entries), "steps": steps,
-                     "realtime_ratio": mission.end_time * len(entries) / wall}
+                    f"simulation diverged at t = {failed[i][0]:.4f} s: {failed[i][1]}", logs
+                )
+            stats = {
+                "wall_time": wall / len(entries),
+                "steps": steps,
+                "realtime_ratio": mission.end_time * len(entries) / wall,
+            }
             metrics = compute_metrics(scenario, plan, trajectory, logs, stats)
-            outcomes[k].result = FlightResult(scenario=scenario, plan=plan,
-                                              trajectory=trajectory, logs=logs,
-                                              metrics=metrics, stats=stats)
+            outcomes[k].result = FlightResult(
+                scenario=scenario,
+                plan=plan,
+                trajectory=trajectory,
+                logs=logs,
+                metrics=metrics,
+                stats=stats,
+            )
         except Exception as e:  # noqa: BLE001 - one mission's error is its outcome
             outcomes[k].error = e

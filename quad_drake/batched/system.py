@@ -60,25 +60,29 @@ def pack_missions(missions: list[MissionArrays]) -> dict:
     for i, m in enumerate(missions):
         segments = m.coefficients.shape[0]
         padded = np.zeros((segments + 1, 3, degree))  # + 1: a mission's last break has no segment
-        padded[:segments, :, :m.coefficients.shape[2]] = m.coefficients
+        padded[:segments, :, : m.coefficients.shape[2]] = m.coefficients
         breaks.append(m.breaks)
         coefficients.append(padded)
-        ints[i, lb.I_SEGMENTS:lb.I_SEGMENTS + 2] = first, first + segments
+        ints[i, lb.I_SEGMENTS : lb.I_SEGMENTS + 2] = first, first + segments
         first += segments + 1
         ints[i, lb.I_AIR_FIRST], ints[i, lb.I_AIR_COUNT] = air_first, m.air.shape[1]
         air_first += m.air.shape[1]
         floats[i, lb.F_YAW] = m.yaw
-        floats[i, lb.F_LOOP:lb.F_CONSTANT] = m.parameters
-        floats[i, lb.F_CONSTANT:lb.F_CONSTANT + 6] = m.constant
+        floats[i, lb.F_LOOP : lb.F_CONSTANT] = m.parameters
+        floats[i, lb.F_CONSTANT : lb.F_CONSTANT + 6] = m.constant
         floats[i, lb.F_WIND_K], floats[i, lb.F_AIR_PERIOD] = m.wind_k, m.air_period
-        floats[i, lb.F_PUSH:lb.F_PUSH + 3] = m.push_force
-        floats[i, lb.F_BIAS:lb.F_BIAS + 12] = m.bias
-        noise[i, :len(m.noise)] = m.noise
+        floats[i, lb.F_PUSH : lb.F_PUSH + 3] = m.push_force
+        floats[i, lb.F_BIAS : lb.F_BIAS + 12] = m.bias
+        noise[i, : len(m.noise)] = m.noise
     air = [m.air for m in missions if m.air.shape[1]]
-    return dict(floats=floats, ints=ints, breaks=np.ascontiguousarray(np.concatenate(breaks)),
-                coefficients=np.ascontiguousarray(np.concatenate(coefficients)),
-                air=np.ascontiguousarray(np.concatenate(air, axis=1) if air else np.zeros((3, 1))),
-                noise=noise)
+    return dict(
+        floats=floats,
+        ints=ints,
+        breaks=np.ascontiguousarray(np.concatenate(breaks)),
+        coefficients=np.ascontiguousarray(np.concatenate(coefficients)),
+        air=np.ascontiguousarray(np.concatenate(air, axis=1) if air else np.zeros((3, 1))),
+        noise=noise,
+    )
 
 
 class BatchedQuadrotorLoops(LeafSystem):
@@ -113,12 +117,16 @@ class BatchedQuadrotorLoops(LeafSystem):
             raise ValueError("BatchedQuadrotorLoops needs at least one mission")
         sizes = {m.x0.size for m in missions}
         if len(sizes) != 1:
-            raise ValueError(f"BatchedQuadrotorLoops: the missions' state sizes differ "
-                             f"({sorted(sizes)}); batch missions of one layout together")
+            raise ValueError(
+                f"BatchedQuadrotorLoops: the missions' state sizes differ "
+                f"({sorted(sizes)}); batch missions of one layout together"
+            )
         models = {bool(m.parameters[P_QUATERNION]) for m in missions}
         if len(models) != 1:
-            raise ValueError("BatchedQuadrotorLoops: the missions mix the quaternion plant "
-                             "with the Euler ones; batch missions of one plant together")
+            raise ValueError(
+                "BatchedQuadrotorLoops: the missions mix the quaternion plant "
+                "with the Euler ones; batch missions of one plant together"
+            )
         self.missions = missions
         self.count, self.n = len(missions), sizes.pop()
         #: The plant's coordinates: "quaternion" or the Euler ones ("newton_euler" stands
@@ -126,8 +134,13 @@ class BatchedQuadrotorLoops(LeafSystem):
         self.plant_model = "quaternion" if models.pop() else "newton_euler"
         # Jerk and snap when a mission reads them (backstepping's flatness or a peer's), and
         # the crackle for a rotor-speed loop.
-        self.orders = (6 if any(m.needs_crackle for m in missions)
-                       else 5 if any(m.needs_jerk_snap for m in missions) else 3)
+        self.orders = (
+            6
+            if any(m.needs_crackle for m in missions)
+            else 5
+            if any(m.needs_jerk_snap for m in missions)
+            else 3
+        )
         self.arrays = pack_missions(missions)
         self.active = np.ones(self.count, dtype=np.int64)
         self._kernel = bind(lb.batch_derivatives, "numba")
@@ -137,52 +150,82 @@ class BatchedQuadrotorLoops(LeafSystem):
         self._push = np.array([(m.push_start, m.push_end) for m in missions])
         self._noise_period = np.array([m.noise_period for m in missions])
         self._noise_last = np.array([len(m.noise) - 1 for m in missions], dtype=float)
-        held = np.concatenate([np.zeros(self.count),
-                               np.where(self._noise_last >= 0, 0.0, -1.0)])
+        held = np.concatenate([np.zeros(self.count), np.where(self._noise_last >= 0, 0.0, -1.0)])
         self.held_group = self.DeclareDiscreteState(BasicVector(held))
         if np.any(self._push[:, 1] > self._push[:, 0]):
             self.DeclarePerStepDiscreteUpdateEvent(self._switch_pushes)
         for period in sorted({m.noise_period for m in missions if len(m.noise)}):
             self.DeclarePeriodicDiscreteUpdateEvent(
-                period, 0.0, lambda context, state, p=period: self._refresh(context, state, p))
+                period, 0.0, lambda context, state, p=period: self._refresh(context, state, p)
+            )
         self.state_output_port = self.DeclareVectorOutputPort(
-            "state", self.count * self.n, self._calc_state,
-            prerequisites_of_calc={self.xc_ticket()})
+            "state", self.count * self.n, self._calc_state, prerequisites_of_calc={self.xc_ticket()}
+        )
         # Compile (or load from the cache) now rather than inside the first step.
         self._derivatives(0.0, x0, held)
         a = self.arrays
-        warm_up(self._outputs, np.zeros(1), x0[None, :self.n].copy(), a["floats"][0],
-                a["ints"][0], self.orders, np.zeros(1, dtype=np.int64),
-                np.zeros(1, dtype=np.int64), a["breaks"], a["coefficients"], a["air"],
-                a["noise"][0], np.empty((1, 9)), np.empty((1, 12)), np.empty((1, N_OUTPUTS)))
+        warm_up(
+            self._outputs,
+            np.zeros(1),
+            x0[None, : self.n].copy(),
+            a["floats"][0],
+            a["ints"][0],
+            self.orders,
+            np.zeros(1, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+            a["breaks"],
+            a["coefficients"],
+            a["air"],
+            a["noise"][0],
+            np.empty((1, 9)),
+            np.empty((1, 12)),
+            np.empty((1, N_OUTPUTS)),
+        )
 
     # Both updates read the value being built, not the context's: when they fall on the
     # same step, the second must keep what the first wrote.
     def _switch_pushes(self, context, discrete_state):
         t = context.get_time()
         held = discrete_state.get_mutable_vector(self.held_group).CopyToVector()
-        held[:self.count] = (self._push[:, 0] <= t) & (t < self._push[:, 1])
+        held[: self.count] = (self._push[:, 0] <= t) & (t < self._push[:, 1])
         discrete_state.get_mutable_vector(self.held_group).SetFromVector(held)
 
     def _refresh(self, context, discrete_state, period):
         t = context.get_time()
         held = discrete_state.get_mutable_vector(self.held_group).CopyToVector()
         mine = (self._noise_period == period) & (self._noise_last >= 0)
-        index = held[self.count:]
+        index = held[self.count :]
         index[mine] = np.minimum(round(t / period), self._noise_last[mine])
         discrete_state.get_mutable_vector(self.held_group).SetFromVector(held)
 
     def _derivatives(self, t, x, held):
         a = self.arrays
         xdot = np.empty_like(x)
-        self._kernel(t, x, xdot, self.n, self.orders, self.active, held, a["floats"],
-                     a["ints"], a["breaks"], a["coefficients"], a["air"], a["noise"])
+        self._kernel(
+            t,
+            x,
+            xdot,
+            self.n,
+            self.orders,
+            self.active,
+            held,
+            a["floats"],
+            a["ints"],
+            a["breaks"],
+            a["coefficients"],
+            a["air"],
+            a["noise"],
+        )
         return xdot
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        derivatives.get_mutable_vector().SetFromVector(self._derivatives(
-            context.get_time(), context.get_continuous_state_vector().CopyToVector(),
-            context.get_discrete_state(self.held_group).CopyToVector()))
+        derivatives.get_mutable_vector().SetFromVector(
+            self._derivatives(
+                context.get_time(),
+                context.get_continuous_state_vector().CopyToVector(),
+                context.get_discrete_state(self.held_group).CopyToVector(),
+            )
+        )
 
     def _calc_state(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
@@ -194,19 +237,33 @@ class BatchedQuadrotorLoops(LeafSystem):
         count = len(times)
         refs, measured = np.empty((count, 9)), np.empty((count, 12))
         outputs = np.empty((count, N_OUTPUTS))
-        self._outputs(np.ascontiguousarray(times, dtype=float), np.ascontiguousarray(states.T),
-                      a["floats"][i], a["ints"][i], self.orders,
-                      np.ascontiguousarray(push_on, dtype=np.int64),
-                      np.ascontiguousarray(noise_index, dtype=np.int64), a["breaks"],
-                      a["coefficients"], a["air"], a["noise"][i], refs, measured, outputs)
+        self._outputs(
+            np.ascontiguousarray(times, dtype=float),
+            np.ascontiguousarray(states.T),
+            a["floats"][i],
+            a["ints"][i],
+            self.orders,
+            np.ascontiguousarray(push_on, dtype=np.int64),
+            np.ascontiguousarray(noise_index, dtype=np.int64),
+            a["breaks"],
+            a["coefficients"],
+            a["air"],
+            a["noise"][i],
+            refs,
+            measured,
+            outputs,
+        )
         m = self.missions[i]
-        data = {"time": np.asarray(times, float),
-                "state": euler_states(states[:state_size(self.plant_model)], self.plant_model),
-                "reference": refs.T, "rotor_speeds": outputs[:, 0:4].T,
-                "thrust_and_torques": outputs[:, 4:8].T,
-                "attitude_reference": outputs[:, 8:11].T}
+        data = {
+            "time": np.asarray(times, float),
+            "state": euler_states(states[: state_size(self.plant_model)], self.plant_model),
+            "reference": refs.T,
+            "rotor_speeds": outputs[:, 0:4].T,
+            "thrust_and_torques": outputs[:, 4:8].T,
+            "attitude_reference": outputs[:, 8:11].T,
+        }
         if m.parameters[P_TAU] > 0:
-            data["actual_rotor_speeds"] = states[self.n - 4:]
+            data["actual_rotor_speeds"] = states[self.n - 4 :]
         if len(m.noise):
             data["measured_state"] = measured.T
         return data

@@ -11,16 +11,51 @@ campaign`` (``cli.py``) is the command line.
 
 from quad_drake.lazy import lazy_exports
 
-__all__ = ["Campaign", "CampaignConfig", "Variation", "UniformDistribution",
-           "NormalDistribution", "ChoiceDistribution", "SuccessCriteria", "load_campaign",
-           "draw_scenario", "run_seed", "COLUMNS", "RunSpec", "run_one", "run_campaign",
-           "CampaignResult", "CampaignError", "CampaignInterrupted", "summarize",
-           "wilson_interval"]
+__all__ = [
+    "Campaign",
+    "CampaignConfig",
+    "Variation",
+    "UniformDistribution",
+    "NormalDistribution",
+    "ChoiceDistribution",
+    "SuccessCriteria",
+    "load_campaign",
+    "draw_scenario",
+    "run_seed",
+    "COLUMNS",
+    "RunSpec",
+    "run_one",
+    "run_campaign",
+    "CampaignResult",
+    "CampaignError",
+    "CampaignInterrupted",
+    "summarize",
+    "wilson_interval",
+]
 
-__getattr__, __dir__ = lazy_exports(__name__, {
-    'config': ('Campaign', 'CampaignConfig', 'ChoiceDistribution', 'NormalDistribution', 'SuccessCriteria', 'UniformDistribution', 'Variation', 'load_campaign'),
-    'draw': ('draw_scenario', 'run_seed'),
-    'results': ('COLUMNS',),
-    'runner': ('CampaignError', 'CampaignInterrupted', 'CampaignResult', 'RunSpec', 'run_campaign', 'run_one'),
-    'summary': ('summarize', 'wilson_interval'),
-})
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "config": (
+            "Campaign",
+            "CampaignConfig",
+            "ChoiceDistribution",
+            "NormalDistribution",
+            "SuccessCriteria",
+            "UniformDistribution",
+            "Variation",
+            "load_campaign",
+        ),
+        "draw": ("draw_scenario", "run_seed"),
+        "results": ("COLUMNS",),
+        "runner": (
+            "CampaignError",
+            "CampaignInterrupted",
+            "CampaignResult",
+            "RunSpec",
+            "run_campaign",
+            "run_one",
+        ),
+        "summary": ("summarize", "wilson_interval"),
+    },
+)

@@ -44,16 +44,35 @@ import numpy as np
 
 from quad_drake.campaign.fields import resolve_field, seed_fields, set_field, value_kind
 from quad_drake.campaign.results import COLUMNS
-from quad_drake.config import (ConfigError, check_finite, check_integer, check_nonnegative,
-                               load_validated)
+from quad_drake.config import (
+    ConfigError,
+    check_finite,
+    check_integer,
+    check_nonnegative,
+    load_validated,
+)
 
-__all__ = ["UniformDistribution", "NormalDistribution", "ChoiceDistribution", "Variation",
-           "CopiedField", "SuccessCriteria", "CampaignConfig", "Campaign", "load_campaign"]
+__all__ = [
+    "UniformDistribution",
+    "NormalDistribution",
+    "ChoiceDistribution",
+    "Variation",
+    "CopiedField",
+    "SuccessCriteria",
+    "CampaignConfig",
+    "Campaign",
+    "load_campaign",
+]
 
 
 #: How messages name the kinds of fields (quad_drake.campaign.fields.value_kind).
-_KIND_NAMES = {"float": "a number", "int": "an integer", "bool": "a boolean",
-               "str": "a string", "vector": "a vector"}
+_KIND_NAMES = {
+    "float": "a number",
+    "int": "an integer",
+    "bool": "a boolean",
+    "str": "a string",
+    "vector": "a vector",
+}
 
 
 def _nan():
@@ -85,8 +104,10 @@ def _check_parameter_pair(name: str, first: str, a, second: str, b):
     a = _check_parameter(f"{name}.{first}", a)
     b = _check_parameter(f"{name}.{second}", b)
     if a.ndim == b.ndim == 1 and len(a) != len(b):
-        raise ConfigError(f"{name}: {first} = {a.tolist()!r} and {second} = {b.tolist()!r} "
-                          f"must have the same length")
+        raise ConfigError(
+            f"{name}: {first} = {a.tolist()!r} and {second} = {b.tolist()!r} "
+            f"must have the same length"
+        )
     return a, b
 
 
@@ -101,14 +122,14 @@ class UniformDistribution:
     def validate(self, *, name: str) -> "UniformDistribution":
         low, high = _check_parameter_pair(name, "low", self.low, "high", self.high)
         if np.any(low > high):
-            raise ConfigError(f"{name}: low = {low.tolist()!r} must be <= high = "
-                              f"{high.tolist()!r}")
+            raise ConfigError(f"{name}: low = {low.tolist()!r} must be <= high = {high.tolist()!r}")
         return self
 
     def check_kind(self, name: str, kind: str, size: int | None) -> None:
         if kind not in ("float", "int", "vector"):
-            raise ConfigError(f"{name}: {_KIND_NAMES[kind]} field takes a choice, not a uniform "
-                              f"distribution")
+            raise ConfigError(
+                f"{name}: {_KIND_NAMES[kind]} field takes a choice, not a uniform distribution"
+            )
         for key in ("low", "high"):
             _check_shape(f"{name}.{key}", np.asarray(getattr(self, key)), kind, size)
             if kind == "int":
@@ -138,8 +159,9 @@ class NormalDistribution:
 
     def check_kind(self, name: str, kind: str, size: int | None) -> None:
         if kind not in ("float", "vector"):
-            raise ConfigError(f"{name}: {_KIND_NAMES[kind]} field cannot take a normal "
-                              f"distribution")
+            raise ConfigError(
+                f"{name}: {_KIND_NAMES[kind]} field cannot take a normal distribution"
+            )
         for key in ("mean", "std"):
             _check_shape(f"{name}.{key}", np.asarray(getattr(self, key)), kind, size)
 
@@ -171,9 +193,13 @@ def _coerce(value, kind: str, size: int | None):
             except ValueError:
                 return None
         return float(value) if isinstance(value, number) and math.isfinite(value) else None
-    if isinstance(value, list) and len(value) == size and all(
-            isinstance(x, number) and not isinstance(x, bool) and math.isfinite(x)
-            for x in value):
+    if (
+        isinstance(value, list)
+        and len(value) == size
+        and all(
+            isinstance(x, number) and not isinstance(x, bool) and math.isfinite(x) for x in value
+        )
+    ):
         return [float(x) for x in value]
     return None
 
@@ -190,8 +216,10 @@ class ChoiceDistribution:
             raise ConfigError(f"{name}.values: must list at least one value")
         if self.weights:
             if len(self.weights) != len(self.values):
-                raise ConfigError(f"{name}.weights = {self.weights!r}: needs one weight per "
-                                  f"value ({len(self.values)})")
+                raise ConfigError(
+                    f"{name}.weights = {self.weights!r}: needs one weight per "
+                    f"value ({len(self.values)})"
+                )
             for i, w in enumerate(self.weights):
                 check_nonnegative(f"{name}", f"weights[{i}]", w)
             if sum(self.weights) <= 0:
@@ -253,8 +281,10 @@ class Variation:
             raise ConfigError(f"{name}.field: must name a Scenario field, e.g. model_error.mass")
         given = [k for k in _SOURCES if getattr(self, k) is not None]
         if len(given) != 1:
-            raise ConfigError(f"{name} ({self.field}): give exactly one of uniform, normal, "
-                              f"choice, value (got {', '.join(given) or 'none'})")
+            raise ConfigError(
+                f"{name} ({self.field}): give exactly one of uniform, normal, "
+                f"choice, value (got {', '.join(given) or 'none'})"
+            )
         if given[0] != "value":
             self.distribution.validate(name=f"{name}.{given[0]}")
         return self
@@ -264,16 +294,20 @@ class Variation:
         ref = resolve_field(scenario, self.field)
         kind = value_kind(ref.schema)
         if kind is None:
-            raise ConfigError(f"field {self.field!r} is a {ref.schema}; only numbers, vectors "
-                              f"of numbers, integers, booleans and strings can vary")
+            raise ConfigError(
+                f"field {self.field!r} is a {ref.schema}; only numbers, vectors "
+                f"of numbers, integers, booleans and strings can vary"
+            )
         return kind, (len(ref.value) if kind == "vector" else None)
 
     def check_target(self, scenario, *, name: str) -> None:
         """Raises ConfigError unless the field exists in ``scenario`` and fits the distribution."""
         try:
             if self.field in seed_fields(scenario):
-                raise ConfigError(f"field {self.field!r} is a seed, set per run from the "
-                                  f"campaign seed; it cannot vary")
+                raise ConfigError(
+                    f"field {self.field!r} is a seed, set per run from the "
+                    f"campaign seed; it cannot vary"
+                )
             kind, size = self.target(scenario)
         except ConfigError as e:
             raise ConfigError(f"{name}: {e}") from None
@@ -335,9 +369,11 @@ class CampaignConfig:
         check_integer(name, "seed", self.seed)
         check_integer(name, "batch_size", self.batch_size, minimum=1)
         from quad_drake.kinds import BACKENDS
+
         if self.backend not in BACKENDS:
-            raise ConfigError(f"backend = {self.backend!r}: valid backends are "
-                              f"{', '.join(BACKENDS)}")
+            raise ConfigError(
+                f"backend = {self.backend!r}: valid backends are {', '.join(BACKENDS)}"
+            )
         for j, c in enumerate(self.copy):
             if not c.field or not c.scenario:
                 raise ConfigError(f"copy[{j}]: give the field and the scenario it comes from")
@@ -352,17 +388,22 @@ class CampaignConfig:
         for j, v in enumerate(self.variations):
             v.check_target(scenario, name=f"variations[{j}]")
             if v.field in seen:
-                raise ConfigError(f"variations[{j}]: field {v.field!r} already varies in "
-                                  f"variations[{seen[v.field]}]")
+                raise ConfigError(
+                    f"variations[{j}]: field {v.field!r} already varies in "
+                    f"variations[{seen[v.field]}]"
+                )
             seen[v.field] = j
         seeds = seed_fields(scenario)
         for i, path in enumerate(self.keep_seeds):
             if path not in seeds:
-                raise ConfigError(f"keep_seeds[{i}] = {path!r}: not a seed field of the base "
-                                  f"scenario (its seeds: {', '.join(seeds) or 'none'})")
+                raise ConfigError(
+                    f"keep_seeds[{i}] = {path!r}: not a seed field of the base "
+                    f"scenario (its seeds: {', '.join(seeds) or 'none'})"
+                )
 
     def to_json(self) -> dict:
         """The configuration as plain JSON data (arrays as lists)."""
+
         def plain(x):
             if isinstance(x, np.ndarray):
                 return x.tolist()
@@ -371,6 +412,7 @@ class CampaignConfig:
             if isinstance(x, list):
                 return [plain(v) for v in x]
             return x
+
         return plain(dataclasses.asdict(self))
 
 
@@ -387,13 +429,18 @@ class Campaign:
         """The base scenario as YAML (what the workers receive: a SimulatorConfig is not
         picklable)."""
         from pydrake.common.yaml import yaml_dump_typed
+
         return yaml_dump_typed(self.scenario)
 
-    def with_overrides(self, *, runs: int | None = None, seed: int | None = None,
-                       batch_size: int | None = None) -> "Campaign":
+    def with_overrides(
+        self, *, runs: int | None = None, seed: int | None = None, batch_size: int | None = None
+    ) -> "Campaign":
         """A copy with another number of runs, seed and/or batch size (command-line overrides)."""
-        changes = {k: v for k, v in (("runs", runs), ("seed", seed), ("batch_size", batch_size))
-                   if v is not None}
+        changes = {
+            k: v
+            for k, v in (("runs", runs), ("seed", seed), ("batch_size", batch_size))
+            if v is not None
+        }
         config = dataclasses.replace(self.config, **changes)
         try:
             config.validate()
@@ -404,17 +451,27 @@ class Campaign:
 
     def fingerprint(self) -> str:
         """SHA-256 of the configuration and the base scenario: equal means same runs."""
-        return _sha256({"config": self.config.to_json(), "scenario": self.scenario_yaml(),
-                        "columns": list(COLUMNS)})
+        return _sha256(
+            {
+                "config": self.config.to_json(),
+                "scenario": self.scenario_yaml(),
+                "columns": list(COLUMNS),
+            }
+        )
 
     def fingerprint_parts(self) -> dict:
         """SHA-256 of the fingerprint's parts apart from runs, seed and batch_size, to tell
         which differs: ``campaign_sha256`` (the configuration without those) and
         ``scenario_sha256`` (the base scenario)."""
-        config = {k: v for k, v in self.config.to_json().items()
-                  if k not in ("runs", "seed", "batch_size")}
-        return {"campaign_sha256": _sha256(config),
-                "scenario_sha256": _sha256(self.scenario_yaml())}
+        config = {
+            k: v
+            for k, v in self.config.to_json().items()
+            if k not in ("runs", "seed", "batch_size")
+        }
+        return {
+            "campaign_sha256": _sha256(config),
+            "scenario_sha256": _sha256(self.scenario_yaml()),
+        }
 
 
 def _sha256(data) -> str:
@@ -424,6 +481,7 @@ def _sha256(data) -> str:
 
 def _scenario_path(name: str, campaign_file: Path, key: str) -> Path:
     from quad_drake.scenario import bundled_scenario_path
+
     path = campaign_file.parent / name
     if path.is_file():
         return path

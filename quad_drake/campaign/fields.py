@@ -85,13 +85,13 @@ def set_field(root, path: str, value) -> None:
 
 
 def value_kind(schema) -> str | None:
-    """"float", "int", "bool", "str", "vector" (list of floats) or None (cannot be varied)."""
+    """ "float", "int", "bool", "str", "vector" (list of floats) or None (cannot be varied)."""
     schema = _strip_optional(schema)
     if schema in (float, int, bool, str):
         return schema.__name__
     if schema is np.ndarray:
         return "vector"
-    if typing.get_origin(schema) in (list, typing.List) and typing.get_args(schema) == (float,):
+    if typing.get_origin(schema) in (list, list) and typing.get_args(schema) == (float,):
         return "vector"
     return None
 

@@ -34,14 +34,39 @@ from pathlib import Path
 from quad_drake.atomic import write_text_atomic
 from quad_drake.config import ConfigError
 
-__all__ = ["COLUMNS", "OUTCOMES", "CSV_NAME", "MANIFEST_NAME", "format_row", "parse_row",
-           "read_rows", "append_row", "write_rows", "read_manifest", "write_manifest"]
+__all__ = [
+    "COLUMNS",
+    "OUTCOMES",
+    "CSV_NAME",
+    "MANIFEST_NAME",
+    "format_row",
+    "parse_row",
+    "read_rows",
+    "append_row",
+    "write_rows",
+    "read_manifest",
+    "write_manifest",
+]
 
 #: The CSV columns, in order (lengths m, angles deg, times s).
-COLUMNS = ("run", "seed", "outcome", "success", "collision", "min_clearance_m", "max_error_m",
-           "final_error_m", "max_tilt_deg", "saturation_time_s", "wall_time_s",
-           "flight_time_s", "flight_time_ratio", "replans", "replan_time_p99_s",
-           "failure_reason")
+COLUMNS = (
+    "run",
+    "seed",
+    "outcome",
+    "success",
+    "collision",
+    "min_clearance_m",
+    "max_error_m",
+    "final_error_m",
+    "max_tilt_deg",
+    "saturation_time_s",
+    "wall_time_s",
+    "flight_time_s",
+    "flight_time_ratio",
+    "replans",
+    "replan_time_p99_s",
+    "failure_reason",
+)
 #: Columns only some runs fill (planner.kind online: the last three); empty otherwise.
 OPTIONAL = ("flight_time_s", "flight_time_ratio", "replans", "replan_time_p99_s")
 #: A run's outcomes: flown and a success, flown and a failure, not flown for want of a
@@ -70,7 +95,8 @@ def format_row(row: dict) -> str:
     """One CSV line (with its newline) for a row dict with the keys COLUMNS."""
     buffer = io.StringIO()
     csv.writer(buffer, lineterminator="\n").writerow(
-        [_format(row[c] if c not in OPTIONAL else row.get(c)) for c in COLUMNS])
+        [_format(row[c] if c not in OPTIONAL else row.get(c)) for c in COLUMNS]
+    )
     return buffer.getvalue()
 
 

@@ -47,13 +47,32 @@ from pathlib import Path
 
 from quad_drake.campaign.config import Campaign, CampaignConfig, SuccessCriteria
 from quad_drake.campaign.draw import draw_scenario, run_seed
-from quad_drake.campaign.results import (COLUMNS, CSV_NAME, MANIFEST_NAME, OUTCOMES,
-                                         append_row, format_row, parse_row, read_manifest,
-                                         read_rows, write_manifest, write_rows)
+from quad_drake.campaign.results import (
+    COLUMNS,
+    CSV_NAME,
+    MANIFEST_NAME,
+    OUTCOMES,
+    append_row,
+    format_row,
+    parse_row,
+    read_manifest,
+    read_rows,
+    write_manifest,
+    write_rows,
+)
 from quad_drake.config import ConfigError
 
-__all__ = ["RunSpec", "CampaignError", "CampaignInterrupted", "CampaignResult", "run_one",
-           "run_batch", "batches", "judge", "run_campaign"]
+__all__ = [
+    "RunSpec",
+    "CampaignError",
+    "CampaignInterrupted",
+    "CampaignResult",
+    "run_one",
+    "run_batch",
+    "batches",
+    "judge",
+    "run_campaign",
+]
 
 DASK_HINT = "pip install 'quad-drake[dask]'"
 
@@ -99,8 +118,10 @@ def judge(metrics: dict, criteria: SuccessCriteria) -> tuple[bool, str]:
         return False, f"tilt limit ({tilt:.3g} deg > {criteria.max_tilt_deg:g} deg)"
     error = metrics["max_position_error_m"]
     if criteria.max_tracking_error_m is not None and error > criteria.max_tracking_error_m:
-        return False, (f"tracking error limit ({100 * error:.3g} cm > "
-                       f"{100 * criteria.max_tracking_error_m:g} cm)")
+        return False, (
+            f"tracking error limit ({100 * error:.3g} cm > "
+            f"{100 * criteria.max_tracking_error_m:g} cm)"
+        )
     final = metrics["final_position_error_m"]
     if final > criteria.max_final_error_m:
         return False, f"not converged ({100 * final:.3g} cm)"
@@ -108,7 +129,7 @@ def judge(metrics: dict, criteria: SuccessCriteria) -> tuple[bool, str]:
 
 
 def _without(message: str, prefix: str) -> str:
-    return message[len(prefix):] if message.startswith(prefix) else message
+    return message[len(prefix) :] if message.startswith(prefix) else message
 
 
 def _new_row(spec: RunSpec, run: int) -> dict:
@@ -121,13 +142,15 @@ def _draw(spec: RunSpec, row: dict):
     """Run ``row``'s resolved scenario, with the campaign's backend unless it draws one."""
     from quad_drake.config import load_config
     from quad_drake.scenario import Scenario
+
     base = load_config(Scenario, data=spec.scenario_yaml)
     base.backend = spec.config.backend
     return draw_scenario(spec.config, base, row["seed"]).resolved()
 
 
-def _fill(row: dict, spec: RunSpec, *, metrics: dict | None = None,
-          error: Exception | None = None) -> dict:
+def _fill(
+    row: dict, spec: RunSpec, *, metrics: dict | None = None, error: Exception | None = None
+) -> dict:
     """Completes ``row`` from a flight's metrics or the error that stopped it."""
     from quad_drake.planning import NoPathError
     from quad_drake.simulation import SimulationDiverged, SimulationError, SimulationStalled
@@ -149,17 +172,21 @@ def _fill(row: dict, spec: RunSpec, *, metrics: dict | None = None,
         row.update(
             outcome="ok" if row["success"] else "failed",
             collision=bool(metrics["collision"]),
-            min_clearance_m=(None if metrics["min_clearance_m"] is None
-                             else float(metrics["min_clearance_m"])),
+            min_clearance_m=(
+                None if metrics["min_clearance_m"] is None else float(metrics["min_clearance_m"])
+            ),
             max_error_m=float(metrics["max_position_error_m"]),
             final_error_m=float(metrics["final_position_error_m"]),
             max_tilt_deg=float(metrics["max_tilt_deg"]),
             saturation_time_s=float(metrics["saturated_fraction"] * metrics["simulated_time_s"]),
-            flight_time_s=float(metrics["flight_time_s"]))
+            flight_time_s=float(metrics["flight_time_s"]),
+        )
         if metrics.get("planner") == "online":
-            row.update(flight_time_ratio=metrics["flight_time_ratio"],
-                       replans=int(metrics["replans"]),
-                       replan_time_p99_s=metrics["replan_time_s"]["p99"])
+            row.update(
+                flight_time_ratio=metrics["flight_time_ratio"],
+                replans=int(metrics["replans"]),
+                replan_time_p99_s=metrics["replan_time_s"]["p99"],
+            )
     return row
 
 
@@ -184,7 +211,6 @@ def run_batch(spec: RunSpec, runs: list[int]) -> list[dict]:
     A run whose backend is fused or modular (the campaign's, or a drawn one) flies alone.
     """
     from quad_drake.batched import fly_batch
-
     from quad_drake.mission import fly
 
     start = time.perf_counter()
@@ -272,9 +298,11 @@ def _local_rows(spec: RunSpec, todo, remaining: int, workers: int):
             yield from run_batch(spec, runs)
         return
     workers = min(workers, remaining)
-    executor = ProcessPoolExecutor(max_workers=workers,
-                                   mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_ignore_sigint)
+    executor = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_ignore_sigint,
+    )
 
     def wait_any(pending):
         done, rest = wait(pending, return_when=FIRST_COMPLETED)
@@ -282,6 +310,7 @@ def _local_rows(spec: RunSpec, todo, remaining: int, workers: int):
 
     finished = False
     try:
+
         def submit(runs):
             if len(executor._processes or {}) < workers:  # this submit may spawn a worker
                 with _sigint_ignored_while_spawning():
@@ -311,8 +340,9 @@ def _dask_client(scheduler: str):
     try:
         import distributed
     except ImportError:
-        raise CampaignError(f"--scheduler needs dask.distributed, which is not installed: "
-                            f"{DASK_HINT}") from None
+        raise CampaignError(
+            f"--scheduler needs dask.distributed, which is not installed: {DASK_HINT}"
+        ) from None
     # distributed's own timeout covers the TCP connect, not a peer that accepts the
     # connection and never answers the handshake (an HTTP server, say): the client is
     # made in a daemon thread, and a scheduler that has not answered in time is none.
@@ -330,8 +360,10 @@ def _dask_client(scheduler: str):
     if "client" in made:
         return made["client"]
     why = made.get("error") or f"no answer in {SCHEDULER_TIMEOUT_S + 5:g} s"
-    raise CampaignError(f"--scheduler {scheduler}: no Dask scheduler answers there "
-                        f"({' '.join(str(why).split()) or type(why).__name__})") from None
+    raise CampaignError(
+        f"--scheduler {scheduler}: no Dask scheduler answers there "
+        f"({' '.join(str(why).split()) or type(why).__name__})"
+    ) from None
 
 
 def _dask_rows(spec: RunSpec, todo, client):
@@ -350,8 +382,9 @@ def _dask_rows(spec: RunSpec, todo, client):
         done, rest = dask_wait(list(pending), return_when="FIRST_COMPLETED")
         return done, set(rest)
 
-    threads = max(1, sum(
-        w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values()))
+    threads = max(
+        1, sum(w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values())
+    )
     try:
         for rows in _windowed(submit, wait_any, todo, BATCHES_IN_FLIGHT_PER_WORKER * threads):
             yield from rows
@@ -370,13 +403,18 @@ def _rows(spec: RunSpec, todo, remaining: int, workers: int, client):
 
 def _manifest(campaign: Campaign) -> dict:
     from quad_drake.provenance import campaign_provenance
-    return {"fingerprint": campaign.fingerprint(), "runs": campaign.config.runs,
-            "seed": campaign.config.seed, "batch_size": campaign.config.batch_size,
-            **campaign.fingerprint_parts(),
-            "campaign_file": None if campaign.path is None else str(campaign.path),
-            "scenario_file": None if campaign.scenario_path is None
-            else str(campaign.scenario_path),
-            "columns": list(COLUMNS), "provenance": campaign_provenance(campaign)}
+
+    return {
+        "fingerprint": campaign.fingerprint(),
+        "runs": campaign.config.runs,
+        "seed": campaign.config.seed,
+        "batch_size": campaign.config.batch_size,
+        **campaign.fingerprint_parts(),
+        "campaign_file": None if campaign.path is None else str(campaign.path),
+        "scenario_file": None if campaign.scenario_path is None else str(campaign.scenario_path),
+        "columns": list(COLUMNS),
+        "provenance": campaign_provenance(campaign),
+    }
 
 
 def _version_mismatch(old: dict, new: dict) -> str | None:
@@ -384,13 +422,19 @@ def _version_mismatch(old: dict, new: dict) -> str | None:
     if not isinstance(old.get("provenance"), dict):
         return "a campaign made by a quad-drake that records no version"
     (was, git_was), (now, git_now) = (
-        (p.get("package_version"), p.get("git")) for p in (old["provenance"], new["provenance"]))
+        (p.get("package_version"), p.get("git")) for p in (old["provenance"], new["provenance"])
+    )
     if was != now:
         return f"a campaign made by quad-drake {was or 'unknown'} (this is {now or 'unknown'})"
-    if isinstance(git_was, dict) and git_now is not None \
-            and git_was.get("revision") != git_now["revision"]:
-        return (f"a campaign made at git revision {str(git_was.get('revision'))[:12]} (this is "
-                f"{git_now['revision'][:12]})")
+    if (
+        isinstance(git_was, dict)
+        and git_now is not None
+        and git_was.get("revision") != git_now["revision"]
+    ):
+        return (
+            f"a campaign made at git revision {str(git_was.get('revision'))[:12]} (this is "
+            f"{git_now['revision'][:12]})"
+        )
     return None
 
 
@@ -398,12 +442,20 @@ def _configuration_mismatch(old: dict, new: dict) -> str | None:
     """The campaign of a campaign.json (``old``) and what differs, if not this one, or None."""
     if old.get("fingerprint") == new["fingerprint"]:
         return None
-    differ = [f"{key} {old.get(key)} there, {new[key]} here"
-              for key in ("runs", "seed", "batch_size") if old.get(key) != new[key]]
-    differ += [label for key, label in (("campaign_sha256", "another campaign file content"),
-                                        ("scenario_sha256", "another base scenario"),
-                                        ("columns", "other CSV columns"))
-               if old.get(key) != new[key]]
+    differ = [
+        f"{key} {old.get(key)} there, {new[key]} here"
+        for key in ("runs", "seed", "batch_size")
+        if old.get(key) != new[key]
+    ]
+    differ += [
+        label
+        for key, label in (
+            ("campaign_sha256", "another campaign file content"),
+            ("scenario_sha256", "another base scenario"),
+            ("columns", "other CSV columns"),
+        )
+        if old.get(key) != new[key]
+    ]
     return "another campaign (" + ", ".join(differ or ["another fingerprint"]) + ")"
 
 
@@ -414,8 +466,10 @@ def _prepare(manifest: dict, out: Path, resume: bool) -> dict[int, str]:
     old = read_manifest(out)
     if not resume:
         if old is not None or csv_path.exists():
-            raise CampaignError(f"{out} already holds a campaign: add --resume to finish it, "
-                                f"or choose another --out")
+            raise CampaignError(
+                f"{out} already holds a campaign: add --resume to finish it, "
+                f"or choose another --out"
+            )
         out.mkdir(parents=True, exist_ok=True)
         write_manifest(out, manifest)
         write_rows(csv_path, {})
@@ -424,16 +478,25 @@ def _prepare(manifest: dict, out: Path, resume: bool) -> dict[int, str]:
         raise CampaignError(f"nothing to resume: {out / MANIFEST_NAME} does not exist")
     differs = _version_mismatch(old, manifest) or _configuration_mismatch(old, manifest)
     if differs:
-        raise ConfigError(f"--out {out} holds {differs}: resuming needs the same quad-drake "
-                          f"version, runs, seed, batch size, campaign file content and base "
-                          f"scenario; choose another --out")
+        raise ConfigError(
+            f"--out {out} holds {differs}: resuming needs the same quad-drake "
+            f"version, runs, seed, batch size, campaign file content and base "
+            f"scenario; choose another --out"
+        )
     rows = read_rows(csv_path)
     write_rows(csv_path, rows)  # drops a partial last line before appending
     return rows
 
 
-def run_campaign(campaign: Campaign, out_dir, *, workers: int = 1, resume: bool = False,
-                 scheduler: str | None = None, progress: bool = False) -> CampaignResult:
+def run_campaign(
+    campaign: Campaign,
+    out_dir,
+    *,
+    workers: int = 1,
+    resume: bool = False,
+    scheduler: str | None = None,
+    progress: bool = False,
+) -> CampaignResult:
     """Runs the campaign into ``out_dir``; returns its rows and summary.
 
     workers: local processes K (1: in this process); ignored with ``scheduler``.
@@ -452,12 +515,19 @@ def run_campaign(campaign: Campaign, out_dir, *, workers: int = 1, resume: bool 
     with contextlib.ExitStack() as stack:
         # Connect first: a cluster that cannot be reached leaves out_dir untouched.
         client = None if scheduler is None else stack.enter_context(_dask_client(scheduler))
-        return _run(campaign, Path(out_dir), workers=workers, resume=resume, client=client,
-                    progress=progress)
+        return _run(
+            campaign,
+            Path(out_dir),
+            workers=workers,
+            resume=resume,
+            client=client,
+            progress=progress,
+        )
 
 
-def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
-         progress: bool) -> CampaignResult:
+def _run(
+    campaign: Campaign, out: Path, *, workers: int, resume: bool, client, progress: bool
+) -> CampaignResult:
     from tqdm import tqdm
 
     from quad_drake.campaign.summary import write_summary
@@ -479,8 +549,16 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
     bar = None
     results = _rows(spec, todo, remaining, workers, client)
     try:  # from the first bar on: a signal once the bar shows is a resumable interruption
-        bar = tqdm(total=runs, initial=len(rows), unit="run", desc="campaign",
-                   file=sys.stderr, disable=not progress, dynamic_ncols=True, smoothing=0.1)
+        bar = tqdm(
+            total=runs,
+            initial=len(rows),
+            unit="run",
+            desc="campaign",
+            file=sys.stderr,
+            disable=not progress,
+            dynamic_ncols=True,
+            smoothing=0.1,
+        )
         bar.set_postfix(counts, refresh=False)
         with contextlib.closing(results):
             for row in results:
@@ -499,18 +577,22 @@ def _run(campaign: Campaign, out: Path, *, workers: int, resume: bool, client,
         if isinstance(e, CampaignError):
             raise
         from quad_drake.signals import interruption_in
+
         interruption = interruption_in(e)
         if interruption is not None:  # a signal that came back wrapped (signals.interruption_in)
             raise CampaignInterrupted(len(read_rows(csv_path)), runs, csv_path) from interruption
-        raise CampaignError(f"the campaign stopped after {len(rows)} of {runs} runs "
-                            f"({type(e).__name__}: {e}); the finished rows are in {csv_path}, and "
-                            f"resuming goes on from there") from e
+        raise CampaignError(
+            f"the campaign stopped after {len(rows)} of {runs} runs "
+            f"({type(e).__name__}: {e}); the finished rows are in {csv_path}, and "
+            f"resuming goes on from there"
+        ) from e
     finally:
         if bar is not None:
             bar.close()
     write_rows(csv_path, rows)
     parsed = [parse_row(rows[i]) for i in sorted(rows)]
-    summary, files = write_summary(out, parsed, campaign.config.success,
-                                   provenance=manifest["provenance"])
+    summary, files = write_summary(
+        out, parsed, campaign.config.success, provenance=manifest["provenance"]
+    )
     files["csv"], files["manifest"] = csv_path, out / MANIFEST_NAME
     return CampaignResult(rows=parsed, summary=summary, files=files)

@@ -16,24 +16,36 @@ import numpy as np
 
 from quad_drake.atomic import write_text_atomic
 
-__all__ = ["Z95", "SUCCESS_RATE_DEFINITION", "wilson_interval", "failure_category",
-           "summarize", "format_summary", "histogram_figure", "plot_histograms",
-           "write_summary"]
+__all__ = [
+    "Z95",
+    "SUCCESS_RATE_DEFINITION",
+    "wilson_interval",
+    "failure_category",
+    "summarize",
+    "format_summary",
+    "histogram_figure",
+    "plot_histograms",
+    "write_summary",
+]
 
 #: The 0.975 quantile of the standard normal distribution.
 Z95 = 1.959963984540054
 
 #: What success_rate is, as summary.json states it.
-SUCCESS_RATE_DEFINITION = ("successes / flown runs; flown = runs - no_path - invalid_config "
-                           "(runs without a path, or whose drawn scenario is invalid, are not "
-                           "flights of the controller)")
+SUCCESS_RATE_DEFINITION = (
+    "successes / flown runs; flown = runs - no_path - invalid_config "
+    "(runs without a path, or whose drawn scenario is invalid, are not "
+    "flights of the controller)"
+)
 
 #: Row columns summarized, with the unit they are shown in and its scale.
-_METRICS = {"max_error_m": ("max tracking error", "cm", 100.0),
-            "final_error_m": ("final error", "cm", 100.0),
-            "min_clearance_m": ("min clearance", "m", 1.0),
-            "max_tilt_deg": ("max tilt", "deg", 1.0),
-            "saturation_time_s": ("rotor saturation time", "s", 1.0)}
+_METRICS = {
+    "max_error_m": ("max tracking error", "cm", 100.0),
+    "final_error_m": ("final error", "cm", 100.0),
+    "min_clearance_m": ("min clearance", "m", 1.0),
+    "max_tilt_deg": ("max tilt", "deg", 1.0),
+    "saturation_time_s": ("rotor saturation time", "s", 1.0),
+}
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
@@ -61,9 +73,14 @@ def _percentiles(values: list[float]) -> dict | None:
     if not values:
         return None
     v = np.asarray(values, float)
-    return {"n": len(v), "min": float(v.min()), "p50": float(np.percentile(v, 50)),
-            "p90": float(np.percentile(v, 90)), "p99": float(np.percentile(v, 99)),
-            "max": float(v.max())}
+    return {
+        "n": len(v),
+        "min": float(v.min()),
+        "p50": float(np.percentile(v, 50)),
+        "p90": float(np.percentile(v, 90)),
+        "p99": float(np.percentile(v, 99)),
+        "max": float(v.max()),
+    }
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -71,8 +88,9 @@ def summarize(rows: list[dict]) -> dict:
     flown = [r for r in rows if r["outcome"] in ("ok", "failed")]
     invalid = [r for r in rows if r["outcome"] == "invalid_config"]
     successes = sum(1 for r in flown if r["success"])
-    failures = Counter(failure_category(r["failure_reason"]) for r in rows
-                       if r["outcome"] in ("failed", "no_path"))
+    failures = Counter(
+        failure_category(r["failure_reason"]) for r in rows if r["outcome"] in ("failed", "no_path")
+    )
     summary = {
         "runs": len(rows),
         "no_path": sum(1 for r in rows if r["outcome"] == "no_path"),
@@ -84,21 +102,27 @@ def summarize(rows: list[dict]) -> dict:
         "success_rate_wilson_95": list(wilson_interval(successes, len(flown))) if flown else None,
         "collisions": sum(1 for r in rows if r["collision"]),
         "failure_reasons": dict(failures.most_common()),
-        "metrics": {key: _percentiles([r[key] for r in rows if r[key] is not None])
-                    for key in _METRICS},
-        "wall_time_s": {"total": sum(r["wall_time_s"] for r in rows),
-                        "per_run": _percentiles([r["wall_time_s"] for r in rows])},
+        "metrics": {
+            key: _percentiles([r[key] for r in rows if r[key] is not None]) for key in _METRICS
+        },
+        "wall_time_s": {
+            "total": sum(r["wall_time_s"] for r in rows),
+            "per_run": _percentiles([r["wall_time_s"] for r in rows]),
+        },
     }
     if invalid:
-        summary["first_invalid_config"] = {k: invalid[0][k] for k in ("run", "seed",
-                                                                     "failure_reason")}
+        summary["first_invalid_config"] = {
+            k: invalid[0][k] for k in ("run", "seed", "failure_reason")
+        }
     failed = [r for r in flown if not r["success"]]
     if failed:
         # The worst failure: an aborted flight (no final error) first, then the largest error.
-        worst = max(failed, key=lambda r: math.inf if r["final_error_m"] is None
-                    else r["final_error_m"])
-        summary["worst_failure"] = {k: worst[k] for k in ("run", "seed", "final_error_m",
-                                                           "failure_reason")}
+        worst = max(
+            failed, key=lambda r: math.inf if r["final_error_m"] is None else r["final_error_m"]
+        )
+        summary["worst_failure"] = {
+            k: worst[k] for k in ("run", "seed", "final_error_m", "failure_reason")
+        }
     return summary
 
 
@@ -107,28 +131,41 @@ def format_summary(summary: dict) -> str:
     from quad_drake.provenance import provenance_rows
 
     width = 26
-    lines = [f"  {label:{width}} {text}" for label, text in (
-        provenance_rows(summary["provenance"]) if "provenance" in summary else [])]
-    lines.append(f"  {'runs':{width}} {summary['runs']} ({summary['no_path']} without a path, "
-                 f"{summary['invalid_config']} with an invalid drawn scenario, "
-                 f"{summary['flown']} flown)")
+    lines = [
+        f"  {label:{width}} {text}"
+        for label, text in (
+            provenance_rows(summary["provenance"]) if "provenance" in summary else []
+        )
+    ]
+    lines.append(
+        f"  {'runs':{width}} {summary['runs']} ({summary['no_path']} without a path, "
+        f"{summary['invalid_config']} with an invalid drawn scenario, "
+        f"{summary['flown']} flown)"
+    )
     if summary["flown"]:
         lo, hi = summary["success_rate_wilson_95"]
-        lines.append(f"  {'success':{width}} {summary['successes']} / {summary['flown']} flown = "
-                     f"{100 * summary['success_rate']:.1f} % (95 % Wilson interval "
-                     f"{100 * lo:.1f}-{100 * hi:.1f} %; runs not flown are left out)")
+        lines.append(
+            f"  {'success':{width}} {summary['successes']} / {summary['flown']} flown = "
+            f"{100 * summary['success_rate']:.1f} % (95 % Wilson interval "
+            f"{100 * lo:.1f}-{100 * hi:.1f} %; runs not flown are left out)"
+        )
     if "first_invalid_config" in summary:
         w = summary["first_invalid_config"]
-        lines.append(f"  {'first invalid scenario':{width}} run {w['run']} (seed {w['seed']}): "
-                     f"{w['failure_reason']}")
+        lines.append(
+            f"  {'first invalid scenario':{width}} run {w['run']} (seed {w['seed']}): "
+            f"{w['failure_reason']}"
+        )
     lines.append(f"  {'collisions':{width}} {summary['collisions']}")
     if summary["failure_reasons"]:
-        lines.append(f"  {'failures':{width}} " + ", ".join(
-            f"{k}: {v}" for k, v in summary["failure_reasons"].items()))
+        lines.append(
+            f"  {'failures':{width}} "
+            + ", ".join(f"{k}: {v}" for k, v in summary["failure_reasons"].items())
+        )
     if "worst_failure" in summary:
         w = summary["worst_failure"]
-        lines.append(f"  {'worst failure':{width}} run {w['run']} (seed {w['seed']}): "
-                     f"{w['failure_reason']}")
+        lines.append(
+            f"  {'worst failure':{width}} run {w['run']} (seed {w['seed']}): {w['failure_reason']}"
+        )
     lines.append(f"  {'':{width}} {'p50':>10} {'p90':>10} {'p99':>10} {'max':>10}   (min)")
     for key, (label, unit, scale) in _METRICS.items():
         p = summary["metrics"][key]
@@ -159,39 +196,54 @@ def histogram_figure(rows: list[dict], criteria=None):
     axes = fig.subplots(2, 2).ravel()
     limits = {}
     if criteria is not None:
-        limits = {"final_error_m": criteria.max_final_error_m,
-                  "min_clearance_m": criteria.min_clearance_m}
-    for ax, key in zip(axes, ("max_error_m", "final_error_m", "min_clearance_m",
-                              "max_tilt_deg")):
+        limits = {
+            "final_error_m": criteria.max_final_error_m,
+            "min_clearance_m": criteria.min_clearance_m,
+        }
+    for ax, key in zip(axes, ("max_error_m", "final_error_m", "min_clearance_m", "max_tilt_deg")):
         label, unit, scale = _METRICS[key]
         ax.set_xlabel(f"{label} [{unit}]")
         ax.set_ylabel("runs")
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-        by_outcome = [scale * np.asarray([r[key] for r in rows if r[key] is not None
-                                          and bool(r["success"]) == success], float)
-                      for success in (True, False)]
+        by_outcome = [
+            scale
+            * np.asarray(
+                [r[key] for r in rows if r[key] is not None and bool(r["success"]) == success],
+                float,
+            )
+            for success in (True, False)
+        ]
         values = np.concatenate(by_outcome)
         if values.size == 0:
-            ax.text(0.5, 0.5, "no finished flights", ha="center", va="center",
-                    transform=ax.transAxes)
+            ax.text(
+                0.5, 0.5, "no finished flights", ha="center", va="center", transform=ax.transAxes
+            )
             continue
         bins = int(np.clip(np.sqrt(values.size) * 2, 5, 40))
         if values.min() > 0 and values.max() > 100 * values.min():
             ax.set_xscale("log")
             bins = np.geomspace(values.min(), values.max(), bins + 1)
-        ax.hist(by_outcome, bins=bins, stacked=True, alpha=0.85,
-                color=[OUTCOME_COLORS["success"], OUTCOME_COLORS["failure"]],
-                label=["success", "failure"])
+        ax.hist(
+            by_outcome,
+            bins=bins,
+            stacked=True,
+            alpha=0.85,
+            color=[OUTCOME_COLORS["success"], OUTCOME_COLORS["failure"]],
+            label=["success", "failure"],
+        )
         if key in limits:
             ax.axvline(scale * limits[key], color="k", linestyle="--")
-    handles = [Patch(color=OUTCOME_COLORS["success"], alpha=0.85, label="successful runs"),
-               Patch(color=OUTCOME_COLORS["failure"], alpha=0.85, label="failed runs")]
+    handles = [
+        Patch(color=OUTCOME_COLORS["success"], alpha=0.85, label="successful runs"),
+        Patch(color=OUTCOME_COLORS["failure"], alpha=0.85, label="failed runs"),
+    ]
     if limits:
         handles.append(Line2D([], [], color="k", linestyle="--", label="success limit"))
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=9)
     summary = summarize(rows)
-    fig.suptitle(f"{summary['runs']} runs: {summary['successes']} of {summary['flown']} "
-                 "flown succeeded")
+    fig.suptitle(
+        f"{summary['runs']} runs: {summary['successes']} of {summary['flown']} flown succeeded"
+    )
     return fig
 
 
@@ -202,8 +254,9 @@ def plot_histograms(rows: list[dict], path, criteria=None) -> Path:
     return save_figure(histogram_figure(rows, criteria), path)
 
 
-def write_summary(out_dir, rows: list[dict], criteria=None, *,
-                  provenance: dict | None = None) -> tuple[dict, dict[str, Path]]:
+def write_summary(
+    out_dir, rows: list[dict], criteria=None, *, provenance: dict | None = None
+) -> tuple[dict, dict[str, Path]]:
     """Writes summary.json (with ``provenance``, quad_drake.provenance.campaign_provenance,
     when given) and histograms.png into ``out_dir`` (atomically)."""
     out = Path(out_dir)

@@ -4,23 +4,39 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Multiplexer
 
 from quad_drake.controller.attitude import AttitudeLoop, AttitudeLoop_
-from quad_drake.controller.attitude_derivatives import (CommandFilter, CommandFilter_,
-                                                        FlatnessFeedforward,
-                                                        FlatnessFeedforward_)
-from quad_drake.controller.attitude_reference import (AttitudeReferenceSolver,
-                                                      AttitudeReferenceSolver_)
+from quad_drake.controller.attitude_derivatives import (
+    CommandFilter,
+    CommandFilter_,
+    FlatnessFeedforward,
+    FlatnessFeedforward_,
+)
+from quad_drake.controller.attitude_reference import (
+    AttitudeReferenceSolver,
+    AttitudeReferenceSolver_,
+)
 from quad_drake.controller.gains import ATTITUDE_DERIVATIVE_MODES, BacksteppingGains
 from quad_drake.controller.mixer import RotorMixer, RotorMixer_
 from quad_drake.controller.position import PositionLoop, PositionLoop_
-from quad_drake.controller.rotor_loop import (RotorSpeedLoop, RotorSpeedLoop_,
-                                              check_motor_model)
+from quad_drake.controller.rotor_loop import RotorSpeedLoop, RotorSpeedLoop_, check_motor_model
 from quad_drake.params import QuadrotorParams
 
 __all__ = [
-    "IntegralBacksteppingController", "BacksteppingGains", "ATTITUDE_DERIVATIVE_MODES",
-    "PositionLoop", "PositionLoop_", "AttitudeReferenceSolver", "AttitudeReferenceSolver_",
-    "AttitudeLoop", "AttitudeLoop_", "RotorMixer", "RotorMixer_", "CommandFilter",
-    "CommandFilter_", "FlatnessFeedforward", "FlatnessFeedforward_", "RotorSpeedLoop",
+    "IntegralBacksteppingController",
+    "BacksteppingGains",
+    "ATTITUDE_DERIVATIVE_MODES",
+    "PositionLoop",
+    "PositionLoop_",
+    "AttitudeReferenceSolver",
+    "AttitudeReferenceSolver_",
+    "AttitudeLoop",
+    "AttitudeLoop_",
+    "RotorMixer",
+    "RotorMixer_",
+    "CommandFilter",
+    "CommandFilter_",
+    "FlatnessFeedforward",
+    "FlatnessFeedforward_",
+    "RotorSpeedLoop",
     "RotorSpeedLoop_",
 ]
 
@@ -72,44 +88,51 @@ class IntegralBacksteppingController(Diagram):
     closed loop can be linearized, and all but the RotorSpeedLoop to Expression.
     """
 
-    def __init__(self, params: QuadrotorParams | None = None,
-                 gains: BacksteppingGains | None = None):
+    def __init__(
+        self, params: QuadrotorParams | None = None, gains: BacksteppingGains | None = None
+    ):
         Diagram.__init__(self)
         self.params = (params or QuadrotorParams()).validate()
         self.gains = (gains or BacksteppingGains()).validate()
         mode = self.gains.effective_attitude_derivatives
         b = DiagramBuilder()
         position = b.AddNamedSystem("position_loop", PositionLoop(self.gains))
-        solver = b.AddNamedSystem("attitude_reference_solver",
-                                  AttitudeReferenceSolver(self.params, self.gains))
+        solver = b.AddNamedSystem(
+            "attitude_reference_solver", AttitudeReferenceSolver(self.params, self.gains)
+        )
         attitude = b.AddNamedSystem("attitude_loop", AttitudeLoop(self.params, self.gains))
         mux = b.AddNamedSystem("thrust_torque_mux", Multiplexer([1, 3]))
-        mixer = b.AddNamedSystem("rotor_mixer", RotorMixer(self.params,
-                                                            mode=self.gains.effective_mixer))
+        mixer = b.AddNamedSystem(
+            "rotor_mixer", RotorMixer(self.params, mode=self.gains.effective_mixer)
+        )
 
         b.ExportInput(position.state_input_port, "state")
         b.ConnectInput("state", attitude.state_input_port)
         b.ConnectInput("state", solver.state_input_port)
         b.ExportInput(position.reference_input_port, "reference")
         b.ExportInput(solver.yaw_reference_input_port, "yaw_reference")
-        b.Connect(position.acceleration_command_output_port,
-                  solver.acceleration_command_input_port)
+        b.Connect(position.acceleration_command_output_port, solver.acceleration_command_input_port)
         attitude_reference = solver.attitude_reference_output_port
         if mode == "filter":
             filt = b.AddNamedSystem("command_filter", CommandFilter(self.gains))
             b.Connect(attitude_reference, filt.attitude_reference_input_port)
             attitude_reference = filt.attitude_reference_output_port
-            b.Connect(filt.attitude_reference_derivatives_output_port,
-                      attitude.attitude_reference_derivatives_input_port)
+            b.Connect(
+                filt.attitude_reference_derivatives_output_port,
+                attitude.attitude_reference_derivatives_input_port,
+            )
         elif mode == "flatness":
-            ff = b.AddNamedSystem("flatness_feedforward",
-                                  FlatnessFeedforward(self.params, self.gains))
+            ff = b.AddNamedSystem(
+                "flatness_feedforward", FlatnessFeedforward(self.params, self.gains)
+            )
             b.ConnectInput("reference", ff.reference_input_port)
             b.ConnectInput("yaw_reference", ff.yaw_reference_input_port)
             b.ConnectInput("state", ff.state_input_port)
             b.ExportInput(ff.reference_jerk_snap_input_port, "reference_jerk_snap")
-            b.Connect(ff.attitude_reference_derivatives_output_port,
-                      attitude.attitude_reference_derivatives_input_port)
+            b.Connect(
+                ff.attitude_reference_derivatives_output_port,
+                attitude.attitude_reference_derivatives_input_port,
+            )
         b.Connect(attitude_reference, attitude.attitude_reference_input_port)
         b.Connect(solver.thrust_output_port, attitude.thrust_input_port)
         b.Connect(solver.thrust_output_port, mux.get_input_port(0))
@@ -118,8 +141,10 @@ class IntegralBacksteppingController(Diagram):
         b.Connect(mixer.rotor_saturation_output_port, position.rotor_saturation_input_port)
         b.Connect(mixer.rotor_saturation_output_port, attitude.rotor_saturation_input_port)
         if not self.gains.paper_faithful:
-            b.Connect(solver.acceleration_shortfall_output_port,
-                      position.acceleration_shortfall_input_port)
+            b.Connect(
+                solver.acceleration_shortfall_output_port,
+                position.acceleration_shortfall_input_port,
+            )
         rotor_speeds = mixer.rotor_speeds_output_port
         if self.gains.rotor_speed_loop:
             check_motor_model(self.gains, self.params)
@@ -147,12 +172,14 @@ class IntegralBacksteppingController(Diagram):
         self.yaw_reference_input_port = self.GetInputPort("yaw_reference")
         rotor_loop = self.gains.rotor_speed_loop
         self.reference_jerk_snap_input_port = (
-            self.GetInputPort("reference_jerk_snap") if mode == "flatness" or rotor_loop
-            else None)
+            self.GetInputPort("reference_jerk_snap") if mode == "flatness" or rotor_loop else None
+        )
         self.reference_crackle_input_port = (
-            self.GetInputPort("reference_crackle") if rotor_loop else None)
+            self.GetInputPort("reference_crackle") if rotor_loop else None
+        )
         self.measured_rotor_speeds_input_port = (
-            self.GetInputPort("measured_rotor_speeds") if rotor_loop else None)
+            self.GetInputPort("measured_rotor_speeds") if rotor_loop else None
+        )
         self.rotor_speeds_output_port = self.GetOutputPort("rotor_speeds")
         self.thrust_and_torques_output_port = self.GetOutputPort("thrust_and_torques")
         self.attitude_reference_output_port = self.GetOutputPort("attitude_reference")
@@ -169,10 +196,20 @@ class IntegralBacksteppingController(Diagram):
         """Whether the reference_crackle input exists and must be connected."""
         return self.reference_crackle_input_port is not None
 
+
 # Peer controllers with the same ports (quad_drake.simulation.add_tracking_loop's controller=).
-from quad_drake.controller.geometric import (GeometricConfig, GeometricController,  # noqa: E402
-                                             GeometricController_)
+from quad_drake.controller.geometric import (  # noqa: E402
+    GeometricConfig,
+    GeometricController,
+    GeometricController_,
+)
 from quad_drake.controller.lqr import LqrConfig, LqrController, LqrController_  # noqa: E402
 
-__all__ += ["LqrConfig", "LqrController", "LqrController_", "GeometricConfig",
-            "GeometricController", "GeometricController_"]
+__all__ += [
+    "LqrConfig",
+    "LqrController",
+    "LqrController_",
+    "GeometricConfig",
+    "GeometricController",
+    "GeometricController_",
+]

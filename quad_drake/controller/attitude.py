@@ -8,8 +8,14 @@ from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.controller.mixer import ROTOR_FREEZE_SCALE, integration_enabled
 from quad_drake.laws import attitude, bind, mixer, target_for, warm_up
 from quad_drake.laws.attitude import wrap_angle
-from quad_drake.laws.layout import (S_GYRO, S_MIXER_CLIP, S_PAPER_FAITHFUL, backstepping_switches,
-                                    gain_vector, vehicle_vector)
+from quad_drake.laws.layout import (
+    S_GYRO,
+    S_MIXER_CLIP,
+    S_PAPER_FAITHFUL,
+    backstepping_switches,
+    gain_vector,
+    vehicle_vector,
+)
 from quad_drake.params import QuadrotorParams
 
 __all__ = ["AttitudeLoop", "AttitudeLoop_", "attitude_errors", "attitude_law", "wrap_angle"]
@@ -22,8 +28,9 @@ def attitude_errors(state, reference) -> np.ndarray:
     return np.array(attitude.attitude_errors(state, reference))
 
 
-def attitude_law(state, reference, derivatives, chi, thrust,
-                 params: QuadrotorParams, gains: BacksteppingGains):
+def attitude_law(
+    state, reference, derivatives, chi, thrust, params: QuadrotorParams, gains: BacksteppingGains
+):
     """Torques (U2 [N], U3 [N], U4 [N m]) of the attitude loop, as a (3,) array, any scalar.
 
     state: plant 12-state; reference: desired (roll, pitch, yaw) [rad];
@@ -33,9 +40,20 @@ def attitude_law(state, reference, derivatives, chi, thrust,
     The law: quad_drake.laws.attitude.attitude_torques.
     """
     s = backstepping_switches(gains, params)
-    return np.array(attitude.attitude_torques(
-        state, reference, derivatives, chi, thrust, vehicle_vector(params), gain_vector(gains),
-        s[S_PAPER_FAITHFUL] != 0, s[S_GYRO] != 0, s[S_MIXER_CLIP] != 0)[:3])
+    return np.array(
+        attitude.attitude_torques(
+            state,
+            reference,
+            derivatives,
+            chi,
+            thrust,
+            vehicle_vector(params),
+            gain_vector(gains),
+            s[S_PAPER_FAITHFUL] != 0,
+            s[S_GYRO] != 0,
+            s[S_MIXER_CLIP] != 0,
+        )[:3]
+    )
 
 
 @TemplateSystem.define("AttitudeLoop_")
@@ -77,8 +95,12 @@ def AttitudeLoop_(T):
         terms; with gains.paper_faithful it is Eq. 12 (small angles).
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       gains: BacksteppingGains | None = None, converter=None):
+        def _construct(
+            self,
+            params: QuadrotorParams | None = None,
+            gains: BacksteppingGains | None = None,
+            converter=None,
+        ):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.gains = (gains or BacksteppingGains()).validate()
@@ -92,28 +114,46 @@ def AttitudeLoop_(T):
             self._small_angle = switches[S_PAPER_FAITHFUL] != 0
             self._gyro = switches[S_GYRO] != 0
             self._clip = switches[S_MIXER_CLIP] != 0
-            warm_up(self._law, np.zeros(12), np.zeros(3), _NO_DERIVATIVES, np.zeros(3), 1.0,
-                    self._vehicle, self._gains, self._small_angle, self._gyro, self._clip)
+            warm_up(
+                self._law,
+                np.zeros(12),
+                np.zeros(3),
+                _NO_DERIVATIVES,
+                np.zeros(3),
+                1.0,
+                self._vehicle,
+                self._gains,
+                self._small_angle,
+                self._gyro,
+                self._clip,
+            )
             warm_up(self._errors, np.zeros(12), np.zeros(3))
             warm_up(self._freeze, 0.0, 1.0)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.attitude_reference_input_port = self.DeclareVectorInputPort(
-                "attitude_reference", 3)
-            self.attitude_reference_derivatives_input_port = \
-                self.DeclareVectorInputPort("attitude_reference_derivatives", 6)
+                "attitude_reference", 3
+            )
+            self.attitude_reference_derivatives_input_port = self.DeclareVectorInputPort(
+                "attitude_reference_derivatives", 6
+            )
             self.thrust_input_port = self.DeclareVectorInputPort("thrust", 1)
-            self.rotor_saturation_input_port = self.DeclareVectorInputPort(
-                "rotor_saturation", 1)
+            self.rotor_saturation_input_port = self.DeclareVectorInputPort("rotor_saturation", 1)
             index = self.DeclareContinuousState(3)
             # The integrals, for the rotor-speed loop (which evaluates the whole law again).
             self.integrals_output_port = self.DeclareStateOutputPort("integrals", index)
-            used = (self.state_input_port, self.attitude_reference_input_port,
-                    self.attitude_reference_derivatives_input_port,
-                    self.thrust_input_port)
+            used = (
+                self.state_input_port,
+                self.attitude_reference_input_port,
+                self.attitude_reference_derivatives_input_port,
+                self.thrust_input_port,
+            )
             self.torques_output_port = self.DeclareVectorOutputPort(
-                "torques", 3, self._calc_torques,
+                "torques",
+                3,
+                self._calc_torques,
                 prerequisites_of_calc={self.input_port_ticket(p.get_index()) for p in used}
-                | {self.xc_ticket()})
+                | {self.xc_ticket()},
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.gains, converter=converter)
@@ -123,22 +163,29 @@ def AttitudeLoop_(T):
             derivatives = port.Eval(context) if port.HasValue(context) else _NO_DERIVATIVES
             return self._law(
                 self.state_input_port.Eval(context),
-                self.attitude_reference_input_port.Eval(context), derivatives,
+                self.attitude_reference_input_port.Eval(context),
+                derivatives,
                 context.get_continuous_state_vector().CopyToVector(),
-                self.thrust_input_port.Eval(context)[0], self._vehicle, self._gains,
-                self._small_angle, self._gyro, self._clip)
+                self.thrust_input_port.Eval(context)[0],
+                self._vehicle,
+                self._gains,
+                self._small_angle,
+                self._gyro,
+                self._clip,
+            )
 
         def _calc_torques(self, context, output):
             output.SetFromVector(np.array(self._torques_and_errors(context)[:3]))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             enabled = integration_enabled(
-                self, context, self._freeze,
-                (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE))
-            errors = self._errors(self.state_input_port.Eval(context),
-                                  self.attitude_reference_input_port.Eval(context))
-            derivatives.get_mutable_vector().SetFromVector(
-                np.array([e * enabled for e in errors]))
+                self, context, self._freeze, (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE)
+            )
+            errors = self._errors(
+                self.state_input_port.Eval(context),
+                self.attitude_reference_input_port.Eval(context),
+            )
+            derivatives.get_mutable_vector().SetFromVector(np.array([e * enabled for e in errors]))
 
     return Impl
 

@@ -12,12 +12,19 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.laws import attitude_derivatives as laws, bind, target_for, warm_up
+from quad_drake.laws import attitude_derivatives as laws
+from quad_drake.laws import bind, target_for, warm_up
 from quad_drake.laws.layout import gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["CommandFilter", "CommandFilter_", "FlatnessFeedforward",
-           "FlatnessFeedforward_", "flatness_attitude_derivatives", "reference_within_limits"]
+__all__ = [
+    "CommandFilter",
+    "CommandFilter_",
+    "FlatnessFeedforward",
+    "FlatnessFeedforward_",
+    "flatness_attitude_derivatives",
+    "reference_within_limits",
+]
 
 
 def reference_within_limits(acceleration, params: QuadrotorParams, gains: BacksteppingGains):
@@ -25,8 +32,7 @@ def reference_within_limits(acceleration, params: QuadrotorParams, gains: Backst
 
     Any scalar type; the law: quad_drake.laws.attitude_derivatives.
     """
-    return laws.reference_within_limits(*acceleration, vehicle_vector(params),
-                                        gain_vector(gains))
+    return laws.reference_within_limits(*acceleration, vehicle_vector(params), gain_vector(gains))
 
 
 def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity):
@@ -68,8 +74,12 @@ def FlatnessFeedforward_(T):
         No state.
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       gains: BacksteppingGains | None = None, converter=None):
+        def _construct(
+            self,
+            params: QuadrotorParams | None = None,
+            gains: BacksteppingGains | None = None,
+            converter=None,
+        ):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.gains = (gains or BacksteppingGains()).validate()
@@ -80,24 +90,34 @@ def FlatnessFeedforward_(T):
             warm_up(self._law, np.zeros(9), np.zeros(6), 0.0, self._vehicle, self._gains)
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
-                "reference_jerk_snap", 6)
-            self.yaw_reference_input_port = self.DeclareVectorInputPort(
-                "yaw_reference", 1)
+                "reference_jerk_snap", 6
+            )
+            self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
-            self.attitude_reference_derivatives_output_port = \
-                self.DeclareVectorOutputPort("attitude_reference_derivatives", 6,
-                                             self._calc)
+            self.attitude_reference_derivatives_output_port = self.DeclareVectorOutputPort(
+                "attitude_reference_derivatives", 6, self._calc
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
         def _calc(self, context, output):
-            yaw = (self.state_input_port.Eval(context)[5] if self._measured_heading
-                   else self.yaw_reference_input_port.Eval(context)[0])
-            output.SetFromVector(np.array(self._law(
-                self.reference_input_port.Eval(context),
-                self.reference_jerk_snap_input_port.Eval(context), yaw, self._vehicle,
-                self._gains)))
+            yaw = (
+                self.state_input_port.Eval(context)[5]
+                if self._measured_heading
+                else self.yaw_reference_input_port.Eval(context)[0]
+            )
+            output.SetFromVector(
+                np.array(
+                    self._law(
+                        self.reference_input_port.Eval(context),
+                        self.reference_jerk_snap_input_port.Eval(context),
+                        yaw,
+                        self._vehicle,
+                        self._gains,
+                    )
+                )
+            )
 
     return Impl
 
@@ -136,13 +156,15 @@ def CommandFilter_(T):
             self._gains = np.array(gain_vector(self.gains))
             warm_up(self._law, 0.0, 0.0, np.zeros(4), self._gains)
             self.attitude_reference_input_port = self.DeclareVectorInputPort(
-                "attitude_reference", 3)
+                "attitude_reference", 3
+            )
             self.DeclareContinuousState(4)
             self.attitude_reference_output_port = self.DeclareVectorOutputPort(
-                "attitude_reference", 3, self._calc_reference)
-            self.attitude_reference_derivatives_output_port = \
-                self.DeclareVectorOutputPort("attitude_reference_derivatives", 6,
-                                             self._calc_derivatives)
+                "attitude_reference", 3, self._calc_reference
+            )
+            self.attitude_reference_derivatives_output_port = self.DeclareVectorOutputPort(
+                "attitude_reference_derivatives", 6, self._calc_derivatives
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.gains, converter=converter)
@@ -159,14 +181,12 @@ def CommandFilter_(T):
         def _calc_derivatives(self, context, output):
             x = context.get_continuous_state_vector().CopyToVector()
             acc = self._accelerations(context, x)
-            output.SetFromVector(np.array([x[2], x[3], 0.0 * x[2], acc[0], acc[1],
-                                           0.0 * x[2]]))
+            output.SetFromVector(np.array([x[2], x[3], 0.0 * x[2], acc[0], acc[1], 0.0 * x[2]]))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = context.get_continuous_state_vector().CopyToVector()
             acc = self._accelerations(context, x)
-            derivatives.get_mutable_vector().SetFromVector(
-                np.array([x[2], x[3], acc[0], acc[1]]))
+            derivatives.get_mutable_vector().SetFromVector(np.array([x[2], x[3], acc[0], acc[1]]))
 
     return Impl
 

@@ -6,16 +6,22 @@ from pydrake.systems.framework import LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.laws import attitude_reference as solver, bind, target_for, warm_up
+from quad_drake.laws import attitude_reference as solver
+from quad_drake.laws import bind, target_for, warm_up
 from quad_drake.laws.layout import gain_vector, vehicle_vector
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["AttitudeReferenceSolver", "AttitudeReferenceSolver_", "solve_attitude_reference",
-           "acceleration_shortfall"]
+__all__ = [
+    "AttitudeReferenceSolver",
+    "AttitudeReferenceSolver_",
+    "solve_attitude_reference",
+    "acceleration_shortfall",
+]
 
 
-def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParams,
-                             gains: BacksteppingGains):
+def solve_attitude_reference(
+    acceleration_command, yaw_d, params: QuadrotorParams, gains: BacksteppingGains
+):
     """Solve R(roll_d, pitch_d, yaw_d) e_z U1/m = (Ux, Uy, g + Uz) (§3), any scalar type.
 
     yaw_d is the heading at which roll_d and pitch_d realise the thrust
@@ -34,8 +40,7 @@ def solve_attitude_reference(acceleration_command, yaw_d, params: QuadrotorParam
     return solver.attitude_from_limited(*limited, yaw_d, v)
 
 
-def acceleration_shortfall(acceleration_command, params: QuadrotorParams,
-                           gains: BacksteppingGains):
+def acceleration_shortfall(acceleration_command, params: QuadrotorParams, gains: BacksteppingGains):
     """|requested - realised| specific thrust [m/s^2] (1-norm) after the limits of §3.
 
     Zero exactly when no limit of solve_attitude_reference acts. The position
@@ -86,15 +91,19 @@ def AttitudeReferenceSolver_(T):
         No state; the outputs depend directly on the inputs.
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       gains: BacksteppingGains | None = None, converter=None):
+        def _construct(
+            self,
+            params: QuadrotorParams | None = None,
+            gains: BacksteppingGains | None = None,
+            converter=None,
+        ):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.gains = (gains or BacksteppingGains()).validate()
             self.acceleration_command_input_port = self.DeclareVectorInputPort(
-                "acceleration_command", 3)
-            self.yaw_reference_input_port = self.DeclareVectorInputPort(
-                "yaw_reference", 1)
+                "acceleration_command", 3
+            )
+            self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self._solution = bind(solver.solve, target_for(T))
             self._vehicle = np.array(vehicle_vector(self.params))
@@ -104,18 +113,26 @@ def AttitudeReferenceSolver_(T):
 
             # One solve per context serves all three outputs.
             self._solution_cache = self.DeclareCacheEntry(
-                "solution", ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                          calc=self._calc_solution),
-                {self.input_port_ticket(p.get_index())
-                 for p in (self.acceleration_command_input_port,
-                           self.yaw_reference_input_port, self.state_input_port)})
+                "solution",
+                ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_solution),
+                {
+                    self.input_port_ticket(p.get_index())
+                    for p in (
+                        self.acceleration_command_input_port,
+                        self.yaw_reference_input_port,
+                        self.state_input_port,
+                    )
+                },
+            )
             self.thrust_output_port = self.DeclareVectorOutputPort(
-                "thrust", 1, self._calc_thrust, {self._solution_cache.ticket()})
+                "thrust", 1, self._calc_thrust, {self._solution_cache.ticket()}
+            )
             self.attitude_reference_output_port = self.DeclareVectorOutputPort(
-                "attitude_reference", 3, self._calc_attitude, {self._solution_cache.ticket()})
+                "attitude_reference", 3, self._calc_attitude, {self._solution_cache.ticket()}
+            )
             self.acceleration_shortfall_output_port = self.DeclareVectorOutputPort(
-                "acceleration_shortfall", 1, self._calc_shortfall,
-                {self._solution_cache.ticket()})
+                "acceleration_shortfall", 1, self._calc_shortfall, {self._solution_cache.ticket()}
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.gains, converter=converter)
@@ -124,8 +141,9 @@ def AttitudeReferenceSolver_(T):
             command = self.acceleration_command_input_port.Eval(context)
             yaw = self.yaw_reference_input_port.Eval(context)[0]
             heading = self.state_input_port.Eval(context)[5] if self._measured_heading else yaw
-            U1, roll, pitch, shortfall = self._solution(command, heading, self._vehicle,
-                                                        self._gains)
+            U1, roll, pitch, shortfall = self._solution(
+                command, heading, self._vehicle, self._gains
+            )
             value.set_value((U1, [roll, pitch, yaw], shortfall))
 
         def _calc_thrust(self, context, output):

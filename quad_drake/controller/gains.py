@@ -10,7 +10,14 @@ from pathlib import Path
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive, load_validated
 
-__all__ = ["BacksteppingGains", "bundled_gains_path", "bundled_gains_names", "ATTITUDE_DERIVATIVE_MODES", "HEADING_SOURCES", "MIXER_MODES"]
+__all__ = [
+    "BacksteppingGains",
+    "bundled_gains_path",
+    "bundled_gains_names",
+    "ATTITUDE_DERIVATIVE_MODES",
+    "HEADING_SOURCES",
+    "MIXER_MODES",
+]
 
 #: Sources of the desired roll/pitch rates and accelerations (equations.md §2.4).
 ATTITUDE_DERIVATIVE_MODES = ("zero", "filter", "flatness")
@@ -111,34 +118,41 @@ class BacksteppingGains:
         if self.attitude_derivatives not in ATTITUDE_DERIVATIVE_MODES:
             raise ConfigError(
                 f"{name}.attitude_derivatives = {self.attitude_derivatives!r}: "
-                f"valid values are {', '.join(ATTITUDE_DERIVATIVE_MODES)}")
+                f"valid values are {', '.join(ATTITUDE_DERIVATIVE_MODES)}"
+            )
         for key, valid in (("mixer", MIXER_MODES), ("heading", HEADING_SOURCES)):
             if getattr(self, key) not in valid:
-                raise ConfigError(f"{name}.{key} = {getattr(self, key)!r}: valid values are "
-                                  f"{', '.join(valid)}")
+                raise ConfigError(
+                    f"{name}.{key} = {getattr(self, key)!r}: valid values are {', '.join(valid)}"
+                )
         check_positive(name, "filter_bandwidth", self.filter_bandwidth)
         check_positive(name, "filter_damping", self.filter_damping)
         check_positive(name, "tilt_limit_deg", self.tilt_limit_deg)
         if self.tilt_limit_deg >= 90:
-            raise ConfigError(f"{name}.tilt_limit_deg = {self.tilt_limit_deg!r}: "
-                              "must be < 90")
+            raise ConfigError(f"{name}.tilt_limit_deg = {self.tilt_limit_deg!r}: must be < 90")
         check_positive(name, "min_vertical_acceleration", self.min_vertical_acceleration)
         check_positive(name, "rotor_speed_gain", self.rotor_speed_gain)
-        check_nonnegative(name, "disturbance_observer_bandwidth",
-                          self.disturbance_observer_bandwidth)
+        check_nonnegative(
+            name, "disturbance_observer_bandwidth", self.disturbance_observer_bandwidth
+        )
         if self.disturbance_observer_bandwidth > 0 and self.paper_faithful:
-            raise ConfigError(f"{name}.disturbance_observer_bandwidth = "
-                              f"{self.disturbance_observer_bandwidth!r} with paper_faithful: "
-                              "the paper's law drops the acceleration feed-forward the "
-                              "observer acts through")
+            raise ConfigError(
+                f"{name}.disturbance_observer_bandwidth = "
+                f"{self.disturbance_observer_bandwidth!r} with paper_faithful: "
+                "the paper's law drops the acceleration feed-forward the "
+                "observer acts through"
+            )
         if self.rotor_speed_loop and self.effective_attitude_derivatives == "filter":
-            raise ConfigError(f"{name}.rotor_speed_loop = true with attitude_derivatives = "
-                              "'filter': the rotor-speed loop differentiates the law along "
-                              "the reference, which needs 'flatness' (or 'zero')")
+            raise ConfigError(
+                f"{name}.rotor_speed_loop = true with attitude_derivatives = "
+                "'filter': the rotor-speed loop differentiates the law along "
+                "the reference, which needs 'flatness' (or 'zero')"
+            )
         for f in fields(self):
             if f.type is bool and not isinstance(getattr(self, f.name), bool):
-                raise ConfigError(f"{name}.{f.name} = {getattr(self, f.name)!r}: "
-                                  "must be true or false")
+                raise ConfigError(
+                    f"{name}.{f.name} = {getattr(self, f.name)!r}: must be true or false"
+                )
         return self
 
     @property
@@ -164,8 +178,11 @@ class BacksteppingGains:
     def channel(self, axis: str) -> tuple[float, float, float]:
         """(c_a, c_b, lambda) of "roll", "pitch", "yaw", "z", "x" or "y"."""
         index = {"roll": 1, "pitch": 2, "yaw": 3, "z": 4, "x": 5, "y": 6}[axis]
-        return (getattr(self, f"c{2 * index - 1}"), getattr(self, f"c{2 * index}"),
-                getattr(self, f"lambda{index}"))
+        return (
+            getattr(self, f"c{2 * index - 1}"),
+            getattr(self, f"c{2 * index}"),
+            getattr(self, f"lambda{index}"),
+        )
 
     @classmethod
     def from_yaml(cls, filename: str | os.PathLike) -> "BacksteppingGains":
@@ -198,6 +215,7 @@ def bundled_gains_path(name: str) -> Path:
     """Path of a shipped gain set, e.g. ``bundled_gains_path("tuned")``."""
     path = _GAINS_DIR / f"{name}.yaml"
     if not path.is_file():
-        raise FileNotFoundError(f"no bundled gains {name!r} (have: "
-                                f"{', '.join(bundled_gains_names()) or 'none'})")
+        raise FileNotFoundError(
+            f"no bundled gains {name!r} (have: {', '.join(bundled_gains_names()) or 'none'})"
+        )
     return path

@@ -48,7 +48,6 @@ f and M become rotor speeds through the project's desaturating mixer
 (docs/equations.md §3.1), with U1 = f, U2 = M_x/l, U3 = M_y/l, U4 = M_z.
 """
 
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,8 +60,12 @@ from quad_drake.laws.geometric import DERIVATIVE_SOURCES, geometric_controller, 
 from quad_drake.laws.layout import vehicle_vector
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["GeometricConfig", "GeometricController", "GeometricController_",
-           "GEOMETRIC_ATTITUDE_DERIVATIVES"]
+__all__ = [
+    "GeometricConfig",
+    "GeometricController",
+    "GeometricController_",
+    "GEOMETRIC_ATTITUDE_DERIVATIVES",
+]
 
 #: Sources of Omega_d, Omega_d_dot (module docstring): "flatness" (the
 #: reference jerk and snap and the measured velocity error), "model" (Lee's
@@ -100,7 +103,8 @@ class GeometricConfig:
         if self.attitude_derivatives not in GEOMETRIC_ATTITUDE_DERIVATIVES:
             raise ConfigError(
                 f"{name}.attitude_derivatives = {self.attitude_derivatives!r}: valid values "
-                f"are {', '.join(GEOMETRIC_ATTITUDE_DERIVATIVES)}")
+                f"are {', '.join(GEOMETRIC_ATTITUDE_DERIVATIVES)}"
+            )
         return self
 
 
@@ -139,17 +143,27 @@ def GeometricController_(T):
         mixer clips; none when ki = 0 (Lee's law).
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       config: GeometricConfig | None = None, converter=None):
+        def _construct(
+            self,
+            params: QuadrotorParams | None = None,
+            config: GeometricConfig | None = None,
+            converter=None,
+        ):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.config = (config or GeometricConfig()).validate()
             self._declare_peer_ports(
-                T, geometric_controller,
-                (np.array(vehicle_vector(self.params)), np.array(geometric_gains(self.config)),
-                 DERIVATIVE_SOURCES[self.config.attitude_derivatives]),
+                T,
+                geometric_controller,
+                (
+                    np.array(vehicle_vector(self.params)),
+                    np.array(geometric_gains(self.config)),
+                    DERIVATIVE_SOURCES[self.config.attitude_derivatives],
+                ),
                 jerk_snap=self.config.attitude_derivatives != "zero",
-                integral=self.config.ki > 0, kinematics=True)
+                integral=self.config.ki > 0,
+                kinematics=True,
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.config, converter=converter)

@@ -36,7 +36,6 @@ Law (quad_drake.laws.lqr.lqr_controller, one source for every scalar type):
   integration, as in docs/equations.md §3.2).
 """
 
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,8 +51,15 @@ from quad_drake.laws.lqr import lqr_controller
 from quad_drake.params import QuadrotorParams
 from quad_drake.plant import QuadrotorPlant
 
-__all__ = ["LqrConfig", "LqrDesign", "LqrController", "LqrController_", "design_lqr",
-           "linearize_plant_for_lqr", "LQR_FEEDFORWARDS"]
+__all__ = [
+    "LqrConfig",
+    "LqrDesign",
+    "LqrController",
+    "LqrController_",
+    "design_lqr",
+    "linearize_plant_for_lqr",
+    "LQR_FEEDFORWARDS",
+]
 
 #: Reference feed-forwards: "acceleration" (attitude and thrust for a_ref),
 #: "flatness" (that, plus attitude rates from jerk and torques from snap).
@@ -90,13 +96,21 @@ class LqrConfig:
 
     def validate(self, name: str = "lqr") -> "LqrConfig":
         """Raises ConfigError (a ValueError) naming the first bad field and value."""
-        for field_name in ("position_weight", "roll_pitch_weight", "yaw_weight",
-                           "velocity_weight", "euler_rate_weight", "rotor_speed_weight"):
+        for field_name in (
+            "position_weight",
+            "roll_pitch_weight",
+            "yaw_weight",
+            "velocity_weight",
+            "euler_rate_weight",
+            "rotor_speed_weight",
+        ):
             check_positive(name, field_name, getattr(self, field_name))
         check_nonnegative(name, "integral_weight", self.integral_weight)
         if self.feedforward not in LQR_FEEDFORWARDS:
-            raise ConfigError(f"{name}.feedforward = {self.feedforward!r}: valid values are "
-                              f"{', '.join(LQR_FEEDFORWARDS)}")
+            raise ConfigError(
+                f"{name}.feedforward = {self.feedforward!r}: valid values are "
+                f"{', '.join(LQR_FEEDFORWARDS)}"
+            )
         return self
 
     @property
@@ -106,8 +120,13 @@ class LqrConfig:
 
     def state_weights(self) -> np.ndarray:
         """The diagonal of Q: 12 plant-state weights, then 3 integral weights (LQI only)."""
-        q = ([self.position_weight] * 3 + [self.roll_pitch_weight] * 2 + [self.yaw_weight]
-             + [self.velocity_weight] * 3 + [self.euler_rate_weight] * 3)
+        q = (
+            [self.position_weight] * 3
+            + [self.roll_pitch_weight] * 2
+            + [self.yaw_weight]
+            + [self.velocity_weight] * 3
+            + [self.euler_rate_weight] * 3
+        )
         if self.integral:
             q += [self.integral_weight] * 3
         return np.array(q, float)
@@ -139,10 +158,13 @@ def linearize_plant_for_lqr(params: QuadrotorParams) -> tuple[np.ndarray, np.nda
     context.SetContinuousState(np.zeros(12))
     plant.rotor_speeds_input_port.FixValue(context, plant.hover_rotor_speeds())
     plant.disturbance_input_port.FixValue(context, np.zeros(6))
-    lin = Linearize(plant, context,
-                    input_port_index=plant.rotor_speeds_input_port.get_index(),
-                    output_port_index=plant.state_output_port.get_index(),
-                    equilibrium_check_tolerance=1e-9)
+    lin = Linearize(
+        plant,
+        context,
+        input_port_index=plant.rotor_speeds_input_port.get_index(),
+        output_port_index=plant.state_output_port.get_index(),
+        equilibrium_check_tolerance=1e-9,
+    )
     return lin.A(), lin.B()
 
 
@@ -159,9 +181,17 @@ def design_lqr(params: QuadrotorParams, config: LqrConfig) -> LqrDesign:
     Q = np.diag(config.state_weights())
     R = config.rotor_speed_weight * np.eye(4)
     K, S = LinearQuadraticRegulator(A_aug, B_aug, Q, R)
-    return LqrDesign(A=A, B=B, A_aug=A_aug, B_aug=B_aug, Q=Q, R=R, K=np.asarray(K),
-                     S=np.asarray(S),
-                     hover_rotor_speeds=np.full(4, params.hover_rotor_speed()))
+    return LqrDesign(
+        A=A,
+        B=B,
+        A_aug=A_aug,
+        B_aug=B_aug,
+        Q=Q,
+        R=R,
+        K=np.asarray(K),
+        S=np.asarray(S),
+        hover_rotor_speeds=np.full(4, params.hover_rotor_speed()),
+    )
 
 
 @TemplateSystem.define("LqrController_")
@@ -199,25 +229,37 @@ def LqrController_(T):
         Attributes: ``design`` (an LqrDesign: A, B, Q, R, K), ``K``, ``config``.
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       config: LqrConfig | None = None, *, design: LqrDesign | None = None,
-                       converter=None):
+        def _construct(
+            self,
+            params: QuadrotorParams | None = None,
+            config: LqrConfig | None = None,
+            *,
+            design: LqrDesign | None = None,
+            converter=None,
+        ):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.config = (config or LqrConfig()).validate()
             # A converted copy reuses the float design: Riccati runs once.
-            self.design = design if design is not None else design_lqr(self.params,
-                                                                        self.config)
+            self.design = design if design is not None else design_lqr(self.params, self.config)
             self.K = self.design.K
             flatness = self.config.feedforward == "flatness"
             self._declare_peer_ports(
-                T, lqr_controller, (np.ascontiguousarray(self.K, dtype=float),
-                                    np.array(vehicle_vector(self.params)), int(flatness)),
-                jerk_snap=flatness, integral=self.config.integral)
+                T,
+                lqr_controller,
+                (
+                    np.ascontiguousarray(self.K, dtype=float),
+                    np.array(vehicle_vector(self.params)),
+                    int(flatness),
+                ),
+                jerk_snap=flatness,
+                integral=self.config.integral,
+            )
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.config, design=other.design,
-                            converter=converter)
+            Impl._construct(
+                self, other.params, other.config, design=other.design, converter=converter
+            )
 
     return Impl
 

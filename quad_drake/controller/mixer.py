@@ -23,8 +23,14 @@ from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["RotorMixer", "RotorMixer_", "MIXER_MODES", "mix", "integration_enabled",
-           "ROTOR_FREEZE_SCALE"]
+__all__ = [
+    "RotorMixer",
+    "RotorMixer_",
+    "MIXER_MODES",
+    "mix",
+    "integration_enabled",
+    "ROTOR_FREEZE_SCALE",
+]
 
 
 def _check_mode(mode: str):
@@ -87,12 +93,14 @@ def RotorMixer_(T):
         "clip" (each rotor on its own, the paper). No state.
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       mode: str = "desaturating", converter=None):
+        def _construct(
+            self, params: QuadrotorParams | None = None, mode: str = "desaturating", converter=None
+        ):
             LeafSystem_[T].__init__(self, converter)
             if mode not in MIXER_MODES:
-                raise ValueError(f"RotorMixer mode = {mode!r}: valid modes are "
-                                 f"{', '.join(MIXER_MODES)}")
+                raise ValueError(
+                    f"RotorMixer mode = {mode!r}: valid modes are {', '.join(MIXER_MODES)}"
+                )
             self.params = (params or QuadrotorParams()).validate()
             self.mode = mode
             self._mix = bind(mixer.mix, target_for(T))
@@ -100,16 +108,20 @@ def RotorMixer_(T):
             self._clip = mode == "clip"
             warm_up(self._mix, 0.0, 0.0, 0.0, 0.0, self._vehicle, self._clip)
             self.thrust_and_torques_input_port = self.DeclareVectorInputPort(
-                "thrust_and_torques", 4)
+                "thrust_and_torques", 4
+            )
             # Both outputs read one mix per context.
             self._mix_cache = self.DeclareCacheEntry(
-                "mix", ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                     calc=self._calc_mix),
-                {self.input_port_ticket(self.thrust_and_torques_input_port.get_index())})
+                "mix",
+                ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_mix),
+                {self.input_port_ticket(self.thrust_and_torques_input_port.get_index())},
+            )
             self.rotor_speeds_output_port = self.DeclareVectorOutputPort(
-                "rotor_speeds", 4, self._calc_speeds, {self._mix_cache.ticket()})
+                "rotor_speeds", 4, self._calc_speeds, {self._mix_cache.ticket()}
+            )
             self.rotor_saturation_output_port = self.DeclareVectorOutputPort(
-                "rotor_saturation", 1, self._calc_saturation, {self._mix_cache.ticket()})
+                "rotor_saturation", 1, self._calc_saturation, {self._mix_cache.ticket()}
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.mode, converter=converter)

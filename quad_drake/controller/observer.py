@@ -48,8 +48,9 @@ def ExternalAccelerationObserver_(T):
         from the measurements, so no algebraic loop through the controller.
         """
 
-        def _construct(self, params: QuadrotorParams | None = None, bandwidth: float = 20.0,
-                       converter=None):
+        def _construct(
+            self, params: QuadrotorParams | None = None, bandwidth: float = 20.0, converter=None
+        ):
             LeafSystem_[T].__init__(self, converter)
             check_positive("controller", "disturbance_observer_bandwidth", bandwidth)
             self.params = (params or QuadrotorParams()).validate()
@@ -64,11 +65,17 @@ def ExternalAccelerationObserver_(T):
             self.rotor_speeds_input_port = self.DeclareVectorInputPort("rotor_speeds", 4)
             index = self.DeclareContinuousState(BasicVector_[T](np.zeros(3)))
             self.compensated_reference_output_port = self.DeclareVectorOutputPort(
-                "compensated_reference", 9, self._calc_reference,
-                prerequisites_of_calc={self.input_port_ticket(
-                    self.reference_input_port.get_index()), self.xc_ticket()})
+                "compensated_reference",
+                9,
+                self._calc_reference,
+                prerequisites_of_calc={
+                    self.input_port_ticket(self.reference_input_port.get_index()),
+                    self.xc_ticket(),
+                },
+            )
             self.external_acceleration_output_port = self.DeclareStateOutputPort(
-                "external_acceleration", index)
+                "external_acceleration", index
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.bandwidth, converter=converter)
@@ -80,12 +87,19 @@ def ExternalAccelerationObserver_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             w = self.rotor_speeds_input_port.Eval(context)
-            raw = self._raw(self.specific_force_input_port.Eval(context),
-                            self.state_input_port.Eval(context), w[0], w[1], w[2], w[3],
-                            self._vehicle)
+            raw = self._raw(
+                self.specific_force_input_port.Eval(context),
+                self.state_input_port.Eval(context),
+                w[0],
+                w[1],
+                w[2],
+                w[3],
+                self._vehicle,
+            )
             estimate = context.get_continuous_state_vector().CopyToVector()
             derivatives.get_mutable_vector().SetFromVector(
-                np.array(self._rates(raw, estimate, self.bandwidth)))
+                np.array(self._rates(raw, estimate, self.bandwidth))
+            )
 
     return Impl
 
@@ -93,18 +107,19 @@ def ExternalAccelerationObserver_(T):
 ExternalAccelerationObserver = ExternalAccelerationObserver_[None]
 
 
-def add_observer(builder, params: QuadrotorParams, bandwidth: float, reference,
-                 specific_force, state):
+def add_observer(
+    builder, params: QuadrotorParams, bandwidth: float, reference, specific_force, state
+):
     """Adds an ExternalAccelerationObserver of ``bandwidth`` [rad/s] to ``builder`` when it
     is > 0, fed by the output ports ``reference`` (9), ``specific_force`` (3) and
     ``state`` (12); its rotor_speeds input is the caller's to connect. Returns (observer,
     the reference the controller reads): (None, ``reference``) when off."""
     if not bandwidth > 0:
         return None, reference
-    observer = builder.AddNamedSystem("disturbance_observer",
-                                      ExternalAccelerationObserver(params, bandwidth))
+    observer = builder.AddNamedSystem(
+        "disturbance_observer", ExternalAccelerationObserver(params, bandwidth)
+    )
     builder.Connect(reference, observer.reference_input_port)
     builder.Connect(specific_force, observer.specific_force_input_port)
     builder.Connect(state, observer.state_input_port)
     return observer, observer.compensated_reference_output_port
-

@@ -39,8 +39,9 @@ class PeerControllerPorts:
     law's arguments after the integrals (the same on every scalar type).
     """
 
-    def _declare_peer_ports(self, T, law, parameters, *, jerk_snap: bool,
-                            integral: bool, kinematics: bool = False) -> None:
+    def _declare_peer_ports(
+        self, T, law, parameters, *, jerk_snap: bool, integral: bool, kinematics: bool = False
+    ) -> None:
         """Binds ``law`` for T with its trailing ``parameters`` (compiled now for float) and
         declares the ports, the law cache and (``integral``) 3 position-error integrals [m s].
         ``kinematics``: the law reads the kinematics view (18) on an input port of that
@@ -55,30 +56,36 @@ class PeerControllerPorts:
             at_rest[6:15] = np.eye(3).ravel()
         warm_up(self._law, at_rest, np.zeros(9), 0.0, _ZEROS6, _ZEROS3, *self.law_parameters)
         self.state_input_port = self.DeclareVectorInputPort(
-            "kinematics" if kinematics else "state", size)
+            "kinematics" if kinematics else "state", size
+        )
         self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
         self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
-        inputs = [self.state_input_port, self.reference_input_port,
-                  self.yaw_reference_input_port]
+        inputs = [self.state_input_port, self.reference_input_port, self.yaw_reference_input_port]
         self.reference_jerk_snap_input_port = None
         if jerk_snap:
             self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
-                "reference_jerk_snap", 6)
+                "reference_jerk_snap", 6
+            )
             inputs.append(self.reference_jerk_snap_input_port)
         if integral:
             self.DeclareContinuousState(3)
         tickets = {self.input_port_ticket(p.get_index()) for p in inputs}
         tickets.add(self.xc_ticket())
         self._law_cache = self.DeclareCacheEntry(
-            "law", ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                 calc=self._calc_law), tickets)
+            "law",
+            ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_law),
+            tickets,
+        )
         deps = {self._law_cache.ticket()}
         self.rotor_speeds_output_port = self.DeclareVectorOutputPort(
-            "rotor_speeds", 4, self._calc_rotor_speeds, deps)
+            "rotor_speeds", 4, self._calc_rotor_speeds, deps
+        )
         self.thrust_and_torques_output_port = self.DeclareVectorOutputPort(
-            "thrust_and_torques", 4, self._calc_thrust_and_torques, deps)
+            "thrust_and_torques", 4, self._calc_thrust_and_torques, deps
+        )
         self.attitude_reference_output_port = self.DeclareVectorOutputPort(
-            "attitude_reference", 3, self._calc_attitude_reference, deps)
+            "attitude_reference", 3, self._calc_attitude_reference, deps
+        )
 
     @property
     def needs_jerk_snap(self) -> bool:
@@ -86,14 +93,21 @@ class PeerControllerPorts:
         return self.reference_jerk_snap_input_port is not None
 
     def _calc_law(self, context, value):
-        js = (self.reference_jerk_snap_input_port.Eval(context) if self.needs_jerk_snap
-              else _ZEROS6)
+        js = self.reference_jerk_snap_input_port.Eval(context) if self.needs_jerk_snap else _ZEROS6
         # Without the state the law still reads three integrals: zeros.
-        integrals = (context.get_continuous_state_vector().CopyToVector() if self._integral
-                     else _ZEROS3)
-        value.set_value(self._law(
-            self.state_input_port.Eval(context), self.reference_input_port.Eval(context),
-            self.yaw_reference_input_port.Eval(context)[0], js, integrals, *self.law_parameters))
+        integrals = (
+            context.get_continuous_state_vector().CopyToVector() if self._integral else _ZEROS3
+        )
+        value.set_value(
+            self._law(
+                self.state_input_port.Eval(context),
+                self.reference_input_port.Eval(context),
+                self.yaw_reference_input_port.Eval(context)[0],
+                js,
+                integrals,
+                *self.law_parameters,
+            )
+        )
 
     def _calc_rotor_speeds(self, context, output):
         output.SetFromVector(np.array(self._law_cache.Eval(context)[ROTOR_SPEEDS]))
@@ -107,4 +121,5 @@ class PeerControllerPorts:
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self._integral:
             derivatives.get_mutable_vector().SetFromVector(
-                np.array(self._law_cache.Eval(context)[INTEGRAL_RATES]))
+                np.array(self._law_cache.Eval(context)[INTEGRAL_RATES])
+            )

@@ -23,8 +23,9 @@ def position_law(state, reference, chi, gains: BacksteppingGains):
     is dropped when gains.paper_faithful. Returns (U (3,), chi_dot (3,))
     where chi_dot is the position error e_a [m].
     """
-    out = position.position_command(state, reference, chi, gain_vector(gains),
-                                    not gains.paper_faithful)
+    out = position.position_command(
+        state, reference, chi, gain_vector(gains), not gains.paper_faithful
+    )
     return np.array(out[:3]), np.array(out[3:])
 
 
@@ -70,48 +71,61 @@ def PositionLoop_(T):
             self._freeze = bind(mixer.freeze, target)
             self._gains = np.array(gain_vector(self.gains))
             self._feedforward = not self.gains.paper_faithful
-            warm_up(self._law, np.zeros(12), np.zeros(9), np.zeros(3), self._gains,
-                    self._feedforward)
+            warm_up(
+                self._law, np.zeros(12), np.zeros(9), np.zeros(3), self._gains, self._feedforward
+            )
             warm_up(self._freeze, 0.0, 1.0)
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
-            self.rotor_saturation_input_port = self.DeclareVectorInputPort(
-                "rotor_saturation", 1)
+            self.rotor_saturation_input_port = self.DeclareVectorInputPort("rotor_saturation", 1)
             self.acceleration_shortfall_input_port = self.DeclareVectorInputPort(
-                "acceleration_shortfall", 1)
+                "acceleration_shortfall", 1
+            )
             index = self.DeclareContinuousState(3)
             # The integrals, for the rotor-speed loop (which evaluates the whole law again).
             self.integrals_output_port = self.DeclareStateOutputPort("integrals", index)
             # One law evaluation per context serves the output and the integrals' rates.
             self._law_cache = self.DeclareCacheEntry(
-                "position law", ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                              calc=self._calc_law),
-                {self.input_port_ticket(self.state_input_port.get_index()),
-                 self.input_port_ticket(self.reference_input_port.get_index()),
-                 self.xc_ticket()})
+                "position law",
+                ValueProducer(allocate=lambda: AbstractValue.Make(None), calc=self._calc_law),
+                {
+                    self.input_port_ticket(self.state_input_port.get_index()),
+                    self.input_port_ticket(self.reference_input_port.get_index()),
+                    self.xc_ticket(),
+                },
+            )
             self.acceleration_command_output_port = self.DeclareVectorOutputPort(
-                "acceleration_command", 3, self._calc_command, {self._law_cache.ticket()})
+                "acceleration_command", 3, self._calc_command, {self._law_cache.ticket()}
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.gains, converter=converter)
 
         def _calc_law(self, context, value):
             chi = context.get_continuous_state_vector().CopyToVector()
-            value.set_value(self._law(self.state_input_port.Eval(context),
-                                      self.reference_input_port.Eval(context), chi,
-                                      self._gains, self._feedforward))
+            value.set_value(
+                self._law(
+                    self.state_input_port.Eval(context),
+                    self.reference_input_port.Eval(context),
+                    chi,
+                    self._gains,
+                    self._feedforward,
+                )
+            )
 
         def _calc_command(self, context, output):
             output.SetFromVector(np.array(self._law_cache.Eval(context)[:3]))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             enabled = integration_enabled(
-                self, context, self._freeze,
+                self,
+                context,
+                self._freeze,
                 (self.rotor_saturation_input_port, ROTOR_FREEZE_SCALE),
-                (self.acceleration_shortfall_input_port, SHORTFALL_FREEZE_SCALE))
+                (self.acceleration_shortfall_input_port, SHORTFALL_FREEZE_SCALE),
+            )
             errors = self._law_cache.Eval(context)[3:]
-            derivatives.get_mutable_vector().SetFromVector(
-                np.array([e * enabled for e in errors]))
+            derivatives.get_mutable_vector().SetFromVector(np.array([e * enabled for e in errors]))
 
     return Impl
 

@@ -18,12 +18,15 @@ __all__ = ["RotorSpeedLoop", "RotorSpeedLoop_", "check_rotor_loop", "check_motor
 def check_motor_model(gains: BacksteppingGains, params: QuadrotorParams) -> None:
     """ConfigError unless a rotor-speed loop's vehicle model has a motor lag to invert."""
     if gains.rotor_speed_loop and not params.motor_time_constant > 0:
-        raise ConfigError("controller.rotor_speed_loop = true needs the vehicle's "
-                          f"motor_time_constant > 0 (it is {params.motor_time_constant!r} s)")
+        raise ConfigError(
+            "controller.rotor_speed_loop = true needs the vehicle's "
+            f"motor_time_constant > 0 (it is {params.motor_time_constant!r} s)"
+        )
 
 
-def check_rotor_loop(gains: BacksteppingGains, params: QuadrotorParams,
-                     motor_time_constant: float, controller=None) -> None:
+def check_rotor_loop(
+    gains: BacksteppingGains, params: QuadrotorParams, motor_time_constant: float, controller=None
+) -> None:
     """ConfigError unless a rotor-speed loop (``gains.rotor_speed_loop``, the backstepping
     law: ``controller`` None) has motors to read: a lag in the simulation
     (``motor_time_constant`` [s] > 0: its state is the measured rotor speeds; without one
@@ -31,9 +34,11 @@ def check_rotor_loop(gains: BacksteppingGains, params: QuadrotorParams,
     if controller is not None or not gains.rotor_speed_loop:
         return
     if not motor_time_constant > 0:
-        raise ConfigError("controller.rotor_speed_loop = true needs a motor lag in the "
-                          f"simulation (motor.time_constant = {motor_time_constant!r} s): "
-                          "the loop reads the motors' speeds")
+        raise ConfigError(
+            "controller.rotor_speed_loop = true needs a motor lag in the "
+            f"simulation (motor.time_constant = {motor_time_constant!r} s): "
+            "the loop reads the motors' speeds"
+        )
     check_motor_model(gains, params)
 
 
@@ -78,50 +83,88 @@ def RotorSpeedLoop_(T):
         types: float and AutoDiffXd (not Expression, see above).
         """
 
-        def _construct(self, params: QuadrotorParams | None = None,
-                       gains: BacksteppingGains | None = None, converter=None):
+        def _construct(
+            self,
+            params: QuadrotorParams | None = None,
+            gains: BacksteppingGains | None = None,
+            converter=None,
+        ):
             LeafSystem_[T].__init__(self, converter)
             self.params = (params or QuadrotorParams()).validate()
             self.gains = (gains or BacksteppingGains()).validate()
             self._law = bind(motor_aware_speeds, target_for(T))
             self._vehicle = np.array(vehicle_vector(self.params))
             self._gains = np.array(gain_vector(self.gains))
-            self._switches = np.array(backstepping_switches(self.gains, self.params),
-                                      dtype=np.int64)
-            warm_up(self._law, np.zeros(6), np.zeros(12), np.zeros(9), np.zeros(9), 0.0,
-                    np.zeros(4), self._vehicle, self._gains, self._switches, 0, np.zeros(6),
-                    np.zeros(11))
+            self._switches = np.array(
+                backstepping_switches(self.gains, self.params), dtype=np.int64
+            )
+            warm_up(
+                self._law,
+                np.zeros(6),
+                np.zeros(12),
+                np.zeros(9),
+                np.zeros(9),
+                0.0,
+                np.zeros(4),
+                self._vehicle,
+                self._gains,
+                self._switches,
+                0,
+                np.zeros(6),
+                np.zeros(11),
+            )
             self.state_input_port = self.DeclareVectorInputPort("state", 12)
             self.reference_input_port = self.DeclareVectorInputPort("reference", 9)
             self.yaw_reference_input_port = self.DeclareVectorInputPort("yaw_reference", 1)
             self.reference_jerk_snap_input_port = self.DeclareVectorInputPort(
-                "reference_jerk_snap", 6)
-            self.reference_crackle_input_port = self.DeclareVectorInputPort(
-                "reference_crackle", 3)
+                "reference_jerk_snap", 6
+            )
+            self.reference_crackle_input_port = self.DeclareVectorInputPort("reference_crackle", 3)
             self.position_integrals_input_port = self.DeclareVectorInputPort(
-                "position_integrals", 3)
+                "position_integrals", 3
+            )
             self.attitude_integrals_input_port = self.DeclareVectorInputPort(
-                "attitude_integrals", 3)
+                "attitude_integrals", 3
+            )
             self.measured_rotor_speeds_input_port = self.DeclareVectorInputPort(
-                "measured_rotor_speeds", 4)
+                "measured_rotor_speeds", 4
+            )
             self.rotor_speed_commands_output_port = self.DeclareVectorOutputPort(
-                "rotor_speed_commands", 4, self._calc_commands)
+                "rotor_speed_commands", 4, self._calc_commands
+            )
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.params, other.gains, converter=converter)
 
         def _calc_commands(self, context, output):
-            x = np.concatenate([self.position_integrals_input_port.Eval(context),
-                                self.attitude_integrals_input_port.Eval(context)])
-            js = np.concatenate([self.reference_jerk_snap_input_port.Eval(context),
-                                 self.reference_crackle_input_port.Eval(context)])
+            x = np.concatenate(
+                [
+                    self.position_integrals_input_port.Eval(context),
+                    self.attitude_integrals_input_port.Eval(context),
+                ]
+            )
+            js = np.concatenate(
+                [
+                    self.reference_jerk_snap_input_port.Eval(context),
+                    self.reference_crackle_input_port.Eval(context),
+                ]
+            )
             # Scratch for the law's integral rates and logged outputs, of the scalar type T.
             xdot, out = x.copy(), np.concatenate([x, x[:5]])
-            result = self._law(x, self.state_input_port.Eval(context),
-                               self.reference_input_port.Eval(context), js,
-                               self.yaw_reference_input_port.Eval(context)[0],
-                               self.measured_rotor_speeds_input_port.Eval(context),
-                               self._vehicle, self._gains, self._switches, 0, xdot, out)
+            result = self._law(
+                x,
+                self.state_input_port.Eval(context),
+                self.reference_input_port.Eval(context),
+                js,
+                self.yaw_reference_input_port.Eval(context)[0],
+                self.measured_rotor_speeds_input_port.Eval(context),
+                self._vehicle,
+                self._gains,
+                self._switches,
+                0,
+                xdot,
+                out,
+            )
             output.SetFromVector(np.array(result[:4]))
 
     return Impl

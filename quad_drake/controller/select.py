@@ -17,11 +17,10 @@ from dataclasses import dataclass, field
 
 from quad_drake.config import ConfigError
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.params import QuadrotorParams
 from quad_drake.kinds import CONTROLLER_KINDS
+from quad_drake.params import QuadrotorParams
 
 __all__ = ["CONTROLLER_KINDS", "ControllerChoice"]
-
 
 
 @dataclass
@@ -33,11 +32,12 @@ class ControllerChoice:
     lqr: object = None  # controller.lqr.LqrConfig (None: its defaults)
     geometric: object = None  # controller.geometric.GeometricConfig (None: its defaults)
 
-    def validate(self, *, name: str = "controller_kind") -> "ControllerChoice":
+    def validate(self, *, name: str = "controller_kind") -> ControllerChoice:
         """Raises ConfigError naming the bad kind or the chosen controller's bad field."""
         if self.kind not in CONTROLLER_KINDS:
-            raise ConfigError(f"{name} = {self.kind!r}: valid controllers are "
-                              f"{', '.join(CONTROLLER_KINDS)}")
+            raise ConfigError(
+                f"{name} = {self.kind!r}: valid controllers are {', '.join(CONTROLLER_KINDS)}"
+            )
         if self.kind == "lqr" and self.lqr is not None:
             self.lqr.validate(name="lqr")
         elif self.kind == "geometric" and self.geometric is not None:
@@ -52,9 +52,12 @@ class ControllerChoice:
         """A new controller system for the vehicle model ``params``."""
         if self.kind == "lqr":
             from quad_drake.controller.lqr import LqrController
+
             return LqrController(params, self.lqr)  # None: LqrConfig()
         if self.kind == "geometric":
             from quad_drake.controller.geometric import GeometricController
+
             return GeometricController(params, self.geometric)  # None: GeometricConfig()
         from quad_drake.controller import IntegralBacksteppingController
+
         return IntegralBacksteppingController(params, self.gains)

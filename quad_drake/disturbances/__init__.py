@@ -10,14 +10,33 @@
 Each is seeded and deterministic, and an inactive block adds no system.
 """
 
-from quad_drake.disturbances.config import (DEFAULT_DRAG_COEFFICIENT, Disturbances, GustConfig,
-                                            ModelErrorConfig, MotorConfig, PushConfig,
-                                            SensorNoiseConfig, WindConfig)
+from quad_drake.disturbances.config import (
+    DEFAULT_DRAG_COEFFICIENT,
+    Disturbances,
+    GustConfig,
+    ModelErrorConfig,
+    MotorConfig,
+    PushConfig,
+    SensorNoiseConfig,
+    WindConfig,
+)
 from quad_drake.disturbances.motor import MotorDynamics, MotorDynamics_
 from quad_drake.disturbances.push import PushForce
 from quad_drake.disturbances.sensor import SensorNoise
 from quad_drake.disturbances.wind import WindForce
 
-__all__ = ["Disturbances", "GustConfig", "WindConfig", "PushConfig", "SensorNoiseConfig",
-           "ModelErrorConfig", "MotorConfig", "DEFAULT_DRAG_COEFFICIENT", "WindForce",
-           "PushForce", "SensorNoise", "MotorDynamics", "MotorDynamics_"]
+__all__ = [
+    "Disturbances",
+    "GustConfig",
+    "WindConfig",
+    "PushConfig",
+    "SensorNoiseConfig",
+    "ModelErrorConfig",
+    "MotorConfig",
+    "DEFAULT_DRAG_COEFFICIENT",
+    "WindForce",
+    "PushForce",
+    "SensorNoise",
+    "MotorDynamics",
+    "MotorDynamics_",
+]

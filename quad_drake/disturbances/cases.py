@@ -15,11 +15,13 @@ __all__ = ["wind_1n", "push", "model_error", "sensor_noise", "DISTURBANCE_CASES"
 
 def wind_1n(direction) -> Callable:
     """1 N of drag on the hovering vehicle along ``direction`` (a unit vector), plus light gusts."""
+
     def apply(s):
         speed = math.sqrt(1.0 / s.wind.drag_coefficient)
         s.wind.mean_velocity = [speed * d for d in direction]
         s.wind.gusts.intensity = [0.3, 0.3, 0.15]
         s.wind.gusts.seed = 1
+
     return apply
 
 
@@ -30,8 +32,15 @@ def push(s) -> None:
 
 def model_error(s) -> None:
     """The plant heavier, with larger inertias and weaker thrust than the controller's model."""
-    for key, factor in (("mass", 1.15), ("Ixx", 1.3), ("Iyy", 1.3), ("Izz", 1.3),
-                        ("Kf", 0.95), ("Km", 1.05), ("Jr", 1.2)):
+    for key, factor in (
+        ("mass", 1.15),
+        ("Ixx", 1.3),
+        ("Iyy", 1.3),
+        ("Izz", 1.3),
+        ("Kf", 0.95),
+        ("Km", 1.05),
+        ("Jr", 1.2),
+    ):
         setattr(s.model_error, key, factor)
 
 

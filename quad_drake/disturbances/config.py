@@ -12,12 +12,26 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from quad_drake.config import (ConfigError, check_finite, check_integer, check_nonnegative,
-                               check_positive)
+from quad_drake.config import (
+    ConfigError,
+    check_finite,
+    check_integer,
+    check_nonnegative,
+    check_positive,
+)
 from quad_drake.params import QuadrotorParams
 
-__all__ = ["GustConfig", "WindConfig", "PushConfig", "SensorNoiseConfig", "ModelErrorConfig",
-           "MotorConfig", "Disturbances", "DEFAULT_DRAG_COEFFICIENT", "MIN_GUST_AIRSPEED"]
+__all__ = [
+    "GustConfig",
+    "WindConfig",
+    "PushConfig",
+    "SensorNoiseConfig",
+    "ModelErrorConfig",
+    "MotorConfig",
+    "Disturbances",
+    "DEFAULT_DRAG_COEFFICIENT",
+    "MIN_GUST_AIRSPEED",
+]
 
 #: k = rho C_d A / 2 [N s^2/m^2] of OS4 (assumption: the simulator files give
 #: no drag data). rho = 1.225 kg/m^3, C_d A = 0.073 m^2: a bluff body of about
@@ -50,7 +64,8 @@ class GustConfig:
 
     intensity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s, sigma_u, v, w
     length_scale: list[float] = field(
-        default_factory=lambda: [67.37, 33.68, 5.0])  # m, L_u, L_v, L_w (MIL-HDBK-1797)
+        default_factory=lambda: [67.37, 33.68, 5.0]
+    )  # m, L_u, L_v, L_w (MIL-HDBK-1797)
     # m/s, V of the filters (the speed at which the frozen turbulence field
     # passes the vehicle); 0: max(|wind.mean_velocity|, 1 m/s), right for a
     # vehicle near hover, which is carried through the field by the mean wind.
@@ -88,8 +103,9 @@ class WindConfig:
 
     @property
     def is_active(self) -> bool:
-        return self.drag_coefficient > 0 and (any(x != 0 for x in self.mean_velocity)
-                                              or self.gusts.is_active)
+        return self.drag_coefficient > 0 and (
+            any(x != 0 for x in self.mean_velocity) or self.gusts.is_active
+        )
 
     @property
     def blows(self) -> bool:
@@ -220,8 +236,9 @@ class ModelErrorConfig:
         """``params`` with each field multiplied by its factor, validated."""
         self.validate(name=name)
         try:
-            return dataclasses.replace(params, **{
-                f: getattr(params, f) * getattr(self, f) for f in self._FIELDS}).validate()
+            return dataclasses.replace(
+                params, **{f: getattr(params, f) * getattr(self, f) for f in self._FIELDS}
+            ).validate()
         except ConfigError as e:
             raise ConfigError(f"{name} makes the plant invalid: {e}") from None
 

@@ -35,30 +35,32 @@ def MotorDynamics_(T):
         the rotors carrying the weight). DC gain 1.
         """
 
-        def _construct(self, time_constant: float, initial_speeds=(0.0, 0.0, 0.0, 0.0),
-                       converter=None):
+        def _construct(
+            self, time_constant: float, initial_speeds=(0.0, 0.0, 0.0, 0.0), converter=None
+        ):
             LeafSystem_[T].__init__(self, converter)
             if not (time_constant > 0 and np.isfinite(time_constant)):
-                raise ValueError(f"MotorDynamics time_constant = {time_constant!r}: "
-                                 "must be a finite number > 0 (s)")
+                raise ValueError(
+                    f"MotorDynamics time_constant = {time_constant!r}: "
+                    "must be a finite number > 0 (s)"
+                )
             self.time_constant = float(time_constant)
             self._law = bind(motor_lag, target_for(T))
             warm_up(self._law, np.zeros(4), np.zeros(4), self.time_constant)
             self.initial_speeds = np.asarray(initial_speeds, float).reshape(4)
             self.rotor_speed_commands_input_port = self.DeclareVectorInputPort(
-                "rotor_speed_commands", 4)
+                "rotor_speed_commands", 4
+            )
             index = self.DeclareContinuousState(BasicVector_[T](self.initial_speeds))
             self.rotor_speeds_output_port = self.DeclareStateOutputPort("rotor_speeds", index)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.time_constant, other.initial_speeds,
-                            converter=converter)
+            Impl._construct(self, other.time_constant, other.initial_speeds, converter=converter)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             w = context.get_continuous_state_vector().CopyToVector()
             w_cmd = self.rotor_speed_commands_input_port.Eval(context)
-            derivatives.get_mutable_vector().SetFromVector(
-                self._law(w_cmd, w, self.time_constant))
+            derivatives.get_mutable_vector().SetFromVector(self._law(w_cmd, w, self.time_constant))
 
     return Impl
 

@@ -39,8 +39,11 @@ class PushForce(LeafSystem):
         self._on = self.DeclareDiscreteState(BasicVector([0.0]))
         self.DeclarePerStepDiscreteUpdateEvent(self._switch)
         self.disturbance_output_port = self.DeclareVectorOutputPort(
-            "disturbance", 6, self._calc_disturbance,
-            prerequisites_of_calc={self.discrete_state_ticket(self._on)})
+            "disturbance",
+            6,
+            self._calc_disturbance,
+            prerequisites_of_calc={self.discrete_state_ticket(self._on)},
+        )
 
     @property
     def edges(self) -> tuple[float, float]:

@@ -55,7 +55,8 @@ class SensorNoise(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self.config.period, 0.0, self._refresh)
         self.state_input_port = self.DeclareVectorInputPort("state", 12)
         self.measured_state_output_port = self.DeclareVectorOutputPort(
-            "measured_state", 12, self._calc_measured_state)
+            "measured_state", 12, self._calc_measured_state
+        )
 
     def _refresh(self, context, discrete_state):
         k = round(context.get_time() / self.config.period)

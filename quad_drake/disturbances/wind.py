@@ -37,9 +37,16 @@ from quad_drake.disturbances.config import WindConfig
 from quad_drake.laws import bind, warm_up
 from quad_drake.laws import wind as wind_laws
 
-__all__ = ["WindForce", "dryden_state_space", "gust_history", "gust_frame",
-           "air_velocity_samples", "max_air_speed", "drag_force",
-           "drag_force_bound"]
+__all__ = [
+    "WindForce",
+    "dryden_state_space",
+    "gust_history",
+    "gust_frame",
+    "air_velocity_samples",
+    "max_air_speed",
+    "drag_force",
+    "drag_force_bound",
+]
 
 
 def dryden_state_space(component: str, sigma: float, length_scale: float, airspeed: float):
@@ -57,9 +64,9 @@ def dryden_state_space(component: str, sigma: float, length_scale: float, airspe
         T = 2.0 * length_scale / airspeed
         zero = 2.0 * math.sqrt(3.0) * length_scale / airspeed
         # (1 + zero s) / (1 + T s)^2 in controllable canonical form.
-        A = np.array([[0.0, 1.0], [-1.0 / T ** 2, -2.0 / T]])
+        A = np.array([[0.0, 1.0], [-1.0 / T**2, -2.0 / T]])
         B = np.array([[0.0], [1.0]])
-        C = np.array([[1.0 / T ** 2, zero / T ** 2]])
+        C = np.array([[1.0 / T**2, zero / T**2]])
     else:
         raise ValueError(f"component = {component!r}: must be 'u', 'v' or 'w'")
     P = solve_continuous_lyapunov(A, -B @ B.T)
@@ -133,7 +140,8 @@ def gust_history(config: WindConfig, duration: float) -> tuple[np.ndarray, np.nd
     if g.is_active and n > MAX_GUST_SAMPLES:
         raise ConfigError(
             f"wind.gusts.sample_period = {h!r} s gives {n:.3g} gust samples for {duration:.4g} s "
-            f"of flight (> {MAX_GUST_SAMPLES:.0e}): use a longer period")
+            f"of flight (> {MAX_GUST_SAMPLES:.0e}): use a longer period"
+        )
     times = h * np.arange(n)
     local = np.zeros((3, n))
     if g.is_active:
@@ -198,10 +206,14 @@ class WindForce(LeafSystem):
         warm_up(self._sampled, self._air, 0, self._period, self._air.shape[1], 0.0)
         self.state_input_port = self.DeclareVectorInputPort("state", 12)
         self.disturbance_output_port = self.DeclareVectorOutputPort(
-            "disturbance", 6, self._calc_disturbance)
+            "disturbance", 6, self._calc_disturbance
+        )
         self.wind_velocity_output_port = self.DeclareVectorOutputPort(
-            "wind_velocity", 3, lambda context, output: output.SetFromVector(
-                self._air_velocity(context)), {self.time_ticket()})
+            "wind_velocity",
+            3,
+            lambda context, output: output.SetFromVector(self._air_velocity(context)),
+            {self.time_ticket()},
+        )
 
     def _air_velocity(self, context) -> list:
         t, count = context.get_time(), self._air.shape[1]
@@ -209,13 +221,20 @@ class WindForce(LeafSystem):
 
     def _calc_disturbance(self, context, output):
         v = self.state_input_port.Eval(context)
-        force = self._drag(self.config.drag_coefficient, *self._air_velocity(context), v[6],
-                           v[7], v[8])
+        force = self._drag(
+            self.config.drag_coefficient, *self._air_velocity(context), v[6], v[7], v[8]
+        )
         output.SetFromVector(np.array([*force, 0.0, 0.0, 0.0]))
 
 
-def drag_force_bound(k: float, air_speed: float, sampled_speed: float,
-                     other_acceleration: float, mass: float, dt: float) -> float:
+def drag_force_bound(
+    k: float,
+    air_speed: float,
+    sampled_speed: float,
+    other_acceleration: float,
+    mass: float,
+    dt: float,
+) -> float:
     """Upper bound on |k |v_air - v| (v_air - v)| [N] between speed samples dt [s] apart.
 
     air_speed: max |v_air| [m/s]; sampled_speed: max |v| at the samples

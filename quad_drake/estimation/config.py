@@ -47,18 +47,30 @@ class EstimatorConfig:
     # rejected; 0: every fix is fused. (PX4 EKF2 gates each fusion likewise, in sigmas.)
     innovation_gate: float = 0.0
 
-    _INITIAL = ("initial_position_std", "initial_velocity_std", "initial_attitude_std",
-                "initial_accel_bias_std", "initial_gyro_bias_std")
-    _NOISE = ("accel_noise_density", "gyro_noise_density", "accel_random_walk",
-              "gyro_random_walk", "position_std", "attitude_std")
+    _INITIAL = (
+        "initial_position_std",
+        "initial_velocity_std",
+        "initial_attitude_std",
+        "initial_accel_bias_std",
+        "initial_gyro_bias_std",
+    )
+    _NOISE = (
+        "accel_noise_density",
+        "gyro_noise_density",
+        "accel_random_walk",
+        "gyro_random_walk",
+        "position_std",
+        "attitude_std",
+    )
 
     def validate(self, name: str = "estimator") -> "EstimatorConfig":
         """Raises ConfigError naming the first bad field; returns self."""
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
         if not isinstance(self.feeds_controller, bool):
-            raise ConfigError(f"{name}.feeds_controller = {self.feeds_controller!r}: must be "
-                              "true or false")
+            raise ConfigError(
+                f"{name}.feeds_controller = {self.feeds_controller!r}: must be true or false"
+            )
         for f in self._INITIAL:
             check_positive(name, f, getattr(self, f))
         for f in self._NOISE:
@@ -68,18 +80,23 @@ class EstimatorConfig:
         check_nonnegative(name, "innovation_gate", self.innovation_gate)
         return self
 
-    def check_inputs(self, imu_enabled: bool, mocap_enabled: bool,
-                     sensor_noise_active: bool) -> None:
+    def check_inputs(
+        self, imu_enabled: bool, mocap_enabled: bool, sensor_noise_active: bool
+    ) -> None:
         """ConfigError unless an enabled filter has both its sensors and is the one source
         of the controller's state."""
         if not self.enabled:
             return
         if not (imu_enabled and mocap_enabled):
-            raise ConfigError("estimator.enabled = true needs imu.enabled and mocap.enabled: "
-                              "the filter reads both")
+            raise ConfigError(
+                "estimator.enabled = true needs imu.enabled and mocap.enabled: "
+                "the filter reads both"
+            )
         if self.feeds_controller and sensor_noise_active:
-            raise ConfigError("estimator.feeds_controller = true with sensor_noise: both "
-                              "would give the controller its state; use one")
+            raise ConfigError(
+                "estimator.feeds_controller = true with sensor_noise: both "
+                "would give the controller its state; use one"
+            )
 
     def noise(self, imu, mocap) -> dict:
         """The six noise figures the filter uses: this block's, or the sensors' (ImuConfig
@@ -93,8 +110,10 @@ class EstimatorConfig:
             out[f] = float(own if own is not None else getattr(source, f))
         for f in ("position_std", "attitude_std"):
             if out[f] <= 0:
-                raise ConfigError(f"estimator.{f} = {out[f]!r} (from "
-                                  f"{'estimator' if getattr(self, f) is not None else 'mocap'}"
-                                  f".{f}): the filter needs a measurement noise > 0; set "
-                                  f"estimator.{f}")
+                raise ConfigError(
+                    f"estimator.{f} = {out[f]!r} (from "
+                    f"{'estimator' if getattr(self, f) is not None else 'mocap'}"
+                    f".{f}): the filter needs a measurement noise > 0; set "
+                    f"estimator.{f}"
+                )
         return out

@@ -14,23 +14,64 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.config import ConfigError, check_positive
 from quad_drake.estimation.config import EstimatorConfig
-from quad_drake.laws import bind
-from quad_drake.laws import rotation
+from quad_drake.laws import bind, rotation
 from quad_drake.sensors.config import ImuConfig, MocapConfig
 
-__all__ = ["ErrorStateEkf", "ESTIMATE_NAMES", "ERROR_STATE_NAMES", "N_ESTIMATE", "N_ERROR",
-           "quaternion_product", "quaternion_exp", "quaternion_log", "rotation_of",
-           "propagate", "mocap_update", "skew"]
+__all__ = [
+    "ErrorStateEkf",
+    "ESTIMATE_NAMES",
+    "ERROR_STATE_NAMES",
+    "N_ESTIMATE",
+    "N_ERROR",
+    "quaternion_product",
+    "quaternion_exp",
+    "quaternion_log",
+    "rotation_of",
+    "propagate",
+    "mocap_update",
+    "skew",
+]
 
 #: The nominal state (the `estimate` output): position [m], velocity [m/s] (world), the
 #: attitude quaternion (w, x, y, z) world-from-body, accelerometer bias [m/s^2] and gyro
 #: bias [rad/s] (body axes).
-ESTIMATE_NAMES = ("x", "y", "z", "xdot", "ydot", "zdot", "qw", "qx", "qy", "qz",
-                  "bax", "bay", "baz", "bgx", "bgy", "bgz")
+ESTIMATE_NAMES = (
+    "x",
+    "y",
+    "z",
+    "xdot",
+    "ydot",
+    "zdot",
+    "qw",
+    "qx",
+    "qy",
+    "qz",
+    "bax",
+    "bay",
+    "baz",
+    "bgx",
+    "bgy",
+    "bgz",
+)
 #: The error state (P's order): dp [m], dv [m/s] (world), dtheta [rad] (BODY frame: the
 #: true attitude is q (x) Exp(dtheta)), dba [m/s^2], dbg [rad/s].
-ERROR_STATE_NAMES = ("dx", "dy", "dz", "dvx", "dvy", "dvz", "dthx", "dthy", "dthz",
-                     "dbax", "dbay", "dbaz", "dbgx", "dbgy", "dbgz")
+ERROR_STATE_NAMES = (
+    "dx",
+    "dy",
+    "dz",
+    "dvx",
+    "dvy",
+    "dvz",
+    "dthx",
+    "dthy",
+    "dthz",
+    "dbax",
+    "dbay",
+    "dbaz",
+    "dbgx",
+    "dbgy",
+    "dbgz",
+)
 N_ESTIMATE, N_ERROR = 16, 15
 _META = ("imu_ticks", "entries", "fused", "rejected", "lost", "yaw", "time")
 
@@ -44,10 +85,14 @@ def quaternion_product(a, b) -> np.ndarray:
     """a (x) b, Hamilton product of (w, x, y, z) quaternions (R(a b) = R(a) R(b))."""
     aw, ax, ay, az = a
     bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw])
+    return np.array(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
+    )
 
 
 def quaternion_exp(v) -> np.ndarray:
@@ -56,7 +101,8 @@ def quaternion_exp(v) -> np.ndarray:
     angle = float(np.linalg.norm(v))
     if angle < 1e-12:
         return np.array([1.0, 0.5 * v[0], 0.5 * v[1], 0.5 * v[2]]) / math.sqrt(
-            1.0 + 0.25 * angle * angle)
+            1.0 + 0.25 * angle * angle
+        )
     s = math.sin(0.5 * angle) / angle
     return np.array([math.cos(0.5 * angle), s * v[0], s * v[1], s * v[2]])
 
@@ -98,8 +144,7 @@ def _nominal_step(x, f, w, dt, gravity):
     dq = quaternion_exp(w * dt)
     q_next = quaternion_product(q, dq)
     q_next = q_next / np.linalg.norm(q_next)
-    return (np.concatenate([p + v * dt + 0.5 * dt * dt * a, v + a * dt, q_next, x[10:16]]),
-            R, dq)
+    return (np.concatenate([p + v * dt + 0.5 * dt * dt * a, v + a * dt, q_next, x[10:16]]), R, dq)
 
 
 def propagate(x, P, u, dt, gravity, noise, u_previous=None) -> tuple[np.ndarray, np.ndarray]:
@@ -116,8 +161,7 @@ def propagate(x, P, u, dt, gravity, noise, u_previous=None) -> tuple[np.ndarray,
     w = u[3:6] - bg
     if u_previous is not None:
         w_previous = u_previous[3:6] - bg
-        f = 1.5 * f - 0.5 * rotation_of(quaternion_exp(-w_previous * dt)) @ (
-            u_previous[0:3] - ba)
+        f = 1.5 * f - 0.5 * rotation_of(quaternion_exp(-w_previous * dt)) @ (u_previous[0:3] - ba)
         w = 1.5 * w - 0.5 * w_previous
     x_next, R, dq = _nominal_step(x, f, w, dt, gravity)
     eye = np.eye(3)
@@ -135,8 +179,8 @@ def propagate(x, P, u, dt, gravity, noise, u_previous=None) -> tuple[np.ndarray,
     ng2 = noise["gyro_noise_density"] ** 2 / dt
     Q = np.zeros((N_ERROR, N_ERROR))
     # R n R^T = n I for isotropic n: the world-frame blocks need no R.
-    Q[0:3, 0:3] = eye * na2 * 0.25 * dt ** 4
-    Q[0:3, 3:6] = Q[3:6, 0:3] = eye * na2 * 0.5 * dt ** 3
+    Q[0:3, 0:3] = eye * na2 * 0.25 * dt**4
+    Q[0:3, 3:6] = Q[3:6, 0:3] = eye * na2 * 0.5 * dt**3
     Q[3:6, 3:6] = eye * na2 * dt * dt
     Q[6:9, 6:9] = eye * ng2 * dt * dt
     Q[9:12, 9:12] = eye * noise["accel_random_walk"] ** 2 * dt
@@ -151,9 +195,9 @@ def mocap_update(x, P, z, noise, gate=0.0) -> tuple[np.ndarray, np.ndarray, floa
     Returns (x, P, d2, fused): d2 the innovation's squared Mahalanobis distance; with
     gate > 0 a fix with d2 > gate is not fused (x, P returned unchanged)."""
     p, q = x[0:3], x[6:10]
-    residual = np.concatenate([z[0:3] - p,
-                               quaternion_log(quaternion_product(q * [1, -1, -1, -1],
-                                                                 z[3:7]))])
+    residual = np.concatenate(
+        [z[0:3] - p, quaternion_log(quaternion_product(q * [1, -1, -1, -1], z[3:7]))]
+    )
     H = np.zeros((6, N_ERROR))
     H[0:3, 0:3] = np.eye(3)
     H[3:6, 6:9] = np.eye(3)
@@ -169,8 +213,15 @@ def mocap_update(x, P, z, noise, gate=0.0) -> tuple[np.ndarray, np.ndarray, floa
     P = A @ P @ A.T + K @ Rm @ K.T  # Joseph form
     dtheta = dx[6:9]
     q_new = quaternion_product(q, quaternion_exp(dtheta))
-    x = np.concatenate([x[0:3] + dx[0:3], x[3:6] + dx[3:6], q_new / np.linalg.norm(q_new),
-                        x[10:13] + dx[9:12], x[13:16] + dx[12:15]])
+    x = np.concatenate(
+        [
+            x[0:3] + dx[0:3],
+            x[3:6] + dx[3:6],
+            q_new / np.linalg.norm(q_new),
+            x[10:13] + dx[9:12],
+            x[13:16] + dx[12:15],
+        ]
+    )
     # The reset: the error is now about the corrected nominal attitude (Sola 2017, §7.2).
     G = np.eye(N_ERROR)
     G[6:9, 6:9] -= skew(0.5 * dtheta)
@@ -230,8 +281,14 @@ class ErrorStateEkf(LeafSystem):
     Before the first fix the filter dead-reckons from its initial state on the IMU alone.
     """
 
-    def __init__(self, config: EstimatorConfig, imu: ImuConfig, mocap: MocapConfig,
-                 gravity: float, initial_state):
+    def __init__(
+        self,
+        config: EstimatorConfig,
+        imu: ImuConfig,
+        mocap: MocapConfig,
+        gravity: float,
+        initial_state,
+    ):
         LeafSystem.__init__(self)
         self.config = config.validate()
         self.imu_config = imu.validate()
@@ -240,8 +297,10 @@ class ErrorStateEkf(LeafSystem):
         self.gravity = float(gravity)
         x0 = np.asarray(initial_state, float)
         if x0.shape != (12,) or not np.all(np.isfinite(x0)):
-            raise ConfigError(f"estimator initial_state = {initial_state!r}: must be 12 "
-                              f"finite numbers (the Euler 12-state)")
+            raise ConfigError(
+                f"estimator initial_state = {initial_state!r}: must be 12 "
+                f"finite numbers (the Euler 12-state)"
+            )
         self.noise = self.config.noise(imu, mocap)
         self.dt = 1.0 / imu.rate
         self.mocap_period = 1.0 / mocap.rate
@@ -253,12 +312,16 @@ class ErrorStateEkf(LeafSystem):
         c = self.config
         q0 = np.array(rotation.quaternion_from_euler(*x0[3:6]), float)
         nominal = np.concatenate([x0[0:3], x0[6:9], q0, np.zeros(6)])
-        sd = np.array([c.initial_position_std] * 3 + [c.initial_velocity_std] * 3
-                      + [c.initial_attitude_std] * 3 + [c.initial_accel_bias_std] * 3
-                      + [c.initial_gyro_bias_std] * 3)
+        sd = np.array(
+            [c.initial_position_std] * 3
+            + [c.initial_velocity_std] * 3
+            + [c.initial_attitude_std] * 3
+            + [c.initial_accel_bias_std] * 3
+            + [c.initial_gyro_bias_std] * 3
+        )
         P0 = np.diag(sd * sd)
         history = np.zeros(self.history_length * self._entry)
-        history[:self._entry] = self._pack(0.0, nominal, P0, None, np.zeros(6))
+        history[: self._entry] = self._pack(0.0, nominal, P0, None, np.zeros(6))
         meta = np.array([0.0, 1.0, 0.0, 0.0, 0.0, x0[5], 0.0])
         self._x = self.DeclareDiscreteState(BasicVector(nominal))
         self._P = self.DeclareDiscreteState(BasicVector(P0.ravel()))
@@ -274,25 +337,52 @@ class ErrorStateEkf(LeafSystem):
         state = {self.xd_ticket()}
         self._rates = bind(rotation.euler_rates, "drake")
         self.estimated_state_output_port = self.DeclareVectorOutputPort(
-            "estimated_state", 12, self._calc_estimated_state,
-            {self.xd_ticket(), self.imu_input_port.ticket(), self.time_ticket()})
+            "estimated_state",
+            12,
+            self._calc_estimated_state,
+            {self.xd_ticket(), self.imu_input_port.ticket(), self.time_ticket()},
+        )
         self.estimate_output_port = self.DeclareVectorOutputPort(
-            "estimate", N_ESTIMATE, lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._x).CopyToVector()), state)
+            "estimate",
+            N_ESTIMATE,
+            lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._x).CopyToVector()
+            ),
+            state,
+        )
         self.covariance_diagonal_output_port = self.DeclareVectorOutputPort(
-            "covariance_diagonal", N_ERROR, lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._P).CopyToVector()[::N_ERROR + 1]), state)
+            "covariance_diagonal",
+            N_ERROR,
+            lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._P).CopyToVector()[:: N_ERROR + 1]
+            ),
+            state,
+        )
         self.covariance_output_port = self.DeclareVectorOutputPort(
-            "covariance", N_ERROR * N_ERROR, lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._P).CopyToVector()), state)
+            "covariance",
+            N_ERROR * N_ERROR,
+            lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._P).CopyToVector()
+            ),
+            state,
+        )
         self.specific_force_output_port = self.DeclareVectorOutputPort(
-            "specific_force", 3, lambda context, out: out.SetFromVector(
+            "specific_force",
+            3,
+            lambda context, out: out.SetFromVector(
                 np.asarray(self.imu_input_port.Eval(context), float)[0:3]
-                - context.get_discrete_state(self._x).CopyToVector()[10:13]),
-            {self.xd_ticket(), self.imu_input_port.ticket()})
+                - context.get_discrete_state(self._x).CopyToVector()[10:13]
+            ),
+            {self.xd_ticket(), self.imu_input_port.ticket()},
+        )
         self.estimate_time_output_port = self.DeclareVectorOutputPort(
-            "estimate_time", 1, lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._meta).CopyToVector()[6:7]), state)
+            "estimate_time",
+            1,
+            lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._meta).CopyToVector()[6:7]
+            ),
+            state,
+        )
 
     # -- the history: entries oldest first, `entries` of them in use --------------------------
 
@@ -302,14 +392,26 @@ class ErrorStateEkf(LeafSystem):
 
     @staticmethod
     def _pack(t, x, P, u_in, u_out) -> np.ndarray:
-        return np.concatenate([[t, 0.0 if u_in is None else 1.0], x, np.asarray(P).ravel(),
-                               np.zeros(6) if u_in is None else u_in, u_out])
+        return np.concatenate(
+            [
+                [t, 0.0 if u_in is None else 1.0],
+                x,
+                np.asarray(P).ravel(),
+                np.zeros(6) if u_in is None else u_in,
+                u_out,
+            ]
+        )
 
     def _unpack(self, history, i):
-        e = history[i * self._entry:(i + 1) * self._entry]
+        e = history[i * self._entry : (i + 1) * self._entry]
         n, a = N_ERROR * N_ERROR, 2 + N_ESTIMATE
-        return (e[0], e[2:a].copy(), e[a:a + n].reshape(N_ERROR, N_ERROR).copy(),
-                e[a + n:a + n + 6].copy() if e[1] == 1.0 else None, e[a + n + 6:].copy())
+        return (
+            e[0],
+            e[2:a].copy(),
+            e[a : a + n].reshape(N_ERROR, N_ERROR).copy(),
+            e[a + n : a + n + 6].copy() if e[1] == 1.0 else None,
+            e[a + n + 6 :].copy(),
+        )
 
     def _store(self, discrete_state, history, meta):
         n = int(meta[1])
@@ -332,13 +434,12 @@ class ErrorStateEkf(LeafSystem):
         u = np.array(self.imu_input_port.Eval(context), float)
         n, E = int(meta[1]), self._entry
         t, x, P, u_in, _ = self._unpack(history, n - 1)
-        history[n * E - 6:n * E] = u  # the sample that carries entry n-1 on
+        history[n * E - 6 : n * E] = u  # the sample that carries entry n-1 on
         x_next, P_next = propagate(x, P, u, self.dt, self.gravity, self.noise, u_in)
         if n == self.history_length:  # drop the oldest
             history[:-E] = history[E:].copy()
             n -= 1
-        history[n * E:(n + 1) * E] = self._pack(ticks * self.dt, x_next, P_next, u,
-                                                np.zeros(6))
+        history[n * E : (n + 1) * E] = self._pack(ticks * self.dt, x_next, P_next, u, np.zeros(6))
         meta[1] = n + 1
         self._store(discrete_state, history, meta)
 
@@ -353,7 +454,7 @@ class ErrorStateEkf(LeafSystem):
             return
         history = discrete_state.get_vector(self._history).CopyToVector()
         n, E = int(meta[1]), self._entry
-        times = history[0:n * E:E]
+        times = history[0 : n * E : E]
         taken = context.get_time() - self.fix_age
         i = int(np.argmin(np.abs(times - taken)))
         if abs(times[i] - taken) > 0.5 * self.dt + 1e-9:
@@ -367,11 +468,11 @@ class ErrorStateEkf(LeafSystem):
             discrete_state.get_mutable_vector(self._meta).SetFromVector(meta)
             return
         meta[2] += 1
-        history[i * E:(i + 1) * E] = self._pack(t, x, P, u_in, u)
+        history[i * E : (i + 1) * E] = self._pack(t, x, P, u_in, u)
         for j in range(i + 1, n):  # re-propagate the later ticks through their samples
             x, P = propagate(x, P, u, self.dt, self.gravity, self.noise, u_in)
             t_j, _, _, u_in, u = self._unpack(history, j)
-            history[j * E:(j + 1) * E] = self._pack(t_j, x, P, u_in, u)
+            history[j * E : (j + 1) * E] = self._pack(t_j, x, P, u_in, u)
         self._store(discrete_state, history, meta)
 
     @staticmethod
@@ -389,8 +490,11 @@ class ErrorStateEkf(LeafSystem):
         now, _, _ = _nominal_step(x, u[0:3] - x[10:13], omega, dt, self.gravity)
         roll, pitch, yaw = _EULER(_ROTATION(*now[6:10]))
         rates = self._rates(roll, pitch, *omega)
-        output.SetFromVector(np.array([*now[0:3], roll, pitch, _unwrapped(float(yaw), meta[5]),
-                                       *now[3:6], *rates], float))
+        output.SetFromVector(
+            np.array(
+                [*now[0:3], roll, pitch, _unwrapped(float(yaw), meta[5]), *now[3:6], *rates], float
+            )
+        )
 
     def counters(self, context) -> dict:
         """The filter's counters in ``context`` (its own): IMU ticks, history entries, fixes

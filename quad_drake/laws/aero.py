@@ -8,9 +8,19 @@ the thrust) and relative to the air, so a wind acts through v_body.
 """
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.layout import (A_DRAG_X, A_DRAG_Y, A_DRAG_Z, A_FLAP, A_LIFT,
-                                    A_ROTOR_DRAG_AXIAL, A_ROTOR_DRAG_INPLANE, V_AERO,
-                                    V_AERO_ON, V_ROTOR_X, V_ROTOR_Y)
+from quad_drake.laws.layout import (
+    A_DRAG_X,
+    A_DRAG_Y,
+    A_DRAG_Z,
+    A_FLAP,
+    A_LIFT,
+    A_ROTOR_DRAG_AXIAL,
+    A_ROTOR_DRAG_INPLANE,
+    V_AERO,
+    V_AERO_ON,
+    V_ROTOR_X,
+    V_ROTOR_Y,
+)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["aero_wrench", "rotor_aero_wrench", "loads", "AIRSPEED_SQUARED_FLOOR"]
@@ -61,21 +71,27 @@ def aero_wrench(v_body, W, w0, w1, w2, w3, v):
     p, q, r = W[0], W[1], W[2]
     k_d, k_z = v[V_AERO + A_ROTOR_DRAG_INPLANE], v[V_AERO + A_ROTOR_DRAG_AXIAL]
     k_h, k_flap = v[V_AERO + A_LIFT], v[V_AERO + A_FLAP]
-    a = rotor_aero_wrench(vx, vy, vz, p, q, r, v[V_ROTOR_X], v[V_ROTOR_Y], w0,
-                          k_d, k_z, k_h, k_flap)
-    b = rotor_aero_wrench(vx, vy, vz, p, q, r, v[V_ROTOR_X + 1], v[V_ROTOR_Y + 1], w1,
-                          k_d, k_z, k_h, k_flap)
-    c = rotor_aero_wrench(vx, vy, vz, p, q, r, v[V_ROTOR_X + 2], v[V_ROTOR_Y + 2], w2,
-                          k_d, k_z, k_h, k_flap)
-    d = rotor_aero_wrench(vx, vy, vz, p, q, r, v[V_ROTOR_X + 3], v[V_ROTOR_Y + 3], w3,
-                          k_d, k_z, k_h, k_flap)
+    a = rotor_aero_wrench(
+        vx, vy, vz, p, q, r, v[V_ROTOR_X], v[V_ROTOR_Y], w0, k_d, k_z, k_h, k_flap
+    )
+    b = rotor_aero_wrench(
+        vx, vy, vz, p, q, r, v[V_ROTOR_X + 1], v[V_ROTOR_Y + 1], w1, k_d, k_z, k_h, k_flap
+    )
+    c = rotor_aero_wrench(
+        vx, vy, vz, p, q, r, v[V_ROTOR_X + 2], v[V_ROTOR_Y + 2], w2, k_d, k_z, k_h, k_flap
+    )
+    d = rotor_aero_wrench(
+        vx, vy, vz, p, q, r, v[V_ROTOR_X + 3], v[V_ROTOR_Y + 3], w3, k_d, k_z, k_h, k_flap
+    )
     speed = sm.sqrt(sm.max(vx * vx + vy * vy + vz * vz, AIRSPEED_SQUARED_FLOOR))
-    return (a[0] + b[0] + c[0] + d[0] - speed * (v[V_AERO + A_DRAG_X] * vx),
-            a[1] + b[1] + c[1] + d[1] - speed * (v[V_AERO + A_DRAG_Y] * vy),
-            a[2] + b[2] + c[2] + d[2] - speed * (v[V_AERO + A_DRAG_Z] * vz),
-            a[3] + b[3] + c[3] + d[3],
-            a[4] + b[4] + c[4] + d[4],
-            a[5] + b[5] + c[5] + d[5])
+    return (
+        a[0] + b[0] + c[0] + d[0] - speed * (v[V_AERO + A_DRAG_X] * vx),
+        a[1] + b[1] + c[1] + d[1] - speed * (v[V_AERO + A_DRAG_Y] * vy),
+        a[2] + b[2] + c[2] + d[2] - speed * (v[V_AERO + A_DRAG_Z] * vz),
+        a[3] + b[3] + c[3] + d[3],
+        a[4] + b[4] + c[4] + d[4],
+        a[5] + b[5] + c[5] + d[5],
+    )
 
 
 @law
@@ -92,11 +108,17 @@ def loads(R, velocity, air, W, w0, w1, w2, w3, dist, v):
         return dist[0], dist[1], dist[2], dist[3], dist[4], dist[5]
     ux, uy, uz = velocity[0] - air[0], velocity[1] - air[1], velocity[2] - air[2]
     # R^T u: the airspeed in the body frame.
-    v_body = (R[0][0] * ux + R[0][1] * uy + R[0][2] * uz,
-              R[1][0] * ux + R[1][1] * uy + R[1][2] * uz,
-              R[2][0] * ux + R[2][1] * uy + R[2][2] * uz)
+    v_body = (
+        R[0][0] * ux + R[0][1] * uy + R[0][2] * uz,
+        R[1][0] * ux + R[1][1] * uy + R[1][2] * uz,
+        R[2][0] * ux + R[2][1] * uy + R[2][2] * uz,
+    )
     a = aero_wrench(v_body, W, w0, w1, w2, w3, v)
-    return (dist[0] + R[0][0] * a[0] + R[1][0] * a[1] + R[2][0] * a[2],
-            dist[1] + R[0][1] * a[0] + R[1][1] * a[1] + R[2][1] * a[2],
-            dist[2] + R[0][2] * a[0] + R[1][2] * a[1] + R[2][2] * a[2],
-            dist[3] + a[3], dist[4] + a[4], dist[5] + a[5])
+    return (
+        dist[0] + R[0][0] * a[0] + R[1][0] * a[1] + R[2][0] * a[2],
+        dist[1] + R[0][1] * a[0] + R[1][1] * a[1] + R[2][1] * a[2],
+        dist[2] + R[0][2] * a[0] + R[1][2] * a[1] + R[2][2] * a[2],
+        dist[3] + a[3],
+        dist[4] + a[4],
+        dist[5] + a[5],
+    )

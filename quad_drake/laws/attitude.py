@@ -4,8 +4,7 @@ from quad_drake.laws.binding import law
 from quad_drake.laws.layout import V_ARM, V_HI, V_IXX, V_IYY, V_IZZ, V_JR
 from quad_drake.laws.mixer import mix
 from quad_drake.laws.position import channel_command
-from quad_drake.laws.rigid_body import (euler_rate_coupling, inverse_euler_rate_map,
-                                        rotor_speed_sum)
+from quad_drake.laws.rigid_body import euler_rate_coupling, inverse_euler_rate_map, rotor_speed_sum
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["wrap_angle", "attitude_errors", "attitude_torques"]
@@ -28,8 +27,9 @@ def _compensated_speed_sum(w0, w1, w2, w3, v):
     """Omega_r [rad/s] for the gyroscopic compensation: rotor_speed_sum with each speed
     at least GYRO_SPEED_FLOOR max_rotor_speed."""
     floor = GYRO_SPEED_FLOOR * sm.sqrt(v[V_HI])
-    return rotor_speed_sum(sm.max(w0, floor), sm.max(w1, floor), sm.max(w2, floor),
-                           sm.max(w3, floor), v)
+    return rotor_speed_sum(
+        sm.max(w0, floor), sm.max(w1, floor), sm.max(w2, floor), sm.max(w3, floor), v
+    )
 
 
 @law
@@ -56,8 +56,13 @@ def _exact_base(x, nu0, nu1, nu2, v):
     w0, w1, w2 = inverse_euler_rate_map(cf, sf, ct, st, nu0, nu1, nu2)
     c0, c1, c2 = euler_rate_coupling(cf, sf, ct, st, x[9], x[10], x[11])
     dp, dq, dr = w0 + c0, w1 + c1, w2 + c2
-    return (Ix * dp - (Iy - Iz) * q * r, Iy * dq - (Iz - Ix) * p * r,
-            Iz * dr - (Ix - Iy) * p * q, p, q)
+    return (
+        Ix * dp - (Iy - Iz) * q * r,
+        Iy * dq - (Iz - Ix) * p * r,
+        Iz * dr - (Ix - Iy) * p * q,
+        p,
+        q,
+    )
 
 
 @law
@@ -78,8 +83,11 @@ def _small_angle_torques(x, nu0, nu1, nu2, omega_r, v, gyro):
     a1, a3, a5 = (Iy - Iz) / Ix, (Iz - Ix) / Iy, (Ix - Iy) / Iz
     gx = Jr / Ix * dtheta * omega_r if gyro else 0.0
     gy = -Jr / Iy * dphi * omega_r if gyro else 0.0
-    return (Ix / l * (nu0 - a1 * dtheta * dpsi - gx), Iy / l * (nu1 - a3 * dphi * dpsi - gy),
-            Iz * (nu2 - a5 * dphi * dtheta))
+    return (
+        Ix / l * (nu0 - a1 * dtheta * dpsi - gx),
+        Iy / l * (nu1 - a3 * dphi * dpsi - gy),
+        Iz * (nu2 - a5 * dphi * dtheta),
+    )
 
 
 @law

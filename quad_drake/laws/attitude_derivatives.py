@@ -4,8 +4,12 @@ from quad_drake.laws.binding import law
 from quad_drake.laws.layout import G_MIN_VERTICAL, G_TAN_TILT, G_WN, G_ZETA, V_A_MAX, V_GRAVITY
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["reference_within_limits", "flatness_attitude_derivatives", "flatness_feedforward",
-           "filter_accelerations"]
+__all__ = [
+    "reference_within_limits",
+    "flatness_attitude_derivatives",
+    "flatness_feedforward",
+    "filter_accelerations",
+]
 
 _GATE_SCALE = 1e-9
 
@@ -40,8 +44,11 @@ def reference_within_limits(ax, ay, az, v, g):
     fx, fy, fz = ax, ay, az + v[V_GRAVITY]
     h2 = fx * fx + fy * fy
     tan_tilt, a_max = g[G_TAN_TILT], v[V_A_MAX]
-    return (_gate(fz - g[G_MIN_VERTICAL]) * _gate(fz * fz * tan_tilt * tan_tilt - h2)
-            * _gate(a_max * a_max - h2 - fz * fz))
+    return (
+        _gate(fz - g[G_MIN_VERTICAL])
+        * _gate(fz * fz * tan_tilt * tan_tilt - h2)
+        * _gate(a_max * a_max - h2 - fz * fz)
+    )
 
 
 @law
@@ -75,7 +82,8 @@ def flatness_feedforward(ref, js, yaw, v, g):
     gate = reference_within_limits(ref[6], ref[7], ref[8], v, g)
     safe_z = sm.max(ref[8], g[G_MIN_VERTICAL] - v[V_GRAVITY])
     droll, dpitch, ddroll, ddpitch = flatness_attitude_derivatives(
-        ref[6], ref[7], safe_z, js, yaw, v[V_GRAVITY])
+        ref[6], ref[7], safe_z, js, yaw, v[V_GRAVITY]
+    )
     zero = 0.0 * gate
     return gate * droll, gate * dpitch, zero, gate * ddroll, gate * ddpitch, zero
 
@@ -85,5 +93,7 @@ def filter_accelerations(roll_d, pitch_d, f, g):
     """Command filter: f'' = wn^2 (cmd - f) - 2 zeta wn f' [rad/s^2] for the roll and pitch
     of f = [roll_f, pitch_f, roll_f', pitch_f']."""
     wn, zeta = g[G_WN], g[G_ZETA]
-    return (wn * wn * (roll_d - f[0]) - 2 * zeta * wn * f[2],
-            wn * wn * (pitch_d - f[1]) - 2 * zeta * wn * f[3])
+    return (
+        wn * wn * (roll_d - f[0]) - 2 * zeta * wn * f[2],
+        wn * wn * (pitch_d - f[1]) - 2 * zeta * wn * f[3],
+    )

@@ -63,5 +63,9 @@ def solve(command, heading, v, g):
     [m/s^2])."""
     hx, hy, az = limited_specific_thrust(command[0], command[1], command[2], v, g)
     U1, roll, pitch = attitude_from_limited(hx, hy, az, heading, v)
-    return U1, roll, pitch, acceleration_shortfall(command[0], command[1], command[2],
-                                                   hx, hy, az, v)
+    return (
+        U1,
+        roll,
+        pitch,
+        acceleration_shortfall(command[0], command[1], command[2], hx, hy, az, v),
+    )

@@ -65,12 +65,14 @@ def numba_cache_dir() -> Path:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     root = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "quad_drake")
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "quad_drake"
+    )
     return Path(root) / f"laws-{digest.hexdigest()[:16]}"
 
 
 def _compile(function):
     import numba
+
     folder = str(numba_cache_dir())
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = folder
@@ -93,8 +95,9 @@ def bind(function, target: str):
         callee = names.get(name)
         if getattr(callee, "__law_key__", None) is not None and callee is not function:
             names[name] = bind(callee, target)
-    bound = types.FunctionType(function.__code__, names, function.__name__,
-                               function.__defaults__, function.__closure__)
+    bound = types.FunctionType(
+        function.__code__, names, function.__name__, function.__defaults__, function.__closure__
+    )
     bound.__doc__ = function.__doc__
     if target == "numba":
         bound = _compile(bound)

@@ -9,21 +9,33 @@ import numpy as np
 
 from quad_drake.laws.backstepping import backstepping, backstepping_states
 from quad_drake.laws.binding import law
-from quad_drake.laws.geometric import geometric_controller
-from quad_drake.laws.lqr import lqr_controller
-from quad_drake.laws.geometric import N_GEOMETRIC
+from quad_drake.laws.geometric import N_GEOMETRIC, geometric_controller
 from quad_drake.laws.layout import N_GAINS, N_SWITCHES, N_VEHICLE, S_ROTOR_LOOP
+from quad_drake.laws.lqr import lqr_controller
 from quad_drake.laws.motor import motor_lag
 from quad_drake.laws.quaternion_body import quaternion_body_derivatives
 from quad_drake.laws.rigid_body import rigid_body_derivatives
-from quad_drake.laws.rotation import (N_KINEMATICS, N_QUATERNION_STATE, euler_view,
-                                      kinematics_from_euler, kinematics_from_quaternion)
+from quad_drake.laws.rotation import (
+    N_KINEMATICS,
+    N_QUATERNION_STATE,
+    euler_view,
+    kinematics_from_euler,
+    kinematics_from_quaternion,
+)
 from quad_drake.laws.rotor_loop import motor_aware_speeds
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["closed_loop", "packed_closed_loop", "closed_loop_outputs", "pack_parameters",
-           "plant_size", "N_OUTPUTS",
-           "CONTROLLER_BACKSTEPPING", "CONTROLLER_LQR", "CONTROLLER_GEOMETRIC"]
+__all__ = [
+    "closed_loop",
+    "packed_closed_loop",
+    "closed_loop_outputs",
+    "pack_parameters",
+    "plant_size",
+    "N_OUTPUTS",
+    "CONTROLLER_BACKSTEPPING",
+    "CONTROLLER_LQR",
+    "CONTROLLER_GEOMETRIC",
+]
 
 N_OUTPUTS = 11  # rotor_speeds (4), thrust_and_torques (4), attitude_reference (3)
 CONTROLLER_BACKSTEPPING, CONTROLLER_LQR, CONTROLLER_GEOMETRIC = 0, 1, 2
@@ -40,7 +52,7 @@ def _peer(x, xm, xk, ref, js, yaw_ref, cv, kind, K, k, switch, states, base, xdo
     """A peer controller's (LQR on the Euler view xm, geometric on the kinematics view xk)
     integrals' derivatives into xdot[base:base + states], its logged outputs into
     out[4:11]; returns the commanded rotor speeds and where its states end."""
-    xi = x[base:base + 3] if states > 0 else np.zeros(3)
+    xi = x[base : base + 3] if states > 0 else np.zeros(3)
     if kind == CONTROLLER_LQR:
         r = lqr_controller(xm, ref, yaw_ref, js, xi, K, cv, switch)
     else:
@@ -81,8 +93,29 @@ def _views(x, xm, quaternion, kinematics):
 
 
 @law
-def closed_loop(x, xm, ref, js, yaw_ref, dist, air, cv, g, s, pv, paper_plant, quaternion,
-                motor_tau, kind, K, k, switch, states, xdot, out):
+def closed_loop(
+    x,
+    xm,
+    ref,
+    js,
+    yaw_ref,
+    dist,
+    air,
+    cv,
+    g,
+    s,
+    pv,
+    paper_plant,
+    quaternion,
+    motor_tau,
+    kind,
+    K,
+    k,
+    switch,
+    states,
+    xdot,
+    out,
+):
     """Time derivative of the closed loop into xdot, its logged outputs into out.
 
     x: plant state (12; 13 for the ``quaternion`` plant, laws.quaternion_body),
@@ -109,14 +142,15 @@ def closed_loop(x, xm, ref, js, yaw_ref, dist, air, cv, g, s, pv, paper_plant, q
         # The rotor-speed loop reads the motors' speeds: the motor states after the
         # controller's (the loop is built only with a lag, motor_tau > 0).
         at = base + backstepping_states(s)
-        w0, w1, w2, w3, motor_at = motor_aware_speeds(x, xe, ref, js, yaw_ref, x[at:at + 4],
-                                                      cv, g, s, base, xdot, out)
+        w0, w1, w2, w3, motor_at = motor_aware_speeds(
+            x, xe, ref, js, yaw_ref, x[at : at + 4], cv, g, s, base, xdot, out
+        )
     elif kind == CONTROLLER_BACKSTEPPING:
-        w0, w1, w2, w3, motor_at = backstepping(x, xe, ref, js, yaw_ref, cv, g, s, base, xdot,
-                                                out)
+        w0, w1, w2, w3, motor_at = backstepping(x, xe, ref, js, yaw_ref, cv, g, s, base, xdot, out)
     else:
-        w0, w1, w2, w3, motor_at = _peer(x, xe, xk, ref, js, yaw_ref, cv, kind, K, k, switch,
-                                         states, base, xdot, out)
+        w0, w1, w2, w3, motor_at = _peer(
+            x, xe, xk, ref, js, yaw_ref, cv, kind, K, k, switch, states, base, xdot, out
+        )
     a0, a1, a2, a3 = w0, w1, w2, w3
     if motor_tau > 0:
         a0, a1, a2, a3 = x[motor_at], x[motor_at + 1], x[motor_at + 2], x[motor_at + 3]
@@ -141,20 +175,24 @@ P_CV = 0
 P_GV = P_CV + N_VEHICLE
 P_S = P_GV + N_GAINS
 P_PV = P_S + N_SWITCHES
-P_PAPER, P_QUATERNION, P_TAU, P_KIND, P_SWITCH, P_STATES = (P_PV + N_VEHICLE + i
-                                                           for i in range(6))
+P_PAPER, P_QUATERNION, P_TAU, P_KIND, P_SWITCH, P_STATES = (P_PV + N_VEHICLE + i for i in range(6))
 P_K = P_STATES + 1
 P_PEER = P_K + 60
 N_PARAMETERS = P_PEER + N_GEOMETRIC
 
 
-def pack_parameters(cv, g, s, pv, paper_plant, quaternion, motor_tau, kind, K, k, switch,
-                    states):
+def pack_parameters(cv, g, s, pv, paper_plant, quaternion, motor_tau, kind, K, k, switch, states):
     """closed_loop's parameters (everything but the state and the inputs) as one vector."""
     p = np.zeros(N_PARAMETERS)
-    p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV], p[P_PV:P_PV + N_VEHICLE] = cv, g, s, pv
+    p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV], p[P_PV : P_PV + N_VEHICLE] = cv, g, s, pv
     p[P_PAPER], p[P_QUATERNION], p[P_TAU], p[P_KIND], p[P_SWITCH], p[P_STATES] = (
-        float(paper_plant), float(quaternion), motor_tau, kind, switch, states)
+        float(paper_plant),
+        float(quaternion),
+        motor_tau,
+        kind,
+        switch,
+        states,
+    )
     p[P_K:P_PEER] = np.asarray(K, float).reshape(60)
     p[P_PEER:N_PARAMETERS] = k
     return p
@@ -163,11 +201,29 @@ def pack_parameters(cv, g, s, pv, paper_plant, quaternion, motor_tau, kind, K, k
 @law
 def packed_closed_loop(x, xm, ref, js, yaw_ref, dist, air, p, xdot, out):
     """closed_loop with its parameters packed by pack_parameters into p."""
-    closed_loop(x, xm, ref, js, yaw_ref, dist, air, p[P_CV:P_GV], p[P_GV:P_S], p[P_S:P_PV],
-                p[P_PV:P_PV + N_VEHICLE], p[P_PAPER] != 0, p[P_QUATERNION] != 0, p[P_TAU],
-                int(p[P_KIND]),
-                p[P_K:P_PEER].reshape((4, 15)), p[P_PEER:N_PARAMETERS], int(p[P_SWITCH]),
-                int(p[P_STATES]), xdot, out)
+    closed_loop(
+        x,
+        xm,
+        ref,
+        js,
+        yaw_ref,
+        dist,
+        air,
+        p[P_CV:P_GV],
+        p[P_GV:P_S],
+        p[P_S:P_PV],
+        p[P_PV : P_PV + N_VEHICLE],
+        p[P_PAPER] != 0,
+        p[P_QUATERNION] != 0,
+        p[P_TAU],
+        int(p[P_KIND]),
+        p[P_K:P_PEER].reshape((4, 15)),
+        p[P_PEER:N_PARAMETERS],
+        int(p[P_SWITCH]),
+        int(p[P_STATES]),
+        xdot,
+        out,
+    )
 
 
 @law
@@ -176,5 +232,6 @@ def closed_loop_outputs(states, measured, refs, jss, yaw_ref, dists, airs, p, xd
     measurements, or N empty rows: the true state), refs, jss, dists, airs into outputs; p:
     pack_parameters'."""
     for j in range(states.shape[0]):
-        packed_closed_loop(states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], airs[j],
-                           p, xdot, outputs[j])
+        packed_closed_loop(
+            states[j], measured[j], refs[j], jss[j], yaw_ref, dists[j], airs[j], p, xdot, outputs[j]
+        )

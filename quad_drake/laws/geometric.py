@@ -13,8 +13,13 @@ from quad_drake.laws.mixer import ROTOR_FREEZE_SCALE, freeze, mix
 from quad_drake.laws.rotation import euler_from_rotation
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["geometric_law", "geometric_controller", "geometric_gains", "DERIVATIVE_SOURCES",
-           "N_GEOMETRIC"]
+__all__ = [
+    "geometric_law",
+    "geometric_controller",
+    "geometric_gains",
+    "DERIVATIVE_SOURCES",
+    "N_GEOMETRIC",
+]
 
 # The gain vector: kx [N/m], kv [N s/m], ki [N/(m s)], kR [N m/rad], kOmega [N m s/rad].
 K_X, K_V, K_I, K_R, K_OMEGA = range(5)
@@ -24,8 +29,11 @@ N_GEOMETRIC = 5
 FLIP_COS = 0.8660254037844386
 # Sources of Omega_d and Omega_d_dot (an int switch).
 DESIRED_RATES_ZERO, DESIRED_RATES_FLATNESS, DESIRED_RATES_MODEL = 0, 1, 2
-DERIVATIVE_SOURCES = {"flatness": DESIRED_RATES_FLATNESS, "model": DESIRED_RATES_MODEL,
-                      "zero": DESIRED_RATES_ZERO}
+DERIVATIVE_SOURCES = {
+    "flatness": DESIRED_RATES_FLATNESS,
+    "model": DESIRED_RATES_MODEL,
+    "zero": DESIRED_RATES_ZERO,
+}
 
 
 def geometric_gains(config) -> tuple:
@@ -52,21 +60,28 @@ def _normalized(v, v_dot, v_ddot):
     n = sm.sqrt(_dot(v, v))
     u = (v[0] / n, v[1] / n, v[2] / n)
     n_dot = _dot(u, v_dot)
-    u_dot = ((v_dot[0] - u[0] * n_dot) / n, (v_dot[1] - u[1] * n_dot) / n,
-             (v_dot[2] - u[2] * n_dot) / n)
+    u_dot = (
+        (v_dot[0] - u[0] * n_dot) / n,
+        (v_dot[1] - u[1] * n_dot) / n,
+        (v_dot[2] - u[2] * n_dot) / n,
+    )
     n_ddot = _dot(u_dot, v_dot) + _dot(u, v_ddot)
-    u_ddot = ((v_ddot[0] - 2 * u_dot[0] * n_dot - u[0] * n_ddot) / n,
-              (v_ddot[1] - 2 * u_dot[1] * n_dot - u[1] * n_ddot) / n,
-              (v_ddot[2] - 2 * u_dot[2] * n_dot - u[2] * n_ddot) / n)
+    u_ddot = (
+        (v_ddot[0] - 2 * u_dot[0] * n_dot - u[0] * n_ddot) / n,
+        (v_ddot[1] - 2 * u_dot[1] * n_dot - u[1] * n_ddot) / n,
+        (v_ddot[2] - 2 * u_dot[2] * n_dot - u[2] * n_ddot) / n,
+    )
     return u, u_dot, u_ddot
 
 
 @law
 def _transpose_times(A, B):
     """A^T B for matrices given by their columns, as rows."""
-    return ((_dot(A[0], B[0]), _dot(A[0], B[1]), _dot(A[0], B[2])),
-            (_dot(A[1], B[0]), _dot(A[1], B[1]), _dot(A[1], B[2])),
-            (_dot(A[2], B[0]), _dot(A[2], B[1]), _dot(A[2], B[2])))
+    return (
+        (_dot(A[0], B[0]), _dot(A[0], B[1]), _dot(A[0], B[2])),
+        (_dot(A[1], B[0]), _dot(A[1], B[1]), _dot(A[1], B[2])),
+        (_dot(A[2], B[0]), _dot(A[2], B[1]), _dot(A[2], B[2])),
+    )
 
 
 @law
@@ -92,23 +107,37 @@ def _force_derivatives(x, ref, js, e_x, e_v, F, f, R, W, v, k, source):
     if source == DESIRED_RATES_MODEL:
         # The model's acceleration and its derivative (R_dot e3 = R (Omega x e3)).
         b3 = R[2]
-        b3_dot = (W[1] * R[0][0] + -W[0] * R[1][0], W[1] * R[0][1] + -W[0] * R[1][1],
-                  W[1] * R[0][2] + -W[0] * R[1][2])
+        b3_dot = (
+            W[1] * R[0][0] + -W[0] * R[1][0],
+            W[1] * R[0][1] + -W[0] * R[1][1],
+            W[1] * R[0][2] + -W[0] * R[1][2],
+        )
         ev_dot = (f * b3[0] / m - ref[6], f * b3[1] / m - ref[7], f * b3[2] / m - ref[8] - g)
-        F_dot = (-kx * e_v[0] - kv * ev_dot[0] - ki * e_x[0] + m * js[0],
-                 -kx * e_v[1] - kv * ev_dot[1] - ki * e_x[1] + m * js[1],
-                 -kx * e_v[2] - kv * ev_dot[2] - ki * e_x[2] + m * js[2])
+        F_dot = (
+            -kx * e_v[0] - kv * ev_dot[0] - ki * e_x[0] + m * js[0],
+            -kx * e_v[1] - kv * ev_dot[1] - ki * e_x[1] + m * js[1],
+            -kx * e_v[2] - kv * ev_dot[2] - ki * e_x[2] + m * js[2],
+        )
         f_dot = _dot(F_dot, b3) + _dot(F, b3_dot)
-        ev_ddot = ((f_dot * b3[0] + f * b3_dot[0]) / m - js[0],
-                   (f_dot * b3[1] + f * b3_dot[1]) / m - js[1],
-                   (f_dot * b3[2] + f * b3_dot[2]) / m - js[2])
-        return F_dot, (-kx * ev_dot[0] - kv * ev_ddot[0] - ki * e_v[0] + m * js[3],
-                       -kx * ev_dot[1] - kv * ev_ddot[1] - ki * e_v[1] + m * js[4],
-                       -kx * ev_dot[2] - kv * ev_ddot[2] - ki * e_v[2] + m * js[5])
+        ev_ddot = (
+            (f_dot * b3[0] + f * b3_dot[0]) / m - js[0],
+            (f_dot * b3[1] + f * b3_dot[1]) / m - js[1],
+            (f_dot * b3[2] + f * b3_dot[2]) / m - js[2],
+        )
+        return F_dot, (
+            -kx * ev_dot[0] - kv * ev_ddot[0] - ki * e_v[0] + m * js[3],
+            -kx * ev_dot[1] - kv * ev_ddot[1] - ki * e_v[1] + m * js[4],
+            -kx * ev_dot[2] - kv * ev_ddot[2] - ki * e_v[2] + m * js[5],
+        )
     # Flatness: only the terms known without the acceleration.
-    return ((-kx * e_v[0] - ki * e_x[0] + m * js[0], -kx * e_v[1] - ki * e_x[1] + m * js[1],
-             -kx * e_v[2] - ki * e_x[2] + m * js[2]),
-            (-ki * e_v[0] + m * js[3], -ki * e_v[1] + m * js[4], -ki * e_v[2] + m * js[5]))
+    return (
+        (
+            -kx * e_v[0] - ki * e_x[0] + m * js[0],
+            -kx * e_v[1] - ki * e_x[1] + m * js[1],
+            -kx * e_v[2] - ki * e_x[2] + m * js[2],
+        ),
+        (-ki * e_v[0] + m * js[3], -ki * e_v[1] + m * js[4], -ki * e_v[2] + m * js[5]),
+    )
 
 
 @law
@@ -129,16 +158,19 @@ def geometric_law(x, ref, yaw_ref, js, e_i, v, k, source):
     W = (x[15], x[16], x[17])
     e_x = (x[0] - ref[0], x[1] - ref[1], x[2] - ref[2])
     e_v = (x[3] - ref[3], x[4] - ref[4], x[5] - ref[5])
-    F = (-kx * e_x[0] - kv * e_v[0] - ki * e_i[0] + m * ref[6],
-         -kx * e_x[1] - kv * e_v[1] - ki * e_i[1] + m * ref[7],
-         -kx * e_x[2] - kv * e_v[2] - ki * e_i[2] + m * ref[8] + m * g)
+    F = (
+        -kx * e_x[0] - kv * e_v[0] - ki * e_i[0] + m * ref[6],
+        -kx * e_x[1] - kv * e_v[1] - ki * e_i[1] + m * ref[7],
+        -kx * e_x[2] - kv * e_v[2] - ki * e_i[2] + m * ref[8] + m * g,
+    )
     f = _dot(F, R[2])
     b1c = (sm.cos(yaw_ref), sm.sin(yaw_ref), 0.0)
     F_dot, F_ddot = _force_derivatives(x, ref, js, e_x, e_v, F, f, R, W, v, k, source)
     b3d, b3d_dot, b3d_ddot = _normalized(F, F_dot, F_ddot)
     # b1c is constant (constant yaw reference).
-    b2d, b2d_dot, b2d_ddot = _normalized(_cross(b3d, b1c), _cross(b3d_dot, b1c),
-                                         _cross(b3d_ddot, b1c))
+    b2d, b2d_dot, b2d_ddot = _normalized(
+        _cross(b3d, b1c), _cross(b3d_dot, b1c), _cross(b3d_ddot, b1c)
+    )
     Rd = (_cross(b2d, b3d), b2d, b3d)
     e_R = _vee_skew(_transpose_times(Rd, R))  # vee(Rd^T R - R^T Rd)/2
     # Upside down, e_R vanishes (its error function's unstable critical point, and no
@@ -163,9 +195,11 @@ def geometric_law(x, ref, yaw_ref, js, e_i, v, k, source):
     e_W = (W[0] - Wd_b[0], W[1] - Wd_b[1], W[2] - Wd_b[2])
     gyro = _cross(W, (J[0] * W[0], J[1] * W[1], J[2] * W[2]))
     WxWd = _cross(W, Wd_b)
-    M = (-kR * e_R[0] - kW * e_W[0] + gyro[0] - J[0] * (WxWd[0] - Wd_dot_b[0]),
-         -kR * e_R[1] - kW * e_W[1] + gyro[1] - J[1] * (WxWd[1] - Wd_dot_b[1]),
-         -kR * e_R[2] - kW * e_W[2] + gyro[2] - J[2] * (WxWd[2] - Wd_dot_b[2]))
+    M = (
+        -kR * e_R[0] - kW * e_W[0] + gyro[0] - J[0] * (WxWd[0] - Wd_dot_b[0]),
+        -kR * e_R[1] - kW * e_W[1] + gyro[1] - J[1] * (WxWd[1] - Wd_dot_b[1]),
+        -kR * e_R[2] - kW * e_W[2] + gyro[2] - J[2] * (WxWd[2] - Wd_dot_b[2]),
+    )
     return f, M, Rd
 
 
@@ -185,5 +219,20 @@ def geometric_controller(x, ref, yaw_ref, js, e_i, v, k, source):
     w0, w1, w2, w3, clipping = mix(f, U2, U3, U4, v, False)
     roll, pitch, yaw = euler_from_rotation(Rd)
     enabled = freeze(clipping, ROTOR_FREEZE_SCALE)
-    return (w0, w1, w2, w3, f, U2, U3, U4, roll, pitch, yaw, clipping,
-            (x[0] - ref[0]) * enabled, (x[1] - ref[1]) * enabled, (x[2] - ref[2]) * enabled)
+    return (
+        w0,
+        w1,
+        w2,
+        w3,
+        f,
+        U2,
+        U3,
+        U4,
+        roll,
+        pitch,
+        yaw,
+        clipping,
+        (x[0] - ref[0]) * enabled,
+        (x[1] - ref[1]) * enabled,
+        (x[2] - ref[2]) * enabled,
+    )

@@ -51,8 +51,11 @@ S_PAPER_FAITHFUL, S_DERIVATIVES, S_HEADING_MEASURED, S_MIXER_CLIP = 0, 1, 2, 3
 S_GYRO, S_ANTI_WINDUP, S_ROTOR_LOOP = 4, 5, 6
 N_SWITCHES = 7
 DERIVATIVES_ZERO, DERIVATIVES_FILTER, DERIVATIVES_FLATNESS = 0, 1, 2
-DERIVATIVE_MODES = {"zero": DERIVATIVES_ZERO, "filter": DERIVATIVES_FILTER,
-                    "flatness": DERIVATIVES_FLATNESS}
+DERIVATIVE_MODES = {
+    "zero": DERIVATIVES_ZERO,
+    "filter": DERIVATIVES_FILTER,
+    "flatness": DERIVATIVES_FLATNESS,
+}
 
 
 def vehicle_vector(p) -> tuple:
@@ -61,14 +64,14 @@ def vehicle_vector(p) -> tuple:
     v[V_MASS], v[V_GRAVITY], v[V_ARM] = p.mass, p.gravity, p.arm_length
     v[V_IXX], v[V_IYY], v[V_IZZ], v[V_JR] = p.Ixx, p.Iyy, p.Izz, p.Jr
     v[V_KF], v[V_KM] = p.Kf, p.Km
-    v[V_LO], v[V_HI] = p.min_rotor_speed ** 2, p.max_rotor_speed ** 2
+    v[V_LO], v[V_HI] = p.min_rotor_speed**2, p.max_rotor_speed**2
     v[V_A_MAX] = p.max_thrust() / p.mass
-    v[V_A_MIN] = 4.0 * p.Kf * p.min_rotor_speed ** 2 / p.mass
+    v[V_A_MIN] = 4.0 * p.Kf * p.min_rotor_speed**2 / p.mass
     for i, (angle, spin) in enumerate(zip(p.rotor_angles, p.rotor_spins)):
         v[V_ROTOR_X + i], v[V_ROTOR_Y + i] = _on_axis(p.arm_length, angle)
         v[V_SPIN + i] = spin
-    v[V_AERO:V_AERO + 7] = [getattr(p.aero, f.name) for f in dataclasses.fields(p.aero)]
-    v[V_AERO_ON] = float(any(c != 0 for c in v[V_AERO:V_AERO + 7]))
+    v[V_AERO : V_AERO + 7] = [getattr(p.aero, f.name) for f in dataclasses.fields(p.aero)]
+    v[V_AERO_ON] = float(any(c != 0 for c in v[V_AERO : V_AERO + 7]))
     v[V_MOTOR_TAU] = p.motor_time_constant
     alpha = p.rotor_angles[0]
     v[V_MIX_COS], v[V_MIX_SIN] = _on_axis(1.0, alpha)
@@ -107,8 +110,13 @@ def gain_vector(g) -> tuple:
     v = [0.0] * N_GAINS
     for i, axis in enumerate(AXES):
         c_a, c_b, lam = g.channel(axis)
-        v[G_CHANNELS + G_PER_CHANNEL * i:G_CHANNELS + G_PER_CHANNEL * (i + 1)] = (
-            c_a, lam, 1 - c_a * c_a + lam, c_a + c_b, c_a * lam)
+        v[G_CHANNELS + G_PER_CHANNEL * i : G_CHANNELS + G_PER_CHANNEL * (i + 1)] = (
+            c_a,
+            lam,
+            1 - c_a * c_a + lam,
+            c_a + c_b,
+            c_a * lam,
+        )
     v[G_WN], v[G_ZETA] = g.filter_bandwidth, g.filter_damping
     v[G_MIN_VERTICAL] = g.min_vertical_acceleration
     v[G_TAN_TILT] = math.tan(g.tilt_limit)

@@ -74,22 +74,39 @@ def lqr_request(x, ref, yaw_ref, js, xi, K, v, use_js):
     yaw 0 in that frame.
     """
     phi_r, theta_r, dphi_r, dtheta_r, ddphi_r, ddtheta_r, U1 = reference_attitude(
-        ref, yaw_ref, js, use_js, v)
+        ref, yaw_ref, js, use_js, v
+    )
     psi = x[5]
     c, s = sm.cos(psi), sm.sin(psi)
     ex, ey, ez = x[0] - ref[0], x[1] - ref[1], x[2] - ref[2]
     evx, evy, evz = x[6] - ref[3], x[7] - ref[4], x[8] - ref[5]
-    dz = (c * ex + s * ey, -s * ex + c * ey, ez,
-          x[3] - phi_r, x[4] - theta_r, wrap_angle(psi - yaw_ref),
-          c * evx + s * evy, -s * evx + c * evy, evz,
-          x[9] - dphi_r, x[10] - dtheta_r, x[11],
-          c * xi[0] + s * xi[1], -s * xi[0] + c * xi[1], xi[2])
+    dz = (
+        c * ex + s * ey,
+        -s * ex + c * ey,
+        ez,
+        x[3] - phi_r,
+        x[4] - theta_r,
+        wrap_angle(psi - yaw_ref),
+        c * evx + s * evy,
+        -s * evx + c * evy,
+        evz,
+        x[9] - dphi_r,
+        x[10] - dtheta_r,
+        x[11],
+        c * xi[0] + s * xi[1],
+        -s * xi[0] + c * xi[1],
+        xi[2],
+    )
     l = v[V_ARM]
     q0, q1, q2, q3 = squared_speeds(U1, v[V_IXX] * ddphi_r / l, v[V_IYY] * ddtheta_r / l, 0.0, v)
-    return (sm.sqrt(sm.max(q0, 0.0)) - _feedback(K, 0, dz),
-            sm.sqrt(sm.max(q1, 0.0)) - _feedback(K, 1, dz),
-            sm.sqrt(sm.max(q2, 0.0)) - _feedback(K, 2, dz),
-            sm.sqrt(sm.max(q3, 0.0)) - _feedback(K, 3, dz), phi_r, theta_r)
+    return (
+        sm.sqrt(sm.max(q0, 0.0)) - _feedback(K, 0, dz),
+        sm.sqrt(sm.max(q1, 0.0)) - _feedback(K, 1, dz),
+        sm.sqrt(sm.max(q2, 0.0)) - _feedback(K, 2, dz),
+        sm.sqrt(sm.max(q3, 0.0)) - _feedback(K, 3, dz),
+        phi_r,
+        theta_r,
+    )
 
 
 @law
@@ -104,9 +121,25 @@ def lqr_controller(x, ref, yaw_ref, js, xi, K, v, use_js):
     stopped while the mixer clips (conditional integration).
     """
     r0, r1, r2, r3, phi_r, theta_r = lqr_request(x, ref, yaw_ref, js, xi, K, v, use_js)
-    U1, U2, U3, U4 = thrust_and_torques(r0 * sm.abs(r0), r1 * sm.abs(r1), r2 * sm.abs(r2),
-                                        r3 * sm.abs(r3), v)
+    U1, U2, U3, U4 = thrust_and_torques(
+        r0 * sm.abs(r0), r1 * sm.abs(r1), r2 * sm.abs(r2), r3 * sm.abs(r3), v
+    )
     w0, w1, w2, w3, clipping = mix(U1, U2, U3, U4, v, False)
     enabled = freeze(clipping, ROTOR_FREEZE_SCALE)
-    return (w0, w1, w2, w3, U1, U2, U3, U4, phi_r, theta_r, yaw_ref, clipping,
-            (x[0] - ref[0]) * enabled, (x[1] - ref[1]) * enabled, (x[2] - ref[2]) * enabled)
+    return (
+        w0,
+        w1,
+        w2,
+        w3,
+        U1,
+        U2,
+        U3,
+        U4,
+        phi_r,
+        theta_r,
+        yaw_ref,
+        clipping,
+        (x[0] - ref[0]) * enabled,
+        (x[1] - ref[1]) * enabled,
+        (x[2] - ref[2]) * enabled,
+    )

@@ -9,8 +9,19 @@ in any rotor order.
 """
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.layout import (V_HI, V_KF, V_KM, V_LO, V_MIX_COS, V_MIX_PITCH, V_MIX_ROLL,
-                                    V_MIX_SIN, V_PITCH_ARM, V_ROLL_ARM, V_SPIN)
+from quad_drake.laws.layout import (
+    V_HI,
+    V_KF,
+    V_KM,
+    V_LO,
+    V_MIX_COS,
+    V_MIX_PITCH,
+    V_MIX_ROLL,
+    V_MIX_SIN,
+    V_PITCH_ARM,
+    V_ROLL_ARM,
+    V_SPIN,
+)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = ["squared_speeds", "mix", "freeze"]
@@ -45,8 +56,12 @@ def squared_speeds(U1, U2, U3, U4, v):
     b, d = v[V_KF], v[V_KM]
     t, r, y = 1 / (4 * b), 1 / (2 * b), 1 / (4 * d)
     c, R, P, Y = t * U1, r * U2, r * U3, y * U4
-    return (_rotor_square(0, c, R, P, Y, v), _rotor_square(1, c, R, P, Y, v),
-            _rotor_square(2, c, R, P, Y, v), _rotor_square(3, c, R, P, Y, v))
+    return (
+        _rotor_square(0, c, R, P, Y, v),
+        _rotor_square(1, c, R, P, Y, v),
+        _rotor_square(2, c, R, P, Y, v),
+        _rotor_square(3, c, R, P, Y, v),
+    )
 
 
 @law
@@ -89,14 +104,18 @@ def mix(U1, U2, U3, U4, v, clip):
     c = _clamp(c0, lo + 0.5 * (aP + aR), hi - 0.5 * (aP + aR))
     Y = _clamp(Y0, sm.max(lo + aP - c, c - hi + aR), sm.min(hi - aP - c, c - lo - aR))
     dc, dY, dP, dR = c - c0, Y - Y0, P - P0, R - R0
-    clipping = (sm.abs(dc + dY - dP) + sm.abs(dc - dY - dR) + sm.abs(dc + dY + dP)
-                + sm.abs(dc - dY + dR))
+    clipping = (
+        sm.abs(dc + dY - dP) + sm.abs(dc - dY - dR) + sm.abs(dc + dY + dP) + sm.abs(dc - dY + dR)
+    )
     Y = s * Y  # back to the sign of U4: rotor i gets spin_i Y
     # The clamp only removes rounding here.
-    return (sm.sqrt(_clamp(_mixed_square(0, c, R, P, Y, v), lo, hi)),
-            sm.sqrt(_clamp(_mixed_square(1, c, R, P, Y, v), lo, hi)),
-            sm.sqrt(_clamp(_mixed_square(2, c, R, P, Y, v), lo, hi)),
-            sm.sqrt(_clamp(_mixed_square(3, c, R, P, Y, v), lo, hi)), clipping)
+    return (
+        sm.sqrt(_clamp(_mixed_square(0, c, R, P, Y, v), lo, hi)),
+        sm.sqrt(_clamp(_mixed_square(1, c, R, P, Y, v), lo, hi)),
+        sm.sqrt(_clamp(_mixed_square(2, c, R, P, Y, v), lo, hi)),
+        sm.sqrt(_clamp(_mixed_square(3, c, R, P, Y, v), lo, hi)),
+        clipping,
+    )
 
 
 @law

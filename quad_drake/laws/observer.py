@@ -22,14 +22,19 @@ def external_acceleration(f, x, w0, w1, w2, w3, v):
     R = rotation_from_euler(x[3], x[4], x[5])
     thrust = v[V_KF] * (w0 * w0 + w1 * w1 + w2 * w2 + w3 * w3) / v[V_MASS]
     a, b, c = R
-    return (a[0] * f[0] + b[0] * f[1] + c[0] * (f[2] - thrust),
-            a[1] * f[0] + b[1] * f[1] + c[1] * (f[2] - thrust),
-            a[2] * f[0] + b[2] * f[1] + c[2] * (f[2] - thrust))
+    return (
+        a[0] * f[0] + b[0] * f[1] + c[0] * (f[2] - thrust),
+        a[1] * f[0] + b[1] * f[1] + c[1] * (f[2] - thrust),
+        a[2] * f[0] + b[2] * f[1] + c[2] * (f[2] - thrust),
+    )
 
 
 @law
 def observer_rates(raw, estimate, bandwidth):
     """d/dt of the estimate: bandwidth (raw - estimate) [m/s^3], a first-order low-pass of
     bandwidth [rad/s] on each axis."""
-    return (bandwidth * (raw[0] - estimate[0]), bandwidth * (raw[1] - estimate[1]),
-            bandwidth * (raw[2] - estimate[2]))
+    return (
+        bandwidth * (raw[0] - estimate[0]),
+        bandwidth * (raw[1] - estimate[1]),
+        bandwidth * (raw[2] - estimate[2]),
+    )

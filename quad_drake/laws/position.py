@@ -30,6 +30,11 @@ def position_command(x, ref, chi, g, feedforward):
     """
     e0, e1, e2 = ref[0] - x[0], ref[1] - x[1], ref[2] - x[2]
     a0, a1, a2 = (ref[6], ref[7], ref[8]) if feedforward else (0.0, 0.0, 0.0)
-    return (channel_command(e0, ref[3], a0, chi[0], x[6], g, 0),
-            channel_command(e1, ref[4], a1, chi[1], x[7], g, 1),
-            channel_command(e2, ref[5], a2, chi[2], x[8], g, 2), e0, e1, e2)
+    return (
+        channel_command(e0, ref[3], a0, chi[0], x[6], g, 0),
+        channel_command(e1, ref[4], a1, chi[1], x[7], g, 1),
+        channel_command(e2, ref[5], a2, chi[2], x[8], g, 2),
+        e0,
+        e1,
+        e2,
+    )

@@ -43,6 +43,18 @@ def quaternion_body_derivatives(x, w0, w1, w2, w3, dist, air, v):
     dp = ((Iy - Iz) * q * r + Jr * omega_r * q + l * U2 + f[3]) / Ix
     dq = ((Iz - Ix) * p * r - Jr * omega_r * p + l * U3 + f[4]) / Iy
     dr = ((Ix - Iy) * p * q + U4 + f[5]) / Iz
-    return (x[7], x[8], x[9], dqw, dqx, dqy, dqz,
-            (b3[0] * U1 + f[0]) / m, (b3[1] * U1 + f[1]) / m,
-            (b3[2] * U1 + f[2]) / m - g, dp, dq, dr)
+    return (
+        x[7],
+        x[8],
+        x[9],
+        dqw,
+        dqx,
+        dqy,
+        dqz,
+        (b3[0] * U1 + f[0]) / m,
+        (b3[1] * U1 + f[1]) / m,
+        (b3[2] * U1 + f[2]) / m - g,
+        dp,
+        dq,
+        dr,
+    )

@@ -2,21 +2,40 @@
 
 from quad_drake.laws.aero import loads
 from quad_drake.laws.binding import law
+from quad_drake.laws.layout import (
+    V_ARM,
+    V_GRAVITY,
+    V_IXX,
+    V_IYY,
+    V_IZZ,
+    V_JR,
+    V_KF,
+    V_KM,
+    V_MASS,
+    V_PITCH_ARM,
+    V_ROLL_ARM,
+    V_SPIN,
+)
 from quad_drake.laws.rotation import inverse_euler_rate_map
-from quad_drake.laws.layout import (V_ARM, V_GRAVITY, V_IXX, V_IYY, V_IZZ, V_JR, V_KF, V_KM,
-                                    V_MASS, V_PITCH_ARM, V_ROLL_ARM, V_SPIN)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["inverse_euler_rate_map", "euler_rate_coupling", "thrust_and_torques",
-           "rotor_speed_sum", "rigid_body_derivatives"]
+__all__ = [
+    "inverse_euler_rate_map",
+    "euler_rate_coupling",
+    "thrust_and_torques",
+    "rotor_speed_sum",
+    "rigid_body_derivatives",
+]
 
 
 @law
 def euler_rate_coupling(cf, sf, ct, st, dphi, dtheta, dpsi):
     """d/dt(W^-1) eta_dot [rad/s^2]: Omega_dot = W^-1 eta_ddot + this."""
-    return (-ct * dtheta * dpsi,
-            -sf * dphi * dtheta + (cf * ct * dphi - sf * st * dtheta) * dpsi,
-            -cf * dphi * dtheta - (sf * ct * dphi + cf * st * dtheta) * dpsi)
+    return (
+        -ct * dtheta * dpsi,
+        -sf * dphi * dtheta + (cf * ct * dphi - sf * st * dtheta) * dpsi,
+        -cf * dphi * dtheta - (sf * ct * dphi + cf * st * dtheta) * dpsi,
+    )
 
 
 @law
@@ -31,10 +50,12 @@ def thrust_and_torques(s0, s1, s2, s3, v):
     """
     b, d = v[V_KF], v[V_KM]
     r, p, n = V_ROLL_ARM, V_PITCH_ARM, V_SPIN
-    return (b * s0 + b * s1 + b * s2 + b * s3,
-            b * v[r] * s0 + b * v[r + 1] * s1 + b * v[r + 2] * s2 + b * v[r + 3] * s3,
-            b * v[p] * s0 + b * v[p + 1] * s1 + b * v[p + 2] * s2 + b * v[p + 3] * s3,
-            d * v[n] * s0 + d * v[n + 1] * s1 + d * v[n + 2] * s2 + d * v[n + 3] * s3)
+    return (
+        b * s0 + b * s1 + b * s2 + b * s3,
+        b * v[r] * s0 + b * v[r + 1] * s1 + b * v[r + 2] * s2 + b * v[r + 3] * s3,
+        b * v[p] * s0 + b * v[p + 1] * s1 + b * v[p + 2] * s2 + b * v[p + 3] * s3,
+        d * v[n] * s0 + d * v[n + 1] * s1 + d * v[n + 2] * s2 + d * v[n + 3] * s3,
+    )
 
 
 @law
@@ -67,8 +88,11 @@ def rigid_body_derivatives(x, w0, w1, w2, w3, dist, air, v, paper):
     ct, st = sm.cos(theta), sm.sin(theta)
     cp, sp = sm.cos(psi), sm.sin(psi)
     # R's columns (§1.2), for the aerodynamics; the small-angle model takes eta_dot for Omega.
-    R = ((ct * cp, ct * sp, -st), (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
-         (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct))
+    R = (
+        (ct * cp, ct * sp, -st),
+        (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
+        (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct),
+    )
     p, q, r = dphi, dtheta, dpsi
     if not paper:
         p, q, r = inverse_euler_rate_map(cf, sf, ct, st, dphi, dtheta, dpsi)
@@ -78,10 +102,8 @@ def rigid_body_derivatives(x, w0, w1, w2, w3, dist, air, v, paper):
     ay = R[2][1] * U1 / m + f[1] / m
     az = R[2][2] * U1 / m - g + f[2] / m
     if paper:
-        ddphi = (Iy - Iz) / Ix * dtheta * dpsi + Jr / Ix * dtheta * omega_r \
-            + (l * U2 + f[3]) / Ix
-        ddtheta = (Iz - Ix) / Iy * dphi * dpsi - Jr / Iy * dphi * omega_r \
-            + (l * U3 + f[4]) / Iy
+        ddphi = (Iy - Iz) / Ix * dtheta * dpsi + Jr / Ix * dtheta * omega_r + (l * U2 + f[3]) / Ix
+        ddtheta = (Iz - Ix) / Iy * dphi * dpsi - Jr / Iy * dphi * omega_r + (l * U3 + f[4]) / Iy
         ddpsi = (Ix - Iy) / Iz * dphi * dtheta + (U4 + f[5]) / Iz
     else:
         # J Omega_dot = tau - Omega x J Omega + Jr Omega_r (q, -p, 0).

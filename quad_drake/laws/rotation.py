@@ -19,11 +19,21 @@ here from any plant state:
 from quad_drake.laws.binding import law
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["inverse_euler_rate_map", "rotation_from_euler", "euler_from_rotation", "rotation_from_quaternion",
-           "quaternion_from_euler", "quaternion_rate", "euler_rates", "euler_view",
-           "kinematics_from_euler", "kinematics_from_quaternion", "specific_force",
-           "N_KINEMATICS",
-           "N_QUATERNION_STATE"]
+__all__ = [
+    "inverse_euler_rate_map",
+    "rotation_from_euler",
+    "euler_from_rotation",
+    "rotation_from_quaternion",
+    "quaternion_from_euler",
+    "quaternion_rate",
+    "euler_rates",
+    "euler_view",
+    "kinematics_from_euler",
+    "kinematics_from_quaternion",
+    "specific_force",
+    "N_KINEMATICS",
+    "N_QUATERNION_STATE",
+]
 
 #: Sizes: the kinematics view, and the quaternion plant's state [p, q, v, Omega].
 N_KINEMATICS = 18
@@ -42,9 +52,11 @@ def rotation_from_euler(roll, pitch, yaw):
     cf, sf = sm.cos(roll), sm.sin(roll)
     ct, st = sm.cos(pitch), sm.sin(pitch)
     cp, sp = sm.cos(yaw), sm.sin(yaw)
-    return ((ct * cp, ct * sp, -st),
-            (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
-            (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct))
+    return (
+        (ct * cp, ct * sp, -st),
+        (sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct),
+        (cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct),
+    )
 
 
 @law
@@ -62,12 +74,11 @@ def euler_from_rotation(R):
 def rotation_from_quaternion(w, x, y, z):
     """R(q) for q = (w, x, y, z), any nonzero norm (homogeneous form / |q|^2), as columns."""
     n = w * w + x * x + y * y + z * z
-    return (((w * w + x * x - y * y - z * z) / n, 2 * (x * y + w * z) / n,
-             2 * (x * z - w * y) / n),
-            (2 * (x * y - w * z) / n, (w * w - x * x + y * y - z * z) / n,
-             2 * (y * z + w * x) / n),
-            (2 * (x * z + w * y) / n, 2 * (y * z - w * x) / n,
-             (w * w - x * x - y * y + z * z) / n))
+    return (
+        ((w * w + x * x - y * y - z * z) / n, 2 * (x * y + w * z) / n, 2 * (x * z - w * y) / n),
+        (2 * (x * y - w * z) / n, (w * w - x * x + y * y - z * z) / n, 2 * (y * z + w * x) / n),
+        (2 * (x * z + w * y) / n, 2 * (y * z - w * x) / n, (w * w - x * x - y * y + z * z) / n),
+    )
 
 
 @law
@@ -76,8 +87,12 @@ def quaternion_from_euler(roll, pitch, yaw):
     cf, sf = sm.cos(0.5 * roll), sm.sin(0.5 * roll)
     ct, st = sm.cos(0.5 * pitch), sm.sin(0.5 * pitch)
     cp, sp = sm.cos(0.5 * yaw), sm.sin(0.5 * yaw)
-    return (cf * ct * cp + sf * st * sp, sf * ct * cp - cf * st * sp,
-            cf * st * cp + sf * ct * sp, cf * ct * sp - sf * st * cp)
+    return (
+        cf * ct * cp + sf * st * sp,
+        sf * ct * cp - cf * st * sp,
+        cf * st * cp + sf * ct * sp,
+        cf * ct * sp - sf * st * cp,
+    )
 
 
 @law
@@ -89,8 +104,12 @@ def quaternion_rate(w, x, y, z, p, q, r, k):
     whatever the integrator's error, while on the unit sphere it is zero.
     """
     s = k * (w * w + x * x + y * y + z * z - 1.0)
-    return (0.5 * (-x * p - y * q - z * r) - s * w, 0.5 * (w * p + y * r - z * q) - s * x,
-            0.5 * (w * q + z * p - x * r) - s * y, 0.5 * (w * r + x * q - y * p) - s * z)
+    return (
+        0.5 * (-x * p - y * q - z * r) - s * w,
+        0.5 * (w * p + y * r - z * q) - s * x,
+        0.5 * (w * q + z * p - x * r) - s * y,
+        0.5 * (w * r + x * q - y * p) - s * z,
+    )
 
 
 @law
@@ -113,20 +132,55 @@ def euler_view(x):
 def kinematics_from_euler(x):
     """The kinematics view (18) of the Euler 12-state x: Omega = W(eta)^-1 eta_dot."""
     R = rotation_from_euler(x[3], x[4], x[5])
-    p, q, r = inverse_euler_rate_map(sm.cos(x[3]), sm.sin(x[3]), sm.cos(x[4]), sm.sin(x[4]),
-                                     x[9], x[10], x[11])
-    return (x[0], x[1], x[2], x[6], x[7], x[8],
-            R[0][0], R[0][1], R[0][2], R[1][0], R[1][1], R[1][2], R[2][0], R[2][1], R[2][2],
-            p, q, r)
+    p, q, r = inverse_euler_rate_map(
+        sm.cos(x[3]), sm.sin(x[3]), sm.cos(x[4]), sm.sin(x[4]), x[9], x[10], x[11]
+    )
+    return (
+        x[0],
+        x[1],
+        x[2],
+        x[6],
+        x[7],
+        x[8],
+        R[0][0],
+        R[0][1],
+        R[0][2],
+        R[1][0],
+        R[1][1],
+        R[1][2],
+        R[2][0],
+        R[2][1],
+        R[2][2],
+        p,
+        q,
+        r,
+    )
 
 
 @law
 def kinematics_from_quaternion(x):
     """The kinematics view (18) of the quaternion state x = [p, q, v, Omega] (13)."""
     R = rotation_from_quaternion(x[3], x[4], x[5], x[6])
-    return (x[0], x[1], x[2], x[7], x[8], x[9],
-            R[0][0], R[0][1], R[0][2], R[1][0], R[1][1], R[1][2], R[2][0], R[2][1], R[2][2],
-            x[10], x[11], x[12])
+    return (
+        x[0],
+        x[1],
+        x[2],
+        x[7],
+        x[8],
+        x[9],
+        R[0][0],
+        R[0][1],
+        R[0][2],
+        R[1][0],
+        R[1][1],
+        R[1][2],
+        R[2][0],
+        R[2][1],
+        R[2][2],
+        x[10],
+        x[11],
+        x[12],
+    )
 
 
 @law
@@ -134,5 +188,8 @@ def specific_force(k, ax, ay, az, g):
     """R^T (a + g e_z) [m/s^2], body frame: what an accelerometer at the centre of mass
     measures, from the kinematics view k (its R) and the acceleration a [m/s^2] (world)."""
     az = az + g
-    return (k[6] * ax + k[7] * ay + k[8] * az, k[9] * ax + k[10] * ay + k[11] * az,
-            k[12] * ax + k[13] * ay + k[14] * az)
+    return (
+        k[6] * ax + k[7] * ay + k[8] * az,
+        k[9] * ax + k[10] * ay + k[11] * az,
+        k[12] * ax + k[13] * ay + k[14] * az,
+    )

@@ -22,8 +22,7 @@ from quad_drake.laws.layout import G_ROTOR_GAIN, V_HI, V_LO, V_MOTOR_TAU
 from quad_drake.laws.rigid_body import rigid_body_derivatives
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
-__all__ = ["ROTOR_LOOP_STEP", "shifted_reference", "rotor_speed_command",
-           "motor_aware_speeds"]
+__all__ = ["ROTOR_LOOP_STEP", "shifted_reference", "rotor_speed_command", "motor_aware_speeds"]
 
 # Step [s] of the central difference along the flow: truncation error h^2/6 w_d''',
 # rounding error eps |w| / h ~ 3e-10 rad/s^2 at 260 rad/s. Nothing is integrated over it:
@@ -64,8 +63,9 @@ def rotor_speed_command(desired, rate, measured, tau, gain, v):
 
 
 @law
-def _shifted_speeds(x, xe, ref, js, yaw_ref, cv, g, s, base, end, xdot, flow, h, xs, es, rs,
-                    jss, xdots, outs):
+def _shifted_speeds(
+    x, xe, ref, js, yaw_ref, cv, g, s, base, end, xdot, flow, h, xs, es, rs, jss, xdots, outs
+):
     """The backstepping law's rotor speeds at the loop moved by h along the flow."""
     for i in range(base, end):
         xs[i] = x[i] + h * xdot[i]
@@ -86,17 +86,37 @@ def motor_aware_speeds(x, xe, ref, js, yaw_ref, measured, cv, g, s, base, xdot, 
     the lag [s], g[G_ROTOR_GAIN] k_w [1/s].
     """
     w0, w1, w2, w3, end = backstepping(x, xe, ref, js, yaw_ref, cv, g, s, base, xdot, out)
-    flow = rigid_body_derivatives(xe, measured[0], measured[1], measured[2], measured[3],
-                                  (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), cv, False)
+    flow = rigid_body_derivatives(
+        xe,
+        measured[0],
+        measured[1],
+        measured[2],
+        measured[3],
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0),
+        cv,
+        False,
+    )
     h = ROTOR_LOOP_STEP
-    xs, es, rs, jss, xdots, outs = x.copy(), xe.copy(), ref.copy(), js.copy(), xdot.copy(), \
-        out.copy()
-    p0, p1, p2, p3 = _shifted_speeds(x, xe, ref, js, yaw_ref, cv, g, s, base, end, xdot, flow,
-                                     h, xs, es, rs, jss, xdots, outs)
-    m0, m1, m2, m3 = _shifted_speeds(x, xe, ref, js, yaw_ref, cv, g, s, base, end, xdot, flow,
-                                     -h, xs, es, rs, jss, xdots, outs)
+    xs, es, rs, jss, xdots, outs = (
+        x.copy(),
+        xe.copy(),
+        ref.copy(),
+        js.copy(),
+        xdot.copy(),
+        out.copy(),
+    )
+    p0, p1, p2, p3 = _shifted_speeds(
+        x, xe, ref, js, yaw_ref, cv, g, s, base, end, xdot, flow, h, xs, es, rs, jss, xdots, outs
+    )
+    m0, m1, m2, m3 = _shifted_speeds(
+        x, xe, ref, js, yaw_ref, cv, g, s, base, end, xdot, flow, -h, xs, es, rs, jss, xdots, outs
+    )
     tau, k = cv[V_MOTOR_TAU], g[G_ROTOR_GAIN]
-    return (rotor_speed_command(w0, (p0 - m0) / (2 * h), measured[0], tau, k, cv),
-            rotor_speed_command(w1, (p1 - m1) / (2 * h), measured[1], tau, k, cv),
-            rotor_speed_command(w2, (p2 - m2) / (2 * h), measured[2], tau, k, cv),
-            rotor_speed_command(w3, (p3 - m3) / (2 * h), measured[3], tau, k, cv), end)
+    return (
+        rotor_speed_command(w0, (p0 - m0) / (2 * h), measured[0], tau, k, cv),
+        rotor_speed_command(w1, (p1 - m1) / (2 * h), measured[1], tau, k, cv),
+        rotor_speed_command(w2, (p2 - m2) / (2 * h), measured[2], tau, k, cv),
+        rotor_speed_command(w3, (p3 - m3) / (2 * h), measured[3], tau, k, cv),
+        end,
+    )

@@ -14,18 +14,33 @@ free of pydrake.
 from quad_drake.lazy import lazy_exports
 
 __all__ = [
-    "World", "Tree", "Box", "Bounds", "PathClearance",
-    "PlannerConfig", "PlanResult", "plan_path", "NoPathError",
-    "OccupancyGrid", "build_occupancy_grid", "grid_dijkstra",
-    "condense_path", "path_length",
-    "GcsConfig", "GcsPlan", "plan_gcs",
+    "World",
+    "Tree",
+    "Box",
+    "Bounds",
+    "PathClearance",
+    "PlannerConfig",
+    "PlanResult",
+    "plan_path",
+    "NoPathError",
+    "OccupancyGrid",
+    "build_occupancy_grid",
+    "grid_dijkstra",
+    "condense_path",
+    "path_length",
+    "GcsConfig",
+    "GcsPlan",
+    "plan_gcs",
 ]
 
-__getattr__, __dir__ = lazy_exports(__name__, {
-    'condense': ('condense_path', 'path_length'),
-    'dijkstra': ('NoPathError', 'grid_dijkstra'),
-    'grid': ('OccupancyGrid', 'build_occupancy_grid'),
-    'planner': ('PlannerConfig', 'PlanResult', 'plan_path'),
-    'world': ('Bounds', 'Box', 'PathClearance', 'Tree', 'World'),
-    'gcs': ('GcsConfig', 'GcsPlan', 'plan_gcs'),
-})
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "condense": ("condense_path", "path_length"),
+        "dijkstra": ("NoPathError", "grid_dijkstra"),
+        "grid": ("OccupancyGrid", "build_occupancy_grid"),
+        "planner": ("PlannerConfig", "PlanResult", "plan_path"),
+        "world": ("Bounds", "Box", "PathClearance", "Tree", "World"),
+        "gcs": ("GcsConfig", "GcsPlan", "plan_gcs"),
+    },
+)

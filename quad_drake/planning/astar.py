@@ -44,8 +44,7 @@ def _before(f1, g1, f2, g2):
 
 
 @njit(cache=True, nogil=True)
-def _search(flat, shape, start, target, steps, lengths, resolution, six, dear, surcharge,
-            weight):
+def _search(flat, shape, start, target, steps, lengths, resolution, six, dear, surcharge, weight):
     """(cost, move index per cell: -1 the start or unreached, else the move that reached it)."""
     n = flat.size
     ny, nz = shape[1], shape[2]
@@ -70,8 +69,9 @@ def _search(flat, shape, start, target, steps, lengths, resolution, six, dear, s
             child = 2 * i + 1
             if child >= size:
                 break
-            if child + 1 < size and _before(keys[child + 1], costs[child + 1],
-                                            keys[child], costs[child]):
+            if child + 1 < size and _before(
+                keys[child + 1], costs[child + 1], keys[child], costs[child]
+            ):
                 child += 1
             if not _before(keys[child], costs[child], f, c):
                 break
@@ -87,8 +87,9 @@ def _search(flat, shape, start, target, steps, lengths, resolution, six, dear, s
             neighbour = index + steps[m]
             if taken[neighbour] or not flat[neighbour]:
                 continue
-            candidate = d + (lengths[m] * (1.0 + surcharge) if surcharge and dear[neighbour]
-                             else lengths[m])
+            candidate = d + (
+                lengths[m] * (1.0 + surcharge) if surcharge and dear[neighbour] else lengths[m]
+            )
             if not candidate < g[neighbour]:
                 continue
             g[neighbour] = candidate
@@ -120,10 +121,18 @@ def _search(flat, shape, start, target, steps, lengths, resolution, six, dear, s
     return np.inf, came_by
 
 
-def grid_astar(free: np.ndarray, start, goal, *, connectivity: int,
-               resolution: float = 1.0, dear: np.ndarray | None = None,
-               surcharge: float = 0.0, heuristic_weight: float = 1.0,
-               vertical_weight: float = 1.0) -> tuple[float, np.ndarray]:
+def grid_astar(
+    free: np.ndarray,
+    start,
+    goal,
+    *,
+    connectivity: int,
+    resolution: float = 1.0,
+    dear: np.ndarray | None = None,
+    surcharge: float = 0.0,
+    heuristic_weight: float = 1.0,
+    vertical_weight: float = 1.0,
+) -> tuple[float, np.ndarray]:
     """Shortest path between two cells of a 3-D boolean ``free`` grid (A*).
 
     Same arguments, result and errors as quad_drake.planning.grid_dijkstra
@@ -142,11 +151,19 @@ def grid_astar(free: np.ndarray, start, goal, *, connectivity: int,
         padded = np.zeros(grid.shape, dtype=bool)
         padded[1:-1, 1:-1, 1:-1] = dear
         flat_dear = padded.ravel()
-    cost, came_by = _search(grid.flat, np.array(grid.shape, np.int64), grid.first, grid.last,
-                            grid.steps, move_lengths(moves * np.array([1, 1, vertical_weight]),
-                                                     resolution), float(resolution),
-                            connectivity == 6, flat_dear, float(surcharge),
-                            _SHRINK * float(heuristic_weight))
+    cost, came_by = _search(
+        grid.flat,
+        np.array(grid.shape, np.int64),
+        grid.first,
+        grid.last,
+        grid.steps,
+        move_lengths(moves * np.array([1, 1, vertical_weight]), resolution),
+        float(resolution),
+        connectivity == 6,
+        flat_dear,
+        float(surcharge),
+        _SHRINK * float(heuristic_weight),
+    )
     if not np.isfinite(cost):
         raise NoPathError.between(start, goal)
     return float(cost), grid.path(came_by)

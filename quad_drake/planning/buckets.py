@@ -78,23 +78,26 @@ def _search(flat, start, target, steps, lengths, cell):
                     # At least k + 1 even if rounding says k: a move costs >= r.
                     target_bucket = max(k + 1, int(candidate / cell)) % 3
                     ring[target_bucket], sizes[target_bucket] = _append(
-                        ring[target_bucket], sizes[target_bucket], neighbour)
+                        ring[target_bucket], sizes[target_bucket], neighbour
+                    )
         sizes[b] = 0
         k += 1
     return np.inf, came_by
 
 
-def grid_dijkstra_buckets(free: np.ndarray, start, goal, *, connectivity: int,
-                          resolution: float = 1.0) -> tuple[float, np.ndarray]:
+def grid_dijkstra_buckets(
+    free: np.ndarray, start, goal, *, connectivity: int, resolution: float = 1.0
+) -> tuple[float, np.ndarray]:
     """Shortest path between two cells of a 3-D boolean ``free`` grid (bucket-queue Dijkstra).
 
     Same arguments, result and errors as quad_drake.planning.grid_dijkstra
     (3-D grids only): (cost [m], (N, 3) cell path from start to goal).
     """
-    grid, start, goal, moves = padded_3d_search("grid_dijkstra_buckets", free, start, goal,
-                                                connectivity)
+    grid, start, goal, moves = padded_3d_search(
+        "grid_dijkstra_buckets", free, start, goal, connectivity
+    )
     resolution = float(resolution)
-    lengths = resolution * np.sqrt(np.sum(moves ** 2, axis=1).astype(float))
+    lengths = resolution * np.sqrt(np.sum(moves**2, axis=1).astype(float))
     cost, came_by = _search(grid.flat, grid.first, grid.last, grid.steps, lengths, resolution)
     if not np.isfinite(cost):
         raise NoPathError.between(start, goal)

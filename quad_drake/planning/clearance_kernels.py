@@ -22,8 +22,14 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["tree_sdf", "box_sdf", "GOLDEN_ITERATIONS", "path_minimum", "segment_minima",
-           "segments_above"]
+__all__ = [
+    "tree_sdf",
+    "box_sdf",
+    "GOLDEN_ITERATIONS",
+    "path_minimum",
+    "segment_minima",
+    "segments_above",
+]
 
 INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0  # 0.618..., golden-section ratio
 GOLDEN_ITERATIONS = 72  # 0.618**72 = 8.6e-16 of the segment length
@@ -54,8 +60,9 @@ def box_sdf(px, py, pz, cx, cy, cz, hx, hy, hz):
     qx = np.abs(px - cx) - hx
     qy = np.abs(py - cy) - hy
     qz = np.abs(pz - cz) - hz
-    outside = np.sqrt(np.maximum(qx, 0.0) ** 2 + np.maximum(qy, 0.0) ** 2
-                      + np.maximum(qz, 0.0) ** 2)
+    outside = np.sqrt(
+        np.maximum(qx, 0.0) ** 2 + np.maximum(qy, 0.0) ** 2 + np.maximum(qz, 0.0) ** 2
+    )
     return outside + np.minimum(np.maximum(np.maximum(qx, qy), qz), 0.0)
 
 
@@ -70,8 +77,9 @@ def _sdf(o, x, y, z, trees, boxes):
     if o < nt:
         return _tree_sdf(x, y, z, trees[o, 0], trees[o, 1], trees[o, 2], trees[o, 3])
     k = o - nt
-    return _box_sdf(x, y, z, boxes[k, 0], boxes[k, 1], boxes[k, 2],
-                    boxes[k, 3], boxes[k, 4], boxes[k, 5])
+    return _box_sdf(
+        x, y, z, boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3], boxes[k, 4], boxes[k, 5]
+    )
 
 
 @njit(cache=True)
@@ -194,10 +202,15 @@ def path_minimum(points, trees, boxes, lo, hi):
                 f_end[o], have_end[o] = _sdf(o, b[0], b[1], b[2], trees, boxes), True
             value = min(f_start[o], f_end[o])
             if _lower_bound_below(best_value, o, a, b, f_start[o], f_end[o], trees, lo, hi):
-                value = min(value, _golden_min(o, a[0], a[1], a[2], b[0] - a[0], b[1] - a[1],
-                                               b[2] - a[2], trees, boxes))
-            if value < best_value or (value == best_value
-                                      and _earlier(i, o, best_segment, best_obstacle)):
+                value = min(
+                    value,
+                    _golden_min(
+                        o, a[0], a[1], a[2], b[0] - a[0], b[1] - a[1], b[2] - a[2], trees, boxes
+                    ),
+                )
+            if value < best_value or (
+                value == best_value and _earlier(i, o, best_segment, best_obstacle)
+            ):
                 best_value, best_segment, best_obstacle = value, i, o
         f_start, f_end = f_end, f_start
         have_start, have_end = have_end, have_start
@@ -230,9 +243,20 @@ def segment_minima(a, b, trees, boxes, lo, hi):
         for o in range(n):
             value = min(f0[o], f1[o])
             if _lower_bound_below(ends, o, a[k], b[k], f0[o], f1[o], trees, lo, hi):
-                value = min(value, _golden_min(o, a[k, 0], a[k, 1], a[k, 2], b[k, 0] - a[k, 0],
-                                               b[k, 1] - a[k, 1], b[k, 2] - a[k, 2],
-                                               trees, boxes))
+                value = min(
+                    value,
+                    _golden_min(
+                        o,
+                        a[k, 0],
+                        a[k, 1],
+                        a[k, 2],
+                        b[k, 0] - a[k, 0],
+                        b[k, 1] - a[k, 1],
+                        b[k, 2] - a[k, 2],
+                        trees,
+                        boxes,
+                    ),
+                )
             if value < best_value:
                 best_value, best_obstacle = value, o
         values[k], index[k] = best_value, best_obstacle
@@ -266,9 +290,11 @@ def segments_above(a, b, threshold, trees, boxes, lo, hi):
         if not clear[k]:
             continue
         for o in range(n):
-            if (_lower_bound_below(threshold, o, a[k], b[k], f0[o], f1[o], trees, lo, hi)
-                    and _golden_min(o, ax, ay, az, bx - ax, by - ay, bz - az,
-                                    trees, boxes, threshold) < threshold):
+            if (
+                _lower_bound_below(threshold, o, a[k], b[k], f0[o], f1[o], trees, lo, hi)
+                and _golden_min(o, ax, ay, az, bx - ax, by - ay, bz - az, trees, boxes, threshold)
+                < threshold
+            ):
                 clear[k] = False
                 break
     return clear

@@ -17,53 +17,88 @@ also be run as ``python -m quad_drake.planning.cli``.
 """
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
 
-
 from quad_drake.kinds import FOREST_KINDS, PLANNER_KINDS, TRAJECTORY_KINDS
 
-__all__ = ["configure_parser", "add_planner_arguments", "check_seed_applies", "run", "plan_report", "format_report", "main"]
+__all__ = [
+    "configure_parser",
+    "add_planner_arguments",
+    "check_seed_applies",
+    "run",
+    "plan_report",
+    "format_report",
+    "main",
+]
 
 
 def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
     """--planner and --trajectory (``plan`` and ``fly``)."""
-    parser.add_argument("--planner", choices=PLANNER_KINDS,
-                        help="grid Dijkstra with condensing, or Drake's graph of convex sets "
-                             "over convex free regions (planner.kind; default: the scenario's)")
-    parser.add_argument("--trajectory", choices=TRAJECTORY_KINDS,
-                        help="rest-to-rest quintics, or minimum snap through the waypoints "
-                             "(trajectory.kind, grid planner; default: the scenario's)")
+    parser.add_argument(
+        "--planner",
+        choices=PLANNER_KINDS,
+        help="grid Dijkstra with condensing, or Drake's graph of convex sets "
+        "over convex free regions (planner.kind; default: the scenario's)",
+    )
+    parser.add_argument(
+        "--trajectory",
+        choices=TRAJECTORY_KINDS,
+        help="rest-to-rest quintics, or minimum snap through the waypoints "
+        "(trajectory.kind, grid planner; default: the scenario's)",
+    )
 
 
 def check_seed_applies(args, scenario, source) -> None:
     """``--seed`` seeds a random forest: refused (ConfigError) when the scenario flies its own."""
     from quad_drake.config import ConfigError
+
     if args.seed is not None and scenario.forest.kind != "random":
-        raise ConfigError(f"--seed {args.seed} seeds a random forest, but {source} flies its "
-                          f"own trees (forest.kind {scenario.forest.kind!r}): add --forest "
-                          f"random")
+        raise ConfigError(
+            f"--seed {args.seed} seeds a random forest, but {source} flies its "
+            f"own trees (forest.kind {scenario.forest.kind!r}): add --forest "
+            f"random"
+        )
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Adds the ``plan`` arguments to ``parser`` and returns it."""
-    parser.add_argument("scenario", nargs="?", metavar="SCENARIO.yaml",
-                        help="scenario file (default: the bundled paper_forest.yaml)")
-    parser.add_argument("--resolution", type=float, metavar="R",
-                        help="grid cell size in m (default: the scenario's planner.resolution)")
-    parser.add_argument("--connectivity", type=int, choices=(6, 26),
-                        help="grid moves per cell (default: the scenario's planner.connectivity)")
-    parser.add_argument("--forest", choices=FOREST_KINDS,
-                        help="the scenario's trees and boxes, or a seeded random forest in its "
-                             "map (default: the scenario's forest.kind)")
-    parser.add_argument("--seed", type=int, metavar="N",
-                        help="random forest seed (default: the scenario's forest.seed)")
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO.yaml",
+        help="scenario file (default: the bundled paper_forest.yaml)",
+    )
+    parser.add_argument(
+        "--resolution",
+        type=float,
+        metavar="R",
+        help="grid cell size in m (default: the scenario's planner.resolution)",
+    )
+    parser.add_argument(
+        "--connectivity",
+        type=int,
+        choices=(6, 26),
+        help="grid moves per cell (default: the scenario's planner.connectivity)",
+    )
+    parser.add_argument(
+        "--forest",
+        choices=FOREST_KINDS,
+        help="the scenario's trees and boxes, or a seeded random forest in its "
+        "map (default: the scenario's forest.kind)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        metavar="N",
+        help="random forest seed (default: the scenario's forest.seed)",
+    )
     add_planner_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
-    parser.add_argument("--out", metavar="DIR",
-                        help="write path_top.png, path_3d.png and plan.json into DIR")
+    parser.add_argument(
+        "--out", metavar="DIR", help="write path_top.png, path_3d.png and plan.json into DIR"
+    )
     return parser
 
 
@@ -76,6 +111,7 @@ def plan_report(scenario, plan, trajectory) -> dict:
     """
     from quad_drake.planning.random_forest import describe_forest
     from quad_drake.planning.world import CLEARANCE_DEFINITION, clearance_beyond_radius
+
     report = plan.to_dict()
     report["start"] = list(map(float, scenario.start))
     report["goal"] = list(map(float, scenario.goal))
@@ -84,13 +120,21 @@ def plan_report(scenario, plan, trajectory) -> dict:
     report["total_flight_time_s"] = trajectory.total_duration
     radius = report["vehicle_radius_m"] = scenario.vehicle.vehicle_radius
     report["clearance_definition"] = CLEARANCE_DEFINITION
-    for part, key in ((report, "straight_line_clearance_m"), (report, "condensed_clearance_m"),
-                      (report, "clearance_m"), (report["trajectory"], "clearance_m")):
+    for part, key in (
+        (report, "straight_line_clearance_m"),
+        (report, "condensed_clearance_m"),
+        (report, "clearance_m"),
+        (report["trajectory"], "clearance_m"),
+    ):
         if part.get(key) is not None:  # to_dict's are the centre line's (None: infinite)
             part[key] = clearance_beyond_radius(part[key], radius)
-    report["forest"] = {"kind": scenario.forest.kind, "seed": scenario.forest.seed,
-                        "trees": len(scenario.world.trees), "boxes": len(scenario.world.boxes),
-                        "description": describe_forest(scenario)}
+    report["forest"] = {
+        "kind": scenario.forest.kind,
+        "seed": scenario.forest.seed,
+        "trees": len(scenario.world.trees),
+        "boxes": len(scenario.world.boxes),
+        "description": describe_forest(scenario),
+    }
     return report
 
 
@@ -98,8 +142,9 @@ def _clearance(meters, obstacle) -> str:
     """A clearance beyond the vehicle radius [m] and its obstacle; None: no obstacles."""
     if meters is None:
         return "unbounded (no obstacles)"
-    return (f"{meters:.3f} m beyond the vehicle radius"
-            + (f" (to {obstacle})" if obstacle is not None else ""))
+    return f"{meters:.3f} m beyond the vehicle radius" + (
+        f" (to {obstacle})" if obstacle is not None else ""
+    )
 
 
 def _gcs_lines(report: dict) -> list[str]:
@@ -130,8 +175,11 @@ def _grid_lines(report: dict) -> list[str]:
         f"Dijkstra {report['search_time_s']:.3f} s, condensing {report['condense_time_s']:.3f} s)",
         f"straight line start-goal: {report['straight_line_length_m']:.2f} m, "
         + ("blocked" if report["straight_line_blocked"] else "free")
-        + (" (no obstacles)" if report["straight_line_clearance_m"] is None
-           else f" (clearance {_clearance(report['straight_line_clearance_m'], None)})"),
+        + (
+            " (no obstacles)"
+            if report["straight_line_clearance_m"] is None
+            else f" (clearance {_clearance(report['straight_line_clearance_m'], None)})"
+        ),
         f"raw Dijkstra path: {report['raw_length_m']:.2f} m, {report['raw_points']} points",
         f"condensed path: {report['condensed_length_m']:.2f} m, {len(report['waypoints'])} "
         f"waypoints, {report['reduction_percent']:.1f} % shorter; min clearance "
@@ -142,8 +190,10 @@ def _grid_lines(report: dict) -> list[str]:
 
 def format_report(report: dict, source: str) -> str:
     """Human-readable text of :func:`plan_report`."""
-    lines = [f"scenario: {source}" + (f", {report['forest']['description']}"
-                                      if report["forest"]["kind"] == "random" else "")]
+    lines = [
+        f"scenario: {source}"
+        + (f", {report['forest']['description']}" if report["forest"]["kind"] == "random" else "")
+    ]
     gcs = report.get("planner") == "gcs"
     lines += _gcs_lines(report) if gcs else _grid_lines(report)
     for i, p in enumerate(report["waypoints"]):
@@ -152,12 +202,15 @@ def format_report(report: dict, source: str) -> str:
     trajectory = report["trajectory"]
     if "segments" in trajectory:
         lines.append("segments (quintic, rest to rest):")
-        lines.append("   #  length[m]  duration[s]  v_avg[m/s]  v_peak[m/s]  a_peak[m/s2]  "
-                     "reductions")
+        lines.append(
+            "   #  length[m]  duration[s]  v_avg[m/s]  v_peak[m/s]  a_peak[m/s2]  reductions"
+        )
         for i, s in enumerate(trajectory["segments"]):
-            lines.append(f"  {i:2d}  {s['length_m']:9.3f}  {s['duration_s']:11.3f}  "
-                         f"{s['average_speed_m_s']:10.3f}  {s['peak_speed_m_s']:11.3f}  "
-                         f"{s['peak_acceleration_m_s2']:12.3f}  {s['reductions']:10d}")
+            lines.append(
+                f"  {i:2d}  {s['length_m']:9.3f}  {s['duration_s']:11.3f}  "
+                f"{s['average_speed_m_s']:10.3f}  {s['peak_speed_m_s']:11.3f}  "
+                f"{s['peak_acceleration_m_s2']:12.3f}  {s['reductions']:10d}"
+            )
     elif not gcs:
         lines.append(
             f"minimum snap through {len(trajectory['waypoints'])} waypoints "
@@ -166,24 +219,35 @@ def format_report(report: dict, source: str) -> str:
             f"({trajectory['solver']}) in {trajectory['solve_time_s']:.3f} s; checked clearance "
             f"{_clearance(trajectory['clearance_m'], trajectory['nearest_obstacle'])}; peaks "
             f"{trajectory['peak_speed_m_s']:.3f} m/s, "
-            f"{trajectory['peak_acceleration_m_s2']:.3f} m/s2")
-        lines.append("segment durations [s]: " + ", ".join(
-            f"{d:.3f}" for d in trajectory["segment_durations_s"]))
-    lines.append(f"total flight time: {report['total_flight_time_s']:.3f} s; "
-                 f"yaw reference {report['yaw_rad']:g} rad (constant)")
+            f"{trajectory['peak_acceleration_m_s2']:.3f} m/s2"
+        )
+        lines.append(
+            "segment durations [s]: "
+            + ", ".join(f"{d:.3f}" for d in trajectory["segment_durations_s"])
+        )
+    lines.append(
+        f"total flight time: {report['total_flight_time_s']:.3f} s; "
+        f"yaw reference {report['yaw_rad']:g} rad (constant)"
+    )
     return "\n".join(lines)
 
 
 def _write_json(path: Path, data: dict) -> None:
     """Writes ``data`` as JSON atomically."""
     from quad_drake.atomic import write_text_atomic
+
     write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 #: plan's options and the scenario fields they set (quad_drake.options.apply_options).
-_PLAN_OPTIONS = {"planner": "planner.kind", "resolution": "planner.resolution",
-                 "connectivity": "planner.connectivity", "trajectory": "trajectory.kind",
-                 "forest": "forest.kind", "seed": "forest.seed"}
+_PLAN_OPTIONS = {
+    "planner": "planner.kind",
+    "resolution": "planner.resolution",
+    "connectivity": "planner.connectivity",
+    "trajectory": "trajectory.kind",
+    "forest": "forest.kind",
+    "seed": "forest.seed",
+}
 
 
 def run(args) -> int:
@@ -194,6 +258,7 @@ def run(args) -> int:
     """
     from quad_drake.config import ConfigError
     from quad_drake.planning import NoPathError
+
     try:
         from quad_drake.atomic import check_output_folder, output_folder
         from quad_drake.mission import plan_mission
@@ -216,21 +281,31 @@ def run(args) -> int:
         report = plan_report(scenario, plan, trajectory)
         report["scenario"] = str(source)
         if scenario.planner.kind == "online":
-            report["note"] = ("planner.kind online plans in flight (quad-drake fly): this is "
-                              "the known-map plan its flights are measured against")
+            report["note"] = (
+                "planner.kind online plans in flight (quad-drake fly): this is "
+                "the known-map plan its flights are measured against"
+            )
         files = {}
         if args.out:
             from quad_drake.visualization.path_figures import save_path_figures
+
             out = Path(args.out)
             if trajectory is plan:  # GCS: its trajectory stands for the path
-                paths = dict(raw_path=plan.sampled_path(), raw_label="GCS trajectory",
-                             regions=plan.regions)
+                paths = dict(
+                    raw_path=plan.sampled_path(), raw_label="GCS trajectory", regions=plan.regions
+                )
             else:
                 paths = dict(raw_path=plan.raw_path, waypoints=plan.waypoints)
             with output_folder(out) as tmp:
                 figures = save_path_figures(
-                    scenario.world, tmp, inflation=plan.inflation, start=scenario.start,
-                    goal=scenario.goal, title=Path(source).stem, **paths)
+                    scenario.world,
+                    tmp,
+                    inflation=plan.inflation,
+                    start=scenario.start,
+                    goal=scenario.goal,
+                    title=Path(source).stem,
+                    **paths,
+                )
                 files = {k: str(out / Path(v).name) for k, v in figures.items()}
                 files["report"] = str(out / "plan.json")
                 report["files"] = files
@@ -251,8 +326,9 @@ def run(args) -> int:
 
 def main(argv=None) -> int:
     """Entry point for ``python -m quad_drake.planning.cli``."""
-    parser = configure_parser(argparse.ArgumentParser(
-        prog="quad-drake plan", description=__doc__.splitlines()[0]))
+    parser = configure_parser(
+        argparse.ArgumentParser(prog="quad-drake plan", description=__doc__.splitlines()[0])
+    )
     return run(parser.parse_args(argv))
 
 

@@ -45,12 +45,14 @@ def condense_path(points, world: World, *, min_clearance: float, progress=None) 
     i = 0
     while i < len(p) - 1:
         later = np.arange(i + 1, len(p))
-        clear = world.segments_clear(np.broadcast_to(p[i], (len(later), 3)), p[later],
-                                     min_clearance)
+        clear = world.segments_clear(
+            np.broadcast_to(p[i], (len(later), 3)), p[later], min_clearance
+        )
         if not clear[0]:
             raise ValueError(
                 f"path step {i} -> {i + 1} ({p[i].tolist()} -> {p[i + 1].tolist()}) keeps "
-                f"less than {min_clearance} m from the obstacles; cannot condense")
+                f"less than {min_clearance} m from the obstacles; cannot condense"
+            )
         i = int(later[np.nonzero(clear)[0][-1]])
         indices.append(i)
         if progress is not None:

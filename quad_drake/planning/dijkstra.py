@@ -28,26 +28,37 @@ import itertools
 import numpy as np
 from numba import njit
 
-__all__ = ["NoPathError", "grid_dijkstra", "check_search_input", "grid_moves", "move_lengths",
-           "PaddedGrid", "padded_3d_search"]
+__all__ = [
+    "NoPathError",
+    "grid_dijkstra",
+    "check_search_input",
+    "grid_moves",
+    "move_lengths",
+    "PaddedGrid",
+    "padded_3d_search",
+]
 
 
 class NoPathError(ValueError):
     """The goal cell cannot be reached from the start cell."""
 
     @classmethod
-    def between(cls, start, goal) -> "NoPathError":
+    def between(cls, start, goal) -> NoPathError:
         """The error for the cells ``start`` and ``goal``."""
-        return cls(f"no path from cell {start} to cell {goal}: "
-                   f"the goal is not connected to the start through free cells")
+        return cls(
+            f"no path from cell {start} to cell {goal}: "
+            f"the goal is not connected to the start through free cells"
+        )
 
 
 def check_search_input(free: np.ndarray, start, goal, connectivity: int):
     """(start, goal) as int tuples; ValueError naming a bad connectivity or cell."""
     ndim = free.ndim
-    if connectivity not in (2 * ndim, 3 ** ndim - 1):
-        raise ValueError(f"connectivity = {connectivity!r}: must be {2 * ndim} or "
-                         f"{3 ** ndim - 1} for a {ndim}-D grid")
+    if connectivity not in (2 * ndim, 3**ndim - 1):
+        raise ValueError(
+            f"connectivity = {connectivity!r}: must be {2 * ndim} or "
+            f"{3**ndim - 1} for a {ndim}-D grid"
+        )
     cells = []
     for name, index in (("start", start), ("goal", goal)):
         index = tuple(int(i) for i in index)
@@ -64,9 +75,14 @@ def grid_moves(ndim: int, connectivity: int) -> np.ndarray:
 
     Face moves only when connectivity == 2 * ndim, every neighbour otherwise.
     """
-    return np.array([d for d in itertools.product((-1, 0, 1), repeat=ndim)
-                     if any(d) and (connectivity != 2 * ndim or sum(map(abs, d)) == 1)],
-                    np.int64).reshape(-1, ndim)
+    return np.array(
+        [
+            d
+            for d in itertools.product((-1, 0, 1), repeat=ndim)
+            if any(d) and (connectivity != 2 * ndim or sum(map(abs, d)) == 1)
+        ],
+        np.int64,
+    ).reshape(-1, ndim)
 
 
 def move_lengths(moves: np.ndarray, resolution: float) -> np.ndarray:
@@ -87,11 +103,11 @@ class PaddedGrid:
         padded[(slice(1, -1),) * free.ndim] = free
         self.shape = padded.shape
         self.flat = padded.ravel()
-        strides = np.array([int(np.prod(self.shape[i + 1:])) for i in range(free.ndim)],
-                           np.int64)
+        strides = np.array([int(np.prod(self.shape[i + 1 :])) for i in range(free.ndim)], np.int64)
         self.steps = moves @ strides
-        self.first, self.last = (int(np.ravel_multi_index(tuple(np.array(c) + 1), self.shape))
-                                 for c in (start, goal))
+        self.first, self.last = (
+            int(np.ravel_multi_index(tuple(np.array(c) + 1), self.shape)) for c in (start, goal)
+        )
 
     def path(self, came_by: np.ndarray) -> np.ndarray:
         """(N, ndim) int cells (unpadded) from the start to the goal along ``came_by``."""
@@ -148,7 +164,7 @@ def _grown(tree, cells, levels):
     """The queue with twice the capacity, entries in the same order."""
     capacity = 1 << levels
     bigger = np.full(4 * capacity, np.inf)
-    bigger[2 * capacity - 1:3 * capacity - 1] = tree[capacity - 1:2 * capacity - 1]
+    bigger[2 * capacity - 1 : 3 * capacity - 1] = tree[capacity - 1 : 2 * capacity - 1]
     levels += 1
     for level in range(levels, 1, -1):
         begin = (1 << level) - 1
@@ -226,8 +242,9 @@ def _search(flat, start, target, steps, lengths):
     return np.inf, came_by
 
 
-def grid_dijkstra(free: np.ndarray, start, goal, *, connectivity: int,
-                  resolution: float = 1.0) -> tuple[float, np.ndarray]:
+def grid_dijkstra(
+    free: np.ndarray, start, goal, *, connectivity: int, resolution: float = 1.0
+) -> tuple[float, np.ndarray]:
     """Shortest path between two cells of a boolean ``free`` grid (any dimension).
 
     Args:
@@ -249,8 +266,9 @@ def grid_dijkstra(free: np.ndarray, start, goal, *, connectivity: int,
     start, goal = check_search_input(free, start, goal, connectivity)
     moves = grid_moves(free.ndim, connectivity)
     grid = PaddedGrid(free, start, goal, moves)
-    cost, came_by = _search(grid.flat, grid.first, grid.last, grid.steps,
-                            move_lengths(moves, resolution))
+    cost, came_by = _search(
+        grid.flat, grid.first, grid.last, grid.steps, move_lengths(moves, resolution)
+    )
     if not np.isfinite(cost):
         raise NoPathError.between(start, goal)
     return float(cost), grid.path(came_by)

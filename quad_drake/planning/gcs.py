@@ -74,7 +74,6 @@ mission's TrajectorySource and ``quad_drake.simulation.with_hold`` use like
 the quintic trajectory. Lengths in m, times in s.
 """
 
-
 import contextlib
 import logging
 import math
@@ -83,8 +82,13 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
-from pydrake.geometry.optimization import (GraphOfConvexSetsOptions, HPolyhedron, Iris,
-                                           IrisOptions, Point)
+from pydrake.geometry.optimization import (
+    GraphOfConvexSetsOptions,
+    HPolyhedron,
+    Iris,
+    IrisOptions,
+    Point,
+)
 from pydrake.planning import GcsTrajectoryOptimization
 from pydrake.polynomial import Polynomial
 from pydrake.trajectories import BezierCurve, PiecewisePolynomial
@@ -95,12 +99,24 @@ from quad_drake.planning.planner import PlannerConfig, _check_endpoint, _fmt, pl
 from quad_drake.planning.world import World
 from quad_drake.progress import Step
 
-__all__ = ["GcsConfig", "GcsPlan", "plan_gcs", "obstacle_polytopes", "bezier_to_power",
-           "peak_norm", "SOLVERS"]
+__all__ = [
+    "GcsConfig",
+    "GcsPlan",
+    "plan_gcs",
+    "obstacle_polytopes",
+    "bezier_to_power",
+    "peak_norm",
+    "SOLVERS",
+]
 
 #: GcsConfig.solver -> pydrake.solvers class name (None: Drake chooses).
-SOLVERS = {"clarabel": "ClarabelSolver", "scs": "ScsSolver", "mosek": "MosekSolver",
-           "gurobi": "GurobiSolver", "auto": None}
+SOLVERS = {
+    "clarabel": "ClarabelSolver",
+    "scs": "ScsSolver",
+    "mosek": "MosekSolver",
+    "gurobi": "GurobiSolver",
+    "auto": None,
+}
 _CONTAIN_TOL = 1e-6  # m, slack when asking which region holds a point or control point
 #: Most GcsConfig.polygon_sides: a 360-gon overshoots its circle by 0.004 %, and
 #: Iris's time grows with the faces (20 000 sides: one paper-forest region > 90 s).
@@ -113,8 +129,12 @@ class GcsConfig:
 
     order: int = 5  # Bezier order of each segment (control points: order + 1)
     continuity_order: int = 2  # C^k in time across segments (velocity, acceleration for 2)
-    max_speed: Optional[float] = None  # m/s, |v| bound; None: the scenario's trajectory.average_speed
-    max_acceleration: Optional[float] = None  # m/s^2; None: the scenario's trajectory.max_acceleration
+    max_speed: Optional[float] = (
+        None  # m/s, |v| bound; None: the scenario's trajectory.average_speed
+    )
+    max_acceleration: Optional[float] = (
+        None  # m/s^2; None: the scenario's trajectory.max_acceleration
+    )
     time_weight: float = 1.0  # weight of the total duration in the GCS cost [1/s]
     path_length_weight: float = 1.0  # weight of the path-length bound in the GCS cost [1/m]
     min_segment_duration: float = 1e-3  # s, h_min of every region's segment
@@ -138,40 +158,50 @@ class GcsConfig:
         check_integer(name, "order", self.order, minimum=3)
         check_integer(name, "continuity_order", self.continuity_order, minimum=1)
         if self.continuity_order >= self.order:
-            raise ConfigError(f"{name}.continuity_order = {self.continuity_order!r}: must be "
-                              f"< order = {self.order!r}")
+            raise ConfigError(
+                f"{name}.continuity_order = {self.continuity_order!r}: must be "
+                f"< order = {self.order!r}"
+            )
         for key in ("max_speed", "max_acceleration"):
             if getattr(self, key) is not None:
                 check_positive(name, key, getattr(self, key))
         check_nonnegative(name, "time_weight", self.time_weight)
         check_nonnegative(name, "path_length_weight", self.path_length_weight)
         if self.time_weight == 0 and self.path_length_weight == 0:
-            raise ConfigError(f"{name}.time_weight and {name}.path_length_weight are both 0: "
-                              f"the cost would be empty")
+            raise ConfigError(
+                f"{name}.time_weight and {name}.path_length_weight are both 0: "
+                f"the cost would be empty"
+            )
         check_positive(name, "min_segment_duration", self.min_segment_duration)
         check_positive(name, "max_segment_duration", self.max_segment_duration)
         if not self.max_segment_duration > self.min_segment_duration:
-            raise ConfigError(f"{name}.max_segment_duration = {self.max_segment_duration!r}: "
-                              f"must be > min_segment_duration = {self.min_segment_duration!r}")
+            raise ConfigError(
+                f"{name}.max_segment_duration = {self.max_segment_duration!r}: "
+                f"must be > min_segment_duration = {self.min_segment_duration!r}"
+            )
         check_integer(name, "polygon_sides", self.polygon_sides, minimum=3)
         if self.polygon_sides > MAX_POLYGON_SIDES:
-            raise ConfigError(f"{name}.polygon_sides = {self.polygon_sides!r}: at most "
-                              f"{MAX_POLYGON_SIDES} (every Iris call grows with the faces of "
-                              f"every obstacle; 32 sides overshoot the grown trunk by 0.5 %)")
+            raise ConfigError(
+                f"{name}.polygon_sides = {self.polygon_sides!r}: at most "
+                f"{MAX_POLYGON_SIDES} (every Iris call grows with the faces of "
+                f"every obstacle; 32 sides overshoot the grown trunk by 0.5 %)"
+            )
         check_positive(name, "region_margin", self.region_margin)
         check_positive(name, "seed_offset", self.seed_offset)
         check_integer(name, "max_regions", self.max_regions, minimum=2)
         if not isinstance(self.prune_regions, bool):
-            raise ConfigError(f"{name}.prune_regions = {self.prune_regions!r}: "
-                              f"must be true or false")
+            raise ConfigError(
+                f"{name}.prune_regions = {self.prune_regions!r}: must be true or false"
+            )
         check_integer(name, "iris_iteration_limit", self.iris_iteration_limit, minimum=1)
         check_positive(name, "iris_termination_threshold", self.iris_termination_threshold)
         check_integer(name, "max_rounded_paths", self.max_rounded_paths, minimum=1)
         check_integer(name, "acceleration_iterations", self.acceleration_iterations)
         check_integer(name, "rounding_seed", self.rounding_seed)
         if self.solver not in SOLVERS:
-            raise ConfigError(f"{name}.solver = {self.solver!r}: valid solvers are "
-                              f"{', '.join(SOLVERS)}")
+            raise ConfigError(
+                f"{name}.solver = {self.solver!r}: valid solvers are {', '.join(SOLVERS)}"
+            )
         return self
 
 
@@ -255,6 +285,7 @@ class GcsPlan:
 
 # ---- geometry -------------------------------------------------------------------
 
+
 def obstacle_polytopes(world: World, grow: float, sides: int = 32) -> list[HPolyhedron]:
     """Convex polytopes containing every obstacle of ``world`` grown by ``grow`` [m].
 
@@ -269,8 +300,7 @@ def obstacle_polytopes(world: World, grow: float, sides: int = 32) -> list[HPoly
     out = []
     for t in world.trees:
         b = normals[:, :2] @ np.array([t.x, t.y]) + (t.radius + grow)
-        out.append(HPolyhedron(np.vstack([normals, up_down]),
-                               np.r_[b, t.height + grow, grow]))
+        out.append(HPolyhedron(np.vstack([normals, up_down]), np.r_[b, t.height + grow, grow]))
     for box in world.boxes:
         c = np.asarray(box.center, float)
         h = 0.5 * np.asarray(box.size, float) + grow
@@ -291,8 +321,9 @@ def _grow_regions(world, start, goal, raw_path, inflation, config, progress):
     lo = np.asarray(world.bounds.min, float)
     hi = np.asarray(world.bounds.max, float)
     domain = HPolyhedron.MakeBox(lo, hi)
-    iris_obstacles = obstacle_polytopes(world, inflation + config.region_margin,
-                                        config.polygon_sides)
+    iris_obstacles = obstacle_polytopes(
+        world, inflation + config.region_margin, config.polygon_sides
+    )
     certify_obstacles = obstacle_polytopes(world, inflation, config.polygon_sides)
     options = IrisOptions()
     options.require_sample_point_is_contained = True
@@ -305,12 +336,16 @@ def _grow_regions(world, start, goal, raw_path, inflation, config, progress):
         seed = _interior_seed(np.asarray(point, float), lo, hi, config.seed_offset)
         region = Iris(iris_obstacles, seed, domain, options)
         kept = region.PointInSet(seed, _CONTAIN_TOL) and not any(
-            region.IntersectsWith(o) for o in certify_obstacles)
+            region.IntersectsWith(o) for o in certify_obstacles
+        )
         if kept:
             regions.append(region)
             seeds.append(seed)
-        progress(len(regions), config.max_regions,
-                 f"regions (gcs.max_regions), seed {_fmt(seed)} {'kept' if kept else 'failed'}")
+        progress(
+            len(regions),
+            config.max_regions,
+            f"regions (gcs.max_regions), seed {_fmt(seed)} {'kept' if kept else 'failed'}",
+        )
         return kept
 
     def holders(p) -> set[int]:
@@ -332,17 +367,23 @@ def _grow_regions(world, start, goal, raw_path, inflation, config, progress):
         if len(regions) >= config.max_regions:
             raise NoPathError(
                 f"{len(regions)} regions (gcs.max_regions) do not connect start {_fmt(start)} "
-                f"and goal {_fmt(goal)}: {len(uncovered)} raw path points are uncovered")
+                f"and goal {_fmt(goal)}: {len(uncovered)} raw path points are uncovered"
+            )
         if uncovered:
             i = uncovered[0]
             if not grow(points[i]):
                 failed.add(i)
             continue
-        cut = [i for i in range(len(points) - 1) if not held[i] & held[i + 1]
-               and ("mid", i) not in failed]
+        cut = [
+            i
+            for i in range(len(points) - 1)
+            if not held[i] & held[i + 1] and ("mid", i) not in failed
+        ]
         if not cut:
-            raise NoPathError(f"the regions do not connect start {_fmt(start)} and goal "
-                              f"{_fmt(goal)} and no seed is left to try")
+            raise NoPathError(
+                f"the regions do not connect start {_fmt(start)} and goal "
+                f"{_fmt(goal)} and no seed is left to try"
+            )
         i = cut[0]
         failed.add(("mid", i))
         grow(0.5 * (points[i] + points[i + 1]))
@@ -358,8 +399,9 @@ def _adjacency(regions) -> np.ndarray:
     return adj
 
 
-def _connected(adj: np.ndarray, sources: set[int], targets: set[int],
-               alive: set[int] | None = None) -> bool:
+def _connected(
+    adj: np.ndarray, sources: set[int], targets: set[int], alive: set[int] | None = None
+) -> bool:
     """True if the intersection graph (restricted to ``alive``) joins sources to targets."""
     alive = set(range(len(adj))) if alive is None else alive
     seen = {i for i in sources if i in alive}
@@ -396,6 +438,7 @@ def _prune(regions, held: list[set[int]], sources: set[int], targets: set[int]) 
 
 # ---- Bezier algebra --------------------------------------------------------------
 
+
 def bezier_to_power(control_points, duration: float) -> np.ndarray:
     """Power-basis coefficients of a Bezier curve in the local time tau = t - t0 [s].
 
@@ -409,9 +452,10 @@ def bezier_to_power(control_points, duration: float) -> np.ndarray:
     coeffs = np.zeros_like(p)
     for k in range(n + 1):
         for i in range(k + 1):
-            coeffs[:, k] += p[:, i] * (math.comb(n, i) * math.comb(n - i, k - i)
-                                       * (-1.0) ** (k - i))
-        coeffs[:, k] /= duration ** k
+            coeffs[:, k] += p[:, i] * (
+                math.comb(n, i) * math.comb(n - i, k - i) * (-1.0) ** (k - i)
+            )
+        coeffs[:, k] /= duration**k
     return coeffs
 
 
@@ -460,7 +504,7 @@ def _curve_clearance(world: World, segments: list[BezierCurve], samples: int):
         p = seg.control_points()
         n = p.shape[1] - 1
         second = n * (n - 1) * (p[:, 2:] - 2.0 * p[:, 1:-1] + p[:, :-2])
-        deviation = float(np.max(np.linalg.norm(second, axis=0))) * ds ** 2 / 8.0
+        deviation = float(np.max(np.linalg.norm(second, axis=0))) * ds**2 / 8.0
         t = seg.start_time() + s * (seg.end_time() - seg.start_time())
         pts = np.array([seg.value(ti).ravel() for ti in t])
         c = world.path_clearance(pts)
@@ -490,12 +534,15 @@ def _make_solver(name: str):
 
     solver = getattr(solvers, cls)()
     if not (solver.available() and solver.enabled()):
-        raise ConfigError(f"gcs.solver = {name!r}: {cls} is not available or not enabled "
-                          f"in this pydrake build (clarabel and scs always are)")
+        raise ConfigError(
+            f"gcs.solver = {name!r}: {cls} is not available or not enabled "
+            f"in this pydrake build (clarabel and scs always are)"
+        )
     return solver
 
 
 # ---- the planner -----------------------------------------------------------------
+
 
 @contextlib.contextmanager
 def _quiet_drake():
@@ -512,8 +559,13 @@ def _quiet_drake():
 def _solve_gcs(regions, start, goal, max_speed, config, acceleration=None, h_ref=None):
     """One GCS solve; with ``acceleration`` [m/s^2], the tangent bound at ``h_ref`` [s]."""
     gcs = GcsTrajectoryOptimization(3)
-    main = gcs.AddRegions(regions, order=config.order, h_min=config.min_segment_duration,
-                          h_max=config.max_segment_duration, name="free")
+    main = gcs.AddRegions(
+        regions,
+        order=config.order,
+        h_min=config.min_segment_duration,
+        h_max=config.max_segment_duration,
+        name="free",
+    )
     source = gcs.AddRegions([Point(start)], order=0, name="start")
     target = gcs.AddRegions([Point(goal)], order=0, name="goal")
     for edges in (gcs.AddEdges(source, main), gcs.AddEdges(main, target)):
@@ -535,7 +587,7 @@ def _solve_gcs(regions, start, goal, max_speed, config, acceleration=None, h_ref
         # linear in (control points, h), bounds |q''_i| <= acceleration exactly.
         x, h = main.vertex_control_points(), main.vertex_duration()
         n = config.order
-        bound = acceleration * (2.0 * h_ref * h - h_ref ** 2)
+        bound = acceleration * (2.0 * h_ref * h - h_ref**2)
         for i in range(n - 1):
             for j in range(3):  # scalar symbolic arithmetic (numpy object ops warn)
                 second = n * (n - 1) * (x[j, i + 2] - 2.0 * x[j, i + 1] + x[j, i])
@@ -553,8 +605,10 @@ def _solve_gcs(regions, start, goal, max_speed, config, acceleration=None, h_ref
     with _quiet_drake():
         trajectory, result = gcs.SolvePath(source, target, options)
     if not result.is_success():
-        raise NoPathError(f"GCS found no trajectory from {_fmt(start)} to {_fmt(goal)} "
-                          f"through {len(regions)} regions ({result.get_solution_result()})")
+        raise NoPathError(
+            f"GCS found no trajectory from {_fmt(start)} to {_fmt(goal)} "
+            f"through {len(regions)} regions ({result.get_solution_result()})"
+        )
     return trajectory, result.get_solver_id().name()
 
 
@@ -574,10 +628,19 @@ def _time_scale(pieces, speed: float, accel: float) -> float:
     return max(v_peak / speed, math.sqrt(a_peak / accel))
 
 
-def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None,
-             planner: PlannerConfig | None = None, vehicle_radius: float | None = None,
-             max_speed: float | None = None, max_acceleration: float | None = None,
-             config: GcsConfig | None = None, clearance_samples: int = 200) -> GcsPlan:
+def plan_gcs(
+    scenario=None,
+    *,
+    world: World | None = None,
+    start=None,
+    goal=None,
+    planner: PlannerConfig | None = None,
+    vehicle_radius: float | None = None,
+    max_speed: float | None = None,
+    max_acceleration: float | None = None,
+    config: GcsConfig | None = None,
+    clearance_samples: int = 200,
+) -> GcsPlan:
     """Plans a smooth rest-to-rest trajectory from start to goal through free regions.
 
     Either pass a ``scenario`` (anything with ``world``, ``start``, ``goal``,
@@ -619,38 +682,56 @@ def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None
     if not math.isfinite(vehicle_radius) or vehicle_radius < 0:
         raise ConfigError(f"vehicle_radius = {vehicle_radius!r}: must be >= 0 (m)")
     inflation = vehicle_radius + planner.safety_margin
-    speed = next(v for v in (max_speed, config.max_speed,
-                             getattr(traj, "average_speed", None), 3.0) if v is not None)
-    accel = next(v for v in (max_acceleration, config.max_acceleration,
-                             getattr(traj, "max_acceleration", None), 1.0) if v is not None)
+    speed = next(
+        v
+        for v in (max_speed, config.max_speed, getattr(traj, "average_speed", None), 3.0)
+        if v is not None
+    )
+    accel = next(
+        v
+        for v in (
+            max_acceleration,
+            config.max_acceleration,
+            getattr(traj, "max_acceleration", None),
+            1.0,
+        )
+        if v is not None
+    )
     check_positive("plan_gcs", "max_speed", speed)
     check_positive("plan_gcs", "max_acceleration", accel)
     start = _check_endpoint("start", start, world, inflation)
     goal = _check_endpoint("goal", goal, world, inflation)
     if np.linalg.norm(goal - start) < 1e-9:
-        raise ConfigError(f"goal {_fmt(goal)} coincides with start {_fmt(start)}: "
-                          f"nothing to plan")
+        raise ConfigError(f"goal {_fmt(goal)} coincides with start {_fmt(start)}: nothing to plan")
 
-    grid_plan = plan_path(world=world, start=start, goal=goal, config=planner,
-                          vehicle_radius=vehicle_radius)
+    grid_plan = plan_path(
+        world=world, start=start, goal=goal, config=planner, vehicle_radius=vehicle_radius
+    )
     t1 = time.perf_counter()
     # Announced at once: GCS takes seconds, and Iris holds the GIL (no delayed report).
-    with Step(f"GCS regions (Iris) around the {len(grid_plan.raw_path)}-point grid path",
-              announce=True) as step:
-        regions, seeds = _grow_regions(world, start, goal, grid_plan.raw_path, inflation, config,
-                                       step.advance)
+    with Step(
+        f"GCS regions (Iris) around the {len(grid_plan.raw_path)}-point grid path", announce=True
+    ) as step:
+        regions, seeds = _grow_regions(
+            world, start, goal, grid_plan.raw_path, inflation, config, step.advance
+        )
     t2 = time.perf_counter()
-    with Step(f"GCS solve over {len(regions)} regions (relaxation and rounding)",
-              announce=True) as step:
+    with Step(
+        f"GCS solve over {len(regions)} regions (relaxation and rounding)", announce=True
+    ) as step:
         composite, solver = _solve_gcs(regions, start, goal, speed, config)
         raw = _bezier_pieces(composite)
         alpha = _time_scale(raw, speed, accel)
         for k in range(config.acceleration_iterations):
-            step.advance(k + 1, config.acceleration_iterations,
-                         "re-solves with the acceleration bound (gcs.acceleration_iterations)")
+            step.advance(
+                k + 1,
+                config.acceleration_iterations,
+                "re-solves with the acceleration bound (gcs.acceleration_iterations)",
+            )
             try:
-                composite, name = _solve_gcs(regions, start, goal, speed, config,
-                                             acceleration=accel, h_ref=alpha * raw[0][1])
+                composite, name = _solve_gcs(
+                    regions, start, goal, speed, config, acceleration=accel, h_ref=alpha * raw[0][1]
+                )
             except NoPathError:
                 break
             candidate = _bezier_pieces(composite)
@@ -672,17 +753,42 @@ def plan_gcs(scenario=None, *, world: World | None = None, start=None, goal=None
     final = [bezier_to_power(p, alpha * h) for p, h in raw]
     peak_v = max(peak_norm(_derivative_coeffs(c, 1), alpha * h) for c, h in zip(final, durations))
     peak_a = max(peak_norm(_derivative_coeffs(c, 2), alpha * h) for c, h in zip(final, durations))
-    segment_regions = np.array([
-        next((j for j, r in enumerate(regions)
-              if np.all(r.A() @ s.control_points() <= r.b()[:, None] + _CONTAIN_TOL)), -1)
-        for s in segments], dtype=int)
+    segment_regions = np.array(
+        [
+            next(
+                (
+                    j
+                    for j, r in enumerate(regions)
+                    if np.all(r.A() @ s.control_points() <= r.b()[:, None] + _CONTAIN_TOL)
+                ),
+                -1,
+            )
+            for s in segments
+        ],
+        dtype=int,
+    )
     clearance, nearest = _curve_clearance(world, segments, clearance_samples)
     t4 = time.perf_counter()
     return GcsPlan(
-        position=position, segments=segments, segment_regions=segment_regions,
-        regions=regions, seeds=seeds, inflation=inflation, region_margin=config.region_margin,
-        max_speed=float(speed), max_acceleration=float(accel), time_scale=float(alpha),
-        unscaled_duration=float(sum(h for _, h in raw)), peak_speed=peak_v,
-        peak_acceleration=peak_a, path_length=_arc_length(position), clearance=clearance,
-        clearance_obstacle=nearest, solver=solver, seed_path_time_s=t1 - t0,
-        region_time_s=t2 - t1, solve_time_s=t3 - t2, planning_time_s=t4 - t0)
+        position=position,
+        segments=segments,
+        segment_regions=segment_regions,
+        regions=regions,
+        seeds=seeds,
+        inflation=inflation,
+        region_margin=config.region_margin,
+        max_speed=float(speed),
+        max_acceleration=float(accel),
+        time_scale=float(alpha),
+        unscaled_duration=float(sum(h for _, h in raw)),
+        peak_speed=peak_v,
+        peak_acceleration=peak_a,
+        path_length=_arc_length(position),
+        clearance=clearance,
+        clearance_obstacle=nearest,
+        solver=solver,
+        seed_path_time_s=t1 - t0,
+        region_time_s=t2 - t1,
+        solve_time_s=t3 - t2,
+        planning_time_s=t4 - t0,
+    )

@@ -29,8 +29,13 @@ import numpy as np
 
 from quad_drake.planning.world import World, box_sdf, tree_sdf
 
-__all__ = ["OccupancyGrid", "build_occupancy_grid", "grid_shape", "move_length",
-           "free_cell_threshold"]
+__all__ = [
+    "OccupancyGrid",
+    "build_occupancy_grid",
+    "grid_shape",
+    "move_length",
+    "free_cell_threshold",
+]
 
 
 def move_length(resolution: float, connectivity: int) -> float:
@@ -86,16 +91,16 @@ class OccupancyGrid:
 
 def grid_shape(world: World, resolution: float) -> tuple[int, int, int]:
     """(nx, ny, nz) for the world's bounds at the given resolution [m]."""
-    if not (isinstance(resolution, (int, float)) and math.isfinite(resolution)
-            and resolution > 0):
+    if not (isinstance(resolution, (int, float)) and math.isfinite(resolution) and resolution > 0):
         raise ValueError(f"resolution = {resolution!r}: must be a finite number > 0 (metres)")
     span = np.asarray(world.bounds.max, float) - np.asarray(world.bounds.min, float)
     # Python ints: a tiny resolution gives counts beyond int64, which the size check refuses
     return tuple(int(math.floor(float(s) / resolution + 1e-9)) + 1 for s in span)
 
 
-def build_occupancy_grid(world: World, resolution: float, *, threshold: float,
-                         progress=None) -> OccupancyGrid:
+def build_occupancy_grid(
+    world: World, resolution: float, *, threshold: float, progress=None
+) -> OccupancyGrid:
     """Occupancy grid of ``world`` at ``resolution`` [m].
 
     A cell is occupied where the signed distance of its centre to an obstacle
@@ -112,8 +117,9 @@ def build_occupancy_grid(world: World, resolution: float, *, threshold: float,
     # first and last cell whose centre lies in the box grown by threshold.
     trees, boxes, lo, hi = world.obstacle_arrays()
     first = np.maximum(np.ceil((lo - threshold - origin) / resolution - 1e-9).astype(int), 0)
-    last = np.minimum(np.floor((hi + threshold - origin) / resolution + 1e-9).astype(int),
-                      np.asarray(shape) - 1)
+    last = np.minimum(
+        np.floor((hi + threshold - origin) / resolution + 1e-9).astype(int), np.asarray(shape) - 1
+    )
     total = len(trees) + len(boxes)
     report = progress if progress is not None else (lambda done, total: None)
     for k, (f, l) in enumerate(zip(first.tolist(), last.tolist())):
@@ -129,5 +135,6 @@ def build_occupancy_grid(world: World, resolution: float, *, threshold: float,
         else:
             sdf = box_sdf(x, y, z, *boxes[k - len(trees)])
         occupied[sl] |= sdf < threshold
-    return OccupancyGrid(origin=origin, resolution=float(resolution),
-                         occupied=occupied, threshold=float(threshold))
+    return OccupancyGrid(
+        origin=origin, resolution=float(resolution), occupied=occupied, threshold=float(threshold)
+    )

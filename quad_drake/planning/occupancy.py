@@ -57,7 +57,8 @@ def ball_offsets(radius: float, resolution: float) -> np.ndarray:
     r = np.arange(-n, n + 1)
     d = np.stack(np.meshgrid(r, r, r, indexing="ij"), axis=-1).reshape(-1, 3)
     return np.ascontiguousarray(
-        d[np.sum(d * d, axis=1) * resolution ** 2 <= radius ** 2 + 1e-12]).astype(np.int64)
+        d[np.sum(d * d, axis=1) * resolution**2 <= radius**2 + 1e-12]
+    ).astype(np.int64)
 
 
 @njit(cache=True, nogil=True)
@@ -83,8 +84,20 @@ def _touch(mark, touched, count, cell, nx, ny, nz, value):
 
 
 @njit(cache=True, nogil=True)
-def _integrate(logodds, occupied_near, ball, occupied_wide, wide_ball, origin, resolution,
-               ground, sensor, rays, mark, touched):
+def _integrate(
+    logodds,
+    occupied_near,
+    ball,
+    occupied_wide,
+    wide_ball,
+    origin,
+    resolution,
+    ground,
+    sensor,
+    rays,
+    mark,
+    touched,
+):
     """Adds one scan; returns the number of cells it changed. mark (flat int8 scratch,
     zero on entry and exit) and touched (flat int64 scratch) are the map's."""
     nx, ny, nz = logodds.shape
@@ -242,8 +255,7 @@ def points_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, poin
 
 
 @njit(cache=True, nogil=True)
-def segment_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, a, b,
-                 escape=0.0):
+def segment_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, a, b, escape=0.0):
     """True if every point of the segment a-b, sampled at most resolution / 4 apart
     (ends included), lies in a safe cell; the points within ``escape`` [m] of a are not
     asked to (a way out for a vehicle the map has caught in unsafe space)."""
@@ -269,8 +281,15 @@ class OccupancyMap:
     (nx, ny, nz) uint16 (occupied cells within the inflation ball of each cell).
     """
 
-    def __init__(self, bounds_min, bounds_max, resolution: float, inflation: float,
-                 min_obstacle_size: float = 0.3, wide_inflation: float = 0.0):
+    def __init__(
+        self,
+        bounds_min,
+        bounds_max,
+        resolution: float,
+        inflation: float,
+        min_obstacle_size: float = 0.3,
+        wide_inflation: float = 0.0,
+    ):
         lo, hi = np.asarray(bounds_min, float), np.asarray(bounds_max, float)
         self.origin = lo
         self.resolution = float(resolution)
@@ -283,20 +302,25 @@ class OccupancyMap:
             raise ConfigError(
                 f"online.map_resolution = {resolution!r} m: the inflation ball of "
                 f"{inflation:.3g} m spans {len(self.ball)} cells (> {MAX_BALL_CELLS}): use a "
-                f"coarser map resolution")
+                f"coarser map resolution"
+            )
         self.logodds = np.full(self.shape, UNKNOWN, dtype=np.int8)
         self.occupied_near = np.zeros(self.shape, dtype=np.uint16)
         # Occupied cells within wide_inflation (0: none counted), for a guide that keeps
         # away from the obstacles.
         self.wide_inflation = float(wide_inflation)
-        self.wide_ball = (ball_offsets(wide_inflation, resolution) if wide_inflation > 0
-                          else np.zeros((0, 3), np.int64))
+        self.wide_ball = (
+            ball_offsets(wide_inflation, resolution)
+            if wide_inflation > 0
+            else np.zeros((0, 3), np.int64)
+        )
         if len(self.wide_ball) > MAX_BALL_CELLS:
             raise ConfigError(
                 f"online.map_resolution = {resolution!r} m: the guide's clearance ball of "
                 f"{wide_inflation:.3g} m spans {len(self.wide_ball)} cells (> "
                 f"{MAX_BALL_CELLS}): use a coarser map resolution or a smaller "
-                f"online.guide_clearance")
+                f"online.guide_clearance"
+            )
         self.occupied_wide = np.zeros(self.shape, dtype=np.uint16)
         self.scans = 0
         self._scratch()
@@ -331,9 +355,22 @@ class OccupancyMap:
         rays = np.ascontiguousarray(rays, dtype=float).reshape(-1, 4)
         ground = 0.5 * self.resolution
         self.scans += 1
-        return int(_integrate(self.logodds, self.occupied_near, self.ball, self.occupied_wide,
-                              self.wide_ball, self.origin, self.resolution, ground,
-                              np.asarray(sensor, float), rays, self._mark, self._touched))
+        return int(
+            _integrate(
+                self.logodds,
+                self.occupied_near,
+                self.ball,
+                self.occupied_wide,
+                self.wide_ball,
+                self.origin,
+                self.resolution,
+                ground,
+                np.asarray(sensor, float),
+                rays,
+                self._mark,
+                self._touched,
+            )
+        )
 
     @property
     def known(self) -> np.ndarray:
@@ -361,15 +398,23 @@ class OccupancyMap:
 
     def point_to_index(self, p) -> np.ndarray:
         """Index of the cell containing the point(s) p [m] (may lie outside the grid)."""
-        return np.floor((np.asarray(p, float) - self.origin) / self.resolution + 0.5
-                        ).astype(np.int64)
+        return np.floor((np.asarray(p, float) - self.origin) / self.resolution + 0.5).astype(
+            np.int64
+        )
 
     def safety_args(self) -> tuple:
         """The safety kernels' leading arguments (points_safe, segment_safe), with fresh
         caches: valid while the map does not change."""
         n = self.logodds.size
-        return (self.logodds, self.ball, self.origin, self.resolution, self.pocket_cells,
-                np.zeros(n, np.int8), np.zeros(n, np.int8))
+        return (
+            self.logodds,
+            self.ball,
+            self.origin,
+            self.resolution,
+            self.pocket_cells,
+            np.zeros(n, np.int8),
+            np.zeros(n, np.int8),
+        )
 
     def safe(self, points, args: tuple | None = None) -> np.ndarray:
         """True for each point (N, 3) [m] whose cell is safe: every cell within the

@@ -40,12 +40,20 @@ from pydrake.systems.framework import LeafSystem
 
 from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.dijkstra import NoPathError
-from quad_drake.planning.online_config import OnlinePlannerConfig
 from quad_drake.planning.occupancy import UNKNOWN, OccupancyMap, points_safe, segment_safe
+from quad_drake.planning.online_config import OnlinePlannerConfig
 from quad_drake.trajectory.continuation import RestSegment, allocate_rest_segment
 
-__all__ = ["OnlinePlannerConfig", "OccupancyMapper", "RecedingHorizonPlanner", "Replan",
-           "PlannerState", "OnlineFlight", "map_inflation", "executed_reference"]
+__all__ = [
+    "OnlinePlannerConfig",
+    "OccupancyMapper",
+    "RecedingHorizonPlanner",
+    "Replan",
+    "PlannerState",
+    "OnlineFlight",
+    "map_inflation",
+    "executed_reference",
+]
 
 
 def map_inflation(inflation: float, resolution: float) -> float:
@@ -74,20 +82,36 @@ class OccupancyMapper(LeafSystem):
     integrates the latest scan.
     """
 
-    def __init__(self, bounds, resolution: float, inflation: float, num_rays: int,
-                 period: float, start, *, min_obstacle_size: float = 0.3,
-                 guide_clearance: float = 0.0, offset: float | None = None):
+    def __init__(
+        self,
+        bounds,
+        resolution: float,
+        inflation: float,
+        num_rays: int,
+        period: float,
+        start,
+        *,
+        min_obstacle_size: float = 0.3,
+        guide_clearance: float = 0.0,
+        offset: float | None = None,
+    ):
         LeafSystem.__init__(self)
-        initial = OccupancyMap(bounds.min, bounds.max, resolution, inflation,
-                               min_obstacle_size,
-                               inflation + guide_clearance if guide_clearance > 0 else 0.0)
+        initial = OccupancyMap(
+            bounds.min,
+            bounds.max,
+            resolution,
+            inflation,
+            min_obstacle_size,
+            inflation + guide_clearance if guide_clearance > 0 else 0.0,
+        )
         _warm_up()
         initial.clear_ball(start)
         self.num_rays = int(num_rays)
         self.scan_input_port = self.DeclareVectorInputPort("scan", 3 + 4 * self.num_rays)
         self._map = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period, 0.5 * period if offset is None else offset, self._integrate)
+            period, 0.5 * period if offset is None else offset, self._integrate
+        )
         self.map_output_port = self.DeclareStateOutputPort("map", self._map)
 
     def occupancy(self, context) -> OccupancyMap:
@@ -99,7 +123,8 @@ class OccupancyMapper(LeafSystem):
         # ``state`` is Drake's copy of the context's state (OccupancyMap.__deepcopy__): the
         # scan goes into it, the context's map is left as it was.
         state.get_mutable_abstract_state(int(self._map)).get_mutable_value().integrate(
-            scan[:3], scan[3:].reshape(self.num_rays, 4))
+            scan[:3], scan[3:].reshape(self.num_rays, 4)
+        )
 
 
 @dataclass(frozen=True)
@@ -134,8 +159,21 @@ MAX_BLOCKED, BLOCK_REACH = 20, 2
 
 
 @njit(cache=True, nogil=True)
-def _farthest_visible(logodds, ball, origin, resolution, size, memo, pocket_memo, start,
-                      path, limit, count, out, escape):
+def _farthest_visible(
+    logodds,
+    ball,
+    origin,
+    resolution,
+    size,
+    memo,
+    pocket_memo,
+    start,
+    path,
+    limit,
+    count,
+    out,
+    escape,
+):
     """Indices (into ``out``, at most ``count``) of the points of ``path`` (from the far end,
     within ``limit`` [m] of ``start``) that a safe straight segment from ``start`` reaches,
     farthest first; returns how many were found."""
@@ -146,8 +184,9 @@ def _farthest_visible(logodds, ball, origin, resolution, size, memo, pocket_memo
             d += (path[i, j] - start[j]) ** 2
         if d > limit * limit:
             continue
-        if segment_safe(logodds, ball, origin, resolution, size, memo, pocket_memo, start,
-                        path[i], escape):
+        if segment_safe(
+            logodds, ball, origin, resolution, size, memo, pocket_memo, start, path[i], escape
+        ):
             out[found] = i
             found += 1
             if found == count:
@@ -174,8 +213,16 @@ class RecedingHorizonPlanner(LeafSystem):
     at t = 0) replans.
     """
 
-    def __init__(self, config: OnlinePlannerConfig, start, goal, *, average_speed: float,
-                 max_acceleration: float, horizon: float):
+    def __init__(
+        self,
+        config: OnlinePlannerConfig,
+        start,
+        goal,
+        *,
+        average_speed: float,
+        max_acceleration: float,
+        horizon: float,
+    ):
         LeafSystem.__init__(self)
         self.config = config.validate()
         self.goal = np.asarray(goal, dtype=float)
@@ -183,14 +230,17 @@ class RecedingHorizonPlanner(LeafSystem):
         self.max_acceleration = float(max_acceleration)
         self.horizon = float(horizon)
         hover = RestSegment.hover(0.0, np.asarray(start, float))
-        self.map_input_port = self.DeclareAbstractInputPort(
-            "map", AbstractValue.Make(None))
-        self._state = self.DeclareAbstractState(AbstractValue.Make(
-            PlannerState(active=hover, history=((0.0, hover),))))
+        self.map_input_port = self.DeclareAbstractInputPort("map", AbstractValue.Make(None))
+        self._state = self.DeclareAbstractState(
+            AbstractValue.Make(PlannerState(active=hover, history=((0.0, hover),)))
+        )
         self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / config.rate, 0.0, self._replan)
         self.trajectory_output_port = self.DeclareAbstractOutputPort(
-            "trajectory", lambda: AbstractValue.Make(hover), self._calc_trajectory,
-            prerequisites_of_calc={self.all_state_ticket()})
+            "trajectory",
+            lambda: AbstractValue.Make(hover),
+            self._calc_trajectory,
+            prerequisites_of_calc={self.all_state_ticket()},
+        )
 
     def planner_state(self, context) -> PlannerState:
         """The PlannerState in this system's ``context``."""
@@ -204,18 +254,20 @@ class RecedingHorizonPlanner(LeafSystem):
         t = context.get_time()
         current = self.planner_state(context)
         occupancy: OccupancyMap = self.map_input_port.Eval(context)
-        outcome, segment, guide, block = self.plan(occupancy, current.active, t,
-                                                   current.blocked)
+        outcome, segment, guide, block = self.plan(occupancy, current.active, t, current.blocked)
         wall = time.perf_counter() - start_wall
         history = current.history + ((t, segment),) if segment is not None else current.history
         record = Replan(time=t, wall_time=wall, outcome=outcome, segment=segment, guide=guide)
-        state.get_mutable_abstract_state(int(self._state)).set_value(PlannerState(
-            active=segment if segment is not None else current.active,
-            replans=current.replans + (record,), history=history,
-            blocked=current.blocked + ((block,) if block is not None else ())))
+        state.get_mutable_abstract_state(int(self._state)).set_value(
+            PlannerState(
+                active=segment if segment is not None else current.active,
+                replans=current.replans + (record,),
+                history=history,
+                blocked=current.blocked + ((block,) if block is not None else ()),
+            )
+        )
 
-    def plan(self, occupancy: OccupancyMap, active: RestSegment, t: float,
-             blocked: tuple = ()):
+    def plan(self, occupancy: OccupancyMap, active: RestSegment, t: float, blocked: tuple = ()):
         """(outcome, new segment or None, guide path or None, guide cell to block or None)
         at time t [s].
 
@@ -223,8 +275,9 @@ class RecedingHorizonPlanner(LeafSystem):
         scans no longer change): the guide's first point beyond the safe part is then
         closed to later searches, which look for another way.
         """
-        if (np.linalg.norm(active.end_point - self.goal) < 1e-9
-                and self._still_safe(occupancy, active, t)):
+        if np.linalg.norm(active.end_point - self.goal) < 1e-9 and self._still_safe(
+            occupancy, active, t
+        ):
             return "arrived", None, None, None  # the trajectory in effect ends at the goal
         state = active.derivatives(t, order=3)
         guide = self._guide(occupancy, state[0], blocked)
@@ -235,14 +288,26 @@ class RecedingHorizonPlanner(LeafSystem):
         # was): the first inflation's length of the way out is then not asked to be safe.
         escape = 0.0 if points_safe(*args, state[:1]).all() else occupancy.inflation
         picks = np.empty(self.config.candidates, np.int64)
-        found = _farthest_visible(*args, np.ascontiguousarray(state[0]), guide, self.horizon,
-                                  self.config.candidates, picks, escape)
+        found = _farthest_visible(
+            *args,
+            np.ascontiguousarray(state[0]),
+            guide,
+            self.horizon,
+            self.config.candidates,
+            picks,
+            escape,
+        )
         for i in picks[:found]:
             end = guide[i]
             if np.linalg.norm(end - state[0]) < 0.5 * occupancy.resolution:
                 break  # no progress left on this path
-            segment = allocate_rest_segment(t, state, end, average_speed=self.average_speed,
-                                            max_acceleration=self.max_acceleration)
+            segment = allocate_rest_segment(
+                t,
+                state,
+                end,
+                average_speed=self.average_speed,
+                max_acceleration=self.max_acceleration,
+            )
             if self._segment_safe(occupancy, segment, t, args, escape):
                 return "new", segment, guide, None
         block = None
@@ -252,7 +317,7 @@ class RecedingHorizonPlanner(LeafSystem):
             # The guide's first cell beyond the safe part that is not next to the vehicle
             # (_guide never closes the vehicle's own surroundings).
             away = np.max(np.abs(cells - cells[0]), axis=1) > BLOCK_REACH
-            away[:picks[0] + 1 if found else 1] = False
+            away[: picks[0] + 1 if found else 1] = False
             if away.any():
                 block = tuple(int(v) for v in cells[int(np.argmax(away))])
         return "kept", None, guide, block
@@ -267,37 +332,55 @@ class RecedingHorizonPlanner(LeafSystem):
         free = occupancy.occupied_near[::stride, ::stride, ::stride] == 0  # traversable
         # Dear: unknown, or within guide_clearance of the inflated obstacles, so the guide
         # keeps to the middle of a gap, where the local goals can be safe.
-        dear = ((occupancy.logodds[::stride, ::stride, ::stride] == UNKNOWN)
-                | (occupancy.occupied_wide[::stride, ::stride, ::stride] > 0))
+        dear = (occupancy.logodds[::stride, ::stride, ::stride] == UNKNOWN) | (
+            occupancy.occupied_wide[::stride, ::stride, ::stride] > 0
+        )
         step = occupancy.resolution * stride
 
         def cell(p):
             return np.rint((np.asarray(p, float) - occupancy.origin) / step).astype(np.int64)
+
         here = cell(position)
         for cell_index in blocked[-MAX_BLOCKED:]:
             # Never round the vehicle itself: it would shut it in.
             if np.max(np.abs(np.asarray(cell_index) - here)) <= BLOCK_REACH:
                 continue
             lo = np.maximum(np.asarray(cell_index) - 1, 0)
-            free[lo[0]:cell_index[0] + 2, lo[1]:cell_index[1] + 2, lo[2]:cell_index[2] + 2] = False
+            free[
+                lo[0] : cell_index[0] + 2, lo[1] : cell_index[1] + 2, lo[2] : cell_index[2] + 2
+            ] = False
         start = _nearest_free(free, cell(position))
         goal = _nearest_free(free, cell(self.goal), reach=1)
         if start is None or goal is None:
             return None
         try:
-            _, cells = grid_astar(free, start, goal, connectivity=26, resolution=step,
-                                  dear=dear, surcharge=self.config.unknown_surcharge,
-                                  heuristic_weight=self.config.guide_heuristic_weight,
-                                  vertical_weight=self.config.vertical_weight)
+            _, cells = grid_astar(
+                free,
+                start,
+                goal,
+                connectivity=26,
+                resolution=step,
+                dear=dear,
+                surcharge=self.config.unknown_surcharge,
+                heuristic_weight=self.config.guide_heuristic_weight,
+                vertical_weight=self.config.vertical_weight,
+            )
         except NoPathError:
             return None
         path = occupancy.origin + step * cells.astype(float)
         path[-1] = self.goal
-        return np.ascontiguousarray(np.vstack([position, path[1:]]) if len(path) > 1
-                                    else np.vstack([position, self.goal]))
+        return np.ascontiguousarray(
+            np.vstack([position, path[1:]]) if len(path) > 1 else np.vstack([position, self.goal])
+        )
 
-    def _segment_safe(self, occupancy: OccupancyMap, segment: RestSegment, t: float,
-                      args: tuple, escape: float = 0.0) -> bool:
+    def _segment_safe(
+        self,
+        occupancy: OccupancyMap,
+        segment: RestSegment,
+        t: float,
+        args: tuple,
+        escape: float = 0.0,
+    ) -> bool:
         """Every point of the segment from t on, sampled at most a quarter cell apart,
         but the ones within ``escape`` [m] of its start."""
         speed = segment.max_norms()[0]
@@ -321,9 +404,16 @@ def _warm_up() -> None:
     path = np.array([[0.5, 0.5, 0.5], [0.75, 0.5, 0.5]])
     _farthest_visible(*tiny.safety_args(), path[0], path, 1.0, 1, np.empty(1, np.int64), 0.0)
     free = np.ones((2, 2, 2), bool)
-    grid_astar(free, (0, 0, 0), (1, 1, 1), connectivity=26, dear=free, surcharge=1.0,
-               heuristic_weight=2.0, vertical_weight=2.0)
-
+    grid_astar(
+        free,
+        (0, 0, 0),
+        (1, 1, 1),
+        connectivity=26,
+        dear=free,
+        surcharge=1.0,
+        heuristic_weight=2.0,
+        vertical_weight=2.0,
+    )
 
 
 def _inside(grid: np.ndarray, index) -> bool:
@@ -411,13 +501,15 @@ class OnlineFlight:
 
     def trajectory_samples(self, count: int = 30) -> list[np.ndarray]:
         """Each handed-over trajectory from its hand-over to its rest, (count, 3) m."""
-        return [seg.sample(np.linspace(t, max(seg.end_time, t), count))
-                for t, seg in self.history[1:]]
+        return [
+            seg.sample(np.linspace(t, max(seg.end_time, t), count)) for t, seg in self.history[1:]
+        ]
 
     @property
     def waypoints(self) -> np.ndarray:
-        return np.array([self.history[0][1].end_point]
-                        + [s.end_point for _, s in self.history[1:]]).reshape(-1, 3)
+        return np.array(
+            [self.history[0][1].end_point] + [s.end_point for _, s in self.history[1:]]
+        ).reshape(-1, 3)
 
     @property
     def raw_path(self) -> np.ndarray:
@@ -433,9 +525,15 @@ class OnlineFlight:
 
     def to_dict(self) -> dict:
         times = self.replan_times()
-        stats = ({"p50": float(np.percentile(times, 50)), "p99": float(np.percentile(times, 99)),
-                  "max": float(times.max())} if len(times) else
-                 {"p50": None, "p99": None, "max": None})
+        stats = (
+            {
+                "p50": float(np.percentile(times, 50)),
+                "p99": float(np.percentile(times, 99)),
+                "max": float(times.max()),
+            }
+            if len(times)
+            else {"p50": None, "p99": None, "max": None}
+        )
         known = self.known_map_flight_time_s
         return {
             "replans": len(times),
@@ -444,8 +542,8 @@ class OnlineFlight:
             "replan_time_s": stats,
             "reached_goal": self.arrived,
             "known_map_flight_time_s": known,
-            "flight_time_ratio": (self.total_duration / known
-                                  if self.arrived and known else None),
-            "scans": self.scans, "occupied_cells": self.occupied_cells,
+            "flight_time_ratio": (self.total_duration / known if self.arrived and known else None),
+            "scans": self.scans,
+            "occupied_cells": self.occupied_cells,
             "known_cells": self.known_cells,
         }

@@ -54,10 +54,13 @@ class OnlinePlannerConfig:
         for key in ("map_resolution", "timeout", "min_obstacle_size"):
             check_positive(name, key, getattr(self, key))
         # Fields with a lower bound: (field, bound, what the bound keeps true).
-        for key, low, why in (("horizon", 0.0, " (0: the sensor's max_range)"),
-                              ("guide_clearance", 0.0, ""), ("unknown_surcharge", 0.0, ""),
-                              ("guide_heuristic_weight", 1.0, ""),
-                              ("vertical_weight", 1.0, "")):
+        for key, low, why in (
+            ("horizon", 0.0, " (0: the sensor's max_range)"),
+            ("guide_clearance", 0.0, ""),
+            ("unknown_surcharge", 0.0, ""),
+            ("guide_heuristic_weight", 1.0, ""),
+            ("vertical_weight", 1.0, ""),
+        ):
             value = getattr(self, key)
             check_finite(name, key, value)
             if value < low:

@@ -8,20 +8,24 @@ obstacle surface is at least ``inflation`` (the vehicle is a sphere of radius
 
 import math
 import time
-from decimal import Decimal
 from dataclasses import dataclass, field
+from decimal import Decimal
 
 import numpy as np
 
 from quad_drake.config import ConfigError, check_nonnegative, check_positive
+from quad_drake.kinds import PLANNER_KINDS
 from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.buckets import grid_dijkstra_buckets
 from quad_drake.planning.condense import condense_path, path_length
 from quad_drake.planning.dijkstra import NoPathError, grid_dijkstra
-from quad_drake.planning.grid import (OccupancyGrid, build_occupancy_grid, free_cell_threshold,
-                                     grid_shape)
+from quad_drake.planning.grid import (
+    OccupancyGrid,
+    build_occupancy_grid,
+    free_cell_threshold,
+    grid_shape,
+)
 from quad_drake.planning.world import World
-from quad_drake.kinds import PLANNER_KINDS
 from quad_drake.progress import Step
 
 __all__ = ["PlannerConfig", "PlanResult", "plan_path", "check_grid_size", "NoPathError"]
@@ -32,8 +36,7 @@ __all__ = ["PlannerConfig", "PlanResult", "plan_path", "check_grid_size", "NoPat
 #: included, benchmarks/bench_planner.py), so this is ~1.5 GB.
 MAX_GRID_CELLS = 3e7
 #: PlannerConfig.algorithm -> the grid search it runs.
-SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets,
-            "astar": grid_astar}
+SEARCHES = {"dijkstra": grid_dijkstra, "buckets": grid_dijkstra_buckets, "astar": grid_astar}
 _BYTES_PER_CELL = 50
 #: Grid searches over at least this many cells announce themselves when they
 #: start: they take seconds (~0.1-1 us a cell) in one compiled call.
@@ -63,15 +66,17 @@ class PlannerConfig:
     def validate(self, *, name: str = "planner") -> "PlannerConfig":
         """Raises ConfigError naming the first invalid field; returns self."""
         if self.kind not in PLANNER_KINDS:
-            raise ConfigError(f"{name}.kind = {self.kind!r}: valid planners are "
-                              f"{', '.join(PLANNER_KINDS)}")
+            raise ConfigError(
+                f"{name}.kind = {self.kind!r}: valid planners are {', '.join(PLANNER_KINDS)}"
+            )
         check_positive(name, "resolution", self.resolution)
         if isinstance(self.connectivity, bool) or self.connectivity not in (6, 26):
             raise ConfigError(f"{name}.connectivity = {self.connectivity!r}: must be 6 or 26")
         check_nonnegative(name, "safety_margin", self.safety_margin)
         if self.algorithm not in SEARCHES:
-            raise ConfigError(f"{name}.algorithm = {self.algorithm!r}: valid algorithms are "
-                              f"{', '.join(SEARCHES)}")
+            raise ConfigError(
+                f"{name}.algorithm = {self.algorithm!r}: valid algorithms are {', '.join(SEARCHES)}"
+            )
         return self
 
 
@@ -135,8 +140,9 @@ class PlanResult:
         }
 
 
-def check_grid_size(world: World, resolution: float,
-                    field: str = "planner.resolution") -> tuple[int, int, int]:
+def check_grid_size(
+    world: World, resolution: float, field: str = "planner.resolution"
+) -> tuple[int, int, int]:
     """The grid shape of ``world`` at ``resolution`` [m]; ConfigError (naming ``field``)
     beyond MAX_GRID_CELLS."""
     shape = grid_shape(world, resolution)
@@ -149,7 +155,8 @@ def check_grid_size(world: World, resolution: float,
             f"({_count(cells, '.3g')} cells, about {_count(gigabytes, '.0f')} GB "
             f"to plan); the limit is {MAX_GRID_CELLS:.0e} cells: use a coarser resolution or "
             f"smaller world.bounds (min {_fmt(world.bounds.min)}, max "
-            f"{_fmt(world.bounds.max)})")
+            f"{_fmt(world.bounds.max)})"
+        )
     return shape
 
 
@@ -172,20 +179,24 @@ def _check_endpoint(name: str, p, world: World, inflation: float) -> np.ndarray:
     if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ConfigError(f"{name} = {p!r}: must be 3 finite coordinates (x, y, z) in m")
     if not world.bounds.contains(arr):
-        raise ConfigError(f"{name} {_fmt(arr)} is outside the map bounds "
-                          f"min {_fmt(world.bounds.min)} .. max {_fmt(world.bounds.max)}")
+        raise ConfigError(
+            f"{name} {_fmt(arr)} is outside the map bounds "
+            f"min {_fmt(world.bounds.min)} .. max {_fmt(world.bounds.max)}"
+        )
     obstacle, d = world.nearest_obstacle(arr)
     if d < inflation:
         where = "inside" if d < 0 else "too close to"
         raise ConfigError(
             f"{name} {_fmt(arr)} is {where} obstacle {obstacle} inflated by "
             f"{inflation:g} m (vehicle radius + safety margin): its distance to the "
-            f"surface is {d:.4g} m < {inflation:g} m")
+            f"surface is {d:.4g} m < {inflation:g} m"
+        )
     return np.clip(arr, world.bounds.min, world.bounds.max)
 
 
-def _attach(points: dict[str, np.ndarray], grid: OccupancyGrid, world: World,
-            inflation: float) -> list[np.ndarray]:
+def _attach(
+    points: dict[str, np.ndarray], grid: OccupancyGrid, world: World, inflation: float
+) -> list[np.ndarray]:
     """For each named exact point p: the free grid cell next to it, joined to it by a
     clear segment (the nearest such corner of its cell, or its nearest cell centre).
 
@@ -201,24 +212,33 @@ def _attach(points: dict[str, np.ndarray], grid: OccupancyGrid, world: World,
         cells.sort(key=lambda c: float(np.linalg.norm(grid.index_to_point(c) - p)))
         candidates.append(np.array(cells, dtype=int).reshape(-1, 3))
     ends = grid.index_to_point(np.vstack(candidates))
-    starts = np.repeat(np.array(list(points.values()), dtype=float),
-                       [len(c) for c in candidates], axis=0)
-    clear = np.split(world.segments_clear(starts, ends, inflation),
-                     np.cumsum([len(c) for c in candidates])[:-1])
+    starts = np.repeat(
+        np.array(list(points.values()), dtype=float), [len(c) for c in candidates], axis=0
+    )
+    clear = np.split(
+        world.segments_clear(starts, ends, inflation), np.cumsum([len(c) for c in candidates])[:-1]
+    )
     attached = []
     for (name, p), cells, ok in zip(points.items(), candidates, clear):
         if not np.any(ok):
             raise ConfigError(
                 f"{name} {_fmt(p)}: no free grid cell next to it is reachable by a "
                 f"collision-free straight segment at resolution {grid.resolution:g} m; it is "
-                f"too close to an obstacle for this grid: move it or use a finer resolution")
+                f"too close to an obstacle for this grid: move it or use a finer resolution"
+            )
         attached.append(cells[int(np.argmax(ok))])
     return attached
 
 
-def plan_path(scenario=None, *, world: World | None = None, start=None, goal=None,
-              config: PlannerConfig | None = None,
-              vehicle_radius: float | None = None) -> PlanResult:
+def plan_path(
+    scenario=None,
+    *,
+    world: World | None = None,
+    start=None,
+    goal=None,
+    config: PlannerConfig | None = None,
+    vehicle_radius: float | None = None,
+) -> PlanResult:
     """Plans a collision-free path: grid, Dijkstra, condensing.
 
     Either pass a ``scenario`` (anything with ``world``, ``start``, ``goal``,
@@ -256,30 +276,40 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
     start = _check_endpoint("start", start, world, inflation)
     goal = _check_endpoint("goal", goal, world, inflation)
     if np.linalg.norm(goal - start) < 1e-9:
-        raise ConfigError(f"goal {_fmt(goal)} coincides with start {_fmt(start)}: "
-                          f"nothing to plan")
+        raise ConfigError(f"goal {_fmt(goal)} coincides with start {_fmt(start)}: nothing to plan")
 
     t0 = time.perf_counter()
     threshold = free_cell_threshold(inflation, config.resolution, config.connectivity)
     shape = check_grid_size(world, config.resolution)
     size = f"{shape[0]} x {shape[1]} x {shape[2]} = {int(np.prod(shape)):.3g} cells"
     with Step(f"occupancy grid ({size})") as step:
-        grid = build_occupancy_grid(world, config.resolution, threshold=threshold,
-                                    progress=lambda k, n: step.advance(k, n, "obstacles"))
+        grid = build_occupancy_grid(
+            world,
+            config.resolution,
+            threshold=threshold,
+            progress=lambda k, n: step.advance(k, n, "obstacles"),
+        )
     start_cell, goal_cell = _attach({"start": start, "goal": goal}, grid, world, inflation)
     t1 = time.perf_counter()
     try:
-        with Step(f"grid search ({config.algorithm}, {config.connectivity}-connected, {size})",
-                  announce=bool(np.prod(shape) >= LARGE_SEARCH_CELLS)):
-            cost, cells = SEARCHES[config.algorithm](grid.free, start_cell, goal_cell,
-                                                     connectivity=config.connectivity,
-                                                     resolution=config.resolution)
+        with Step(
+            f"grid search ({config.algorithm}, {config.connectivity}-connected, {size})",
+            announce=bool(np.prod(shape) >= LARGE_SEARCH_CELLS),
+        ):
+            cost, cells = SEARCHES[config.algorithm](
+                grid.free,
+                start_cell,
+                goal_cell,
+                connectivity=config.connectivity,
+                resolution=config.resolution,
+            )
     except NoPathError:
         raise NoPathError(
             f"no collision-free path from start {_fmt(start)} to goal {_fmt(goal)} "
             f"at resolution {config.resolution:g} m, {config.connectivity}-connected, "
             f"with obstacles inflated by {inflation:g} m: the goal is cut off from "
-            f"the start (e.g. by a wall of trees or boxes)") from None
+            f"the start (e.g. by a wall of trees or boxes)"
+        ) from None
     t2 = time.perf_counter()
     centres = grid.index_to_point(cells)
     # The raw path runs from the exact start through the cell centres to the
@@ -293,29 +323,45 @@ def plan_path(scenario=None, *, world: World | None = None, start=None, goal=Non
         keep[-2] = False
     raw_path = raw_path[keep]
     with Step(f"condensing the {len(raw_path)}-point raw path") as step:
-        idx = condense_path(raw_path, world, min_clearance=inflation,
-                            progress=lambda k, n: step.advance(k, n, "points"))
+        idx = condense_path(
+            raw_path,
+            world,
+            min_clearance=inflation,
+            progress=lambda k, n: step.advance(k, n, "points"),
+        )
     t3 = time.perf_counter()
 
     waypoints = raw_path[idx]
     raw_length = path_length(raw_path)
     condensed_length = path_length(waypoints)
     # The condensed segments and the straight line in one exact clearance query.
-    values, names = world.segment_clearances(np.vstack([waypoints[:-1], start]),
-                                             np.vstack([waypoints[1:], goal]))
+    values, names = world.segment_clearances(
+        np.vstack([waypoints[:-1], start]), np.vstack([waypoints[1:], goal])
+    )
     nearest = int(np.argmin(values[:-1]))
     return PlanResult(
-        grid_shape=grid.shape, resolution=float(config.resolution),
-        connectivity=int(config.connectivity), inflation=inflation,
+        grid_shape=grid.shape,
+        resolution=float(config.resolution),
+        connectivity=int(config.connectivity),
+        inflation=inflation,
         safety_margin=float(config.safety_margin),
-        planning_time_s=t3 - t0, grid_time_s=t1 - t0, search_time_s=t2 - t1,
-        condense_time_s=t3 - t2, raw_path=raw_path, raw_cells=cells,
-        waypoints=waypoints, waypoint_indices=idx, raw_length=raw_length,
-        dijkstra_cost=cost, condensed_length=condensed_length,
-        reduction_percent=(100.0 * (raw_length - condensed_length) / raw_length
-                           if raw_length > 0 else 0.0),
+        planning_time_s=t3 - t0,
+        grid_time_s=t1 - t0,
+        search_time_s=t2 - t1,
+        condense_time_s=t3 - t2,
+        raw_path=raw_path,
+        raw_cells=cells,
+        waypoints=waypoints,
+        waypoint_indices=idx,
+        raw_length=raw_length,
+        dijkstra_cost=cost,
+        condensed_length=condensed_length,
+        reduction_percent=(
+            100.0 * (raw_length - condensed_length) / raw_length if raw_length > 0 else 0.0
+        ),
         straight_line_length=float(np.linalg.norm(goal - start)),
         straight_line_clearance=float(values[-1]),
         condensed_clearance=float(values[nearest]),
         condensed_nearest_obstacle=names[nearest],  # None without obstacles
-        free_cell_threshold=threshold)
+        free_cell_threshold=threshold,
+    )

@@ -27,13 +27,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from quad_drake.config import ConfigError, check_integer, check_nonnegative, check_positive
+from quad_drake.kinds import FOREST_KINDS
 from quad_drake.limits import check_obstacle_count
 from quad_drake.planning.grid import move_length
 from quad_drake.planning.world import Bounds, Box, Tree, World, box_sdf, tree_sdf
-from quad_drake.kinds import FOREST_KINDS
 
-__all__ = ["ForestConfig", "FOREST_KINDS", "generate_forest", "scenario_forest",
-           "describe_forest"]
+__all__ = ["ForestConfig", "FOREST_KINDS", "generate_forest", "scenario_forest", "describe_forest"]
 
 
 #: Rejection sampling gives up after this many failed draws in a row for one
@@ -62,8 +61,9 @@ class ForestConfig:
     def validate(self, *, name: str = "forest") -> "ForestConfig":
         """Raises ConfigError naming the first invalid field; returns self."""
         if self.kind not in FOREST_KINDS:
-            raise ConfigError(f"{name}.kind = {self.kind!r}: valid kinds are "
-                              f"{', '.join(FOREST_KINDS)}")
+            raise ConfigError(
+                f"{name}.kind = {self.kind!r}: valid kinds are {', '.join(FOREST_KINDS)}"
+            )
         for key in ("seed", "tree_count", "box_count"):
             check_integer(name, key, getattr(self, key))
         check_nonnegative(name, "tree_density", self.tree_density)
@@ -78,18 +78,20 @@ class ForestConfig:
         for key in ("radius", "height"):
             lo, hi = getattr(self, key)
             if lo > hi:
-                raise ConfigError(f"{name}.{key} = {[lo, hi]!r}: must be [min, max] "
-                                  f"with min <= max")
+                raise ConfigError(
+                    f"{name}.{key} = {[lo, hi]!r}: must be [min, max] with min <= max"
+                )
         for i, (lo, hi) in enumerate(zip(self.box_size_min, self.box_size_max)):
             if lo > hi:
-                raise ConfigError(f"{name}.box_size_min[{i}] = {lo!r} must be <= "
-                                  f"box_size_max[{i}] = {hi!r}")
+                raise ConfigError(
+                    f"{name}.box_size_min[{i}] = {lo!r} must be <= box_size_max[{i}] = {hi!r}"
+                )
         return self
 
     def tree_number(self, bounds: Bounds) -> int:
         """Trunks to place in ``bounds``: tree_density * map area if > 0, else tree_count."""
         if self.tree_density > 0:
-            area = ((bounds.max[0] - bounds.min[0]) * (bounds.max[1] - bounds.min[1]))
+            area = (bounds.max[0] - bounds.min[0]) * (bounds.max[1] - bounds.min[1])
             return int(round(self.tree_density * area))
         return self.tree_count
 
@@ -97,8 +99,11 @@ class ForestConfig:
         """ConfigError when the forest in ``bounds`` would exceed the obstacle limit
         (quad_drake.limits.MAX_OBSTACLES)."""
         n = self.tree_number(bounds)
-        source = (f"{name}.tree_density = {self.tree_density!r} per m^2 ({n} trees)"
-                  if self.tree_density > 0 else f"{name}.tree_count = {self.tree_count!r}")
+        source = (
+            f"{name}.tree_density = {self.tree_density!r} per m^2 ({n} trees)"
+            if self.tree_density > 0
+            else f"{name}.tree_count = {self.tree_count!r}"
+        )
         check_obstacle_count(n, self.box_count, name=source)
 
 
@@ -119,21 +124,30 @@ class _Footprints:
     def gap_to_disc(self, x, y, r) -> float:
         """Least signed gap [m] between the disc and every footprint (inf if none)."""
         d, q = self.discs, self.rects
-        gaps = np.concatenate([np.hypot(d[:, 0] - x, d[:, 1] - y) - d[:, 2] - r,
-                               _rect_sdf(x, y, q[:, 0], q[:, 1], q[:, 2], q[:, 3]) - r])
+        gaps = np.concatenate(
+            [
+                np.hypot(d[:, 0] - x, d[:, 1] - y) - d[:, 2] - r,
+                _rect_sdf(x, y, q[:, 0], q[:, 1], q[:, 2], q[:, 3]) - r,
+            ]
+        )
         return float(gaps.min()) if len(gaps) else math.inf
 
     def gap_to_rect(self, x, y, hx, hy) -> float:
         """Least signed gap [m] between the rectangle and every footprint (inf if none)."""
         d, q = self.discs, self.rects
         # Rectangle-rectangle: the SDF of the Minkowski sum at the other's centre.
-        gaps = np.concatenate([_rect_sdf(d[:, 0], d[:, 1], x, y, hx, hy) - d[:, 2],
-                               _rect_sdf(x, y, q[:, 0], q[:, 1], q[:, 2] + hx, q[:, 3] + hy)])
+        gaps = np.concatenate(
+            [
+                _rect_sdf(d[:, 0], d[:, 1], x, y, hx, hy) - d[:, 2],
+                _rect_sdf(x, y, q[:, 0], q[:, 1], q[:, 2] + hx, q[:, 3] + hy),
+            ]
+        )
         return float(gaps.min()) if len(gaps) else math.inf
 
 
-def generate_forest(config: ForestConfig, *, bounds: Bounds, start, goal,
-                    inflation: float) -> World:
+def generate_forest(
+    config: ForestConfig, *, bounds: Bounds, start, goal, inflation: float
+) -> World:
     """A seeded random World inside ``bounds`` whose ``start`` and ``goal`` are free.
 
     Trunks get a radius and height drawn uniformly from ``config.radius`` and
@@ -158,23 +172,29 @@ def generate_forest(config: ForestConfig, *, bounds: Bounds, start, goal,
     rng = np.random.default_rng(config.seed)
     placed = _Footprints()
     span = hi[:2] - lo[:2]
-    where = (f"map x-y {span[0]:g} x {span[1]:g} m (world.bounds), forest.min_spacing "
-             f"{config.min_spacing:g} m, {keep_out:g} m kept free round start and goal "
-             f"(the inflation {inflation:g} m: vehicle radius from vehicle.arm_length and "
-             f"vehicle.propeller_radius, plus planner.safety_margin; and "
-             f"forest.endpoint_clearance {config.endpoint_clearance:g} m), seed {config.seed}")
+    where = (
+        f"map x-y {span[0]:g} x {span[1]:g} m (world.bounds), forest.min_spacing "
+        f"{config.min_spacing:g} m, {keep_out:g} m kept free round start and goal "
+        f"(the inflation {inflation:g} m: vehicle radius from vehicle.arm_length and "
+        f"vehicle.propeller_radius, plus planner.safety_margin; and "
+        f"forest.endpoint_clearance {config.endpoint_clearance:g} m), seed {config.seed}"
+    )
 
     config.check_obstacle_count(bounds)
     n_trees = config.tree_number(bounds)
     if n_trees and 2 * config.radius[1] > span.min():
-        raise ConfigError(f"forest.radius = {config.radius!r}: trunks up to "
-                          f"{2 * config.radius[1]:g} m wide do not fit the {where}")
+        raise ConfigError(
+            f"forest.radius = {config.radius!r}: trunks up to "
+            f"{2 * config.radius[1]:g} m wide do not fit the {where}"
+        )
     trees: list[Tree] = []
     rejections = 0
     while len(trees) < n_trees:
         if rejections >= MAX_CONSECUTIVE_REJECTIONS:
-            raise ConfigError(f"forest: only {len(trees)} of {n_trees} trees fit ({where}): "
-                              f"lower forest.tree_count/tree_density or min_spacing")
+            raise ConfigError(
+                f"forest: only {len(trees)} of {n_trees} trees fit ({where}): "
+                f"lower forest.tree_count/tree_density or min_spacing"
+            )
         r = rng.uniform(*config.radius)
         h = rng.uniform(*config.height)
         x, y = rng.uniform(lo[:2] + r, hi[:2] - r)
@@ -189,28 +209,38 @@ def generate_forest(config: ForestConfig, *, bounds: Bounds, start, goal,
     size_lo = np.asarray(config.box_size_min, dtype=float)
     size_hi = np.asarray(config.box_size_max, dtype=float)
     if config.box_count and np.any(size_hi[:2] > span):
-        raise ConfigError(f"forest.box_size_max = {config.box_size_max!r}: boxes that large "
-                          f"do not fit the {where}")
+        raise ConfigError(
+            f"forest.box_size_max = {config.box_size_max!r}: boxes that large "
+            f"do not fit the {where}"
+        )
     boxes: list[Box] = []
     rejections = 0
     while len(boxes) < config.box_count:
         if rejections >= MAX_CONSECUTIVE_REJECTIONS:
-            raise ConfigError(f"forest: only {len(boxes)} of {config.box_count} boxes fit "
-                              f"among the {n_trees} trees ({where}): lower forest.box_count, "
-                              f"the box sizes or min_spacing")
+            raise ConfigError(
+                f"forest: only {len(boxes)} of {config.box_count} boxes fit "
+                f"among the {n_trees} trees ({where}): lower forest.box_count, "
+                f"the box sizes or min_spacing"
+            )
         half = 0.5 * rng.uniform(size_lo, size_hi)
         x, y = rng.uniform(lo[:2] + half[:2], hi[:2] - half[:2])
         free = box_sdf(ends[:, 0], ends[:, 1], ends[:, 2], x, y, half[2], *half)
-        if (np.all(free >= keep_out)
-                and placed.gap_to_rect(x, y, half[0], half[1]) >= config.min_spacing):
-            boxes.append(Box(center=[float(x), float(y), float(half[2])],
-                             size=[float(s) for s in 2 * half]))
+        if (
+            np.all(free >= keep_out)
+            and placed.gap_to_rect(x, y, half[0], half[1]) >= config.min_spacing
+        ):
+            boxes.append(
+                Box(center=[float(x), float(y), float(half[2])], size=[float(s) for s in 2 * half])
+            )
             placed.rects = np.vstack([placed.rects, [x, y, half[0], half[1]]])
             rejections = 0
         else:
             rejections += 1
-    return World(bounds=Bounds(min=[float(v) for v in lo], max=[float(v) for v in hi]),
-                 trees=trees, boxes=boxes).validate()
+    return World(
+        bounds=Bounds(min=[float(v) for v in lo], max=[float(v) for v in hi]),
+        trees=trees,
+        boxes=boxes,
+    ).validate()
 
 
 def scenario_forest(scenario) -> World:
@@ -225,13 +255,17 @@ def scenario_forest(scenario) -> World:
     grid cell. Scenario.resolved() calls it, once per scenario.
     """
     forest, planner = scenario.forest, scenario.planner
-    attach = (math.sqrt(3.0) * planner.resolution
-              + 0.5 * move_length(planner.resolution, planner.connectivity))
-    config = dataclasses.replace(forest, endpoint_clearance=max(forest.endpoint_clearance,
-                                                                attach))
-    return generate_forest(config, bounds=scenario.world.bounds, start=scenario.start,
-                           goal=scenario.goal,
-                           inflation=scenario.vehicle.vehicle_radius + planner.safety_margin)
+    attach = math.sqrt(3.0) * planner.resolution + 0.5 * move_length(
+        planner.resolution, planner.connectivity
+    )
+    config = dataclasses.replace(forest, endpoint_clearance=max(forest.endpoint_clearance, attach))
+    return generate_forest(
+        config,
+        bounds=scenario.world.bounds,
+        start=scenario.start,
+        goal=scenario.goal,
+        inflation=scenario.vehicle.vehicle_radius + planner.safety_margin,
+    )
 
 
 def describe_forest(scenario) -> str:
@@ -239,5 +273,7 @@ def describe_forest(scenario) -> str:
     if scenario.forest.kind != "random":
         return "the scenario's forest"
     t, b = len(scenario.world.trees), len(scenario.world.boxes)
-    return (f"random forest (seed {scenario.forest.seed}: {t} tree{'s' * (t != 1)}, "
-            f"{b} box{'es' * (b != 1)})")
+    return (
+        f"random forest (seed {scenario.forest.seed}: {t} tree{'s' * (t != 1)}, "
+        f"{b} box{'es' * (b != 1)})"
+    )

@@ -45,13 +45,23 @@ from quad_drake.limits import check_obstacle_count
 from quad_drake.planning import clearance_kernels as kernels
 from quad_drake.planning.clearance_kernels import box_sdf, tree_sdf
 
-__all__ = ["Tree", "Box", "Bounds", "World", "PathClearance", "CLEARANCE_DEFINITION",
-           "clearance_beyond_radius"]
+__all__ = [
+    "Tree",
+    "Box",
+    "Bounds",
+    "World",
+    "PathClearance",
+    "CLEARANCE_DEFINITION",
+    "clearance_beyond_radius",
+]
 
 #: What every reported clearance is (the JSON reports carry it as "clearance_definition").
-CLEARANCE_DEFINITION = ("beyond the vehicle radius: the distance [m] from the vehicle's "
-                        "bounding sphere (radius arm_length + propeller_radius, centred on the "
-                        "path) to the nearest obstacle surface; negative: contact")
+CLEARANCE_DEFINITION = (
+    "beyond the vehicle radius: the distance [m] from the vehicle's "
+    "bounding sphere (radius arm_length + propeller_radius, centred on the "
+    "path) to the nearest obstacle surface; negative: contact"
+)
+
 
 @dataclass
 class Tree:
@@ -68,7 +78,9 @@ class Box:
     """An axis-aligned solid box (a rock, a hut, a wall section)."""
 
     center: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.5])  # m, box centre (x, y, z)
-    size: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0])  # m, full edge lengths along x, y, z
+    size: list[float] = field(
+        default_factory=lambda: [1.0, 1.0, 1.0]
+    )  # m, full edge lengths along x, y, z
 
 
 @dataclass
@@ -76,13 +88,16 @@ class Bounds:
     """The map box that the vehicle's centre must stay in."""
 
     min: list[float] = field(default_factory=lambda: [-2.0, -2.0, 0.0])  # m, lower corner (x, y, z)
-    max: list[float] = field(default_factory=lambda: [28.0, 21.0, 12.0])  # m, upper corner (x, y, z)
+    max: list[float] = field(
+        default_factory=lambda: [28.0, 21.0, 12.0]
+    )  # m, upper corner (x, y, z)
 
     def contains(self, p, *, tol: float = 1e-9) -> bool:
         """True if the point p [m] lies in the closed box (with tol [m] slack)."""
         p = np.asarray(p, dtype=float)
-        return bool(np.all(p >= np.asarray(self.min) - tol)
-                    and np.all(p <= np.asarray(self.max) + tol))
+        return bool(
+            np.all(p >= np.asarray(self.min) - tol) and np.all(p <= np.asarray(self.max) + tol)
+        )
 
 
 def clearance_beyond_radius(centre_clearance: float, vehicle_radius: float) -> float | None:
@@ -114,23 +129,32 @@ class _Obstacles:
     """All obstacles of a world as flat parameter arrays (index o in [0, n))."""
 
     def __init__(self, world: "World"):
-        trees = np.array([[t.x, t.y, t.radius, t.height] for t in world.trees],
-                         dtype=float).reshape(-1, 4)
-        boxes = np.array([list(b.center) + [0.5 * s for s in b.size]
-                          for b in world.boxes], dtype=float).reshape(-1, 6)
+        trees = np.array(
+            [[t.x, t.y, t.radius, t.height] for t in world.trees], dtype=float
+        ).reshape(-1, 4)
+        boxes = np.array(
+            [list(b.center) + [0.5 * s for s in b.size] for b in world.boxes], dtype=float
+        ).reshape(-1, 6)
         self.n_trees = len(trees)
         self.n = len(trees) + len(boxes)
-        self.names = ([f"trees[{i}]" for i in range(len(trees))]
-                      + [f"boxes[{i}]" for i in range(len(boxes))])
+        self.names = [f"trees[{i}]" for i in range(len(trees))] + [
+            f"boxes[{i}]" for i in range(len(boxes))
+        ]
         self.trees = trees
         self.boxes = boxes
         # Axis-aligned bounding boxes of every obstacle, (n, 3) lower/upper [m].
-        lo = np.concatenate([
-            np.c_[trees[:, 0] - trees[:, 2], trees[:, 1] - trees[:, 2], np.zeros(len(trees))],
-            boxes[:, :3] - boxes[:, 3:]]).reshape(-1, 3)
-        hi = np.concatenate([
-            np.c_[trees[:, 0] + trees[:, 2], trees[:, 1] + trees[:, 2], trees[:, 3]],
-            boxes[:, :3] + boxes[:, 3:]]).reshape(-1, 3)
+        lo = np.concatenate(
+            [
+                np.c_[trees[:, 0] - trees[:, 2], trees[:, 1] - trees[:, 2], np.zeros(len(trees))],
+                boxes[:, :3] - boxes[:, 3:],
+            ]
+        ).reshape(-1, 3)
+        hi = np.concatenate(
+            [
+                np.c_[trees[:, 0] + trees[:, 2], trees[:, 1] + trees[:, 2], trees[:, 3]],
+                boxes[:, :3] + boxes[:, 3:],
+            ]
+        ).reshape(-1, 3)
         self.aabb_lo, self.aabb_hi = lo, hi
         #: The arguments the clearance kernels take after the points.
         self.kernel_arrays = (trees, boxes, lo, hi)
@@ -138,14 +162,15 @@ class _Obstacles:
     def sdf_all(self, p: np.ndarray) -> np.ndarray:
         """SDF of every point (shape (m, 3)) to every obstacle: shape (m, n)."""
         out = np.empty((len(p), self.n))
-        x, y, z = (p[:, i:i + 1] for i in range(3))
+        x, y, z = (p[:, i : i + 1] for i in range(3))
         if self.n_trees:
             t = self.trees
-            out[:, :self.n_trees] = tree_sdf(x, y, z, t[:, 0], t[:, 1], t[:, 2], t[:, 3])
+            out[:, : self.n_trees] = tree_sdf(x, y, z, t[:, 0], t[:, 1], t[:, 2], t[:, 3])
         if self.n > self.n_trees:
             b = self.boxes
-            out[:, self.n_trees:] = box_sdf(x, y, z, b[:, 0], b[:, 1], b[:, 2],
-                                            b[:, 3], b[:, 4], b[:, 5])
+            out[:, self.n_trees :] = box_sdf(
+                x, y, z, b[:, 0], b[:, 1], b[:, 2], b[:, 3], b[:, 4], b[:, 5]
+            )
         return out
 
 
@@ -168,8 +193,7 @@ class World:
                 check_finite(f"{name}.bounds", f"{key}[{i}]", v)
         for i, (lo, hi) in enumerate(zip(self.bounds.min, self.bounds.max)):
             if not lo < hi:
-                raise ConfigError(
-                    f"{name}.bounds: min[{i}] = {lo!r} must be < max[{i}] = {hi!r}")
+                raise ConfigError(f"{name}.bounds: min[{i}] = {lo!r} must be < max[{i}] = {hi!r}")
         check_obstacle_count(len(self.trees), len(self.boxes), name=name)
         for i, tree in enumerate(self.trees):
             owner = f"{name}.trees[{i}]"
@@ -191,8 +215,10 @@ class World:
 
     # ---- obstacle arrays (rebuilt when the obstacle lists change) ----------
     def _obstacles(self) -> _Obstacles:
-        key = (tuple((t.x, t.y, t.radius, t.height) for t in self.trees),
-               tuple((tuple(b.center), tuple(b.size)) for b in self.boxes))
+        key = (
+            tuple((t.x, t.y, t.radius, t.height) for t in self.trees),
+            tuple((tuple(b.center), tuple(b.size)) for b in self.boxes),
+        )
         cache = getattr(self, "_cache", None)
         if cache is None or cache[0] != key:
             cache = (key, _Obstacles(self))
@@ -226,7 +252,7 @@ class World:
         arr = _as_points(p, "p")
         flat = arr.reshape(-1, 3)
         obs = self._obstacles()
-        values = (obs.sdf_all(flat).min(axis=1) if obs.n else np.full(len(flat), np.inf))
+        values = obs.sdf_all(flat).min(axis=1) if obs.n else np.full(len(flat), np.inf)
         return float(values[0]) if arr.ndim == 1 else values
 
     def nearest_obstacle(self, p) -> tuple[str | None, float]:

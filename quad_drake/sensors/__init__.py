@@ -5,5 +5,12 @@ from quad_drake.sensors.config import ImuConfig, MocapConfig, Sensors
 from quad_drake.sensors.imu import ImuSensor, imu_white_noise
 from quad_drake.sensors.mocap import MocapSensor, mocap_draws
 
-__all__ = ["ImuConfig", "ImuSensor", "imu_white_noise", "MocapConfig", "MocapSensor",
-           "mocap_draws", "Sensors"]
+__all__ = [
+    "ImuConfig",
+    "ImuSensor",
+    "imu_white_noise",
+    "MocapConfig",
+    "MocapSensor",
+    "mocap_draws",
+    "Sensors",
+]

@@ -7,8 +7,13 @@ run time.
 import math
 from dataclasses import dataclass, field
 
-from quad_drake.config import ConfigError, check_finite, check_integer, check_nonnegative, \
-    check_positive
+from quad_drake.config import (
+    ConfigError,
+    check_finite,
+    check_integer,
+    check_nonnegative,
+    check_positive,
+)
 from quad_drake.limits import MAX_SENSOR_RATE_HZ
 
 __all__ = ["ImuConfig", "MocapConfig", "Sensors", "RangeSensorConfig", "MAX_RANGE_RAYS"]
@@ -18,8 +23,10 @@ def check_rate(name: str, rate) -> None:
     """Raises ConfigError unless ``name``.rate is a rate in (0, MAX_SENSOR_RATE_HZ] Hz."""
     check_positive(name, "rate", rate)
     if rate > MAX_SENSOR_RATE_HZ:
-        raise ConfigError(f"{name}.rate = {rate!r} Hz: at most {MAX_SENSOR_RATE_HZ:g} Hz (each "
-                          f"sample ends an integrator step)")
+        raise ConfigError(
+            f"{name}.rate = {rate!r} Hz: at most {MAX_SENSOR_RATE_HZ:g} Hz (each "
+            f"sample ends an integrator step)"
+        )
 
 
 @dataclass
@@ -53,8 +60,14 @@ class ImuConfig:
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{name}.enabled = {self.enabled!r}: must be true or false")
         check_rate(name, self.rate)
-        for f in ("accel_noise_density", "accel_random_walk", "gyro_noise_density",
-                  "gyro_random_walk", "accel_range", "gyro_range"):
+        for f in (
+            "accel_noise_density",
+            "accel_random_walk",
+            "gyro_noise_density",
+            "gyro_random_walk",
+            "accel_range",
+            "gyro_range",
+        ):
             check_nonnegative(name, f, getattr(self, f))
         for f in ("accel_initial_bias", "gyro_initial_bias"):
             value = getattr(self, f)
@@ -95,11 +108,15 @@ class MocapConfig:
         for f in ("latency", "position_std", "attitude_std", "dropout"):
             check_nonnegative(name, f, getattr(self, f))
         if self.dropout >= 1:
-            raise ConfigError(f"{name}.dropout = {self.dropout!r}: must be < 1 (a probability "
-                              f"that some samples arrive)")
+            raise ConfigError(
+                f"{name}.dropout = {self.dropout!r}: must be < 1 (a probability "
+                f"that some samples arrive)"
+            )
         if self.latency * self.rate > 1000:
-            raise ConfigError(f"{name}.latency = {self.latency!r} s at rate = {self.rate!r} Hz:"
-                              f" more than 1000 samples in flight")
+            raise ConfigError(
+                f"{name}.latency = {self.latency!r} s at rate = {self.rate!r} Hz:"
+                f" more than 1000 samples in flight"
+            )
         check_integer(name, "seed", self.seed)
         return self
 
@@ -164,8 +181,9 @@ class RangeSensorConfig:
         check_positive(name, "vertical_resolution", self.vertical_resolution)
         check_positive(name, "max_range", self.max_range)
         if self.max_range > MAX_SENSOR_RANGE_M:
-            raise ConfigError(f"{name}.max_range = {self.max_range!r} m: at most "
-                              f"{MAX_SENSOR_RANGE_M:g} m")
+            raise ConfigError(
+                f"{name}.max_range = {self.max_range!r} m: at most {MAX_SENSOR_RANGE_M:g} m"
+            )
         check_nonnegative(name, "range_std", self.range_std)
         check_finite(name, "dropout", self.dropout)
         if not 0.0 <= self.dropout < 1.0:
@@ -177,7 +195,8 @@ class RangeSensorConfig:
                 f"{name}: {rays[0]} azimuths x {rays[1]} elevations = {rays[0] * rays[1]} rays "
                 f"per scan (> {MAX_RANGE_RAYS}): use a coarser horizontal_resolution "
                 f"({self.horizontal_resolution!r} deg) or vertical_resolution "
-                f"({self.vertical_resolution!r} deg)")
+                f"({self.vertical_resolution!r} deg)"
+            )
         return self
 
     def ray_counts(self) -> tuple[int, int]:

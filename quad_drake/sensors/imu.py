@@ -55,26 +55,31 @@ class ImuSensor(LeafSystem):
         self._densities = [c.accel_noise_density] * 3 + [c.gyro_noise_density] * 3
         self._walks = [c.accel_random_walk] * 3 + [c.gyro_random_walk] * 3
         self._limits = [c.accel_range or inf] * 3 + [c.gyro_range or inf] * 3
-        initial = np.concatenate([np.zeros(6), c.accel_initial_bias, c.gyro_initial_bias,
-                                  [0.0]])
+        initial = np.concatenate([np.zeros(6), c.accel_initial_bias, c.gyro_initial_bias, [0.0]])
         self._state = self.DeclareDiscreteState(BasicVector(initial))
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / c.rate, 0.0, self._sample)
         self.specific_force_input_port = self.DeclareVectorInputPort("specific_force", 3)
         self.kinematics_input_port = self.DeclareVectorInputPort("kinematics", 18)
         self.imu_output_port = self.DeclareVectorOutputPort(
-            "imu", 6, self._calc_imu, prerequisites_of_calc={self.xd_ticket()})
+            "imu", 6, self._calc_imu, prerequisites_of_calc={self.xd_ticket()}
+        )
 
     def _sample(self, context, discrete_state):
         x = context.get_discrete_state(self._state).CopyToVector()
         k = int(x[12])
-        true = np.concatenate([self.specific_force_input_port.Eval(context),
-                               self.kinematics_input_port.Eval(context)[15:18]])
+        true = np.concatenate(
+            [
+                self.specific_force_input_port.Eval(context),
+                self.kinematics_input_port.Eval(context)[15:18],
+            ]
+        )
         white = imu_white_noise(self.config.seed, k)
         rate = self.config.rate
         out = np.empty(13)
         for i in range(6):
-            out[i] = self._measure(true[i], x[6 + i], white[i], self._densities[i], rate,
-                                   self._limits[i])
+            out[i] = self._measure(
+                true[i], x[6 + i], white[i], self._densities[i], rate, self._limits[i]
+            )
             out[6 + i] = self._walk(x[6 + i], white[6 + i], self._walks[i], rate)
         out[12] = k + 1
         discrete_state.get_mutable_vector(self._state).SetFromVector(out)

@@ -63,7 +63,8 @@ class MocapSensor(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / c.rate, 0.0, self._sample)
         self.kinematics_input_port = self.DeclareVectorInputPort("kinematics", 18)
         self.mocap_output_port = self.DeclareVectorOutputPort(
-            "mocap", 8, self._calc_mocap, prerequisites_of_calc={self.xd_ticket()})
+            "mocap", 8, self._calc_mocap, prerequisites_of_calc={self.xd_ticket()}
+        )
 
     def _sample(self, context, discrete_state):
         x = context.get_discrete_state(self._state).CopyToVector()
@@ -71,14 +72,18 @@ class MocapSensor(LeafSystem):
         kin = self.kinematics_input_port.Eval(context)
         draws = mocap_draws(self.config.seed, k)
         R = np.array(kin[6:15]).reshape(3, 3).T  # columns -> matrix
-        sample = np.concatenate([kin[0:3] + self.config.position_std * draws[0:3],
-                                 _perturbed(R, self.config.attitude_std * draws[3:6]),
-                                 [1.0 if draws[6] >= self.config.dropout else 0.0]])
+        sample = np.concatenate(
+            [
+                kin[0:3] + self.config.position_std * draws[0:3],
+                _perturbed(R, self.config.attitude_std * draws[3:6]),
+                [1.0 if draws[6] >= self.config.dropout else 0.0],
+            ]
+        )
         out = x.copy()
         if d:
-            flight = x[8:8 + 8 * d].reshape(d, 8)
+            flight = x[8 : 8 + 8 * d].reshape(d, 8)
             delivered = flight[0].copy()
-            out[8:8 + 8 * d] = np.vstack([flight[1:], sample[None, :]]).ravel()
+            out[8 : 8 + 8 * d] = np.vstack([flight[1:], sample[None, :]]).ravel()
         else:
             delivered = sample
         if delivered[7] == 1.0:

@@ -17,8 +17,15 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from quad_drake.sensors.config import RangeSensorConfig
 
-__all__ = ["RangeSensor", "cast_rays", "ray_directions", "scan_draws", "HIT", "NO_RETURN",
-           "DROPPED"]
+__all__ = [
+    "RangeSensor",
+    "cast_rays",
+    "ray_directions",
+    "scan_draws",
+    "HIT",
+    "NO_RETURN",
+    "DROPPED",
+]
 
 #: Per-ray status in a scan: a surface within range, nothing within range, no answer.
 HIT, NO_RETURN, DROPPED = 1.0, 0.0, -1.0
@@ -34,13 +41,14 @@ def ray_directions(config: RangeSensorConfig) -> np.ndarray:
     if config.horizontal_fov >= 360.0 - 1e-9:
         azimuth = np.radians(-180.0 + config.horizontal_resolution * np.arange(h))
     else:
-        azimuth = np.radians(-0.5 * config.horizontal_fov
-                             + config.horizontal_resolution * np.arange(h))
-    elevation = np.radians(-0.5 * config.vertical_fov
-                           + config.vertical_resolution * np.arange(v))
+        azimuth = np.radians(
+            -0.5 * config.horizontal_fov + config.horizontal_resolution * np.arange(h)
+        )
+    elevation = np.radians(-0.5 * config.vertical_fov + config.vertical_resolution * np.arange(v))
     a, e = np.meshgrid(azimuth, elevation, indexing="ij")
-    return np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)],
-                    axis=-1).reshape(-1, 3)
+    return np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1).reshape(
+        -1, 3
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -142,12 +150,13 @@ class RangeSensor(LeafSystem):
         n = len(self.directions)
         self.num_rays = n
         initial = np.zeros(3 + 4 * n + 1)
-        initial[3:3 + 4 * n].reshape(n, 4)[:, 3] = DROPPED
+        initial[3 : 3 + 4 * n].reshape(n, 4)[:, 3] = DROPPED
         self._state = self.DeclareDiscreteState(BasicVector(initial))
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / config.rate, 0.0, self._scan)
         self.kinematics_input_port = self.DeclareVectorInputPort("kinematics", 18)
         self.scan_output_port = self.DeclareVectorOutputPort(
-            "scan", 3 + 4 * n, self._calc_scan, prerequisites_of_calc={self.xd_ticket()})
+            "scan", 3 + 4 * n, self._calc_scan, prerequisites_of_calc={self.xd_ticket()}
+        )
 
     def scan(self, position, rotation, k: int) -> np.ndarray:
         """Scan k taken at ``position`` [m] with body-to-world ``rotation`` (3 x 3): the

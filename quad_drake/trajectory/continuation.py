@@ -22,8 +22,7 @@ __all__ = ["RestSegment", "PlannedTrajectorySource", "allocate_rest_segment"]
 
 _DEGREE = 7
 #: d^k/dtau^k of tau^n = _FALLING[k, n] tau^(n - k).
-_FALLING = np.array([[math.perm(n, k) for n in range(_DEGREE + 1)] for k in range(6)],
-                    dtype=float)
+_FALLING = np.array([[math.perm(n, k) for n in range(_DEGREE + 1)] for k in range(6)], dtype=float)
 
 
 class RestSegment:
@@ -45,14 +44,14 @@ class RestSegment:
         return self  # immutable
 
     @classmethod
-    def hover(cls, t0: float, position) -> "RestSegment":
+    def hover(cls, t0: float, position) -> RestSegment:
         """At rest at ``position`` [m] from t0 on."""
         c = np.zeros((3, _DEGREE + 1))
         c[:, 0] = position
         return cls(t0, 0.0, c)
 
     @classmethod
-    def to_rest(cls, t0: float, state, end, duration: float) -> "RestSegment":
+    def to_rest(cls, t0: float, state, end, duration: float) -> RestSegment:
         """From ``state`` (4, 3): p [m], v [m/s], a [m/s^2], j [m/s^3] at t0, to rest at
         ``end`` [m] after ``duration`` [s] > 0."""
         s = np.asarray(state, dtype=float).reshape(4, 3)
@@ -62,8 +61,9 @@ class RestSegment:
         # Row k: the k-th derivative at tau = T of tau^4..tau^7, against what the known
         # coefficients leave to reach (p1, 0, 0, 0).
         A = np.array([[_FALLING[k, n] * T ** (n - k) for n in range(4, 8)] for k in range(4)])
-        known = np.array([[_FALLING[k, n] * T ** (n - k) if n >= k else 0.0
-                           for n in range(4)] for k in range(4)])
+        known = np.array(
+            [[_FALLING[k, n] * T ** (n - k) if n >= k else 0.0 for n in range(4)] for k in range(4)]
+        )
         target = np.zeros((4, 3))
         target[0] = end
         c[:, 4:] = np.linalg.solve(A, target - known @ c[:, :4].T).T
@@ -88,7 +88,7 @@ class RestSegment:
         for k in range(order + 1):
             if k and t - self.t0 > self.duration:
                 break  # at rest
-            out[k] = self.coefficients[:, k:] @ (_FALLING[k, k:] * powers[:_DEGREE + 1 - k])
+            out[k] = self.coefficients[:, k:] @ (_FALLING[k, k:] * powers[: _DEGREE + 1 - k])
         return out
 
     def sample(self, times) -> np.ndarray:
@@ -103,13 +103,13 @@ class RestSegment:
         tau = np.linspace(0.0, self.duration, samples)
         powers = tau[:, None] ** np.arange(_DEGREE + 1)
         v = powers[:, :_DEGREE] @ (self.coefficients[:, 1:] * _FALLING[1, 1:]).T
-        a = powers[:, :_DEGREE - 1] @ (self.coefficients[:, 2:] * _FALLING[2, 2:]).T
-        return (float(np.max(np.linalg.norm(v, axis=1))),
-                float(np.max(np.linalg.norm(a, axis=1))))
+        a = powers[:, : _DEGREE - 1] @ (self.coefficients[:, 2:] * _FALLING[2, 2:]).T
+        return (float(np.max(np.linalg.norm(v, axis=1))), float(np.max(np.linalg.norm(a, axis=1))))
 
 
-def allocate_rest_segment(t0: float, state, end, *, average_speed: float,
-                          max_acceleration: float, max_tries: int = 30) -> RestSegment:
+def allocate_rest_segment(
+    t0: float, state, end, *, average_speed: float, max_acceleration: float, max_tries: int = 30
+) -> RestSegment:
     """A RestSegment from ``state`` to rest at ``end``: the duration starts at the
     straight distance / average_speed [m/s] (at least what stopping from the current
     speed takes at max_acceleration [m/s^2], and 0.1 s) and grows by 10 % until the
@@ -153,24 +153,40 @@ class PlannedTrajectorySource(LeafSystem):
         LeafSystem.__init__(self)
         self.start_position = np.asarray(start, dtype=float)
         self.trajectory_input_port = self.DeclareAbstractInputPort(
-            "trajectory", AbstractValue.Make(RestSegment.hover(0.0, self.start_position)))
+            "trajectory", AbstractValue.Make(RestSegment.hover(0.0, self.start_position))
+        )
         # The three outputs share one evaluation of the trajectory per time.
         self._derivatives = self.DeclareCacheEntry(
-            "derivatives", ValueProducer(
+            "derivatives",
+            ValueProducer(
                 allocate=lambda: AbstractValue.Make(np.zeros((6, 3))),
-                calc=lambda c, value: value.set_value(self.trajectory_input_port.Eval(
-                    c).derivatives(c.get_time()))),
-            prerequisites_of_calc={self.time_ticket(), self.input_port_ticket(
-                self.trajectory_input_port.get_index())})
+                calc=lambda c, value: value.set_value(
+                    self.trajectory_input_port.Eval(c).derivatives(c.get_time())
+                ),
+            ),
+            prerequisites_of_calc={
+                self.time_ticket(),
+                self.input_port_ticket(self.trajectory_input_port.get_index()),
+            },
+        )
         self.reference_output_port = self.DeclareVectorOutputPort(
-            "reference", 9, lambda c, o: o.SetFromVector(self._rows(c, 0, 3)),
-            prerequisites_of_calc={self._derivatives.ticket()})
+            "reference",
+            9,
+            lambda c, o: o.SetFromVector(self._rows(c, 0, 3)),
+            prerequisites_of_calc={self._derivatives.ticket()},
+        )
         self.jerk_snap_output_port = self.DeclareVectorOutputPort(
-            "reference_jerk_snap", 6, lambda c, o: o.SetFromVector(self._rows(c, 3, 5)),
-            prerequisites_of_calc={self._derivatives.ticket()})
+            "reference_jerk_snap",
+            6,
+            lambda c, o: o.SetFromVector(self._rows(c, 3, 5)),
+            prerequisites_of_calc={self._derivatives.ticket()},
+        )
         self.crackle_output_port = self.DeclareVectorOutputPort(
-            "reference_crackle", 3, lambda c, o: o.SetFromVector(self._rows(c, 5, 6)),
-            prerequisites_of_calc={self._derivatives.ticket()})
+            "reference_crackle",
+            3,
+            lambda c, o: o.SetFromVector(self._rows(c, 5, 6)),
+            prerequisites_of_calc={self._derivatives.ticket()},
+        )
 
     def _rows(self, context, first: int, last: int) -> np.ndarray:
         return self._derivatives.Eval(context)[first:last].ravel()

@@ -79,9 +79,20 @@ from quad_drake.limits import check_clearance_samples, check_reference_duration
 from quad_drake.progress import Step
 from quad_drake.trajectory.quintic import PEAK_SPEED_FACTOR
 
-__all__ = ["MinSnapSettings", "MinSnapConfig", "MinSnapSolution", "MinSnapTrajectory", "MinSnapClearanceError",
-           "solve_min_snap", "polynomial_peaks", "trajectory_clearance", "bounds_excess",
-           "plan_min_snap_trajectory", "TIME_ALLOCATIONS", "SOLVERS"]
+__all__ = [
+    "MinSnapSettings",
+    "MinSnapConfig",
+    "MinSnapSolution",
+    "MinSnapTrajectory",
+    "MinSnapClearanceError",
+    "solve_min_snap",
+    "polynomial_peaks",
+    "trajectory_clearance",
+    "bounds_excess",
+    "plan_min_snap_trajectory",
+    "TIME_ALLOCATIONS",
+    "SOLVERS",
+]
 
 #: MinSnapConfig.time_allocation values (see the module docstring).
 TIME_ALLOCATIONS = ("proportional", "snap", "time")
@@ -141,15 +152,20 @@ class MinSnapConfig:
         check_positive(name, "max_acceleration", self.max_acceleration)
         check_integer(name, "degree", self.degree, minimum=7)
         if self.degree > MAX_DEGREE:
-            raise ConfigError(f"{name}.degree = {self.degree!r}: at most {MAX_DEGREE} (the QP in "
-                              f"monomials of normalised time is too ill-conditioned beyond; the "
-                              f"optimum is a degree-7 spline anyway)")
+            raise ConfigError(
+                f"{name}.degree = {self.degree!r}: at most {MAX_DEGREE} (the QP in "
+                f"monomials of normalised time is too ill-conditioned beyond; the "
+                f"optimum is a degree-7 spline anyway)"
+            )
         if self.solver not in SOLVERS:
-            raise ConfigError(f"{name}.solver = {self.solver!r}: valid solvers are "
-                              f"{', '.join(SOLVERS)}")
+            raise ConfigError(
+                f"{name}.solver = {self.solver!r}: valid solvers are {', '.join(SOLVERS)}"
+            )
         if self.time_allocation not in TIME_ALLOCATIONS:
-            raise ConfigError(f"{name}.time_allocation = {self.time_allocation!r}: valid "
-                              f"allocations are {', '.join(TIME_ALLOCATIONS)}")
+            raise ConfigError(
+                f"{name}.time_allocation = {self.time_allocation!r}: valid "
+                f"allocations are {', '.join(TIME_ALLOCATIONS)}"
+            )
         check_integer(name, "allocation_evaluations", self.allocation_evaluations, minimum=0)
         check_positive(name, "clearance_period", self.clearance_period)
         check_integer(name, "max_inserted_waypoints", self.max_inserted_waypoints, minimum=0)
@@ -162,6 +178,7 @@ class MinSnapConfig:
 
 
 # ---- the QP ---------------------------------------------------------------------
+
 
 def _falling(k: np.ndarray, n: int) -> np.ndarray:
     """k (k-1) ... (k-n+1), zero where k < n."""
@@ -184,8 +201,11 @@ def _snap_gram(degree: int) -> np.ndarray:
     f = _falling(k, _SNAP_ORDER)
     exponent = k[:, None] + k[None, :] - 2 * _SNAP_ORDER + 1
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where((k[:, None] >= _SNAP_ORDER) & (k[None, :] >= _SNAP_ORDER),
-                        np.outer(f, f) / exponent, 0.0)
+        return np.where(
+            (k[:, None] >= _SNAP_ORDER) & (k[None, :] >= _SNAP_ORDER),
+            np.outer(f, f) / exponent,
+            0.0,
+        )
 
 
 @dataclass
@@ -214,21 +234,22 @@ def _constraint_rows(waypoints: np.ndarray, durations: np.ndarray, degree: int):
     for i in range(m):
         for s, w in ((0.0, i), (1.0, i + 1)):
             r = row()
-            r[i * nc:(i + 1) * nc] = _derivative_row(degree, 0, s)
+            r[i * nc : (i + 1) * nc] = _derivative_row(degree, 0, s)
             rows.append(r)
             rhs.append(w)  # index into the waypoint column, replaced per axis
     for n in range(1, _REST_ORDER + 1):
         for i, s in ((0, 0.0), (m - 1, 1.0)):
             r = row()
-            r[i * nc:(i + 1) * nc] = _derivative_row(degree, n, s) * (t_ref / durations[i]) ** n
+            r[i * nc : (i + 1) * nc] = _derivative_row(degree, n, s) * (t_ref / durations[i]) ** n
             rows.append(r)
             rhs.append(None)
     for i in range(m - 1):
         for n in range(1, _SNAP_ORDER + 1):
             r = row()
-            r[i * nc:(i + 1) * nc] = _derivative_row(degree, n, 1.0) * (t_ref / durations[i]) ** n
-            r[(i + 1) * nc:(i + 2) * nc] = (-_derivative_row(degree, n, 0.0)
-                                            * (t_ref / durations[i + 1]) ** n)
+            r[i * nc : (i + 1) * nc] = _derivative_row(degree, n, 1.0) * (t_ref / durations[i]) ** n
+            r[(i + 1) * nc : (i + 2) * nc] = (
+                -_derivative_row(degree, n, 0.0) * (t_ref / durations[i + 1]) ** n
+            )
             rows.append(r)
             rhs.append(None)
     a = np.array(rows)
@@ -236,8 +257,9 @@ def _constraint_rows(waypoints: np.ndarray, durations: np.ndarray, degree: int):
     return a, b
 
 
-def solve_min_snap(waypoints, durations, *, degree: int = 7, solver: str = "clarabel",
-                   start_time: float = 0.0) -> MinSnapSolution:
+def solve_min_snap(
+    waypoints, durations, *, degree: int = 7, solver: str = "clarabel", start_time: float = 0.0
+) -> MinSnapSolution:
     """The minimum-snap QP (module docstring) for given segment ``durations`` [s].
 
     waypoints: (M+1, 3) m; durations: (M,) s, all > 0. Builds one
@@ -250,8 +272,7 @@ def solve_min_snap(waypoints, durations, *, degree: int = 7, solver: str = "clar
     durations = np.asarray(durations, dtype=float)
     m = len(durations)
     if p.ndim != 2 or p.shape != (m + 1, 3):
-        raise ValueError(f"waypoints: expected shape ({m + 1}, 3) for {m} durations, "
-                         f"got {p.shape}")
+        raise ValueError(f"waypoints: expected shape ({m + 1}, 3) for {m} durations, got {p.shape}")
     if not (np.all(np.isfinite(durations)) and np.all(durations > 0)):
         raise ValueError(f"durations = {durations.tolist()}: must be finite and > 0 (s)")
     if solver not in SOLVERS:
@@ -266,7 +287,7 @@ def solve_min_snap(waypoints, durations, *, degree: int = 7, solver: str = "clar
     weights = (t_ref / durations) ** 7  # the cost in units of t_ref^-7
     hessian = np.zeros((m * nc, m * nc))
     for i in range(m):
-        hessian[i * nc:(i + 1) * nc, i * nc:(i + 1) * nc] = 2.0 * weights[i] * gram
+        hessian[i * nc : (i + 1) * nc, i * nc : (i + 1) * nc] = 2.0 * weights[i] * gram
     prog = MathematicalProgram()
     variables = [prog.NewContinuousVariables(m * nc, f"c_{axis}") for axis in "xyz"]
     for axis in range(3):
@@ -288,27 +309,35 @@ def solve_min_snap(waypoints, durations, *, degree: int = 7, solver: str = "clar
     residual = float(np.max(np.abs(c @ a.T - b)))
     coefficients = c.reshape(3, m, nc).transpose(1, 0, 2).copy()
     coefficients[:, :, 0] += origin[None, :]
-    cost = float(sum(c[axis] @ hessian @ c[axis] / 2.0 for axis in range(3))) / t_ref ** 7
+    cost = float(sum(c[axis] @ hessian @ c[axis] / 2.0 for axis in range(3))) / t_ref**7
     return MinSnapSolution(
-        position=_piecewise(coefficients, durations, start_time), coefficients=coefficients,
-        durations=durations.copy(), cost=cost, solver=qp_solver.solver_id().name(),
-        solve_time_s=solve_time, max_equality_residual=residual)
+        position=_piecewise(coefficients, durations, start_time),
+        coefficients=coefficients,
+        durations=durations.copy(),
+        cost=cost,
+        solver=qp_solver.solver_id().name(),
+        solve_time_s=solve_time,
+        max_equality_residual=residual,
+    )
 
 
-def _piecewise(coefficients: np.ndarray, durations: np.ndarray,
-               start_time: float) -> PiecewisePolynomial:
+def _piecewise(
+    coefficients: np.ndarray, durations: np.ndarray, start_time: float
+) -> PiecewisePolynomial:
     """Converts normalised coefficients to local-time ones: a_k = c_k / T^k."""
     breaks = start_time + np.concatenate([[0.0], np.cumsum(durations)])
     k = np.arange(coefficients.shape[2])
     matrices = []
     for i, tf in enumerate(durations):
         local = coefficients[i] / tf ** k[None, :]
-        matrices.append(np.array([Polynomial(local[axis]) for axis in range(3)],
-                                 dtype=object).reshape(3, 1))
+        matrices.append(
+            np.array([Polynomial(local[axis]) for axis in range(3)], dtype=object).reshape(3, 1)
+        )
     return PiecewisePolynomial(matrices, breaks.tolist())
 
 
 # ---- peaks and clearance -----------------------------------------------------------
+
 
 def _poly_derivative(c: np.ndarray, n: int) -> np.ndarray:
     """Coefficients (ascending, last axis) of d^n/ds^n."""
@@ -331,26 +360,34 @@ def _peak_norm(d: np.ndarray) -> float:
     nz = np.nonzero(np.abs(prod) > 0)[0]
     candidates = [0.0, 1.0]
     if len(nz) and nz[-1] > 0:
-        roots = np.roots(prod[:nz[-1] + 1][::-1])
+        roots = np.roots(prod[: nz[-1] + 1][::-1])
         candidates.extend(np.clip(roots.real, 0.0, 1.0).tolist())
     s = np.array(candidates)
     values = np.stack([np.polynomial.polynomial.polyval(s, d[axis]) for axis in range(3)])
     return float(np.max(np.linalg.norm(values, axis=0)))
 
 
-def polynomial_peaks(coefficients: np.ndarray, durations: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def polynomial_peaks(
+    coefficients: np.ndarray, durations: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Exact per-segment peak speed [m/s] and peak |acceleration| [m/s²], each (M,)."""
-    v = np.array([_peak_norm(_poly_derivative(c, 1)) / tf
-                  for c, tf in zip(coefficients, durations)])
-    a = np.array([_peak_norm(_poly_derivative(c, 2)) / tf ** 2
-                  for c, tf in zip(coefficients, durations)])
+    v = np.array(
+        [_peak_norm(_poly_derivative(c, 1)) / tf for c, tf in zip(coefficients, durations)]
+    )
+    a = np.array(
+        [_peak_norm(_poly_derivative(c, 2)) / tf**2 for c, tf in zip(coefficients, durations)]
+    )
     return v, a
 
 
-def trajectory_clearance(coefficients: np.ndarray, durations: np.ndarray, world, *,
-                         period: float, peak_accelerations: np.ndarray | None = None
-                         ) -> tuple[np.ndarray, list]:
+def trajectory_clearance(
+    coefficients: np.ndarray,
+    durations: np.ndarray,
+    world,
+    *,
+    period: float,
+    peak_accelerations: np.ndarray | None = None,
+) -> tuple[np.ndarray, list]:
     """Rigorous lower bound [m] on each segment's clearance from the obstacles, (M,).
 
     Each segment is sampled at n = ceil(T_i / period) equal steps dt; the
@@ -401,13 +438,14 @@ def bounds_excess(coefficients: np.ndarray, bounds) -> np.ndarray:
             nz = np.nonzero(np.abs(d) > 0)[0]
             s = [0.0, 1.0]
             if len(nz) and nz[-1] > 0:
-                s.extend(np.clip(np.roots(d[:nz[-1] + 1][::-1]).real, 0.0, 1.0).tolist())
+                s.extend(np.clip(np.roots(d[: nz[-1] + 1][::-1]).real, 0.0, 1.0).tolist())
             x = np.polynomial.polynomial.polyval(np.array(s), c[axis])
             out[i] = max(out[i], lo[axis] - x.min(), x.max() - hi[axis])
     return out
 
 
 # ---- time allocation and the planner ----------------------------------------------
+
 
 def _softmax_durations(z: np.ndarray, total: float) -> np.ndarray:
     w = np.exp(np.concatenate([[0.0], z]) - np.max(np.concatenate([[0.0], z])))
@@ -420,8 +458,9 @@ def _scale_factor(sol: MinSnapSolution, cfg: MinSnapConfig) -> float:
     return max(float(v.max()) / cfg.speed_limit, math.sqrt(float(a.max()) / cfg.max_acceleration))
 
 
-def _allocate(waypoints: np.ndarray, durations: np.ndarray, cfg: MinSnapConfig,
-              counter: list, step) -> np.ndarray:
+def _allocate(
+    waypoints: np.ndarray, durations: np.ndarray, cfg: MinSnapConfig, counter: list, step
+) -> np.ndarray:
     """Relative durations by cfg.time_allocation, starting from ``durations``;
     each QP is counted in ``counter[0]`` and reported to the progress ``step``."""
     m = len(durations)
@@ -431,17 +470,25 @@ def _allocate(waypoints: np.ndarray, durations: np.ndarray, cfg: MinSnapConfig,
 
     def objective(z):
         counter[0] += 1
-        step.advance(counter[0], None, f"QPs solved ({cfg.time_allocation} time allocation, "
-                                       f"{len(waypoints)} waypoints)")
-        sol = solve_min_snap(waypoints, _softmax_durations(z, total), degree=cfg.degree,
-                             solver=cfg.solver)
+        step.advance(
+            counter[0],
+            None,
+            f"QPs solved ({cfg.time_allocation} time allocation, {len(waypoints)} waypoints)",
+        )
+        sol = solve_min_snap(
+            waypoints, _softmax_durations(z, total), degree=cfg.degree, solver=cfg.solver
+        )
         if cfg.time_allocation == "snap":
             return math.log(sol.cost)
         return math.log(_scale_factor(sol, cfg))
 
     z0 = np.log(durations[1:] / durations[0])
-    res = minimize(objective, z0, method="Nelder-Mead",
-                   options={"maxfev": cfg.allocation_evaluations, "xatol": 1e-3, "fatol": 1e-6})
+    res = minimize(
+        objective,
+        z0,
+        method="Nelder-Mead",
+        options={"maxfev": cfg.allocation_evaluations, "xatol": 1e-3, "fatol": 1e-6},
+    )
     # Nelder-Mead's first simplex holds z0, so res.x is never worse than the start.
     return _softmax_durations(res.x, total)
 
@@ -506,11 +553,20 @@ class MinSnapTrajectory:
         }
 
 
-def plan_min_snap_trajectory(plan, world, *, average_speed: float, max_acceleration: float,
-                             degree: int = 7, solver: str = "clarabel",
-                             time_allocation: str = "snap", allocation_evaluations: int = 400,
-                             clearance_period: float = 0.01, max_inserted_waypoints: int = 40,
-                             start_time: float = 0.0) -> MinSnapTrajectory:
+def plan_min_snap_trajectory(
+    plan,
+    world,
+    *,
+    average_speed: float,
+    max_acceleration: float,
+    degree: int = 7,
+    solver: str = "clarabel",
+    time_allocation: str = "snap",
+    allocation_evaluations: int = 400,
+    clearance_period: float = 0.01,
+    max_inserted_waypoints: int = 40,
+    start_time: float = 0.0,
+) -> MinSnapTrajectory:
     """Minimum-snap trajectory through ``plan.waypoints``, clear of ``world`` by plan.inflation.
 
     plan: a quad_drake.planning.PlanResult (waypoints, inflation); world: the
@@ -526,23 +582,30 @@ def plan_min_snap_trajectory(plan, world, *, average_speed: float, max_accelerat
         MinSnapClearanceError when more than max_inserted_waypoints would be
         needed (the message names the segment, obstacle and clearance).
     """
-    cfg = MinSnapConfig(average_speed=average_speed, max_acceleration=max_acceleration,
-                        degree=degree, solver=solver, time_allocation=time_allocation,
-                        allocation_evaluations=allocation_evaluations,
-                        clearance_period=clearance_period,
-                        max_inserted_waypoints=max_inserted_waypoints).validate(
-        name="plan_min_snap_trajectory")
+    cfg = MinSnapConfig(
+        average_speed=average_speed,
+        max_acceleration=max_acceleration,
+        degree=degree,
+        solver=solver,
+        time_allocation=time_allocation,
+        allocation_evaluations=allocation_evaluations,
+        clearance_period=clearance_period,
+        max_inserted_waypoints=max_inserted_waypoints,
+    ).validate(name="plan_min_snap_trajectory")
     if not math.isfinite(start_time):
         raise ValueError(f"start_time = {start_time!r}: must be finite")
     wps = np.asarray(plan.waypoints, dtype=float)
     if wps.ndim != 2 or wps.shape[1] != 3 or len(wps) < 2 or not np.all(np.isfinite(wps)):
-        raise ValueError(f"plan.waypoints: expected a finite (K, 3) array with K >= 2, "
-                         f"got shape {wps.shape}")
+        raise ValueError(
+            f"plan.waypoints: expected a finite (K, 3) array with K >= 2, got shape {wps.shape}"
+        )
     lengths = np.linalg.norm(np.diff(wps, axis=0), axis=1)
     for k, length in enumerate(lengths):
         if length <= 1e-9:
-            raise ValueError(f"plan.waypoints[{k}] and [{k + 1}] coincide ({wps[k].tolist()}): "
-                             f"remove repeated waypoints")
+            raise ValueError(
+                f"plan.waypoints[{k}] and [{k + 1}] coincide ({wps[k].tolist()}): "
+                f"remove repeated waypoints"
+            )
     with Step(f"min-snap trajectory through {len(wps)} waypoints") as step:
         return _plan_rounds(wps, lengths, world, float(plan.inflation), cfg, start_time, step)
 
@@ -559,16 +622,21 @@ def _plan_rounds(wps, lengths, world, inflation, cfg, start_time, step) -> MinSn
         counter[0] += 1
         durations = durations * _scale_factor(sol, cfg) * _SCALE_SLACK
         check_reference_duration(
-            float(durations.sum()), what=f"the min-snap reference through {len(wps)} waypoints",
-            cause=(f"trajectory.average_speed = {cfg.average_speed!r} m/s and max_acceleration "
-                   f"= {cfg.max_acceleration!r} m/s^2 over {lengths.sum():.4g} m of path"))
-        sol = solve_min_snap(wps, durations, degree=cfg.degree, solver=cfg.solver,
-                             start_time=start_time)
+            float(durations.sum()),
+            what=f"the min-snap reference through {len(wps)} waypoints",
+            cause=(
+                f"trajectory.average_speed = {cfg.average_speed!r} m/s and max_acceleration "
+                f"= {cfg.max_acceleration!r} m/s^2 over {lengths.sum():.4g} m of path"
+            ),
+        )
+        sol = solve_min_snap(
+            wps, durations, degree=cfg.degree, solver=cfg.solver, start_time=start_time
+        )
         counter[0] += 1
         v, a = polynomial_peaks(sol.coefficients, durations)
-        clear, nearest = trajectory_clearance(sol.coefficients, durations, world,
-                                              period=cfg.clearance_period,
-                                              peak_accelerations=a)
+        clear, nearest = trajectory_clearance(
+            sol.coefficients, durations, world, period=cfg.clearance_period, peak_accelerations=a
+        )
         outside = bounds_excess(sol.coefficients, world.bounds)
         bad = np.nonzero((clear < inflation) | (outside > _BOUNDS_TOLERANCE))[0]
         if not len(bad):
@@ -577,12 +645,15 @@ def _plan_rounds(wps, lengths, world, inflation, cfg, start_time, step) -> MinSn
             i = int(bad[np.argmin(clear[bad] - outside[bad])])
             raise MinSnapClearanceError(
                 f"min-snap segment {i} ({wps[i].tolist()} -> {wps[i + 1].tolist()}) "
-                + (f"keeps only {clear[i]:.4g} m from {nearest[i]} (< inflation "
-                   f"{inflation:g} m)" if clear[i] < inflation else
-                   f"leaves the map bounds by {outside[i]:.3g} m")
+                + (
+                    f"keeps only {clear[i]:.4g} m from {nearest[i]} (< inflation {inflation:g} m)"
+                    if clear[i] < inflation
+                    else f"leaves the map bounds by {outside[i]:.3g} m"
+                )
                 + f"; {len(bad)} segment(s) still cut corners or leave the map after "
                 f"{inserted} inserted waypoints (max_inserted_waypoints = "
-                f"{cfg.max_inserted_waypoints})")
+                f"{cfg.max_inserted_waypoints})"
+            )
         new_wps, new_durations = [wps[0]], []
         for i in range(len(durations)):
             if i in bad:
@@ -595,12 +666,23 @@ def _plan_rounds(wps, lengths, world, inflation, cfg, start_time, step) -> MinSn
         inserted += len(bad)
     k = int(np.argmin(clear))
     return MinSnapTrajectory(
-        position=sol.position, waypoints=wps.copy(),
+        position=sol.position,
+        waypoints=wps.copy(),
         breaks=start_time + np.concatenate([[0.0], np.cumsum(durations)]),
-        coefficients=sol.coefficients, clearance=float(clear[k]), nearest_obstacle=nearest[k],
-        inflation=inflation, inserted_waypoints=inserted,
-        solve_time_s=time.perf_counter() - t0, solver=sol.solver, qp_solves=counter[0],
-        snap_cost=sol.cost, peak_speed=float(v.max()), peak_acceleration=float(a.max()),
-        speed_limit=cfg.speed_limit, max_acceleration=cfg.max_acceleration,
+        coefficients=sol.coefficients,
+        clearance=float(clear[k]),
+        nearest_obstacle=nearest[k],
+        inflation=inflation,
+        inserted_waypoints=inserted,
+        solve_time_s=time.perf_counter() - t0,
+        solver=sol.solver,
+        qp_solves=counter[0],
+        snap_cost=sol.cost,
+        peak_speed=float(v.max()),
+        peak_acceleration=float(a.max()),
+        speed_limit=cfg.speed_limit,
+        max_acceleration=cfg.max_acceleration,
         max_equality_residual=sol.max_equality_residual,
-        bounds_excess=float(outside.max()), config=cfg)
+        bounds_excess=float(outside.max()),
+        config=cfg,
+    )

@@ -33,16 +33,19 @@ from quad_drake.kinds import TRAJECTORY_KINDS
 from quad_drake.limits import check_reference_duration
 
 __all__ = [
-    "TRAJECTORY_KINDS", "TrajectoryConfig", "SegmentTiming", "QuinticTrajectory",
-    "quintic_segment_timing", "plan_quintic_trajectory",
-    "PEAK_ACCELERATION_FACTOR", "PEAK_SPEED_FACTOR",
+    "TRAJECTORY_KINDS",
+    "TrajectoryConfig",
+    "SegmentTiming",
+    "QuinticTrajectory",
+    "quintic_segment_timing",
+    "plan_quintic_trajectory",
+    "PEAK_ACCELERATION_FACTOR",
+    "PEAK_SPEED_FACTOR",
 ]
 
 PEAK_ACCELERATION_FACTOR = 10.0 / math.sqrt(3.0)  # a_pk = this * L / t_f² (at s = 1/2 ∓ √3/6)
 PEAK_SPEED_FACTOR = 15.0 / 8.0  # v_pk = this * L / t_f (at s = 1/2)
 _MAX_REDUCTIONS = 10_000  # the loop always ends (a_pk ∝ V²), but slowly for a factor near 1
-
-
 
 
 @dataclass
@@ -57,14 +60,16 @@ class TrajectoryConfig:
     def validate(self, *, name: str = "trajectory") -> "TrajectoryConfig":
         """Raises ConfigError naming the first invalid field; returns self."""
         if self.kind not in TRAJECTORY_KINDS:
-            raise ConfigError(f"{name}.kind = {self.kind!r}: valid kinds are "
-                              f"{', '.join(TRAJECTORY_KINDS)}")
+            raise ConfigError(
+                f"{name}.kind = {self.kind!r}: valid kinds are {', '.join(TRAJECTORY_KINDS)}"
+            )
         check_positive(name, "average_speed", self.average_speed)
         check_positive(name, "max_acceleration", self.max_acceleration)
         check_positive(name, "speed_reduction", self.speed_reduction)
         if not self.speed_reduction < 1.0:
-            raise ConfigError(f"{name}.speed_reduction = {self.speed_reduction!r}: "
-                              f"must be in (0, 1)")
+            raise ConfigError(
+                f"{name}.speed_reduction = {self.speed_reduction!r}: must be in (0, 1)"
+            )
         return self
 
 
@@ -80,23 +85,27 @@ class SegmentTiming:
     reductions: int  # number of times V_avg was multiplied by speed_reduction
 
 
-def quintic_segment_timing(length: float, *, average_speed: float, max_acceleration: float,
-                           speed_reduction: float = 0.8) -> SegmentTiming:
+def quintic_segment_timing(
+    length: float, *, average_speed: float, max_acceleration: float, speed_reduction: float = 0.8
+) -> SegmentTiming:
     """The paper's loop for one segment of ``length`` [m] (equations.md §4).
 
     Starts from ``average_speed`` [m/s]; while the quintic's peak acceleration
     exceeds ``max_acceleration`` [m/s²], multiplies the speed by
     ``speed_reduction``.
     """
-    TrajectoryConfig(average_speed=average_speed, max_acceleration=max_acceleration,
-                     speed_reduction=speed_reduction).validate(name="quintic_segment_timing")
+    TrajectoryConfig(
+        average_speed=average_speed,
+        max_acceleration=max_acceleration,
+        speed_reduction=speed_reduction,
+    ).validate(name="quintic_segment_timing")
     if not (math.isfinite(length) and length > 0):
         raise ValueError(f"segment length = {length!r}: must be a finite number > 0 (m)")
     speed = float(average_speed)
     reductions = 0
     while True:
         duration = length / speed
-        peak = PEAK_ACCELERATION_FACTOR * length / duration ** 2
+        peak = PEAK_ACCELERATION_FACTOR * length / duration**2
         if peak <= max_acceleration:
             break
         if reductions >= _MAX_REDUCTIONS:  # e.g. speed_reduction = 0.9999999
@@ -104,12 +113,18 @@ def quintic_segment_timing(length: float, *, average_speed: float, max_accelerat
                 f"trajectory.speed_reduction = {speed_reduction!r}: {_MAX_REDUCTIONS} reductions "
                 f"of average_speed = {average_speed!r} m/s still leave a {length:.4g} m "
                 f"segment's peak acceleration above max_acceleration = {max_acceleration!r} "
-                f"m/s^2: use a smaller factor")
+                f"m/s^2: use a smaller factor"
+            )
         speed *= speed_reduction
         reductions += 1
-    return SegmentTiming(length=float(length), duration=duration, average_speed=speed,
-                         peak_speed=PEAK_SPEED_FACTOR * speed, peak_acceleration=peak,
-                         reductions=reductions)
+    return SegmentTiming(
+        length=float(length),
+        duration=duration,
+        average_speed=speed,
+        peak_speed=PEAK_SPEED_FACTOR * speed,
+        peak_acceleration=peak,
+        reductions=reductions,
+    )
 
 
 @dataclass
@@ -156,16 +171,27 @@ class QuinticTrajectory:
         return {
             "total_duration_s": self.total_duration,
             "segments": [
-                {"length_m": s.length, "duration_s": s.duration,
-                 "average_speed_m_s": s.average_speed, "peak_speed_m_s": s.peak_speed,
-                 "peak_acceleration_m_s2": s.peak_acceleration, "reductions": s.reductions}
-                for s in self.segments],
+                {
+                    "length_m": s.length,
+                    "duration_s": s.duration,
+                    "average_speed_m_s": s.average_speed,
+                    "peak_speed_m_s": s.peak_speed,
+                    "peak_acceleration_m_s2": s.peak_acceleration,
+                    "reductions": s.reductions,
+                }
+                for s in self.segments
+            ],
         }
 
 
-def plan_quintic_trajectory(waypoints, *, average_speed: float, max_acceleration: float,
-                            speed_reduction: float = 0.8,
-                            start_time: float = 0.0) -> QuinticTrajectory:
+def plan_quintic_trajectory(
+    waypoints,
+    *,
+    average_speed: float,
+    max_acceleration: float,
+    speed_reduction: float = 0.8,
+    start_time: float = 0.0,
+) -> QuinticTrajectory:
     """One rest-to-rest quintic per segment of ``waypoints`` ((K, 3) m, K >= 2).
 
     Each segment's duration comes from :func:`quintic_segment_timing`. The
@@ -178,8 +204,11 @@ def plan_quintic_trajectory(waypoints, *, average_speed: float, max_acceleration
         fewer than two waypoints, non-finite values, repeated waypoints, a
         reference longer than quad_drake.limits.MAX_FLIGHT_DURATION_S.
     """
-    TrajectoryConfig(average_speed=average_speed, max_acceleration=max_acceleration,
-                     speed_reduction=speed_reduction).validate(name="plan_quintic_trajectory")
+    TrajectoryConfig(
+        average_speed=average_speed,
+        max_acceleration=max_acceleration,
+        speed_reduction=speed_reduction,
+    ).validate(name="plan_quintic_trajectory")
     p = np.asarray(waypoints, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2:
         raise ValueError(f"waypoints: expected a (K, 3) array with K >= 2, got shape {p.shape}")
@@ -190,25 +219,49 @@ def plan_quintic_trajectory(waypoints, *, average_speed: float, max_acceleration
     lengths = np.linalg.norm(np.diff(p, axis=0), axis=1)
     for k, length in enumerate(lengths):
         if length <= 1e-9:
-            raise ValueError(f"waypoints[{k}] and waypoints[{k + 1}] coincide ({p[k].tolist()}; "
-                             f"segment length {length:.3g} m): remove repeated waypoints")
-    segments = [quintic_segment_timing(float(length), average_speed=average_speed,
-                                       max_acceleration=max_acceleration,
-                                       speed_reduction=speed_reduction)
-                for length in lengths]
+            raise ValueError(
+                f"waypoints[{k}] and waypoints[{k + 1}] coincide ({p[k].tolist()}; "
+                f"segment length {length:.3g} m): remove repeated waypoints"
+            )
+    segments = [
+        quintic_segment_timing(
+            float(length),
+            average_speed=average_speed,
+            max_acceleration=max_acceleration,
+            speed_reduction=speed_reduction,
+        )
+        for length in lengths
+    ]
     breaks = start_time + np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
     check_reference_duration(
-        breaks[-1] - start_time, what=f"the quintic reference through {len(p)} waypoints",
-        cause=(f"trajectory.average_speed = {average_speed!r} m/s and max_acceleration = "
-               f"{max_acceleration!r} m/s^2 over {lengths.sum():.4g} m of path"))
+        breaks[-1] - start_time,
+        what=f"the quintic reference through {len(p)} waypoints",
+        cause=(
+            f"trajectory.average_speed = {average_speed!r} m/s and max_acceleration = "
+            f"{max_acceleration!r} m/s^2 over {lengths.sum():.4g} m of path"
+        ),
+    )
     matrices = []
     for k, seg in enumerate(segments):
         dr = p[k + 1] - p[k]
         tf = seg.duration
-        rows = [Polynomial(np.array([p[k, i], 0.0, 0.0, 10.0 * dr[i] / tf ** 3,
-                                     -15.0 * dr[i] / tf ** 4, 6.0 * dr[i] / tf ** 5]))
-                for i in range(3)]
+        rows = [
+            Polynomial(
+                np.array(
+                    [
+                        p[k, i],
+                        0.0,
+                        0.0,
+                        10.0 * dr[i] / tf**3,
+                        -15.0 * dr[i] / tf**4,
+                        6.0 * dr[i] / tf**5,
+                    ]
+                )
+            )
+            for i in range(3)
+        ]
         matrices.append(np.array(rows, dtype=object).reshape(3, 1))
     position = PiecewisePolynomial(matrices, breaks.tolist())
-    return QuinticTrajectory(position=position, waypoints=p.copy(), breaks=breaks,
-                             segments=segments)
+    return QuinticTrajectory(
+        position=position, waypoints=p.copy(), breaks=breaks, segments=segments
+    )

@@ -106,16 +106,45 @@ start). Simulations are deterministic, so a config reproduces its result.
 
 from quad_drake.lazy import lazy_exports
 
-__all__ = ["TuningConfig", "CostWeights", "Constraints", "PARAMETERS", "DEFAULT_TUNED",
-           "DEFAULT_BOUNDS", "METHODS", "tune_gains", "TuningResult", "evaluate_gains",
-           "Evaluation", "cost_breakdown", "make_flights", "TuningFlights", "FlightFigures",
-           "gains_at", "parameters_of", "SHIPPED_GAINS_PATH", "load_tuned_gains",
-           "gains_yaml", "write_gains"]
+__all__ = [
+    "TuningConfig",
+    "CostWeights",
+    "Constraints",
+    "PARAMETERS",
+    "DEFAULT_TUNED",
+    "DEFAULT_BOUNDS",
+    "METHODS",
+    "tune_gains",
+    "TuningResult",
+    "evaluate_gains",
+    "Evaluation",
+    "cost_breakdown",
+    "make_flights",
+    "TuningFlights",
+    "FlightFigures",
+    "gains_at",
+    "parameters_of",
+    "SHIPPED_GAINS_PATH",
+    "load_tuned_gains",
+    "gains_yaml",
+    "write_gains",
+]
 
-__getattr__, __dir__ = lazy_exports(__name__, {
-    'config': ('DEFAULT_BOUNDS', 'DEFAULT_TUNED', 'METHODS', 'PARAMETERS', 'Constraints', 'CostWeights', 'TuningConfig'),
-    'cost': ('Evaluation', 'cost_breakdown', 'evaluate_gains', 'make_flights'),
-    'flights': ('FlightFigures', 'TuningFlights'),
-    'optimize': ('TuningResult', 'gains_at', 'parameters_of', 'tune_gains'),
-    'output': ('SHIPPED_GAINS_PATH', 'gains_yaml', 'load_tuned_gains', 'write_gains'),
-})
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "config": (
+            "DEFAULT_BOUNDS",
+            "DEFAULT_TUNED",
+            "METHODS",
+            "PARAMETERS",
+            "Constraints",
+            "CostWeights",
+            "TuningConfig",
+        ),
+        "cost": ("Evaluation", "cost_breakdown", "evaluate_gains", "make_flights"),
+        "flights": ("FlightFigures", "TuningFlights"),
+        "optimize": ("TuningResult", "gains_at", "parameters_of", "tune_gains"),
+        "output": ("SHIPPED_GAINS_PATH", "gains_yaml", "load_tuned_gains", "write_gains"),
+    },
+)

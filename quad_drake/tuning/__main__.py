@@ -22,18 +22,36 @@ SMOKE_TEST = "a smoke test of the tuning chain; these gains are not a tuning res
 
 def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Adds the tuning options to ``parser`` (``quad-drake tune`` and ``python -m``)."""
-    parser.add_argument("--seed", type=int, default=None,
-                        help="seed of the initial search directions (default: TuningConfig's, 0)")
-    parser.add_argument("--out", default="tuned_gains.yaml",
-                        help="the gains YAML file to write (default: %(default)s)")
-    parser.add_argument("--quick", action="store_true",
-                        help=f"a {QUICK_EVALUATIONS}-evaluation search (smoke test)")
-    parser.add_argument("--max-evaluations", type=int, default=None,
-                        help="cost evaluations (default: TuningConfig's)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the initial search directions (default: TuningConfig's, 0)",
+    )
+    parser.add_argument(
+        "--out",
+        default="tuned_gains.yaml",
+        help="the gains YAML file to write (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help=f"a {QUICK_EVALUATIONS}-evaluation search (smoke test)"
+    )
+    parser.add_argument(
+        "--max-evaluations",
+        type=int,
+        default=None,
+        help="cost evaluations (default: TuningConfig's)",
+    )
     from quad_drake.airframes import AIRFRAMES
-    parser.add_argument("--vehicle", choices=AIRFRAMES, metavar="NAME", default=None,
-                        help=f"the identified airframe the flights fly: {', '.join(AIRFRAMES)} "
-                             f"(default: the scenario's vehicle, OS4)")
+
+    parser.add_argument(
+        "--vehicle",
+        choices=AIRFRAMES,
+        metavar="NAME",
+        default=None,
+        help=f"the identified airframe the flights fly: {', '.join(AIRFRAMES)} "
+        f"(default: the scenario's vehicle, OS4)",
+    )
     return parser
 
 
@@ -42,6 +60,7 @@ def _check_out_file(path) -> None:
     from pathlib import Path
 
     from quad_drake.atomic import check_writable_folder
+
     path = Path(path)
     if path.is_dir():
         raise ConfigError(f"--out {path}: is a folder, not a file")
@@ -49,9 +68,12 @@ def _check_out_file(path) -> None:
 
 
 def main(argv=None) -> int:
-    parser = configure_parser(argparse.ArgumentParser(
-        prog="python -m quad_drake.tuning",
-        description="Tune the integral backstepping gains (cost: see quad_drake.tuning)."))
+    parser = configure_parser(
+        argparse.ArgumentParser(
+            prog="python -m quad_drake.tuning",
+            description="Tune the integral backstepping gains (cost: see quad_drake.tuning).",
+        )
+    )
     return run(parser.parse_args(argv))
 
 
@@ -67,10 +89,16 @@ def run(args) -> int:
         config.max_evaluations = QUICK_EVALUATIONS
     try:
         if args.quick and args.max_evaluations is not None:
-            raise ConfigError(f"--quick runs a {QUICK_EVALUATIONS}-evaluation smoke test: give "
-                              f"--max-evaluations {args.max_evaluations} without it")
-        apply_options(config, args, {"seed": "seed", "max_evaluations": "max_evaluations",
-                                     "vehicle": "vehicle"}, source="quad-drake tune")
+            raise ConfigError(
+                f"--quick runs a {QUICK_EVALUATIONS}-evaluation smoke test: give "
+                f"--max-evaluations {args.max_evaluations} without it"
+            )
+        apply_options(
+            config,
+            args,
+            {"seed": "seed", "max_evaluations": "max_evaluations", "vehicle": "vehicle"},
+            source="quad-drake tune",
+        )
         _check_out_file(args.out)
     except ConfigError as e:
         print(f"quad-drake tune: error: {e}", file=sys.stderr)
@@ -78,13 +106,19 @@ def run(args) -> int:
 
     def progress(count, cost, best):
         if count == 1 or count % 10 == 0 or count == config.max_evaluations:
-            print(f"  evaluation {count:4d}/{config.max_evaluations}: cost {cost:10.4f}, "
-                  f"best {best:.4f}", flush=True)
+            print(
+                f"  evaluation {count:4d}/{config.max_evaluations}: cost {cost:10.4f}, "
+                f"best {best:.4f}",
+                flush=True,
+            )
 
     smoke = SMOKE_TEST if args.quick else ""
     on = f" of {config.vehicle}" if config.vehicle else ""
-    print(f"tuning {', '.join(config.tuned)}{on} ({config.method}, seed {config.seed}, "
-          f"{config.max_evaluations} evaluations){': ' + smoke if smoke else ''}", flush=True)
+    print(
+        f"tuning {', '.join(config.tuned)}{on} ({config.method}, seed {config.seed}, "
+        f"{config.max_evaluations} evaluations){': ' + smoke if smoke else ''}",
+        flush=True,
+    )
     result = tune_gains(config, progress=progress)
     path = write_gains(args.out, result, smoke_test=args.quick)
     print(f"{result.evaluations} evaluations in {result.wall_time:.1f} s ({result.message})")

@@ -10,13 +10,25 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-from quad_drake.config import (ConfigError, check_finite, check_integer, check_nonnegative,
-                               check_positive)
+from quad_drake.config import (
+    ConfigError,
+    check_finite,
+    check_integer,
+    check_nonnegative,
+    check_positive,
+)
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.scenario import bundled_scenario_names
 
-__all__ = ["PARAMETERS", "DEFAULT_TUNED", "DEFAULT_BOUNDS", "METHODS", "CostWeights",
-           "Constraints", "TuningConfig"]
+__all__ = [
+    "PARAMETERS",
+    "DEFAULT_TUNED",
+    "DEFAULT_BOUNDS",
+    "METHODS",
+    "CostWeights",
+    "Constraints",
+    "TuningConfig",
+]
 
 #: The free parameters the tuner can move, each setting one or more (tied)
 #: BacksteppingGains fields to the same value: the name says which.
@@ -39,18 +51,36 @@ PARAMETERS: dict[str, tuple[str, ...]] = {
 #: roll = pitch pair and the yaw pair. The attitude and yaw integral gains keep
 #: their values (they only act against torque disturbances, which no flight of
 #: the cost has).
-DEFAULT_TUNED = ("c7", "c8", "lambda4", "c9=c11", "c10=c12", "lambda5=lambda6",
-                 "c1=c3", "c2=c4", "c5", "c6")
+DEFAULT_TUNED = (
+    "c7",
+    "c8",
+    "lambda4",
+    "c9=c11",
+    "c10=c12",
+    "lambda5=lambda6",
+    "c1=c3",
+    "c2=c4",
+    "c5",
+    "c6",
+)
 
 #: Default search box per parameter, (low, high) [1/s or 1/s^2]. Attitude
 #: gains above ~60 1/s make the loop stiff (many more integrator steps) for
 #: little gain; the position gains' upper bounds are far beyond what the
 #: tilt and rotor limits let a 1 m step use.
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "c1=c3": (5.0, 60.0), "c2=c4": (5.0, 60.0), "lambda1=lambda2": (0.05, 20.0),
-    "c5": (1.0, 30.0), "c6": (1.0, 30.0), "lambda3": (0.05, 20.0),
-    "c7": (0.5, 20.0), "c8": (0.5, 20.0), "lambda4": (0.05, 20.0),
-    "c9=c11": (0.5, 20.0), "c10=c12": (0.5, 20.0), "lambda5=lambda6": (0.05, 20.0),
+    "c1=c3": (5.0, 60.0),
+    "c2=c4": (5.0, 60.0),
+    "lambda1=lambda2": (0.05, 20.0),
+    "c5": (1.0, 30.0),
+    "c6": (1.0, 30.0),
+    "lambda3": (0.05, 20.0),
+    "c7": (0.5, 20.0),
+    "c8": (0.5, 20.0),
+    "lambda4": (0.05, 20.0),
+    "c9=c11": (0.5, 20.0),
+    "c10=c12": (0.5, 20.0),
+    "lambda5=lambda6": (0.05, 20.0),
 }
 
 #: scipy.optimize.minimize methods the tuner runs (derivative-free, with bounds).
@@ -70,7 +100,7 @@ class CostWeights:
     collision: float = 10.0  # per cm of the mission's clearance below zero
     failure: float = 1e5  # per flight that diverged or stalled (times 2 - t_stop / duration)
 
-    def validate(self, *, name: str = "weights") -> "CostWeights":
+    def validate(self, *, name: str = "weights") -> CostWeights:
         for f in fields(self):
             check_nonnegative(name, f.name, getattr(self, f.name))
         return self
@@ -92,9 +122,12 @@ class Constraints:
     # (the flight envelope allows 3 deg: quad_drake.envelope.StepOutcome.holds).
     combined_tilt_slack_deg: float = 1.0
 
-    def validate(self, *, name: str = "constraints") -> "Constraints":
-        for key in ("max_overshoot", "max_step_saturated_fraction",
-                    "max_mission_saturated_fraction"):
+    def validate(self, *, name: str = "constraints") -> Constraints:
+        for key in (
+            "max_overshoot",
+            "max_step_saturated_fraction",
+            "max_mission_saturated_fraction",
+        ):
             value = getattr(self, key)
             check_nonnegative(name, key, value)
             if value > 1:
@@ -139,7 +172,9 @@ class TuningConfig:
         if self.vehicle is None:
             return "paper_forest"
         from quad_drake.airframes.missions import mission_name
+
         return mission_name(self.vehicle)
+
     step_duration: float = 10.0  # s, each step flight
     position_step: float = 1.0  # m, the x and z steps from hover at (0, 0, 2) m
     yaw_step_deg: float = 45.0  # deg, the yaw step (flown when a yaw gain is tuned)
@@ -152,38 +187,47 @@ class TuningConfig:
     # where the gains tuned with those two alone tilted most with a 90 deg yaw step
     # (38.9 deg at 4 m along x).
     combined_steps: list[tuple[tuple[float, float, float], float, float]] = field(
-        default_factory=lambda: [((1.0, 0.0, 0.0), 2.0, 30.0), ((1.0, -1.0, -1.0), 4.0, 30.0),
-                                 ((1.0, 0.0, 0.0), 4.0, 90.0)])
+        default_factory=lambda: [
+            ((1.0, 0.0, 0.0), 2.0, 30.0),
+            ((1.0, -1.0, -1.0), 4.0, 30.0),
+            ((1.0, 0.0, 0.0), 4.0, 90.0),
+        ]
+    )
     weights: CostWeights = field(default_factory=CostWeights)
     constraints: Constraints = field(default_factory=Constraints)
 
-    def validate(self, *, name: str = "TuningConfig") -> "TuningConfig":
+    def validate(self, *, name: str = "TuningConfig") -> TuningConfig:
         """Raises ConfigError naming the first bad field; returns self."""
         check_integer(name, "seed", self.seed)
         check_integer(name, "max_evaluations", self.max_evaluations, minimum=1)
         if self.method not in METHODS:
-            raise ConfigError(f"{name}.method = {self.method!r}: valid methods are "
-                              f"{', '.join(METHODS)}")
+            raise ConfigError(
+                f"{name}.method = {self.method!r}: valid methods are {', '.join(METHODS)}"
+            )
         if not self.tuned:
-            raise ConfigError(f"{name}.tuned = {self.tuned!r}: name at least one of "
-                              f"{', '.join(PARAMETERS)}")
+            raise ConfigError(
+                f"{name}.tuned = {self.tuned!r}: name at least one of {', '.join(PARAMETERS)}"
+            )
         for key in self.tuned:
             if key not in PARAMETERS:
-                raise ConfigError(f"{name}.tuned: {key!r} is not a tunable parameter "
-                                  f"(valid: {', '.join(PARAMETERS)})")
+                raise ConfigError(
+                    f"{name}.tuned: {key!r} is not a tunable parameter "
+                    f"(valid: {', '.join(PARAMETERS)})"
+                )
         if len(set(self.tuned)) != len(self.tuned):
             raise ConfigError(f"{name}.tuned = {self.tuned!r}: a parameter is named twice")
         for key, bound in self.bounds.items():
             if key not in PARAMETERS:
-                raise ConfigError(f"{name}.bounds: {key!r} is not a tunable parameter "
-                                  f"(valid: {', '.join(PARAMETERS)})")
+                raise ConfigError(
+                    f"{name}.bounds: {key!r} is not a tunable parameter "
+                    f"(valid: {', '.join(PARAMETERS)})"
+                )
             if len(bound) != 2:
                 raise ConfigError(f"{name}.bounds[{key!r}] = {bound!r}: must be (low, high)")
             check_positive(f"{name}.bounds[{key!r}]", "low", bound[0])
             check_finite(f"{name}.bounds[{key!r}]", "high", bound[1])
             if not bound[0] < bound[1]:
-                raise ConfigError(f"{name}.bounds[{key!r}] = {tuple(bound)!r}: "
-                                  "low must be < high")
+                raise ConfigError(f"{name}.bounds[{key!r}] = {tuple(bound)!r}: low must be < high")
         check_positive(name, "initial_step", self.initial_step)
         try:
             self.start.validate()
@@ -193,16 +237,23 @@ class TuningConfig:
             low, high = self.bounds_of(key)
             value = getattr(self.start, PARAMETERS[key][0])
             if not low <= value <= high:
-                raise ConfigError(f"{name}.start.{PARAMETERS[key][0]} = {value!r}: outside "
-                                  f"the bounds of {key!r} ({low:g}, {high:g})")
+                raise ConfigError(
+                    f"{name}.start.{PARAMETERS[key][0]} = {value!r}: outside "
+                    f"the bounds of {key!r} ({low:g}, {high:g})"
+                )
         if self.vehicle is not None:
             from quad_drake.airframes import AIRFRAMES
+
             if self.vehicle not in AIRFRAMES:
-                raise ConfigError(f"{name}.vehicle = {self.vehicle!r}: unknown airframe "
-                                  f"(airframes: {', '.join(AIRFRAMES)})")
+                raise ConfigError(
+                    f"{name}.vehicle = {self.vehicle!r}: unknown airframe "
+                    f"(airframes: {', '.join(AIRFRAMES)})"
+                )
         if self.mission not in bundled_scenario_names():
-            raise ConfigError(f"{name}.scenario = {self.mission!r}: not a bundled scenario "
-                              f"(have: {', '.join(bundled_scenario_names())})")
+            raise ConfigError(
+                f"{name}.scenario = {self.mission!r}: not a bundled scenario "
+                f"(have: {', '.join(bundled_scenario_names())})"
+            )
         check_positive(name, "step_duration", self.step_duration)
         check_positive(name, "position_step", self.position_step)
         check_positive(name, "yaw_step_deg", self.yaw_step_deg)
@@ -214,17 +265,21 @@ class TuningConfig:
                 direction, size, yaw_deg = step
                 direction = [float(v) for v in direction]
             except (TypeError, ValueError):
-                raise ConfigError(f"{label} = {step!r}: must be ((dx, dy, dz), size_m, "
-                                  "yaw_step_deg)") from None
-            if len(direction) != 3 or not all(math.isfinite(v) for v in direction) \
-                    or not any(direction):
-                raise ConfigError(f"{label} = {step!r}: the direction must be 3 finite "
-                                  "numbers, not all zero")
+                raise ConfigError(
+                    f"{label} = {step!r}: must be ((dx, dy, dz), size_m, yaw_step_deg)"
+                ) from None
+            if (
+                len(direction) != 3
+                or not all(math.isfinite(v) for v in direction)
+                or not any(direction)
+            ):
+                raise ConfigError(
+                    f"{label} = {step!r}: the direction must be 3 finite numbers, not all zero"
+                )
             check_positive(label, "size", size)
             check_finite(label, "yaw_step_deg", yaw_deg)
             if abs(yaw_deg) >= 180:
-                raise ConfigError(f"{label}.yaw_step_deg = {yaw_deg!r}: must be within "
-                                  "(-180, 180)")
+                raise ConfigError(f"{label}.yaw_step_deg = {yaw_deg!r}: must be within (-180, 180)")
         self.weights.validate(name=f"{name}.weights")
         self.constraints.validate(name=f"{name}.constraints")
         return self
@@ -238,4 +293,3 @@ class TuningConfig:
     def flies_yaw_step(self) -> bool:
         """Whether the cost flies the yaw step (it scores only the yaw gains)."""
         return any(k in self.tuned for k in ("c5", "c6", "lambda3"))
-

@@ -10,12 +10,23 @@ import math
 from dataclasses import dataclass
 
 from quad_drake.controller.gains import BacksteppingGains
-from quad_drake.tuning.config import CostWeights, Constraints, TuningConfig
+from quad_drake.tuning.config import Constraints, CostWeights, TuningConfig
 from quad_drake.tuning.flights import COMBINED_PREFIX, FlightFigures, TuningFlights
 
-__all__ = ["RMS_SCALE", "MAX_SCALE", "IAE_SCALE", "OVERSHOOT_SCALE", "TILT_SCALE",
-           "SATURATION_SCALE", "CLEARANCE_SCALE", "Evaluation", "cost_breakdown",
-           "evaluate_gains", "make_flights", "PENALTY_KINDS"]
+__all__ = [
+    "RMS_SCALE",
+    "MAX_SCALE",
+    "IAE_SCALE",
+    "OVERSHOOT_SCALE",
+    "TILT_SCALE",
+    "SATURATION_SCALE",
+    "CLEARANCE_SCALE",
+    "Evaluation",
+    "cost_breakdown",
+    "evaluate_gains",
+    "make_flights",
+    "PENALTY_KINDS",
+]
 
 # The scales that make each term a number (see quad_drake.tuning).
 RMS_SCALE = 1e-4  # m: mission RMS error of 0.1 mm costs weights.mission_rms
@@ -35,9 +46,13 @@ def _hinge(value: float, limit: float) -> float:
     return max(0.0, value - limit)
 
 
-def cost_breakdown(figures: dict[str, FlightFigures], *, tilt_limit_deg: float,
-                   weights: CostWeights | None = None,
-                   constraints: Constraints | None = None) -> dict[str, float]:
+def cost_breakdown(
+    figures: dict[str, FlightFigures],
+    *,
+    tilt_limit_deg: float,
+    weights: CostWeights | None = None,
+    constraints: Constraints | None = None,
+) -> dict[str, float]:
     """The cost's terms for the flights' figures: name -> value (their sum is the cost).
 
     Keys are "<flight>_<term>": mission_rms, mission_max, <step>_iae for the
@@ -58,33 +73,42 @@ def cost_breakdown(figures: dict[str, FlightFigures], *, tilt_limit_deg: float,
         if combined:
             keys = ["tilt", "failure"]
         else:
-            keys = ((["rms", "max"] if mission else ["iae", "overshoot"])
-                    + ["tilt", "saturation"] + (["collision"] if mission else []) + ["failure"])
+            keys = (
+                (["rms", "max"] if mission else ["iae", "overshoot"])
+                + ["tilt", "saturation"]
+                + (["collision"] if mission else [])
+                + ["failure"]
+            )
         for key in keys:
             terms[f"{name}_{key}"] = 0.0
         if f.failed:
             terms[f"{name}_failure"] = w.failure * (2.0 - min(1.0, f.stop_time / f.duration))
             continue
         if combined:
-            terms[f"{name}_tilt"] = (w.tilt * _hinge(f.max_tilt_deg, tilt_limit_deg
-                                                     + c.combined_tilt_slack_deg) / TILT_SCALE)
+            terms[f"{name}_tilt"] = (
+                w.tilt
+                * _hinge(f.max_tilt_deg, tilt_limit_deg + c.combined_tilt_slack_deg)
+                / TILT_SCALE
+            )
             continue
         if mission:
             terms["mission_rms"] = w.mission_rms * f.rms_error_m / RMS_SCALE
             terms["mission_max"] = w.mission_max * f.max_error_m / MAX_SCALE
             if f.min_clearance_m is not None:
-                terms["mission_collision"] = (w.collision * _hinge(-f.min_clearance_m, 0.0)
-                                              / CLEARANCE_SCALE)
+                terms["mission_collision"] = (
+                    w.collision * _hinge(-f.min_clearance_m, 0.0) / CLEARANCE_SCALE
+                )
             saturation_limit = c.max_mission_saturated_fraction
         else:
             terms[f"{name}_iae"] = w.step_iae * f.iae / IAE_SCALE
-            terms[f"{name}_overshoot"] = (w.overshoot * _hinge(f.overshoot, c.max_overshoot)
-                                          / OVERSHOOT_SCALE)
+            terms[f"{name}_overshoot"] = (
+                w.overshoot * _hinge(f.overshoot, c.max_overshoot) / OVERSHOOT_SCALE
+            )
             saturation_limit = c.max_step_saturated_fraction
         terms[f"{name}_tilt"] = w.tilt * _hinge(f.max_tilt_deg, tilt_limit_deg) / TILT_SCALE
-        terms[f"{name}_saturation"] = (w.saturation
-                                       * _hinge(f.saturated_fraction, saturation_limit)
-                                       / SATURATION_SCALE)
+        terms[f"{name}_saturation"] = (
+            w.saturation * _hinge(f.saturated_fraction, saturation_limit) / SATURATION_SCALE
+        )
     return terms
 
 
@@ -110,16 +134,23 @@ class Evaluation:
 
 def make_flights(config: TuningConfig) -> TuningFlights:
     """The flights ``config``'s cost flies (plans the mission: ~0.5 s)."""
-    return TuningFlights(scenario=config.mission, vehicle=config.vehicle,
-                         step_duration=config.step_duration,
-                         position_step=config.position_step,
-                         yaw_step=math.radians(config.yaw_step_deg),
-                         yaw_step_flown=config.flies_yaw_step,
-                         combined_steps=config.combined_steps)
+    return TuningFlights(
+        scenario=config.mission,
+        vehicle=config.vehicle,
+        step_duration=config.step_duration,
+        position_step=config.position_step,
+        yaw_step=math.radians(config.yaw_step_deg),
+        yaw_step_flown=config.flies_yaw_step,
+        combined_steps=config.combined_steps,
+    )
 
 
-def evaluate_gains(gains: BacksteppingGains, config: TuningConfig | None = None, *,
-                   flights: TuningFlights | None = None) -> Evaluation:
+def evaluate_gains(
+    gains: BacksteppingGains,
+    config: TuningConfig | None = None,
+    *,
+    flights: TuningFlights | None = None,
+) -> Evaluation:
     """Flies ``gains`` on ``config``'s flights and returns its cost (quad_drake.tuning).
 
     flights: reuse a TuningFlights made by make_flights(config) (saves the planning).
@@ -127,7 +158,12 @@ def evaluate_gains(gains: BacksteppingGains, config: TuningConfig | None = None,
     config = (config or TuningConfig()).validate()
     flights = flights or make_flights(config)
     figures = flights.fly_all(gains)
-    breakdown = cost_breakdown(figures, tilt_limit_deg=gains.tilt_limit_deg,
-                               weights=config.weights, constraints=config.constraints)
-    return Evaluation(gains=gains, cost=float(sum(breakdown.values())), breakdown=breakdown,
-                      figures=figures)
+    breakdown = cost_breakdown(
+        figures,
+        tilt_limit_deg=gains.tilt_limit_deg,
+        weights=config.weights,
+        constraints=config.constraints,
+    )
+    return Evaluation(
+        gains=gains, cost=float(sum(breakdown.values())), breakdown=breakdown, figures=figures
+    )

@@ -20,11 +20,23 @@ from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.mission import build_mission_diagram, compute_metrics, plan_mission
 from quad_drake.params import QuadrotorParams
 from quad_drake.scenario import ResolvedScenario, bundled_scenario_path, load_scenario
-from quad_drake.simulation import (SimulationError, Watchdog, add_tracking_loop,
-                                   constant_reference, simulate)
+from quad_drake.simulation import (
+    SimulationError,
+    Watchdog,
+    add_tracking_loop,
+    constant_reference,
+    simulate,
+)
 
-__all__ = ["HOVER", "STEP_AXES", "COMBINED_PREFIX", "FlightFigures", "TuningFlights",
-           "saturated_fraction", "step_figures"]
+__all__ = [
+    "HOVER",
+    "STEP_AXES",
+    "COMBINED_PREFIX",
+    "FlightFigures",
+    "TuningFlights",
+    "saturated_fraction",
+    "step_figures",
+]
 
 #: m, where every step flight starts, at rest and level, and its reference before the step.
 HOVER = (0.0, 0.0, 2.0)
@@ -68,13 +80,20 @@ class FlightFigures:
 def saturated_fraction(rotor_speeds: np.ndarray, params: QuadrotorParams) -> float:
     """Fraction of samples with a commanded rotor speed at a limit (compute_metrics' rule)."""
     w = np.asarray(rotor_speeds)
-    at_limit = np.any((w <= params.min_rotor_speed + 1e-9)
-                      | (w >= params.max_rotor_speed - 1e-9), axis=0)
+    at_limit = np.any(
+        (w <= params.min_rotor_speed + 1e-9) | (w >= params.max_rotor_speed - 1e-9), axis=0
+    )
     return float(np.mean(at_limit))
 
 
-def step_figures(name: str, time: np.ndarray, state: np.ndarray, reference: np.ndarray,
-                 yaw_reference: float, size: float) -> dict:
+def step_figures(
+    name: str,
+    time: np.ndarray,
+    state: np.ndarray,
+    reference: np.ndarray,
+    yaw_reference: float,
+    size: float,
+) -> dict:
     """Overshoot [-] and IAE / size [s] of a step flight from its 10 ms samples.
 
     state (12, N), reference (9, N): the logs; size: the step [m or rad]
@@ -86,8 +105,10 @@ def step_figures(name: str, time: np.ndarray, state: np.ndarray, reference: np.n
         error = np.linalg.norm(state[:3] - reference[:3], axis=0)
     else:
         error = np.abs(state[5] - yaw_reference)
-    return {"overshoot": float((signal.max() - size) / size),
-            "iae": float(np.trapezoid(error, time) / size)}
+    return {
+        "overshoot": float((signal.max() - size) / size),
+        "iae": float(np.trapezoid(error, time) / size),
+    }
 
 
 class TuningFlights:
@@ -99,10 +120,17 @@ class TuningFlights:
     scenario's vehicle; None: the scenario's.
     """
 
-    def __init__(self, *, scenario: str = "paper_forest", vehicle: str | None = None,
-                 step_duration: float = 10.0,
-                 position_step: float = 1.0, yaw_step: float = math.radians(45.0),
-                 yaw_step_flown: bool = True, combined_steps=()):
+    def __init__(
+        self,
+        *,
+        scenario: str = "paper_forest",
+        vehicle: str | None = None,
+        step_duration: float = 10.0,
+        position_step: float = 1.0,
+        yaw_step: float = math.radians(45.0),
+        yaw_step_flown: bool = True,
+        combined_steps=(),
+    ):
         base = load_scenario(bundled_scenario_path(scenario))
         base.backend = "fused"
         if vehicle is not None:
@@ -119,7 +147,9 @@ class TuningFlights:
         for k, (direction, size, yaw_deg) in enumerate(combined_steps):
             direction = np.asarray(direction, float)
             self.combined[f"{COMBINED_PREFIX}{k + 1}"] = (
-                float(size) * direction / np.linalg.norm(direction), math.radians(yaw_deg))
+                float(size) * direction / np.linalg.norm(direction),
+                math.radians(yaw_deg),
+            )
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -144,14 +174,22 @@ class TuningFlights:
         x0 = np.zeros(12)
         x0[:3] = scenario.start
         x0[5] = scenario.yaw
-        bounds = (np.asarray(scenario.world.bounds.min) - SLACK,
-                  np.asarray(scenario.world.bounds.max) + SLACK)
+        bounds = (
+            np.asarray(scenario.world.bounds.min) - SLACK,
+            np.asarray(scenario.world.bounds.max) + SLACK,
+        )
         figures = FlightFigures(name="mission", duration=mission.duration)
         try:
-            logs, stats = simulate(mission.diagram, mission.loop, duration=mission.duration,
-                                   config=scenario.simulator, initial_state=x0, bounds=bounds,
-                                   breakpoints=mission.loop.breakpoints,
-                                   watchdog=DETERMINISTIC_WATCHDOG)
+            logs, stats = simulate(
+                mission.diagram,
+                mission.loop,
+                duration=mission.duration,
+                config=scenario.simulator,
+                initial_state=x0,
+                bounds=bounds,
+                breakpoints=mission.loop.breakpoints,
+                watchdog=DETERMINISTIC_WATCHDOG,
+            )
         except SimulationError as e:
             return _failed(figures, e)
         m = compute_metrics(scenario, self.plan, self.trajectory, logs, stats)
@@ -190,8 +228,7 @@ class TuningFlights:
             figures.final_yaw_error_deg = abs(math.degrees(wrap_angle(final[5] - yaw)))
         return figures
 
-    def _fly_step_figures(self, name: str, goal: np.ndarray, yaw: float,
-                          gains: BacksteppingGains):
+    def _fly_step_figures(self, name: str, goal: np.ndarray, yaw: float, gains: BacksteppingGains):
         """(figures, logs) of a flight from HOVER to (goal, yaw) with its tilt and saturation
         filled in; logs is None when the flight failed (figures then say so)."""
         figures = FlightFigures(name=name, duration=self.step_duration)
@@ -209,17 +246,27 @@ class TuningFlights:
         start = np.zeros(12)
         start[:3] = HOVER
         builder = DiagramBuilder()
-        loop = add_tracking_loop(builder, trajectory=constant_reference(goal, self.step_duration),
-                                 yaw=yaw, params=self.scenario.vehicle, gains=gains,
-                                 plant_params=self.scenario.simulated_vehicle,
-                                 aero=self.scenario.aero.enabled,
-                                 model=self.scenario.plant_model, backend="fused")
+        loop = add_tracking_loop(
+            builder,
+            trajectory=constant_reference(goal, self.step_duration),
+            yaw=yaw,
+            params=self.scenario.vehicle,
+            gains=gains,
+            plant_params=self.scenario.simulated_vehicle,
+            aero=self.scenario.aero.enabled,
+            model=self.scenario.plant_model,
+            backend="fused",
+        )
         diagram = builder.Build()
-        logs, _ = simulate(diagram, loop, duration=self.step_duration,
-                           config=self.scenario.simulator, initial_state=start,
-                           bounds=(np.minimum(start[:3], goal) - SLACK,
-                                   np.maximum(start[:3], goal) + SLACK),
-                           watchdog=DETERMINISTIC_WATCHDOG)
+        logs, _ = simulate(
+            diagram,
+            loop,
+            duration=self.step_duration,
+            config=self.scenario.simulator,
+            initial_state=start,
+            bounds=(np.minimum(start[:3], goal) - SLACK, np.maximum(start[:3], goal) + SLACK),
+            watchdog=DETERMINISTIC_WATCHDOG,
+        )
         return logs
 
 

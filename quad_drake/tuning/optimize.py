@@ -81,8 +81,11 @@ def _initial_directions(config: TuningConfig) -> np.ndarray:
     return config.initial_step * q.T
 
 
-def tune_gains(config: TuningConfig | None = None, *,
-               progress: Callable[[int, float, float], None] | None = None) -> TuningResult:
+def tune_gains(
+    config: TuningConfig | None = None,
+    *,
+    progress: Callable[[int, float, float], None] | None = None,
+) -> TuningResult:
     """Minimizes the cost of quad_drake.tuning over config's tuned parameters.
 
     The search variable is the log of each tuned gain, within its bounds,
@@ -112,8 +115,13 @@ def tune_gains(config: TuningConfig | None = None, *,
         evaluation = evaluate_gains(gains, config, flights=flights)
         seen[key] = evaluation.cost
         evaluations.append(evaluation)
-        history.append({"cost": evaluation.cost, "penalty": evaluation.penalty,
-                        "parameters": dict(zip(config.tuned, key))})
+        history.append(
+            {
+                "cost": evaluation.cost,
+                "penalty": evaluation.penalty,
+                "parameters": dict(zip(config.tuned, key)),
+            }
+        )
         if progress is not None:
             progress(len(evaluations), evaluation.cost, min(seen.values()))
         return evaluation.cost
@@ -130,21 +138,42 @@ def tune_gains(config: TuningConfig | None = None, *,
             warnings.simplefilter("ignore", RuntimeWarning)
             if config.method == "nelder-mead":
                 simplex = np.clip(np.vstack([x0, x0 + directions]), lower, upper)
-                result = minimize(cost, x0, method="Nelder-Mead", bounds=bounds,
-                                  options={"initial_simplex": simplex, "adaptive": True,
-                                           "maxfev": limit, "maxiter": limit,
-                                           "xatol": 1e-4, "fatol": 1e-6})
+                result = minimize(
+                    cost,
+                    x0,
+                    method="Nelder-Mead",
+                    bounds=bounds,
+                    options={
+                        "initial_simplex": simplex,
+                        "adaptive": True,
+                        "maxfev": limit,
+                        "maxiter": limit,
+                        "xatol": 1e-4,
+                        "fatol": 1e-6,
+                    },
+                )
             else:
-                result = minimize(cost, x0, method="Powell", bounds=bounds,
-                                  options={"direc": directions, "maxfev": limit,
-                                           "xtol": 1e-4, "ftol": 1e-6})
+                result = minimize(
+                    cost,
+                    x0,
+                    method="Powell",
+                    bounds=bounds,
+                    options={"direc": directions, "maxfev": limit, "xtol": 1e-4, "ftol": 1e-6},
+                )
         message = f"{config.method}: {result.message}"
     except _BudgetExhausted:
         message = f"budget of {config.max_evaluations} evaluations used"
     # The first of the cheapest: ties go to the earlier evaluation.
     best = min(evaluations, key=lambda e: e.cost)
-    return TuningResult(config=config, gains=best.gains, cost=best.cost,
-                        breakdown=best.breakdown, best=best, start=evaluations[0],
-                        evaluations=len(evaluations),
-                        wall_time=time.perf_counter() - started, message=message,
-                        history=history)
+    return TuningResult(
+        config=config,
+        gains=best.gains,
+        cost=best.cost,
+        breakdown=best.breakdown,
+        best=best,
+        start=evaluations[0],
+        evaluations=len(evaluations),
+        wall_time=time.perf_counter() - started,
+        message=message,
+        history=history,
+    )

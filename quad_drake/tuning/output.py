@@ -14,8 +14,7 @@ from quad_drake.tuning.config import PARAMETERS
 from quad_drake.tuning.cost import Evaluation
 from quad_drake.tuning.optimize import TuningResult
 
-__all__ = ["SHIPPED_GAINS_PATH", "load_tuned_gains", "gains_yaml", "write_gains",
-           "figures_summary"]
+__all__ = ["SHIPPED_GAINS_PATH", "load_tuned_gains", "gains_yaml", "write_gains", "figures_summary"]
 
 #: The shipped tuned gains: TuningConfig() with its default seed.
 SHIPPED_GAINS_PATH = Path(__file__).resolve().parent.parent / "gains" / "tuned.yaml"
@@ -34,10 +33,12 @@ def figures_summary(evaluation: Evaluation) -> str:
     if mission.failed:
         parts.append("paper mission FAILED")
     else:
-        parts.append(f"paper mission max error {1e3 * mission.max_error_m:.3f} mm, "
-                     f"RMS {1e3 * mission.rms_error_m:.4f} mm, "
-                     f"max tilt {mission.max_tilt_deg:.2f} deg, "
-                     f"saturated {100 * mission.saturated_fraction:.1f} %")
+        parts.append(
+            f"paper mission max error {1e3 * mission.max_error_m:.3f} mm, "
+            f"RMS {1e3 * mission.rms_error_m:.4f} mm, "
+            f"max tilt {mission.max_tilt_deg:.2f} deg, "
+            f"saturated {100 * mission.saturated_fraction:.1f} %"
+        )
     for name, flight in f.items():
         if name == "mission":
             continue
@@ -45,13 +46,17 @@ def figures_summary(evaluation: Evaluation) -> str:
         if flight.failed:
             parts.append(f"{label} FAILED")
         elif flight.iae is None:  # a combined step: tilt and how far it settled
-            parts.append(f"{label} tilt {flight.max_tilt_deg:.2f} deg, final error "
-                         f"{100 * flight.final_position_error_m:.2f} cm, "
-                         f"{flight.final_yaw_error_deg:.2f} deg")
+            parts.append(
+                f"{label} tilt {flight.max_tilt_deg:.2f} deg, final error "
+                f"{100 * flight.final_position_error_m:.2f} cm, "
+                f"{flight.final_yaw_error_deg:.2f} deg"
+            )
         else:
-            parts.append(f"{label} overshoot {100 * flight.overshoot:.2f} %, "
-                         f"IAE {flight.iae:.3f} s, tilt {flight.max_tilt_deg:.2f} deg, "
-                         f"saturated {100 * flight.saturated_fraction:.1f} %")
+            parts.append(
+                f"{label} overshoot {100 * flight.overshoot:.2f} %, "
+                f"IAE {flight.iae:.3f} s, tilt {flight.max_tilt_deg:.2f} deg, "
+                f"saturated {100 * flight.saturated_fraction:.1f} %"
+            )
     return "; ".join(parts)
 
 
@@ -68,8 +73,9 @@ def _value(value) -> str:
     return str(value)
 
 
-def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
-               smoke_test: bool = False) -> str:
+def gains_yaml(
+    result: TuningResult, *, date: datetime.date | None = None, smoke_test: bool = False
+) -> str:
     """The YAML text of result.gains: every BacksteppingGains field, comments first.
 
     smoke_test: the run was ``--quick`` (a few evaluations); the header says
@@ -80,8 +86,14 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
     tied = {name: key for key in config.tuned for name in PARAMETERS[key]}
     defaults = BacksteppingGains()
     lines = [
-        *([f"# SMOKE TEST ({config.max_evaluations} evaluations, --quick): these gains are "
-           f"NOT a tuning result; do not fly them as tuned gains."] if smoke_test else []),
+        *(
+            [
+                f"# SMOKE TEST ({config.max_evaluations} evaluations, --quick): these gains are "
+                f"NOT a tuning result; do not fly them as tuned gains."
+            ]
+            if smoke_test
+            else []
+        ),
         "# Integral backstepping gains "
         + ("from a smoke test of" if smoke_test else "tuned by")
         + " quad_drake.tuning (the cost is documented there).",
@@ -103,12 +115,15 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
         f"# tuned: {', '.join(config.tuned)}",
         f"# bounds: {', '.join(f'{k} {config.bounds_of(k)}' for k in config.tuned)}",
         f"# flights: bundled scenario {config.mission} (backend fused"
-        + (f", airframe {config.vehicle}" if config.vehicle else "") + "); from hover at "
+        + (f", airframe {config.vehicle}" if config.vehicle else "")
+        + "); from hover at "
         f"(0, 0, 2) m, {config.step_duration:g} s: x and z steps of {config.position_step:g} m"
         + (f", a yaw step of {config.yaw_step_deg:g} deg" if config.flies_yaw_step else "")
-        + "".join(f"; combined{k + 1}: {size:g} m along {tuple(float(v) for v in direction)} "
-                  f"with a {yaw:g} deg yaw step"
-                  for k, (direction, size, yaw) in enumerate(config.combined_steps)),
+        + "".join(
+            f"; combined{k + 1}: {size:g} m along {tuple(float(v) for v in direction)} "
+            f"with a {yaw:g} deg yaw step"
+            for k, (direction, size, yaw) in enumerate(config.combined_steps)
+        ),
         f"# weights: {dataclasses.asdict(config.weights)}",
         f"# constraints: {dataclasses.asdict(config.constraints)}, max tilt "
         f"{result.gains.tilt_limit_deg:g} deg (tilt_limit_deg)",
@@ -117,8 +132,12 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
         value = getattr(result.gains, f.name)
         if f.name in tied:
             note = f"  # tuned ({tied[f.name]})"
-        elif isinstance(value, float) and not isinstance(value, bool) and math.isfinite(value) \
-                and value != getattr(defaults, f.name):
+        elif (
+            isinstance(value, float)
+            and not isinstance(value, bool)
+            and math.isfinite(value)
+            and value != getattr(defaults, f.name)
+        ):
             note = "  # start value, not tuned"
         else:
             note = ""
@@ -126,8 +145,9 @@ def gains_yaml(result: TuningResult, *, date: datetime.date | None = None,
     return "\n".join(lines) + "\n"
 
 
-def write_gains(path, result: TuningResult, *, date: datetime.date | None = None,
-                smoke_test: bool = False) -> Path:
+def write_gains(
+    path, result: TuningResult, *, date: datetime.date | None = None, smoke_test: bool = False
+) -> Path:
     """Writes gains_yaml(result) to ``path`` atomically; returns the path."""
     path = Path(path)
     write_text_atomic(path, gains_yaml(result, date=date, smoke_test=smoke_test))

@@ -25,13 +25,16 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
-    "ChromiumError", "ChromiumNotFoundError", "find_chromium", "screenshot_html",
-    "image_is_rendered", "CHROMIUM_NAMES",
+    "ChromiumError",
+    "ChromiumNotFoundError",
+    "find_chromium",
+    "screenshot_html",
+    "image_is_rendered",
+    "CHROMIUM_NAMES",
 ]
 
 #: Executable names tried by find_chromium(), in order.
-CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome",
-                  "google-chrome-stable")
+CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
 #: Environment variable naming the browser executable explicitly.
 CHROMIUM_ENV = "QUAD_DRAKE_CHROMIUM"
@@ -55,8 +58,7 @@ def find_chromium() -> str | None:
     if explicit:
         found = shutil.which(explicit)
         if found is None:
-            raise ChromiumNotFoundError(
-                f"${CHROMIUM_ENV} = {explicit!r} is not an executable")
+            raise ChromiumNotFoundError(f"${CHROMIUM_ENV} = {explicit!r} is not an executable")
         return found
     for name in CHROMIUM_NAMES:
         found = shutil.which(name)
@@ -65,18 +67,34 @@ def find_chromium() -> str | None:
     return None
 
 
-def _chromium_command(chromium: str, url: str, png: Path, user_data_dir: str,
-                      width: int, height: int, virtual_time_budget_ms: int):
+def _chromium_command(
+    chromium: str,
+    url: str,
+    png: Path,
+    user_data_dir: str,
+    width: int,
+    height: int,
+    virtual_time_budget_ms: int,
+):
     # SwiftShader flags give WebGL without a GPU; the others keep Chromium off the
     # network and out of first-run and update work, which would stall the screenshot.
     return [
-        chromium, "--headless", "--no-sandbox", "--disable-gpu",
-        "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-        "--disable-quic", "--no-first-run", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync",
-        f"--user-data-dir={user_data_dir}", f"--window-size={width},{height}",
+        chromium,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--enable-unsafe-swiftshader",
+        "--use-angle=swiftshader",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={user_data_dir}",
+        f"--window-size={width},{height}",
         f"--virtual-time-budget={virtual_time_budget_ms}",
-        f"--screenshot={png}", url,
+        f"--screenshot={png}",
+        url,
     ]
 
 
@@ -103,9 +121,13 @@ def _run_once(command, png: Path, timeout_s: float, exit_grace_s: float = 3.0):
     """
     # A new session makes Chromium's helper processes one process group that
     # can be killed together, and only them.
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     lines: list[str] = []
     written = threading.Event()
 
@@ -148,10 +170,17 @@ def _run_once(command, png: Path, timeout_s: float, exit_grace_s: float = 3.0):
     return status, "".join(lines)[-2000:]
 
 
-def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *,
-                    width: int = 1024, height: int = 768, timeout_s: float = 300.0,
-                    virtual_time_budget_ms: int = 8000, retries: int = 2,
-                    chromium: str | None = None) -> Path:
+def screenshot_html(
+    html_path: str | os.PathLike,
+    png_path: str | os.PathLike,
+    *,
+    width: int = 1024,
+    height: int = 768,
+    timeout_s: float = 300.0,
+    virtual_time_budget_ms: int = 8000,
+    retries: int = 2,
+    chromium: str | None = None,
+) -> Path:
     """Renders ``html_path`` in headless Chromium and saves a PNG screenshot.
 
     Args:
@@ -183,16 +212,19 @@ def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *
         raise ChromiumNotFoundError(
             "screenshot_html: no Chromium found (tried "
             f"{', '.join(CHROMIUM_NAMES)} and ${CHROMIUM_ENV}); "
-            "install it with `apt-get install -y chromium`")
+            "install it with `apt-get install -y chromium`"
+        )
     failures = []
     limit = timeout_s
     for attempt in range(1 + max(0, retries)):
         if png.exists():
             png.unlink()
-        with tempfile.TemporaryDirectory(prefix="quad_drake_chromium_",
-                                         ignore_cleanup_errors=True) as profile:
-            command = _chromium_command(chromium, html.as_uri(), png, profile,
-                                        width, height, virtual_time_budget_ms)
+        with tempfile.TemporaryDirectory(
+            prefix="quad_drake_chromium_", ignore_cleanup_errors=True
+        ) as profile:
+            command = _chromium_command(
+                chromium, html.as_uri(), png, profile, width, height, virtual_time_budget_ms
+            )
             start = time.monotonic()
             status, output = _run_once(command, png, limit)
             elapsed = time.monotonic() - start
@@ -202,11 +234,14 @@ def screenshot_html(html_path: str | os.PathLike, png_path: str | os.PathLike, *
             failures.append(f"attempt {attempt + 1}: timed out after {limit:g} s")
             limit *= 2
         else:
-            failures.append(f"attempt {attempt + 1}: {status} after {elapsed:.1f} s, "
-                            f"complete screenshot written: {_png_complete(png)}")
+            failures.append(
+                f"attempt {attempt + 1}: {status} after {elapsed:.1f} s, "
+                f"complete screenshot written: {_png_complete(png)}"
+            )
     raise ChromiumError(
         f"screenshot_html({html.name}) failed: {'; '.join(failures)}.\n"
-        f"Command: {' '.join(command)}\nLast output:\n{output}")
+        f"Command: {' '.join(command)}\nLast output:\n{output}"
+    )
 
 
 def _to_uint8_rgb(image: np.ndarray) -> np.ndarray:
@@ -218,11 +253,14 @@ def _to_uint8_rgb(image: np.ndarray) -> np.ndarray:
     return rgb.astype(np.uint8)
 
 
-def image_is_rendered(png_path: str | os.PathLike, *,
-                      trunk_hue_deg: tuple[float, float] = (10.0, 45.0),
-                      min_foreground_fraction: float = 0.05,
-                      min_distinct_colors: int = 200,
-                      min_trunk_fraction: float | None = 0.002):
+def image_is_rendered(
+    png_path: str | os.PathLike,
+    *,
+    trunk_hue_deg: tuple[float, float] = (10.0, 45.0),
+    min_foreground_fraction: float = 0.05,
+    min_distinct_colors: int = 200,
+    min_trunk_fraction: float | None = 0.002,
+):
     """Decides from the pixels whether a 3-D forest scene was drawn.
 
     A blank, error or uniform page has few colours and almost every pixel
@@ -251,8 +289,13 @@ def image_is_rendered(png_path: str | os.PathLike, *,
     differs = np.abs(flat.astype(np.int16) - background.astype(np.int16)).max(axis=1) > 24
     hsv = rgb_to_hsv(flat.astype(np.float32) / 255.0)
     hue_deg = hsv[:, 0] * 360.0
-    brown = ((hue_deg >= trunk_hue_deg[0]) & (hue_deg <= trunk_hue_deg[1])
-             & (hsv[:, 1] >= 0.4) & (hsv[:, 2] >= 0.12) & (hsv[:, 2] <= 0.92))
+    brown = (
+        (hue_deg >= trunk_hue_deg[0])
+        & (hue_deg <= trunk_hue_deg[1])
+        & (hsv[:, 1] >= 0.4)
+        & (hsv[:, 2] >= 0.12)
+        & (hsv[:, 2] <= 0.92)
+    )
     stats = {
         "width": width,
         "height": height,
@@ -264,8 +307,9 @@ def image_is_rendered(png_path: str | os.PathLike, *,
         "min_foreground_fraction": min_foreground_fraction,
         "min_trunk_fraction": min_trunk_fraction,
     }
-    rendered = (stats["distinct_colors"] >= min_distinct_colors
-                and stats["foreground_fraction"] >= min_foreground_fraction
-                and (min_trunk_fraction is None
-                     or stats["trunk_fraction"] >= min_trunk_fraction))
+    rendered = (
+        stats["distinct_colors"] >= min_distinct_colors
+        and stats["foreground_fraction"] >= min_foreground_fraction
+        and (min_trunk_fraction is None or stats["trunk_fraction"] >= min_trunk_fraction)
+    )
     return bool(rendered), stats

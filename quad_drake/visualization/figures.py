@@ -17,8 +17,14 @@ from matplotlib.patches import Patch
 
 from quad_drake.atomic import atomic_path
 
-__all__ = ["Phases", "save_figure", "position_figure", "attitude_figure",
-           "tracking_error_figure", "rotor_speed_figure"]
+__all__ = [
+    "Phases",
+    "save_figure",
+    "position_figure",
+    "attitude_figure",
+    "tracking_error_figure",
+    "rotor_speed_figure",
+]
 
 # Purple: a colour none of the plotted signals (tab:blue, orange, green, red) has.
 ARRIVAL_STYLE = dict(color="tab:purple", ls="-", lw=1.3, zorder=1)
@@ -77,22 +83,27 @@ def _mark_phases(axes, phases: Phases | None, t_end: float) -> list:
     if len(phases.waypoint_times):
         handles.append(Line2D([], [], **WAYPOINT_STYLE, label="waypoint reached"))
     if phases.arrival is not None:
-        handles.append(Line2D([], [], **ARRIVAL_STYLE,
-                              label=f"arrival (trajectory end, t = {phases.arrival:.4g} s)"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                **ARRIVAL_STYLE,
+                label=f"arrival (trajectory end, t = {phases.arrival:.4g} s)",
+            )
+        )
         if t_end > phases.arrival:
-            handles.append(Patch(**HOVER_STYLE,
-                                 label=f"hover at the goal ({t_end - phases.arrival:.3g} s)"))
+            handles.append(
+                Patch(**HOVER_STYLE, label=f"hover at the goal ({t_end - phases.arrival:.3g} s)")
+            )
     return handles
 
 
 def _legend_below(fig: Figure, handles: list) -> None:
     """One legend for the figure, below the axes (it hides no curve and no limit)."""
-    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 4),
-               fontsize=8)
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 4), fontsize=8)
 
 
-def _against_reference(time, signals, references, names, unit, min_span, title,
-                       phases) -> Figure:
+def _against_reference(time, signals, references, names, unit, min_span, title, phases) -> Figure:
     """One panel per signal with its reference; y span >= min_span.
 
     The flown signal is a wide translucent band and the reference a thin
@@ -101,8 +112,8 @@ def _against_reference(time, signals, references, names, unit, min_span, title,
     fig, axes = _subplots(len(names), 7.0)
     handles = _mark_phases(axes, phases, float(time[-1]))
     for ax, signal, reference, name in zip(axes, signals, references, names):
-        flown, = ax.plot(time, signal, color="tab:blue", lw=3.0, alpha=0.55, label="flown")
-        ref, = ax.plot(time, reference, "k--", lw=1.0, zorder=3, label="reference")
+        (flown,) = ax.plot(time, signal, color="tab:blue", lw=3.0, alpha=0.55, label="flown")
+        (ref,) = ax.plot(time, reference, "k--", lw=1.0, zorder=3, label="reference")
         ax.set_ylabel(f"{name} [{unit}]")
         _min_span(ax, min_span)
         ax.grid(True, alpha=0.3)
@@ -114,15 +125,30 @@ def _against_reference(time, signals, references, names, unit, min_span, title,
 
 def position_figure(time, state, reference, phases: Phases | None = None) -> Figure:
     """Fig. 5: x, y, z against the reference [m] over time [s]."""
-    return _against_reference(time, state[:3], reference[:3], ("x", "y", "z"), "m", 0.1,
-                              "Fig. 5 position response", phases)
+    return _against_reference(
+        time,
+        state[:3],
+        reference[:3],
+        ("x", "y", "z"),
+        "m",
+        0.1,
+        "Fig. 5 position response",
+        phases,
+    )
 
 
 def attitude_figure(time, state, attitude_reference, phases: Phases | None = None) -> Figure:
     """Fig. 6: roll, pitch, yaw against the controller's attitude reference [deg]."""
-    return _against_reference(time, np.degrees(state[3:6]), np.degrees(attitude_reference),
-                              ("roll", "pitch", "yaw"), "deg", 1.0,
-                              "Fig. 6 attitude response", phases)
+    return _against_reference(
+        time,
+        np.degrees(state[3:6]),
+        np.degrees(attitude_reference),
+        ("roll", "pitch", "yaw"),
+        "deg",
+        1.0,
+        "Fig. 6 attitude response",
+        phases,
+    )
 
 
 def tracking_error_figure(time, state, reference, phases: Phases | None = None) -> Figure:
@@ -130,8 +156,9 @@ def tracking_error_figure(time, state, reference, phases: Phases | None = None) 
     err = state[:3] - reference[:3]
     fig, (ax,) = _subplots(1, 4.0)
     handles = _mark_phases([ax], phases, float(time[-1]))
-    lines = [ax.plot(time, 100 * err[k], lw=1.0, label=f"e_{name}")[0]
-             for k, name in enumerate("xyz")]
+    lines = [
+        ax.plot(time, 100 * err[k], lw=1.0, label=f"e_{name}")[0] for k, name in enumerate("xyz")
+    ]
     lines += ax.plot(time, 100 * np.linalg.norm(err, axis=0), "k", lw=1.4, label="|e|")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("position error [cm]")
@@ -141,8 +168,9 @@ def tracking_error_figure(time, state, reference, phases: Phases | None = None) 
     return fig
 
 
-def rotor_speed_figure(time, rotor_speeds, limits, hover_speed: float,
-                       phases: Phases | None = None) -> Figure:
+def rotor_speed_figure(
+    time, rotor_speeds, limits, hover_speed: float, phases: Phases | None = None
+) -> Figure:
     """Commanded rotor speeds as deviations from the hover speed [rad/s].
 
     Two panels over time [s]: the top one keeps both rotor limits
@@ -155,8 +183,7 @@ def rotor_speed_figure(time, rotor_speeds, limits, hover_speed: float,
     fig, axes = _subplots(2, 5.5)
     handles = _mark_phases(axes, phases, float(time[-1]))
     for ax in axes:
-        lines = [ax.plot(time, deviation[k], lw=1.0, label=f"rotor {k + 1}")[0]
-                 for k in range(4)]
+        lines = [ax.plot(time, deviation[k], lw=1.0, label=f"rotor {k + 1}")[0] for k in range(4)]
         limit = ax.axhline(low, **LIMIT_STYLE, label="rotor limits (min, max)")
         ax.axhline(high, **LIMIT_STYLE)
         ax.axhline(0.0, color="k", lw=0.6, zorder=0)
@@ -165,9 +192,12 @@ def rotor_speed_figure(time, rotor_speeds, limits, hover_speed: float,
     pad = 0.05 * (high - low)
     top.set_ylim(low - pad, high + pad)
     top.set_ylabel(r"$\omega - \omega_\mathrm{hover}$ [rad/s]")
-    top.set_title(f"Commanded rotor speeds, deviation from hover "
-                  rf"($\omega_\mathrm{{hover}}$ = {hover_speed:.1f} rad/s; limits "
-                  f"{limits[0]:.4g} and {limits[1]:.4g} rad/s)", fontsize=10)
+    top.set_title(
+        f"Commanded rotor speeds, deviation from hover "
+        rf"($\omega_\mathrm{{hover}}$ = {hover_speed:.1f} rad/s; limits "
+        f"{limits[0]:.4g} and {limits[1]:.4g} rad/s)",
+        fontsize=10,
+    )
     d_lo, d_hi = float(deviation.min()), float(deviation.max())
     margin = max(0.1 * (d_hi - d_lo), 0.5)
     zoom.set_ylim(d_lo - margin, d_hi + margin)

@@ -28,6 +28,7 @@ def canonical_dot(text: str) -> str:
 
     def renumber(match):
         return match.group(1) + ids.setdefault(match.group(2), str(len(ids)))
+
     lines = re.sub(r"(?<![A-Za-z0-9_])(s|_|clusters|cluster)(\d+)", renumber, text).split("\n")
     out, edges = [], []
     for line in lines + [None]:
@@ -55,7 +56,12 @@ def write_diagram_graph(system, out_dir, name: str, *, max_depth: int = 1) -> di
     if dot_available():
         svg = out / f"{name}.svg"
         with atomic_path(svg) as tmp:
-            subprocess.run(["dot", "-Tsvg", "-o", tmp], input=dot_text.encode(),
-                           check=True, capture_output=True, timeout=60)
+            subprocess.run(
+                ["dot", "-Tsvg", "-o", tmp],
+                input=dot_text.encode(),
+                check=True,
+                capture_output=True,
+                timeout=60,
+            )
         written["svg"] = svg
     return written

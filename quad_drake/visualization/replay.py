@@ -57,10 +57,18 @@ from quad_drake.atomic import write_text_atomic
 from quad_drake.params import QuadrotorParams
 
 __all__ = [
-    "QuadrotorPoseSource", "vehicle_pose", "add_forest_and_vehicle_geometry",
-    "add_meshcat_visualizer", "scene_extent", "camera_pose_for_bounds",
-    "set_camera_to_bounds", "goal_marker",
-    "write_replay_html", "replay_commands", "COLORS", "DEFAULT_PUBLISH_PERIOD",
+    "QuadrotorPoseSource",
+    "vehicle_pose",
+    "add_forest_and_vehicle_geometry",
+    "add_meshcat_visualizer",
+    "scene_extent",
+    "camera_pose_for_bounds",
+    "set_camera_to_bounds",
+    "goal_marker",
+    "write_replay_html",
+    "replay_commands",
+    "COLORS",
+    "DEFAULT_PUBLISH_PERIOD",
 ]
 
 #: Publish (and recording) period of the replay visualizer [s]: 30 frames/s.
@@ -141,8 +149,9 @@ class QuadrotorPoseSource(LeafSystem):
         poses.set_value(self.frame_id, vehicle_pose(state))
 
 
-def _register_vehicle(scene_graph: SceneGraph, source_id, params: QuadrotorParams,
-                      frame_name: str, scale: float):
+def _register_vehicle(
+    scene_graph: SceneGraph, source_id, params: QuadrotorParams, frame_name: str, scale: float
+):
     """The vehicle frame with a body box, four arms and four rotor discs."""
     frame_id = scene_graph.RegisterFrame(source_id, GeometryFrame(frame_name))
     l = scale * params.arm_length
@@ -160,20 +169,35 @@ def _register_vehicle(scene_graph: SceneGraph, source_id, params: QuadrotorParam
     for i, angle in enumerate(params.rotor_angles, start=1):
         dx, dy = math.cos(math.radians(angle)), math.sin(math.radians(angle))
         instance = GeometryInstance(
-            RigidTransform(RollPitchYaw(0.0, 0.0, math.radians(angle)),
-                           [0.5 * l * dx, 0.5 * l * dy, 0.0]),
-            Box(l, arm_width, arm_height), f"arm_{i}")
+            RigidTransform(
+                RollPitchYaw(0.0, 0.0, math.radians(angle)), [0.5 * l * dx, 0.5 * l * dy, 0.0]
+            ),
+            Box(l, arm_width, arm_height),
+            f"arm_{i}",
+        )
         instance.set_illustration_properties(_illustration(COLORS["arm"]))
         scene_graph.RegisterGeometry(source_id, frame_id, instance)
         if rp > 0:
             color = COLORS["rotor_front"] if i == 1 else COLORS["rotor"]
-            add(f"rotor_{i}", Cylinder(rp, disc_thickness),
-                [l * dx, l * dy, 0.5 * arm_height + 0.5 * disc_thickness], color)
+            add(
+                f"rotor_{i}",
+                Cylinder(rp, disc_thickness),
+                [l * dx, l * dy, 0.5 * arm_height + 0.5 * disc_thickness],
+                color,
+            )
     return frame_id
 
 
-def _register_forest(scene_graph: SceneGraph, source_id, world, *, start, goal,
-                     marker_radius: float, ground_thickness: float):
+def _register_forest(
+    scene_graph: SceneGraph,
+    source_id,
+    world,
+    *,
+    start,
+    goal,
+    marker_radius: float,
+    ground_thickness: float,
+):
     def add(name, shape, p_WG, color):
         instance = GeometryInstance(RigidTransform(p=p_WG), shape, name)
         instance.set_illustration_properties(_illustration(color))
@@ -182,24 +206,38 @@ def _register_forest(scene_graph: SceneGraph, source_id, world, *, start, goal,
     lo = np.asarray(world.bounds.min, dtype=float)
     hi = np.asarray(world.bounds.max, dtype=float)
     if lo.shape != (3,) or hi.shape != (3,) or not np.all(hi > lo):
-        raise ValueError(f"world.bounds min={lo.tolist()} max={hi.tolist()}: "
-                         "need three coordinates each with max > min [m]")
+        raise ValueError(
+            f"world.bounds min={lo.tolist()} max={hi.tolist()}: "
+            "need three coordinates each with max > min [m]"
+        )
     # Ground: a thin slab under the bounds' footprint, its top face at z = 0
     # where the trunks stand.
-    add("ground", Box(hi[0] - lo[0], hi[1] - lo[1], ground_thickness),
+    add(
+        "ground",
+        Box(hi[0] - lo[0], hi[1] - lo[1], ground_thickness),
         [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), -0.5 * ground_thickness],
-        COLORS["ground"])
+        COLORS["ground"],
+    )
     for i, tree in enumerate(world.trees):
-        add(f"tree_{i}", Cylinder(float(tree.radius), float(tree.height)),
-            [float(tree.x), float(tree.y), 0.5 * float(tree.height)], COLORS["trunk"])
+        add(
+            f"tree_{i}",
+            Cylinder(float(tree.radius), float(tree.height)),
+            [float(tree.x), float(tree.y), 0.5 * float(tree.height)],
+            COLORS["trunk"],
+        )
     for i, box in enumerate(world.boxes):
-        add(f"box_{i}", Box(*(float(s) for s in box.size)),
-            [float(c) for c in box.center], COLORS["box"])
+        add(
+            f"box_{i}",
+            Box(*(float(s) for s in box.size)),
+            [float(c) for c in box.center],
+            COLORS["box"],
+        )
     if start is not None:
         add("start", Sphere(marker_radius), [float(c) for c in start], COLORS["start"])
     if goal is not None:
-        for name, shape, p_WG, color in goal_marker(goal, marker_radius,
-                                                    float(scene_extent(world)[1][2])):
+        for name, shape, p_WG, color in goal_marker(
+            goal, marker_radius, float(scene_extent(world)[1][2])
+        ):
             add(name, shape, p_WG, color)
 
 
@@ -212,20 +250,30 @@ def goal_marker(goal, radius: float, top: float) -> list[tuple]:
     g = np.asarray(goal, dtype=float)
     pole = 0.15 * radius
     parts = [("goal", Sphere(radius), g.tolist(), COLORS["goal"])]
-    for name, z0, z1 in (("goal_pole_below", 0.0, g[2] - radius),
-                         ("goal_pole_above", g[2] + radius, max(top, g[2] + 4 * radius))):
+    for name, z0, z1 in (
+        ("goal_pole_below", 0.0, g[2] - radius),
+        ("goal_pole_above", g[2] + radius, max(top, g[2] + 4 * radius)),
+    ):
         if z1 > z0:
-            parts.append((name, Cylinder(pole, z1 - z0), [g[0], g[1], 0.5 * (z0 + z1)],
-                          COLORS["goal_pole"]))
+            parts.append(
+                (name, Cylinder(pole, z1 - z0), [g[0], g[1], 0.5 * (z0 + z1)], COLORS["goal_pole"])
+            )
     return parts
 
 
 def add_forest_and_vehicle_geometry(
-        builder: DiagramBuilder, scene_graph: SceneGraph, *, world,
-        params: QuadrotorParams, state_port: OutputPort,
-        start=None, goal=None, marker_radius: float = 0.25,
-        vehicle_scale: float = 1.0,
-        source_name: str = "quad_drake") -> QuadrotorPoseSource:
+    builder: DiagramBuilder,
+    scene_graph: SceneGraph,
+    *,
+    world,
+    params: QuadrotorParams,
+    state_port: OutputPort,
+    start=None,
+    goal=None,
+    marker_radius: float = 0.25,
+    vehicle_scale: float = 1.0,
+    source_name: str = "quad_drake",
+) -> QuadrotorPoseSource:
     """Registers the forest and the vehicle on ``scene_graph`` and wires the pose.
 
     Args:
@@ -258,23 +306,34 @@ def add_forest_and_vehicle_geometry(
     if not vehicle_scale > 0:
         raise ValueError(f"vehicle_scale = {vehicle_scale!r}: must be > 0")
     source_id = scene_graph.RegisterSource(source_name)
-    _register_forest(scene_graph, source_id, world, start=start, goal=goal,
-                     marker_radius=marker_radius, ground_thickness=0.05)
-    frame_id = _register_vehicle(scene_graph, source_id, params, "quadrotor",
-                                 vehicle_scale)
+    _register_forest(
+        scene_graph,
+        source_id,
+        world,
+        start=start,
+        goal=goal,
+        marker_radius=marker_radius,
+        ground_thickness=0.05,
+    )
+    frame_id = _register_vehicle(scene_graph, source_id, params, "quadrotor", vehicle_scale)
     pose_source = builder.AddNamedSystem(
-        f"{source_name}_pose",
-        QuadrotorPoseSource(source_id=source_id, frame_id=frame_id))
+        f"{source_name}_pose", QuadrotorPoseSource(source_id=source_id, frame_id=frame_id)
+    )
     builder.Connect(state_port, pose_source.state_input_port)
-    builder.Connect(pose_source.geometry_pose_output_port,
-                    scene_graph.get_source_pose_port(source_id))
+    builder.Connect(
+        pose_source.geometry_pose_output_port, scene_graph.get_source_pose_port(source_id)
+    )
     return pose_source
 
 
-def add_meshcat_visualizer(builder: DiagramBuilder, scene_graph: SceneGraph,
-                           meshcat: Meshcat, *,
-                           publish_period: float = DEFAULT_PUBLISH_PERIOD,
-                           prefix: str = "visualizer") -> MeshcatVisualizer:
+def add_meshcat_visualizer(
+    builder: DiagramBuilder,
+    scene_graph: SceneGraph,
+    meshcat: Meshcat,
+    *,
+    publish_period: float = DEFAULT_PUBLISH_PERIOD,
+    prefix: str = "visualizer",
+) -> MeshcatVisualizer:
     """``MeshcatVisualizer.AddToBuilder`` with a recording-friendly period.
 
     Args:
@@ -287,10 +346,8 @@ def add_meshcat_visualizer(builder: DiagramBuilder, scene_graph: SceneGraph,
     """
     if not publish_period > 0:
         raise ValueError(f"publish_period = {publish_period!r} s: must be > 0")
-    visualizer_params = MeshcatVisualizerParams(publish_period=publish_period,
-                                                prefix=prefix)
-    return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
-                                          visualizer_params)
+    visualizer_params = MeshcatVisualizerParams(publish_period=publish_period, prefix=prefix)
+    return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, visualizer_params)
 
 
 def scene_extent(bounds_or_world) -> tuple[np.ndarray, np.ndarray]:
@@ -308,8 +365,7 @@ def scene_extent(bounds_or_world) -> tuple[np.ndarray, np.ndarray]:
         for tree in world.trees:
             r = float(tree.radius)
             lo = np.minimum(lo, [float(tree.x) - r, float(tree.y) - r, 0.0])
-            hi = np.maximum(hi, [float(tree.x) + r, float(tree.y) + r,
-                                 float(tree.height)])
+            hi = np.maximum(hi, [float(tree.x) + r, float(tree.y) + r, float(tree.height)])
         for box in world.boxes:
             c = np.asarray(box.center, dtype=float)
             half = 0.5 * np.asarray(box.size, dtype=float)
@@ -317,9 +373,15 @@ def scene_extent(bounds_or_world) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def camera_pose_for_bounds(bounds, *, azimuth_deg: float = -115.0,
-                           elevation_deg: float = 35.0, fov_deg: float = 60.0,
-                           aspect: float = 1024 / 768, margin: float = 1.05):
+def camera_pose_for_bounds(
+    bounds,
+    *,
+    azimuth_deg: float = -115.0,
+    elevation_deg: float = 35.0,
+    fov_deg: float = 60.0,
+    aspect: float = 1024 / 768,
+    margin: float = 1.05,
+):
     """Camera position and target [m, world] that fit an axis-aligned box in view.
 
     ``bounds``: a Bounds or a World (see :func:`scene_extent`). The camera
@@ -335,13 +397,16 @@ def camera_pose_for_bounds(bounds, *, azimuth_deg: float = -115.0,
     if not abs(elevation_deg) < 90.0:
         raise ValueError(f"elevation_deg = {elevation_deg!r}: must be in (-90, 90)")
     if not (0.0 < fov_deg < 180.0 and aspect > 0 and margin > 0):
-        raise ValueError(f"fov_deg = {fov_deg!r}, aspect = {aspect!r}, margin = "
-                         f"{margin!r}: need 0 < fov_deg < 180, aspect > 0, margin > 0")
+        raise ValueError(
+            f"fov_deg = {fov_deg!r}, aspect = {aspect!r}, margin = "
+            f"{margin!r}: need 0 < fov_deg < 180, aspect > 0, margin > 0"
+        )
     lo, hi = scene_extent(bounds)
     target = 0.5 * (lo + hi)
     az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
-    u = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
-                  math.sin(el)])  # target -> camera
+    u = np.array(
+        [math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]
+    )  # target -> camera
     forward = -u
     right = np.cross(forward, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
@@ -354,15 +419,24 @@ def camera_pose_for_bounds(bounds, *, azimuth_deg: float = -115.0,
         # A camera at distance d sees the corner at depth d + p.forward and
         # lateral offsets p.right, p.up (both independent of d).
         depth_offset = p @ forward
-        distance = max(distance, abs(p @ right) / tan_h - depth_offset,
-                       abs(p @ up) / tan_v - depth_offset)
+        distance = max(
+            distance, abs(p @ right) / tan_h - depth_offset, abs(p @ up) / tan_v - depth_offset
+        )
     return target + distance * u, target, float(distance)
 
 
-def set_camera_to_bounds(meshcat: Meshcat, bounds, *, azimuth_deg: float = -115.0,
-                         elevation_deg: float = 35.0, fov_deg: float = 60.0,
-                         aspect: float = 1024 / 768, margin: float = 1.05,
-                         hide_grid: bool = True, even_lighting: bool = True):
+def set_camera_to_bounds(
+    meshcat: Meshcat,
+    bounds,
+    *,
+    azimuth_deg: float = -115.0,
+    elevation_deg: float = 35.0,
+    fov_deg: float = 60.0,
+    aspect: float = 1024 / 768,
+    margin: float = 1.05,
+    hide_grid: bool = True,
+    even_lighting: bool = True,
+):
     """Camera, grid and lights of the Meshcat scene for a whole-forest view.
 
     ``bounds``: a Bounds, or better the World, so that trunks taller than
@@ -383,12 +457,20 @@ def set_camera_to_bounds(meshcat: Meshcat, bounds, *, azimuth_deg: float = -115.
     Returns (camera_in_world, target_in_world) [m].
     """
     camera, target, distance = camera_pose_for_bounds(
-        bounds, azimuth_deg=azimuth_deg, elevation_deg=elevation_deg,
-        fov_deg=fov_deg, aspect=aspect, margin=margin)
+        bounds,
+        azimuth_deg=azimuth_deg,
+        elevation_deg=elevation_deg,
+        fov_deg=fov_deg,
+        aspect=aspect,
+        margin=margin,
+    )
     lo, hi = scene_extent(bounds)
     diagonal = float(np.linalg.norm(hi - lo))
-    meshcat.SetCamera(Meshcat.PerspectiveCamera(
-        fov=fov_deg, aspect=aspect, near=0.05, far=2.0 * (distance + diagonal)))
+    meshcat.SetCamera(
+        Meshcat.PerspectiveCamera(
+            fov=fov_deg, aspect=aspect, near=0.05, far=2.0 * (distance + diagonal)
+        )
+    )
     meshcat.SetCameraPose(camera, target)
     if hide_grid:
         meshcat.SetProperty("/Grid", "visible", False)
@@ -406,15 +488,16 @@ def replay_commands(html: str) -> list[bytes]:
     StaticHtml() replays the scene by ``fetch("data:...;base64,...")`` calls,
     one per command (set_object, set_transform, set_property, set_animation).
     """
-    return [base64.b64decode(url.split(",", 1)[1])
-            for url in re.findall(r'fetch\("(data:[^"]*)"\)', html)]
+    return [
+        base64.b64decode(url.split(",", 1)[1])
+        for url in re.findall(r'fetch\("(data:[^"]*)"\)', html)
+    ]
 
 
 def _has_recorded_animation(html: str) -> bool:
     # An empty recording still publishes set_animation, with an empty
     # "animations" array: msgpack fixarray of length 0 is the byte 0x90.
-    return any(b"set_animation" in c and b"animations\x90" not in c
-               for c in replay_commands(html))
+    return any(b"set_animation" in c and b"animations\x90" not in c for c in replay_commands(html))
 
 
 #: Colour of the flown-path trail in the replay (magenta: unlike anything in the forest).
@@ -430,19 +513,26 @@ def draw_online_plan(meshcat: Meshcat, flight) -> None:
     built (what the lidar hit) as points at "/online/map", and every trajectory the planner
     handed over as a line under "/online/trajectories"."""
     from pydrake.perception import BaseField, Fields, PointCloud
+
     points = np.asarray(flight.occupied_points, float).reshape(-1, 3)
     if len(points):
         cloud = PointCloud(len(points), Fields(BaseField.kXYZs))
         cloud.mutable_xyzs()[:] = points.T
         meshcat.SetObject("/online/map", cloud, point_size=0.05, rgba=Rgba(*MAP_RGBA))
     for k, samples in enumerate(flight.trajectory_samples()):
-        meshcat.SetLine(f"/online/trajectories/{k}", np.asfortranarray(samples.T), 1.0,
-                        Rgba(*PLAN_RGBA))
+        meshcat.SetLine(
+            f"/online/trajectories/{k}", np.asfortranarray(samples.T), 1.0, Rgba(*PLAN_RGBA)
+        )
 
 
-def write_replay_html(meshcat: Meshcat, visualizer: MeshcatVisualizer,
-                      path: str | os.PathLike, *,
-                      require_animation: bool = True, trail=None) -> Path:
+def write_replay_html(
+    meshcat: Meshcat,
+    visualizer: MeshcatVisualizer,
+    path: str | os.PathLike,
+    *,
+    require_animation: bool = True,
+    trail=None,
+) -> Path:
     """Stops and publishes ``visualizer``'s recording, then saves a replay file.
 
     Order: ``visualizer.StartRecording()`` before ``simulator.AdvanceTo(...)``
@@ -467,8 +557,9 @@ def write_replay_html(meshcat: Meshcat, visualizer: MeshcatVisualizer,
     """
     path = Path(path)
     if trail is not None:
-        meshcat.SetLine("/flown_path", np.asfortranarray(np.asarray(trail, float)), 3.0,
-                        Rgba(*TRAIL_RGBA))
+        meshcat.SetLine(
+            "/flown_path", np.asfortranarray(np.asarray(trail, float)), 3.0, Rgba(*TRAIL_RGBA)
+        )
     visualizer.StopRecording()
     visualizer.PublishRecording()
     html = meshcat.StaticHtml()
@@ -476,6 +567,7 @@ def write_replay_html(meshcat: Meshcat, visualizer: MeshcatVisualizer,
         raise RuntimeError(
             f"write_replay_html({path}): the Meshcat scene has no recorded "
             "animation; call visualizer.StartRecording() before simulating "
-            "(or pass require_animation=False for a still scene)")
+            "(or pass require_animation=False for a still scene)"
+        )
     write_text_atomic(path, html)
     return path
