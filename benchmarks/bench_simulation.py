@@ -26,10 +26,10 @@ reference solution:
   speed a compiled Drake diagram reaches (a different vehicle and task, so
   its error is not comparable and not reported).
 
-- the default mission run of the code before issue 9's speed work (git
+- the default mission run of the code before the fused backend (git
   revision --baseline, cae55ee: the modular diagram with 10 ms loggers),
   extracted with git archive and run in a subprocess with this Python: the
-  "today's default" that issue 9's targets are ratios of.
+  baseline the speed-ups are ratios of (targets: 3x modular, 20x fused).
 
 Reference: solve_ivp DOP853 at rtol 1e-11, atol 1e-12 on the compiled
 right-hand side (checked against the fused diagram at RK5 accuracy 1e-10).
@@ -394,12 +394,12 @@ def tables(
         modular, fused = default[base], default["Drake fused, RK3"]
         out += [
             "",
-            f"Against the default run before issue 9 (revision {revision}, the modular "
+            f"Against the default run before the fused backend (revision {revision}, the modular "
             f"diagram with 10 ms loggers, accuracy {DEFAULT_ACCURACY:g}; {old[2]} steps, "
             f"{old[0]:.3g} s, runs {', '.join(f'{w:.3g}' for w in old[1])}): the default "
             f"modular diagram now {modular['wall']:.3g} s ({old[0] / modular['wall']:.2f}×, "
             f"{modular['work']} steps), the fused one {fused['wall']:.3g} s "
-            f"({old[0] / fused['wall']:.1f}×). Issue 9's targets: 3× and 20×.",
+            f"({old[0] / fused['wall']:.1f}×). Targets: 3× and 20×.",
         ]
     return "\n".join(out)
 

@@ -1,4 +1,4 @@
-"""Each airframe on its own paper forest and its 1 m step envelope: the README's table.
+"""Each airframe on its own paper forest and its 1 m step envelope: the documented table.
 
 For every airframe of quad_drake/airframes: its mission (paper_forest scaled to its size,
 quad_drake.airframes.missions) flown with its tuned gains on the fused backend, and the

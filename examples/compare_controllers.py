@@ -1,4 +1,4 @@
-"""Measure the control-law variants: the README's controller table comes from this script.
+"""Measure the control-law variants: the documented controller table comes from this script.
 
 On the single 20 s quintic (0,0,0) -> (25,18,10) of equations.md §6 (then 10 s
 of hover) and on the paper forest mission, for: the paper-faithful law, and
@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     if args.quick:
         print(
             f"quick smoke test: the first {duration:g} s of the 20 s quintic, no hover, no "
-            f"forest mission; not the README's table"
+            f"forest mission; not the documented table"
         )
     max_label = f"max, 0-{duration:g} s" if args.quick else "quintic max"
     print(

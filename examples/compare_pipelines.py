@@ -1,4 +1,4 @@
-"""Compare the paper's pipeline with its successors on the paper forest: the README's table.
+"""Compare the paper's pipeline with its successors on the paper forest: the documented table.
 
 Every row flies the bundled paper_forest.yaml mission with one part swapped
 (the same start, goal, bounds, inflation, vehicle and simulator):
@@ -155,12 +155,12 @@ def compare(*, quick: bool, workers: int = 1, progress=print) -> list[dict]:
 #: The line above a --quick run's table: its columns are the full run's first ones.
 QUICK_NOTE = (
     "quick smoke test: the nominal missions only; the disturbance and envelope "
-    "columns of the README's table need the full run"
+    "columns of the documented table need the full run"
 )
 
 
 def markdown_table(results: list[dict]) -> str:
-    """The README's comparison table."""
+    """The documented comparison table."""
     full = "robustness" in results[0]
     error = mission.format_error_length
     head = [

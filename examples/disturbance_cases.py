@@ -1,4 +1,4 @@
-"""The paper mission under each disturbance and model error: the README's table.
+"""The paper mission under each disturbance and model error: the documented table.
 
 Each case changes one block of the bundled paper_forest.yaml scenario (the
 motor-lag case flies paper_forest_motor_lag.yaml, whose gains are retuned
@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     if args.quick:
         print(
             f"quick smoke test: {len(cases)} of the {len(CASES)} cases on random_forest.yaml, "
-            f"not the paper mission; not the README's table"
+            f"not the paper mission; not the documented table"
         )
     print("| case | max error | final error | min clearance | max tilt | rotors [rad/s] |")
     print("|---|---|---|---|---|---|")

@@ -1,4 +1,4 @@
-"""The flight envelope of combined position and yaw steps, as the README's table.
+"""The flight envelope of combined position and yaw steps, as the documented table.
 
 For each step size and yaw step, the vehicle hovers, level, and the
 reference jumps; nine directions are tried (axes, diagonals, up and down).
@@ -33,7 +33,7 @@ def main(argv=None) -> int:
         print(
             f"quick smoke test: {len(sizes)} step size, {len(yaws)} yaw steps, "
             f"{len(directions)} of the {len(ENVELOPE_DIRECTIONS)} directions, {duration:g} s "
-            f"flights (holds: converged by {duration:g} s); not the README's envelope"
+            f"flights (holds: converged by {duration:g} s); not the documented envelope"
         )
     else:
         sizes, yaws = (0.5, 1.0, 2.0), (0.0, 30.0, 90.0, 180.0)

@@ -18,7 +18,7 @@ planner's path is (its detour).
     python examples/online_comparison.py --out online_comparison [--forests 200]
         [--sweep-forests 5] [--workers 2] [--quick]
 
-Writes runs.csv, summary.json, summary.md (the README's table) and online_comparison.png
+Writes runs.csv, summary.json, summary.md (the documented table) and online_comparison.png
 into --out (one set, written atomically).
 """
 

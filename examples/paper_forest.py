@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     if args.quick:
         print(
             f"quick smoke test: {QUICK_HOLD_S:g} s of hover at the goal (the scenario's: "
-            f"{scenario.hold_time:g} s) and no replay; the final error is not the README's"
+            f"{scenario.hold_time:g} s) and no replay; the final error is not the documented one"
         )
         scenario.hold_time = QUICK_HOLD_S
     meshcat = None

@@ -1,6 +1,6 @@
 """What each real effect costs on the paper mission, for the old and the new controller.
 
-The README's "Control under real conditions" table. Conditions, each adding to the last:
+The documented "Control under real conditions" table. Conditions, each adding to the last:
 
 - ideal: instant rotors, the true state;
 - lag: OS4's 0.1196 s motor lag;

@@ -4,7 +4,7 @@ Flies an airframe's own paper forest (quad_drake.airframes.missions; default the
 Hummingbird, the library's airframe with every rotor-aerodynamics coefficient of
 RotorPy's) with its tuned gains on the fused backend, in still air and in a 2 m/s
 wind, for plant_model newton_euler and quaternion, aero.enabled false and true, and
-prints the README's table: tracking error (max, RMS), clearance, integrator steps and
+prints the documented table: tracking error (max, RMS), clearance, integrator steps and
 the wall time of the simulation (simulation and log sampling, one run, this machine).
 
     python examples/vehicle_models.py [--vehicle NAME] [--quick]
@@ -79,7 +79,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     print(
         f"{args.vehicle}: {mission_name(args.vehicle)}, fused backend"
-        + (" (quick: no final hover; not the README's table)" if args.quick else "")
+        + (" (quick: no final hover; not the documented table)" if args.quick else "")
     )
     print(table(rows(args.vehicle, quick=args.quick)))
     return 0

@@ -195,7 +195,7 @@ def integrator_chains(A: np.ndarray, state_names) -> list[list[str]] | None:
         return None
     chains = []
     for top in np.flatnonzero(~drives.any(axis=1)):
-        chain, j = [state_names[top]], top
+        chain, j = [state_names[top]], int(top)
         while drives[:, j].any():
             j = int(np.flatnonzero(drives[:, j])[0])
             chain.append(state_names[j])
@@ -529,7 +529,7 @@ def label_modes(model: LinearModel) -> tuple[np.ndarray, list[str]]:
         for k in range(len(ev)):
             share = np.abs(vecs[:, k]) ** 2
             weight = {c: share[rows].sum() for c, rows in groups.items()}
-            channel = max(weight, key=weight.get)
+            channel = max(weight, key=lambda c: weight[c])
             entries.append((ev[k], f"{channel} ({names[int(np.argmax(share))]})"))
     entries.sort(key=lambda e: (e[0].real, e[0].imag))
     return np.array([e[0] for e in entries]), [e[1] for e in entries]

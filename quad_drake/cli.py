@@ -250,8 +250,9 @@ def _cmd_fly(args) -> int:
     meshcat = None
     if args.meshcat or not args.no_replay:
         meshcat = _meshcat()
-    if args.meshcat:
-        print(f"live view: open {meshcat.web_url()} in a browser", file=sys.stderr)
+    live = meshcat if args.meshcat else None  # the live view's, kept up at the end
+    if live is not None:
+        print(f"live view: open {live.web_url()} in a browser", file=sys.stderr)
     print(
         f"flying {args.scenario or 'the bundled paper forest'} "
         f"({scenario.simulator.integration_scheme}, accuracy {scenario.simulator.accuracy:g})",
@@ -278,9 +279,9 @@ def _cmd_fly(args) -> int:
     )
     print(mission.summary_table(result.metrics))
     print(f"outputs in {args.out}: " + ", ".join(sorted(p.name for p in written.values())))
-    if args.meshcat:
+    if live is not None:
         print(
-            f"Meshcat stays up at {meshcat.web_url()}: press Enter or Ctrl-C to exit",
+            f"Meshcat stays up at {live.web_url()}: press Enter or Ctrl-C to exit",
             file=sys.stderr,
             flush=True,
         )

@@ -159,7 +159,7 @@ def _node_value(node, path: str, seen: set):
         type(node), yaml.MappingNode
     )
     implicit = yaml.SafeLoader.resolve(
-        yaml.SafeLoader,
+        yaml.SafeLoader,  # type: ignore[arg-type]  # resolve() reads only class-level tables
         kind,
         getattr(node, "value", None) if kind is yaml.ScalarNode else None,
         (True, False),
@@ -316,9 +316,9 @@ def _check(value, schema, path: str) -> None:
     for key, item in value.items():
         sub = f"{path}.{key}" if path else str(key)
         if key not in types:
-            named = [f"{preset} (a name)"] if preset else []
+            valid = [f"{preset} (a name)"] if preset else []
             raise ConfigError(
-                f"unknown field '{sub}' (valid fields here: {', '.join(named + sorted(types))})"
+                f"unknown field '{sub}' (valid fields here: {', '.join(valid + sorted(types))})"
             )
         _check(item, types[key], sub)
 
@@ -370,7 +370,8 @@ def _preset(schema, value, path: str):
     else:
         return None
     try:
-        return schema.yaml_preset(name), rest
+        # A schema with a YAML_PRESET_KEY has the classmethod yaml_preset.
+        return typing.cast(typing.Any, schema).yaml_preset(name), rest
     except ConfigError as e:
         raise ConfigError(f"field '{path or '<root>'}': {e}") from None
 
@@ -431,7 +432,11 @@ def load_config(
     if (filename is None) == (data is None):
         raise ValueError("give exactly one of filename= or data=")
     where = str(filename) if filename is not None else "<yaml string>"
-    text = read_yaml_file(filename, where) if filename is not None else data
+    if filename is not None:
+        text = read_yaml_file(filename, where)
+    else:
+        assert data is not None  # exactly one of them is given (checked above)
+        text = data
     with Step(f"reading {where} ({len(text) / 1024:.0f} KiB of YAML)"):
         return _load_text(schema, text, where, defaults, required, from_file=filename is not None)
 

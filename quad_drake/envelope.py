@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
@@ -136,7 +137,7 @@ def fly_combined_step(
     final = logs.state[:, -1]
     yaw_error = wrap_angle(final[5] - yaw_step)
     return StepOutcome(
-        position_step=tuple(float(v) for v in position_step),
+        position_step=cast("tuple[float, float, float]", tuple(float(v) for v in position_step)),
         yaw_step_deg=math.degrees(yaw_step),
         max_tilt_deg=float(logs.tilt_deg.max()),
         final_position_error_m=float(np.linalg.norm(final[:3] - target)),

@@ -13,7 +13,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
@@ -26,7 +26,7 @@ from quad_drake.disturbances import Disturbances, wind
 from quad_drake.laws import bind
 from quad_drake.laws.rotation import kinematics_from_euler
 from quad_drake.limits import MAX_LOG_SAMPLES
-from quad_drake.planning import NoPathError, PlanResult, plan_path
+from quad_drake.planning import NoPathError, plan_path
 from quad_drake.planning.random_forest import describe_forest
 from quad_drake.planning.world import CLEARANCE_DEFINITION, clearance_beyond_radius
 from quad_drake.progress import Step
@@ -45,13 +45,23 @@ from quad_drake.simulation import (
 from quad_drake.trajectory import QuinticTrajectory, plan_quintic_trajectory
 
 if TYPE_CHECKING:
+    from pydrake.geometry import MeshcatVisualizer
+
     from quad_drake.planning.gcs import GcsPlan
+    from quad_drake.planning.online import OccupancyMapper, OnlineFlight, RecedingHorizonPlanner
+    from quad_drake.planning.planner import PlanResult
+    from quad_drake.sensors.range import RangeSensor
+    from quad_drake.trajectory.continuation import PlannedTrajectorySource
     from quad_drake.trajectory.min_snap import MinSnapTrajectory
 
     # What plan_mission returns: a GcsPlan is its own trajectory. Every
     # trajectory has position, breaks, waypoints, total_duration and to_dict().
-    Plan = PlanResult | GcsPlan
-    Trajectory = QuinticTrajectory | MinSnapTrajectory | GcsPlan
+    Planned = PlanResult | GcsPlan
+    PlannedTrajectory = QuinticTrajectory | MinSnapTrajectory | GcsPlan
+    # What a mission flew: an online flight's plan and trajectory are the OnlineFlight
+    # read from its planner after it.
+    Plan = Planned | OnlineFlight
+    Trajectory = PlannedTrajectory | OnlineFlight
 
 __all__ = [
     "MissionDiagram",
@@ -84,12 +94,14 @@ class MissionDiagram:
 
     diagram: object  # pydrake Diagram named "quad_drake_mission"
     loop: TrackingLoop  # plant, controller, trajectory source, loggers
-    plan: Plan
-    trajectory: Trajectory
-    reference: PiecewisePolynomial  # the trajectory followed by the hover hold
+    # planner.kind online: the known-map flight the online one is measured against
+    # (plan_mission; None when that map has no path).
+    plan: Plan | None
+    trajectory: Trajectory | None
+    reference: PiecewisePolynomial | None  # the trajectory followed by the hover hold
     duration: float  # s, simulated time: flight time + scenario.hold_time
     scene_graph: object = None
-    visualizer: object = None
+    visualizer: MeshcatVisualizer | None = None
     meshcat: object = None
     online: OnlineSystems | None = None  # planner.kind online: sensor, mapper, planner
 
@@ -98,10 +110,10 @@ class MissionDiagram:
 class OnlineSystems:
     """The systems of online planning (planner.kind: online), named in the diagram."""
 
-    sensor: object  # quad_drake.sensors.range.RangeSensor, fed by the plant's kinematics
-    mapper: object  # quad_drake.planning.online.OccupancyMapper
-    planner: object  # quad_drake.planning.online.RecedingHorizonPlanner
-    source: object  # quad_drake.trajectory.continuation.PlannedTrajectorySource
+    sensor: RangeSensor  # fed by the plant's kinematics
+    mapper: OccupancyMapper
+    planner: RecedingHorizonPlanner
+    source: PlannedTrajectorySource
 
 
 @dataclass
@@ -137,13 +149,14 @@ class FlightResult:
         return self.logs.rotor_speeds
 
 
-def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
+def plan_mission(scenario: Scenario) -> tuple[Planned | None, PlannedTrajectory | None]:
     """Offline part: the path and the trajectory the trajectory source plays.
 
     planner.kind grid: the Dijkstra path and its condensed waypoints
     (PlanResult), then trajectory.kind's quintics (QuinticTrajectory) or
     minimum snap (MinSnapTrajectory). planner.kind gcs: the GcsPlan, which is
-    its own trajectory (returned twice).
+    its own trajectory (returned twice). planner.kind online: the grid plan on
+    the whole map, (None, None) when that map has no path.
 
     A Scenario is resolved first (Scenario.resolved(): validated, a random
     forest generated); a ResolvedScenario is planned as it is. When a random
@@ -164,6 +177,7 @@ def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
             raise
         raise NoPathError(f"{describe_forest(scenario)} has no path: {e}") from None
     settings = scenario.trajectory
+    traj: PlannedTrajectory
     if settings.kind == "min_snap":
         from quad_drake.trajectory.min_snap import plan_min_snap_trajectory
 
@@ -184,7 +198,9 @@ def plan_mission(scenario: Scenario) -> tuple[Plan, Trajectory]:
     return plan, traj
 
 
-def _known_map_plan(scenario: ResolvedScenario):
+def _known_map_plan(
+    scenario: ResolvedScenario,
+) -> tuple[Planned | None, PlannedTrajectory | None]:
     """planner.kind online: the grid planner's plan and quintics on the whole map, the
     flight the online one is measured against; (None, None) when that map has no path."""
     known = dataclasses.replace(
@@ -281,6 +297,7 @@ def build_mission_diagram(
     else:
         if plan is None or trajectory is None:
             plan, trajectory = plan_mission(scenario)
+            assert trajectory is not None  # only an online plan_mission has none
         reference = with_hold(trajectory.position, scenario.hold_time)
         duration = reference.end_time()
     disturbance = scenario.disturbance.as_vector()
@@ -403,10 +420,18 @@ def fly(
     mission = build_mission_diagram(scenario, meshcat=meshcat, plan=plan, trajectory=trajectory)
     samples = mission.duration / scenario.output.log_period
     if samples > MAX_LOG_SAMPLES:
+        # An online flight lasts up to online.timeout: its known-map trajectory (None
+        # when that map has no path) is not what flies.
+        known = mission.trajectory
+        flight = (
+            f"online.timeout = {scenario.online.timeout!r} s"
+            if mission.online is not None or known is None
+            else f"{known.total_duration:.4g} s of flight (trajectory.average_speed = "
+            f"{scenario.trajectory.average_speed!r} m/s)"
+        )
         raise ConfigError(
             f"the run would log {samples:.3g} samples (> {MAX_LOG_SAMPLES:.0e}): "
-            f"{mission.trajectory.total_duration:.4g} s of flight (trajectory.average_speed = "
-            f"{scenario.trajectory.average_speed!r} m/s) + hold_time = {scenario.hold_time!r} s "
+            f"{flight} + hold_time = {scenario.hold_time!r} s "
             f"at output.log_period = {scenario.output.log_period!r} s"
         )
     if mission.visualizer is not None:
@@ -433,9 +458,12 @@ def fly(
         breakpoints=mission.loop.breakpoints,
         finished=finished,
     )
-    plan, trajectory = mission.plan, mission.trajectory
     if mission.online is not None:
         plan = trajectory = _online_flight(mission, logs, stats)
+    else:
+        plan, trajectory = mission.plan, mission.trajectory
+        # build_mission_diagram plans every offline mission (plan_mission raises otherwise).
+        assert plan is not None and trajectory is not None
     metrics = compute_metrics(scenario, plan, trajectory, logs, stats)
     metrics["provenance"] = provenance.flight_provenance(scenario, sources)
     return FlightResult(
@@ -464,10 +492,11 @@ def _arrived_and_held(planner, hold_time: float):
     return finished
 
 
-def _online_flight(mission: MissionDiagram, logs: TrackingLogs, stats: dict):
+def _online_flight(mission: MissionDiagram, logs: TrackingLogs, stats: dict) -> OnlineFlight:
     """The OnlineFlight read from the planner and the mapper at the flight's end."""
     from quad_drake.planning.online import OnlineFlight, executed_reference
 
+    assert mission.online is not None  # fly() asks only for an online mission's
     context = stats["context"]
     planner, mapper = mission.online.planner, mission.online.mapper
     state = planner.planner_state(planner.GetMyContextFromRoot(context))
@@ -735,8 +764,13 @@ def _write_outputs(
     )
     written["flight"] = out / "flight.npz"
     with atomic_path(written["flight"]) as tmp:
-        np.savez_compressed(
-            tmp,
+        path_arrays = (
+            {"gcs_path": cast("GcsPlan", plan).sampled_path()}
+            if gcs
+            else {"raw_path": cast("PlanResult | OnlineFlight", plan).raw_path}
+        )
+        # One dict of every array: a ** of array-valued dicts could also fill allow_pickle.
+        arrays: dict[str, Any] = dict(
             time=logs.time,
             state=logs.state,
             reference=logs.reference,
@@ -746,9 +780,10 @@ def _write_outputs(
             waypoints=plan.waypoints,
             goal=np.asarray(scenario.goal, float),
             vehicle_radius=scenario.vehicle.vehicle_radius,
-            **({"gcs_path": plan.sampled_path()} if gcs else {"raw_path": plan.raw_path}),
+            **path_arrays,
             **_online_arrays(plan),
         )
+        np.savez_compressed(tmp, **arrays)
     for name, fig in flight_figures(result).items():
         written[name] = save_figure(fig, out / FILES[name])
     mission = result.mission

@@ -73,7 +73,7 @@ class AeroConfig:
     the parasitic drag is vehicle.aero's). Off by default, as in the paper.
     """
 
-    enabled: bool = False
+    enabled: bool = False  # whether vehicle.aero's rotor and body aerodynamics act
 
     def validate(self, vehicle: "QuadrotorParams", name: str = "aero") -> "AeroConfig":
         """Raises ConfigError when enabled for a vehicle without any coefficient."""
@@ -219,14 +219,16 @@ class QuadrotorParams:
         from quad_drake.laws.layout import vehicle_vector
         from quad_drake.laws.rigid_body import thrust_and_torques
 
-        return thrust_and_torques(*squared_speeds, vehicle_vector(self))
+        s0, s1, s2, s3 = squared_speeds
+        return thrust_and_torques(s0, s1, s2, s3, vehicle_vector(self))
 
     def squared_speeds_from_thrust_and_torques(self, thrust_and_torques) -> tuple:
         """inverse_mixing_matrix() @ (U1, U2, U3, U4) for any scalar type [(rad/s)^2]."""
         from quad_drake.laws.layout import vehicle_vector
         from quad_drake.laws.mixer import squared_speeds
 
-        return squared_speeds(*thrust_and_torques, vehicle_vector(self))
+        U1, U2, U3, U4 = thrust_and_torques
+        return squared_speeds(U1, U2, U3, U4, vehicle_vector(self))
 
     # ---- validation and loading --------------------------------------------
     def validate(self) -> "QuadrotorParams":

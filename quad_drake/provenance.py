@@ -295,7 +295,8 @@ def provenance_rows(provenance: dict) -> list[tuple[str, str]]:
     if p["scenario_file"] is not None and p["scenario_file"] != p["scenario"]:
         scenario += f" ({p['scenario_file']})"
     rows.append(("scenario", scenario))
-    aero = {True: "on", False: "off"}.get(p.get("aero"), p.get("aero"))
+    on_off: dict[object, str] = {True: "on", False: "off"}
+    aero = on_off.get(p.get("aero"), p.get("aero"))
     rows.append(
         (
             "flown with",

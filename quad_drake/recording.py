@@ -116,8 +116,8 @@ class StepRecorder:
         self._times: list[float] = []
         self._states: list[np.ndarray] = []
         self._discrete: list[list[np.ndarray]] = []
-        self._state_slice = None
-        self._batch_slice = None
+        self._state_slice: slice | None = None
+        self._batch_slice: slice | None = None
         self._num_groups = 0
 
     def state_slice(self, root_context) -> slice:

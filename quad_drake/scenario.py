@@ -187,8 +187,9 @@ class Scenario:
     yaw: float = 0.0  # rad, constant yaw reference for the whole flight
     planner: PlannerConfig = field(default_factory=PlannerConfig)  # grid Dijkstra settings
     gcs: GcsConfig = field(default_factory=GcsConfig)  # planner.kind: gcs settings
-    # planner.kind: online: the lidar that maps the forest in flight, and the replanner
+    # planner.kind: online: the lidar that maps the forest in flight
     sensor: RangeSensorConfig = field(default_factory=RangeSensorConfig)
+    # planner.kind: online: the receding-horizon replanner on the lidar's map
     online: OnlinePlannerConfig = field(default_factory=OnlinePlannerConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)  # kind and limits
     min_snap: MinSnapSettings = field(default_factory=MinSnapSettings)  # trajectory.kind: min_snap

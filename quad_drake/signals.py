@@ -83,20 +83,21 @@ def deferred():
         raise Interrupted(pending[0])
 
 
-def exit_code(error: BaseException) -> int:
-    """The shell's code for a run ended by ``error``'s signal: 128 + signum (130 for Ctrl-C)."""
+def exit_code(error: BaseException | None) -> int:
+    """The shell's code for a run ended by ``error``'s signal: 128 + signum (130 for Ctrl-C,
+    and for an error, or None, that names no signal)."""
     return 128 + getattr(error, "signum", signal.SIGINT)
 
 
-def describe(error: BaseException) -> str:
-    """'interrupted' (Ctrl-C) or 'terminated (SIGTERM)'."""
+def describe(error: BaseException | None) -> str:
+    """'interrupted' (Ctrl-C; an error, or None, that names no signal) or 'terminated (SIGTERM)'."""
     signum = getattr(error, "signum", signal.SIGINT)
     return (
         "interrupted" if signum == signal.SIGINT else f"terminated ({signal.Signals(signum).name})"
     )
 
 
-def interruption_in(error: BaseException) -> KeyboardInterrupt | None:
+def interruption_in(error: BaseException | None) -> KeyboardInterrupt | None:
     """The KeyboardInterrupt (a signal) behind ``error``, if its chain holds one.
 
     A signal handled while a C extension runs Python code (numba compiling or
@@ -113,7 +114,7 @@ def interruption_in(error: BaseException) -> KeyboardInterrupt | None:
     return None
 
 
-_COMPILE_HOLD = []
+_COMPILE_HOLD: list[object] = []  # the numba event listener, once installed
 
 
 def defer_during_compiles() -> None:

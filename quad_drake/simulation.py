@@ -312,6 +312,7 @@ def add_tracking_loop(
     if recording not in RECORDINGS:
         raise ValueError(f"recording = {recording!r}: valid recordings are {', '.join(RECORDINGS)}")
     if reference_source is None:
+        assert trajectory is not None  # None only with a reference_source
         ref = builder.AddNamedSystem(
             "trajectory_source", TrajectorySource(trajectory, output_derivative_order=2)
         )
@@ -350,6 +351,7 @@ def add_tracking_loop(
             "estimator",
             ErrorStateEkf(estimator, sensors.imu, sensors.mocap, plant_params.gravity, start),
         )
+        assert loop.imu is not None and loop.mocap is not None  # check_inputs: it reads both
         builder.Connect(loop.imu.imu_output_port, loop.estimator.imu_input_port)
         builder.Connect(loop.mocap.mocap_output_port, loop.estimator.mocap_input_port)
         if estimator.feeds_controller:
@@ -398,7 +400,7 @@ def add_tracking_loop(
             "jerk_snap_source", TrajectorySource(jerk_snap, output_derivative_order=1)
         )
         builder.Connect(js.get_output_port(), ctrl.reference_jerk_snap_input_port)
-    if needs_crackle and reference_source is None:
+    if needs_crackle and jerk_snap is not None:  # no reference_source
         crackle = builder.AddNamedSystem(
             "crackle_source", TrajectorySource(jerk_snap.derivative(2), output_derivative_order=0)
         )

@@ -81,7 +81,7 @@ def test_each_airframe_holds_the_1_m_step_envelope_with_its_gains(name):
     # accuracy 1e-4 the Crazyflie's 1 m x step stalls RK3's error control at the rotor
     # limits (steps of 3e-5 s), which 1e-5 and below do not.
     scenario = load_scenario(bundled_scenario_path(missions.mission_name(name)))
-    # Converged within 10 s (the README's table gives them 20 s), with no and with a large
+    # Converged within 10 s (the documented table gives them 20 s), with no and with a large
     # yaw step (the table, examples/airframe_missions.py, has 30 deg too): a third of the
     # flying, for the suite's time budget.
     rows = envelope_rows(

@@ -361,17 +361,18 @@ def test_linearize_refuses_params_and_vehicle_together(tmp_path, capsys):
     assert "--vehicle os4 both give the vehicle" in capsys.readouterr().err
 
 
-# ---- the README ---------------------------------------------------------------------------
+# ---- the user guide's airframes page -------------------------------------------------------
 
 
-def test_the_readme_shows_the_generated_airframe_section():
-    """The README's table and diagrams are readme_section()'s output, from the YAML files
-    (regenerate: python -m quad_drake.airframes.readme --write README.md)."""
+def test_the_airframes_page_shows_the_generated_section():
+    """The page's table and diagrams are readme_section()'s output, from the YAML files
+    (regenerate: python -m quad_drake.airframes.readme --write docs/guide/airframes.md)."""
     from pathlib import Path
 
     from quad_drake.airframes.readme import BEGIN, END, readme_section
 
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    page = Path(__file__).resolve().parent.parent / "docs" / "guide" / "airframes.md"
+    text = page.read_text(encoding="utf-8")
     assert text[text.index(BEGIN) + len(BEGIN) : text.index(END)] == f"\n{readme_section()}\n"
 
 

@@ -392,7 +392,7 @@ def test_summary_counts_and_excludes_forests_without_a_path():
     assert s["metrics"]["final_error_m"]["n"] == 19
 
 
-# ---- the campaign: 20 seeded random forests, locally and through Dask --------------------
+# ---- a campaign of 20 seeded random forests, locally and through Dask --------------------
 
 # The lag-limited campaign: it flies on the batched fast path, which the machinery tests
 # here (batches, resume, Dask) exercise; the realistic one is tests/test_realistic_campaign.py's.

@@ -149,7 +149,7 @@ def test_the_modular_and_fused_observers_fly_alike(tmp_path):
 
 @pytest.mark.slow
 def test_the_paper_mission_in_a_1_N_wind_with_gusts_is_drag_aware():
-    # Issue 19's drag case: the paper mission at 3 m/s, a mean wind of 1 N of drag and
+    # The drag case: the paper mission at 3 m/s, a mean wind of 1 N of drag and
     # gusts. Measured: RMS 2.61 -> 0.52 cm, max after the wind's onset 4.26 -> 0.80 cm.
     scenario = load_scenario(bundled_scenario_path("paper_forest_motor_aware"))
     assert scenario.trajectory.average_speed == 3.0

@@ -1,4 +1,4 @@
-"""Flight envelope: combined position and yaw steps from hover (issue 8, item 2).
+"""Flight envelope: combined position and yaw steps from hover.
 
 Property: from hover, any position step up to 2 m in any direction together
 with any yaw step up to +-180 deg converges to < 1 cm and < 1 deg within 20 s,
@@ -71,7 +71,7 @@ def test_combined_steps_converge_and_respect_the_tilt_limit(case):
 
 @pytest.mark.slow
 def test_paper_faithful_law_breaks_where_documented():
-    """The README's envelope note: the paper's law (per-rotor clipping, roll and
+    """The documented envelope note: the paper's law (per-rotor clipping, roll and
     pitch solved at the yaw reference) leaves the Euler envelope on a 2 m
     diagonal step down with a 180 deg turn, which the default law flies."""
     step, yaw = (1.155, -1.155, -1.155), math.radians(-179.9)

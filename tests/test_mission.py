@@ -1,4 +1,4 @@
-"""The mission end to end: the paper forest, outputs, metrics, the diagram (issue 5)."""
+"""The mission end to end: the paper forest, outputs, metrics, the diagram."""
 
 import json
 import os
@@ -45,7 +45,7 @@ def test_paper_forest_flies_without_collision(paper_flight):
     m = result.metrics
     assert not m["collision"]
     assert m["min_clearance_m"] >= result.scenario.planner.safety_margin, m["min_clearance_m"]
-    # Measured 0.052 cm max and 0.0007 cm final (README); the issue's bounds are 2 cm / 1 cm.
+    # Measured 0.052 cm max and 0.0007 cm final (docs/results.md); the bounds: 2 cm / 1 cm.
     assert m["max_position_error_m"] < 0.002, m["max_position_error_m"]
     assert m["final_position_error_m"] < 1e-4, m["final_position_error_m"]
     assert m["saturated_fraction"] == 0.0
@@ -107,7 +107,7 @@ def test_paper_faithful_mission_succeeds():
     scenario.controller.paper_faithful = True
     m = mission.fly(scenario).metrics
     assert not m["collision"]
-    # Measured 4.09 cm max, 0.32 cm final (README).
+    # Measured 4.09 cm max, 0.32 cm final (docs/results.md).
     assert m["max_position_error_m"] < 0.06, m["max_position_error_m"]
     assert m["final_position_error_m"] < 0.01, m["final_position_error_m"]
 

@@ -118,7 +118,7 @@ def test_disturbance_cases_names_the_mission_it_flew(monkeypatch, capsys, quick)
         assert out.splitlines()[0] == (
             f"{QUICK} 2 of the {len(DISTURBANCE_CASES)} cases on "
             f"random_forest.yaml, not the paper mission; not the "
-            f"README's table"
+            f"documented table"
         )
     else:
         assert len(flown) == len(DISTURBANCE_CASES)
@@ -161,7 +161,7 @@ def test_flight_envelope_says_what_it_flew(monkeypatch, capsys, quick):
         assert out.splitlines()[0] == (
             f"{QUICK} {sizes} step size, {yaws} yaw steps, {directions} of the "
             f"{len(ENVELOPE_DIRECTIONS)} directions, {duration:g} s flights (holds: converged by "
-            f"{duration:g} s); not the README's envelope"
+            f"{duration:g} s); not the documented envelope"
         )
         assert (directions, duration) == (2, 5.0)
     else:
@@ -239,7 +239,7 @@ def test_paper_forest_says_its_hover_was_cut(monkeypatch, capsys, tmp_path, quic
         assert hold < shipped
         assert out.splitlines()[0] == (
             f"{QUICK} {hold:g} s of hover at the goal (the scenario's: {shipped:g} s) and no "
-            f"replay; the final error is not the README's"
+            f"replay; the final error is not the documented one"
         )
     else:
         assert flown[0].hold_time == shipped and QUICK not in out

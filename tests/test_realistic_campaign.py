@@ -1,7 +1,7 @@
 """The bundled realistic campaign (campaign_random_forests.yaml): what every run flies.
 
-Its figures (issue 19: 200 runs) are measured by `quad-drake campaign` and quoted in the
-README; here, that each drawn run is what the file says: the motor-aware controller on the
+Its figures (200 runs) are measured by `quad-drake campaign` and quoted in the
+documentation (docs/results.md); here, that each drawn run is what the file says: the motor-aware controller on the
 estimator, the IMU and the mocap, gusts, a mass error and OS4's lag, judged at 2 cm.
 """
 

@@ -3,7 +3,7 @@
 Checked from first principles: the reference's Taylor shift against Drake's own
 polynomial evaluation; the loop's derivative of the law against the law's change along
 a simulated flight; the hover poles against the ideal-rotor poles plus -k_w; and the
-targets of issue 19 (OS4's 0.1196 s lag: the paper mission within 0.5 cm, the 1 m
+targets of the motor-aware controller (OS4's 0.1196 s lag: the paper mission within 0.5 cm, the 1 m
 envelope with a 30 deg yaw step).
 """
 
@@ -162,7 +162,7 @@ def test_the_paper_mission_behind_the_lag_tracks_within_half_a_centimetre():
     assert scenario.controller == MOTOR_AWARE
     m = mission.fly(scenario).metrics
     assert not m["collision"] and m["min_clearance_m"] > 0.15
-    assert m["max_position_error_m"] <= 0.005  # issue 19's target (measured 0.315 cm)
+    assert m["max_position_error_m"] <= 0.005  # the target (measured 0.315 cm)
     assert m["final_position_error_m"] < 1e-3
     assert m["saturated_fraction"] == 0.0
 

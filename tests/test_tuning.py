@@ -1,5 +1,5 @@
 """Automatic gain tuning (quad_drake.tuning): the cost from first principles, the search's
-reproducibility, and the shipped gains (issue 11, item 4).
+reproducibility, and the shipped gains.
 
 The slowest test re-runs the shipped tuning (TuningConfig(), 120 evaluations: about 65 s
 on a shared 2-core machine) and checks that it reproduces the shipped gains' cost.

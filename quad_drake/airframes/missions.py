@@ -105,7 +105,7 @@ def scaled_mission_text(name: str) -> str:
         lines.append(
             f"    - {{center: {_vector(b.center, s)}, size: {_vector(b.size, s)}}}  # boxes[{k}]"
         )
-    p, t = base.planner, base.trajectory
+    p, traj = base.planner, base.trajectory
     lines += [
         f"start: {_vector(base.start, s)}  # m",
         f"goal: {_vector(base.goal, s)}  # m",
@@ -115,9 +115,9 @@ def scaled_mission_text(name: str) -> str:
         f"  connectivity: {p.connectivity}",
         f"  safety_margin: {_number(p.safety_margin * s)}  # m, beyond the vehicle radius",
         "trajectory:",
-        f"  average_speed: {_number(t.average_speed * root)}  # m/s",
-        f"  max_acceleration: {_number(t.max_acceleration)}  # m/s^2, as OS4's",
-        f"  speed_reduction: {_number(t.speed_reduction)}",
+        f"  average_speed: {_number(traj.average_speed * root)}  # m/s",
+        f"  max_acceleration: {_number(traj.max_acceleration)}  # m/s^2, as OS4's",
+        f"  speed_reduction: {_number(traj.speed_reduction)}",
         f"hold_time: {_number(base.hold_time * root)}  # s",
         "simulator:",
         f"  integration_scheme: {base.simulator.integration_scheme}",
@@ -148,8 +148,8 @@ def main(argv=None) -> int:
             print(f"wrote {path}")
         elif not path.is_file() or path.read_text() != text:
             stale.append(str(path))
-    for path in stale:
-        print(f"{path}: differs from what the generator writes", file=sys.stderr)
+    for stale_path in stale:
+        print(f"{stale_path}: differs from what the generator writes", file=sys.stderr)
     return 1 if stale else 0
 
 

@@ -6,6 +6,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -38,6 +39,9 @@ from quad_drake.simulation import (
     with_hold,
 )
 
+if TYPE_CHECKING:
+    from quad_drake.mission import FlightResult
+
 __all__ = ["BatchOutcome", "fly_batch", "DIVERGENCE_SLACK"]
 
 #: Leaving the map by more than this [m] counts as divergence (as in mission.fly).
@@ -49,7 +53,7 @@ _STALLED = "batch stalled at"
 class BatchOutcome:
     """One mission of a batch: its FlightResult, or the error that stopped it."""
 
-    result: object = None  # quad_drake.mission.FlightResult (no diagram)
+    result: FlightResult | None = None  # no diagram
     error: Exception | None = None
 
 
@@ -193,7 +197,8 @@ def _simulate(system: BatchedQuadrotorLoops, config, bounds):
     model = system.plant_model
 
     watchdog = Watchdog()
-    steps = {"previous": None, "small": 0, "count": 0, "window_start": 0.0}
+    # previous step's time [s] (None before the first), step counts, window start [s]
+    steps: dict[str, Any] = {"previous": None, "small": 0, "count": 0, "window_start": 0.0}
 
     def stalled(t) -> bool:
         """simulation.Watchdog's deterministic tests on the batch's steps."""
@@ -313,6 +318,8 @@ def fly_batch(scenarios, *, plans=None) -> list[BatchOutcome]:
         try:
             scenario = scenario.resolved()
             plan, trajectory = plan_mission(scenario) if plans is None else plans[k]
+            # Offline missions only: the campaign flies an online one alone.
+            assert trajectory is not None
             reference = with_hold(trajectory.position, scenario.hold_time)
             samples = reference.end_time() / scenario.output.log_period
             if samples > MAX_LOG_SAMPLES:

@@ -262,9 +262,10 @@ class Variation:
     """One Scenario field and what its per-run value is drawn from."""
 
     field: str = ""  # dotted Scenario field path, e.g. "wind.mean_velocity", "world.trees[0].x"
-    uniform: typing.Optional[UniformDistribution] = None  # give exactly one of these four
-    normal: typing.Optional[NormalDistribution] = None
-    choice: typing.Optional[ChoiceDistribution] = None
+    # Give exactly one of uniform, normal, choice and value.
+    uniform: typing.Optional[UniformDistribution] = None  # drawn uniformly in [low, high]
+    normal: typing.Optional[NormalDistribution] = None  # drawn from a normal distribution
+    choice: typing.Optional[ChoiceDistribution] = None  # drawn from a list of values
     value: typing.Optional[ChoiceValue] = None  # a fixed value, the same in every run
 
     def _source(self) -> str:
@@ -350,7 +351,7 @@ class CampaignConfig:
     seed: int = 0  # campaign seed S >= 0 (default of --seed)
     variations: list[Variation] = dataclasses.field(default_factory=list)  # drawn per run
     keep_seeds: list[str] = dataclasses.field(default_factory=list)  # seed paths not reseeded
-    success: SuccessCriteria = dataclasses.field(default_factory=SuccessCriteria)
+    success: SuccessCriteria = dataclasses.field(default_factory=SuccessCriteria)  # per run
     # The backend the runs fly with (it replaces the base scenario's; a variation of
     # ``backend`` draws one per run): "batched" (a batch's runs integrated together,
     # quad_drake.batched), or "fused" / "modular" (each run alone).
@@ -384,7 +385,7 @@ class CampaignConfig:
 
     def check_against(self, scenario) -> None:
         """Checks the variations and keep_seeds against the base ``scenario``."""
-        seen = {}
+        seen: dict[str, int] = {}  # field -> its variation's index
         for j, v in enumerate(self.variations):
             v.check_target(scenario, name=f"variations[{j}]")
             if v.field in seen:
@@ -436,7 +437,7 @@ class Campaign:
         self, *, runs: int | None = None, seed: int | None = None, batch_size: int | None = None
     ) -> "Campaign":
         """A copy with another number of runs, seed and/or batch size (command-line overrides)."""
-        changes = {
+        changes: dict[str, typing.Any] = {
             k: v
             for k, v in (("runs", runs), ("seed", seed), ("batch_size", batch_size))
             if v is not None

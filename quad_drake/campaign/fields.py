@@ -22,14 +22,14 @@ _TOKEN = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
 class FieldRef(typing.NamedTuple):
     """Where a path points: the object holding the value and how to reach it."""
 
-    parent: object  # the dataclass (or list) that holds the value
-    key: object  # attribute name (str) or list index (int)
+    parent: typing.Any  # the dataclass (or list) that holds the value
+    key: str | int  # attribute name (str) or list index (int)
     schema: object  # declared type of the value
-    value: object  # current value
+    value: typing.Any  # current value
 
 
-def _tokens(path: str) -> list:
-    parts = []
+def _tokens(path: str) -> list[str | int]:
+    parts: list[str | int] = []
     for part in path.split("."):
         m = _TOKEN.fullmatch(part)
         if m is None:
@@ -50,6 +50,8 @@ def _strip_optional(schema):
 
 def resolve_field(root, path: str) -> FieldRef:
     """Follows ``path`` from ``root``; ConfigError names the first part that does not exist."""
+    schema: object  # the declared type of obj: a class, or a typing construct
+    key: str | int | None  # how parent holds obj
     obj, schema, parent, key, where = root, type(root), None, None, ""
     for token in _tokens(path):
         if obj is None:
@@ -70,7 +72,7 @@ def resolve_field(root, path: str) -> FieldRef:
             valid = f" (valid fields here: {', '.join(sorted(types))})" if types else ""
             raise ConfigError(f"field path {path!r}: unknown field '{where}'{valid}")
         parent, key, schema, obj = obj, token, types[token], getattr(obj, token)
-    if parent is None:
+    if parent is None or key is None:  # both are set together
         raise ConfigError(f"field path {path!r}: empty")
     return FieldRef(parent, key, schema, obj)
 
@@ -98,7 +100,7 @@ def value_kind(schema) -> str | None:
 
 def seed_fields(root, prefix: str = "") -> list[str]:
     """Paths of every integer field named ``seed`` below ``root``, in declaration order."""
-    found = []
+    found: list[str] = []
     types = _field_types(type(root))
     if types is None:
         return found

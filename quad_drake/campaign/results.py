@@ -109,7 +109,7 @@ def parse_row(line: str) -> dict:
     [values] = list(csv.reader([line]))
     if len(values) != len(COLUMNS):
         raise ValueError(f"expected {len(COLUMNS)} values, got {len(values)}")
-    row = {}
+    row: dict[str, object] = {}
     for key, text in zip(COLUMNS, values):
         if key == "outcome" and text not in OUTCOMES:
             raise ValueError(f"outcome = {text!r}: expected one of {', '.join(OUTCOMES)}")

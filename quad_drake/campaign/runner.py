@@ -41,6 +41,7 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -168,6 +169,7 @@ def _fill(
     elif error is not None:
         row["failure_reason"] = f"error: {type(error).__name__}: {error}"
     else:
+        assert metrics is not None  # a flight without an error has its metrics
         row["success"], row["failure_reason"] = judge(metrics, spec.config.success)
         row.update(
             outcome="ok" if row["success"] else "failed",
@@ -281,7 +283,7 @@ def _windowed(submit, wait_any, todo, window: int):
                 pending.add(submit(run))
 
 
-def batches(runs: int, size: int, done) -> "itertools.Iterator[list[int]]":
+def batches(runs: int, size: int, done) -> Iterator[list[int]]:
     """The campaign's batches that still have a run to do, lazily: runs [k size, (k + 1)
     size), whole, so that a run is always flown with the same companions (a batch's steps
     depend on all its missions) and a resumed campaign gives the same rows."""

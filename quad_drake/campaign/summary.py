@@ -187,6 +187,7 @@ def histogram_figure(rows: list[dict], criteria=None):
     ones' (red); the counts axis has integer ticks. With ``criteria``
     (SuccessCriteria) the final-error and clearance limits are drawn.
     """
+    from matplotlib.artist import Artist
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -219,7 +220,7 @@ def histogram_figure(rows: list[dict], criteria=None):
                 0.5, 0.5, "no finished flights", ha="center", va="center", transform=ax.transAxes
             )
             continue
-        bins = int(np.clip(np.sqrt(values.size) * 2, 5, 40))
+        bins: int | np.ndarray = int(np.clip(np.sqrt(values.size) * 2, 5, 40))  # count or edges
         if values.min() > 0 and values.max() > 100 * values.min():
             ax.set_xscale("log")
             bins = np.geomspace(values.min(), values.max(), bins + 1)
@@ -233,7 +234,7 @@ def histogram_figure(rows: list[dict], criteria=None):
         )
         if key in limits:
             ax.axvline(scale * limits[key], color="k", linestyle="--")
-    handles = [
+    handles: list[Artist] = [
         Patch(color=OUTCOME_COLORS["success"], alpha=0.85, label="successful runs"),
         Patch(color=OUTCOME_COLORS["failure"], alpha=0.85, label="failed runs"),
     ]

@@ -32,7 +32,8 @@ def reference_within_limits(acceleration, params: QuadrotorParams, gains: Backst
 
     Any scalar type; the law: quad_drake.laws.attitude_derivatives.
     """
-    return laws.reference_within_limits(*acceleration, vehicle_vector(params), gain_vector(gains))
+    ax, ay, az = acceleration
+    return laws.reference_within_limits(ax, ay, az, vehicle_vector(params), gain_vector(gains))
 
 
 def flatness_attitude_derivatives(acceleration, jerk, snap, yaw, gravity):

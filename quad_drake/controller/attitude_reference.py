@@ -36,8 +36,9 @@ def solve_attitude_reference(
     Returns (U1 [N], roll_d [rad], pitch_d [rad]).
     """
     v = vehicle_vector(params)
-    limited = solver.limited_specific_thrust(*acceleration_command, v, gain_vector(gains))
-    return solver.attitude_from_limited(*limited, yaw_d, v)
+    Ux, Uy, Uz = acceleration_command
+    hx, hy, az = solver.limited_specific_thrust(Ux, Uy, Uz, v, gain_vector(gains))
+    return solver.attitude_from_limited(hx, hy, az, yaw_d, v)
 
 
 def acceleration_shortfall(acceleration_command, params: QuadrotorParams, gains: BacksteppingGains):
@@ -49,8 +50,9 @@ def acceleration_shortfall(acceleration_command, params: QuadrotorParams, gains:
     target by what it stored.
     """
     v = vehicle_vector(params)
-    limited = solver.limited_specific_thrust(*acceleration_command, v, gain_vector(gains))
-    return solver.acceleration_shortfall(*acceleration_command, *limited, v)
+    Ux, Uy, Uz = acceleration_command
+    hx, hy, az = solver.limited_specific_thrust(Ux, Uy, Uz, v, gain_vector(gains))
+    return solver.acceleration_shortfall(Ux, Uy, Uz, hx, hy, az, v)
 
 
 @TemplateSystem.define("AttitudeReferenceSolver_")

@@ -48,7 +48,8 @@ def mix(thrust_and_torques, params: QuadrotorParams, *, mode: str = "desaturatin
     within the limits. Any scalar type.
     """
     _check_mode(mode)
-    *omega, clipping = mixer.mix(*thrust_and_torques, vehicle_vector(params), mode == "clip")
+    U1, U2, U3, U4 = thrust_and_torques
+    *omega, clipping = mixer.mix(U1, U2, U3, U4, vehicle_vector(params), mode == "clip")
     return np.array(omega), clipping
 
 

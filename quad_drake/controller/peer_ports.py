@@ -3,7 +3,7 @@
 A peer controller (controller/lqr.py, controller/geometric.py) is a
 LeafSystem with IntegralBacksteppingController's ports whose math is one
 composed law (quad_drake.laws.lqr.lqr_controller,
-quad_drake.laws.geometric.geometric_controller) of
+quad_drake.laws.geometric.geometric_controller) of::
 
     (state (12), reference (9), yaw_reference, jerk_snap (6), integrals (3), *parameters)
 
@@ -16,12 +16,20 @@ derivatives (3)). It is evaluated once per context; the three outputs and
 the integrals' derivative read it.
 """
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import ValueProducer
 
 from quad_drake.laws import bind, target_for, warm_up
 from quad_drake.laws.rotation import N_KINEMATICS
+
+if TYPE_CHECKING:
+    # What the mixin is mixed into, for the checker: the LeafSystem_[T] methods it calls.
+    from pydrake.systems.framework import LeafSystem as _MixedInto
+else:
+    _MixedInto = object
 
 __all__ = ["PeerControllerPorts"]
 
@@ -31,7 +39,7 @@ INTEGRAL_RATES = slice(12, 15)
 _ZEROS3, _ZEROS6 = np.zeros(3), np.zeros(6)
 
 
-class PeerControllerPorts:
+class PeerControllerPorts(_MixedInto):
     """Mixin for a LeafSystem_[T] subclass: ports, state and cache around one composed law.
 
     It must come before LeafSystem_[T] among the bases, so that its

@@ -14,11 +14,16 @@ wires any of them the same way.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from quad_drake.config import ConfigError
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.kinds import CONTROLLER_KINDS
 from quad_drake.params import QuadrotorParams
+
+if TYPE_CHECKING:
+    from quad_drake.controller.geometric import GeometricConfig
+    from quad_drake.controller.lqr import LqrConfig
 
 __all__ = ["CONTROLLER_KINDS", "ControllerChoice"]
 
@@ -29,8 +34,8 @@ class ControllerChoice:
 
     kind: str = "backstepping"
     gains: BacksteppingGains = field(default_factory=BacksteppingGains)
-    lqr: object = None  # controller.lqr.LqrConfig (None: its defaults)
-    geometric: object = None  # controller.geometric.GeometricConfig (None: its defaults)
+    lqr: LqrConfig | None = None  # None: its defaults
+    geometric: GeometricConfig | None = None  # None: its defaults
 
     def validate(self, *, name: str = "controller_kind") -> ControllerChoice:
         """Raises ConfigError naming the bad kind or the chosen controller's bad field."""

@@ -26,7 +26,7 @@ class EstimatorConfig:
     sensors it reads. A number given overrides the sensor's (a mistuned filter, on purpose).
     """
 
-    enabled: bool = False
+    enabled: bool = False  # whether the EKF runs on the IMU and mocap samples
     # Whether the controller flies on the estimate (true) or on the true state with the
     # filter running alongside, logged, for comparison (false).
     feeds_controller: bool = True

@@ -21,21 +21,25 @@ from __future__ import annotations
 import hashlib
 import os
 import types
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 __all__ = ["law", "bind", "target_for", "warm_up", "TARGETS", "numba_cache_dir"]
 
 TARGETS = ("drake", "numba")
-_LAWS: dict[str, types.FunctionType] = {}
+_LAWS: dict[str, Callable[..., Any]] = {}
 _BOUND: dict[tuple[str, str], object] = {}
 _MATH: dict[str, object] = {}
 
+F = TypeVar("F", bound=Callable[..., Any])
 
-def law(function: types.FunctionType) -> types.FunctionType:
+
+def law(function: F) -> F:
     """Registers ``function`` as a law (returned unchanged; its ``sm`` is pydrake.math)."""
     key = f"{function.__module__}.{function.__qualname__}"
     _LAWS[key] = function
-    function.__law_key__ = key
+    function.__law_key__ = key  # type: ignore[attr-defined]  # the mark bind() looks for
     return function
 
 
@@ -44,8 +48,9 @@ def target_for(T) -> str:
     return "numba" if T is float else "drake"
 
 
-def _math(target: str):
+def _math(target: str) -> object:
     if target not in _MATH:
+        m: object
         if target == "drake":
             from quad_drake.scalar_math import DRAKE_MATH as m
         else:

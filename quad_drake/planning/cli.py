@@ -20,8 +20,12 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 from quad_drake.kinds import FOREST_KINDS, PLANNER_KINDS, TRAJECTORY_KINDS
+
+if TYPE_CHECKING:
+    from quad_drake.planning.planner import PlanResult
 
 __all__ = [
     "configure_parser",
@@ -290,12 +294,14 @@ def run(args) -> int:
             from quad_drake.visualization.path_figures import save_path_figures
 
             out = Path(args.out)
+            paths: dict[str, Any]
             if trajectory is plan:  # GCS: its trajectory stands for the path
                 paths = dict(
                     raw_path=plan.sampled_path(), raw_label="GCS trajectory", regions=plan.regions
                 )
-            else:
-                paths = dict(raw_path=plan.raw_path, waypoints=plan.waypoints)
+            else:  # the grid planner's PlanResult (planner.kind grid, or online's known map)
+                grid_plan = cast("PlanResult", plan)
+                paths = dict(raw_path=grid_plan.raw_path, waypoints=grid_plan.waypoints)
             with output_folder(out) as tmp:
                 figures = save_path_figures(
                     scenario.world,

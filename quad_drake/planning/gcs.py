@@ -473,7 +473,8 @@ def peak_norm(coeffs: np.ndarray, duration: float) -> float:
     candidates = [0.0, duration]
     deriv = poly.deriv()
     if deriv.degree() > 0 and np.any(deriv.coef != 0):
-        for r in deriv.roots():
+        roots: np.ndarray = deriv.roots()  # real, or complex when some roots are
+        for r in roots:
             if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < duration:
                 candidates.append(float(r.real))
     return float(math.sqrt(max(0.0, max(poly(t) for t in candidates))))

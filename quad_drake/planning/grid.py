@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -64,7 +65,7 @@ class OccupancyGrid:
     @property
     def shape(self) -> tuple[int, int, int]:
         """(nx, ny, nz) number of cells along x, y, z."""
-        return tuple(int(n) for n in self.occupied.shape)
+        return cast("tuple[int, int, int]", tuple(int(n) for n in self.occupied.shape))
 
     @property
     def free(self) -> np.ndarray:
@@ -95,7 +96,8 @@ def grid_shape(world: World, resolution: float) -> tuple[int, int, int]:
         raise ValueError(f"resolution = {resolution!r}: must be a finite number > 0 (metres)")
     span = np.asarray(world.bounds.max, float) - np.asarray(world.bounds.min, float)
     # Python ints: a tiny resolution gives counts beyond int64, which the size check refuses
-    return tuple(int(math.floor(float(s) / resolution + 1e-9)) + 1 for s in span)
+    shape = tuple(int(math.floor(float(s) / resolution + 1e-9)) + 1 for s in span)
+    return cast("tuple[int, int, int]", shape)  # bounds are 3-D
 
 
 def build_occupancy_grid(

@@ -48,6 +48,9 @@ UNKNOWN = -128
 L_HIT, L_MISS, L_MIN, L_MAX = 2, -1, -4, 6
 #: Largest inflation ball, in cells (the occupied-count array is uint16).
 MAX_BALL_CELLS = 60000
+#: OccupancyMap.safety_args(): logodds, ball, origin, resolution, pocket size, and the
+#: two caches (memo, pocket_memo).
+SafetyArgs = tuple[np.ndarray, np.ndarray, np.ndarray, float, int, np.ndarray, np.ndarray]
 
 
 def ball_offsets(radius: float, resolution: float) -> np.ndarray:
@@ -402,7 +405,7 @@ class OccupancyMap:
             np.int64
         )
 
-    def safety_args(self) -> tuple:
+    def safety_args(self) -> SafetyArgs:
         """The safety kernels' leading arguments (points_safe, segment_safe), with fresh
         caches: valid while the map does not change."""
         n = self.logodds.size
@@ -416,7 +419,7 @@ class OccupancyMap:
             np.zeros(n, np.int8),
         )
 
-    def safe(self, points, args: tuple | None = None) -> np.ndarray:
+    def safe(self, points, args: SafetyArgs | None = None) -> np.ndarray:
         """True for each point (N, 3) [m] whose cell is safe: every cell within the
         inflation is known free, or unknown but a pocket (see the module docstring)."""
         pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)

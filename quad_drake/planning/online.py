@@ -40,7 +40,13 @@ from pydrake.systems.framework import LeafSystem
 
 from quad_drake.planning.astar import grid_astar
 from quad_drake.planning.dijkstra import NoPathError
-from quad_drake.planning.occupancy import UNKNOWN, OccupancyMap, points_safe, segment_safe
+from quad_drake.planning.occupancy import (
+    UNKNOWN,
+    OccupancyMap,
+    SafetyArgs,
+    points_safe,
+    segment_safe,
+)
 from quad_drake.planning.online_config import OnlinePlannerConfig
 from quad_drake.trajectory.continuation import RestSegment, allocate_rest_segment
 
@@ -378,7 +384,7 @@ class RecedingHorizonPlanner(LeafSystem):
         occupancy: OccupancyMap,
         segment: RestSegment,
         t: float,
-        args: tuple,
+        args: SafetyArgs,
         escape: float = 0.0,
     ) -> bool:
         """Every point of the segment from t on, sampled at most a quarter cell apart,

@@ -208,9 +208,9 @@ def _attach(
         base = np.floor((p - grid.origin) / grid.resolution + 1e-9).astype(int)
         corners = base + np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
         cells = np.unique(np.vstack([grid.point_to_index(p)[None], corners]), axis=0)
-        cells = [c for c in cells if grid.is_free(c)]
-        cells.sort(key=lambda c: float(np.linalg.norm(grid.index_to_point(c) - p)))
-        candidates.append(np.array(cells, dtype=int).reshape(-1, 3))
+        free = [c for c in cells if grid.is_free(c)]
+        free.sort(key=lambda c: float(np.linalg.norm(grid.index_to_point(c) - p)))
+        candidates.append(np.array(free, dtype=int).reshape(-1, 3))
     ends = grid.index_to_point(np.vstack(candidates))
     starts = np.repeat(
         np.array(list(points.values()), dtype=float), [len(c) for c in candidates], axis=0

@@ -195,8 +195,8 @@ def generate_forest(
                 f"forest: only {len(trees)} of {n_trees} trees fit ({where}): "
                 f"lower forest.tree_count/tree_density or min_spacing"
             )
-        r = rng.uniform(*config.radius)
-        h = rng.uniform(*config.height)
+        r = rng.uniform(config.radius[0], config.radius[1])
+        h = rng.uniform(config.height[0], config.height[1])
         x, y = rng.uniform(lo[:2] + r, hi[:2] - r)
         free = tree_sdf(ends[:, 0], ends[:, 1], ends[:, 2], x, y, r, h)
         if np.all(free >= keep_out) and placed.gap_to_disc(x, y, r) >= config.min_spacing:

@@ -210,7 +210,8 @@ class World:
             for j in range(3):
                 check_finite(owner, f"center[{j}]", box.center[j])
                 check_positive(owner, f"size[{j}]", box.size[j])
-        self._cache = None
+        # (the obstacle lists' key, their arrays): not a field, set by _obstacles()
+        self._cache: tuple[tuple, _Obstacles] | None = None
         return self
 
     # ---- obstacle arrays (rebuilt when the obstacle lists change) ----------

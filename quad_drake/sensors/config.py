@@ -43,7 +43,7 @@ class ImuConfig:
     the ranges are the ADIS16448 datasheet's (+-18 g, +-1000 deg/s).
     """
 
-    enabled: bool = False
+    enabled: bool = False  # whether the IMU is on the plant (its samples logged)
     rate: float = 200.0  # Hz; Kalibr example update_rate
     accel_noise_density: float = 2.0e-3  # (m/s^2)/sqrt(Hz); Kalibr example
     accel_random_walk: float = 3.0e-3  # (m/s^2)/sqrt(s) = m/s^3/sqrt(Hz); Kalibr example
@@ -92,13 +92,13 @@ class MocapConfig:
     assumptions of that order, not a datasheet's.
     """
 
-    enabled: bool = False
+    enabled: bool = False  # whether the pose source is on the plant (its samples logged)
     rate: float = 100.0  # Hz
     latency: float = 0.01  # s, from the pose to its delivery
     position_std: float = 1e-3  # m per axis
     attitude_std: float = 0.005  # rad per axis (0.29 deg)
     dropout: float = 0.0  # probability that a sample is lost, in [0, 1)
-    seed: int = 0
+    seed: int = 0  # the noise's and dropouts' seed (sample k is a function of (seed, k))
 
     def validate(self, name: str = "mocap") -> "MocapConfig":
         """Raises ConfigError naming the first bad field; returns self."""

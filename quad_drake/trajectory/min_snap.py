@@ -226,7 +226,8 @@ def _constraint_rows(waypoints: np.ndarray, durations: np.ndarray, degree: int):
     m = len(durations)
     nc = degree + 1
     t_ref = float(np.mean(durations))
-    rows, rhs = [], []
+    rows: list[np.ndarray] = []
+    rhs: list[int | None] = []  # waypoint index, or None for a zero right-hand side
 
     def row():
         return np.zeros(m * nc)
@@ -411,12 +412,12 @@ def trajectory_clearance(
         slack.append(np.full(n, peak_accelerations[i] * (tf / n) ** 2 / 8.0))
     values, names = world.segment_clearances(np.vstack(p0), np.vstack(p1))
     bound = values - np.concatenate(slack)
-    owner = np.concatenate(owner)
+    segment_of = np.concatenate(owner)
     m = len(durations)
     out = np.full(m, np.inf)
     nearest = [None] * m
     for i in range(m):
-        idx = np.nonzero(owner == i)[0]
+        idx = np.nonzero(segment_of == i)[0]
         j = idx[int(np.argmin(bound[idx]))]
         out[i] = bound[j]
         nearest[i] = names[j]

@@ -16,7 +16,7 @@ output of TuningConfig() (seed 0, 120 evaluations, about 65 s on a shared
 and the date.
 
 Tuned parameters (TuningConfig.tuned, names from PARAMETERS; "=" ties gains)
--------------------------------------------------------------------------
+----------------------------------------------------------------------------
 c7, c8, lambda4 (z); c9=c11, c10=c12, lambda5=lambda6 (x = y); c1=c3, c2=c4
 (roll = pitch); c5, c6 (yaw). The attitude and yaw integral gains keep
 their start values (no flight below has a torque disturbance for them to

@@ -262,8 +262,8 @@ class TuningConfig:
         for k, step in enumerate(self.combined_steps):
             label = f"{name}.combined_steps[{k}]"
             try:
-                direction, size, yaw_deg = step
-                direction = [float(v) for v in direction]
+                given, size, yaw_deg = step
+                direction = [float(v) for v in given]
             except (TypeError, ValueError):
                 raise ConfigError(
                     f"{label} = {step!r}: must be ((dx, dy, dz), size_m, yaw_step_deg)"

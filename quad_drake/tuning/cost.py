@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.tuning.config import Constraints, CostWeights, TuningConfig
-from quad_drake.tuning.flights import COMBINED_PREFIX, FlightFigures, TuningFlights
+from quad_drake.tuning.flights import COMBINED_PREFIX, FlightFigures, TuningFlights, known
 
 __all__ = [
     "RMS_SCALE",
@@ -82,32 +82,32 @@ def cost_breakdown(
         for key in keys:
             terms[f"{name}_{key}"] = 0.0
         if f.failed:
-            terms[f"{name}_failure"] = w.failure * (2.0 - min(1.0, f.stop_time / f.duration))
+            terms[f"{name}_failure"] = w.failure * (2.0 - min(1.0, known(f.stop_time) / f.duration))
             continue
         if combined:
             terms[f"{name}_tilt"] = (
                 w.tilt
-                * _hinge(f.max_tilt_deg, tilt_limit_deg + c.combined_tilt_slack_deg)
+                * _hinge(known(f.max_tilt_deg), tilt_limit_deg + c.combined_tilt_slack_deg)
                 / TILT_SCALE
             )
             continue
         if mission:
-            terms["mission_rms"] = w.mission_rms * f.rms_error_m / RMS_SCALE
-            terms["mission_max"] = w.mission_max * f.max_error_m / MAX_SCALE
+            terms["mission_rms"] = w.mission_rms * known(f.rms_error_m) / RMS_SCALE
+            terms["mission_max"] = w.mission_max * known(f.max_error_m) / MAX_SCALE
             if f.min_clearance_m is not None:
                 terms["mission_collision"] = (
                     w.collision * _hinge(-f.min_clearance_m, 0.0) / CLEARANCE_SCALE
                 )
             saturation_limit = c.max_mission_saturated_fraction
         else:
-            terms[f"{name}_iae"] = w.step_iae * f.iae / IAE_SCALE
+            terms[f"{name}_iae"] = w.step_iae * known(f.iae) / IAE_SCALE
             terms[f"{name}_overshoot"] = (
-                w.overshoot * _hinge(f.overshoot, c.max_overshoot) / OVERSHOOT_SCALE
+                w.overshoot * _hinge(known(f.overshoot), c.max_overshoot) / OVERSHOOT_SCALE
             )
             saturation_limit = c.max_step_saturated_fraction
-        terms[f"{name}_tilt"] = w.tilt * _hinge(f.max_tilt_deg, tilt_limit_deg) / TILT_SCALE
+        terms[f"{name}_tilt"] = w.tilt * _hinge(known(f.max_tilt_deg), tilt_limit_deg) / TILT_SCALE
         terms[f"{name}_saturation"] = (
-            w.saturation * _hinge(f.saturated_fraction, saturation_limit) / SATURATION_SCALE
+            w.saturation * _hinge(known(f.saturated_fraction), saturation_limit) / SATURATION_SCALE
         )
     return terms
 

@@ -77,6 +77,12 @@ class FlightFigures:
     final_yaw_error_deg: float | None = None
 
 
+def known(figure: float | None) -> float:
+    """A FlightFigures figure its flight has (its kind's, or a failed flight's stop_time)."""
+    assert figure is not None, "a figure this flight does not have"
+    return figure
+
+
 def saturated_fraction(rotor_speeds: np.ndarray, params: QuadrotorParams) -> float:
     """Fraction of samples with a commanded rotor speed at a limit (compute_metrics' rule)."""
     w = np.asarray(rotor_speeds)
@@ -136,7 +142,9 @@ class TuningFlights:
         if vehicle is not None:
             base.vehicle = QuadrotorParams.airframe(vehicle)
         self.scenario: ResolvedScenario = base.resolved()
-        self.plan, self.trajectory = plan_mission(self.scenario)
+        plan, trajectory = plan_mission(self.scenario)
+        assert plan is not None and trajectory is not None  # a bundled offline mission
+        self.plan, self.trajectory = plan, trajectory
         self.step_duration = float(step_duration)
         self.steps = {"x_step": position_step, "z_step": position_step}
         if yaw_step_flown:

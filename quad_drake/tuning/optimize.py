@@ -8,6 +8,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize
@@ -59,7 +60,7 @@ def _round(value: float) -> float:
 def gains_at(log_gains, config: TuningConfig) -> BacksteppingGains:
     """config.start with each tuned parameter set to exp(log gain), clipped to its bounds
     and rounded to SIGNIFICANT_DIGITS."""
-    changes = {}
+    changes: dict[str, Any] = {}  # BacksteppingGains field -> value
     for key, x in zip(config.tuned, np.asarray(log_gains, float)):
         low, high = config.bounds_of(key)
         value = _round(min(max(math.exp(float(x)), low), high))

@@ -12,6 +12,7 @@ from quad_drake.config import load_validated
 from quad_drake.controller.gains import BacksteppingGains
 from quad_drake.tuning.config import PARAMETERS
 from quad_drake.tuning.cost import Evaluation
+from quad_drake.tuning.flights import known
 from quad_drake.tuning.optimize import TuningResult
 
 __all__ = ["SHIPPED_GAINS_PATH", "load_tuned_gains", "gains_yaml", "write_gains", "figures_summary"]
@@ -34,10 +35,10 @@ def figures_summary(evaluation: Evaluation) -> str:
         parts.append("paper mission FAILED")
     else:
         parts.append(
-            f"paper mission max error {1e3 * mission.max_error_m:.3f} mm, "
-            f"RMS {1e3 * mission.rms_error_m:.4f} mm, "
+            f"paper mission max error {1e3 * known(mission.max_error_m):.3f} mm, "
+            f"RMS {1e3 * known(mission.rms_error_m):.4f} mm, "
             f"max tilt {mission.max_tilt_deg:.2f} deg, "
-            f"saturated {100 * mission.saturated_fraction:.1f} %"
+            f"saturated {100 * known(mission.saturated_fraction):.1f} %"
         )
     for name, flight in f.items():
         if name == "mission":
@@ -48,14 +49,14 @@ def figures_summary(evaluation: Evaluation) -> str:
         elif flight.iae is None:  # a combined step: tilt and how far it settled
             parts.append(
                 f"{label} tilt {flight.max_tilt_deg:.2f} deg, final error "
-                f"{100 * flight.final_position_error_m:.2f} cm, "
+                f"{100 * known(flight.final_position_error_m):.2f} cm, "
                 f"{flight.final_yaw_error_deg:.2f} deg"
             )
         else:
             parts.append(
-                f"{label} overshoot {100 * flight.overshoot:.2f} %, "
+                f"{label} overshoot {100 * known(flight.overshoot):.2f} %, "
                 f"IAE {flight.iae:.3f} s, tilt {flight.max_tilt_deg:.2f} deg, "
-                f"saturated {100 * flight.saturated_fraction:.1f} %"
+                f"saturated {100 * known(flight.saturated_fraction):.1f} %"
             )
     return "; ".join(parts)
 

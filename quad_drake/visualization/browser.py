@@ -6,7 +6,7 @@ activity that could stall or change the page; each run gets
 a fresh ``--user-data-dir`` and its whole process group is killed when it
 outlives ``timeout_s``. Headless Chromium with ``--virtual-time-budget``
 sometimes hangs instead of exiting (here 3 runs in 20 on a 2.3 MB replay
-page; html2image issue #97 reports 1 in 10): a run that has written a
+page; html2image's bug tracker, #97, reports 1 in 10): a run that has written a
 complete PNG is stopped and accepted, and a run that hangs before that is
 killed and retried ``retries`` times before giving up.
 """
@@ -166,7 +166,8 @@ def _run_once(command, png: Path, timeout_s: float, exit_grace_s: float = 3.0):
             pass
         proc.wait()
         reader.join(timeout=5)
-        proc.stdout.close()
+        if proc.stdout is not None:  # always: stdout=PIPE
+            proc.stdout.close()
     return status, "".join(lines)[-2000:]
 
 

@@ -9,8 +9,10 @@ its legend sits below the axes, where it hides no curve.
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
@@ -27,10 +29,10 @@ __all__ = [
 ]
 
 # Purple: a colour none of the plotted signals (tab:blue, orange, green, red) has.
-ARRIVAL_STYLE = dict(color="tab:purple", ls="-", lw=1.3, zorder=1)
-HOVER_STYLE = dict(color="tab:purple", alpha=0.10, lw=0, zorder=0)
-WAYPOINT_STYLE = dict(color="0.55", ls=":", lw=0.9, zorder=0)
-LIMIT_STYLE = dict(color="r", ls="-.", lw=1.0)
+ARRIVAL_STYLE: dict[str, Any] = dict(color="tab:purple", ls="-", lw=1.3, zorder=1)
+HOVER_STYLE: dict[str, Any] = dict(color="tab:purple", alpha=0.10, lw=0, zorder=0)
+WAYPOINT_STYLE: dict[str, Any] = dict(color="0.55", ls=":", lw=0.9, zorder=0)
+LIMIT_STYLE: dict[str, Any] = dict(color="r", ls="-.", lw=1.0)
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,7 @@ def _mark_phases(axes, phases: Phases | None, t_end: float) -> list:
     axes; returns the legend handles of what was drawn."""
     if phases is None:
         return []
-    handles = []
+    handles: list[Artist] = []
     for ax in axes:
         for t in phases.waypoint_times:
             ax.axvline(t, **WAYPOINT_STYLE)

@@ -118,7 +118,9 @@ def draw_top_view(
                 label=(f"{len(regions)} convex free regions (x-y projection)" if k == 0 else None),
             )
         )
-    ax.add_patch(Rectangle(lo[:2], *(hi - lo)[:2], fill=False, ec="k", lw=1.0, label="map bounds"))
+    ax.add_patch(
+        Rectangle((lo[0], lo[1]), *(hi - lo)[:2], fill=False, ec="k", lw=1.0, label="map bounds")
+    )
     inflated_label = (
         f"obstacles inflated by {inflation:.3g} m (vehicle radius + margin)" if inflation else None
     )
