@@ -4,8 +4,8 @@ A step is the hardest thing a constant reference can ask: the vehicle hovers
 at ``hover``, level, with zero integrals, and the reference jumps by
 ``position_step`` [m] and ``yaw_step`` [rad] at t = 0. ``fly_combined_step``
 flies one; ``envelope_rows`` sweeps step sizes, yaw steps and directions and
-reports, per (size, yaw) cell, the worst case. The README's envelope table
-comes from ``examples/flight_envelope.py``, which calls it.
+reports, per (size, yaw) cell, the worst case. The envelope table of
+docs/results.md comes from ``examples/flight_envelope.py``, which calls it.
 """
 
 from __future__ import annotations

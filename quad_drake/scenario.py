@@ -168,8 +168,8 @@ def default_simulator_config() -> SimulatorConfig:
     """RK3 with error control at accuracy 1e-4, max step 50 ms.
 
     On the paper forest this gave the same metrics as accuracy 1e-6 / 10 ms
-    (to 1e-6 m) at 2.5 times the speed; the README's integrator table has
-    the measurements.
+    (to 1e-6 m) at 2.5 times the speed; docs/benchmarks.md's integrator table
+    has the measurements.
     """
     return SimulatorConfig(
         integration_scheme="runge_kutta3", accuracy=1e-4, max_step_size=0.05, use_error_control=True

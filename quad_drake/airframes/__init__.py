@@ -1,8 +1,8 @@
 """The library of identified airframes: one YAML file of QuadrotorParams fields per vehicle.
 
 Each file cites every number it holds (a paper, a datasheet, or a peer's
-identified file); docs/equations.md §12 and the README's "Airframes" section
-tabulate them. Load one with ``QuadrotorParams.airframe(name)`` or
+identified file); docs/equations.md §12 and the user guide's airframes page
+(docs/guide/airframes.md) tabulate them. Load one with ``QuadrotorParams.airframe(name)`` or
 ``load_airframe(name)``; a scenario selects one with ``vehicle: NAME`` or
 overrides some of its fields with ``vehicle: {airframe: NAME, mass: ...}``, and
 ``quad-drake fly --vehicle NAME`` / ``quad-drake tune --vehicle NAME`` fly it.

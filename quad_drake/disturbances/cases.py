@@ -1,7 +1,7 @@
 """Named disturbance and model-error cases for the paper mission.
 
-Each case changes one block of a scenario in place: the README's disturbance
-table (examples/disturbance_cases.py) and the robustness columns of the
+Each case changes one block of a scenario in place: the disturbance
+table of docs/results.md (examples/disturbance_cases.py) and the robustness columns of the
 pipeline comparison (examples/compare_pipelines.py) fly the same cases.
 """
 

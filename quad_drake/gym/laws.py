@@ -18,13 +18,11 @@ U4) = (T, tau_x / l, tau_y / l, tau_z) (§1.3) and meets the rotor limits its wa
 """
 
 from quad_drake.laws.binding import law
-from quad_drake.laws.closed_loop import plant_size
+from quad_drake.laws.closed_loop import plant_size, rotors_and_body
 from quad_drake.laws.layout import V_ARM, V_IXX, V_IYY, V_IZZ
 from quad_drake.laws.mixer import mix
-from quad_drake.laws.motor import motor_lag
-from quad_drake.laws.quaternion_body import quaternion_body_derivatives
-from quad_drake.laws.rigid_body import rigid_body_derivatives, thrust_and_torques
-from quad_drake.laws.rotation import N_QUATERNION_STATE, inverse_euler_rate_map
+from quad_drake.laws.rigid_body import thrust_and_torques
+from quad_drake.laws.rotation import inverse_euler_rate_map
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = [
@@ -96,21 +94,8 @@ def vehicle_derivatives(
     else:
         w0, w1, w2, w3 = command[0], command[1], command[2], command[3]
         u1, u2, u3, u4 = thrust_and_torques(w0 * w0, w1 * w1, w2 * w2, w3 * w3, cv)
-    a0, a1, a2, a3 = w0, w1, w2, w3
-    motor_at = plant_size(quaternion)
-    if motor_tau > 0:
-        a0, a1, a2, a3 = x[motor_at], x[motor_at + 1], x[motor_at + 2], x[motor_at + 3]
-        xdot[motor_at] = motor_lag(w0, a0, motor_tau)
-        xdot[motor_at + 1] = motor_lag(w1, a1, motor_tau)
-        xdot[motor_at + 2] = motor_lag(w2, a2, motor_tau)
-        xdot[motor_at + 3] = motor_lag(w3, a3, motor_tau)
-    if quaternion:
-        body = quaternion_body_derivatives(x, a0, a1, a2, a3, dist, air, pv)
-        for i in range(N_QUATERNION_STATE):
-            xdot[i] = body[i]
-    else:
-        plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, air, pv, paper)
-        for i in range(12):
-            xdot[i] = plant[i]
+    rotors_and_body(
+        x, w0, w1, w2, w3, plant_size(quaternion), motor_tau, quaternion, dist, air, pv, paper, xdot
+    )
     out[0], out[1], out[2], out[3] = w0, w1, w2, w3
     out[4], out[5], out[6], out[7] = u1, u2, u3, u4

@@ -31,6 +31,7 @@ from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from quad_drake.plant import STATE_NAMES
 from quad_drake.sensors.range import cast_rays
 from quad_drake.simulation import MAX_PITCH
 
@@ -51,25 +52,10 @@ MAX_SPEED, MAX_EULER_RATE = 20.0, 40.0
 #: How far [m] the observation space's positions reach beyond the world's bounds.
 POSITION_MARGIN = 1.0
 
-_STATE_NAMES = (
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "xdot",
-    "ydot",
-    "zdot",
-    "rolldot",
-    "pitchdot",
-    "yawdot",
-)
-
 
 def observation_names(goal_in_observation: bool, range_rays: int) -> tuple[str, ...]:
     """The observation's entries, in order (see the module docstring)."""
-    names = list(_STATE_NAMES)
+    names = list(STATE_NAMES)
     if goal_in_observation:
         names += ["goal_dx", "goal_dy", "goal_dz"]
     names += [f"range_{i}" for i in range(range_rays)]

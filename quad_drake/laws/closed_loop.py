@@ -48,6 +48,33 @@ def plant_size(quaternion):
 
 
 @law
+def rotors_and_body(x, w0, w1, w2, w3, motor_at, motor_tau, quaternion, dist, air, pv, paper, xdot):
+    """The vehicle's derivative under the commanded rotor speeds w0..w3 [rad/s], into xdot.
+
+    With motor_tau > 0 [s] the actual speeds are the motor states x[motor_at : motor_at + 4],
+    which lag the commands (laws.motor); otherwise the commands act at once. The plant
+    state x[:12] (13 for the ``quaternion`` plant) then moves under the actual speeds, the
+    disturbance dist (6) [N, N m] and the air's velocity air (3) [m/s]; pv: the simulated
+    vehicle; paper: the §1.5 plant model.
+    """
+    a0, a1, a2, a3 = w0, w1, w2, w3
+    if motor_tau > 0:
+        a0, a1, a2, a3 = x[motor_at], x[motor_at + 1], x[motor_at + 2], x[motor_at + 3]
+        xdot[motor_at] = motor_lag(w0, a0, motor_tau)
+        xdot[motor_at + 1] = motor_lag(w1, a1, motor_tau)
+        xdot[motor_at + 2] = motor_lag(w2, a2, motor_tau)
+        xdot[motor_at + 3] = motor_lag(w3, a3, motor_tau)
+    if quaternion:
+        body = quaternion_body_derivatives(x, a0, a1, a2, a3, dist, air, pv)
+        for i in range(N_QUATERNION_STATE):
+            xdot[i] = body[i]
+    else:
+        plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, air, pv, paper)
+        for i in range(12):
+            xdot[i] = plant[i]
+
+
+@law
 def _peer(x, xm, xk, ref, js, yaw_ref, cv, kind, K, k, switch, states, base, xdot, out):
     """A peer controller's (LQR on the Euler view xm, geometric on the kinematics view xk)
     integrals' derivatives into xdot[base:base + states], its logged outputs into
@@ -151,21 +178,9 @@ def closed_loop(
         w0, w1, w2, w3, motor_at = _peer(
             x, xe, xk, ref, js, yaw_ref, cv, kind, K, k, switch, states, base, xdot, out
         )
-    a0, a1, a2, a3 = w0, w1, w2, w3
-    if motor_tau > 0:
-        a0, a1, a2, a3 = x[motor_at], x[motor_at + 1], x[motor_at + 2], x[motor_at + 3]
-        xdot[motor_at] = motor_lag(w0, a0, motor_tau)
-        xdot[motor_at + 1] = motor_lag(w1, a1, motor_tau)
-        xdot[motor_at + 2] = motor_lag(w2, a2, motor_tau)
-        xdot[motor_at + 3] = motor_lag(w3, a3, motor_tau)
-    if quaternion:
-        body = quaternion_body_derivatives(x, a0, a1, a2, a3, dist, air, pv)
-        for i in range(N_QUATERNION_STATE):
-            xdot[i] = body[i]
-    else:
-        plant = rigid_body_derivatives(x, a0, a1, a2, a3, dist, air, pv, paper_plant)
-        for i in range(12):
-            xdot[i] = plant[i]
+    rotors_and_body(
+        x, w0, w1, w2, w3, motor_at, motor_tau, quaternion, dist, air, pv, paper_plant, xdot
+    )
     out[0], out[1], out[2], out[3] = w0, w1, w2, w3
 
 

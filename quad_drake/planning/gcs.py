@@ -314,7 +314,9 @@ def _interior_seed(p: np.ndarray, lo: np.ndarray, hi: np.ndarray, offset: float)
     return np.clip(p, lo + margin, hi - margin)
 
 
-def _grow_regions(world, start, goal, raw_path, inflation, config, progress):
+def _grow_regions(
+    world, start, goal, raw_path, inflation, config, progress
+) -> tuple[list[HPolyhedron], np.ndarray]:
     """Iris regions around start, goal and raw path points; see the module docstring.
 
     ``progress(done, total, detail)`` is called after each Iris call."""
@@ -355,7 +357,7 @@ def _grow_regions(world, start, goal, raw_path, inflation, config, progress):
         if not grow(p) or not regions[-1].PointInSet(p, _CONTAIN_TOL):
             raise NoPathError(f"Iris found no certified region holding the {name} {_fmt(p)}")
     points = np.asarray(raw_path, float)
-    failed: set[int] = set()
+    failed: set[int | tuple[str, int]] = set()  # raw path points, and ("mid", i) midpoints
     while True:
         held = [holders(p) for p in points]
         uncovered = [i for i, h in enumerate(held) if not h and i not in failed]

@@ -255,7 +255,7 @@ class RecedingHorizonPlanner(LeafSystem):
     def _calc_trajectory(self, context, output):
         output.set_value(self.planner_state(context).active)
 
-    def _replan(self, context, state):
+    def _replan(self, context, state) -> None:
         start_wall = time.perf_counter()
         t = context.get_time()
         current = self.planner_state(context)
