@@ -1,4 +1,4 @@
-"""Integral backstepping controller: closed-loop physics and behaviour (issue 3)."""
+"""Integral backstepping controller: closed-loop physics and behaviour."""
 
 import dataclasses
 import math

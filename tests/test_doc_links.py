@@ -71,3 +71,25 @@ def test_the_slugs_follow_the_host():
     assert _slug("`backend`: fused, modular") == "backend-fused-modular"
     assert _slug("Each airframe's own mission") == "each-airframes-own-mission"
     assert _slug("§17 Online planning (receding horizon)") == "17-online-planning-receding-horizon"
+
+
+def test_the_project_speaks_of_itself_not_of_its_history():
+    """No file refers to the tracker that planned the work (its numbered items and their targets)."""
+    word = "iss" + "ue"  # spelled apart, so that this file does not match itself
+    pattern = re.compile(rf"\b{word}s?\s+#?\d+|\bthe {word}'?s?\b|\b{word} tracker\b", re.I)
+    found = []
+    for folder in ("quad_drake", "tests", "examples", "benchmarks", "docs"):
+        for path in sorted((ROOT / folder).rglob("*")):
+            if path.suffix not in {".py", ".md", ".yaml", ".ipynb", ".txt"}:
+                continue
+            if any(
+                part.startswith(("_build", "_autosummary", "__pycache__")) for part in path.parts
+            ):
+                continue
+            for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+                if pattern.search(line):
+                    found.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
+    for n, line in enumerate((ROOT / "README.md").read_text(encoding="utf-8").splitlines(), 1):
+        if pattern.search(line):
+            found.append(f"README.md:{n}: {line.strip()}")
+    assert not found, "\n".join(found)
