@@ -472,3 +472,182 @@ def test_the_random_actions_example_quick_mode_says_it_is_quick(capsys):
     for row in rows[1:]:
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert cells[0] in ACTION_LEVELS and int(cells[1]) == module.QUICK_STEPS
+
+
+# ---- the batched vector environment ----------------------------------------------------
+
+
+ENV_IDS_BY_TASK = {task: env_id for env_id, task in ENV_IDS.items()}
+
+
+def _compare_infos(batched, sync, k):
+    assert batched.keys() == sync.keys(), k
+    for key, theirs in sync.items():
+        mine = batched[key]
+        if key in ("final_obs", "final_info"):
+            continue
+        if theirs.dtype.kind == "f":
+            np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-9, err_msg=f"{k} {key}")
+        else:
+            assert list(mine) == list(theirs), (k, key, mine, theirs)
+
+
+@pytest.mark.parametrize(
+    "task, level, mode",
+    [
+        ("forest", "thrust_rates", "next_step"),
+        ("waypoint", "rotor_speeds", "same_step"),
+    ],
+)
+def test_the_batched_vector_env_agrees_with_sync_vector_env_through_autoresets(task, level, mode):
+    from quad_drake.gym import BatchedNavigationVectorEnv
+
+    modes = {
+        "next_step": gymnasium.vector.AutoresetMode.NEXT_STEP,
+        "same_step": gymnasium.vector.AutoresetMode.SAME_STEP,
+    }
+    n = 3
+    batched = gymnasium.make_vec(
+        ENV_IDS_BY_TASK[task],
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        action_level=level,
+        autoreset_mode=mode,
+    )
+    assert isinstance(batched, BatchedNavigationVectorEnv)
+    assert batched.metadata["autoreset_mode"] == modes[mode]
+    sync = gymnasium.vector.SyncVectorEnv(
+        [lambda: QuadrotorNavigationEnv(task, action_level=level)] * n,
+        autoreset_mode=modes[mode],
+    )
+    obs_b, info_b = batched.reset(seed=11)
+    obs_s, info_s = sync.reset(seed=11)
+    np.testing.assert_array_equal(obs_b, obs_s)
+    _compare_infos(info_b, info_s, "reset")
+    assert list(info_b["episode_seed"]) == [11, 12, 13]
+    rng = np.random.default_rng(2)
+    worst, worst_first, worst_reward, endings, restarted = 0.0, 0.0, 0.0, 0, np.zeros(n, bool)
+    for k in range(200):
+        actions = rng.uniform(-1.0, 1.0, (n, 4))
+        b = batched.step(actions)
+        s = sync.step(actions)
+        np.testing.assert_array_equal(b[2], s[2], err_msg=f"terminated, step {k}")
+        np.testing.assert_array_equal(b[3], s[3], err_msg=f"truncated, step {k}")
+        difference = np.max(np.abs(b[0] - s[0]), axis=1)
+        worst = max(worst, float(difference.max()))
+        # Until a vehicle's first new episode its clock is the single environment's: bitwise.
+        worst_first = max(worst_first, float(difference[~restarted].max(initial=0.0)))
+        worst_reward = max(worst_reward, float(np.max(np.abs(b[1] - s[1]))))
+        _compare_infos(b[4], s[4], k)
+        if mode == "same_step":
+            for i in np.flatnonzero(b[2] | b[3]):
+                np.testing.assert_allclose(
+                    b[4]["final_obs"][i], s[4]["final_obs"][i], rtol=0, atol=1e-9
+                )
+        endings += int(np.count_nonzero(b[2] | b[3]))
+        restarted |= b[2] | b[3]
+        assert b[0].dtype == np.float64 and b[1].dtype == np.float64
+        assert b[2].dtype == np.bool_ and b[3].dtype == np.bool_
+        assert batched.observation_space.contains(b[0])
+    assert endings >= 2 and restarted.any()
+    assert worst_first == 0.0
+    assert worst < 1e-9 and worst_reward < 1e-10
+    assert list(batched.episode_seeds) == [e.unwrapped.episode_seed for e in sync.envs]
+    batched.close()
+    sync.close()
+
+
+def test_the_batched_vector_env_has_the_batched_spaces_and_shapes():
+    envs = gymnasium.make_vec("quad_drake/Waypoint-v0", num_envs=4, range_rays=2)
+    from quad_drake.gym import BatchedNavigationVectorEnv
+
+    assert isinstance(envs, BatchedNavigationVectorEnv)  # the ids' vector entry point
+    single = QuadrotorNavigationEnv("waypoint", range_rays=2)
+    assert envs.single_observation_space == single.observation_space
+    assert envs.single_action_space == single.action_space
+    assert envs.observation_space.shape == (4, 17) and envs.action_space.shape == (4, 4)
+    assert envs.observation_space.dtype == np.float64
+    np.testing.assert_array_equal(envs.action_space.low, -np.ones((4, 4)))
+    obs, infos = envs.reset(seed=[5, None, 7, 8])
+    assert obs.shape == (4, 17) and obs.dtype == np.float64
+    assert envs.observation_space.contains(obs)
+    assert infos["episode_seed"][0] == 5 and infos["episode_seed"][2] == 7
+    assert infos["_episode_seed"].all()
+    envs.action_space.seed(1)
+    obs, rewards, terminated, truncated, infos = envs.step(envs.action_space.sample())
+    assert obs.shape == (4, 17) and rewards.shape == (4,) and terminated.shape == (4,)
+    assert truncated.dtype == np.bool_ and envs.observation_space.contains(obs)
+    # A vehicle's own state is written alone: the others are left as they were.
+    vehicle = envs.vehicle
+    before = vehicle.vehicle_state(envs._context, 1)
+    vehicle.set_vehicle_state(envs._context, 0, np.zeros(12))
+    np.testing.assert_array_equal(vehicle.vehicle_state(envs._context, 1), before)
+    np.testing.assert_array_equal(vehicle.vehicle_state(envs._context, 0), np.zeros(12))
+    helper = make_vector_env("quad_drake/Forest-v0", 2)
+    assert isinstance(helper, BatchedNavigationVectorEnv) and helper.num_envs == 2
+    assert make_vector_env("quad_drake/Forest-v0", 2, vectorization_mode="sync").num_envs == 2
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"num_envs": 0}, r"num_envs = 0: must be an integer in 1\.\."),
+        ({"num_envs": 2.0}, r"num_envs = 2\.0: must be an integer"),
+        ({"autoreset_mode": "disabled"}, r"autoreset_mode = 'disabled': valid modes are"),
+        ({"backend": "modular"}, r"backend = 'modular': the batched vehicle is the fused"),
+        ({"render_mode": "ansi"}, r"render_mode = 'ansi': only None"),
+        ({"time_step": 0.5}, r"time_step = 0\.5: must be <= 0\.1 s"),
+        ({"task": "maze"}, r"task = 'maze'"),
+    ],
+)
+def test_the_batched_vector_env_names_bad_arguments(kwargs, message):
+    from quad_drake.gym import BatchedNavigationVectorEnv
+
+    kwargs = {"task": "waypoint", "num_envs": 2, **kwargs}
+    with pytest.raises(ValueError, match=message):
+        BatchedNavigationVectorEnv(**kwargs)
+
+
+def test_the_batched_vector_env_names_bad_calls_and_campaigns():
+    from pydrake.systems.analysis import SimulatorConfig
+
+    from quad_drake.gym import BatchedNavigationVectorEnv
+
+    envs = BatchedNavigationVectorEnv("waypoint", 2)
+    with pytest.raises(RuntimeError, match=r"call reset\(\) first"):
+        envs.step(np.zeros((2, 4)))
+    with pytest.raises(ValueError, match=r"seed = \[1\]: must be None, an integer"):
+        envs.reset(seed=[1])
+    with pytest.raises(ValueError, match=r"seed = -1: the seeds must be integers >= 0"):
+        envs.reset(seed=-1)
+    with pytest.raises(ValueError, match=r"options = \{'x': 1\}"):
+        envs.reset(options={"x": 1})
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions of shape \(4,\): must be \(2, 4\)"):
+        envs.step(np.zeros(4))
+    with pytest.raises(ValueError, match=r"actions\[1\] = \[0\.0, nan, 0\.0, 0\.0\]"):
+        envs.step([[0.0] * 4, [0.0, np.nan, 0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"use_error_control = True"):
+        BatchedNavigationVectorEnv(
+            "waypoint",
+            2,
+            simulator_config=SimulatorConfig(
+                integration_scheme="runge_kutta3", max_step_size=0.01, use_error_control=True
+            ),
+        )
+    with pytest.raises(ValueError, match=r"vehicle index = 2: must be an integer in 0\.\.1"):
+        envs.vehicle.set_vehicle_state(envs._context, 2, np.zeros(12))
+
+
+def test_the_random_actions_example_steps_the_vector_environments(capsys):
+    spec = importlib.util.spec_from_file_location("example_gym_random_actions", EXAMPLE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--quick", "--vector", "2", "--sync", "2", "--level", "rotor_speeds"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("quick smoke test: ")
+    rows = [line for line in lines if line.startswith("| ") and "---" not in line]
+    assert [r.split("|")[1].strip() for r in rows[1:]] == ["batched", "SyncVectorEnv"]
+    for row in rows[1:]:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[1] == "rotor_speeds" and int(cells[4]) == module.QUICK_STEPS

@@ -23,19 +23,25 @@ The modules, one job each:
 * ``laws``: the body-rate loop and the fused vehicle's equations;
 * ``rate_controller``: BodyRateController, the body-rate loop as a Drake system;
 * ``fused_vehicle``: FusedVehicle, loop, mixer, motor lag and plant in one system;
+* ``batched_vehicle``: BatchedVehicle, N fused vehicles stacked in one system, one kernel;
 * ``vehicle``: the vehicle wired into a diagram, fused or modular;
 * ``observation``: the observation vector and its space;
 * ``task``: reward, termination and info of goal navigation;
 * ``episodes``: episodes drawn from a campaign;
 * ``diagram``: the whole diagram and its Simulator;
 * ``env``: QuadrotorNavigationEnv;
-* ``registration``: the Gymnasium ids;
-* ``vector``: vector environments (Gymnasium's SyncVectorEnv / AsyncVectorEnv).
+* ``batched_vector``: BatchedNavigationVectorEnv, N episodes on one BatchedVehicle and one
+  Simulator (a gymnasium.vector.VectorEnv);
+* ``registration``: the Gymnasium ids (with BatchedNavigationVectorEnv as their
+  ``vector_entry_point``);
+* ``vector``: make_vector_env, the vector environments of every vectorization mode.
 
-No vector environment runs on the batched backend (quad_drake.batched): it integrates
-closed loops with the project's own controller and has no input for external actions;
-quad_drake.gym.vector says what one would need. ``gymnasium.make_vec`` and
-``gymnasium.vector.SyncVectorEnv`` work over these environments.
+``gymnasium.make_vec("quad_drake/Forest-v0", num_envs=64)`` (vectorization_mode
+"vector_entry_point", the default for these ids) makes a BatchedNavigationVectorEnv: one
+Simulator integrates the 64 vehicles with one compiled derivative, and each vehicle is
+judged, rewarded, observed and restarted with the single environment's functions;
+"sync" and "async" make Gymnasium's SyncVectorEnv and AsyncVectorEnv over
+QuadrotorNavigationEnv.
 """
 
 try:
@@ -59,6 +65,8 @@ __all__ = [
     "BodyRateGains",
     "BodyRateController",
     "FusedVehicle",
+    "BatchedVehicle",
+    "BatchedNavigationVectorEnv",
     "RewardConfig",
     "TASKS",
     "EpisodeSampler",
@@ -75,6 +83,8 @@ __getattr__, __dir__ = lazy_exports(
         "actions": ("ACTION_LEVELS", "ActionScaling", "action_scaling"),
         "rate_controller": ("BodyRateGains", "BodyRateController"),
         "fused_vehicle": ("FusedVehicle",),
+        "batched_vehicle": ("BatchedVehicle",),
+        "batched_vector": ("BatchedNavigationVectorEnv",),
         "task": ("RewardConfig",),
         "episodes": ("TASKS", "EpisodeSampler", "default_campaign", "campaign_of"),
         "vector": ("make_vector_env",),

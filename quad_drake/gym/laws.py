@@ -15,6 +15,10 @@ each body rate then follows its command as a first-order lag, Omega_dot = K (Ome
 Omega), time constant 1/K per axis; the rotors' gyroscopic term Jr Omega_r (q, -p, 0) is left
 uncompensated (zero at hover: Omega_r = 0 for equal speeds). The mixer receives (U1, U2, U3,
 U4) = (T, tau_x / l, tau_y / l, tau_z) (§1.3) and meets the rotor limits its way (§3.1).
+
+The batched vehicle (``BatchedVehicle``) loops ``vehicle_derivatives`` over the vehicles of
+one stacked state (``batched_vehicle_derivatives``), and the plant's views of each
+(``batched_vehicle_views``), in one compiled call.
 """
 
 from quad_drake.laws.binding import law
@@ -22,7 +26,12 @@ from quad_drake.laws.closed_loop import plant_size, rotors_and_body
 from quad_drake.laws.layout import V_ARM, V_IXX, V_IYY, V_IZZ
 from quad_drake.laws.mixer import mix
 from quad_drake.laws.rigid_body import thrust_and_torques
-from quad_drake.laws.rotation import inverse_euler_rate_map
+from quad_drake.laws.rotation import (
+    euler_view,
+    inverse_euler_rate_map,
+    kinematics_from_euler,
+    kinematics_from_quaternion,
+)
 from quad_drake.scalar_math import DRAKE_MATH as sm  # noqa: F401 (rebound by bind)
 
 __all__ = [
@@ -30,6 +39,8 @@ __all__ = [
     "rate_loop_thrust_and_torques",
     "body_rates",
     "vehicle_derivatives",
+    "batched_vehicle_derivatives",
+    "batched_vehicle_views",
     "N_VEHICLE_OUTPUTS",
 ]
 
@@ -99,3 +110,63 @@ def vehicle_derivatives(
     )
     out[0], out[1], out[2], out[3] = w0, w1, w2, w3
     out[4], out[5], out[6], out[7] = u1, u2, u3, u4
+
+
+@law
+def batched_vehicle_derivatives(
+    x,
+    commands,
+    count,
+    n,
+    thrust_rates,
+    k,
+    cv,
+    pv,
+    paper,
+    quaternion,
+    motor_tau,
+    dist,
+    air,
+    xdot,
+    out,
+):
+    """vehicle_derivatives of each of ``count`` vehicles of the stacked state x (count n):
+    vehicle i's state x[i n : (i + 1) n], command commands[4 i : 4 i + 4] and disturbance
+    dist[6 i : 6 i + 6] give xdot[i n : (i + 1) n] and out[i] (N_VEHICLE_OUTPUTS); every
+    other argument is vehicle_derivatives', shared by the vehicles."""
+    for i in range(count):
+        vehicle_derivatives(
+            x[i * n : (i + 1) * n],
+            commands[4 * i : 4 * i + 4],
+            thrust_rates,
+            k,
+            cv,
+            pv,
+            paper,
+            quaternion,
+            motor_tau,
+            dist[6 * i : 6 * i + 6],
+            air,
+            xdot[i * n : (i + 1) * n],
+            out[i],
+        )
+
+
+@law
+def batched_vehicle_views(x, count, n, quaternion, states, kinematics):
+    """Each vehicle's Euler 12-state into states[12 i : 12 i + 12] (its own for the Euler
+    plants, euler_view of the ``quaternion`` plant's) and its kinematics view (18) into
+    kinematics[18 i : 18 i + 18], for the stacked state x (count n)."""
+    for i in range(count):
+        s = x[i * n : (i + 1) * n]
+        if quaternion:
+            e = euler_view(s)
+            kin = kinematics_from_quaternion(s)
+            for j in range(12):
+                states[12 * i + j] = e[j]
+        else:
+            kin = kinematics_from_euler(s)
+            for j in range(12):
+                states[12 * i + j] = s[j]
+        for j in range(18):
+            kinematics[18 * i + j] = kin[j]

@@ -179,13 +179,18 @@ class NavigationObservation(LeafSystem):
         return np.ascontiguousarray(np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1))
 
     def _calc_observation(self, context, output):
-        x = self.state_input_port.Eval(context)
+        trees, boxes = context.get_abstract_parameter(self._obstacles_index).get_value()
+        goal = context.get_numeric_parameter(self._goal_index).get_value()
+        output.SetFromVector(self.observe(self.state_input_port.Eval(context), goal, trees, boxes))
+
+    def observe(self, x, goal, trees, boxes) -> np.ndarray:
+        """The observation of the Euler 12-state ``x`` for the ``goal`` [m] and the
+        obstacles (the trunks and boxes arrays of World.obstacle_arrays), as the output
+        port computes it (for callers without a context: the batched vector environment)."""
         obs = np.empty(self.size)
         if self.range_rays:
-            trees, boxes = context.get_abstract_parameter(self._obstacles_index).get_value()
             ranges = cast_rays(x[:3], self.ray_directions(x[5]), self.max_range, trees, boxes)
             obs[self.size - self.range_rays :] = ranges
-        goal = context.get_numeric_parameter(self._goal_index).get_value()
         # A state gone non-finite (the flight has then ended) still gives a valid vector.
         fill_observation(x, goal, self.goal_in_observation, self.low, self.high, obs)
-        output.SetFromVector(obs)
+        return obs

@@ -92,7 +92,8 @@ class NavigationTask:
         self.action = self.hover_action.copy()
         self._succeeded = EventStatus.Succeeded()
         self._active = False
-        self.outcome, self.crash_reason = "flying", None
+        self.outcome: str = "flying"
+        self.crash_reason: str | None = None
         self.seed = -1
         self._segment = (np.empty((1, 3)), np.empty((1, 3)))
 
@@ -104,6 +105,11 @@ class NavigationTask:
     def begin(self, scenario, root_context, seed: int) -> None:
         """Starts judging the episode of ``scenario`` (resolved) whose state is set in
         ``root_context``; ``seed`` is reported in the info."""
+        self.begin_at(scenario, root_context.get_time(), seed)
+
+    def begin_at(self, scenario, time: float, seed: int) -> None:
+        """begin() without a context: the episode starts at ``time`` [s] of this task's
+        clock (the batched vector environment's per-vehicle episode time)."""
         self.goal = tuple(float(v) for v in scenario.goal)
         start = np.asarray(scenario.start, float)
         apart = float(np.linalg.norm(start - self.goal))
@@ -129,7 +135,7 @@ class NavigationTask:
             self.world.point_clearance(start) - self.radius if self._obstacles else math.inf
         )
         self.distance = apart
-        self.time = root_context.get_time()
+        self.time = float(time)
         self._reward_distance, self._reward_time = self.distance, self.time
         self._active = True
 
@@ -169,15 +175,25 @@ class NavigationTask:
         """The Simulator monitor: ReachedTermination once the episode has ended."""
         if not self._active:
             return self._succeeded
-        self._x = x = self._state(root_context)
-        gx, gy, gz = self.goal
-        self.distance = math.sqrt((x[0] - gx) ** 2 + (x[1] - gy) ** 2 + (x[2] - gz) ** 2)
-        self.time = root_context.get_time()
-        self.outcome, self.crash_reason = self._judge(x)
-        self._previous = (x[0], x[1], x[2])
-        if self.outcome == "flying":
+        if self.judge(self._state(root_context), root_context.get_time()) == "flying":
             return self._succeeded
         return EventStatus.ReachedTermination(None, f"{self.outcome} {self.crash_reason or ''}")
+
+    def judge(self, x: list[float], time: float) -> str:
+        """Judges the Euler 12-state ``x`` (a list) at ``time`` [s], as the monitor does
+        after an integrator step; returns the outcome (OUTCOMES)."""
+        self._x = x
+        gx, gy, gz = self.goal
+        self.distance = math.sqrt((x[0] - gx) ** 2 + (x[1] - gy) ** 2 + (x[2] - gz) ** 2)
+        self.time = time
+        self.outcome, self.crash_reason = self._judge(x)
+        self._previous = (x[0], x[1], x[2])
+        return self.outcome
+
+    @property
+    def judged_state(self) -> list[float]:
+        """The Euler 12-state judged last (the episode's start before the first judgement)."""
+        return self._x
 
     # ---- reward and info -------------------------------------------------------------
     def _body_rates(self) -> tuple[float, float, float]:

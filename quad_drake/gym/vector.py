@@ -1,19 +1,21 @@
-"""Many environments at once: Gymnasium's vector environments over QuadrotorNavigationEnv.
+"""Vector environments: many navigation episodes stepped together.
 
-``make_vector_env`` is ``gymnasium.make_vec`` with its arguments checked: a
-SyncVectorEnv (one process, the environments stepped in turn) or an AsyncVectorEnv (one
-worker process each). ``reset(seed=s)`` gives environment i the seed s + i.
+``make_vector_env`` is ``gymnasium.make_vec`` with its arguments checked, in one of
+VECTORIZATION_MODES:
 
-Why not a vector environment on the batched backend (quad_drake.batched): its
-BatchedQuadrotorLoops integrates N closed loops in one compiled derivative, but each loop
-is the plant *with the project's integral-backstepping controller* tracking a planned
-reference; it has no input for an external action, and its missions end at their own
-times. A vector environment on it would need a batched vehicle system instead: N plant
-states (and motor states) with a (4 N) action input, the derivative of
-quad_drake.gym.laws.vehicle_derivatives looped over the N vehicles in one compiled kernel,
-termination judged per vehicle, and a reset of one vehicle's slice of the shared state
-while the others fly on (the dynamics do not depend on time, so one Simulator clock can
-serve episodes that started at different times).
+* "vector_entry_point": BatchedNavigationVectorEnv (quad_drake.gym.batched_vector), the
+  ids' vector entry point: the N vehicles are one BatchedVehicle (their states stacked in
+  one continuous state, the fused vehicle's law looped over them in one compiled kernel)
+  and one Drake Simulator advances them all by the control period; each vehicle's
+  observation, reward and ending are the single environment's functions, and each
+  vehicle restarts on its own (autoreset_mode "next_step" by default). It needs every
+  episode of the campaign to fly the same simulated vehicle.
+* "sync": Gymnasium's SyncVectorEnv (one process, the environments stepped in turn);
+* "async": Gymnasium's AsyncVectorEnv (one worker process each).
+
+In every mode ``reset(seed=s)`` gives environment i the seed s + i, and the same seeds and
+actions give the same episodes: the batched environment agrees with SyncVectorEnv to the
+bit until a vehicle's first autoreset and to rounding after it (docs/guide/gym.md).
 """
 
 from __future__ import annotations
@@ -25,18 +27,20 @@ from quad_drake.gym.registration import ENV_IDS, register_envs
 __all__ = ["make_vector_env", "VECTORIZATION_MODES"]
 
 #: What make_vector_env can build.
-VECTORIZATION_MODES = ("sync", "async")
+VECTORIZATION_MODES = ("vector_entry_point", "sync", "async")
 
 
 def make_vector_env(
     env_id: str = "quad_drake/Waypoint-v0",
     num_envs: int = 2,
     *,
-    vectorization_mode: str = "sync",
+    vectorization_mode: str = "vector_entry_point",
     **env_kwargs,
 ) -> gymnasium.vector.VectorEnv:
-    """``num_envs`` copies of the environment ``env_id`` (ENV_IDS), each made with
-    ``env_kwargs`` (QuadrotorNavigationEnv's arguments), as one vector environment."""
+    """``num_envs`` episodes of the environment ``env_id`` (ENV_IDS) with ``env_kwargs``
+    (QuadrotorNavigationEnv's arguments) as one vector environment: by default the
+    batched one (BatchedNavigationVectorEnv), or "sync" / "async" over single
+    environments (VECTORIZATION_MODES)."""
     register_envs()
     if env_id not in ENV_IDS:
         raise ValueError(
