@@ -20,6 +20,7 @@ plain value that YAML 1.1 and 1.2 read differently (``yes``, ``on``, ``0755``,
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import re
@@ -234,6 +235,17 @@ def parse_yaml(text: str):
 
 def _field_types(schema) -> dict[str, object] | None:
     """Maps field names to types for a dataclass or a pydrake config class."""
+    try:
+        types = _schema_field_types(schema)
+    except TypeError:  # an unhashable schema: read it each time
+        types = _schema_field_types.__wrapped__(schema)
+    return None if types is None else dict(types)
+
+
+@functools.cache
+def _schema_field_types(schema) -> dict[str, object] | None:
+    # Cached: typing.get_type_hints re-evaluates every annotation, and the loader, the
+    # campaign's field paths and every drawn scenario ask again for the same classes.
     if dataclasses.is_dataclass(schema):
         hints = typing.get_type_hints(schema)
         return {f.name: hints[f.name] for f in dataclasses.fields(schema)}

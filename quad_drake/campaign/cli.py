@@ -54,7 +54,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
         type=int,
         metavar="K",
         help="local worker processes (default: the number of CPUs; 1 runs "
-        "in this process; ignored with --scheduler)",
+        "in this process; not with --scheduler, whose cluster has its own)",
     )
     parser.add_argument(
         "--out",
