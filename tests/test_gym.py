@@ -352,6 +352,41 @@ def test_actions_are_clipped_and_non_finite_ones_refused():
         env.step([0.0, np.nan, 0.0, 0.0])
     with pytest.raises(ValueError, match=r"action = \[0\.0, 0\.0\]"):
         env.step([0.0, 0.0])
+    with pytest.raises(ValueError, match=r"action = \['a', 'b', 'c', 'd'\]"):
+        env.step(["a", "b", "c", "d"])
+    env.reset(seed=0)  # huge but finite: clipped like any other
+    np.testing.assert_array_equal(env.step([1e308, 1e308, 1.0, 1.0])[0], a)
+    with pytest.raises(ValueError, match=r"max_body_rates = \(True, True, True\)"):
+        QuadrotorNavigationEnv("waypoint", max_body_rates=(True, True, True))
+
+
+def test_a_simulator_failure_truncates_every_flight_in_the_batch(monkeypatch):
+    """As DrakeGymEnv does for one: the episodes in flight end truncated, with
+    info["simulation_error"], and the next step starts them again."""
+    from quad_drake.gym import BatchedNavigationVectorEnv
+
+    envs = BatchedNavigationVectorEnv("waypoint", 2)
+    envs.reset(seed=1)
+    hover = np.tile(envs.hover_action, (2, 1))
+    envs.step(hover)
+
+    class Failing:  # the Simulator, whose next step fails
+        def __init__(self, simulator):
+            self.simulator = simulator
+
+        def AdvanceTo(self, t):
+            raise RuntimeError("integrator failed")
+
+        def __getattr__(self, name):
+            return getattr(self.simulator, name)
+
+    with monkeypatch.context() as m:
+        m.setattr(envs, "simulator", Failing(envs.simulator))
+        _, _, terminated, truncated, info = envs.step(hover)
+    assert truncated.all() and not terminated.any()
+    assert info["simulation_error"].all()
+    observations, _, terminated, truncated, _ = envs.step(hover)  # the restarts
+    assert not (terminated.any() or truncated.any()) and np.isfinite(observations).all()
 
 
 # ---- observation ----------------------------------------------------------------------
@@ -651,3 +686,39 @@ def test_the_random_actions_example_steps_the_vector_environments(capsys):
     for row in rows[1:]:
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert cells[1] == "rotor_speeds" and int(cells[4]) == module.QUICK_STEPS
+
+
+def test_an_ended_vehicle_waits_harmlessly_for_its_restart():
+    """In next_step mode an ended vehicle's action is ignored: even a NaN one under an
+    implicit scheme (whose Newton solve spans every vehicle) leaves the others' flights
+    and its own restart exactly as with the hover action."""
+    from pydrake.systems.analysis import SimulatorConfig
+
+    from quad_drake.gym import BatchedNavigationVectorEnv
+
+    def fly(pending_action):
+        envs = BatchedNavigationVectorEnv(
+            "waypoint",
+            2,
+            simulator_config=SimulatorConfig(
+                integration_scheme="implicit_euler", max_step_size=0.01, use_error_control=False
+            ),
+        )
+        envs.reset(seed=5)
+        hover = envs.hover_action
+        fall = hover.copy()
+        fall[0] = -1.0  # no thrust: vehicle 0 falls to the ground
+        for _ in range(400):
+            _, _, terminated, _, info = envs.step(np.array([fall, hover]))
+            if terminated[0]:
+                break
+        assert terminated[0] and info["crash_reason"][0] == "ground"
+        actions = np.array([pending_action, hover])
+        observations, _, terminated, truncated, _ = envs.step(actions)
+        assert not terminated.any() and not truncated.any()
+        return observations
+
+    with_nan = fly(np.full(4, np.nan))
+    with_hover = fly(np.array([0.23, 0.0, 0.0, 0.0]))
+    assert np.isfinite(with_nan).all()
+    np.testing.assert_array_equal(with_nan, with_hover)

@@ -1,7 +1,8 @@
 """The scenario and campaign field references, rendered from the dataclasses at build time.
 
-A page holding the line ``<!-- field-reference: module:Class -->`` gets, in its place,
-a section per block of that dataclass (quad_drake.config_reference), so the
+A page holding the line ``<!-- field-reference: module:Class title -->`` (title: the
+root block's heading, e.g. ``scenario``) gets, in its place, a section per block of that
+dataclass (quad_drake.config_reference), so the
 reference lists exactly what the loader accepts.
 """
 

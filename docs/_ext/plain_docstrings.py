@@ -28,6 +28,9 @@ def _escape_bars(line: str) -> str:
     return "``".join(parts)
 
 
+TABLE_BORDER = re.compile(r"^\s*=+(\s+=+)+\s*$")
+
+
 def _bullet(line: str) -> bool:
     return line.lstrip().startswith(("- ", "* "))
 
@@ -36,11 +39,22 @@ def normalise(lines: list[str]) -> list[str]:
     out: list[str] = []
     literal_indent = None  # the opener's indent while inside a literal block or directive
     bullets = False  # whether the current paragraph is a list
+    table = False  # inside a simple table (its rows pass unchanged)
     for line in lines:
         if literal_indent is not None:
             if line.strip() and _indent(line) <= literal_indent:
                 literal_indent = None
             else:
+                out.append(line)
+                continue
+        if table or TABLE_BORDER.match(line):
+            # A simple table ends at the first blank line after a border.
+            if table and not line.strip() and out and TABLE_BORDER.match(out[-1]):
+                table = False
+            else:
+                if not table and out and out[-1].strip():
+                    out.append("")  # a table starts a block
+                table = True
                 out.append(line)
                 continue
         if not line.strip():

@@ -20,17 +20,24 @@ MANGLED = "\U0001d4e3"  # the 𝓣 of an instantiation's name
 def _name_default_instantiations(app):
     import quad_drake
 
+    named = set()  # a package re-exports its modules' systems: each is named once
     for info in pkgutil.walk_packages(quad_drake.__path__, "quad_drake."):
         module = importlib.import_module(info.name)
         for name, value in list(vars(module).items()):
             if not isinstance(value, TemplateSystem):
                 continue
             default = value[None]
+            if id(default) in named:
+                continue
             for alias, bound in vars(module).items():
-                if bound is default and MANGLED not in alias:
+                if bound is default and MANGLED not in alias and id(default) not in named:
+                    named.add(id(default))
                     default.__name__ = default.__qualname__ = alias
+                    note = f"``{alias}`` is ``{name}[float]``"
+                    if note in (default.__doc__ or ""):  # a rebuild in the same process
+                        continue
                     default.__doc__ = (default.__doc__ or "").rstrip() + (
-                        f"\n\n        ``{alias}`` is ``{name}[float]``; ``{name}[T]`` for "
+                        f"\n\n        {note}; ``{name}[T]`` for "
                         "T in (float, AutoDiffXd, Expression) gives the\n        other "
                         "scalar types (Drake's scalar conversion).\n"
                     )

@@ -86,6 +86,8 @@ class ActionScaling:
 def check_max_body_rates(max_body_rates, *, owner: str = "QuadrotorNavigationEnv") -> tuple:
     """``max_body_rates`` as 3 floats [rad/s], or ValueError naming the argument."""
     try:
+        if any(isinstance(v, bool | str) for v in max_body_rates):
+            raise TypeError("not a number")
         values = tuple(float(v) for v in max_body_rates)
     except (TypeError, ValueError):
         raise ValueError(

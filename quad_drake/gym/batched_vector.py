@@ -271,6 +271,14 @@ class BatchedNavigationVectorEnv(VectorEnv):
             self.episode_seeds[i] = seed
             self._observations[i] = self._observe(i)
 
+    def _rest_state(self, i: int) -> np.ndarray:
+        """An Euler 12-state at rest where vehicle i is (at the origin if that is not finite)."""
+        x = np.zeros(12)
+        position = np.asarray(self._tasks[i].judged_state[:3], float)
+        if np.isfinite(position).all():
+            x[:3] = position
+        return x
+
     def _observe(self, i: int) -> np.ndarray:
         trees, boxes = self._obstacles[i]
         return self._observer.observe(
@@ -334,7 +342,13 @@ class BatchedNavigationVectorEnv(VectorEnv):
         return self._observations.copy(), infos
 
     def _check_actions(self, actions, stepping) -> np.ndarray:
-        a = np.asarray(actions, dtype=float)
+        try:
+            a = np.asarray(actions, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{_OWNER}.step: actions = {actions!r}: must be numbers, shape "
+                f"({self.num_envs}, 4) (num_envs, 4), normalised, in [-1, 1]"
+            ) from None
         if a.shape != (self.num_envs, 4):
             raise ValueError(
                 f"{_OWNER}.step: actions of shape {a.shape}: must be ({self.num_envs}, 4) "
@@ -359,6 +373,15 @@ class BatchedNavigationVectorEnv(VectorEnv):
         n = self.num_envs
         stepping = ~self._autoreset
         a = self._check_actions(actions, stepping)
+        pending = np.flatnonzero(self._autoreset).tolist()
+        if pending:
+            # A vehicle whose episode ended last step is restarted after this period and
+            # its action ignored; until then it must stay harmless for the shared
+            # integrator (an ended state may be non-finite or tumbling): at rest, hovering.
+            a[pending] = self.hover_action
+            self.vehicle.set_vehicle_states(
+                self._context, pending, [self._rest_state(i) for i in pending]
+            )
         commands = self._offset + self._scale * a
         tasks = self._tasks
         for i in np.flatnonzero(stepping).tolist():
@@ -373,8 +396,14 @@ class BatchedNavigationVectorEnv(VectorEnv):
             self.simulator.Initialize()
             time = 0.0
         self._advancing = True
+        failed = False
         try:
             self.simulator.AdvanceTo(time + self.time_step)
+        except RuntimeError:
+            # As the single environment (DrakeGymEnv) does: the episodes in flight are
+            # truncated, with info["simulation_error"], and start again.
+            failed = True
+            self.simulator.Initialize()
         finally:
             self._advancing = False
         rewards = np.zeros(n)
@@ -389,8 +418,10 @@ class BatchedNavigationVectorEnv(VectorEnv):
             self._observations[i] = self._observe(i)
             rewards[i] = task.reward(None, None)
             terminated[i] = task.outcome != "flying"
-            truncated[i] = not terminated[i] and task.time > limit
+            truncated[i] = not terminated[i] and (failed or task.time > limit)
             info = task.info()
+            if failed:
+                info["simulation_error"] = True
             if terminated[i] or truncated[i]:
                 ended.append(i)
                 if same_step:

@@ -92,7 +92,11 @@ class BatchedVehicle(LeafSystem):
             raise ValueError(
                 f"BatchedVehicle model = {model!r}: valid models are {', '.join(PLANT_MODELS)}"
             )
-        if not (motor_time_constant >= 0 and math.isfinite(motor_time_constant)):
+        if (
+            isinstance(motor_time_constant, bool)
+            or not isinstance(motor_time_constant, int | float)
+            or not (motor_time_constant >= 0 and math.isfinite(motor_time_constant))
+        ):
             raise ValueError(
                 f"BatchedVehicle motor_time_constant = {motor_time_constant!r}: must be a "
                 f"finite number >= 0 (s)"

@@ -306,8 +306,11 @@ class QuadrotorNavigationEnv(DrakeGymEnv):
         sim = self._sim
         if sim is None:
             raise RuntimeError(f"{_OWNER}.step: call reset() first")
-        a = np.asarray(action, dtype=float)
-        if a.shape != (4,) or not math.isfinite(a.sum()):
+        try:
+            a = np.asarray(action, dtype=float)
+        except (TypeError, ValueError):
+            a = np.full(1, np.nan)  # not numbers: refused below, naming the action
+        if a.shape != (4,) or not np.isfinite(a).all():
             raise ValueError(
                 f"{_OWNER}.step: action = {action!r}: must be 4 finite numbers "
                 f"(normalised, in [-1, 1])"

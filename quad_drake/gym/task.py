@@ -15,9 +15,13 @@ episode ends inside the step where it happens, and DrakeGymEnv reports ``termina
   - "lost_control": the state is not finite, the speed exceeds MAX_SPEED, an Euler rate
     MAX_EULER_RATE, or the pitch's magnitude MAX_PITCH (quad_drake.gym.observation);
 
-* success: the centre within ``goal_radius`` of the goal.
+* success: the centre within ``goal_radius`` of the goal at the end of an integrator
+  step (a pass through the goal's ball between two step ends is not counted: at the
+  default 10 ms steps that needs more than 2 goal_radius / 10 ms = 100 m/s, far beyond
+  MAX_SPEED).
 
-The checks run in that order. Truncation (the time limit) is the environment's.
+The checks run in that order, after a first one: a state that is not finite is
+"lost_control" at once. Truncation (the time limit) is the environment's.
 
 Reward of a step that took dt [s] (RewardConfig's weights)::
 
