@@ -722,3 +722,25 @@ def test_an_ended_vehicle_waits_harmlessly_for_its_restart():
     with_hover = fly(np.array([0.23, 0.0, 0.0, 0.0]))
     assert np.isfinite(with_nan).all()
     np.testing.assert_array_equal(with_nan, with_hover)
+
+
+@pytest.mark.parametrize("system", ["FusedVehicle", "BatchedVehicle"])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(level="thrust"), r"level = 'thrust': valid levels"),
+        (dict(model="euler"), r"model = 'euler': valid models"),
+        (dict(motor_time_constant=True), r"motor_time_constant = True: must be a finite"),
+        (dict(motor_time_constant="0.1"), r"motor_time_constant = '0.1': must be a finite"),
+        (dict(motor_time_constant=-0.1), r"motor_time_constant = -0.1: must be a finite"),
+    ],
+)
+def test_both_vehicle_systems_check_their_configuration_alike(system, kwargs, message):
+    import quad_drake.gym as qg
+
+    args = {"level": "thrust_rates", **kwargs}
+    with pytest.raises(ValueError, match=rf"^{system} {message}"):
+        if system == "BatchedVehicle":
+            qg.BatchedVehicle(2, **args)
+        else:
+            qg.FusedVehicle(**args)

@@ -22,6 +22,7 @@ The modules, one job each:
 * ``actions``: the action levels and their scaling to physical units;
 * ``laws``: the body-rate loop and the fused vehicle's equations;
 * ``rate_controller``: BodyRateController, the body-rate loop as a Drake system;
+* ``vehicle_model``: the configuration FusedVehicle and BatchedVehicle share;
 * ``fused_vehicle``: FusedVehicle, loop, mixer, motor lag and plant in one system;
 * ``batched_vehicle``: BatchedVehicle, N fused vehicles stacked in one system, one kernel;
 * ``vehicle``: the vehicle wired into a diagram, fused or modular;

@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from quad_drake.gym import laws
-from quad_drake.gym.actions import ACTION_LEVELS
 from quad_drake.gym.rate_controller import BodyRateGains
+from quad_drake.gym.vehicle_model import VehicleModel
 from quad_drake.laws import bind
-from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.rotation import N_KINEMATICS
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import PLANT_MODELS, plant_state_from_euler, state_size
 
 __all__ = ["BatchedVehicle", "MAX_VEHICLES"]
 
@@ -23,7 +19,7 @@ __all__ = ["BatchedVehicle", "MAX_VEHICLES"]
 MAX_VEHICLES = 1_000_000
 
 
-class BatchedVehicle(LeafSystem):
+class BatchedVehicle(VehicleModel, LeafSystem):
     """``count`` vehicles under physical commands, as one system with one compiled derivative.
 
     .. pydrake_system::
@@ -84,37 +80,10 @@ class BatchedVehicle(LeafSystem):
             raise ValueError(
                 f"BatchedVehicle count = {count!r}: must be an integer in 1..{MAX_VEHICLES}"
             )
-        if level not in ACTION_LEVELS:
-            raise ValueError(
-                f"BatchedVehicle level = {level!r}: valid levels are {', '.join(ACTION_LEVELS)}"
-            )
-        if model not in PLANT_MODELS:
-            raise ValueError(
-                f"BatchedVehicle model = {model!r}: valid models are {', '.join(PLANT_MODELS)}"
-            )
-        if (
-            isinstance(motor_time_constant, bool)
-            or not isinstance(motor_time_constant, int | float)
-            or not (motor_time_constant >= 0 and math.isfinite(motor_time_constant))
-        ):
-            raise ValueError(
-                f"BatchedVehicle motor_time_constant = {motor_time_constant!r}: must be a "
-                f"finite number >= 0 (s)"
-            )
         self.count = int(count)
-        self.level = level
-        self.params = (params or QuadrotorParams()).validate()
-        self.plant_params = (plant_params or self.params).validate()
-        self.model = model
-        self.motor_time_constant = float(motor_time_constant)
-        self.rate_gains = (rate_gains or BodyRateGains()).validate()
-        self.state_size = state_size(model)
-        self._thrust_rates = level == "thrust_rates"
-        self._quaternion = model == "quaternion"
-        self._paper = model == "paper"
-        self._cv = np.array(vehicle_vector(self.params))
-        self._pv = np.array(vehicle_vector(self.plant_params))
-        self._k = self.rate_gains.as_vector()
+        self._configure(
+            "BatchedVehicle", level, params, plant_params, model, motor_time_constant, rate_gains
+        )
         self._air = np.zeros(3)
         self._zero_disturbances = np.zeros(6 * self.count)
         one = self.initial_state(np.zeros(12))
@@ -213,15 +182,6 @@ class BatchedVehicle(LeafSystem):
         x = context.get_continuous_state_vector().CopyToVector()
         self._call(x, commands, dist, self._xdot, self._out)
         derivatives.get_mutable_vector().SetFromVector(self._xdot)
-
-    def initial_state(self, euler_state) -> np.ndarray:
-        """One vehicle's slice of the continuous state for the Euler 12-state
-        ``euler_state`` (rotors, if lagged, at the simulated vehicle's hover speed), as
-        FusedVehicle.initial_state."""
-        x = plant_state_from_euler(np.asarray(euler_state, float), self.model)
-        if self.motor_time_constant > 0:
-            x = np.concatenate([x, np.full(4, self.plant_params.hover_rotor_speed())])
-        return x
 
     def _check_index(self, index) -> int:
         if (

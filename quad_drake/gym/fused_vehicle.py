@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from quad_drake.gym import laws
-from quad_drake.gym.actions import ACTION_LEVELS
 from quad_drake.gym.rate_controller import BodyRateGains
+from quad_drake.gym.vehicle_model import VehicleModel
 from quad_drake.laws import bind, warm_up
-from quad_drake.laws.layout import vehicle_vector
 from quad_drake.laws.rotation import (
     N_KINEMATICS,
     euler_view,
@@ -20,12 +17,11 @@ from quad_drake.laws.rotation import (
     kinematics_from_quaternion,
 )
 from quad_drake.params import QuadrotorParams
-from quad_drake.plant import PLANT_MODELS, plant_state_from_euler, state_size
 
 __all__ = ["FusedVehicle"]
 
 
-class FusedVehicle(LeafSystem):
+class FusedVehicle(VehicleModel, LeafSystem):
     """The vehicle under a physical command, as one system with a compiled derivative.
 
     .. pydrake_system::
@@ -69,36 +65,11 @@ class FusedVehicle(LeafSystem):
         rate_gains: BodyRateGains | None = None,
     ):
         LeafSystem.__init__(self)
-        if level not in ACTION_LEVELS:
-            raise ValueError(
-                f"FusedVehicle level = {level!r}: valid levels are {', '.join(ACTION_LEVELS)}"
-            )
-        if model not in PLANT_MODELS:
-            raise ValueError(
-                f"FusedVehicle model = {model!r}: valid models are {', '.join(PLANT_MODELS)}"
-            )
-        if not (motor_time_constant >= 0 and math.isfinite(motor_time_constant)):
-            raise ValueError(
-                f"FusedVehicle motor_time_constant = {motor_time_constant!r}: must be a "
-                f"finite number >= 0 (s)"
-            )
-        self.level = level
-        self.params = (params or QuadrotorParams()).validate()
-        self.plant_params = (plant_params or self.params).validate()
-        self.model = model
-        self.motor_time_constant = float(motor_time_constant)
-        self.rate_gains = (rate_gains or BodyRateGains()).validate()
-        self.state_size = state_size(model)
-        self._thrust_rates = level == "thrust_rates"
-        self._quaternion = model == "quaternion"
-        self._paper = model == "paper"
-        self._cv = np.array(vehicle_vector(self.params))
-        self._pv = np.array(vehicle_vector(self.plant_params))
-        self._k = self.rate_gains.as_vector()
+        self._configure(
+            "FusedVehicle", level, params, plant_params, model, motor_time_constant, rate_gains
+        )
         self._zeros3, self._zeros6 = np.zeros(3), np.zeros(6)
-        x0 = plant_state_from_euler(np.zeros(12), model)
-        if self.motor_time_constant > 0:
-            x0 = np.concatenate([x0, np.full(4, self.plant_params.hover_rotor_speed())])
+        x0 = self.initial_state(np.zeros(12))
         self._n = n = x0.size
         self._xdot, self._out = np.empty(n), np.empty(laws.N_VEHICLE_OUTPUTS)
         self._law = bind(laws.vehicle_derivatives, "numba")
@@ -177,11 +148,3 @@ class FusedVehicle(LeafSystem):
         x = context.get_continuous_state_vector().CopyToVector()
         self._call(x, command, dist, self._xdot, self._out)
         derivatives.get_mutable_vector().SetFromVector(self._xdot)
-
-    def initial_state(self, euler_state) -> np.ndarray:
-        """This system's continuous state for the Euler 12-state ``euler_state`` (rotors, if
-        lagged, at the simulated vehicle's hover speed)."""
-        x = plant_state_from_euler(np.asarray(euler_state, float), self.model)
-        if self.motor_time_constant > 0:
-            x = np.concatenate([x, np.full(4, self.plant_params.hover_rotor_speed())])
-        return x
