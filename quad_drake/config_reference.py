@@ -24,7 +24,7 @@ import numpy as np
 
 from quad_drake.config import _field_types
 
-__all__ = ["FieldDoc", "Block", "blocks", "field_comments", "render_markdown"]
+__all__ = ["FieldDoc", "Block", "blocks", "field_comments", "render_markdown", "undocumented"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,7 @@ class Block:
     schema: str  # the class's name
     summary: str  # the first line of the class's docstring
     fields: tuple[FieldDoc, ...]
+    is_dataclass: bool  # False for a pydrake config class (compiled: no field comments)
 
 
 def field_comments(schema) -> dict[str, str]:
@@ -151,7 +152,8 @@ def blocks(schema, path: str = "") -> list[Block]:
         rows.append(FieldDoc(name, _type_name(kind), shown, comments.get(name, ""), child))
     doc = inspect.getdoc(schema) or ""
     summary = doc.strip().splitlines()[0] if doc.strip() else ""
-    return [Block(path, schema.__name__, summary, tuple(rows)), *below]
+    block = Block(path, schema.__name__, summary, tuple(rows), dataclasses.is_dataclass(schema))
+    return [block, *below]
 
 
 def _anchor(root: str, path: str) -> str:
@@ -186,17 +188,7 @@ def undocumented(schema) -> list[str]:
     return [
         f"{b.path + '.' if b.path else ''}{f.name}"
         for b in blocks(schema)
-        if dataclasses.is_dataclass(_resolve(schema, b.path))
+        if b.is_dataclass
         for f in b.fields
         if not f.doc
     ]
-
-
-def _resolve(schema, path: str):
-    for part in filter(None, path.replace("[]", "").split(".")):
-        types = _field_types(schema)
-        assert types is not None  # a block path's every part is a dataclass field
-        nested = _block_of(types[part])
-        assert nested is not None
-        schema = nested[0]
-    return schema
